@@ -1,0 +1,45 @@
+# libxsq.so: the stable C ABI over the core. Only xsq_* symbols are exported (hidden visibility,
+# XSQ_API, and the linker version script libxsq.map).
+configure_file(include/xsq/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/xsq/version.h @ONLY)
+
+file(GLOB XSQ_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(xsq SHARED ${XSQ_CAPI_SOURCES})
+add_library(xsq::xsq ALIAS xsq)
+target_include_directories(xsq PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(xsq PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(xsq PRIVATE XSQ_BUILDING_LIBRARY)
+target_compile_options(xsq PRIVATE ${XSQ_WARNINGS})
+target_link_libraries(xsq PRIVATE xsq_core)
+set_target_properties(xsq PROPERTIES
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${XSQ_ABI_VERSION}
+  LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/libxsq.map)
+target_link_options(xsq PRIVATE
+  -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/libxsq.map -Wl,-z,defs)
+# The core's headers need the generated version.h too (through xsq/plugin.h users).
+target_include_directories(xsq_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
+
+# Install: library, headers, CMake package (find_package(xsq) gives xsq::xsq), pkg-config file.
+include(CMakePackageConfigHelpers)
+install(TARGETS xsq EXPORT xsqTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/xsq DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/xsq/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/xsq)
+install(EXPORT xsqTargets NAMESPACE xsq:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/xsq)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/xsqConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/xsqConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/xsq)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/xsqConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/xsqConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/xsqConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/xsq)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/xsq.pc.in ${CMAKE_CURRENT_BINARY_DIR}/xsq.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/xsq.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -1,0 +1,83 @@
+/* libxsq C ABI: agents, training and evaluation. Included by xsq.h.
+ *
+ * Algorithms by name: "q" (Q-learning); the similarity-based ones ("qlsmooth_obs", "qlsmooth_act",
+ * "qs", "xsq") are listed by xsq_agent_algorithm_count / xsq_agent_algorithm_name when built in.
+ * Hyperparameters come from a configuration (NULL for the defaults of SPEC.md section 5): alpha,
+ * gamma, epsilon.schedule, epsilon.start, epsilon.end, epsilon.steps, seed, and the keys of each
+ * algorithm.
+ *
+ * Thread safety: distinct agents may be used concurrently (also with distinct environments); one
+ * agent is used by one thread at a time. */
+#ifndef XSQ_AGENT_H
+#define XSQ_AGENT_H
+
+#include "xsq/common.h"
+#include "xsq/config.h"
+#include "xsq/env.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct xsq_agent xsq_agent;
+
+XSQ_API int32_t xsq_agent_algorithm_count(void);
+/* Static string, or NULL when index is out of range. */
+XSQ_API const char* xsq_agent_algorithm_name(int32_t index);
+
+/* An agent for `env`'s state and action sets (env is read, not kept). Caller owns *out; free with
+ * xsq_agent_destroy. An unknown algorithm is XSQ_ERR_UNKNOWN_NAME naming it; a bad value is an
+ * error naming its key. */
+XSQ_API xsq_status xsq_agent_create(const char* algorithm, const xsq_env* env,
+                                    const xsq_config* config, xsq_agent** out);
+/* Accepts NULL. */
+XSQ_API void xsq_agent_destroy(xsq_agent* agent);
+
+XSQ_API xsq_status xsq_agent_num_states(const xsq_agent* agent, int32_t* out);
+XSQ_API xsq_status xsq_agent_num_actions(const xsq_agent* agent, int32_t* out);
+/* Learning steps taken, and epsilon at that count. */
+XSQ_API xsq_status xsq_agent_steps(const xsq_agent* agent, int64_t* out);
+XSQ_API xsq_status xsq_agent_epsilon(const xsq_agent* agent, double* out);
+
+/* Seeds the agent's own stream used by xsq_agent_act / xsq_agent_act_greedy (the config key
+ * "seed" at creation). */
+XSQ_API xsq_status xsq_agent_seed(xsq_agent* agent, uint64_t seed);
+/* Epsilon-greedy (at the schedule's current epsilon) or greedy action in `state`; ties broken
+ * uniformly at random. */
+XSQ_API xsq_status xsq_agent_act(xsq_agent* agent, int32_t state, int32_t* out_action);
+XSQ_API xsq_status xsq_agent_act_greedy(xsq_agent* agent, int32_t state, int32_t* out_action);
+/* One learning step on the transition (state, action, reward, next_state, terminated). A time-limit
+ * truncation is not a termination: pass terminated = 0 and the step bootstraps. */
+XSQ_API xsq_status xsq_agent_update(xsq_agent* agent, int32_t state, int32_t action, double reward,
+                                    int32_t next_state, int32_t terminated);
+
+/* Copies the Q-table (num_states x num_actions, row-major) into the caller-allocated `buffer` of
+ * `buffer_len` doubles; *out_len (may be NULL) receives the count needed. buffer may be NULL with
+ * buffer_len 0 to query. */
+XSQ_API xsq_status xsq_agent_get_q(const xsq_agent* agent, double* buffer, size_t buffer_len,
+                                   size_t* out_len);
+/* Replaces the Q-table with num_states x num_actions finite doubles, row-major (copied). */
+XSQ_API xsq_status xsq_agent_set_q(xsq_agent* agent, const double* values, size_t len);
+XSQ_API xsq_status xsq_agent_get_q_value(const xsq_agent* agent, int32_t state, int32_t action,
+                                         double* out);
+
+/* Called after each evaluation with the learning steps taken and the mean test return. Return 0 to
+ * go on, anything else to stop training early (xsq_agent_train then returns XSQ_OK). */
+typedef int (*xsq_eval_fn)(void* user, int64_t step, double mean_return);
+
+/* The in-library training loop (SPEC.md section 5): options from `options` (may be NULL):
+ * train.steps (80000), train.eval_every (500, 0 = no evaluation), train.eval_episodes (21),
+ * train.eval_at_start (true), train.seed (0). Every run with the same agent configuration, options
+ * and seed gives the same Q-table and curve. `on_eval` may be NULL; `user` is passed to it. */
+XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_config* options,
+                                   xsq_eval_fn on_eval, void* user);
+/* Mean undiscounted return of `episodes` greedy episodes on `env` (its own episodes), with random
+ * tie-breaks and dynamics from `seed`. */
+XSQ_API xsq_status xsq_agent_evaluate(const xsq_agent* agent, xsq_env* env, int32_t episodes,
+                                      uint64_t seed, double* out_mean_return);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

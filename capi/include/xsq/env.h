@@ -1,0 +1,100 @@
+/* libxsq C ABI: environments. Included by xsq.h.
+ *
+ * An environment is a finite MDP: the built-in grid world (SPEC.md section 4) or one given by C
+ * callbacks. The environment handle also holds one running episode (xsq_env_reset / xsq_env_step,
+ * Gymnasium-style) with its own random stream; training and evaluation through xsq_agent_train
+ * and xsq_agent_evaluate use their own episodes and streams and do not disturb it.
+ *
+ * Grid options come from a configuration (NULL for the defaults): env.cell_size, env.actions
+ * (4, 5, 8 or 9), env.slip, env.features (unit, cells, fine), env.action_features (vector, length),
+ * env.max_steps.
+ *
+ * Thread safety: distinct environments may be used concurrently; one environment is used by one
+ * thread at a time (xsq_agent_train reads it). */
+#ifndef XSQ_ENV_H
+#define XSQ_ENV_H
+
+#include "xsq/common.h"
+#include "xsq/config.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct xsq_env xsq_env;
+
+/* Built-in scenario 1, 2 or 3: the base map at cell size k, 8 actions, unit features. Keys set in
+ * `config` (may be NULL) override the scenario's options. Caller owns *out; free with
+ * xsq_env_destroy. */
+XSQ_API xsq_status xsq_env_create_scenario(int32_t scenario, const xsq_config* config,
+                                           xsq_env** out);
+/* A grid world from map text (README "Map format"). A bad map gives XSQ_ERR_PARSE with the line,
+ * column and character. */
+XSQ_API xsq_status xsq_env_create_map_string(const char* map, const xsq_config* config,
+                                             xsq_env** out);
+/* A grid world from a map file. XSQ_ERR_IO names the path; parse errors start with it. */
+XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* config,
+                                           xsq_env** out);
+
+/* Callbacks of a user MDP. `random` is 64 random bits from libxsq's stream, so a stochastic MDP is
+ * reproducible from the seed. Return 0 on success, anything else to fail the calling function with
+ * XSQ_ERR_CALLBACK (training stops). */
+typedef int (*xsq_env_reset_fn)(void* user, uint64_t random, int32_t* out_state);
+typedef int (*xsq_env_step_fn)(void* user, int32_t state, int32_t action, uint64_t random,
+                               int32_t* out_next_state, double* out_reward,
+                               int32_t* out_terminated);
+
+/* A user MDP with num_states states and num_actions actions. state_features is num_states x
+ * state_dim and action_features num_actions x action_dim, row-major; both are copied. max_steps
+ * truncates episodes (0: never; greedy evaluation then needs it > 0). `user` is borrowed: it must
+ * outlive the environment. Callbacks run on the thread that called into libxsq. */
+XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_actions,
+                                            const double* state_features, int32_t state_dim,
+                                            const double* action_features, int32_t action_dim,
+                                            int32_t max_steps, xsq_env_reset_fn reset,
+                                            xsq_env_step_fn step, void* user, xsq_env** out);
+/* Accepts NULL. */
+XSQ_API void xsq_env_destroy(xsq_env* env);
+
+XSQ_API xsq_status xsq_env_num_states(const xsq_env* env, int32_t* out);
+XSQ_API xsq_status xsq_env_num_actions(const xsq_env* env, int32_t* out);
+XSQ_API xsq_status xsq_env_max_steps(const xsq_env* env, int32_t* out);
+XSQ_API xsq_status xsq_env_state_dim(const xsq_env* env, int32_t* out);
+XSQ_API xsq_status xsq_env_action_dim(const xsq_env* env, int32_t* out);
+/* Copies the num_states x state_dim (num_actions x action_dim) features, row-major, into the
+ * caller-allocated `buffer` of `buffer_len` doubles; *out_len (if not NULL) receives the number
+ * needed. buffer may be NULL with buffer_len 0 to query; a short buffer is XSQ_ERR_BUFFER_TOO_SMALL. */
+XSQ_API xsq_status xsq_env_state_features(const xsq_env* env, double* buffer, size_t buffer_len,
+                                          size_t* out_len);
+XSQ_API xsq_status xsq_env_action_features(const xsq_env* env, double* buffer, size_t buffer_len,
+                                           size_t* out_len);
+
+/* Grid worlds only (XSQ_ERR_INVALID_ARGUMENT otherwise). Fine-grid size; state id of fine cell
+ * (row, col), -1 when that cell is not a state (obstacle, cliff) and XSQ_ERR_OUT_OF_RANGE when it is
+ * off the grid; the cell of a state; the start state. */
+XSQ_API xsq_status xsq_env_grid_size(const xsq_env* env, int32_t* out_rows, int32_t* out_cols);
+XSQ_API xsq_status xsq_env_state_id(const xsq_env* env, int32_t row, int32_t col, int32_t* out);
+XSQ_API xsq_status xsq_env_state_coords(const xsq_env* env, int32_t state, int32_t* out_row,
+                                        int32_t* out_col);
+XSQ_API xsq_status xsq_env_start_state(const xsq_env* env, int32_t* out);
+/* Value iteration on a grid world's MDP: writes Q* (num_states x num_actions, row-major) into the
+ * caller-allocated q_buffer (may be NULL with q_len 0) and the optimal expected return of one
+ * episode from the start into *out_optimal_return (may be NULL). */
+XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buffer, size_t q_len,
+                                 double* out_optimal_return);
+
+/* Seeds the handle's episode stream (0 at creation). */
+XSQ_API xsq_status xsq_env_seed(xsq_env* env, uint64_t seed);
+/* Starts an episode; writes its first state. */
+XSQ_API xsq_status xsq_env_reset(xsq_env* env, int32_t* out_state);
+/* One step of the running episode. XSQ_ERR_STATE before reset or after the episode ended. Any out
+ * pointer may be NULL. */
+XSQ_API xsq_status xsq_env_step(xsq_env* env, int32_t action, int32_t* out_state,
+                                double* out_reward, int32_t* out_terminated,
+                                int32_t* out_truncated);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

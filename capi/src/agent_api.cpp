@@ -1,0 +1,216 @@
+#include <cmath>
+#include <new>
+
+#include "capi_internal.hpp"
+#include "handles.hpp"
+#include "xsq/core/training.hpp"
+
+using xsq::capi::ok;
+using xsq::ErrorCode;
+using xsq::fail;
+
+namespace xsq::capi {
+// The similarity factory agents get their `similarity` from (the default plugin registry once
+// plugins are built in; see registry.cpp). Empty until then.
+SimilarityFactory default_similarity_factory();
+}  // namespace xsq::capi
+
+namespace {
+void check_state(const xsq::Agent& a, int32_t state) {
+  if (state < 0 || state >= a.num_states())
+    fail(ErrorCode::OutOfRange, "state " + std::to_string(state) + " outside [0, " +
+                                    std::to_string(a.num_states()) + ")");
+}
+}  // namespace
+
+extern "C" {
+
+XSQ_API int32_t xsq_agent_algorithm_count(void) {
+  return static_cast<int32_t>(xsq::agent_algorithms().size());
+}
+
+XSQ_API const char* xsq_agent_algorithm_name(int32_t index) {
+  const auto& names = xsq::agent_algorithms();
+  if (index < 0 || static_cast<size_t>(index) >= names.size()) return nullptr;
+  return names[static_cast<size_t>(index)].c_str();
+}
+
+XSQ_API xsq_status xsq_agent_create(const char* algorithm, const xsq_env* env,
+                                    const xsq_config* config, xsq_agent** out) {
+  XSQ_TRY("xsq_agent_create") {
+    XSQ_CHECK_NOT_NULL(algorithm);
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out);
+    const xsq::Config& cfg = xsq::capi::config_or_default(config);
+    auto h = std::make_unique<xsq_agent>();
+    h->agent = xsq::make_agent(algorithm, *env->env, cfg, xsq::capi::default_similarity_factory());
+    h->rng.reseed(static_cast<uint64_t>(cfg.get_int("seed")));
+    *out = h.release();
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API void xsq_agent_destroy(xsq_agent* agent) { delete agent; }
+
+XSQ_API xsq_status xsq_agent_num_states(const xsq_agent* agent, int32_t* out) {
+  XSQ_TRY("xsq_agent_num_states") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = agent->agent->num_states();
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_num_actions(const xsq_agent* agent, int32_t* out) {
+  XSQ_TRY("xsq_agent_num_actions") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = agent->agent->num_actions();
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_steps(const xsq_agent* agent, int64_t* out) {
+  XSQ_TRY("xsq_agent_steps") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = agent->agent->steps();
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_epsilon(const xsq_agent* agent, double* out) {
+  XSQ_TRY("xsq_agent_epsilon") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = agent->agent->epsilon();
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_seed(xsq_agent* agent, uint64_t seed) {
+  XSQ_TRY("xsq_agent_seed") {
+    XSQ_CHECK_NOT_NULL(agent);
+    agent->rng.reseed(seed);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_act(xsq_agent* agent, int32_t state, int32_t* out_action) {
+  XSQ_TRY("xsq_agent_act") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out_action);
+    *out_action = agent->agent->act(state, agent->rng);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_act_greedy(xsq_agent* agent, int32_t state, int32_t* out_action) {
+  XSQ_TRY("xsq_agent_act_greedy") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out_action);
+    *out_action = agent->agent->act_greedy(state, agent->rng);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_update(xsq_agent* agent, int32_t state, int32_t action, double reward,
+                                    int32_t next_state, int32_t terminated) {
+  XSQ_TRY("xsq_agent_update") {
+    XSQ_CHECK_NOT_NULL(agent);
+    agent->agent->update({state, action, reward, next_state, terminated != 0});
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_get_q(const xsq_agent* agent, double* buffer, size_t buffer_len,
+                                   size_t* out_len) {
+  XSQ_TRY("xsq_agent_get_q") {
+    XSQ_CHECK_NOT_NULL(agent);
+    const xsq::QTable& q = agent->agent->q();
+    xsq::capi::copy_out(q.data(), static_cast<size_t>(q.size()), buffer, buffer_len, out_len);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_set_q(xsq_agent* agent, const double* values, size_t len) {
+  XSQ_TRY("xsq_agent_set_q") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(values);
+    xsq::QTable& q = agent->agent->q();
+    if (len != static_cast<size_t>(q.size()))
+      fail(ErrorCode::InvalidArgument, "len is " + std::to_string(len) + " but the table holds " +
+                                           std::to_string(q.size()) + " values");
+    for (size_t i = 0; i < len; ++i)
+      if (!std::isfinite(values[i]))
+        fail(ErrorCode::Numeric, "values[" + std::to_string(i) + "] is not finite");
+    std::memcpy(q.data(), values, len * sizeof(double));
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_get_q_value(const xsq_agent* agent, int32_t state, int32_t action,
+                                         double* out) {
+  XSQ_TRY("xsq_agent_get_q_value") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    check_state(*agent->agent, state);
+    if (action < 0 || action >= agent->agent->num_actions())
+      fail(ErrorCode::OutOfRange, "action " + std::to_string(action) + " outside [0, " +
+                                      std::to_string(agent->agent->num_actions()) + ")");
+    *out = agent->agent->q()(state, action);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_config* options,
+                                   xsq_eval_fn on_eval, void* user) {
+  XSQ_TRY("xsq_agent_train") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::Config& cfg = xsq::capi::config_or_default(options);
+    xsq::TrainOptions o;
+    o.steps = cfg.get_int("train.steps");
+    o.eval_every = cfg.get_int("train.eval_every");
+    const int64_t episodes = cfg.get_int("train.eval_episodes");
+    if (episodes < 1 || episodes > 1000000)
+      fail(ErrorCode::OutOfRange, "train.eval_episodes must be in [1, 1000000]");
+    o.eval_episodes = static_cast<int32_t>(episodes);
+    o.eval_at_start = cfg.get_bool("train.eval_at_start");
+    o.seed = static_cast<uint64_t>(cfg.get_int("train.seed"));
+    xsq::EvalCallback cb;
+    if (on_eval != nullptr)
+      cb = [on_eval, user](const xsq::EvalPoint& p) { return on_eval(user, p.step, p.mean_return) == 0; };
+    xsq::train(*agent->agent, *env->env, o, cb);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_evaluate(const xsq_agent* agent, xsq_env* env, int32_t episodes,
+                                      uint64_t seed, double* out_mean_return) {
+  XSQ_TRY("xsq_agent_evaluate") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out_mean_return);
+    if (episodes < 1) fail(ErrorCode::OutOfRange, "episodes must be >= 1");
+    xsq::Rng rng(seed);
+    *out_mean_return = xsq::evaluate_greedy(*agent->agent, *env->env, episodes, rng);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+}  // extern "C"

@@ -1,0 +1,265 @@
+#include <new>
+
+#include "capi_internal.hpp"
+#include "handles.hpp"
+#include "xsq/core/grid_config.hpp"
+
+using xsq::capi::ok;
+using xsq::ErrorCode;
+using xsq::fail;
+
+namespace {
+
+xsq_env* wrap(std::unique_ptr<xsq::Environment> env) {
+  auto h = std::make_unique<xsq_env>();
+  h->grid = dynamic_cast<const xsq::GridWorld*>(env.get());
+  h->env = std::move(env);
+  h->episode = std::make_unique<xsq::Episode>(*h->env);
+  return h.release();
+}
+
+xsq_env* make_grid(xsq::GridMap map, xsq::GridOptions base, const xsq_config* config) {
+  const xsq::GridOptions opts =
+      xsq::grid_options_from_config(xsq::capi::config_or_default(config), base);
+  return wrap(std::make_unique<xsq::GridWorld>(std::move(map), opts));
+}
+
+const xsq::GridWorld& require_grid(const xsq_env* env) {
+  if (env->grid == nullptr)
+    fail(ErrorCode::InvalidArgument, "env is not a grid world (it was made from callbacks)");
+  return *env->grid;
+}
+
+void check_state(const xsq::Environment& env, int32_t state, const char* name) {
+  if (state < 0 || state >= env.num_states())
+    fail(ErrorCode::OutOfRange, std::string(name) + " " + std::to_string(state) +
+                                    " outside [0, " + std::to_string(env.num_states()) + ")");
+}
+
+}  // namespace
+
+extern "C" {
+
+XSQ_API xsq_status xsq_env_create_scenario(int32_t scenario, const xsq_config* config,
+                                           xsq_env** out) {
+  XSQ_TRY("xsq_env_create_scenario") {
+    XSQ_CHECK_NOT_NULL(out);
+    const xsq::GridOptions base = xsq::scenario_options(scenario);
+    *out = make_grid(xsq::GridMap::parse(xsq::builtin_base_map(), "<scenario>"), base, config);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_create_map_string(const char* map, const xsq_config* config,
+                                             xsq_env** out) {
+  XSQ_TRY("xsq_env_create_map_string") {
+    XSQ_CHECK_NOT_NULL(map);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = make_grid(xsq::GridMap::parse(map, "<string>"), {}, config);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* config,
+                                           xsq_env** out) {
+  XSQ_TRY("xsq_env_create_map_file") {
+    XSQ_CHECK_NOT_NULL(path);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = make_grid(xsq::GridMap::load(path), {}, config);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_actions,
+                                            const double* state_features, int32_t state_dim,
+                                            const double* action_features, int32_t action_dim,
+                                            int32_t max_steps, xsq_env_reset_fn reset,
+                                            xsq_env_step_fn step, void* user, xsq_env** out) {
+  XSQ_TRY("xsq_env_create_callbacks") {
+    XSQ_CHECK_NOT_NULL(reset);
+    XSQ_CHECK_NOT_NULL(step);
+    XSQ_CHECK_NOT_NULL(out);
+    if (num_states < 1) fail(ErrorCode::OutOfRange, "num_states must be >= 1");
+    if (num_actions < 1) fail(ErrorCode::OutOfRange, "num_actions must be >= 1");
+    if (state_dim < 0) fail(ErrorCode::OutOfRange, "state_dim must be >= 0");
+    if (action_dim < 0) fail(ErrorCode::OutOfRange, "action_dim must be >= 0");
+    if (max_steps < 0) fail(ErrorCode::OutOfRange, "max_steps must be >= 0");
+    if (state_dim > 0) XSQ_CHECK_NOT_NULL(state_features);
+    if (action_dim > 0) XSQ_CHECK_NOT_NULL(action_features);
+    xsq::Matrix xs(num_states, state_dim), ms(num_actions, action_dim);
+    if (state_dim > 0)
+      std::memcpy(xs.data(), state_features, sizeof(double) * num_states * state_dim);
+    if (action_dim > 0)
+      std::memcpy(ms.data(), action_features, sizeof(double) * num_actions * action_dim);
+    if (!xs.allFinite()) fail(ErrorCode::Numeric, "state_features contain a NaN or infinity");
+    if (!ms.allFinite()) fail(ErrorCode::Numeric, "action_features contain a NaN or infinity");
+    auto reset_fn = [reset, user](xsq::Rng& rng) {
+      int32_t s = -1;
+      const int rc = reset(user, rng.next_u64(), &s);
+      if (rc != 0) fail(ErrorCode::Callback, "reset callback returned " + std::to_string(rc));
+      return s;
+    };
+    auto step_fn = [step, user](int32_t s, int32_t a, xsq::Rng& rng) {
+      xsq::StepResult r;
+      int32_t next = -1, terminated = 0;
+      double reward = 0.0;
+      const int rc = step(user, s, a, rng.next_u64(), &next, &reward, &terminated);
+      if (rc != 0)
+        fail(ErrorCode::Callback, "step callback returned " + std::to_string(rc) + " for state " +
+                                      std::to_string(s) + ", action " + std::to_string(a));
+      r.next_state = next;
+      r.reward = reward;
+      r.terminated = terminated != 0;
+      return r;
+    };
+    *out = wrap(std::make_unique<xsq::CallbackEnvironment>(std::move(xs), std::move(ms), max_steps,
+                                                           reset_fn, step_fn));
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API void xsq_env_destroy(xsq_env* env) { delete env; }
+
+#define XSQ_ENV_INT_GETTER(fn, expr)                      \
+  XSQ_API xsq_status fn(const xsq_env* env, int32_t* out) { \
+    XSQ_TRY(#fn) {                                        \
+      XSQ_CHECK_NOT_NULL(env);                            \
+      XSQ_CHECK_NOT_NULL(out);                            \
+      *out = static_cast<int32_t>(expr);                  \
+      return ok();                                        \
+    }                                                     \
+    XSQ_CATCH                                             \
+  }
+
+XSQ_ENV_INT_GETTER(xsq_env_num_states, env->env->num_states())
+XSQ_ENV_INT_GETTER(xsq_env_num_actions, env->env->num_actions())
+XSQ_ENV_INT_GETTER(xsq_env_max_steps, env->env->max_steps())
+XSQ_ENV_INT_GETTER(xsq_env_state_dim, env->env->state_features().cols())
+XSQ_ENV_INT_GETTER(xsq_env_action_dim, env->env->action_features().cols())
+XSQ_ENV_INT_GETTER(xsq_env_start_state, require_grid(env).start_state())
+
+XSQ_API xsq_status xsq_env_state_features(const xsq_env* env, double* buffer, size_t buffer_len,
+                                          size_t* out_len) {
+  XSQ_TRY("xsq_env_state_features") {
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::Matrix& m = env->env->state_features();
+    xsq::capi::copy_out(m.data(), static_cast<size_t>(m.size()), buffer, buffer_len, out_len);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_action_features(const xsq_env* env, double* buffer, size_t buffer_len,
+                                           size_t* out_len) {
+  XSQ_TRY("xsq_env_action_features") {
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::Matrix& m = env->env->action_features();
+    xsq::capi::copy_out(m.data(), static_cast<size_t>(m.size()), buffer, buffer_len, out_len);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_grid_size(const xsq_env* env, int32_t* out_rows, int32_t* out_cols) {
+  XSQ_TRY("xsq_env_grid_size") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out_rows);
+    XSQ_CHECK_NOT_NULL(out_cols);
+    const xsq::GridWorld& g = require_grid(env);
+    *out_rows = g.rows();
+    *out_cols = g.cols();
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_state_id(const xsq_env* env, int32_t row, int32_t col, int32_t* out) {
+  XSQ_TRY("xsq_env_state_id") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out);
+    const xsq::GridWorld& g = require_grid(env);
+    if (row < 0 || row >= g.rows() || col < 0 || col >= g.cols())
+      fail(ErrorCode::OutOfRange, "cell (row " + std::to_string(row) + ", col " +
+                                      std::to_string(col) + ") is off the " +
+                                      std::to_string(g.rows()) + " x " + std::to_string(g.cols()) +
+                                      " grid");
+    *out = g.state_id(row, col);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_state_coords(const xsq_env* env, int32_t state, int32_t* out_row,
+                                        int32_t* out_col) {
+  XSQ_TRY("xsq_env_state_coords") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out_row);
+    XSQ_CHECK_NOT_NULL(out_col);
+    const xsq::GridWorld& g = require_grid(env);
+    check_state(g, state, "state");
+    const auto rc = g.coords(state);
+    *out_row = rc.first;
+    *out_col = rc.second;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buffer, size_t q_len,
+                                 double* out_optimal_return) {
+  XSQ_TRY("xsq_env_solve") {
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::GridWorld& g = require_grid(env);
+    if (!(gamma >= 0.0 && gamma < 1.0)) fail(ErrorCode::OutOfRange, "gamma must be in [0, 1)");
+    const size_t need = static_cast<size_t>(g.num_states()) * static_cast<size_t>(g.num_actions());
+    if (q_buffer != nullptr && q_len < need)
+      fail(ErrorCode::BufferTooSmall, "q_len is " + std::to_string(q_len) + " but " +
+                                          std::to_string(need) + " are needed");
+    if (q_buffer == nullptr && q_len != 0) XSQ_CHECK_NOT_NULL(q_buffer);
+    const xsq::Solution sol = xsq::solve(g, gamma);
+    if (q_buffer != nullptr) std::memcpy(q_buffer, sol.q.data(), need * sizeof(double));
+    if (out_optimal_return != nullptr) *out_optimal_return = sol.optimal_return;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_seed(xsq_env* env, uint64_t seed) {
+  XSQ_TRY("xsq_env_seed") {
+    XSQ_CHECK_NOT_NULL(env);
+    env->rng.reseed(seed);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_reset(xsq_env* env, int32_t* out_state) {
+  XSQ_TRY("xsq_env_reset") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out_state);
+    *out_state = env->episode->reset(env->rng);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_step(xsq_env* env, int32_t action, int32_t* out_state,
+                                double* out_reward, int32_t* out_terminated,
+                                int32_t* out_truncated) {
+  XSQ_TRY("xsq_env_step") {
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::Episode::Outcome o = env->episode->step(action, env->rng);
+    if (out_state != nullptr) *out_state = o.state;
+    if (out_reward != nullptr) *out_reward = o.reward;
+    if (out_terminated != nullptr) *out_terminated = o.terminated ? 1 : 0;
+    if (out_truncated != nullptr) *out_truncated = o.truncated ? 1 : 0;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+}  // extern "C"

@@ -1,0 +1,117 @@
+// The grid world of the paper's experiments (SPEC.md section 4).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "xsq/core/environment.hpp"
+
+namespace xsq {
+
+enum class Cell : char { Open = '.', Obstacle = '#', Cliff = '~', Goal = 'G', Start = 'S' };
+
+// A parsed base map. parse() throws Error(Parse) with "line L, column C" (1-based) and the
+// offending character for: an empty map, ragged rows, no start, two starts, no goal, unknown
+// characters. `source` (a file path or "<string>") starts the message.
+struct GridMap {
+  int32_t rows = 0;
+  int32_t cols = 0;
+  std::vector<Cell> cells;  // row-major
+  int32_t start_row = 0, start_col = 0;
+
+  Cell at(int32_t r, int32_t c) const { return cells[static_cast<size_t>(r) * cols + c]; }
+  static GridMap parse(const std::string& text, const std::string& source = "<string>");
+  // Throws Error(Io) naming the path when it cannot be read, and parse errors prefixed by the path.
+  static GridMap load(const std::string& path);
+  std::string to_string() const;
+};
+
+enum class StateFeatures { Unit, Cells, Fine };
+enum class ActionFeatures { Vector, Length };
+
+// Parse "unit"/"cells"/"fine" and "vector"/"length"; throw Error(InvalidArgument) naming `key`.
+StateFeatures parse_state_features(const std::string& text, const std::string& key);
+ActionFeatures parse_action_features(const std::string& text, const std::string& key);
+const char* to_string(StateFeatures f);
+const char* to_string(ActionFeatures f);
+
+struct GridOptions {
+  int32_t cell_size = 1;  // >= 1
+  int32_t actions = 8;    // 4, 5, 8 or 9
+  double slip = 0.0;      // in [0, 1]
+  StateFeatures features = StateFeatures::Unit;
+  ActionFeatures action_features = ActionFeatures::Vector;
+  int32_t max_steps = 200;  // >= 1
+};
+
+// The base map of the built-in scenarios (SPEC.md section 4.1).
+const char* builtin_base_map();
+// Scenario k (1, 2 or 3): the base map at cell size k. Throws Error(OutOfRange) otherwise.
+GridOptions scenario_options(int32_t scenario);
+
+class GridWorld final : public Environment {
+ public:
+  static constexpr double kStepReward = -1.0;
+  static constexpr double kGoalReward = 100.0;
+
+  // Throws Error(InvalidArgument/OutOfRange) naming the bad option.
+  GridWorld(GridMap base, GridOptions options);
+  static GridWorld scenario(int32_t k);
+
+  int32_t num_states() const override { return static_cast<int32_t>(state_cells_.size()); }
+  int32_t num_actions() const override { return options_.actions; }
+  const Matrix& state_features() const override { return xs_; }
+  const Matrix& action_features() const override { return ms_; }
+  int32_t max_steps() const override { return options_.max_steps; }
+  int32_t reset(Rng& rng) override;
+  StepResult step(int32_t state, int32_t action, Rng& rng) override;
+
+  // Deterministic successor of (state, move direction `action`), ignoring slip.
+  StepResult move(int32_t state, int32_t action) const;
+
+  const GridMap& base() const { return base_; }
+  const GridOptions& options() const { return options_; }
+  int32_t rows() const { return rows_; }  // fine rows
+  int32_t cols() const { return cols_; }  // fine columns
+  Cell fine_cell(int32_t r, int32_t c) const;
+  int32_t start_state() const { return start_state_; }
+  // -1 when (r, c) is off the grid or not a state (obstacle, cliff).
+  int32_t state_id(int32_t r, int32_t c) const;
+  // Fine (row, col) of a state; throws Error(OutOfRange).
+  std::pair<int32_t, int32_t> coords(int32_t state) const;
+  bool is_goal(int32_t state) const;
+  // Move vector (d_row, d_col) of `action` in a world with `num_actions` actions (4, 5, 8 or 9):
+  // 0=N (-1,0), 1=E (0,1), 2=S (1,0), 3=W (0,-1), then with 8 or 9: 4=NE, 5=SE, 6=SW, 7=NW; with
+  // 5 or 9 the last action is "stay" (0,0). The default (9) covers the ids of every action set
+  // except 5's "stay" (id 4). Throws Error(OutOfRange) for an action outside [0, num_actions) and
+  // Error(InvalidArgument) for another num_actions.
+  static std::pair<int32_t, int32_t> move_vector(int32_t action, int32_t num_actions = 9);
+
+ private:
+  GridMap base_;
+  GridOptions options_;
+  int32_t rows_, cols_;
+  std::vector<int32_t> cell_state_;  // fine cell -> state id or -1
+  std::vector<std::pair<int32_t, int32_t>> state_cells_;
+  std::vector<uint8_t> goal_;
+  int32_t start_state_;
+  Matrix xs_, ms_;
+};
+
+// Value iteration on a grid world's MDP (with its slip), discount gamma, to tolerance `tol` on the
+// sup norm. Terminal goal entries bootstrap 0.
+struct Solution {
+  Matrix q;  // Q*, |S| x |A|
+  // Expected undiscounted return of the greedy policy of Q* from the start over one episode of at
+  // most max_steps steps (exact, by propagating the state distribution).
+  double optimal_return = 0.0;
+  int32_t iterations = 0;  // sweeps done
+  // The greedy policy of Q* used for optimal_return: per state the action of largest Q*, the lowest
+  // action id among exactly equal values (goal states: 0).
+  std::vector<int32_t> policy;
+};
+Solution solve(const GridWorld& world, double gamma, double tol = 1e-12, int32_t max_iter = 100000);
+
+}  // namespace xsq

@@ -1,0 +1,114 @@
+// The similarity plugin registry (SPEC.md section 3, STYLE.md "Plugins"): finds, loads and
+// validates libxsq_*.so plugin libraries (the ABI of xsq/plugin.h), and creates xsq::Similarity
+// instances from them by name and parameter text.
+//
+// Discovery, only when asked:
+//   1. explicit load(path) calls, in call order;
+//   2. scan(): the folders of XSQ_PLUGIN_PATH (':'-separated; when the variable is set it replaces
+//      the defaults), else the defaults: the folder of the binary holding the core (libxsq.so,
+//      found with dladdr), its xsq/plugins subfolder, ../lib/xsq/plugins beside it (for
+//      executables in bin/), and the install folder XSQ_INSTALL_PLUGIN_DIR.
+// Only files named libxsq_*.so are opened by a scan, in name order within a folder. A refused file
+// does not stop the scan. When two plugins have the same name the first one found wins; the later
+// file is refused with PluginDuplicate, naming both paths.
+//
+// Thread safety: all members may be called concurrently (an internal mutex guards the lists).
+// Strings returned by loaded()/refused() entries stay valid until the registry is destroyed.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xsq/core/environment.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/similarity.hpp"
+
+namespace xsq {
+
+// One similarity function the registry can create.
+struct PluginInfo {
+  std::string name;
+  std::string description;
+  std::string version;
+  std::string path;  // canonical path of the library
+};
+
+// A file (or one descriptor of it) that was refused, with the error a load() would throw.
+struct PluginRefusal {
+  std::string path;
+  ErrorCode code;
+  std::string message;  // starts with the path
+};
+
+class PluginRegistry {
+ public:
+  PluginRegistry();
+  ~PluginRegistry();
+  PluginRegistry(const PluginRegistry&) = delete;
+  PluginRegistry& operator=(const PluginRegistry&) = delete;
+
+  // Loads one library (any file name). A library already loaded by this registry (same canonical
+  // path) is not loaded again. Throws Error with the refusal's code and message (which starts with
+  // the path) and also records the refusal in refused(). All descriptors of a library are
+  // validated before any is added: a library loads completely or not at all.
+  void load(const std::string& path);
+  // Scans search_path() for libxsq_*.so files not seen before by this registry; returns the number
+  // of similarity functions added. Never throws for a refused file (see refused()).
+  size_t scan();
+  // Loads the folder's libxsq_*.so files (as scan() does for each folder of the search path).
+  size_t scan_folder(const std::string& folder);
+
+  // The folders scan() reads, in order (existing or not), without duplicates.
+  static std::vector<std::string> search_path();
+
+  // Snapshots of the lists, in load order.
+  std::vector<PluginInfo> loaded() const;
+  std::vector<PluginRefusal> refused() const;
+  size_t num_loaded() const;
+  size_t num_refused() const;
+  // Borrowed entries: valid until the registry is destroyed. Throw Error(OutOfRange).
+  const PluginInfo& loaded_at(size_t index) const;
+  const PluginRefusal& refused_at(size_t index) const;
+  bool contains(const std::string& name) const;
+
+  // Creates a similarity instance; the library stays loaded while the instance lives, even after
+  // the registry is destroyed. Throws Error(UnknownName) naming the function and listing the
+  // loaded ones, or Error(PluginCreate) with the plugin's message.
+  std::shared_ptr<Similarity> create(const std::string& name, const std::string& params) const;
+  // A factory over this registry's plugins. It keeps the registry's plugin list alive, so it may
+  // outlive the registry object (plugins loaded later through this registry are visible to it).
+  SimilarityFactory factory() const;
+
+  // The process-wide registry, scanned once on first use (thread-safe). Never destroyed.
+  static PluginRegistry& shared();
+
+  struct State;  // implementation detail
+
+ private:
+  std::shared_ptr<State> state_;
+};
+
+// The factory of the process-wide registry: what make_agent() uses to resolve `similarity`.
+SimilarityFactory default_similarity_factory();
+
+// The contract check of SPEC.md section 3 on sampled pairs of an environment's features.
+struct CheckOptions {
+  int32_t samples = 1000;   // sampled pairs (p, q)
+  uint64_t seed = 0;        // of the sampling stream
+  double tolerance = 1e-12;  // for f(p,p) = 1, symmetry and batch independence
+};
+
+// Samples pairs p = (x(s), m(a)), q = (x(u), m(b)) from `state_features` (|S| x d_s) and
+// `action_features` (|A| x d_a) and verifies, for each: every value finite and in [0, 1] (range),
+// f(p,p) = 1 (identity), f(p,q) = f(q,p) (symmetry), and that repeating a call gives the same bits
+// and reordering a batch the same values (determinism). Throws Error(PluginContract) on the first
+// violation, naming the property, the function, the pairs (by state and action id) and the values;
+// errors of the evaluation itself pass through. Throws Error(InvalidArgument) for empty features or
+// samples < 1.
+void check_similarity(const Similarity& f, const Matrix& state_features,
+                      const Matrix& action_features, const CheckOptions& options = {});
+
+}  // namespace xsq

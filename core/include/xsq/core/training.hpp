@@ -1,0 +1,39 @@
+// The in-library training loop and greedy evaluation (SPEC.md section 5).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "xsq/core/agent.hpp"
+#include "xsq/core/environment.hpp"
+
+namespace xsq {
+
+struct EvalPoint {
+  int64_t step;        // learning steps taken when evaluated
+  double mean_return;  // mean undiscounted return of the greedy test episodes
+};
+
+struct TrainOptions {
+  int64_t steps = 80000;
+  int64_t eval_every = 500;   // 0: no evaluation
+  int32_t eval_episodes = 21;
+  bool eval_at_start = true;  // a point before the first step
+  uint64_t seed = 0;
+};
+
+// Called after each evaluation; return false to stop training (train() then returns normally).
+using EvalCallback = std::function<bool(const EvalPoint&)>;
+
+// Mean return of `episodes` greedy episodes (ties broken at random, with `rng`).
+double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, Rng& rng);
+
+// Trains `agent` for options.steps learning steps on `env`. Random streams, all derived from
+// options.seed: exploration (stream 1), environment dynamics in training (stream 2), evaluation k
+// (stream 3, index k: greedy tie-breaks and the test episodes' dynamics). Evaluation does not
+// disturb the training episode. Returns the evaluation curve.
+std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions& options,
+                             const EvalCallback& on_eval = {});
+
+}  // namespace xsq

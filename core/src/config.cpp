@@ -1,0 +1,214 @@
+#include "xsq/core/config.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "xsq/core/error.hpp"
+
+namespace xsq {
+
+namespace {
+
+using VT = ValueType;
+
+std::vector<KeySpec> make_schema() {
+  return {
+      // Shared by every agent (SPEC.md section 5 defaults).
+      {"alpha", VT::Double, 0.1, "learning rate, in (0, 1]"},
+      {"gamma", VT::Double, 0.99, "discount factor, in [0, 1]"},
+      {"epsilon.schedule", VT::String, std::string("linear"), "exploration schedule: linear or constant"},
+      {"epsilon.start", VT::Double, 1.0, "epsilon at step 0 (the constant value for 'constant')"},
+      {"epsilon.end", VT::Double, 0.25, "epsilon after epsilon.steps steps (linear)"},
+      {"epsilon.steps", VT::Int, int64_t{50000}, "steps of the linear decay, >= 0"},
+      {"seed", VT::Int, int64_t{0}, "seed of the agent's own random stream (xsq_agent_act)"},
+      // QL-Smooth.
+      {"smooth.beta", VT::Double, 0.2, "QL-Smooth smoothing rate beta, in [0, 1]"},
+      {"smooth.delta_s", VT::Double, 1.0, "QL-Smooth Observation threshold on ||x(s)-x(u)||"},
+      {"smooth.delta_a", VT::Double, 1.4, "QL-Smooth Action threshold on ||m(a)-m(b)||"},
+      // XSQ-Learning.
+      {"xsq.threshold", VT::String, std::string("linear"),
+       "threshold policy: constant, linear, exponential, knn or td"},
+      {"xsq.delta", VT::Double, 0.8, "threshold delta (constant) or its start delta0"},
+      {"xsq.threshold.delta_end", VT::Double, 1.0, "linear/exponential: final threshold"},
+      {"xsq.threshold.steps", VT::Int, int64_t{10000}, "linear: steps from delta0 to delta_end"},
+      {"xsq.threshold.half_life", VT::Double, 2500.0, "exponential: half-life in steps"},
+      {"xsq.threshold.k", VT::Int, int64_t{8}, "knn: neighbours per pair"},
+      {"xsq.threshold.delta_floor", VT::Double, 0.5, "knn: lowest similarity considered"},
+      {"xsq.threshold.delta_min", VT::Double, 0.5, "td: lowest threshold"},
+      {"xsq.threshold.fast", VT::Double, 0.1, "td: rate of the fast moving average of |td|"},
+      {"xsq.threshold.slow", VT::Double, 0.001, "td: rate of the slow moving average of |td|"},
+      {"xsq.clip", VT::Double, 0.4, "sim_clip_value c, in [0, 1]"},
+      {"xsq.iota", VT::Double, 1e-5, "iota, > 0"},
+      {"xsq.propagation", VT::String, std::string("target"),
+       "target: neighbour moves toward y; td: neighbour receives beta_clip * td"},
+      // Similarity for QSLearning and XSQ.
+      {"similarity", VT::String, std::string("inverse_distance"), "similarity plugin name"},
+      {"similarity.params", VT::String, std::string(""), "plugin parameters, key=value;key=value"},
+      {"neighbours.mode", VT::String, std::string("index"),
+       "index (radius search where the plugin has a bound) or brute (scan every pair)"},
+      // Environment (grid world) options.
+      {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1"},
+      {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
+      {"env.slip", VT::Double, 0.0, "probability that the move is replaced by another, in [0, 1]"},
+      {"env.features", VT::String, std::string("unit"), "state features: unit, cells or fine"},
+      {"env.action_features", VT::String, std::string("vector"), "action features: vector or length"},
+      {"env.max_steps", VT::Int, int64_t{200}, "episode truncation, >= 1"},
+      // Training loop.
+      {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0"},
+      {"train.eval_every", VT::Int, int64_t{500}, "steps between evaluations, 0 = none"},
+      {"train.eval_episodes", VT::Int, int64_t{21}, "greedy test episodes per evaluation, >= 1"},
+      {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
+      {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
+  };
+}
+
+const KeySpec& require_key(const std::string& key) {
+  const KeySpec* spec = find_key(key);
+  if (spec == nullptr) fail(ErrorCode::UnknownKey, "unknown configuration key '" + key + "'");
+  return *spec;
+}
+
+[[noreturn]] void wrong_type(const std::string& key, ValueType expected, const char* got) {
+  fail(ErrorCode::WrongType, "configuration key '" + key + "' takes " +
+                                 value_type_name(expected) + ", not " + got);
+}
+
+const char* held_type(const Value& v) { return value_type_name(static_cast<ValueType>(v.index())); }
+
+}  // namespace
+
+const char* value_type_name(ValueType t) {
+  switch (t) {
+    case ValueType::Int: return "an integer";
+    case ValueType::Double: return "a number";
+    case ValueType::String: return "a string";
+    case ValueType::Bool: return "a boolean";
+  }
+  return "?";
+}
+
+std::string value_to_string(const Value& v) {
+  switch (v.index()) {
+    case 0: return std::to_string(std::get<int64_t>(v));
+    case 1: {
+      std::ostringstream os;
+      os.precision(17);
+      os << std::get<double>(v);
+      return os.str();
+    }
+    case 2: return std::get<std::string>(v);
+    default: return std::get<bool>(v) ? "true" : "false";
+  }
+}
+
+const std::vector<KeySpec>& config_schema() {
+  static const std::vector<KeySpec> schema = make_schema();
+  return schema;
+}
+
+const KeySpec* find_key(const std::string& key) {
+  for (const auto& spec : config_schema())
+    if (spec.key == key) return &spec;
+  return nullptr;
+}
+
+void Config::set(const std::string& key, const Value& value) {
+  const KeySpec& spec = require_key(key);
+  const auto got = static_cast<ValueType>(value.index());
+  if (got == spec.type) {
+    if (got == ValueType::Double && !std::isfinite(std::get<double>(value)))
+      fail(ErrorCode::InvalidArgument, "configuration key '" + key + "' must be finite");
+    values_[key] = value;
+  } else if (spec.type == ValueType::Double && got == ValueType::Int) {
+    values_[key] = static_cast<double>(std::get<int64_t>(value));
+  } else {
+    wrong_type(key, spec.type, held_type(value));
+  }
+}
+
+void Config::set_from_string(const std::string& key, const std::string& text) {
+  const KeySpec& spec = require_key(key);
+  const auto bad = [&](const char* what) {
+    fail(ErrorCode::WrongType,
+         "configuration key '" + key + "' takes " + what + ", not '" + text + "'");
+  };
+  switch (spec.type) {
+    case ValueType::Int: {
+      errno = 0;
+      char* end = nullptr;
+      const long long v = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || *end != '\0' || errno == ERANGE) bad("an integer");
+      set(key, static_cast<int64_t>(v));
+      break;
+    }
+    case ValueType::Double: {
+      errno = 0;
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) bad("a number");
+      set(key, v);
+      break;
+    }
+    case ValueType::String: set(key, text); break;
+    case ValueType::Bool:
+      if (text == "true" || text == "1" || text == "yes" || text == "on") {
+        set(key, true);
+      } else if (text == "false" || text == "0" || text == "no" || text == "off") {
+        set(key, false);
+      } else {
+        bad("a boolean (true/false)");
+      }
+      break;
+  }
+}
+
+void Config::set_assignment(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    fail(ErrorCode::InvalidArgument, "expected KEY=VALUE, got '" + assignment + "'");
+  set_from_string(assignment.substr(0, eq), assignment.substr(eq + 1));
+}
+
+void Config::unset(const std::string& key) {
+  require_key(key);
+  values_.erase(key);
+}
+
+Value Config::get(const std::string& key) const {
+  const KeySpec& spec = require_key(key);
+  const auto it = values_.find(key);
+  return it == values_.end() ? spec.default_value : it->second;
+}
+
+int64_t Config::get_int(const std::string& key) const {
+  const Value v = get(key);
+  if (v.index() != 0) wrong_type(key, static_cast<ValueType>(v.index()), "an integer");
+  return std::get<int64_t>(v);
+}
+
+double Config::get_double(const std::string& key) const {
+  const Value v = get(key);
+  if (v.index() == 0) return static_cast<double>(std::get<int64_t>(v));
+  if (v.index() != 1) wrong_type(key, static_cast<ValueType>(v.index()), "a number");
+  return std::get<double>(v);
+}
+
+std::string Config::get_string(const std::string& key) const {
+  const Value v = get(key);
+  if (v.index() != 2) wrong_type(key, static_cast<ValueType>(v.index()), "a string");
+  return std::get<std::string>(v);
+}
+
+bool Config::get_bool(const std::string& key) const {
+  const Value v = get(key);
+  if (v.index() != 3) wrong_type(key, static_cast<ValueType>(v.index()), "a boolean");
+  return std::get<bool>(v);
+}
+
+void Config::merge(const Config& over) {
+  for (const auto& kv : over.values_) values_[kv.first] = kv.second;
+}
+
+}  // namespace xsq

@@ -1,0 +1,67 @@
+#include "xsq/core/environment.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "xsq/core/error.hpp"
+
+namespace xsq {
+
+CallbackEnvironment::CallbackEnvironment(Matrix state_features, Matrix action_features,
+                                         int32_t max_steps, ResetFn reset, StepFn step)
+    : xs_(std::move(state_features)),
+      ms_(std::move(action_features)),
+      max_steps_(max_steps),
+      reset_(std::move(reset)),
+      step_(std::move(step)) {
+  if (xs_.rows() < 1) fail(ErrorCode::OutOfRange, "num_states must be >= 1");
+  if (ms_.rows() < 1) fail(ErrorCode::OutOfRange, "num_actions must be >= 1");
+  if (max_steps_ < 0) fail(ErrorCode::OutOfRange, "max_steps must be >= 0 (0 = no truncation)");
+  if (!xs_.allFinite()) fail(ErrorCode::Numeric, "state_features contain a NaN or infinity");
+  if (!ms_.allFinite()) fail(ErrorCode::Numeric, "action_features contain a NaN or infinity");
+  if (!reset_) fail(ErrorCode::NullArgument, "reset callback is empty");
+  if (!step_) fail(ErrorCode::NullArgument, "step callback is empty");
+}
+
+int32_t CallbackEnvironment::reset(Rng& rng) {
+  const int32_t s = reset_(rng);
+  if (s < 0 || s >= num_states())
+    fail(ErrorCode::Callback, "reset callback returned state " + std::to_string(s) +
+                                  ", outside [0, " + std::to_string(num_states()) + ")");
+  return s;
+}
+
+StepResult CallbackEnvironment::step(int32_t state, int32_t action, Rng& rng) {
+  const StepResult r = step_(state, action, rng);
+  if (r.next_state < 0 || r.next_state >= num_states())
+    fail(ErrorCode::Callback, "step callback returned next state " +
+                                  std::to_string(r.next_state) + ", outside [0, " +
+                                  std::to_string(num_states()) + ")");
+  if (!std::isfinite(r.reward))
+    fail(ErrorCode::Callback, "step callback returned a non-finite reward for state " +
+                                  std::to_string(state) + ", action " + std::to_string(action));
+  return r;
+}
+
+int32_t Episode::reset(Rng& rng) {
+  active_ = false;
+  state_ = env_->reset(rng);
+  steps_ = 0;
+  active_ = true;
+  return state_;
+}
+
+Episode::Outcome Episode::step(int32_t action, Rng& rng) {
+  if (!active_) fail(ErrorCode::State, "the episode has ended or was never reset: call reset first");
+  if (action < 0 || action >= env_->num_actions())
+    fail(ErrorCode::OutOfRange, "action " + std::to_string(action) + " outside [0, " +
+                                    std::to_string(env_->num_actions()) + ")");
+  const StepResult r = env_->step(state_, action, rng);
+  state_ = r.next_state;
+  ++steps_;
+  const bool truncated = !r.terminated && env_->max_steps() > 0 && steps_ >= env_->max_steps();
+  if (r.terminated || truncated) active_ = false;
+  return {state_, r.reward, r.terminated, truncated};
+}
+
+}  // namespace xsq

@@ -1,0 +1,477 @@
+// The grid world (SPEC.md section 4): map parsing, scaling, dynamics and features.
+//
+// Choices where SPEC.md is silent (also stated in the README):
+// - Map text: lines end in "\n" or "\r\n"; trailing empty lines (a final newline, or blank lines at
+//   the very end) are ignored; an empty line between rows is a ragged row.
+// - A step's reward and termination depend only on the state it ends in: +100 and terminated when
+//   that state is a goal, -1 otherwise. Goal states are terminal, so an agent is never asked to act
+//   from one; if it is anyway, the step is computed like from any other state (so a blocked move or
+//   "stay" from a goal ends in that goal and gives +100, terminated).
+// - The fine grid may hold at most kMaxFineCells cells (memory bound).
+#include "xsq/core/gridworld.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "xsq/core/error.hpp"
+
+namespace xsq {
+
+namespace {
+
+// At most this many fine cells (base cells times cell_size^2); every cell costs a few tens of bytes.
+constexpr int64_t kMaxFineCells = 50000000;
+
+constexpr std::pair<int32_t, int32_t> kMoves[8] = {{-1, 0}, {0, 1},  {1, 0},  {0, -1},
+                                                   {-1, 1}, {1, 1}, {1, -1}, {-1, -1}};
+
+bool valid_cell(char ch) {
+  return ch == '.' || ch == '#' || ch == '~' || ch == 'G' || ch == 'S';
+}
+
+bool valid_action_count(int32_t n) { return n == 4 || n == 5 || n == 8 || n == 9; }
+
+std::string describe_char(unsigned char ch) {
+  char buf[64];
+  if (ch >= 0x20 && ch < 0x7f) {
+    std::snprintf(buf, sizeof buf, "'%c'", static_cast<char>(ch));
+  } else {
+    std::snprintf(buf, sizeof buf, "with code %u (0x%02X)", static_cast<unsigned>(ch),
+                  static_cast<unsigned>(ch));
+  }
+  return buf;
+}
+
+[[noreturn]] void parse_fail(const std::string& source, size_t line, size_t column,
+                             const std::string& what) {
+  std::ostringstream os;
+  os << source << ": line " << line << ", column " << column << ": " << what;
+  fail(ErrorCode::Parse, os.str());
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// GridMap
+
+GridMap GridMap::parse(const std::string& text, const std::string& source) {
+  // Split into lines; drop one '\r' before each '\n' (and at the very end).
+  std::vector<std::string> lines;
+  size_t pos = 0;
+  while (true) {
+    size_t nl = text.find('\n', pos);
+    std::string line = text.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    lines.push_back(std::move(line));
+    if (nl == std::string::npos) break;
+    pos = nl + 1;
+  }
+  while (!lines.empty() && lines.back().empty()) lines.pop_back();
+  if (lines.empty()) parse_fail(source, 1, 1, "empty map (no cells)");
+
+  const size_t width = lines[0].size();
+  if (lines.size() > static_cast<size_t>(kMaxFineCells) ||
+      width > static_cast<size_t>(kMaxFineCells) ||
+      lines.size() * width > static_cast<size_t>(kMaxFineCells)) {
+    std::ostringstream os;
+    os << source << ": map too large (" << lines.size() << " rows x " << width
+       << " columns, at most " << kMaxFineCells << " cells)";
+    fail(ErrorCode::Parse, os.str());
+  }
+
+  GridMap map;
+  map.rows = static_cast<int32_t>(lines.size());
+  map.cols = static_cast<int32_t>(width);
+  map.cells.reserve(lines.size() * width);
+  bool have_start = false, have_goal = false;
+  for (size_t r = 0; r < lines.size(); ++r) {
+    const std::string& line = lines[r];
+    const size_t n = line.size() < width ? line.size() : width;
+    for (size_t c = 0; c < n; ++c) {
+      const char ch = line[c];
+      if (!valid_cell(ch)) {
+        parse_fail(source, r + 1, c + 1,
+                   "unknown character " + describe_char(static_cast<unsigned char>(ch)) +
+                       " (a cell is one of . # ~ G S)");
+      }
+      if (ch == 'S') {
+        if (have_start) {
+          std::ostringstream os;
+          os << "second start 'S' (the first is at line " << map.start_row + 1 << ", column "
+             << map.start_col + 1 << "); a map has exactly one start";
+          parse_fail(source, r + 1, c + 1, os.str());
+        }
+        have_start = true;
+        map.start_row = static_cast<int32_t>(r);
+        map.start_col = static_cast<int32_t>(c);
+      }
+      if (ch == 'G') have_goal = true;
+      map.cells.push_back(static_cast<Cell>(ch));
+    }
+    if (line.size() != width) {
+      std::ostringstream os;
+      os << "ragged row: " << line.size() << " cells, expected " << width
+         << " (the length of line 1)";
+      if (line.size() > width) {
+        os << "; extra character " << describe_char(static_cast<unsigned char>(line[width]));
+      }
+      parse_fail(source, r + 1, n + 1, os.str());
+    }
+  }
+  if (!have_start) {
+    std::ostringstream os;
+    os << source << ": no start 'S' in the map (" << map.rows << " rows x " << map.cols
+       << " columns); a map has exactly one start";
+    fail(ErrorCode::Parse, os.str());
+  }
+  if (!have_goal) {
+    std::ostringstream os;
+    os << source << ": no goal 'G' in the map (" << map.rows << " rows x " << map.cols
+       << " columns); a map has at least one goal";
+    fail(ErrorCode::Parse, os.str());
+  }
+  return map;
+}
+
+GridMap GridMap::load(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    fail(ErrorCode::Io, "GridMap::load: cannot read map file '" + path + "': it is a directory");
+  }
+  errno = 0;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    const int err = errno;
+    fail(ErrorCode::Io, "GridMap::load: cannot open map file '" + path + "'" +
+                            (err != 0 ? std::string(": ") + std::strerror(err) : std::string()));
+  }
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  if (in.bad()) fail(ErrorCode::Io, "GridMap::load: cannot read map file '" + path + "'");
+  return parse(buf.str(), path);
+}
+
+std::string GridMap::to_string() const {
+  std::string out;
+  out.reserve(static_cast<size_t>(rows) * (static_cast<size_t>(cols) + 1));
+  for (int32_t r = 0; r < rows; ++r) {
+    for (int32_t c = 0; c < cols; ++c) out.push_back(static_cast<char>(at(r, c)));
+    out.push_back('\n');
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Feature readings
+
+StateFeatures parse_state_features(const std::string& text, const std::string& key) {
+  if (text == "unit") return StateFeatures::Unit;
+  if (text == "cells") return StateFeatures::Cells;
+  if (text == "fine") return StateFeatures::Fine;
+  fail(ErrorCode::InvalidArgument, key + ": unknown state features '" + text +
+                                       "' (expected one of: unit, cells, fine)");
+}
+
+ActionFeatures parse_action_features(const std::string& text, const std::string& key) {
+  if (text == "vector") return ActionFeatures::Vector;
+  if (text == "length") return ActionFeatures::Length;
+  fail(ErrorCode::InvalidArgument,
+       key + ": unknown action features '" + text + "' (expected one of: vector, length)");
+}
+
+const char* to_string(StateFeatures f) {
+  switch (f) {
+    case StateFeatures::Unit:
+      return "unit";
+    case StateFeatures::Cells:
+      return "cells";
+    case StateFeatures::Fine:
+      return "fine";
+  }
+  return "unknown";
+}
+
+const char* to_string(ActionFeatures f) {
+  switch (f) {
+    case ActionFeatures::Vector:
+      return "vector";
+    case ActionFeatures::Length:
+      return "length";
+  }
+  return "unknown";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenarios
+
+const char* builtin_base_map() {
+  return ".......\n"
+         ".S.#...\n"
+         "...#.~.\n"
+         "...#.~G\n"
+         ".....~.\n"
+         "~~.....\n"
+         "~~~....\n";
+}
+
+GridOptions scenario_options(int32_t scenario) {
+  if (scenario < 1 || scenario > 3) {
+    fail(ErrorCode::OutOfRange,
+         "scenario must be 1, 2 or 3, got " + std::to_string(scenario));
+  }
+  GridOptions o;
+  o.cell_size = scenario;
+  o.actions = 8;
+  o.features = StateFeatures::Unit;
+  o.action_features = ActionFeatures::Vector;
+  return o;
+}
+
+GridWorld GridWorld::scenario(int32_t k) {
+  GridOptions o = scenario_options(k);
+  return GridWorld(GridMap::parse(builtin_base_map(), "<builtin>"), o);
+}
+
+// ---------------------------------------------------------------------------------------------
+// GridWorld
+
+std::pair<int32_t, int32_t> GridWorld::move_vector(int32_t action, int32_t num_actions) {
+  if (!valid_action_count(num_actions)) {
+    fail(ErrorCode::InvalidArgument, "GridWorld::move_vector: num_actions must be 4, 5, 8 or 9, got " +
+                                         std::to_string(num_actions));
+  }
+  if (action < 0 || action >= num_actions) {
+    fail(ErrorCode::OutOfRange, "GridWorld::move_vector: action " + std::to_string(action) +
+                                    " out of range [0, " + std::to_string(num_actions) + ")");
+  }
+  const bool has_stay = num_actions == 5 || num_actions == 9;
+  if (has_stay && action == num_actions - 1) return {0, 0};
+  return kMoves[action];
+}
+
+GridWorld::GridWorld(GridMap base, GridOptions options)
+    : base_(std::move(base)), options_(options), rows_(0), cols_(0), start_state_(-1) {
+  const GridOptions& o = options_;
+  // Options.
+  if (o.cell_size < 1) {
+    fail(ErrorCode::OutOfRange, "GridWorld: cell_size must be >= 1, got " +
+                                    std::to_string(o.cell_size));
+  }
+  if (!valid_action_count(o.actions)) {
+    fail(ErrorCode::InvalidArgument,
+         "GridWorld: actions must be 4, 5, 8 or 9, got " + std::to_string(o.actions));
+  }
+  if (!std::isfinite(o.slip) || o.slip < 0.0 || o.slip > 1.0) {
+    std::ostringstream os;
+    os << "GridWorld: slip must be a finite number in [0, 1], got " << o.slip;
+    fail(ErrorCode::OutOfRange, os.str());
+  }
+  if (o.max_steps < 1) {
+    fail(ErrorCode::OutOfRange,
+         "GridWorld: max_steps must be >= 1, got " + std::to_string(o.max_steps));
+  }
+  if (o.features != StateFeatures::Unit && o.features != StateFeatures::Cells &&
+      o.features != StateFeatures::Fine) {
+    fail(ErrorCode::InvalidArgument, "GridWorld: features must be unit, cells or fine");
+  }
+  if (o.action_features != ActionFeatures::Vector && o.action_features != ActionFeatures::Length) {
+    fail(ErrorCode::InvalidArgument, "GridWorld: action_features must be vector or length");
+  }
+
+  // The base map (a GridMap may be built by hand, not only by parse()).
+  const GridMap& b = base_;
+  if (b.rows < 1 || b.cols < 1 ||
+      b.cells.size() != static_cast<size_t>(b.rows) * static_cast<size_t>(b.cols)) {
+    fail(ErrorCode::InvalidArgument,
+         "GridWorld: base map has " + std::to_string(b.cells.size()) + " cells for " +
+             std::to_string(b.rows) + " rows x " + std::to_string(b.cols) + " columns");
+  }
+  if (b.start_row < 0 || b.start_row >= b.rows || b.start_col < 0 || b.start_col >= b.cols ||
+      b.at(b.start_row, b.start_col) != Cell::Start) {
+    fail(ErrorCode::InvalidArgument, "GridWorld: base map start (" + std::to_string(b.start_row) +
+                                         ", " + std::to_string(b.start_col) +
+                                         ") is not a start cell 'S'");
+  }
+  bool have_goal = false;
+  for (size_t i = 0; i < b.cells.size(); ++i) {
+    const char ch = static_cast<char>(b.cells[i]);
+    if (!valid_cell(ch)) {
+      fail(ErrorCode::InvalidArgument,
+           "GridWorld: base map cell (" + std::to_string(i / b.cols) + ", " +
+               std::to_string(i % b.cols) + ") is not one of . # ~ G S");
+    }
+    if (ch == 'S' && (static_cast<int64_t>(i) !=
+                      static_cast<int64_t>(b.start_row) * b.cols + b.start_col)) {
+      fail(ErrorCode::InvalidArgument, "GridWorld: base map has more than one start cell 'S'");
+    }
+    if (ch == 'G') have_goal = true;
+  }
+  if (!have_goal) fail(ErrorCode::InvalidArgument, "GridWorld: base map has no goal cell 'G'");
+
+  // Size of the fine grid.
+  const int64_t c = o.cell_size;
+  const int64_t fr = static_cast<int64_t>(b.rows) * c;
+  const int64_t fc = static_cast<int64_t>(b.cols) * c;
+  if (fr > kMaxFineCells || fc > kMaxFineCells || fr * fc > kMaxFineCells) {
+    std::ostringstream os;
+    os << "GridWorld: cell_size " << o.cell_size << " gives a " << fr << " x " << fc
+       << " fine grid, more than the limit of " << kMaxFineCells << " cells";
+    fail(ErrorCode::OutOfRange, os.str());
+  }
+  rows_ = static_cast<int32_t>(fr);
+  cols_ = static_cast<int32_t>(fc);
+
+  // States, row-major over the fine cells.
+  const int32_t start_r = static_cast<int32_t>(c * b.start_row + (c - 1) / 2);
+  const int32_t start_c = static_cast<int32_t>(c * b.start_col + (c - 1) / 2);
+  cell_state_.assign(static_cast<size_t>(fr * fc), -1);
+  for (int32_t r = 0; r < rows_; ++r) {
+    for (int32_t col = 0; col < cols_; ++col) {
+      const Cell cell = b.at(r / o.cell_size, col / o.cell_size);
+      if (cell == Cell::Obstacle || cell == Cell::Cliff) continue;
+      cell_state_[static_cast<size_t>(r) * cols_ + col] =
+          static_cast<int32_t>(state_cells_.size());
+      state_cells_.emplace_back(r, col);
+      goal_.push_back(cell == Cell::Goal ? 1 : 0);
+    }
+  }
+  start_state_ = state_id(start_r, start_c);
+
+  // State features.
+  const int32_t ns = num_states();
+  xs_.resize(ns, 2);
+  const double scale = o.features == StateFeatures::Unit
+                           ? static_cast<double>(b.rows > b.cols ? b.rows : b.cols)
+                           : 1.0;
+  for (int32_t s = 0; s < ns; ++s) {
+    const auto [r, col] = state_cells_[static_cast<size_t>(s)];
+    if (o.features == StateFeatures::Fine) {
+      xs_(s, 0) = r;
+      xs_(s, 1) = col;
+    } else {
+      xs_(s, 0) = (r + 0.5) / static_cast<double>(c) / scale;
+      xs_(s, 1) = (col + 0.5) / static_cast<double>(c) / scale;
+    }
+  }
+
+  // Action features: the expected displacement (with slip, the other actions' mean mixed in).
+  const int32_t na = o.actions;
+  Matrix disp(na, 2);
+  for (int32_t a = 0; a < na; ++a) {
+    const auto [dr, dc] = move_vector(a, na);
+    double er = dr, ec = dc;
+    if (o.slip > 0.0) {
+      double sr = 0.0, sc = 0.0;
+      for (int32_t bb = 0; bb < na; ++bb) {
+        if (bb == a) continue;
+        const auto [br, bc] = move_vector(bb, na);
+        sr += br;
+        sc += bc;
+      }
+      er = (1.0 - o.slip) * dr + o.slip * (sr / (na - 1));
+      ec = (1.0 - o.slip) * dc + o.slip * (sc / (na - 1));
+    }
+    disp(a, 0) = er;
+    disp(a, 1) = ec;
+  }
+  if (o.action_features == ActionFeatures::Vector) {
+    ms_ = disp;
+  } else {
+    ms_.resize(na, 1);
+    for (int32_t a = 0; a < na; ++a) ms_(a, 0) = std::hypot(disp(a, 0), disp(a, 1));
+  }
+}
+
+Cell GridWorld::fine_cell(int32_t r, int32_t c) const {
+  if (r < 0 || r >= rows_ || c < 0 || c >= cols_) {
+    fail(ErrorCode::OutOfRange, "GridWorld::fine_cell: (" + std::to_string(r) + ", " +
+                                    std::to_string(c) + ") is off the " + std::to_string(rows_) +
+                                    " x " + std::to_string(cols_) + " grid");
+  }
+  const Cell cell = base_.at(r / options_.cell_size, c / options_.cell_size);
+  if (cell == Cell::Start) {
+    const auto [sr, sc] = state_cells_[static_cast<size_t>(start_state_)];
+    return (r == sr && c == sc) ? Cell::Start : Cell::Open;
+  }
+  return cell;
+}
+
+int32_t GridWorld::state_id(int32_t r, int32_t c) const {
+  if (r < 0 || r >= rows_ || c < 0 || c >= cols_) return -1;
+  return cell_state_[static_cast<size_t>(r) * cols_ + c];
+}
+
+std::pair<int32_t, int32_t> GridWorld::coords(int32_t state) const {
+  if (state < 0 || state >= num_states()) {
+    fail(ErrorCode::OutOfRange, "GridWorld::coords: state " + std::to_string(state) +
+                                    " out of range [0, " + std::to_string(num_states()) + ")");
+  }
+  return state_cells_[static_cast<size_t>(state)];
+}
+
+bool GridWorld::is_goal(int32_t state) const {
+  if (state < 0 || state >= num_states()) {
+    fail(ErrorCode::OutOfRange, "GridWorld::is_goal: state " + std::to_string(state) +
+                                    " out of range [0, " + std::to_string(num_states()) + ")");
+  }
+  return goal_[static_cast<size_t>(state)] != 0;
+}
+
+int32_t GridWorld::reset(Rng& /*rng*/) { return start_state_; }
+
+StepResult GridWorld::move(int32_t state, int32_t action) const {
+  if (state < 0 || state >= num_states()) {
+    fail(ErrorCode::OutOfRange, "GridWorld::move: state " + std::to_string(state) +
+                                    " out of range [0, " + std::to_string(num_states()) + ")");
+  }
+  if (action < 0 || action >= options_.actions) {
+    fail(ErrorCode::OutOfRange, "GridWorld::move: action " + std::to_string(action) +
+                                    " out of range [0, " + std::to_string(options_.actions) + ")");
+  }
+  const auto [r, c] = state_cells_[static_cast<size_t>(state)];
+  const auto [dr, dc] = move_vector(action, options_.actions);
+  const int32_t tr = r + dr, tc = c + dc;
+  int32_t next = state;  // off the grid or an obstacle: stay
+  if (tr >= 0 && tr < rows_ && tc >= 0 && tc < cols_) {
+    const int32_t id = cell_state_[static_cast<size_t>(tr) * cols_ + tc];
+    if (id >= 0) {
+      next = id;
+    } else if (base_.at(tr / options_.cell_size, tc / options_.cell_size) == Cell::Cliff) {
+      next = start_state_;
+    }
+  }
+  StepResult out;
+  out.next_state = next;
+  if (goal_[static_cast<size_t>(next)]) {
+    out.reward = kGoalReward;
+    out.terminated = true;
+  } else {
+    out.reward = kStepReward;
+    out.terminated = false;
+  }
+  return out;
+}
+
+StepResult GridWorld::step(int32_t state, int32_t action, Rng& rng) {
+  if (state < 0 || state >= num_states()) {
+    fail(ErrorCode::OutOfRange, "GridWorld::step: state " + std::to_string(state) +
+                                    " out of range [0, " + std::to_string(num_states()) + ")");
+  }
+  if (action < 0 || action >= options_.actions) {
+    fail(ErrorCode::OutOfRange, "GridWorld::step: action " + std::to_string(action) +
+                                    " out of range [0, " + std::to_string(options_.actions) + ")");
+  }
+  int32_t taken = action;
+  if (options_.slip > 0.0 && rng.uniform() < options_.slip) {
+    const auto k = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(options_.actions - 1)));
+    taken = k < action ? k : k + 1;
+  }
+  return move(state, taken);
+}
+
+}  // namespace xsq

@@ -1,0 +1,69 @@
+#include "xsq/core/training.hpp"
+
+#include <string>
+
+#include "xsq/core/error.hpp"
+
+namespace xsq {
+
+double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, Rng& rng) {
+  if (episodes < 1) fail(ErrorCode::OutOfRange, "eval_episodes must be >= 1");
+  if (env.max_steps() <= 0)
+    fail(ErrorCode::InvalidArgument,
+         "greedy evaluation needs an environment with max_steps > 0 (a greedy policy may loop)");
+  double total = 0.0;
+  for (int32_t e = 0; e < episodes; ++e) {
+    Episode ep(env);
+    int32_t s = ep.reset(rng);
+    double ret = 0.0;
+    while (ep.active()) {
+      const Episode::Outcome o = ep.step(agent.act_greedy(s, rng), rng);
+      ret += o.reward;
+      s = o.state;
+    }
+    total += ret;
+  }
+  return total / episodes;
+}
+
+std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions& options,
+                             const EvalCallback& on_eval) {
+  if (options.steps < 0) fail(ErrorCode::OutOfRange, "train.steps must be >= 0");
+  if (options.eval_every < 0) fail(ErrorCode::OutOfRange, "train.eval_every must be >= 0");
+  if (options.eval_every > 0 && options.eval_episodes < 1)
+    fail(ErrorCode::OutOfRange, "train.eval_episodes must be >= 1");
+  if (agent.num_states() != env.num_states() || agent.num_actions() != env.num_actions())
+    fail(ErrorCode::InvalidArgument,
+         "the agent's table is " + std::to_string(agent.num_states()) + " x " +
+             std::to_string(agent.num_actions()) + " but the environment has " +
+             std::to_string(env.num_states()) + " states and " + std::to_string(env.num_actions()) +
+             " actions");
+
+  Rng explore(derive_seed(options.seed, 1));
+  Rng dynamics(derive_seed(options.seed, 2));
+  std::vector<EvalPoint> curve;
+  if (options.eval_every > 0) curve.reserve(static_cast<size_t>(options.steps / options.eval_every) + 2);
+  uint64_t eval_index = 0;
+  bool stop = false;
+  const auto evaluate = [&](int64_t step) {
+    Rng rng(derive_seed(options.seed, 3, eval_index++));
+    const EvalPoint p{step, evaluate_greedy(agent, env, options.eval_episodes, rng)};
+    curve.push_back(p);
+    if (on_eval && !on_eval(p)) stop = true;
+  };
+
+  if (options.eval_every > 0 && options.eval_at_start) evaluate(0);
+  Episode ep(env);
+  ep.reset(dynamics);
+  for (int64_t t = 0; t < options.steps && !stop; ++t) {
+    const int32_t s = ep.state();
+    const int32_t a = agent.act(s, explore);
+    const Episode::Outcome o = ep.step(a, dynamics);
+    agent.update({s, a, o.reward, o.state, o.terminated});
+    if (!ep.active()) ep.reset(dynamics);
+    if (options.eval_every > 0 && (t + 1) % options.eval_every == 0) evaluate(t + 1);
+  }
+  return curve;
+}
+
+}  // namespace xsq

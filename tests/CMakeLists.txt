@@ -1,0 +1,8 @@
+add_subdirectory(core)
+add_subdirectory(capi)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plugins/CMakeLists.txt)
+  add_subdirectory(plugins)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
+endif()

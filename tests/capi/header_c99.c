@@ -1,0 +1,15 @@
+/* Compiled with -std=c99 -pedantic-errors: the public headers are strict C99. */
+#include "xsq/xsq.h"
+#include "xsq/xsq.h" /* include guards */
+#if defined(__has_include)
+#if __has_include("xsq/plugin.h")
+#include "xsq/plugin.h"
+#endif
+#endif
+
+int main(void) {
+  xsq_config* c = NULL;
+  xsq_status st = xsq_config_create(&c);
+  xsq_config_destroy(c);
+  return (st == XSQ_OK && xsq_abi_version() == XSQ_ABI_VERSION) ? 0 : 1;
+}

@@ -1,0 +1,14 @@
+// The public headers compile as C++ (extern "C" linkage, no C-only constructs).
+#include "xsq/xsq.h"
+#if defined(__has_include)
+#if __has_include("xsq/plugin.h")
+#include "xsq/plugin.h"
+#endif
+#endif
+
+int main() {
+  xsq_config* c = nullptr;
+  const xsq_status st = xsq_config_create(&c);
+  xsq_config_destroy(c);
+  return (st == XSQ_OK && xsq_version_number() == XSQ_VERSION_NUMBER) ? 0 : 1;
+}

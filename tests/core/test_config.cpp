@@ -1,0 +1,93 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "xsq/core/config.hpp"
+#include "xsq/core/error.hpp"
+
+using xsq::Config;
+using xsq::ErrorCode;
+
+namespace {
+template <typename F>
+void expect_error(F&& f, ErrorCode code, const std::string& needle) {
+  try {
+    f();
+    FAIL() << "no error (expected '" << needle << "')";
+  } catch (const xsq::Error& e) {
+    EXPECT_EQ(e.code(), code) << e.what();
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+}  // namespace
+
+TEST(Config, DefaultsAreSpecSection5) {
+  Config c;
+  EXPECT_EQ(c.get_double("alpha"), 0.1);
+  EXPECT_EQ(c.get_double("gamma"), 0.99);
+  EXPECT_EQ(c.get_double("epsilon.start"), 1.0);
+  EXPECT_EQ(c.get_double("epsilon.end"), 0.25);
+  EXPECT_EQ(c.get_int("epsilon.steps"), 50000);
+  EXPECT_EQ(c.get_double("smooth.beta"), 0.2);
+  EXPECT_EQ(c.get_double("smooth.delta_s"), 1.0);
+  EXPECT_EQ(c.get_double("smooth.delta_a"), 1.4);
+  EXPECT_EQ(c.get_double("xsq.delta"), 0.8);
+  EXPECT_EQ(c.get_double("xsq.clip"), 0.4);
+  EXPECT_EQ(c.get_double("xsq.iota"), 1e-5);
+  EXPECT_EQ(c.get_string("xsq.threshold"), "linear");
+  EXPECT_EQ(c.get_double("xsq.threshold.delta_end"), 1.0);
+  EXPECT_EQ(c.get_int("xsq.threshold.steps"), 10000);
+  EXPECT_EQ(c.get_string("similarity"), "inverse_distance");
+  EXPECT_EQ(c.get_int("train.steps"), 80000);
+  EXPECT_EQ(c.get_int("train.eval_every"), 500);
+  EXPECT_EQ(c.get_int("train.eval_episodes"), 21);
+  EXPECT_EQ(c.get_int("env.max_steps"), 200);
+}
+
+TEST(Config, SetAndGet) {
+  Config c;
+  c.set("alpha", 0.5);
+  c.set("alpha", int64_t{1});  // an integer is accepted for a number key
+  EXPECT_EQ(c.get_double("alpha"), 1.0);
+  c.set_from_string("epsilon.steps", "123");
+  EXPECT_EQ(c.get_int("epsilon.steps"), 123);
+  c.set_from_string("train.eval_at_start", "false");
+  EXPECT_FALSE(c.get_bool("train.eval_at_start"));
+  c.set_assignment("xsq.threshold=constant");
+  EXPECT_EQ(c.get_string("xsq.threshold"), "constant");
+  EXPECT_TRUE(c.is_set("alpha"));
+  c.unset("alpha");
+  EXPECT_FALSE(c.is_set("alpha"));
+  EXPECT_EQ(c.get_double("alpha"), 0.1);
+}
+
+TEST(Config, UnknownKeyIsNamed) {
+  Config c;
+  expect_error([&] { c.set("alpah", 0.1); }, ErrorCode::UnknownKey, "'alpah'");
+  expect_error([&] { c.get_double("no.such"); }, ErrorCode::UnknownKey, "'no.such'");
+  expect_error([&] { c.set_from_string("bogus", "1"); }, ErrorCode::UnknownKey, "'bogus'");
+}
+
+TEST(Config, WrongTypeIsNamed) {
+  Config c;
+  expect_error([&] { c.set("epsilon.steps", 0.5); }, ErrorCode::WrongType, "'epsilon.steps'");
+  expect_error([&] { c.set("alpha", std::string("x")); }, ErrorCode::WrongType, "'alpha'");
+  expect_error([&] { c.set_from_string("alpha", "fast"); }, ErrorCode::WrongType, "'fast'");
+  expect_error([&] { c.set_from_string("epsilon.steps", "12x"); }, ErrorCode::WrongType,
+               "'epsilon.steps'");
+  expect_error([&] { c.set_from_string("train.eval_at_start", "maybe"); }, ErrorCode::WrongType,
+               "'train.eval_at_start'");
+  expect_error([&] { c.get_string("alpha"); }, ErrorCode::WrongType, "'alpha'");
+  expect_error([&] { c.set_assignment("alpha"); }, ErrorCode::InvalidArgument, "KEY=VALUE");
+  expect_error([&] { c.set("alpha", std::nan("")); }, ErrorCode::InvalidArgument, "'alpha'");
+}
+
+TEST(Config, Merge) {
+  Config a, b;
+  a.set("alpha", 0.2);
+  a.set("gamma", 0.5);
+  b.set("gamma", 0.9);
+  a.merge(b);
+  EXPECT_EQ(a.get_double("alpha"), 0.2);
+  EXPECT_EQ(a.get_double("gamma"), 0.9);
+}

@@ -1,0 +1,222 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "xsq/core/agent.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/gridworld.hpp"
+#include "xsq/core/training.hpp"
+
+using namespace xsq;
+
+namespace {
+EpsilonSchedule constant_eps(double e) {
+  EpsilonSchedule s;
+  s.kind = EpsilonSchedule::Kind::Constant;
+  s.start = e;
+  return s;
+}
+}  // namespace
+
+TEST(QLearning, NonTerminalUpdateByHand) {
+  QLearning a(3, 2, 0.1, 0.9, constant_eps(0));
+  a.q()(1, 0) = 2.0;
+  a.q()(1, 1) = 5.0;  // max_b Q(1, b) = 5
+  a.q()(0, 1) = 1.0;
+  a.update({0, 1, -1.0, 1, false});
+  // y = -1 + 0.9 * 5 = 3.5; Q += 0.1 * (3.5 - 1) = 1.25
+  EXPECT_DOUBLE_EQ(a.q()(0, 1), 1.25);
+  EXPECT_EQ(a.q()(0, 0), 0.0);
+  EXPECT_EQ(a.q()(1, 1), 5.0);
+  EXPECT_EQ(a.steps(), 1);
+}
+
+TEST(QLearning, TerminalUpdateIgnoresNextState) {
+  QLearning a(2, 2, 0.5, 0.99, constant_eps(0));
+  a.q()(1, 0) = 1000.0;
+  a.q()(0, 0) = 10.0;
+  a.update({0, 0, 100.0, 1, true});
+  // y = 100; Q = 10 + 0.5 * 90 = 55
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 55.0);
+}
+
+TEST(QLearning, TruncationBootstraps) {
+  // A truncated step is passed with terminated = false: the target includes gamma * max Q(s').
+  QLearning a(2, 1, 1.0, 0.5, constant_eps(0));
+  a.q()(1, 0) = 4.0;
+  a.update({0, 0, -1.0, 1, false});
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), -1.0 + 0.5 * 4.0);
+}
+
+TEST(QLearning, SelfLoopUsesTableBeforeStep) {
+  QLearning a(1, 1, 0.5, 0.5, constant_eps(0));
+  a.q()(0, 0) = 2.0;
+  a.update({0, 0, 1.0, 0, false});
+  // y = 1 + 0.5 * 2 = 2 (old value); Q = 2 + 0.5 * 0 = 2
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 2.0);
+}
+
+TEST(QLearning, RejectsBadTransitions) {
+  QLearning a(2, 2, 0.1, 0.9, constant_eps(0));
+  EXPECT_THROW(a.update({2, 0, 0.0, 0, false}), Error);
+  EXPECT_THROW(a.update({0, 2, 0.0, 0, false}), Error);
+  EXPECT_THROW(a.update({0, 0, 0.0, -1, false}), Error);
+  EXPECT_THROW(a.update({0, 0, std::nan(""), 0, false}), Error);
+  EXPECT_EQ(a.steps(), 0);
+}
+
+TEST(Epsilon, LinearAndConstantSchedules) {
+  EpsilonSchedule s;  // linear 1.0 -> 0.25 over 50,000
+  EXPECT_DOUBLE_EQ(s.at(0), 1.0);
+  EXPECT_DOUBLE_EQ(s.at(25000), 0.625);
+  EXPECT_DOUBLE_EQ(s.at(50000), 0.25);
+  EXPECT_DOUBLE_EQ(s.at(80000), 0.25);
+  EXPECT_DOUBLE_EQ(constant_eps(0.3).at(0), 0.3);
+  EXPECT_DOUBLE_EQ(constant_eps(0.3).at(1000000), 0.3);
+  EpsilonSchedule up;
+  up.start = 0.0;
+  up.end = 1.0;
+  up.steps = 4;
+  EXPECT_DOUBLE_EQ(up.at(1), 0.25);
+}
+
+TEST(Epsilon, FromConfigValidates) {
+  Config c;
+  c.set("epsilon.schedule", std::string("cosine"));
+  EXPECT_THROW(epsilon_from_config(c), Error);
+  c.set("epsilon.schedule", std::string("constant"));
+  c.set("epsilon.start", 1.5);
+  try {
+    epsilon_from_config(c);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("epsilon.start"), std::string::npos);
+  }
+}
+
+TEST(Exploration, TiesBrokenUniformly) {
+  Rng rng(5);
+  const double q[4] = {1.0, 3.0, 3.0, 3.0};
+  std::vector<int> count(4, 0);
+  for (int i = 0; i < 30000; ++i) ++count[argmax_random_tie(q, 4, rng)];
+  EXPECT_EQ(count[0], 0);
+  for (int k = 1; k < 4; ++k) EXPECT_NEAR(count[k], 10000, 400);  // sd ~ 82
+}
+
+TEST(Exploration, UniqueMaximumTakesNoDraw) {
+  Rng a(9), b(9);
+  const double q[3] = {0.0, 2.0, 1.0};
+  EXPECT_EQ(argmax_random_tie(q, 3, a), 1);
+  EXPECT_EQ(a.next_u64(), b.next_u64());
+}
+
+TEST(Exploration, EpsilonGreedyFrequencies) {
+  Rng rng(11);
+  const double q[4] = {0.0, 1.0, 0.0, 0.0};
+  int best = 0;
+  const int n = 40000;
+  for (int i = 0; i < n; ++i) best += epsilon_greedy(q, 4, 0.4, rng) == 1;
+  // P(best) = 0.6 + 0.4 / 4 = 0.7; sd of the count ~ 92
+  EXPECT_NEAR(best, 0.7 * n, 460);
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(epsilon_greedy(q, 4, 0.0, rng), 1);
+}
+
+TEST(MakeAgent, UnknownAlgorithmIsNamed) {
+  const GridWorld w = GridWorld::scenario(1);
+  try {
+    make_agent("sarsa", w, Config{});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::UnknownName);
+    EXPECT_NE(std::string(e.what()).find("'sarsa'"), std::string::npos);
+  }
+  Config bad;
+  bad.set("alpha", 0.0);
+  EXPECT_THROW(make_agent("q", w, bad), Error);
+}
+
+TEST(Training, CurveHasProtocolPoints) {
+  GridWorld w = GridWorld::scenario(1);
+  auto agent = make_agent("q", w, Config{});
+  TrainOptions o;
+  o.steps = 2000;
+  o.eval_every = 500;
+  o.eval_episodes = 3;
+  const auto curve = train(*agent, w, o);
+  ASSERT_EQ(curve.size(), 5u);
+  for (size_t k = 0; k < curve.size(); ++k) {
+    EXPECT_EQ(curve[k].step, static_cast<int64_t>(500 * k));
+    EXPECT_GE(curve[k].mean_return, -200.0);
+    EXPECT_LE(curve[k].mean_return, 100.0);
+  }
+  EXPECT_EQ(curve[0].mean_return, -200.0);  // an all-zero table never finds the goal greedily
+  EXPECT_EQ(agent->steps(), 2000);
+}
+
+TEST(Training, SameSeedSameTableDifferentSeedDifferent) {
+  GridWorld w = GridWorld::scenario(2);
+  TrainOptions o;
+  o.steps = 5000;
+  o.eval_every = 1000;
+  o.eval_episodes = 2;
+  o.seed = 3;
+  auto a = make_agent("q", w, Config{});
+  auto b = make_agent("q", w, Config{});
+  auto c = make_agent("q", w, Config{});
+  const auto ca = train(*a, w, o);
+  const auto cb = train(*b, w, o);
+  o.seed = 4;
+  train(*c, w, o);
+  EXPECT_TRUE((a->q().array() == b->q().array()).all());
+  EXPECT_FALSE((a->q().array() == c->q().array()).all());
+  ASSERT_EQ(ca.size(), cb.size());
+  for (size_t k = 0; k < ca.size(); ++k) EXPECT_EQ(ca[k].mean_return, cb[k].mean_return);
+}
+
+TEST(Training, CallbackCanStop) {
+  GridWorld w = GridWorld::scenario(1);
+  auto agent = make_agent("q", w, Config{});
+  TrainOptions o;
+  o.steps = 10000;
+  o.eval_every = 100;
+  o.eval_episodes = 1;
+  int calls = 0;
+  const auto curve = train(*agent, w, o, [&](const EvalPoint&) { return ++calls < 3; });
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(curve.size(), 3u);
+  EXPECT_EQ(agent->steps(), 200);
+}
+
+TEST(Training, EpisodeTruncatesAtMaxSteps) {
+  GridWorld w = GridWorld::scenario(1);
+  Rng rng(0);
+  Episode ep(w);
+  ep.reset(rng);
+  Episode::Outcome o{};
+  int steps = 0;
+  while (ep.active()) {
+    o = ep.step(0, rng);  // keep walking north: never reaches the goal
+    ++steps;
+  }
+  EXPECT_EQ(steps, 200);
+  EXPECT_TRUE(o.truncated);
+  EXPECT_FALSE(o.terminated);
+  EXPECT_THROW(ep.step(0, rng), Error);
+}
+
+// SPEC.md section 5 parameters (the defaults): Q-learning reaches the value-iteration optimum (95)
+// on scenario 1 within 80,000 steps, for each of 5 seeds.
+TEST(Training, QLearningReachesOptimumOnScenario1) {
+  GridWorld w = GridWorld::scenario(1);
+  const double optimum = solve(w, 0.99).optimal_return;
+  ASSERT_EQ(optimum, 95.0);
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    auto agent = make_agent("q", w, Config{});
+    TrainOptions o;
+    o.seed = seed;
+    const auto curve = train(*agent, w, o);
+    ASSERT_EQ(curve.size(), 161u);
+    EXPECT_EQ(curve.back().mean_return, optimum) << "seed " << seed;
+  }
+}

@@ -1,0 +1,218 @@
+// Value iteration (xsq::solve) on grid worlds: hand-computed Q*, the built-in scenarios' optimal
+// returns (SPEC.md section 4.1), slip, the Bellman equation and argument checks.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "xsq/core/error.hpp"
+#include "xsq/core/gridworld.hpp"
+
+namespace {
+
+using xsq::Error;
+using xsq::ErrorCode;
+using xsq::GridMap;
+using xsq::GridOptions;
+using xsq::GridWorld;
+
+GridOptions opts(int32_t cell_size, int32_t actions, double slip = 0.0, int32_t max_steps = 200) {
+  GridOptions o;
+  o.cell_size = cell_size;
+  o.actions = actions;
+  o.slip = slip;
+  o.max_steps = max_steps;
+  return o;
+}
+
+GridWorld builtin(int32_t cell_size, int32_t actions, double slip = 0.0,
+                  int32_t max_steps = 200) {
+  return GridWorld(GridMap::parse(xsq::builtin_base_map()),
+                   opts(cell_size, actions, slip, max_steps));
+}
+
+template <typename Fn>
+std::string error_of(Fn fn, ErrorCode code) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no xsq::Error thrown";
+  return "";
+}
+
+// Largest |Q(s,a) - (B Q)(s,a)| over non-goal states, with B the Bellman optimality operator
+// written independently of the solver (slip: 1 - slip on the chosen move, slip/(A-1) on others).
+double bellman_residual(const GridWorld& w, const xsq::Matrix& q, double gamma) {
+  const int32_t na = w.num_actions();
+  const double slip = w.options().slip;
+  double worst = 0.0;
+  for (int32_t s = 0; s < w.num_states(); ++s) {
+    if (w.is_goal(s)) continue;
+    for (int32_t a = 0; a < na; ++a) {
+      double expected = 0.0;
+      for (int32_t b = 0; b < na; ++b) {
+        const double p = b == a ? 1.0 - slip : slip / (na - 1);
+        const xsq::StepResult r = w.move(s, b);
+        const double v = r.terminated ? 0.0 : q.row(r.next_state).maxCoeff();
+        expected += p * (r.reward + gamma * v);
+      }
+      worst = std::max(worst, std::fabs(q(s, a) - expected));
+    }
+  }
+  return worst;
+}
+
+TEST(ValueIteration, HandMadeMap) {
+  // S ~ G      states: 0 = (0,0) S, 1 = (0,2) G, 2 = (1,0), 3 = (1,1), 4 = (1,2)
+  // . . .      4 actions (N, E, S, W), gamma 0.9.
+  // V(4) = 100, V(3) = -1 + 0.9*100 = 89, V(2) = -1 + 0.9*89 = 79.1, V(0) = -1 + 0.9*79.1 = 70.19;
+  // the cliff (0,1) sends back to the start: -1 + 0.9*70.19 = 62.171.
+  const GridWorld w(GridMap::parse("S~G\n...\n"), opts(1, 4));
+  ASSERT_EQ(w.num_states(), 5);
+  const xsq::Solution sol = xsq::solve(w, 0.9);
+  const double expected[5][4] = {
+      {62.171, 62.171, 70.19, 62.171},  // S: N stays, E cliff, S down, W stays
+      {0.0, 0.0, 0.0, 0.0},             // goal
+      {62.171, 79.1, 70.19, 70.19},     // (1,0): N to S, E, S stays, W stays
+      {62.171, 89.0, 79.1, 70.19},      // (1,1): N cliff, E, S stays, W
+      {100.0, 89.0, 89.0, 79.1},        // (1,2): N goal, E stays, S stays, W
+  };
+  ASSERT_EQ(sol.q.rows(), 5);
+  ASSERT_EQ(sol.q.cols(), 4);
+  for (int32_t s = 0; s < 5; ++s) {
+    for (int32_t a = 0; a < 4; ++a) EXPECT_NEAR(sol.q(s, a), expected[s][a], 1e-9) << s << "," << a;
+  }
+  EXPECT_DOUBLE_EQ(sol.optimal_return, 97.0);  // 3 steps of -1, then +100
+  EXPECT_GT(sol.iterations, 0);
+  EXPECT_EQ(sol.policy, (std::vector<int32_t>{2, 0, 1, 1, 0}));
+}
+
+TEST(ValueIteration, HandMadeSlip) {
+  // S G with 4 actions and slip p = 0.3: E reaches the goal with probability 0.7, every other
+  // outcome stays. V = 0.7*100 + 0.3*(-1 + g V)  =>  V = 69.7 / (1 - 0.3 g).
+  const double p = 0.3, g = 0.9;
+  const GridWorld w(GridMap::parse("SG"), opts(1, 4, p));
+  const xsq::Solution sol = xsq::solve(w, g);
+  const double v = (100.0 * (1 - p) - p) / (1 - p * g);
+  EXPECT_NEAR(v, 95.47945205479452, 1e-12);
+  EXPECT_NEAR(sol.q(0, 1), v, 1e-9);
+  const double other = (1 - p / 3) * (-1 + g * v) + p / 3 * 100.0;
+  for (int32_t a : {0, 2, 3}) EXPECT_NEAR(sol.q(0, a), other, 1e-9);
+  // Undiscounted return: sum_t 0.3^t * 69.7 over 200 steps.
+  EXPECT_NEAR(sol.optimal_return, 69.7 * (1 - std::pow(0.3, 200)) / 0.7, 1e-9);
+  const GridWorld two(GridMap::parse("SG"), opts(1, 4, p, 2));
+  EXPECT_NEAR(xsq::solve(two, g).optimal_return, 69.7 * 1.3, 1e-12);
+  const GridWorld one(GridMap::parse("SG"), opts(1, 4, p, 1));
+  EXPECT_NEAR(xsq::solve(one, g).optimal_return, 69.7, 1e-12);
+}
+
+TEST(ValueIteration, TiesPickTheLowestAction) {
+  // From S both E (1) and S (2) start a shortest path, with exactly equal Q*.
+  const GridWorld w(GridMap::parse("S.\n.G\n"), opts(1, 4));
+  const xsq::Solution sol = xsq::solve(w, 0.99);
+  const int32_t s = w.start_state();
+  ASSERT_EQ(sol.q(s, 1), sol.q(s, 2));
+  EXPECT_EQ(sol.policy[static_cast<size_t>(s)], 1);
+  EXPECT_DOUBLE_EQ(sol.optimal_return, 99.0);
+}
+
+TEST(ValueIteration, ScenarioReturnsEightActions) {
+  const double expected[] = {95.0, 89.0, 84.0};
+  for (int32_t k = 1; k <= 3; ++k) {
+    const xsq::Solution sol = xsq::solve(GridWorld::scenario(k), 0.99);
+    EXPECT_DOUBLE_EQ(sol.optimal_return, expected[k - 1]) << "scenario " << k;
+    EXPECT_DOUBLE_EQ(xsq::solve(builtin(k, 9), 0.99).optimal_return, expected[k - 1]) << k;
+  }
+}
+
+TEST(ValueIteration, ScenarioReturnsFourActions) {
+  const double expected[] = {92.0, 85.0, 78.0};
+  for (int32_t k = 1; k <= 3; ++k) {
+    EXPECT_DOUBLE_EQ(xsq::solve(builtin(k, 4), 0.99).optimal_return, expected[k - 1]) << k;
+    EXPECT_DOUBLE_EQ(xsq::solve(builtin(k, 5), 0.99).optimal_return, expected[k - 1]) << k;
+  }
+}
+
+TEST(ValueIteration, DeterministicQMatchesShortestPath) {
+  // Scenario 1: 6 moves from the start, so V(start) = -sum_{t<5} 0.99^t + 0.99^5 * 100.
+  const GridWorld w = GridWorld::scenario(1);
+  const xsq::Solution sol = xsq::solve(w, 0.99);
+  double v = 0.0;
+  for (int t = 0; t < 5; ++t) v -= std::pow(0.99, t);
+  v += std::pow(0.99, 5) * 100.0;
+  EXPECT_NEAR(sol.q.row(w.start_state()).maxCoeff(), v, 1e-9);
+  // Undiscounted (gamma = 1) Q* is the return itself.
+  const xsq::Solution undiscounted = xsq::solve(w, 1.0);
+  EXPECT_NEAR(undiscounted.q.row(w.start_state()).maxCoeff(), 95.0, 1e-9);
+  EXPECT_DOUBLE_EQ(undiscounted.optimal_return, 95.0);
+}
+
+TEST(ValueIteration, GoalRowsAreZeroAndBellmanHolds) {
+  for (int32_t k = 1; k <= 2; ++k) {
+    const GridWorld w = GridWorld::scenario(k);
+    const xsq::Solution sol = xsq::solve(w, 0.99);
+    for (int32_t s = 0; s < w.num_states(); ++s) {
+      if (w.is_goal(s)) {
+        EXPECT_EQ(sol.q.row(s).cwiseAbs().maxCoeff(), 0.0);
+      }
+    }
+    EXPECT_LT(bellman_residual(w, sol.q, 0.99), 1e-9);
+  }
+}
+
+TEST(ValueIteration, SlipLowersTheReturnAndBellmanHolds) {
+  const double deterministic[] = {95.0, 89.0, 84.0};
+  for (int32_t k = 1; k <= 3; ++k) {
+    for (double slip : {0.1, 0.3}) {
+      const GridWorld w = builtin(k, 8, slip);
+      const xsq::Solution sol = xsq::solve(w, 0.99);
+      EXPECT_LT(sol.optimal_return, deterministic[k - 1]) << k << " " << slip;
+      EXPECT_GT(sol.optimal_return, 0.0) << k << " " << slip;
+      EXPECT_LT(bellman_residual(w, sol.q, 0.99), 1e-9) << k << " " << slip;
+      // The slippery world's Q* is not the deterministic one's.
+      const GridWorld det = builtin(k, 8);
+      EXPECT_GT(bellman_residual(det, sol.q, 0.99), 1e-3);
+    }
+  }
+  // More slip, lower return (scenario 1).
+  EXPECT_LT(xsq::solve(builtin(1, 8, 0.3), 0.99).optimal_return,
+            xsq::solve(builtin(1, 8, 0.1), 0.99).optimal_return);
+}
+
+TEST(ValueIteration, TruncationAtMaxSteps) {
+  // The shortest path of scenario 1 has 6 moves.
+  EXPECT_DOUBLE_EQ(xsq::solve(builtin(1, 8, 0.0, 5), 0.99).optimal_return, -5.0);
+  EXPECT_DOUBLE_EQ(xsq::solve(builtin(1, 8, 0.0, 6), 0.99).optimal_return, 95.0);
+}
+
+TEST(ValueIteration, UnreachableGoalGivesMinimumReturn) {
+  const GridWorld w(GridMap::parse("S#G\n.#.\n"), opts(1, 8));
+  const xsq::Solution sol = xsq::solve(w, 0.9);
+  EXPECT_NEAR(sol.q(w.start_state(), 0), -10.0, 1e-9);  // -1 / (1 - 0.9)
+  EXPECT_DOUBLE_EQ(sol.optimal_return, -200.0);
+  // Undiscounted, the values diverge: no convergence.
+  const std::string msg = error_of([&] { xsq::solve(w, 1.0, 1e-12, 1000); }, ErrorCode::Numeric);
+  EXPECT_NE(msg.find("converge"), std::string::npos) << msg;
+}
+
+TEST(ValueIteration, ArgumentChecks) {
+  const GridWorld w = GridWorld::scenario(1);
+  for (double g : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    const std::string msg = error_of([&] { xsq::solve(w, g); }, ErrorCode::OutOfRange);
+    EXPECT_NE(msg.find("gamma"), std::string::npos) << msg;
+  }
+  for (double tol : {0.0, -1.0, std::numeric_limits<double>::infinity()}) {
+    const std::string msg = error_of([&] { xsq::solve(w, 0.9, tol); }, ErrorCode::OutOfRange);
+    EXPECT_NE(msg.find("tol"), std::string::npos) << msg;
+  }
+  const std::string it = error_of([&] { xsq::solve(w, 0.9, 1e-12, 0); }, ErrorCode::OutOfRange);
+  EXPECT_NE(it.find("max_iter"), std::string::npos) << it;
+  const std::string slow = error_of([&] { xsq::solve(w, 0.99, 1e-12, 3); }, ErrorCode::Numeric);
+  EXPECT_NE(slow.find("max_iter"), std::string::npos) << slow;
+}
+
+}  // namespace
