@@ -1,8 +1,9 @@
 add_subdirectory(core)
 add_subdirectory(capi)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plugins/CMakeLists.txt)
-  add_subdirectory(plugins)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
-  add_subdirectory(python)
-endif()
+# Optional suites, each owning its folder: plugins (fixture plugins, install test), runner
+# (xsq-experiment end to end), python (the ctypes binding).
+foreach(suite plugins runner python)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
+    add_subdirectory(${suite})
+  endif()
+endforeach()

@@ -24,17 +24,20 @@ namespace xsq {
 
 namespace {
 
-// At most this many fine cells (base cells times cell_size^2); every cell costs a few tens of bytes.
+// At most this many fine cells (base cells times cell_size^2); every cell costs a few tens of
+// bytes.
 constexpr int64_t kMaxFineCells = 50000000;
 
-constexpr std::pair<int32_t, int32_t> kMoves[8] = {{-1, 0}, {0, 1},  {1, 0},  {0, -1},
+constexpr std::pair<int32_t, int32_t> kMoves[8] = {{-1, 0}, {0, 1}, {1, 0},  {0, -1},
                                                    {-1, 1}, {1, 1}, {1, -1}, {-1, -1}};
 
 bool valid_cell(char ch) {
   return ch == '.' || ch == '#' || ch == '~' || ch == 'G' || ch == 'S';
 }
 
-bool valid_action_count(int32_t n) { return n == 4 || n == 5 || n == 8 || n == 9; }
+bool valid_action_count(int32_t n) {
+  return n == 4 || n == 5 || n == 8 || n == 9;
+}
 
 std::string describe_char(unsigned char ch) {
   char buf[64];
@@ -125,14 +128,14 @@ GridMap GridMap::parse(const std::string& text, const std::string& source) {
   }
   if (!have_start) {
     std::ostringstream os;
-    os << source << ": no start 'S' in the map (" << map.rows << " rows x " << map.cols
-       << " columns); a map has exactly one start";
+    os << source << ": no start 'S' in the " << map.rows << " x " << map.cols
+       << " map; a map has exactly one start";
     fail(ErrorCode::Parse, os.str());
   }
   if (!have_goal) {
     std::ostringstream os;
-    os << source << ": no goal 'G' in the map (" << map.rows << " rows x " << map.cols
-       << " columns); a map has at least one goal";
+    os << source << ": no goal 'G' in the " << map.rows << " x " << map.cols
+       << " map; a map has at least one goal";
     fail(ErrorCode::Parse, os.str());
   }
   return map;
@@ -173,8 +176,8 @@ StateFeatures parse_state_features(const std::string& text, const std::string& k
   if (text == "unit") return StateFeatures::Unit;
   if (text == "cells") return StateFeatures::Cells;
   if (text == "fine") return StateFeatures::Fine;
-  fail(ErrorCode::InvalidArgument, key + ": unknown state features '" + text +
-                                       "' (expected one of: unit, cells, fine)");
+  fail(ErrorCode::InvalidArgument,
+       key + ": unknown state features '" + text + "' (expected one of: unit, cells, fine)");
 }
 
 ActionFeatures parse_action_features(const std::string& text, const std::string& key) {
@@ -221,8 +224,7 @@ const char* builtin_base_map() {
 
 GridOptions scenario_options(int32_t scenario) {
   if (scenario < 1 || scenario > 3) {
-    fail(ErrorCode::OutOfRange,
-         "scenario must be 1, 2 or 3, got " + std::to_string(scenario));
+    fail(ErrorCode::OutOfRange, "scenario must be 1, 2 or 3, got " + std::to_string(scenario));
   }
   GridOptions o;
   o.cell_size = scenario;
@@ -242,8 +244,9 @@ GridWorld GridWorld::scenario(int32_t k) {
 
 std::pair<int32_t, int32_t> GridWorld::move_vector(int32_t action, int32_t num_actions) {
   if (!valid_action_count(num_actions)) {
-    fail(ErrorCode::InvalidArgument, "GridWorld::move_vector: num_actions must be 4, 5, 8 or 9, got " +
-                                         std::to_string(num_actions));
+    fail(ErrorCode::InvalidArgument,
+         "GridWorld::move_vector: num_actions must be 4, 5, 8 or 9, got " +
+             std::to_string(num_actions));
   }
   if (action < 0 || action >= num_actions) {
     fail(ErrorCode::OutOfRange, "GridWorld::move_vector: action " + std::to_string(action) +
@@ -259,8 +262,8 @@ GridWorld::GridWorld(GridMap base, GridOptions options)
   const GridOptions& o = options_;
   // Options.
   if (o.cell_size < 1) {
-    fail(ErrorCode::OutOfRange, "GridWorld: cell_size must be >= 1, got " +
-                                    std::to_string(o.cell_size));
+    fail(ErrorCode::OutOfRange,
+         "GridWorld: cell_size must be >= 1, got " + std::to_string(o.cell_size));
   }
   if (!valid_action_count(o.actions)) {
     fail(ErrorCode::InvalidArgument,
@@ -287,9 +290,9 @@ GridWorld::GridWorld(GridMap base, GridOptions options)
   const GridMap& b = base_;
   if (b.rows < 1 || b.cols < 1 ||
       b.cells.size() != static_cast<size_t>(b.rows) * static_cast<size_t>(b.cols)) {
-    fail(ErrorCode::InvalidArgument,
-         "GridWorld: base map has " + std::to_string(b.cells.size()) + " cells for " +
-             std::to_string(b.rows) + " rows x " + std::to_string(b.cols) + " columns");
+    fail(ErrorCode::InvalidArgument, "GridWorld: base map has " + std::to_string(b.cells.size()) +
+                                         " cells for " + std::to_string(b.rows) + " rows x " +
+                                         std::to_string(b.cols) + " columns");
   }
   if (b.start_row < 0 || b.start_row >= b.rows || b.start_col < 0 || b.start_col >= b.cols ||
       b.at(b.start_row, b.start_col) != Cell::Start) {
@@ -301,12 +304,12 @@ GridWorld::GridWorld(GridMap base, GridOptions options)
   for (size_t i = 0; i < b.cells.size(); ++i) {
     const char ch = static_cast<char>(b.cells[i]);
     if (!valid_cell(ch)) {
-      fail(ErrorCode::InvalidArgument,
-           "GridWorld: base map cell (" + std::to_string(i / b.cols) + ", " +
-               std::to_string(i % b.cols) + ") is not one of . # ~ G S");
+      fail(ErrorCode::InvalidArgument, "GridWorld: base map cell (" + std::to_string(i / b.cols) +
+                                           ", " + std::to_string(i % b.cols) +
+                                           ") is not one of . # ~ G S");
     }
-    if (ch == 'S' && (static_cast<int64_t>(i) !=
-                      static_cast<int64_t>(b.start_row) * b.cols + b.start_col)) {
+    if (ch == 'S' &&
+        (static_cast<int64_t>(i) != static_cast<int64_t>(b.start_row) * b.cols + b.start_col)) {
       fail(ErrorCode::InvalidArgument, "GridWorld: base map has more than one start cell 'S'");
     }
     if (ch == 'G') have_goal = true;
@@ -334,8 +337,7 @@ GridWorld::GridWorld(GridMap base, GridOptions options)
     for (int32_t col = 0; col < cols_; ++col) {
       const Cell cell = b.at(r / o.cell_size, col / o.cell_size);
       if (cell == Cell::Obstacle || cell == Cell::Cliff) continue;
-      cell_state_[static_cast<size_t>(r) * cols_ + col] =
-          static_cast<int32_t>(state_cells_.size());
+      cell_state_[static_cast<size_t>(r) * cols_ + col] = static_cast<int32_t>(state_cells_.size());
       state_cells_.emplace_back(r, col);
       goal_.push_back(cell == Cell::Goal ? 1 : 0);
     }
@@ -422,7 +424,9 @@ bool GridWorld::is_goal(int32_t state) const {
   return goal_[static_cast<size_t>(state)] != 0;
 }
 
-int32_t GridWorld::reset(Rng& /*rng*/) { return start_state_; }
+int32_t GridWorld::reset(Rng& /*rng*/) {
+  return start_state_;
+}
 
 StepResult GridWorld::move(int32_t state, int32_t action) const {
   if (state < 0 || state >= num_states()) {

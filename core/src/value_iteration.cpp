@@ -89,8 +89,7 @@ Solution solve(const GridWorld& world, double gamma, double tol, int32_t max_ite
       for (int32_t b = 0; b < na; ++b) {
         const size_t k = out.at(s, b);
         backup[static_cast<size_t>(b)] =
-            out.reward[k] +
-            (out.terminated[k] ? 0.0 : gamma * v[static_cast<size_t>(out.next[k])]);
+            out.reward[k] + (out.terminated[k] ? 0.0 : gamma * v[static_cast<size_t>(out.next[k])]);
       }
       for (int32_t a = 0; a < na; ++a) {
         double q = backup[static_cast<size_t>(a)];

@@ -149,7 +149,7 @@ TEST(MapParse, NoStart) {
   const std::string msg = parse_error("..G\n...\n");
   EXPECT_TRUE(starts_with(msg, "<string>: ")) << msg;
   EXPECT_CONTAINS(msg, "no start 'S'");
-  EXPECT_CONTAINS(msg, "2 rows x 3 columns");
+  EXPECT_CONTAINS(msg, "the 2 x 3 map");
 }
 
 TEST(MapParse, TwoStarts) {
@@ -397,7 +397,9 @@ TEST(GridActions, MoveVectors) {
   for (int32_t n : {4, 5, 8, 9}) {
     const int32_t moves = (n == 5 || n == 9) ? n - 1 : n;
     for (int32_t a = 0; a < moves; ++a) EXPECT_EQ(GridWorld::move_vector(a, n), eight[a]);
-    if (moves != n) EXPECT_EQ(GridWorld::move_vector(n - 1, n), P(0, 0));
+    if (moves != n) {
+      EXPECT_EQ(GridWorld::move_vector(n - 1, n), P(0, 0));
+    }
     EXPECT_THROW(GridWorld::move_vector(n, n), Error);
     EXPECT_THROW(GridWorld::move_vector(-1, n), Error);
   }
@@ -421,7 +423,7 @@ TEST(GridActions, ActionCounts) {
 
 TEST(GridDynamics, DirectionsNorthIsRowMinusOne) {
   const GridWorld w = GridWorld::scenario(1);
-  const int32_t s = w.start_state();  // (1, 1)
+  const int32_t s = w.start_state();                                   // (1, 1)
   EXPECT_EQ(w.coords(w.move(s, 0).next_state), std::make_pair(0, 1));  // N
   EXPECT_EQ(w.coords(w.move(s, 1).next_state), std::make_pair(1, 2));  // E
   EXPECT_EQ(w.coords(w.move(s, 2).next_state), std::make_pair(2, 1));  // S
@@ -646,7 +648,7 @@ TEST(GridFeatures, StateFeaturesUnitCellsFine) {
   o.features = StateFeatures::Fine;
   const GridWorld fine(GridMap::parse(xsq::builtin_base_map()), o);
   const int32_t s0 = 0;                    // fine (0, 0)
-  const int32_t st = unit.start_state();  // fine (2, 2)
+  const int32_t st = unit.start_state();   // fine (2, 2)
   const int32_t g = unit.state_id(7, 13);  // a fine goal cell
   EXPECT_NEAR(unit.state_features()(s0, 0), 0.25 / 7, 1e-15);
   EXPECT_NEAR(unit.state_features()(s0, 1), 0.25 / 7, 1e-15);

@@ -2,9 +2,11 @@
 // returns (SPEC.md section 4.1), slip, the Bellman equation and argument checks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
@@ -26,8 +28,7 @@ GridOptions opts(int32_t cell_size, int32_t actions, double slip = 0.0, int32_t 
   return o;
 }
 
-GridWorld builtin(int32_t cell_size, int32_t actions, double slip = 0.0,
-                  int32_t max_steps = 200) {
+GridWorld builtin(int32_t cell_size, int32_t actions, double slip = 0.0, int32_t max_steps = 200) {
   return GridWorld(GridMap::parse(xsq::builtin_base_map()),
                    opts(cell_size, actions, slip, max_steps));
 }

@@ -1,0 +1,132 @@
+/* libxsq C ABI: the similarity plugin registry and similarity instances. Included by xsq.h.
+ *
+ * A registry finds, loads and validates similarity plugins (libxsq_*.so libraries built against
+ * xsq/plugin.h) and creates similarity instances from them by name and parameter text
+ * ("key=value;key=value", syntax in xsq/plugin.h).
+ *
+ * Discovery happens only when asked: xsq_registry_load (one file, any name), xsq_registry_scan (the
+ * folders of XSQ_PLUGIN_PATH, ':'-separated, which replaces the defaults when set; else the folder
+ * of libxsq.so, its xsq/plugins subfolder, ../lib/xsq/plugins beside it, and the install folder
+ * <prefix>/lib/xsq/plugins), xsq_registry_scan_folder (one folder). A scan opens only files named
+ * libxsq_*.so, in name order within a folder, and never stops at a refused file. When two plugins
+ * have the same name the first one found wins and the later one is refused
+ * (XSQ_ERR_PLUGIN_DUPLICATE, naming both paths).
+ *
+ * Refusals, each with its own status and a message that starts with the library's path:
+ *   XSQ_ERR_PLUGIN_NOT_LOADABLE      the file does not exist or dlopen fails (dlerror's reason)
+ *   XSQ_ERR_PLUGIN_NO_ENTRY          no xsq_plugin_entry symbol, or it returns no descriptor
+ *   XSQ_ERR_PLUGIN_ABI_MISMATCH      a descriptor built for another plugin ABI major
+ *   XSQ_ERR_PLUGIN_STRUCT_SIZE       a descriptor's struct_size below the 1.0 size
+ *   XSQ_ERR_PLUGIN_MISSING_FUNCTION  create, destroy or evaluate is NULL (named)
+ *   XSQ_ERR_PLUGIN_INVALID_NAME      a name that is not 1 to 64 characters of [a-z0-9_]
+ *   XSQ_ERR_PLUGIN_DUPLICATE         a name already loaded from another library
+ * A library loads completely (all its descriptors) or not at all.
+ *
+ * Values returned by plugins are checked: a NaN, infinite or out-of-[0, 1] similarity is
+ * XSQ_ERR_NUMERIC naming the plugin, its path, the pair's index in the batch and both pairs'
+ * features; it is never used.
+ *
+ * Lifetime: a similarity instance keeps its plugin library loaded, also after the registry that
+ * created it is destroyed.
+ *
+ * Thread safety: a registry may be used from several threads at once (loads and scans are
+ * serialised inside); a scanned registry is read-only and may be shared. Distinct similarity
+ * instances may be used concurrently; one instance may be evaluated from several threads at once
+ * (plugins must allow it, see xsq/plugin.h). */
+#ifndef XSQ_REGISTRY_H
+#define XSQ_REGISTRY_H
+
+#include "xsq/common.h"
+#include "xsq/env.h"
+#include "xsq/plugin.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct xsq_registry xsq_registry;
+typedef struct xsq_similarity xsq_similarity;
+
+/* An empty registry (nothing loaded, no scan done). Caller owns *out; free with
+ * xsq_registry_destroy. */
+XSQ_API xsq_status xsq_registry_create(xsq_registry** out);
+/* Accepts NULL, and is a no-op on the process-wide registry of xsq_registry_default. Libraries stay
+ * loaded while similarity instances created from them live. */
+XSQ_API void xsq_registry_destroy(xsq_registry* registry);
+/* The process-wide registry, scanned (xsq_registry_scan) on the first call; thread-safe. Borrowed:
+ * valid for the life of the process; do not destroy it. It is the registry agents use to resolve
+ * the `similarity` configuration key. Loading more plugins into it is allowed. */
+XSQ_API xsq_status xsq_registry_default(xsq_registry** out);
+
+/* Loads the library at `path` (any file name). Loading a library already loaded by this registry
+ * is a no-op. On refusal returns its status (see above), the message starts with the path, and the
+ * refusal is also listed by xsq_registry_refused. */
+XSQ_API xsq_status xsq_registry_load(xsq_registry* registry, const char* path);
+/* Scans the search path for libxsq_*.so files this registry has not seen. *out_added (may be NULL)
+ * receives the number of similarity functions added. Refused files do not fail the call: they are
+ * listed by xsq_registry_refused. */
+XSQ_API xsq_status xsq_registry_scan(xsq_registry* registry, int32_t* out_added);
+/* Scans one folder like xsq_registry_scan does (a missing folder adds nothing). */
+XSQ_API xsq_status xsq_registry_scan_folder(xsq_registry* registry, const char* folder,
+                                            int32_t* out_added);
+/* The folders xsq_registry_scan reads, joined with ':', into the caller-allocated `buffer` of
+ * `buffer_len` bytes (with its NUL); *out_len (may be NULL) receives the length without the NUL.
+ * buffer may be NULL with buffer_len 0 to query; a short buffer is XSQ_ERR_BUFFER_TOO_SMALL. */
+XSQ_API xsq_status xsq_registry_search_path(char* buffer, size_t buffer_len, size_t* out_len);
+
+/* The similarity functions loaded, in load order. */
+XSQ_API xsq_status xsq_registry_num_loaded(const xsq_registry* registry, int32_t* out);
+/* Entry `index` (0 <= index < num_loaded, else XSQ_ERR_OUT_OF_RANGE). Every out pointer may be
+ * NULL. The strings are borrowed: valid until the registry is destroyed. */
+XSQ_API xsq_status xsq_registry_loaded(const xsq_registry* registry, int32_t index,
+                                       const char** out_name, const char** out_description,
+                                       const char** out_version, const char** out_path);
+/* The libraries refused, in the order met. */
+XSQ_API xsq_status xsq_registry_num_refused(const xsq_registry* registry, int32_t* out);
+/* Refusal `index`: the path, the status a load returned, and the message (which starts with the
+ * path). Every out pointer may be NULL; the strings are borrowed until the registry is destroyed. */
+XSQ_API xsq_status xsq_registry_refused(const xsq_registry* registry, int32_t index,
+                                        const char** out_path, xsq_status* out_status,
+                                        const char** out_message);
+
+/* A similarity instance of the function `name` with parameter text `params` (NULL or "" for the
+ * defaults). An unknown name is XSQ_ERR_UNKNOWN_NAME listing the loaded names; a bad parameter is
+ * XSQ_ERR_PLUGIN_CREATE with the plugin's message, which names it. Caller owns *out; free with
+ * xsq_similarity_destroy. */
+XSQ_API xsq_status xsq_similarity_create(const xsq_registry* registry, const char* name,
+                                         const char* params, xsq_similarity** out);
+/* Accepts NULL. */
+XSQ_API void xsq_similarity_destroy(xsq_similarity* similarity);
+/* The function's name. Borrowed: valid until the instance is destroyed. */
+XSQ_API xsq_status xsq_similarity_name(const xsq_similarity* similarity, const char** out);
+/* out[i] = f(*p, batch[i]) for i < n, into the caller-allocated `out` of n doubles (n may be 0).
+ * Every value is checked (finite, in [0, 1]): XSQ_ERR_NUMERIC otherwise, naming the pair. A feature
+ * pointer may be NULL only with length 0. A plugin's own failure (e.g. pairs of different lengths)
+ * is XSQ_ERR_INVALID_ARGUMENT with its message. */
+XSQ_API xsq_status xsq_similarity_evaluate(const xsq_similarity* similarity, const xsq_pair* p,
+                                           const xsq_pair* batch, size_t n, double* out);
+/* The radius bound R(delta), 0 < delta <= 1 (else XSQ_ERR_OUT_OF_RANGE): f(p, q) >= delta implies
+ * ||x(s) - x(u)|| <= R(delta). *out_has_radius receives 1 and *out_radius (may be NULL) the bound,
+ * widened by a relative 1e-9 against rounding, when the function has one; else 0 and 0.0. */
+XSQ_API xsq_status xsq_similarity_radius(const xsq_similarity* similarity, double delta,
+                                         int32_t* out_has_radius, double* out_radius);
+/* The contract check (SPEC.md section 3) on `samples` random pairs drawn (from `seed`) from the
+ * features given: state_features is num_states x state_dim, action_features num_actions x
+ * action_dim, row-major (a dim may be 0, its pointer then NULL). Verifies range ([0, 1], finite),
+ * f(p,p) = 1, symmetry and determinism within 1e-12, and returns XSQ_ERR_PLUGIN_CONTRACT on the
+ * first violation with a message naming the property, the pairs (state and action ids) and the
+ * values; XSQ_OK when every sample passes. */
+XSQ_API xsq_status xsq_similarity_check(const xsq_similarity* similarity,
+                                        const double* state_features, int32_t num_states,
+                                        int32_t state_dim, const double* action_features,
+                                        int32_t num_actions, int32_t action_dim, int32_t samples,
+                                        uint64_t seed);
+/* The same check on an environment's state and action features. */
+XSQ_API xsq_status xsq_similarity_check_env(const xsq_similarity* similarity, const xsq_env* env,
+                                            int32_t samples, uint64_t seed);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

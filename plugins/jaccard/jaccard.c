@@ -1,0 +1,89 @@
+/* jaccard: the Jaccard index of the pairs' sets of non-zero features (SPEC.md section 3)
+ *
+ *     f(p, q) = |P n Q| / |P u Q|,   P = { i : feature i of p is non-zero }
+ *
+ * where the features of a pair are its state features followed by its action features (state
+ * feature i and action feature i are distinct elements). Two empty sets give 1. The pairs may have
+ * different numbers of features (missing ones count as zero). Parameters:
+ *     parts=both|state|action   which features make up the set (default both)
+ * No radius bound: the similarity does not bound the Euclidean distance of the states. */
+#include "xsq_plugin_util.h"
+
+typedef struct jaccard {
+  int parts;
+} jaccard;
+
+static void* j_create(const char* params) {
+  jaccard cfg = {XSQP_PARTS_BOTH};
+  int seen_parts = 0;
+  xsqp_item item;
+  int rc;
+  jaccard* self;
+  while ((rc = xsqp_next(&params, &item)) > 0) {
+    if (strcmp(item.key, "parts") == 0) {
+      if (seen_parts++) return xsqp_repeated(item.key), NULL;
+      if (xsqp_parts(item.value, &cfg.parts) != 0) return NULL;
+    } else {
+      return xsqp_unknown(item.key, "parts"), NULL;
+    }
+  }
+  if (rc < 0) return NULL;
+  self = (jaccard*)malloc(sizeof *self);
+  if (self == NULL) {
+    xsqp_fail("out of memory");
+    return NULL;
+  }
+  *self = cfg;
+  return self;
+}
+
+static void j_destroy(void* instance) { free(instance); }
+
+/* Adds the intersection and union counts of the non-zero sets of a[0..na) and b[0..nb). */
+static void j_count(const double* a, size_t na, const double* b, size_t nb, size_t* inter,
+                    size_t* uni) {
+  const size_t n = na > nb ? na : nb;
+  size_t i;
+  for (i = 0; i < n; ++i) {
+    const int in_a = i < na && a[i] != 0.0;
+    const int in_b = i < nb && b[i] != 0.0;
+    *inter += (size_t)(in_a & in_b);
+    *uni += (size_t)(in_a | in_b);
+  }
+}
+
+static int j_evaluate(const void* instance, const xsq_pair* p, const xsq_pair* batch, size_t n,
+                      double* out) {
+  const jaccard* self = (const jaccard*)instance;
+  size_t i;
+  for (i = 0; i < n; ++i) {
+    size_t inter = 0, uni = 0;
+    if (self->parts != XSQP_PARTS_ACTION)
+      j_count(p->state, p->state_len, batch[i].state, batch[i].state_len, &inter, &uni);
+    if (self->parts != XSQP_PARTS_STATE)
+      j_count(p->action, p->action_len, batch[i].action, batch[i].action_len, &inter, &uni);
+    out[i] = uni == 0 ? 1.0 : (double)inter / (double)uni;
+  }
+  return 0;
+}
+
+static const xsq_similarity_plugin descriptor = {
+    XSQ_PLUGIN_ABI_VERSION,
+    sizeof(xsq_similarity_plugin),
+    "jaccard",
+    "|P n Q| / |P u Q| over the sets of non-zero features (state then action); parts=both|state|"
+    "action",
+    "1.0.0",
+    j_create,
+    j_destroy,
+    j_evaluate,
+    NULL, /* no radius bound */
+};
+
+XSQ_PLUGIN_EXPORT const xsq_similarity_plugin* xsq_plugin_entry(uint32_t host_abi_version,
+                                                                uint32_t index,
+                                                                const xsq_plugin_host* host) {
+  (void)host_abi_version;
+  xsqp_entry_host(host);
+  return index == 0 ? &descriptor : NULL;
+}
