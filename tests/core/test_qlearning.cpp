@@ -150,7 +150,10 @@ TEST(Training, CurveHasProtocolPoints) {
     EXPECT_GE(curve[k].mean_return, -200.0);
     EXPECT_LE(curve[k].mean_return, 100.0);
   }
-  EXPECT_EQ(curve[0].mean_return, -200.0);  // an all-zero table never finds the goal greedily
+  // The first point evaluates the untrained (all-zero) table with evaluation stream 0.
+  auto fresh = make_agent("q", w, Config{});
+  Rng eval0(derive_seed(o.seed, 3, 0));
+  EXPECT_EQ(curve[0].mean_return, evaluate_greedy(*fresh, w, o.eval_episodes, eval0));
   EXPECT_EQ(agent->steps(), 2000);
 }
 

@@ -1,0 +1,318 @@
+"""Classes over the C ABI: Config, Env (Gymnasium-style reset/step), Agent."""
+
+import ctypes
+import weakref
+from ctypes import byref, c_char_p, c_double, c_int32, c_int64, c_size_t, c_void_p
+
+from . import _lib
+from ._lib import check, encode, lib
+
+
+def version():
+    return lib.xsq_version_string().decode()
+
+
+def abi_version():
+    return lib.xsq_abi_version()
+
+
+def algorithms():
+    return [lib.xsq_agent_algorithm_name(i).decode() for i in range(lib.xsq_agent_algorithm_count())]
+
+
+def config_keys():
+    """Every configuration key: a list of (name, type, doc)."""
+    out = []
+    for i in range(lib.xsq_config_key_count()):
+        name, kind, doc = c_char_p(), c_char_p(), c_char_p()
+        check(lib.xsq_config_key_info(i, byref(name), byref(kind), byref(doc)))
+        out.append((name.value.decode(), kind.value.decode(), doc.value.decode()))
+    return out
+
+
+class _Handle:
+    """An owned libxsq handle, freed by close(), `with`, or when garbage collected."""
+
+    _destroy = None
+
+    def __init__(self, handle):
+        self._h = c_void_p(handle)
+        self._finalizer = weakref.finalize(self, type(self)._destroy, handle)
+
+    @property
+    def handle(self):
+        if not self._finalizer.alive:
+            raise _lib.XsqRuntimeError(23, "%s is closed" % type(self).__name__)
+        return self._h
+
+    def close(self):
+        self._finalizer()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _doubles(getter, handle):
+    n = c_size_t()
+    check(getter(handle, None, 0, byref(n)))
+    buf = (c_double * n.value)()
+    check(getter(handle, buf, n.value, byref(n)))
+    return list(buf)
+
+
+class Config(_Handle):
+    """Typed keyed configuration. Config(alpha=0.1) or Config({"xsq.delta": 0.8})."""
+
+    _destroy = lib.xsq_config_destroy
+
+    def __init__(self, values=None, **kwargs):
+        h = c_void_p()
+        check(lib.xsq_config_create(byref(h)))
+        super().__init__(h.value)
+        for key, value in dict(values or {}, **kwargs).items():
+            self[key] = value
+
+    def __setitem__(self, key, value):
+        k = encode(key)
+        if isinstance(value, bool):
+            check(lib.xsq_config_set_bool(self.handle, k, int(value)))
+        elif isinstance(value, int):
+            check(lib.xsq_config_set_i64(self.handle, k, value))
+        elif isinstance(value, float):
+            check(lib.xsq_config_set_f64(self.handle, k, value))
+        elif isinstance(value, str):
+            check(lib.xsq_config_set_str(self.handle, k, encode(value)))
+        else:
+            raise _lib.XsqTypeError(5, "configuration key '%s': unsupported Python type %s"
+                                    % (key, type(value).__name__))
+
+    def get_text(self, key):
+        n = c_size_t()
+        check(lib.xsq_config_get_str(self.handle, encode(key), None, 0, byref(n)))
+        buf = ctypes.create_string_buffer(n.value + 1)
+        check(lib.xsq_config_get_str(self.handle, encode(key), buf, n.value + 1, byref(n)))
+        return buf.value.decode()
+
+    def __getitem__(self, key):
+        kinds = {name: kind for name, kind, _ in config_keys()}
+        kind = kinds.get(key)
+        if kind == "f64":
+            v = c_double()
+            check(lib.xsq_config_get_f64(self.handle, encode(key), byref(v)))
+            return v.value
+        if kind == "int":
+            v = c_int64()
+            check(lib.xsq_config_get_i64(self.handle, encode(key), byref(v)))
+            return v.value
+        if kind == "bool":
+            v = c_int32()
+            check(lib.xsq_config_get_bool(self.handle, encode(key), byref(v)))
+            return bool(v.value)
+        return self.get_text(key)  # strings, and unknown keys (raises XsqKeyError)
+
+
+def _as_config(config):
+    if config is None or isinstance(config, Config):
+        return config
+    return Config(config)
+
+
+class Env(_Handle):
+    """An environment. Env.scenario(k), Env.from_map(text), Env.from_file(path), with an optional
+    Config or dict of env.* keys. reset(seed=None) -> (state, info); step(action) ->
+    (state, reward, terminated, truncated, info), as in Gymnasium."""
+
+    _destroy = lib.xsq_env_destroy
+
+    def __init__(self, handle, keepalive=None):
+        super().__init__(handle)
+        self._keepalive = keepalive  # ctypes callbacks of a callback environment
+
+    @classmethod
+    def scenario(cls, k, config=None):
+        cfg = _as_config(config)
+        h = c_void_p()
+        check(lib.xsq_env_create_scenario(k, cfg.handle if cfg else None, byref(h)))
+        return cls(h.value)
+
+    @classmethod
+    def from_map(cls, text, config=None):
+        cfg = _as_config(config)
+        h = c_void_p()
+        check(lib.xsq_env_create_map_string(encode(text), cfg.handle if cfg else None, byref(h)))
+        return cls(h.value)
+
+    @classmethod
+    def from_file(cls, path, config=None):
+        cfg = _as_config(config)
+        h = c_void_p()
+        check(lib.xsq_env_create_map_file(encode(str(path)), cfg.handle if cfg else None,
+                                          byref(h)))
+        return cls(h.value)
+
+    @classmethod
+    def from_callbacks(cls, state_features, action_features, reset, step, max_steps=200):
+        """A user MDP. reset(random) -> state; step(state, action, random) ->
+        (next_state, reward, terminated); `random` is a 64-bit int from libxsq's stream. An
+        exception in a callback fails the libxsq call with XSQ_ERR_CALLBACK."""
+        xs = [list(map(float, row)) for row in state_features]
+        ms = [list(map(float, row)) for row in action_features]
+        ds, da = (len(xs[0]) if xs else 0), (len(ms[0]) if ms else 0)
+        xbuf = (c_double * (len(xs) * ds))(*[v for row in xs for v in row])
+        mbuf = (c_double * (len(ms) * da))(*[v for row in ms for v in row])
+
+        def c_reset(_user, random, out_state):
+            try:
+                out_state[0] = int(reset(random))
+                return 0
+            except Exception:  # noqa: BLE001 - reported to libxsq as a failed callback
+                return 1
+
+        def c_step(_user, state, action, random, out_next, out_reward, out_terminated):
+            try:
+                nxt, reward, terminated = step(state, action, random)
+                out_next[0], out_reward[0], out_terminated[0] = int(nxt), float(reward), int(
+                    bool(terminated))
+                return 0
+            except Exception:  # noqa: BLE001
+                return 1
+
+        r, s = _lib.RESET_FN(c_reset), _lib.STEP_FN(c_step)
+        h = c_void_p()
+        check(lib.xsq_env_create_callbacks(len(xs), len(ms), xbuf, ds, mbuf, da, max_steps, r, s,
+                                           None, byref(h)))
+        return cls(h.value, keepalive=(r, s))
+
+    def _int(self, fn):
+        v = c_int32()
+        check(fn(self.handle, byref(v)))
+        return v.value
+
+    @property
+    def num_states(self):
+        return self._int(lib.xsq_env_num_states)
+
+    @property
+    def num_actions(self):
+        return self._int(lib.xsq_env_num_actions)
+
+    @property
+    def max_steps(self):
+        return self._int(lib.xsq_env_max_steps)
+
+    def state_features(self):
+        d = self._int(lib.xsq_env_state_dim)
+        flat = _doubles(lib.xsq_env_state_features, self.handle)
+        return [flat[i:i + d] for i in range(0, len(flat), d)] if d else [[]] * self.num_states
+
+    def action_features(self):
+        d = self._int(lib.xsq_env_action_dim)
+        flat = _doubles(lib.xsq_env_action_features, self.handle)
+        return [flat[i:i + d] for i in range(0, len(flat), d)] if d else [[]] * self.num_actions
+
+    def state_id(self, row, col):
+        v = c_int32()
+        check(lib.xsq_env_state_id(self.handle, row, col, byref(v)))
+        return v.value
+
+    def coords(self, state):
+        r, c = c_int32(), c_int32()
+        check(lib.xsq_env_state_coords(self.handle, state, byref(r), byref(c)))
+        return r.value, c.value
+
+    def solve(self, gamma=0.99):
+        """Value iteration: (Q* as a list of rows, optimal return)."""
+        n = self.num_states * self.num_actions
+        buf = (c_double * n)()
+        ret = c_double()
+        check(lib.xsq_env_solve(self.handle, gamma, buf, n, byref(ret)))
+        a = self.num_actions
+        return [list(buf[i:i + a]) for i in range(0, n, a)], ret.value
+
+    def reset(self, seed=None):
+        if seed is not None:
+            check(lib.xsq_env_seed(self.handle, seed))
+        s = c_int32()
+        check(lib.xsq_env_reset(self.handle, byref(s)))
+        return s.value, {}
+
+    def step(self, action):
+        s, r, term, trunc = c_int32(), c_double(), c_int32(), c_int32()
+        check(lib.xsq_env_step(self.handle, action, byref(s), byref(r), byref(term), byref(trunc)))
+        return s.value, r.value, bool(term.value), bool(trunc.value), {}
+
+
+class Agent(_Handle):
+    """An agent by algorithm name ("q", ...) for an environment, with a Config or dict."""
+
+    _destroy = lib.xsq_agent_destroy
+
+    def __init__(self, algorithm, env, config=None):
+        cfg = _as_config(config)
+        h = c_void_p()
+        check(lib.xsq_agent_create(encode(algorithm), env.handle, cfg.handle if cfg else None,
+                                   byref(h)))
+        super().__init__(h.value)
+        self.algorithm = algorithm
+
+    def act(self, state, greedy=False):
+        a = c_int32()
+        fn = lib.xsq_agent_act_greedy if greedy else lib.xsq_agent_act
+        check(fn(self.handle, state, byref(a)))
+        return a.value
+
+    def update(self, state, action, reward, next_state, terminated):
+        check(lib.xsq_agent_update(self.handle, state, action, reward, next_state,
+                                   int(bool(terminated))))
+
+    @property
+    def steps(self):
+        v = c_int64()
+        check(lib.xsq_agent_steps(self.handle, byref(v)))
+        return v.value
+
+    @property
+    def epsilon(self):
+        v = c_double()
+        check(lib.xsq_agent_epsilon(self.handle, byref(v)))
+        return v.value
+
+    def q(self):
+        """The Q-table as a list of rows."""
+        flat = _doubles(lib.xsq_agent_get_q, self.handle)
+        a = c_int32()
+        check(lib.xsq_agent_num_actions(self.handle, byref(a)))
+        return [flat[i:i + a.value] for i in range(0, len(flat), a.value)]
+
+    def set_q(self, rows):
+        flat = [float(v) for row in rows for v in row]
+        check(lib.xsq_agent_set_q(self.handle, (c_double * len(flat))(*flat), len(flat)))
+
+    def train(self, env, steps=80000, eval_every=500, eval_episodes=21, seed=0,
+              eval_at_start=True, on_eval=None):
+        """The in-library loop; returns the curve [(step, mean_return), ...]. on_eval(step, mean)
+        returning True stops training."""
+        opts = Config({"train.steps": steps, "train.eval_every": eval_every,
+                       "train.eval_episodes": eval_episodes, "train.seed": seed,
+                       "train.eval_at_start": eval_at_start})
+        curve = []
+
+        def cb(_user, step, mean):
+            curve.append((step, mean))
+            try:
+                return 1 if on_eval is not None and on_eval(step, mean) else 0
+            except Exception:  # noqa: BLE001 - an exception in the callback stops training
+                return 1
+
+        fn = _lib.EVAL_FN(cb)
+        with opts:
+            check(lib.xsq_agent_train(self.handle, env.handle, opts.handle, fn, None))
+        return curve
+
+    def evaluate(self, env, episodes=21, seed=0):
+        v = c_double()
+        check(lib.xsq_agent_evaluate(self.handle, env.handle, episodes, seed, byref(v)))
+        return v.value

@@ -1,0 +1,122 @@
+"""pytest suite of the ctypes binding (run by ctest with Debian's /usr/bin/python3)."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+import xsq
+
+
+def test_version_and_abi():
+    assert xsq.abi_version() == 1
+    assert xsq.version().count(".") == 2
+    assert "q" in xsq.algorithms()
+
+
+def test_config_types_and_errors():
+    c = xsq.Config(alpha=0.5, **{"epsilon.steps": 10, "train.eval_at_start": False})
+    assert c["alpha"] == 0.5
+    assert c["epsilon.steps"] == 10
+    assert c["train.eval_at_start"] is False
+    assert c["xsq.threshold"] == "linear"
+    with pytest.raises(xsq.XsqKeyError) as e:
+        c["alpah"] = 0.1
+    assert "'alpah'" in str(e.value)
+    assert isinstance(e.value, KeyError) and isinstance(e.value, xsq.XsqError)
+    with pytest.raises(xsq.XsqTypeError) as e:
+        c["epsilon.steps"] = 0.5
+    assert "'epsilon.steps'" in str(e.value)
+    names = [k for k, _, _ in xsq.config_keys()]
+    assert len(names) == len(set(names)) and "alpha" in names
+
+
+def test_scenarios_and_gym_step():
+    with xsq.Env.scenario(1) as env:
+        assert (env.num_states, env.num_actions, env.max_steps) == (38, 8, 200)
+        s, info = env.reset(seed=3)
+        assert info == {}
+        assert env.coords(s) == (1, 1)
+        s2, r, term, trunc, _ = env.step(0)  # north
+        assert env.coords(s2) == (0, 1) and r == -1.0 and not term and not trunc
+    assert xsq.Env.scenario(3).num_states == 342
+    assert xsq.Env.scenario(1, {"env.actions": 4}).num_actions == 4
+
+
+def test_errors_map_to_builtin_exceptions():
+    with pytest.raises(xsq.XsqValueError) as e:
+        xsq.Env.from_map("S.x\n..G\n")
+    assert "line 1, column 3" in str(e.value)
+    with pytest.raises(OSError) as e:
+        xsq.Env.from_file("/nonexistent/map.txt")
+    assert "/nonexistent/map.txt" in str(e.value)
+    with pytest.raises(IndexError):
+        xsq.Env.scenario(4)
+    env = xsq.Env.scenario(1)
+    with pytest.raises(xsq.XsqRuntimeError):
+        env.step(0)  # before reset
+    with pytest.raises(KeyError) as e:
+        xsq.Agent("sarsa", env)
+    assert "'sarsa'" in str(e.value)
+
+
+def test_train_reaches_optimum_and_is_reproducible():
+    env = xsq.Env.scenario(1)
+    _, optimum = env.solve()
+    assert optimum == 95.0
+    a, b = xsq.Agent("q", env), xsq.Agent("q", env)
+    curve = a.train(env, seed=1)
+    assert len(curve) == 161 and curve[0][0] == 0 and curve[-1][0] == 80000
+    assert all(-200.0 <= m <= 100.0 for _, m in curve)
+    assert curve[-1][1] == optimum
+    b.train(env, seed=1)
+    assert a.q() == b.q()
+    assert a.evaluate(env) == optimum
+    a.close()
+    with pytest.raises(xsq.XsqError):
+        a.q()
+
+
+def test_callback_environment_and_step_by_step():
+    # A corridor of 5 states; action 1 moves right, 0 left; state 4 is the goal.
+    feats = [[float(i)] for i in range(5)]
+
+    def step(s, a, _random):
+        n = min(s + 1, 4) if a == 1 else max(s - 1, 0)
+        return n, (10.0 if n == 4 else -1.0), n == 4
+
+    env = xsq.Env.from_callbacks(feats, [[-1.0], [1.0]], lambda _r: 0, step, max_steps=20)
+    agent = xsq.Agent("q", env, {"epsilon.schedule": "constant", "epsilon.start": 0.3})
+    s, _ = env.reset(seed=0)
+    for _ in range(3000):
+        a = agent.act(s)
+        s2, r, term, trunc, _ = env.step(a)
+        agent.update(s, a, r, s2, term)
+        s = env.reset()[0] if term or trunc else s2
+    assert agent.steps == 3000
+    assert [agent.act(i, greedy=True) for i in range(4)] == [1, 1, 1, 1]
+    assert agent.evaluate(env, episodes=3) == pytest.approx(10.0 - 3.0)
+
+    def bad_step(s, a, _random):
+        raise RuntimeError("boom")
+
+    broken = xsq.Env.from_callbacks(feats, [[-1.0], [1.0]], lambda _r: 0, bad_step)
+    broken.reset()
+    with pytest.raises(xsq.XsqRuntimeError) as e:
+        broken.step(0)
+    assert e.value.status == 9  # XSQ_ERR_CALLBACK
+
+
+def test_load_error_lists_paths_tried():
+    code = "import xsq"
+    env = dict(os.environ, XSQ_LIBRARY="/nonexistent/libxsq.so.1")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    # XSQ_LIBRARY is tried first; the build tree or system copy still loads after it.
+    assert out.returncode == 0, out.stderr
+    env["XSQ_LIBRARY"] = "/nonexistent/libxsq.so.1"
+    code = ("import xsq._lib as L, os\n"
+            "cands = list(L._candidates())\n"
+            "assert cands[0] == ('XSQ_LIBRARY', '/nonexistent/libxsq.so.1'), cands\n")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
