@@ -70,9 +70,9 @@ namespace xsq::capi {
 // Copies n values into a caller-allocated buffer (length query when buffer is NULL and len 0).
 template <typename T>
 void copy_out(const T* src, size_t n, T* buffer, size_t buffer_len, size_t* out_len) {
+  if (buffer == nullptr && buffer_len != 0) throw_null("buffer");
   if (out_len != nullptr) *out_len = n;
-  if (buffer == nullptr && buffer_len == 0) return;
-  if (buffer == nullptr) throw_null("buffer");
+  if (buffer == nullptr) return;
   if (buffer_len < n)
     fail(ErrorCode::BufferTooSmall, "buffer holds " + std::to_string(buffer_len) + " but " +
                                         std::to_string(n) + " are needed (buffer_len)");
@@ -81,9 +81,9 @@ void copy_out(const T* src, size_t n, T* buffer, size_t buffer_len, size_t* out_
 
 // Copies a string with its NUL; *out_len gets its length without the NUL.
 inline void copy_string(const std::string& s, char* buffer, size_t buffer_len, size_t* out_len) {
+  if (buffer == nullptr && buffer_len != 0) throw_null("buffer");
   if (out_len != nullptr) *out_len = s.size();
-  if (buffer == nullptr && buffer_len == 0) return;
-  if (buffer == nullptr) throw_null("buffer");
+  if (buffer == nullptr) return;
   if (buffer_len < s.size() + 1)
     fail(ErrorCode::BufferTooSmall, "buffer holds " + std::to_string(buffer_len) +
                                         " bytes but " + std::to_string(s.size() + 1) +

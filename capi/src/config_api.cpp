@@ -112,15 +112,18 @@ XSQ_API int32_t xsq_config_key_count(void) {
 XSQ_API xsq_status xsq_config_key_info(int32_t index, const char** out_name, const char** out_type,
                                        const char** out_doc) {
   XSQ_TRY("xsq_config_key_info") {
+    XSQ_CHECK_NOT_NULL(out_name);
+    XSQ_CHECK_NOT_NULL(out_type);
+    XSQ_CHECK_NOT_NULL(out_doc);
     const auto& schema = xsq::config_schema();
     if (index < 0 || static_cast<size_t>(index) >= schema.size())
       xsq::fail(xsq::ErrorCode::OutOfRange, "index " + std::to_string(index) + " outside [0, " +
                                                 std::to_string(schema.size()) + ")");
     const xsq::KeySpec& k = schema[static_cast<size_t>(index)];
     static const char* const type_names[] = {"int", "f64", "str", "bool"};
-    if (out_name != nullptr) *out_name = k.key.c_str();
-    if (out_type != nullptr) *out_type = type_names[static_cast<int>(k.type)];
-    if (out_doc != nullptr) *out_doc = k.doc.c_str();
+    *out_name = k.key.c_str();
+    *out_type = type_names[static_cast<int>(k.type)];
+    *out_doc = k.doc.c_str();
     return ok();
   }
   XSQ_CATCH

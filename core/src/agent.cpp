@@ -5,6 +5,7 @@
 #include <string>
 
 #include "xsq/core/error.hpp"
+#include "xsq/core/similarity_agents.hpp"
 
 namespace xsq {
 
@@ -60,7 +61,7 @@ void Agent::update(const Transition& t) {
   if (t.action < 0 || t.action >= num_actions())
     fail(ErrorCode::OutOfRange, "action " + std::to_string(t.action) + " outside [0, " +
                                     std::to_string(num_actions()) + ")");
-  if (!std::isfinite(t.reward)) fail(ErrorCode::InvalidArgument, "reward is not finite");
+  if (!std::isfinite(t.reward)) fail(ErrorCode::Numeric, "reward is not finite");
   apply(t);
   ++steps_;
 }
@@ -121,18 +122,71 @@ void check_common(const Config& cfg) {
 }  // namespace
 
 const std::vector<std::string>& agent_algorithms() {
-  static const std::vector<std::string> names = {"q"};
+  static const std::vector<std::string> names = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
   return names;
 }
 
+namespace {
+// Resolves the `similarity` and `similarity.params` keys; errors name the key and keep their code.
+std::shared_ptr<const Similarity> similarity_from_config(const std::string& algorithm,
+                                                         const Config& cfg,
+                                                         const SimilarityFactory& similarities) {
+  const std::string name = cfg.get_string("similarity");
+  const std::string params = cfg.get_string("similarity.params");
+  if (!similarities)
+    fail(ErrorCode::UnknownName, "algorithm '" + algorithm +
+                                     "' needs a similarity function, but no similarity plugins "
+                                     "are available (configuration key 'similarity' = '" +
+                                     name + "')");
+  std::shared_ptr<Similarity> f;
+  try {
+    f = similarities(name, params);
+  } catch (const Error& e) {
+    fail(e.code(), "configuration key 'similarity' = '" + name + "' (similarity.params '" +
+                       params + "'): " + e.what());
+  }
+  if (!f)
+    fail(ErrorCode::UnknownName, "configuration key 'similarity': no similarity function '" +
+                                     name + "'");
+  return f;
+}
+}  // namespace
+
 std::unique_ptr<Agent> make_agent(const std::string& algorithm, const Environment& env,
                                   const Config& cfg, const SimilarityFactory& similarities) {
-  (void)similarities;
   check_common(cfg);
   const EpsilonSchedule eps = epsilon_from_config(cfg);
+  const double alpha = cfg.get_double("alpha");
+  const double gamma = cfg.get_double("gamma");
   if (algorithm == "q")
-    return std::make_unique<QLearning>(env.num_states(), env.num_actions(),
-                                       cfg.get_double("alpha"), cfg.get_double("gamma"), eps);
+    return std::make_unique<QLearning>(env.num_states(), env.num_actions(), alpha, gamma, eps);
+  if (algorithm == "qlsmooth_obs")
+    return std::make_unique<QLSmoothObservation>(
+        env.state_features(), env.num_actions(), alpha, gamma, eps, cfg.get_double("smooth.beta"),
+        cfg.get_double("smooth.delta_s"), neighbour_options_from_config(cfg));
+  if (algorithm == "qlsmooth_act")
+    return std::make_unique<QLSmoothAction>(env.num_states(), env.action_features(), alpha, gamma,
+                                            eps, cfg.get_double("smooth.beta"),
+                                            cfg.get_double("smooth.delta_a"));
+  if (algorithm == "qs") {
+    const NeighbourOptions opts = neighbour_options_from_config(cfg);
+    return std::make_unique<QSLearning>(env.state_features(), env.action_features(), alpha, gamma,
+                                        eps, similarity_from_config(algorithm, cfg, similarities),
+                                        opts);
+  }
+  if (algorithm == "xsq") {
+    XsqParams p;
+    p.clip = cfg.get_double("xsq.clip");
+    p.iota = cfg.get_double("xsq.iota");
+    p.propagation = parse_propagation(cfg.get_string("xsq.propagation"), "xsq.propagation");
+    p.threshold = threshold_params_from_config(cfg);
+    XSQLearning::validate(p);  // the keys before the plugin
+    const NeighbourOptions opts = neighbour_options_from_config(cfg);
+    return std::make_unique<XSQLearning>(env.state_features(), env.action_features(), alpha,
+                                         gamma, eps,
+                                         similarity_from_config(algorithm, cfg, similarities), p,
+                                         opts);
+  }
   std::string known;
   for (const auto& n : agent_algorithms()) known += (known.empty() ? "" : ", ") + n;
   fail(ErrorCode::UnknownName, "unknown algorithm '" + algorithm + "' (known: " + known + ")");

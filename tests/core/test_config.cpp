@@ -79,7 +79,7 @@ TEST(Config, WrongTypeIsNamed) {
                "'train.eval_at_start'");
   expect_error([&] { c.get_string("alpha"); }, ErrorCode::WrongType, "'alpha'");
   expect_error([&] { c.set_assignment("alpha"); }, ErrorCode::InvalidArgument, "KEY=VALUE");
-  expect_error([&] { c.set("alpha", std::nan("")); }, ErrorCode::InvalidArgument, "'alpha'");
+  expect_error([&] { c.set("alpha", std::nan("")); }, ErrorCode::Numeric, "'alpha'");
 }
 
 TEST(Config, Merge) {

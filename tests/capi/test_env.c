@@ -1,0 +1,806 @@
+/* Environments through the C ABI: the built-in scenarios, configuration overrides, maps from text
+ * and files with their errors, features, state ids and coordinates, reset/step semantics and the
+ * value-iteration optimum. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "xsq/xsq.h"
+
+static void check_error_(xsq_status got, xsq_status want, const char* expr,
+                         const char* const* needles, const char* file, int line) {
+  const char* msg = xsq_last_error();
+  if (got != want) {
+    print_error("%s:%d: %s\n  returned %d (%s), expected %d (%s)\n  last error: \"%s\"\n", file,
+                line, expr, (int)got, xsq_status_string(got), (int)want, xsq_status_string(want),
+                msg);
+    _fail(file, line);
+  }
+  for (size_t i = 0; needles[i] != NULL; ++i) {
+    if (strstr(msg, needles[i]) == NULL) {
+      print_error("%s:%d: %s\n  last error \"%s\"\n  does not contain \"%s\"\n", file, line, expr,
+                  msg, needles[i]);
+      _fail(file, line);
+    }
+  }
+}
+
+#define CHECK_ERR(call, want, ...) \
+  check_error_((call), (want), #call, (const char* const[]){__VA_ARGS__, NULL}, __FILE__, __LINE__)
+#define CHECK_OK(call)                                                                    \
+  do {                                                                                    \
+    check_error_((call), XSQ_OK, #call, (const char* const[]){NULL}, __FILE__, __LINE__); \
+    assert_string_equal(xsq_last_error(), "");                                            \
+  } while (0)
+
+/* The built-in base map (SPEC.md section 4.1). */
+static const char* const kBase[7] = {".......", ".S.#...", "...#.~.", "...#.~G",
+                                     ".....~.", "~~.....", "~~~...."};
+
+static xsq_env* scenario(int32_t k, const xsq_config* config) {
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_scenario(k, config, &e));
+  assert_non_null(e);
+  return e;
+}
+
+static int32_t get_int(xsq_status (*fn)(const xsq_env*, int32_t*), const xsq_env* e) {
+  int32_t v = -12345;
+  CHECK_OK(fn(e, &v));
+  return v;
+}
+
+/* A configuration with one integer / string key set. */
+static xsq_config* config_i64(const char* key, int64_t value) {
+  xsq_config* c = NULL;
+  CHECK_OK(xsq_config_create(&c));
+  CHECK_OK(xsq_config_set_i64(c, key, value));
+  return c;
+}
+
+static xsq_config* config_str(const char* key, const char* value) {
+  xsq_config* c = NULL;
+  CHECK_OK(xsq_config_create(&c));
+  CHECK_OK(xsq_config_set_str(c, key, value));
+  return c;
+}
+
+/* All features of an environment, caller frees. */
+static double* state_features(const xsq_env* e, size_t* n) {
+  CHECK_OK(xsq_env_state_features(e, NULL, 0, n));
+  double* buf = malloc(*n * sizeof *buf + 1);
+  assert_non_null(buf);
+  CHECK_OK(xsq_env_state_features(e, buf, *n, n));
+  return buf;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Scenarios and options */
+
+static void test_scenario_sizes(void** state) {
+  (void)state;
+  const int32_t states[3] = {38, 152, 342};
+  for (int32_t k = 1; k <= 3; ++k) {
+    xsq_env* e = scenario(k, NULL);
+    assert_int_equal(get_int(xsq_env_num_states, e), states[k - 1]);
+    assert_int_equal(get_int(xsq_env_num_actions, e), 8);
+    assert_int_equal(get_int(xsq_env_max_steps, e), 200);
+    assert_int_equal(get_int(xsq_env_state_dim, e), 2);
+    assert_int_equal(get_int(xsq_env_action_dim, e), 2);
+    int32_t rows = 0, cols = 0;
+    CHECK_OK(xsq_env_grid_size(e, &rows, &cols));
+    assert_int_equal(rows, 7 * k);
+    assert_int_equal(cols, 7 * k);
+    /* The start: fine cell (k*1 + (k-1)/2, k*1 + (k-1)/2). */
+    const int32_t start = get_int(xsq_env_start_state, e);
+    int32_t r = -1, c = -1;
+    CHECK_OK(xsq_env_state_coords(e, start, &r, &c));
+    assert_int_equal(r, k + (k - 1) / 2);
+    assert_int_equal(c, k + (k - 1) / 2);
+    int32_t s = -1;
+    CHECK_OK(xsq_env_reset(e, &s));
+    assert_int_equal(s, start);
+    xsq_env_destroy(e);
+  }
+}
+
+static void test_config_overrides(void** state) {
+  (void)state;
+  xsq_config* c = config_i64("env.actions", 4);
+  xsq_env* e = scenario(1, c);
+  assert_int_equal(get_int(xsq_env_num_actions, e), 4);
+  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+  size_t len = 0;
+  CHECK_OK(xsq_env_action_features(e, NULL, 0, &len));
+  assert_int_equal(len, 8);
+  xsq_env_destroy(e);
+  CHECK_OK(xsq_config_set_i64(c, "env.actions", 5));
+  e = scenario(3, c);
+  assert_int_equal(get_int(xsq_env_num_actions, e), 5);
+  assert_int_equal(get_int(xsq_env_num_states, e), 342);
+  xsq_env_destroy(e);
+  CHECK_OK(xsq_config_set_i64(c, "env.actions", 9));
+  e = scenario(1, c);
+  assert_int_equal(get_int(xsq_env_num_actions, e), 9);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+
+  /* A cell size set in the configuration overrides the scenario's. */
+  c = config_i64("env.cell_size", 2);
+  e = scenario(1, c);
+  assert_int_equal(get_int(xsq_env_num_states, e), 152);
+  xsq_env_destroy(e);
+  CHECK_OK(xsq_config_set_i64(c, "env.cell_size", 1));
+  e = scenario(3, c);
+  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+
+  c = config_i64("env.max_steps", 7);
+  e = scenario(2, c);
+  assert_int_equal(get_int(xsq_env_max_steps, e), 7);
+  assert_int_equal(get_int(xsq_env_num_states, e), 152); /* the rest is the scenario's */
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+
+  /* Keys unrelated to environments are ignored by it. */
+  c = config_i64("train.steps", 5);
+  e = scenario(1, c);
+  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+}
+
+static void test_bad_env_options(void** state) {
+  (void)state;
+  struct {
+    const char* key;
+    int64_t value;
+    xsq_status status;
+    const char* named; /* what the message names */
+  } ints[] = {
+      {"env.actions", 3, XSQ_ERR_INVALID_ARGUMENT, "env.actions"},
+      {"env.actions", 6, XSQ_ERR_INVALID_ARGUMENT, "env.actions"},
+      {"env.actions", 0, XSQ_ERR_INVALID_ARGUMENT, "env.actions"},
+      {"env.cell_size", 0, XSQ_ERR_OUT_OF_RANGE, "env.cell_size"},
+      {"env.cell_size", -2, XSQ_ERR_OUT_OF_RANGE, "env.cell_size"},
+      {"env.cell_size", 1LL << 40, XSQ_ERR_OUT_OF_RANGE, "env.cell_size"},
+      /* too many fine cells for this map: the grid's limit, naming the cell size */
+      {"env.cell_size", 100000, XSQ_ERR_OUT_OF_RANGE, "cell_size"},
+      {"env.max_steps", 0, XSQ_ERR_OUT_OF_RANGE, "env.max_steps"},
+      {"env.max_steps", -1, XSQ_ERR_OUT_OF_RANGE, "env.max_steps"},
+      {"env.max_steps", 1LL << 33, XSQ_ERR_OUT_OF_RANGE, "env.max_steps"},
+  };
+  for (size_t k = 0; k < sizeof ints / sizeof ints[0]; ++k) {
+    xsq_config* c = config_i64(ints[k].key, ints[k].value);
+    xsq_env* e = NULL;
+    CHECK_ERR(xsq_env_create_scenario(1, c, &e), ints[k].status, "xsq_env_create_scenario",
+              ints[k].named);
+    CHECK_ERR(xsq_env_create_map_string("S.G", c, &e), ints[k].status, "xsq_env_create_map_string",
+              ints[k].named);
+    assert_null(e);
+    xsq_config_destroy(c);
+  }
+
+  const double slips[] = {-0.1, 1.5};
+  for (size_t k = 0; k < 2; ++k) {
+    xsq_config* c = NULL;
+    xsq_env* e = NULL;
+    CHECK_OK(xsq_config_create(&c));
+    CHECK_OK(xsq_config_set_f64(c, "env.slip", slips[k]));
+    CHECK_ERR(xsq_env_create_scenario(1, c, &e), XSQ_ERR_OUT_OF_RANGE, "xsq_env_create_scenario",
+              "env.slip");
+    assert_null(e);
+    xsq_config_destroy(c);
+  }
+
+  xsq_config* c = config_str("env.features", "bogus");
+  xsq_env* e = NULL;
+  CHECK_ERR(xsq_env_create_scenario(1, c, &e), XSQ_ERR_INVALID_ARGUMENT, "xsq_env_create_scenario",
+            "env.features", "bogus");
+  xsq_config_destroy(c);
+  c = config_str("env.action_features", "angle");
+  CHECK_ERR(xsq_env_create_map_string("S.G", c, &e), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_env_create_map_string", "env.action_features", "angle");
+  xsq_config_destroy(c);
+  assert_null(e);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Features */
+
+static void test_state_features_readings(void** state) {
+  (void)state;
+  for (int32_t k = 1; k <= 3; ++k) {
+    xsq_config* cells_cfg = config_str("env.features", "cells");
+    xsq_config* fine_cfg = config_str("env.features", "fine");
+    xsq_config* unit_cfg = config_str("env.features", "unit");
+    xsq_env* dflt = scenario(k, NULL);
+    xsq_env* unit = scenario(k, unit_cfg);
+    xsq_env* cells = scenario(k, cells_cfg);
+    xsq_env* fine = scenario(k, fine_cfg);
+    const int32_t ns = get_int(xsq_env_num_states, dflt);
+    size_t n_d = 0, n_u = 0, n_c = 0, n_f = 0;
+    double* fd = state_features(dflt, &n_d);
+    double* fu = state_features(unit, &n_u);
+    double* fc = state_features(cells, &n_c);
+    double* ff = state_features(fine, &n_f);
+    assert_int_equal(n_d, (size_t)ns * 2);
+    assert_int_equal(n_u, n_d);
+    assert_int_equal(n_c, n_d);
+    assert_int_equal(n_f, n_d);
+    int differs = 0;
+    for (int32_t s = 0; s < ns; ++s) {
+      int32_t r = -1, col = -1;
+      CHECK_OK(xsq_env_state_coords(dflt, s, &r, &col));
+      /* Centre of the fine cell in base-cell units; unit divides by max(H, W) = 7. */
+      const double br = (r + 0.5) / k, bc = (col + 0.5) / k;
+      assert_float_equal(fc[2 * s], br, 1e-12);
+      assert_float_equal(fc[2 * s + 1], bc, 1e-12);
+      assert_float_equal(fu[2 * s], br / 7.0, 1e-12);
+      assert_float_equal(fu[2 * s + 1], bc / 7.0, 1e-12);
+      assert_true(fd[2 * s] == fu[2 * s] && fd[2 * s + 1] == fu[2 * s + 1]); /* default: unit */
+      assert_true(ff[2 * s] == (double)r);
+      assert_true(ff[2 * s + 1] == (double)col);
+      differs |= fc[2 * s] != fu[2 * s];
+    }
+    assert_true(differs); /* env.features=cells changes the values */
+    free(fd);
+    free(fu);
+    free(fc);
+    free(ff);
+    xsq_env_destroy(dflt);
+    xsq_env_destroy(unit);
+    xsq_env_destroy(cells);
+    xsq_env_destroy(fine);
+    xsq_config_destroy(unit_cfg);
+    xsq_config_destroy(cells_cfg);
+    xsq_config_destroy(fine_cfg);
+  }
+}
+
+static void test_action_features_readings(void** state) {
+  (void)state;
+  /* N, E, S, W, NE, SE, SW, NW; N is row - 1, E is column + 1. */
+  const double moves[8][2] = {{-1, 0}, {0, 1}, {1, 0}, {0, -1}, {-1, 1}, {1, 1}, {1, -1}, {-1, -1}};
+  double m[18];
+  size_t len = 0;
+
+  xsq_env* e = scenario(1, NULL);
+  CHECK_OK(xsq_env_action_features(e, m, 18, &len));
+  assert_int_equal(len, 16);
+  for (int a = 0; a < 8; ++a) {
+    assert_true(m[2 * a] == moves[a][0]);
+    assert_true(m[2 * a + 1] == moves[a][1]);
+  }
+  xsq_env_destroy(e);
+
+  xsq_config* c = config_str("env.action_features", "length");
+  e = scenario(1, c);
+  assert_int_equal(get_int(xsq_env_action_dim, e), 1);
+  CHECK_OK(xsq_env_action_features(e, m, 18, &len));
+  assert_int_equal(len, 8);
+  for (int a = 0; a < 8; ++a) assert_float_equal(m[a], a < 4 ? 1.0 : sqrt(2.0), 1e-12);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+
+  /* 9 actions: the last is "stay". */
+  c = config_i64("env.actions", 9);
+  e = scenario(1, c);
+  CHECK_OK(xsq_env_action_features(e, m, 18, &len));
+  assert_int_equal(len, 18);
+  assert_true(m[16] == 0.0 && m[17] == 0.0);
+  xsq_env_destroy(e);
+
+  /* With slip: (1 - slip) move(a) + slip mean(move(b), b != a), here 4 actions. */
+  CHECK_OK(xsq_config_set_i64(c, "env.actions", 4));
+  CHECK_OK(xsq_config_set_f64(c, "env.slip", 0.2));
+  e = scenario(1, c);
+  CHECK_OK(xsq_env_action_features(e, m, 18, &len));
+  assert_int_equal(len, 8);
+  for (int a = 0; a < 4; ++a) {
+    double sr = 0.0, sc = 0.0;
+    for (int b = 0; b < 4; ++b) {
+      if (b == a) continue;
+      sr += moves[b][0];
+      sc += moves[b][1];
+    }
+    assert_float_equal(m[2 * a], 0.8 * moves[a][0] + 0.2 * sr / 3.0, 1e-12);
+    assert_float_equal(m[2 * a + 1], 0.8 * moves[a][1] + 0.2 * sc / 3.0, 1e-12);
+  }
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+}
+
+static void test_feature_buffers(void** state) {
+  (void)state;
+  xsq_env* e = scenario(2, NULL);
+  size_t len = 0;
+  CHECK_OK(xsq_env_state_features(e, NULL, 0, &len));
+  assert_int_equal(len, 152 * 2);
+  CHECK_OK(xsq_env_action_features(e, NULL, 0, &len));
+  assert_int_equal(len, 8 * 2);
+
+  /* A longer buffer is fine; the tail stays as it was. */
+  double big[400];
+  for (int k = 0; k < 400; ++k) big[k] = 42.0;
+  len = 0;
+  CHECK_OK(xsq_env_state_features(e, big, 400, &len));
+  assert_int_equal(len, 304);
+  for (int k = 304; k < 400; ++k) assert_true(big[k] == 42.0);
+  for (int k = 0; k < 304; ++k) assert_true(big[k] > 0.0 && big[k] < 1.0); /* unit features */
+
+  /* One short: too small, with the length needed. */
+  len = 0;
+  CHECK_ERR(xsq_env_state_features(e, big, 303, &len), XSQ_ERR_BUFFER_TOO_SMALL,
+            "xsq_env_state_features");
+  assert_int_equal(len, 304);
+  CHECK_ERR(xsq_env_action_features(e, big, 1, &len), XSQ_ERR_BUFFER_TOO_SMALL,
+            "xsq_env_action_features");
+  assert_int_equal(len, 16);
+  xsq_env_destroy(e);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * State ids and coordinates */
+
+static void test_state_id_coords_round_trip(void** state) {
+  (void)state;
+  for (int32_t k = 1; k <= 3; ++k) {
+    xsq_env* e = scenario(k, NULL);
+    const int32_t ns = get_int(xsq_env_num_states, e);
+    int32_t rows = 0, cols = 0;
+    CHECK_OK(xsq_env_grid_size(e, &rows, &cols));
+    /* state -> cell -> state */
+    int32_t prev_r = -1, prev_c = -1;
+    for (int32_t s = 0; s < ns; ++s) {
+      int32_t r = -1, c = -1, back = -2;
+      CHECK_OK(xsq_env_state_coords(e, s, &r, &c));
+      assert_true(r >= 0 && r < rows && c >= 0 && c < cols);
+      CHECK_OK(xsq_env_state_id(e, r, c, &back));
+      assert_int_equal(back, s);
+      /* row-major order */
+      assert_true(r > prev_r || (r == prev_r && c > prev_c));
+      prev_r = r;
+      prev_c = c;
+    }
+    /* cell -> state: exactly the open, start and goal cells are states */
+    int32_t count = 0;
+    for (int32_t r = 0; r < rows; ++r) {
+      for (int32_t c = 0; c < cols; ++c) {
+        int32_t id = -2;
+        CHECK_OK(xsq_env_state_id(e, r, c, &id));
+        const char cell = kBase[r / k][c / k];
+        if (cell == '#' || cell == '~') {
+          assert_int_equal(id, -1);
+        } else {
+          assert_true(id >= 0 && id < ns);
+          int32_t rr = -1, cc = -1;
+          CHECK_OK(xsq_env_state_coords(e, id, &rr, &cc));
+          assert_int_equal(rr, r);
+          assert_int_equal(cc, c);
+          ++count;
+        }
+      }
+    }
+    assert_int_equal(count, ns);
+    /* An obstacle and a cliff cell by name; off the grid is out of range. */
+    int32_t id = 0;
+    CHECK_OK(xsq_env_state_id(e, 1 * k, 3 * k, &id));
+    assert_int_equal(id, -1);
+    CHECK_OK(xsq_env_state_id(e, 6 * k, 0, &id));
+    assert_int_equal(id, -1);
+    id = 5;
+    CHECK_ERR(xsq_env_state_id(e, rows, 0, &id), XSQ_ERR_OUT_OF_RANGE, "xsq_env_state_id");
+    CHECK_ERR(xsq_env_state_id(e, 0, cols, &id), XSQ_ERR_OUT_OF_RANGE, "xsq_env_state_id");
+    assert_int_equal(id, 5);
+    xsq_env_destroy(e);
+  }
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Maps */
+
+static void test_map_string(void** state) {
+  (void)state;
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_map_string("S#G\n...\n", NULL, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), 5);
+  assert_int_equal(get_int(xsq_env_num_actions, e), 8);
+  assert_int_equal(get_int(xsq_env_max_steps, e), 200);
+  assert_int_equal(get_int(xsq_env_start_state, e), 0);
+  int32_t rows = 0, cols = 0, id = 0;
+  CHECK_OK(xsq_env_grid_size(e, &rows, &cols));
+  assert_int_equal(rows, 2);
+  assert_int_equal(cols, 3);
+  CHECK_OK(xsq_env_state_id(e, 0, 1, &id));
+  assert_int_equal(id, -1); /* the obstacle */
+  CHECK_OK(xsq_env_state_id(e, 0, 2, &id));
+  assert_int_equal(id, 1); /* the goal */
+  xsq_env_destroy(e);
+
+  /* CRLF line ends and no final newline are accepted; options apply. */
+  xsq_config* c = config_i64("env.cell_size", 3);
+  CHECK_OK(xsq_config_set_i64(c, "env.actions", 4));
+  CHECK_OK(xsq_env_create_map_string("S#G\r\n...", c, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), 5 * 9);
+  assert_int_equal(get_int(xsq_env_num_actions, e), 4);
+  CHECK_OK(xsq_env_grid_size(e, &rows, &cols));
+  assert_int_equal(rows, 6);
+  assert_int_equal(cols, 9);
+  int32_t r = -1, col = -1;
+  CHECK_OK(xsq_env_state_coords(e, get_int(xsq_env_start_state, e), &r, &col));
+  assert_int_equal(r, 1);
+  assert_int_equal(col, 1);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+
+  /* The built-in map as text is scenario 1. */
+  CHECK_OK(xsq_env_create_map_string(
+      ".......\n.S.#...\n...#.~.\n...#.~G\n.....~.\n~~.....\n~~~....\n", NULL, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+  double opt = 0.0;
+  CHECK_OK(xsq_env_solve(e, 0.99, NULL, 0, &opt));
+  assert_float_equal(opt, 95.0, 1e-9);
+  xsq_env_destroy(e);
+}
+
+static void test_map_file(void** state) {
+  (void)state;
+  char path[] = "/tmp/xsq_capi_map_XXXXXX";
+  const int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  const char* text = "S..#\n.~.G\n";
+  assert_int_equal(write(fd, text, strlen(text)), (ssize_t)strlen(text));
+  close(fd);
+
+  xsq_env* from_file = NULL;
+  xsq_env* from_text = NULL;
+  xsq_config* c = config_str("env.features", "cells");
+  CHECK_OK(xsq_env_create_map_file(path, c, &from_file));
+  CHECK_OK(xsq_env_create_map_string(text, c, &from_text));
+  assert_int_equal(get_int(xsq_env_num_states, from_file), 6);
+  assert_int_equal(get_int(xsq_env_num_states, from_text), 6);
+  size_t n1 = 0, n2 = 0;
+  double* f1 = state_features(from_file, &n1);
+  double* f2 = state_features(from_text, &n2);
+  assert_int_equal(n1, n2);
+  assert_memory_equal(f1, f2, n1 * sizeof(double));
+  free(f1);
+  free(f2);
+  xsq_env_destroy(from_file);
+  xsq_env_destroy(from_text);
+  xsq_config_destroy(c);
+
+  /* A parse error in a file starts with its path and gives the line and column. */
+  FILE* f = fopen(path, "w");
+  assert_non_null(f);
+  fputs("S.G\n.?.\n", f);
+  fclose(f);
+  xsq_env* e = NULL;
+  CHECK_ERR(xsq_env_create_map_file(path, NULL, &e), XSQ_ERR_PARSE, "xsq_env_create_map_file", path,
+            "line 2", "column 2", "'?'");
+  char prefix[128];
+  snprintf(prefix, sizeof prefix, "xsq_env_create_map_file: %s: ", path);
+  if (strncmp(xsq_last_error(), prefix, strlen(prefix)) != 0) {
+    print_error("\"%s\" does not start with \"%s\"\n", xsq_last_error(), prefix);
+    fail();
+  }
+  unlink(path);
+
+  /* A missing file and a directory are I/O errors naming the path. */
+  CHECK_ERR(xsq_env_create_map_file(path, NULL, &e), XSQ_ERR_IO, "xsq_env_create_map_file", path);
+  CHECK_ERR(xsq_env_create_map_file("/nonexistent-dir/none.map", NULL, &e), XSQ_ERR_IO,
+            "/nonexistent-dir/none.map");
+  CHECK_ERR(xsq_env_create_map_file("/tmp", NULL, &e), XSQ_ERR_IO, "'/tmp'");
+  assert_null(e);
+
+  /* The checked-in fixture. */
+  CHECK_OK(xsq_env_create_map_file(XSQ_TEST_FIXTURES "/maps/corridor.map", NULL, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), 5); /* S~G / ... */
+  xsq_env_destroy(e);
+}
+
+static void test_map_parse_errors(void** state) {
+  (void)state;
+  /* Located errors: line, column and the character. */
+  struct {
+    const char* map;
+    const char* where[3];
+  } located[] = {
+      {"", {"line 1", "column 1", "empty"}},
+      {"\n\n", {"line 1", "column 1", "empty"}},
+      {"S.G\n..\n", {"line 2", "column 3", "ragged"}},
+      {"S.G\n..#.\n", {"line 2", "column 4", "'.'"}},
+      {"S.G\n.S.\n", {"line 2", "column 2", "'S'"}},
+      {"S.X\n", {"line 1", "column 3", "'X'"}},
+      {"S.G\n...\n.a.\n", {"line 3", "column 2", "'a'"}},
+      {"S.G\n\n...\n", {"line 2", "column 1", "ragged"}},
+  };
+  for (size_t k = 0; k < sizeof located / sizeof located[0]; ++k) {
+    xsq_env* e = NULL;
+    CHECK_ERR(xsq_env_create_map_string(located[k].map, NULL, &e), XSQ_ERR_PARSE,
+              "xsq_env_create_map_string", located[k].where[0], located[k].where[1],
+              located[k].where[2]);
+    assert_null(e);
+  }
+  /* Errors of the whole map. */
+  xsq_env* e = NULL;
+  CHECK_ERR(xsq_env_create_map_string("..G\n...\n", NULL, &e), XSQ_ERR_PARSE,
+            "xsq_env_create_map_string", "no start");
+  CHECK_ERR(xsq_env_create_map_string("S..\n...\n", NULL, &e), XSQ_ERR_PARSE,
+            "xsq_env_create_map_string", "no goal");
+  assert_null(e);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Reset and step */
+
+typedef struct step_out {
+  int32_t state, terminated, truncated;
+  double reward;
+} step_out;
+
+static step_out step(xsq_env* e, int32_t action) {
+  step_out o = {-9, -9, -9, -9.0};
+  CHECK_OK(xsq_env_step(e, action, &o.state, &o.reward, &o.terminated, &o.truncated));
+  return o;
+}
+
+static int32_t id_of(const xsq_env* e, int32_t r, int32_t c) {
+  int32_t id = -2;
+  CHECK_OK(xsq_env_state_id(e, r, c, &id));
+  return id;
+}
+
+enum { N = 0, E = 1, S = 2, W = 3, NE = 4, SE = 5, SW = 6, NW = 7 };
+
+static void test_step_dynamics(void** state) {
+  (void)state;
+  xsq_env* e = scenario(1, NULL);
+  int32_t s = -1;
+  CHECK_OK(xsq_env_reset(e, &s));
+  assert_int_equal(s, id_of(e, 1, 1));
+
+  step_out o = step(e, N);
+  assert_int_equal(o.state, id_of(e, 0, 1));
+  assert_true(o.reward == -1.0);
+  assert_int_equal(o.terminated, 0);
+  assert_int_equal(o.truncated, 0);
+  o = step(e, N); /* off the grid: stay */
+  assert_int_equal(o.state, id_of(e, 0, 1));
+  assert_true(o.reward == -1.0);
+  o = step(e, SE); /* (1, 2) */
+  assert_int_equal(o.state, id_of(e, 1, 2));
+  o = step(e, E); /* (1, 3) is an obstacle: stay */
+  assert_int_equal(o.state, id_of(e, 1, 2));
+  assert_true(o.reward == -1.0);
+  o = step(e, SW); /* (2, 1) */
+  o = step(e, S);  /* (3, 1) */
+  o = step(e, S);  /* (4, 1) */
+  assert_int_equal(o.state, id_of(e, 4, 1));
+  o = step(e, S); /* (5, 1) is a cliff: back to the start, the episode goes on */
+  assert_int_equal(o.state, id_of(e, 1, 1));
+  assert_true(o.reward == -1.0);
+  assert_int_equal(o.terminated, 0);
+  assert_int_equal(o.truncated, 0);
+  /* Out pointers may be NULL. */
+  CHECK_OK(xsq_env_step(e, E, NULL, NULL, NULL, NULL));
+  CHECK_OK(xsq_env_step(e, W, &s, NULL, NULL, NULL));
+  assert_int_equal(s, id_of(e, 1, 1));
+  xsq_env_destroy(e);
+}
+
+/* Walks the greedy policy of Q* (first maximal action) with reset/step; returns the return. */
+static double walk_optimal_policy(xsq_env* e, int32_t* out_steps) {
+  const int32_t ns = get_int(xsq_env_num_states, e);
+  const int32_t na = get_int(xsq_env_num_actions, e);
+  double* q = malloc(sizeof(double) * (size_t)ns * (size_t)na);
+  assert_non_null(q);
+  CHECK_OK(xsq_env_solve(e, 0.99, q, (size_t)ns * (size_t)na, NULL));
+  int32_t s = -1;
+  CHECK_OK(xsq_env_reset(e, &s));
+  double ret = 0.0;
+  int32_t steps = 0;
+  for (;;) {
+    int32_t best = 0;
+    for (int32_t a = 1; a < na; ++a)
+      if (q[s * na + a] > q[s * na + best]) best = a;
+    const step_out o = step(e, best);
+    ++steps;
+    ret += o.reward;
+    s = o.state;
+    if (o.terminated) {
+      assert_true(o.reward == 100.0);
+      assert_int_equal(o.truncated, 0);
+      break;
+    }
+    assert_true(o.reward == -1.0);
+    assert_int_equal(o.truncated, 0);
+  }
+  free(q);
+  *out_steps = steps;
+  return ret;
+}
+
+static void test_goal_terminates(void** state) {
+  (void)state;
+  xsq_env* e = scenario(1, NULL);
+  int32_t steps = 0;
+  const double ret = walk_optimal_policy(e, &steps);
+  assert_float_equal(ret, 95.0, 1e-12);
+  assert_int_equal(steps, 6); /* 100 - (n - 1) = 95 */
+  /* The episode is over until the next reset. */
+  CHECK_ERR(xsq_env_step(e, N, NULL, NULL, NULL, NULL), XSQ_ERR_STATE, "xsq_env_step");
+  /* ...and a reset starts again from the start. */
+  assert_float_equal(walk_optimal_policy(e, &steps), 95.0, 1e-12);
+  xsq_env_destroy(e);
+
+  /* Reaching the goal on the last allowed step is a termination, not a truncation. */
+  xsq_config* c = config_i64("env.max_steps", 1);
+  CHECK_OK(xsq_env_create_map_string("SG\n", c, &e));
+  int32_t s = -1;
+  CHECK_OK(xsq_env_reset(e, &s));
+  const step_out o = step(e, E);
+  assert_int_equal(o.terminated, 1);
+  assert_int_equal(o.truncated, 0);
+  assert_true(o.reward == 100.0);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+}
+
+static void test_truncation(void** state) {
+  (void)state;
+  xsq_config* c = config_i64("env.max_steps", 5);
+  xsq_env* e = scenario(1, c);
+  for (int episode = 0; episode < 2; ++episode) {
+    int32_t s = -1;
+    CHECK_OK(xsq_env_reset(e, &s));
+    for (int t = 1; t <= 5; ++t) {
+      const step_out o = step(e, N);
+      assert_true(o.reward == -1.0);
+      assert_int_equal(o.terminated, 0);
+      assert_int_equal(o.truncated, t == 5 ? 1 : 0);
+    }
+    CHECK_ERR(xsq_env_step(e, N, NULL, NULL, NULL, NULL), XSQ_ERR_STATE, "xsq_env_step");
+  }
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+
+  /* The default: truncated at 200 steps. */
+  e = scenario(1, NULL);
+  int32_t s = -1;
+  CHECK_OK(xsq_env_reset(e, &s));
+  double ret = 0.0;
+  for (int t = 1; t <= 200; ++t) {
+    const step_out o = step(e, W);
+    ret += o.reward;
+    assert_int_equal(o.truncated, t == 200 ? 1 : 0);
+  }
+  assert_true(ret == -200.0);
+  CHECK_ERR(xsq_env_step(e, W, NULL, NULL, NULL, NULL), XSQ_ERR_STATE, "xsq_env_step");
+  /* A reset in the middle of an episode starts a fresh one (step count included). */
+  CHECK_OK(xsq_env_reset(e, &s));
+  for (int t = 0; t < 150; ++t) step(e, W);
+  CHECK_OK(xsq_env_reset(e, &s));
+  for (int t = 1; t <= 199; ++t) assert_int_equal(step(e, W).truncated, 0);
+  assert_int_equal(step(e, W).truncated, 1);
+  xsq_env_destroy(e);
+}
+
+/* 300 steps with slip, resetting when an episode ends; the visited states into `out`. */
+static void slippery_run(xsq_env* e, int32_t* out, int n) {
+  int32_t s = -1;
+  CHECK_OK(xsq_env_reset(e, &s));
+  for (int t = 0; t < n; ++t) {
+    const step_out o = step(e, (int32_t)(t % 8));
+    out[t] = o.state;
+    if (o.terminated || o.truncated) CHECK_OK(xsq_env_reset(e, &s));
+  }
+}
+
+static void test_seeded_reproducibility(void** state) {
+  (void)state;
+  enum { kSteps = 300 };
+  xsq_config* c = NULL;
+  CHECK_OK(xsq_config_create(&c));
+  CHECK_OK(xsq_config_set_f64(c, "env.slip", 0.5));
+  xsq_env* e = scenario(1, c);
+  xsq_env* fresh = scenario(1, c);
+  int32_t a[kSteps], b[kSteps], d[kSteps], z[kSteps], f[kSteps];
+
+  CHECK_OK(xsq_env_seed(e, 42));
+  slippery_run(e, a, kSteps);
+  CHECK_OK(xsq_env_seed(e, 42));
+  slippery_run(e, b, kSteps);
+  assert_memory_equal(a, b, sizeof a);
+  CHECK_OK(xsq_env_seed(e, 43));
+  slippery_run(e, d, kSteps);
+  assert_memory_not_equal(a, d, sizeof a);
+  /* A new handle's stream is seed 0; reset does not reseed. */
+  slippery_run(fresh, f, kSteps);
+  CHECK_OK(xsq_env_seed(e, 0));
+  slippery_run(e, z, kSteps);
+  assert_memory_equal(f, z, sizeof f);
+  slippery_run(e, z, kSteps);
+  assert_memory_not_equal(f, z, sizeof f);
+  xsq_env_destroy(e);
+  xsq_env_destroy(fresh);
+
+  /* Without slip the dynamics ignore the seed. */
+  e = scenario(1, NULL);
+  CHECK_OK(xsq_env_seed(e, 1));
+  slippery_run(e, a, kSteps);
+  CHECK_OK(xsq_env_seed(e, 2));
+  slippery_run(e, b, kSteps);
+  assert_memory_equal(a, b, sizeof a);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Value iteration */
+
+static void test_solve_optimal_returns(void** state) {
+  (void)state;
+  const double eight[3] = {95.0, 89.0, 84.0};
+  const double four[3] = {92.0, 85.0, 78.0};
+  xsq_config* c4 = config_i64("env.actions", 4);
+  for (int32_t k = 1; k <= 3; ++k) {
+    xsq_env* e8 = scenario(k, NULL);
+    xsq_env* e4 = scenario(k, c4);
+    double r8 = 0.0, r4 = 0.0;
+    CHECK_OK(xsq_env_solve(e8, 0.99, NULL, 0, &r8));
+    CHECK_OK(xsq_env_solve(e4, 0.99, NULL, 0, &r4));
+    assert_float_equal(r8, eight[k - 1], 1e-9);
+    assert_float_equal(r4, four[k - 1], 1e-9);
+    /* Walking Q*'s greedy policy with step() collects exactly that return. */
+    int32_t steps = 0;
+    assert_float_equal(walk_optimal_policy(e8, &steps), eight[k - 1], 1e-12);
+    assert_int_equal(steps, (int32_t)(101.0 - eight[k - 1]));
+    assert_float_equal(walk_optimal_policy(e4, &steps), four[k - 1], 1e-12);
+    xsq_env_destroy(e8);
+    xsq_env_destroy(e4);
+  }
+  xsq_config_destroy(c4);
+
+  /* Q* in the buffer: at the goal's neighbour, the move into the goal is worth 100. */
+  xsq_env* e = scenario(1, NULL);
+  double q[38 * 8];
+  double ret = 0.0;
+  CHECK_OK(xsq_env_solve(e, 0.99, q, 38 * 8, &ret));
+  const int32_t beside = id_of(e, 2, 6); /* north of the goal (3, 6) */
+  assert_float_equal(q[beside * 8 + S], 100.0, 1e-9);
+  for (int32_t a = 0; a < 8; ++a) assert_true(q[beside * 8 + a] <= q[beside * 8 + S]);
+  xsq_env_destroy(e);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_scenario_sizes),
+      cmocka_unit_test(test_config_overrides),
+      cmocka_unit_test(test_bad_env_options),
+      cmocka_unit_test(test_state_features_readings),
+      cmocka_unit_test(test_action_features_readings),
+      cmocka_unit_test(test_feature_buffers),
+      cmocka_unit_test(test_state_id_coords_round_trip),
+      cmocka_unit_test(test_map_string),
+      cmocka_unit_test(test_map_file),
+      cmocka_unit_test(test_map_parse_errors),
+      cmocka_unit_test(test_step_dynamics),
+      cmocka_unit_test(test_goal_terminates),
+      cmocka_unit_test(test_truncation),
+      cmocka_unit_test(test_seeded_reproducibility),
+      cmocka_unit_test(test_solve_optimal_returns),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
