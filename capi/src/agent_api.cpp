@@ -9,9 +9,10 @@ using xsq::capi::ok;
 using xsq::ErrorCode;
 using xsq::fail;
 
+#include "registry_internal.hpp"
+
 namespace xsq::capi {
-// The similarity factory agents get their `similarity` from (the default plugin registry once
-// plugins are built in; see registry.cpp). Empty until then.
+// The process-wide registry's factory (default_similarity.cpp).
 SimilarityFactory default_similarity_factory();
 }  // namespace xsq::capi
 
@@ -20,6 +21,14 @@ void check_state(const xsq::Agent& a, int32_t state) {
   if (state < 0 || state >= a.num_states())
     fail(ErrorCode::OutOfRange, "state " + std::to_string(state) + " outside [0, " +
                                     std::to_string(a.num_states()) + ")");
+}
+xsq_agent* new_agent(const char* algorithm, const xsq_env& env, const xsq_config* config,
+                     const xsq::SimilarityFactory& similarities) {
+  const xsq::Config& cfg = xsq::capi::config_or_default(config);
+  auto h = std::make_unique<xsq_agent>();
+  h->agent = xsq::make_agent(algorithm, *env.env, cfg, similarities);
+  h->rng.reseed(static_cast<uint64_t>(cfg.get_int("seed")));
+  return h.release();
 }
 }  // namespace
 
@@ -41,11 +50,21 @@ XSQ_API xsq_status xsq_agent_create(const char* algorithm, const xsq_env* env,
     XSQ_CHECK_NOT_NULL(algorithm);
     XSQ_CHECK_NOT_NULL(env);
     XSQ_CHECK_NOT_NULL(out);
-    const xsq::Config& cfg = xsq::capi::config_or_default(config);
-    auto h = std::make_unique<xsq_agent>();
-    h->agent = xsq::make_agent(algorithm, *env->env, cfg, xsq::capi::default_similarity_factory());
-    h->rng.reseed(static_cast<uint64_t>(cfg.get_int("seed")));
-    *out = h.release();
+    *out = new_agent(algorithm, *env, config, xsq::capi::default_similarity_factory());
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_create_with_registry(const char* algorithm, const xsq_env* env,
+                                                  const xsq_config* config,
+                                                  const xsq_registry* registry, xsq_agent** out) {
+  XSQ_TRY("xsq_agent_create_with_registry") {
+    XSQ_CHECK_NOT_NULL(algorithm);
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(registry);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = new_agent(algorithm, *env, config, xsq::capi::factory_of(registry));
     return ok();
   }
   XSQ_CATCH

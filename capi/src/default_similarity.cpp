@@ -1,7 +1,8 @@
-// Placeholder until the plugin registry is built in (issue 3 replaces this file with the default
-// registry's factory): no similarity functions are available.
-#include "xsq/core/similarity.hpp"
+// The similarity factory agents created through the C ABI resolve `similarity` with: the
+// process-wide plugin registry, scanned on first use (XSQ_PLUGIN_PATH, else the folder of libxsq.so
+// and the install prefix).
+#include "xsq/core/plugin_registry.hpp"
 
 namespace xsq::capi {
-SimilarityFactory default_similarity_factory() { return {}; }
+SimilarityFactory default_similarity_factory() { return xsq::default_similarity_factory(); }
 }  // namespace xsq::capi

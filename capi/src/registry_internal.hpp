@@ -20,6 +20,10 @@ struct xsq_similarity {
 
 namespace xsq::capi {
 // The registry behind a handle, and its similarity factory (for make_agent).
-inline PluginRegistry& registry_of(const xsq_registry* r) { return *r->registry; }
-inline SimilarityFactory factory_of(const xsq_registry* r) { return r->registry->factory(); }
+inline PluginRegistry& registry_of(const xsq_registry* r) {
+  return *r->registry;
+}
+inline SimilarityFactory factory_of(const xsq_registry* r) {
+  return r->registry->factory();
+}
 }  // namespace xsq::capi

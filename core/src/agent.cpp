@@ -142,12 +142,12 @@ std::shared_ptr<const Similarity> similarity_from_config(const std::string& algo
   try {
     f = similarities(name, params);
   } catch (const Error& e) {
-    fail(e.code(), "configuration key 'similarity' = '" + name + "' (similarity.params '" +
-                       params + "'): " + e.what());
+    fail(e.code(), "configuration key 'similarity' = '" + name + "' (similarity.params '" + params +
+                       "'): " + e.what());
   }
   if (!f)
-    fail(ErrorCode::UnknownName, "configuration key 'similarity': no similarity function '" +
-                                     name + "'");
+    fail(ErrorCode::UnknownName,
+         "configuration key 'similarity': no similarity function '" + name + "'");
   return f;
 }
 }  // namespace
@@ -182,10 +182,9 @@ std::unique_ptr<Agent> make_agent(const std::string& algorithm, const Environmen
     p.threshold = threshold_params_from_config(cfg);
     XSQLearning::validate(p);  // the keys before the plugin
     const NeighbourOptions opts = neighbour_options_from_config(cfg);
-    return std::make_unique<XSQLearning>(env.state_features(), env.action_features(), alpha,
-                                         gamma, eps,
-                                         similarity_from_config(algorithm, cfg, similarities), p,
-                                         opts);
+    return std::make_unique<XSQLearning>(env.state_features(), env.action_features(), alpha, gamma,
+                                         eps, similarity_from_config(algorithm, cfg, similarities),
+                                         p, opts);
   }
   std::string known;
   for (const auto& n : agent_algorithms()) known += (known.empty() ? "" : ", ") + n;

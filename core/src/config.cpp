@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
@@ -48,6 +49,11 @@ std::vector<KeySpec> make_schema() {
       {"similarity.params", VT::String, std::string(""), "plugin parameters, key=value;key=value"},
       {"neighbours.mode", VT::String, std::string("index"),
        "index (radius search where the plugin has a bound) or brute (scan every pair)"},
+      {"neighbours.cache_mb", VT::Double, 256.0,
+       "memory bound of an agent's neighbourhood cache in MiB, in [0, 1048576]; past it, "
+       "neighbourhoods are recomputed on each visit"},
+      {"neighbours.build", VT::String, std::string("lazy"),
+       "lazy (a neighbourhood is built on its pair's first visit) or eager (all at creation)"},
       // Environment (grid world) options.
       {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1"},
       {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
@@ -93,10 +99,14 @@ std::string value_to_string(const Value& v) {
   switch (v.index()) {
     case 0: return std::to_string(std::get<int64_t>(v));
     case 1: {
-      std::ostringstream os;
-      os.precision(17);
-      os << std::get<double>(v);
-      return os.str();
+      // The shortest %g text that reads back as the same double ("0.1", not "0.10000000000000001").
+      const double d = std::get<double>(v);
+      char buf[32];
+      for (int precision = 1; precision <= 17; ++precision) {
+        std::snprintf(buf, sizeof buf, "%.*g", precision, d);
+        if (std::strtod(buf, nullptr) == d) break;
+      }
+      return buf;
     }
     case 2: return std::get<std::string>(v);
     default: return std::get<bool>(v) ? "true" : "false";
@@ -119,7 +129,7 @@ void Config::set(const std::string& key, const Value& value) {
   const auto got = static_cast<ValueType>(value.index());
   if (got == spec.type) {
     if (got == ValueType::Double && !std::isfinite(std::get<double>(value)))
-      fail(ErrorCode::InvalidArgument, "configuration key '" + key + "' must be finite");
+      fail(ErrorCode::Numeric, "configuration key '" + key + "' must be finite");
     values_[key] = value;
   } else if (spec.type == ValueType::Double && got == ValueType::Int) {
     values_[key] = static_cast<double>(std::get<int64_t>(value));

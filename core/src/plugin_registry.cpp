@@ -11,6 +11,7 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <set>
 #include <system_error>
@@ -44,7 +45,9 @@ void host_set_error(const char* message) {
 
 const xsq_plugin_host kHost = {XSQ_PLUGIN_ABI_VERSION, sizeof(xsq_plugin_host), &host_set_error};
 
-void clear_plugin_error() { plugin_error_message.clear(); }
+void clear_plugin_error() {
+  plugin_error_message.clear();
+}
 
 std::string take_plugin_error() {
   std::string m = std::move(plugin_error_message);
@@ -59,7 +62,9 @@ static_assert(offsetof(PairView, state_len) == offsetof(xsq_pair, state_len), "s
 static_assert(offsetof(PairView, action) == offsetof(xsq_pair, action), "PairView::action");
 static_assert(offsetof(PairView, action_len) == offsetof(xsq_pair, action_len), "action_len");
 
-inline const xsq_pair* as_pairs(const PairView* p) { return reinterpret_cast<const xsq_pair*>(p); }
+inline const xsq_pair* as_pairs(const PairView* p) {
+  return reinterpret_cast<const xsq_pair*>(p);
+}
 
 constexpr uint32_t kMaxDescriptors = 256;
 constexpr size_t kMaxNameLength = 64;
@@ -247,9 +252,9 @@ std::vector<std::shared_ptr<const Entry>> open_library(const State& state,
     if (e->desc.destroy == nullptr) missing += missing.empty() ? "destroy" : ", destroy";
     if (e->desc.evaluate == nullptr) missing += missing.empty() ? "evaluate" : ", evaluate";
     if (!missing.empty())
-      throw Refusal(ErrorCode::PluginMissingFunction, path,
-                    "similarity '" + name + "' (" + which + ") lacks the required function(s) " +
-                        missing);
+      throw Refusal(
+          ErrorCode::PluginMissingFunction, path,
+          "similarity '" + name + "' (" + which + ") lacks the required function(s) " + missing);
 
     for (const auto& other : found)
       if (other->info.name == name)
@@ -257,8 +262,8 @@ std::vector<std::shared_ptr<const Entry>> open_library(const State& state,
                       "the library declares the similarity '" + name + "' twice");
     if (const Entry* first = state.find(name))
       throw Refusal(ErrorCode::PluginDuplicate, path,
-                    "a similarity named '" + name + "' is already loaded from " +
-                        first->info.path + "; this one is shadowed");
+                    "a similarity named '" + name + "' is already loaded from " + first->info.path +
+                        "; this one is shadowed");
 
     e->info.name = name;
     e->info.description = plugin_string(d->description, kMaxTextLength);
@@ -305,7 +310,8 @@ size_t add_library(State& state, const std::string& path) {
 
 bool is_plugin_file_name(const std::string& name) {
   const std::string prefix = "libxsq_", suffix = ".so";
-  return name.size() > prefix.size() + suffix.size() && name.compare(0, prefix.size(), prefix) == 0 &&
+  return name.size() > prefix.size() + suffix.size() &&
+         name.compare(0, prefix.size(), prefix) == 0 &&
          name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
@@ -378,8 +384,8 @@ class PluginSimilarity final : public Similarity {
     clear_plugin_error();
     instance_ = d.create(params.c_str());
     if (instance_ == nullptr)
-      fail(ErrorCode::PluginCreate, label() + ": create failed with parameters \"" + params +
-                                        "\": " + take_plugin_error());
+      fail(ErrorCode::PluginCreate,
+           label() + ": create failed with parameters \"" + params + "\": " + take_plugin_error());
     if (d.radius != nullptr) {
       double r = 0.0;
       clear_plugin_error();
@@ -413,10 +419,10 @@ class PluginSimilarity final : public Similarity {
     for (size_t i = 0; i < n; ++i) {
       const double v = out[i];
       if (!(v >= 0.0 && v <= 1.0))
-        fail(ErrorCode::Numeric,
-             label() + " returned " + format_number(v) + (std::isfinite(v) ? ", outside [0, 1]," : "") +
-                 " for pair " + std::to_string(i) + " of a batch of " + std::to_string(n) +
-                 ": p = " + format_pair(p) + ", q = " + format_pair(batch[i]));
+        fail(ErrorCode::Numeric, label() + " returned " + format_number(v) +
+                                     (std::isfinite(v) ? ", outside [0, 1]," : "") + " for pair " +
+                                     std::to_string(i) + " of a batch of " + std::to_string(n) +
+                                     ": p = " + format_pair(p) + ", q = " + format_pair(batch[i]));
     }
   }
 
@@ -424,17 +430,20 @@ class PluginSimilarity final : public Similarity {
 
   double radius(double delta) const override {
     if (!has_radius_) fail(ErrorCode::InvalidArgument, label() + " has no radius bound");
-    if (!(delta > 0.0 && delta <= 1.0))
-      fail(ErrorCode::OutOfRange,
-           label() + ": radius bound asked for delta " + format_number(delta) + ", outside (0, 1]");
+    if (std::isnan(delta))
+      fail(ErrorCode::OutOfRange, label() + ": radius bound asked for delta NaN");
+    // Outside (0, 1] no plugin call is needed: all pairs qualify for delta <= 0, none for delta
+    // > 1.
+    if (delta <= 0.0) return std::numeric_limits<double>::infinity();
+    if (delta > 1.0) return 0.0;
     double r = 0.0;
     clear_plugin_error();
     const int rc = entry_->desc.radius(instance_, delta, &r);
     if (rc < 0)
       fail(ErrorCode::InvalidArgument, label() + ": radius failed: " + take_plugin_error());
     if (rc == 0)
-      fail(ErrorCode::PluginContract, label() + " declared a radius bound but gave none for delta " +
-                                          format_number(delta));
+      fail(ErrorCode::PluginContract,
+           label() + " declared a radius bound but gave none for delta " + format_number(delta));
     if (!std::isfinite(r) || r < 0.0)
       fail(ErrorCode::Numeric, label() + " returned the radius bound " + format_number(r) +
                                    " for delta " + format_number(delta) +
@@ -682,28 +691,29 @@ void check_similarity(const Similarity& f, const Matrix& xs, const Matrix& ms,
     eval("f(p, [p, q])", k, p, pq, 2, a);  // f(p,p), f(p,q)
     eval("f(q, [q, p])", k, q, qp, 2, b);  // f(q,q), f(q,p)
     if (std::fabs(a[0] - 1.0) > tol)
-      contract("identity", k, "f(p, p) = " + format_number(a[0]) + " for p = " + pair_id(p) +
-                                  " " + format_pair(p.view) + ", expected 1");
+      contract("identity", k,
+               "f(p, p) = " + format_number(a[0]) + " for p = " + pair_id(p) + " " +
+                   format_pair(p.view) + ", expected 1");
     if (std::fabs(b[0] - 1.0) > tol)
-      contract("identity", k, "f(p, p) = " + format_number(b[0]) + " for p = " + pair_id(q) +
-                                  " " + format_pair(q.view) + ", expected 1");
+      contract("identity", k,
+               "f(p, p) = " + format_number(b[0]) + " for p = " + pair_id(q) + " " +
+                   format_pair(q.view) + ", expected 1");
     if (std::fabs(a[1] - b[1]) > tol)
-      contract("symmetry", k, "f(" + pair_id(p) + ", " + pair_id(q) + ") = " +
-                                  format_number(a[1]) + " but f(" + pair_id(q) + ", " +
-                                  pair_id(p) + ") = " + format_number(b[1]));
+      contract("symmetry", k,
+               "f(" + pair_id(p) + ", " + pair_id(q) + ") = " + format_number(a[1]) + " but f(" +
+                   pair_id(q) + ", " + pair_id(p) + ") = " + format_number(b[1]));
     eval("f(p, [p, q]) again", k, p, pq, 2, c);
     if (std::memcmp(a, c, sizeof a) != 0)
-      contract("determinism", k, "the same call f(" + pair_id(p) + ", [" + pair_id(p) + ", " +
-                                     pair_id(q) + "]) gave " + format_number(a[0]) + ", " +
-                                     format_number(a[1]) + " and then " + format_number(c[0]) +
-                                     ", " + format_number(c[1]));
+      contract("determinism", k,
+               "the same call f(" + pair_id(p) + ", [" + pair_id(p) + ", " + pair_id(q) +
+                   "]) gave " + format_number(a[0]) + ", " + format_number(a[1]) + " and then " +
+                   format_number(c[0]) + ", " + format_number(c[1]));
     eval("f(p, [q, p])", k, p, qp, 2, d);
     if (std::fabs(d[0] - a[1]) > tol || std::fabs(d[1] - a[0]) > tol)
-      contract("determinism", k, "f(" + pair_id(p) + ", ...) depends on the batch order: [" +
-                                     pair_id(p) + ", " + pair_id(q) + "] gave " +
-                                     format_number(a[0]) + ", " + format_number(a[1]) +
-                                     ", the reversed batch " + format_number(d[1]) + ", " +
-                                     format_number(d[0]));
+      contract("determinism", k,
+               "f(" + pair_id(p) + ", ...) depends on the batch order: [" + pair_id(p) + ", " +
+                   pair_id(q) + "] gave " + format_number(a[0]) + ", " + format_number(a[1]) +
+                   ", the reversed batch " + format_number(d[1]) + ", " + format_number(d[0]));
   }
 }
 

@@ -20,11 +20,16 @@ ThresholdKind parse_threshold_kind(const std::string& text, const std::string& k
 
 const char* to_string(ThresholdKind kind) {
   switch (kind) {
-    case ThresholdKind::Constant: return "constant";
-    case ThresholdKind::Linear: return "linear";
-    case ThresholdKind::Exponential: return "exponential";
-    case ThresholdKind::Knn: return "knn";
-    case ThresholdKind::Td: return "td";
+    case ThresholdKind::Constant:
+      return "constant";
+    case ThresholdKind::Linear:
+      return "linear";
+    case ThresholdKind::Exponential:
+      return "exponential";
+    case ThresholdKind::Knn:
+      return "knn";
+    case ThresholdKind::Td:
+      return "td";
   }
   return "?";
 }
@@ -58,7 +63,9 @@ void check_rate(double v, const char* key) {
 
 ThresholdPolicy::ThresholdPolicy(const ThresholdParams& params) : p_(params) {
   switch (p_.kind) {
-    case ThresholdKind::Constant: check_threshold(p_.delta0, "xsq.delta"); break;
+    case ThresholdKind::Constant:
+      check_threshold(p_.delta0, "xsq.delta");
+      break;
     case ThresholdKind::Linear:
       check_threshold(p_.delta0, "xsq.delta");
       check_threshold(p_.delta_end, "xsq.threshold.delta_end");
@@ -103,10 +110,13 @@ double ThresholdPolicy::schedule(int64_t t) const {
 
 double ThresholdPolicy::delta(int64_t t) const {
   switch (p_.kind) {
-    case ThresholdKind::Constant: return p_.delta0;
+    case ThresholdKind::Constant:
+      return p_.delta0;
     case ThresholdKind::Linear:
-    case ThresholdKind::Exponential: return schedule(t);
-    case ThresholdKind::Knn: return p_.delta_floor;
+    case ThresholdKind::Exponential:
+      return schedule(t);
+    case ThresholdKind::Knn:
+      return p_.delta_floor;
     case ThresholdKind::Td:
       return p_.delta_min + (1.0 - p_.delta_min) * e_fast_ / (e_fast_ + e_slow_ + p_.iota);
   }
@@ -115,11 +125,15 @@ double ThresholdPolicy::delta(int64_t t) const {
 
 double ThresholdPolicy::lowest() const {
   switch (p_.kind) {
-    case ThresholdKind::Constant: return p_.delta0;
+    case ThresholdKind::Constant:
+      return p_.delta0;
     case ThresholdKind::Linear:
-    case ThresholdKind::Exponential: return std::min(p_.delta0, p_.delta_end);
-    case ThresholdKind::Knn: return p_.delta_floor;
-    case ThresholdKind::Td: return p_.delta_min;
+    case ThresholdKind::Exponential:
+      return std::min(p_.delta0, p_.delta_end);
+    case ThresholdKind::Knn:
+      return p_.delta_floor;
+    case ThresholdKind::Td:
+      return p_.delta_min;
   }
   return 1.0;
 }

@@ -48,7 +48,9 @@ typedef struct xsqp_item {
   char value[XSQP_VALUE_MAX + 1];
 } xsqp_item;
 
-static XSQP_UNUSED int xsqp_blank(char c) { return c == ' ' || c == '\t'; }
+static XSQP_UNUSED int xsqp_blank(char c) {
+  return c == ' ' || c == '\t';
+}
 
 /* Reads the next item of the parameter text at *cursor and advances it. Returns 1 with *item
  * filled, 0 at the end of the text, -1 after xsqp_fail (an item without '=', an empty or bad key, a

@@ -34,7 +34,8 @@ static void* g_create(const char* params) {
   cfg.cs = 1.0 / (2.0 * cfg.sigma_s * cfg.sigma_s);
   cfg.ca = 1.0 / (2.0 * cfg.sigma_a * cfg.sigma_a);
   if (!isfinite(cfg.cs) || !isfinite(cfg.ca)) {
-    xsqp_fail("parameters 'sigma_s' and 'sigma_a' must be large enough that 1/(2 sigma^2) is finite");
+    xsqp_fail(
+        "parameters 'sigma_s' and 'sigma_a' must be large enough that 1/(2 sigma^2) is finite");
     return NULL;
   }
   self = (gaussian*)malloc(sizeof *self);
@@ -46,7 +47,9 @@ static void* g_create(const char* params) {
   return self;
 }
 
-static void g_destroy(void* instance) { free(instance); }
+static void g_destroy(void* instance) {
+  free(instance);
+}
 
 static int g_evaluate(const void* instance, const xsq_pair* p, const xsq_pair* batch, size_t n,
                       double* out) {

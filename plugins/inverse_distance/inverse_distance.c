@@ -38,7 +38,9 @@ static void* id_create(const char* params) {
   return self;
 }
 
-static void id_destroy(void* instance) { free(instance); }
+static void id_destroy(void* instance) {
+  free(instance);
+}
 
 static int id_evaluate(const void* instance, const xsq_pair* p, const xsq_pair* batch, size_t n,
                        double* out) {

@@ -37,7 +37,9 @@ static void* j_create(const char* params) {
   return self;
 }
 
-static void j_destroy(void* instance) { free(instance); }
+static void j_destroy(void* instance) {
+  free(instance);
+}
 
 /* Adds the intersection and union counts of the non-zero sets of a[0..na) and b[0..nb). */
 static void j_count(const double* a, size_t na, const double* b, size_t nb, size_t* inter,

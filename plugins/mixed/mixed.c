@@ -254,7 +254,9 @@ static void* m_create(const char* params) {
   return self;
 }
 
-static void m_destroy(void* instance) { mixed_free((mixed*)instance); }
+static void m_destroy(void* instance) {
+  mixed_free((mixed*)instance);
+}
 
 static double column(const xsq_pair* p, size_t c) {
   return c < p->state_len ? p->state[c] : p->action[c - p->state_len];

@@ -1,11 +1,8 @@
 /* Compiled with -std=c99 -pedantic-errors: the public headers are strict C99. */
 #include "xsq/xsq.h"
 #include "xsq/xsq.h" /* include guards */
-#if defined(__has_include)
-#if __has_include("xsq/plugin.h")
 #include "xsq/plugin.h"
-#endif
-#endif
+#include "xsq/registry.h"
 
 int main(void) {
   xsq_config* c = NULL;

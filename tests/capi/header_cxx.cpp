@@ -1,10 +1,7 @@
 // The public headers compile as C++ (extern "C" linkage, no C-only constructs).
 #include "xsq/xsq.h"
-#if defined(__has_include)
-#if __has_include("xsq/plugin.h")
 #include "xsq/plugin.h"
-#endif
-#endif
+#include "xsq/registry.h"
 
 int main() {
   xsq_config* c = nullptr;

@@ -14,6 +14,7 @@
 #include "xsq/common.h"
 #include "xsq/config.h"
 #include "xsq/env.h"
+#include "xsq/registry.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -30,6 +31,13 @@ XSQ_API const char* xsq_agent_algorithm_name(int32_t index);
  * error naming its key. */
 XSQ_API xsq_status xsq_agent_create(const char* algorithm, const xsq_env* env,
                                     const xsq_config* config, xsq_agent** out);
+/* The same, resolving the `similarity` key through `registry` (its loaded plugins) instead of the
+ * process-wide registry that xsq_agent_create uses (scanned on first need: XSQ_PLUGIN_PATH, else
+ * the folder of libxsq.so and the install prefix). The agent keeps what it needs of the plugin
+ * alive; the registry may be destroyed first. */
+XSQ_API xsq_status xsq_agent_create_with_registry(const char* algorithm, const xsq_env* env,
+                                                  const xsq_config* config,
+                                                  const xsq_registry* registry, xsq_agent** out);
 /* Accepts NULL. */
 XSQ_API void xsq_agent_destroy(xsq_agent* agent);
 

@@ -84,7 +84,8 @@ XSQ_API xsq_status xsq_registry_loaded(const xsq_registry* registry, int32_t ind
 /* The libraries refused, in the order met. */
 XSQ_API xsq_status xsq_registry_num_refused(const xsq_registry* registry, int32_t* out);
 /* Refusal `index`: the path, the status a load returned, and the message (which starts with the
- * path). Every out pointer may be NULL; the strings are borrowed until the registry is destroyed. */
+ * path). Every out pointer may be NULL; the strings are borrowed until the registry is destroyed.
+ */
 XSQ_API xsq_status xsq_registry_refused(const xsq_registry* registry, int32_t index,
                                         const char** out_path, xsq_status* out_status,
                                         const char** out_message);

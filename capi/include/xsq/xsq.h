@@ -17,11 +17,7 @@
 #include "xsq/common.h"
 #include "xsq/config.h"
 #include "xsq/env.h"
-#include "xsq/agent.h"
-#if defined(__has_include)
-#if __has_include("xsq/registry.h")
 #include "xsq/registry.h"
-#endif
-#endif
+#include "xsq/agent.h"
 
 #endif

@@ -75,8 +75,12 @@ class PluginRegistry {
   bool contains(const std::string& name) const;
 
   // Creates a similarity instance; the library stays loaded while the instance lives, even after
-  // the registry is destroyed. Throws Error(UnknownName) naming the function and listing the
-  // loaded ones, or Error(PluginCreate) with the plugin's message.
+  // the registry is destroyed. Its evaluate() checks every value (Error(Numeric) naming the
+  // plugin, its path, the pair's index and both pairs' features); a failure the plugin reports is
+  // Error(InvalidArgument) with its message. Its radius(delta) is the plugin's bound widened by a
+  // relative 1e-9 against rounding, +infinity for delta <= 0 and 0 for delta > 1. Throws
+  // Error(UnknownName) naming the function and listing the loaded ones, or Error(PluginCreate) with
+  // the plugin's message.
   std::shared_ptr<Similarity> create(const std::string& name, const std::string& params) const;
   // A factory over this registry's plugins. It keeps the registry's plugin list alive, so it may
   // outlive the registry object (plugins loaded later through this registry are visible to it).
@@ -96,8 +100,8 @@ SimilarityFactory default_similarity_factory();
 
 // The contract check of SPEC.md section 3 on sampled pairs of an environment's features.
 struct CheckOptions {
-  int32_t samples = 1000;   // sampled pairs (p, q)
-  uint64_t seed = 0;        // of the sampling stream
+  int32_t samples = 1000;    // sampled pairs (p, q)
+  uint64_t seed = 0;         // of the sampling stream
   double tolerance = 1e-12;  // for f(p,p) = 1, symmetry and batch independence
 };
 

@@ -33,16 +33,16 @@ const char* to_string(ThresholdKind kind);
 
 struct ThresholdParams {
   ThresholdKind kind = ThresholdKind::Linear;
-  double delta0 = 0.8;      // constant: delta; linear/exponential: the start   (xsq.delta)
-  double delta_end = 1.0;   // linear/exponential                   (xsq.threshold.delta_end)
-  int64_t steps = 10000;    // linear                               (xsq.threshold.steps)
-  double half_life = 2500;  // exponential, > 0                     (xsq.threshold.half_life)
-  int64_t k = 8;            // knn, >= 0                            (xsq.threshold.k)
-  double delta_floor = 0.5; // knn                                  (xsq.threshold.delta_floor)
-  double delta_min = 0.5;   // td                                   (xsq.threshold.delta_min)
-  double fast = 0.1;        // td, in (0, 1]                        (xsq.threshold.fast)
-  double slow = 0.001;      // td, in (0, 1]                        (xsq.threshold.slow)
-  double iota = 1e-5;       // td, > 0                              (xsq.iota)
+  double delta0 = 0.8;       // constant: delta; linear/exponential: the start   (xsq.delta)
+  double delta_end = 1.0;    // linear/exponential                   (xsq.threshold.delta_end)
+  int64_t steps = 10000;     // linear                               (xsq.threshold.steps)
+  double half_life = 2500;   // exponential, > 0                     (xsq.threshold.half_life)
+  int64_t k = 8;             // knn, >= 0                            (xsq.threshold.k)
+  double delta_floor = 0.5;  // knn                                  (xsq.threshold.delta_floor)
+  double delta_min = 0.5;    // td                                   (xsq.threshold.delta_min)
+  double fast = 0.1;         // td, in (0, 1]                        (xsq.threshold.fast)
+  double slow = 0.001;       // td, in (0, 1]                        (xsq.threshold.slow)
+  double iota = 1e-5;        // td, > 0                              (xsq.iota)
 };
 
 // Reads xsq.threshold and its parameters (and xsq.iota) from `cfg`. Does not validate ranges

@@ -1,0 +1,197 @@
+// The experiment protocol of SPEC.md section 5 as a library: the job list (configuration x scenario
+// x algorithm x seed), one run of a job, the first-stable-maximum metric, the statistics of the
+// paper's Tables 3 to 5 and of its Figure 2, and the paper's own figures (SPEC.md section 5.1).
+// The xsq-experiment runner (examples/xsq-experiment) is a command line over this file.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "xsq/core/config.hpp"
+#include "xsq/core/gridworld.hpp"
+#include "xsq/core/similarity.hpp"
+#include "xsq/core/training.hpp"
+
+namespace xsq {
+
+// ---------------------------------------------------------------------------------------------
+// Configurations and sweeps
+
+// One axis of a sweep, parsed from "KEY=V1,V2,...".
+struct SweepAxis {
+  std::string key;
+  std::vector<std::string> values;  // as written, in order
+};
+
+// Parses "KEY=V1,V2,..." (spaces around the values are trimmed). Throws Error(UnknownKey) for an
+// unknown key, Error(WrongType) for a value the key cannot take (each value is parsed as
+// Config::set_from_string would), Error(InvalidArgument) for a missing '=', an empty value or a
+// value given twice. The error names the key.
+SweepAxis parse_sweep_axis(const std::string& text);
+
+// One configuration of an experiment: the base configuration with one value of every axis.
+struct LabelledConfig {
+  std::string label;  // "default" without axes, else "k1=v1, k2=v2" in axis order
+  std::vector<std::pair<std::string, std::string>> values;  // the axis values, in axis order
+  Config config;
+};
+
+// The cross product of the axes over `base`, the first axis varying slowest. Without axes, one
+// configuration labelled "default". Throws Error(InvalidArgument) naming a key given as two axes.
+std::vector<LabelledConfig> expand_sweep(const Config& base, const std::vector<SweepAxis>& axes);
+
+// ---------------------------------------------------------------------------------------------
+// The plan and its jobs
+
+// The step reported for a failed run (first stable maximum = the minimum return), where SPEC.md
+// section 5 is silent. Formula: the metric's own step, the first point from which the minimum is
+// held (0 for a run that never left it). Budget: the step of the curve's last point (the run found
+// no stable return above the minimum within its budget), the reading the paper's
+// QL-SmoothObservations row (-200 at 80,000 ± 0 steps) suggests.
+enum class FailedStep { Formula, Budget };
+
+struct ExperimentPlan {
+  GridMap map;                       // the base map (builtin_base_map() for the paper)
+  std::string map_name = "builtin";  // "builtin" or the path of a --map file
+  bool builtin_map = true;
+  std::vector<int32_t> scenarios;  // scenario k: the base map at cell size k (SPEC.md 4.1)
+  std::vector<std::string> algorithms;
+  std::vector<uint64_t> seeds;
+  std::vector<LabelledConfig> configs;
+  size_t stable_window = 0;  // window of the metric in points; 0: to the end of the curve
+  FailedStep failed_step = FailedStep::Formula;
+};
+
+// One run: indices into the plan's lists.
+struct Job {
+  size_t index = 0;  // position in make_jobs()
+  size_t config = 0;
+  size_t scenario = 0;
+  size_t algorithm = 0;
+  size_t seed = 0;
+};
+
+// Every job of the plan: configuration slowest, then scenario, algorithm, seed fastest.
+std::vector<Job> make_jobs(const ExperimentPlan& plan);
+
+// The jobs of shard `shard` (1-based) of `count`: those whose index is shard-1 modulo count, so
+// every shard holds a mix of scenarios and algorithms. Throws Error(OutOfRange) unless
+// 1 <= shard <= count.
+std::vector<Job> shard_jobs(const std::vector<Job>& jobs, size_t shard, size_t count);
+
+// The options of scenario k (scenario_options(k) for 1..3, the same reading at cell size k
+// otherwise) with every env.* key set in `cfg` applied over them.
+GridOptions experiment_grid_options(int32_t scenario, const Config& cfg);
+// The world of (configuration, scenario) of the plan.
+GridWorld make_world(const ExperimentPlan& plan, size_t config, size_t scenario);
+// The training options of a configuration (train.* keys) for a run seed. Throws Error(OutOfRange)
+// naming the key for train.steps < 0, train.eval_every < 1 (the protocol needs a curve) or
+// train.eval_episodes < 1.
+TrainOptions experiment_train_options(const Config& cfg, uint64_t seed);
+
+// Runs one job: builds the world, makes the agent through make_agent (`similarities` resolves the
+// similarity of the algorithms that need one) and trains it with the job's seed. Deterministic:
+// the curve depends only on the plan and the job.
+std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
+                               const SimilarityFactory& similarities);
+
+// Builds the world and the agent of every (configuration, scenario, algorithm) once without
+// training, so that a bad key, algorithm or similarity is reported before any run. Throws the
+// first error, prefixed by the configuration label, scenario and algorithm.
+void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similarities);
+
+// True when (configuration, scenario) is the paper's setting, so the paper's figures apply: the
+// built-in map, scenario 1, 2 or 3 with its own grid options, every non-environment key at its
+// default (agent "seed" and "neighbours.mode" excepted: they do not change a curve), 20 seeds and
+// the metric to the end of the curve.
+bool is_paper_setting(const ExperimentPlan& plan, size_t config, size_t scenario);
+
+// ---------------------------------------------------------------------------------------------
+// The metric and the statistics
+
+// The first stable maximum of an evaluation curve R_0..R_K (SPEC.md section 5):
+// H_k = min(R_k..R_K), M = max_k H_k, index = the first k with H_k = M.
+// With window W > 0: H_k = min(R_k..R_min(k+W-1, K)) (W points, fewer at the end of the curve; a
+// window of K+1 points or more is the unwindowed metric, W = 1 gives the curve's first maximum).
+struct StableMaximum {
+  double reward = 0.0;
+  size_t index = 0;
+  int64_t step = 0;  // eval_every * index, or the step of that point of an EvalPoint curve
+};
+
+// Throws Error(InvalidArgument) for an empty curve or a non-finite value.
+StableMaximum first_stable_maximum(const std::vector<double>& returns, int64_t eval_every,
+                                   size_t window = 0);
+// The same on a training curve; the step is curve[index].step.
+StableMaximum first_stable_maximum(const std::vector<EvalPoint>& curve, size_t window = 0);
+
+// `m` (the first stable maximum of `curve`) with the step `policy` gives a failed run: unchanged
+// unless m.reward <= min_return and the policy is Budget, then the last point's index and step.
+StableMaximum apply_failed_step(const StableMaximum& m, const std::vector<EvalPoint>& curve,
+                                double min_return, FailedStep policy);
+
+// Mean, sample standard deviation (n - 1 in the denominator) and standard error sd / sqrt(n) of a
+// sample; n = 1 gives sd = se = 0. Throws Error(InvalidArgument) for an empty sample.
+struct MeanSe {
+  double mean = 0.0;
+  double sd = 0.0;
+  double se = 0.0;
+  size_t n = 0;
+};
+MeanSe mean_se(const std::vector<double>& values);
+
+// The statistics of one (configuration, scenario, algorithm) cell over its runs.
+struct GroupSummary {
+  size_t runs = 0;
+  size_t failed = 0;  // runs whose first stable maximum is the minimum return
+  MeanSe reward;      // of the first stable maximum reward
+  MeanSe step;        // of its step
+  bool all_failed() const { return runs > 0 && failed == runs; }
+};
+// `min_return` is the lowest return an episode can have (-max_steps in the grid world: -200).
+GroupSummary summarize_runs(const std::vector<StableMaximum>& runs, double min_return);
+
+// Table 5: (steps_algo / steps_ref - 1) * 100. None ("n/a") when the algorithm failed in every
+// run, when the reference did, or when the reference's mean step is not positive.
+std::optional<double> relative_step_difference(const GroupSummary& algo,
+                                               const GroupSummary& reference);
+// The same on plain means (no failure test): none when steps_ref <= 0.
+std::optional<double> relative_step_difference(double steps_algo, double steps_ref);
+
+// Learning curves across runs (the paper's Figure 2): per evaluation point the mean and the sample
+// standard deviation (0 for one run). Throws Error(InvalidArgument) for no curves or curves whose
+// evaluation steps differ.
+struct CurveBand {
+  std::vector<int64_t> steps;
+  std::vector<double> mean;
+  std::vector<double> sd;
+};
+CurveBand curve_band(const std::vector<std::vector<EvalPoint>>& curves);
+
+// ---------------------------------------------------------------------------------------------
+// The paper's figures (SPEC.md section 5.1)
+
+struct PaperCell {
+  double reward, reward_se;  // Table 3
+  double steps, steps_se;    // Table 4
+};
+struct PaperRow {
+  const char* algorithm;   // our name: q, qlsmooth_act, qlsmooth_obs, qs, xsq
+  const char* paper_name;  // the paper's: Q-Learning, QL-SmoothActions, ...
+  PaperCell scenario[3];   // scenarios 1, 2, 3
+};
+// The five rows in the paper's order.
+const std::vector<PaperRow>& paper_rows();
+// nullptr for an algorithm the paper does not report.
+const PaperRow* paper_row(const std::string& algorithm);
+// The paper's Table 3/4 cell as a GroupSummary of 20 runs (failed = 20 when its reward is -200 with
+// standard error 0), for relative_step_difference().
+GroupSummary paper_summary(const PaperCell& cell);
+// The paper's name of an algorithm, or the name itself.
+std::string display_name(const std::string& algorithm);
+
+}  // namespace xsq

@@ -1,0 +1,209 @@
+// Exact similarity neighbourhoods of state-action pairs (SPEC.md sections 2.1 and 3), for
+// XSQ-Learning, QSLearning and QL-Smooth Observation.
+//
+// Pair ids: pair (s, b) has id s * |A| + b, the row-major index of the Q-table.
+//
+// The neighbourhood of a pair p at level L is the list of every OTHER pair q with f(p, q) >= L,
+// with f(p, q), sorted by descending similarity and, among equal similarities, by ascending pair id
+// (so it is deterministic). A step at threshold delta >= L walks the prefix with f >= delta.
+//
+// How a neighbourhood is found (NeighbourMode):
+// - Index: candidates come from a radius search over the state features when the similarity
+//   declares a radius bound R(L) (f >= L implies ||x(s) - x(u)|| <= R(L)); every action of every
+//   candidate state is then evaluated with the exact similarity, in one batch call, and kept when
+//   f >= L. Without a bound (or when R(L) is not finite) every pair is evaluated in one batch call.
+//   The result is cached (below).
+// - Brute: every call scans all |S||A| pairs through one batch call and sorts; nothing is cached.
+//   This is the reference the index is tested against.
+// Both modes compute each f(p, q) by the same similarity on the same features, and the contract of
+// section 3 (determinism, a value independent of its batch) makes the values bit-identical, so an
+// index neighbourhood equals the brute-force one exactly. The radius used is inflated by a relative
+// 1e-9 (plus 1e-12 of the largest coordinate) so that rounding in the plugin's bound or in the
+// distance computation cannot drop a pair; extra candidates are removed by the exact filter.
+//
+// The radius search is a uniform grid hash over (up to) the three state-feature coordinates of
+// largest extent, with cells of side R(lowest level); a query visits the cells overlapping the
+// query box (a superset, since |x_i - u_i| <= ||x - u||), then keeps the states within the
+// inflated radius in all coordinates. No dependency; exact for any dimension.
+//
+// Cache (index mode): a neighbourhood is built on the first visit of its pair (lazily), or for all
+// pairs up front (build_all), and kept while the cache holds less than its byte budget
+// (neighbours.cache_mb). Lists are stored relative to their pair (offsets q - p) and interned:
+// pairs whose lists have the same offsets and bit-identical similarities share one stored copy (on
+// a regular map with exactly representable feature differences, e.g. `cells` features, nearly every
+// interior pair of an action shares one list). Memory: 12 bytes per stored neighbour (int32 offset
+// + double similarity) plus about 40 bytes per distinct list for the intern table, within the
+// budget; plus 16 bytes per pair of headers allocated at construction (|S||A| * 16 bytes: 8 read on
+// every step, 8 only when building), plus the grid (12 bytes per state). A list of 2^24 entries or
+// more is never cached. Past the budget, neighbourhoods of pairs not cached are recomputed
+// through the index on every visit (same values, slower). A cached list built at level L serves
+// requests at every level >= L; a request below L is recomputed (not cached again).
+//
+// Errors: a similarity value that is NaN, infinite or outside [0, 1] is Error(Numeric) naming the
+// similarity and the two pairs; errors of the similarity itself pass through. A failed build
+// leaves the cache as it was. Not thread-safe: one object is used by one thread at a time (the
+// agent that owns it).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "xsq/core/environment.hpp"
+#include "xsq/core/similarity.hpp"
+
+namespace xsq {
+
+enum class NeighbourMode { Index, Brute };
+// Parses "index" / "brute"; Error(InvalidArgument) naming `key`.
+NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key);
+
+// The Euclidean norm ||a - b|| over n coordinates: QL-Smooth's distance in the core (the library's
+// choice for the norms of SPEC.md section 2; summed in coordinate order, then one sqrt).
+double euclidean_distance(const double* a, const double* b, size_t n);
+
+// Radius queries over the rows of a feature matrix (see the file comment).
+class StateGrid {
+ public:
+  // `cell` is the side of a grid cell (the radius queries will mostly use); it is raised where
+  // needed to keep at most 2^20 cells per coordinate. A non-finite or non-positive cell makes a
+  // single cell.
+  StateGrid(const Matrix& features, double cell);
+  // Appends to `out` (which is not cleared) every row u with ||x(u) - x(query)|| <= radius
+  // (inflated as in the file comment), the query row itself included, in no particular order. A
+  // radius that is not finite returns every row.
+  void query(int32_t row, double radius, std::vector<int32_t>& out) const;
+  size_t memory_bytes() const;
+
+ private:
+  const Matrix* x_;
+  std::vector<int> dims_;       // projected coordinates, at most 3
+  std::vector<double> origin_;  // per projected coordinate: its minimum
+  std::vector<int64_t> ncells_;
+  double cell_ = 0.0;
+  double abs_eps_ = 0.0;
+  std::vector<uint64_t> keys_;   // sorted, one per non-empty cell
+  std::vector<uint32_t> begin_;  // keys_.size() + 1 offsets into order_
+  std::vector<int32_t> order_;   // rows sorted by cell key, then id
+  uint64_t key_of(const int64_t* c) const;
+};
+
+// A borrowed view of one neighbourhood: valid until the next call on the object that returned it.
+// Entry i is pair base + offsets[i] with similarity sims[i] (descending).
+struct NeighbourList {
+  const int32_t* offsets = nullptr;  // pair id minus base
+  const double* sims = nullptr;
+  size_t size = 0;
+  int32_t base = 0;  // the pair whose neighbourhood this is
+  int32_t id(size_t i) const { return base + offsets[i]; }
+};
+
+class PairNeighbourhoods {
+ public:
+  // Copies the features. `lowest` is the lowest level that will be asked (it sets the grid cell);
+  // cache_bytes bounds the arena. Throws Error(InvalidArgument) when the feature matrices are empty
+  // or `similarity` is null.
+  PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
+                     std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
+                     double lowest, size_t cache_bytes);
+
+  // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned).
+  NeighbourList get(int32_t pair, double level);
+  // Builds and caches the neighbourhood of every pair at `level` while the budget allows (index
+  // mode; brute mode does nothing).
+  void build_all(double level);
+
+  // The reference: scans all pairs (one batch call); results in ids/sims, sorted.
+  void scan(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
+  // Through the index (radius search when there is a bound, else a scan), not cached.
+  void search(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
+
+  NeighbourMode mode() const { return mode_; }
+  // True when searches use the radius bound.
+  bool uses_radius() const { return grid_ != nullptr; }
+  int32_t num_states() const { return static_cast<int32_t>(xs_.rows()); }
+  int32_t num_actions() const { return static_cast<int32_t>(ms_.rows()); }
+  size_t cached_pairs() const { return cached_pairs_; }
+  // Entries stored (shared lists once) and lists stored.
+  size_t cached_entries() const { return offs_.size(); }
+  size_t distinct_lists() const { return distinct_lists_; }
+  // Bytes held: arena, headers and grid.
+  size_t memory_bytes() const;
+  // Similarity evaluations done so far (by searches and scans).
+  uint64_t evaluations() const { return evaluations_; }
+
+ private:
+  void finish(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
+  void evaluate_candidates(int32_t pair);
+  const std::vector<PairView>& all_views();
+  PairView view(int32_t pair) const;
+
+  Matrix xs_, ms_;
+  std::shared_ptr<const Similarity> f_;
+  NeighbourMode mode_;
+  size_t budget_;
+  std::unique_ptr<StateGrid> grid_;
+  // cache: per pair one 8-byte header, begin (40 bits) | count (24 bits), kNone when not cached;
+  // the level each list was built at is read only when a request is below max_level_ (never, when
+  // the levels asked do not decrease, as an agent's do).
+  static constexpr uint64_t kNone = ~uint64_t{0};
+  std::vector<uint64_t> headers_;
+  std::vector<double> levels_;
+  double max_level_ = -1.0;
+  std::vector<int32_t> offs_;
+  std::vector<double> sims_;
+  std::unordered_multimap<uint64_t, uint64_t> intern_;  // content hash -> begin
+  size_t cached_pairs_ = 0;
+  size_t distinct_lists_ = 0;
+  bool store(int32_t pair, double level);
+  // scratch
+  std::vector<PairView> all_views_;
+  std::vector<PairView> batch_;
+  std::vector<int32_t> batch_ids_;
+  std::vector<double> values_;
+  std::vector<int32_t> states_;
+  std::vector<std::pair<double, int32_t>> sorted_;
+  std::vector<int32_t> out_ids_;
+  std::vector<double> out_sims_;
+  uint64_t evaluations_ = 0;
+};
+
+// QSLearning's dense rows: for a pair p, f(p, q) for every pair q (|S||A| values, with the entry
+// of p itself exactly 1). Index mode caches a row per visited pair while the cache holds less than
+// cache_bytes (|S||A| * 8 bytes a row); brute mode recomputes on every call. Values are checked as
+// in PairNeighbourhoods; a failed computation leaves the cache as it was.
+class SimilarityRows {
+ public:
+  SimilarityRows(const Matrix& state_features, const Matrix& action_features,
+                 std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
+                 size_t cache_bytes);
+  // Borrowed: valid until the next call.
+  const double* get(int32_t pair);
+  void compute(int32_t pair, double* out);
+  void build_all();
+  size_t num_pairs() const { return views_.size(); }
+  size_t cached_rows() const { return cached_rows_; }
+  size_t memory_bytes() const;
+
+ private:
+  Matrix xs_, ms_;
+  std::shared_ptr<const Similarity> f_;
+  NeighbourMode mode_;
+  size_t budget_;
+  std::vector<PairView> views_;
+  std::vector<std::unique_ptr<double[]>> rows_;
+  std::vector<double> scratch_;
+  size_t cached_rows_ = 0;
+};
+
+// Throws Error(Numeric) unless every values[i] is in [0, 1] (so not NaN), naming the similarity
+// and the two pairs: `pair` and others[i] (others == nullptr: pair id i), as (state, action) of a
+// table with num_actions columns.
+void check_similarity_values(const Similarity& f, int32_t pair, const int32_t* others,
+                             const double* values, size_t n, int32_t num_actions);
+
+}  // namespace xsq

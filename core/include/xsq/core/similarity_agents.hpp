@@ -1,0 +1,177 @@
+// The similarity-based agents of SPEC.md section 2: QL-Smooth Observation and Action (paper
+// ref. [7]), QSLearning (ref. [8]) and XSQ-Learning (the paper, Section 3.3).
+//
+// Common rules (SPEC.md section 2): y and td are computed once per step from the table as it is
+// before the step; every pair is updated at most once per step, and each propagated update reads
+// that pair's own value from before the step. Every value a step needs from a similarity function
+// (its neighbourhood or its dense row) is obtained before the first Q value is written, so an error
+// of the similarity (Error(Numeric) for a NaN, say) leaves the table, the step count and the
+// threshold state as they were. When a step has no neighbour the code does exactly what
+// QLearning::apply does (q += alpha * (y - q)), so the invariants of SPEC.md section 2.2 hold bit
+// for bit.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xsq/core/agent.hpp"
+#include "xsq/core/neighbourhood.hpp"
+#include "xsq/core/threshold.hpp"
+
+namespace xsq {
+
+// One propagated update (a pair other than (s, a) changed by a step), for tests and diagnostics.
+struct PropagationEvent {
+  int32_t state;             // s of the step
+  int32_t action;            // a of the step
+  int32_t neighbour_state;   // u
+  int32_t neighbour_action;  // b
+  // XSQ: f(s,a,u,b); QS: sigma(s,a,u,b); QL-Smooth: the distance ||x(u)-x(s)|| or ||m(b)-m(a)||.
+  double weight;
+  double old_q;  // Q(u,b) before the step
+  double new_q;  // Q(u,b) after it
+  double y;      // the step's target
+  double td;     // the step's TD error y - Q(s,a)
+};
+using PropagationObserver = std::function<void(const PropagationEvent&)>;
+
+// Options shared by the agents that search neighbourhoods.
+struct NeighbourOptions {
+  NeighbourMode mode = NeighbourMode::Index;  // neighbours.mode
+  size_t cache_bytes = size_t{256} << 20;     // neighbours.cache_mb
+  bool eager = false;                         // neighbours.build = eager
+};
+
+// Reads neighbours.mode, neighbours.cache_mb and neighbours.build (Error naming the key).
+NeighbourOptions neighbour_options_from_config(const Config& cfg);
+
+// An agent whose step also changes other pairs; observers see every such change.
+class PropagatingAgent : public Agent {
+ public:
+  using Agent::Agent;
+  // Called for every propagated update, after the step's writes (empty: none). Costs nothing when
+  // unset.
+  void set_observer(PropagationObserver observer) { observer_ = std::move(observer); }
+
+ protected:
+  PropagationObserver observer_;
+};
+
+// QL-Smooth Observation: the Q-learning update, then Q(u,a) += alpha * beta * (y - Q(u,a)) for
+// every state u != s with ||x(u) - x(s)|| <= delta_s (Euclidean, euclidean_distance()). The states
+// within delta_s of a state are found through a StateGrid and cached per state (4 bytes a
+// neighbour, within the cache budget), or scanned on every step in brute mode.
+class QLSmoothObservation final : public PropagatingAgent {
+ public:
+  QLSmoothObservation(const Matrix& state_features, int32_t num_actions, double alpha, double gamma,
+                      EpsilonSchedule epsilon, double beta, double delta_s,
+                      NeighbourOptions options = {});
+  std::string algorithm() const override { return "qlsmooth_obs"; }
+  // States u != s within delta_s, ascending ids (through the grid, or scanned in brute mode).
+  const std::vector<int32_t>& neighbours(int32_t state);
+
+ protected:
+  void apply(const Transition& t) override;
+
+ private:
+  void compute(int32_t state, std::vector<int32_t>& out);
+  Matrix xs_;
+  double beta_, delta_;
+  NeighbourOptions options_;
+  std::unique_ptr<StateGrid> grid_;
+  std::vector<std::vector<int32_t>> lists_;
+  std::vector<uint8_t> built_;
+  size_t cached_bytes_ = 0;
+  std::vector<int32_t> scratch_, candidates_;
+};
+
+// QL-Smooth Action: the Q-learning update, then Q(s,b) += alpha * beta * (y - Q(s,b)) for every
+// action b != a with ||m(b) - m(a)|| <= delta_a (Euclidean). The action lists are computed once.
+class QLSmoothAction final : public PropagatingAgent {
+ public:
+  QLSmoothAction(int32_t num_states, const Matrix& action_features, double alpha, double gamma,
+                 EpsilonSchedule epsilon, double beta, double delta_a);
+  std::string algorithm() const override { return "qlsmooth_act"; }
+  const std::vector<int32_t>& neighbours(int32_t action) const {
+    return lists_[static_cast<size_t>(action)];
+  }
+
+ protected:
+  void apply(const Transition& t) override;
+
+ private:
+  Matrix ms_;
+  double beta_, delta_;
+  std::vector<std::vector<int32_t>> lists_;
+  std::vector<double> dist_;  // |A| x |A| distances
+};
+
+// QSLearning: Q(u,b) += alpha * sigma(s,a,u,b) * (y - Q(u,b)) for every pair (sigma(s,a,s,a) = 1,
+// so this contains the Q-learning update; pairs with sigma = 0 are unchanged). One dense,
+// vectorised pass over the table per step with the row of similarities of (s, a) (SimilarityRows:
+// cached per visited pair within the cache budget, |S||A| * 8 bytes a row).
+class QSLearning final : public PropagatingAgent {
+ public:
+  QSLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
+             double gamma, EpsilonSchedule epsilon, std::shared_ptr<const Similarity> similarity,
+             NeighbourOptions options = {});
+  std::string algorithm() const override { return "qs"; }
+  SimilarityRows& rows() { return rows_; }
+
+ protected:
+  void apply(const Transition& t) override;
+
+ private:
+  SimilarityRows rows_;
+};
+
+enum class Propagation { Target, Td };
+// Parses "target" / "td"; Error(InvalidArgument) naming `key`.
+Propagation parse_propagation(const std::string& text, const std::string& key);
+
+struct XsqParams {
+  double clip = 0.4;   // c (sim_clip_value), in [0, 1]
+  double iota = 1e-5;  // > 0
+  Propagation propagation = Propagation::Target;
+  ThresholdParams threshold;
+};
+
+// XSQ-Learning: the Q-learning update, then for every pair (u,b) != (s,a) with
+// f(s,a,u,b) >= delta_t (knn: the first k of them):
+//   beta      = alpha * f * |td| / (|y - Q(u,b)| + iota)
+//   beta_clip = min(beta, c)
+//   Q(u,b)   += beta_clip * (y - Q(u,b))        (propagation = target, the default)
+//   Q(u,b)   += beta_clip * td                  (propagation = td, the other reading of the paper)
+// Neighbourhoods come from a PairNeighbourhoods built for the lowest threshold the policy can still
+// reach when the pair is first visited (ThresholdPolicy::lowest_from).
+class XSQLearning final : public PropagatingAgent {
+ public:
+  XSQLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
+              double gamma, EpsilonSchedule epsilon, std::shared_ptr<const Similarity> similarity,
+              const XsqParams& params, NeighbourOptions options = {});
+  std::string algorithm() const override { return "xsq"; }
+  // Throws Error(OutOfRange) naming the key of a bad clip, iota or threshold parameter.
+  static const XsqParams& validate(const XsqParams& params);
+  const ThresholdPolicy& threshold() const { return threshold_; }
+  PairNeighbourhoods& neighbourhoods() { return neighbours_; }
+  const XsqParams& params() const { return params_; }
+  // Number of neighbours the last step propagated to.
+  size_t last_propagated() const { return last_propagated_; }
+
+ protected:
+  void apply(const Transition& t) override;
+
+ private:
+  template <bool kObserve, bool kTarget>
+  void propagate(const Transition& t, const NeighbourList& nb, size_t n, double y, double td);
+  XsqParams params_;
+  ThresholdPolicy threshold_;
+  PairNeighbourhoods neighbours_;
+  size_t last_propagated_ = 0;
+};
+
+}  // namespace xsq

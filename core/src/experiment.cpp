@@ -1,0 +1,389 @@
+#include "xsq/core/experiment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <set>
+
+#include "xsq/core/agent.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/grid_config.hpp"
+
+namespace xsq {
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto first = s.find_first_not_of(" \t");
+  if (first == std::string::npos) return std::string();
+  const auto last = s.find_last_not_of(" \t");
+  return s.substr(first, last - first + 1);
+}
+
+bool same_options(const GridOptions& a, const GridOptions& b) {
+  return a.cell_size == b.cell_size && a.actions == b.actions && a.slip == b.slip &&
+         a.features == b.features && a.action_features == b.action_features &&
+         a.max_steps == b.max_steps;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Configurations and sweeps
+
+SweepAxis parse_sweep_axis(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    fail(ErrorCode::InvalidArgument, "expected KEY=V1,V2,..., got '" + text + "'");
+  SweepAxis axis;
+  axis.key = trim(text.substr(0, eq));
+  if (find_key(axis.key) == nullptr)
+    fail(ErrorCode::UnknownKey, "unknown configuration key '" + axis.key + "'");
+  const std::string list = text.substr(eq + 1);
+  size_t start = 0;
+  while (true) {
+    const size_t comma = list.find(',', start);
+    const std::string value =
+        trim(list.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (value.empty())
+      fail(ErrorCode::InvalidArgument,
+           "configuration key '" + axis.key + "': empty value in the list '" + list + "'");
+    if (std::find(axis.values.begin(), axis.values.end(), value) != axis.values.end())
+      fail(ErrorCode::InvalidArgument,
+           "configuration key '" + axis.key + "': value '" + value + "' is given twice");
+    Config probe;
+    probe.set_from_string(axis.key, value);  // throws naming the key
+    axis.values.push_back(value);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return axis;
+}
+
+std::vector<LabelledConfig> expand_sweep(const Config& base, const std::vector<SweepAxis>& axes) {
+  std::set<std::string> keys;
+  size_t total = 1;
+  for (const auto& a : axes) {
+    if (!keys.insert(a.key).second)
+      fail(ErrorCode::InvalidArgument,
+           "configuration key '" + a.key + "' is swept twice (give all its values in one list)");
+    if (a.values.empty())
+      fail(ErrorCode::InvalidArgument, "configuration key '" + a.key + "' has no values");
+    total *= a.values.size();
+  }
+  std::vector<LabelledConfig> out;
+  out.reserve(total);
+  for (size_t i = 0; i < total; ++i) {
+    LabelledConfig lc;
+    lc.config = base;
+    // Mixed-radix digits of i, the first axis most significant.
+    std::vector<size_t> digit(axes.size());
+    size_t rest = i;
+    for (size_t a = axes.size(); a-- > 0;) {
+      digit[a] = rest % axes[a].values.size();
+      rest /= axes[a].values.size();
+    }
+    for (size_t a = 0; a < axes.size(); ++a) {
+      const std::string& v = axes[a].values[digit[a]];
+      lc.config.set_from_string(axes[a].key, v);
+      lc.values.emplace_back(axes[a].key, v);
+      if (!lc.label.empty()) lc.label += ", ";
+      lc.label += axes[a].key + "=" + v;
+    }
+    if (lc.label.empty()) lc.label = "default";
+    out.push_back(std::move(lc));
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The plan and its jobs
+
+std::vector<Job> make_jobs(const ExperimentPlan& plan) {
+  std::vector<Job> jobs;
+  jobs.reserve(plan.configs.size() * plan.scenarios.size() * plan.algorithms.size() *
+               plan.seeds.size());
+  for (size_t c = 0; c < plan.configs.size(); ++c)
+    for (size_t s = 0; s < plan.scenarios.size(); ++s)
+      for (size_t a = 0; a < plan.algorithms.size(); ++a)
+        for (size_t k = 0; k < plan.seeds.size(); ++k) jobs.push_back({jobs.size(), c, s, a, k});
+  return jobs;
+}
+
+std::vector<Job> shard_jobs(const std::vector<Job>& jobs, size_t shard, size_t count) {
+  if (count < 1 || shard < 1 || shard > count)
+    fail(ErrorCode::OutOfRange,
+         "shard " + std::to_string(shard) + "/" + std::to_string(count) + ": need 1 <= I <= N");
+  std::vector<Job> out;
+  for (const auto& j : jobs)
+    if (j.index % count == shard - 1) out.push_back(j);
+  return out;
+}
+
+GridOptions experiment_grid_options(int32_t scenario, const Config& cfg) {
+  GridOptions base;
+  if (scenario >= 1 && scenario <= 3) {
+    base = scenario_options(scenario);
+  } else {
+    if (scenario < 1)
+      fail(ErrorCode::OutOfRange,
+           "scenario (cell size) must be >= 1, got " + std::to_string(scenario));
+    base.cell_size = scenario;
+  }
+  return grid_options_from_config(cfg, base);
+}
+
+GridWorld make_world(const ExperimentPlan& plan, size_t config, size_t scenario) {
+  return GridWorld(plan.map, experiment_grid_options(plan.scenarios.at(scenario),
+                                                     plan.configs.at(config).config));
+}
+
+TrainOptions experiment_train_options(const Config& cfg, uint64_t seed) {
+  TrainOptions o;
+  o.steps = cfg.get_int("train.steps");
+  o.eval_every = cfg.get_int("train.eval_every");
+  const int64_t episodes = cfg.get_int("train.eval_episodes");
+  o.eval_at_start = cfg.get_bool("train.eval_at_start");
+  o.seed = seed;
+  if (o.steps < 0) fail(ErrorCode::OutOfRange, "train.steps must be >= 0");
+  if (o.eval_every < 1)
+    fail(ErrorCode::OutOfRange, "train.eval_every must be >= 1 (the protocol needs a curve)");
+  if (episodes < 1 || episodes > std::numeric_limits<int32_t>::max())
+    fail(ErrorCode::OutOfRange, "train.eval_episodes must be >= 1");
+  o.eval_episodes = static_cast<int32_t>(episodes);
+  if (!o.eval_at_start && o.steps < o.eval_every)
+    fail(ErrorCode::OutOfRange,
+         "train.steps < train.eval_every with train.eval_at_start = false leaves no evaluation");
+  return o;
+}
+
+std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
+                               const SimilarityFactory& similarities) {
+  const Config& cfg = plan.configs.at(job.config).config;
+  GridWorld world = make_world(plan, job.config, job.scenario);
+  auto agent = make_agent(plan.algorithms.at(job.algorithm), world, cfg, similarities);
+  return train(*agent, world, experiment_train_options(cfg, plan.seeds.at(job.seed)));
+}
+
+void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similarities) {
+  if (plan.configs.empty() || plan.scenarios.empty() || plan.algorithms.empty() ||
+      plan.seeds.empty())
+    fail(ErrorCode::InvalidArgument,
+         "an experiment needs at least one configuration, scenario, algorithm and seed");
+  for (size_t c = 0; c < plan.configs.size(); ++c) {
+    const std::string where =
+        plan.configs.size() > 1 ? "configuration '" + plan.configs[c].label + "': " : "";
+    const Config& cfg = plan.configs[c].config;
+    try {
+      experiment_train_options(cfg, 0);
+    } catch (const Error& e) {
+      fail(e.code(), where + e.what());
+    }
+    for (size_t s = 0; s < plan.scenarios.size(); ++s) {
+      const std::string at = where + "scenario " + std::to_string(plan.scenarios[s]) + ": ";
+      std::optional<GridWorld> world;
+      try {
+        world.emplace(make_world(plan, c, s));
+      } catch (const Error& e) {
+        fail(e.code(), at + e.what());
+      }
+      for (const auto& algorithm : plan.algorithms) {
+        try {
+          make_agent(algorithm, *world, cfg, similarities);
+        } catch (const Error& e) {
+          fail(e.code(), at + "algorithm '" + algorithm + "': " + e.what());
+        }
+      }
+    }
+  }
+}
+
+bool is_paper_setting(const ExperimentPlan& plan, size_t config, size_t scenario) {
+  if (!plan.builtin_map || plan.seeds.size() != 20 || plan.stable_window != 0) return false;
+  const int32_t k = plan.scenarios.at(scenario);
+  if (k < 1 || k > 3) return false;
+  const Config& cfg = plan.configs.at(config).config;
+  if (!same_options(experiment_grid_options(k, cfg), scenario_options(k))) return false;
+  for (const auto& spec : config_schema()) {
+    if (spec.key.rfind("env.", 0) == 0 || spec.key == "seed" || spec.key == "neighbours.mode")
+      continue;
+    if (!(cfg.get(spec.key) == spec.default_value)) return false;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The metric and the statistics
+
+StableMaximum first_stable_maximum(const std::vector<double>& returns, int64_t eval_every,
+                                   size_t window) {
+  const size_t n = returns.size();
+  if (n == 0) fail(ErrorCode::InvalidArgument, "first_stable_maximum: the curve is empty");
+  for (size_t k = 0; k < n; ++k)
+    if (!std::isfinite(returns[k]))
+      fail(ErrorCode::InvalidArgument,
+           "first_stable_maximum: point " + std::to_string(k) + " is not finite");
+  // held[k] = H_k, computed from the end: a suffix minimum, or a sliding-window minimum kept in a
+  // deque of indices whose values increase from front to back.
+  std::vector<double> held(n);
+  if (window == 0 || window >= n) {
+    held[n - 1] = returns[n - 1];
+    for (size_t k = n - 1; k-- > 0;) held[k] = std::min(returns[k], held[k + 1]);
+  } else {
+    std::deque<size_t> q;
+    for (size_t k = n; k-- > 0;) {
+      while (!q.empty() && returns[q.back()] >= returns[k]) q.pop_back();
+      q.push_back(k);
+      while (q.front() > k + window - 1) q.pop_front();
+      held[k] = returns[q.front()];
+    }
+  }
+  StableMaximum m;
+  m.reward = held[0];
+  m.index = 0;
+  for (size_t k = 1; k < n; ++k) {
+    if (held[k] > m.reward) {
+      m.reward = held[k];
+      m.index = k;
+    }
+  }
+  m.step = eval_every * static_cast<int64_t>(m.index);
+  return m;
+}
+
+StableMaximum first_stable_maximum(const std::vector<EvalPoint>& curve, size_t window) {
+  std::vector<double> r(curve.size());
+  for (size_t k = 0; k < curve.size(); ++k) r[k] = curve[k].mean_return;
+  StableMaximum m = first_stable_maximum(r, 0, window);
+  m.step = curve[m.index].step;
+  return m;
+}
+
+StableMaximum apply_failed_step(const StableMaximum& m, const std::vector<EvalPoint>& curve,
+                                double min_return, FailedStep policy) {
+  if (policy == FailedStep::Formula || m.reward > min_return || curve.empty()) return m;
+  StableMaximum out = m;
+  out.index = curve.size() - 1;
+  out.step = curve.back().step;
+  return out;
+}
+
+MeanSe mean_se(const std::vector<double>& values) {
+  if (values.empty()) fail(ErrorCode::InvalidArgument, "mean_se: the sample is empty");
+  MeanSe s;
+  s.n = values.size();
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  if (*lo == *hi) {  // a constant sample: exactly its value, no spread (no rounding residue)
+    s.mean = *lo;
+    return s;
+  }
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  s.mean = sum / static_cast<double>(s.n);
+  {
+    double ss = 0.0;
+    for (double v : values) ss += (v - s.mean) * (v - s.mean);
+    s.sd = std::sqrt(ss / static_cast<double>(s.n - 1));
+    s.se = s.sd / std::sqrt(static_cast<double>(s.n));
+  }
+  return s;
+}
+
+GroupSummary summarize_runs(const std::vector<StableMaximum>& runs, double min_return) {
+  GroupSummary g;
+  g.runs = runs.size();
+  std::vector<double> rewards, steps;
+  rewards.reserve(runs.size());
+  steps.reserve(runs.size());
+  for (const auto& r : runs) {
+    rewards.push_back(r.reward);
+    steps.push_back(static_cast<double>(r.step));
+    if (r.reward <= min_return) ++g.failed;
+  }
+  g.reward = mean_se(rewards);
+  g.step = mean_se(steps);
+  return g;
+}
+
+std::optional<double> relative_step_difference(double steps_algo, double steps_ref) {
+  if (!(steps_ref > 0.0)) return std::nullopt;
+  return (steps_algo / steps_ref - 1.0) * 100.0;
+}
+
+std::optional<double> relative_step_difference(const GroupSummary& algo,
+                                               const GroupSummary& reference) {
+  if (algo.all_failed() || reference.all_failed()) return std::nullopt;
+  return relative_step_difference(algo.step.mean, reference.step.mean);
+}
+
+CurveBand curve_band(const std::vector<std::vector<EvalPoint>>& curves) {
+  if (curves.empty()) fail(ErrorCode::InvalidArgument, "curve_band: no curves");
+  CurveBand b;
+  const size_t n = curves[0].size();
+  for (const auto& c : curves) {
+    if (c.size() != n)
+      fail(ErrorCode::InvalidArgument, "curve_band: curves have different lengths");
+    for (size_t k = 0; k < n; ++k)
+      if (c[k].step != curves[0][k].step)
+        fail(ErrorCode::InvalidArgument, "curve_band: curves are evaluated at different steps");
+  }
+  std::vector<double> column(curves.size());
+  for (size_t k = 0; k < n; ++k) {
+    for (size_t r = 0; r < curves.size(); ++r) column[r] = curves[r][k].mean_return;
+    const MeanSe s = mean_se(column);
+    b.steps.push_back(curves[0][k].step);
+    b.mean.push_back(s.mean);
+    b.sd.push_back(s.sd);
+  }
+  return b;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The paper's figures
+
+const std::vector<PaperRow>& paper_rows() {
+  static const std::vector<PaperRow> rows = {
+      {"q",
+       "Q-Learning",
+       {{93.00, 0.00, 8150, 281}, {87.00, 0.00, 27600, 270}, {52.85, 19.34, 71750, 858}}},
+      {"qlsmooth_act",
+       "QL-SmoothActions",
+       {{-56.50, 32.92, 52525, 6622}, {86.00, 0.00, 28200, 2328}, {80.00, 0.00, 59975, 535}}},
+      {"qlsmooth_obs",
+       "QL-SmoothObservations",
+       {{-200, 0, 80000, 0}, {-200, 0, 80000, 0}, {-200, 0, 80000, 0}}},
+      {"qs", "QS-Learning", {{-200, 0, 3725, 3725}, {-200, 0, 2900, 2821}, {-200, 0, 100, 46}}},
+      {"xsq",
+       "XSQ-Learning",
+       {{93.00, 0.00, 6650, 269}, {87.00, 0.00, 19225, 691}, {80.70, 0.11, 45325, 827}}},
+  };
+  return rows;
+}
+
+const PaperRow* paper_row(const std::string& algorithm) {
+  for (const auto& r : paper_rows())
+    if (algorithm == r.algorithm) return &r;
+  return nullptr;
+}
+
+GroupSummary paper_summary(const PaperCell& cell) {
+  GroupSummary g;
+  g.runs = 20;
+  g.failed = (cell.reward == -200.0 && cell.reward_se == 0.0) ? 20 : 0;
+  g.reward.n = g.step.n = 20;
+  g.reward.mean = cell.reward;
+  g.reward.se = cell.reward_se;
+  g.reward.sd = cell.reward_se * std::sqrt(20.0);
+  g.step.mean = cell.steps;
+  g.step.se = cell.steps_se;
+  g.step.sd = cell.steps_se * std::sqrt(20.0);
+  return g;
+}
+
+std::string display_name(const std::string& algorithm) {
+  const PaperRow* r = paper_row(algorithm);
+  return r != nullptr ? r->paper_name : algorithm;
+}
+
+}  // namespace xsq

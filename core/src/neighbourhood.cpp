@@ -1,0 +1,470 @@
+#include "xsq/core/neighbourhood.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "xsq/core/error.hpp"
+
+namespace xsq {
+
+NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key) {
+  if (text == "index") return NeighbourMode::Index;
+  if (text == "brute") return NeighbourMode::Brute;
+  fail(ErrorCode::InvalidArgument,
+       "configuration key '" + key + "' must be index or brute, not '" + text + "'");
+}
+
+double euclidean_distance(const double* a, const double* b, size_t n) {
+  double sum = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const double d = a[i] - b[i];
+    sum += d * d;
+  }
+  return std::sqrt(sum);
+}
+
+void check_similarity_values(const Similarity& f, int32_t pair, const int32_t* others,
+                             const double* values, size_t n, int32_t num_actions) {
+  for (size_t i = 0; i < n; ++i) {
+    const double v = values[i];
+    if (v >= 0.0 && v <= 1.0) continue;
+    const int32_t q = others != nullptr ? others[i] : static_cast<int32_t>(i);
+    std::ostringstream os;
+    os.precision(17);
+    os << "similarity '" << f.name() << "' returned " << v << " (not in [0, 1]) for pairs (state "
+       << pair / num_actions << ", action " << pair % num_actions << ") and (state "
+       << q / num_actions << ", action " << q % num_actions << ")";
+    fail(ErrorCode::Numeric, os.str());
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// StateGrid
+
+namespace {
+constexpr int kMaxDims = 3;
+constexpr int kBitsPerDim = 20;
+constexpr int64_t kMaxCells = (int64_t{1} << kBitsPerDim) - 1;
+constexpr double kRelativeSlack = 1e-9;
+}  // namespace
+
+StateGrid::StateGrid(const Matrix& features, double cell) : x_(&features) {
+  const Eigen::Index n = features.rows(), d = features.cols();
+  double max_abs = 0.0;
+  std::vector<std::pair<double, int>> extents;
+  for (Eigen::Index j = 0; j < d; ++j) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double v = features(i, j);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+      max_abs = std::max(max_abs, std::abs(v));
+    }
+    if (n > 0 && hi > lo) extents.push_back({hi - lo, static_cast<int>(j)});
+  }
+  abs_eps_ = 1e-12 * std::max(1.0, max_abs);
+  // The coordinates of largest extent (ties: lower column), at most three.
+  std::stable_sort(extents.begin(), extents.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  if (extents.size() > static_cast<size_t>(kMaxDims)) extents.resize(kMaxDims);
+  if (std::isfinite(cell) && cell > 0.0 && !extents.empty()) {
+    cell_ = std::max(cell, extents.front().first / static_cast<double>(kMaxCells - 1));
+    for (const auto& e : extents) {
+      dims_.push_back(e.second);
+      origin_.push_back(features.col(e.second).minCoeff());
+      ncells_.push_back(std::min<int64_t>(static_cast<int64_t>(e.first / cell_) + 1, kMaxCells));
+    }
+  }
+  // Sort rows by cell key (then id) and record the non-empty cells.
+  std::vector<uint64_t> row_key(static_cast<size_t>(n), 0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    int64_t c[kMaxDims] = {0, 0, 0};
+    for (size_t k = 0; k < dims_.size(); ++k) {
+      const auto v = static_cast<int64_t>(std::floor((features(i, dims_[k]) - origin_[k]) / cell_));
+      c[k] = std::min(std::max<int64_t>(v, 0), ncells_[k] - 1);
+    }
+    row_key[static_cast<size_t>(i)] = key_of(c);
+  }
+  order_.resize(static_cast<size_t>(n));
+  std::iota(order_.begin(), order_.end(), 0);
+  std::stable_sort(order_.begin(), order_.end(), [&](int32_t a, int32_t b) {
+    return row_key[static_cast<size_t>(a)] < row_key[static_cast<size_t>(b)];
+  });
+  for (size_t i = 0; i < order_.size(); ++i) {
+    const uint64_t k = row_key[static_cast<size_t>(order_[i])];
+    if (keys_.empty() || keys_.back() != k) {
+      keys_.push_back(k);
+      begin_.push_back(static_cast<uint32_t>(i));
+    }
+  }
+  begin_.push_back(static_cast<uint32_t>(order_.size()));
+}
+
+uint64_t StateGrid::key_of(const int64_t* c) const {
+  uint64_t key = 0;
+  for (size_t k = 0; k < dims_.size(); ++k)
+    key |= static_cast<uint64_t>(c[k]) << (static_cast<unsigned>(k) * (kBitsPerDim + 1));
+  return key;
+}
+
+void StateGrid::query(int32_t row, double radius, std::vector<int32_t>& out) const {
+  const Matrix& x = *x_;
+  const auto n = static_cast<int32_t>(x.rows());
+  const auto d = static_cast<size_t>(x.cols());
+  if (!std::isfinite(radius)) {
+    for (int32_t u = 0; u < n; ++u) out.push_back(u);
+    return;
+  }
+  const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
+  const double r2 = r * r;
+  const double* p = x.row(row).data();
+  const auto within = [&](int32_t u) {
+    const double* q = x.row(u).data();
+    double sum = 0.0;
+    for (size_t j = 0; j < d; ++j) {
+      const double t = p[j] - q[j];
+      sum += t * t;
+    }
+    return sum <= r2;
+  };
+  int64_t lo[kMaxDims] = {0, 0, 0}, hi[kMaxDims] = {0, 0, 0};
+  double cells = 1.0;
+  for (size_t k = 0; k < dims_.size(); ++k) {
+    const double v = x(row, dims_[k]) - origin_[k];
+    const double a = std::floor((v - r) / cell_), b = std::floor((v + r) / cell_);
+    lo[k] = a < 0.0 ? 0 : static_cast<int64_t>(std::min(a, static_cast<double>(ncells_[k] - 1)));
+    hi[k] = b < 0.0 ? 0 : static_cast<int64_t>(std::min(b, static_cast<double>(ncells_[k] - 1)));
+    cells *= static_cast<double>(hi[k] - lo[k] + 1);
+  }
+  if (cells > static_cast<double>(keys_.size())) {  // the box covers more cells than are occupied
+    for (int32_t u = 0; u < n; ++u)
+      if (within(u)) out.push_back(u);
+    return;
+  }
+  int64_t c[kMaxDims] = {lo[0], lo[1], lo[2]};
+  const size_t m = dims_.size();
+  while (true) {
+    const uint64_t key = key_of(c);
+    const auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
+    if (it != keys_.end() && *it == key) {
+      const auto i = static_cast<size_t>(it - keys_.begin());
+      for (uint32_t j = begin_[i]; j < begin_[i + 1]; ++j)
+        if (within(order_[j])) out.push_back(order_[j]);
+    }
+    size_t k = 0;  // odometer over the box
+    while (k < m && c[k] == hi[k]) {
+      c[k] = lo[k];
+      ++k;
+    }
+    if (k >= m) break;
+    ++c[k];
+  }
+}
+
+size_t StateGrid::memory_bytes() const {
+  return keys_.capacity() * sizeof(uint64_t) + begin_.capacity() * sizeof(uint32_t) +
+         order_.capacity() * sizeof(int32_t);
+}
+
+// ---------------------------------------------------------------------------------------------
+// PairNeighbourhoods
+
+namespace {
+void check_sizes(const Matrix& xs, const Matrix& ms, const void* f) {
+  if (xs.rows() < 1) fail(ErrorCode::InvalidArgument, "neighbourhoods need at least one state");
+  if (ms.rows() < 1) fail(ErrorCode::InvalidArgument, "neighbourhoods need at least one action");
+  if (f == nullptr) fail(ErrorCode::InvalidArgument, "neighbourhoods need a similarity function");
+  if (static_cast<int64_t>(xs.rows()) * ms.rows() > std::numeric_limits<int32_t>::max())
+    fail(ErrorCode::OutOfRange, "|S| * |A| must fit in 31 bits for similarity neighbourhoods");
+}
+
+PairView make_view(const Matrix& xs, const Matrix& ms, int32_t s, int32_t b) {
+  return {xs.row(s).data(), static_cast<size_t>(xs.cols()), ms.row(b).data(),
+          static_cast<size_t>(ms.cols())};
+}
+
+constexpr size_t kEntryBytes = sizeof(int32_t) + sizeof(double);
+}  // namespace
+
+PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
+                                       std::shared_ptr<const Similarity> similarity,
+                                       NeighbourMode mode, double lowest, size_t cache_bytes)
+    : xs_(state_features),
+      ms_(action_features),
+      f_(std::move(similarity)),
+      mode_(mode),
+      budget_(cache_bytes) {
+  check_sizes(xs_, ms_, f_.get());
+  if (mode_ == NeighbourMode::Index) {
+    const size_t pairs = static_cast<size_t>(xs_.rows()) * static_cast<size_t>(ms_.rows());
+    headers_.assign(pairs, kNone);
+    levels_.assign(pairs, 0.0);
+    if (f_->has_radius()) {
+      const double r = f_->radius(lowest);
+      if (std::isfinite(r) && r >= 0.0) grid_ = std::make_unique<StateGrid>(xs_, r);
+    }
+  }
+}
+
+PairView PairNeighbourhoods::view(int32_t pair) const {
+  const int32_t na = num_actions();
+  return make_view(xs_, ms_, pair / na, pair % na);
+}
+
+const std::vector<PairView>& PairNeighbourhoods::all_views() {
+  if (all_views_.empty()) {
+    const int32_t ns = num_states(), na = num_actions();
+    all_views_.reserve(static_cast<size_t>(ns) * static_cast<size_t>(na));
+    for (int32_t u = 0; u < ns; ++u)
+      for (int32_t b = 0; b < na; ++b) all_views_.push_back(make_view(xs_, ms_, u, b));
+  }
+  return all_views_;
+}
+
+void PairNeighbourhoods::finish(int32_t pair, double level, std::vector<int32_t>& ids,
+                                std::vector<double>& sims) {
+  // batch_ids_ / values_ hold the evaluated candidates (pair itself excluded).
+  sorted_.clear();
+  for (size_t i = 0; i < batch_ids_.size(); ++i)
+    if (values_[i] >= level) sorted_.push_back({values_[i], batch_ids_[i]});
+  (void)pair;
+  std::sort(sorted_.begin(), sorted_.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  });
+  ids.resize(sorted_.size());
+  sims.resize(sorted_.size());
+  for (size_t i = 0; i < sorted_.size(); ++i) {
+    sims[i] = sorted_[i].first;
+    ids[i] = sorted_[i].second;
+  }
+}
+
+void PairNeighbourhoods::evaluate_candidates(int32_t pair) {
+  values_.resize(batch_.size());
+  if (!batch_.empty()) {
+    const PairView p = view(pair);
+    f_->evaluate(p, batch_.data(), batch_.size(), values_.data());
+    evaluations_ += batch_.size();
+    check_similarity_values(*f_, pair, batch_ids_.data(), values_.data(), batch_.size(),
+                            num_actions());
+  }
+}
+
+void PairNeighbourhoods::scan(int32_t pair, double level, std::vector<int32_t>& ids,
+                              std::vector<double>& sims) {
+  if (pair < 0 || pair >= num_states() * num_actions())
+    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  const std::vector<PairView>& views = all_views();
+  const size_t n = views.size();
+  values_.resize(n);
+  f_->evaluate(view(pair), views.data(), n, values_.data());
+  evaluations_ += n;
+  check_similarity_values(*f_, pair, nullptr, values_.data(), n, num_actions());
+  // Drop the pair itself, keeping the candidate order.
+  batch_ids_.resize(n - 1);
+  size_t k = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (static_cast<int32_t>(i) == pair) continue;
+    batch_ids_[k] = static_cast<int32_t>(i);
+    values_[k] = values_[i];
+    ++k;
+  }
+  values_.resize(n - 1);
+  finish(pair, level, ids, sims);
+}
+
+void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>& ids,
+                                std::vector<double>& sims) {
+  if (pair < 0 || pair >= num_states() * num_actions())
+    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  double r = std::numeric_limits<double>::infinity();
+  if (grid_ != nullptr) r = f_->radius(level);
+  if (grid_ == nullptr || !std::isfinite(r) || !(r >= 0.0)) {
+    scan(pair, level, ids, sims);
+    return;
+  }
+  const int32_t na = num_actions();
+  const int32_t s = pair / na;
+  states_.clear();
+  grid_->query(s, r, states_);
+  const size_t n = states_.size() * static_cast<size_t>(na);
+  batch_.resize(n);
+  batch_ids_.resize(n);
+  const auto ds = static_cast<size_t>(xs_.cols()), da = static_cast<size_t>(ms_.cols());
+  size_t k = 0;
+  for (const int32_t u : states_) {
+    const double* x = xs_.row(u).data();
+    for (int32_t b = 0; b < na; ++b) {
+      const int32_t q = u * na + b;
+      if (q == pair) continue;
+      batch_[k] = {x, ds, ms_.row(b).data(), da};
+      batch_ids_[k] = q;
+      ++k;
+    }
+  }
+  batch_.resize(k);
+  batch_ids_.resize(k);
+  evaluate_candidates(pair);
+  finish(pair, level, ids, sims);
+}
+
+namespace {
+constexpr size_t kInternBytes = 40;  // about one unordered_multimap node and bucket
+
+uint64_t mix(uint64_t h, uint64_t v) {
+  h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  return h * 0xbf58476d1ce4e5b9ULL;
+}
+}  // namespace
+
+bool PairNeighbourhoods::store(int32_t pair, double level) {
+  // out_ids_ holds the offsets, out_sims_ the similarities of the list to store.
+  const size_t n = out_ids_.size();
+  if (n >= (size_t{1} << 24)) return false;
+  uint64_t key = mix(0, n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t bits;
+    std::memcpy(&bits, &out_sims_[i], sizeof bits);
+    key = mix(mix(key, static_cast<uint32_t>(out_ids_[i])), bits);
+  }
+  uint64_t begin = kNone;
+  const auto range = intern_.equal_range(key);
+  for (auto it = range.first; it != range.second && begin == kNone; ++it) {
+    const uint64_t b = it->second;
+    if (offs_.size() - b >= n && std::equal(out_ids_.begin(), out_ids_.end(), offs_.begin() + b) &&
+        (n == 0 || std::memcmp(out_sims_.data(), sims_.data() + b, n * sizeof(double)) == 0))
+      begin = b;
+  }
+  if (begin == kNone) {
+    const size_t used = offs_.size() * kEntryBytes + (distinct_lists_ + 1) * kInternBytes;
+    if (used + n * kEntryBytes > budget_ || offs_.size() + n >= (uint64_t{1} << 40)) return false;
+    if (offs_.size() + n > offs_.capacity()) {  // grow by doubling, never past the budget
+      const size_t limit = (budget_ - (distinct_lists_ + 1) * kInternBytes) / kEntryBytes;
+      const size_t cap = std::min(std::max(2 * offs_.capacity(), offs_.size() + n), limit);
+      offs_.reserve(cap);
+      sims_.reserve(cap);
+    }
+    begin = offs_.size();
+    offs_.insert(offs_.end(), out_ids_.begin(), out_ids_.end());
+    sims_.insert(sims_.end(), out_sims_.begin(), out_sims_.end());
+    intern_.emplace(key, begin);
+    ++distinct_lists_;
+  }
+  headers_[static_cast<size_t>(pair)] = begin << 24 | n;
+  levels_[static_cast<size_t>(pair)] = level;
+  max_level_ = std::max(max_level_, level);
+  ++cached_pairs_;
+  return true;
+}
+
+NeighbourList PairNeighbourhoods::get(int32_t pair, double level) {
+  if (mode_ == NeighbourMode::Brute) {
+    scan(pair, level, out_ids_, out_sims_);
+    for (auto& id : out_ids_) id -= pair;
+    return {out_ids_.data(), out_sims_.data(), out_ids_.size(), pair};
+  }
+  if (pair < 0 || pair >= num_states() * num_actions())
+    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  const auto p = static_cast<size_t>(pair);
+  const uint64_t h = headers_[p];
+  if (h != kNone && (level >= max_level_ || levels_[p] <= level)) {
+    const uint64_t begin = h >> 24;
+    const auto count = static_cast<uint32_t>(h & ((uint64_t{1} << 24) - 1));
+    const int32_t* offs = offs_.data() + begin;
+    const double* sims = sims_.data() + begin;
+    // Ask for the whole list at once (it is walked right after the caller's other loads).
+    for (uint32_t i = 0; i < count; i += 16) __builtin_prefetch(offs + i);
+    for (uint32_t i = 0; i < count; i += 8) __builtin_prefetch(sims + i);
+    return {offs, sims, count, pair};
+  }
+  search(pair, level, out_ids_, out_sims_);
+  for (auto& id : out_ids_) id -= pair;
+  if (h == kNone && store(pair, level)) {
+    const uint64_t begin = headers_[p] >> 24;
+    return {offs_.data() + begin, sims_.data() + begin, out_ids_.size(), pair};
+  }
+  return {out_ids_.data(), out_sims_.data(), out_ids_.size(), pair};
+}
+
+void PairNeighbourhoods::build_all(double level) {
+  if (mode_ != NeighbourMode::Index) return;
+  const int32_t n = num_states() * num_actions();
+  for (int32_t p = 0; p < n; ++p) {
+    get(p, level);
+    if (headers_[static_cast<size_t>(p)] == kNone) break;  // the budget is exhausted
+  }
+}
+
+size_t PairNeighbourhoods::memory_bytes() const {
+  return offs_.capacity() * sizeof(int32_t) + sims_.capacity() * sizeof(double) +
+         distinct_lists_ * kInternBytes + headers_.capacity() * sizeof(uint64_t) +
+         levels_.capacity() * sizeof(double) + (grid_ ? grid_->memory_bytes() : 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// SimilarityRows
+
+SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& action_features,
+                               std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
+                               size_t cache_bytes)
+    : xs_(state_features),
+      ms_(action_features),
+      f_(std::move(similarity)),
+      mode_(mode),
+      budget_(cache_bytes) {
+  check_sizes(xs_, ms_, f_.get());
+  const auto ns = static_cast<int32_t>(xs_.rows()), na = static_cast<int32_t>(ms_.rows());
+  views_.reserve(static_cast<size_t>(ns) * static_cast<size_t>(na));
+  for (int32_t u = 0; u < ns; ++u)
+    for (int32_t b = 0; b < na; ++b) views_.push_back(make_view(xs_, ms_, u, b));
+  scratch_.resize(views_.size());
+  if (mode_ == NeighbourMode::Index) rows_.resize(views_.size());
+}
+
+void SimilarityRows::compute(int32_t pair, double* out) {
+  if (pair < 0 || static_cast<size_t>(pair) >= views_.size())
+    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  const size_t n = views_.size();
+  f_->evaluate(views_[static_cast<size_t>(pair)], views_.data(), n, out);
+  check_similarity_values(*f_, pair, nullptr, out, n, static_cast<int32_t>(ms_.rows()));
+  out[pair] = 1.0;  // sigma(p, p) = 1 (SPEC.md section 2)
+}
+
+const double* SimilarityRows::get(int32_t pair) {
+  if (mode_ == NeighbourMode::Brute) {
+    compute(pair, scratch_.data());
+    return scratch_.data();
+  }
+  if (pair < 0 || static_cast<size_t>(pair) >= views_.size())
+    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  auto& row = rows_[static_cast<size_t>(pair)];
+  if (row) return row.get();
+  const size_t row_bytes = views_.size() * sizeof(double);
+  if ((cached_rows_ + 1) * row_bytes <= budget_) {
+    std::unique_ptr<double[]> fresh(new double[views_.size()]);
+    compute(pair, fresh.get());
+    row = std::move(fresh);
+    ++cached_rows_;
+    return row.get();
+  }
+  compute(pair, scratch_.data());
+  return scratch_.data();
+}
+
+void SimilarityRows::build_all() {
+  if (mode_ != NeighbourMode::Index) return;
+  const size_t row_bytes = views_.size() * sizeof(double);
+  for (size_t p = 0; p < views_.size() && (cached_rows_ + 1) * row_bytes <= budget_; ++p)
+    get(static_cast<int32_t>(p));
+}
+
+size_t SimilarityRows::memory_bytes() const {
+  return cached_rows_ * views_.size() * sizeof(double) + views_.capacity() * sizeof(PairView) +
+         rows_.capacity() * sizeof(void*) + scratch_.capacity() * sizeof(double);
+}
+
+}  // namespace xsq

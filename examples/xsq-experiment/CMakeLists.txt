@@ -1,0 +1,21 @@
+# xsq-experiment: the experiment runner (SPEC.md section 5). Written to the build's bin/ folder with
+# its plotting script beside it (bin/xsq-experiment-plot.py), so the build tree runs as installed.
+add_executable(xsq-experiment main.cpp cli.cpp outputs.cpp pool.cpp)
+target_link_libraries(xsq-experiment PRIVATE xsq_core)
+target_compile_options(xsq-experiment PRIVATE ${XSQ_WARNINGS})
+target_compile_definitions(xsq-experiment PRIVATE
+  XSQ_EXPERIMENT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# The similarity algorithms find their plugins in the build tree (lib/xsq/plugins): build them too.
+foreach(plugin inverse_distance gaussian jaccard mixed)
+  if(TARGET xsq_plugin_${plugin})
+    add_dependencies(xsq-experiment xsq_plugin_${plugin})
+  endif()
+endforeach()
+
+configure_file(plot.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/xsq-experiment-plot.py COPYONLY)
+
+install(TARGETS xsq-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES plot.py README.md SUMMARY_SCHEMA.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
+install(PROGRAMS slurm_array.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)

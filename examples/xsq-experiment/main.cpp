@@ -1,0 +1,356 @@
+// xsq-experiment: the paper's experiment protocol (SPEC.md section 5) as one command. See
+// usage_text() in cli.cpp for the options, README.md beside this file for a walk-through and
+// SUMMARY_SCHEMA.md for summary.json.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cli.hpp"
+#include "outputs.hpp"
+#include "pool.hpp"
+#include "xsq/core/agent.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/experiment.hpp"
+#include "xsq/core/plugin_registry.hpp"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+using namespace xsq_experiment;
+
+namespace {
+
+// The one place the similarity plugins are wired in: the factory of the process-wide plugin
+// registry (scanned on first use: XSQ_PLUGIN_PATH, else the plugin folders beside this binary and
+// the install folder). Algorithms without a similarity (q) never call it.
+xsq::SimilarityFactory similarity_factory() {
+  return xsq::default_similarity_factory();
+}
+
+std::string exe_dir() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string() : self.parent_path().string();
+}
+
+// plot.py: beside the executable (build tree), in the install tree, or in the source tree.
+std::string find_plot_script() {
+  std::vector<std::string> candidates;
+  const std::string dir = exe_dir();
+  if (!dir.empty()) {
+    candidates.push_back(dir + "/xsq-experiment-plot.py");
+    candidates.push_back(dir + "/../share/xsq/xsq-experiment/plot.py");
+  }
+#ifdef XSQ_EXPERIMENT_SOURCE_DIR
+  candidates.push_back(std::string(XSQ_EXPERIMENT_SOURCE_DIR) + "/plot.py");
+#endif
+  for (const auto& c : candidates) {
+    std::error_code ec;
+    if (fs::is_regular_file(c, ec)) return fs::weakly_canonical(c, ec).string();
+  }
+  return std::string();
+}
+
+// The interpreter: $XSQ_PYTHON, else Debian's /usr/bin/python3 (which python3-matplotlib serves),
+// else python3 on PATH.
+std::string find_python() {
+  if (const char* p = std::getenv("XSQ_PYTHON"); p != nullptr && *p != '\0') return p;
+  if (access("/usr/bin/python3", X_OK) == 0) return "/usr/bin/python3";
+  return "python3";
+}
+
+// Draws the figures of `dir` into `dir`. Prints what went wrong and how to plot by hand when it
+// could not; returns false only when the script itself failed (a bug worth an exit status).
+bool draw_figures(const std::string& dir, const std::string& final_dir) {
+  const std::string script = find_plot_script();
+  const std::string python = find_python();
+  const std::string by_hand = "  " + python + " " + (script.empty() ? "plot.py" : script) + " " +
+                              final_dir + "/summary.json " + final_dir;
+  if (script.empty()) {
+    std::cerr << "xsq-experiment: figures not drawn: plot.py was not found beside the program; "
+                 "draw them with plot.py from examples/xsq-experiment:\n"
+              << by_hand << "\n";
+    return true;
+  }
+  const std::string summary = dir + "/summary.json";
+  std::vector<char*> argv = {const_cast<char*>(python.c_str()), const_cast<char*>(script.c_str()),
+                             const_cast<char*>(summary.c_str()), const_cast<char*>(dir.c_str()),
+                             nullptr};
+  pid_t pid = 0;
+  if (posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0) {
+    std::cerr << "xsq-experiment: figures not drawn: cannot start '" << python
+              << "' (set XSQ_PYTHON to a python3 with matplotlib); to draw them:\n"
+              << by_hand << "\n";
+    return true;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+  if (code == 0) return true;
+  if (code == 3 || code == 127) {
+    std::cerr << "xsq-experiment: figures not drawn: " << python
+              << " cannot import matplotlib (apt-get install python3-matplotlib, or set "
+                 "XSQ_PYTHON); everything else is written. To draw them later:\n"
+              << by_hand << "\n";
+    return true;
+  }
+  std::cerr << "xsq-experiment: plotting failed (" << python << " " << script << " exited with "
+            << code << "); the other outputs are complete\n";
+  return false;
+}
+
+std::string normalized_out(const std::string& out) {
+  fs::path p = fs::path(out).lexically_normal();
+  if (p.filename().empty() && p.has_parent_path()) p = p.parent_path();
+  return p.string();
+}
+
+// A folder to write the outputs into before they are complete: "<out>.partial-<pid>" beside it.
+std::string make_staging(const std::string& out) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw UsageError("--out " + out + ": exists and is not a folder");
+  const fs::path staging = fs::path(out + ".partial-" + std::to_string(getpid()));
+  if (staging.has_parent_path()) fs::create_directories(staging.parent_path(), ec);
+  if (ec || !fs::create_directory(staging, ec) || ec)
+    throw UsageError("--out " + out + ": cannot create '" + staging.string() + "'" +
+                     (ec ? ": " + ec.message() : std::string()));
+  return staging.string();
+}
+
+// Moves the staged outputs to `out`: a rename of the folder when `out` does not exist, else file by
+// file (outputs of an earlier run that this one did not produce are removed).
+void commit(const std::string& staging, const std::string& out) {
+  std::error_code ec;
+  if (!fs::exists(out, ec)) {
+    fs::rename(staging, out, ec);
+    if (!ec) return;
+    throw std::runtime_error("cannot rename '" + staging + "' to '" + out + "': " + ec.message());
+  }
+  for (const auto& name : output_files()) {
+    const fs::path from = fs::path(staging) / name, to = fs::path(out) / name;
+    if (fs::exists(from, ec)) {
+      fs::rename(from, to, ec);
+      if (ec)
+        throw std::runtime_error("cannot move '" + from.string() + "' to '" + to.string() + "'");
+    } else {
+      fs::remove(to, ec);
+    }
+  }
+  fs::remove_all(staging, ec);
+}
+
+std::string files_written(const std::string& dir) {
+  std::string s;
+  std::error_code ec;
+  for (const auto& name : output_files())
+    if (fs::exists(fs::path(dir) / name, ec)) s += (s.empty() ? "" : ", ") + name;
+  return s;
+}
+
+// Writes every output of a complete job list into `out`; returns the exit status.
+int finish(const Command& cmd, const RunSpec& spec, const xsq::ExperimentPlan& plan,
+           const std::vector<xsq::Job>& jobs,
+           const std::vector<std::vector<xsq::EvalPoint>>& curves, const std::string& staging,
+           const std::string& out) {
+  bool plotted = true;
+  try {
+    write_outputs(staging, spec, plan, jobs, curves);
+    if (cmd.plot) plotted = draw_figures(staging, out);
+    commit(staging, out);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove_all(staging, ec);
+    std::cerr << "xsq-experiment: " << e.what() << "\n";
+    return 1;
+  }
+  std::cout << "xsq-experiment: wrote " << out << "/ (" << files_written(out) << ")\n";
+  return plotted ? 0 : 1;
+}
+
+int run(const Command& cmd) {
+  const xsq::ExperimentPlan plan = build_plan(cmd.spec);
+  const xsq::SimilarityFactory factory = similarity_factory();
+  try {
+    xsq::validate_plan(plan, factory);
+  } catch (const xsq::Error& e) {
+    throw UsageError(e.what());
+  }
+  const std::vector<xsq::Job> all = make_jobs(plan);
+  const std::vector<xsq::Job> jobs =
+      cmd.shard_count > 0 ? xsq::shard_jobs(all, cmd.shard, cmd.shard_count) : all;
+  size_t threads = cmd.threads;
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+
+  const std::string out = normalized_out(cmd.out);
+  std::string staging;
+  std::string part_path;
+  if (cmd.shard_count > 0) {
+    std::error_code ec;
+    if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+      throw UsageError("--out " + out + ": exists and is not a folder");
+    fs::create_directories(out, ec);
+    if (ec) throw UsageError("--out " + out + ": cannot create it: " + ec.message());
+    part_path = (fs::path(out) / part_file_name(cmd.shard, cmd.shard_count)).string();
+  } else {
+    staging = make_staging(out);
+  }
+
+  std::cerr << "xsq-experiment: " << jobs.size() << " runs";
+  if (cmd.shard_count > 0)
+    std::cerr << " (shard " << cmd.shard << "/" << cmd.shard_count << " of " << all.size() << ")";
+  std::cerr << ": " << plan.configs.size() << " configuration(s) x " << plan.scenarios.size()
+            << " scenario(s) x " << plan.algorithms.size() << " algorithm(s) x "
+            << plan.seeds.size() << " seed(s), " << cmd.spec.steps << " steps each, on "
+            << std::min(threads, std::max<size_t>(1, jobs.size())) << " thread(s)\n";
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::vector<xsq::EvalPoint>> curves;
+  try {
+    curves = run_jobs(plan, jobs, threads, factory);
+  } catch (const RunError& e) {
+    std::error_code ec;
+    if (!staging.empty()) fs::remove_all(staging, ec);
+    std::cerr << "xsq-experiment: " << e.what() << "\n";
+    return 1;
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  char rate[128];
+  std::snprintf(rate, sizeof rate, "%zu runs in %.2f s (%.1f runs/s)", jobs.size(), seconds,
+                seconds > 0 ? static_cast<double>(jobs.size()) / seconds : 0.0);
+  std::cerr << "xsq-experiment: " << rate << "\n";
+
+  if (cmd.shard_count > 0) {
+    Part part;
+    part.spec_lines = serialize_spec(cmd.spec);
+    part.shard = cmd.shard;
+    part.count = cmd.shard_count;
+    part.total_jobs = all.size();
+    for (size_t i = 0; i < jobs.size(); ++i) part.runs.emplace_back(jobs[i].index, curves[i]);
+    try {
+      write_part(part_path, part);
+    } catch (const std::exception& e) {
+      std::cerr << "xsq-experiment: " << e.what() << "\n";
+      return 1;
+    }
+    std::cout << "xsq-experiment: wrote " << part_path
+              << "; when every shard is done: xsq-experiment merge --out RESULTS " << out << "\n";
+    return 0;
+  }
+  return finish(cmd, cmd.spec, plan, all, curves, staging, out);
+}
+
+int merge(const Command& cmd) {
+  // The part files, in argument order (a folder's parts in name order).
+  std::vector<std::string> files;
+  for (const auto& in : cmd.inputs) {
+    std::error_code ec;
+    if (fs::is_directory(in, ec)) {
+      std::vector<std::string> found;
+      for (const auto& e : fs::directory_iterator(in, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind("part-", 0) == 0 && e.path().extension() == ".xsqpart")
+          found.push_back(e.path().string());
+      }
+      std::sort(found.begin(), found.end());
+      if (found.empty()) throw UsageError("merge: no part-*.xsqpart file in '" + in + "'");
+      files.insert(files.end(), found.begin(), found.end());
+    } else if (fs::is_regular_file(in, ec)) {
+      files.push_back(in);
+    } else {
+      throw UsageError("merge: '" + in + "' is neither a folder nor a part file");
+    }
+  }
+  std::vector<Part> parts;
+  for (const auto& f : files) parts.push_back(read_part(f));
+  const Part& first = parts.front();
+  std::map<size_t, std::string> shards;
+  for (const auto& p : parts) {
+    if (p.spec_lines != first.spec_lines || p.count != first.count ||
+        p.total_jobs != first.total_jobs)
+      throw UsageError("merge: '" + p.path + "' is a part of another experiment than '" +
+                       first.path + "'");
+    if (!shards.emplace(p.shard, p.path).second)
+      throw UsageError("merge: shard " + std::to_string(p.shard) + "/" + std::to_string(p.count) +
+                       " is given twice ('" + shards[p.shard] + "' and '" + p.path + "')");
+  }
+  std::string missing;
+  for (size_t i = 1; i <= first.count; ++i)
+    if (shards.count(i) == 0) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+  if (!missing.empty())
+    throw UsageError("merge: shard(s) " + missing + " of " + std::to_string(first.count) +
+                     " are missing");
+
+  const RunSpec spec = deserialize_spec(first.spec_lines);
+  const xsq::ExperimentPlan plan = build_plan(spec);
+  const std::vector<xsq::Job> jobs = make_jobs(plan);
+  if (jobs.size() != first.total_jobs)
+    throw UsageError("merge: the parts announce " + std::to_string(first.total_jobs) +
+                     " runs but their specification makes " + std::to_string(jobs.size()));
+  std::vector<std::vector<xsq::EvalPoint>> curves(jobs.size());
+  std::vector<bool> filled(jobs.size(), false);
+  for (const auto& p : parts) {
+    for (const auto& r : p.runs) {
+      if (r.first >= jobs.size() || r.first % p.count != p.shard - 1 || filled[r.first])
+        throw UsageError("merge: '" + p.path + "' holds run " + std::to_string(r.first) +
+                         ", which is not one of its shard's or is repeated");
+      curves[r.first] = r.second;
+      filled[r.first] = true;
+    }
+  }
+  for (size_t i = 0; i < jobs.size(); ++i)
+    if (!filled[i])
+      throw UsageError("merge: run " + std::to_string(i) + " (" + describe_job(plan, jobs[i]) +
+                       ") is missing from shard " + std::to_string(i % first.count + 1));
+
+  const std::string out = normalized_out(cmd.out);
+  const std::string staging = make_staging(out);
+  return finish(cmd, spec, plan, jobs, curves, staging, out);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const Command cmd = parse_command_line(argc, argv);
+    switch (cmd.mode) {
+      case Command::Mode::Help:
+        std::cout << usage_text();
+        return 0;
+      case Command::Mode::ListAlgorithms:
+        for (const auto& a : xsq::agent_algorithms()) std::cout << a << "\n";
+        return 0;
+      case Command::Mode::ListKeys:
+        for (const auto& k : xsq::config_schema())
+          std::cout << k.key << " = " << xsq::value_to_string(k.default_value) << "  ("
+                    << xsq::value_type_name(k.type) << ") " << k.doc << "\n";
+        return 0;
+      case Command::Mode::Merge:
+        return merge(cmd);
+      case Command::Mode::Run:
+        return run(cmd);
+    }
+  } catch (const UsageError& e) {
+    std::cerr << "xsq-experiment: " << e.what() << "\n(xsq-experiment --help lists the options)\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "xsq-experiment: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,136 @@
+#include "pool.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace xsq_experiment {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string duration_text(double seconds) {
+  char buf[32];
+  if (seconds < 60.0) {
+    std::snprintf(buf, sizeof buf, "%.1fs", seconds);
+  } else {
+    const long s = static_cast<long>(seconds + 0.5);
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
+  }
+  return buf;
+}
+
+class Progress {
+ public:
+  Progress(size_t total, bool quiet)
+      : total_(total), quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), start_(Clock::now()) {}
+
+  void show(size_t done, bool final) {
+    if (quiet_ || total_ == 0) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double left = done > 0 ? elapsed * static_cast<double>(total_ - done) / done : 0.0;
+    if (tty_) {
+      constexpr int kWidth = 30;
+      const int filled = static_cast<int>(kWidth * done / total_);
+      std::string bar(static_cast<size_t>(filled), '#');
+      bar.append(static_cast<size_t>(kWidth - filled), '.');
+      std::fprintf(stderr, "\r[%s] %zu/%zu runs  %s elapsed  %s left   ", bar.c_str(), done, total_,
+                   duration_text(elapsed).c_str(), done > 0 ? duration_text(left).c_str() : "?");
+      if (final) std::fputc('\n', stderr);
+      std::fflush(stderr);
+    } else {
+      // A line at every tenth of the runs (and at the end).
+      const size_t tenth = done * 10 / total_;
+      if (tenth <= last_tenth_ && !final) return;
+      if (final && done == last_done_) return;
+      last_tenth_ = tenth;
+      last_done_ = done;
+      std::fprintf(stderr, "xsq-experiment: %zu/%zu runs, %s elapsed, %s left\n", done, total_,
+                   duration_text(elapsed).c_str(), duration_text(left).c_str());
+      std::fflush(stderr);
+    }
+  }
+
+ private:
+  size_t total_;
+  bool quiet_;
+  bool tty_;
+  Clock::time_point start_;
+  size_t last_tenth_ = 0;
+  size_t last_done_ = static_cast<size_t>(-1);
+};
+
+}  // namespace
+
+std::string describe_job(const xsq::ExperimentPlan& plan, const xsq::Job& job) {
+  std::string s;
+  if (plan.configs.size() > 1) s += "configuration '" + plan.configs[job.config].label + "', ";
+  s += "scenario " + std::to_string(plan.scenarios[job.scenario]) + ", algorithm '" +
+       plan.algorithms[job.algorithm] + "', seed " + std::to_string(plan.seeds[job.seed]);
+  return s;
+}
+
+std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& plan,
+                                                  const std::vector<xsq::Job>& jobs, size_t threads,
+                                                  const xsq::SimilarityFactory& similarities,
+                                                  bool quiet) {
+  std::vector<std::vector<xsq::EvalPoint>> results(jobs.size());
+  std::vector<std::string> errors(jobs.size());
+  std::atomic<size_t> next{0};
+  std::atomic<bool> abort{false};
+  std::mutex mutex;
+  std::condition_variable cv;
+  size_t done = 0;
+
+  const auto worker = [&]() {
+    while (!abort.load()) {
+      const size_t i = next.fetch_add(1);
+      if (i >= jobs.size()) break;
+      try {
+        results[i] = xsq::run_job(plan, jobs[i], similarities);
+      } catch (const std::exception& e) {
+        errors[i] = e.what();
+        if (errors[i].empty()) errors[i] = "unknown error";
+        abort.store(true);
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        ++done;
+      }
+      cv.notify_one();
+    }
+    cv.notify_one();
+  };
+
+  const size_t n = std::max<size_t>(1, std::min(threads, jobs.size()));
+  Progress progress(jobs.size(), quiet);
+  std::vector<std::thread> pool;
+  pool.reserve(n);
+  for (size_t t = 0; t < n; ++t) pool.emplace_back(worker);
+  {
+    std::unique_lock<std::mutex> lock(mutex);
+    while (done < jobs.size() && !abort.load()) {
+      cv.wait_for(lock, std::chrono::milliseconds(200));
+      const size_t now = done;
+      lock.unlock();
+      progress.show(now, false);
+      lock.lock();
+    }
+  }
+  for (auto& t : pool) t.join();
+  progress.show(done, true);
+  for (size_t i = 0; i < jobs.size(); ++i)
+    if (!errors[i].empty())
+      throw RunError("run failed (" + describe_job(plan, jobs[i]) + "): " + errors[i]);
+  return results;
+}
+
+}  // namespace xsq_experiment

@@ -1,0 +1,33 @@
+// Runs jobs on a pool of threads. Each result is stored at its job's position, so the outputs do
+// not depend on the number of threads or on which thread ran what.
+#pragma once
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "xsq/core/experiment.hpp"
+
+namespace xsq_experiment {
+
+// A run that threw; the message names the configuration, scenario, algorithm and seed.
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Runs `jobs` of `plan` on `threads` threads (at least 1) and returns their curves in the order of
+// `jobs`. Progress goes to stderr: a bar redrawn in place when stderr is a terminal, plain lines
+// at every tenth otherwise (none when `quiet`). The first failing job (lowest position) stops the
+// pool and is thrown as RunError.
+std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& plan,
+                                                  const std::vector<xsq::Job>& jobs, size_t threads,
+                                                  const xsq::SimilarityFactory& similarities,
+                                                  bool quiet = false);
+
+// "configuration 'x', scenario k, algorithm 'a', seed s" (the configuration only when the plan has
+// several).
+std::string describe_job(const xsq::ExperimentPlan& plan, const xsq::Job& job);
+
+}  // namespace xsq_experiment

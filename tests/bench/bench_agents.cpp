@@ -1,0 +1,227 @@
+// Throughput of the similarity-based agents (SPEC.md section 2) and of the neighbourhood index.
+//   build/bin/bench_agents [--benchmark_filter=...]
+//
+// - BM_Train/<algorithm>/<scenario>: learning steps per second through the in-library loop, the
+//   protocol's settings (SPEC.md section 5), no evaluation; a fresh agent per iteration, so lazy
+//   neighbourhood building is included.
+// - BM_ProtocolRun/<algorithm>/<scenario>: one whole protocol run (80,000 steps, 161 evaluations of
+//   21 greedy episodes).
+// - BM_XsqStep/<side>/<mode>: XSQ per-step time (agent.update only, over a pre-generated
+// random-walk
+//   transition list with uniformly drawn episode starts) with a constant threshold, through the
+//   warm index (all neighbourhoods built up front), the lazy index (a fresh agent, builds
+//   included) or brute force. side 0 is scenario 3 at delta 0.8 (unit features); side n > 0 an open
+//   n x n map with `cells` features at delta 0.3 (about 30 neighbours a pair whatever the size).
+//
+// Similarities come from the shipped plugins (the process-wide registry: build/lib/xsq/plugins)
+// when they are built, else from an equivalent C++ inverse distance (the label says which).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xsq/core/agent.hpp"
+#include "xsq/core/gridworld.hpp"
+#include "xsq/core/plugin_registry.hpp"
+#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/training.hpp"
+
+namespace {
+
+const char* const kAlgorithms[] = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
+
+class InverseDistance final : public xsq::Similarity {
+ public:
+  std::string name() const override { return "cxx_inverse_distance"; }
+  void evaluate(const xsq::PairView& p, const xsq::PairView* batch, size_t n,
+                double* out) const override {
+    for (size_t i = 0; i < n; ++i) {
+      double s = 0.0, a = 0.0;
+      for (size_t j = 0; j < p.state_len; ++j)
+        s += (p.state[j] - batch[i].state[j]) * (p.state[j] - batch[i].state[j]);
+      for (size_t j = 0; j < p.action_len; ++j)
+        a += (p.action[j] - batch[i].action[j]) * (p.action[j] - batch[i].action[j]);
+      out[i] = 1.0 / (std::sqrt(s) + std::sqrt(a) + 1.0);
+    }
+  }
+  bool has_radius() const override { return true; }
+  double radius(double delta) const override { return 1.0 / delta - 1.0; }
+};
+
+const xsq::SimilarityFactory& factory() {
+  static const xsq::SimilarityFactory f = [] {
+    xsq::PluginRegistry& reg = xsq::PluginRegistry::shared();
+    if (reg.contains("inverse_distance")) return reg.factory();
+    return xsq::SimilarityFactory(
+        [](const std::string&, const std::string&) -> std::shared_ptr<xsq::Similarity> {
+          return std::make_shared<InverseDistance>();
+        });
+  }();
+  return f;
+}
+
+std::string similarity_label() {
+  return xsq::PluginRegistry::shared().contains("inverse_distance") ? "plugin" : "c++";
+}
+
+void BM_Train(benchmark::State& state) {
+  const char* algorithm = kAlgorithms[state.range(0)];
+  xsq::GridWorld world = xsq::GridWorld::scenario(static_cast<int32_t>(state.range(1)));
+  const int64_t steps = 80000;
+  for (auto _ : state) {
+    auto agent = xsq::make_agent(algorithm, world, xsq::Config{}, factory());
+    xsq::TrainOptions o;
+    o.steps = steps;
+    o.eval_every = 0;
+    xsq::train(*agent, world, o);
+    benchmark::DoNotOptimize(agent->q().data());
+  }
+  state.SetLabel(std::string(algorithm) + " " + similarity_label());
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_Train)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {1, 2, 3}})
+    ->ArgNames({"algo", "scenario"})
+    ->Unit(benchmark::kMillisecond);
+
+void BM_ProtocolRun(benchmark::State& state) {
+  const char* algorithm = kAlgorithms[state.range(0)];
+  xsq::GridWorld world = xsq::GridWorld::scenario(static_cast<int32_t>(state.range(1)));
+  for (auto _ : state) {
+    auto agent = xsq::make_agent(algorithm, world, xsq::Config{}, factory());
+    benchmark::DoNotOptimize(xsq::train(*agent, world, xsq::TrainOptions{}).back().mean_return);
+  }
+  state.SetLabel(std::string(algorithm) + " " + similarity_label());
+  state.counters["steps_per_s"] =
+      benchmark::Counter(80000.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_ProtocolRun)
+    ->ArgsProduct({{0, 4}, {1, 2, 3}})
+    ->ArgNames({"algo", "scenario"})
+    ->Unit(benchmark::kMillisecond);
+
+// ---------------------------------------------------------------------------------------------
+// Per-step XSQ time: index against brute force, and its growth with the number of states.
+
+xsq::GridWorld open_map(int32_t side) {
+  std::string text;
+  for (int32_t r = 0; r < side; ++r) {
+    std::string row(static_cast<size_t>(side), '.');
+    if (r == 0) row[0] = 'S';
+    if (r == side - 1) row[static_cast<size_t>(side - 1)] = 'G';
+    text += row + "\n";
+  }
+  xsq::GridOptions o;
+  o.features = xsq::StateFeatures::Cells;
+  return xsq::GridWorld(xsq::GridMap::parse(text), o);
+}
+
+struct Workload {
+  std::unique_ptr<xsq::GridWorld> world;
+  std::vector<xsq::Transition> transitions;
+  double delta;
+};
+
+// Random walks of 200 steps from uniformly drawn states, uniformly random actions.
+const Workload& workload(int32_t side) {
+  static std::map<int32_t, Workload> cache;
+  auto it = cache.find(side);
+  if (it != cache.end()) return it->second;
+  Workload w;
+  w.world =
+      std::make_unique<xsq::GridWorld>(side == 0 ? xsq::GridWorld::scenario(3) : open_map(side));
+  w.delta = side == 0 ? 0.8 : 0.3;
+  xsq::Rng rng(11);
+  const auto ns = static_cast<uint64_t>(w.world->num_states());
+  int32_t s = 0;
+  for (int i = 0; i < 400000; ++i) {
+    if (i % 200 == 0) s = static_cast<int32_t>(rng.bounded(ns));
+    const auto a = static_cast<int32_t>(rng.bounded(8));
+    const xsq::StepResult r = w.world->move(s, a);
+    w.transitions.push_back({s, a, r.reward, r.next_state, r.terminated});
+    s = r.terminated ? static_cast<int32_t>(rng.bounded(ns)) : r.next_state;
+  }
+  return cache.emplace(side, std::move(w)).first->second;
+}
+
+std::unique_ptr<xsq::Agent> xsq_agent(const Workload& w, const std::string& mode, bool eager) {
+  xsq::Config c;
+  c.set("xsq.threshold", std::string("constant"));
+  c.set("xsq.delta", w.delta);
+  c.set("neighbours.mode", mode);
+  c.set("neighbours.cache_mb", 4096.0);
+  c.set("neighbours.build", std::string(eager ? "eager" : "lazy"));
+  c.set("epsilon.start", 0.0);
+  return xsq::make_agent("xsq", *w.world, c, factory());
+}
+
+const char* const kModes[] = {"index_warm", "index_lazy", "brute"};
+
+void BM_XsqStep(benchmark::State& state) {
+  const auto side = static_cast<int32_t>(state.range(0));
+  const int mode = static_cast<int>(state.range(1));
+  const Workload& w = workload(side);
+  // Warm and brute agents are kept across the framework's calls (the eager build runs once).
+  static std::map<std::pair<int32_t, int>, std::unique_ptr<xsq::Agent>> kept;
+  std::unique_ptr<xsq::Agent> fresh;
+  xsq::Agent* agent = nullptr;
+  if (mode == 1) {
+    fresh = xsq_agent(w, "index", false);
+    agent = fresh.get();
+  } else {
+    auto& slot = kept[{side, mode}];
+    if (!slot) slot = xsq_agent(w, mode == 2 ? "brute" : "index", mode == 0);
+    agent = slot.get();
+  }
+  auto* x = dynamic_cast<xsq::XSQLearning*>(agent);
+  size_t i = 0, propagated = 0;
+  for (auto _ : state) {
+    agent->update(w.transitions[i]);
+    propagated += x->last_propagated();
+    if (++i == w.transitions.size()) i = 0;
+  }
+  state.SetLabel(std::string(kModes[mode]) + " " + similarity_label() + " " +
+                 std::to_string(w.world->num_states()) + " states");
+  state.counters["states"] = static_cast<double>(w.world->num_states());
+  state.counters["neighbours"] =
+      static_cast<double>(propagated) / static_cast<double>(state.iterations());
+  state.counters["cache_MB"] =
+      static_cast<double>(x->neighbourhoods().memory_bytes()) / (1024.0 * 1024.0);
+  state.counters["ns_per_step"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+// Warm and brute: the framework picks the number of steps. Lazy: 400,000 steps from a fresh agent
+// (builds on first visits included).
+BENCHMARK(BM_XsqStep)
+    ->ArgsProduct({{0, 32, 100, 317}, {0, 2}})
+    ->ArgNames({"side", "mode"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_XsqStep)
+    ->ArgsProduct({{0, 32, 100, 317}, {1}})
+    ->ArgNames({"side", "mode"})
+    ->Iterations(400000)
+    ->Unit(benchmark::kMicrosecond);
+
+// QSLearning's dense step on scenario 3 (rows cached after the first visit).
+void BM_QsStep(benchmark::State& state) {
+  const Workload& w = workload(0);
+  auto agent = xsq::make_agent("qs", *w.world, xsq::Config{}, factory());
+  size_t i = 0;
+  for (auto _ : state) {
+    agent->update(w.transitions[i]);
+    if (++i == w.transitions.size()) i = 0;
+  }
+  state.counters["ns_per_step"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_QsStep)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,491 @@
+// The similarity-based agents of SPEC.md section 2 on hand-computed two- and three-state examples
+// (terminal steps, truncation, ties, a neighbour already at the target, iota with a zero
+// denominator), their creation by name from a configuration, and their errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "test_agents_doubles.hpp"
+#include "xsq/core/agent.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/gridworld.hpp"
+#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/training.hpp"
+
+using namespace xsq;
+using xsq_test::id_features;
+using xsq_test::Table;
+
+namespace {
+
+EpsilonSchedule greedy() {
+  EpsilonSchedule s;
+  s.kind = EpsilonSchedule::Kind::Constant;
+  s.start = 0.0;
+  return s;
+}
+
+// Three states, one action: f(0,1) = 0.8, f(0,2) = 0.6, f(1,2) = 0.3.
+std::shared_ptr<Table> three_state_table(double f01 = 0.8, double f02 = 0.6) {
+  return std::make_shared<Table>(
+      1, std::vector<std::vector<double>>{{1.0, f01, f02}, {f01, 1.0, 0.3}, {f02, 0.3, 1.0}});
+}
+
+XsqParams constant_threshold(double delta, Propagation rule = Propagation::Target) {
+  XsqParams p;
+  p.clip = 0.4;
+  p.iota = 1e-5;
+  p.propagation = rule;
+  p.threshold.kind = ThresholdKind::Constant;
+  p.threshold.delta0 = delta;
+  return p;
+}
+
+XSQLearning three_state_xsq(const XsqParams& p, std::shared_ptr<Table> f = three_state_table()) {
+  XSQLearning a(id_features(3), id_features(1), 0.5, 0.9, greedy(), f, p);
+  a.q()(0, 0) = 1.0;
+  a.q()(1, 0) = 2.0;
+  a.q()(2, 0) = 0.0;
+  return a;
+}
+
+template <typename Fn>
+std::string error_of(Fn fn, ErrorCode code) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), code) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error thrown";
+  return "";
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// XSQ-Learning
+
+TEST(Xsq, NonTerminalStepByHand) {
+  XSQLearning a = three_state_xsq(constant_threshold(0.5));
+  a.update({0, 0, 1.0, 1, false});
+  // y = 1 + 0.9 * Q(1) = 2.8 (Q(1) before the step, although state 1 is also a neighbour).
+  // td = 1.8; Q(0) = 1 + 0.5 * 1.8 = 1.9.
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 1.9);
+  // Pair 1: f 0.8, y - Q = 0.8, beta = 0.5 * 0.8 * 1.8 / (0.8 + 1e-5) = 0.89999 -> clipped to 0.4:
+  // Q = 2 + 0.4 * 0.8 = 2.32.
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 2.32);
+  // Pair 2: f 0.6, y - Q = 2.8, beta = 0.5 * 0.6 * 1.8 / 2.80001 = 0.192856454... (not clipped):
+  // Q = beta * 2.8 = 0.539998071...
+  const double beta2 = 0.5 * 0.6 * 1.8 / (2.8 + 1e-5);
+  EXPECT_DOUBLE_EQ(a.q()(2, 0), beta2 * 2.8);
+  EXPECT_NEAR(a.q()(2, 0), 0.539998071, 1e-9);
+  EXPECT_EQ(a.last_propagated(), 2u);
+  EXPECT_EQ(a.steps(), 1);
+}
+
+TEST(Xsq, TdPropagationReading) {
+  XSQLearning a = three_state_xsq(constant_threshold(0.5, Propagation::Td));
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 1.9);
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 2.0 + 0.4 * 1.8);  // beta_clip * td
+  EXPECT_DOUBLE_EQ(a.q()(2, 0), 0.5 * 0.6 * 1.8 / (2.8 + 1e-5) * 1.8);
+}
+
+TEST(Xsq, TerminalStepIgnoresTheNextState) {
+  XSQLearning a = three_state_xsq(constant_threshold(0.5));
+  a.q()(1, 0) = 2.0;
+  a.update({0, 0, 5.0, 1, true});
+  // y = 5, td = 4; Q(0) = 1 + 2 = 3.
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 3.0);
+  // Pair 1: beta = 0.5 * 0.8 * 4 / 3.00001 = 0.533 -> 0.4: Q = 2 + 0.4 * 3 = 3.2.
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 3.2);
+  // Pair 2: beta = 0.5 * 0.6 * 4 / 5.00001: Q = beta * 5.
+  EXPECT_DOUBLE_EQ(a.q()(2, 0), 0.5 * 0.6 * 4.0 / (5.0 + 1e-5) * 5.0);
+}
+
+TEST(Xsq, TruncationBootstrapsThroughTheTrainingLoop) {
+  // Two states, one action, episodes of one step: the step from the start state 0 to state 1 is a
+  // truncation, not a termination, so it bootstraps on Q(1) (and state 1 gets no propagation as
+  // f(0,1) = 0.3 < delta).
+  auto f = std::make_shared<Table>(1, std::vector<std::vector<double>>{{1.0, 0.3}, {0.3, 1.0}});
+  CallbackEnvironment env(
+      id_features(2), id_features(1), 1, [](Rng&) { return 0; },
+      [](int32_t, int32_t, Rng&) {
+        return StepResult{1, -1.0, false};
+      });
+  XSQLearning a(id_features(2), id_features(1), 0.5, 0.5, greedy(), f, constant_threshold(0.5));
+  a.q()(1, 0) = 4.0;
+  TrainOptions o;
+  o.steps = 1;
+  o.eval_every = 0;
+  train(a, env, o);
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 0.5 * (-1.0 + 0.5 * 4.0));
+  EXPECT_EQ(a.q()(1, 0), 4.0);
+}
+
+TEST(Xsq, ThresholdSelectsTheNeighbours) {
+  XSQLearning a = three_state_xsq(constant_threshold(0.7));
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(a.last_propagated(), 1u);
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 2.32);
+  EXPECT_EQ(a.q()(2, 0), 0.0);  // f = 0.6 < 0.7
+  // f exactly at the threshold is in (f >= delta).
+  XSQLearning b = three_state_xsq(constant_threshold(0.6));
+  b.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(b.last_propagated(), 2u);
+}
+
+TEST(Xsq, KnnTiesGoToTheLowerPairId) {
+  XsqParams p = constant_threshold(0.5);
+  p.threshold.kind = ThresholdKind::Knn;
+  p.threshold.k = 1;
+  p.threshold.delta_floor = 0.5;
+  XSQLearning a = three_state_xsq(p, three_state_table(0.7, 0.7));
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(a.last_propagated(), 1u);
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 2.0 + 0.4 * 0.8);  // pair 1 wins the tie with pair 2
+  EXPECT_EQ(a.q()(2, 0), 0.0);
+  // From state 2 the two neighbours are 0 (0.7) and 1 (0.3): k = 1 and the floor keep pair 0.
+  a.update({2, 0, 0.0, 2, true});
+  EXPECT_EQ(a.last_propagated(), 1u);
+  // With k = 0 there is no propagation at all.
+  p.threshold.k = 0;
+  XSQLearning none = three_state_xsq(p, three_state_table(0.7, 0.7));
+  none.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(none.last_propagated(), 0u);
+  EXPECT_EQ(none.q()(1, 0), 2.0);
+}
+
+TEST(Xsq, ANeighbourAlreadyAtTheTargetIsUnchanged) {
+  // Q(1) = y: the denominator is iota alone, beta = 0.5 * 0.8 * 1.8 / 1e-5 = 36000, clipped to c,
+  // and beta_clip * (y - Q) = 0.
+  XSQLearning a = three_state_xsq(constant_threshold(0.5));
+  a.q()(1, 0) = 2.8;
+  a.q()(2, 0) = 2.8;
+  a.update({0, 0, 2.8, 1, true});  // y = 2.8, td = 1.8
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 1.9);
+  EXPECT_EQ(a.q()(1, 0), 2.8);
+  EXPECT_EQ(a.q()(2, 0), 2.8);
+  EXPECT_TRUE(std::isfinite(a.q()(1, 0)));
+}
+
+TEST(Xsq, IotaWithAZeroDenominatorUnderTheTdReading) {
+  // Same zero denominator, td reading: beta = 36000 clipped to 0.4, the neighbour receives 0.4 *
+  // td.
+  XSQLearning a = three_state_xsq(constant_threshold(0.5, Propagation::Td));
+  a.q()(1, 0) = 2.8;
+  a.update({0, 0, 2.8, 1, true});
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 2.8 + 0.4 * 1.8);
+  // Zero td and a zero denominator: beta = 0 / iota = 0, nothing moves.
+  XSQLearning b = three_state_xsq(constant_threshold(0.5));
+  b.q()(0, 0) = 1.0;
+  b.q()(1, 0) = 1.0;
+  b.update({0, 0, 1.0, 1, true});  // y = 1 = Q(0) = Q(1)
+  EXPECT_EQ(b.q()(0, 0), 1.0);
+  EXPECT_EQ(b.q()(1, 0), 1.0);
+  EXPECT_EQ(b.q()(2, 0), 0.0);
+}
+
+TEST(Xsq, ClipZeroIsQLearning) {
+  XsqParams p = constant_threshold(0.5);
+  p.clip = 0.0;
+  XSQLearning a = three_state_xsq(p);
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 1.9);
+  EXPECT_EQ(a.q()(1, 0), 2.0);
+  EXPECT_EQ(a.q()(2, 0), 0.0);
+}
+
+TEST(Xsq, LinearScheduleNarrowsTheNeighbourhoodStepByStep) {
+  XsqParams p = constant_threshold(0.5);
+  p.threshold.kind = ThresholdKind::Linear;
+  p.threshold.delta0 = 0.5;
+  p.threshold.delta_end = 1.0;
+  p.threshold.steps = 2;  // delta = 0.5, 0.75, then 1.0
+  XSQLearning a = three_state_xsq(p);
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(a.last_propagated(), 2u);
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(a.last_propagated(), 1u);
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(a.last_propagated(), 0u);
+}
+
+TEST(Xsq, TdThresholdStartsLooseAndTightensWithLargeErrors) {
+  XsqParams p = constant_threshold(0.5);
+  p.threshold.kind = ThresholdKind::Td;
+  p.threshold.delta_min = 0.55;
+  p.threshold.fast = 0.5;
+  p.threshold.slow = 0.01;
+  XSQLearning a = three_state_xsq(p);
+  a.update({0, 0, 1.0, 1, false});  // delta_0 = 0.55: both neighbours
+  EXPECT_EQ(a.last_propagated(), 2u);
+  // |td| = 1.8: e_fast = 0.9, e_slow = 0.018; delta = 0.55 + 0.45 * 0.9 / 0.91801 = 0.99...
+  EXPECT_DOUBLE_EQ(a.threshold().e_fast(), 0.9);
+  a.update({0, 0, 1.0, 1, false});
+  EXPECT_EQ(a.last_propagated(), 0u);
+}
+
+TEST(Xsq, ObserverSeesEveryPropagatedUpdate) {
+  XSQLearning a = three_state_xsq(constant_threshold(0.5));
+  std::vector<PropagationEvent> seen;
+  a.set_observer([&](const PropagationEvent& e) { seen.push_back(e); });
+  a.update({0, 0, 1.0, 1, false});
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].neighbour_state, 1);
+  EXPECT_EQ(seen[0].weight, 0.8);
+  EXPECT_EQ(seen[0].old_q, 2.0);
+  EXPECT_DOUBLE_EQ(seen[0].new_q, 2.32);
+  EXPECT_DOUBLE_EQ(seen[0].y, 2.8);
+  EXPECT_DOUBLE_EQ(seen[0].td, 1.8);
+  EXPECT_EQ(seen[1].neighbour_state, 2);
+  EXPECT_EQ(seen[1].new_q, a.q()(2, 0));
+}
+
+TEST(Xsq, NonFiniteSimilarityStopsTheStepBeforeAnyWrite) {
+  // Five states on a line, one action; NaN for pairs involving x >= 3.
+  Matrix xs(5, 1);
+  xs << 0, 1, 2, 3, 4;
+  auto f = std::make_shared<xsq_test::NanFrom>(3.0);
+  XSQLearning a(xs, id_features(1), 0.5, 0.9, greedy(), f, constant_threshold(0.2));
+  a.q().setConstant(1.0);
+  a.q()(4, 0) = 7.0;
+  const QTable before = a.q();
+  EXPECT_NE(error_of(
+                [&] {
+                  a.update({2, 0, 1.0, 4, false});
+                },
+                ErrorCode::Numeric)
+                .find("test_nan"),
+            std::string::npos);
+  EXPECT_EQ(a.q(), before);
+  EXPECT_EQ(a.steps(), 0);
+  // The training loop stops with the error.
+  CallbackEnvironment env(
+      xs, id_features(1), 10, [](Rng&) { return 2; },
+      [](int32_t, int32_t, Rng&) {
+        return StepResult{3, -1.0, false};
+      });
+  TrainOptions o;
+  o.steps = 10;
+  o.eval_every = 0;
+  EXPECT_THROW(train(a, env, o), Error);
+  EXPECT_EQ(a.q(), before);
+}
+
+// ---------------------------------------------------------------------------------------------
+// QSLearning
+
+TEST(Qs, DenseUpdateByHand) {
+  // Two states x two actions; sigma from pair 0: pair 1 0.5, pair 2 0.25, pair 3 0.
+  auto f = std::make_shared<Table>(2, std::vector<std::vector<double>>{{1.0, 0.5, 0.25, 0.0},
+                                                                       {0.5, 1.0, 0.1, 0.1},
+                                                                       {0.25, 0.1, 1.0, 0.1},
+                                                                       {0.0, 0.1, 0.1, 1.0}});
+  QSLearning a(id_features(2), id_features(2), 0.5, 0.5, greedy(), f);
+  a.q()(1, 0) = 2.0;
+  a.q()(1, 1) = 4.0;
+  a.update({0, 0, 1.0, 1, false});
+  // y = 1 + 0.5 * 4 = 3.
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 1.5);                     // 0 + 0.5 * 1 * 3
+  EXPECT_DOUBLE_EQ(a.q()(0, 1), 0.75);                    // 0 + 0.5 * 0.5 * 3
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 2.0 + 0.5 * 0.25 * 1.0);  // 2.125
+  EXPECT_EQ(a.q()(1, 1), 4.0);                            // sigma 0: unchanged
+  // Terminal: y = r = -2 from pair 3, whose row is 0 to pair 0 and 0.1 to pairs 1 and 2.
+  a.update({1, 1, -2.0, 0, true});
+  EXPECT_DOUBLE_EQ(a.q()(1, 1), 4.0 + 0.5 * (-6.0));
+  EXPECT_EQ(a.q()(0, 0), 1.5);
+  EXPECT_DOUBLE_EQ(a.q()(0, 1), 0.75 + 0.05 * (-2.75));
+  EXPECT_DOUBLE_EQ(a.q()(1, 0), 2.125 + 0.05 * (-4.125));
+}
+
+TEST(Qs, ObserverPathGivesTheSameTable) {
+  const GridWorld w = GridWorld::scenario(1);
+  auto f = std::make_shared<xsq_test::InverseDistance>();
+  QSLearning plain(w.state_features(), w.action_features(), 0.1, 0.99, greedy(), f);
+  QSLearning seen(w.state_features(), w.action_features(), 0.1, 0.99, greedy(), f);
+  int64_t events = 0;
+  seen.set_observer([&](const PropagationEvent& e) {
+    ++events;
+    EXPECT_GT(e.weight, 0.0);
+  });
+  Rng rng(1);
+  for (int i = 0; i < 200; ++i) {
+    const auto s = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(w.num_states())));
+    const auto a = static_cast<int32_t>(rng.bounded(8));
+    const StepResult r = w.move(s, a);
+    plain.update({s, a, r.reward, r.next_state, r.terminated});
+    seen.update({s, a, r.reward, r.next_state, r.terminated});
+  }
+  EXPECT_EQ(plain.q(), seen.q());
+  EXPECT_EQ(events, 200 * (w.num_states() * 8 - 1));  // inverse distance is > 0 everywhere
+}
+
+TEST(Qs, NonFiniteSimilarityLeavesTheTableUnchanged) {
+  Matrix xs(4, 1);
+  xs << 0, 1, 2, 3;
+  QSLearning a(xs, id_features(1), 0.5, 0.9, greedy(), std::make_shared<xsq_test::NanFrom>(3.0));
+  a.q().setConstant(2.0);
+  const QTable before = a.q();
+  EXPECT_EQ(error_of(
+                [&] {
+                  a.update({0, 0, 1.0, 1, false});
+                },
+                ErrorCode::Numeric)
+                    .find("test_nan") != std::string::npos,
+            true);
+  EXPECT_EQ(a.q(), before);
+  EXPECT_EQ(a.steps(), 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// QL-Smooth
+
+TEST(QlSmooth, ObservationByHand) {
+  // States at x = 0, 0.5, 2; delta_s = 1: the neighbours of state 0 are {1}.
+  Matrix xs(3, 1);
+  xs << 0.0, 0.5, 2.0;
+  for (const auto mode : {NeighbourMode::Index, NeighbourMode::Brute}) {
+    NeighbourOptions o;
+    o.mode = mode;
+    QLSmoothObservation a(xs, 2, 0.5, 0.9, greedy(), 0.2, 1.0, o);
+    EXPECT_EQ(a.neighbours(0), std::vector<int32_t>({1}));
+    EXPECT_EQ(a.neighbours(1), std::vector<int32_t>({0}));
+    EXPECT_TRUE(a.neighbours(2).empty());
+    a.q()(1, 0) = 1.0;
+    a.q()(2, 1) = 10.0;
+    a.update({0, 0, 0.0, 2, false});
+    // y = 0 + 0.9 * 10 = 9; Q(0,0) = 4.5; Q(1,0) = 1 + 0.5 * 0.2 * 8 = 1.8; nothing else moves.
+    EXPECT_DOUBLE_EQ(a.q()(0, 0), 4.5);
+    EXPECT_DOUBLE_EQ(a.q()(1, 0), 1.8);
+    EXPECT_EQ(a.q()(1, 1), 0.0);
+    EXPECT_EQ(a.q()(2, 0), 0.0);
+    EXPECT_EQ(a.q()(2, 1), 10.0);
+    // Terminal: y = r.
+    a.update({1, 0, 3.0, 2, true});
+    EXPECT_DOUBLE_EQ(a.q()(1, 0), 1.8 + 0.5 * (3.0 - 1.8));
+    EXPECT_DOUBLE_EQ(a.q()(0, 0), 4.5 + 0.1 * (3.0 - 4.5));
+  }
+  // A distance exactly at delta_s is in.
+  QLSmoothObservation edge(xs, 1, 0.5, 0.9, greedy(), 0.2, 0.5);
+  EXPECT_EQ(edge.neighbours(0), std::vector<int32_t>({1}));
+}
+
+TEST(QlSmooth, ActionByHand) {
+  // Actions at (0,0), (1,0), (0,1), (3,3); delta_a = 1.4: action 0's neighbours are 1 and 2.
+  Matrix ms(4, 2);
+  ms << 0, 0, 1, 0, 0, 1, 3, 3;
+  QLSmoothAction a(2, ms, 0.5, 0.9, greedy(), 0.2, 1.4);
+  EXPECT_EQ(a.neighbours(0), std::vector<int32_t>({1, 2}));
+  EXPECT_EQ(a.neighbours(1), std::vector<int32_t>({0}));  // ||(1,0) - (0,1)|| = 1.414 > 1.4
+  EXPECT_TRUE(a.neighbours(3).empty());
+  a.q()(1, 0) = 50.0;
+  a.update({0, 0, 2.0, 1, true});
+  // y = 2 (terminal); Q(0,0) = 1; Q(0,1) = Q(0,2) = 0.1 * 2 = 0.2; Q(0,3) = 0.
+  EXPECT_DOUBLE_EQ(a.q()(0, 0), 1.0);
+  EXPECT_DOUBLE_EQ(a.q()(0, 1), 0.2);
+  EXPECT_DOUBLE_EQ(a.q()(0, 2), 0.2);
+  EXPECT_EQ(a.q()(0, 3), 0.0);
+  EXPECT_EQ(a.q()(1, 1), 0.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Creation by name
+
+TEST(MakeAgent, EveryAlgorithmByName) {
+  const std::vector<std::string> names = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
+  EXPECT_EQ(agent_algorithms(), names);
+  GridWorld w = GridWorld::scenario(1);
+  Config c;
+  c.set("similarity", std::string("test_inverse_distance"));
+  for (const auto& n : names) {
+    auto a = make_agent(n, w, c, xsq_test::test_factory());
+    EXPECT_EQ(a->algorithm(), n);
+    EXPECT_EQ(a->num_states(), 38);
+    EXPECT_EQ(a->num_actions(), 8);
+    TrainOptions o;
+    o.steps = 300;
+    o.eval_every = 100;
+    o.eval_episodes = 2;
+    const auto curve = train(*a, w, o);
+    EXPECT_EQ(curve.size(), 4u);
+    EXPECT_EQ(a->steps(), 300);
+  }
+}
+
+TEST(MakeAgent, DefaultsAreThePaperSettings) {
+  const GridWorld w = GridWorld::scenario(1);
+  Config c;
+  c.set("similarity", std::string("test_inverse_distance"));
+  auto a = make_agent("xsq", w, c, xsq_test::test_factory());
+  auto* x = dynamic_cast<XSQLearning*>(a.get());
+  ASSERT_NE(x, nullptr);
+  EXPECT_EQ(x->params().clip, 0.4);
+  EXPECT_EQ(x->params().iota, 1e-5);
+  EXPECT_EQ(x->params().propagation, Propagation::Target);
+  EXPECT_EQ(x->threshold().kind(), ThresholdKind::Linear);
+  EXPECT_EQ(x->threshold().delta(0), 0.8);
+  EXPECT_EQ(x->threshold().delta(10000), 1.0);
+  EXPECT_EQ(x->alpha(), 0.1);
+  EXPECT_EQ(x->gamma(), 0.99);
+  EXPECT_TRUE(x->neighbourhoods().uses_radius());
+}
+
+TEST(MakeAgent, BadValuesNameTheirKey) {
+  const GridWorld w = GridWorld::scenario(1);
+  const auto fac = xsq_test::test_factory();
+  const auto check = [&](const std::string& algo, const std::string& assignment,
+                         const std::string& key, ErrorCode code) {
+    Config c;
+    c.set("similarity", std::string("test_inverse_distance"));
+    c.set_assignment(assignment);
+    const std::string m = error_of([&] { make_agent(algo, w, c, fac); }, code);
+    EXPECT_NE(m.find(key), std::string::npos) << algo << " " << assignment << ": " << m;
+  };
+  check("qlsmooth_obs", "smooth.beta=1.5", "smooth.beta", ErrorCode::OutOfRange);
+  check("qlsmooth_act", "smooth.beta=-1", "smooth.beta", ErrorCode::OutOfRange);
+  check("qlsmooth_obs", "smooth.delta_s=-1", "smooth.delta_s", ErrorCode::OutOfRange);
+  check("qlsmooth_act", "smooth.delta_a=-0.5", "smooth.delta_a", ErrorCode::OutOfRange);
+  check("xsq", "xsq.clip=2", "xsq.clip", ErrorCode::OutOfRange);
+  check("xsq", "xsq.iota=0", "xsq.iota", ErrorCode::OutOfRange);
+  check("xsq", "xsq.delta=0", "xsq.delta", ErrorCode::OutOfRange);
+  check("xsq", "xsq.threshold=cosine", "xsq.threshold", ErrorCode::InvalidArgument);
+  check("xsq", "xsq.propagation=both", "xsq.propagation", ErrorCode::InvalidArgument);
+  check("xsq", "neighbours.mode=kdtree", "neighbours.mode", ErrorCode::InvalidArgument);
+  check("qs", "neighbours.cache_mb=-1", "neighbours.cache_mb", ErrorCode::OutOfRange);
+  check("qs", "neighbours.build=sometimes", "neighbours.build", ErrorCode::InvalidArgument);
+  check("xsq", "alpha=0", "alpha", ErrorCode::OutOfRange);
+  check("xsq", "similarity=cosine", "cosine", ErrorCode::UnknownName);
+  check("qs", "similarity=cosine", "similarity", ErrorCode::UnknownName);
+  const std::string m = error_of([&] { make_agent("xsq", w, Config(), SimilarityFactory()); },
+                                 ErrorCode::UnknownName);
+  EXPECT_NE(m.find("similarity"), std::string::npos) << m;
+  EXPECT_NE(error_of([&] { make_agent("sarsa", w, Config(), fac); }, ErrorCode::UnknownName)
+                .find("sarsa"),
+            std::string::npos);
+}
+
+TEST(MakeAgent, EagerBuildAndCacheBudgetGiveTheSameTable) {
+  const GridWorld w = GridWorld::scenario(2);
+  const auto run = [&](const std::vector<std::string>& assignments) {
+    Config c;
+    c.set("similarity", std::string("test_inverse_distance"));
+    c.set("xsq.threshold", std::string("constant"));
+    for (const auto& a : assignments) c.set_assignment(a);
+    auto agent = make_agent("xsq", w, c, xsq_test::test_factory());
+    GridWorld env = GridWorld::scenario(2);
+    TrainOptions o;
+    o.steps = 5000;
+    o.eval_every = 0;
+    train(*agent, env, o);
+    return agent->q();
+  };
+  const QTable lazy = run({});
+  EXPECT_EQ(run({"neighbours.build=eager"}), lazy);
+  EXPECT_EQ(run({"neighbours.cache_mb=0"}), lazy);
+  EXPECT_EQ(run({"neighbours.cache_mb=0.01"}), lazy);
+}

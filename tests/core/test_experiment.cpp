@@ -1,0 +1,458 @@
+// The experiment protocol (SPEC.md section 5): the first-stable-maximum metric, the statistics of
+// Tables 3-5 and Figure 2, the job list, sweeps and the paper's own figures.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "xsq/core/agent.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/experiment.hpp"
+#include "xsq/core/gridworld.hpp"
+#include "xsq/core/training.hpp"
+
+using namespace xsq;
+
+namespace {
+
+ExperimentPlan small_plan(size_t seeds = 2) {
+  ExperimentPlan plan;
+  plan.map = GridMap::parse(builtin_base_map());
+  plan.scenarios = {1, 2, 3};
+  plan.algorithms = {"q"};
+  for (size_t s = 0; s < seeds; ++s) plan.seeds.push_back(s);
+  plan.configs = expand_sweep(Config{}, {});
+  return plan;
+}
+
+template <typename F>
+ErrorCode code_of(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.code();
+  }
+  return ErrorCode::Ok;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The metric
+
+TEST(FirstStableMaximum, FlatCurveGivesStepZero) {
+  const StableMaximum m = first_stable_maximum(std::vector<double>{93, 93, 93, 93}, 500);
+  EXPECT_EQ(m.reward, 93.0);
+  EXPECT_EQ(m.index, 0u);
+  EXPECT_EQ(m.step, 0);
+}
+
+TEST(FirstStableMaximum, RisingThenStable) {
+  const StableMaximum m =
+      first_stable_maximum(std::vector<double>{-200, -200, -50, 80, 93, 93, 93}, 500);
+  EXPECT_EQ(m.reward, 93.0);
+  EXPECT_EQ(m.index, 4u);
+  EXPECT_EQ(m.step, 2000);
+}
+
+TEST(FirstStableMaximum, AnEarlierPeakThatIsLostDoesNotCount) {
+  // H = [-200, 80, 80, 80, 90, 90]: the 95 is not held, 90 is from point 4 on.
+  const StableMaximum m = first_stable_maximum(std::vector<double>{-200, 95, 95, 80, 90, 90}, 100);
+  EXPECT_EQ(m.reward, 90.0);
+  EXPECT_EQ(m.index, 4u);
+  EXPECT_EQ(m.step, 400);
+}
+
+TEST(FirstStableMaximum, NeverStableGivesTheLastPoint) {
+  const StableMaximum m = first_stable_maximum(std::vector<double>{0, 10, 0, 10, 0, 20}, 500);
+  EXPECT_EQ(m.reward, 20.0);
+  EXPECT_EQ(m.index, 5u);
+  EXPECT_EQ(m.step, 2500);
+}
+
+TEST(FirstStableMaximum, AFailedRunHoldsTheMinimumFromTheStart) {
+  const StableMaximum m = first_stable_maximum(std::vector<double>{-200, -150, -200, -200}, 500);
+  EXPECT_EQ(m.reward, -200.0);
+  EXPECT_EQ(m.index, 0u);
+}
+
+TEST(FirstStableMaximum, WindowedVariant) {
+  const std::vector<double> r = {-200, 95, 95, 95, -200, 90, 90, 90, 90};
+  // To the end: only the final 90 is held.
+  const StableMaximum end = first_stable_maximum(r, 500, 0);
+  EXPECT_EQ(end.reward, 90.0);
+  EXPECT_EQ(end.index, 5u);
+  // Over 3 points, the 95 held on points 1..3 counts.
+  const StableMaximum w3 = first_stable_maximum(r, 500, 3);
+  EXPECT_EQ(w3.reward, 95.0);
+  EXPECT_EQ(w3.index, 1u);
+  EXPECT_EQ(w3.step, 500);
+  // Over 4 points the 95 is not held (the window reaches the -200), the 90 is from point 5.
+  const StableMaximum w4 = first_stable_maximum(r, 500, 4);
+  EXPECT_EQ(w4.reward, 90.0);
+  EXPECT_EQ(w4.index, 5u);
+  // One point: the curve's first maximum.
+  const StableMaximum w1 = first_stable_maximum(r, 500, 1);
+  EXPECT_EQ(w1.reward, 95.0);
+  EXPECT_EQ(w1.index, 1u);
+  // A window as long as the curve is the unwindowed metric.
+  for (size_t w : {r.size(), r.size() + 5}) {
+    const StableMaximum m = first_stable_maximum(r, 500, w);
+    EXPECT_EQ(m.reward, end.reward);
+    EXPECT_EQ(m.index, end.index);
+  }
+}
+
+TEST(FirstStableMaximum, WindowsShrinkAtTheEnd) {
+  // Point 3's window holds only itself.
+  const StableMaximum m = first_stable_maximum(std::vector<double>{0, 0, 0, 50}, 10, 2);
+  EXPECT_EQ(m.reward, 50.0);
+  EXPECT_EQ(m.index, 3u);
+  EXPECT_EQ(m.step, 30);
+}
+
+TEST(FirstStableMaximum, WindowedAgreesWithBruteForce) {
+  std::vector<double> r;
+  uint64_t x = 12345;
+  for (int i = 0; i < 60; ++i) {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    r.push_back(static_cast<double>((x >> 33) % 7));
+  }
+  for (size_t w = 1; w < 70; w += 3) {
+    double best = -1e300;
+    size_t best_k = 0;
+    for (size_t k = 0; k < r.size(); ++k) {
+      double h = 1e300;
+      for (size_t j = k; j < std::min(r.size(), k + w); ++j) h = std::min(h, r[j]);
+      if (h > best) {
+        best = h;
+        best_k = k;
+      }
+    }
+    const StableMaximum m = first_stable_maximum(r, 1, w);
+    EXPECT_EQ(m.reward, best) << "window " << w;
+    EXPECT_EQ(m.index, best_k) << "window " << w;
+  }
+}
+
+TEST(FirstStableMaximum, EvalPointCurveUsesThePointsStep) {
+  // A curve without the point at step 0 (train.eval_at_start = false).
+  const std::vector<EvalPoint> curve = {{500, -200}, {1000, 50}, {1500, 95}, {2000, 95}};
+  const StableMaximum m = first_stable_maximum(curve);
+  EXPECT_EQ(m.reward, 95.0);
+  EXPECT_EQ(m.index, 2u);
+  EXPECT_EQ(m.step, 1500);
+}
+
+TEST(FirstStableMaximum, RejectsEmptyAndNonFiniteCurves) {
+  EXPECT_EQ(code_of([] { first_stable_maximum(std::vector<double>{}, 500); }),
+            ErrorCode::InvalidArgument);
+  EXPECT_EQ(code_of([] {
+              first_stable_maximum(std::vector<double>{1.0, std::nan("")}, 500);
+            }),
+            ErrorCode::InvalidArgument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Statistics
+
+TEST(MeanSe, SampleStandardDeviationAndStandardError) {
+  const MeanSe s = mean_se({1, 2, 3, 4});
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.sd, std::sqrt(5.0 / 3.0));        // sum of squares 5, n - 1 = 3
+  EXPECT_DOUBLE_EQ(s.se, std::sqrt(5.0 / 3.0) / 2.0);  // / sqrt(4)
+  EXPECT_EQ(s.n, 4u);
+}
+
+TEST(MeanSe, OneRunHasNoSpread) {
+  const MeanSe s = mean_se({42});
+  EXPECT_EQ(s.mean, 42.0);
+  EXPECT_EQ(s.sd, 0.0);
+  EXPECT_EQ(s.se, 0.0);
+  EXPECT_EQ(code_of([] { mean_se({}); }), ErrorCode::InvalidArgument);
+}
+
+TEST(MeanSe, ConstantSampleHasExactlyZeroSpread) {
+  const MeanSe s = mean_se(std::vector<double>(20, 80.714285714285708));
+  EXPECT_EQ(s.sd, 0.0);
+  EXPECT_EQ(s.se, 0.0);
+}
+
+TEST(SummarizeRuns, CountsFailedRuns) {
+  const GroupSummary g =
+      summarize_runs({{-200, 0, 0}, {93, 10, 5000}, {-200, 0, 0}, {95, 8, 4000}}, -200);
+  EXPECT_EQ(g.runs, 4u);
+  EXPECT_EQ(g.failed, 2u);
+  EXPECT_FALSE(g.all_failed());
+  EXPECT_DOUBLE_EQ(g.reward.mean, (-200 + 93 - 200 + 95) / 4.0);
+  EXPECT_DOUBLE_EQ(g.step.mean, 2250.0);
+  const GroupSummary f = summarize_runs({{-200, 0, 0}, {-200, 160, 80000}}, -200);
+  EXPECT_TRUE(f.all_failed());
+}
+
+TEST(Table5, RelativeStepDifference) {
+  EXPECT_DOUBLE_EQ(*relative_step_difference(150.0, 100.0), 50.0);
+  EXPECT_DOUBLE_EQ(*relative_step_difference(50.0, 100.0), -50.0);
+  EXPECT_FALSE(relative_step_difference(50.0, 0.0).has_value());
+
+  const GroupSummary ok = summarize_runs({{90, 1, 1000}, {90, 3, 3000}}, -200);   // mean 2000
+  const GroupSummary slow = summarize_runs({{90, 5, 5000}, {-200, 0, 0}}, -200);  // mean 2500
+  const GroupSummary failed = summarize_runs({{-200, 0, 0}, {-200, 0, 0}}, -200);
+  EXPECT_DOUBLE_EQ(*relative_step_difference(slow, ok), 25.0);
+  EXPECT_FALSE(relative_step_difference(failed, ok).has_value());  // "n/a"
+  EXPECT_FALSE(relative_step_difference(ok, failed).has_value());
+}
+
+TEST(Table5, ThePapersHeadlinesFollowFromItsTable4) {
+  const PaperRow* q = paper_row("q");
+  const PaperRow* act = paper_row("qlsmooth_act");
+  const PaperRow* xsq_row = paper_row("xsq");
+  ASSERT_NE(q, nullptr);
+  ASSERT_NE(act, nullptr);
+  ASSERT_NE(xsq_row, nullptr);
+  const double expected[3] = {22.56, 43.56, 58.30};
+  for (int s = 0; s < 3; ++s) {
+    const auto d = relative_step_difference(paper_summary(q->scenario[s]),
+                                            paper_summary(xsq_row->scenario[s]));
+    ASSERT_TRUE(d.has_value());
+    EXPECT_NEAR(*d, expected[s], 0.005) << "scenario " << s + 1;
+  }
+  // Scenario 3: XSQ needs 36.83 % fewer steps than Q-learning, 24.43 % fewer than QL-SmoothActions.
+  EXPECT_NEAR((1 - xsq_row->scenario[2].steps / q->scenario[2].steps) * 100, 36.83, 0.005);
+  EXPECT_NEAR((1 - xsq_row->scenario[2].steps / act->scenario[2].steps) * 100, 24.43, 0.005);
+  // QL-SmoothObservations and QS-Learning failed everywhere: n/a.
+  for (const char* name : {"qlsmooth_obs", "qs"})
+    for (int s = 0; s < 3; ++s)
+      EXPECT_FALSE(relative_step_difference(paper_summary(paper_row(name)->scenario[s]),
+                                            paper_summary(xsq_row->scenario[s]))
+                       .has_value());
+  EXPECT_EQ(paper_rows().size(), 5u);
+  EXPECT_EQ(paper_row("nope"), nullptr);
+  EXPECT_EQ(display_name("xsq"), "XSQ-Learning");
+  EXPECT_EQ(display_name("custom"), "custom");
+}
+
+TEST(CurveBand, MeanAndSampleSdPerPoint) {
+  const std::vector<std::vector<EvalPoint>> curves = {{{0, -200}, {500, 10}},
+                                                      {{0, -100}, {500, 30}}};
+  const CurveBand b = curve_band(curves);
+  EXPECT_EQ(b.steps, (std::vector<int64_t>{0, 500}));
+  EXPECT_DOUBLE_EQ(b.mean[0], -150.0);
+  EXPECT_DOUBLE_EQ(b.mean[1], 20.0);
+  EXPECT_DOUBLE_EQ(b.sd[0], std::sqrt(5000.0));  // (50^2 + 50^2) / (2 - 1)
+  EXPECT_DOUBLE_EQ(b.sd[1], std::sqrt(200.0));
+  const CurveBand one = curve_band({curves[0]});
+  EXPECT_EQ(one.sd[0], 0.0);
+  EXPECT_EQ(code_of([] { curve_band({}); }), ErrorCode::InvalidArgument);
+  EXPECT_EQ(code_of([&] { curve_band({curves[0], {{0, 1}}}); }), ErrorCode::InvalidArgument);
+  EXPECT_EQ(code_of([&] {
+              curve_band({curves[0], {{0, 1}, {400, 2}}});
+            }),
+            ErrorCode::InvalidArgument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sweeps and jobs
+
+TEST(Sweep, ParsesAxesAndChecksValues) {
+  const SweepAxis a = parse_sweep_axis("xsq.delta=0.7, 0.8,0.9");
+  EXPECT_EQ(a.key, "xsq.delta");
+  EXPECT_EQ(a.values, (std::vector<std::string>{"0.7", "0.8", "0.9"}));
+  EXPECT_EQ(code_of([] { parse_sweep_axis("nope=1,2"); }), ErrorCode::UnknownKey);
+  EXPECT_EQ(code_of([] { parse_sweep_axis("alpha=0.1,abc"); }), ErrorCode::WrongType);
+  EXPECT_EQ(code_of([] { parse_sweep_axis("alpha=0.1,0.1"); }), ErrorCode::InvalidArgument);
+  EXPECT_EQ(code_of([] { parse_sweep_axis("alpha=0.1,,0.2"); }), ErrorCode::InvalidArgument);
+  EXPECT_EQ(code_of([] { parse_sweep_axis("alpha"); }), ErrorCode::InvalidArgument);
+  try {
+    parse_sweep_axis("env.actions=4,x");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("env.actions"), std::string::npos);
+  }
+}
+
+TEST(Sweep, CrossProductFirstAxisSlowest) {
+  Config base;
+  base.set("gamma", 0.9);
+  const auto configs = expand_sweep(
+      base, {parse_sweep_axis("env.actions=4,8"), parse_sweep_axis("alpha=0.1,0.2,0.3")});
+  ASSERT_EQ(configs.size(), 6u);
+  EXPECT_EQ(configs[0].label, "env.actions=4, alpha=0.1");
+  EXPECT_EQ(configs[1].label, "env.actions=4, alpha=0.2");
+  EXPECT_EQ(configs[3].label, "env.actions=8, alpha=0.1");
+  EXPECT_EQ(configs[5].label, "env.actions=8, alpha=0.3");
+  EXPECT_EQ(configs[4].config.get_int("env.actions"), 8);
+  EXPECT_DOUBLE_EQ(configs[4].config.get_double("alpha"), 0.2);
+  EXPECT_DOUBLE_EQ(configs[4].config.get_double("gamma"), 0.9);  // the base is kept
+  EXPECT_EQ(configs[4].values.size(), 2u);
+  const auto none = expand_sweep(base, {});
+  ASSERT_EQ(none.size(), 1u);
+  EXPECT_EQ(none[0].label, "default");
+  EXPECT_EQ(
+      code_of([] {
+        expand_sweep(Config{}, {parse_sweep_axis("alpha=0.1"), parse_sweep_axis("alpha=0.2")});
+      }),
+      ErrorCode::InvalidArgument);
+}
+
+TEST(Jobs, OrderAndCount) {
+  ExperimentPlan plan = small_plan(3);
+  plan.algorithms = {"q", "q2"};
+  plan.configs = expand_sweep(Config{}, {parse_sweep_axis("alpha=0.1,0.2")});
+  const auto jobs = make_jobs(plan);
+  ASSERT_EQ(jobs.size(), 2u * 3u * 2u * 3u);
+  for (size_t i = 0; i < jobs.size(); ++i) EXPECT_EQ(jobs[i].index, i);
+  EXPECT_EQ(jobs[1].seed, 1u);  // seed fastest
+  EXPECT_EQ(jobs[1].algorithm, 0u);
+  EXPECT_EQ(jobs[3].algorithm, 1u);
+  EXPECT_EQ(jobs[6].scenario, 1u);
+  EXPECT_EQ(jobs[18].config, 1u);  // configuration slowest
+  EXPECT_EQ(jobs[18].scenario, 0u);
+  // The same plan gives the same list.
+  const auto again = make_jobs(plan);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    EXPECT_EQ(again[i].config, jobs[i].config);
+    EXPECT_EQ(again[i].seed, jobs[i].seed);
+  }
+}
+
+TEST(Jobs, ShardsPartitionTheList) {
+  const auto jobs = make_jobs(small_plan(7));  // 21 jobs
+  for (size_t n : {1u, 2u, 4u, 21u, 30u}) {
+    std::multiset<size_t> seen;
+    for (size_t i = 1; i <= n; ++i)
+      for (const auto& j : shard_jobs(jobs, i, n)) {
+        EXPECT_EQ(j.index % n, i - 1);
+        seen.insert(j.index);
+      }
+    ASSERT_EQ(seen.size(), jobs.size());
+    for (size_t i = 0; i < jobs.size(); ++i) EXPECT_EQ(seen.count(i), 1u);
+  }
+  EXPECT_EQ(code_of([&] { shard_jobs(jobs, 0, 2); }), ErrorCode::OutOfRange);
+  EXPECT_EQ(code_of([&] { shard_jobs(jobs, 3, 2); }), ErrorCode::OutOfRange);
+}
+
+TEST(Jobs, RunJobIsTheTrainingLoopOnTheScenario) {
+  ExperimentPlan plan = small_plan(2);
+  Config cfg;
+  cfg.set("train.steps", int64_t{2000});
+  cfg.set("train.eval_every", int64_t{250});
+  cfg.set("train.eval_episodes", int64_t{3});
+  plan.configs = expand_sweep(cfg, {});
+  const auto jobs = make_jobs(plan);
+  const Job& job = jobs[1 * 2 + 1];  // scenario 2, seed 1
+  const auto curve = run_job(plan, job, {});
+  ASSERT_EQ(curve.size(), 9u);  // 0, 250, ..., 2000
+
+  GridWorld world = GridWorld::scenario(2);
+  auto agent = make_agent("q", world, cfg);
+  TrainOptions o;
+  o.steps = 2000;
+  o.eval_every = 250;
+  o.eval_episodes = 3;
+  o.seed = 1;
+  const auto direct = train(*agent, world, o);
+  ASSERT_EQ(direct.size(), curve.size());
+  for (size_t k = 0; k < curve.size(); ++k) {
+    EXPECT_EQ(curve[k].step, direct[k].step);
+    EXPECT_EQ(curve[k].mean_return, direct[k].mean_return);
+  }
+  // Deterministic: the same job gives the same curve.
+  const auto again = run_job(plan, job, {});
+  for (size_t k = 0; k < curve.size(); ++k) EXPECT_EQ(again[k].mean_return, curve[k].mean_return);
+}
+
+TEST(Jobs, GridOptionsFollowTheScenarioAndTheEnvKeys) {
+  Config cfg;
+  EXPECT_EQ(experiment_grid_options(2, cfg).cell_size, 2);
+  EXPECT_EQ(experiment_grid_options(5, cfg).cell_size, 5);
+  EXPECT_EQ(experiment_grid_options(5, cfg).actions, 8);
+  cfg.set("env.actions", int64_t{4});
+  cfg.set("env.features", std::string("cells"));
+  const GridOptions o = experiment_grid_options(3, cfg);
+  EXPECT_EQ(o.cell_size, 3);
+  EXPECT_EQ(o.actions, 4);
+  EXPECT_EQ(o.features, StateFeatures::Cells);
+  EXPECT_EQ(code_of([&] { experiment_grid_options(0, cfg); }), ErrorCode::OutOfRange);
+}
+
+TEST(Jobs, TrainOptionsNeedACurve) {
+  Config cfg;
+  EXPECT_EQ(experiment_train_options(cfg, 7).steps, 80000);
+  EXPECT_EQ(experiment_train_options(cfg, 7).seed, 7u);
+  cfg.set("train.eval_every", int64_t{0});
+  EXPECT_EQ(code_of([&] { experiment_train_options(cfg, 0); }), ErrorCode::OutOfRange);
+}
+
+TEST(Jobs, ValidatePlanReportsTheCellAtFault) {
+  ExperimentPlan plan = small_plan(1);
+  EXPECT_NO_THROW(validate_plan(plan, {}));
+  plan.algorithms = {"q", "no_such_algorithm"};
+  try {
+    validate_plan(plan, {});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::UnknownName);
+    EXPECT_NE(std::string(e.what()).find("no_such_algorithm"), std::string::npos);
+  }
+  plan = small_plan(1);
+  Config bad;
+  bad.set("env.actions", int64_t{7});
+  plan.configs = expand_sweep(bad, {});
+  EXPECT_THROW(validate_plan(plan, {}), Error);
+}
+
+TEST(Jobs, PaperSetting) {
+  ExperimentPlan plan = small_plan(20);
+  for (size_t s = 0; s < 3; ++s) EXPECT_TRUE(is_paper_setting(plan, 0, s));
+  // The agent's own seed and the neighbour search do not change a curve.
+  Config c;
+  c.set("seed", int64_t{5});
+  c.set("neighbours.mode", std::string("brute"));
+  c.set("alpha", 0.1);  // explicitly the default
+  plan.configs = expand_sweep(c, {});
+  EXPECT_TRUE(is_paper_setting(plan, 0, 0));
+  // Anything else does.
+  plan.configs = expand_sweep(
+      Config{}, {parse_sweep_axis("alpha=0.1,0.2"), parse_sweep_axis("env.actions=8,4")});
+  EXPECT_TRUE(is_paper_setting(plan, 0, 1));
+  EXPECT_FALSE(is_paper_setting(plan, 1, 1));
+  EXPECT_FALSE(is_paper_setting(plan, 2, 1));
+  // env.cell_size = 1 turns scenario 2 into scenario 1's grid, but leaves scenario 1 as it is.
+  c = Config{};
+  c.set("env.cell_size", int64_t{1});
+  plan.configs = expand_sweep(c, {});
+  EXPECT_TRUE(is_paper_setting(plan, 0, 0));
+  EXPECT_FALSE(is_paper_setting(plan, 0, 1));
+  plan = small_plan(19);
+  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+  plan = small_plan(20);
+  plan.stable_window = 5;
+  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+  plan = small_plan(20);
+  plan.builtin_map = false;
+  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+  plan = small_plan(20);
+  Config steps;
+  steps.set("train.steps", int64_t{4000});
+  plan.configs = expand_sweep(steps, {});
+  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+}
+
+TEST(FirstStableMaximum, FailedStepPolicies) {
+  const std::vector<EvalPoint> failed = {{0, -200}, {500, -150}, {1000, -200}, {1500, -200}};
+  const StableMaximum m = first_stable_maximum(failed);
+  EXPECT_EQ(m.step, 0);  // the formula: the minimum is held from the start
+  const StableMaximum f = apply_failed_step(m, failed, -200, FailedStep::Formula);
+  EXPECT_EQ(f.step, 0);
+  const StableMaximum b = apply_failed_step(m, failed, -200, FailedStep::Budget);
+  EXPECT_EQ(b.reward, -200.0);
+  EXPECT_EQ(b.index, 3u);
+  EXPECT_EQ(b.step, 1500);
+  // A run that did not fail keeps its step under both.
+  const std::vector<EvalPoint> ok = {{0, -200}, {500, 90}, {1000, 90}};
+  const StableMaximum g = first_stable_maximum(ok);
+  EXPECT_EQ(apply_failed_step(g, ok, -200, FailedStep::Budget).step, 500);
+}

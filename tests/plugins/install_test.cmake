@@ -1,0 +1,78 @@
+# Run by ctest (plugins.install): installs the build tree into a temporary prefix, builds
+# examples/custom_plugin against it with find_package(xsq), runs the example with XSQ_PLUGIN_PATH
+# pointing at the plugin it built, and runs the installed xsq-plugins with XSQ_PLUGIN_PATH unset,
+# which must find the four shipped plugins in <prefix>/lib/xsq/plugins.
+foreach(v BUILD_DIR SOURCE_DIR WORK_DIR)
+  if(NOT ${v})
+    message(FATAL_ERROR "install_test.cmake: -D${v}=... is required")
+  endif()
+endforeach()
+
+function(run)
+  cmake_parse_arguments(ARG "" "WHAT" "COMMAND" ${ARGN})
+  execute_process(COMMAND ${ARG_COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message(STATUS "${ARG_WHAT}:\n${out}${err}")
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${ARG_WHAT} failed (${rc}): ${ARG_COMMAND}")
+  endif()
+  set(RUN_OUTPUT "${out}${err}" PARENT_SCOPE)
+endfunction()
+
+set(prefix ${WORK_DIR}/prefix)
+set(example_build ${WORK_DIR}/custom_plugin)
+file(REMOVE_RECURSE ${WORK_DIR})
+file(MAKE_DIRECTORY ${WORK_DIR})
+
+set(config_args)
+if(CONFIG)
+  set(config_args --config ${CONFIG})
+endif()
+run(WHAT "cmake --install" COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix}
+    ${config_args})
+
+set(flags ${C_FLAGS})
+set(ldflags ${EXE_LINKER_FLAGS})
+if(SANITIZE)
+  string(APPEND flags " -fsanitize=address,undefined -fno-omit-frame-pointer")
+  string(APPEND ldflags " -fsanitize=address,undefined")
+endif()
+set(generator_args)
+if(GENERATOR)
+  set(generator_args -G ${GENERATOR})
+endif()
+set(build_type Release)
+if(CONFIG)
+  set(build_type ${CONFIG})
+endif()
+run(WHAT "configure examples/custom_plugin"
+    COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/custom_plugin -B ${example_build}
+            ${generator_args} -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=${build_type}
+            -DCMAKE_C_COMPILER=${C_COMPILER} "-DCMAKE_C_FLAGS=${flags}"
+            "-DCMAKE_EXE_LINKER_FLAGS=${ldflags}" "-DCMAKE_MODULE_LINKER_FLAGS=${ldflags}")
+run(WHAT "build examples/custom_plugin" COMMAND ${CMAKE_COMMAND} --build ${example_build})
+
+file(GLOB plugin ${example_build}/libxsq_*.so)
+if(NOT plugin)
+  message(FATAL_ERROR "examples/custom_plugin built no libxsq_*.so in ${example_build}")
+endif()
+run(WHAT "custom_plugin_demo"
+    COMMAND ${CMAKE_COMMAND} -E env XSQ_PLUGIN_PATH=${example_build}
+            ${example_build}/custom_plugin_demo)
+if(NOT RUN_OUTPUT MATCHES "manhattan")
+  message(FATAL_ERROR "custom_plugin_demo did not report the manhattan similarity")
+endif()
+
+find_program(tool xsq-plugins PATHS ${prefix}/bin NO_DEFAULT_PATH)
+if(NOT tool)
+  message(FATAL_ERROR "xsq-plugins was not installed into ${prefix}/bin")
+endif()
+run(WHAT "installed xsq-plugins list (XSQ_PLUGIN_PATH unset)"
+    COMMAND ${CMAKE_COMMAND} -E env --unset=XSQ_PLUGIN_PATH ${tool} list)
+foreach(name inverse_distance gaussian jaccard mixed)
+  if(NOT RUN_OUTPUT MATCHES "${name} +[^\n]*${prefix}/[^\n]*/xsq/plugins/libxsq_${name}.so")
+    message(FATAL_ERROR "the installed xsq-plugins did not find ${name} under ${prefix}")
+  endif()
+endforeach()
+run(WHAT "installed xsq-plugins check inverse_distance"
+    COMMAND ${CMAKE_COMMAND} -E env --unset=XSQ_PLUGIN_PATH ${tool} check inverse_distance)
+message(STATUS "install test passed")

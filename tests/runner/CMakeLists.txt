@@ -1,0 +1,23 @@
+# End-to-end tests of the experiment runner xsq-experiment (examples/xsq-experiment), through ctest:
+# files and summary.json schema of a small run, --threads determinism, --shard + merge equal to a
+# single run, bad arguments (exit 2, no output), and a run without matplotlib. The checks need only
+# the Python standard library.
+if(NOT TARGET xsq-experiment)
+  return()
+endif()
+if(EXISTS /usr/bin/python3)
+  set(XSQ_RUNNER_TEST_PYTHON /usr/bin/python3)
+else()
+  find_program(XSQ_RUNNER_TEST_PYTHON NAMES python3)
+endif()
+if(NOT XSQ_RUNNER_TEST_PYTHON)
+  message(STATUS "python3 not found: the xsq-experiment tests (tests/runner) are not added")
+  return()
+endif()
+
+foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib)
+  add_test(NAME runner.${check}
+    COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
+            $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})
+  set_tests_properties(runner.${check} PROPERTIES LABELS runner TIMEOUT 120)
+endforeach()

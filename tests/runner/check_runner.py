@@ -1,0 +1,348 @@
+#!/usr/bin/env python3
+"""End-to-end checks of xsq-experiment, one ctest test per subcommand.
+
+    check_runner.py CHECK RUNNER WORK_DIR
+
+CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib. RUNNER is the
+xsq-experiment executable; WORK_DIR a scratch folder (emptied first). Only the standard library is
+used; the figures are checked only when the runner's python (XSQ_PYTHON or /usr/bin/python3) has
+matplotlib. Exit status 0 passes, anything else fails.
+"""
+
+import csv
+import filecmp
+import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+TEXT_FILES = ["runs.csv", "summary.json", "tables.md"]
+FIGURES = ["curves.png", "curves.svg", "maps.png"]
+STEPS, EVAL_EVERY, SEEDS = 4000, 500, 2
+POINTS = STEPS // EVAL_EVERY + 1
+
+
+class Failure(Exception):
+    pass
+
+
+def check(condition, message):
+    if not condition:
+        raise Failure(message)
+
+
+def run(runner, args, env=None, expect=0):
+    proc = subprocess.run([runner] + args, capture_output=True, text=True, env=env, timeout=120)
+    if expect is not None and proc.returncode != expect:
+        raise Failure("%s %s: exit %d, expected %d\nstdout: %s\nstderr: %s"
+                      % (runner, " ".join(args), proc.returncode, expect, proc.stdout,
+                         proc.stderr))
+    return proc
+
+
+def algorithms(runner):
+    """Two algorithms when the build has a similarity algorithm, else q alone."""
+    known = run(runner, ["--list-algorithms"]).stdout.split()
+    check("q" in known, "--list-algorithms does not list q: %r" % known)
+    for other in ["xsq", "qs", "qlsmooth_act", "qlsmooth_obs"]:
+        if other in known:
+            return ["q", other]
+    print("note: only q is in this build; the end-to-end run uses q alone")
+    return ["q"]
+
+
+def small_args(runner, out, extra=()):
+    return ["--algorithms", ",".join(algorithms(runner)), "--scenario", "1", "--seeds",
+            str(SEEDS), "--steps", str(STEPS), "--eval-every", str(EVAL_EVERY), "--out", out
+            ] + list(extra)
+
+
+def has_matplotlib():
+    python = os.environ.get("XSQ_PYTHON") or "/usr/bin/python3"
+    try:
+        return subprocess.run([python, "-c", "import matplotlib"], capture_output=True,
+                              timeout=60).returncode == 0
+    except OSError:
+        return False
+
+
+def same_tree(a, b, names):
+    for name in names:
+        pa, pb = os.path.join(a, name), os.path.join(b, name)
+        check(os.path.isfile(pa), "%s is missing" % pa)
+        check(os.path.isfile(pb), "%s is missing" % pb)
+        check(filecmp.cmp(pa, pb, shallow=False), "%s and %s differ" % (pa, pb))
+
+
+def no_leftovers(work):
+    left = [p for p in glob.glob(os.path.join(work, "*")) if ".partial-" in p]
+    check(not left, "temporary folders left behind: %r" % left)
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def check_schema(out, algs):
+    with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+        s = json.load(f)
+    check(s["schema"] == "xsq-experiment/summary/1", "schema tag: %r" % s.get("schema"))
+    for key in ["protocol", "base_map", "configurations", "worlds", "runs", "groups"]:
+        check(key in s, "summary.json has no %r" % key)
+    p = s["protocol"]
+    check(p["map"] == "builtin" and p["scenarios"] == [1] and p["algorithms"] == algs,
+          "protocol: %r" % p)
+    check(p["seeds"] == list(range(SEEDS)) and p["steps"] == STEPS
+          and p["eval_every"] == EVAL_EVERY and p["eval_episodes"] == 21
+          and p["stable_window"] == 0 and p["failed_step"] == "formula"
+          and p["runs"] == len(algs) * SEEDS, "protocol: %r" % p)
+    check(p["reference"] == ("xsq" if "xsq" in algs else None), "reference: %r" % p["reference"])
+    check(isinstance(p["set"], list) and isinstance(p["grid"], list), "set/grid lists")
+    check(s["base_map"][1] == ".S.#...", "base map: %r" % s["base_map"])
+    (config,) = s["configurations"]
+    check(config["label"] == "default" and config["values"] == {}, "configuration %r" % config)
+    check(config["config"]["train.steps"] == STEPS and config["config"]["alpha"] == 0.1,
+          "effective configuration: %r" % config["config"])
+    (world,) = s["worlds"]
+    check(world == {"config": "default", "scenario": 1, "rows": 7, "cols": 7, "states": 38,
+                    "actions": 8, "optimal_return": 95.0, "min_return": -200.0,
+                    "paper_setting": False}, "world: %r" % world)
+    runs = s["runs"]
+    check(len(runs) == len(algs) * SEEDS, "%d runs" % len(runs))
+    order = [(r["algorithm"], r["seed"]) for r in runs]
+    check(order == [(a, k) for a in algs for k in range(SEEDS)], "run order %r" % order)
+    for r in runs:
+        check(set(r) == {"config", "scenario", "algorithm", "seed", "stable", "failed", "curve"},
+              "run keys %r" % sorted(r))
+        check(len(r["curve"]) == POINTS, "curve of %d points" % len(r["curve"]))
+        check(all(-200.0 <= v <= 100.0 for v in r["curve"]), "returns out of range")
+        st = r["stable"]
+        # The metric, recomputed from the curve.
+        held = [min(r["curve"][k:]) for k in range(POINTS)]
+        m = max(held)
+        k = held.index(m)
+        check(abs(st["reward"] - m) < 1e-6 and st["index"] == k and st["step"] == EVAL_EVERY * k,
+              "first stable maximum %r, expected %r at %d" % (st, m, k))
+        check(r["failed"] == (m <= -200.0), "failed flag")
+    groups = s["groups"]
+    check(len(groups) == len(algs), "%d groups" % len(groups))
+    for g, a in zip(groups, algs):
+        check(g["algorithm"] == a and g["scenario"] == 1 and g["runs"] == SEEDS, "group %r" % a)
+        mine = [r for r in runs if r["algorithm"] == a]
+        rewards = [r["stable"]["reward"] for r in mine]
+        mean = sum(rewards) / len(rewards)
+        sd = (sum((x - mean) ** 2 for x in rewards) / (len(rewards) - 1)) ** 0.5
+        st = g["stable"]
+        check(abs(st["reward"]["mean"] - mean) < 1e-5, "group mean reward")
+        check(abs(st["reward"]["se"] - sd / len(rewards) ** 0.5) < 1e-5, "group se")
+        check(st["failed_runs"] == sum(r["failed"] for r in mine), "failed count")
+        check(g["paper"] is None, "paper figures shown for a non-paper setting")
+        c = g["curve"]
+        check(c["steps"] == [EVAL_EVERY * k for k in range(POINTS)], "curve steps")
+        check(len(c["mean"]) == POINTS and len(c["sd"]) == POINTS, "curve band length")
+        for k in range(POINTS):
+            col = [r["curve"][k] for r in mine]
+            check(abs(c["mean"][k] - sum(col) / len(col)) < 1e-5, "band mean at %d" % k)
+        if a == p["reference"]:
+            check(g["relative_steps"] is None or abs(g["relative_steps"]) < 1e-9,
+                  "the reference's own relative steps")
+    # runs.csv: one row per run and point, in the run order.
+    with open(os.path.join(out, "runs.csv"), newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    check(rows[0] == ["config", "scenario", "algorithm", "seed", "step", "mean_return"],
+          "runs.csv header %r" % rows[0])
+    check(len(rows) == 1 + len(runs) * POINTS, "runs.csv has %d rows" % len(rows))
+    check(rows[1][:5] == ["default", "1", algs[0], "0", "0"], "first row %r" % rows[1])
+    check(abs(float(rows[2][5]) - runs[0]["curve"][1]) < 1e-6, "runs.csv value")
+    # tables.md: the three tables.
+    with open(os.path.join(out, "tables.md"), encoding="utf-8") as f:
+        tables = f.read()
+    for needle in ["Table 3", "Table 4", "Table 5", "Failed runs", "Q-Learning", "| S1 |"]:
+        check(needle in tables, "tables.md lacks %r" % needle)
+    check("S1 paper" not in tables, "tables.md shows the paper's figures for 4,000 steps")
+
+
+def check_figures(out):
+    for name in FIGURES:
+        path = os.path.join(out, name)
+        check(os.path.isfile(path) and os.path.getsize(path) > 1000, "%s missing or empty" % path)
+    for name in ["curves.png", "maps.png"]:
+        with open(os.path.join(out, name), "rb") as f:
+            check(f.read(8) == b"\x89PNG\r\n\x1a\n", "%s is not a PNG" % name)
+    with open(os.path.join(out, "curves.svg"), encoding="utf-8") as f:
+        svg = f.read()
+    check("<svg" in svg and "learning steps" in svg, "curves.svg has no axes label")
+
+
+def test_end_to_end(runner, work):
+    out = os.path.join(work, "out")
+    algs = algorithms(runner)
+    proc = run(runner, small_args(runner, out))
+    check("runs" in proc.stderr, "no progress on stderr: %r" % proc.stderr)
+    check_schema(out, algs)
+    if has_matplotlib():
+        check_figures(out)
+    else:
+        print("note: no matplotlib for the runner; figures not checked")
+    no_leftovers(work)
+    # Running again into the existing folder replaces the outputs (and drops stale figures).
+    run(runner, small_args(runner, out, ["--no-plot"]))
+    for name in FIGURES:
+        check(not os.path.exists(os.path.join(out, name)), "stale %s kept" % name)
+    check_schema(out, algs)
+    no_leftovers(work)
+
+
+def test_threads(runner, work):
+    one, two = os.path.join(work, "t1"), os.path.join(work, "t2")
+    extra = ["--scenario", "1,2", "--grid", "alpha=0.1,0.3", "--no-plot"]
+    run(runner, small_args(runner, one, extra + ["--threads", "1"]))
+    run(runner, small_args(runner, two, extra + ["--threads", "2"]))
+    same_tree(one, two, TEXT_FILES)
+    with open(os.path.join(one, "summary.json"), encoding="utf-8") as f:
+        labels = [c["label"] for c in json.load(f)["configurations"]]
+    check(labels == ["alpha=0.1", "alpha=0.3"], "sweep labels %r" % labels)
+
+
+def test_shard_merge(runner, work):
+    single, parts, merged = (os.path.join(work, n) for n in ["single", "parts", "merged"])
+    plot = has_matplotlib()
+    # Every part of the specification must survive the trip through the part files.
+    extra = ["--scenario", "1,2", "--set", "gamma=0.95", "--grid", "alpha=0.1,0.2",
+             "--stable-window", "3", "--failed-step", "budget"] + ([] if plot else ["--no-plot"])
+    run(runner, small_args(runner, single, extra))
+    with open(os.path.join(single, "summary.json"), encoding="utf-8") as f:
+        p = json.load(f)["protocol"]
+    check(p["set"] == ["gamma=0.95"] and p["grid"] == ["alpha=0.1,0.2"]
+          and p["stable_window"] == 3 and p["failed_step"] == "budget", "protocol %r" % p)
+    for i in (2, 1):  # any order
+        run(runner, small_args(runner, parts, extra + ["--shard", "%d/2" % i]))
+    names = sorted(os.listdir(parts))
+    check(names == ["part-1-of-2.xsqpart", "part-2-of-2.xsqpart"], "parts %r" % names)
+    run(runner, ["merge", "--out", merged] + ([] if plot else ["--no-plot"]) + [parts])
+    same_tree(single, merged, TEXT_FILES + (FIGURES if plot else []))
+    # Part files given one by one merge the same way.
+    merged2 = os.path.join(work, "merged2")
+    run(runner, ["merge", "--no-plot", "--out", merged2] +
+        [os.path.join(parts, n) for n in names])
+    same_tree(single, merged2, TEXT_FILES)
+    # A missing shard, a shard given twice or a part of another experiment: exit 2, no output.
+    bad = os.path.join(work, "bad")
+    proc = run(runner, ["merge", "--out", bad, os.path.join(parts, names[0])], expect=2)
+    check("missing" in proc.stderr, "missing shard message: %r" % proc.stderr)
+    run(runner, ["merge", "--out", bad, parts, os.path.join(parts, names[0])], expect=2)
+    other = os.path.join(work, "other")
+    run(runner, small_args(runner, other, ["--scenario", "1", "--shard", "2/2", "--no-plot"]))
+    proc = run(runner, ["merge", "--out", bad, os.path.join(parts, names[0]),
+                        os.path.join(other, "part-2-of-2.xsqpart")], expect=2)
+    check("another experiment" in proc.stderr, "mixed parts message: %r" % proc.stderr)
+    check(not os.path.exists(bad), "a failed merge left %s" % bad)
+    no_leftovers(work)
+
+
+def test_bad_arguments(runner, work):
+    ragged = os.path.join(work, "ragged.map")
+    with open(ragged, "w") as f:
+        f.write(".S.\n..\n..G\n")
+    a_file = os.path.join(work, "a_file")
+    with open(a_file, "w") as f:
+        f.write("keep me\n")
+    cases = [
+        (["--bogus"], "unknown option"),
+        (["--set", "nope=1"], "nope"),
+        (["--set", "alpha=abc"], "alpha"),
+        (["--set", "alpha=2"], "alpha"),
+        (["--set", "train.seed=3"], "--seeds"),
+        (["--set", "env.actions=7"], "env.actions"),
+        (["--grid", "xsq.delta=0.8,0.8"], "twice"),
+        (["--grid", "env.actions=4,7"], "env.actions"),
+        (["--grid", "nope=1,2"], "nope"),
+        (["--algorithms", "q,no_such_algorithm"], "no_such_algorithm"),
+        (["--map", os.path.join(work, "missing.map")], "missing.map"),
+        (["--map", ragged], "line 2"),
+        (["--scenario", "4"], "--scenario"),
+        (["--map", ragged, "--scenario", "1"], "--cell-size"),
+        (["--seeds", "0"], "--seeds"),
+        (["--seeds", "2", "--seed-list", "1,2"], "once"),
+        (["--seed-list", "1,1"], "twice"),
+        (["--steps", "abc"], "--steps"),
+        (["--eval-every", "0"], "--eval-every"),
+        (["--threads", "0"], "--threads"),
+        (["--shard", "3/2"], "--shard"),
+        (["--shard", "1"], "--shard"),
+        (["--stable-window", "-1"], "--stable-window"),
+        (["--reference", "xsq", "--algorithms", "q"], "--reference"),
+        (["--failed-step", "never"], "--failed-step"),
+        (["stray"], "unexpected"),
+        (["--out", a_file], "not a folder"),
+    ]
+    out = os.path.join(work, "out")
+    for args, needle in cases:
+        proc = run(runner, ["--out", out, "--algorithms", "q", "--steps", "100", "--no-plot"] + args,
+                   expect=2)
+        check(needle in proc.stderr, "%r: the message %r does not mention %r"
+              % (args, proc.stderr, needle))
+        check(proc.stdout == "", "%r printed to stdout: %r" % (args, proc.stdout))
+        check(not os.path.exists(out), "%r left %s" % (args, out))
+        no_leftovers(work)
+    with open(a_file) as f:
+        check(f.read() == "keep me\n", "--out FILE touched the file")
+    for args in (["merge"], ["merge", os.path.join(work, "nowhere")], ["merge", "--threads", "2", work]):
+        run(runner, args + ["--out", out], expect=2)
+        check(not os.path.exists(out), "%r left %s" % (args, out))
+    run(runner, ["--help"])
+
+
+def test_no_matplotlib(runner, work):
+    # A python without its site packages (no matplotlib): everything else is written, exit 0.
+    wrapper = os.path.join(work, "python_without_matplotlib")
+    with open(wrapper, "w") as f:
+        f.write("#!/bin/sh\nexec %s -S \"$@\"\n" % (os.environ.get("XSQ_PYTHON") or
+                                                    "/usr/bin/python3"))
+    os.chmod(wrapper, 0o755)
+    out = os.path.join(work, "out")
+    env = dict(os.environ, XSQ_PYTHON=wrapper)
+    proc = run(runner, small_args(runner, out), env=env)
+    check("matplotlib" in proc.stderr and "summary.json" in proc.stderr,
+          "no instructions to plot: %r" % proc.stderr)
+    for name in TEXT_FILES:
+        check(os.path.isfile(os.path.join(out, name)), "%s missing" % name)
+    for name in FIGURES:
+        check(not os.path.exists(os.path.join(out, name)), "%s drawn without matplotlib" % name)
+    # No python at all: the same.
+    out2 = os.path.join(work, "out2")
+    env = dict(os.environ, XSQ_PYTHON=os.path.join(work, "no_such_python"))
+    proc = run(runner, small_args(runner, out2), env=env)
+    check("XSQ_PYTHON" in proc.stderr, "no hint about XSQ_PYTHON: %r" % proc.stderr)
+    same_tree(out, out2, TEXT_FILES)
+    no_leftovers(work)
+
+
+CHECKS = {
+    "end_to_end": test_end_to_end,
+    "threads": test_threads,
+    "shard_merge": test_shard_merge,
+    "bad_arguments": test_bad_arguments,
+    "no_matplotlib": test_no_matplotlib,
+}
+
+
+def main(argv):
+    if len(argv) != 4 or argv[1] not in CHECKS:
+        print("usage: check_runner.py {%s} RUNNER WORK_DIR" % ",".join(CHECKS), file=sys.stderr)
+        return 2
+    runner, work = argv[2], argv[3]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    try:
+        CHECKS[argv[1]](runner, work)
+    except Failure as e:
+        print("FAIL: %s" % e, file=sys.stderr)
+        return 1
+    print("ok: %s" % argv[1])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
