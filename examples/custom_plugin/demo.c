@@ -1,6 +1,7 @@
 /* Uses the custom plugin through libxsq: scans XSQ_PLUGIN_PATH, lists what it found, creates the
  * "manhattan" similarity, evaluates pairs in one batch call, asks for its radius bound and runs the
- * contract check on the features of built-in scenario 1.
+ * contract check on the features of built-in scenario 1, then trains an XSQ-Learning agent that
+ * uses it (config key similarity=manhattan).
  *
  *   XSQ_PLUGIN_PATH=<folder of libxsq_manhattan.so> ./custom_plugin_demo
  *
@@ -84,8 +85,34 @@ int main(void) {
     goto done;
   }
   printf("manhattan: contract check passed on 2000 pairs of scenario 1\n");
-  /* Agents take the similarity by name through the configuration (issue 4 wires the
-   * similarity-based agents; see the README). */
+
+  /* An XSQ-Learning agent that takes the plugin by name through its configuration, resolved in
+   * our registry, trained with the in-library loop and evaluated greedily. */
+  {
+    xsq_config* cfg = NULL;
+    xsq_agent* agent = NULL;
+    double greedy = 0.0, optimum = 0.0;
+    int64_t steps = 0;
+    if ((st = xsq_config_create(&cfg)) != XSQ_OK ||
+        (st = xsq_config_set_str(cfg, "similarity", "manhattan")) != XSQ_OK ||
+        (st = xsq_config_set_str(cfg, "similarity.params", "scale=1")) != XSQ_OK ||
+        (st = xsq_config_set_i64(cfg, "train.steps", 30000)) != XSQ_OK ||
+        (st = xsq_agent_create_with_registry("xsq", env, cfg, registry, &agent)) != XSQ_OK ||
+        (st = xsq_agent_train(agent, env, cfg, NULL, NULL)) != XSQ_OK ||
+        (st = xsq_agent_steps(agent, &steps)) != XSQ_OK ||
+        (st = xsq_agent_evaluate(agent, env, 21, 0, &greedy)) != XSQ_OK ||
+        (st = xsq_env_solve(env, 0.99, NULL, 0, &optimum)) != XSQ_OK) {
+      rc = failed("xsq agent with manhattan", st);
+      xsq_agent_destroy(agent);
+      xsq_config_destroy(cfg);
+      goto done;
+    }
+    printf("xsq agent with similarity=manhattan: %lld steps, greedy return %.2f (optimum %.2f)\n",
+           (long long)steps, greedy, optimum);
+    xsq_agent_destroy(agent);
+    xsq_config_destroy(cfg);
+    if (steps != 30000) goto done;
+  }
   rc = 0;
 
 done:

@@ -120,3 +120,33 @@ def test_load_error_lists_paths_tried():
             "assert cands[0] == ('XSQ_LIBRARY', '/nonexistent/libxsq.so.1'), cands\n")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
+
+
+def test_registry_similarity_and_xsq_agent():
+    reg = xsq.Registry.default()
+    names = [n for n, _, _, _ in reg.loaded()]
+    for shipped in ("inverse_distance", "gaussian", "jaccard", "mixed"):
+        assert shipped in names
+    f = reg.similarity("inverse_distance")
+    # 1 / (||x - u|| + ||m - b|| + 1) = 1 / (5 + 0 + 1)
+    assert f(([0.0, 0.0], [1.0, 0.0]), [([0.0, 0.0], [1.0, 0.0]), ([3.0, 4.0], [1.0, 0.0])]) == \
+        pytest.approx([1.0, 1.0 / 6.0])
+    assert f.radius(0.5) == pytest.approx(1.0)
+    f.check(xsq.Env.scenario(1))
+    with pytest.raises(xsq.XsqValueError) as e:
+        reg.similarity("gaussian", "sigma=1")
+    assert "'sigma'" in str(e.value)
+    with pytest.raises(KeyError):
+        reg.similarity("cosine")
+    env = xsq.Env.scenario(1)
+    agent = xsq.Agent("xsq", env, {"similarity": "gaussian", "similarity.params": "sigma_s=0.05"},
+                      registry=reg)
+    curve = agent.train(env, steps=20000, eval_every=1000, eval_episodes=3)
+    assert len(curve) == 21 and agent.steps == 20000
+    empty = xsq.Registry()
+    assert empty.loaded() == []
+    with pytest.raises(KeyError):
+        xsq.Agent("xsq", env, registry=empty)  # inverse_distance is not in an empty registry
+    with pytest.raises(OSError) as e:
+        empty.load("/nonexistent/libxsq_none.so")
+    assert "/nonexistent/libxsq_none.so" in str(e.value)

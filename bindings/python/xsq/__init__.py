@@ -2,8 +2,9 @@
 
 from ._lib import (XsqError, XsqIndexError, XsqKeyError, XsqOSError, XsqRuntimeError,
                    XsqTypeError, XsqValueError)
-from .core import Agent, Config, Env, abi_version, algorithms, config_keys, version
+from .core import (Agent, Config, Env, Registry, Similarity, abi_version, algorithms, config_keys,
+                   version)
 
-__all__ = ["Agent", "Config", "Env", "XsqError", "XsqIndexError", "XsqKeyError", "XsqOSError",
+__all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "XsqError", "XsqIndexError", "XsqKeyError", "XsqOSError",
            "XsqRuntimeError", "XsqTypeError", "XsqValueError", "abi_version", "algorithms",
            "config_keys", "version"]

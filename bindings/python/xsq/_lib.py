@@ -66,6 +66,15 @@ _ERRORS = {
     11: XsqKeyError,  # UNKNOWN_NAME
     12: XsqMemoryError,  # OUT_OF_MEMORY
     13: XsqRuntimeError,  # INTERNAL
+    14: XsqOSError,  # PLUGIN_NOT_LOADABLE
+    15: XsqOSError,  # PLUGIN_NO_ENTRY
+    16: XsqOSError,  # PLUGIN_ABI_MISMATCH
+    17: XsqOSError,  # PLUGIN_STRUCT_SIZE
+    18: XsqOSError,  # PLUGIN_MISSING_FUNCTION
+    19: XsqOSError,  # PLUGIN_INVALID_NAME
+    20: XsqOSError,  # PLUGIN_DUPLICATE
+    21: XsqValueError,  # PLUGIN_CREATE
+    22: XsqValueError,  # PLUGIN_CONTRACT
     23: XsqRuntimeError,  # STATE
     24: XsqRuntimeError,  # CANCELLED
 }
@@ -102,6 +111,12 @@ RESET_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_uint64, POINTER(c_int32))
 STEP_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int32, c_int32, c_uint64, POINTER(c_int32),
                            POINTER(c_double), POINTER(c_int32))
 EVAL_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int64, c_double)
+
+class Pair(ctypes.Structure):
+    """xsq_pair: one state-action pair's features."""
+    _fields_ = [("state", POINTER(c_double)), ("state_len", c_size_t),
+                ("action", POINTER(c_double)), ("action_len", c_size_t)]
+
 
 _p = c_void_p  # opaque handles
 _PROTOTYPES = {
@@ -150,6 +165,7 @@ _PROTOTYPES = {
     "xsq_agent_algorithm_count": (c_int32, []),
     "xsq_agent_algorithm_name": (c_char_p, [c_int32]),
     "xsq_agent_create": (c_int, [c_char_p, _p, _p, POINTER(_p)]),
+    "xsq_agent_create_with_registry": (c_int, [c_char_p, _p, _p, _p, POINTER(_p)]),
     "xsq_agent_destroy": (None, [_p]),
     "xsq_agent_num_states": (c_int, [_p, POINTER(c_int32)]),
     "xsq_agent_num_actions": (c_int, [_p, POINTER(c_int32)]),
@@ -164,6 +180,26 @@ _PROTOTYPES = {
     "xsq_agent_get_q_value": (c_int, [_p, c_int32, c_int32, POINTER(c_double)]),
     "xsq_agent_train": (c_int, [_p, _p, _p, EVAL_FN, c_void_p]),
     "xsq_agent_evaluate": (c_int, [_p, _p, c_int32, c_uint64, POINTER(c_double)]),
+    "xsq_registry_create": (c_int, [POINTER(_p)]),
+    "xsq_registry_destroy": (None, [_p]),
+    "xsq_registry_default": (c_int, [POINTER(_p)]),
+    "xsq_registry_load": (c_int, [_p, c_char_p]),
+    "xsq_registry_scan": (c_int, [_p, POINTER(c_int32)]),
+    "xsq_registry_scan_folder": (c_int, [_p, c_char_p, POINTER(c_int32)]),
+    "xsq_registry_search_path": (c_int, [c_char_p, c_size_t, POINTER(c_size_t)]),
+    "xsq_registry_num_loaded": (c_int, [_p, POINTER(c_int32)]),
+    "xsq_registry_loaded": (c_int, [_p, c_int32, POINTER(c_char_p), POINTER(c_char_p),
+                                    POINTER(c_char_p), POINTER(c_char_p)]),
+    "xsq_registry_num_refused": (c_int, [_p, POINTER(c_int32)]),
+    "xsq_registry_refused": (c_int, [_p, c_int32, POINTER(c_char_p), POINTER(c_int),
+                                     POINTER(c_char_p)]),
+    "xsq_similarity_create": (c_int, [_p, c_char_p, c_char_p, POINTER(_p)]),
+    "xsq_similarity_destroy": (None, [_p]),
+    "xsq_similarity_name": (c_int, [_p, POINTER(c_char_p)]),
+    "xsq_similarity_evaluate": (c_int, [_p, POINTER(Pair), POINTER(Pair), c_size_t,
+                                        POINTER(c_double)]),
+    "xsq_similarity_radius": (c_int, [_p, c_double, POINTER(c_int32), POINTER(c_double)]),
+    "xsq_similarity_check_env": (c_int, [_p, _p, c_int32, c_uint64]),
 }
 
 for _name, (_restype, _argtypes) in _PROTOTYPES.items():

@@ -245,16 +245,126 @@ class Env(_Handle):
         return s.value, r.value, bool(term.value), bool(trunc.value), {}
 
 
+class Registry(_Handle):
+    """A similarity plugin registry. Registry() is empty (load()/scan() fill it);
+    Registry.default() is the process-wide one agents use, scanned on first use."""
+
+    @staticmethod
+    def _destroy(handle):
+        lib.xsq_registry_destroy(handle)
+
+    def __init__(self, _handle=None):
+        if _handle is None:
+            h = c_void_p()
+            check(lib.xsq_registry_create(byref(h)))
+            _handle = h.value
+        super().__init__(_handle)
+
+    @classmethod
+    def default(cls):
+        h = c_void_p()
+        check(lib.xsq_registry_default(byref(h)))
+        return cls(h.value)  # destroy is a no-op on the process-wide registry
+
+    def load(self, path):
+        check(lib.xsq_registry_load(self.handle, encode(str(path))))
+
+    def scan(self, folder=None):
+        n = c_int32()
+        if folder is None:
+            check(lib.xsq_registry_scan(self.handle, byref(n)))
+        else:
+            check(lib.xsq_registry_scan_folder(self.handle, encode(str(folder)), byref(n)))
+        return n.value
+
+    @staticmethod
+    def search_path():
+        n = c_size_t()
+        check(lib.xsq_registry_search_path(None, 0, byref(n)))
+        buf = ctypes.create_string_buffer(n.value + 1)
+        check(lib.xsq_registry_search_path(buf, n.value + 1, byref(n)))
+        return [p for p in buf.value.decode().split(":") if p]
+
+    def loaded(self):
+        """[(name, description, version, path), ...] in load order."""
+        n = c_int32()
+        check(lib.xsq_registry_num_loaded(self.handle, byref(n)))
+        out = []
+        for i in range(n.value):
+            f = [c_char_p() for _ in range(4)]
+            check(lib.xsq_registry_loaded(self.handle, i, *[byref(x) for x in f]))
+            out.append(tuple((x.value or b"").decode() for x in f))
+        return out
+
+    def refused(self):
+        """[(path, status, message), ...] in the order met."""
+        n = c_int32()
+        check(lib.xsq_registry_num_refused(self.handle, byref(n)))
+        out = []
+        for i in range(n.value):
+            path, status, message = c_char_p(), ctypes.c_int(), c_char_p()
+            check(lib.xsq_registry_refused(self.handle, i, byref(path), byref(status),
+                                           byref(message)))
+            out.append((path.value.decode(), status.value, message.value.decode()))
+        return out
+
+    def similarity(self, name, params=""):
+        return Similarity(self, name, params)
+
+
+class Similarity(_Handle):
+    """A similarity instance: f(p, batch) for pairs given as (state_features, action_features)."""
+
+    _destroy = lib.xsq_similarity_destroy
+
+    def __init__(self, registry, name, params=""):
+        h = c_void_p()
+        check(lib.xsq_similarity_create(registry.handle, encode(name), encode(params), byref(h)))
+        super().__init__(h.value)
+        self.name = name
+
+    @staticmethod
+    def _pair(pair, keep):
+        xs, ms = (c_double * len(pair[0]))(*pair[0]), (c_double * len(pair[1]))(*pair[1])
+        keep.append((xs, ms))
+        return _lib.Pair(xs, len(pair[0]), ms, len(pair[1]))
+
+    def __call__(self, p, batch):
+        keep = []
+        pp = self._pair(p, keep)
+        arr = (_lib.Pair * len(batch))(*[self._pair(q, keep) for q in batch])
+        out = (c_double * len(batch))()
+        check(lib.xsq_similarity_evaluate(self.handle, byref(pp), arr, len(batch), out))
+        return list(out)
+
+    def radius(self, delta):
+        """R(delta), or None when the function declares no radius bound."""
+        has, r = c_int32(), c_double()
+        check(lib.xsq_similarity_radius(self.handle, delta, byref(has), byref(r)))
+        return r.value if has.value else None
+
+    def check(self, env, samples=1000, seed=0):
+        """The contract check on an environment's features; raises XsqValueError on a violation."""
+        check(lib.xsq_similarity_check_env(self.handle, env.handle, samples, seed))
+
+
 class Agent(_Handle):
-    """An agent by algorithm name ("q", ...) for an environment, with a Config or dict."""
+    """An agent by algorithm name ("q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq") for an
+    environment, with a Config or dict; `registry` resolves the `similarity` key (default: the
+    process-wide registry)."""
 
     _destroy = lib.xsq_agent_destroy
 
-    def __init__(self, algorithm, env, config=None):
+    def __init__(self, algorithm, env, config=None, registry=None):
         cfg = _as_config(config)
         h = c_void_p()
-        check(lib.xsq_agent_create(encode(algorithm), env.handle, cfg.handle if cfg else None,
-                                   byref(h)))
+        if registry is None:
+            check(lib.xsq_agent_create(encode(algorithm), env.handle, cfg.handle if cfg else None,
+                                       byref(h)))
+        else:
+            check(lib.xsq_agent_create_with_registry(encode(algorithm), env.handle,
+                                                     cfg.handle if cfg else None, registry.handle,
+                                                     byref(h)))
         super().__init__(h.value)
         self.algorithm = algorithm
 
