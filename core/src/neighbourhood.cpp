@@ -52,7 +52,7 @@ constexpr int64_t kMaxCells = (int64_t{1} << kBitsPerDim) - 1;
 constexpr double kRelativeSlack = 1e-9;
 }  // namespace
 
-StateGrid::StateGrid(const Matrix& features, double cell) : x_(&features) {
+StateGrid::StateGrid(const Matrix& features, double cell) : x_(features) {
   const Eigen::Index n = features.rows(), d = features.cols();
   double max_abs = 0.0;
   std::vector<std::pair<double, int>> extents;
@@ -112,7 +112,7 @@ uint64_t StateGrid::key_of(const int64_t* c) const {
 }
 
 void StateGrid::query(int32_t row, double radius, std::vector<int32_t>& out) const {
-  const Matrix& x = *x_;
+  const Matrix& x = x_;
   const auto n = static_cast<int32_t>(x.rows());
   const auto d = static_cast<size_t>(x.cols());
   if (!std::isfinite(radius)) {
@@ -166,8 +166,8 @@ void StateGrid::query(int32_t row, double radius, std::vector<int32_t>& out) con
 }
 
 size_t StateGrid::memory_bytes() const {
-  return keys_.capacity() * sizeof(uint64_t) + begin_.capacity() * sizeof(uint32_t) +
-         order_.capacity() * sizeof(int32_t);
+  return static_cast<size_t>(x_.size()) * sizeof(double) + keys_.capacity() * sizeof(uint64_t) +
+         begin_.capacity() * sizeof(uint32_t) + order_.capacity() * sizeof(int32_t);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -246,6 +246,36 @@ TEST(Xsq, ObserverSeesEveryPropagatedUpdate) {
   EXPECT_EQ(seen[1].new_q, a.q()(2, 0));
 }
 
+TEST(Xsq, AMovedAgentKeepsItsIndex) {
+  GridWorld w = GridWorld::scenario(1);
+  const auto make = [&] {
+    XsqParams p = constant_threshold(0.8);
+    return XSQLearning(w.state_features(), w.action_features(), 0.1, 0.99, greedy(),
+                       std::make_shared<xsq_test::InverseDistance>(), p);
+  };
+  XSQLearning stay = make();
+  XSQLearning before = make();
+  Rng rng(4);
+  std::vector<Transition> ts;
+  for (int i = 0; i < 2000; ++i) {
+    const auto s = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(w.num_states())));
+    const auto a = static_cast<int32_t>(rng.bounded(8));
+    const StepResult r = w.move(s, a);
+    ts.push_back({s, a, r.reward, r.next_state, r.terminated});
+  }
+  for (size_t i = 0; i < 1000; ++i) {
+    stay.update(ts[i]);
+    before.update(ts[i]);
+  }
+  XSQLearning moved(std::move(before));
+  for (size_t i = 1000; i < ts.size(); ++i) {
+    stay.update(ts[i]);
+    moved.update(ts[i]);
+  }
+  EXPECT_EQ(moved.q(), stay.q());
+  EXPECT_TRUE(moved.neighbourhoods().uses_radius());
+}
+
 TEST(Xsq, NonFiniteSimilarityStopsTheStepBeforeAnyWrite) {
   // Five states on a line, one action; NaN for pairs involving x >= 3.
   Matrix xs(5, 1);

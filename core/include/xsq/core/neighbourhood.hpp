@@ -34,10 +34,11 @@
 // interior pair of an action shares one list). Memory: 12 bytes per stored neighbour (int32 offset
 // + double similarity) plus about 40 bytes per distinct list for the intern table, within the
 // budget; plus 16 bytes per pair of headers allocated at construction (|S||A| * 16 bytes: 8 read on
-// every step, 8 only when building), plus the grid (12 bytes per state). A list of 2^24 entries or
-// more is never cached. Past the budget, neighbourhoods of pairs not cached are recomputed
-// through the index on every visit (same values, slower). A cached list built at level L serves
-// requests at every level >= L; a request below L is recomputed (not cached again).
+// every step, 8 only when building), plus the grid (a copy of the state features and 12 bytes per
+// state). A list of 2^24 entries or more is never cached. Past the budget, neighbourhoods of pairs
+// not cached are recomputed through the index on every visit (same values, slower). A cached list
+// built at level L serves requests at every level >= L; a request below L is recomputed (not
+// cached again).
 //
 // Errors: a similarity value that is NaN, infinite or outside [0, 1] is Error(Numeric) naming the
 // similarity and the two pairs; errors of the similarity itself pass through. A failed build
@@ -66,7 +67,8 @@ NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& k
 // choice for the norms of SPEC.md section 2; summed in coordinate order, then one sqrt).
 double euclidean_distance(const double* a, const double* b, size_t n);
 
-// Radius queries over the rows of a feature matrix (see the file comment).
+// Radius queries over the rows of a feature matrix (see the file comment). Holds a copy of the
+// features (8 * |S| * d_s bytes) besides 12 bytes per row of cell index.
 class StateGrid {
  public:
   // `cell` is the side of a grid cell (the radius queries will mostly use); it is raised where
@@ -80,7 +82,7 @@ class StateGrid {
   size_t memory_bytes() const;
 
  private:
-  const Matrix* x_;
+  Matrix x_;                    // a copy, so that the grid may be moved with its owner
   std::vector<int> dims_;       // projected coordinates, at most 3
   std::vector<double> origin_;  // per projected coordinate: its minimum
   std::vector<int64_t> ncells_;
