@@ -11,33 +11,8 @@
 
 #include <cmocka.h>
 
+#include "capi_check.h"
 #include "xsq/xsq.h"
-
-static void check_error_(xsq_status got, xsq_status want, const char* expr,
-                         const char* const* needles, const char* file, int line) {
-  const char* msg = xsq_last_error();
-  if (got != want) {
-    print_error("%s:%d: %s\n  returned %d (%s), expected %d (%s)\n  last error: \"%s\"\n", file,
-                line, expr, (int)got, xsq_status_string(got), (int)want, xsq_status_string(want),
-                msg);
-    _fail(file, line);
-  }
-  for (size_t i = 0; needles[i] != NULL; ++i) {
-    if (strstr(msg, needles[i]) == NULL) {
-      print_error("%s:%d: %s\n  last error \"%s\"\n  does not contain \"%s\"\n", file, line, expr,
-                  msg, needles[i]);
-      _fail(file, line);
-    }
-  }
-}
-
-#define CHECK_ERR(call, want, ...) \
-  check_error_((call), (want), #call, (const char* const[]){__VA_ARGS__, NULL}, __FILE__, __LINE__)
-#define CHECK_OK(call)                                                                    \
-  do {                                                                                    \
-    check_error_((call), XSQ_OK, #call, (const char* const[]){NULL}, __FILE__, __LINE__); \
-    assert_string_equal(xsq_last_error(), "");                                            \
-  } while (0)
 
 static int setup(void** state) {
   xsq_config* c = NULL;
@@ -263,12 +238,11 @@ static void test_wrong_type(void** state) {
 static void test_non_finite_number(void** state) {
   xsq_config* c = *state;
   double d = 0.0;
-  CHECK_ERR(xsq_config_set_f64(c, "alpha", NAN), XSQ_ERR_NUMERIC, "xsq_config_set_f64",
+  CHECK_ERR(xsq_config_set_f64(c, "alpha", NAN), XSQ_ERR_NUMERIC, "xsq_config_set_f64", "'alpha'");
+  CHECK_ERR(xsq_config_set_f64(c, "alpha", INFINITY), XSQ_ERR_NUMERIC, "xsq_config_set_f64",
             "'alpha'");
-  CHECK_ERR(xsq_config_set_f64(c, "alpha", INFINITY), XSQ_ERR_NUMERIC,
-            "xsq_config_set_f64", "'alpha'");
-  CHECK_ERR(xsq_config_set_f64(c, "alpha", -INFINITY), XSQ_ERR_NUMERIC,
-            "xsq_config_set_f64", "'alpha'");
+  CHECK_ERR(xsq_config_set_f64(c, "alpha", -INFINITY), XSQ_ERR_NUMERIC, "xsq_config_set_f64",
+            "'alpha'");
   CHECK_OK(xsq_config_get_f64(c, "alpha", &d));
   assert_true(d == 0.1);
 }

@@ -12,6 +12,7 @@
 
 #include <cmocka.h>
 
+#include "capi_check.h"
 #include "xsq/xsq.h"
 
 /* ---------------------------------------------------------------------------------------------
@@ -19,39 +20,11 @@
 
 /* Fails the test unless `got` is `want` and every string of the NULL-terminated `needles` occurs
  * in xsq_last_error(). */
-static void check_error_(xsq_status got, xsq_status want, const char* expr,
-                         const char* const* needles, const char* file, int line) {
-  const char* msg = xsq_last_error();
-  if (msg == NULL) {
-    print_error("%s:%d: xsq_last_error() is NULL after %s\n", file, line, expr);
-    _fail(file, line);
-  }
-  if (got != want) {
-    print_error("%s:%d: %s\n  returned %d (%s), expected %d (%s)\n  last error: \"%s\"\n", file,
-                line, expr, (int)got, xsq_status_string(got), (int)want, xsq_status_string(want),
-                msg);
-    _fail(file, line);
-  }
-  for (size_t i = 0; needles[i] != NULL; ++i) {
-    if (strstr(msg, needles[i]) == NULL) {
-      print_error("%s:%d: %s\n  last error \"%s\"\n  does not contain \"%s\"\n", file, line, expr,
-                  msg, needles[i]);
-      _fail(file, line);
-    }
-  }
-}
 
-#define CHECK_ERR(call, want, ...) \
-  check_error_((call), (want), #call, (const char* const[]){__VA_ARGS__, NULL}, __FILE__, __LINE__)
 /* A NULL argument: XSQ_ERR_NULL_ARGUMENT naming the function and 'argument'. */
 #define CHECK_NULL(call, function, argument) \
   CHECK_ERR(call, XSQ_ERR_NULL_ARGUMENT, function, "'" argument "'")
 /* Success, and the last error cleared. */
-#define CHECK_OK(call)                                                                    \
-  do {                                                                                    \
-    check_error_((call), XSQ_OK, #call, (const char* const[]){NULL}, __FILE__, __LINE__); \
-    assert_string_equal(xsq_last_error(), "");                                            \
-  } while (0)
 
 /* A user MDP of 3 states in a ring, 2 actions, for the calls that need a callback environment. */
 static int ring_reset(void* user, uint64_t random, int32_t* out_state) {
@@ -427,8 +400,7 @@ static void test_ids_out_of_range(void** state) {
             "action", "-1");
   CHECK_ERR(xsq_agent_update(a, 0, 0, -1.0, 38, 0), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_update",
             "next_state", "38");
-  CHECK_ERR(xsq_agent_update(a, 0, 0, NAN, 1, 0), XSQ_ERR_NUMERIC, "xsq_agent_update",
-            "reward");
+  CHECK_ERR(xsq_agent_update(a, 0, 0, NAN, 1, 0), XSQ_ERR_NUMERIC, "xsq_agent_update", "reward");
   CHECK_ERR(xsq_agent_update(a, 0, 0, INFINITY, 1, 0), XSQ_ERR_NUMERIC, "xsq_agent_update",
             "reward");
   int64_t steps = -1;
