@@ -172,6 +172,45 @@ static XSQP_UNUSED int xsqp_repeated(const char* key) {
   return -1;
 }
 
+/* Parses parameter text whose only key is `parts` (inverse_distance, jaccard). Returns 0, or -1
+ * after xsqp_fail naming the key at fault. */
+static XSQP_UNUSED int xsqp_parse_parts_only(const char* params, int* parts) {
+  int seen = 0, rc;
+  xsqp_item item;
+  *parts = XSQP_PARTS_BOTH;
+  while ((rc = xsqp_next(&params, &item)) > 0) {
+    if (strcmp(item.key, "parts") != 0) return xsqp_unknown(item.key, "parts");
+    if (seen++) return xsqp_repeated(item.key);
+    if (xsqp_parts(item.value, parts) != 0) return -1;
+  }
+  return rc < 0 ? -1 : 0;
+}
+
+/* A heap copy of a plugin's parsed configuration, its instance (NULL after xsqp_fail when out of
+ * memory). Instances made so are freed by xsqp_free. */
+static XSQP_UNUSED void* xsqp_copy(const void* config, size_t size) {
+  void* self = malloc(size);
+  if (self == NULL) {
+    xsqp_fail("out of memory");
+    return NULL;
+  }
+  memcpy(self, config, size);
+  return self;
+}
+
+static XSQP_UNUSED void xsqp_free(void* instance) {
+  free(instance);
+}
+
+/* Defines the entry of a library that carries one similarity function, `descriptor`. */
+#define XSQP_SINGLE_ENTRY(descriptor)                                           \
+  XSQ_PLUGIN_EXPORT const xsq_similarity_plugin* xsq_plugin_entry(              \
+      uint32_t host_abi_version, uint32_t index, const xsq_plugin_host* host) { \
+    (void)host_abi_version;                                                     \
+    xsqp_entry_host(host);                                                      \
+    return index == 0 ? &(descriptor) : NULL;                                   \
+  }
+
 /* Squared Euclidean distance of two vectors of n values. */
 static XSQP_UNUSED double xsqp_sqdist(const double* a, const double* b, size_t n) {
   double s = 0.0;

@@ -18,7 +18,6 @@ static void* g_create(const char* params) {
   int seen_s = 0, seen_a = 0;
   xsqp_item item;
   int rc;
-  gaussian* self;
   while ((rc = xsqp_next(&params, &item)) > 0) {
     if (strcmp(item.key, "sigma_s") == 0) {
       if (seen_s++) return xsqp_repeated(item.key), NULL;
@@ -38,17 +37,7 @@ static void* g_create(const char* params) {
         "parameters 'sigma_s' and 'sigma_a' must be large enough that 1/(2 sigma^2) is finite");
     return NULL;
   }
-  self = (gaussian*)malloc(sizeof *self);
-  if (self == NULL) {
-    xsqp_fail("out of memory");
-    return NULL;
-  }
-  *self = cfg;
-  return self;
-}
-
-static void g_destroy(void* instance) {
-  free(instance);
+  return xsqp_copy(&cfg, sizeof cfg);
 }
 
 static int g_evaluate(const void* instance, const xsq_pair* p, const xsq_pair* batch, size_t n,
@@ -79,15 +68,9 @@ static const xsq_similarity_plugin descriptor = {
     "exp(-(||x(s)-x(u)||^2/(2 sigma_s^2) + ||m(a)-m(b)||^2/(2 sigma_a^2))); sigma_s, sigma_a",
     "1.0.0",
     g_create,
-    g_destroy,
+    xsqp_free,
     g_evaluate,
     g_radius,
 };
 
-XSQ_PLUGIN_EXPORT const xsq_similarity_plugin* xsq_plugin_entry(uint32_t host_abi_version,
-                                                                uint32_t index,
-                                                                const xsq_plugin_host* host) {
-  (void)host_abi_version;
-  xsqp_entry_host(host);
-  return index == 0 ? &descriptor : NULL;
-}
+XSQP_SINGLE_ENTRY(descriptor)

@@ -15,31 +15,9 @@ typedef struct inverse_distance {
 } inverse_distance;
 
 static void* id_create(const char* params) {
-  inverse_distance cfg = {XSQP_PARTS_BOTH};
-  int seen_parts = 0;
-  xsqp_item item;
-  int rc;
-  inverse_distance* self;
-  while ((rc = xsqp_next(&params, &item)) > 0) {
-    if (strcmp(item.key, "parts") == 0) {
-      if (seen_parts++) return xsqp_repeated(item.key), NULL;
-      if (xsqp_parts(item.value, &cfg.parts) != 0) return NULL;
-    } else {
-      return xsqp_unknown(item.key, "parts"), NULL;
-    }
-  }
-  if (rc < 0) return NULL;
-  self = (inverse_distance*)malloc(sizeof *self);
-  if (self == NULL) {
-    xsqp_fail("out of memory");
-    return NULL;
-  }
-  *self = cfg;
-  return self;
-}
-
-static void id_destroy(void* instance) {
-  free(instance);
+  inverse_distance cfg;
+  if (xsqp_parse_parts_only(params, &cfg.parts) != 0) return NULL;
+  return xsqp_copy(&cfg, sizeof cfg);
 }
 
 static int id_evaluate(const void* instance, const xsq_pair* p, const xsq_pair* batch, size_t n,
@@ -73,15 +51,9 @@ static const xsq_similarity_plugin descriptor = {
     "1 / (||x(s)-x(u)|| + ||m(a)-m(b)|| + 1), the paper's similarity; parts=both|state|action",
     "1.0.0",
     id_create,
-    id_destroy,
+    xsqp_free,
     id_evaluate,
     id_radius,
 };
 
-XSQ_PLUGIN_EXPORT const xsq_similarity_plugin* xsq_plugin_entry(uint32_t host_abi_version,
-                                                                uint32_t index,
-                                                                const xsq_plugin_host* host) {
-  (void)host_abi_version; /* the host checks our abi_version */
-  xsqp_entry_host(host);
-  return index == 0 ? &descriptor : NULL;
-}
+XSQP_SINGLE_ENTRY(descriptor)

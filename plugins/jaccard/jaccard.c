@@ -14,31 +14,9 @@ typedef struct jaccard {
 } jaccard;
 
 static void* j_create(const char* params) {
-  jaccard cfg = {XSQP_PARTS_BOTH};
-  int seen_parts = 0;
-  xsqp_item item;
-  int rc;
-  jaccard* self;
-  while ((rc = xsqp_next(&params, &item)) > 0) {
-    if (strcmp(item.key, "parts") == 0) {
-      if (seen_parts++) return xsqp_repeated(item.key), NULL;
-      if (xsqp_parts(item.value, &cfg.parts) != 0) return NULL;
-    } else {
-      return xsqp_unknown(item.key, "parts"), NULL;
-    }
-  }
-  if (rc < 0) return NULL;
-  self = (jaccard*)malloc(sizeof *self);
-  if (self == NULL) {
-    xsqp_fail("out of memory");
-    return NULL;
-  }
-  *self = cfg;
-  return self;
-}
-
-static void j_destroy(void* instance) {
-  free(instance);
+  jaccard cfg;
+  if (xsqp_parse_parts_only(params, &cfg.parts) != 0) return NULL;
+  return xsqp_copy(&cfg, sizeof cfg);
 }
 
 /* Adds the intersection and union counts of the non-zero sets of a[0..na) and b[0..nb). */
@@ -77,15 +55,9 @@ static const xsq_similarity_plugin descriptor = {
     "action",
     "1.0.0",
     j_create,
-    j_destroy,
+    xsqp_free,
     j_evaluate,
     NULL, /* no radius bound */
 };
 
-XSQ_PLUGIN_EXPORT const xsq_similarity_plugin* xsq_plugin_entry(uint32_t host_abi_version,
-                                                                uint32_t index,
-                                                                const xsq_plugin_host* host) {
-  (void)host_abi_version;
-  xsqp_entry_host(host);
-  return index == 0 ? &descriptor : NULL;
-}
+XSQP_SINGLE_ENTRY(descriptor)

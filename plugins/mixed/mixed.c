@@ -327,10 +327,4 @@ static const xsq_similarity_plugin descriptor = {
     NULL, /* no radius bound */
 };
 
-XSQ_PLUGIN_EXPORT const xsq_similarity_plugin* xsq_plugin_entry(uint32_t host_abi_version,
-                                                                uint32_t index,
-                                                                const xsq_plugin_host* host) {
-  (void)host_abi_version;
-  xsqp_entry_host(host);
-  return index == 0 ? &descriptor : NULL;
-}
+XSQP_SINGLE_ENTRY(descriptor)
