@@ -10,5 +10,15 @@ if(NOT XSQ_PYTHON OR xsq_no_pytest)
 endif()
 add_test(NAME python.binding
   COMMAND ${XSQ_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(python.binding PROPERTIES LABELS python
-  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python;XSQ_LIBRARY=$<TARGET_FILE:xsq>")
+set(xsq_python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python" "XSQ_LIBRARY=$<TARGET_FILE:xsq>")
+if(XSQ_SANITIZE)
+  # A sanitized libxsq in an uninstrumented interpreter: the ASan runtime must be loaded first, and
+  # the interpreter's own allocations at exit are not ours to report.
+  # libstdc++ too, or ASan's __cxa_throw interceptor finds no real __cxa_throw.
+  execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE xsq_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6
+                  OUTPUT_VARIABLE xsq_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND xsq_python_env "LD_PRELOAD=${xsq_libasan} ${xsq_libstdcxx}" "ASAN_OPTIONS=detect_leaks=0")
+endif()
+set_tests_properties(python.binding PROPERTIES LABELS python ENVIRONMENT "${xsq_python_env}")
