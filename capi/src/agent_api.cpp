@@ -5,9 +5,9 @@
 #include "handles.hpp"
 #include "xsq/core/training.hpp"
 
-using xsq::capi::ok;
 using xsq::ErrorCode;
 using xsq::fail;
+using xsq::capi::ok;
 
 #include "registry_internal.hpp"
 
@@ -19,8 +19,8 @@ SimilarityFactory default_similarity_factory();
 namespace {
 void check_state(const xsq::Agent& a, int32_t state) {
   if (state < 0 || state >= a.num_states())
-    fail(ErrorCode::OutOfRange, "state " + std::to_string(state) + " outside [0, " +
-                                    std::to_string(a.num_states()) + ")");
+    fail(ErrorCode::OutOfRange,
+         "state " + std::to_string(state) + " outside [0, " + std::to_string(a.num_states()) + ")");
 }
 xsq_agent* new_agent(const char* algorithm, const xsq_env& env, const xsq_config* config,
                      const xsq::SimilarityFactory& similarities) {
@@ -70,7 +70,9 @@ XSQ_API xsq_status xsq_agent_create_with_registry(const char* algorithm, const x
   XSQ_CATCH
 }
 
-XSQ_API void xsq_agent_destroy(xsq_agent* agent) { delete agent; }
+XSQ_API void xsq_agent_destroy(xsq_agent* agent) {
+  delete agent;
+}
 
 XSQ_API xsq_status xsq_agent_num_states(const xsq_agent* agent, int32_t* out) {
   XSQ_TRY("xsq_agent_num_states") {
@@ -211,7 +213,9 @@ XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_con
     o.seed = static_cast<uint64_t>(cfg.get_int("train.seed"));
     xsq::EvalCallback cb;
     if (on_eval != nullptr)
-      cb = [on_eval, user](const xsq::EvalPoint& p) { return on_eval(user, p.step, p.mean_return) == 0; };
+      cb = [on_eval, user](const xsq::EvalPoint& p) {
+        return on_eval(user, p.step, p.mean_return) == 0;
+      };
     xsq::train(*agent->agent, *env->env, o, cb);
     return ok();
   }

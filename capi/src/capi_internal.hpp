@@ -27,39 +27,40 @@ namespace xsq::capi {
 xsq_status set_error(xsq_status status, const std::string& message);
 // Clears the last error and returns XSQ_OK.
 xsq_status ok();
-inline xsq_status to_status(ErrorCode code) { return static_cast<xsq_status>(code); }
+inline xsq_status to_status(ErrorCode code) {
+  return static_cast<xsq_status>(code);
+}
 
 // A handle or pointer argument that must not be NULL.
 [[noreturn]] void throw_null(const char* argument);
 
 }  // namespace xsq::capi
 
-#define XSQ_TRY(function_name)                \
+#define XSQ_TRY(function_name)                    \
   const char* xsq_capi_function_ = function_name; \
   try
 
-#define XSQ_CATCH                                                                               \
-  catch (const ::xsq::Error& e) {                                                               \
-    return ::xsq::capi::set_error(::xsq::capi::to_status(e.code()),                             \
-                                  std::string(xsq_capi_function_) + ": " + e.what());           \
-  }                                                                                             \
-  catch (const std::bad_alloc&) {                                                               \
-    return ::xsq::capi::set_error(XSQ_ERR_OUT_OF_MEMORY,                                        \
-                                  std::string(xsq_capi_function_) + ": out of memory");         \
-  }                                                                                             \
-  catch (const std::exception& e) {                                                             \
-    return ::xsq::capi::set_error(XSQ_ERR_INTERNAL,                                             \
-                                  std::string(xsq_capi_function_) + ": internal error: " +      \
-                                      e.what());                                                \
-  }                                                                                             \
-  catch (...) {                                                                                 \
-    return ::xsq::capi::set_error(XSQ_ERR_INTERNAL,                                             \
+#define XSQ_CATCH                                                                                \
+  catch (const ::xsq::Error& e) {                                                                \
+    return ::xsq::capi::set_error(::xsq::capi::to_status(e.code()),                              \
+                                  std::string(xsq_capi_function_) + ": " + e.what());            \
+  }                                                                                              \
+  catch (const std::bad_alloc&) {                                                                \
+    return ::xsq::capi::set_error(XSQ_ERR_OUT_OF_MEMORY,                                         \
+                                  std::string(xsq_capi_function_) + ": out of memory");          \
+  }                                                                                              \
+  catch (const std::exception& e) {                                                              \
+    return ::xsq::capi::set_error(                                                               \
+        XSQ_ERR_INTERNAL, std::string(xsq_capi_function_) + ": internal error: " + e.what());    \
+  }                                                                                              \
+  catch (...) {                                                                                  \
+    return ::xsq::capi::set_error(XSQ_ERR_INTERNAL,                                              \
                                   std::string(xsq_capi_function_) + ": unknown internal error"); \
   }
 
 // Fails with XSQ_ERR_NULL_ARGUMENT and "<function>: argument '<name>' is NULL".
-#define XSQ_CHECK_NOT_NULL(arg) \
-  do {                          \
+#define XSQ_CHECK_NOT_NULL(arg)                          \
+  do {                                                   \
     if ((arg) == nullptr) ::xsq::capi::throw_null(#arg); \
   } while (0)
 
@@ -85,9 +86,8 @@ inline void copy_string(const std::string& s, char* buffer, size_t buffer_len, s
   if (out_len != nullptr) *out_len = s.size();
   if (buffer == nullptr) return;
   if (buffer_len < s.size() + 1)
-    fail(ErrorCode::BufferTooSmall, "buffer holds " + std::to_string(buffer_len) +
-                                        " bytes but " + std::to_string(s.size() + 1) +
-                                        " are needed (buffer_len)");
+    fail(ErrorCode::BufferTooSmall, "buffer holds " + std::to_string(buffer_len) + " bytes but " +
+                                        std::to_string(s.size() + 1) + " are needed (buffer_len)");
   std::memcpy(buffer, s.c_str(), s.size() + 1);
 }
 

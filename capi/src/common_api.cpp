@@ -59,41 +59,74 @@ void throw_null(const char* argument) {
 
 extern "C" {
 
-XSQ_API const char* xsq_last_error(void) { return last_error_message.c_str(); }
+XSQ_API const char* xsq_last_error(void) {
+  return last_error_message.c_str();
+}
 
 XSQ_API const char* xsq_status_string(xsq_status status) {
   switch (status) {
-    case XSQ_OK: return "ok";
-    case XSQ_ERR_NULL_ARGUMENT: return "a required argument is NULL";
-    case XSQ_ERR_INVALID_ARGUMENT: return "invalid argument";
-    case XSQ_ERR_OUT_OF_RANGE: return "out of range";
-    case XSQ_ERR_UNKNOWN_KEY: return "unknown configuration key";
-    case XSQ_ERR_WRONG_TYPE: return "wrong value type";
-    case XSQ_ERR_PARSE: return "parse error";
-    case XSQ_ERR_IO: return "input/output error";
-    case XSQ_ERR_BUFFER_TOO_SMALL: return "buffer too small";
-    case XSQ_ERR_CALLBACK: return "callback failed";
-    case XSQ_ERR_NUMERIC: return "invalid number";
-    case XSQ_ERR_UNKNOWN_NAME: return "unknown name";
-    case XSQ_ERR_OUT_OF_MEMORY: return "out of memory";
-    case XSQ_ERR_INTERNAL: return "internal error";
-    case XSQ_ERR_PLUGIN_NOT_LOADABLE: return "plugin not loadable";
-    case XSQ_ERR_PLUGIN_NO_ENTRY: return "plugin has no entry symbol";
-    case XSQ_ERR_PLUGIN_ABI_MISMATCH: return "plugin ABI mismatch";
-    case XSQ_ERR_PLUGIN_STRUCT_SIZE: return "plugin descriptor too small";
-    case XSQ_ERR_PLUGIN_MISSING_FUNCTION: return "plugin misses a required function";
-    case XSQ_ERR_PLUGIN_INVALID_NAME: return "invalid plugin name";
-    case XSQ_ERR_PLUGIN_DUPLICATE: return "duplicate plugin name";
-    case XSQ_ERR_PLUGIN_CREATE: return "plugin instance creation failed";
-    case XSQ_ERR_PLUGIN_CONTRACT: return "plugin broke the similarity contract";
-    case XSQ_ERR_STATE: return "call out of order";
-    case XSQ_ERR_CANCELLED: return "cancelled";
+    case XSQ_OK:
+      return "ok";
+    case XSQ_ERR_NULL_ARGUMENT:
+      return "a required argument is NULL";
+    case XSQ_ERR_INVALID_ARGUMENT:
+      return "invalid argument";
+    case XSQ_ERR_OUT_OF_RANGE:
+      return "out of range";
+    case XSQ_ERR_UNKNOWN_KEY:
+      return "unknown configuration key";
+    case XSQ_ERR_WRONG_TYPE:
+      return "wrong value type";
+    case XSQ_ERR_PARSE:
+      return "parse error";
+    case XSQ_ERR_IO:
+      return "input/output error";
+    case XSQ_ERR_BUFFER_TOO_SMALL:
+      return "buffer too small";
+    case XSQ_ERR_CALLBACK:
+      return "callback failed";
+    case XSQ_ERR_NUMERIC:
+      return "invalid number";
+    case XSQ_ERR_UNKNOWN_NAME:
+      return "unknown name";
+    case XSQ_ERR_OUT_OF_MEMORY:
+      return "out of memory";
+    case XSQ_ERR_INTERNAL:
+      return "internal error";
+    case XSQ_ERR_PLUGIN_NOT_LOADABLE:
+      return "plugin not loadable";
+    case XSQ_ERR_PLUGIN_NO_ENTRY:
+      return "plugin has no entry symbol";
+    case XSQ_ERR_PLUGIN_ABI_MISMATCH:
+      return "plugin ABI mismatch";
+    case XSQ_ERR_PLUGIN_STRUCT_SIZE:
+      return "plugin descriptor too small";
+    case XSQ_ERR_PLUGIN_MISSING_FUNCTION:
+      return "plugin misses a required function";
+    case XSQ_ERR_PLUGIN_INVALID_NAME:
+      return "invalid plugin name";
+    case XSQ_ERR_PLUGIN_DUPLICATE:
+      return "duplicate plugin name";
+    case XSQ_ERR_PLUGIN_CREATE:
+      return "plugin instance creation failed";
+    case XSQ_ERR_PLUGIN_CONTRACT:
+      return "plugin broke the similarity contract";
+    case XSQ_ERR_STATE:
+      return "call out of order";
+    case XSQ_ERR_CANCELLED:
+      return "cancelled";
   }
   return "unknown status";
 }
 
-XSQ_API int32_t xsq_version_number(void) { return XSQ_VERSION_NUMBER; }
-XSQ_API const char* xsq_version_string(void) { return XSQ_VERSION_STRING; }
-XSQ_API int32_t xsq_abi_version(void) { return XSQ_ABI_VERSION; }
+XSQ_API int32_t xsq_version_number(void) {
+  return XSQ_VERSION_NUMBER;
+}
+XSQ_API const char* xsq_version_string(void) {
+  return XSQ_VERSION_STRING;
+}
+XSQ_API int32_t xsq_abi_version(void) {
+  return XSQ_ABI_VERSION;
+}
 
 }  // extern "C"

@@ -16,17 +16,19 @@ XSQ_API xsq_status xsq_config_create(xsq_config** out) {
   XSQ_CATCH
 }
 
-XSQ_API void xsq_config_destroy(xsq_config* config) { delete config; }
+XSQ_API void xsq_config_destroy(xsq_config* config) {
+  delete config;
+}
 
-#define XSQ_CONFIG_SETTER(fn, ctype, expr)                                 \
+#define XSQ_CONFIG_SETTER(fn, ctype, expr)                                  \
   XSQ_API xsq_status fn(xsq_config* config, const char* key, ctype value) { \
-    XSQ_TRY(#fn) {                                                         \
-      XSQ_CHECK_NOT_NULL(config);                                          \
-      XSQ_CHECK_NOT_NULL(key);                                             \
-      config->config.set(key, expr);                                       \
-      return ok();                                                         \
-    }                                                                      \
-    XSQ_CATCH                                                              \
+    XSQ_TRY(#fn) {                                                          \
+      XSQ_CHECK_NOT_NULL(config);                                           \
+      XSQ_CHECK_NOT_NULL(key);                                              \
+      config->config.set(key, expr);                                        \
+      return ok();                                                          \
+    }                                                                       \
+    XSQ_CATCH                                                               \
   }
 
 XSQ_CONFIG_SETTER(xsq_config_set_f64, double, xsq::Value(value))

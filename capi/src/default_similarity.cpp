@@ -4,5 +4,7 @@
 #include "xsq/core/plugin_registry.hpp"
 
 namespace xsq::capi {
-SimilarityFactory default_similarity_factory() { return xsq::default_similarity_factory(); }
+SimilarityFactory default_similarity_factory() {
+  return xsq::default_similarity_factory();
+}
 }  // namespace xsq::capi

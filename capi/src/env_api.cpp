@@ -4,9 +4,9 @@
 #include "handles.hpp"
 #include "xsq/core/grid_config.hpp"
 
-using xsq::capi::ok;
 using xsq::ErrorCode;
 using xsq::fail;
+using xsq::capi::ok;
 
 namespace {
 
@@ -32,8 +32,8 @@ const xsq::GridWorld& require_grid(const xsq_env* env) {
 
 void check_state(const xsq::Environment& env, int32_t state, const char* name) {
   if (state < 0 || state >= env.num_states())
-    fail(ErrorCode::OutOfRange, std::string(name) + " " + std::to_string(state) +
-                                    " outside [0, " + std::to_string(env.num_states()) + ")");
+    fail(ErrorCode::OutOfRange, std::string(name) + " " + std::to_string(state) + " outside [0, " +
+                                    std::to_string(env.num_states()) + ")");
 }
 
 }  // namespace
@@ -122,17 +122,19 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
   XSQ_CATCH
 }
 
-XSQ_API void xsq_env_destroy(xsq_env* env) { delete env; }
+XSQ_API void xsq_env_destroy(xsq_env* env) {
+  delete env;
+}
 
-#define XSQ_ENV_INT_GETTER(fn, expr)                      \
+#define XSQ_ENV_INT_GETTER(fn, expr)                        \
   XSQ_API xsq_status fn(const xsq_env* env, int32_t* out) { \
-    XSQ_TRY(#fn) {                                        \
-      XSQ_CHECK_NOT_NULL(env);                            \
-      XSQ_CHECK_NOT_NULL(out);                            \
-      *out = static_cast<int32_t>(expr);                  \
-      return ok();                                        \
-    }                                                     \
-    XSQ_CATCH                                             \
+    XSQ_TRY(#fn) {                                          \
+      XSQ_CHECK_NOT_NULL(env);                              \
+      XSQ_CHECK_NOT_NULL(out);                              \
+      *out = static_cast<int32_t>(expr);                    \
+      return ok();                                          \
+    }                                                       \
+    XSQ_CATCH                                               \
   }
 
 XSQ_ENV_INT_GETTER(xsq_env_num_states, env->env->num_states())
@@ -183,10 +185,9 @@ XSQ_API xsq_status xsq_env_state_id(const xsq_env* env, int32_t row, int32_t col
     XSQ_CHECK_NOT_NULL(out);
     const xsq::GridWorld& g = require_grid(env);
     if (row < 0 || row >= g.rows() || col < 0 || col >= g.cols())
-      fail(ErrorCode::OutOfRange, "cell (row " + std::to_string(row) + ", col " +
-                                      std::to_string(col) + ") is off the " +
-                                      std::to_string(g.rows()) + " x " + std::to_string(g.cols()) +
-                                      " grid");
+      fail(ErrorCode::OutOfRange,
+           "cell (row " + std::to_string(row) + ", col " + std::to_string(col) + ") is off the " +
+               std::to_string(g.rows()) + " x " + std::to_string(g.cols()) + " grid");
     *out = g.state_id(row, col);
     return ok();
   }
@@ -217,8 +218,8 @@ XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buf
     if (!(gamma >= 0.0 && gamma < 1.0)) fail(ErrorCode::OutOfRange, "gamma must be in [0, 1)");
     const size_t need = static_cast<size_t>(g.num_states()) * static_cast<size_t>(g.num_actions());
     if (q_buffer != nullptr && q_len < need)
-      fail(ErrorCode::BufferTooSmall, "q_len is " + std::to_string(q_len) + " but " +
-                                          std::to_string(need) + " are needed");
+      fail(ErrorCode::BufferTooSmall,
+           "q_len is " + std::to_string(q_len) + " but " + std::to_string(need) + " are needed");
     if (q_buffer == nullptr && q_len != 0) XSQ_CHECK_NOT_NULL(q_buffer);
     const xsq::Solution sol = xsq::solve(g, gamma);
     if (q_buffer != nullptr) std::memcpy(q_buffer, sol.q.data(), need * sizeof(double));

@@ -56,15 +56,16 @@ xsq::CheckOptions check_options(int32_t samples, uint64_t seed) {
 
 extern "C" {
 
-XSQ_API xsq_status xsq_registry_create(xsq_registry** out){
-    XSQ_TRY("xsq_registry_create"){XSQ_CHECK_NOT_NULL(out);
-auto r = std::make_unique<xsq_registry>();
-r->owned = std::make_unique<xsq::PluginRegistry>();
-r->registry = r->owned.get();
-*out = r.release();
-return xsq::capi::ok();
-}
-XSQ_CATCH
+XSQ_API xsq_status xsq_registry_create(xsq_registry** out) {
+  XSQ_TRY("xsq_registry_create") {
+    XSQ_CHECK_NOT_NULL(out);
+    auto r = std::make_unique<xsq_registry>();
+    r->owned = std::make_unique<xsq::PluginRegistry>();
+    r->registry = r->owned.get();
+    *out = r.release();
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API void xsq_registry_destroy(xsq_registry* registry) {
@@ -72,182 +73,199 @@ XSQ_API void xsq_registry_destroy(xsq_registry* registry) {
   delete registry;
 }
 
-XSQ_API xsq_status xsq_registry_default(xsq_registry** out){
-    XSQ_TRY("xsq_registry_default"){XSQ_CHECK_NOT_NULL(out);
-// Never destroyed, like the registry it wraps (libraries must outlive late static users).
-static xsq_registry* shared = [] {
-  auto* r = new xsq_registry();
-  r->registry = &xsq::PluginRegistry::shared();
-  return r;
-}();
-*out = shared;
-return xsq::capi::ok();
-}
-XSQ_CATCH
-}
-
-XSQ_API xsq_status xsq_registry_load(xsq_registry* registry, const char* path){
-    XSQ_TRY("xsq_registry_load"){XSQ_CHECK_NOT_NULL(registry);
-XSQ_CHECK_NOT_NULL(path);
-registry->registry->load(path);
-return xsq::capi::ok();
-}
-XSQ_CATCH
+XSQ_API xsq_status xsq_registry_default(xsq_registry** out) {
+  XSQ_TRY("xsq_registry_default") {
+    XSQ_CHECK_NOT_NULL(out);
+    // Never destroyed, like the registry it wraps (libraries must outlive late static users).
+    static xsq_registry* shared = [] {
+      auto* r = new xsq_registry();
+      r->registry = &xsq::PluginRegistry::shared();
+      return r;
+    }();
+    *out = shared;
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
-XSQ_API xsq_status xsq_registry_scan(xsq_registry* registry, int32_t* out_added){
-    XSQ_TRY("xsq_registry_scan"){XSQ_CHECK_NOT_NULL(registry);
-const size_t added = registry->registry->scan();
-if (out_added != nullptr) *out_added = to_count(added);
-return xsq::capi::ok();
+XSQ_API xsq_status xsq_registry_load(xsq_registry* registry, const char* path) {
+  XSQ_TRY("xsq_registry_load") {
+    XSQ_CHECK_NOT_NULL(registry);
+    XSQ_CHECK_NOT_NULL(path);
+    registry->registry->load(path);
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
-XSQ_CATCH
+
+XSQ_API xsq_status xsq_registry_scan(xsq_registry* registry, int32_t* out_added) {
+  XSQ_TRY("xsq_registry_scan") {
+    XSQ_CHECK_NOT_NULL(registry);
+    const size_t added = registry->registry->scan();
+    if (out_added != nullptr) *out_added = to_count(added);
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_registry_scan_folder(xsq_registry* registry, const char* folder,
-                                            int32_t* out_added){
-    XSQ_TRY("xsq_registry_scan_folder"){XSQ_CHECK_NOT_NULL(registry);
-XSQ_CHECK_NOT_NULL(folder);
-const size_t added = registry->registry->scan_folder(folder);
-if (out_added != nullptr) *out_added = to_count(added);
-return xsq::capi::ok();
-}
-XSQ_CATCH
-}
-
-XSQ_API xsq_status xsq_registry_search_path(char* buffer, size_t buffer_len, size_t* out_len){
-    XSQ_TRY("xsq_registry_search_path"){std::string joined;
-for (const auto& d : xsq::PluginRegistry::search_path()) {
-  if (!joined.empty()) joined += ':';
-  joined += d;
-}
-xsq::capi::copy_string(joined, buffer, buffer_len, out_len);
-return xsq::capi::ok();
-}
-XSQ_CATCH
+                                            int32_t* out_added) {
+  XSQ_TRY("xsq_registry_scan_folder") {
+    XSQ_CHECK_NOT_NULL(registry);
+    XSQ_CHECK_NOT_NULL(folder);
+    const size_t added = registry->registry->scan_folder(folder);
+    if (out_added != nullptr) *out_added = to_count(added);
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
-XSQ_API xsq_status xsq_registry_num_loaded(const xsq_registry* registry, int32_t* out){
-    XSQ_TRY("xsq_registry_num_loaded"){XSQ_CHECK_NOT_NULL(registry);
-XSQ_CHECK_NOT_NULL(out);
-*out = to_count(registry->registry->num_loaded());
-return xsq::capi::ok();
+XSQ_API xsq_status xsq_registry_search_path(char* buffer, size_t buffer_len, size_t* out_len) {
+  XSQ_TRY("xsq_registry_search_path") {
+    std::string joined;
+    for (const auto& d : xsq::PluginRegistry::search_path()) {
+      if (!joined.empty()) joined += ':';
+      joined += d;
+    }
+    xsq::capi::copy_string(joined, buffer, buffer_len, out_len);
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
-XSQ_CATCH
+
+XSQ_API xsq_status xsq_registry_num_loaded(const xsq_registry* registry, int32_t* out) {
+  XSQ_TRY("xsq_registry_num_loaded") {
+    XSQ_CHECK_NOT_NULL(registry);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = to_count(registry->registry->num_loaded());
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_registry_loaded(const xsq_registry* registry, int32_t index,
                                        const char** out_name, const char** out_description,
-                                       const char** out_version, const char** out_path){
-    XSQ_TRY("xsq_registry_loaded"){XSQ_CHECK_NOT_NULL(registry);
-if (index < 0)
-  fail(ErrorCode::OutOfRange, "argument 'index' is negative (" + std::to_string(index) + ")");
-const xsq::PluginInfo& info = registry->registry->loaded_at(static_cast<size_t>(index));
-if (out_name != nullptr) *out_name = info.name.c_str();
-if (out_description != nullptr) *out_description = info.description.c_str();
-if (out_version != nullptr) *out_version = info.version.c_str();
-if (out_path != nullptr) *out_path = info.path.c_str();
-return xsq::capi::ok();
-}
-XSQ_CATCH
+                                       const char** out_version, const char** out_path) {
+  XSQ_TRY("xsq_registry_loaded") {
+    XSQ_CHECK_NOT_NULL(registry);
+    if (index < 0)
+      fail(ErrorCode::OutOfRange, "argument 'index' is negative (" + std::to_string(index) + ")");
+    const xsq::PluginInfo& info = registry->registry->loaded_at(static_cast<size_t>(index));
+    if (out_name != nullptr) *out_name = info.name.c_str();
+    if (out_description != nullptr) *out_description = info.description.c_str();
+    if (out_version != nullptr) *out_version = info.version.c_str();
+    if (out_path != nullptr) *out_path = info.path.c_str();
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
-XSQ_API xsq_status xsq_registry_num_refused(const xsq_registry* registry, int32_t* out){
-    XSQ_TRY("xsq_registry_num_refused"){XSQ_CHECK_NOT_NULL(registry);
-XSQ_CHECK_NOT_NULL(out);
-*out = to_count(registry->registry->num_refused());
-return xsq::capi::ok();
-}
-XSQ_CATCH
+XSQ_API xsq_status xsq_registry_num_refused(const xsq_registry* registry, int32_t* out) {
+  XSQ_TRY("xsq_registry_num_refused") {
+    XSQ_CHECK_NOT_NULL(registry);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = to_count(registry->registry->num_refused());
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_registry_refused(const xsq_registry* registry, int32_t index,
                                         const char** out_path, xsq_status* out_status,
-                                        const char** out_message){
-    XSQ_TRY("xsq_registry_refused"){XSQ_CHECK_NOT_NULL(registry);
-if (index < 0)
-  fail(ErrorCode::OutOfRange, "argument 'index' is negative (" + std::to_string(index) + ")");
-const xsq::PluginRefusal& r = registry->registry->refused_at(static_cast<size_t>(index));
-if (out_path != nullptr) *out_path = r.path.c_str();
-if (out_status != nullptr) *out_status = xsq::capi::to_status(r.code);
-if (out_message != nullptr) *out_message = r.message.c_str();
-return xsq::capi::ok();
-}
-XSQ_CATCH
+                                        const char** out_message) {
+  XSQ_TRY("xsq_registry_refused") {
+    XSQ_CHECK_NOT_NULL(registry);
+    if (index < 0)
+      fail(ErrorCode::OutOfRange, "argument 'index' is negative (" + std::to_string(index) + ")");
+    const xsq::PluginRefusal& r = registry->registry->refused_at(static_cast<size_t>(index));
+    if (out_path != nullptr) *out_path = r.path.c_str();
+    if (out_status != nullptr) *out_status = xsq::capi::to_status(r.code);
+    if (out_message != nullptr) *out_message = r.message.c_str();
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_similarity_create(const xsq_registry* registry, const char* name,
-                                         const char* params, xsq_similarity** out){
-    XSQ_TRY("xsq_similarity_create"){XSQ_CHECK_NOT_NULL(registry);
-XSQ_CHECK_NOT_NULL(name);
-XSQ_CHECK_NOT_NULL(out);
-auto s = std::make_unique<xsq_similarity>();
-s->similarity = registry->registry->create(name, params != nullptr ? params : "");
-s->name = s->similarity->name();
-*out = s.release();
-return xsq::capi::ok();
-}
-XSQ_CATCH
+                                         const char* params, xsq_similarity** out) {
+  XSQ_TRY("xsq_similarity_create") {
+    XSQ_CHECK_NOT_NULL(registry);
+    XSQ_CHECK_NOT_NULL(name);
+    XSQ_CHECK_NOT_NULL(out);
+    auto s = std::make_unique<xsq_similarity>();
+    s->similarity = registry->registry->create(name, params != nullptr ? params : "");
+    s->name = s->similarity->name();
+    *out = s.release();
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API void xsq_similarity_destroy(xsq_similarity* similarity) {
   delete similarity;
 }
 
-XSQ_API xsq_status xsq_similarity_name(const xsq_similarity* similarity, const char** out){
-    XSQ_TRY("xsq_similarity_name"){XSQ_CHECK_NOT_NULL(similarity);
-XSQ_CHECK_NOT_NULL(out);
-*out = similarity->name.c_str();
-return xsq::capi::ok();
-}
-XSQ_CATCH
+XSQ_API xsq_status xsq_similarity_name(const xsq_similarity* similarity, const char** out) {
+  XSQ_TRY("xsq_similarity_name") {
+    XSQ_CHECK_NOT_NULL(similarity);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = similarity->name.c_str();
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_similarity_evaluate(const xsq_similarity* similarity, const xsq_pair* p,
-                                           const xsq_pair* batch, size_t n, double* out){
-    XSQ_TRY("xsq_similarity_evaluate"){XSQ_CHECK_NOT_NULL(similarity);
-XSQ_CHECK_NOT_NULL(p);
-if (n == 0) return xsq::capi::ok();
-XSQ_CHECK_NOT_NULL(batch);
-XSQ_CHECK_NOT_NULL(out);
-check_pair(*p, "p");
-for (size_t i = 0; i < n; ++i) check_pair(batch[i], "batch[" + std::to_string(i) + "]");
-static_assert(sizeof(xsq_pair) == sizeof(xsq::PairView), "one layout");
-similarity->similarity->evaluate(*reinterpret_cast<const xsq::PairView*>(p),
-                                 reinterpret_cast<const xsq::PairView*>(batch), n, out);
-return xsq::capi::ok();
-}
-XSQ_CATCH
+                                           const xsq_pair* batch, size_t n, double* out) {
+  XSQ_TRY("xsq_similarity_evaluate") {
+    XSQ_CHECK_NOT_NULL(similarity);
+    XSQ_CHECK_NOT_NULL(p);
+    if (n == 0) return xsq::capi::ok();
+    XSQ_CHECK_NOT_NULL(batch);
+    XSQ_CHECK_NOT_NULL(out);
+    check_pair(*p, "p");
+    for (size_t i = 0; i < n; ++i) check_pair(batch[i], "batch[" + std::to_string(i) + "]");
+    static_assert(sizeof(xsq_pair) == sizeof(xsq::PairView), "one layout");
+    similarity->similarity->evaluate(*reinterpret_cast<const xsq::PairView*>(p),
+                                     reinterpret_cast<const xsq::PairView*>(batch), n, out);
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_similarity_radius(const xsq_similarity* similarity, double delta,
-                                         int32_t* out_has_radius, double* out_radius){
-    XSQ_TRY("xsq_similarity_radius"){XSQ_CHECK_NOT_NULL(similarity);
-XSQ_CHECK_NOT_NULL(out_has_radius);
-if (!(delta > 0.0 && delta <= 1.0))
-  fail(ErrorCode::OutOfRange, "argument 'delta' must be in (0, 1], got " + std::to_string(delta));
-const xsq::Similarity& f = *similarity->similarity;
-const bool has = f.has_radius();
-const double r = has ? f.radius(delta) : 0.0;
-*out_has_radius = has ? 1 : 0;
-if (out_radius != nullptr) *out_radius = r;
-return xsq::capi::ok();
-}
-XSQ_CATCH
+                                         int32_t* out_has_radius, double* out_radius) {
+  XSQ_TRY("xsq_similarity_radius") {
+    XSQ_CHECK_NOT_NULL(similarity);
+    XSQ_CHECK_NOT_NULL(out_has_radius);
+    if (!(delta > 0.0 && delta <= 1.0))
+      fail(ErrorCode::OutOfRange,
+           "argument 'delta' must be in (0, 1], got " + std::to_string(delta));
+    const xsq::Similarity& f = *similarity->similarity;
+    const bool has = f.has_radius();
+    const double r = has ? f.radius(delta) : 0.0;
+    *out_has_radius = has ? 1 : 0;
+    if (out_radius != nullptr) *out_radius = r;
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
-XSQ_API xsq_status xsq_similarity_check(
-    const xsq_similarity* similarity, const double* state_features, int32_t num_states,
-    int32_t state_dim, const double* action_features, int32_t num_actions, int32_t action_dim,
-    int32_t samples, uint64_t seed){XSQ_TRY("xsq_similarity_check"){XSQ_CHECK_NOT_NULL(similarity);
-const xsq::Matrix xs =
-    to_matrix(state_features, num_states, state_dim, "num_states", "state_dim", "state_features");
-const xsq::Matrix ms = to_matrix(action_features, num_actions, action_dim, "num_actions",
-                                 "action_dim", "action_features");
-xsq::check_similarity(*similarity->similarity, xs, ms, check_options(samples, seed));
-return xsq::capi::ok();
-}
-XSQ_CATCH
+XSQ_API xsq_status xsq_similarity_check(const xsq_similarity* similarity,
+                                        const double* state_features, int32_t num_states,
+                                        int32_t state_dim, const double* action_features,
+                                        int32_t num_actions, int32_t action_dim, int32_t samples,
+                                        uint64_t seed) {
+  XSQ_TRY("xsq_similarity_check") {
+    XSQ_CHECK_NOT_NULL(similarity);
+    const xsq::Matrix xs = to_matrix(state_features, num_states, state_dim, "num_states",
+                                     "state_dim", "state_features");
+    const xsq::Matrix ms = to_matrix(action_features, num_actions, action_dim, "num_actions",
+                                     "action_dim", "action_features");
+    xsq::check_similarity(*similarity->similarity, xs, ms, check_options(samples, seed));
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_similarity_check_env(const xsq_similarity* similarity, const xsq_env* env,

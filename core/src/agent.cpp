@@ -10,7 +10,8 @@
 namespace xsq {
 
 double EpsilonSchedule::at(int64_t t) const {
-  if (kind == Kind::Constant || t >= steps || steps <= 0) return kind == Kind::Constant ? start : end;
+  if (kind == Kind::Constant || t >= steps || steps <= 0)
+    return kind == Kind::Constant ? start : end;
   const double f = static_cast<double>(t) / static_cast<double>(steps);
   return start + (end - start) * f;
 }
@@ -53,8 +54,8 @@ Agent::Agent(int32_t num_states, int32_t num_actions, double alpha, double gamma
 
 void Agent::update(const Transition& t) {
   if (t.state < 0 || t.state >= num_states())
-    fail(ErrorCode::OutOfRange, "state " + std::to_string(t.state) + " outside [0, " +
-                                    std::to_string(num_states()) + ")");
+    fail(ErrorCode::OutOfRange,
+         "state " + std::to_string(t.state) + " outside [0, " + std::to_string(num_states()) + ")");
   if (t.next_state < 0 || t.next_state >= num_states())
     fail(ErrorCode::OutOfRange, "next_state " + std::to_string(t.next_state) + " outside [0, " +
                                     std::to_string(num_states()) + ")");
@@ -68,15 +69,15 @@ void Agent::update(const Transition& t) {
 
 int32_t Agent::act(int32_t state, Rng& rng) const {
   if (state < 0 || state >= num_states())
-    fail(ErrorCode::OutOfRange, "state " + std::to_string(state) + " outside [0, " +
-                                    std::to_string(num_states()) + ")");
+    fail(ErrorCode::OutOfRange,
+         "state " + std::to_string(state) + " outside [0, " + std::to_string(num_states()) + ")");
   return epsilon_greedy(q_.row(state).data(), num_actions(), epsilon(), rng);
 }
 
 int32_t Agent::act_greedy(int32_t state, Rng& rng) const {
   if (state < 0 || state >= num_states())
-    fail(ErrorCode::OutOfRange, "state " + std::to_string(state) + " outside [0, " +
-                                    std::to_string(num_states()) + ")");
+    fail(ErrorCode::OutOfRange,
+         "state " + std::to_string(state) + " outside [0, " + std::to_string(num_states()) + ")");
   return argmax_random_tie(q_.row(state).data(), num_actions(), rng);
 }
 

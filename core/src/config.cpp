@@ -19,7 +19,8 @@ std::vector<KeySpec> make_schema() {
       // Shared by every agent (SPEC.md section 5 defaults).
       {"alpha", VT::Double, 0.1, "learning rate, in (0, 1]"},
       {"gamma", VT::Double, 0.99, "discount factor, in [0, 1]"},
-      {"epsilon.schedule", VT::String, std::string("linear"), "exploration schedule: linear or constant"},
+      {"epsilon.schedule", VT::String, std::string("linear"),
+       "exploration schedule: linear or constant"},
       {"epsilon.start", VT::Double, 1.0, "epsilon at step 0 (the constant value for 'constant')"},
       {"epsilon.end", VT::Double, 0.25, "epsilon after epsilon.steps steps (linear)"},
       {"epsilon.steps", VT::Int, int64_t{50000}, "steps of the linear decay, >= 0"},
@@ -59,7 +60,8 @@ std::vector<KeySpec> make_schema() {
       {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
       {"env.slip", VT::Double, 0.0, "probability that the move is replaced by another, in [0, 1]"},
       {"env.features", VT::String, std::string("unit"), "state features: unit, cells or fine"},
-      {"env.action_features", VT::String, std::string("vector"), "action features: vector or length"},
+      {"env.action_features", VT::String, std::string("vector"),
+       "action features: vector or length"},
       {"env.max_steps", VT::Int, int64_t{200}, "episode truncation, >= 1"},
       // Training loop.
       {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0"},
@@ -77,27 +79,34 @@ const KeySpec& require_key(const std::string& key) {
 }
 
 [[noreturn]] void wrong_type(const std::string& key, ValueType expected, const char* got) {
-  fail(ErrorCode::WrongType, "configuration key '" + key + "' takes " +
-                                 value_type_name(expected) + ", not " + got);
+  fail(ErrorCode::WrongType,
+       "configuration key '" + key + "' takes " + value_type_name(expected) + ", not " + got);
 }
 
-const char* held_type(const Value& v) { return value_type_name(static_cast<ValueType>(v.index())); }
+const char* held_type(const Value& v) {
+  return value_type_name(static_cast<ValueType>(v.index()));
+}
 
 }  // namespace
 
 const char* value_type_name(ValueType t) {
   switch (t) {
-    case ValueType::Int: return "an integer";
-    case ValueType::Double: return "a number";
-    case ValueType::String: return "a string";
-    case ValueType::Bool: return "a boolean";
+    case ValueType::Int:
+      return "an integer";
+    case ValueType::Double:
+      return "a number";
+    case ValueType::String:
+      return "a string";
+    case ValueType::Bool:
+      return "a boolean";
   }
   return "?";
 }
 
 std::string value_to_string(const Value& v) {
   switch (v.index()) {
-    case 0: return std::to_string(std::get<int64_t>(v));
+    case 0:
+      return std::to_string(std::get<int64_t>(v));
     case 1: {
       // The shortest %g text that reads back as the same double ("0.1", not "0.10000000000000001").
       const double d = std::get<double>(v);
@@ -108,8 +117,10 @@ std::string value_to_string(const Value& v) {
       }
       return buf;
     }
-    case 2: return std::get<std::string>(v);
-    default: return std::get<bool>(v) ? "true" : "false";
+    case 2:
+      return std::get<std::string>(v);
+    default:
+      return std::get<bool>(v) ? "true" : "false";
   }
 }
 
@@ -161,7 +172,9 @@ void Config::set_from_string(const std::string& key, const std::string& text) {
       set(key, v);
       break;
     }
-    case ValueType::String: set(key, text); break;
+    case ValueType::String:
+      set(key, text);
+      break;
     case ValueType::Bool:
       if (text == "true" || text == "1" || text == "yes" || text == "on") {
         set(key, true);

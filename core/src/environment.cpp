@@ -34,9 +34,8 @@ int32_t CallbackEnvironment::reset(Rng& rng) {
 StepResult CallbackEnvironment::step(int32_t state, int32_t action, Rng& rng) {
   const StepResult r = step_(state, action, rng);
   if (r.next_state < 0 || r.next_state >= num_states())
-    fail(ErrorCode::Callback, "step callback returned next state " +
-                                  std::to_string(r.next_state) + ", outside [0, " +
-                                  std::to_string(num_states()) + ")");
+    fail(ErrorCode::Callback, "step callback returned next state " + std::to_string(r.next_state) +
+                                  ", outside [0, " + std::to_string(num_states()) + ")");
   if (!std::isfinite(r.reward))
     fail(ErrorCode::Callback, "step callback returned a non-finite reward for state " +
                                   std::to_string(state) + ", action " + std::to_string(action));
@@ -52,7 +51,8 @@ int32_t Episode::reset(Rng& rng) {
 }
 
 Episode::Outcome Episode::step(int32_t action, Rng& rng) {
-  if (!active_) fail(ErrorCode::State, "the episode has ended or was never reset: call reset first");
+  if (!active_)
+    fail(ErrorCode::State, "the episode has ended or was never reset: call reset first");
   if (action < 0 || action >= env_->num_actions())
     fail(ErrorCode::OutOfRange, "action " + std::to_string(action) + " outside [0, " +
                                     std::to_string(env_->num_actions()) + ")");

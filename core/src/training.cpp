@@ -33,16 +33,17 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
   if (options.eval_every > 0 && options.eval_episodes < 1)
     fail(ErrorCode::OutOfRange, "train.eval_episodes must be >= 1");
   if (agent.num_states() != env.num_states() || agent.num_actions() != env.num_actions())
-    fail(ErrorCode::InvalidArgument,
-         "the agent's table is " + std::to_string(agent.num_states()) + " x " +
-             std::to_string(agent.num_actions()) + " but the environment has " +
-             std::to_string(env.num_states()) + " states and " + std::to_string(env.num_actions()) +
-             " actions");
+    fail(ErrorCode::InvalidArgument, "the agent's table is " + std::to_string(agent.num_states()) +
+                                         " x " + std::to_string(agent.num_actions()) +
+                                         " but the environment has " +
+                                         std::to_string(env.num_states()) + " states and " +
+                                         std::to_string(env.num_actions()) + " actions");
 
   Rng explore(derive_seed(options.seed, 1));
   Rng dynamics(derive_seed(options.seed, 2));
   std::vector<EvalPoint> curve;
-  if (options.eval_every > 0) curve.reserve(static_cast<size_t>(options.steps / options.eval_every) + 2);
+  if (options.eval_every > 0)
+    curve.reserve(static_cast<size_t>(options.steps / options.eval_every) + 2);
   uint64_t eval_index = 0;
   bool stop = false;
   const auto evaluate = [&](int64_t step) {

@@ -1,8 +1,8 @@
 /* Compiled with -std=c99 -pedantic-errors: the public headers are strict C99. */
-#include "xsq/xsq.h"
-#include "xsq/xsq.h" /* include guards */
 #include "xsq/plugin.h"
 #include "xsq/registry.h"
+#include "xsq/xsq.h"
+#include "xsq/xsq.h" /* include guards */
 
 int main(void) {
   xsq_config* c = NULL;

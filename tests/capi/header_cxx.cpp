@@ -1,7 +1,7 @@
 // The public headers compile as C++ (extern "C" linkage, no C-only constructs).
-#include "xsq/xsq.h"
 #include "xsq/plugin.h"
 #include "xsq/registry.h"
+#include "xsq/xsq.h"
 
 int main() {
   xsq_config* c = nullptr;

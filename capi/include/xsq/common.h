@@ -23,30 +23,30 @@ extern "C" {
 /* Status codes. XSQ_OK is 0; codes are append-only and never renumbered. */
 typedef enum xsq_status {
   XSQ_OK = 0,
-  XSQ_ERR_NULL_ARGUMENT = 1,     /* a required pointer argument was NULL */
-  XSQ_ERR_INVALID_ARGUMENT = 2,  /* an argument or configuration value is not acceptable */
-  XSQ_ERR_OUT_OF_RANGE = 3,      /* an index, id or size outside its range */
-  XSQ_ERR_UNKNOWN_KEY = 4,       /* a configuration key the library does not know */
-  XSQ_ERR_WRONG_TYPE = 5,        /* a configuration value of the wrong type */
-  XSQ_ERR_PARSE = 6,             /* a map or parameter text that does not parse (line, column) */
-  XSQ_ERR_IO = 7,                /* a file that cannot be read or written (path) */
-  XSQ_ERR_BUFFER_TOO_SMALL = 8,  /* a caller-allocated buffer is too short; the length is reported */
-  XSQ_ERR_CALLBACK = 9,          /* a user callback failed or returned something invalid */
-  XSQ_ERR_NUMERIC = 10,          /* a NaN, infinite or out-of-range number (e.g. from a plugin) */
-  XSQ_ERR_UNKNOWN_NAME = 11,     /* an algorithm, scenario or plugin name that is not known */
+  XSQ_ERR_NULL_ARGUMENT = 1,    /* a required pointer argument was NULL */
+  XSQ_ERR_INVALID_ARGUMENT = 2, /* an argument or configuration value is not acceptable */
+  XSQ_ERR_OUT_OF_RANGE = 3,     /* an index, id or size outside its range */
+  XSQ_ERR_UNKNOWN_KEY = 4,      /* a configuration key the library does not know */
+  XSQ_ERR_WRONG_TYPE = 5,       /* a configuration value of the wrong type */
+  XSQ_ERR_PARSE = 6,            /* a map or parameter text that does not parse (line, column) */
+  XSQ_ERR_IO = 7,               /* a file that cannot be read or written (path) */
+  XSQ_ERR_BUFFER_TOO_SMALL = 8, /* a caller-allocated buffer is too short; the length is reported */
+  XSQ_ERR_CALLBACK = 9,         /* a user callback failed or returned something invalid */
+  XSQ_ERR_NUMERIC = 10,         /* a NaN, infinite or out-of-range number (e.g. from a plugin) */
+  XSQ_ERR_UNKNOWN_NAME = 11,    /* an algorithm, scenario or plugin name that is not known */
   XSQ_ERR_OUT_OF_MEMORY = 12,
-  XSQ_ERR_INTERNAL = 13,         /* a bug in libxsq: please report it */
-  XSQ_ERR_PLUGIN_NOT_LOADABLE = 14,    /* dlopen failed */
-  XSQ_ERR_PLUGIN_NO_ENTRY = 15,        /* the library has no xsq_plugin_entry symbol */
-  XSQ_ERR_PLUGIN_ABI_MISMATCH = 16,    /* the plugin was built for another plugin ABI major */
-  XSQ_ERR_PLUGIN_STRUCT_SIZE = 17,     /* the descriptor's struct_size is too small */
+  XSQ_ERR_INTERNAL = 13,                /* a bug in libxsq: please report it */
+  XSQ_ERR_PLUGIN_NOT_LOADABLE = 14,     /* dlopen failed */
+  XSQ_ERR_PLUGIN_NO_ENTRY = 15,         /* the library has no xsq_plugin_entry symbol */
+  XSQ_ERR_PLUGIN_ABI_MISMATCH = 16,     /* the plugin was built for another plugin ABI major */
+  XSQ_ERR_PLUGIN_STRUCT_SIZE = 17,      /* the descriptor's struct_size is too small */
   XSQ_ERR_PLUGIN_MISSING_FUNCTION = 18, /* a required function pointer is NULL */
-  XSQ_ERR_PLUGIN_INVALID_NAME = 19,    /* the plugin name is not [a-z0-9_]+ */
-  XSQ_ERR_PLUGIN_DUPLICATE = 20,       /* a plugin of that name was already loaded */
-  XSQ_ERR_PLUGIN_CREATE = 21,          /* the plugin's create() failed (bad parameters) */
-  XSQ_ERR_PLUGIN_CONTRACT = 22,        /* the plugin broke the similarity contract */
-  XSQ_ERR_STATE = 23,                  /* a call out of order (e.g. step before reset) */
-  XSQ_ERR_CANCELLED = 24               /* a callback asked to stop */
+  XSQ_ERR_PLUGIN_INVALID_NAME = 19,     /* the plugin name is not [a-z0-9_]+ */
+  XSQ_ERR_PLUGIN_DUPLICATE = 20,        /* a plugin of that name was already loaded */
+  XSQ_ERR_PLUGIN_CREATE = 21,           /* the plugin's create() failed (bad parameters) */
+  XSQ_ERR_PLUGIN_CONTRACT = 22,         /* the plugin broke the similarity contract */
+  XSQ_ERR_STATE = 23,                   /* a call out of order (e.g. step before reset) */
+  XSQ_ERR_CANCELLED = 24                /* a callback asked to stop */
 } xsq_status;
 
 /* The message of the last failed call on this thread ("" if none since the last success of a call

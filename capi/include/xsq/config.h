@@ -30,16 +30,17 @@ XSQ_API xsq_status xsq_config_set_bool(xsq_config* config, const char* key, int3
 /* value is copied. */
 XSQ_API xsq_status xsq_config_set_str(xsq_config* config, const char* key, const char* value);
 /* Parses `text` by the key's type ("0.5", "80000", "true", "linear"). */
-XSQ_API xsq_status xsq_config_set_from_string(xsq_config* config, const char* key, const char* text);
+XSQ_API xsq_status xsq_config_set_from_string(xsq_config* config, const char* key,
+                                              const char* text);
 
 /* The value set, or the key's default. */
 XSQ_API xsq_status xsq_config_get_f64(const xsq_config* config, const char* key, double* out);
 XSQ_API xsq_status xsq_config_get_i64(const xsq_config* config, const char* key, int64_t* out);
 XSQ_API xsq_status xsq_config_get_bool(const xsq_config* config, const char* key, int32_t* out);
-/* Writes the value as text (any type) with its terminating NUL into the caller-allocated `buffer` of
- * `buffer_len` bytes and its length without the NUL into *out_len (if not NULL). buffer may be NULL
- * when buffer_len is 0, to query the length. A short buffer gives XSQ_ERR_BUFFER_TOO_SMALL with
- * *out_len set. */
+/* Writes the value as text (any type) with its terminating NUL into the caller-allocated `buffer`
+ * of `buffer_len` bytes and its length without the NUL into *out_len (if not NULL). buffer may be
+ * NULL when buffer_len is 0, to query the length. A short buffer gives XSQ_ERR_BUFFER_TOO_SMALL
+ * with *out_len set. */
 XSQ_API xsq_status xsq_config_get_str(const xsq_config* config, const char* key, char* buffer,
                                       size_t buffer_len, size_t* out_len);
 

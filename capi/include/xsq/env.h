@@ -63,15 +63,16 @@ XSQ_API xsq_status xsq_env_state_dim(const xsq_env* env, int32_t* out);
 XSQ_API xsq_status xsq_env_action_dim(const xsq_env* env, int32_t* out);
 /* Copies the num_states x state_dim (num_actions x action_dim) features, row-major, into the
  * caller-allocated `buffer` of `buffer_len` doubles; *out_len (if not NULL) receives the number
- * needed. buffer may be NULL with buffer_len 0 to query; a short buffer is XSQ_ERR_BUFFER_TOO_SMALL. */
+ * needed. buffer may be NULL with buffer_len 0 to query; a short buffer is
+ * XSQ_ERR_BUFFER_TOO_SMALL. */
 XSQ_API xsq_status xsq_env_state_features(const xsq_env* env, double* buffer, size_t buffer_len,
                                           size_t* out_len);
 XSQ_API xsq_status xsq_env_action_features(const xsq_env* env, double* buffer, size_t buffer_len,
                                            size_t* out_len);
 
 /* Grid worlds only (XSQ_ERR_INVALID_ARGUMENT otherwise). Fine-grid size; state id of fine cell
- * (row, col), -1 when that cell is not a state (obstacle, cliff) and XSQ_ERR_OUT_OF_RANGE when it is
- * off the grid; the cell of a state; the start state. */
+ * (row, col), -1 when that cell is not a state (obstacle, cliff) and XSQ_ERR_OUT_OF_RANGE when it
+ * is off the grid; the cell of a state; the start state. */
 XSQ_API xsq_status xsq_env_grid_size(const xsq_env* env, int32_t* out_rows, int32_t* out_cols);
 XSQ_API xsq_status xsq_env_state_id(const xsq_env* env, int32_t row, int32_t col, int32_t* out);
 XSQ_API xsq_status xsq_env_state_coords(const xsq_env* env, int32_t state, int32_t* out_row,

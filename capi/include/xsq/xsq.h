@@ -14,10 +14,10 @@
 #ifndef XSQ_XSQ_H
 #define XSQ_XSQ_H
 
+#include "xsq/agent.h"
 #include "xsq/common.h"
 #include "xsq/config.h"
 #include "xsq/env.h"
 #include "xsq/registry.h"
-#include "xsq/agent.h"
 
 #endif

@@ -17,7 +17,7 @@ struct EvalPoint {
 
 struct TrainOptions {
   int64_t steps = 80000;
-  int64_t eval_every = 500;   // 0: no evaluation
+  int64_t eval_every = 500;  // 0: no evaluation
   int32_t eval_episodes = 21;
   bool eval_at_start = true;  // a point before the first step
   uint64_t seed = 0;
