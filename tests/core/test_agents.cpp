@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "test_agents_doubles.hpp"
+#include "test_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
@@ -20,6 +21,7 @@ using xsq_test::id_features;
 using xsq_test::Table;
 
 namespace {
+using xsq::test::error_of;
 
 EpsilonSchedule greedy() {
   EpsilonSchedule s;
@@ -50,18 +52,6 @@ XSQLearning three_state_xsq(const XsqParams& p, std::shared_ptr<Table> f = three
   a.q()(1, 0) = 2.0;
   a.q()(2, 0) = 0.0;
   return a;
-}
-
-template <typename Fn>
-std::string error_of(Fn fn, ErrorCode code) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error thrown";
-  return "";
 }
 
 }  // namespace

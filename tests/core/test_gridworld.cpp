@@ -8,11 +8,13 @@
 #include <set>
 #include <string>
 
+#include "test_util.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/rng.hpp"
 
 namespace {
+using xsq::test::error_of;
 
 using xsq::ActionFeatures;
 using xsq::Cell;
@@ -23,19 +25,6 @@ using xsq::GridOptions;
 using xsq::GridWorld;
 using xsq::Rng;
 using xsq::StateFeatures;
-
-// Runs `fn`, expects an xsq::Error with `code`, returns its message ("" when none was thrown).
-template <typename Fn>
-std::string error_of(Fn fn, ErrorCode code) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no xsq::Error thrown";
-  return "";
-}
 
 std::string parse_error(const std::string& text, const std::string& source = "<string>") {
   return error_of([&] { GridMap::parse(text, source); }, ErrorCode::Parse);

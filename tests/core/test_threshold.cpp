@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "test_util.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/threshold.hpp"
@@ -11,23 +12,13 @@
 using namespace xsq;
 
 namespace {
+using xsq::test::error_of;
 ThresholdParams params(ThresholdKind kind) {
   ThresholdParams p;
   p.kind = kind;
   return p;
 }
 
-template <typename Fn>
-std::string error_of(Fn fn, ErrorCode code) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error thrown";
-  return "";
-}
 }  // namespace
 
 TEST(Threshold, ConstantIsTheLiteralTable2Reading) {

@@ -8,10 +8,12 @@
 #include <string>
 #include <vector>
 
+#include "test_util.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
 
 namespace {
+using xsq::test::error_of;
 
 using xsq::Error;
 using xsq::ErrorCode;
@@ -31,18 +33,6 @@ GridOptions opts(int32_t cell_size, int32_t actions, double slip = 0.0, int32_t 
 GridWorld builtin(int32_t cell_size, int32_t actions, double slip = 0.0, int32_t max_steps = 200) {
   return GridWorld(GridMap::parse(xsq::builtin_base_map()),
                    opts(cell_size, actions, slip, max_steps));
-}
-
-template <typename Fn>
-std::string error_of(Fn fn, ErrorCode code) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no xsq::Error thrown";
-  return "";
 }
 
 // Largest |Q(s,a) - (B Q)(s,a)| over non-goal states, with B the Bellman optimality operator

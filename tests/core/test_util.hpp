@@ -1,0 +1,26 @@
+// Shared by the GoogleTest files of the core.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "xsq/core/error.hpp"
+
+namespace xsq::test {
+
+// Runs `fn`, expects an xsq::Error with `code` and returns its message ("" when none was thrown,
+// which fails the test).
+template <typename Fn>
+std::string error_of(Fn fn, ErrorCode code) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no xsq::Error thrown";
+  return "";
+}
+
+}  // namespace xsq::test
