@@ -23,6 +23,7 @@ option(XSQ_BUILD_TESTS "Build the test suites" ON)
 option(XSQ_BUILD_EXAMPLES "Build the examples" ON)
 option(XSQ_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(XSQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(XSQ_TSAN "Build with ThreadSanitizer" OFF)
 
 include(GNUInstallDirs)
 include(cmake/XsqDependencies.cmake)
@@ -34,6 +35,10 @@ endif()
 if(XSQ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(XSQ_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # Every build product lands in one folder, so the shipped plugins sit next to libxsq.so in the

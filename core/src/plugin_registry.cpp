@@ -12,6 +12,7 @@
 #include <deque>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <set>
 #include <system_error>
@@ -132,6 +133,9 @@ std::string strip_prefix(const std::string& text, const std::string& prefix) {
 struct Library {
   void* handle = nullptr;
   std::string path;
+  // What the entry returned for index 0, 1, ... up to its NULL: asked once per loaded library and
+  // process, so a plugin's static state is written only while no instance of it exists.
+  std::vector<const xsq_similarity_plugin*> descriptors;
   Library(void* h, std::string p) : handle(h), path(std::move(p)) {}
   Library(const Library&) = delete;
   Library& operator=(const Library&) = delete;
@@ -188,9 +192,18 @@ namespace {
 
 using State = PluginRegistry::State;
 
-// Opens and validates one library; the caller holds the state's mutex. Throws Refusal.
-std::vector<std::shared_ptr<const Entry>> open_library(const State& state,
-                                                       const std::string& path) {
+// Loading and the calls of plugin entries are serialised across the process: two registries may
+// load the same library (one dlopen handle) at once, and a plugin keeps the host table in a static
+// (xsq/plugin.h promises that the entry is never called from two threads at once).
+std::mutex& entry_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// The Library of the shared object at `path`: the one already loaded in this process (by any
+// registry), or a new one whose entry is called here, once. The caller holds entry_mutex().
+std::shared_ptr<Library> open_shared(const std::string& path) {
+  static std::map<void*, std::weak_ptr<Library>> loaded;
   dlerror();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
@@ -198,6 +211,14 @@ std::vector<std::shared_ptr<const Entry>> open_library(const State& state,
     std::string why = err != nullptr ? err : "unknown dlopen error";
     throw Refusal(ErrorCode::PluginNotLoadable, path,
                   "not loadable: " + strip_prefix(why, path + ": "));
+  }
+  for (auto it = loaded.begin(); it != loaded.end();)
+    it = it->second.expired() ? loaded.erase(it) : std::next(it);
+  const auto known = loaded.find(handle);
+  if (known != loaded.end()) {
+    std::shared_ptr<Library> library = known->second.lock();
+    dlclose(handle);  // the Library holds its own reference
+    return library;
   }
   auto library = std::make_shared<Library>(handle, path);
 
@@ -210,8 +231,6 @@ std::vector<std::shared_ptr<const Entry>> open_library(const State& state,
   xsq_plugin_entry_fn entry;
   static_assert(sizeof entry == sizeof symbol, "function and object pointers of one size");
   std::memcpy(&entry, &symbol, sizeof entry);
-
-  std::vector<std::shared_ptr<const Entry>> found;
   for (uint32_t index = 0;; ++index) {
     if (index == kMaxDescriptors)
       throw Refusal(ErrorCode::PluginContract, path,
@@ -220,6 +239,22 @@ std::vector<std::shared_ptr<const Entry>> open_library(const State& state,
     clear_plugin_error();
     const xsq_similarity_plugin* d = entry(XSQ_PLUGIN_ABI_VERSION, index, &kHost);
     if (d == nullptr) break;
+    library->descriptors.push_back(d);
+  }
+  loaded[handle] = library;
+  return library;
+}
+
+// Opens and validates one library; the caller holds the state's mutex (always taken before
+// entry_mutex()). Throws Refusal.
+std::vector<std::shared_ptr<const Entry>> open_library(const State& state,
+                                                       const std::string& path) {
+  std::lock_guard<std::mutex> entry_lock(entry_mutex());
+  const std::shared_ptr<Library> library = open_shared(path);
+  std::vector<std::shared_ptr<const Entry>> found;
+  for (uint32_t index = 0; index < library->descriptors.size(); ++index) {
+    const xsq_similarity_plugin* d = library->descriptors[index];
+
     const std::string which = "descriptor " + std::to_string(index);
 
     const uint32_t major = XSQ_PLUGIN_ABI_VERSION_MAJOR(d->abi_version);

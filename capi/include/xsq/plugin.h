@@ -22,7 +22,9 @@
  * C-locale decimal (strtod). Unless a plugin documents otherwise a key may appear once. An unknown
  * key, a repeated key or a bad value makes create() fail with a message that names the key.
  *
- * Threads. The host may call evaluate() and radius() on one instance from several threads at once
+ * Threads. The host never calls the entry from two threads at once (loads are serialised across the
+ * process, also between registries). The host may call evaluate() and radius() on one instance
+ * from several threads at once
  * (they take a const instance and must not modify it); create() and destroy() of distinct
  * instances may also run concurrently. None of the functions may throw (C++ plugins catch
  * everything), abort or exit.
