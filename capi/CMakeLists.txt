@@ -41,5 +41,8 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/xsqConfigVersion.cm
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/xsqConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/xsqConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/xsq)
+# The prefix relative to the .pc file, so that `cmake --install --prefix DIR` gives a right file.
+file(RELATIVE_PATH XSQ_PC_PREFIX_FROM_PCDIR "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
+     "${CMAKE_INSTALL_PREFIX}")
 configure_file(${PROJECT_SOURCE_DIR}/cmake/xsq.pc.in ${CMAKE_CURRENT_BINARY_DIR}/xsq.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/xsq.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

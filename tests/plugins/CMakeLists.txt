@@ -101,6 +101,7 @@ add_test(NAME plugins.install
     -DC_FLAGS=${CMAKE_C_FLAGS}
     -DEXE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
     -DSANITIZE=${XSQ_SANITIZE}
+    -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(plugins.install PROPERTIES LABELS "plugins;install" TIMEOUT 600
   RUN_SERIAL TRUE)

@@ -61,6 +61,11 @@ run(WHAT "custom_plugin_demo"
 if(NOT RUN_OUTPUT MATCHES "manhattan")
   message(FATAL_ERROR "custom_plugin_demo did not report the manhattan similarity")
 endif()
+if(RUN_OUTPUT MATCHES "xsq agent with similarity=manhattan: ([0-9]+) steps")
+  message(STATUS "custom plugin trained an agent")
+else()
+  message(FATAL_ERROR "custom_plugin_demo did not train an XSQ agent with the manhattan plugin")
+endif()
 
 find_program(tool xsq-plugins PATHS ${prefix}/bin NO_DEFAULT_PATH)
 if(NOT tool)
@@ -75,4 +80,16 @@ foreach(name inverse_distance gaussian jaccard mixed)
 endforeach()
 run(WHAT "installed xsq-plugins check inverse_distance"
     COMMAND ${CMAKE_COMMAND} -E env --unset=XSQ_PLUGIN_PATH ${tool} check inverse_distance)
+# pkg-config: the installed xsq.pc points into this prefix even though the build was configured
+# for another one.
+find_program(pkgconfig pkg-config)
+if(pkgconfig)
+  run(WHAT "pkg-config --cflags --libs xsq"
+      COMMAND ${CMAKE_COMMAND} -E env PKG_CONFIG_PATH=${prefix}/${LIBDIR}/pkgconfig
+              ${pkgconfig} --cflags --libs xsq)
+  string(REGEX MATCH "-I([^ \n]+)" _ "${RUN_OUTPUT}")
+  if(NOT EXISTS "${CMAKE_MATCH_1}/xsq/xsq.h" OR NOT RUN_OUTPUT MATCHES "-lxsq")
+    message(FATAL_ERROR "xsq.pc does not point at ${prefix}: ${RUN_OUTPUT}")
+  endif()
+endif()
 message(STATUS "install test passed")
