@@ -17,11 +17,6 @@ SimilarityFactory default_similarity_factory();
 }  // namespace xsq::capi
 
 namespace {
-void check_state(const xsq::Agent& a, int32_t state) {
-  if (state < 0 || state >= a.num_states())
-    fail(ErrorCode::OutOfRange,
-         "state " + std::to_string(state) + " outside [0, " + std::to_string(a.num_states()) + ")");
-}
 xsq_agent* new_agent(const char* algorithm, const xsq_env& env, const xsq_config* config,
                      const xsq::SimilarityFactory& similarities) {
   const xsq::Config& cfg = xsq::capi::config_or_default(config);
@@ -186,10 +181,8 @@ XSQ_API xsq_status xsq_agent_get_q_value(const xsq_agent* agent, int32_t state, 
   XSQ_TRY("xsq_agent_get_q_value") {
     XSQ_CHECK_NOT_NULL(agent);
     XSQ_CHECK_NOT_NULL(out);
-    check_state(*agent->agent, state);
-    if (action < 0 || action >= agent->agent->num_actions())
-      fail(ErrorCode::OutOfRange, "action " + std::to_string(action) + " outside [0, " +
-                                      std::to_string(agent->agent->num_actions()) + ")");
+    xsq::check_id(state, agent->agent->num_states(), "state");
+    xsq::check_id(action, agent->agent->num_actions(), "action");
     *out = agent->agent->q()(state, action);
     return ok();
   }

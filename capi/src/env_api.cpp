@@ -30,12 +30,6 @@ const xsq::GridWorld& require_grid(const xsq_env* env) {
   return *env->grid;
 }
 
-void check_state(const xsq::Environment& env, int32_t state, const char* name) {
-  if (state < 0 || state >= env.num_states())
-    fail(ErrorCode::OutOfRange, std::string(name) + " " + std::to_string(state) + " outside [0, " +
-                                    std::to_string(env.num_states()) + ")");
-}
-
 }  // namespace
 
 extern "C" {
@@ -201,7 +195,7 @@ XSQ_API xsq_status xsq_env_state_coords(const xsq_env* env, int32_t state, int32
     XSQ_CHECK_NOT_NULL(out_row);
     XSQ_CHECK_NOT_NULL(out_col);
     const xsq::GridWorld& g = require_grid(env);
-    check_state(g, state, "state");
+    xsq::check_id(state, g.num_states(), "state");
     const auto rc = g.coords(state);
     *out_row = rc.first;
     *out_col = rc.second;

@@ -53,31 +53,21 @@ Agent::Agent(int32_t num_states, int32_t num_actions, double alpha, double gamma
 }
 
 void Agent::update(const Transition& t) {
-  if (t.state < 0 || t.state >= num_states())
-    fail(ErrorCode::OutOfRange,
-         "state " + std::to_string(t.state) + " outside [0, " + std::to_string(num_states()) + ")");
-  if (t.next_state < 0 || t.next_state >= num_states())
-    fail(ErrorCode::OutOfRange, "next_state " + std::to_string(t.next_state) + " outside [0, " +
-                                    std::to_string(num_states()) + ")");
-  if (t.action < 0 || t.action >= num_actions())
-    fail(ErrorCode::OutOfRange, "action " + std::to_string(t.action) + " outside [0, " +
-                                    std::to_string(num_actions()) + ")");
+  check_id(t.state, num_states(), "state");
+  check_id(t.next_state, num_states(), "next_state");
+  check_id(t.action, num_actions(), "action");
   if (!std::isfinite(t.reward)) fail(ErrorCode::Numeric, "reward is not finite");
   apply(t);
   ++steps_;
 }
 
 int32_t Agent::act(int32_t state, Rng& rng) const {
-  if (state < 0 || state >= num_states())
-    fail(ErrorCode::OutOfRange,
-         "state " + std::to_string(state) + " outside [0, " + std::to_string(num_states()) + ")");
+  check_id(state, num_states(), "state");
   return epsilon_greedy(q_.row(state).data(), num_actions(), epsilon(), rng);
 }
 
 int32_t Agent::act_greedy(int32_t state, Rng& rng) const {
-  if (state < 0 || state >= num_states())
-    fail(ErrorCode::OutOfRange,
-         "state " + std::to_string(state) + " outside [0, " + std::to_string(num_states()) + ")");
+  check_id(state, num_states(), "state");
   return argmax_random_tie(q_.row(state).data(), num_actions(), rng);
 }
 

@@ -53,9 +53,7 @@ int32_t Episode::reset(Rng& rng) {
 Episode::Outcome Episode::step(int32_t action, Rng& rng) {
   if (!active_)
     fail(ErrorCode::State, "the episode has ended or was never reset: call reset first");
-  if (action < 0 || action >= env_->num_actions())
-    fail(ErrorCode::OutOfRange, "action " + std::to_string(action) + " outside [0, " +
-                                    std::to_string(env_->num_actions()) + ")");
+  check_id(action, env_->num_actions(), "action");
   const StepResult r = env_->step(state_, action, rng);
   state_ = r.next_state;
   ++steps_;

@@ -2,6 +2,7 @@
 // maps the code one to one onto xsq_status (the numbers are the same and pinned there).
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -46,6 +47,13 @@ class Error : public std::runtime_error {
 
 [[noreturn]] inline void fail(ErrorCode code, const std::string& message) {
   throw Error(code, message);
+}
+
+// Error(OutOfRange) "<what> <id> outside [0, <count>)" unless 0 <= id < count.
+inline void check_id(int64_t id, int64_t count, const char* what) {
+  if (id < 0 || id >= count)
+    fail(ErrorCode::OutOfRange, std::string(what) + " " + std::to_string(id) + " outside [0, " +
+                                    std::to_string(count) + ")");
 }
 
 }  // namespace xsq
