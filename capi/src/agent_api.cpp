@@ -195,15 +195,7 @@ XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_con
     XSQ_CHECK_NOT_NULL(agent);
     XSQ_CHECK_NOT_NULL(env);
     const xsq::Config& cfg = xsq::capi::config_or_default(options);
-    xsq::TrainOptions o;
-    o.steps = cfg.get_int("train.steps");
-    o.eval_every = cfg.get_int("train.eval_every");
-    const int64_t episodes = cfg.get_int("train.eval_episodes");
-    if (episodes < 1 || episodes > 1000000)
-      fail(ErrorCode::OutOfRange, "train.eval_episodes must be in [1, 1000000]");
-    o.eval_episodes = static_cast<int32_t>(episodes);
-    o.eval_at_start = cfg.get_bool("train.eval_at_start");
-    o.seed = static_cast<uint64_t>(cfg.get_int("train.seed"));
+    const xsq::TrainOptions o = xsq::train_options_from_config(cfg);
     xsq::EvalCallback cb;
     if (on_eval != nullptr)
       cb = [on_eval, user](const xsq::EvalPoint& p) {

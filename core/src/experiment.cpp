@@ -140,18 +140,11 @@ GridWorld make_world(const ExperimentPlan& plan, size_t config, size_t scenario)
 }
 
 TrainOptions experiment_train_options(const Config& cfg, uint64_t seed) {
-  TrainOptions o;
-  o.steps = cfg.get_int("train.steps");
-  o.eval_every = cfg.get_int("train.eval_every");
-  const int64_t episodes = cfg.get_int("train.eval_episodes");
-  o.eval_at_start = cfg.get_bool("train.eval_at_start");
+  TrainOptions o = train_options_from_config(cfg);
   o.seed = seed;
   if (o.steps < 0) fail(ErrorCode::OutOfRange, "train.steps must be >= 0");
   if (o.eval_every < 1)
     fail(ErrorCode::OutOfRange, "train.eval_every must be >= 1 (the protocol needs a curve)");
-  if (episodes < 1 || episodes > std::numeric_limits<int32_t>::max())
-    fail(ErrorCode::OutOfRange, "train.eval_episodes must be >= 1");
-  o.eval_episodes = static_cast<int32_t>(episodes);
   if (!o.eval_at_start && o.steps < o.eval_every)
     fail(ErrorCode::OutOfRange,
          "train.steps < train.eval_every with train.eval_at_start = false leaves no evaluation");

@@ -6,6 +6,19 @@
 
 namespace xsq {
 
+TrainOptions train_options_from_config(const Config& cfg) {
+  TrainOptions o;
+  o.steps = cfg.get_int("train.steps");
+  o.eval_every = cfg.get_int("train.eval_every");
+  const int64_t episodes = cfg.get_int("train.eval_episodes");
+  if (episodes < 1 || episodes > 1000000)
+    fail(ErrorCode::OutOfRange, "train.eval_episodes must be in [1, 1000000]");
+  o.eval_episodes = static_cast<int32_t>(episodes);
+  o.eval_at_start = cfg.get_bool("train.eval_at_start");
+  o.seed = static_cast<uint64_t>(cfg.get_int("train.seed"));
+  return o;
+}
+
 double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, Rng& rng) {
   if (episodes < 1) fail(ErrorCode::OutOfRange, "eval_episodes must be >= 1");
   if (env.max_steps() <= 0)

@@ -23,6 +23,10 @@ struct TrainOptions {
   uint64_t seed = 0;
 };
 
+// The train.* keys of `cfg` (train.steps, train.eval_every, train.eval_episodes, in [1, 1000000],
+// train.eval_at_start, train.seed); errors name the key.
+TrainOptions train_options_from_config(const Config& cfg);
+
 // Called after each evaluation; return false to stop training (train() then returns normally).
 using EvalCallback = std::function<bool(const EvalPoint&)>;
 
