@@ -29,3 +29,6 @@ add_test(NAME capi.exported_symbols
           -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/exported_symbols.txt
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 set_tests_properties(capi.header_c99 capi.header_cxx capi.exported_symbols PROPERTIES LABELS capi)
+
+# The tests that run threads, which CI also runs under ThreadSanitizer (.ci/sanitize tsan).
+set_property(TEST capi.test_threads APPEND PROPERTY LABELS concurrency)

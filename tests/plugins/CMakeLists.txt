@@ -101,7 +101,11 @@ add_test(NAME plugins.install
     -DC_FLAGS=${CMAKE_C_FLAGS}
     -DEXE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
     -DSANITIZE=${XSQ_SANITIZE}
+    -DTSAN=${XSQ_TSAN}
     -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(plugins.install PROPERTIES LABELS "plugins;install" TIMEOUT 600
   RUN_SERIAL TRUE)
+
+# The registry suite loads and evaluates plugins from several threads (.ci/sanitize tsan).
+set_property(TEST plugins.test_registry APPEND PROPERTY LABELS concurrency)

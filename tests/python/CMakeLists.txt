@@ -20,5 +20,12 @@ if(XSQ_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6
                   OUTPUT_VARIABLE xsq_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
   list(APPEND xsq_python_env "LD_PRELOAD=${xsq_libasan} ${xsq_libstdcxx}" "ASAN_OPTIONS=detect_leaks=0")
+elseif(XSQ_TSAN)
+  # Likewise for ThreadSanitizer: its runtime is preloaded so that it starts with the interpreter.
+  execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libtsan.so
+                  OUTPUT_VARIABLE xsq_libtsan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6
+                  OUTPUT_VARIABLE xsq_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND xsq_python_env "LD_PRELOAD=${xsq_libtsan} ${xsq_libstdcxx}")
 endif()
 set_tests_properties(python.binding PROPERTIES LABELS python ENVIRONMENT "${xsq_python_env}")

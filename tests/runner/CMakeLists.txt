@@ -21,3 +21,5 @@ foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib)
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})
   set_tests_properties(runner.${check} PROPERTIES LABELS runner TIMEOUT 120)
 endforeach()
+# The runner's thread pool: --threads determinism and shard + merge (.ci/sanitize tsan).
+set_property(TEST runner.threads runner.shard_merge APPEND PROPERTY LABELS concurrency)
