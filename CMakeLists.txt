@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.18)
+cmake_minimum_required(VERSION 3.24)
 project(xsq VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Similarity-based tabular reinforcement learning (XSQ-Learning)")
 
@@ -20,6 +20,7 @@ endif()
 
 option(XSQ_WERROR "Treat warnings as errors" OFF)
 option(XSQ_BUILD_TESTS "Build the test suites" ON)
+option(XSQ_BUILD_APPS "Build the installed tools xsq-experiment and xsq-plugins" ON)
 option(XSQ_BUILD_EXAMPLES "Build the examples" ON)
 option(XSQ_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(XSQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -54,6 +55,9 @@ endif()
 add_subdirectory(core)
 add_subdirectory(capi)
 add_subdirectory(plugins)
+if(XSQ_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
 if(XSQ_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()

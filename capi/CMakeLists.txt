@@ -12,7 +12,7 @@ target_include_directories(xsq PUBLIC
 target_include_directories(xsq PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(xsq PRIVATE XSQ_BUILDING_LIBRARY)
 target_compile_options(xsq PRIVATE ${XSQ_WARNINGS})
-target_link_libraries(xsq PRIVATE xsq_core)
+target_link_libraries(xsq PRIVATE xsq::core)
 set_target_properties(xsq PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${XSQ_ABI_VERSION}

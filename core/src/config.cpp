@@ -1,11 +1,14 @@
 #include "xsq/core/config.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <set>
 #include <sstream>
 
+#include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
 
 namespace xsq {
@@ -13,64 +16,6 @@ namespace xsq {
 namespace {
 
 using VT = ValueType;
-
-std::vector<KeySpec> make_schema() {
-  return {
-      // Shared by every agent (SPEC.md section 5 defaults).
-      {"alpha", VT::Double, 0.1, "learning rate, in (0, 1]"},
-      {"gamma", VT::Double, 0.99, "discount factor, in [0, 1]"},
-      {"epsilon.schedule", VT::String, std::string("linear"),
-       "exploration schedule: linear or constant"},
-      {"epsilon.start", VT::Double, 1.0, "epsilon at step 0 (the constant value for 'constant')"},
-      {"epsilon.end", VT::Double, 0.25, "epsilon after epsilon.steps steps (linear)"},
-      {"epsilon.steps", VT::Int, int64_t{50000}, "steps of the linear decay, >= 0"},
-      {"seed", VT::Int, int64_t{0}, "seed of the agent's own random stream (xsq_agent_act)"},
-      // QL-Smooth.
-      {"smooth.beta", VT::Double, 0.2, "QL-Smooth smoothing rate beta, in [0, 1]"},
-      {"smooth.delta_s", VT::Double, 1.0, "QL-Smooth Observation threshold on ||x(s)-x(u)||"},
-      {"smooth.delta_a", VT::Double, 1.4, "QL-Smooth Action threshold on ||m(a)-m(b)||"},
-      // XSQ-Learning.
-      {"xsq.threshold", VT::String, std::string("linear"),
-       "threshold policy: constant, linear, exponential, knn or td"},
-      {"xsq.delta", VT::Double, 0.8, "threshold delta (constant) or its start delta0"},
-      {"xsq.threshold.delta_end", VT::Double, 1.0, "linear/exponential: final threshold"},
-      {"xsq.threshold.steps", VT::Int, int64_t{10000}, "linear: steps from delta0 to delta_end"},
-      {"xsq.threshold.half_life", VT::Double, 2500.0, "exponential: half-life in steps"},
-      {"xsq.threshold.k", VT::Int, int64_t{8}, "knn: neighbours per pair"},
-      {"xsq.threshold.delta_floor", VT::Double, 0.5, "knn: lowest similarity considered"},
-      {"xsq.threshold.delta_min", VT::Double, 0.5, "td: lowest threshold"},
-      {"xsq.threshold.fast", VT::Double, 0.1, "td: rate of the fast moving average of |td|"},
-      {"xsq.threshold.slow", VT::Double, 0.001, "td: rate of the slow moving average of |td|"},
-      {"xsq.clip", VT::Double, 0.4, "sim_clip_value c, in [0, 1]"},
-      {"xsq.iota", VT::Double, 1e-5, "iota, > 0"},
-      {"xsq.propagation", VT::String, std::string("target"),
-       "target: neighbour moves toward y; td: neighbour receives beta_clip * td"},
-      // Similarity for QSLearning and XSQ.
-      {"similarity", VT::String, std::string("inverse_distance"), "similarity plugin name"},
-      {"similarity.params", VT::String, std::string(""), "plugin parameters, key=value;key=value"},
-      {"neighbours.mode", VT::String, std::string("index"),
-       "index (radius search where the plugin has a bound) or brute (scan every pair)"},
-      {"neighbours.cache_mb", VT::Double, 256.0,
-       "memory bound of an agent's neighbourhood cache in MiB, in [0, 1048576]; past it, "
-       "neighbourhoods are recomputed on each visit"},
-      {"neighbours.build", VT::String, std::string("lazy"),
-       "lazy (a neighbourhood is built on its pair's first visit) or eager (all at creation)"},
-      // Environment (grid world) options.
-      {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1"},
-      {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
-      {"env.slip", VT::Double, 0.0, "probability that the move is replaced by another, in [0, 1]"},
-      {"env.features", VT::String, std::string("unit"), "state features: unit, cells or fine"},
-      {"env.action_features", VT::String, std::string("vector"),
-       "action features: vector or length"},
-      {"env.max_steps", VT::Int, int64_t{200}, "episode truncation, >= 1"},
-      // Training loop.
-      {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0"},
-      {"train.eval_every", VT::Int, int64_t{500}, "steps between evaluations, 0 = none"},
-      {"train.eval_episodes", VT::Int, int64_t{21}, "greedy test episodes per evaluation, >= 1"},
-      {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
-      {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
-  };
-}
 
 const KeySpec& require_key(const std::string& key) {
   const KeySpec* spec = find_key(key);
@@ -124,9 +69,79 @@ std::string value_to_string(const Value& v) {
   }
 }
 
-const std::vector<KeySpec>& config_schema() {
-  static const std::vector<KeySpec> schema = make_schema();
+namespace {
+std::vector<KeyGroup>& key_groups() {
+  static std::vector<KeyGroup> groups;
+  return groups;
+}
+bool schema_built = false;
+
+std::vector<KeySpec> build_schema() {
+  std::vector<KeyGroup> groups = key_groups();
+  // By rank, then by first key, so that the order does not depend on the link order.
+  std::stable_sort(groups.begin(), groups.end(), [](const KeyGroup& a, const KeyGroup& b) {
+    if (a.rank != b.rank) return a.rank < b.rank;
+    const std::string ka = a.keys.empty() ? "" : a.keys.front().key;
+    const std::string kb = b.keys.empty() ? "" : b.keys.front().key;
+    return ka < kb;
+  });
+  std::vector<KeySpec> schema;
+  std::set<std::string> seen;
+  for (const auto& g : groups)
+    for (const auto& k : g.keys) {
+      if (!seen.insert(k.key).second)
+        fail(ErrorCode::Internal, "configuration key '" + k.key + "' is declared twice");
+      schema.push_back(k);
+    }
   return schema;
+}
+}  // namespace
+
+bool register_key_group(KeyGroup group) {
+  if (schema_built) std::abort();  // a registration after main started: a programming error
+  key_groups().push_back(std::move(group));
+  return true;
+}
+
+const std::vector<KeySpec>& config_schema() {
+  static const std::vector<KeySpec> schema = [] {
+    schema_built = true;
+    return build_schema();
+  }();
+  return schema;
+}
+
+bool Range::contains(double v) const {
+  if (lo_open ? !(v > lo) : !(v >= lo)) return false;
+  if (hi_open ? !(v < hi) : !(v <= hi)) return false;
+  return true;
+}
+
+std::string Range::describe() const {
+  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+  const auto num = [](double v) { return value_to_string(Value(v)); };
+  if (has_lo && has_hi)
+    return std::string("in ") + (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) +
+           (hi_open ? ")" : "]");
+  if (has_lo) return std::string(lo_open ? "> " : ">= ") + num(lo);
+  if (has_hi) return std::string(hi_open ? "< " : "<= ") + num(hi);
+  return "a number";
+}
+
+void check_value(const KeySpec& spec, const Value& value) {
+  if (spec.range && (value.index() == 0 || value.index() == 1)) {
+    const double v = value.index() == 0 ? static_cast<double>(std::get<int64_t>(value))
+                                        : std::get<double>(value);
+    if (!spec.range->contains(v))
+      fail(ErrorCode::OutOfRange,
+           "configuration key '" + spec.key + "' must be " + spec.range->describe());
+  }
+  if (!spec.choices.empty() && value.index() == 2) {
+    const std::string& v = std::get<std::string>(value);
+    if (std::find(spec.choices.begin(), spec.choices.end(), v) == spec.choices.end())
+      fail_unknown_choice(ErrorCode::InvalidArgument,
+                          "value of configuration key '" + spec.key + "':", v, spec.choices);
+  }
 }
 
 const KeySpec* find_key(const std::string& key) {
@@ -230,8 +245,111 @@ bool Config::get_bool(const std::string& key) const {
   return std::get<bool>(v);
 }
 
+int64_t Config::checked_int(const std::string& key) const {
+  const int64_t v = get_int(key);
+  check_value(require_key(key), Value(v));
+  return v;
+}
+
+double Config::checked_double(const std::string& key) const {
+  const double v = get_double(key);
+  check_value(require_key(key), Value(v));
+  return v;
+}
+
+std::string Config::checked_string(const std::string& key) const {
+  std::string v = get_string(key);
+  check_value(require_key(key), Value(v));
+  return v;
+}
+
 void Config::merge(const Config& over) {
   for (const auto& kv : over.values_) values_[kv.first] = kv.second;
 }
+
+// Shared by every agent
+XSQ_REGISTER_KEYS(
+    100,
+    {
+        {"alpha", VT::Double, 0.1, "learning rate, in (0, 1]"},
+        {"gamma", VT::Double, 0.99, "discount factor, in [0, 1]"},
+        {"epsilon.schedule", VT::String, std::string("linear"),
+         "exploration schedule: linear or constant"},
+        {"epsilon.start", VT::Double, 1.0, "epsilon at step 0 (the constant value for 'constant')"},
+        {"epsilon.end", VT::Double, 0.25, "epsilon after epsilon.steps steps (linear)"},
+        {"epsilon.steps", VT::Int, int64_t{50000}, "steps of the linear decay, >= 0"},
+        {"seed", VT::Int, int64_t{0}, "seed of the agent's own random stream (xsq_agent_act)"},
+    })
+
+// QL-Smooth
+XSQ_REGISTER_KEYS(
+    200,
+    {
+        {"smooth.beta", VT::Double, 0.2, "QL-Smooth smoothing rate beta, in [0, 1]"},
+        {"smooth.delta_s", VT::Double, 1.0, "QL-Smooth Observation threshold on ||x(s)-x(u)||"},
+        {"smooth.delta_a", VT::Double, 1.4, "QL-Smooth Action threshold on ||m(a)-m(b)||"},
+    })
+
+// XSQ-Learning
+XSQ_REGISTER_KEYS(
+    300,
+    {
+        {"xsq.threshold", VT::String, std::string("linear"),
+         "threshold policy: constant, linear, exponential, knn or td"},
+        {"xsq.delta", VT::Double, 0.8, "threshold delta (constant) or its start delta0"},
+        {"xsq.threshold.delta_end", VT::Double, 1.0, "linear/exponential: final threshold"},
+        {"xsq.threshold.steps", VT::Int, int64_t{10000}, "linear: steps from delta0 to delta_end"},
+        {"xsq.threshold.half_life", VT::Double, 2500.0, "exponential: half-life in steps"},
+        {"xsq.threshold.k", VT::Int, int64_t{8}, "knn: neighbours per pair"},
+        {"xsq.threshold.delta_floor", VT::Double, 0.5, "knn: lowest similarity considered"},
+        {"xsq.threshold.delta_min", VT::Double, 0.5, "td: lowest threshold"},
+        {"xsq.threshold.fast", VT::Double, 0.1, "td: rate of the fast moving average of |td|"},
+        {"xsq.threshold.slow", VT::Double, 0.001, "td: rate of the slow moving average of |td|"},
+        {"xsq.clip", VT::Double, 0.4, "sim_clip_value c, in [0, 1]"},
+        {"xsq.iota", VT::Double, 1e-5, "iota, > 0"},
+        {"xsq.propagation", VT::String, std::string("target"),
+         "target: neighbour moves toward y; td: neighbour receives beta_clip * td"},
+    })
+
+// Similarity for QSLearning and XSQ
+XSQ_REGISTER_KEYS(
+    400,
+    {
+        {"similarity", VT::String, std::string("inverse_distance"), "similarity plugin name"},
+        {"similarity.params", VT::String, std::string(""),
+         "plugin parameters, key=value;key=value"},
+        {"neighbours.mode", VT::String, std::string("index"),
+         "index (radius search where the plugin has a bound) or brute (scan every pair)"},
+        {"neighbours.cache_mb", VT::Double, 256.0,
+         "memory bound of an agent's neighbourhood cache in MiB, in [0, 1048576]; past it, "
+         "neighbourhoods are recomputed on each visit"},
+        {"neighbours.build", VT::String, std::string("lazy"),
+         "lazy (a neighbourhood is built on its pair's first visit) or eager (all at creation)"},
+    })
+
+// Environment (grid world) options
+XSQ_REGISTER_KEYS(500,
+                  {
+                      {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1"},
+                      {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
+                      {"env.slip", VT::Double, 0.0,
+                       "probability that the move is replaced by another, in [0, 1]"},
+                      {"env.features", VT::String, std::string("unit"),
+                       "state features: unit, cells or fine"},
+                      {"env.action_features", VT::String, std::string("vector"),
+                       "action features: vector or length"},
+                      {"env.max_steps", VT::Int, int64_t{200}, "episode truncation, >= 1"},
+                  })
+
+// Training loop
+XSQ_REGISTER_KEYS(
+    600,
+    {
+        {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0"},
+        {"train.eval_every", VT::Int, int64_t{500}, "steps between evaluations, 0 = none"},
+        {"train.eval_episodes", VT::Int, int64_t{21}, "greedy test episodes per evaluation, >= 1"},
+        {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
+        {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
+    })
 
 }  // namespace xsq

@@ -3,6 +3,6 @@ file(GLOB XSQ_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_
 foreach(src ${XSQ_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE xsq_core benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE xsq::core benchmark::benchmark)
   target_compile_options(${name} PRIVATE ${XSQ_WARNINGS})
 endforeach()

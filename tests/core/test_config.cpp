@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
+#include "xsq/core/choice.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/error.hpp"
 
@@ -90,4 +92,56 @@ TEST(Config, Merge) {
   a.merge(b);
   EXPECT_EQ(a.get_double("alpha"), 0.2);
   EXPECT_EQ(a.get_double("gamma"), 0.9);
+}
+
+TEST(Config, SchemaIsTheRegisteredGroupsByRankWithoutDuplicates) {
+  const auto& schema = xsq::config_schema();
+  ASSERT_FALSE(schema.empty());
+  EXPECT_EQ(schema.front().key, "alpha");      // rank 100: the agents' common keys come first
+  EXPECT_EQ(schema.back().key, "train.seed");  // rank 600: the training loop's last
+  std::set<std::string> keys;
+  for (const auto& k : schema) EXPECT_TRUE(keys.insert(k.key).second) << k.key << " twice";
+  for (const auto& k : schema) EXPECT_EQ(xsq::find_key(k.key), &k);
+}
+
+TEST(Config, RangesDescribeAndContainTheirBounds) {
+  using xsq::Range;
+  EXPECT_EQ(Range::open_closed(0, 1).describe(), "in (0, 1]");
+  EXPECT_EQ(Range::closed(0, 1048576).describe(), "in [0, 1048576]");
+  EXPECT_EQ(Range::at_least(1).describe(), ">= 1");
+  EXPECT_EQ(Range::above(0).describe(), "> 0");
+  EXPECT_FALSE(Range::open_closed(0, 1).contains(0.0));
+  EXPECT_TRUE(Range::open_closed(0, 1).contains(1.0));
+  EXPECT_TRUE(Range::open_closed(0, 1).contains(1e-300));
+  EXPECT_FALSE(Range::open_closed(0, 1).contains(1.0000000000000002));
+  EXPECT_TRUE(Range::at_least(1).contains(1.0));
+  EXPECT_FALSE(Range::above(0).contains(0.0));
+  EXPECT_FALSE(Range::closed(0, 1).contains(std::nan("")));
+}
+
+TEST(Config, CheckValueNamesTheKeyAndTheAcceptedValues) {
+  const xsq::KeySpec num("k.num", xsq::ValueType::Double, 0.5, "doc",
+                         xsq::Range::open_closed(0, 1));
+  xsq::check_value(num, xsq::Value(1.0));
+  expect_error([&] { xsq::check_value(num, xsq::Value(0.0)); }, ErrorCode::OutOfRange,
+               "configuration key 'k.num' must be in (0, 1]");
+  expect_error([&] { xsq::check_value(num, xsq::Value(int64_t{2})); }, ErrorCode::OutOfRange,
+               "'k.num' must be in (0, 1]");
+  const xsq::KeySpec str("k.str", xsq::ValueType::String, std::string("a"), "doc", std::nullopt,
+                         {"a", "b"});
+  xsq::check_value(str, xsq::Value(std::string("b")));
+  expect_error([&] { xsq::check_value(str, xsq::Value(std::string("c"))); },
+               ErrorCode::InvalidArgument,
+               "unknown value of configuration key 'k.str': 'c' (expected one of: a, b)");
+  const xsq::KeySpec free("k.free", xsq::ValueType::Double, 0.0, "doc");
+  xsq::check_value(free, xsq::Value(-1e300));  // no range: everything goes
+}
+
+TEST(Choice, ParsesKnownNamesAndListsTheOthers) {
+  const std::vector<std::pair<std::string, int>> choices = {{"one", 1}, {"two", 2}};
+  EXPECT_EQ(xsq::parse_choice("number", "two", choices), 2);
+  expect_error([&] { xsq::parse_choice("number", "three", choices, ErrorCode::UnknownName); },
+               ErrorCode::UnknownName, "unknown number 'three' (expected one of: one, two)");
+  EXPECT_EQ(xsq::join_names({}), "");
+  EXPECT_EQ(xsq::join_names({"a"}), "a");
 }

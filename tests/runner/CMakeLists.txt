@@ -1,8 +1,9 @@
-# End-to-end tests of the experiment runner xsq-experiment (examples/xsq-experiment), through ctest:
+# End-to-end tests of the experiment runner xsq-experiment (apps/xsq-experiment), through ctest:
 # files and summary.json schema of a small run, --threads determinism, --shard + merge equal to a
 # single run, bad arguments (exit 2, no output), and a run without matplotlib. The checks need only
 # the Python standard library.
 if(NOT TARGET xsq-experiment)
+  message(STATUS "XSQ_BUILD_APPS is OFF: the xsq-experiment tests (tests/runner) are not added")
   return()
 endif()
 if(EXISTS /usr/bin/python3)

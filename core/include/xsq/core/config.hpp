@@ -1,11 +1,15 @@
-// A keyed, typed configuration. Every key the library understands is declared once in the schema
-// (config.cpp) with its type, default and meaning; setting an unknown key or a value of the wrong
-// type is an error that names the key.
+// A keyed, typed configuration. Every key the library understands is declared once, by the module
+// that reads it (an algorithm, an environment, the training loop), with its type, default, range
+// and meaning, in a key group registered with XSQ_REGISTER_KEYS; the schema is the union of the
+// groups. Setting an unknown key or a value of the wrong type is an error that names the key.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <map>
+#include <optional>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -17,14 +21,66 @@ using Value = std::variant<int64_t, double, std::string, bool>;
 const char* value_type_name(ValueType t);
 std::string value_to_string(const Value& v);
 
+// The accepted interval of a numeric key; an open end excludes its bound.
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false;
+  bool hi_open = false;
+  static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
+  static Range open_closed(double lo, double hi) { return {lo, hi, true, false}; }
+  static Range at_least(double lo) { return {lo, std::numeric_limits<double>::infinity()}; }
+  static Range above(double lo) { return {lo, std::numeric_limits<double>::infinity(), true}; }
+  bool contains(double v) const;
+  // "in (0, 1]", ">= 0", "> 0".
+  std::string describe() const;
+};
+
 struct KeySpec {
+  KeySpec(std::string key_, ValueType type_, Value default_value_, std::string doc_,
+          std::optional<Range> range_ = std::nullopt, std::vector<std::string> choices_ = {})
+      : key(std::move(key_)),
+        type(type_),
+        default_value(std::move(default_value_)),
+        doc(std::move(doc_)),
+        range(range_),
+        choices(std::move(choices_)) {}
   std::string key;
   ValueType type;
   Value default_value;
   std::string doc;
+  std::optional<Range> range;        // Int and Double keys: the accepted values
+  std::vector<std::string> choices;  // String keys: the accepted values, when they are a list
 };
 
-// All keys, in documentation order.
+// Error(OutOfRange) "configuration key 'K' must be in (0, 1]" for a number outside the key's
+// range; Error(InvalidArgument) "configuration key 'K': unknown value 'v' (expected one of: a, b)"
+// for a string not among its choices. Keys without a range or choices accept every value.
+void check_value(const KeySpec& spec, const Value& value);
+
+// A group of keys declared by one module. Groups are listed by rank, then in registration order;
+// keys within a group in declaration order. The library's ranks: 100 the agents' common keys,
+// 200-399 algorithms, 400 similarity and neighbourhoods, 500-599 environments, 600 training.
+struct KeyGroup {
+  int rank;
+  std::vector<KeySpec> keys;
+};
+// Registers a group; call it before main (XSQ_REGISTER_KEYS does). Returns true.
+bool register_key_group(KeyGroup group);
+
+#define XSQ_CONCAT_INNER(a, b) a##b
+#define XSQ_CONCAT(a, b) XSQ_CONCAT_INNER(a, b)
+// XSQ_REGISTER_KEYS(rank, {KeySpec...}): registers a key group at static initialisation. The core
+// is linked whole (xsq::core), so a file holding only registrations is never dropped.
+#define XSQ_REGISTER_KEYS(rank, ...)                                                            \
+  namespace {                                                                                   \
+  [[maybe_unused]] const bool XSQ_CONCAT(xsq_keys_registered_,                                  \
+                                         __LINE__) = ::xsq::register_key_group(::xsq::KeyGroup{ \
+      rank, std::vector<::xsq::KeySpec> __VA_ARGS__});                                          \
+  }
+
+// All keys, in documentation order (the registered groups by rank). Throws Error(Internal) naming
+// the key when two groups declare the same key.
 const std::vector<KeySpec>& config_schema();
 // nullptr when the key is unknown.
 const KeySpec* find_key(const std::string& key);
@@ -48,6 +104,10 @@ class Config {
   std::string get_string(const std::string& key) const;
   bool get_bool(const std::string& key) const;
   Value get(const std::string& key) const;
+  // The same, checked against the key's range or choices (check_value).
+  int64_t checked_int(const std::string& key) const;
+  double checked_double(const std::string& key) const;
+  std::string checked_string(const std::string& key) const;
 
   const std::map<std::string, Value>& explicit_values() const { return values_; }
   // Keys of this config with values, then those of `over` replacing them.

@@ -1,7 +1,7 @@
 // The experiment protocol of SPEC.md section 5 as a library: the job list (configuration x scenario
 // x algorithm x seed), one run of a job, the first-stable-maximum metric, the statistics of the
 // paper's Tables 3 to 5 and of its Figure 2, and the paper's own figures (SPEC.md section 5.1).
-// The xsq-experiment runner (examples/xsq-experiment) is a command line over this file.
+// The xsq-experiment runner (apps/xsq-experiment) is a command line over this file.
 #pragma once
 
 #include <cstddef>

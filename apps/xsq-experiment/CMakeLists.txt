@@ -1,7 +1,7 @@
 # xsq-experiment: the experiment runner (SPEC.md section 5). Written to the build's bin/ folder with
 # its plotting script beside it (bin/xsq-experiment-plot.py), so the build tree runs as installed.
 add_executable(xsq-experiment main.cpp cli.cpp outputs.cpp pool.cpp)
-target_link_libraries(xsq-experiment PRIVATE xsq_core)
+target_link_libraries(xsq-experiment PRIVATE xsq::core)
 target_compile_options(xsq-experiment PRIVATE ${XSQ_WARNINGS})
 target_compile_definitions(xsq-experiment PRIVATE
   XSQ_EXPERIMENT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -81,7 +81,7 @@ bool draw_figures(const std::string& dir, const std::string& final_dir) {
                               final_dir + "/summary.json " + final_dir;
   if (script.empty()) {
     std::cerr << "xsq-experiment: figures not drawn: plot.py was not found beside the program; "
-                 "draw them with plot.py from examples/xsq-experiment:\n"
+                 "draw them with plot.py from apps/xsq-experiment:\n"
               << by_hand << "\n";
     return true;
   }
