@@ -10,7 +10,9 @@ if(NOT XSQ_PYTHON OR xsq_no_pytest)
 endif()
 add_test(NAME python.binding
   COMMAND ${XSQ_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
-set(xsq_python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python" "XSQ_LIBRARY=$<TARGET_FILE:xsq>")
+set(xsq_python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python" "XSQ_LIBRARY=$<TARGET_FILE:xsq>"
+    "XSQ_INCLUDE_DIR=${PROJECT_SOURCE_DIR}/capi/include"
+    "XSQ_TEST_FIXTURE_DIR=${CMAKE_BINARY_DIR}/tests/plugins/fixtures")
 if(XSQ_SANITIZE)
   # A sanitized libxsq in an uninstrumented interpreter: the ASan runtime must be loaded first, and
   # the interpreter's own allocations at exit are not ours to report.

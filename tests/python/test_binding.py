@@ -143,6 +143,11 @@ def test_registry_similarity_and_xsq_agent():
                       registry=reg)
     curve = agent.train(env, steps=20000, eval_every=1000, eval_episodes=3)
     assert len(curve) == 21 and agent.steps == 20000
+    # It learned: the last points and a fresh greedy evaluation are at 95 % of the optimum or more
+    # (a return of -200 means the goal is never reached).
+    _, optimum = env.solve()
+    assert all(m >= 0.95 * optimum for _, m in curve[-3:]), curve[-3:]
+    assert agent.evaluate(env) >= 0.95 * optimum
     empty = xsq.Registry()
     assert empty.loaded() == []
     with pytest.raises(KeyError):
