@@ -51,6 +51,8 @@ set(XSQ_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/xsq/plugins)
 if(XSQ_BUILD_TESTS)
   enable_testing()
 endif()
+# The plugin ABI header (xsq::plugin_abi) first: the core, libxsq and the plugins depend on it.
+add_subdirectory(plugins/abi)
 add_subdirectory(core)
 add_subdirectory(capi)
 add_subdirectory(plugins)

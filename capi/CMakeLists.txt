@@ -12,17 +12,17 @@ target_include_directories(xsq PUBLIC
 target_include_directories(xsq PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(xsq PRIVATE XSQ_BUILDING_LIBRARY)
 target_compile_options(xsq PRIVATE ${XSQ_WARNINGS})
-target_link_libraries(xsq PRIVATE xsq_core)
+# PUBLIC: xsq/registry.h includes xsq/plugin.h.
+target_link_libraries(xsq PUBLIC xsq::plugin_abi PRIVATE xsq_core)
 set_target_properties(xsq PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${XSQ_ABI_VERSION}
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/libxsq.map)
 target_link_options(xsq PRIVATE
   -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/libxsq.map -Wl,-z,defs)
-# The core's headers need the generated version.h too (through xsq/plugin.h users).
-target_include_directories(xsq_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
 
-# Install: library, headers, CMake package (find_package(xsq) gives xsq::xsq), pkg-config file.
+# Install: library, headers (xsq/plugin.h comes from plugins/abi, also into include/xsq), CMake
+# package (find_package(xsq) gives xsq::xsq, and xsq::plugin_abi for the header alone), pkg-config.
 include(CMakePackageConfigHelpers)
 install(TARGETS xsq EXPORT xsqTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,10 +1,10 @@
 # The C++ core, a static PIC library linked into libxsq.so (and directly by the GoogleTest suite).
 file(GLOB XSQ_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(xsq_core STATIC ${XSQ_CORE_SOURCES})
-target_include_directories(xsq_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/capi/include>)   # for xsq/plugin.h only (the plugin ABI)
+target_include_directories(xsq_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(xsq_core PUBLIC Eigen3::Eigen Threads::Threads ${CMAKE_DL_LIBS})
+# The plugin ABI (xsq/plugin.h), used by the loader only: none of the core's headers include it.
+target_link_libraries(xsq_core PRIVATE xsq::plugin_abi)
 target_compile_options(xsq_core PRIVATE ${XSQ_WARNINGS})
 target_compile_definitions(xsq_core PRIVATE
   XSQ_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/xsq/plugins")

@@ -3,7 +3,8 @@
 #
 # Builds the similarity plugin libxsq_<name>.so (target xsq_plugin_<name>) the way every plugin
 # must be built: a MODULE library with hidden visibility, exporting only xsq_plugin_entry (linker
-# version script), linked with -Wl,-z,defs and never against libxsq. By default it is written to
+# version script), linked with -Wl,-z,defs and never against libxsq: its only dependency is the
+# header-only xsq::plugin_abi (xsq/plugin.h). By default it is written to
 # XSQ_PLUGIN_BUILD_DIR (build/lib/xsq/plugins, scanned with no configuration) and installed into
 # XSQ_PLUGIN_INSTALL_DIR (lib/xsq/plugins under the prefix).
 set(XSQ_PLUGIN_COMMON_DIR ${CMAKE_CURRENT_LIST_DIR})
@@ -33,15 +34,14 @@ function(xsq_add_plugin)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON
     LINK_DEPENDS ${ARG_VERSION_SCRIPT})
-  target_include_directories(${ARG_TARGET} PRIVATE
-    ${PROJECT_SOURCE_DIR}/capi/include ${XSQ_PLUGIN_COMMON_DIR})
+  target_include_directories(${ARG_TARGET} PRIVATE ${XSQ_PLUGIN_COMMON_DIR})
   target_compile_options(${ARG_TARGET} PRIVATE ${XSQ_WARNINGS})
   if(ARG_DEFINITIONS)
     target_compile_definitions(${ARG_TARGET} PRIVATE ${ARG_DEFINITIONS})
   endif()
   target_link_options(${ARG_TARGET} PRIVATE
     -Wl,-z,defs -Wl,--version-script=${ARG_VERSION_SCRIPT})
-  target_link_libraries(${ARG_TARGET} PRIVATE m)
+  target_link_libraries(${ARG_TARGET} PRIVATE xsq::plugin_abi m)
   if(NOT ARG_NO_INSTALL)
     install(TARGETS ${ARG_TARGET} LIBRARY DESTINATION ${XSQ_PLUGIN_INSTALL_DIR})
   endif()
