@@ -14,34 +14,25 @@
 //
 // Thread safety: all members may be called concurrently (an internal mutex guards the lists).
 // Strings returned by loaded()/refused() entries stay valid until the registry is destroyed.
+//
+// The implementation lives in core/src/plugins/: registry.cpp (this class: the lists, load, scan,
+// create), loader.cpp (host services, dlopen and the entry call, descriptor validation, the files
+// a scan opens, the search path), plugin_similarity.cpp (the xsq::Similarity over a plugin
+// instance) and contract.cpp (check_similarity, declared in xsq/core/plugins/contract.hpp).
 #pragma once
 
 #include <cstddef>
-#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "xsq/core/environment.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/plugins/contract.hpp"     // CheckOptions, check_similarity
+#include "xsq/core/plugins/plugin_info.hpp"  // PluginInfo, PluginRefusal
 #include "xsq/core/similarity.hpp"
 
 namespace xsq {
-
-// One similarity function the registry can create.
-struct PluginInfo {
-  std::string name;
-  std::string description;
-  std::string version;
-  std::string path;  // canonical path of the library
-};
-
-// A file (or one descriptor of it) that was refused, with the error a load() would throw.
-struct PluginRefusal {
-  std::string path;
-  ErrorCode code;
-  std::string message;  // starts with the path
-};
 
 class PluginRegistry {
  public:
@@ -97,22 +88,5 @@ class PluginRegistry {
 
 // The factory of the process-wide registry: what make_agent() uses to resolve `similarity`.
 SimilarityFactory default_similarity_factory();
-
-// The contract check of SPEC.md section 3 on sampled pairs of an environment's features.
-struct CheckOptions {
-  int32_t samples = 1000;    // sampled pairs (p, q)
-  uint64_t seed = 0;         // of the sampling stream
-  double tolerance = 1e-12;  // for f(p,p) = 1, symmetry and batch independence
-};
-
-// Samples pairs p = (x(s), m(a)), q = (x(u), m(b)) from `state_features` (|S| x d_s) and
-// `action_features` (|A| x d_a) and verifies, for each: every value finite and in [0, 1] (range),
-// f(p,p) = 1 (identity), f(p,q) = f(q,p) (symmetry), and that repeating a call gives the same bits
-// and reordering a batch the same values (determinism). Throws Error(PluginContract) on the first
-// violation, naming the property, the function, the pairs (by state and action id) and the values;
-// errors of the evaluation itself pass through. Throws Error(InvalidArgument) for empty features or
-// samples < 1.
-void check_similarity(const Similarity& f, const Matrix& state_features,
-                      const Matrix& action_features, const CheckOptions& options = {});
 
 }  // namespace xsq
