@@ -173,17 +173,15 @@ size_t PluginRegistry::num_refused() const {
 
 const PluginInfo& PluginRegistry::loaded_at(size_t index) const {
   std::lock_guard<std::mutex> lock(state_->mutex);
-  if (index >= state_->infos.size())
-    fail(ErrorCode::OutOfRange, "loaded plugin index " + std::to_string(index) + " outside [0, " +
-                                    std::to_string(state_->infos.size()) + ")");
+  check_id(static_cast<int64_t>(index), static_cast<int64_t>(state_->infos.size()),
+           "loaded plugin index");
   return state_->infos[index];
 }
 
 const PluginRefusal& PluginRegistry::refused_at(size_t index) const {
   std::lock_guard<std::mutex> lock(state_->mutex);
-  if (index >= state_->refusals.size())
-    fail(ErrorCode::OutOfRange, "refused plugin index " + std::to_string(index) + " outside [0, " +
-                                    std::to_string(state_->refusals.size()) + ")");
+  check_id(static_cast<int64_t>(index), static_cast<int64_t>(state_->refusals.size()),
+           "refused plugin index");
   return state_->refusals[index];
 }
 
