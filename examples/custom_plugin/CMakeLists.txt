@@ -12,17 +12,16 @@ project(xsq_custom_plugin LANGUAGES C)
 find_package(xsq 0.1 REQUIRED)
 
 # The plugin: a MODULE named libxsq_<name>.so, hidden visibility, only xsq_plugin_entry exported,
-# every symbol resolved at link time (-z defs), no libxsq.
+# every symbol resolved at link time (-z defs), no libxsq: only the header target xsq::plugin_abi.
 add_library(xsq_manhattan MODULE manhattan.c)
 set_target_properties(xsq_manhattan PROPERTIES
   PREFIX "lib" OUTPUT_NAME "xsq_manhattan" SUFFIX ".so"
   C_STANDARD 99 C_VISIBILITY_PRESET hidden
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/manhattan.map)
-target_include_directories(xsq_manhattan PRIVATE
-  $<TARGET_PROPERTY:xsq::xsq,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_options(xsq_manhattan PRIVATE
   -Wl,-z,defs -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/manhattan.map)
-target_link_libraries(xsq_manhattan PRIVATE m)
+# xsq::plugin_abi is the header xsq/plugin.h alone (no library to link).
+target_link_libraries(xsq_manhattan PRIVATE xsq::plugin_abi m)
 
 # The program that uses it.
 add_executable(custom_plugin_demo demo.c)
