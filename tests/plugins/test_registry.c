@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <dlfcn.h>
 
 #include "xsq/xsq.h"
 
@@ -426,6 +427,30 @@ static void test_instance_outlives_registry(void** state) {
   xsq_similarity_destroy(s);
 }
 
+/* A library whose entry has run stays loaded until the process exits (xsq/plugin.h, "Threads"), so
+ * its entry never runs a second time while another thread may still read what the first call
+ * stored: after the last registry and instance are gone, the library is still in the process. */
+static void test_library_stays_loaded_for_the_process(void** state) {
+  (void)state;
+  const char* path = fixture("behave/libxsq_nan.so");
+  xsq_registry* r = new_registry();
+  xsq_similarity* s = NULL;
+  void* handle;
+  assert_int_equal(xsq_registry_load(r, path), XSQ_OK);
+  assert_int_equal(xsq_similarity_create(r, "nan_fixture", "", &s), XSQ_OK);
+  xsq_similarity_destroy(s);
+  xsq_registry_destroy(r);
+  handle = dlopen(path, RTLD_NOW | RTLD_NOLOAD);
+  assert_non_null(handle);
+  dlclose(handle); /* drops only the reference RTLD_NOLOAD took */
+  /* Loading it again in a new registry works and gives the same function. */
+  r = new_registry();
+  assert_int_equal(xsq_registry_load(r, path), XSQ_OK);
+  assert_int_equal(xsq_similarity_create(r, "nan_fixture", "", &s), XSQ_OK);
+  xsq_similarity_destroy(s);
+  xsq_registry_destroy(r);
+}
+
 static void test_null_arguments(void** state) {
   (void)state;
   xsq_registry* r = behave_registry();
@@ -539,6 +564,7 @@ int main(void) {
       cmocka_unit_test(test_evaluate_failure_and_radius),
       cmocka_unit_test(test_two_descriptors_in_one_library),
       cmocka_unit_test(test_instance_outlives_registry),
+      cmocka_unit_test(test_library_stays_loaded_for_the_process),
       cmocka_unit_test(test_null_arguments),
       cmocka_unit_test(test_errors_of_two_threads_do_not_mix),
   };

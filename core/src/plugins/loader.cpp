@@ -99,8 +99,13 @@ std::mutex& entry_mutex() {
 
 // The Library of the shared object at `path`: the one already loaded in this process (by any
 // registry), or a new one whose entry is called here, once. The caller holds entry_mutex().
+// A library whose entry has run stays loaded until the process exits: it is never dlclose'd, so
+// its entry runs once per process and its static state (the host table) is written exactly once,
+// before any instance exists, whatever registries come and go on other threads. (Closing it when
+// its last registry went away let a later load call the entry again, writing the host table with
+// no ordering against another thread's last reads of it: a race ThreadSanitizer reported.)
 std::shared_ptr<Library> open_shared(const std::string& path) {
-  static std::map<void*, std::weak_ptr<Library>> loaded;
+  static std::map<void*, std::shared_ptr<Library>> loaded;
   dlerror();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
@@ -109,13 +114,10 @@ std::shared_ptr<Library> open_shared(const std::string& path) {
     throw Refusal(ErrorCode::PluginNotLoadable, path,
                   "not loadable: " + strip_prefix(why, path + ": "));
   }
-  for (auto it = loaded.begin(); it != loaded.end();)
-    it = it->second.expired() ? loaded.erase(it) : std::next(it);
   const auto known = loaded.find(handle);
   if (known != loaded.end()) {
-    std::shared_ptr<Library> library = known->second.lock();
     dlclose(handle);  // the Library holds its own reference
-    return library;
+    return known->second;
   }
   auto library = std::make_shared<Library>(handle, path);
 

@@ -23,11 +23,12 @@
  * key, a repeated key or a bad value makes create() fail with a message that names the key.
  *
  * Threads. The host never calls the entry from two threads at once (loads are serialised across the
- * process, also between registries). The host may call evaluate() and radius() on one instance
- * from several threads at once
- * (they take a const instance and must not modify it); create() and destroy() of distinct
- * instances may also run concurrently. None of the functions may throw (C++ plugins catch
- * everything), abort or exit.
+ * process, also between registries), and calls it once per process: a library whose entry has run
+ * stays loaded until the process exits, so the services table a plugin keeps in a static is written
+ * once, before any of its instances exists. The host may call evaluate() and radius() on one
+ * instance from several threads at once (they take a const instance and must not modify it);
+ * create() and destroy() of distinct instances may also run concurrently. None of the functions may
+ * throw (C++ plugins catch everything), abort or exit.
  *
  * Versioning. XSQ_PLUGIN_ABI_VERSION is (major << 16) | minor. The host refuses a descriptor whose
  * major differs from its own. Within one major the descriptor only grows at the end: new members
