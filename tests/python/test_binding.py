@@ -108,18 +108,34 @@ def test_callback_environment_and_step_by_step():
     assert e.value.status == 9  # XSQ_ERR_CALLBACK
 
 
-def test_load_error_lists_paths_tried():
-    code = "import xsq"
-    env = dict(os.environ, XSQ_LIBRARY="/nonexistent/libxsq.so.1")
+def test_load_error_lists_paths_tried(tmp_path):
+    # A copy of the package outside the source tree, so that its own candidates (the package
+    # folder, <checkout>/build/lib) are known: the test does not depend on where the build is.
+    import shutil
+    pkg = tmp_path / "site" / "xsq"
+    shutil.copytree(os.path.dirname(xsq.__file__), pkg,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    real = os.environ["XSQ_LIBRARY"] if "XSQ_LIBRARY" in os.environ else xsq._lib.lib._name
+    env = dict(os.environ, XSQ_LIBRARY="/nonexistent/libxsq.so.1",
+               PYTHONPATH=str(tmp_path / "site"), LD_LIBRARY_PATH="")
+    code = "import xsq._lib as L\nprint(L.lib._name)\nprint([w for w, _ in L._candidates()])"
+    # XSQ_LIBRARY is tried first; the next candidate, the package folder, loads after it.
+    os.symlink(os.path.realpath(real), pkg / xsq._lib._SONAME)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
-    # XSQ_LIBRARY is tried first; the build tree or system copy still loads after it.
     assert out.returncode == 0, out.stderr
-    env["XSQ_LIBRARY"] = "/nonexistent/libxsq.so.1"
-    code = ("import xsq._lib as L, os\n"
-            "cands = list(L._candidates())\n"
-            "assert cands[0] == ('XSQ_LIBRARY', '/nonexistent/libxsq.so.1'), cands\n")
+    name, order = out.stdout.splitlines()
+    assert name == str(pkg / xsq._lib._SONAME)
+    assert order == str(["XSQ_LIBRARY", "package folder", "build tree", "system"])
+    # With no candidate loadable (unless a system copy is installed), one message lists them all.
+    os.remove(pkg / xsq._lib._SONAME)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
+    if out.returncode == 0:
+        assert out.stdout.splitlines()[0] == xsq._lib._SONAME  # the system's loader found one
+    else:
+        assert "libxsq could not be loaded; tried:" in out.stderr
+        assert "XSQ_LIBRARY: /nonexistent/libxsq.so.1 (no such file)" in out.stderr
+        assert "package folder: %s" % (pkg / xsq._lib._SONAME) in out.stderr
+        assert "build tree: " in out.stderr and "system: " in out.stderr
 
 
 def test_registry_similarity_and_xsq_agent():
