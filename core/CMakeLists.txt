@@ -15,3 +15,6 @@ target_compile_definitions(xsq_core PRIVATE
 add_library(xsq_core_whole INTERFACE)
 target_link_libraries(xsq_core_whole INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,xsq_core>")
 add_library(xsq::core ALIAS xsq_core_whole)
+
+# The experiment protocol library (xsq::experiment), beside the core but not part of it.
+add_subdirectory(experiment)

@@ -1,7 +1,9 @@
-# xsq-experiment: the experiment runner (SPEC.md section 5). Written to the build's bin/ folder with
-# its plotting script beside it (bin/xsq-experiment-plot.py), so the build tree runs as installed.
-add_executable(xsq-experiment main.cpp cli.cpp outputs.cpp pool.cpp)
-target_link_libraries(xsq-experiment PRIVATE xsq::core)
+# xsq-experiment: the experiment runner (SPEC.md section 5), a command line over the experiment
+# library (xsq::experiment, core/experiment). Written to the build's bin/ folder with its data
+# beside it (bin/xsq-experiment-plot.py, bin/xsq-experiment-paper-figures.tsv), so the build tree
+# runs as installed.
+add_executable(xsq-experiment main.cpp cli.cpp pool.cpp)
+target_link_libraries(xsq-experiment PRIVATE xsq::experiment)
 target_compile_options(xsq-experiment PRIVATE ${XSQ_WARNINGS})
 target_compile_definitions(xsq-experiment PRIVATE
   XSQ_EXPERIMENT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -14,8 +16,10 @@ foreach(plugin inverse_distance gaussian jaccard mixed)
 endforeach()
 
 configure_file(plot.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/xsq-experiment-plot.py COPYONLY)
+configure_file(paper-figures.tsv ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/xsq-experiment-paper-figures.tsv
+               COPYONLY)
 
 install(TARGETS xsq-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES plot.py README.md SUMMARY_SCHEMA.md
+install(FILES plot.py paper-figures.tsv README.md SUMMARY_SCHEMA.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
 install(PROGRAMS slurm_array.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)

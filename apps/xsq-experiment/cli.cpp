@@ -6,6 +6,7 @@
 #include <set>
 
 #include "xsq/core/agent.hpp"
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
 
@@ -15,83 +16,11 @@ namespace {
 
 const char* const kPaperAlgorithms[] = {"q", "qlsmooth_act", "qlsmooth_obs", "qs", "xsq"};
 
-// Keys the runner sets from its own options; --set/--grid may not set them.
-const char* owned_option(const std::string& key) {
-  if (key == "train.steps") return "--steps";
-  if (key == "train.eval_every") return "--eval-every";
-  if (key == "train.eval_episodes") return "--eval-episodes";
-  if (key == "train.seed") return "--seeds or --seed-list";
-  return nullptr;
-}
-
-std::vector<std::string> split_list(const std::string& text, const std::string& option) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = text.find(',', start);
-    std::string item =
-        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    const auto first = item.find_first_not_of(" \t");
-    const auto last = item.find_last_not_of(" \t");
-    item = first == std::string::npos ? std::string() : item.substr(first, last - first + 1);
-    if (item.empty()) throw UsageError(option + ": empty item in the list '" + text + "'");
-    out.push_back(item);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-uint64_t parse_uint(const std::string& text, const std::string& option, uint64_t min,
-                    uint64_t max) {
-  errno = 0;
-  char* end = nullptr;
-  const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
-  const unsigned long long v = digits ? std::strtoull(text.c_str(), &end, 10) : 0;
-  if (!digits || errno == ERANGE || v < min || v > max)
-    throw UsageError(option + " takes an integer in [" + std::to_string(min) + ", " +
-                     std::to_string(max) + "], not '" + text + "'");
-  return v;
-}
-
-template <typename T>
-void reject_duplicates(const std::vector<T>& items, const std::string& option) {
-  std::set<T> seen;
-  for (const auto& i : items) {
-    if (!seen.insert(i).second) {
-      if constexpr (std::is_same_v<T, std::string>) {
-        throw UsageError(option + ": '" + i + "' is given twice");
-      } else {
-        throw UsageError(option + ": " + std::to_string(i) + " is given twice");
-      }
-    }
-  }
-}
-
-std::string join(const std::vector<std::string>& v, const char* sep) {
-  std::string out;
-  for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
-  return out;
-}
-
-template <typename T>
-std::string join_numbers(const std::vector<T>& v) {
-  std::string out;
-  for (const auto& x : v) out += (out.empty() ? "" : ",") + std::to_string(x);
-  return out;
-}
-
-void check_algorithms(const std::vector<std::string>& algorithms) {
-  const auto& known = xsq::agent_algorithms();
-  for (const auto& a : algorithms) {
-    bool found = false;
-    for (const auto& k : known) found = found || k == a;
-    if (!found)
-      throw UsageError("--algorithms: unknown algorithm '" + a +
-                       "' (this build knows: " + join(known, ", ") + ")");
-  }
-  reject_duplicates(algorithms, "--algorithms");
-}
+using xsq::check_algorithms;
+using xsq::join;
+using xsq::parse_uint;
+using xsq::reject_duplicates;
+using xsq::split_list;
 
 }  // namespace
 
@@ -108,6 +37,9 @@ What to run:
   --paper               the paper's set: scenarios 1,2,3, the algorithms q, qlsmooth_act,
                         qlsmooth_obs, qs and xsq, 20 seeds, 80000 steps, evaluation every 500
                         steps on 21 episodes (options given as well override these)
+  --env NAME[:P=V,...]  the environment, by name with its parameters (default: grid, the grid
+                        world), e.g. --env grid:cell_size=2 (cell_size: the scenario) or
+                        --env grid:actions=4,slip=0.1; --list-envs lists them
   --scenario LIST       built-in scenarios, e.g. 1,2,3 (default: 1,2,3)
   --algorithms LIST     e.g. q,xsq (default: every algorithm of this build)
   --seeds N             seeds 0..N-1 (default: 20)
@@ -136,6 +68,7 @@ How to run it:
                         DIR/part-I-of-N.xsqpart; combine the parts with `merge`
   --list-algorithms     print the algorithms of this build, one a line
   --list-keys           print the configuration keys (--set, --grid) with defaults and meanings
+  --list-envs           print the environments of this build with their parameters
   -h, --help            this text
 
 merge PART...           combine the parts written by --shard (folders holding part files, or
@@ -145,7 +78,9 @@ Exit status: 0 done, 1 a run or an output failed, 2 bad arguments (nothing is wr
 )";
 }
 
-Command parse_command_line(int argc, char** argv) {
+namespace {
+
+Command parse(int argc, char** argv) {
   Command cmd;
   std::vector<std::string> args(argv + 1, argv + argc);
   size_t i = 0;
@@ -155,7 +90,8 @@ Command parse_command_line(int argc, char** argv) {
   }
   bool paper = false;
   bool have_scenario = false, have_algorithms = false, have_seeds = false, have_cells = false;
-  std::string scenario_text, cells_text, algorithms_text, reference_text;
+  std::string scenario_text, cells_text, algorithms_text, reference_text, env_text;
+  bool have_env = false;
   bool have_reference = false;
 
   while (i < args.size()) {
@@ -192,6 +128,13 @@ Command parse_command_line(int argc, char** argv) {
     } else if (arg == "--list-keys") {
       cmd.mode = Command::Mode::ListKeys;
       return cmd;
+    } else if (arg == "--list-envs") {
+      cmd.mode = Command::Mode::ListEnvs;
+      return cmd;
+    } else if (arg == "--env") {
+      run_only();
+      env_text = take();
+      have_env = true;
     } else if (arg == "--out") {
       cmd.out = take();
       if (cmd.out.empty()) throw UsageError("--out needs a folder name");
@@ -288,12 +231,47 @@ Command parse_command_line(int argc, char** argv) {
   }
 
   RunSpec& spec = cmd.spec;
+  // The environment. The grid world's parameters are its options: cell_size is the scenario list
+  // (as --cell-size), the others are --set; any other environment keeps its text (its keys are set
+  // from it) and has the one scenario 1.
+  std::string env_name = "grid";
+  if (have_env) {
+    xsq::EnvironmentSpec env;
+    try {
+      env = xsq::parse_environment_spec(env_text);
+    } catch (const xsq::Error& e) {
+      throw UsageError("--env " + env_text + ": " + e.what());
+    }
+    env_name = env.name;
+    if (env.name == "grid") {
+      for (const auto& [key, value] : env.values) {
+        if (key == "env.cell_size") {
+          if (have_scenario || have_cells)
+            throw UsageError("--env " + env_text +
+                             ": cell_size is the scenario; give it once, here or with "
+                             "--scenario/--cell-size");
+          cells_text = value;
+          have_cells = true;
+        } else {
+          spec.sets.insert(spec.sets.begin(), key + "=" + value);
+        }
+      }
+    } else {
+      if (have_scenario || have_cells || !spec.builtin_map)
+        throw UsageError("--scenario, --cell-size and --map are the grid world's; --env " +
+                         env.name + " has the one scenario 1");
+      spec.environment = env_text;
+      spec.scenarios = {1};
+    }
+  }
   // Scenarios: cell sizes of the base map.
   if (have_scenario && have_cells)
     throw UsageError("give the scenarios once, with --scenario (built-in map) or --cell-size");
   if (!spec.builtin_map && have_scenario)
     throw UsageError("--scenario names the built-in scenarios; with --map give --cell-size");
-  if (have_scenario) {
+  if (env_name != "grid") {
+    // the one scenario, set above
+  } else if (have_scenario) {
     for (const auto& s : split_list(scenario_text, "--scenario"))
       spec.scenarios.push_back(static_cast<int32_t>(parse_uint(s, "--scenario", 1, 3)));
   } else if (have_cells) {
@@ -330,7 +308,9 @@ Command parse_command_line(int argc, char** argv) {
       if (a == "xsq") spec.reference = "xsq";
   }
 
-  if (!spec.builtin_map) {
+  if (env_name != "grid") {
+    // no map
+  } else if (!spec.builtin_map) {
     try {
       spec.map_text = xsq::GridMap::load(spec.map_path).to_string();
     } catch (const xsq::Error& e) {
@@ -343,173 +323,10 @@ Command parse_command_line(int argc, char** argv) {
   return cmd;
 }
 
-xsq::ExperimentPlan build_plan(const RunSpec& spec) {
-  xsq::ExperimentPlan plan;
-  try {
-    plan.map = xsq::GridMap::parse(spec.map_text, spec.builtin_map ? "<builtin>" : spec.map_path);
-  } catch (const xsq::Error& e) {
-    throw UsageError(std::string("--map: ") + e.what());
-  }
-  plan.builtin_map = spec.builtin_map;
-  plan.map_name = spec.builtin_map ? "builtin" : spec.map_path;
-  plan.scenarios = spec.scenarios;
-  plan.algorithms = spec.algorithms;
-  plan.seeds = spec.seeds;
-  plan.stable_window = spec.stable_window;
-  if (spec.failed_step == "formula") {
-    plan.failed_step = xsq::FailedStep::Formula;
-  } else if (spec.failed_step == "budget") {
-    plan.failed_step = xsq::FailedStep::Budget;
-  } else {
-    throw UsageError("--failed-step takes 'formula' or 'budget', not '" + spec.failed_step + "'");
-  }
+}  // namespace
 
-  xsq::Config base;
-  base.set("train.steps", spec.steps);
-  base.set("train.eval_every", spec.eval_every);
-  base.set("train.eval_episodes", spec.eval_episodes);
-  std::set<std::string> set_keys;
-  for (const auto& a : spec.sets) {
-    const auto eq = a.find('=');
-    const std::string key = eq == std::string::npos ? a : a.substr(0, eq);
-    if (const char* opt = owned_option(key))
-      throw UsageError("--set " + a + ": '" + key + "' is set with " + opt);
-    try {
-      base.set_assignment(a);
-    } catch (const xsq::Error& e) {
-      throw UsageError("--set " + a + ": " + e.what());
-    }
-    set_keys.insert(key);
-  }
-  std::vector<xsq::SweepAxis> axes;
-  for (const auto& g : spec.grids) {
-    try {
-      axes.push_back(xsq::parse_sweep_axis(g));
-    } catch (const xsq::Error& e) {
-      throw UsageError("--grid " + g + ": " + e.what());
-    }
-    const std::string& key = axes.back().key;
-    if (const char* opt = owned_option(key))
-      throw UsageError("--grid " + g + ": '" + key + "' is set with " + opt);
-    if (set_keys.count(key) != 0)
-      throw UsageError("--grid " + g + ": '" + key + "' is also given with --set");
-  }
-  try {
-    plan.configs = xsq::expand_sweep(base, axes);
-  } catch (const xsq::Error& e) {
-    throw UsageError(std::string("--grid: ") + e.what());
-  }
-  return plan;
-}
-
-std::string escape(const std::string& text) {
-  static const char* hex = "0123456789ABCDEF";
-  std::string out;
-  for (unsigned char c : text) {
-    if (c <= ' ' || c == '%' || c >= 0x7f) {
-      out += '%';
-      out += hex[c >> 4];
-      out += hex[c & 15];
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out;
-}
-
-std::string unescape(const std::string& text) {
-  std::string out;
-  const auto digit = [&](char c) -> int {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    throw UsageError("bad escape in '" + text + "'");
-  };
-  for (size_t i = 0; i < text.size(); ++i) {
-    if (text[i] != '%') {
-      out += text[i];
-      continue;
-    }
-    if (i + 2 >= text.size()) throw UsageError("bad escape in '" + text + "'");
-    out += static_cast<char>(digit(text[i + 1]) * 16 + digit(text[i + 2]));
-    i += 2;
-  }
-  return out;
-}
-
-std::vector<std::string> serialize_spec(const RunSpec& spec) {
-  std::vector<std::string> lines;
-  const auto add = [&](const std::string& key, const std::string& value) {
-    lines.push_back(key + " " + escape(value));
-  };
-  add("scenarios", join_numbers(spec.scenarios));
-  add("algorithms", join(spec.algorithms, ","));
-  add("seeds", join_numbers(spec.seeds));
-  add("steps", std::to_string(spec.steps));
-  add("eval_every", std::to_string(spec.eval_every));
-  add("eval_episodes", std::to_string(spec.eval_episodes));
-  for (const auto& s : spec.sets) add("set", s);
-  for (const auto& g : spec.grids) add("grid", g);
-  add("map", spec.builtin_map ? "builtin" : "file");
-  add("map_path", spec.map_path);
-  add("map_text", spec.map_text);
-  add("stable_window", std::to_string(spec.stable_window));
-  add("failed_step", spec.failed_step);
-  add("reference", spec.reference);
-  return lines;
-}
-
-RunSpec deserialize_spec(const std::vector<std::string>& lines) {
-  RunSpec spec;
-  std::set<std::string> seen;
-  const auto number = [](const std::string& v, const std::string& key) {
-    return parse_uint(v, "part field '" + key + "'", 0, std::numeric_limits<uint64_t>::max());
-  };
-  for (const auto& line : lines) {
-    const auto sp = line.find(' ');
-    if (sp == std::string::npos) throw UsageError("bad specification line '" + line + "'");
-    const std::string key = line.substr(0, sp);
-    const std::string value = unescape(line.substr(sp + 1));
-    if (key != "set" && key != "grid" && !seen.insert(key).second)
-      throw UsageError("specification field '" + key + "' is given twice");
-    if (key == "scenarios") {
-      for (const auto& s : split_list(value, key))
-        spec.scenarios.push_back(static_cast<int32_t>(parse_uint(s, key, 1, 1000)));
-    } else if (key == "algorithms") {
-      spec.algorithms = split_list(value, key);
-    } else if (key == "seeds") {
-      for (const auto& s : split_list(value, key)) spec.seeds.push_back(number(s, key));
-    } else if (key == "steps") {
-      spec.steps = static_cast<int64_t>(number(value, key));
-    } else if (key == "eval_every") {
-      spec.eval_every = static_cast<int64_t>(number(value, key));
-    } else if (key == "eval_episodes") {
-      spec.eval_episodes = static_cast<int64_t>(number(value, key));
-    } else if (key == "set") {
-      spec.sets.push_back(value);
-    } else if (key == "grid") {
-      spec.grids.push_back(value);
-    } else if (key == "map") {
-      if (value != "builtin" && value != "file") throw UsageError("bad map kind '" + value + "'");
-      spec.builtin_map = value == "builtin";
-    } else if (key == "map_path") {
-      spec.map_path = value;
-    } else if (key == "map_text") {
-      spec.map_text = value;
-    } else if (key == "stable_window") {
-      spec.stable_window = static_cast<size_t>(number(value, key));
-    } else if (key == "failed_step") {
-      spec.failed_step = value;
-    } else if (key == "reference") {
-      spec.reference = value;
-    } else {
-      throw UsageError("unknown specification field '" + key + "'");
-    }
-  }
-  for (const char* required : {"scenarios", "algorithms", "seeds", "map_text"})
-    if (seen.count(required) == 0)
-      throw UsageError(std::string("specification field '") + required + "' is missing");
-  check_algorithms(spec.algorithms);
-  return spec;
+Command parse_command_line(int argc, char** argv) {
+  return as_usage_error([&] { return parse(argc, argv); });
 }
 
 }  // namespace xsq_experiment

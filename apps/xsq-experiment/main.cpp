@@ -19,17 +19,26 @@
 #include <vector>
 
 #include "cli.hpp"
-#include "outputs.hpp"
 #include "pool.hpp"
 #include "xsq/core/agent.hpp"
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/experiment.hpp"
 #include "xsq/core/plugin_registry.hpp"
+#include "xsq/experiment/experiment.hpp"
+#include "xsq/experiment/outputs.hpp"
+#include "xsq/experiment/paper.hpp"
+#include "xsq/experiment/spec.hpp"
 
 extern char** environ;
 
 namespace fs = std::filesystem;
 using namespace xsq_experiment;
+using xsq::output_files;
+using xsq::Part;
+using xsq::part_file_name;
+using xsq::read_part;
+using xsq::write_outputs;
+using xsq::write_part;
 
 namespace {
 
@@ -46,22 +55,40 @@ std::string exe_dir() {
   return ec ? std::string() : self.parent_path().string();
 }
 
-// plot.py: beside the executable (build tree), in the install tree, or in the source tree.
-std::string find_plot_script() {
+// A data file shipped with the runner: beside the executable as xsq-experiment-<name> (build
+// tree), in the install tree's share/xsq/xsq-experiment/<name>, or in the source tree; empty when
+// none is found.
+std::string find_data_file(const std::string& name) {
   std::vector<std::string> candidates;
   const std::string dir = exe_dir();
   if (!dir.empty()) {
-    candidates.push_back(dir + "/xsq-experiment-plot.py");
-    candidates.push_back(dir + "/../share/xsq/xsq-experiment/plot.py");
+    candidates.push_back(dir + "/xsq-experiment-" + name);
+    candidates.push_back(dir + "/../share/xsq/xsq-experiment/" + name);
   }
 #ifdef XSQ_EXPERIMENT_SOURCE_DIR
-  candidates.push_back(std::string(XSQ_EXPERIMENT_SOURCE_DIR) + "/plot.py");
+  candidates.push_back(std::string(XSQ_EXPERIMENT_SOURCE_DIR) + "/" + name);
 #endif
   for (const auto& c : candidates) {
     std::error_code ec;
     if (fs::is_regular_file(c, ec)) return fs::weakly_canonical(c, ec).string();
   }
   return std::string();
+}
+
+std::string find_plot_script() {
+  return find_data_file("plot.py");
+}
+
+// The paper's figures (paper-figures.tsv, found like plot.py). A missing file only drops the
+// paper's columns and names, with a warning; a malformed one is an error naming file and line.
+xsq::PaperFigures load_paper_figures() {
+  const std::string path = find_data_file("paper-figures.tsv");
+  if (path.empty()) {
+    std::cerr << "xsq-experiment: warning: paper-figures.tsv was not found beside the program; "
+                 "the tables have no paper columns\n";
+    return xsq::PaperFigures();
+  }
+  return xsq::PaperFigures::load(path);
 }
 
 // The interpreter: $XSQ_PYTHON, else Debian's /usr/bin/python3 (which python3-matplotlib serves),
@@ -165,11 +192,11 @@ std::string files_written(const std::string& dir) {
 // Writes every output of a complete job list into `out`; returns the exit status.
 int finish(const Command& cmd, const RunSpec& spec, const xsq::ExperimentPlan& plan,
            const std::vector<xsq::Job>& jobs,
-           const std::vector<std::vector<xsq::EvalPoint>>& curves, const std::string& staging,
-           const std::string& out) {
+           const std::vector<std::vector<xsq::EvalPoint>>& curves, const xsq::PaperFigures& paper,
+           const std::string& staging, const std::string& out) {
   bool plotted = true;
   try {
-    write_outputs(staging, spec, plan, jobs, curves);
+    write_outputs(staging, spec, plan, jobs, curves, paper);
     if (cmd.plot) plotted = draw_figures(staging, out);
     commit(staging, out);
   } catch (const std::exception& e) {
@@ -183,13 +210,17 @@ int finish(const Command& cmd, const RunSpec& spec, const xsq::ExperimentPlan& p
 }
 
 int run(const Command& cmd) {
-  const xsq::ExperimentPlan plan = build_plan(cmd.spec);
+  const xsq::ExperimentPlan plan = as_usage_error([&] { return xsq::build_plan(cmd.spec); });
   const xsq::SimilarityFactory factory = similarity_factory();
   try {
     xsq::validate_plan(plan, factory);
   } catch (const xsq::Error& e) {
     throw UsageError(e.what());
   }
+  // Read before any run, so that a malformed file stops the runner at once; a shard writes no
+  // tables and needs none.
+  const xsq::PaperFigures paper =
+      cmd.shard_count > 0 ? xsq::PaperFigures() : as_usage_error(load_paper_figures);
   const std::vector<xsq::Job> all = make_jobs(plan);
   const std::vector<xsq::Job> jobs =
       cmd.shard_count > 0 ? xsq::shard_jobs(all, cmd.shard, cmd.shard_count) : all;
@@ -237,7 +268,7 @@ int run(const Command& cmd) {
 
   if (cmd.shard_count > 0) {
     Part part;
-    part.spec_lines = serialize_spec(cmd.spec);
+    part.spec_lines = xsq::serialize_spec(cmd.spec);
     part.shard = cmd.shard;
     part.count = cmd.shard_count;
     part.total_jobs = all.size();
@@ -252,7 +283,7 @@ int run(const Command& cmd) {
               << "; when every shard is done: xsq-experiment merge --out RESULTS " << out << "\n";
     return 0;
   }
-  return finish(cmd, cmd.spec, plan, all, curves, staging, out);
+  return finish(cmd, cmd.spec, plan, all, curves, paper, staging, out);
 }
 
 int merge(const Command& cmd) {
@@ -277,7 +308,7 @@ int merge(const Command& cmd) {
     }
   }
   std::vector<Part> parts;
-  for (const auto& f : files) parts.push_back(read_part(f));
+  for (const auto& f : files) parts.push_back(as_usage_error([&] { return read_part(f); }));
   const Part& first = parts.front();
   std::map<size_t, std::string> shards;
   for (const auto& p : parts) {
@@ -296,8 +327,8 @@ int merge(const Command& cmd) {
     throw UsageError("merge: shard(s) " + missing + " of " + std::to_string(first.count) +
                      " are missing");
 
-  const RunSpec spec = deserialize_spec(first.spec_lines);
-  const xsq::ExperimentPlan plan = build_plan(spec);
+  const RunSpec spec = as_usage_error([&] { return xsq::deserialize_spec(first.spec_lines); });
+  const xsq::ExperimentPlan plan = as_usage_error([&] { return xsq::build_plan(spec); });
   const std::vector<xsq::Job> jobs = make_jobs(plan);
   if (jobs.size() != first.total_jobs)
     throw UsageError("merge: the parts announce " + std::to_string(first.total_jobs) +
@@ -318,9 +349,10 @@ int merge(const Command& cmd) {
       throw UsageError("merge: run " + std::to_string(i) + " (" + describe_job(plan, jobs[i]) +
                        ") is missing from shard " + std::to_string(i % first.count + 1));
 
+  const xsq::PaperFigures paper = as_usage_error(load_paper_figures);
   const std::string out = normalized_out(cmd.out);
   const std::string staging = make_staging(out);
-  return finish(cmd, spec, plan, jobs, curves, staging, out);
+  return finish(cmd, spec, plan, jobs, curves, paper, staging, out);
 }
 
 }  // namespace
@@ -339,6 +371,15 @@ int main(int argc, char** argv) {
         for (const auto& k : xsq::config_schema())
           std::cout << k.key << " = " << xsq::value_to_string(k.default_value) << "  ("
                     << xsq::value_type_name(k.type) << ") " << k.doc << "\n";
+        return 0;
+      case Command::Mode::ListEnvs:
+        for (const auto& t : xsq::environment_types()) {
+          std::cout << t.name << "  " << t.doc << "\n";
+          for (const auto& k : t.keys)
+            std::cout << "    " << k.key.substr(t.key_prefix.size()) << " = "
+                      << xsq::value_to_string(k.default_value) << "  (" << k.key << ", "
+                      << xsq::value_type_name(k.type) << ") " << k.doc << "\n";
+        }
         return 0;
       case Command::Mode::Merge:
         return merge(cmd);

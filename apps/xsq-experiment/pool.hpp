@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "xsq/core/experiment.hpp"
+#include "xsq/experiment/experiment.hpp"
 
 namespace xsq_experiment {
 

@@ -2,7 +2,8 @@
 
 #include "capi_internal.hpp"
 #include "handles.hpp"
-#include "xsq/core/grid_config.hpp"
+#include "xsq/core/environment_registry.hpp"
+#include "xsq/core/value_iteration.hpp"
 
 using xsq::ErrorCode;
 using xsq::fail;
@@ -62,6 +63,26 @@ XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* c
     XSQ_CHECK_NOT_NULL(path);
     XSQ_CHECK_NOT_NULL(out);
     *out = make_grid(xsq::GridMap::load(path), {}, config);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API int32_t xsq_env_type_count(void) {
+  return static_cast<int32_t>(xsq::environment_types().size());
+}
+
+XSQ_API const char* xsq_env_type_name(int32_t index) {
+  const auto& types = xsq::environment_types();
+  if (index < 0 || static_cast<size_t>(index) >= types.size()) return nullptr;
+  return types[static_cast<size_t>(index)].name.c_str();
+}
+
+XSQ_API xsq_status xsq_env_create(const char* name, const xsq_config* config, xsq_env** out) {
+  XSQ_TRY("xsq_env_create") {
+    XSQ_CHECK_NOT_NULL(name);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = wrap(xsq::make_environment(name, xsq::capi::config_or_default(config)));
     return ok();
   }
   XSQ_CATCH
@@ -208,7 +229,11 @@ XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buf
                                  double* out_optimal_return) {
   XSQ_TRY("xsq_env_solve") {
     XSQ_CHECK_NOT_NULL(env);
-    const xsq::GridWorld& g = require_grid(env);
+    const xsq::Environment& g = *env->env;
+    if (g.model() == nullptr)
+      fail(ErrorCode::InvalidArgument,
+           "env has no exact model (it is neither a grid world nor a registered environment "
+           "with one: it was made from callbacks)");
     if (!(gamma >= 0.0 && gamma < 1.0)) fail(ErrorCode::OutOfRange, "gamma must be in [0, 1)");
     const size_t need = static_cast<size_t>(g.num_states()) * static_cast<size_t>(g.num_actions());
     if (q_buffer != nullptr && q_len < need)

@@ -327,29 +327,4 @@ XSQ_REGISTER_KEYS(
          "lazy (a neighbourhood is built on its pair's first visit) or eager (all at creation)"},
     })
 
-// Environment (grid world) options
-XSQ_REGISTER_KEYS(500,
-                  {
-                      {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1"},
-                      {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
-                      {"env.slip", VT::Double, 0.0,
-                       "probability that the move is replaced by another, in [0, 1]"},
-                      {"env.features", VT::String, std::string("unit"),
-                       "state features: unit, cells or fine"},
-                      {"env.action_features", VT::String, std::string("vector"),
-                       "action features: vector or length"},
-                      {"env.max_steps", VT::Int, int64_t{200}, "episode truncation, >= 1"},
-                  })
-
-// Training loop
-XSQ_REGISTER_KEYS(
-    600,
-    {
-        {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0"},
-        {"train.eval_every", VT::Int, int64_t{500}, "steps between evaluations, 0 = none"},
-        {"train.eval_episodes", VT::Int, int64_t{21}, "greedy test episodes per evaluation, >= 1"},
-        {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
-        {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
-    })
-
 }  // namespace xsq

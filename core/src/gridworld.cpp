@@ -16,8 +16,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <sstream>
 
+#include "xsq/core/choice.hpp"
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 
 namespace xsq {
@@ -173,18 +177,16 @@ std::string GridMap::to_string() const {
 // Feature readings
 
 StateFeatures parse_state_features(const std::string& text, const std::string& key) {
-  if (text == "unit") return StateFeatures::Unit;
-  if (text == "cells") return StateFeatures::Cells;
-  if (text == "fine") return StateFeatures::Fine;
-  fail(ErrorCode::InvalidArgument,
-       key + ": unknown state features '" + text + "' (expected one of: unit, cells, fine)");
+  return parse_choice<StateFeatures>("value of configuration key '" + key + "':", text,
+                                     {{"unit", StateFeatures::Unit},
+                                      {"cells", StateFeatures::Cells},
+                                      {"fine", StateFeatures::Fine}});
 }
 
 ActionFeatures parse_action_features(const std::string& text, const std::string& key) {
-  if (text == "vector") return ActionFeatures::Vector;
-  if (text == "length") return ActionFeatures::Length;
-  fail(ErrorCode::InvalidArgument,
-       key + ": unknown action features '" + text + "' (expected one of: vector, length)");
+  return parse_choice<ActionFeatures>(
+      "value of configuration key '" + key + "':", text,
+      {{"vector", ActionFeatures::Vector}, {"length", ActionFeatures::Length}});
 }
 
 const char* to_string(StateFeatures f) {
@@ -248,10 +250,7 @@ std::pair<int32_t, int32_t> GridWorld::move_vector(int32_t action, int32_t num_a
          "GridWorld::move_vector: num_actions must be 4, 5, 8 or 9, got " +
              std::to_string(num_actions));
   }
-  if (action < 0 || action >= num_actions) {
-    fail(ErrorCode::OutOfRange, "GridWorld::move_vector: action " + std::to_string(action) +
-                                    " out of range [0, " + std::to_string(num_actions) + ")");
-  }
+  check_id(action, num_actions, "GridWorld::move_vector: action");
   const bool has_stay = num_actions == 5 || num_actions == 9;
   if (has_stay && action == num_actions - 1) return {0, 0};
   return kMoves[action];
@@ -409,18 +408,12 @@ int32_t GridWorld::state_id(int32_t r, int32_t c) const {
 }
 
 std::pair<int32_t, int32_t> GridWorld::coords(int32_t state) const {
-  if (state < 0 || state >= num_states()) {
-    fail(ErrorCode::OutOfRange, "GridWorld::coords: state " + std::to_string(state) +
-                                    " out of range [0, " + std::to_string(num_states()) + ")");
-  }
+  check_id(state, num_states(), "GridWorld::coords: state");
   return state_cells_[static_cast<size_t>(state)];
 }
 
 bool GridWorld::is_goal(int32_t state) const {
-  if (state < 0 || state >= num_states()) {
-    fail(ErrorCode::OutOfRange, "GridWorld::is_goal: state " + std::to_string(state) +
-                                    " out of range [0, " + std::to_string(num_states()) + ")");
-  }
+  check_id(state, num_states(), "GridWorld::is_goal: state");
   return goal_[static_cast<size_t>(state)] != 0;
 }
 
@@ -429,14 +422,8 @@ int32_t GridWorld::reset(Rng& /*rng*/) {
 }
 
 StepResult GridWorld::move(int32_t state, int32_t action) const {
-  if (state < 0 || state >= num_states()) {
-    fail(ErrorCode::OutOfRange, "GridWorld::move: state " + std::to_string(state) +
-                                    " out of range [0, " + std::to_string(num_states()) + ")");
-  }
-  if (action < 0 || action >= options_.actions) {
-    fail(ErrorCode::OutOfRange, "GridWorld::move: action " + std::to_string(action) +
-                                    " out of range [0, " + std::to_string(options_.actions) + ")");
-  }
+  check_id(state, num_states(), "GridWorld::move: state");
+  check_id(action, options_.actions, "GridWorld::move: action");
   const auto [r, c] = state_cells_[static_cast<size_t>(state)];
   const auto [dr, dc] = move_vector(action, options_.actions);
   const int32_t tr = r + dr, tc = c + dc;
@@ -462,14 +449,8 @@ StepResult GridWorld::move(int32_t state, int32_t action) const {
 }
 
 StepResult GridWorld::step(int32_t state, int32_t action, Rng& rng) {
-  if (state < 0 || state >= num_states()) {
-    fail(ErrorCode::OutOfRange, "GridWorld::step: state " + std::to_string(state) +
-                                    " out of range [0, " + std::to_string(num_states()) + ")");
-  }
-  if (action < 0 || action >= options_.actions) {
-    fail(ErrorCode::OutOfRange, "GridWorld::step: action " + std::to_string(action) +
-                                    " out of range [0, " + std::to_string(options_.actions) + ")");
-  }
+  check_id(state, num_states(), "GridWorld::step: state");
+  check_id(action, options_.actions, "GridWorld::step: action");
   int32_t taken = action;
   if (options_.slip > 0.0 && rng.uniform() < options_.slip) {
     const auto k = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(options_.actions - 1)));
@@ -477,5 +458,89 @@ StepResult GridWorld::step(int32_t state, int32_t action, Rng& rng) {
   }
   return move(state, taken);
 }
+
+void GridWorld::outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const {
+  check_id(state, num_states(), "GridWorld::outcomes: state");
+  check_id(action, options_.actions, "GridWorld::outcomes: action");
+  out.clear();
+  const int32_t na = options_.actions;
+  const double slip = options_.slip;
+  const double p_chosen = 1.0 - slip;
+  const double p_other = slip / (na - 1);
+  for (int32_t b = 0; b < na; ++b) {
+    const double p = slip == 0.0 ? (b == action ? 1.0 : 0.0) : (b == action ? p_chosen : p_other);
+    if (p == 0.0) continue;
+    const StepResult r = move(state, b);
+    out.push_back({p, r.next_state, r.reward, r.terminated});
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Options from configuration keys, and the registration as environment "grid"
+
+namespace {
+
+int32_t int32_key(const Config& cfg, const char* key) {
+  const int64_t v = cfg.checked_int(key);
+  if (v < std::numeric_limits<int32_t>::min() || v > std::numeric_limits<int32_t>::max())
+    fail(ErrorCode::OutOfRange, std::string(key) + " = " + std::to_string(v) + " is out of range");
+  return static_cast<int32_t>(v);
+}
+
+}  // namespace
+
+// The keys' ranges and choices repeat the constructor's checks, so that the message names the key.
+GridOptions grid_options_from_config(const Config& cfg, GridOptions o) {
+  if (cfg.is_set("env.cell_size")) o.cell_size = int32_key(cfg, "env.cell_size");
+  if (cfg.is_set("env.actions")) {
+    o.actions = int32_key(cfg, "env.actions");
+    if (!valid_action_count(o.actions))
+      fail(ErrorCode::InvalidArgument,
+           "env.actions must be 4, 5, 8 or 9, got " + std::to_string(o.actions));
+  }
+  if (cfg.is_set("env.slip")) o.slip = cfg.checked_double("env.slip");
+  if (cfg.is_set("env.max_steps")) o.max_steps = int32_key(cfg, "env.max_steps");
+  if (cfg.is_set("env.features"))
+    o.features = parse_state_features(cfg.checked_string("env.features"), "env.features");
+  if (cfg.is_set("env.action_features"))
+    o.action_features =
+        parse_action_features(cfg.checked_string("env.action_features"), "env.action_features");
+  return o;
+}
+
+namespace {
+using VT = ValueType;
+}  // namespace
+
+// The grid world on the built-in base map; --map files and map strings go through GridWorld's
+// constructor (xsq_env_create_map_*, the runner's --map).
+XSQ_REGISTER_ENVIRONMENT(EnvironmentType{
+    "grid",
+    "the paper's grid world (SPEC.md section 4) on the built-in base map",
+    "env.",
+    {
+        {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1",
+         Range::at_least(1)},
+        {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
+        {"env.slip", VT::Double, 0.0, "probability that the move is replaced by another, in [0, 1]",
+         Range::closed(0, 1)},
+        {"env.features",
+         VT::String,
+         std::string("unit"),
+         "state features: unit, cells or fine",
+         std::nullopt,
+         {"unit", "cells", "fine"}},
+        {"env.action_features",
+         VT::String,
+         std::string("vector"),
+         "action features: vector or length",
+         std::nullopt,
+         {"vector", "length"}},
+        {"env.max_steps", VT::Int, int64_t{200}, "episode truncation, >= 1", Range::at_least(1)},
+    },
+    [](const Config& cfg) -> std::unique_ptr<Environment> {
+      return std::make_unique<GridWorld>(GridMap::parse(builtin_base_map(), "<builtin>"),
+                                         grid_options_from_config(cfg));
+    }})
 
 }  // namespace xsq

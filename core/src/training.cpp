@@ -6,6 +6,10 @@
 
 namespace xsq {
 
+namespace {
+using VT = ValueType;
+}  // namespace
+
 TrainOptions train_options_from_config(const Config& cfg) {
   TrainOptions o;
   o.steps = cfg.get_int("train.steps");
@@ -79,5 +83,16 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
   }
   return curve;
 }
+
+// Training loop
+XSQ_REGISTER_KEYS(
+    600,
+    {
+        {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0"},
+        {"train.eval_every", VT::Int, int64_t{500}, "steps between evaluations, 0 = none"},
+        {"train.eval_episodes", VT::Int, int64_t{21}, "greedy test episodes per evaluation, >= 1"},
+        {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
+        {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
+    })
 
 }  // namespace xsq

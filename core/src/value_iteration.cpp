@@ -1,57 +1,103 @@
-// Value iteration on a grid world's MDP, and the exact expected return of its greedy policy.
+// Value iteration on an environment's exact model (FiniteModel), and the exact expected return of
+// its greedy policy.
 //
 // Q*(s,a) = sum over outcomes p * (r + gamma * (terminated ? 0 : V(s'))), V(s) = max_a Q*(s,a).
-// With slip, the chosen move happens with probability 1 - slip and each other action with
-// slip / (|A| - 1). Goal states are terminal: their rows stay 0 and every step into one
-// terminates, so their values are never bootstrapped. The sweeps are synchronous (Jacobi) and stop
-// at the first sweep that changes no entry by more than `tol`.
+// Outcomes of equal probability are added first, in their listed order, then weighted by it and
+// the groups added in order of first appearance: the grid world's slip (1 - slip on the chosen
+// move, slip / (|A| - 1) on each other) is then computed as (1 - slip) * x_a + p * sum_{b != a}
+// x_b. Terminal states keep rows of 0 and are never bootstrapped. The sweeps are synchronous
+// (Jacobi) and stop at the first sweep that changes no entry by more than `tol`.
 //
 // The greedy policy picks, in every state, the action of largest Q* (exact comparison; among equal
 // values the lowest action id). Its expected undiscounted return over one episode of at most
-// max_steps steps from the start is computed exactly by propagating the state distribution.
+// max_steps steps from the start distribution is computed exactly by propagating the state
+// distribution.
+#include "xsq/core/value_iteration.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <utility>
-#include <vector>
 
 #include "xsq/core/error.hpp"
-#include "xsq/core/gridworld.hpp"
 
 namespace xsq {
 
 namespace {
 
-struct Outcomes {
+// Episodes of an environment without truncation are followed for at most this many steps.
+constexpr int32_t kUntruncatedHorizon = 100000;
+
+// Every (state, action)'s outcomes, flattened. Outcome k of (s, a) is at first[s*na+a] + k; the
+// groups of equal probability of (s, a) are group_first[s*na+a] .. group_first[s*na+a+1] - 1, each
+// holding its probability and the end of its outcomes (the outcomes are stored grouped).
+struct Table {
   int32_t na = 0;
+  std::vector<size_t> first;  // per (s, a), plus one
   std::vector<int32_t> next;
-  std::vector<double> reward;
+  std::vector<double> reward, probability;
   std::vector<uint8_t> terminated;
+  std::vector<size_t> group_first;  // per (s, a), plus one
+  std::vector<double> group_probability;
+  std::vector<size_t> group_end;  // outcome index past the group's last
   size_t at(int32_t s, int32_t a) const { return static_cast<size_t>(s) * na + a; }
 };
 
-Outcomes tabulate(const GridWorld& world) {
-  Outcomes o;
-  const int32_t ns = world.num_states();
-  o.na = world.num_actions();
-  const size_t n = static_cast<size_t>(ns) * o.na;
-  o.next.resize(n);
-  o.reward.resize(n);
-  o.terminated.resize(n);
+[[noreturn]] void bad_model(const std::string& what) {
+  fail(ErrorCode::Callback, "solve: the environment's model " + what);
+}
+
+Table tabulate(const Environment& env, const FiniteModel& model) {
+  Table t;
+  const int32_t ns = env.num_states();
+  t.na = env.num_actions();
+  std::vector<Outcome> out;
+  std::vector<size_t> order;
+  t.first.push_back(0);
+  t.group_first.push_back(0);
   for (int32_t s = 0; s < ns; ++s) {
-    for (int32_t a = 0; a < o.na; ++a) {
-      const StepResult r = world.move(s, a);
-      o.next[o.at(s, a)] = r.next_state;
-      o.reward[o.at(s, a)] = r.reward;
-      o.terminated[o.at(s, a)] = r.terminated ? 1 : 0;
+    for (int32_t a = 0; a < t.na; ++a) {
+      model.outcomes(s, a, out);
+      if (out.empty())
+        bad_model("has no outcome for state " + std::to_string(s) + ", action " +
+                  std::to_string(a));
+      double total = 0.0;
+      for (const auto& o : out) {
+        if (!(o.probability > 0.0) || !std::isfinite(o.probability) || !std::isfinite(o.reward))
+          bad_model("gives state " + std::to_string(s) + ", action " + std::to_string(a) +
+                    " an outcome with a probability that is not > 0 or a non-finite reward");
+        check_id(o.next_state, ns, "solve: the model's next state");
+        total += o.probability;
+      }
+      if (std::fabs(total - 1.0) > 1e-9)
+        bad_model("probabilities of state " + std::to_string(s) + ", action " + std::to_string(a) +
+                  " sum to " + std::to_string(total) + ", not 1");
+      // Group by probability, in order of first appearance, keeping the listed order within.
+      std::vector<double> probs;
+      for (const auto& o : out)
+        if (std::find(probs.begin(), probs.end(), o.probability) == probs.end())
+          probs.push_back(o.probability);
+      for (double p : probs) {
+        for (const auto& o : out) {
+          if (o.probability != p) continue;
+          t.next.push_back(o.next_state);
+          t.reward.push_back(o.reward);
+          t.probability.push_back(o.probability);
+          t.terminated.push_back(o.terminated ? 1 : 0);
+        }
+        t.group_probability.push_back(p);
+        t.group_end.push_back(t.next.size());
+      }
+      t.first.push_back(t.next.size());
+      t.group_first.push_back(t.group_probability.size());
     }
   }
-  return o;
+  return t;
 }
 
 }  // namespace
 
-Solution solve(const GridWorld& world, double gamma, double tol, int32_t max_iter) {
+Solution solve(const Environment& env, double gamma, double tol, int32_t max_iter) {
   if (!std::isfinite(gamma) || gamma < 0.0 || gamma > 1.0) {
     std::ostringstream os;
     os << "solve: gamma must be a finite number in [0, 1], got " << gamma;
@@ -65,40 +111,37 @@ Solution solve(const GridWorld& world, double gamma, double tol, int32_t max_ite
   if (max_iter < 1) {
     fail(ErrorCode::OutOfRange, "solve: max_iter must be >= 1, got " + std::to_string(max_iter));
   }
+  const FiniteModel* model = env.model();
+  if (model == nullptr)
+    fail(ErrorCode::InvalidArgument,
+         "solve: the environment has no exact model (value iteration needs one)");
 
-  const int32_t ns = world.num_states();
-  const int32_t na = world.num_actions();
-  const double slip = world.options().slip;
-  const double p_chosen = 1.0 - slip;
-  const double p_other = slip / (na - 1);
-  const Outcomes out = tabulate(world);
+  const int32_t ns = env.num_states();
+  const int32_t na = env.num_actions();
+  const Table out = tabulate(env, *model);
 
-  std::vector<uint8_t> goal(static_cast<size_t>(ns));
-  for (int32_t s = 0; s < ns; ++s) goal[static_cast<size_t>(s)] = world.is_goal(s) ? 1 : 0;
+  std::vector<uint8_t> terminal(static_cast<size_t>(ns));
+  for (int32_t s = 0; s < ns; ++s) terminal[static_cast<size_t>(s)] = model->is_terminal(s) ? 1 : 0;
 
   Solution sol;
   sol.q = Matrix::Zero(ns, na);
   std::vector<double> v(static_cast<size_t>(ns), 0.0);
-  std::vector<double> backup(static_cast<size_t>(na));
   bool converged = false;
   double residual = 0.0;
   for (int32_t it = 1; it <= max_iter; ++it) {
     residual = 0.0;
     for (int32_t s = 0; s < ns; ++s) {
-      if (goal[static_cast<size_t>(s)]) continue;
-      for (int32_t b = 0; b < na; ++b) {
-        const size_t k = out.at(s, b);
-        backup[static_cast<size_t>(b)] =
-            out.reward[k] + (out.terminated[k] ? 0.0 : gamma * v[static_cast<size_t>(out.next[k])]);
-      }
+      if (terminal[static_cast<size_t>(s)]) continue;
       for (int32_t a = 0; a < na; ++a) {
-        double q = backup[static_cast<size_t>(a)];
-        if (slip > 0.0) {
-          double others = 0.0;
-          for (int32_t b = 0; b < na; ++b) {
-            if (b != a) others += backup[static_cast<size_t>(b)];
-          }
-          q = p_chosen * q + p_other * others;
+        const size_t sa = out.at(s, a);
+        double q = 0.0;
+        size_t k = out.first[sa];
+        for (size_t g = out.group_first[sa]; g < out.group_first[sa + 1]; ++g) {
+          double sum = 0.0;
+          for (; k < out.group_end[g]; ++k)
+            sum += out.reward[k] +
+                   (out.terminated[k] ? 0.0 : gamma * v[static_cast<size_t>(out.next[k])]);
+          q += out.group_probability[g] * sum;
         }
         const double d = std::fabs(q - sol.q(s, a));
         if (d > residual) residual = d;
@@ -106,7 +149,7 @@ Solution solve(const GridWorld& world, double gamma, double tol, int32_t max_ite
       }
     }
     for (int32_t s = 0; s < ns; ++s) {
-      if (!goal[static_cast<size_t>(s)]) v[static_cast<size_t>(s)] = sol.q.row(s).maxCoeff();
+      if (!terminal[static_cast<size_t>(s)]) v[static_cast<size_t>(s)] = sol.q.row(s).maxCoeff();
     }
     if (!std::isfinite(residual)) break;
     if (residual <= tol) {
@@ -132,25 +175,27 @@ Solution solve(const GridWorld& world, double gamma, double tol, int32_t max_ite
     policy[static_cast<size_t>(s)] = best;
   }
 
-  // Exact expected undiscounted return over one episode of at most max_steps steps.
+  // Exact expected undiscounted return over one episode of at most max_steps steps, the outcomes
+  // taken in the model's listed order.
+  std::vector<Outcome> listed;
   std::vector<double> p(static_cast<size_t>(ns), 0.0), p_next(static_cast<size_t>(ns), 0.0);
-  p[static_cast<size_t>(world.start_state())] = 1.0;
+  for (const auto& st : model->start_distribution()) {
+    check_id(st.state, ns, "solve: the model's start state");
+    p[static_cast<size_t>(st.state)] += st.probability;
+  }
+  const int32_t horizon = env.max_steps() > 0 ? env.max_steps() : kUntruncatedHorizon;
   double ret = 0.0;
-  for (int32_t t = 0; t < world.max_steps(); ++t) {
+  for (int32_t t = 0; t < horizon; ++t) {
     std::fill(p_next.begin(), p_next.end(), 0.0);
     bool any = false;
     for (int32_t s = 0; s < ns; ++s) {
       const double mass = p[static_cast<size_t>(s)];
       if (mass == 0.0) continue;
       any = true;
-      const int32_t chosen = policy[static_cast<size_t>(s)];
-      for (int32_t b = 0; b < na; ++b) {
-        double prob = b == chosen ? p_chosen : p_other;
-        if (slip == 0.0) prob = b == chosen ? 1.0 : 0.0;
-        if (prob == 0.0) continue;
-        const size_t k = out.at(s, b);
-        ret += mass * prob * out.reward[k];
-        if (!out.terminated[k]) p_next[static_cast<size_t>(out.next[k])] += mass * prob;
+      model->outcomes(s, policy[static_cast<size_t>(s)], listed);
+      for (const auto& o : listed) {
+        ret += mass * o.probability * o.reward;
+        if (!o.terminated) p_next[static_cast<size_t>(o.next_state)] += mass * o.probability;
       }
     }
     if (!any) break;

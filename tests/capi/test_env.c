@@ -759,8 +759,71 @@ static void test_solve_optimal_returns(void** state) {
   xsq_env_destroy(e);
 }
 
+/* Registered environments by name: "grid" is listed and equals scenario k at cell size k. */
+static void test_create_by_name(void** state) {
+  (void)state;
+  int found = 0;
+  const int32_t n = xsq_env_type_count();
+  assert_true(n >= 1);
+  for (int32_t i = 0; i < n; ++i) {
+    assert_non_null(xsq_env_type_name(i));
+    if (strcmp(xsq_env_type_name(i), "grid") == 0) found = 1;
+  }
+  assert_true(found);
+  assert_null(xsq_env_type_name(n));
+  assert_null(xsq_env_type_name(-1));
+
+  xsq_config* c2 = config_i64("env.cell_size", 2);
+  xsq_env* by_name = NULL;
+  CHECK_OK(xsq_env_create("grid", c2, &by_name));
+  xsq_env* s2 = scenario(2, NULL);
+  assert_int_equal(get_int(xsq_env_num_states, by_name), get_int(xsq_env_num_states, s2));
+  assert_int_equal(get_int(xsq_env_num_actions, by_name), 8);
+  double r_name = 0.0, r_scenario = 0.0;
+  CHECK_OK(xsq_env_solve(by_name, 0.99, NULL, 0, &r_name));
+  CHECK_OK(xsq_env_solve(s2, 0.99, NULL, 0, &r_scenario));
+  assert_true(r_name == r_scenario);
+  assert_float_equal(r_name, 89.0, 1e-9);
+  xsq_env_destroy(by_name);
+  xsq_env_destroy(s2);
+  xsq_config_destroy(c2);
+
+  /* NULL config: the grid at cell size 1 (scenario 1). */
+  xsq_env* d = NULL;
+  CHECK_OK(xsq_env_create("grid", NULL, &d));
+  assert_int_equal(get_int(xsq_env_num_states, d), 38);
+  xsq_env_destroy(d);
+}
+
+static void test_create_by_name_errors(void** state) {
+  (void)state;
+  xsq_env* e = (xsq_env*)&e; /* untouched on failure */
+  xsq_env* const sentinel = e;
+  CHECK_ERR(xsq_env_create("no_such_env", NULL, &e), XSQ_ERR_UNKNOWN_NAME, "xsq_env_create",
+            "unknown environment 'no_such_env'", "expected one of:", "grid");
+  assert_ptr_equal(e, sentinel);
+  CHECK_ERR(xsq_env_create(NULL, NULL, &e), XSQ_ERR_NULL_ARGUMENT, "xsq_env_create", "name");
+  CHECK_ERR(xsq_env_create("grid", NULL, NULL), XSQ_ERR_NULL_ARGUMENT, "xsq_env_create", "out");
+  /* A key of the environment out of its range or choices names the key. */
+  xsq_config* c0 = config_i64("env.cell_size", 0);
+  CHECK_ERR(xsq_env_create("grid", c0, &e), XSQ_ERR_OUT_OF_RANGE, "xsq_env_create",
+            "environment 'grid'", "env.cell_size", ">= 1");
+  xsq_config_destroy(c0);
+  xsq_config* c7 = config_i64("env.actions", 7);
+  CHECK_ERR(xsq_env_create("grid", c7, &e), XSQ_ERR_INVALID_ARGUMENT, "xsq_env_create",
+            "env.actions", "7");
+  xsq_config_destroy(c7);
+  xsq_config* cf = config_str("env.features", "polar");
+  CHECK_ERR(xsq_env_create("grid", cf, &e), XSQ_ERR_INVALID_ARGUMENT, "xsq_env_create",
+            "env.features", "'polar'", "unit, cells, fine");
+  xsq_config_destroy(cf);
+  assert_ptr_equal(e, sentinel);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_create_by_name),
+      cmocka_unit_test(test_create_by_name_errors),
       cmocka_unit_test(test_scenario_sizes),
       cmocka_unit_test(test_config_overrides),
       cmocka_unit_test(test_bad_env_options),

@@ -9,9 +9,10 @@
 
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/experiment.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/training.hpp"
+#include "xsq/experiment/experiment.hpp"
+#include "xsq/experiment/paper.hpp"
 
 using namespace xsq;
 
@@ -25,6 +26,12 @@ ExperimentPlan small_plan(size_t seeds = 2) {
   for (size_t s = 0; s < seeds; ++s) plan.seeds.push_back(s);
   plan.configs = expand_sweep(Config{}, {});
   return plan;
+}
+
+// The paper's figures as the runner ships them.
+const PaperFigures& figures() {
+  static const PaperFigures f = PaperFigures::load(XSQ_PAPER_FIGURES);
+  return f;
 }
 
 template <typename F>
@@ -206,9 +213,9 @@ TEST(Table5, RelativeStepDifference) {
 }
 
 TEST(Table5, ThePapersHeadlinesFollowFromItsTable4) {
-  const PaperRow* q = paper_row("q");
-  const PaperRow* act = paper_row("qlsmooth_act");
-  const PaperRow* xsq_row = paper_row("xsq");
+  const PaperRow* q = figures().row("q");
+  const PaperRow* act = figures().row("qlsmooth_act");
+  const PaperRow* xsq_row = figures().row("xsq");
   ASSERT_NE(q, nullptr);
   ASSERT_NE(act, nullptr);
   ASSERT_NE(xsq_row, nullptr);
@@ -225,13 +232,13 @@ TEST(Table5, ThePapersHeadlinesFollowFromItsTable4) {
   // QL-SmoothObservations and QS-Learning failed everywhere: n/a.
   for (const char* name : {"qlsmooth_obs", "qs"})
     for (int s = 0; s < 3; ++s)
-      EXPECT_FALSE(relative_step_difference(paper_summary(paper_row(name)->scenario[s]),
+      EXPECT_FALSE(relative_step_difference(paper_summary(figures().row(name)->scenario[s]),
                                             paper_summary(xsq_row->scenario[s]))
                        .has_value());
-  EXPECT_EQ(paper_rows().size(), 5u);
-  EXPECT_EQ(paper_row("nope"), nullptr);
-  EXPECT_EQ(display_name("xsq"), "XSQ-Learning");
-  EXPECT_EQ(display_name("custom"), "custom");
+  EXPECT_EQ(figures().rows().size(), 5u);
+  EXPECT_EQ(figures().row("nope"), nullptr);
+  EXPECT_EQ(figures().display_name("xsq"), "XSQ-Learning");
+  EXPECT_EQ(figures().display_name("custom"), "custom");
 }
 
 TEST(CurveBand, MeanAndSampleSdPerPoint) {

@@ -7,6 +7,7 @@
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/training.hpp"
+#include "xsq/core/value_iteration.hpp"
 
 using namespace xsq;
 

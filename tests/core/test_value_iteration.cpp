@@ -11,6 +11,7 @@
 #include "test_util.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
+#include "xsq/core/value_iteration.hpp"
 
 namespace {
 using xsq::test::error_of;

@@ -1,9 +1,10 @@
 /* libxsq C ABI: environments. Included by xsq.h.
  *
- * An environment is a finite MDP: the built-in grid world (SPEC.md section 4) or one given by C
- * callbacks. The environment handle also holds one running episode (xsq_env_reset / xsq_env_step,
- * Gymnasium-style) with its own random stream; training and evaluation through xsq_agent_train
- * and xsq_agent_evaluate use their own episodes and streams and do not disturb it.
+ * An environment is a finite MDP: one of the library's registered environments, created by name
+ * (xsq_env_create; the grid world of SPEC.md section 4 is "grid"), a grid world from a map, or one
+ * given by C callbacks. The environment handle also holds one running episode (xsq_env_reset /
+ * xsq_env_step, Gymnasium-style) with its own random stream; training and evaluation through
+ * xsq_agent_train and xsq_agent_evaluate use their own episodes and streams and do not disturb it.
  *
  * Grid options come from a configuration (NULL for the defaults): env.cell_size, env.actions
  * (4, 5, 8 or 9), env.slip, env.features (unit, cells, fine), env.action_features (vector, length),
@@ -35,6 +36,17 @@ XSQ_API xsq_status xsq_env_create_map_string(const char* map, const xsq_config* 
 /* A grid world from a map file. XSQ_ERR_IO names the path; parse errors start with it. */
 XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* config,
                                            xsq_env** out);
+
+/* The registered environments ("grid", ...): xsq_env_type_count names, each a static string, or
+ * NULL when index is out of range. */
+XSQ_API int32_t xsq_env_type_count(void);
+XSQ_API const char* xsq_env_type_name(int32_t index);
+/* A registered environment by name, its keys taken from `config` (may be NULL: the defaults; a key
+ * of the environment that is out of its range is XSQ_ERR_OUT_OF_RANGE or XSQ_ERR_INVALID_ARGUMENT
+ * naming it). An unknown name is XSQ_ERR_UNKNOWN_NAME listing the known ones. "grid" is the grid
+ * world on the built-in base map with its env.* keys (env.cell_size defaults to 1). Caller owns
+ * *out; free with xsq_env_destroy. */
+XSQ_API xsq_status xsq_env_create(const char* name, const xsq_config* config, xsq_env** out);
 
 /* Callbacks of a user MDP. `random` is 64 random bits from libxsq's stream, so a stochastic MDP is
  * reproducible from the seed. Return 0 on success, anything else to fail the calling function with
@@ -78,9 +90,10 @@ XSQ_API xsq_status xsq_env_state_id(const xsq_env* env, int32_t row, int32_t col
 XSQ_API xsq_status xsq_env_state_coords(const xsq_env* env, int32_t state, int32_t* out_row,
                                         int32_t* out_col);
 XSQ_API xsq_status xsq_env_start_state(const xsq_env* env, int32_t* out);
-/* Value iteration on a grid world's MDP: writes Q* (num_states x num_actions, row-major) into the
- * caller-allocated q_buffer (may be NULL with q_len 0) and the optimal expected return of one
- * episode from the start into *out_optimal_return (may be NULL). */
+/* Value iteration on the environment's exact model (grid worlds and registered environments that
+ * have one; XSQ_ERR_INVALID_ARGUMENT for an environment made from callbacks): writes Q* (num_states
+ * x num_actions, row-major) into the caller-allocated q_buffer (may be NULL with q_len 0) and the
+ * optimal expected return of one episode from the start into *out_optimal_return (may be NULL). */
 XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buffer, size_t q_len,
                                  double* out_optimal_return);
 

@@ -1,12 +1,18 @@
 // Finite MDPs. An environment is a pure function of (state, action, random stream): it keeps no
 // episode state, so the training loop and the greedy evaluation can share one environment object.
 // The episode bookkeeping (current state, step count, truncation) lives in Episode.
+//
+// An environment may also expose its exact model (FiniteModel: the outcome distribution of every
+// (state, action) and the start distribution), which value iteration (value_iteration.hpp) solves.
+// Environments are created by name from a configuration through the registry
+// (environment_registry.hpp); docs/adding-an-environment.md shows how to add one.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "xsq/core/rng.hpp"
 
@@ -18,6 +24,37 @@ struct StepResult {
   int32_t next_state = 0;
   double reward = 0.0;
   bool terminated = false;
+};
+
+// One outcome of an action: with `probability` (> 0), the step ends in `next_state` with `reward`,
+// terminating the episode when `terminated`.
+struct Outcome {
+  double probability = 1.0;
+  int32_t next_state = 0;
+  double reward = 0.0;
+  bool terminated = false;
+};
+
+// A start state and its probability (> 0).
+struct StartState {
+  int32_t state = 0;
+  double probability = 1.0;
+};
+
+// The exact model of a finite MDP with the states and actions of its environment. Environment::step
+// must sample from it: step(s, a) ends in t.next_state with t.reward and t.terminated with
+// probability t.probability. Value iteration adds equal-probability outcomes before weighting them,
+// in the order they are listed.
+class FiniteModel {
+ public:
+  virtual ~FiniteModel() = default;
+  // The outcomes of `action` in `state`, written into `out` (cleared first): probabilities > 0
+  // that sum to 1. Called with valid ids only.
+  virtual void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const = 0;
+  // The distribution of Environment::reset: probabilities > 0 that sum to 1.
+  virtual std::vector<StartState> start_distribution() const = 0;
+  // A terminal state is never acted from (every step into it terminates): its values are 0.
+  virtual bool is_terminal(int32_t /*state*/) const { return false; }
 };
 
 class Environment {
@@ -32,6 +69,9 @@ class Environment {
   virtual int32_t max_steps() const = 0;
   virtual int32_t reset(Rng& rng) = 0;
   virtual StepResult step(int32_t state, int32_t action, Rng& rng) = 0;
+  // The exact model, or nullptr when there is none (the default). Borrowed: valid as long as the
+  // environment.
+  virtual const FiniteModel* model() const { return nullptr; }
 };
 
 // An MDP given by callbacks. The callbacks may throw xsq::Error; results are validated (a state

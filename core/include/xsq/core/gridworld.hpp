@@ -1,4 +1,6 @@
-// The grid world of the paper's experiments (SPEC.md section 4).
+// The grid world of the paper's experiments (SPEC.md section 4): environment "grid" of the
+// registry (environment_registry.hpp), with its keys env.* (env.cell_size, env.actions, env.slip,
+// env.features, env.action_features, env.max_steps) and its exact model.
 #pragma once
 
 #include <cstdint>
@@ -6,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
 
 namespace xsq {
@@ -31,7 +34,8 @@ struct GridMap {
 enum class StateFeatures { Unit, Cells, Fine };
 enum class ActionFeatures { Vector, Length };
 
-// Parse "unit"/"cells"/"fine" and "vector"/"length"; throw Error(InvalidArgument) naming `key`.
+// Parse "unit"/"cells"/"fine" and "vector"/"length"; throw Error(InvalidArgument) "unknown value
+// of configuration key '<key>': 'x' (expected one of: ...)".
 StateFeatures parse_state_features(const std::string& text, const std::string& key);
 ActionFeatures parse_action_features(const std::string& text, const std::string& key);
 const char* to_string(StateFeatures f);
@@ -46,12 +50,16 @@ struct GridOptions {
   int32_t max_steps = 200;  // >= 1
 };
 
+// `base` with every env.* key that is set in `cfg` applied over it (errors name the key).
+GridOptions grid_options_from_config(const Config& cfg, GridOptions base = {});
+
 // The base map of the built-in scenarios (SPEC.md section 4.1).
 const char* builtin_base_map();
 // Scenario k (1, 2 or 3): the base map at cell size k. Throws Error(OutOfRange) otherwise.
 GridOptions scenario_options(int32_t scenario);
 
-class GridWorld final : public Environment {
+// The grid world is its own exact model: model() returns itself.
+class GridWorld final : public Environment, public FiniteModel {
  public:
   static constexpr double kStepReward = -1.0;
   static constexpr double kGoalReward = 100.0;
@@ -67,6 +75,14 @@ class GridWorld final : public Environment {
   int32_t max_steps() const override { return options_.max_steps; }
   int32_t reset(Rng& rng) override;
   StepResult step(int32_t state, int32_t action, Rng& rng) override;
+  const FiniteModel* model() const override { return this; }
+
+  // FiniteModel: the move of every action b in id order, with probability 1 - slip for b = action
+  // and slip / (|A| - 1) for the others (zero-probability moves left out); the start state; the
+  // goals are terminal.
+  void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override;
+  std::vector<StartState> start_distribution() const override { return {{start_state_, 1.0}}; }
+  bool is_terminal(int32_t state) const override { return is_goal(state); }
 
   // Deterministic successor of (state, move direction `action`), ignoring slip.
   StepResult move(int32_t state, int32_t action) const;
@@ -99,19 +115,5 @@ class GridWorld final : public Environment {
   int32_t start_state_;
   Matrix xs_, ms_;
 };
-
-// Value iteration on a grid world's MDP (with its slip), discount gamma, to tolerance `tol` on the
-// sup norm. Terminal goal entries bootstrap 0.
-struct Solution {
-  Matrix q;  // Q*, |S| x |A|
-  // Expected undiscounted return of the greedy policy of Q* from the start over one episode of at
-  // most max_steps steps (exact, by propagating the state distribution).
-  double optimal_return = 0.0;
-  int32_t iterations = 0;  // sweeps done
-  // The greedy policy of Q* used for optimal_return: per state the action of largest Q*, the lowest
-  // action id among exactly equal values (goal states: 0).
-  std::vector<int32_t> policy;
-};
-Solution solve(const GridWorld& world, double gamma, double tol = 1e-12, int32_t max_iter = 100000);
 
 }  // namespace xsq

@@ -1,17 +1,21 @@
-// The experiment protocol of SPEC.md section 5 as a library: the job list (configuration x scenario
-// x algorithm x seed), one run of a job, the first-stable-maximum metric, the statistics of the
-// paper's Tables 3 to 5 and of its Figure 2, and the paper's own figures (SPEC.md section 5.1).
-// The xsq-experiment runner (apps/xsq-experiment) is a command line over this file.
+// The experiment protocol of SPEC.md section 5 as a library (xsq::experiment, not part of
+// libxsq.so): the plan and its job list (configuration x scenario x algorithm x seed), one run of a
+// job on any registered environment, the first-stable-maximum metric and the statistics of the
+// paper's Tables 3 to 5 and of its Figure 2. spec.hpp builds a plan from a run specification,
+// paper.hpp reads the paper's figures, outputs.hpp writes the results and the shard parts. The
+// xsq-experiment runner (apps/xsq-experiment) is a command line over this library.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "xsq/core/config.hpp"
+#include "xsq/core/environment.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/similarity.hpp"
 #include "xsq/core/training.hpp"
@@ -55,8 +59,12 @@ std::vector<LabelledConfig> expand_sweep(const Config& base, const std::vector<S
 enum class FailedStep { Formula, Budget };
 
 struct ExperimentPlan {
-  GridMap map;                       // the base map (builtin_base_map() for the paper)
-  std::string map_name = "builtin";  // "builtin" or the path of a --map file
+  // The registered environment the runs are on (environment_registry.hpp). Its keys come from
+  // each configuration. "grid" is the grid world on `map`, scenario k at cell size k; any other
+  // environment has the one scenario 1.
+  std::string environment = "grid";
+  GridMap map;                       // grid: the base map (builtin_base_map() for the paper)
+  std::string map_name = "builtin";  // grid: "builtin" or the path of a --map file
   bool builtin_map = true;
   std::vector<int32_t> scenarios;  // scenario k: the base map at cell size k (SPEC.md 4.1)
   std::vector<std::string> algorithms;
@@ -86,8 +94,13 @@ std::vector<Job> shard_jobs(const std::vector<Job>& jobs, size_t shard, size_t c
 // The options of scenario k (scenario_options(k) for 1..3, the same reading at cell size k
 // otherwise) with every env.* key set in `cfg` applied over them.
 GridOptions experiment_grid_options(int32_t scenario, const Config& cfg);
-// The world of (configuration, scenario) of the plan.
-GridWorld make_world(const ExperimentPlan& plan, size_t config, size_t scenario);
+// The world of (configuration, scenario) of the plan: the grid world on the plan's map with
+// experiment_grid_options, or make_environment(plan.environment, configuration).
+std::unique_ptr<Environment> make_world(const ExperimentPlan& plan, size_t config, size_t scenario);
+// The lowest return an episode can have, which a failed run's first stable maximum is:
+// max_steps times the model's lowest reward (0 when no reward is negative). None for an
+// environment without a model or without truncation (then no run counts as failed).
+std::optional<double> lowest_return(const Environment& env);
 // The training options of a configuration (train.* keys) for a run seed. Throws Error(OutOfRange)
 // naming the key for train.steps < 0, train.eval_every < 1 (the protocol needs a curve) or
 // train.eval_episodes < 1.
@@ -171,27 +184,5 @@ struct CurveBand {
   std::vector<double> sd;
 };
 CurveBand curve_band(const std::vector<std::vector<EvalPoint>>& curves);
-
-// ---------------------------------------------------------------------------------------------
-// The paper's figures (SPEC.md section 5.1)
-
-struct PaperCell {
-  double reward, reward_se;  // Table 3
-  double steps, steps_se;    // Table 4
-};
-struct PaperRow {
-  const char* algorithm;   // our name: q, qlsmooth_act, qlsmooth_obs, qs, xsq
-  const char* paper_name;  // the paper's: Q-Learning, QL-SmoothActions, ...
-  PaperCell scenario[3];   // scenarios 1, 2, 3
-};
-// The five rows in the paper's order.
-const std::vector<PaperRow>& paper_rows();
-// nullptr for an algorithm the paper does not report.
-const PaperRow* paper_row(const std::string& algorithm);
-// The paper's Table 3/4 cell as a GroupSummary of 20 runs (failed = 20 when its reward is -200 with
-// standard error 0), for relative_step_difference().
-GroupSummary paper_summary(const PaperCell& cell);
-// The paper's name of an algorithm, or the name itself.
-std::string display_name(const std::string& algorithm);
 
 }  // namespace xsq

@@ -1,4 +1,4 @@
-#include "xsq/core/experiment.hpp"
+#include "xsq/experiment/experiment.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <set>
 
 #include "xsq/core/agent.hpp"
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/grid_config.hpp"
 
 namespace xsq {
 
@@ -134,9 +134,28 @@ GridOptions experiment_grid_options(int32_t scenario, const Config& cfg) {
   return grid_options_from_config(cfg, base);
 }
 
-GridWorld make_world(const ExperimentPlan& plan, size_t config, size_t scenario) {
-  return GridWorld(plan.map, experiment_grid_options(plan.scenarios.at(scenario),
-                                                     plan.configs.at(config).config));
+std::unique_ptr<Environment> make_world(const ExperimentPlan& plan, size_t config,
+                                        size_t scenario) {
+  const Config& cfg = plan.configs.at(config).config;
+  if (plan.environment == "grid")
+    return std::make_unique<GridWorld>(plan.map,
+                                       experiment_grid_options(plan.scenarios.at(scenario), cfg));
+  return make_environment(plan.environment, cfg);
+}
+
+std::optional<double> lowest_return(const Environment& env) {
+  const FiniteModel* model = env.model();
+  if (model == nullptr || env.max_steps() <= 0) return std::nullopt;
+  double lowest = 0.0;
+  std::vector<Outcome> out;
+  for (int32_t s = 0; s < env.num_states(); ++s) {
+    if (model->is_terminal(s)) continue;
+    for (int32_t a = 0; a < env.num_actions(); ++a) {
+      model->outcomes(s, a, out);
+      for (const auto& t : out) lowest = std::min(lowest, t.reward);
+    }
+  }
+  return lowest * env.max_steps();
 }
 
 TrainOptions experiment_train_options(const Config& cfg, uint64_t seed) {
@@ -154,9 +173,9 @@ TrainOptions experiment_train_options(const Config& cfg, uint64_t seed) {
 std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
                                const SimilarityFactory& similarities) {
   const Config& cfg = plan.configs.at(job.config).config;
-  GridWorld world = make_world(plan, job.config, job.scenario);
-  auto agent = make_agent(plan.algorithms.at(job.algorithm), world, cfg, similarities);
-  return train(*agent, world, experiment_train_options(cfg, plan.seeds.at(job.seed)));
+  const std::unique_ptr<Environment> world = make_world(plan, job.config, job.scenario);
+  auto agent = make_agent(plan.algorithms.at(job.algorithm), *world, cfg, similarities);
+  return train(*agent, *world, experiment_train_options(cfg, plan.seeds.at(job.seed)));
 }
 
 void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similarities) {
@@ -175,9 +194,9 @@ void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similari
     }
     for (size_t s = 0; s < plan.scenarios.size(); ++s) {
       const std::string at = where + "scenario " + std::to_string(plan.scenarios[s]) + ": ";
-      std::optional<GridWorld> world;
+      std::unique_ptr<Environment> world;
       try {
-        world.emplace(make_world(plan, c, s));
+        world = make_world(plan, c, s);
       } catch (const Error& e) {
         fail(e.code(), at + e.what());
       }
@@ -193,7 +212,9 @@ void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similari
 }
 
 bool is_paper_setting(const ExperimentPlan& plan, size_t config, size_t scenario) {
-  if (!plan.builtin_map || plan.seeds.size() != 20 || plan.stable_window != 0) return false;
+  if (plan.environment != "grid" || !plan.builtin_map || plan.seeds.size() != 20 ||
+      plan.stable_window != 0)
+    return false;
   const int32_t k = plan.scenarios.at(scenario);
   if (k < 1 || k > 3) return false;
   const Config& cfg = plan.configs.at(config).config;
@@ -330,53 +351,6 @@ CurveBand curve_band(const std::vector<std::vector<EvalPoint>>& curves) {
     b.sd.push_back(s.sd);
   }
   return b;
-}
-
-// ---------------------------------------------------------------------------------------------
-// The paper's figures
-
-const std::vector<PaperRow>& paper_rows() {
-  static const std::vector<PaperRow> rows = {
-      {"q",
-       "Q-Learning",
-       {{93.00, 0.00, 8150, 281}, {87.00, 0.00, 27600, 270}, {52.85, 19.34, 71750, 858}}},
-      {"qlsmooth_act",
-       "QL-SmoothActions",
-       {{-56.50, 32.92, 52525, 6622}, {86.00, 0.00, 28200, 2328}, {80.00, 0.00, 59975, 535}}},
-      {"qlsmooth_obs",
-       "QL-SmoothObservations",
-       {{-200, 0, 80000, 0}, {-200, 0, 80000, 0}, {-200, 0, 80000, 0}}},
-      {"qs", "QS-Learning", {{-200, 0, 3725, 3725}, {-200, 0, 2900, 2821}, {-200, 0, 100, 46}}},
-      {"xsq",
-       "XSQ-Learning",
-       {{93.00, 0.00, 6650, 269}, {87.00, 0.00, 19225, 691}, {80.70, 0.11, 45325, 827}}},
-  };
-  return rows;
-}
-
-const PaperRow* paper_row(const std::string& algorithm) {
-  for (const auto& r : paper_rows())
-    if (algorithm == r.algorithm) return &r;
-  return nullptr;
-}
-
-GroupSummary paper_summary(const PaperCell& cell) {
-  GroupSummary g;
-  g.runs = 20;
-  g.failed = (cell.reward == -200.0 && cell.reward_se == 0.0) ? 20 : 0;
-  g.reward.n = g.step.n = 20;
-  g.reward.mean = cell.reward;
-  g.reward.se = cell.reward_se;
-  g.reward.sd = cell.reward_se * std::sqrt(20.0);
-  g.step.mean = cell.steps;
-  g.step.se = cell.steps_se;
-  g.step.sd = cell.steps_se * std::sqrt(20.0);
-  return g;
-}
-
-std::string display_name(const std::string& algorithm) {
-  const PaperRow* r = paper_row(algorithm);
-  return r != nullptr ? r->paper_name : algorithm;
 }
 
 }  // namespace xsq

@@ -1,4 +1,4 @@
-#include "outputs.hpp"
+#include "xsq/experiment/outputs.hpp"
 
 #include <unistd.h>
 
@@ -9,22 +9,20 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
+#include "xsq/core/value_iteration.hpp"
 
-namespace xsq_experiment {
+namespace xsq {
 
 namespace fs = std::filesystem;
-using xsq::EvalPoint;
-using xsq::ExperimentPlan;
-using xsq::GroupSummary;
-using xsq::Job;
-using xsq::MeanSe;
-using xsq::StableMaximum;
 
 namespace {
 
@@ -87,7 +85,7 @@ std::string json_string(const std::string& s) {
   return out + "\"";
 }
 
-std::string json_value(const xsq::Value& v) {
+std::string json_value(const Value& v) {
   switch (v.index()) {
     case 0:
       return std::to_string(std::get<int64_t>(v));
@@ -137,10 +135,14 @@ std::string seeds_text(const std::vector<uint64_t>& seeds) {
 // The analysis every output is written from
 
 struct WorldInfo {
-  int32_t states = 0, actions = 0, rows = 0, cols = 0;
-  std::optional<double> optimum;  // none when value iteration failed (e.g. gamma = 1)
-  double min_return = 0.0;
+  int32_t states = 0, actions = 0;
+  bool grid = false;  // a grid world: rows and cols are its fine grid's
+  int32_t rows = 0, cols = 0;
+  std::optional<double> optimum;  // none when value iteration failed (e.g. gamma = 1, no model)
+  std::optional<double> lowest;   // lowest_return(); none: no run counts as failed
   bool paper = false;
+  // The threshold of a failed run.
+  double min_return() const { return lowest ? *lowest : -std::numeric_limits<double>::infinity(); }
 };
 
 struct Group {
@@ -148,12 +150,13 @@ struct Group {
   std::vector<size_t> runs;  // job indices, seed order
   GroupSummary to_end;
   std::optional<GroupSummary> windowed;
-  xsq::CurveBand band;
+  CurveBand band;
   std::optional<double> relative;  // Table 5 against the reference, on the tables' metric
   const GroupSummary& metric() const { return windowed ? *windowed : to_end; }
 };
 
 struct Analysis {
+  const PaperFigures& figures;
   const RunSpec& spec;
   const ExperimentPlan& plan;
   const std::vector<Job>& jobs;
@@ -163,32 +166,35 @@ struct Analysis {
   std::vector<Group> groups;                    // (config, scenario, algorithm) order
   size_t reference = static_cast<size_t>(-1);   // algorithm index
 
-  Analysis(const RunSpec& s, const ExperimentPlan& p, const std::vector<Job>& j,
-           const std::vector<std::vector<EvalPoint>>& c)
-      : spec(s), plan(p), jobs(j), curves(c) {
+  Analysis(const PaperFigures& f, const RunSpec& s, const ExperimentPlan& p,
+           const std::vector<Job>& j, const std::vector<std::vector<EvalPoint>>& c)
+      : figures(f), spec(s), plan(p), jobs(j), curves(c) {
     const size_t S = plan.scenarios.size(), A = plan.algorithms.size();
     for (size_t a = 0; a < A; ++a)
       if (plan.algorithms[a] == spec.reference) reference = a;
     for (size_t c = 0; c < plan.configs.size(); ++c) {
       for (size_t s = 0; s < S; ++s) {
-        const xsq::GridWorld world = xsq::make_world(plan, c, s);
+        const std::unique_ptr<Environment> world = make_world(plan, c, s);
         WorldInfo w;
-        w.states = world.num_states();
-        w.actions = world.num_actions();
-        w.rows = world.rows();
-        w.cols = world.cols();
-        w.min_return = xsq::GridWorld::kStepReward * world.max_steps();
+        w.states = world->num_states();
+        w.actions = world->num_actions();
+        if (const auto* grid = dynamic_cast<const GridWorld*>(world.get())) {
+          w.grid = true;
+          w.rows = grid->rows();
+          w.cols = grid->cols();
+        }
+        w.lowest = lowest_return(*world);
         try {
-          w.optimum = xsq::solve(world, plan.configs[c].config.get_double("gamma")).optimal_return;
-        } catch (const xsq::Error&) {
+          w.optimum = solve(*world, plan.configs[c].config.get_double("gamma")).optimal_return;
+        } catch (const Error&) {
           w.optimum.reset();
         }
-        w.paper = xsq::is_paper_setting(plan, c, s);
+        w.paper = is_paper_setting(plan, c, s);
         worlds.push_back(w);
       }
     }
     for (size_t i = 0; i < jobs.size(); ++i) {
-      const double min_return = world(jobs[i].config, jobs[i].scenario).min_return;
+      const double min_return = world(jobs[i].config, jobs[i].scenario).min_return();
       const auto metric = [&](size_t window) {
         return xsq::apply_failed_step(xsq::first_stable_maximum(curves[i], window), curves[i],
                                       min_return, plan.failed_step);
@@ -205,7 +211,7 @@ struct Analysis {
     for (const auto& j : jobs)
       groups[(j.config * S + j.scenario) * A + j.algorithm].runs.push_back(j.index);
     for (auto& g : groups) {
-      const double min_return = world(g.config, g.scenario).min_return;
+      const double min_return = world(g.config, g.scenario).min_return();
       std::vector<StableMaximum> te, wi;
       std::vector<std::vector<EvalPoint>> cs;
       for (size_t i : g.runs) {
@@ -233,17 +239,17 @@ struct Analysis {
     return plan.stable_window > 0 ? windowed[job] : to_end[job];
   }
   // The paper's cell for (configuration, scenario, algorithm), when it applies.
-  const xsq::PaperCell* paper(size_t c, size_t s, size_t a) const {
+  const PaperCell* paper(size_t c, size_t s, size_t a) const {
     if (!world(c, s).paper) return nullptr;
-    const xsq::PaperRow* row = xsq::paper_row(plan.algorithms[a]);
+    const PaperRow* row = figures.row(plan.algorithms[a]);
     return row != nullptr ? &row->scenario[plan.scenarios[s] - 1] : nullptr;
   }
   std::optional<double> paper_relative(size_t c, size_t s, size_t a) const {
     if (reference >= plan.algorithms.size()) return std::nullopt;
-    const xsq::PaperCell* mine = paper(c, s, a);
-    const xsq::PaperCell* ref = paper(c, s, reference);
+    const PaperCell* mine = paper(c, s, a);
+    const PaperCell* ref = paper(c, s, reference);
     if (mine == nullptr || ref == nullptr) return std::nullopt;
-    return xsq::relative_step_difference(xsq::paper_summary(*mine), xsq::paper_summary(*ref));
+    return relative_step_difference(paper_summary(*mine), paper_summary(*ref));
   }
 };
 
@@ -299,6 +305,8 @@ std::string summary_json(const Analysis& an) {
   std::string o = "{\n";
   o += "  \"schema\": \"xsq-experiment/summary/1\",\n";
   o += "  \"protocol\": {\n";
+  if (!spec.environment.empty())
+    o += "    \"environment\": " + json_string(spec.environment) + ",\n";
   o += "    \"map\": " + json_string(plan.map_name) + ",\n";
   o += "    \"scenarios\": " + json_list(plan.scenarios, int_text) + ",\n";
   o += "    \"algorithms\": " + json_list(plan.algorithms, str) + ",\n";
@@ -330,7 +338,10 @@ std::string summary_json(const Analysis& an) {
            json_string(lc.values[v].second);
     o += "}, \"config\": {";
     bool first = true;
-    for (const auto& key : xsq::config_schema()) {
+    for (const auto& key : config_schema()) {
+      // The keys of other environments than the plan's play no part.
+      const EnvironmentType* owner = environment_of_key(key.key);
+      if (owner != nullptr && owner->name != plan.environment) continue;
       o += (first ? "" : ", ") + json_string(key.key) + ": " + json_value(lc.config.get(key.key));
       first = false;
     }
@@ -345,11 +356,13 @@ std::string summary_json(const Analysis& an) {
       const WorldInfo& w = an.world(c, s);
       o += "    {\"config\": " + json_string(plan.configs[c].label) +
            ", \"scenario\": " + std::to_string(plan.scenarios[s]) +
-           ", \"rows\": " + std::to_string(w.rows) + ", \"cols\": " + std::to_string(w.cols) +
+           (w.grid
+                ? ", \"rows\": " + std::to_string(w.rows) + ", \"cols\": " + std::to_string(w.cols)
+                : std::string()) +
            ", \"states\": " + std::to_string(w.states) +
            ", \"actions\": " + std::to_string(w.actions) +
            ", \"optimal_return\": " + optional_num(w.optimum) +
-           ", \"min_return\": " + num(w.min_return) +
+           ", \"min_return\": " + optional_num(w.lowest) +
            ", \"paper_setting\": " + (w.paper ? "true" : "false") + "}";
       o += (c + 1 < plan.configs.size() || s + 1 < plan.scenarios.size()) ? ",\n" : "\n";
     }
@@ -366,7 +379,7 @@ std::string summary_json(const Analysis& an) {
          ", \"stable\": " + stable_json(an.to_end[i]);
     if (plan.stable_window > 0) o += ", \"stable_window\": " + stable_json(an.windowed[i]);
     o += ", \"failed\": ";
-    o += an.metric(i).reward <= an.world(j.config, j.scenario).min_return ? "true" : "false";
+    o += an.metric(i).reward <= an.world(j.config, j.scenario).min_return() ? "true" : "false";
     o += ", \"curve\": " +
          json_list(an.curves[i], [](const EvalPoint& p) { return num(p.mean_return); }) + "}";
     o += i + 1 < an.jobs.size() ? ",\n" : "\n";
@@ -379,12 +392,12 @@ std::string summary_json(const Analysis& an) {
     o += "    {\"config\": " + json_string(plan.configs[gr.config].label) +
          ", \"scenario\": " + std::to_string(plan.scenarios[gr.scenario]) +
          ", \"algorithm\": " + json_string(plan.algorithms[gr.algorithm]) +
-         ", \"name\": " + json_string(xsq::display_name(plan.algorithms[gr.algorithm])) +
+         ", \"name\": " + json_string(an.figures.display_name(plan.algorithms[gr.algorithm])) +
          ", \"runs\": " + std::to_string(gr.runs.size()) + ",\n";
     o += "     \"stable\": " + group_stats_json(gr.to_end) + ",\n";
     if (gr.windowed) o += "     \"stable_window\": " + group_stats_json(*gr.windowed) + ",\n";
     o += "     \"relative_steps\": " + optional_num(gr.relative) + ",\n";
-    const xsq::PaperCell* p = an.paper(gr.config, gr.scenario, gr.algorithm);
+    const PaperCell* p = an.paper(gr.config, gr.scenario, gr.algorithm);
     if (p != nullptr) {
       o += "     \"paper\": {\"reward\": {\"mean\": " + num(p->reward) +
            ", \"se\": " + num(p->reward_se) + "}, \"step\": {\"mean\": " + num(p->steps) +
@@ -432,16 +445,25 @@ std::string tables_md(const Analysis& an) {
        " learning steps per run, greedy evaluation every " + std::to_string(spec.eval_every) +
        " steps on " + std::to_string(spec.eval_episodes) + " test episodes (" +
        std::to_string(points) + " points per curve).\n\n";
-  o += "Map: " +
-       (plan.builtin_map ? std::string("the built-in base map (SPEC.md section 4.1)")
-                         : "`" + md(plan.map_name) + "`") +
-       "; scenario Sk is the map at cell size k.";
+  if (plan.environment != "grid") {
+    o += "Environment: `" + md(spec.environment) + "` (" +
+         md(find_environment(plan.environment).doc) + "); one scenario, S1.";
+  } else {
+    o += "Map: " +
+         (plan.builtin_map ? std::string("the built-in base map (SPEC.md section 4.1)")
+                           : "`" + md(plan.map_name) + "`") +
+         "; scenario Sk is the map at cell size k.";
+  }
   if (!spec.sets.empty()) {
     o += " Settings (`--set`):";
     for (const auto& s : spec.sets) o += " `" + md(s) + "`";
     o += ".";
   }
   o += "\n\n";
+  const std::string lowest = an.worlds.empty() ? std::string("-200")
+                             : an.worlds[0].lowest
+                                 ? fixed(*an.worlds[0].lowest, 0)
+                                 : std::string("none: the environment has no model");
   o += "Metric: the first stable maximum of each run's curve (SPEC.md section 5): the value the "
        "curve holds ";
   o += plan.stable_window > 0
@@ -450,8 +472,8 @@ std::string tables_md(const Analysis& an) {
   o += ", maximised over the points, and the first step where it is reached (a curve flat from "
        "the start gives step 0, one still rising at its last point that point's step). A run "
        "whose first stable maximum is the minimum return (" +
-       fixed(an.worlds.empty() ? -200.0 : an.worlds[0].min_return, 0) + ") failed; its step is ";
-  o += plan.failed_step == xsq::FailedStep::Budget
+       lowest + ") failed; its step is ";
+  o += plan.failed_step == FailedStep::Budget
            ? "the last point's (`--failed-step budget`)"
            : "where the curve came down to the minimum for good, 0 for a run that never left "
              "it, so a mean step over cells with failed runs says little (`--failed-step "
@@ -471,12 +493,12 @@ std::string tables_md(const Analysis& an) {
     // Table 3.
     o += "### Table 3. First stable maximum reward\n\n" + table_header(an, c, true);
     for (size_t a = 0; a < A; ++a) {
-      o += "| " + md(xsq::display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         const GroupSummary& g = an.group(c, s, a).metric();
         o += " " + reward_cell(g.reward.mean, g.reward.se) + " |";
         if (an.world(c, s).paper) {
-          const xsq::PaperCell* p = an.paper(c, s, a);
+          const PaperCell* p = an.paper(c, s, a);
           o += " " + (p ? reward_cell(p->reward, p->reward_se) : std::string("—")) + " |";
         }
       }
@@ -494,7 +516,7 @@ std::string tables_md(const Analysis& an) {
     o += "Runs whose first stable maximum is the minimum return.\n\n";
     o += table_header(an, c, false);
     for (size_t a = 0; a < A; ++a) {
-      o += "| " + md(xsq::display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         const GroupSummary& g = an.group(c, s, a).metric();
         o += " " + std::to_string(g.failed) + "/" + std::to_string(g.runs) + " |";
@@ -504,12 +526,12 @@ std::string tables_md(const Analysis& an) {
     // Table 4.
     o += "\n### Table 4. Steps to the first stable maximum\n\n" + table_header(an, c, true);
     for (size_t a = 0; a < A; ++a) {
-      o += "| " + md(xsq::display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         const GroupSummary& g = an.group(c, s, a).metric();
         o += " " + steps_cell(g.step.mean, g.step.se) + " |";
         if (an.world(c, s).paper) {
-          const xsq::PaperCell* p = an.paper(c, s, a);
+          const PaperCell* p = an.paper(c, s, a);
           o += " " + (p ? steps_cell(p->steps, p->steps_se) : std::string("—")) + " |";
         }
       }
@@ -526,14 +548,14 @@ std::string tables_md(const Analysis& an) {
            "run. Add it to `--algorithms` or name another with `--reference`.\n";
       continue;
     }
-    const std::string ref_name = xsq::display_name(plan.algorithms[an.reference]);
+    const std::string ref_name = an.figures.display_name(plan.algorithms[an.reference]);
     o += "(steps / steps of " + md(ref_name) +
          " - 1) x 100: how many more steps (negative: fewer) each algorithm needs than " +
          md(ref_name) + ". n/a where every run failed.\n\n";
     o += table_header(an, c, true);
     for (size_t a = 0; a < A; ++a) {
       if (a == an.reference) continue;
-      o += "| " + md(xsq::display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         o += " " + percent(an.group(c, s, a).relative) + " |";
         if (an.world(c, s).paper)
@@ -548,7 +570,7 @@ std::string tables_md(const Analysis& an) {
         if (a == an.reference) continue;
         const Group& g = an.group(c, s, a);
         if (!g.relative) continue;
-        const std::string name = md(xsq::display_name(plan.algorithms[a]));
+        const std::string name = md(an.figures.display_name(plan.algorithms[a]));
         const double fewer =
             (1.0 - an.group(c, s, an.reference).metric().step.mean / g.metric().step.mean) * 100.0;
         o += "- S" + std::to_string(plan.scenarios[s]) + ": ";
@@ -560,8 +582,8 @@ std::string tables_md(const Analysis& an) {
         }
         const auto pr = an.paper_relative(c, s, a);
         if (pr) {
-          const xsq::PaperCell* p = an.paper(c, s, a);
-          const xsq::PaperCell* r = an.paper(c, s, an.reference);
+          const PaperCell* p = an.paper(c, s, a);
+          const PaperCell* r = an.paper(c, s, an.reference);
           const double pf = (1.0 - r->steps / p->steps) * 100.0;
           o += " (paper: " + fixed(*pr, 2) + " % more, " + fixed(pf, 2) + " % fewer)";
         }
@@ -597,11 +619,11 @@ void write_text_file(const std::string& path, const std::string& text) {
 }
 
 void write_outputs(const std::string& dir, const RunSpec& spec, const ExperimentPlan& plan,
-                   const std::vector<Job>& jobs,
-                   const std::vector<std::vector<EvalPoint>>& curves) {
+                   const std::vector<Job>& jobs, const std::vector<std::vector<EvalPoint>>& curves,
+                   const PaperFigures& paper) {
   if (jobs.size() != curves.size())
     throw std::runtime_error("write_outputs: one curve per job is needed");
-  const Analysis an(spec, plan, jobs, curves);
+  const Analysis an(paper, spec, plan, jobs, curves);
   const fs::path d(dir);
   write_text_file((d / "runs.csv").string(), runs_csv(an));
   write_text_file((d / "summary.json").string(), summary_json(an));
@@ -644,14 +666,14 @@ void write_part(const std::string& path, const Part& part) {
 
 Part read_part(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError("cannot read part '" + path + "'");
+  if (!in) fail(ErrorCode::Io, "cannot read part '" + path + "'");
   Part part;
   part.path = path;
   std::string line;
   size_t n = 0;
   bool ended = false;
   const auto bad = [&](const std::string& why) {
-    throw UsageError("part '" + path + "', line " + std::to_string(n) + ": " + why);
+    fail(ErrorCode::Parse, "part '" + path + "', line " + std::to_string(n) + ": " + why);
   };
   const auto to_size = [&](const std::string& t) -> size_t {
     if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
@@ -701,10 +723,10 @@ Part read_part(const std::string& path) {
       bad("unknown line kind '" + kind + "'");
     }
   }
-  if (!ended) throw UsageError("part '" + path + "' is incomplete (no 'end' line)");
+  if (!ended) fail(ErrorCode::Parse, "part '" + path + "' is incomplete (no 'end' line)");
   if (part.count == 0 || part.shard == 0 || part.shard > part.count)
-    throw UsageError("part '" + path + "' has no valid 'shard I N' line");
+    fail(ErrorCode::Parse, "part '" + path + "' has no valid 'shard I N' line");
   return part;
 }
 
-}  // namespace xsq_experiment
+}  // namespace xsq

@@ -8,10 +8,11 @@
 #include <utility>
 #include <vector>
 
-#include "cli.hpp"
-#include "xsq/core/experiment.hpp"
+#include "xsq/experiment/experiment.hpp"
+#include "xsq/experiment/paper.hpp"
+#include "xsq/experiment/spec.hpp"
 
-namespace xsq_experiment {
+namespace xsq {
 
 // The files a complete run leaves in its folder, the figures last.
 const std::vector<std::string>& output_files();
@@ -19,19 +20,19 @@ const std::vector<std::string>& output_files();
 const std::vector<std::string>& figure_files();
 
 // Writes runs.csv, summary.json and tables.md into `dir` (which exists). `jobs` is the plan's full
-// job list (make_jobs) and curves[i] the curve of jobs[i]. Throws std::runtime_error on I/O
-// failure.
-void write_outputs(const std::string& dir, const RunSpec& spec, const xsq::ExperimentPlan& plan,
-                   const std::vector<xsq::Job>& jobs,
-                   const std::vector<std::vector<xsq::EvalPoint>>& curves);
+// job list (make_jobs) and curves[i] the curve of jobs[i]; `paper` gives the paper's columns and
+// algorithm names (empty figures: none). Throws std::runtime_error on I/O failure.
+void write_outputs(const std::string& dir, const RunSpec& spec, const ExperimentPlan& plan,
+                   const std::vector<Job>& jobs, const std::vector<std::vector<EvalPoint>>& curves,
+                   const PaperFigures& paper);
 
 // One shard's results.
 struct Part {
   std::string path;
-  std::vector<std::string> spec_lines;                               // serialize_spec() of the run
-  size_t shard = 0, count = 0;                                       // I and N of --shard I/N
-  size_t total_jobs = 0;                                             // of the whole plan
-  std::vector<std::pair<size_t, std::vector<xsq::EvalPoint>>> runs;  // job index, curve
+  std::vector<std::string> spec_lines;                          // serialize_spec() of the run
+  size_t shard = 0, count = 0;                                  // I and N of --shard I/N
+  size_t total_jobs = 0;                                        // of the whole plan
+  std::vector<std::pair<size_t, std::vector<EvalPoint>>> runs;  // job index, curve
 };
 
 // "part-I-of-N.xsqpart".
@@ -39,10 +40,11 @@ std::string part_file_name(size_t shard, size_t count);
 // Writes a part (to a temporary name in the same folder, then renamed). Curves are stored with
 // hexadecimal floats, so merging gives back the exact doubles. Throws std::runtime_error.
 void write_part(const std::string& path, const Part& part);
-// Reads a part; throws UsageError naming the file and the line at fault.
+// Reads a part; throws Error(Io) naming the file, Error(Parse) naming the file and the line at
+// fault.
 Part read_part(const std::string& path);
 
 // Writes `text` to `path` or throws std::runtime_error naming the path.
 void write_text_file(const std::string& path, const std::string& text);
 
-}  // namespace xsq_experiment
+}  // namespace xsq

@@ -1,0 +1,74 @@
+// A run specification: everything that determines an experiment's job list and outputs (not where
+// they go, nor how many threads compute them), the plan built from it, and its text form (stored
+// in shard parts, so that merging rebuilds exactly the plan of the run). The option names in the
+// messages are the runner's (--set, --grid, ...). Every error is an xsq::Error naming the option or
+// key at fault.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <set>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "xsq/core/error.hpp"
+#include "xsq/experiment/experiment.hpp"
+
+namespace xsq {
+
+struct RunSpec {
+  std::vector<int32_t> scenarios;  // cell sizes of the base map (another environment: {1})
+  std::vector<std::string> algorithms;
+  std::vector<uint64_t> seeds;
+  int64_t steps = 80000;
+  int64_t eval_every = 500;
+  int64_t eval_episodes = 21;
+  std::vector<std::string> sets;   // --set KEY=VALUE, in order
+  std::vector<std::string> grids;  // --grid KEY=V1,V2,..., in order
+  bool builtin_map = true;
+  std::string map_path;  // --map FILE as given
+  std::string map_text;  // the base map's text
+  size_t stable_window = 0;
+  std::string failed_step = "formula";  // or "budget" (FailedStep)
+  std::string reference;                // Table 5's reference algorithm; empty: none
+  // Another environment than the grid world, "name" or "name:param=value,...", as given to --env;
+  // empty for the grid world (serialized only when set, so grid runs keep their parts).
+  std::string environment;
+};
+
+// The plan of a specification; Error(InvalidArgument) naming the option or key at fault.
+ExperimentPlan build_plan(const RunSpec& spec);
+
+// The specification as "KEY VALUE" lines (values escaped: no spaces or line breaks) and back.
+std::vector<std::string> serialize_spec(const RunSpec& spec);
+RunSpec deserialize_spec(const std::vector<std::string>& lines);
+
+// Percent-escaping of bytes <= ' ', '%' and >= 0x7f.
+std::string escape(const std::string& text);
+std::string unescape(const std::string& text);  // Error(InvalidArgument) on a bad escape
+
+// Command-line list helpers shared by the runner: "a,b,c" with the items trimmed (an empty item is
+// an error naming `option`); an unsigned integer in [min, max]; every algorithm known to
+// make_agent() and none twice.
+std::vector<std::string> split_list(const std::string& text, const std::string& option);
+uint64_t parse_uint(const std::string& text, const std::string& option, uint64_t min, uint64_t max);
+void check_algorithms(const std::vector<std::string>& algorithms);
+std::string join(const std::vector<std::string>& v, const char* sep);
+
+// Error(InvalidArgument) "<option>: 'x' is given twice" for a repeated item.
+template <typename T>
+void reject_duplicates(const std::vector<T>& items, const std::string& option) {
+  std::set<T> seen;
+  for (const auto& i : items) {
+    if (!seen.insert(i).second) {
+      if constexpr (std::is_same_v<T, std::string>) {
+        fail(ErrorCode::InvalidArgument, option + ": '" + i + "' is given twice");
+      } else {
+        fail(ErrorCode::InvalidArgument, option + ": " + std::to_string(i) + " is given twice");
+      }
+    }
+  }
+}
+
+}  // namespace xsq

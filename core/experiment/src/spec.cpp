@@ -1,0 +1,293 @@
+#include "xsq/experiment/spec.hpp"
+
+#include <cerrno>
+#include <cstdlib>
+#include <limits>
+#include <set>
+
+#include "xsq/core/agent.hpp"
+#include "xsq/core/environment_registry.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/gridworld.hpp"
+
+namespace xsq {
+
+namespace {
+
+[[noreturn]] void bad(const std::string& message) {
+  fail(ErrorCode::InvalidArgument, message);
+}
+
+// Keys the runner sets from its own options; --set/--grid may not set them.
+const char* owned_option(const std::string& key) {
+  if (key == "train.steps") return "--steps";
+  if (key == "train.eval_every") return "--eval-every";
+  if (key == "train.eval_episodes") return "--eval-episodes";
+  if (key == "train.seed") return "--seeds or --seed-list";
+  return nullptr;
+}
+
+template <typename T>
+std::string join_numbers(const std::vector<T>& v) {
+  std::string out;
+  for (const auto& x : v) out += (out.empty() ? "" : ",") + std::to_string(x);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> split_list(const std::string& text, const std::string& option) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = text.find(',', start);
+    std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto first = item.find_first_not_of(" \t");
+    const auto last = item.find_last_not_of(" \t");
+    item = first == std::string::npos ? std::string() : item.substr(first, last - first + 1);
+    if (item.empty()) bad(option + ": empty item in the list '" + text + "'");
+    out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+uint64_t parse_uint(const std::string& text, const std::string& option, uint64_t min,
+                    uint64_t max) {
+  errno = 0;
+  char* end = nullptr;
+  const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+  const unsigned long long v = digits ? std::strtoull(text.c_str(), &end, 10) : 0;
+  if (!digits || errno == ERANGE || v < min || v > max)
+    bad(option + " takes an integer in [" + std::to_string(min) + ", " + std::to_string(max) +
+        "], not '" + text + "'");
+  return v;
+}
+
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
+  return out;
+}
+
+void check_algorithms(const std::vector<std::string>& algorithms) {
+  const auto& known = agent_algorithms();
+  for (const auto& a : algorithms) {
+    bool found = false;
+    for (const auto& k : known) found = found || k == a;
+    if (!found)
+      bad("--algorithms: unknown algorithm '" + a + "' (this build knows: " + join(known, ", ") +
+          ")");
+  }
+  reject_duplicates(algorithms, "--algorithms");
+}
+
+ExperimentPlan build_plan(const RunSpec& spec) {
+  ExperimentPlan plan;
+  EnvironmentSpec env;
+  env.name = "grid";
+  if (!spec.environment.empty()) {
+    try {
+      env = parse_environment_spec(spec.environment);
+    } catch (const Error& e) {
+      bad("--env " + spec.environment + ": " + e.what());
+    }
+  }
+  plan.environment = env.name;
+  if (env.name == "grid") {
+    try {
+      plan.map = GridMap::parse(spec.map_text, spec.builtin_map ? "<builtin>" : spec.map_path);
+    } catch (const Error& e) {
+      bad(std::string("--map: ") + e.what());
+    }
+    plan.builtin_map = spec.builtin_map;
+    plan.map_name = spec.builtin_map ? "builtin" : spec.map_path;
+  } else {
+    if (!spec.builtin_map) bad("--map: maps are the grid world's; --env " + env.name + " has none");
+    if (spec.scenarios != std::vector<int32_t>{1})
+      bad("--scenario: the scenarios are the grid world's cell sizes; --env " + env.name +
+          " has the one scenario 1");
+    plan.builtin_map = false;
+    plan.map_name = "none";
+  }
+  plan.scenarios = spec.scenarios;
+  plan.algorithms = spec.algorithms;
+  plan.seeds = spec.seeds;
+  plan.stable_window = spec.stable_window;
+  if (spec.failed_step == "formula") {
+    plan.failed_step = FailedStep::Formula;
+  } else if (spec.failed_step == "budget") {
+    plan.failed_step = FailedStep::Budget;
+  } else {
+    bad("--failed-step takes 'formula' or 'budget', not '" + spec.failed_step + "'");
+  }
+
+  Config base;
+  base.set("train.steps", spec.steps);
+  base.set("train.eval_every", spec.eval_every);
+  base.set("train.eval_episodes", spec.eval_episodes);
+  // A key of another environment than the plan's would be silently ignored.
+  const auto check_environment = [&](const std::string& option, const std::string& key) {
+    const EnvironmentType* owner = environment_of_key(key);
+    if (owner != nullptr && owner->name != env.name)
+      bad(option + ": '" + key + "' is a key of environment '" + owner->name + "', not of '" +
+          env.name + "' (--env)");
+  };
+  std::set<std::string> env_keys;
+  for (const auto& [key, value] : env.values) {
+    base.set_from_string(key, value);
+    env_keys.insert(key);
+  }
+  std::set<std::string> set_keys;
+  for (const auto& a : spec.sets) {
+    const auto eq = a.find('=');
+    const std::string key = eq == std::string::npos ? a : a.substr(0, eq);
+    if (const char* opt = owned_option(key))
+      bad("--set " + a + ": '" + key + "' is set with " + opt);
+    check_environment("--set " + a, key);
+    if (env_keys.count(key) != 0) bad("--set " + a + ": '" + key + "' is also given with --env");
+    try {
+      base.set_assignment(a);
+    } catch (const Error& e) {
+      bad("--set " + a + ": " + e.what());
+    }
+    set_keys.insert(key);
+  }
+  std::vector<SweepAxis> axes;
+  for (const auto& g : spec.grids) {
+    try {
+      axes.push_back(parse_sweep_axis(g));
+    } catch (const Error& e) {
+      bad("--grid " + g + ": " + e.what());
+    }
+    const std::string& key = axes.back().key;
+    if (const char* opt = owned_option(key))
+      bad("--grid " + g + ": '" + key + "' is set with " + opt);
+    if (set_keys.count(key) != 0) bad("--grid " + g + ": '" + key + "' is also given with --set");
+    if (env_keys.count(key) != 0) bad("--grid " + g + ": '" + key + "' is also given with --env");
+    check_environment("--grid " + g, key);
+  }
+  try {
+    plan.configs = expand_sweep(base, axes);
+  } catch (const Error& e) {
+    bad(std::string("--grid: ") + e.what());
+  }
+  return plan;
+}
+
+std::string escape(const std::string& text) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : text) {
+    if (c <= ' ' || c == '%' || c >= 0x7f) {
+      out += '%';
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
+std::string unescape(const std::string& text) {
+  std::string out;
+  const auto digit = [&](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    bad("bad escape in '" + text + "'");
+  };
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '%') {
+      out += text[i];
+      continue;
+    }
+    if (i + 2 >= text.size()) bad("bad escape in '" + text + "'");
+    out += static_cast<char>(digit(text[i + 1]) * 16 + digit(text[i + 2]));
+    i += 2;
+  }
+  return out;
+}
+
+std::vector<std::string> serialize_spec(const RunSpec& spec) {
+  std::vector<std::string> lines;
+  const auto add = [&](const std::string& key, const std::string& value) {
+    lines.push_back(key + " " + escape(value));
+  };
+  add("scenarios", join_numbers(spec.scenarios));
+  add("algorithms", join(spec.algorithms, ","));
+  add("seeds", join_numbers(spec.seeds));
+  add("steps", std::to_string(spec.steps));
+  add("eval_every", std::to_string(spec.eval_every));
+  add("eval_episodes", std::to_string(spec.eval_episodes));
+  for (const auto& s : spec.sets) add("set", s);
+  for (const auto& g : spec.grids) add("grid", g);
+  add("map", spec.builtin_map ? "builtin" : "file");
+  add("map_path", spec.map_path);
+  add("map_text", spec.map_text);
+  add("stable_window", std::to_string(spec.stable_window));
+  add("failed_step", spec.failed_step);
+  add("reference", spec.reference);
+  if (!spec.environment.empty()) add("env", spec.environment);  // only for another environment
+  return lines;
+}
+
+RunSpec deserialize_spec(const std::vector<std::string>& lines) {
+  RunSpec spec;
+  std::set<std::string> seen;
+  const auto number = [](const std::string& v, const std::string& key) {
+    return parse_uint(v, "part field '" + key + "'", 0, std::numeric_limits<uint64_t>::max());
+  };
+  for (const auto& line : lines) {
+    const auto sp = line.find(' ');
+    if (sp == std::string::npos) bad("bad specification line '" + line + "'");
+    const std::string key = line.substr(0, sp);
+    const std::string value = unescape(line.substr(sp + 1));
+    if (key != "set" && key != "grid" && !seen.insert(key).second)
+      bad("specification field '" + key + "' is given twice");
+    if (key == "scenarios") {
+      for (const auto& s : split_list(value, key))
+        spec.scenarios.push_back(static_cast<int32_t>(parse_uint(s, key, 1, 1000)));
+    } else if (key == "algorithms") {
+      spec.algorithms = split_list(value, key);
+    } else if (key == "seeds") {
+      for (const auto& s : split_list(value, key)) spec.seeds.push_back(number(s, key));
+    } else if (key == "steps") {
+      spec.steps = static_cast<int64_t>(number(value, key));
+    } else if (key == "eval_every") {
+      spec.eval_every = static_cast<int64_t>(number(value, key));
+    } else if (key == "eval_episodes") {
+      spec.eval_episodes = static_cast<int64_t>(number(value, key));
+    } else if (key == "set") {
+      spec.sets.push_back(value);
+    } else if (key == "grid") {
+      spec.grids.push_back(value);
+    } else if (key == "map") {
+      if (value != "builtin" && value != "file") bad("bad map kind '" + value + "'");
+      spec.builtin_map = value == "builtin";
+    } else if (key == "map_path") {
+      spec.map_path = value;
+    } else if (key == "map_text") {
+      spec.map_text = value;
+    } else if (key == "stable_window") {
+      spec.stable_window = static_cast<size_t>(number(value, key));
+    } else if (key == "failed_step") {
+      spec.failed_step = value;
+    } else if (key == "reference") {
+      spec.reference = value;
+    } else if (key == "env") {
+      spec.environment = value;
+    } else {
+      bad("unknown specification field '" + key + "'");
+    }
+  }
+  for (const char* required : {"scenarios", "algorithms", "seeds", "map_text"})
+    if (seen.count(required) == 0)
+      bad(std::string("specification field '") + required + "' is missing");
+  check_algorithms(spec.algorithms);
+  return spec;
+}
+
+}  // namespace xsq
