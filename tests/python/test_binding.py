@@ -108,6 +108,19 @@ def test_callback_environment_and_step_by_step():
     assert e.value.status == 9  # XSQ_ERR_CALLBACK
 
 
+def test_environments_by_name():
+    assert "grid" in xsq.environments()
+    a = xsq.Env.create("grid", {"env.cell_size": 2})
+    b = xsq.Env.scenario(2)
+    assert (a.num_states, a.num_actions) == (b.num_states, b.num_actions) == (152, 8)
+    assert a.solve()[1] == b.solve()[1]
+    with pytest.raises(xsq.XsqKeyError) as e:
+        xsq.Env.create("no_such_env")
+    assert "'no_such_env'" in str(e.value) and "grid" in str(e.value)
+    with pytest.raises(xsq.XsqIndexError):
+        xsq.Env.create("grid", {"env.cell_size": 0})
+
+
 def test_load_error_lists_paths_tried(tmp_path):
     # A copy of the package outside the source tree, so that its own candidates (the package
     # folder, <checkout>/build/lib) are known: the test does not depend on where the build is.

@@ -20,6 +20,11 @@ def algorithms():
     return [lib.xsq_agent_algorithm_name(i).decode() for i in range(lib.xsq_agent_algorithm_count())]
 
 
+def environments():
+    """The names of the registered environments ("grid", ...), for Env.create."""
+    return [lib.xsq_env_type_name(i).decode() for i in range(lib.xsq_env_type_count())]
+
+
 def config_keys():
     """Every configuration key: a list of (name, type, doc)."""
     out = []
@@ -130,6 +135,14 @@ class Env(_Handle):
     def __init__(self, handle, keepalive=None):
         super().__init__(handle)
         self._keepalive = keepalive  # ctypes callbacks of a callback environment
+
+    @classmethod
+    def create(cls, name, config=None):
+        """An environment by registered name (environments()) with its keys from `config`."""
+        cfg = _as_config(config)
+        h = c_void_p()
+        check(lib.xsq_env_create(encode(name), cfg.handle if cfg else None, byref(h)))
+        return cls(h.value)
 
     @classmethod
     def scenario(cls, k, config=None):
