@@ -1,5 +1,5 @@
 # The C++ core, a static PIC library linked into libxsq.so (and directly by the GoogleTest suite).
-file(GLOB XSQ_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE XSQ_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(xsq_core STATIC ${XSQ_CORE_SOURCES})
 target_include_directories(xsq_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -4,8 +4,9 @@
 #include <cmath>
 #include <string>
 
+#include "xsq/core/algorithm_registry.hpp"
+#include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
 
 namespace xsq {
 
@@ -52,11 +53,33 @@ Agent::Agent(int32_t num_states, int32_t num_actions, double alpha, double gamma
   q_ = QTable::Zero(num_states, num_actions);
 }
 
+std::vector<std::pair<std::string, Value>> Agent::parameters() const {
+  return {{"alpha", alpha_},
+          {"gamma", gamma_},
+          {"epsilon.schedule", std::string(choice_name(EpsilonSchedule::kinds(), epsilon_.kind))},
+          {"epsilon.start", epsilon_.start},
+          {"epsilon.end", epsilon_.end},
+          {"epsilon.steps", epsilon_.steps}};
+}
+
+bool Agent::needs_next_action() const {
+  const AlgorithmSpec* spec = find_algorithm(algorithm());
+  return spec != nullptr && spec->needs_next_action;
+}
+
 void Agent::update(const Transition& t) {
   check_id(t.state, num_states(), "state");
   check_id(t.next_state, num_states(), "next_state");
   check_id(t.action, num_actions(), "action");
+  if (t.next_action != -1) check_id(t.next_action, num_actions(), "next_action");
   if (!std::isfinite(t.reward)) fail(ErrorCode::Numeric, "reward is not finite");
+  if (t.next_action == -1 && !t.terminated) {
+    if (needs_next_ < 0) needs_next_ = needs_next_action() ? 1 : 0;
+    if (needs_next_ == 1)
+      fail(ErrorCode::InvalidArgument, "algorithm '" + algorithm() +
+                                           "' needs the next action (next_action) of a transition "
+                                           "that is not terminal");
+  }
   apply(t);
   ++steps_;
 }
@@ -76,110 +99,43 @@ double Agent::target(const Transition& t) const {
   return t.reward + gamma_ * q_.row(t.next_state).maxCoeff();
 }
 
-void QLearning::apply(const Transition& t) {
-  const double y = target(t);
-  double& q = q_(t.state, t.action);
-  q += alpha_ * (y - q);
+const std::vector<std::pair<std::string, EpsilonSchedule::Kind>>& EpsilonSchedule::kinds() {
+  static const std::vector<std::pair<std::string, Kind>> table = {{"linear", Kind::Linear},
+                                                                  {"constant", Kind::Constant}};
+  return table;
+}
+
+EpsilonSchedule::Kind EpsilonSchedule::parse_kind(const std::string& text) {
+  return parse_choice(key_choice_what("epsilon.schedule"), text, kinds());
 }
 
 EpsilonSchedule epsilon_from_config(const Config& cfg) {
   EpsilonSchedule e;
-  const std::string kind = cfg.get_string("epsilon.schedule");
-  if (kind == "linear") {
-    e.kind = EpsilonSchedule::Kind::Linear;
-  } else if (kind == "constant") {
-    e.kind = EpsilonSchedule::Kind::Constant;
-  } else {
-    fail(ErrorCode::InvalidArgument,
-         "epsilon.schedule must be 'linear' or 'constant', not '" + kind + "'");
-  }
-  e.start = cfg.get_double("epsilon.start");
-  e.end = cfg.get_double("epsilon.end");
-  e.steps = cfg.get_int("epsilon.steps");
-  if (!(e.start >= 0.0 && e.start <= 1.0))
-    fail(ErrorCode::OutOfRange, "epsilon.start must be in [0, 1]");
-  if (!(e.end >= 0.0 && e.end <= 1.0)) fail(ErrorCode::OutOfRange, "epsilon.end must be in [0, 1]");
-  if (e.steps < 0) fail(ErrorCode::OutOfRange, "epsilon.steps must be >= 0");
+  e.kind = EpsilonSchedule::parse_kind(cfg.get_string("epsilon.schedule"));
+  e.start = cfg.checked_double("epsilon.start");
+  e.end = cfg.checked_double("epsilon.end");
+  e.steps = cfg.checked_int("epsilon.steps");
   return e;
 }
 
-namespace {
-void check_common(const Config& cfg) {
-  const double alpha = cfg.get_double("alpha");
-  if (!(alpha > 0.0 && alpha <= 1.0)) fail(ErrorCode::OutOfRange, "alpha must be in (0, 1]");
-  const double gamma = cfg.get_double("gamma");
-  if (!(gamma >= 0.0 && gamma <= 1.0)) fail(ErrorCode::OutOfRange, "gamma must be in [0, 1]");
-}
-}  // namespace
-
-const std::vector<std::string>& agent_algorithms() {
-  static const std::vector<std::string> names = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
-  return names;
-}
-
-namespace {
-// Resolves the `similarity` and `similarity.params` keys; errors name the key and keep their code.
-std::shared_ptr<const Similarity> similarity_from_config(const std::string& algorithm,
-                                                         const Config& cfg,
-                                                         const SimilarityFactory& similarities) {
-  const std::string name = cfg.get_string("similarity");
-  const std::string params = cfg.get_string("similarity.params");
-  if (!similarities)
-    fail(ErrorCode::UnknownName, "algorithm '" + algorithm +
-                                     "' needs a similarity function, but no similarity plugins "
-                                     "are available (configuration key 'similarity' = '" +
-                                     name + "')");
-  std::shared_ptr<Similarity> f;
-  try {
-    f = similarities(name, params);
-  } catch (const Error& e) {
-    fail(e.code(), "configuration key 'similarity' = '" + name + "' (similarity.params '" + params +
-                       "'): " + e.what());
-  }
-  if (!f)
-    fail(ErrorCode::UnknownName,
-         "configuration key 'similarity': no similarity function '" + name + "'");
-  return f;
-}
-}  // namespace
-
-std::unique_ptr<Agent> make_agent(const std::string& algorithm, const Environment& env,
-                                  const Config& cfg, const SimilarityFactory& similarities) {
-  check_common(cfg);
-  const EpsilonSchedule eps = epsilon_from_config(cfg);
-  const double alpha = cfg.get_double("alpha");
-  const double gamma = cfg.get_double("gamma");
-  if (algorithm == "q")
-    return std::make_unique<QLearning>(env.num_states(), env.num_actions(), alpha, gamma, eps);
-  if (algorithm == "qlsmooth_obs")
-    return std::make_unique<QLSmoothObservation>(
-        env.state_features(), env.num_actions(), alpha, gamma, eps, cfg.get_double("smooth.beta"),
-        cfg.get_double("smooth.delta_s"), neighbour_options_from_config(cfg));
-  if (algorithm == "qlsmooth_act")
-    return std::make_unique<QLSmoothAction>(env.num_states(), env.action_features(), alpha, gamma,
-                                            eps, cfg.get_double("smooth.beta"),
-                                            cfg.get_double("smooth.delta_a"));
-  if (algorithm == "qs") {
-    const NeighbourOptions opts = neighbour_options_from_config(cfg);
-    return std::make_unique<QSLearning>(env.state_features(), env.action_features(), alpha, gamma,
-                                        eps, similarity_from_config(algorithm, cfg, similarities),
-                                        opts);
-  }
-  if (algorithm == "xsq") {
-    XsqParams p;
-    p.clip = cfg.get_double("xsq.clip");
-    p.iota = cfg.get_double("xsq.iota");
-    p.propagation = parse_propagation(cfg.get_string("xsq.propagation"), "xsq.propagation");
-    p.threshold = threshold_params_from_config(cfg);
-    XSQLearning::validate(p);  // the keys before the plugin
-    const NeighbourOptions opts = neighbour_options_from_config(cfg);
-    return std::make_unique<XSQLearning>(env.state_features(), env.action_features(), alpha, gamma,
-                                         eps, similarity_from_config(algorithm, cfg, similarities),
-                                         p, opts);
-  }
-  std::string known;
-  for (const auto& n : agent_algorithms()) known += (known.empty() ? "" : ", ") + n;
-  fail(ErrorCode::UnknownName, "unknown algorithm '" + algorithm + "' (known: " + known + ")");
-}
+// The keys every agent reads (alpha, gamma and the epsilon schedule: make_agent, before the
+// algorithm's factory; seed: the C ABI's agent handle, for xsq_agent_act).
+XSQ_REGISTER_KEYS(
+    100,
+    {
+        {"alpha", ValueType::Double, 0.1, "learning rate, in (0, 1]", Range::open_closed(0, 1)},
+        {"gamma", ValueType::Double, 0.99, "discount factor, in [0, 1]", Range::closed(0, 1)},
+        {"epsilon.schedule", ValueType::String, std::string("linear"),
+         "exploration schedule: linear or constant", std::nullopt,
+         choice_names(EpsilonSchedule::kinds())},
+        {"epsilon.start", ValueType::Double, 1.0,
+         "epsilon at step 0 (the constant value for 'constant')", Range::closed(0, 1)},
+        {"epsilon.end", ValueType::Double, 0.25, "epsilon after epsilon.steps steps (linear)",
+         Range::closed(0, 1)},
+        {"epsilon.steps", ValueType::Int, int64_t{50000}, "steps of the linear decay, >= 0",
+         Range::at_least(0)},
+        {"seed", ValueType::Int, int64_t{0},
+         "seed of the agent's own random stream (xsq_agent_act)"},
+    })
 
 }  // namespace xsq

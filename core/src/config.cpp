@@ -144,6 +144,26 @@ void check_value(const KeySpec& spec, const Value& value) {
   }
 }
 
+void check_key_value(const std::string& key, const Value& value) {
+  const KeySpec& spec = require_key(key);
+  if (spec.range && value.index() == 1 && !std::isfinite(std::get<double>(value)))
+    fail(ErrorCode::OutOfRange,
+         "configuration key '" + key + "' must be finite and " + spec.range->describe());
+  check_value(spec, value);
+}
+
+int64_t key_default_int(const std::string& key) {
+  return Config().get_int(key);
+}
+
+double key_default_double(const std::string& key) {
+  return Config().get_double(key);
+}
+
+std::string key_default_string(const std::string& key) {
+  return Config().get_string(key);
+}
+
 const KeySpec* find_key(const std::string& key) {
   for (const auto& spec : config_schema())
     if (spec.key == key) return &spec;
@@ -266,66 +286,6 @@ std::string Config::checked_string(const std::string& key) const {
 void Config::merge(const Config& over) {
   for (const auto& kv : over.values_) values_[kv.first] = kv.second;
 }
-
-// Shared by every agent
-XSQ_REGISTER_KEYS(
-    100,
-    {
-        {"alpha", VT::Double, 0.1, "learning rate, in (0, 1]"},
-        {"gamma", VT::Double, 0.99, "discount factor, in [0, 1]"},
-        {"epsilon.schedule", VT::String, std::string("linear"),
-         "exploration schedule: linear or constant"},
-        {"epsilon.start", VT::Double, 1.0, "epsilon at step 0 (the constant value for 'constant')"},
-        {"epsilon.end", VT::Double, 0.25, "epsilon after epsilon.steps steps (linear)"},
-        {"epsilon.steps", VT::Int, int64_t{50000}, "steps of the linear decay, >= 0"},
-        {"seed", VT::Int, int64_t{0}, "seed of the agent's own random stream (xsq_agent_act)"},
-    })
-
-// QL-Smooth
-XSQ_REGISTER_KEYS(
-    200,
-    {
-        {"smooth.beta", VT::Double, 0.2, "QL-Smooth smoothing rate beta, in [0, 1]"},
-        {"smooth.delta_s", VT::Double, 1.0, "QL-Smooth Observation threshold on ||x(s)-x(u)||"},
-        {"smooth.delta_a", VT::Double, 1.4, "QL-Smooth Action threshold on ||m(a)-m(b)||"},
-    })
-
-// XSQ-Learning
-XSQ_REGISTER_KEYS(
-    300,
-    {
-        {"xsq.threshold", VT::String, std::string("linear"),
-         "threshold policy: constant, linear, exponential, knn or td"},
-        {"xsq.delta", VT::Double, 0.8, "threshold delta (constant) or its start delta0"},
-        {"xsq.threshold.delta_end", VT::Double, 1.0, "linear/exponential: final threshold"},
-        {"xsq.threshold.steps", VT::Int, int64_t{10000}, "linear: steps from delta0 to delta_end"},
-        {"xsq.threshold.half_life", VT::Double, 2500.0, "exponential: half-life in steps"},
-        {"xsq.threshold.k", VT::Int, int64_t{8}, "knn: neighbours per pair"},
-        {"xsq.threshold.delta_floor", VT::Double, 0.5, "knn: lowest similarity considered"},
-        {"xsq.threshold.delta_min", VT::Double, 0.5, "td: lowest threshold"},
-        {"xsq.threshold.fast", VT::Double, 0.1, "td: rate of the fast moving average of |td|"},
-        {"xsq.threshold.slow", VT::Double, 0.001, "td: rate of the slow moving average of |td|"},
-        {"xsq.clip", VT::Double, 0.4, "sim_clip_value c, in [0, 1]"},
-        {"xsq.iota", VT::Double, 1e-5, "iota, > 0"},
-        {"xsq.propagation", VT::String, std::string("target"),
-         "target: neighbour moves toward y; td: neighbour receives beta_clip * td"},
-    })
-
-// Similarity for QSLearning and XSQ
-XSQ_REGISTER_KEYS(
-    400,
-    {
-        {"similarity", VT::String, std::string("inverse_distance"), "similarity plugin name"},
-        {"similarity.params", VT::String, std::string(""),
-         "plugin parameters, key=value;key=value"},
-        {"neighbours.mode", VT::String, std::string("index"),
-         "index (radius search where the plugin has a bound) or brute (scan every pair)"},
-        {"neighbours.cache_mb", VT::Double, 256.0,
-         "memory bound of an agent's neighbourhood cache in MiB, in [0, 1048576]; past it, "
-         "neighbourhoods are recomputed on each visit"},
-        {"neighbours.build", VT::String, std::string("lazy"),
-         "lazy (a neighbourhood is built on its pair's first visit) or eager (all at creation)"},
-    })
 
 // Environment (grid world) options
 XSQ_REGISTER_KEYS(500,

@@ -7,15 +7,19 @@
 #include <numeric>
 #include <sstream>
 
+#include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
 
 namespace xsq {
 
+const std::vector<std::pair<std::string, NeighbourMode>>& neighbour_modes() {
+  static const std::vector<std::pair<std::string, NeighbourMode>> table = {
+      {"index", NeighbourMode::Index}, {"brute", NeighbourMode::Brute}};
+  return table;
+}
+
 NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key) {
-  if (text == "index") return NeighbourMode::Index;
-  if (text == "brute") return NeighbourMode::Brute;
-  fail(ErrorCode::InvalidArgument,
-       "configuration key '" + key + "' must be index or brute, not '" + text + "'");
+  return parse_choice(key_choice_what(key), text, neighbour_modes());
 }
 
 double euclidean_distance(const double* a, const double* b, size_t n) {
@@ -256,8 +260,7 @@ void PairNeighbourhoods::evaluate_candidates(int32_t pair) {
 
 void PairNeighbourhoods::scan(int32_t pair, double level, std::vector<int32_t>& ids,
                               std::vector<double>& sims) {
-  if (pair < 0 || pair >= num_states() * num_actions())
-    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  check_id(pair, int64_t{num_states()} * num_actions(), "pair");
   const std::vector<PairView>& views = all_views();
   const size_t n = views.size();
   values_.resize(n);
@@ -279,8 +282,7 @@ void PairNeighbourhoods::scan(int32_t pair, double level, std::vector<int32_t>& 
 
 void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>& ids,
                                 std::vector<double>& sims) {
-  if (pair < 0 || pair >= num_states() * num_actions())
-    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  check_id(pair, int64_t{num_states()} * num_actions(), "pair");
   double r = std::numeric_limits<double>::infinity();
   if (grid_ != nullptr) r = f_->radius(level);
   if (grid_ == nullptr || !std::isfinite(r) || !(r >= 0.0)) {
@@ -367,8 +369,7 @@ NeighbourList PairNeighbourhoods::get(int32_t pair, double level) {
     for (auto& id : out_ids_) id -= pair;
     return {out_ids_.data(), out_sims_.data(), out_ids_.size(), pair};
   }
-  if (pair < 0 || pair >= num_states() * num_actions())
-    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  check_id(pair, int64_t{num_states()} * num_actions(), "pair");
   const auto p = static_cast<size_t>(pair);
   const uint64_t h = headers_[p];
   if (h != kNone && (level >= max_level_ || levels_[p] <= level)) {
@@ -426,8 +427,7 @@ SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& actio
 }
 
 void SimilarityRows::compute(int32_t pair, double* out) {
-  if (pair < 0 || static_cast<size_t>(pair) >= views_.size())
-    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  check_id(pair, static_cast<int64_t>(views_.size()), "pair");
   const size_t n = views_.size();
   f_->evaluate(views_[static_cast<size_t>(pair)], views_.data(), n, out);
   check_similarity_values(*f_, pair, nullptr, out, n, static_cast<int32_t>(ms_.rows()));
@@ -439,8 +439,7 @@ const double* SimilarityRows::get(int32_t pair) {
     compute(pair, scratch_.data());
     return scratch_.data();
   }
-  if (pair < 0 || static_cast<size_t>(pair) >= views_.size())
-    fail(ErrorCode::OutOfRange, "pair " + std::to_string(pair) + " out of range");
+  check_id(pair, static_cast<int64_t>(views_.size()), "pair");
   auto& row = rows_[static_cast<size_t>(pair)];
   if (row) return row.get();
   const size_t row_bytes = views_.size() * sizeof(double);

@@ -3,35 +3,27 @@
 #include <algorithm>
 #include <cmath>
 
+#include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
 
 namespace xsq {
 
+const std::vector<std::pair<std::string, ThresholdKind>>& threshold_kinds() {
+  static const std::vector<std::pair<std::string, ThresholdKind>> table = {
+      {"constant", ThresholdKind::Constant},
+      {"linear", ThresholdKind::Linear},
+      {"exponential", ThresholdKind::Exponential},
+      {"knn", ThresholdKind::Knn},
+      {"td", ThresholdKind::Td}};
+  return table;
+}
+
 ThresholdKind parse_threshold_kind(const std::string& text, const std::string& key) {
-  if (text == "constant") return ThresholdKind::Constant;
-  if (text == "linear") return ThresholdKind::Linear;
-  if (text == "exponential") return ThresholdKind::Exponential;
-  if (text == "knn") return ThresholdKind::Knn;
-  if (text == "td") return ThresholdKind::Td;
-  fail(ErrorCode::InvalidArgument, "configuration key '" + key +
-                                       "' must be constant, linear, exponential, knn or td, not '" +
-                                       text + "'");
+  return parse_choice(key_choice_what(key), text, threshold_kinds());
 }
 
 const char* to_string(ThresholdKind kind) {
-  switch (kind) {
-    case ThresholdKind::Constant:
-      return "constant";
-    case ThresholdKind::Linear:
-      return "linear";
-    case ThresholdKind::Exponential:
-      return "exponential";
-    case ThresholdKind::Knn:
-      return "knn";
-    case ThresholdKind::Td:
-      return "td";
-  }
-  return "?";
+  return choice_name(threshold_kinds(), kind);
 }
 
 ThresholdParams threshold_params_from_config(const Config& cfg) {
@@ -51,43 +43,37 @@ ThresholdParams threshold_params_from_config(const Config& cfg) {
 }
 
 namespace {
-void check_threshold(double v, const char* key) {
-  if (!(v > 0.0 && v <= 1.0))
-    fail(ErrorCode::OutOfRange, std::string("configuration key '") + key + "' must be in (0, 1]");
-}
-void check_rate(double v, const char* key) {
-  if (!(v > 0.0 && v <= 1.0))
-    fail(ErrorCode::OutOfRange, std::string("configuration key '") + key + "' must be in (0, 1]");
+// Against the key's range (check_key_value).
+template <typename T>
+void check(const char* key, T v) {
+  check_key_value(key, Value(v));
 }
 }  // namespace
 
 ThresholdPolicy::ThresholdPolicy(const ThresholdParams& params) : p_(params) {
   switch (p_.kind) {
     case ThresholdKind::Constant:
-      check_threshold(p_.delta0, "xsq.delta");
+      check("xsq.delta", p_.delta0);
       break;
     case ThresholdKind::Linear:
-      check_threshold(p_.delta0, "xsq.delta");
-      check_threshold(p_.delta_end, "xsq.threshold.delta_end");
-      if (p_.steps < 0)
-        fail(ErrorCode::OutOfRange, "configuration key 'xsq.threshold.steps' must be >= 0");
+      check("xsq.delta", p_.delta0);
+      check("xsq.threshold.delta_end", p_.delta_end);
+      check("xsq.threshold.steps", p_.steps);
       break;
     case ThresholdKind::Exponential:
-      check_threshold(p_.delta0, "xsq.delta");
-      check_threshold(p_.delta_end, "xsq.threshold.delta_end");
-      if (!(p_.half_life > 0.0 && std::isfinite(p_.half_life)))
-        fail(ErrorCode::OutOfRange, "configuration key 'xsq.threshold.half_life' must be > 0");
+      check("xsq.delta", p_.delta0);
+      check("xsq.threshold.delta_end", p_.delta_end);
+      check("xsq.threshold.half_life", p_.half_life);
       break;
     case ThresholdKind::Knn:
-      check_threshold(p_.delta_floor, "xsq.threshold.delta_floor");
-      if (p_.k < 0) fail(ErrorCode::OutOfRange, "configuration key 'xsq.threshold.k' must be >= 0");
+      check("xsq.threshold.delta_floor", p_.delta_floor);
+      check("xsq.threshold.k", p_.k);
       break;
     case ThresholdKind::Td:
-      check_threshold(p_.delta_min, "xsq.threshold.delta_min");
-      check_rate(p_.fast, "xsq.threshold.fast");
-      check_rate(p_.slow, "xsq.threshold.slow");
-      if (!(p_.iota > 0.0 && std::isfinite(p_.iota)))
-        fail(ErrorCode::OutOfRange, "configuration key 'xsq.iota' must be > 0");
+      check("xsq.threshold.delta_min", p_.delta_min);
+      check("xsq.threshold.fast", p_.fast);
+      check("xsq.threshold.slow", p_.slow);
+      check("xsq.iota", p_.iota);
       break;
   }
 }

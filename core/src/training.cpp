@@ -69,12 +69,38 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
   if (options.eval_every > 0 && options.eval_at_start) evaluate(0);
   Episode ep(env);
   ep.reset(dynamics);
+  if (!agent.needs_next_action()) {
+    // Off-policy: a is chosen at the start of each step; the update does not see a'.
+    for (int64_t t = 0; t < options.steps && !stop; ++t) {
+      const int32_t s = ep.state();
+      const int32_t a = agent.act(s, explore);
+      const Episode::Outcome o = ep.step(a, dynamics);
+      agent.update({s, a, o.reward, o.state, o.terminated});
+      if (!ep.active()) ep.reset(dynamics);
+      if (options.eval_every > 0 && (t + 1) % options.eval_every == 0) evaluate(t + 1);
+    }
+    return curve;
+  }
+  // On-policy (SARSA order): a' is chosen in s' before the update (unless s' is terminal) and is
+  // the next step's action; after a truncation it only serves the bootstrap, and the new
+  // episode's first action is chosen after the reset.
+  int32_t a = options.steps > 0 ? agent.act(ep.state(), explore) : -1;
   for (int64_t t = 0; t < options.steps && !stop; ++t) {
     const int32_t s = ep.state();
-    const int32_t a = agent.act(s, explore);
     const Episode::Outcome o = ep.step(a, dynamics);
-    agent.update({s, a, o.reward, o.state, o.terminated});
-    if (!ep.active()) ep.reset(dynamics);
+    Transition tr{s, a, o.reward, o.state, o.terminated};
+    if (!o.terminated) {
+      tr.next_action = agent.act(o.state, explore);
+      const auto row = agent.q().row(o.state);
+      tr.next_greedy = row(tr.next_action) == row.maxCoeff();
+    }
+    agent.update(tr);
+    if (!ep.active()) {
+      ep.reset(dynamics);
+      a = agent.act(ep.state(), explore);
+    } else {
+      a = tr.next_action;
+    }
     if (options.eval_every > 0 && (t + 1) % options.eval_every == 0) evaluate(t + 1);
   }
   return curve;

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "xsq/core/config.hpp"
@@ -20,14 +21,25 @@ struct Transition {
   double reward;
   int32_t next_state;
   bool terminated;  // a truncation is not a termination: it bootstraps
+  // The action chosen in next_state by the behaviour policy before this update (SARSA order), -1
+  // when not given. Off-policy algorithms ignore it; an algorithm whose AlgorithmSpec declares
+  // needs_next_action requires it unless `terminated`.
+  int32_t next_action = -1;
+  // Whether next_action was a greedy action of the table as it was when it was chosen.
+  bool next_greedy = false;
 };
 
-// epsilon(t) for t learning steps taken.
+// epsilon(t) for t learning steps taken. The members start at the defaults of the epsilon.* keys.
 struct EpsilonSchedule {
-  enum class Kind { Constant, Linear } kind = Kind::Linear;
-  double start = 1.0;
-  double end = 0.25;
-  int64_t steps = 50000;
+  enum class Kind { Constant, Linear };
+  // The values of epsilon.schedule: "linear", "constant".
+  static const std::vector<std::pair<std::string, Kind>>& kinds();
+  // Error(InvalidArgument) naming epsilon.schedule and its choices.
+  static Kind parse_kind(const std::string& text);
+  Kind kind = parse_kind(key_default_string("epsilon.schedule"));
+  double start = key_default_double("epsilon.start");
+  double end = key_default_double("epsilon.end");
+  int64_t steps = key_default_int("epsilon.steps");
   double at(int64_t t) const;
 };
 
@@ -44,9 +56,14 @@ class Agent {
         EpsilonSchedule epsilon);
   virtual ~Agent() = default;
   virtual std::string algorithm() const = 0;
+  // Whether update() needs Transition::next_action (an on-policy rule); train() then chooses a'
+  // before the update. By default the AlgorithmSpec::needs_next_action of the registered
+  // algorithm of that name (false for a name that is not registered).
+  virtual bool needs_next_action() const;
 
-  // Validates the transition (ids in range, finite reward: Error(OutOfRange/InvalidArgument)),
-  // applies the algorithm's update and counts one learning step.
+  // Validates the transition (ids in range, next_action -1 or in range, finite reward:
+  // Error(OutOfRange/Numeric); next_action -1 on a non-terminal step of an algorithm that needs it:
+  // Error(InvalidArgument)), applies the algorithm's update and counts one learning step.
   void update(const Transition& t);
 
   // Epsilon-greedy at the current schedule value.
@@ -61,6 +78,11 @@ class Agent {
   int32_t num_actions() const { return static_cast<int32_t>(q_.cols()); }
   double alpha() const { return alpha_; }
   double gamma() const { return gamma_; }
+  const EpsilonSchedule& epsilon_schedule() const { return epsilon_; }
+  // The values this agent uses for the keys it reads, from its members, by key: alpha, gamma and
+  // epsilon.* here, and each algorithm's own keys (the similarity and similarity.params keys
+  // excepted: they are resolved by the factory). What the defaults test compares with the schema.
+  virtual std::vector<std::pair<std::string, Value>> parameters() const;
 
   // y = r (terminated) or r + gamma max_b Q(s', b), from the table before this step.
   double target(const Transition& t) const;
@@ -72,27 +94,33 @@ class Agent {
   double gamma_;
   EpsilonSchedule epsilon_;
   int64_t steps_ = 0;
+
+ private:
+  int8_t needs_next_ = -1;  // needs_next_action(), once known
 };
 
-// Watkins' Q-learning: Q(s,a) += alpha (y - Q(s,a)).
+// Watkins' Q-learning: Q(s,a) += alpha (y - Q(s,a)). Registered as "q" (algorithms/q_learning.cpp).
 class QLearning final : public Agent {
  public:
   using Agent::Agent;
-  std::string algorithm() const override { return "q"; }
+  std::string algorithm() const override;
 
  protected:
   void apply(const Transition& t) override;
 };
 
-// The names make_agent() knows, in documentation order.
+// The names make_agent() knows, in documentation order: the registered algorithms by rank
+// (algorithm_registry.hpp).
 const std::vector<std::string>& agent_algorithms();
 
-// Reads alpha, gamma and the epsilon keys of `cfg`, validating ranges (Error naming the key).
+// Reads the epsilon.* keys of `cfg`, validating them against their ranges and choices (Error
+// naming the key).
 EpsilonSchedule epsilon_from_config(const Config& cfg);
 
-// Creates an agent by algorithm name ("q", ...) for `env` from `cfg`. Throws Error(UnknownName)
-// naming the algorithm, or Error naming a bad key. `similarities` resolves the `similarity` key for
-// the algorithms that need one; it may be empty for those that do not.
+// Creates an agent by algorithm name ("q", ...) for `env` from `cfg`, through the algorithm's
+// registered factory. Throws Error(UnknownName) "unknown algorithm 'x' (expected one of: ...)",
+// or Error naming a bad key. `similarities` resolves the `similarity` key for the algorithms that
+// need one; it may be empty for those that do not.
 std::unique_ptr<Agent> make_agent(const std::string& algorithm, const Environment& env,
                                   const Config& cfg, const SimilarityFactory& similarities = {});
 

@@ -57,10 +57,23 @@ struct KeySpec {
 // range; Error(InvalidArgument) "configuration key 'K': unknown value 'v' (expected one of: a, b)"
 // for a string not among its choices. Keys without a range or choices accept every value.
 void check_value(const KeySpec& spec, const Value& value);
+// check_value against the schema's spec of `key` (Error(UnknownKey) when there is none), for the
+// constructors that take a key's value directly instead of a Config; a number that is not finite
+// is outside every range ("configuration key 'K' must be finite and >= 0").
+void check_key_value(const std::string& key, const Value& value);
+
+// The schema default of `key`, for the structs whose members mirror keys (EpsilonSchedule,
+// ThresholdParams, ...): their member initialisers read it here, so a default is written once, in
+// the key's declaration. Error(UnknownKey) / Error(WrongType) as Config::get_*.
+int64_t key_default_int(const std::string& key);
+double key_default_double(const std::string& key);
+std::string key_default_string(const std::string& key);
 
 // A group of keys declared by one module. Groups are listed by rank, then in registration order;
 // keys within a group in declaration order. The library's ranks: 100 the agents' common keys,
-// 200-399 algorithms, 400 similarity and neighbourhoods, 500-599 environments, 600 training.
+// 200-399 algorithms (an algorithm's keys at its rank, algorithm_registry.hpp, and the keys two
+// algorithms share just below theirs), 400 similarity and neighbourhoods, 500-599 environments,
+// 600 training.
 struct KeyGroup {
   int rank;
   std::vector<KeySpec> keys;

@@ -60,7 +60,9 @@
 namespace xsq {
 
 enum class NeighbourMode { Index, Brute };
-// Parses "index" / "brute"; Error(InvalidArgument) naming `key`.
+// The values of neighbours.mode: "index", "brute".
+const std::vector<std::pair<std::string, NeighbourMode>>& neighbour_modes();
+// Parses "index" / "brute"; Error(InvalidArgument) naming `key` and the choices.
 NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key);
 
 // The Euclidean norm ||a - b|| over n coordinates: QL-Smooth's distance in the core (the library's

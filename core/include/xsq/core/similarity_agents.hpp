@@ -1,5 +1,7 @@
 // The similarity-based agents of SPEC.md section 2: QL-Smooth Observation and Action (paper
-// ref. [7]), QSLearning (ref. [8]) and XSQ-Learning (the paper, Section 3.3).
+// ref. [7]), QSLearning (ref. [8]) and XSQ-Learning (the paper, Section 3.3). Each is implemented
+// and registered in its own file under core/src/algorithms/ (algorithm_registry.hpp); the options
+// they share (neighbours.*, similarity) are read in core/src/similarity_options.cpp.
 //
 // Common rules (SPEC.md section 2): y and td are computed once per step from the table as it is
 // before the step; every pair is updated at most once per step, and each propagated update reads
@@ -16,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "xsq/core/agent.hpp"
@@ -39,15 +42,31 @@ struct PropagationEvent {
 };
 using PropagationObserver = std::function<void(const PropagationEvent&)>;
 
-// Options shared by the agents that search neighbourhoods.
+// neighbours.build: "lazy" (false) or "eager" (true); Error(InvalidArgument) naming the key.
+bool parse_neighbour_build(const std::string& text);
+// neighbours.cache_mb in bytes.
+size_t cache_mb_to_bytes(double mb);
+
+// Options shared by the agents that search neighbourhoods; the members start at the defaults of
+// the neighbours.* keys.
 struct NeighbourOptions {
-  NeighbourMode mode = NeighbourMode::Index;  // neighbours.mode
-  size_t cache_bytes = size_t{256} << 20;     // neighbours.cache_mb
-  bool eager = false;                         // neighbours.build = eager
+  NeighbourMode mode =
+      parse_neighbour_mode(key_default_string("neighbours.mode"), "neighbours.mode");
+  size_t cache_bytes = cache_mb_to_bytes(key_default_double("neighbours.cache_mb"));
+  bool eager = parse_neighbour_build(key_default_string("neighbours.build"));
 };
 
 // Reads neighbours.mode, neighbours.cache_mb and neighbours.build (Error naming the key).
 NeighbourOptions neighbour_options_from_config(const Config& cfg);
+// Appends the neighbours.* values of `o` (Agent::parameters).
+void append_parameters(const NeighbourOptions& o, std::vector<std::pair<std::string, Value>>& out);
+
+// Resolves the `similarity` and `similarity.params` keys of `cfg` for `algorithm` through
+// `similarities`; errors name the key and keep their code (Error(UnknownName) naming the algorithm
+// when `similarities` is empty).
+std::shared_ptr<const Similarity> similarity_from_config(const std::string& algorithm,
+                                                         const Config& cfg,
+                                                         const SimilarityFactory& similarities);
 
 // An agent whose step also changes other pairs; observers see every such change.
 class PropagatingAgent : public Agent {
@@ -70,9 +89,13 @@ class QLSmoothObservation final : public PropagatingAgent {
   QLSmoothObservation(const Matrix& state_features, int32_t num_actions, double alpha, double gamma,
                       EpsilonSchedule epsilon, double beta, double delta_s,
                       NeighbourOptions options = {});
-  std::string algorithm() const override { return "qlsmooth_obs"; }
+  std::string algorithm() const override;
   // States u != s within delta_s, ascending ids (through the grid, or scanned in brute mode).
   const std::vector<int32_t>& neighbours(int32_t state);
+  double beta() const { return beta_; }
+  double delta_s() const { return delta_; }
+  const NeighbourOptions& neighbour_options() const { return options_; }
+  std::vector<std::pair<std::string, Value>> parameters() const override;
 
  protected:
   void apply(const Transition& t) override;
@@ -95,10 +118,13 @@ class QLSmoothAction final : public PropagatingAgent {
  public:
   QLSmoothAction(int32_t num_states, const Matrix& action_features, double alpha, double gamma,
                  EpsilonSchedule epsilon, double beta, double delta_a);
-  std::string algorithm() const override { return "qlsmooth_act"; }
+  std::string algorithm() const override;
   const std::vector<int32_t>& neighbours(int32_t action) const {
     return lists_[static_cast<size_t>(action)];
   }
+  double beta() const { return beta_; }
+  double delta_a() const { return delta_; }
+  std::vector<std::pair<std::string, Value>> parameters() const override;
 
  protected:
   void apply(const Transition& t) override;
@@ -119,26 +145,38 @@ class QSLearning final : public PropagatingAgent {
   QSLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
              double gamma, EpsilonSchedule epsilon, std::shared_ptr<const Similarity> similarity,
              NeighbourOptions options = {});
-  std::string algorithm() const override { return "qs"; }
+  std::string algorithm() const override;
   SimilarityRows& rows() { return rows_; }
+  const NeighbourOptions& neighbour_options() const { return options_; }
+  const Similarity& similarity() const { return *similarity_; }
+  std::vector<std::pair<std::string, Value>> parameters() const override;
 
  protected:
   void apply(const Transition& t) override;
 
  private:
+  NeighbourOptions options_;
+  std::shared_ptr<const Similarity> similarity_;
   SimilarityRows rows_;
 };
 
 enum class Propagation { Target, Td };
-// Parses "target" / "td"; Error(InvalidArgument) naming `key`.
+// Parses "target" / "td"; Error(InvalidArgument) naming `key` and the choices.
 Propagation parse_propagation(const std::string& text, const std::string& key);
+// The values of xsq.propagation.
+const std::vector<std::pair<std::string, Propagation>>& propagation_choices();
 
+// The members start at the defaults of the xsq.* keys.
 struct XsqParams {
-  double clip = 0.4;   // c (sim_clip_value), in [0, 1]
-  double iota = 1e-5;  // > 0
-  Propagation propagation = Propagation::Target;
+  double clip = key_default_double("xsq.clip");  // c (sim_clip_value), in [0, 1]
+  double iota = key_default_double("xsq.iota");  // > 0
+  Propagation propagation =
+      parse_propagation(key_default_string("xsq.propagation"), "xsq.propagation");
   ThresholdParams threshold;
 };
+
+// Reads the xsq.* keys of `cfg` (the threshold keys through threshold_params_from_config).
+XsqParams xsq_params_from_config(const Config& cfg);
 
 // XSQ-Learning: the Q-learning update, then for every pair (u,b) != (s,a) with
 // f(s,a,u,b) >= delta_t (knn: the first k of them):
@@ -153,12 +191,15 @@ class XSQLearning final : public PropagatingAgent {
   XSQLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
               double gamma, EpsilonSchedule epsilon, std::shared_ptr<const Similarity> similarity,
               const XsqParams& params, NeighbourOptions options = {});
-  std::string algorithm() const override { return "xsq"; }
+  std::string algorithm() const override;
   // Throws Error(OutOfRange) naming the key of a bad clip, iota or threshold parameter.
   static const XsqParams& validate(const XsqParams& params);
   const ThresholdPolicy& threshold() const { return threshold_; }
   PairNeighbourhoods& neighbourhoods() { return neighbours_; }
   const XsqParams& params() const { return params_; }
+  const NeighbourOptions& neighbour_options() const { return options_; }
+  const Similarity& similarity() const { return *similarity_; }
+  std::vector<std::pair<std::string, Value>> parameters() const override;
   // Number of neighbours the last step propagated to.
   size_t last_propagated() const { return last_propagated_; }
 
@@ -169,6 +210,8 @@ class XSQLearning final : public PropagatingAgent {
   template <bool kObserve, bool kTarget>
   void propagate(const Transition& t, const NeighbourList& nb, size_t n, double y, double td);
   XsqParams params_;
+  NeighbourOptions options_;
+  std::shared_ptr<const Similarity> similarity_;
   ThresholdPolicy threshold_;
   PairNeighbourhoods neighbours_;
   size_t last_propagated_ = 0;

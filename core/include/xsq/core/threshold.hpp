@@ -20,6 +20,8 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "xsq/core/config.hpp"
 
@@ -27,32 +29,38 @@ namespace xsq {
 
 enum class ThresholdKind { Constant, Linear, Exponential, Knn, Td };
 
-// Parses "constant", "linear", "exponential", "knn", "td"; Error(InvalidArgument) naming `key`.
+// The values of xsq.threshold: "constant", "linear", "exponential", "knn", "td".
+const std::vector<std::pair<std::string, ThresholdKind>>& threshold_kinds();
+// Parses one of threshold_kinds(); Error(InvalidArgument) naming `key` and the choices.
 ThresholdKind parse_threshold_kind(const std::string& text, const std::string& key);
 const char* to_string(ThresholdKind kind);
 
+// The members start at the defaults of their keys (declared with XSQ-Learning,
+// algorithms/xsq_learning.cpp, with their ranges).
 struct ThresholdParams {
-  ThresholdKind kind = ThresholdKind::Linear;
-  double delta0 = 0.8;       // constant: delta; linear/exponential: the start   (xsq.delta)
-  double delta_end = 1.0;    // linear/exponential                   (xsq.threshold.delta_end)
-  int64_t steps = 10000;     // linear                               (xsq.threshold.steps)
-  double half_life = 2500;   // exponential, > 0                     (xsq.threshold.half_life)
-  int64_t k = 8;             // knn, >= 0                            (xsq.threshold.k)
-  double delta_floor = 0.5;  // knn                                  (xsq.threshold.delta_floor)
-  double delta_min = 0.5;    // td                                   (xsq.threshold.delta_min)
-  double fast = 0.1;         // td, in (0, 1]                        (xsq.threshold.fast)
-  double slow = 0.001;       // td, in (0, 1]                        (xsq.threshold.slow)
-  double iota = 1e-5;        // td, > 0                              (xsq.iota)
+  ThresholdKind kind = parse_threshold_kind(key_default_string("xsq.threshold"), "xsq.threshold");
+  // constant: delta; linear/exponential: the start
+  double delta0 = key_default_double("xsq.delta");
+  double delta_end = key_default_double("xsq.threshold.delta_end");      // linear/exponential
+  int64_t steps = key_default_int("xsq.threshold.steps");                // linear
+  double half_life = key_default_double("xsq.threshold.half_life");      // exponential
+  int64_t k = key_default_int("xsq.threshold.k");                        // knn
+  double delta_floor = key_default_double("xsq.threshold.delta_floor");  // knn
+  double delta_min = key_default_double("xsq.threshold.delta_min");      // td
+  double fast = key_default_double("xsq.threshold.fast");                // td
+  double slow = key_default_double("xsq.threshold.slow");                // td
+  double iota = key_default_double("xsq.iota");                          // td
 };
 
 // Reads xsq.threshold and its parameters (and xsq.iota) from `cfg`. Does not validate ranges
-// (the ThresholdPolicy constructor does).
+// (the ThresholdPolicy constructor does, for the parameters its kind uses).
 ThresholdParams threshold_params_from_config(const Config& cfg);
 
 class ThresholdPolicy {
  public:
-  // Validates: every threshold in (0, 1], steps >= 0, half_life > 0, k >= 0, fast and slow in
-  // (0, 1], iota > 0. Error(OutOfRange) naming the configuration key.
+  // Validates the parameters its kind uses against the ranges of their keys: every threshold in
+  // (0, 1], steps >= 0, half_life > 0, k >= 0, fast and slow in (0, 1], iota > 0.
+  // Error(OutOfRange) naming the configuration key.
   explicit ThresholdPolicy(const ThresholdParams& params);
 
   ThresholdKind kind() const { return p_.kind; }

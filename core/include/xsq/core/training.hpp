@@ -36,7 +36,10 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
 // Trains `agent` for options.steps learning steps on `env`. Random streams, all derived from
 // options.seed: exploration (stream 1), environment dynamics in training (stream 2), evaluation k
 // (stream 3, index k: greedy tie-breaks and the test episodes' dynamics). Evaluation does not
-// disturb the training episode. Returns the evaluation curve.
+// disturb the training episode. Returns the evaluation curve. For an agent that needs the next
+// action (Agent::needs_next_action, from its AlgorithmSpec) the next action is chosen before the
+// update, passed in the Transition and taken as the next step's action (SARSA order); for the
+// others each step chooses its action first and the transition carries no next action.
 std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions& options,
                              const EvalCallback& on_eval = {});
 

@@ -1,0 +1,78 @@
+// QSLearning (paper ref. [8]), SPEC.md section 2: Q(u,b) += alpha * sigma(s,a,u,b) * (y - Q(u,b))
+// for every pair (u,b) with sigma > 0, the pair (s,a) itself (sigma = 1) included.
+#include <Eigen/Core>
+
+#include "xsq/core/algorithm_registry.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/similarity_agents.hpp"
+
+namespace xsq {
+
+namespace {
+constexpr const char* kName = "qs";
+}  // namespace
+
+std::string QSLearning::algorithm() const {
+  return kName;
+}
+
+QSLearning::QSLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
+                       double gamma, EpsilonSchedule epsilon,
+                       std::shared_ptr<const Similarity> similarity, NeighbourOptions options)
+    : PropagatingAgent(static_cast<int32_t>(state_features.rows()),
+                       static_cast<int32_t>(action_features.rows()), alpha, gamma, epsilon),
+      options_(options),
+      similarity_(std::move(similarity)),
+      rows_(state_features, action_features, similarity_, options.mode, options.cache_bytes) {
+  if (options.eager) rows_.build_all();
+}
+
+std::vector<std::pair<std::string, Value>> QSLearning::parameters() const {
+  auto p = Agent::parameters();
+  append_parameters(options_, p);
+  return p;
+}
+
+void QSLearning::apply(const Transition& t) {
+  const double y = target(t);
+  const int32_t p = t.state * num_actions() + t.action;
+  const double* sigma = rows_.get(p);  // before any write
+  double* q = q_.data();
+  const auto n = static_cast<Eigen::Index>(q_.size());
+  const double qp = q[p];
+  const double td = y - qp;
+  if (observer_) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (i == p || !(sigma[i] > 0.0)) continue;
+      const double old = q[i];
+      q[i] += alpha_ * sigma[i] * (y - q[i]);
+      observer_({t.state, t.action, static_cast<int32_t>(i) / num_actions(),
+                 static_cast<int32_t>(i) % num_actions(), sigma[i], old, q[i], y, td});
+    }
+  } else {
+    Eigen::Map<Eigen::ArrayXd> qa(q, n);
+    const Eigen::Map<const Eigen::ArrayXd> sa(sigma, n);
+    qa += alpha_ * sa * (y - qa);  // sigma = 0 adds +-0: the pair is unchanged
+  }
+  q[p] = qp + alpha_ * td;  // the pair itself: exactly the Q-learning update
+}
+
+XSQ_REGISTER_ALGORITHM({
+    /*name=*/kName,
+    /*display_name=*/"QS-Learning",
+    /*doc=*/"every pair moves toward y by alpha * sigma(s,a,u,b), a similarity plugin's value",
+    /*rank=*/250,
+    /*needs_next_action=*/false,
+    /*keys=*/{},
+    /*shared_keys=*/
+    {"similarity", "similarity.params", "neighbours.mode", "neighbours.cache_mb",
+     "neighbours.build"},
+    /*factory=*/
+    [](const AgentContext& c) -> std::unique_ptr<Agent> {
+      const NeighbourOptions options = neighbour_options_from_config(c.cfg);
+      return std::make_unique<QSLearning>(c.env.state_features(), c.env.action_features(), c.alpha,
+                                          c.gamma, c.epsilon, c.similarity(), options);
+    },
+})
+
+}  // namespace xsq
