@@ -148,6 +148,20 @@ XSQ_API xsq_status xsq_agent_update(xsq_agent* agent, int32_t state, int32_t act
   XSQ_CATCH
 }
 
+XSQ_API xsq_status xsq_agent_update_next(xsq_agent* agent, int32_t state, int32_t action,
+                                         double reward, int32_t next_state, int32_t terminated,
+                                         int32_t next_action, int32_t next_greedy) {
+  XSQ_TRY("xsq_agent_update_next") {
+    XSQ_CHECK_NOT_NULL(agent);
+    xsq::Transition t{state, action, reward, next_state, terminated != 0};
+    t.next_action = next_action;
+    t.next_greedy = next_greedy != 0;
+    agent->agent->update(t);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
 XSQ_API xsq_status xsq_agent_get_q(const xsq_agent* agent, double* buffer, size_t buffer_len,
                                    size_t* out_len) {
   XSQ_TRY("xsq_agent_get_q") {

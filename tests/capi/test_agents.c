@@ -1,7 +1,8 @@
 /* The similarity-based agents from C: every algorithm by name, trained through the in-library loop
- * and step by step, on a built-in scenario and on a callback MDP; a bad key or value named in the
- * error; an unknown plugin name named in the error; a plugin returning NaN stopping training with
- * XSQ_ERR_NUMERIC and a message, the table left as it was.
+ * and step by step (with and without the next action: xsq_agent_update_next), on a built-in
+ * scenario and on a callback MDP; a bad key or value named in the error; an unknown plugin name
+ * named in the error; a plugin returning NaN stopping training with XSQ_ERR_NUMERIC and a message,
+ * the table left as it was.
  *
  * The NaN plugin is the fixture libxsq_nan.so ("nan_fixture") of tests/plugins. Its path is
  * XSQ_TEST_NAN_PLUGIN (environment) when set, else <XSQ_TEST_PLUGIN_FIXTURE_DIR>/behave/ when that
@@ -176,6 +177,71 @@ static void test_each_algorithm_on_a_callback_env(void** state) {
   xsq_env_destroy(env);
 }
 
+/* xsq_agent_update_next: for every (off-policy) algorithm, the same steps with the next action
+ * given (greedy or not) give the same table as xsq_agent_update; a next action out of range, a NULL
+ * agent and bad ids are refused with their status and a message naming the argument, the table
+ * left as it was. */
+static void test_update_with_next_action(void** state) {
+  (void)state;
+  int64_t calls = 0;
+  xsq_env* env = chain_env(&calls);
+  xsq_config* cfg = agent_config();
+  for (int i = 0; i < kNumAlgorithms; ++i) {
+    xsq_agent* plain = NULL;
+    xsq_agent* with_next = NULL;
+    CHECK_OK(xsq_agent_create(kAlgorithms[i], env, cfg, &plain));
+    CHECK_OK(xsq_agent_create(kAlgorithms[i], env, cfg, &with_next));
+    CHECK_OK(xsq_agent_seed(plain, 5));
+    int32_t s = 0;
+    CHECK_OK(xsq_env_reset(env, &s));
+    int32_t act = 0;
+    CHECK_OK(xsq_agent_act(plain, s, &act));
+    for (int t = 0; t < 300; ++t) {
+      int32_t next = 0, terminated = 0, truncated = 0, next_act = -1;
+      double r = 0.0;
+      CHECK_OK(xsq_env_step(env, act, &next, &r, &terminated, &truncated));
+      if (!terminated) CHECK_OK(xsq_agent_act(plain, next, &next_act));
+      CHECK_OK(xsq_agent_update(plain, s, act, r, next, terminated));
+      CHECK_OK(xsq_agent_update_next(with_next, s, act, r, next, terminated, next_act, t % 2));
+      s = next;
+      act = next_act;
+      if (terminated || truncated) {
+        CHECK_OK(xsq_env_reset(env, &s));
+        CHECK_OK(xsq_agent_act(plain, s, &act));
+      }
+    }
+    double qa[kChain * 3], qb[kChain * 3];
+    CHECK_OK(xsq_agent_get_q(plain, qa, kChain * 3, NULL));
+    CHECK_OK(xsq_agent_get_q(with_next, qb, kChain * 3, NULL));
+    assert_memory_equal(qa, qb, sizeof qa);
+    int64_t steps = 0;
+    CHECK_OK(xsq_agent_steps(with_next, &steps));
+    assert_int_equal(steps, 300);
+
+    /* Errors: nothing changes. */
+    CHECK_ERR(xsq_agent_update_next(with_next, 1, 1, -1.0, 2, 0, 3, 0), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_agent_update_next", "next_action", "3");
+    CHECK_ERR(xsq_agent_update_next(with_next, 1, 1, -1.0, 2, 0, -2, 0), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_agent_update_next", "next_action", "-2");
+    CHECK_ERR(xsq_agent_update_next(with_next, 1, 7, -1.0, 2, 0, 0, 0), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_agent_update_next", "action");
+    CHECK_ERR(xsq_agent_update_next(with_next, 1, 1, -1.0, kChain, 0, 0, 0), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_agent_update_next", "next_state");
+    CHECK_ERR(xsq_agent_update_next(with_next, 1, 1, NAN, 2, 0, 0, 0), XSQ_ERR_NUMERIC,
+              "xsq_agent_update_next", "reward");
+    CHECK_ERR(xsq_agent_update_next(NULL, 1, 1, -1.0, 2, 0, 0, 0), XSQ_ERR_NULL_ARGUMENT,
+              "xsq_agent_update_next", "agent");
+    CHECK_OK(xsq_agent_get_q(with_next, qb, kChain * 3, NULL));
+    assert_memory_equal(qa, qb, sizeof qa);
+    CHECK_OK(xsq_agent_steps(with_next, &steps));
+    assert_int_equal(steps, 300);
+    xsq_agent_destroy(with_next);
+    xsq_agent_destroy(plain);
+  }
+  xsq_config_destroy(cfg);
+  xsq_env_destroy(env);
+}
+
 /* One hand-checked XSQ step from C: on the chain with delta 0.8, a step (1, right) -> 2 with
  * reward -1 from a zero table gives y = -1 and moves (1, right) to -0.1 and its neighbours (the
  * pairs with f >= 0.8: same action, state 0 or 2, f = 1/1.2) by beta_clip * (y - 0), beta =
@@ -344,6 +410,7 @@ int main(void) {
       cmocka_unit_test(test_each_algorithm_trains_on_a_scenario),
       cmocka_unit_test(test_each_algorithm_on_a_callback_env),
       cmocka_unit_test(test_xsq_step_by_hand),
+      cmocka_unit_test(test_update_with_next_action),
       cmocka_unit_test(test_bad_key_or_value_is_named),
       cmocka_unit_test(test_unknown_plugin_is_named),
       cmocka_unit_test(test_nan_plugin_stops_training),

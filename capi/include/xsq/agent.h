@@ -58,6 +58,21 @@ XSQ_API xsq_status xsq_agent_act_greedy(xsq_agent* agent, int32_t state, int32_t
  * truncation is not a termination: pass terminated = 0 and the step bootstraps. */
 XSQ_API xsq_status xsq_agent_update(xsq_agent* agent, int32_t state, int32_t action, double reward,
                                     int32_t next_state, int32_t terminated);
+/* The same step with the action chosen in next_state (SARSA order: chosen by the behaviour policy
+ * before this update), for the algorithms that need it; next_action = -1 means "not given" and is
+ * what xsq_agent_update passes. next_greedy (0 or not) says whether next_action was a greedy
+ * action of the table when it was chosen. Off-policy algorithms (every one shipped today) ignore
+ * both, so this gives the same table as xsq_agent_update. A next_action outside [-1, num_actions)
+ * is XSQ_ERR_OUT_OF_RANGE naming next_action; next_action = -1 on a non-terminal step of an
+ * algorithm that needs it is XSQ_ERR_INVALID_ARGUMENT.
+ *
+ * Plain arguments rather than a struct with a struct_size field: the plugin descriptor stays the
+ * ABI's one public struct (its layout pinned by static_asserts), every argument of a step is a
+ * scalar that C, ctypes and other FFIs pass without a declared layout, and a future field of a
+ * transition gets a new function, as this one was added beside xsq_agent_update within ABI 1. */
+XSQ_API xsq_status xsq_agent_update_next(xsq_agent* agent, int32_t state, int32_t action,
+                                         double reward, int32_t next_state, int32_t terminated,
+                                         int32_t next_action, int32_t next_greedy);
 
 /* Copies the Q-table (num_states x num_actions, row-major) into the caller-allocated `buffer` of
  * `buffer_len` doubles; *out_len (may be NULL) receives the count needed. buffer may be NULL with
