@@ -5,6 +5,7 @@ target_link_libraries(xsq_core_tests PRIVATE xsq::core GTest::gtest_main)
 target_compile_options(xsq_core_tests PRIVATE ${XSQ_WARNINGS})
 target_compile_definitions(xsq_core_tests PRIVATE
   XSQ_TEST_FIXTURES="${PROJECT_SOURCE_DIR}/tests/fixtures"
-  XSQ_TEST_PLUGIN_DIR="${XSQ_PLUGIN_BUILD_DIR}")
+  XSQ_TEST_PLUGIN_DIR="${XSQ_PLUGIN_BUILD_DIR}"
+  XSQ_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
 include(GoogleTest)
 gtest_discover_tests(xsq_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
