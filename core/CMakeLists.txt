@@ -1,6 +1,6 @@
 # The C++ core, a static PIC library linked into libxsq.so (and directly by the GoogleTest suite).
-# Sources in subfolders are compiled too (src/plugins/: the plugin loader, the plugin-backed
-# similarity and the contract check).
+# Sources in subfolders are compiled too: src/algorithms/ (one file per algorithm), src/plugins/
+# (the plugin loader, the plugin-backed similarity and the contract check).
 file(GLOB_RECURSE XSQ_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(xsq_core STATIC ${XSQ_CORE_SOURCES})
 target_include_directories(xsq_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
