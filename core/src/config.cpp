@@ -15,7 +15,6 @@ namespace xsq {
 
 namespace {
 
-
 const KeySpec& require_key(const std::string& key) {
   const KeySpec* spec = find_key(key);
   if (spec == nullptr) fail(ErrorCode::UnknownKey, "unknown configuration key '" + key + "'");

@@ -108,6 +108,17 @@ def test_callback_environment_and_step_by_step():
     assert e.value.status == 9  # XSQ_ERR_CALLBACK
 
 
+def test_update_with_the_next_action():
+    env = xsq.Env.scenario(1)
+    a, b = xsq.Agent("q", env), xsq.Agent("q", env)
+    a.update(0, 1, -1.0, 2, False)
+    b.update(0, 1, -1.0, 2, False, next_action=3, next_greedy=True)  # Q-learning ignores it
+    assert a.q() == b.q()
+    with pytest.raises(xsq.XsqIndexError) as e:
+        b.update(0, 1, -1.0, 2, False, next_action=8)
+    assert "next_action" in str(e.value)
+
+
 def test_environments_by_name():
     assert "grid" in xsq.environments()
     a = xsq.Env.create("grid", {"env.cell_size": 2})

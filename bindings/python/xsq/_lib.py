@@ -178,6 +178,8 @@ _PROTOTYPES = {
     "xsq_agent_act": (c_int, [_p, c_int32, POINTER(c_int32)]),
     "xsq_agent_act_greedy": (c_int, [_p, c_int32, POINTER(c_int32)]),
     "xsq_agent_update": (c_int, [_p, c_int32, c_int32, c_double, c_int32, c_int32]),
+    "xsq_agent_update_next": (c_int, [_p, c_int32, c_int32, c_double, c_int32, c_int32, c_int32,
+                                      c_int32]),
     "xsq_agent_get_q": (c_int, [_p, POINTER(c_double), c_size_t, POINTER(c_size_t)]),
     "xsq_agent_set_q": (c_int, [_p, POINTER(c_double), c_size_t]),
     "xsq_agent_get_q_value": (c_int, [_p, c_int32, c_int32, POINTER(c_double)]),

@@ -387,9 +387,17 @@ class Agent(_Handle):
         check(fn(self.handle, state, byref(a)))
         return a.value
 
-    def update(self, state, action, reward, next_state, terminated):
-        check(lib.xsq_agent_update(self.handle, state, action, reward, next_state,
-                                   int(bool(terminated))))
+    def update(self, state, action, reward, next_state, terminated, next_action=None,
+               next_greedy=False):
+        """One learning step. `next_action` (the action chosen in next_state, and whether it was
+        the greedy one) is for on-policy algorithms; off-policy ones ignore it."""
+        if next_action is None:
+            check(lib.xsq_agent_update(self.handle, state, action, reward, next_state,
+                                       int(bool(terminated))))
+        else:
+            check(lib.xsq_agent_update_next(self.handle, state, action, reward, next_state,
+                                            int(bool(terminated)), next_action,
+                                            int(bool(next_greedy))))
 
     @property
     def steps(self):
