@@ -117,7 +117,11 @@ bool Range::contains(double v) const {
 
 std::string Range::describe() const {
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
-  const auto num = [](double v) { return value_to_string(Value(v)); };
+  // Whole bounds as integers ("1000000", not "1e+06"), others in the shortest exact form.
+  const auto num = [](double v) {
+    if (v == std::floor(v) && std::fabs(v) < 1e15) return std::to_string(static_cast<long long>(v));
+    return value_to_string(Value(v));
+  };
   if (has_lo && has_hi)
     return std::string("in ") + (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) +
            (hi_open ? ")" : "]");
@@ -160,6 +164,10 @@ double key_default_double(const std::string& key) {
 
 std::string key_default_string(const std::string& key) {
   return Config().get_string(key);
+}
+
+bool key_default_bool(const std::string& key) {
+  return Config().get_bool(key);
 }
 
 const KeySpec* find_key(const std::string& key) {

@@ -12,12 +12,9 @@ using VT = ValueType;
 
 TrainOptions train_options_from_config(const Config& cfg) {
   TrainOptions o;
-  o.steps = cfg.get_int("train.steps");
-  o.eval_every = cfg.get_int("train.eval_every");
-  const int64_t episodes = cfg.get_int("train.eval_episodes");
-  if (episodes < 1 || episodes > 1000000)
-    fail(ErrorCode::OutOfRange, "train.eval_episodes must be in [1, 1000000]");
-  o.eval_episodes = static_cast<int32_t>(episodes);
+  o.steps = cfg.checked_int("train.steps");
+  o.eval_every = cfg.checked_int("train.eval_every");
+  o.eval_episodes = static_cast<int32_t>(cfg.checked_int("train.eval_episodes"));
   o.eval_at_start = cfg.get_bool("train.eval_at_start");
   o.seed = static_cast<uint64_t>(cfg.get_int("train.seed"));
   return o;
@@ -112,13 +109,14 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
 
 // Training loop
 XSQ_REGISTER_KEYS(
-    600,
-    {
-        {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0"},
-        {"train.eval_every", VT::Int, int64_t{500}, "steps between evaluations, 0 = none"},
-        {"train.eval_episodes", VT::Int, int64_t{21}, "greedy test episodes per evaluation, >= 1"},
-        {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
-        {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
-    })
+    600, {
+             {"train.steps", VT::Int, int64_t{80000}, "learning steps, >= 0", Range::at_least(0)},
+             {"train.eval_every", VT::Int, int64_t{500}, "steps between evaluations, 0 = none",
+              Range::at_least(0)},
+             {"train.eval_episodes", VT::Int, int64_t{21},
+              "greedy test episodes per evaluation, >= 1", Range::closed(1, 1000000)},
+             {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
+             {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
+         })
 
 }  // namespace xsq

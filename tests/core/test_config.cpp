@@ -6,6 +6,7 @@
 #include "xsq/core/choice.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/training.hpp"
 
 using xsq::Config;
 using xsq::ErrorCode;
@@ -110,6 +111,9 @@ TEST(Config, RangesDescribeAndContainTheirBounds) {
   EXPECT_EQ(Range::closed(0, 1048576).describe(), "in [0, 1048576]");
   EXPECT_EQ(Range::at_least(1).describe(), ">= 1");
   EXPECT_EQ(Range::above(0).describe(), "> 0");
+  EXPECT_EQ(Range::closed(1, 1000000).describe(), "in [1, 1000000]");
+  EXPECT_EQ(Range::closed(0.5, 2.5).describe(), "in [0.5, 2.5]");
+  EXPECT_EQ(Range::above(1e-5).describe(), "> 1e-05");
   EXPECT_FALSE(Range::open_closed(0, 1).contains(0.0));
   EXPECT_TRUE(Range::open_closed(0, 1).contains(1.0));
   EXPECT_TRUE(Range::open_closed(0, 1).contains(1e-300));
@@ -144,4 +148,23 @@ TEST(Choice, ParsesKnownNamesAndListsTheOthers) {
                ErrorCode::UnknownName, "unknown number 'three' (expected one of: one, two)");
   EXPECT_EQ(xsq::join_names({}), "");
   EXPECT_EQ(xsq::join_names({"a"}), "a");
+}
+
+TEST(Config, TrainOptionsDefaultsAreTheKeysDefaults) {
+  const xsq::TrainOptions plain;
+  const xsq::TrainOptions from_keys = xsq::train_options_from_config(Config{});
+  EXPECT_EQ(plain.steps, 80000);
+  EXPECT_EQ(plain.steps, from_keys.steps);
+  EXPECT_EQ(plain.eval_every, from_keys.eval_every);
+  EXPECT_EQ(plain.eval_episodes, from_keys.eval_episodes);
+  EXPECT_EQ(plain.eval_at_start, from_keys.eval_at_start);
+  EXPECT_EQ(plain.seed, from_keys.seed);
+  Config c;
+  c.set("train.eval_episodes", int64_t{1000001});
+  expect_error([&] { xsq::train_options_from_config(c); }, ErrorCode::OutOfRange,
+               "configuration key 'train.eval_episodes' must be in [1, 1000000]");
+  c.set("train.eval_episodes", int64_t{1});
+  c.set("train.steps", int64_t{-1});
+  expect_error([&] { xsq::train_options_from_config(c); }, ErrorCode::OutOfRange,
+               "configuration key 'train.steps' must be >= 0");
 }

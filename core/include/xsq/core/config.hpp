@@ -68,6 +68,7 @@ void check_key_value(const std::string& key, const Value& value);
 int64_t key_default_int(const std::string& key);
 double key_default_double(const std::string& key);
 std::string key_default_string(const std::string& key);
+bool key_default_bool(const std::string& key);
 
 // A group of keys declared by one module. Groups are listed by rank, then in registration order;
 // keys within a group in declaration order. The library's ranks: 100 the agents' common keys,

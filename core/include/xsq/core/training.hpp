@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "xsq/core/agent.hpp"
+#include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
 
 namespace xsq {
@@ -15,12 +16,13 @@ struct EvalPoint {
   double mean_return;  // mean undiscounted return of the greedy test episodes
 };
 
+// Defaults: the train.* keys' (80,000 steps, every 500, 21 episodes, at start, seed 0).
 struct TrainOptions {
-  int64_t steps = 80000;
-  int64_t eval_every = 500;  // 0: no evaluation
-  int32_t eval_episodes = 21;
-  bool eval_at_start = true;  // a point before the first step
-  uint64_t seed = 0;
+  int64_t steps = key_default_int("train.steps");
+  int64_t eval_every = key_default_int("train.eval_every");  // 0: no evaluation
+  int32_t eval_episodes = static_cast<int32_t>(key_default_int("train.eval_episodes"));
+  bool eval_at_start = key_default_bool("train.eval_at_start");  // a point before the first step
+  uint64_t seed = static_cast<uint64_t>(key_default_int("train.seed"));
 };
 
 // The train.* keys of `cfg` (train.steps, train.eval_every, train.eval_episodes, in [1, 1000000],
