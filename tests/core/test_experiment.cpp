@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "xsq/core/agent.hpp"
+#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/training.hpp"
@@ -237,8 +238,11 @@ TEST(Table5, ThePapersHeadlinesFollowFromItsTable4) {
                        .has_value());
   EXPECT_EQ(figures().rows().size(), 5u);
   EXPECT_EQ(figures().row("nope"), nullptr);
-  EXPECT_EQ(figures().display_name("xsq"), "XSQ-Learning");
-  EXPECT_EQ(figures().display_name("custom"), "custom");
+  // The paper's names of its rows are the algorithms' display names.
+  for (const auto& r : figures().rows())
+    EXPECT_EQ(xsq::algorithm_display_name(r.algorithm), r.paper_name);
+  EXPECT_EQ(xsq::algorithm_display_name("xsq"), "XSQ-Learning");
+  EXPECT_EQ(xsq::algorithm_display_name("custom"), "custom");
 }
 
 TEST(CurveBand, MeanAndSampleSdPerPoint) {

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
@@ -392,7 +393,7 @@ std::string summary_json(const Analysis& an) {
     o += "    {\"config\": " + json_string(plan.configs[gr.config].label) +
          ", \"scenario\": " + std::to_string(plan.scenarios[gr.scenario]) +
          ", \"algorithm\": " + json_string(plan.algorithms[gr.algorithm]) +
-         ", \"name\": " + json_string(an.figures.display_name(plan.algorithms[gr.algorithm])) +
+         ", \"name\": " + json_string(xsq::algorithm_display_name(plan.algorithms[gr.algorithm])) +
          ", \"runs\": " + std::to_string(gr.runs.size()) + ",\n";
     o += "     \"stable\": " + group_stats_json(gr.to_end) + ",\n";
     if (gr.windowed) o += "     \"stable_window\": " + group_stats_json(*gr.windowed) + ",\n";
@@ -493,7 +494,7 @@ std::string tables_md(const Analysis& an) {
     // Table 3.
     o += "### Table 3. First stable maximum reward\n\n" + table_header(an, c, true);
     for (size_t a = 0; a < A; ++a) {
-      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         const GroupSummary& g = an.group(c, s, a).metric();
         o += " " + reward_cell(g.reward.mean, g.reward.se) + " |";
@@ -516,7 +517,7 @@ std::string tables_md(const Analysis& an) {
     o += "Runs whose first stable maximum is the minimum return.\n\n";
     o += table_header(an, c, false);
     for (size_t a = 0; a < A; ++a) {
-      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         const GroupSummary& g = an.group(c, s, a).metric();
         o += " " + std::to_string(g.failed) + "/" + std::to_string(g.runs) + " |";
@@ -526,7 +527,7 @@ std::string tables_md(const Analysis& an) {
     // Table 4.
     o += "\n### Table 4. Steps to the first stable maximum\n\n" + table_header(an, c, true);
     for (size_t a = 0; a < A; ++a) {
-      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         const GroupSummary& g = an.group(c, s, a).metric();
         o += " " + steps_cell(g.step.mean, g.step.se) + " |";
@@ -548,14 +549,14 @@ std::string tables_md(const Analysis& an) {
            "run. Add it to `--algorithms` or name another with `--reference`.\n";
       continue;
     }
-    const std::string ref_name = an.figures.display_name(plan.algorithms[an.reference]);
+    const std::string ref_name = xsq::algorithm_display_name(plan.algorithms[an.reference]);
     o += "(steps / steps of " + md(ref_name) +
          " - 1) x 100: how many more steps (negative: fewer) each algorithm needs than " +
          md(ref_name) + ". n/a where every run failed.\n\n";
     o += table_header(an, c, true);
     for (size_t a = 0; a < A; ++a) {
       if (a == an.reference) continue;
-      o += "| " + md(an.figures.display_name(plan.algorithms[a])) + " |";
+      o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
         o += " " + percent(an.group(c, s, a).relative) + " |";
         if (an.world(c, s).paper)
@@ -570,7 +571,7 @@ std::string tables_md(const Analysis& an) {
         if (a == an.reference) continue;
         const Group& g = an.group(c, s, a);
         if (!g.relative) continue;
-        const std::string name = md(an.figures.display_name(plan.algorithms[a]));
+        const std::string name = md(xsq::algorithm_display_name(plan.algorithms[a]));
         const double fewer =
             (1.0 - an.group(c, s, an.reference).metric().step.mean / g.metric().step.mean) * 100.0;
         o += "- S" + std::to_string(plan.scenarios[s]) + ": ";

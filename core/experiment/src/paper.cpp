@@ -90,11 +90,6 @@ const PaperRow* PaperFigures::row(const std::string& algorithm) const {
   return nullptr;
 }
 
-std::string PaperFigures::display_name(const std::string& algorithm) const {
-  const PaperRow* r = row(algorithm);
-  return r != nullptr ? r->paper_name : algorithm;
-}
-
 GroupSummary paper_summary(const PaperCell& cell) {
   GroupSummary g;
   g.runs = 20;

@@ -36,8 +36,8 @@ class PaperFigures {
   const std::vector<PaperRow>& rows() const { return rows_; }
   // nullptr for an algorithm the paper does not report.
   const PaperRow* row(const std::string& algorithm) const;
-  // The paper's name of an algorithm, or the name itself.
-  std::string display_name(const std::string& algorithm) const;
+  // (The names shown in tables are the algorithms' own display names, algorithm_display_name():
+  // a new algorithm is shown by its name with or without this file.)
 
  private:
   std::vector<PaperRow> rows_;
