@@ -15,6 +15,7 @@
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/similarity_agents.hpp"
 #include "xsq/core/training.hpp"
+#include "xsq/core/value_iteration.hpp"
 
 using namespace xsq;
 using xsq_test::id_features;
@@ -420,20 +421,31 @@ TEST(MakeAgent, EveryAlgorithmByName) {
   const std::vector<std::string> names = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
   EXPECT_EQ(agent_algorithms(), names);
   GridWorld w = GridWorld::scenario(1);
-  Config c;
-  c.set("similarity", std::string("test_inverse_distance"));
+  const double optimum = solve(w, 0.99).optimal_return;
+  ASSERT_EQ(optimum, 95.0);
   for (const auto& n : names) {
+    Config c;
+    c.set("similarity", std::string("test_inverse_distance"));
+    // Under the paper's settings QL-Smooth Observation and QS-Learning fail on this map, as in the
+    // paper; with a narrower neighbourhood each of them learns too.
+    if (n == "qlsmooth_obs") c.set("smooth.delta_s", 0.15);
+    if (n == "qs") c.set("similarity", std::string("test_gaussian_narrow"));
     auto a = make_agent(n, w, c, xsq_test::test_factory());
     EXPECT_EQ(a->algorithm(), n);
     EXPECT_EQ(a->num_states(), 38);
     EXPECT_EQ(a->num_actions(), 8);
     TrainOptions o;
-    o.steps = 300;
-    o.eval_every = 100;
-    o.eval_episodes = 2;
+    o.steps = 20000;
+    o.eval_every = 5000;
+    o.eval_episodes = 5;
     const auto curve = train(*a, w, o);
-    EXPECT_EQ(curve.size(), 4u);
-    EXPECT_EQ(a->steps(), 300);
+    EXPECT_EQ(curve.size(), 5u);
+    EXPECT_EQ(a->steps(), 20000);
+    // It learned: the greedy return at the end is within 10 % of the optimum (a policy that never
+    // reaches the goal returns -200).
+    EXPECT_GE(curve.back().mean_return, 0.9 * optimum) << n;
+    Rng rng(5);
+    EXPECT_GE(evaluate_greedy(*a, w, 21, rng), 0.9 * optimum) << n;
   }
 }
 

@@ -124,12 +124,13 @@ class NanFrom final : public xsq::Similarity {
 };
 
 // A factory over a few doubles by name ("test_inverse_distance", "test_gaussian" with
-// "sigma_s=...;sigma_a=..." ignored: 0.1 and 1, "test_diagonal"); unknown names are
-// Error(UnknownName) naming them.
+// "sigma_s=...;sigma_a=..." ignored: 0.1 and 1, "test_gaussian_narrow": 0.02 and 0.1,
+// "test_diagonal"); unknown names are Error(UnknownName) naming them.
 inline xsq::SimilarityFactory test_factory() {
   return [](const std::string& name, const std::string&) -> std::shared_ptr<xsq::Similarity> {
     if (name == "test_inverse_distance") return std::make_shared<InverseDistance>();
     if (name == "test_gaussian") return std::make_shared<Gaussian>(0.1, 1.0);
+    if (name == "test_gaussian_narrow") return std::make_shared<Gaussian>(0.02, 0.1);
     if (name == "test_diagonal") return std::make_shared<Diagonal>();
     xsq::fail(xsq::ErrorCode::UnknownName, "unknown similarity function '" + name + "'");
   };
