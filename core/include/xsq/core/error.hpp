@@ -49,11 +49,13 @@ class Error : public std::runtime_error {
   throw Error(code, message);
 }
 
+// Throws Error(OutOfRange) "<what> <id> outside [0, <count>)". Out of line and cold, so that
+// check_id stays a compare and a branch where it is inlined into a step.
+[[noreturn]] [[gnu::cold]] void fail_id(int64_t id, int64_t count, const char* what);
+
 // Error(OutOfRange) "<what> <id> outside [0, <count>)" unless 0 <= id < count.
 inline void check_id(int64_t id, int64_t count, const char* what) {
-  if (id < 0 || id >= count)
-    fail(ErrorCode::OutOfRange, std::string(what) + " " + std::to_string(id) + " outside [0, " +
-                                    std::to_string(count) + ")");
+  if (__builtin_expect(id < 0 || id >= count, 0)) fail_id(id, count, what);
 }
 
 }  // namespace xsq
