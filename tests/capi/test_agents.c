@@ -81,12 +81,17 @@ static xsq_config* agent_config(void) {
 /* ---------------------------------------------------------------------------------------------
  * Tests */
 
+/* The shipped algorithms come first, in documentation order; an algorithm added later (one more
+ * registered file) follows them, so this test does not change when one is added. */
 static void test_algorithm_names(void** state) {
   (void)state;
-  assert_int_equal(xsq_agent_algorithm_count(), kNumAlgorithms);
+  const int32_t n = xsq_agent_algorithm_count();
+  assert_true(n >= kNumAlgorithms);
   for (int32_t i = 0; i < kNumAlgorithms; ++i)
     assert_string_equal(xsq_agent_algorithm_name(i), kAlgorithms[i]);
-  assert_null(xsq_agent_algorithm_name(kNumAlgorithms));
+  for (int32_t i = 0; i < n; ++i) assert_non_null(xsq_agent_algorithm_name(i));
+  assert_null(xsq_agent_algorithm_name(n));
+  assert_null(xsq_agent_algorithm_name(-1));
 }
 
 /* Every algorithm trains through the in-library loop on scenario 1 (the protocol's defaults

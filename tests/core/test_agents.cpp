@@ -418,8 +418,12 @@ TEST(QlSmooth, ActionByHand) {
 // Creation by name
 
 TEST(MakeAgent, EveryAlgorithmByName) {
-  const std::vector<std::string> names = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
-  EXPECT_EQ(agent_algorithms(), names);
+  // The shipped algorithms come first, in documentation order; every registered one (an added
+  // algorithm too) must be created by name and learn.
+  const std::vector<std::string> shipped = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
+  const std::vector<std::string> names = agent_algorithms();
+  ASSERT_GE(names.size(), shipped.size());
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 5), shipped);
   GridWorld w = GridWorld::scenario(1);
   const double optimum = solve(w, 0.99).optimal_return;
   ASSERT_EQ(optimum, 95.0);
