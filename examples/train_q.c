@@ -1,4 +1,4 @@
-/* Trains Q-learning on built-in scenario 1 with the paper's settings (SPEC.md section 5), prints
+/* Trains Q-learning on built-in scenario 1 with the paper's settings (docs/protocol.md), prints
  * the learning curve (mean greedy test return every 500 steps) and the final greedy return next to
  * the optimum from value iteration.
  *

@@ -1,4 +1,4 @@
-# xsq-experiment: the experiment runner (SPEC.md section 5), a command line over the experiment
+# xsq-experiment: the experiment runner (docs/protocol.md), a command line over the experiment
 # library (xsq::experiment, core/experiment). Written to the build's bin/ folder with its data
 # beside it (bin/xsq-experiment-plot.py, bin/xsq-experiment-paper-figures.tsv), so the build tree
 # runs as installed.

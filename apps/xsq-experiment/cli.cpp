@@ -28,7 +28,7 @@ const char* usage_text() {
   return R"(Usage: xsq-experiment [OPTIONS]
        xsq-experiment merge [--out DIR] [--no-plot] PART...
 
-Runs the experiment protocol of SPEC.md section 5 (the paper's Tables 3-5 and Figure 2): every
+Runs the experiment protocol of docs/protocol.md (the paper's Tables 3-5 and Figure 2): every
 configuration x scenario x algorithm x seed is one run of the training loop, evaluated greedily
 along the way; the outputs go to DIR (runs.csv, summary.json, tables.md, curves.png, curves.svg,
 maps.png). The same arguments give byte-identical outputs whatever --threads is.
@@ -50,12 +50,12 @@ What to run:
   --set KEY=VALUE       any agent or environment key (repeatable), e.g. --set env.actions=4
   --grid KEY=V1,V2,...  sweep a key (repeatable): the cross product of all --grid options is run,
                         each configuration labelled "KEY=V, ..." in every output
-  --map FILE            a base map file instead of the built-in one (SPEC.md section 4)
+  --map FILE            a base map file instead of the built-in one (docs/gridworld.md)
   --cell-size LIST      the scenarios as cell sizes of the map, e.g. 1,2 (default with --map: 1)
   --stable-window W     first stable maximum over windows of W evaluation points instead of to
                         the end of the curve (default: 0, to the end)
   --failed-step HOW     the step of a failed run (first stable maximum = the minimum return):
-                        formula (default: SPEC.md's metric as it stands, the first point from
+                        formula (default: the protocol's metric as it stands, the first point from
                         which the minimum is held, often 0) or budget (the last point's step)
   --reference ALG       the algorithm Table 5 compares with (default: xsq when it is run)
 

@@ -1,4 +1,4 @@
-// xsq-experiment: the paper's experiment protocol (SPEC.md section 5) as one command. See
+// xsq-experiment: the paper's experiment protocol (docs/protocol.md) as one command. See
 // usage_text() in cli.cpp for the options, README.md beside this file for a walk-through and
 // SUMMARY_SCHEMA.md for summary.json.
 #include <spawn.h>

@@ -27,7 +27,7 @@ COLOURS = {
 START_COLOUR = "#d62728"
 OTHER_COLOURS = ["#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
 
-# Cell types of SPEC.md section 4: colour and legend text.
+# Cell types of docs/gridworld.md: colour and legend text.
 CELLS = {
     ".": ("#ffffff", "open"),
     "S": ("#ffffff", "open"),
@@ -45,7 +45,7 @@ def colour_of(algorithm, order):
 
 
 def fine_grid(base, k):
-    """The base map at cell size k, as rows of characters (SPEC.md section 4, scaling)."""
+    """The base map at cell size k, as rows of characters (docs/gridworld.md, scaling)."""
     rows = []
     for line in base:
         fine = "".join(ch * k for ch in line)
@@ -126,7 +126,7 @@ def plot_maps(plt, summary, out_dir):
         ax.grid(which="minor", color="#b0b0b0", linewidth=0.4 if k < 3 else 0.25)
         ax.tick_params(which="both", bottom=False, left=False, labelbottom=False,
                        labelleft=False)
-        # Start: the fine cell (k*r + (k-1)//2, k*c + (k-1)//2) of SPEC.md section 4.
+        # Start: the fine cell (k*r + (k-1)//2, k*c + (k-1)//2) of docs/gridworld.md.
         sr, sc = k * start[0] + (k - 1) // 2, k * start[1] + (k - 1) // 2
         ax.add_patch(Rectangle((sc - 0.5, sr - 0.5), 1, 1, facecolor=START_COLOUR,
                                edgecolor="none"))

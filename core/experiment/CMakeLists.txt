@@ -1,4 +1,4 @@
-# xsq::experiment: the experiment protocol of SPEC.md section 5 as a static library (the plan, the
+# xsq::experiment: the experiment protocol of docs/protocol.md as a static library (the plan, the
 # job list, the metric, the statistics of Tables 3-5, the paper's figures reader, the shard parts
 # and the writers of runs.csv, summary.json and tables.md). Used by the runner apps/xsq-experiment
 # and the core tests; not part of libxsq.so (the C ABI's training call uses the core's training.cpp).

@@ -1,6 +1,6 @@
-// The grid world (SPEC.md section 4): map parsing, scaling, dynamics and features.
+// The grid world (docs/gridworld.md): map parsing, scaling, dynamics and features.
 //
-// Choices where SPEC.md is silent (also stated in the README):
+// Choices where the paper is silent (also stated in the README):
 // - Map text: lines end in "\n" or "\r\n"; trailing empty lines (a final newline, or blank lines at
 //   the very end) are ignored; an empty line between rows is a ragged row.
 // - A step's reward and termination depend only on the state it ends in: +100 and terminated when
@@ -516,7 +516,7 @@ using VT = ValueType;
 // constructor (xsq_env_create_map_*, the runner's --map).
 XSQ_REGISTER_ENVIRONMENT(EnvironmentType{
     "grid",
-    "the paper's grid world (SPEC.md section 4) on the built-in base map",
+    "the paper's grid world (docs/gridworld.md) on the built-in base map",
     "env.",
     {
         {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1",

@@ -431,7 +431,7 @@ void SimilarityRows::compute(int32_t pair, double* out) {
   const size_t n = views_.size();
   f_->evaluate(views_[static_cast<size_t>(pair)], views_.data(), n, out);
   check_similarity_values(*f_, pair, nullptr, out, n, static_cast<int32_t>(ms_.rows()));
-  out[pair] = 1.0;  // sigma(p, p) = 1 (SPEC.md section 2)
+  out[pair] = 1.0;  // sigma(p, p) = 1 (docs/algorithms.md)
 }
 
 const double* SimilarityRows::get(int32_t pair) {

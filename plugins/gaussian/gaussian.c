@@ -1,4 +1,4 @@
-/* gaussian: a Gaussian kernel on the state and action parts (SPEC.md section 3)
+/* gaussian: a Gaussian kernel on the state and action parts (docs/similarity.md)
  *
  *     f(p, q) = exp(-(||x(s) - x(u)||^2 / (2 sigma_s^2) + ||m(a) - m(b)||^2 / (2 sigma_a^2)))
  *

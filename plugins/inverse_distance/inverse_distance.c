@@ -1,4 +1,4 @@
-/* inverse_distance: the similarity of the paper (Table 2, SPEC.md section 3)
+/* inverse_distance: the similarity of the paper (Table 2, docs/similarity.md)
  *
  *     f(p, q) = 1 / (||x(s) - x(u)|| + ||m(a) - m(b)|| + 1)
  *

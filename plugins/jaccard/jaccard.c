@@ -1,4 +1,4 @@
-/* jaccard: the Jaccard index of the pairs' sets of non-zero features (SPEC.md section 3)
+/* jaccard: the Jaccard index of the pairs' sets of non-zero features (docs/similarity.md)
  *
  *     f(p, q) = |P n Q| / |P u Q|,   P = { i : feature i of p is non-zero }
  *

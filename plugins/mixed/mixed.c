@@ -1,4 +1,4 @@
-/* mixed: a weighted sum of component similarities over chosen columns (SPEC.md section 3; the
+/* mixed: a weighted sum of component similarities over chosen columns (docs/similarity.md; the
  * paper's w1 * Gaussian(position) + w2 * ExactMatch(category) example, Section 2.2)
  *
  *     f(p, q) = sum_i w_i f_i(p, q) / sum_i w_i

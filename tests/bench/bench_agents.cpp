@@ -1,8 +1,8 @@
-// Throughput of the similarity-based agents (SPEC.md section 2) and of the neighbourhood index.
+// Throughput of the similarity-based agents (docs/algorithms.md) and of the neighbourhood index.
 //   build/bin/bench_agents [--benchmark_filter=...]
 //
 // - BM_Train/<algorithm>/<scenario>: learning steps per second through the in-library loop, the
-//   protocol's settings (SPEC.md section 5), no evaluation; a fresh agent per iteration, so lazy
+//   protocol's settings (docs/protocol.md), no evaluation; a fresh agent per iteration, so lazy
 //   neighbourhood building is included.
 // - BM_ProtocolRun/<algorithm>/<scenario>: one whole protocol run (80,000 steps, 161 evaluations of
 //   21 greedy episodes).

@@ -27,7 +27,8 @@ xsq::PluginRegistry& registry() {
   return *r;
 }
 
-// Random features shaped like scenario 3 of SPEC.md 4.1: 342 states x 8 actions, d_s = d_a = 2.
+// Random features shaped like scenario 3 of docs/gridworld.md: 342 states x 8 actions, d_s = d_a
+// = 2.
 struct Features {
   xsq::Matrix xs, ms;
   std::vector<xsq::PairView> pairs;

@@ -8,7 +8,7 @@
 
 namespace {
 
-// Pure training steps (no evaluation), the SPEC.md section 5 settings.
+// Pure training steps (no evaluation), the docs/protocol.md settings.
 void BM_QLearningTrain(benchmark::State& state) {
   xsq::GridWorld world = xsq::GridWorld::scenario(static_cast<int32_t>(state.range(0)));
   const int64_t steps = 80000;

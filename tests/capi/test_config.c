@@ -40,7 +40,7 @@ static void test_defaults(void** state) {
   double d = 0.0;
   int64_t i = 0;
   int32_t b = -1;
-  /* SPEC.md section 5 and the documented defaults. */
+  /* docs/protocol.md and the documented defaults. */
   CHECK_OK(xsq_config_get_f64(c, "alpha", &d));
   assert_true(d == 0.1);
   CHECK_OK(xsq_config_get_f64(c, "gamma", &d));

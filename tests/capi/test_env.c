@@ -17,7 +17,7 @@
 #include "capi_check.h"
 #include "xsq/xsq.h"
 
-/* The built-in base map (SPEC.md section 4.1). */
+/* The built-in base map (docs/gridworld.md). */
 static const char* const kBase[7] = {".......", ".S.#...", "...#.~.", "...#.~G",
                                      ".....~.", "~~.....", "~~~...."};
 

@@ -1,4 +1,4 @@
-// The similarity-based agents of SPEC.md section 2 on hand-computed two- and three-state examples
+// The similarity-based agents of docs/algorithms.md on hand-computed two- and three-state examples
 // (terminal steps, truncation, ties, a neighbour already at the target, iota with a zero
 // denominator), their creation by name from a configuration, and their errors.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// The invariants of SPEC.md section 2.2 on the built-in scenarios:
+// The invariants of docs/algorithms.md on the built-in scenarios:
 //   1. XSQ with delta = 1, QL-Smooth with thresholds below the smallest distance and QS with a
 //      diagonal similarity give Q-learning's table bit for bit (20,000 steps, scenario 3);
 //   2. every propagated XSQ update of a 10,000-step run obeys |dQ| <= c |y - Q| and

@@ -1,4 +1,4 @@
-// The experiment protocol (SPEC.md section 5): the first-stable-maximum metric, the statistics of
+// The experiment protocol (docs/protocol.md): the first-stable-maximum metric, the statistics of
 // Tables 3-5 and Figure 2, the job list, sweeps and the paper's own figures.
 #include <gtest/gtest.h>
 

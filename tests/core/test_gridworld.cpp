@@ -1,4 +1,4 @@
-// The grid world of SPEC.md section 4: map parsing and its errors, scaling, dynamics, slip,
+// The grid world of docs/gridworld.md: map parsing and its errors, scaling, dynamics, slip,
 // features and option validation.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Exact similarity neighbourhoods (SPEC.md sections 2.1, 2.2 invariant 3, 3): the grid radius
+// Exact similarity neighbourhoods (docs/algorithms.md invariant 3, 3): the grid radius
 // search, the sorted neighbourhood lists, index == brute force on every pair of scenario 3, the
 // cache and its budget, value checks, and QSLearning's dense rows.
 #include <gtest/gtest.h>
@@ -326,7 +326,7 @@ TEST(SimilarityRows, DenseRowsMatchTheScanAndRespectTheBudget) {
 }
 
 TEST(Neighbourhood, SizesOfXsqOnTheScenarios) {
-  // The paper's settings: inverse distance, lowest reachable threshold 0.8 (SPEC.md section 5).
+  // The paper's settings: inverse distance, lowest reachable threshold 0.8 (docs/protocol.md).
   // With 8 moves any two actions differ by >= 1 > 1/0.8 - 1 = 0.25, so every neighbour has the
   // same action, and its state lies within 0.25 state units (5.25 fine cells in scenario 3).
   PluginRegistry* reg = xsq_test::built_plugins();

@@ -209,7 +209,7 @@ TEST(Training, EpisodeTruncatesAtMaxSteps) {
   EXPECT_THROW(ep.step(0, rng), Error);
 }
 
-// SPEC.md section 5 parameters (the defaults): Q-learning reaches the value-iteration optimum (95)
+// docs/protocol.md parameters (the defaults): Q-learning reaches the value-iteration optimum (95)
 // on scenario 1 within 80,000 steps, for each of 5 seeds.
 TEST(Training, QLearningReachesOptimumOnScenario1) {
   GridWorld w = GridWorld::scenario(1);

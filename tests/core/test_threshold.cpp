@@ -1,4 +1,4 @@
-// The threshold policies of SPEC.md section 2.1 against hand-computed schedules.
+// The threshold policies of docs/algorithms.md against hand-computed schedules.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -198,7 +198,7 @@ TEST(Threshold, BadParametersNameTheirKey) {
 
 TEST(Threshold, ReadsItsKeysFromAConfig) {
   Config c;
-  ThresholdParams d = threshold_params_from_config(c);  // SPEC.md section 5 defaults
+  ThresholdParams d = threshold_params_from_config(c);  // docs/protocol.md defaults
   EXPECT_EQ(d.kind, ThresholdKind::Linear);
   EXPECT_EQ(d.delta0, 0.8);
   EXPECT_EQ(d.delta_end, 1.0);

@@ -1,5 +1,5 @@
 // Value iteration (xsq::solve) on grid worlds: hand-computed Q*, the built-in scenarios' optimal
-// returns (SPEC.md section 4.1), slip, the Bellman equation and argument checks.
+// returns (docs/gridworld.md), slip, the Bellman equation and argument checks.
 #include <gtest/gtest.h>
 
 #include <algorithm>

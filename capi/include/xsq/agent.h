@@ -2,7 +2,7 @@
  *
  * Algorithms by name: "q" (Q-learning); the similarity-based ones ("qlsmooth_obs", "qlsmooth_act",
  * "qs", "xsq") are listed by xsq_agent_algorithm_count / xsq_agent_algorithm_name when built in.
- * Hyperparameters come from a configuration (NULL for the defaults of SPEC.md section 5): alpha,
+ * Hyperparameters come from a configuration (NULL for the defaults of docs/protocol.md): alpha,
  * gamma, epsilon.schedule, epsilon.start, epsilon.end, epsilon.steps, seed, and the keys of each
  * algorithm.
  *
@@ -88,7 +88,7 @@ XSQ_API xsq_status xsq_agent_get_q_value(const xsq_agent* agent, int32_t state, 
  * go on, anything else to stop training early (xsq_agent_train then returns XSQ_OK). */
 typedef int (*xsq_eval_fn)(void* user, int64_t step, double mean_return);
 
-/* The in-library training loop (SPEC.md section 5): options from `options` (may be NULL):
+/* The in-library training loop (docs/protocol.md): options from `options` (may be NULL):
  * train.steps (80000), train.eval_every (500, 0 = no evaluation), train.eval_episodes (21),
  * train.eval_at_start (true), train.seed (0). Every run with the same agent configuration, options
  * and seed gives the same Q-table and curve. `on_eval` may be NULL; `user` is passed to it. */

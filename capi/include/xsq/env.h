@@ -1,7 +1,7 @@
 /* libxsq C ABI: environments. Included by xsq.h.
  *
  * An environment is a finite MDP: one of the library's registered environments, created by name
- * (xsq_env_create; the grid world of SPEC.md section 4 is "grid"), a grid world from a map, or one
+ * (xsq_env_create; the grid world of docs/gridworld.md is "grid"), a grid world from a map, or one
  * given by C callbacks. The environment handle also holds one running episode (xsq_env_reset /
  * xsq_env_step, Gymnasium-style) with its own random stream; training and evaluation through
  * xsq_agent_train and xsq_agent_evaluate use their own episodes and streams and do not disturb it.

@@ -111,7 +111,7 @@ XSQ_API xsq_status xsq_similarity_evaluate(const xsq_similarity* similarity, con
  * widened by a relative 1e-9 against rounding, when the function has one; else 0 and 0.0. */
 XSQ_API xsq_status xsq_similarity_radius(const xsq_similarity* similarity, double delta,
                                          int32_t* out_has_radius, double* out_radius);
-/* The contract check (SPEC.md section 3) on `samples` random pairs drawn (from `seed`) from the
+/* The contract check (docs/similarity.md) on `samples` random pairs drawn (from `seed`) from the
  * features given: state_features is num_states x state_dim, action_features num_actions x
  * action_dim, row-major (a dim may be 0, its pointer then NULL). Verifies range ([0, 1], finite),
  * f(p,p) = 1, symmetry and determinism within 1e-12, and returns XSQ_ERR_PLUGIN_CONTRACT on the

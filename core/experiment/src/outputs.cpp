@@ -451,7 +451,7 @@ std::string tables_md(const Analysis& an) {
          md(find_environment(plan.environment).doc) + "); one scenario, S1.";
   } else {
     o += "Map: " +
-         (plan.builtin_map ? std::string("the built-in base map (SPEC.md section 4.1)")
+         (plan.builtin_map ? std::string("the built-in base map (docs/gridworld.md)")
                            : "`" + md(plan.map_name) + "`") +
          "; scenario Sk is the map at cell size k.";
   }
@@ -465,7 +465,7 @@ std::string tables_md(const Analysis& an) {
                              : an.worlds[0].lowest
                                  ? fixed(*an.worlds[0].lowest, 0)
                                  : std::string("none: the environment has no model");
-  o += "Metric: the first stable maximum of each run's curve (SPEC.md section 5): the value the "
+  o += "Metric: the first stable maximum of each run's curve (docs/protocol.md): the value the "
        "curve holds ";
   o += plan.stable_window > 0
            ? "over a window of " + std::to_string(plan.stable_window) + " evaluation points"
@@ -484,10 +484,10 @@ std::string tables_md(const Analysis& an) {
   bool any_paper = false;
   for (const auto& w : an.worlds) any_paper = any_paper || w.paper;
   if (any_paper)
-    o += "\nColumns marked *paper* hold the paper's figures (SPEC.md section 5.1) for the cells "
+    o += "\nColumns marked *paper* hold the paper's figures (docs/protocol.md) for the cells "
          "run in the paper's setting (default configuration, 80,000 steps, evaluation every 500 "
          "steps on 21 episodes, 20 runs). The maps are not the paper's (its Figure 1 is not "
-         "published; SPEC.md section 4.1): compare orderings and shapes, not exact values.\n";
+         "published; docs/gridworld.md): compare orderings and shapes, not exact values.\n";
 
   for (size_t c = 0; c < plan.configs.size(); ++c) {
     o += "\n## Configuration: " + md(plan.configs[c].label) + "\n\n";
@@ -511,7 +511,7 @@ std::string tables_md(const Analysis& an) {
       o += " " + (opt ? fixed(*opt, 2) : std::string("n/a")) + " |";
       if (an.world(c, s).paper) o += " — |";
     }
-    o += "\n\n*optimum*: the return of an optimal policy (value iteration, SPEC.md section 4.1).\n";
+    o += "\n\n*optimum*: the return of an optimal policy (value iteration, docs/gridworld.md).\n";
     // Failed runs.
     o += "\n### Failed runs\n\n";
     o += "Runs whose first stable maximum is the minimum return.\n\n";

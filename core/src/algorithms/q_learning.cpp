@@ -1,4 +1,4 @@
-// Q-learning (Watkins 1989), SPEC.md section 2: Q(s,a) += alpha * (y - Q(s,a)).
+// Q-learning (Watkins 1989), docs/algorithms.md: Q(s,a) += alpha * (y - Q(s,a)).
 #include "xsq/core/algorithm_registry.hpp"
 
 namespace xsq {

@@ -1,4 +1,4 @@
-// QL-Smooth Action (paper ref. [7]), SPEC.md section 2: the Q-learning update, then
+// QL-Smooth Action (paper ref. [7]), docs/algorithms.md: the Q-learning update, then
 // Q(s,b) += alpha * beta * (y - Q(s,b)) for every action b != a with ||m(b) - m(a)|| <= delta_a.
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"

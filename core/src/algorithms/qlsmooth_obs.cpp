@@ -1,4 +1,4 @@
-// QL-Smooth Observation (paper ref. [7]), SPEC.md section 2: the Q-learning update, then
+// QL-Smooth Observation (paper ref. [7]), docs/algorithms.md: the Q-learning update, then
 // Q(u,a) += alpha * beta * (y - Q(u,a)) for every state u != s with ||x(u) - x(s)|| <= delta_s.
 #include <algorithm>
 

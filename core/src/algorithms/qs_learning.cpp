@@ -1,4 +1,4 @@
-// QSLearning (paper ref. [8]), SPEC.md section 2: Q(u,b) += alpha * sigma(s,a,u,b) * (y - Q(u,b))
+// QSLearning (paper ref. [8]), docs/algorithms.md: Q(u,b) += alpha * sigma(s,a,u,b) * (y - Q(u,b))
 // for every pair (u,b) with sigma > 0, the pair (s,a) itself (sigma = 1) included.
 #include <Eigen/Core>
 

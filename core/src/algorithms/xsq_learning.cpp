@@ -1,4 +1,4 @@
-// XSQ-Learning (the paper, Section 3.3), SPEC.md section 2: the Q-learning update, then every pair
+// XSQ-Learning (the paper, Section 3.3), docs/algorithms.md: the Q-learning update, then every pair
 // (u,b) != (s,a) with f(s,a,u,b) >= delta_t moves toward y by a step clipped at c, delta_t from a
 // threshold policy (threshold.hpp).
 #include <algorithm>

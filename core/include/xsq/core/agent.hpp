@@ -1,4 +1,4 @@
-// Agents (SPEC.md section 2). Every agent owns a Q-table and an epsilon schedule; act() draws from
+// Agents (docs/algorithms.md). Every agent owns a Q-table and an epsilon schedule; act() draws from
 // the caller's Rng, update() applies one learning step.
 #pragma once
 

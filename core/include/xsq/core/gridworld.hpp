@@ -1,4 +1,4 @@
-// The grid world of the paper's experiments (SPEC.md section 4): environment "grid" of the
+// The grid world of the paper's experiments (docs/gridworld.md): environment "grid" of the
 // registry (environment_registry.hpp), with its keys env.* (env.cell_size, env.actions, env.slip,
 // env.features, env.action_features, env.max_steps) and its exact model.
 #pragma once
@@ -53,7 +53,7 @@ struct GridOptions {
 // `base` with every env.* key that is set in `cfg` applied over it (errors name the key).
 GridOptions grid_options_from_config(const Config& cfg, GridOptions base = {});
 
-// The base map of the built-in scenarios (SPEC.md section 4.1).
+// The base map of the built-in scenarios (docs/gridworld.md).
 const char* builtin_base_map();
 // Scenario k (1, 2 or 3): the base map at cell size k. Throws Error(OutOfRange) otherwise.
 GridOptions scenario_options(int32_t scenario);

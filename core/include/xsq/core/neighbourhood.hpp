@@ -1,5 +1,5 @@
-// Exact similarity neighbourhoods of state-action pairs (SPEC.md sections 2.1 and 3), for
-// XSQ-Learning, QSLearning and QL-Smooth Observation.
+// Exact similarity neighbourhoods of state-action pairs (docs/algorithms.md and
+// docs/similarity.md), for XSQ-Learning, QSLearning and QL-Smooth Observation.
 //
 // Pair ids: pair (s, b) has id s * |A| + b, the row-major index of the Q-table.
 //
@@ -66,7 +66,7 @@ const std::vector<std::pair<std::string, NeighbourMode>>& neighbour_modes();
 NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key);
 
 // The Euclidean norm ||a - b|| over n coordinates: QL-Smooth's distance in the core (the library's
-// choice for the norms of SPEC.md section 2; summed in coordinate order, then one sqrt).
+// choice for the norms of docs/algorithms.md; summed in coordinate order, then one sqrt).
 double euclidean_distance(const double* a, const double* b, size_t n);
 
 // Radius queries over the rows of a feature matrix (see the file comment). Holds a copy of the

@@ -1,6 +1,6 @@
-// The similarity plugin registry (SPEC.md section 3, STYLE.md "Plugins"): finds, loads and
-// validates libxsq_*.so plugin libraries (the ABI of xsq/plugin.h), and creates xsq::Similarity
-// instances from them by name and parameter text.
+// The similarity plugin registry (docs/similarity.md; README, "Writing a similarity plugin"):
+// finds, loads and validates libxsq_*.so plugin libraries (the ABI of xsq/plugin.h), and creates
+// xsq::Similarity instances from them by name and parameter text.
 //
 // Discovery, only when asked:
 //   1. explicit load(path) calls, in call order;

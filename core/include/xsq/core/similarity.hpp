@@ -1,4 +1,4 @@
-// The core's view of a similarity function (SPEC.md section 3). Plugins loaded by the registry
+// The core's view of a similarity function (docs/similarity.md). Plugins loaded by the registry
 // (plugin_registry.hpp) implement it; tests may implement it directly.
 #pragma once
 

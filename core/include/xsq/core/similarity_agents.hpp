@@ -1,15 +1,15 @@
-// The similarity-based agents of SPEC.md section 2: QL-Smooth Observation and Action (paper
+// The similarity-based agents of docs/algorithms.md: QL-Smooth Observation and Action (paper
 // ref. [7]), QSLearning (ref. [8]) and XSQ-Learning (the paper, Section 3.3). Each is implemented
 // and registered in its own file under core/src/algorithms/ (algorithm_registry.hpp); the options
 // they share (neighbours.*, similarity) are read in core/src/similarity_options.cpp.
 //
-// Common rules (SPEC.md section 2): y and td are computed once per step from the table as it is
+// Common rules (docs/algorithms.md): y and td are computed once per step from the table as it is
 // before the step; every pair is updated at most once per step, and each propagated update reads
 // that pair's own value from before the step. Every value a step needs from a similarity function
 // (its neighbourhood or its dense row) is obtained before the first Q value is written, so an error
 // of the similarity (Error(Numeric) for a NaN, say) leaves the table, the step count and the
 // threshold state as they were. When a step has no neighbour the code does exactly what
-// QLearning::apply does (q += alpha * (y - q)), so the invariants of SPEC.md section 2.2 hold bit
+// QLearning::apply does (q += alpha * (y - q)), so the invariants of docs/algorithms.md hold bit
 // for bit.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The threshold policies of XSQ-Learning (SPEC.md section 2.1): the similarity threshold delta_t a
+// The threshold policies of XSQ-Learning (docs/algorithms.md): the similarity threshold delta_t a
 // step propagates to, as a function of t (the learning steps taken, 0 before the first) or of the
 // observed TD errors.
 //
@@ -10,7 +10,7 @@
 //   td           delta_min + (1 - delta_min) * e_fast / (e_fast + e_slow + iota), with e_fast and
 //                e_slow exponential moving averages of |td| (rates `fast` and `slow`)
 //
-// Choices where SPEC.md is silent:
+// Choices where the paper is silent:
 // - td: both averages start at 0 and absorb a step's |td| after that step's update
 //   (e <- e + rate * (|td| - e)), so delta_t depends on the t steps taken and delta_0 = delta_min.
 // - linear and exponential are clamped to the closed interval between delta0 and delta_end, so

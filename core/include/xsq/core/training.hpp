@@ -1,4 +1,4 @@
-// The in-library training loop and greedy evaluation (SPEC.md section 5).
+// The in-library training loop and greedy evaluation (docs/protocol.md).
 #pragma once
 
 #include <cstdint>

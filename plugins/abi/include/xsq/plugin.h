@@ -7,7 +7,7 @@
  * `{ global: xsq_plugin_entry; local: *; };`) and link it with -Wl,-z,defs.
  *
  * A similarity function compares two state-action pairs p = (x(s), m(a)) and q = (x(u), m(b))
- * (SPEC.md section 3). Its contract, checked by the host on what the plugin returns: every value
+ * (docs/similarity.md). Its contract, checked by the host on what the plugin returns: every value
  * is finite and in [0, 1], f(p, p) = 1, f(p, q) = f(q, p), and f is deterministic. A value that is
  * NaN, infinite or outside [0, 1] is an error naming the plugin and the pair; it is never used.
  *

@@ -1,4 +1,4 @@
-// The experiment protocol of SPEC.md section 5 as a library (xsq::experiment, not part of
+// The experiment protocol of docs/protocol.md as a library (xsq::experiment, not part of
 // libxsq.so): the plan and its job list (configuration x scenario x algorithm x seed), one run of a
 // job on any registered environment, the first-stable-maximum metric and the statistics of the
 // paper's Tables 3 to 5 and of its Figure 2. spec.hpp builds a plan from a run specification,
@@ -51,10 +51,10 @@ std::vector<LabelledConfig> expand_sweep(const Config& base, const std::vector<S
 // ---------------------------------------------------------------------------------------------
 // The plan and its jobs
 
-// The step reported for a failed run (first stable maximum = the minimum return), where SPEC.md
-// section 5 is silent. Formula: the metric's own step, the first point from which the minimum is
-// held (0 for a run that never left it). Budget: the step of the curve's last point (the run found
-// no stable return above the minimum within its budget), the reading the paper's
+// The step reported for a failed run (first stable maximum = the minimum return), where the
+// protocol (docs/protocol.md) is silent. Formula: the metric's own step, the first point from which
+// the minimum is held (0 for a run that never left it). Budget: the step of the curve's last point
+// (the run found no stable return above the minimum within its budget), the reading the paper's
 // QL-SmoothObservations row (-200 at 80,000 ± 0 steps) suggests.
 enum class FailedStep { Formula, Budget };
 
@@ -66,7 +66,7 @@ struct ExperimentPlan {
   GridMap map;                       // grid: the base map (builtin_base_map() for the paper)
   std::string map_name = "builtin";  // grid: "builtin" or the path of a --map file
   bool builtin_map = true;
-  std::vector<int32_t> scenarios;  // scenario k: the base map at cell size k (SPEC.md 4.1)
+  std::vector<int32_t> scenarios;  // scenario k: the base map at cell size k (docs/gridworld.md)
   std::vector<std::string> algorithms;
   std::vector<uint64_t> seeds;
   std::vector<LabelledConfig> configs;
@@ -126,7 +126,7 @@ bool is_paper_setting(const ExperimentPlan& plan, size_t config, size_t scenario
 // ---------------------------------------------------------------------------------------------
 // The metric and the statistics
 
-// The first stable maximum of an evaluation curve R_0..R_K (SPEC.md section 5):
+// The first stable maximum of an evaluation curve R_0..R_K (docs/protocol.md):
 // H_k = min(R_k..R_K), M = max_k H_k, index = the first k with H_k = M.
 // With window W > 0: H_k = min(R_k..R_min(k+W-1, K)) (W points, fewer at the end of the curve; a
 // window of K+1 points or more is the unwindowed metric, W = 1 gives the curve's first maximum).

@@ -1,4 +1,4 @@
-// The paper's figures (SPEC.md section 5.1), for the side-by-side columns of the tables: data read
+// The paper's figures (docs/protocol.md), for the side-by-side columns of the tables: data read
 // at run time from a tab-separated file (apps/xsq-experiment/paper-figures.tsv, installed to
 // share/xsq/xsq-experiment/), not compiled in.
 #pragma once

@@ -1,4 +1,4 @@
-// The contract check of SPEC.md section 3 on sampled pairs of an environment's features, for any
+// The contract check of docs/similarity.md on sampled pairs of an environment's features, for any
 // xsq::Similarity (a plugin-backed one is checked on its raw values).
 #pragma once
 
