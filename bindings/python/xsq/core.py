@@ -137,34 +137,29 @@ class Env(_Handle):
         self._keepalive = keepalive  # ctypes callbacks of a callback environment
 
     @classmethod
-    def create(cls, name, config=None):
-        """An environment by registered name (environments()) with its keys from `config`."""
+    def _created(cls, create, first, config):
+        """cls over create(first, config, &handle), one of the xsq_env_create* calls."""
         cfg = _as_config(config)
         h = c_void_p()
-        check(lib.xsq_env_create(encode(name), cfg.handle if cfg else None, byref(h)))
+        check(create(first, cfg.handle if cfg else None, byref(h)))
         return cls(h.value)
+
+    @classmethod
+    def create(cls, name, config=None):
+        """An environment by registered name (environments()) with its keys from `config`."""
+        return cls._created(lib.xsq_env_create, encode(name), config)
 
     @classmethod
     def scenario(cls, k, config=None):
-        cfg = _as_config(config)
-        h = c_void_p()
-        check(lib.xsq_env_create_scenario(k, cfg.handle if cfg else None, byref(h)))
-        return cls(h.value)
+        return cls._created(lib.xsq_env_create_scenario, k, config)
 
     @classmethod
     def from_map(cls, text, config=None):
-        cfg = _as_config(config)
-        h = c_void_p()
-        check(lib.xsq_env_create_map_string(encode(text), cfg.handle if cfg else None, byref(h)))
-        return cls(h.value)
+        return cls._created(lib.xsq_env_create_map_string, encode(text), config)
 
     @classmethod
     def from_file(cls, path, config=None):
-        cfg = _as_config(config)
-        h = c_void_p()
-        check(lib.xsq_env_create_map_file(encode(str(path)), cfg.handle if cfg else None,
-                                          byref(h)))
-        return cls(h.value)
+        return cls._created(lib.xsq_env_create_map_file, encode(str(path)), config)
 
     @classmethod
     def from_callbacks(cls, state_features, action_features, reset, step, max_steps=200):
