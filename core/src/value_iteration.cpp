@@ -206,4 +206,51 @@ Solution solve(const Environment& env, double gamma, double tol, int32_t max_ite
   return sol;
 }
 
+double finite_horizon_value(const Environment& env, int32_t horizon) {
+  if (horizon < 0) {
+    fail(ErrorCode::OutOfRange,
+         "finite_horizon_value: horizon must be >= 0, got " + std::to_string(horizon));
+  }
+  const FiniteModel* model = env.model();
+  if (model == nullptr)
+    fail(ErrorCode::InvalidArgument,
+         "finite_horizon_value: the environment has no exact model (value iteration needs one)");
+  const int32_t ns = env.num_states();
+  const int32_t na = env.num_actions();
+  const Table out = tabulate(env, *model);
+  std::vector<uint8_t> terminal(static_cast<size_t>(ns));
+  for (int32_t s = 0; s < ns; ++s) terminal[static_cast<size_t>(s)] = model->is_terminal(s) ? 1 : 0;
+
+  // v holds V_{k-1}, v_next V_k.
+  std::vector<double> v(static_cast<size_t>(ns), 0.0), v_next(static_cast<size_t>(ns), 0.0);
+  for (int32_t k = 1; k <= horizon; ++k) {
+    for (int32_t s = 0; s < ns; ++s) {
+      double best = 0.0;
+      if (!terminal[static_cast<size_t>(s)]) {
+        for (int32_t a = 0; a < na; ++a) {
+          const size_t sa = out.at(s, a);
+          double q = 0.0;
+          size_t i = out.first[sa];
+          for (size_t g = out.group_first[sa]; g < out.group_first[sa + 1]; ++g) {
+            double sum = 0.0;
+            for (; i < out.group_end[g]; ++i)
+              sum +=
+                  out.reward[i] + (out.terminated[i] ? 0.0 : v[static_cast<size_t>(out.next[i])]);
+            q += out.group_probability[g] * sum;
+          }
+          if (a == 0 || q > best) best = q;
+        }
+      }
+      v_next[static_cast<size_t>(s)] = best;
+    }
+    v.swap(v_next);
+  }
+  double value = 0.0;
+  for (const auto& st : model->start_distribution()) {
+    check_id(st.state, ns, "finite_horizon_value: the model's start state");
+    value += st.probability * v[static_cast<size_t>(st.state)];
+  }
+  return value;
+}
+
 }  // namespace xsq

@@ -208,3 +208,55 @@ TEST(ValueIteration, ArgumentChecks) {
 }
 
 }  // namespace
+
+// finite_horizon_value: the optimum within a step limit, on the built-in map at cell size 1 with 8
+// actions (a shortest path of 6 moves, the last into the goal: 95).
+TEST(FiniteHorizon, DeterministicShortestPath) {
+  const GridWorld w = builtin(1, 8);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 0), 0.0);
+  // Within 5 steps the goal cannot be reached: 5 steps of -1.
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 5), -5.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 6), 95.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 200), 95.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 200), xsq::solve(w, 1.0).optimal_return);
+}
+
+TEST(FiniteHorizon, OneStepIsTheBestExpectedReward) {
+  // With slip 0.5 and 8 actions, one step from the start: the best expected reward of one step.
+  const GridWorld w = builtin(1, 8, 0.5);
+  std::vector<xsq::Outcome> out;
+  double best = -1e300;
+  for (int32_t a = 0; a < 8; ++a) {
+    w.outcomes(w.start_state(), a, out);
+    double e = 0.0;
+    for (const auto& o : out) e += o.probability * o.reward;
+    best = std::max(best, e);
+  }
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 1), best);
+}
+
+TEST(FiniteHorizon, AtLeastTheStationaryGreedyPolicy) {
+  // The stationary greedy policy of Q* is one policy of the finite horizon: never better.
+  for (double slip : {0.1, 0.3, 0.6}) {
+    for (int32_t steps : {8, 12, 50}) {
+      const GridWorld w = builtin(2, 8, slip, steps);
+      const double fh = xsq::finite_horizon_value(w, steps);
+      EXPECT_GE(fh + 1e-9, xsq::solve(w, 1.0).optimal_return) << slip << " " << steps;
+    }
+  }
+}
+
+TEST(FiniteHorizon, Arguments) {
+  const GridWorld w = builtin(1, 8);
+  EXPECT_NE(error_of([&] { xsq::finite_horizon_value(w, -1); }, ErrorCode::OutOfRange)
+                .find("horizon must be >= 0, got -1"),
+            std::string::npos);
+  xsq::CallbackEnvironment no_model(
+      xsq::Matrix::Zero(2, 1), xsq::Matrix::Zero(2, 1), 10, [](xsq::Rng&) { return 0; },
+      [](int32_t s, int32_t, xsq::Rng&) {
+        return xsq::StepResult{s, 0.0, false};
+      });
+  EXPECT_NE(error_of([&] { xsq::finite_horizon_value(no_model, 3); }, ErrorCode::InvalidArgument)
+                .find("no exact model"),
+            std::string::npos);
+}

@@ -1,5 +1,5 @@
-// Value iteration on the exact model of any finite MDP (Environment::model()), and the exact
-// expected return of its greedy policy over one episode.
+// Value iteration on the exact model of any finite MDP (Environment::model()), the exact expected
+// return of its greedy policy over one episode, and finite-horizon value iteration.
 #pragma once
 
 #include <cstdint>
@@ -27,5 +27,14 @@ struct Solution {
 // without a model, Error(OutOfRange) for a bad argument, Error(Numeric) when it does not converge,
 // and Error(Callback) for a model whose probabilities are not positive or do not sum to 1.
 Solution solve(const Environment& env, double gamma, double tol = 1e-12, int32_t max_iter = 100000);
+
+// The optimal expected undiscounted return from the start distribution within `horizon` steps:
+// finite-horizon value iteration, V_0 = 0 and V_k(s) = max_a sum over outcomes p * (r +
+// (terminated ? 0 : V_{k-1}(s'))) (terminal states 0), returning sum over start states of
+// probability * V_horizon(s). The best policy may depend on the steps left, so this can exceed
+// solve()'s optimal_return, which follows one stationary policy. horizon = 0 gives 0. Throws
+// Error(InvalidArgument) for an environment without a model, Error(OutOfRange) for a negative
+// horizon, and Error(Callback) for a bad model (as solve()).
+double finite_horizon_value(const Environment& env, int32_t horizon);
 
 }  // namespace xsq
