@@ -1,0 +1,248 @@
+// Environment "frozenlake" (docs/environments-toytext.md): dynamics by hand, slip frequencies, the
+// model against step(), the finite-horizon optima 0.7442 (4x4) and 0.9132 (8x8), features, keys.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "test_util.hpp"
+#include "xsq/core/environment_registry.hpp"
+#include "xsq/core/value_iteration.hpp"
+
+namespace {
+using xsq::Config;
+using xsq::ErrorCode;
+using xsq::test::error_of;
+
+constexpr int32_t kLeft = 0, kDown = 1, kRight = 2, kUp = 3;
+
+std::unique_ptr<xsq::Environment> make(const std::string& map, bool slippery = true) {
+  Config cfg;
+  cfg.set("env.frozenlake.map", map);
+  cfg.set("env.frozenlake.slippery", slippery);
+  return xsq::make_environment("frozenlake", cfg);
+}
+
+TEST(FrozenLake, ShapeAndStepLimits) {
+  const auto small = make("4x4");
+  EXPECT_EQ(small->num_states(), 16);
+  EXPECT_EQ(small->num_actions(), 4);
+  EXPECT_EQ(small->max_steps(), 100);
+  const auto big = make("8x8");
+  EXPECT_EQ(big->num_states(), 64);
+  EXPECT_EQ(big->max_steps(), 200);
+  Config cfg;
+  cfg.set("env.frozenlake.max_steps", int64_t{30});
+  EXPECT_EQ(xsq::make_environment("frozenlake", cfg)->max_steps(), 30);
+  // The default map and slipperiness.
+  const auto dflt = xsq::make_environment("frozenlake", Config());
+  EXPECT_EQ(dflt->num_states(), 16);
+  EXPECT_DOUBLE_EQ(dflt->action_features()(kDown, 0), 1.0 / 3.0);
+  xsq::Rng rng(0);
+  EXPECT_EQ(small->reset(rng), 0);
+  EXPECT_EQ(big->reset(rng), 0);
+}
+
+TEST(FrozenLake, TerminalStates) {
+  // 4x4: SFFF / FHFH / FFFH / HFFG.
+  const auto env = make("4x4");
+  const std::vector<int32_t> terminal4 = {5, 7, 11, 12, 15};
+  for (int32_t s = 0; s < 16; ++s) {
+    const bool expected = std::find(terminal4.begin(), terminal4.end(), s) != terminal4.end();
+    EXPECT_EQ(env->model()->is_terminal(s), expected) << s;
+  }
+  // 8x8: holes at (2,3) (3,5) (4,3) (5,1) (5,2) (5,6) (6,1) (6,4) (6,6) (7,3), goal (7,7).
+  const auto big = make("8x8");
+  const std::vector<int32_t> terminal8 = {19, 29, 35, 41, 42, 46, 49, 52, 54, 59, 63};
+  for (int32_t s = 0; s < 64; ++s) {
+    const bool expected = std::find(terminal8.begin(), terminal8.end(), s) != terminal8.end();
+    EXPECT_EQ(big->model()->is_terminal(s), expected) << s;
+  }
+}
+
+TEST(FrozenLake, DeterministicStepsByHand) {
+  const auto env = make("4x4", false);
+  xsq::Rng rng(5);
+  struct Case {
+    int32_t state, action, next;
+    double reward;
+    bool terminated;
+  };
+  const std::vector<Case> cases = {
+      {0, kLeft, 0, 0, false},    // wall: stay
+      {0, kUp, 0, 0, false},      // wall: stay
+      {0, kRight, 1, 0, false},   // frozen
+      {0, kDown, 4, 0, false},    // frozen
+      {1, kDown, 5, 0, true},     // into a hole: 0, terminated
+      {6, kRight, 7, 0, true},    // hole (1,3)
+      {14, kRight, 15, 1, true},  // into the goal: 1, terminated
+      {10, kDown, 14, 0, false},  // frozen
+  };
+  for (const auto& c : cases) {
+    const xsq::StepResult r = env->step(c.state, c.action, rng);
+    EXPECT_EQ(r.next_state, c.next) << c.state << " " << c.action;
+    EXPECT_DOUBLE_EQ(r.reward, c.reward) << c.state << " " << c.action;
+    EXPECT_EQ(r.terminated, c.terminated) << c.state << " " << c.action;
+  }
+  // Acting from a hole or the goal (an episode never does) stays there, 0, terminated, as
+  // Gymnasium's transition table.
+  for (int32_t s : {5, 15}) {
+    for (int32_t a = 0; a < 4; ++a) {
+      const xsq::StepResult r = env->step(s, a, rng);
+      EXPECT_EQ(r.next_state, s);
+      EXPECT_EQ(r.reward, 0.0);
+      EXPECT_TRUE(r.terminated);
+    }
+  }
+  EXPECT_THROW(env->step(16, 0, rng), xsq::Error);
+  EXPECT_THROW(env->step(0, 4, rng), xsq::Error);
+}
+
+TEST(FrozenLake, SlipperyOutcomesByHand) {
+  const auto env = make("4x4");
+  std::vector<xsq::Outcome> out;
+  // Down from (0,1): (a-1) = left -> (0,0), down -> hole (1,1), (a+1) = right -> (0,2).
+  env->model()->outcomes(1, kDown, out);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0].next_state, 0);
+  EXPECT_EQ(out[1].next_state, 5);
+  EXPECT_TRUE(out[1].terminated);
+  EXPECT_EQ(out[2].next_state, 2);
+  for (const auto& o : out) EXPECT_DOUBLE_EQ(o.probability, 1.0 / 3.0);
+  // Right from (3,2): (a-1) = down -> wall, stays (3,2); right -> goal; up -> (2,2).
+  env->model()->outcomes(14, kRight, out);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0].next_state, 14);
+  EXPECT_EQ(out[1].next_state, 15);
+  EXPECT_EQ(out[1].reward, 1.0);
+  EXPECT_EQ(out[2].next_state, 10);
+  // Left from the start: up -> stay, left -> stay, down -> (1,0).
+  env->model()->outcomes(0, kLeft, out);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0].next_state, 0);
+  EXPECT_EQ(out[1].next_state, 0);
+  EXPECT_EQ(out[2].next_state, 4);
+}
+
+// Every (state, action) of both maps, slippery or not: probabilities sum to 1, and every draw of
+// step() (300 per pair when slippery) is a listed outcome with its reward and termination.
+TEST(FrozenLake, ModelSumsToOneAndAgreesWithStep) {
+  for (const char* map : {"4x4", "8x8"}) {
+    for (bool slippery : {true, false}) {
+      const auto env = make(map, slippery);
+      xsq::Rng rng(11);
+      std::vector<xsq::Outcome> out;
+      for (int32_t s = 0; s < env->num_states(); ++s) {
+        for (int32_t a = 0; a < 4; ++a) {
+          env->model()->outcomes(s, a, out);
+          double total = 0.0;
+          for (const auto& o : out) total += o.probability;
+          EXPECT_NEAR(total, 1.0, 1e-12);
+          for (int i = 0; i < (slippery ? 300 : 3); ++i) {
+            const xsq::StepResult r = env->step(s, a, rng);
+            bool listed = false;
+            for (const auto& o : out)
+              listed = listed || (o.next_state == r.next_state && o.reward == r.reward &&
+                                  o.terminated == r.terminated);
+            EXPECT_TRUE(listed) << map << " " << s << " " << a;
+          }
+        }
+      }
+    }
+  }
+}
+
+// 10^6 draws of one (state, action) with three distinct next states: Pearson's chi-square with 2
+// degrees of freedom must stay below 20 (its survival function at 20 is exp(-10) = 4.5e-5).
+TEST(FrozenLake, SlipFrequencies) {
+  // (1,2) on 4x4 is frozen; action down: left -> hole (1,1), down -> (2,2), right -> hole (1,3).
+  // Three distinct next states, 1/3 each.
+  const auto env = make("4x4");
+  xsq::Rng rng(2024);
+  constexpr int64_t kDraws = 1000000;
+  std::array<int64_t, 3> counts{};
+  for (int64_t i = 0; i < kDraws; ++i) {
+    const int32_t next = env->step(6, kDown, rng).next_state;
+    if (next == 5)
+      ++counts[0];
+    else if (next == 10)
+      ++counts[1];
+    else if (next == 7)
+      ++counts[2];
+    else
+      ADD_FAILURE() << "unexpected next state " << next;
+  }
+  const double expected = kDraws / 3.0;
+  double chi2 = 0.0;
+  for (int64_t c : counts) chi2 += (c - expected) * (c - expected) / expected;
+  EXPECT_LT(chi2, 20.0) << counts[0] << " " << counts[1] << " " << counts[2];
+  // Not slippery: always the intended move.
+  const auto firm = make("4x4", false);
+  for (int i = 0; i < 1000; ++i) EXPECT_EQ(firm->step(6, kDown, rng).next_state, 10);
+}
+
+TEST(FrozenLake, FiniteHorizonOptima) {
+  // Best probability of reaching the goal within the step limit, from the start.
+  const auto small = make("4x4");
+  const double p4 = xsq::finite_horizon_value(*small, 100);
+  EXPECT_NEAR(p4, 0.7442, 1e-4) << p4;
+  const auto big = make("8x8");
+  const double p8 = xsq::finite_horizon_value(*big, 200);
+  EXPECT_NEAR(p8, 0.9132, 1e-4) << p8;
+  // The same recursion written independently (numpy, from Gymnasium's transition table) gives
+  // 0.7441902878 and 0.9132201502.
+  EXPECT_NEAR(p4, 0.7441902878, 1e-9);
+  EXPECT_NEAR(p8, 0.9132201502, 1e-9);
+  // The stationary greedy policy of gamma = 1 value iteration, truncated, cannot do better.
+  EXPECT_LE(xsq::solve(*small, 1.0, 1e-12, 1000000).optimal_return, p4 + 1e-12);
+  // Not slippery: a shortest path of 6 (4x4) or 14 (8x8) moves reaches the goal for sure.
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(*make("4x4", false), 100), 1.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(*make("4x4", false), 6), 1.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(*make("4x4", false), 5), 0.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(*make("8x8", false), 14), 1.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(*make("8x8", false), 13), 0.0);
+}
+
+TEST(FrozenLake, Features) {
+  const auto env = make("8x8");
+  const xsq::Matrix& xs = env->state_features();
+  ASSERT_EQ(xs.rows(), 64);
+  ASSERT_EQ(xs.cols(), 2);
+  EXPECT_DOUBLE_EQ(xs(0, 0), 0.5 / 8);
+  EXPECT_DOUBLE_EQ(xs(63, 0), 7.5 / 8);
+  EXPECT_DOUBLE_EQ(xs(10, 0), 1.5 / 8);  // (1, 2)
+  EXPECT_DOUBLE_EQ(xs(10, 1), 2.5 / 8);
+  const double moves[4][2] = {{0, -1}, {1, 0}, {0, 1}, {-1, 0}};  // left, down, right, up
+  const auto firm = make("4x4", false);
+  for (int32_t a = 0; a < 4; ++a) {
+    // Slippery: the expected displacement, a third of the move (the perpendicular ones cancel).
+    EXPECT_DOUBLE_EQ(env->action_features()(a, 0), moves[a][0] / 3.0);
+    EXPECT_DOUBLE_EQ(env->action_features()(a, 1), moves[a][1] / 3.0);
+    EXPECT_EQ(firm->action_features()(a, 0), moves[a][0]);
+    EXPECT_EQ(firm->action_features()(a, 1), moves[a][1]);
+  }
+}
+
+TEST(FrozenLake, KeyErrors) {
+  Config cfg;
+  cfg.set("env.frozenlake.map", std::string("16x16"));
+  const std::string m =
+      error_of([&] { xsq::make_environment("frozenlake", cfg); }, ErrorCode::InvalidArgument);
+  EXPECT_NE(m.find("env.frozenlake.map"), std::string::npos) << m;
+  EXPECT_NE(m.find("unknown value"), std::string::npos) << m;
+  EXPECT_NE(m.find("(expected one of: 4x4, 8x8)"), std::string::npos) << m;
+  Config neg;
+  neg.set("env.frozenlake.max_steps", int64_t{-1});
+  const std::string n =
+      error_of([&] { xsq::make_environment("frozenlake", neg); }, ErrorCode::OutOfRange);
+  EXPECT_NE(n.find("env.frozenlake.max_steps"), std::string::npos) << n;
+  const auto spec = xsq::parse_environment_spec("frozenlake:map=8x8,slippery=false");
+  ASSERT_EQ(spec.values.size(), 2u);
+  EXPECT_EQ(spec.values[0].first, "env.frozenlake.map");
+  EXPECT_EQ(spec.values[1].first, "env.frozenlake.slippery");
+}
+
+}  // namespace
