@@ -47,6 +47,23 @@ struct Table {
   fail(ErrorCode::Callback, "solve: the environment's model " + what);
 }
 
+// The exact model of `env`; Error(InvalidArgument) naming `who` when it has none.
+const FiniteModel* model_of(const Environment& env, const char* who) {
+  const FiniteModel* model = env.model();
+  if (model == nullptr)
+    fail(ErrorCode::InvalidArgument, std::string(who) +
+                                         ": the environment has no exact model (value iteration "
+                                         "needs one)");
+  return model;
+}
+
+// 1 for the model's terminal states, 0 for the others.
+std::vector<uint8_t> terminal_states(const FiniteModel& model, int32_t ns) {
+  std::vector<uint8_t> terminal(static_cast<size_t>(ns));
+  for (int32_t s = 0; s < ns; ++s) terminal[static_cast<size_t>(s)] = model.is_terminal(s) ? 1 : 0;
+  return terminal;
+}
+
 Table tabulate(const Environment& env, const FiniteModel& model) {
   Table t;
   const int32_t ns = env.num_states();
@@ -111,17 +128,11 @@ Solution solve(const Environment& env, double gamma, double tol, int32_t max_ite
   if (max_iter < 1) {
     fail(ErrorCode::OutOfRange, "solve: max_iter must be >= 1, got " + std::to_string(max_iter));
   }
-  const FiniteModel* model = env.model();
-  if (model == nullptr)
-    fail(ErrorCode::InvalidArgument,
-         "solve: the environment has no exact model (value iteration needs one)");
-
+  const FiniteModel* model = model_of(env, "solve");
   const int32_t ns = env.num_states();
   const int32_t na = env.num_actions();
   const Table out = tabulate(env, *model);
-
-  std::vector<uint8_t> terminal(static_cast<size_t>(ns));
-  for (int32_t s = 0; s < ns; ++s) terminal[static_cast<size_t>(s)] = model->is_terminal(s) ? 1 : 0;
+  const std::vector<uint8_t> terminal = terminal_states(*model, ns);
 
   Solution sol;
   sol.q = Matrix::Zero(ns, na);
@@ -211,15 +222,11 @@ double finite_horizon_value(const Environment& env, int32_t horizon) {
     fail(ErrorCode::OutOfRange,
          "finite_horizon_value: horizon must be >= 0, got " + std::to_string(horizon));
   }
-  const FiniteModel* model = env.model();
-  if (model == nullptr)
-    fail(ErrorCode::InvalidArgument,
-         "finite_horizon_value: the environment has no exact model (value iteration needs one)");
+  const FiniteModel* model = model_of(env, "finite_horizon_value");
   const int32_t ns = env.num_states();
   const int32_t na = env.num_actions();
   const Table out = tabulate(env, *model);
-  std::vector<uint8_t> terminal(static_cast<size_t>(ns));
-  for (int32_t s = 0; s < ns; ++s) terminal[static_cast<size_t>(s)] = model->is_terminal(s) ? 1 : 0;
+  const std::vector<uint8_t> terminal = terminal_states(*model, ns);
 
   // v holds V_{k-1}, v_next V_k.
   std::vector<double> v(static_cast<size_t>(ns), 0.0), v_next(static_cast<size_t>(ns), 0.0);
