@@ -23,3 +23,6 @@ install(TARGETS xsq-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES plot.py paper-figures.tsv README.md SUMMARY_SCHEMA.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
 install(PROGRAMS slurm_array.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
+# Example MDP files (docs/mdp-format.md): FrozenLake 4x4 written by xsq::write_mdp.
+install(FILES ${PROJECT_SOURCE_DIR}/tests/fixtures/mdps/frozenlake-4x4.mdp
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/mdps)
