@@ -3,6 +3,7 @@
 #include "capi_internal.hpp"
 #include "handles.hpp"
 #include "xsq/core/environment_registry.hpp"
+#include "xsq/core/mdp_file.hpp"
 #include "xsq/core/value_iteration.hpp"
 
 using xsq::ErrorCode;
@@ -63,6 +64,40 @@ XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* c
     XSQ_CHECK_NOT_NULL(path);
     XSQ_CHECK_NOT_NULL(out);
     *out = make_grid(xsq::GridMap::load(path), {}, config);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_create_mdp_string(const char* text, const xsq_config* config,
+                                             xsq_env** out) {
+  XSQ_TRY("xsq_env_create_mdp_string") {
+    XSQ_CHECK_NOT_NULL(text);
+    XSQ_CHECK_NOT_NULL(out);
+    (void)config;
+    *out = wrap(std::make_unique<xsq::TabularMdp>(xsq::parse_mdp(text, "<string>")));
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_create_mdp_file(const char* path, const xsq_config* config,
+                                           xsq_env** out) {
+  XSQ_TRY("xsq_env_create_mdp_file") {
+    XSQ_CHECK_NOT_NULL(path);
+    XSQ_CHECK_NOT_NULL(out);
+    (void)config;
+    *out = wrap(std::make_unique<xsq::TabularMdp>(xsq::read_mdp_file(path)));
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_write_mdp(const xsq_env* env, char* buffer, size_t buffer_len,
+                                     size_t* out_len) {
+  XSQ_TRY("xsq_env_write_mdp") {
+    XSQ_CHECK_NOT_NULL(env);
+    xsq::capi::copy_string(xsq::write_mdp_string(*env->env), buffer, buffer_len, out_len);
     return ok();
   }
   XSQ_CATCH

@@ -820,6 +820,72 @@ static void test_create_by_name_errors(void** state) {
   assert_ptr_equal(e, sentinel);
 }
 
+/* MDP files (docs/mdp-format.md): the shipped FrozenLake 4x4 file, a string, the writer's round
+ * trip, and the errors (NULL arguments, a bad line named in xsq_last_error(), an unreadable file).
+ */
+static void test_mdp_file(void** state) {
+  (void)state;
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_mdp_file(XSQ_TEST_FIXTURES "/mdps/frozenlake-4x4.mdp", NULL, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), 16);
+  assert_int_equal(get_int(xsq_env_num_actions, e), 4);
+  assert_int_equal(get_int(xsq_env_max_steps, e), 100);
+  xsq_env* builtin = NULL;
+  CHECK_OK(xsq_env_create("frozenlake", NULL, &builtin));
+  double q1[64], q2[64], r1 = 0.0, r2 = 0.0;
+  CHECK_OK(xsq_env_solve(e, 0.99, q1, 64, &r1));
+  CHECK_OK(xsq_env_solve(builtin, 0.99, q2, 64, &r2));
+  assert_true(r1 == r2);
+  assert_memory_equal(q1, q2, sizeof q1);
+
+  /* Written out and read back from a string: the same text again. */
+  size_t len = 0;
+  CHECK_OK(xsq_env_write_mdp(builtin, NULL, 0, &len));
+  assert_true(len > 100);
+  char* text = malloc(len + 1);
+  assert_non_null(text);
+  CHECK_ERR(xsq_env_write_mdp(builtin, text, len, &len), XSQ_ERR_BUFFER_TOO_SMALL,
+            "xsq_env_write_mdp", "buffer_len");
+  CHECK_OK(xsq_env_write_mdp(builtin, text, len + 1, &len));
+  assert_int_equal(strlen(text), len);
+  xsq_env* back = NULL;
+  CHECK_OK(xsq_env_create_mdp_string(text, NULL, &back));
+  size_t len2 = 0;
+  CHECK_OK(xsq_env_write_mdp(back, NULL, 0, &len2));
+  assert_int_equal(len2, len);
+  char* again = malloc(len2 + 1);
+  assert_non_null(again);
+  CHECK_OK(xsq_env_write_mdp(back, again, len2 + 1, NULL));
+  assert_string_equal(text, again);
+  free(again);
+  free(text);
+  xsq_env_destroy(back);
+  xsq_env_destroy(builtin);
+  xsq_env_destroy(e);
+
+  /* Errors: *out untouched. */
+  xsq_env* out = (xsq_env*)&out;
+  void* sentinel = out;
+  CHECK_ERR(xsq_env_create_mdp_file(NULL, NULL, &out), XSQ_ERR_NULL_ARGUMENT,
+            "xsq_env_create_mdp_file", "'path'");
+  CHECK_ERR(xsq_env_create_mdp_file("x.mdp", NULL, NULL), XSQ_ERR_NULL_ARGUMENT, "'out'");
+  CHECK_ERR(xsq_env_create_mdp_string(NULL, NULL, &out), XSQ_ERR_NULL_ARGUMENT,
+            "xsq_env_create_mdp_string", "'text'");
+  CHECK_ERR(xsq_env_write_mdp(NULL, NULL, 0, NULL), XSQ_ERR_NULL_ARGUMENT, "'env'");
+  CHECK_ERR(xsq_env_create_mdp_string("xsq-mdp 1\nstates 2 0\nactions 1 0\nmax_steps 5\n"
+                                      "start 0 1\nt 0 0 0.5 1 0 1\n",
+                                      NULL, &out),
+            XSQ_ERR_PARSE,
+            "xsq_env_create_mdp_string: <string>: line 6: t probability: ", "sum to 0.5");
+  CHECK_ERR(xsq_env_create_mdp_string("xsq-mdp 3\n", NULL, &out), XSQ_ERR_PARSE,
+            "<string>: line 1: header: unsupported version '3'");
+  CHECK_ERR(xsq_env_create_mdp_file("/nonexistent-dir/none.mdp", NULL, &out), XSQ_ERR_IO,
+            "xsq_env_create_mdp_file", "'/nonexistent-dir/none.mdp'");
+  CHECK_ERR(xsq_env_create_mdp_file(XSQ_TEST_FIXTURES "/maps/corridor.map", NULL, &out),
+            XSQ_ERR_PARSE, "/maps/corridor.map: line 1: header: the first line is not");
+  assert_ptr_equal(out, sentinel);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_create_by_name),
@@ -839,6 +905,7 @@ int main(void) {
       cmocka_unit_test(test_truncation),
       cmocka_unit_test(test_seeded_reproducibility),
       cmocka_unit_test(test_solve_optimal_returns),
+      cmocka_unit_test(test_mdp_file),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

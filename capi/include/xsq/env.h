@@ -36,6 +36,21 @@ XSQ_API xsq_status xsq_env_create_map_string(const char* map, const xsq_config* 
 /* A grid world from a map file. XSQ_ERR_IO names the path; parse errors start with it. */
 XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* config,
                                            xsq_env** out);
+/* Any finite MDP from text in the "xsq-mdp 1" format (docs/mdp-format.md), with its exact model
+ * (xsq_env_solve works on it). A bad text gives XSQ_ERR_PARSE "<source>: line L: <field>: ...",
+ * where the source is "<string>" or the path; a file that cannot be read is XSQ_ERR_IO naming the
+ * path. Texts over 256 MiB are XSQ_ERR_PARSE naming the cap. `config` may be NULL; no key applies
+ * to a file's MDP yet (reserved). Caller owns *out; free with xsq_env_destroy. */
+XSQ_API xsq_status xsq_env_create_mdp_string(const char* text, const xsq_config* config,
+                                             xsq_env** out);
+XSQ_API xsq_status xsq_env_create_mdp_file(const char* path, const xsq_config* config,
+                                           xsq_env** out);
+/* Writes `env` (which must have an exact model: else XSQ_ERR_INVALID_ARGUMENT) in the "xsq-mdp 1"
+ * format with its terminating NUL into the caller-allocated `buffer` of `buffer_len` bytes and its
+ * length without the NUL into *out_len (if not NULL). buffer may be NULL when buffer_len is 0, to
+ * query the length. A short buffer gives XSQ_ERR_BUFFER_TOO_SMALL with *out_len set. */
+XSQ_API xsq_status xsq_env_write_mdp(const xsq_env* env, char* buffer, size_t buffer_len,
+                                     size_t* out_len);
 
 /* The registered environments ("grid", ...): xsq_env_type_count names, each a static string, or
  * NULL when index is out of range. */
