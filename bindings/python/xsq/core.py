@@ -1,6 +1,7 @@
 """Classes over the C ABI: Config, Env (Gymnasium-style reset/step), Agent."""
 
 import ctypes
+import os
 import weakref
 from ctypes import byref, c_char_p, c_double, c_int32, c_int64, c_size_t, c_void_p
 
@@ -160,6 +161,101 @@ class Env(_Handle):
     @classmethod
     def from_file(cls, path, config=None):
         return cls._created(lib.xsq_env_create_map_file, encode(str(path)), config)
+
+    @classmethod
+    def from_mdp(cls, path_or_text, config=None):
+        """Any finite MDP in the "xsq-mdp 1" format (docs/mdp-format.md), with its exact model: a
+        str holding a line break or starting with "xsq-mdp" is the text, anything else (a str or
+        os.PathLike) the path of a file. A bad text raises the parse error naming its line."""
+        if isinstance(path_or_text, str) and ("\n" in path_or_text or
+                                              path_or_text.lstrip().startswith("xsq-mdp")):
+            return cls._created(lib.xsq_env_create_mdp_string, encode(path_or_text), config)
+        return cls._created(lib.xsq_env_create_mdp_file, encode(os.fspath(path_or_text)), config)
+
+    @classmethod
+    def from_arrays(cls, P, R, state_features=None, action_features=None, terminal=None,
+                    start=None, max_steps=100):
+        """A finite MDP from NumPy arrays: P[s, a, s'] transition probabilities, R[s, a, s'] (or
+        R[s, a]) rewards. state_features (|S| x d_s) and action_features (|A| x d_a) default to
+        one-hot rows; terminal is a boolean |S| vector (default: none; the rows of P for a
+        terminal state are ignored, a step into one terminates); start is a state id or an |S|
+        probability vector (default: state 0); max_steps truncates (0: never). Raises ValueError
+        naming what is wrong. Built through the "xsq-mdp 1" text (Env.from_mdp)."""
+        import numpy as np
+
+        P = np.asarray(P, dtype=float)
+        if P.ndim != 3 or P.shape[0] != P.shape[2] or P.shape[0] < 1 or P.shape[1] < 1:
+            raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, not {P.shape}")
+        n, m = P.shape[0], P.shape[1]
+        R = np.asarray(R, dtype=float)
+        if R.shape == (n, m):
+            R = np.repeat(R[:, :, None], n, axis=2)
+        if R.shape != (n, m, n):
+            raise ValueError(f"R must have shape {(n, m, n)} or {(n, m)} like P, not {R.shape}")
+        for name, arr in (("P", P), ("R", R)):
+            bad = np.argwhere(~np.isfinite(arr))
+            if len(bad):
+                raise ValueError(f"{name}[{', '.join(map(str, bad[0]))}] is {arr[tuple(bad[0])]}: not finite")
+        if (P < 0).any():
+            at = np.argwhere(P < 0)[0]
+            raise ValueError(f"P[{', '.join(map(str, at))}] is {P[tuple(at)]}: negative")
+        term = np.zeros(n, dtype=bool) if terminal is None else np.asarray(terminal, dtype=bool)
+        if term.shape != (n,):
+            raise ValueError(f"terminal must have shape ({n},), not {term.shape}")
+
+        def features(f, count, what):
+            f = np.eye(count) if f is None else np.asarray(f, dtype=float)
+            if f.ndim != 2 or f.shape[0] != count:
+                raise ValueError(f"{what} must have shape ({count}, d), not {f.shape}")
+            if not np.isfinite(f).all():
+                raise ValueError(f"{what} has a non-finite value")
+            return f
+
+        xs = features(state_features, n, "state_features")
+        ms = features(action_features, m, "action_features")
+        if start is None:
+            start = 0
+        if np.ndim(start) == 0:
+            s0 = int(start)
+            if not 0 <= s0 < n:
+                raise ValueError(f"start state {s0} outside [0, {n})")
+            starts = [(s0, 1.0)]
+        else:
+            p0 = np.asarray(start, dtype=float)
+            if p0.shape != (n,) or not np.isfinite(p0).all() or (p0 < 0).any():
+                raise ValueError(f"start must be a state id or {n} non-negative probabilities")
+            if abs(p0.sum() - 1.0) > 1e-9:
+                raise ValueError(f"start probabilities sum to {p0.sum()!r}, not 1")
+            starts = [(s, float(p0[s])) for s in range(n) if p0[s] > 0]
+        if int(max_steps) < 0:
+            raise ValueError(f"max_steps {max_steps} is negative")
+        lines = ["xsq-mdp 1", "# built by xsq.Env.from_arrays",
+                 f"states {n} {xs.shape[1]}", f"actions {m} {ms.shape[1]}",
+                 f"max_steps {int(max_steps)}"]
+        lines += [" ".join([f"state {s}"] + [repr(float(v)) for v in xs[s]]) for s in range(n)]
+        lines += [" ".join([f"action {a}"] + [repr(float(v)) for v in ms[a]]) for a in range(m)]
+        lines += [f"terminal {s}" for s in range(n) if term[s]]
+        lines += [f"start {s} {p!r}" for s, p in starts]
+        for s in range(n):
+            if term[s]:
+                continue
+            for a in range(m):
+                total = P[s, a].sum()
+                if abs(total - 1.0) > 1e-9:
+                    raise ValueError(f"P[{s}, {a}, :] sums to {total!r}, not 1 (within 1e-9)")
+                out = [f"t {s} {a}"]
+                for t in np.nonzero(P[s, a] > 0)[0]:
+                    out.append(f"{float(P[s, a, t])!r} {t} {float(R[s, a, t])!r} {int(term[t])}")
+                lines.append(" ".join(out))
+        return cls.from_mdp("\n".join(lines) + "\n")
+
+    def to_mdp(self):
+        """The environment in the "xsq-mdp 1" format (it must have an exact model)."""
+        n = c_size_t()
+        check(lib.xsq_env_write_mdp(self.handle, None, 0, byref(n)))
+        buf = ctypes.create_string_buffer(n.value + 1)
+        check(lib.xsq_env_write_mdp(self.handle, buf, n.value + 1, byref(n)))
+        return buf.value.decode()
 
     @classmethod
     def from_callbacks(cls, state_features, action_features, reset, step, max_steps=200):
