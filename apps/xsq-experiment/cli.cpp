@@ -40,6 +40,7 @@ What to run:
   --env NAME[:P=V,...]  the environment, by name with its parameters (default: grid, the grid
                         world), e.g. --env grid:cell_size=2 (cell_size: the scenario) or
                         --env grid:actions=4,slip=0.1; --list-envs lists them
+  --env-file FILE       any finite MDP from a file (docs/mdp-format.md): --env mdp:file=FILE
   --scenario LIST       built-in scenarios, e.g. 1,2,3 (default: 1,2,3)
   --algorithms LIST     e.g. q,xsq (default: every algorithm of this build)
   --seeds N             seeds 0..N-1 (default: 20)
@@ -131,9 +132,13 @@ Command parse(int argc, char** argv) {
     } else if (arg == "--list-envs") {
       cmd.mode = Command::Mode::ListEnvs;
       return cmd;
-    } else if (arg == "--env") {
+    } else if (arg == "--env" || arg == "--env-file") {
       run_only();
       env_text = take();
+      if (arg == "--env-file") {
+        if (env_text.empty()) throw UsageError("--env-file needs a file name");
+        env_text = "mdp:file=" + env_text;
+      }
       have_env = true;
     } else if (arg == "--out") {
       cmd.out = take();
