@@ -8,6 +8,7 @@
 // A step into the goal ends the episode. Gymnasium has no step limit; ours is
 // env.cliffwalking.max_steps (200, the grid world's).
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -55,6 +56,9 @@ class CliffWalking final : public Environment, public FiniteModel {
     return move(state, action);
   }
   const FiniteModel* model() const override { return this; }
+  // An episode that never reaches the goal: truncated after max_steps steps of -1 (the cliff's
+  // -100 is a penalty an agent learns to avoid, not the cost of failing).
+  std::optional<double> failure_return() const override { return -1.0 * max_steps_; }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     check_id(state, kRows * kCols, "cliffwalking: state");
     check_id(action, 4, "cliffwalking: action");

@@ -1,11 +1,27 @@
 #include "xsq/core/environment.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "xsq/core/error.hpp"
 
 namespace xsq {
+
+std::optional<double> Environment::failure_return() const {
+  const FiniteModel* m = model();
+  if (m == nullptr || max_steps() <= 0) return std::nullopt;
+  double lowest = 0.0;
+  std::vector<Outcome> out;
+  for (int32_t s = 0; s < num_states(); ++s) {
+    if (m->is_terminal(s)) continue;
+    for (int32_t a = 0; a < num_actions(); ++a) {
+      m->outcomes(s, a, out);
+      for (const auto& t : out) lowest = std::min(lowest, t.reward);
+    }
+  }
+  return lowest * max_steps();
+}
 
 CallbackEnvironment::CallbackEnvironment(Matrix state_features, Matrix action_features,
                                          int32_t max_steps, ResetFn reset, StepFn step)

@@ -10,6 +10,7 @@
 // are truncated at the registered limit of Gymnasium's ids (100 for 4x4, 200 for 8x8) unless
 // env.frozenlake.max_steps is > 0.
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -66,6 +67,8 @@ class FrozenLake final : public Environment, public FiniteModel {
     return move(state, (action + 3 + k) % 4);
   }
   const FiniteModel* model() const override { return this; }
+  // An episode that never reaches the goal (falls in a hole or is truncated) returns 0.
+  std::optional<double> failure_return() const override { return 0.0; }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     check_id(state, num_states(), "frozenlake: state");
     check_id(action, 4, "frozenlake: action");

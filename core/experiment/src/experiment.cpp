@@ -144,18 +144,7 @@ std::unique_ptr<Environment> make_world(const ExperimentPlan& plan, size_t confi
 }
 
 std::optional<double> lowest_return(const Environment& env) {
-  const FiniteModel* model = env.model();
-  if (model == nullptr || env.max_steps() <= 0) return std::nullopt;
-  double lowest = 0.0;
-  std::vector<Outcome> out;
-  for (int32_t s = 0; s < env.num_states(); ++s) {
-    if (model->is_terminal(s)) continue;
-    for (int32_t a = 0; a < env.num_actions(); ++a) {
-      model->outcomes(s, a, out);
-      for (const auto& t : out) lowest = std::min(lowest, t.reward);
-    }
-  }
-  return lowest * env.max_steps();
+  return env.failure_return();
 }
 
 TrainOptions experiment_train_options(const Config& cfg, uint64_t seed) {

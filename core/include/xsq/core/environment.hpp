@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "xsq/core/rng.hpp"
@@ -72,6 +73,14 @@ class Environment {
   // The exact model, or nullptr when there is none (the default). Borrowed: valid as long as the
   // environment.
   virtual const FiniteModel* model() const { return nullptr; }
+  // The return of an episode that never succeeds: what the experiment protocol counts as a failed
+  // run (docs/protocol.md), a run whose first stable maximum is <= this value. The default is
+  // max_steps() times the model's lowest reward over non-terminal states (0 when no reward is
+  // negative): the grid world's 200 x -1 = -200. None without a model or without truncation (then
+  // no run counts as failed). An environment whose lowest reward is a rare penalty rather than
+  // the per-step cost (cliffwalking, taxi) overrides it with the return of a truncated episode
+  // that only paid that cost.
+  virtual std::optional<double> failure_return() const;
 };
 
 // An MDP given by callbacks. The callbacks may throw xsq::Error; results are validated (a state

@@ -97,9 +97,11 @@ GridOptions experiment_grid_options(int32_t scenario, const Config& cfg);
 // The world of (configuration, scenario) of the plan: the grid world on the plan's map with
 // experiment_grid_options, or make_environment(plan.environment, configuration).
 std::unique_ptr<Environment> make_world(const ExperimentPlan& plan, size_t config, size_t scenario);
-// The lowest return an episode can have, which a failed run's first stable maximum is:
-// max_steps times the model's lowest reward (0 when no reward is negative). None for an
-// environment without a model or without truncation (then no run counts as failed).
+// The threshold of a failed run: Environment::failure_return(), the return of an episode that
+// never succeeds (max_steps times the model's lowest reward by default: -200 in the grid world;
+// -max_steps in cliffwalking and taxi; 0 in frozenlake). A run fails when its first stable maximum
+// is <= it. None for an environment without a model or without truncation (then no run counts as
+// failed).
 std::optional<double> lowest_return(const Environment& env);
 // The training options of a configuration (train.* keys) for a run seed. Throws Error(OutOfRange)
 // naming the key for train.steps < 0, train.eval_every < 1 (the protocol needs a curve) or
@@ -165,7 +167,7 @@ struct GroupSummary {
   MeanSe step;        // of its step
   bool all_failed() const { return runs > 0 && failed == runs; }
 };
-// `min_return` is the lowest return an episode can have (-max_steps in the grid world: -200).
+// `min_return` is the threshold of a failed run (lowest_return(): -200 in the grid world).
 GroupSummary summarize_runs(const std::vector<StableMaximum>& runs, double min_return);
 
 // Table 5: (steps_algo / steps_ref - 1) * 100. None ("n/a") when the algorithm failed in every
