@@ -319,12 +319,36 @@ def test_no_matplotlib(runner, work):
     no_leftovers(work)
 
 
+def test_other_env(runner, work):
+    """Another environment than the grid: the optimum is the finite-horizon one (frozenlake 4x4
+    within its 100 steps: 0.7442) and failed runs are counted against failure_return (0)."""
+    out = os.path.join(work, "out")
+    run(runner, ["--env", "frozenlake:map=4x4", "--seeds", "2", "--steps", "2000",
+                 "--algorithms", "q", "--no-plot", "--out", out])
+    with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+        summary = json.load(f)
+    worlds = summary["worlds"]
+    check(len(worlds) == 1, "worlds %r" % worlds)
+    optimum = worlds[0]["optimal_return"]
+    check(optimum is not None and abs(optimum - 0.7442) < 1e-4, "optimum %r, not 0.7442" % optimum)
+    check(worlds[0]["min_return"] == 0, "failure threshold %r, not 0" % worlds[0]["min_return"])
+    for g in summary["groups"]:
+        failed = g["stable"].get("failed_runs")
+        check(isinstance(failed, int) and 0 <= failed <= g["runs"], "failed_runs %r" % failed)
+    for r in summary["runs"]:
+        check(r["failed"] == (r["stable"]["reward"] <= 0), "run failed flag %r" % r)
+    with open(os.path.join(out, "tables.md"), encoding="utf-8") as f:
+        tables = f.read()
+    check("docs/gridworld.md" not in tables, "tables.md cites docs/gridworld.md for frozenlake")
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
     "shard_merge": test_shard_merge,
     "bad_arguments": test_bad_arguments,
     "no_matplotlib": test_no_matplotlib,
+    "other_env": test_other_env,
 }
 
 

@@ -139,8 +139,10 @@ struct WorldInfo {
   int32_t states = 0, actions = 0;
   bool grid = false;  // a grid world: rows and cols are its fine grid's
   int32_t rows = 0, cols = 0;
-  std::optional<double> optimum;  // none when value iteration failed (e.g. gamma = 1, no model)
-  std::optional<double> lowest;   // lowest_return(); none: no run counts as failed
+  // finite_horizon_value() within max_steps (solve() at gamma without truncation); none when
+  // value iteration failed (e.g. no model)
+  std::optional<double> optimum;
+  std::optional<double> lowest;  // lowest_return(); none: no run counts as failed
   bool paper = false;
   // The threshold of a failed run.
   double min_return() const { return lowest ? *lowest : -std::numeric_limits<double>::infinity(); }
@@ -186,7 +188,13 @@ struct Analysis {
         }
         w.lowest = lowest_return(*world);
         try {
-          w.optimum = solve(*world, plan.configs[c].config.get_double("gamma")).optimal_return;
+          // The protocol's returns are undiscounted over episodes truncated at max_steps: the
+          // optimum is the finite-horizon one (solve()'s stationary greedy policy can fall short
+          // of it, e.g. frozenlake 8x8: 0.86 for 0.9132). Without truncation, solve() at gamma.
+          w.optimum =
+              world->max_steps() > 0
+                  ? finite_horizon_value(*world, world->max_steps())
+                  : solve(*world, plan.configs[c].config.get_double("gamma")).optimal_return;
         } catch (const Error&) {
           w.optimum.reset();
         }
@@ -472,8 +480,11 @@ std::string tables_md(const Analysis& an) {
            : std::string("from a point to the end");
   o += ", maximised over the points, and the first step where it is reached (a curve flat from "
        "the start gives step 0, one still rising at its last point that point's step). A run "
-       "whose first stable maximum is the minimum return (" +
-       lowest + ") failed; its step is ";
+       "whose first stable maximum is " +
+       (plan.environment == "grid" ? std::string("the minimum return")
+                                   : std::string("at most the return of an episode that never "
+                                                 "succeeds")) +
+       " (" + lowest + ") failed; its step is ";
   o += plan.failed_step == FailedStep::Budget
            ? "the last point's (`--failed-step budget`)"
            : "where the curve came down to the minimum for good, 0 for a run that never left "
@@ -511,10 +522,18 @@ std::string tables_md(const Analysis& an) {
       o += " " + (opt ? fixed(*opt, 2) : std::string("n/a")) + " |";
       if (an.world(c, s).paper) o += " — |";
     }
-    o += "\n\n*optimum*: the return of an optimal policy (value iteration, docs/gridworld.md).\n";
+    o += plan.environment == "grid"
+             ? "\n\n*optimum*: the return of an optimal policy (value iteration, "
+               "docs/gridworld.md).\n"
+             : "\n\n*optimum*: the optimal expected undiscounted return within the episode "
+               "step limit (finite-horizon value iteration on the exact model of `" +
+                   md(plan.environment) + "`).\n";
     // Failed runs.
     o += "\n### Failed runs\n\n";
-    o += "Runs whose first stable maximum is the minimum return.\n\n";
+    o += plan.environment == "grid"
+             ? "Runs whose first stable maximum is the minimum return.\n\n"
+             : "Runs whose first stable maximum is at most the return of an episode that never "
+               "succeeds (Environment::failure_return()).\n\n";
     o += table_header(an, c, false);
     for (size_t a = 0; a < A; ++a) {
       o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
