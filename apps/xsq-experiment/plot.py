@@ -175,7 +175,12 @@ def main(argv):
     matplotlib.rcParams["svg.hashsalt"] = "xsq-experiment"
     matplotlib.rcParams["path.simplify"] = True
     plot_curves(plt, summary, argv[2])
-    plot_maps(plt, summary, argv[2])
+    # maps.png draws grid-world scenarios; other environments (worlds without rows and cols in
+    # summary.json) have no map to draw.
+    if summary.get("base_map") and all("rows" in w for w in summary["worlds"]):
+        plot_maps(plt, summary, argv[2])
+    else:
+        print("plot.py: not a grid world: no maps.png (curves only)", file=sys.stderr)
     return 0
 
 
