@@ -41,6 +41,20 @@ struct Table {
   std::vector<double> group_probability;
   std::vector<size_t> group_end;  // outcome index past the group's last
   size_t at(int32_t s, int32_t a) const { return static_cast<size_t>(s) * na + a; }
+  // The expected r + gamma v(s') of (s, a), summed group by group (equal probabilities first
+  // summed, then weighted). gamma = 1 gives exactly the undiscounted backup.
+  double backup(int32_t s, int32_t a, const std::vector<double>& v, double gamma) const {
+    const size_t sa = at(s, a);
+    double q = 0.0;
+    size_t k = first[sa];
+    for (size_t g = group_first[sa]; g < group_first[sa + 1]; ++g) {
+      double sum = 0.0;
+      for (; k < group_end[g]; ++k)
+        sum += reward[k] + (terminated[k] ? 0.0 : gamma * v[static_cast<size_t>(next[k])]);
+      q += group_probability[g] * sum;
+    }
+    return q;
+  }
 };
 
 [[noreturn]] void bad_model(const std::string& what) {
@@ -144,16 +158,7 @@ Solution solve(const Environment& env, double gamma, double tol, int32_t max_ite
     for (int32_t s = 0; s < ns; ++s) {
       if (terminal[static_cast<size_t>(s)]) continue;
       for (int32_t a = 0; a < na; ++a) {
-        const size_t sa = out.at(s, a);
-        double q = 0.0;
-        size_t k = out.first[sa];
-        for (size_t g = out.group_first[sa]; g < out.group_first[sa + 1]; ++g) {
-          double sum = 0.0;
-          for (; k < out.group_end[g]; ++k)
-            sum += out.reward[k] +
-                   (out.terminated[k] ? 0.0 : gamma * v[static_cast<size_t>(out.next[k])]);
-          q += out.group_probability[g] * sum;
-        }
+        const double q = out.backup(s, a, v, gamma);
         const double d = std::fabs(q - sol.q(s, a));
         if (d > residual) residual = d;
         sol.q(s, a) = q;
@@ -235,16 +240,7 @@ double finite_horizon_value(const Environment& env, int32_t horizon) {
       double best = 0.0;
       if (!terminal[static_cast<size_t>(s)]) {
         for (int32_t a = 0; a < na; ++a) {
-          const size_t sa = out.at(s, a);
-          double q = 0.0;
-          size_t i = out.first[sa];
-          for (size_t g = out.group_first[sa]; g < out.group_first[sa + 1]; ++g) {
-            double sum = 0.0;
-            for (; i < out.group_end[g]; ++i)
-              sum +=
-                  out.reward[i] + (out.terminated[i] ? 0.0 : v[static_cast<size_t>(out.next[i])]);
-            q += out.group_probability[g] * sum;
-          }
+          const double q = out.backup(s, a, v, 1.0);
           if (a == 0 || q > best) best = q;
         }
       }
