@@ -147,6 +147,14 @@ class Parser {
   [[noreturn]] void bad_at(int64_t at, const std::string& field, const std::string& what) const {
     fail(ErrorCode::Parse, source_ + ": line " + std::to_string(at) + ": " + field + ": " + what);
   }
+  // Records this line as where `what` (empty: the keyword itself) is given; a second time is
+  // "<field>: <what> given twice (first on line L)".
+  void once(int64_t& seen, const std::string& field, const std::string& what) const {
+    if (seen != 0)
+      bad(field, (what.empty() ? "" : what + " ") + "given twice (first on line " +
+                     std::to_string(seen) + ")");
+    seen = line_;
+  }
   std::string rest(size_t from) const {
     std::string s;
     for (size_t i = from; i < tokens_.size(); ++i)
@@ -219,10 +227,8 @@ class Parser {
       }
     } else if (k == "max_steps") {
       arity(2, "max_steps COUNT (0: never truncated)");
-      if (max_steps_line_ != 0)
-        bad("max_steps", "given twice (first on line " + std::to_string(max_steps_line_) + ")");
+      once(max_steps_line_, "max_steps", "");
       max_steps_ = static_cast<int32_t>(integer(1, "max_steps", 0, INT32_MAX));
-      max_steps_line_ = line_;
     } else if (k == "state" || k == "action") {
       need_sizes(tok(0));
       const bool st = k == "state";
@@ -231,11 +237,8 @@ class Parser {
         bad(tok(0), "expected the id and " + std::to_string(dim) + " feature values, got " +
                         std::to_string(tokens_.size() - 1) + " values");
       const auto id = integer(1, tok(0) + " id", 0, (st ? n_ : m_) - 1);
-      auto& seen = (st ? state_line_ : action_line_)[static_cast<size_t>(id)];
-      if (seen != 0)
-        bad(tok(0), tok(0) + " " + std::to_string(id) + " given twice (first on line " +
-                        std::to_string(seen) + ")");
-      seen = line_;
+      once((st ? state_line_ : action_line_)[static_cast<size_t>(id)], tok(0),
+           tok(0) + " " + std::to_string(id));
       Matrix& f = st ? xs_ : ms_;
       for (int64_t j = 0; j < dim; ++j)
         f(id, j) = real(static_cast<size_t>(2 + j), tok(0) + " feature");
@@ -243,20 +246,12 @@ class Parser {
       need_sizes("terminal");
       arity(2, "terminal STATE");
       const int32_t s = state_id(1, "terminal");
-      auto& seen = terminal_line_[static_cast<size_t>(s)];
-      if (seen != 0)
-        bad("terminal", "state " + std::to_string(s) + " given twice (first on line " +
-                            std::to_string(seen) + ")");
-      seen = line_;
+      once(terminal_line_[static_cast<size_t>(s)], "terminal", "state " + std::to_string(s));
     } else if (k == "start") {
       need_sizes("start");
       arity(3, "start STATE PROBABILITY");
       const int32_t s = state_id(1, "start");
-      auto& seen = start_line_[static_cast<size_t>(s)];
-      if (seen != 0)
-        bad("start", "state " + std::to_string(s) + " given twice (first on line " +
-                         std::to_string(seen) + ")");
-      seen = line_;
+      once(start_line_[static_cast<size_t>(s)], "start", "state " + std::to_string(s));
       start_.push_back({s, probability(2, "start probability")});
     } else if (k == "t") {
       need_sizes("t");
@@ -265,10 +260,7 @@ class Parser {
       const int32_t s = state_id(1, "t");
       const auto a = static_cast<int32_t>(integer(2, "t action", 0, m_ - 1));
       const size_t sa = static_cast<size_t>(s) * static_cast<size_t>(m_) + static_cast<size_t>(a);
-      if (t_line_[sa] != 0)
-        bad("t", "state " + std::to_string(s) + ", action " + std::to_string(a) +
-                     " given twice (first on line " + std::to_string(t_line_[sa]) + ")");
-      t_line_[sa] = line_;
+      once(t_line_[sa], "t", "state " + std::to_string(s) + ", action " + std::to_string(a));
       double sum = 0.0;
       for (size_t i = 3; i < tokens_.size(); i += 4) {
         Outcome o;
