@@ -93,6 +93,7 @@ Command parse(int argc, char** argv) {
   bool have_scenario = false, have_algorithms = false, have_seeds = false, have_cells = false;
   std::string scenario_text, cells_text, algorithms_text, reference_text, env_text;
   bool have_env = false;
+  std::string env_arg;  // --env or --env-file, the option that gave it
   bool have_reference = false;
 
   while (i < args.size()) {
@@ -134,6 +135,9 @@ Command parse(int argc, char** argv) {
       return cmd;
     } else if (arg == "--env" || arg == "--env-file") {
       run_only();
+      // One environment a run: a second --env or --env-file is a mistake, not an override.
+      if (have_env) throw UsageError(arg + ": the environment is already given (" + env_arg + ")");
+      env_arg = arg;
       env_text = take();
       if (arg == "--env-file") {
         if (env_text.empty()) throw UsageError("--env-file needs a file name");

@@ -6,7 +6,8 @@
 writes OUT_DIR/curves.png and OUT_DIR/curves.svg (the analogue of the paper's Figure 2: one panel
 per scenario, and one row per configuration, mean test return against learning steps with a band
 of one standard deviation, one colour per algorithm) and OUT_DIR/maps.png (the analogue of its
-Figure 1: the scenarios' cells coloured by type, start and goal marked).
+Figure 1: the scenarios' cells coloured by type, start and goal marked; for another environment
+with a 2-D layout, its "layout" in summary.json: cliffwalking, frozenlake, taxi).
 
 Needs matplotlib (Debian: python3-matplotlib). Exit status: 0 drawn, 2 bad arguments or input,
 3 matplotlib is missing. The same summary gives the same bytes (no dates, fixed SVG ids).
@@ -53,6 +54,95 @@ def fine_grid(base, k):
     return rows
 
 
+# Cell characters of Environment::layout() (docs/environments-toytext.md): colour, legend text.
+LAYOUT_CELLS = {
+    ".": ("#ffffff", "open"),
+    "F": ("#e3f2fb", "frozen"),
+    "H": ("#1f4e79", "hole"),
+    "C": ("#7fb2e5", "cliff"),
+    "#": ("#4d4d4d", "obstacle"),
+    "~": ("#7fb2e5", "cliff"),
+    "G": ("#8fd18f", "goal"),
+    "S": (START_COLOUR, "start"),
+}
+# Taxi's four locations (Gymnasium's colours of R, G, Y, B).
+TAXI_LOCATIONS = {"R": "#d62728", "G": "#2ca02c", "Y": "#bcbd22", "B": "#1f77b4"}
+
+
+def draw_cells(ax, layout):
+    """A layout of cell characters: one coloured square per character, S, G and H lettered."""
+    from matplotlib.colors import ListedColormap
+    kinds = sorted({ch for row in layout for ch in row}, key=list(LAYOUT_CELLS).index)
+    cmap = ListedColormap([LAYOUT_CELLS[k][0] for k in kinds])
+    ax.imshow([[kinds.index(ch) for ch in row] for row in layout], cmap=cmap, vmin=0,
+              vmax=max(len(kinds) - 1, 1), interpolation="nearest")
+    rows, cols = len(layout), len(layout[0])
+    ax.set_xticks([x - 0.5 for x in range(cols + 1)], minor=True)
+    ax.set_yticks([y - 0.5 for y in range(rows + 1)], minor=True)
+    ax.grid(which="minor", color="#b0b0b0", linewidth=0.5)
+    for r, row in enumerate(layout):
+        for c, ch in enumerate(row):
+            if ch in "SGH":
+                ax.text(c, r, ch, ha="center", va="center", fontsize=10, fontweight="bold",
+                        color="#1a6b1a" if ch == "G" else "white")
+    return kinds, "%d x %d cells" % (rows, cols)
+
+
+def draw_wall_map(ax, layout):
+    """Taxi's wall map ('+---+', '|R: |', ...): cells at odd columns, '|' a wall between two."""
+    from matplotlib.patches import Rectangle
+    rows = len(layout) - 2
+    cols = (len(layout[0]) - 1) // 2
+    ax.set_xlim(-0.5, cols - 0.5)
+    ax.set_ylim(rows - 0.5, -0.5)
+    ax.set_aspect("equal")
+    for r in range(rows):
+        line = layout[r + 1]
+        for c in range(cols):
+            ch = line[2 * c + 1]
+            if ch in TAXI_LOCATIONS:
+                ax.add_patch(Rectangle((c - 0.5, r - 0.5), 1, 1, facecolor=TAXI_LOCATIONS[ch],
+                                       alpha=0.35, edgecolor="none"))
+                ax.text(c, r, ch, ha="center", va="center", fontsize=12, fontweight="bold",
+                        color=TAXI_LOCATIONS[ch])
+        for c in range(cols + 1):
+            if line[2 * c] == "|":
+                ax.plot([c - 0.5, c - 0.5], [r - 0.5, r + 0.5], color="black", linewidth=3)
+    ax.plot([-0.5, cols - 0.5], [-0.5, -0.5], color="black", linewidth=3)
+    ax.plot([-0.5, cols - 0.5], [rows - 0.5, rows - 0.5], color="black", linewidth=3)
+    ax.set_xticks([x - 0.5 for x in range(cols + 1)], minor=True)
+    ax.set_yticks([y - 0.5 for y in range(rows + 1)], minor=True)
+    ax.grid(which="minor", color="#b0b0b0", linewidth=0.5)
+    return [], "%d x %d cells, walls in black" % (rows, cols)
+
+
+def plot_layouts(plt, summary, out_dir):
+    """maps.png for environments other than the grid world: each world's "layout"."""
+    from matplotlib.patches import Patch
+    first = summary["configurations"][0]["label"]
+    worlds = [w for w in summary["worlds"] if w["config"] == first]
+    fig, axes = plt.subplots(1, len(worlds), figsize=(max(3.8, 0.42 * max(
+        len(w["layout"][0]) for w in worlds) + 1.2) * len(worlds), 4.4), squeeze=False)
+    kinds = []
+    for i, w in enumerate(worlds):
+        ax = axes[0][i]
+        layout = w["layout"]
+        wall_map = layout[0].startswith("+")
+        drawn, size = (draw_wall_map if wall_map else draw_cells)(ax, layout)
+        kinds += [k for k in drawn if k not in kinds]
+        ax.tick_params(which="both", bottom=False, left=False, labelbottom=False,
+                       labelleft=False)
+        ax.set_title("%s: %s, %d states" % (summary["protocol"]["environment"], size,
+                                             w["states"]), fontsize=10)
+    if kinds:
+        legend = [Patch(facecolor=LAYOUT_CELLS[k][0], edgecolor="#808080",
+                        label=LAYOUT_CELLS[k][1]) for k in kinds]
+        fig.legend(handles=legend, loc="lower center", ncol=len(legend), frameon=False)
+    fig.tight_layout(rect=(0, 0.08 if kinds else 0, 1, 0.97))
+    fig.savefig(os.path.join(out_dir, "maps.png"), dpi=110, metadata={"Software": None})
+    plt.close(fig)
+
+
 def plot_curves(plt, summary, out_dir):
     protocol = summary["protocol"]
     configs = [c["label"] for c in summary["configurations"]]
@@ -63,6 +153,15 @@ def plot_curves(plt, summary, out_dir):
     nrows, ncols = len(configs), len(scenarios)
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows + 0.6),
                              squeeze=False, sharey=True)
+    # From the return of a failed run to the optimum (the grid world: -200 to 95), or the curves'
+    # range where the environment has neither.
+    lows = [w["min_return"] for w in summary["worlds"] if w["min_return"] is not None]
+    highs = [w["optimal_return"] for w in summary["worlds"] if w["optimal_return"] is not None]
+    means = [m for g in summary["groups"] for m in g["curve"]["mean"]]
+    lo = min(lows) if lows else min(means)
+    hi = max(highs) if highs else max(means)
+    span = (hi - lo) or 1.0
+    ylim = (lo - 0.034 * span, hi + 0.05 * span)
     handles = {}
     for r, config in enumerate(configs):
         for c, scenario in enumerate(scenarios):
@@ -83,14 +182,15 @@ def plot_curves(plt, summary, out_dir):
                 line = ax.axhline(optimum, color="black", linestyle="--", linewidth=0.8,
                                   label="optimum")
                 handles["optimum"] = line
-            title = "Scenario %d" % scenario
+            title = ("Scenario %d" % scenario if "rows" in worlds[(config, scenario)]
+                     else protocol["environment"])
             if len(configs) > 1:
                 title += "\n" + config
             ax.set_title(title, fontsize=10)
             ax.set_xlabel("learning steps")
             if c == 0:
                 ax.set_ylabel("mean test return")
-            ax.set_ylim(-210, 110)
+            ax.set_ylim(*ylim)
             ax.grid(True, linewidth=0.3, alpha=0.5)
     fig.legend(list(handles.values()), list(handles.keys()), loc="lower center",
                ncol=min(len(handles), 6), frameon=False)
@@ -175,12 +275,14 @@ def main(argv):
     matplotlib.rcParams["svg.hashsalt"] = "xsq-experiment"
     matplotlib.rcParams["path.simplify"] = True
     plot_curves(plt, summary, argv[2])
-    # maps.png draws grid-world scenarios; other environments (worlds without rows and cols in
-    # summary.json) have no map to draw.
+    # maps.png: the grid world's scenarios from its base map, another environment from its
+    # worlds' "layout"; an environment without a 2-D layout (an MDP file) has no picture.
     if summary.get("base_map") and all("rows" in w for w in summary["worlds"]):
         plot_maps(plt, summary, argv[2])
+    elif summary["worlds"] and all(w.get("layout") for w in summary["worlds"]):
+        plot_layouts(plt, summary, argv[2])
     else:
-        print("plot.py: not a grid world: no maps.png (curves only)", file=sys.stderr)
+        print("plot.py: no 2-D layout: no maps.png (curves only)", file=sys.stderr)
     return 0
 
 

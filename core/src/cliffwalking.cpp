@@ -9,6 +9,7 @@
 // env.cliffwalking.max_steps (200, the grid world's).
 #include <memory>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -59,6 +60,13 @@ class CliffWalking final : public Environment, public FiniteModel {
   // An episode that never reaches the goal: truncated after max_steps steps of -1 (the cliff's
   // -100 is a penalty an agent learns to avoid, not the cost of failing).
   std::optional<double> failure_return() const override { return -1.0 * max_steps_; }
+  std::vector<std::string> layout() const override {
+    std::vector<std::string> rows(kRows, std::string(kCols, '.'));
+    for (int32_t c = 1; c <= kCols - 2; ++c) rows[kRows - 1][static_cast<size_t>(c)] = 'C';
+    rows[kRows - 1][0] = 'S';
+    rows[kRows - 1][kCols - 1] = 'G';
+    return rows;
+  }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     check_id(state, kRows * kCols, "cliffwalking: state");
     check_id(action, 4, "cliffwalking: action");

@@ -69,6 +69,12 @@ class FrozenLake final : public Environment, public FiniteModel {
   const FiniteModel* model() const override { return this; }
   // An episode that never reaches the goal (falls in a hole or is truncated) returns 0.
   std::optional<double> failure_return() const override { return 0.0; }
+  std::vector<std::string> layout() const override {
+    std::vector<std::string> rows;
+    for (int32_t r = 0; r < side_; ++r)
+      rows.push_back(cells_.substr(static_cast<size_t>(r * side_), static_cast<size_t>(side_)));
+    return rows;
+  }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     check_id(state, num_states(), "frozenlake: state");
     check_id(action, 4, "frozenlake: action");

@@ -402,6 +402,15 @@ Cell GridWorld::fine_cell(int32_t r, int32_t c) const {
   return cell;
 }
 
+std::vector<std::string> GridWorld::layout() const {
+  std::vector<std::string> rows(static_cast<size_t>(rows_),
+                                std::string(static_cast<size_t>(cols_), '.'));
+  for (int32_t r = 0; r < rows_; ++r)
+    for (int32_t c = 0; c < cols_; ++c)
+      rows[static_cast<size_t>(r)][static_cast<size_t>(c)] = static_cast<char>(fine_cell(r, c));
+  return rows;
+}
+
 int32_t GridWorld::state_id(int32_t r, int32_t c) const {
   if (r < 0 || r >= rows_ || c < 0 || c >= cols_) return -1;
   return cell_state_[static_cast<size_t>(r) * cols_ + c];

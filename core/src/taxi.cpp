@@ -3,6 +3,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "xsq/core/environment_registry.hpp"
@@ -136,6 +137,7 @@ class Taxi final : public Environment, public FiniteModel {
   // An episode that never delivers: truncated after max_steps steps of -1 (the -10 of an illegal
   // pickup or dropoff is a penalty an agent learns to avoid, not the cost of failing).
   std::optional<double> failure_return() const override { return -1.0 * max_steps_; }
+  std::vector<std::string> layout() const override { return {kMap.begin(), kMap.end()}; }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     const StepResult& r = table_[static_cast<size_t>(state * kActions + action)];
     out.assign(1, {1.0, r.next_state, r.reward, r.terminated});

@@ -168,3 +168,30 @@ TEST(CliffWalking, QLearningReachesTheOptimum) {
 }
 
 }  // namespace
+
+// layout(): S and G where reset() starts and the episode ends, C exactly on the cells a step
+// into which costs -100 and returns to the start.
+TEST(CliffWalking, LayoutAgreesWithTheDynamics) {
+  const auto env = make();
+  const std::vector<std::string> layout = env->layout();
+  ASSERT_EQ(layout.size(), 4u);
+  xsq::Rng rng(0);
+  const int32_t start = env->reset(rng);
+  for (int32_t r = 0; r < 4; ++r) {
+    ASSERT_EQ(layout[static_cast<size_t>(r)].size(), 12u);
+    for (int32_t c = 0; c < 12; ++c) {
+      const char ch = layout[static_cast<size_t>(r)][static_cast<size_t>(c)];
+      EXPECT_EQ(ch == 'S', id(r, c) == start) << r << "," << c;
+      EXPECT_EQ(ch == 'G', env->model()->is_terminal(id(r, c))) << r << "," << c;
+      // Step into (r, c) from the cell above it (row 0: from below).
+      const int32_t from = r > 0 ? id(r - 1, c) : id(r + 1, c);
+      const xsq::StepResult into = env->step(from, r > 0 ? kDown : kUp, rng);
+      const bool cliff = into.reward == -100.0;
+      EXPECT_EQ(ch == 'C', cliff) << r << "," << c;
+      if (cliff) {
+        EXPECT_EQ(into.next_state, start);
+      }
+      EXPECT_TRUE(ch == 'C' || ch == 'S' || ch == 'G' || ch == '.') << ch;
+    }
+  }
+}

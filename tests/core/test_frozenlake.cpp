@@ -246,3 +246,40 @@ TEST(FrozenLake, KeyErrors) {
 }
 
 }  // namespace
+
+// layout(): Gymnasium's map, S where reset() starts, H and G exactly the terminal states, G the
+// only cell whose entry pays 1.
+TEST(FrozenLake, LayoutAgreesWithTheDynamics) {
+  EXPECT_EQ(make("4x4")->layout(), (std::vector<std::string>{"SFFF", "FHFH", "FFFH", "HFFG"}));
+  for (const std::string map : {"4x4", "8x8"}) {
+    const auto env = make(map, false);
+    const std::vector<std::string> layout = env->layout();
+    const int32_t side = map == "4x4" ? 4 : 8;
+    ASSERT_EQ(static_cast<int32_t>(layout.size()), side);
+    xsq::Rng rng(0);
+    const int32_t start = env->reset(rng);
+    for (int32_t r = 0; r < side; ++r) {
+      ASSERT_EQ(static_cast<int32_t>(layout[static_cast<size_t>(r)].size()), side);
+      for (int32_t c = 0; c < side; ++c) {
+        const int32_t s = r * side + c;
+        const char ch = layout[static_cast<size_t>(r)][static_cast<size_t>(c)];
+        EXPECT_EQ(ch == 'S', s == start) << map << " " << s;
+        EXPECT_EQ(ch == 'H' || ch == 'G', env->model()->is_terminal(s)) << map << " " << s;
+        // Step into s from a non-terminal neighbour (acting from a hole stays in it).
+        const std::pair<int32_t, int32_t> froms[] = {{r - 1 >= 0 ? s - side : -1, kDown},
+                                                     {r + 1 < side ? s + side : -1, kUp},
+                                                     {c - 1 >= 0 ? s - 1 : -1, kRight},
+                                                     {c + 1 < side ? s + 1 : -1, kLeft}};
+        int32_t entered = 0;
+        for (const auto& [from, action] : froms) {
+          if (from < 0 || env->model()->is_terminal(from)) continue;
+          const xsq::StepResult into = env->step(from, action, rng);
+          ASSERT_EQ(into.next_state, s);
+          EXPECT_EQ(ch == 'G', into.reward == 1.0) << map << " " << s;
+          ++entered;
+        }
+        EXPECT_GT(entered, 0) << map << " " << s;
+      }
+    }
+  }
+}

@@ -804,3 +804,23 @@ TEST(GridOptionsCheck, HandBuiltBaseMap) {
 }
 
 }  // namespace
+
+// layout(): the fine map, one character per fine cell, a single S at the start state's cell, and
+// every '.' or 'G' cell a state, every '#' or '~' cell not one.
+TEST(GridScaling, LayoutIsTheFineMap) {
+  const GridWorld w = make_world("G...\n.#~.\n...S\n", opts(2));
+  const std::vector<std::string> layout = w.layout();
+  ASSERT_EQ(static_cast<int32_t>(layout.size()), w.rows());
+  EXPECT_EQ(layout[0], "GG......");
+  EXPECT_EQ(layout[2], "..##~~..");
+  EXPECT_EQ(layout[5], "........");
+  EXPECT_EQ(layout[4], "......S.");
+  for (int32_t r = 0; r < w.rows(); ++r) {
+    for (int32_t c = 0; c < w.cols(); ++c) {
+      const char ch = layout[static_cast<size_t>(r)][static_cast<size_t>(c)];
+      EXPECT_EQ(ch, static_cast<char>(w.fine_cell(r, c)));
+      EXPECT_EQ(w.state_id(r, c) >= 0, ch != '#' && ch != '~') << r << "," << c;
+    }
+  }
+  EXPECT_EQ(w.coords(w.start_state()), std::make_pair(4, 6));
+}

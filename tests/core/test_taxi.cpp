@@ -385,3 +385,41 @@ TEST(Taxi, QLearningLearns) {
   EXPECT_GT(curve.back().mean_return, -200.0);
   EXPECT_GT(mean, -200.0);
 }
+
+// layout(): Gymnasium's 7-line wall map; a '|' between two cells exactly where step() blocks the
+// move east from the left one and west from the right one; R, G, Y, B at the four locations.
+TEST(Taxi, LayoutAgreesWithTheDynamics) {
+  const auto env = taxi();
+  const std::vector<std::string> layout = env->layout();
+  ASSERT_EQ(layout.size(), 7u);
+  EXPECT_EQ(layout.front(), "+---------+");
+  EXPECT_EQ(layout.back(), "+---------+");
+  for (int32_t r = 0; r < 5; ++r) {
+    const std::string& line = layout[static_cast<size_t>(r + 1)];
+    ASSERT_EQ(line.size(), 11u);
+    EXPECT_EQ(line.front(), '|');
+    EXPECT_EQ(line.back(), '|');
+    for (int32_t c = 0; c + 1 < 5; ++c) {
+      const bool wall = line[static_cast<size_t>(2 * c + 2)] == '|';
+      EXPECT_EQ(wall, step(*env, encode(r, c, Y, B), East).next_state == encode(r, c, Y, B))
+          << r << "," << c;
+      EXPECT_EQ(wall, step(*env, encode(r, c + 1, Y, B), West).next_state == encode(r, c + 1, Y, B))
+          << r << "," << c + 1;
+    }
+  }
+  // The locations: a pick-up at each letter's cell succeeds for a passenger waiting there.
+  const std::pair<char, int32_t> letters[] = {{'R', R}, {'G', G}, {'Y', Y}, {'B', B}};
+  for (const auto& [letter, loc] : letters) {
+    int32_t found = 0;
+    for (int32_t r = 0; r < 5; ++r) {
+      for (int32_t c = 0; c < 5; ++c) {
+        if (layout[static_cast<size_t>(r + 1)][static_cast<size_t>(2 * c + 1)] != letter) continue;
+        ++found;
+        const int32_t dst = loc == B ? R : B;
+        EXPECT_EQ(step(*env, encode(r, c, loc, dst), Pickup).next_state, encode(r, c, InTaxi, dst))
+            << letter;
+      }
+    }
+    EXPECT_EQ(found, 1) << letter;
+  }
+}

@@ -1,7 +1,8 @@
 # End-to-end tests of the experiment runner xsq-experiment (apps/xsq-experiment), through ctest:
 # files and summary.json schema of a small run, --threads determinism, --shard + merge equal to a
 # single run, bad arguments (exit 2, no output), a run without matplotlib, and a run on frozenlake (its
-# finite-horizon optimum and failed runs). The checks need only
+# finite-horizon optimum, failed runs, layout and maps.png) and --env-file (the same runs as the
+# built-in frozenlake from its MDP file; bad files refused). The checks need only
 # the Python standard library.
 if(NOT TARGET xsq-experiment)
   message(STATUS "XSQ_BUILD_APPS is OFF: the xsq-experiment tests (tests/runner) are not added")
@@ -17,7 +18,7 @@ if(NOT XSQ_RUNNER_TEST_PYTHON)
   return()
 endif()
 
-foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env)
+foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})

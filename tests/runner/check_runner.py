@@ -3,7 +3,8 @@
 
     check_runner.py CHECK RUNNER WORK_DIR
 
-CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib. RUNNER is the
+CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
+env_file. RUNNER is the
 xsq-experiment executable; WORK_DIR a scratch folder (emptied first). Only the standard library is
 used; the figures are checked only when the runner's python (XSQ_PYTHON or /usr/bin/python3) has
 matplotlib. Exit status 0 passes, anything else fails.
@@ -340,6 +341,52 @@ def test_other_env(runner, work):
     with open(os.path.join(out, "tables.md"), encoding="utf-8") as f:
         tables = f.read()
     check("docs/gridworld.md" not in tables, "tables.md cites docs/gridworld.md for frozenlake")
+    # Its 2-D layout (Environment::layout()) is in summary.json, and drawn as maps.png.
+    check(worlds[0].get("layout") == ["SFFF", "FHFH", "FFFH", "HFFG"],
+          "frozenlake 4x4 layout %r" % worlds[0].get("layout"))
+    if has_matplotlib():
+        out2 = os.path.join(work, "plotted")
+        run(runner, ["--env", "taxi", "--seeds", "1", "--steps", "1000", "--algorithms", "q",
+                     "--out", out2])
+        with open(os.path.join(out2, "summary.json"), encoding="utf-8") as f:
+            taxi = json.load(f)["worlds"][0]
+        check(taxi.get("layout", [""])[0] == "+---------+" and len(taxi["layout"]) == 7,
+              "taxi layout %r" % taxi.get("layout"))
+        check_figures(out2)
+
+
+def test_env_file(runner, work):
+    """--env-file: the shipped MDP file (FrozenLake 4x4 written out by write_mdp) gives the same
+    runs as the built-in frozenlake:map=4x4, byte for byte; a missing or malformed file is refused
+    with exit 2, the path (and line) named and nothing written."""
+    fixture = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fixtures", "mdps",
+                           "frozenlake-4x4.mdp")
+    common = ["--algorithms", ",".join(algorithms(runner)), "--seeds", "2", "--steps", "3000",
+              "--no-plot"]
+    from_file, builtin = os.path.join(work, "file"), os.path.join(work, "builtin")
+    run(runner, ["--env-file", fixture, "--out", from_file] + common)
+    run(runner, ["--env", "frozenlake:map=4x4", "--out", builtin] + common)
+    check(filecmp.cmp(os.path.join(from_file, "runs.csv"), os.path.join(builtin, "runs.csv"),
+                      shallow=False), "runs.csv of --env-file differs from frozenlake:map=4x4")
+    with open(os.path.join(from_file, "summary.json"), encoding="utf-8") as f:
+        summary = json.load(f)
+    check(summary["protocol"]["environment"].startswith("mdp:file="), "environment %r"
+          % summary["protocol"]["environment"])
+    world = summary["worlds"][0]
+    check(abs(world["optimal_return"] - 0.7442) < 1e-4, "optimum %r" % world["optimal_return"])
+    check("layout" not in world, "an MDP file has no 2-D layout: %r" % world.get("layout"))
+    bad = os.path.join(work, "bad.mdp")
+    with open(bad, "w", encoding="utf-8") as f:
+        f.write("xsq-mdp 1\nstates 2\n")
+    missing = os.path.join(work, "missing.mdp")
+    for path, needle in [(missing, missing), (bad, bad + ": line 2")]:
+        out = os.path.join(work, "refused")
+        proc = run(runner, ["--env-file", path, "--out", out] + common, expect=2)
+        check(needle in proc.stderr, "message %r does not name %r" % (proc.stderr, needle))
+        check(not os.path.exists(out), "%s written for a refused MDP file" % out)
+    proc = run(runner, ["--env-file", fixture, "--env", "taxi", "--out", out] + common, expect=2)
+    check("already given (--env-file)" in proc.stderr, "message %r" % proc.stderr)
+    check(not os.path.exists(out), "%s written for --env-file with --env" % out)
 
 
 CHECKS = {
@@ -349,6 +396,7 @@ CHECKS = {
     "bad_arguments": test_bad_arguments,
     "no_matplotlib": test_no_matplotlib,
     "other_env": test_other_env,
+    "env_file": test_env_file,
 }
 
 

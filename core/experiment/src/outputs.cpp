@@ -139,6 +139,9 @@ struct WorldInfo {
   int32_t states = 0, actions = 0;
   bool grid = false;  // a grid world: rows and cols are its fine grid's
   int32_t rows = 0, cols = 0;
+  // Environment::layout() of another environment than the grid world (whose picture is the base
+  // map at the scenario's cell size)
+  std::vector<std::string> layout;
   // finite_horizon_value() within max_steps (solve() at gamma without truncation); none when
   // value iteration failed (e.g. no model)
   std::optional<double> optimum;
@@ -185,6 +188,8 @@ struct Analysis {
           w.grid = true;
           w.rows = grid->rows();
           w.cols = grid->cols();
+        } else {
+          w.layout = world->layout();
         }
         w.lowest = lowest_return(*world);
         try {
@@ -370,6 +375,7 @@ std::string summary_json(const Analysis& an) {
                 : std::string()) +
            ", \"states\": " + std::to_string(w.states) +
            ", \"actions\": " + std::to_string(w.actions) +
+           (w.layout.empty() ? std::string() : ", \"layout\": " + json_list(w.layout, str)) +
            ", \"optimal_return\": " + optional_num(w.optimum) +
            ", \"min_return\": " + optional_num(w.lowest) +
            ", \"paper_setting\": " + (w.paper ? "true" : "false") + "}";

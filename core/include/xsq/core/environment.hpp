@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "xsq/core/rng.hpp"
@@ -81,6 +82,12 @@ class Environment {
   // the per-step cost (cliffwalking, taxi) overrides it with the return of a truncated episode
   // that only paid that cost.
   virtual std::optional<double> failure_return() const;
+  // A picture of the environment's 2-D layout, one string per row (equal lengths), in the
+  // characters its docs give: the grid world its fine map (. open, # obstacle, ~ cliff, G goal,
+  // S start), cliffwalking and frozenlake their cells (S start, G goal, C cliff, F frozen,
+  // H hole, . open), taxi Gymnasium's wall map ('+', '-', '|' walls, ':' no wall, R G Y B the
+  // four locations). Empty (the default) when the environment has no 2-D layout.
+  virtual std::vector<std::string> layout() const { return {}; }
 };
 
 // An MDP given by callbacks. The callbacks may throw xsq::Error; results are validated (a state

@@ -83,6 +83,8 @@ class GridWorld final : public Environment, public FiniteModel {
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override;
   std::vector<StartState> start_distribution() const override { return {{start_state_, 1.0}}; }
   bool is_terminal(int32_t state) const override { return is_goal(state); }
+  // The fine map, one string per fine row, with the start cell's 'S'.
+  std::vector<std::string> layout() const override;
 
   // Deterministic successor of (state, move direction `action`), ignoring slip.
   StepResult move(int32_t state, int32_t action) const;
