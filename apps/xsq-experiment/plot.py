@@ -151,7 +151,7 @@ def plot_curves(plt, summary, out_dir):
     groups = {(g["config"], g["scenario"], g["algorithm"]): g for g in summary["groups"]}
     worlds = {(w["config"], w["scenario"]): w for w in summary["worlds"]}
     nrows, ncols = len(configs), len(scenarios)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows + 0.6),
+    fig, axes = plt.subplots(nrows, ncols, figsize=(max(4.6 * ncols, 7.4), 3.6 * nrows + 0.6 + (0.3 if ncols < 3 else 0)),
                              squeeze=False, sharey=True)
     # From the return of a failed run to the optimum (the grid world: -200 to 95), or the curves'
     # range where the environment has neither.
@@ -193,9 +193,9 @@ def plot_curves(plt, summary, out_dir):
             ax.set_ylim(*ylim)
             ax.grid(True, linewidth=0.3, alpha=0.5)
     fig.legend(list(handles.values()), list(handles.keys()), loc="lower center",
-               ncol=min(len(handles), 6), frameon=False)
+               ncol=min(len(handles), 6 if ncols >= 3 else 3), frameon=False)
     fig.suptitle("Mean test return ± 1 sd over %d runs" % len(protocol["seeds"]), fontsize=11)
-    fig.tight_layout(rect=(0, 0.08 if nrows == 1 else 0.04, 1, 1))
+    fig.tight_layout(rect=(0, (0.08 if nrows == 1 else 0.04) * (2 if ncols < 3 else 1), 1, 1))
     fig.savefig(os.path.join(out_dir, "curves.png"), dpi=110, metadata={"Software": None})
     fig.savefig(os.path.join(out_dir, "curves.svg"), metadata={"Date": None, "Creator": None})
     plt.close(fig)
