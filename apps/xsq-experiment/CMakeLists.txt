@@ -4,6 +4,7 @@
 # runs as installed.
 add_executable(xsq-experiment main.cpp cli.cpp pool.cpp)
 target_link_libraries(xsq-experiment PRIVATE xsq::experiment)
+target_compile_definitions(xsq-experiment PRIVATE XSQ_TOOL_VERSION="${PROJECT_VERSION}")
 target_compile_options(xsq-experiment PRIVATE ${XSQ_WARNINGS})
 target_compile_definitions(xsq-experiment PRIVATE
   XSQ_EXPERIMENT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -71,6 +71,7 @@ How to run it:
   --list-keys           print the configuration keys (--set, --grid) with defaults and meanings
   --list-envs           print the environments of this build with their parameters
   -h, --help            this text
+  --version             print the version and exit
 
 merge PART...           combine the parts written by --shard (folders holding part files, or
                         the files) into the outputs a single run would have written
@@ -123,6 +124,9 @@ Command parse(int argc, char** argv) {
 
     if (arg == "-h" || arg == "--help") {
       cmd.mode = Command::Mode::Help;
+      return cmd;
+    } else if (arg == "--version") {
+      cmd.mode = Command::Mode::Version;
       return cmd;
     } else if (arg == "--list-algorithms") {
       cmd.mode = Command::Mode::ListAlgorithms;

@@ -24,7 +24,7 @@ class UsageError : public std::runtime_error {
 using RunSpec = xsq::RunSpec;
 
 struct Command {
-  enum class Mode { Run, Merge, Help, ListAlgorithms, ListKeys, ListEnvs };
+  enum class Mode { Run, Merge, Help, Version, ListAlgorithms, ListKeys, ListEnvs };
   Mode mode = Mode::Run;
   RunSpec spec;
   std::string out = "results";

@@ -364,6 +364,10 @@ int main(int argc, char** argv) {
       case Command::Mode::Help:
         std::cout << usage_text();
         return 0;
+      case Command::Mode::Version:
+        std::cout << "xsq-experiment " << XSQ_TOOL_VERSION << " (libxsq " << XSQ_TOOL_VERSION
+                  << ", the core linked in)\n";
+        return 0;
       case Command::Mode::ListAlgorithms:
         for (const auto& a : xsq::agent_algorithms()) std::cout << a << "\n";
         return 0;

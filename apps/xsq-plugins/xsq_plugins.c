@@ -9,6 +9,7 @@
  *     --samples N    pairs sampled (default 5000)
  *     --seed S       sampling seed (default 0)
  *   xsq-plugins load FILE...                   load the files explicitly (no scan) and list
+ *   xsq-plugins --version                      the version built against and the one loaded
  *
  * The scan reads XSQ_PLUGIN_PATH (':'-separated) when it is set, else the folder of libxsq.so and
  * the install folder. Exit status: 0 on success, 1 when the check finds a violation or a step
@@ -23,7 +24,8 @@ static void usage(FILE* out) {
   fprintf(out,
           "usage: xsq-plugins [list]\n"
           "       xsq-plugins check NAME [PARAMS] [--scenario K] [--samples N] [--seed S]\n"
-          "       xsq-plugins load FILE...\n");
+          "       xsq-plugins load FILE...\n"
+          "       xsq-plugins --version\n");
 }
 
 static int fail(const char* what, xsq_status status) {
@@ -164,6 +166,12 @@ int main(int argc, char** argv) {
   if (strcmp(command, "-h") == 0 || strcmp(command, "--help") == 0 ||
       strcmp(command, "help") == 0) {
     usage(stdout);
+    return 0;
+  }
+  if (strcmp(command, "--version") == 0) {
+    /* The version built against and the one loaded (they differ after a library upgrade). */
+    printf("xsq-plugins %s (libxsq %s loaded, ABI %d)\n", XSQ_VERSION_STRING, xsq_version_string(),
+           (int)xsq_abi_version());
     return 0;
   }
   if (strcmp(command, "list") != 0 && strcmp(command, "check") != 0 &&

@@ -86,6 +86,11 @@ if(TARGET xsq-plugins)
   set_tests_properties(plugins.tool_check_violation PROPERTIES LABELS plugins
     ENVIRONMENT "XSQ_PLUGIN_PATH=${XSQ_FIXTURE_ROOT}/behave"
     PASS_REGULAR_EXPRESSION "over_fixture.*breaks the contract \\(range\\).* = 1.5 is not")
+  # --version: the version built against and the one loaded, both this project's.
+  string(REPLACE "." "\\." xsq_version_re "${PROJECT_VERSION}")
+  add_test(NAME plugins.tool_version COMMAND xsq-plugins --version)
+  set_tests_properties(plugins.tool_version PROPERTIES LABELS plugins
+    PASS_REGULAR_EXPRESSION "^xsq-plugins ${xsq_version_re} \\(libxsq ${xsq_version_re} loaded, ABI [0-9]+\\)")
 endif()
 
 # Install test: cmake --install into a temporary prefix, build examples/custom_plugin against it

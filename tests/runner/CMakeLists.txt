@@ -24,5 +24,10 @@ foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_e
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})
   set_tests_properties(runner.${check} PROPERTIES LABELS runner TIMEOUT 120)
 endforeach()
+# --version: this project's version.
+string(REPLACE "." "\\." xsq_version_re "${PROJECT_VERSION}")
+add_test(NAME runner.version COMMAND xsq-experiment --version)
+set_tests_properties(runner.version PROPERTIES LABELS runner
+  PASS_REGULAR_EXPRESSION "^xsq-experiment ${xsq_version_re} ")
 # The runner's thread pool: --threads determinism and shard + merge (.ci/sanitize tsan).
 set_property(TEST runner.threads runner.shard_merge APPEND PROPERTY LABELS concurrency)
