@@ -143,15 +143,52 @@ def plot_layouts(plt, summary, out_dir):
     plt.close(fig)
 
 
+# Line styles by algorithm, so that curves that lie on each other can still be told apart: the
+# dashed and dotted ones are drawn over the solid ones.
+STYLES = {
+    "q": ("-", 1.6, 1),
+    "xsq": ("-", 1.4, 2),
+    "qlsmooth_act": ((0, (5, 3)), 1.4, 3),
+    "qs": ((0, (6, 2, 1, 2)), 1.3, 4),
+    "qlsmooth_obs": ((0, (1.2, 1.8)), 1.8, 5),
+}
+
+
+def style_of(algorithm):
+    return STYLES.get(algorithm, ((0, (3, 1, 1, 1)), 1.3, 6))
+
+
+def thousands(x, _pos=None):
+    """Tick label in thousands: 20000 -> '20k'."""
+    if x == 0:
+        return "0"
+    if abs(x) >= 1000:
+        k = x / 1000.0
+        return ("%dk" % k) if k == int(k) else ("%.1fk" % k)
+    return "%g" % x
+
+
+def run_curves(summary):
+    """(config, scenario, algorithm) -> the runs' curves, for the bands' clipping."""
+    out = {}
+    for r in summary.get("runs", []):
+        out.setdefault((r["config"], r["scenario"], r["algorithm"]), []).append(r["curve"])
+    return out
+
+
 def plot_curves(plt, summary, out_dir):
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
     protocol = summary["protocol"]
     configs = [c["label"] for c in summary["configurations"]]
     scenarios = protocol["scenarios"]
     algorithms = protocol["algorithms"]
     groups = {(g["config"], g["scenario"], g["algorithm"]): g for g in summary["groups"]}
     worlds = {(w["config"], w["scenario"]): w for w in summary["worlds"]}
+    curves_of = run_curves(summary)
     nrows, ncols = len(configs), len(scenarios)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(max(4.6 * ncols, 7.4), 3.6 * nrows + 0.6 + (0.3 if ncols < 3 else 0)),
+    fig, axes = plt.subplots(nrows, ncols,
+                             figsize=(max(4.6 * ncols, 7.4),
+                                      3.6 * nrows + 0.6 + (0.3 if ncols < 3 else 0)),
                              squeeze=False, sharey=True)
     # From the return of a failed run to the optimum (the grid world: -200 to 95), or the curves'
     # range where the environment has neither.
@@ -163,38 +200,68 @@ def plot_curves(plt, summary, out_dir):
     span = (hi - lo) or 1.0
     ylim = (lo - 0.034 * span, hi + 0.05 * span)
     handles = {}
+    letters = "abcdefghijklmnopqrstuvwxyz"
     for r, config in enumerate(configs):
         for c, scenario in enumerate(scenarios):
             ax = axes[r][c]
+            drawn = []
             for algorithm in algorithms:
                 g = groups[(config, scenario, algorithm)]
                 steps = g["curve"]["steps"]
                 mean = g["curve"]["mean"]
                 sd = g["curve"]["sd"]
                 colour = colour_of(algorithm, algorithms)
-                line, = ax.plot(steps, mean, color=colour, linewidth=1.4, label=g["name"])
-                ax.fill_between(steps, [m - s for m, s in zip(mean, sd)],
-                                [m + s for m, s in zip(mean, sd)], color=colour, alpha=0.18,
-                                linewidth=0)
+                dash, width, z = style_of(algorithm)
+                line, = ax.plot(steps, mean, color=colour, linewidth=width, linestyle=dash,
+                                label=g["name"], zorder=3 + z)
+                # Mean ± 1 sd, clipped to the range the runs themselves reached at each point
+                # (a band never shows a return no run had, e.g. above the optimum).
+                runs = curves_of.get((config, scenario, algorithm))
+                lower = [m - s for m, s in zip(mean, sd)]
+                upper = [m + s for m, s in zip(mean, sd)]
+                if runs:
+                    lower = [max(v, min(col)) for v, col in zip(lower, zip(*runs))]
+                    upper = [min(v, max(col)) for v, col in zip(upper, zip(*runs))]
+                ax.fill_between(steps, lower, upper, color=colour, alpha=0.14, linewidth=0,
+                                zorder=1)
                 handles[g["name"]] = line
+                drawn.append((g["name"], mean))
+            # Curves that coincide at every point are named, since one hides the other.
+            same = []
+            for i in range(len(drawn)):
+                for j in range(i + 1, len(drawn)):
+                    if drawn[i][1] == drawn[j][1]:
+                        same.append("%s = %s" % (drawn[i][0], drawn[j][0]))
+            if same:
+                ax.text(0.99, 0.03, "identical curves:\n" + "\n".join(same),
+                        transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                        color="#404040", zorder=20,
+                        bbox=dict(facecolor="white", alpha=0.8, edgecolor="none", pad=1.5))
             optimum = worlds[(config, scenario)]["optimal_return"]
             if optimum is not None:
                 line = ax.axhline(optimum, color="black", linestyle="--", linewidth=0.8,
-                                  label="optimum")
+                                  label="optimum", zorder=2)
                 handles["optimum"] = line
             title = ("Scenario %d" % scenario if "rows" in worlds[(config, scenario)]
                      else protocol["environment"])
             if len(configs) > 1:
                 title += "\n" + config
             ax.set_title(title, fontsize=10)
+            if nrows * ncols > 1:
+                ax.text(-0.02, 1.02, "(%s)" % letters[(r * ncols + c) % len(letters)],
+                        transform=ax.transAxes, ha="right", va="bottom", fontsize=10,
+                        fontweight="bold")
             ax.set_xlabel("learning steps")
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]))
+            ax.xaxis.set_major_formatter(FuncFormatter(thousands))
             if c == 0:
                 ax.set_ylabel("mean test return")
             ax.set_ylim(*ylim)
             ax.grid(True, linewidth=0.3, alpha=0.5)
     fig.legend(list(handles.values()), list(handles.keys()), loc="lower center",
-               ncol=min(len(handles), 6 if ncols >= 3 else 3), frameon=False)
-    fig.suptitle("Mean test return ± 1 sd over %d runs" % len(protocol["seeds"]), fontsize=11)
+               ncol=min(len(handles), 6 if ncols >= 3 else 3), frameon=False, handlelength=3)
+    fig.suptitle("Mean test return ± 1 sd (clipped to the runs' range) over %d runs"
+                 % len(protocol["seeds"]), fontsize=11)
     fig.tight_layout(rect=(0, (0.08 if nrows == 1 else 0.04) * (2 if ncols < 3 else 1), 1, 1))
     fig.savefig(os.path.join(out_dir, "curves.png"), dpi=110, metadata={"Software": None})
     fig.savefig(os.path.join(out_dir, "curves.svg"), metadata={"Date": None, "Creator": None})
