@@ -7,7 +7,7 @@
  * Discovery happens only when asked: xsq_registry_load (one file, any name), xsq_registry_scan (the
  * folders of XSQ_PLUGIN_PATH, ':'-separated, which replaces the defaults when set; else the folder
  * of libxsq.so, its xsq/plugins subfolder, ../lib/xsq/plugins beside it, and the install folder
- * <prefix>/lib/xsq/plugins), xsq_registry_scan_folder (one folder). A scan opens only files named
+ * PREFIX/lib/xsq/plugins), xsq_registry_scan_folder (one folder). A scan opens only files named
  * libxsq_*.so, in name order within a folder, and never stops at a refused file. When two plugins
  * have the same name the first one found wins and the later one is refused
  * (XSQ_ERR_PLUGIN_DUPLICATE, naming both paths).
