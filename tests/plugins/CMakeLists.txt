@@ -39,6 +39,13 @@ xsq_fixture(contract behave FIXTURE_CONTRACT)
 xsq_fixture(two behave FIXTURE_TWO)
 file(WRITE ${XSQ_FIXTURE_ROOT}/behave/garbage.so "not named libxsq_*.so: a scan ignores it\n")
 file(WRITE ${XSQ_FIXTURE_ROOT}/behave/libxsq_garbage.so.1 "not ending in .so: ignored\n")
+# crash/: libraries that would crash, end or hang a host that loaded them: the out-of-process
+# probe refuses each (test_probe.c).
+file(MAKE_DIRECTORY ${XSQ_FIXTURE_ROOT}/crash)
+xsq_fixture(badptr crash FIXTURE_BADPTR)
+xsq_fixture(abort crash FIXTURE_ABORT)
+xsq_fixture(exit crash FIXTURE_EXIT)
+xsq_fixture(hang crash FIXTURE_HANG)
 # custom/: the plugin of examples/custom_plugin, built in-tree.
 xsq_add_plugin(NAME manhattan TARGET xsq_fixture_custom_manhattan NO_INSTALL
   SOURCES ${PROJECT_SOURCE_DIR}/examples/custom_plugin/manhattan.c
@@ -86,6 +93,13 @@ if(TARGET xsq-plugins)
   set_tests_properties(plugins.tool_check_violation PROPERTIES LABELS plugins
     ENVIRONMENT "XSQ_PLUGIN_PATH=${XSQ_FIXTURE_ROOT}/behave"
     PASS_REGULAR_EXPRESSION "over_fixture.*breaks the contract \\(range\\).* = 1.5 is not")
+  # The reported defect: a truncated plugin (a partly copied install) killed any process that
+  # scanned it (SIGBUS). The probe refuses it and the tool lists it.
+  add_test(NAME plugins.tool_truncated
+    COMMAND sh -c "d=$(mktemp -d) && head -c 3000 \"$1\" > \"$d/libxsq_trunc.so\" && XSQ_PLUGIN_PATH=\"$d\" \"$2\" list; rc=$?; rm -rf \"$d\"; exit $rc"
+            sh $<TARGET_FILE:xsq_plugin_gaussian> $<TARGET_FILE:xsq-plugins>)
+  set_tests_properties(plugins.tool_truncated PROPERTIES LABELS plugins
+    PASS_REGULAR_EXPRESSION "libxsq_trunc.so: loading or calling it crashed the plugin probe with signal 7 \\(SIGBUS")
   # --version: the version built against and the one loaded, both this project's.
   string(REPLACE "." "\\." xsq_version_re "${PROJECT_VERSION}")
   add_test(NAME plugins.tool_version COMMAND xsq-plugins --version)

@@ -2,6 +2,9 @@
 // scan opens and the search path (see loader.hpp).
 #include "loader.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <dlfcn.h>
 #include <link.h>
 
@@ -12,6 +15,8 @@
 #include <map>
 #include <mutex>
 #include <system_error>
+
+#include "probe.hpp"
 
 #ifndef XSQ_INSTALL_PLUGIN_DIR
 #define XSQ_INSTALL_PLUGIN_DIR "/usr/local/lib/xsq/plugins"
@@ -106,6 +111,14 @@ std::mutex& entry_mutex() {
 // no ordering against another thread's last reads of it: a race ThreadSanitizer reported.)
 std::shared_ptr<Library> open_shared(const std::string& path) {
   static std::map<void*, std::shared_ptr<Library>> loaded;
+  // A file this process has not loaded yet is first loaded and exercised by the out-of-process
+  // probe (probe.hpp): one that would crash, abort, exit or hang is refused before the host maps
+  // it.
+  if (void* already = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_NOLOAD)) {
+    dlclose(already);
+  } else {
+    probe_before_load(path);
+  }
   dlerror();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
@@ -138,6 +151,12 @@ std::shared_ptr<Library> open_shared(const std::string& path) {
     clear_plugin_error();
     const xsq_similarity_plugin* d = entry(XSQ_PLUGIN_ABI_VERSION, index, &kHost);
     if (d == nullptr) break;
+    // A descriptor pointer into unmapped memory is refused before it is read (without the probe,
+    // or for a plugin whose entry answers differently in the host, it would fault here).
+    if (!is_mapped(d, 2 * sizeof(uint32_t)) || !is_mapped(d, d->struct_size))
+      throw Refusal(ErrorCode::PluginContract, path,
+                    XSQ_PLUGIN_ENTRY_SYMBOL " returned a descriptor pointer (index " +
+                        std::to_string(index) + ") that points into no mapped memory");
     library->descriptors.push_back(d);
   }
   loaded[handle] = library;
@@ -169,6 +188,10 @@ std::vector<std::shared_ptr<const Entry>> open_library(const std::string& path,
                     which + " has struct_size " + std::to_string(d->struct_size) +
                         ", smaller than the " + std::to_string(XSQ_SIMILARITY_PLUGIN_SIZE_1_0) +
                         " bytes of a plugin ABI 1.0 descriptor");
+    for (const char* text : {d->name, d->description, d->version})
+      if (text != nullptr && !is_mapped(text, 1))
+        throw Refusal(ErrorCode::PluginContract, path,
+                      which + " has a name, description or version pointer into no mapped memory");
     if (!valid_name(d->name))
       throw Refusal(ErrorCode::PluginInvalidName, path,
                     "invalid similarity name " +
@@ -215,6 +238,25 @@ std::vector<std::shared_ptr<const Entry>> open_library(const std::string& path,
 // ---------------------------------------------------------------------------------------------
 // Discovery on the file system.
 
+void check_permissions(const std::string& path) {
+  struct stat file, folder;
+  if (::stat(path.c_str(), &file) != 0) return;  // reported by the load itself
+  if (file.st_mode & S_IWOTH)
+    throw Refusal(ErrorCode::PluginNotLoadable, path,
+                  "refused: the file is writable by every user (anyone could replace the code "
+                  "this process would run; chmod o-w it)");
+  const std::string dir = fs::path(path).parent_path().string();
+  if (::stat(dir.c_str(), &folder) != 0) return;
+  if (!(folder.st_mode & S_IWOTH)) return;
+  const bool sticky = (folder.st_mode & S_ISVTX) != 0;
+  const bool trusted_owner = file.st_uid == ::geteuid() || file.st_uid == 0;
+  if (!sticky || !trusted_owner)
+    throw Refusal(ErrorCode::PluginNotLoadable, path,
+                  std::string("refused: its folder ") + dir + " is writable by every user" +
+                      (sticky ? " and the file belongs to another user" : "") +
+                      " (anyone could put code there for this process to run)");
+}
+
 std::string canonical_file(const std::string& path) {
   if (path.empty()) throw Refusal(ErrorCode::PluginNotLoadable, "\"\"", "empty path");
   std::error_code ec;
@@ -222,6 +264,7 @@ std::string canonical_file(const std::string& path) {
   if (ec) throw Refusal(ErrorCode::PluginNotLoadable, path, "cannot open: " + ec.message());
   if (!fs::is_regular_file(p, ec))
     throw Refusal(ErrorCode::PluginNotLoadable, p.string(), "not a regular file");
+  check_permissions(p.string());
   return p.string();
 }
 
@@ -234,7 +277,10 @@ bool is_plugin_file_name(const std::string& name) {
          name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-// The file holding this code: libxsq.so, or the executable when the core is linked statically.
+}  // namespace
+
+// The folder of the file holding this code: libxsq.so, or the executable when the core is linked
+// statically.
 std::string core_binary_dir() {
   Dl_info info;
   void* extra = nullptr;
@@ -254,8 +300,6 @@ std::string core_binary_dir() {
   return p.parent_path().string();
 }
 
-}  // namespace
-
 std::vector<std::string> plugin_files(const std::string& folder) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) return {};
@@ -273,7 +317,8 @@ std::vector<std::string> plugin_files(const std::string& folder) {
 
 std::vector<std::string> search_path() {
   std::vector<std::string> candidates;
-  if (const char* env = std::getenv("XSQ_PLUGIN_PATH")) {
+  // secure_getenv: like ld.so with LD_LIBRARY_PATH, a privileged (setuid) program ignores it.
+  if (const char* env = secure_getenv("XSQ_PLUGIN_PATH")) {
     const std::string text(env);
     size_t start = 0;
     while (start <= text.size()) {

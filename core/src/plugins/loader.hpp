@@ -72,8 +72,13 @@ std::vector<std::shared_ptr<const Entry>> open_library(const std::string& path,
 // ---------------------------------------------------------------------------------------------
 // Discovery on the file system.
 
-// Canonical path of an existing regular file, or a Refusal(PluginNotLoadable).
+// Canonical path of an existing regular file, or a Refusal(PluginNotLoadable); also refused: a
+// file writable by every user, or in a folder writable by every user (unless the folder is sticky,
+// like /tmp, and the file belongs to this user or root): check_permissions.
 std::string canonical_file(const std::string& path);
+void check_permissions(const std::string& path);
+// The folder of the file holding the core: libxsq.so, or the program that links the core.
+std::string core_binary_dir();
 // The files a scan of `folder` opens: regular files named libxsq_*.so, in name order (none when
 // the folder does not exist or cannot be read).
 std::vector<std::string> plugin_files(const std::string& folder);

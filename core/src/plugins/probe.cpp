@@ -1,0 +1,249 @@
+// The out-of-process plugin probe (see probe.hpp).
+#include "probe.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
+
+#include "loader.hpp"
+
+extern char** environ;
+
+#ifndef XSQ_INSTALL_PROBE
+#define XSQ_INSTALL_PROBE "/usr/local/lib/xsq/xsq-plugin-probe"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace xsq::plugins {
+
+namespace {
+
+constexpr const char* kProbeName = "xsq-plugin-probe";
+constexpr size_t kKeptOutput = 2048;
+
+std::string env_text(const char* name) {
+  const char* v = secure_getenv(name);
+  return v != nullptr ? std::string(v) : std::string();
+}
+
+bool executable(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(p.c_str(), X_OK) == 0;
+}
+
+std::vector<std::string> probe_candidates() {
+  std::vector<std::string> out;
+  const std::string dir = core_binary_dir();
+  if (!dir.empty()) {
+    out.push_back(dir + "/xsq/" + kProbeName);         // beside libxsq.so: lib/xsq/
+    out.push_back(dir + "/../lib/xsq/" + kProbeName);  // beside a program in bin/
+  }
+  out.push_back(XSQ_INSTALL_PROBE);
+  return out;
+}
+
+// FNV-1a, 64 bits, over the file's bytes: with size and mtime, the cache key of a probe result.
+std::optional<uint64_t> content_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  uint64_t h = 1469598103934665603ull;
+  char buf[65536];
+  while (in) {
+    in.read(buf, sizeof buf);
+    const std::streamsize n = in.gcount();
+    for (std::streamsize i = 0; i < n; ++i) {
+      h ^= static_cast<unsigned char>(buf[i]);
+      h *= 1099511628211ull;
+    }
+  }
+  return h;
+}
+
+std::string signal_text(int sig) {
+  const char* abbrev = sigabbrev_np(sig);
+  const char* desc = strsignal(sig);
+  std::string s = "signal " + std::to_string(sig);
+  if (abbrev != nullptr)
+    s += std::string(" (SIG") + abbrev + (desc ? std::string(", ") + desc : "") + ")";
+  return s;
+}
+
+// The last lines the probe printed, for the message (a plugin's abort message, a sanitizer's).
+std::string tail_of(const std::string& out) {
+  std::string t = out.size() > kKeptOutput ? out.substr(out.size() - kKeptOutput) : out;
+  while (!t.empty() && (t.back() == '\n' || t.back() == '\r')) t.pop_back();
+  const auto nl = t.rfind('\n');
+  if (nl != std::string::npos) t = t.substr(nl + 1);
+  return t;
+}
+
+// Runs the probe on `path`; the reason to refuse it, or nothing.
+std::optional<std::string> run_probe(const std::string& program, const std::string& path) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    return std::string("cannot probe: pipe: ") + std::strerror(errno);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+  std::string arg0 = program, arg1 = path;
+  char* argv[] = {arg0.data(), arg1.data(), nullptr};
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(fds[1]);
+  if (rc != 0) {
+    ::close(fds[0]);
+    return "cannot run the plugin probe " + program + ": " + std::strerror(rc);
+  }
+  double timeout_s = 10.0;
+  if (const std::string t = env_text("XSQ_PLUGIN_PROBE_TIMEOUT"); !t.empty()) {
+    char* end = nullptr;
+    const double v = std::strtod(t.c_str(), &end);
+    if (end != t.c_str() && *end == '\0' && v > 0 && v <= 3600) timeout_s = v;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  std::string output;
+  bool timed_out = false;
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    if (left <= 0) {
+      timed_out = true;
+      break;
+    }
+    struct pollfd pfd = {fds[0], POLLIN, 0};
+    const int pr = ::poll(&pfd, 1, static_cast<int>(left));
+    if (pr < 0 && errno == EINTR) continue;
+    if (pr <= 0) {
+      timed_out = pr == 0;
+      if (pr == 0) break;
+      break;
+    }
+    char buf[4096];
+    const ssize_t n = ::read(fds[0], buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // EOF: the probe (and whatever it started) closed its output
+    output.append(buf, static_cast<size_t>(n));
+    if (output.size() > 4 * kKeptOutput) output.erase(0, output.size() - 2 * kKeptOutput);
+  }
+  ::close(fds[0]);
+  if (timed_out) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const std::string said = tail_of(output);
+  const std::string suffix = said.empty() ? std::string() : "; it printed: " + said;
+  if (timed_out)
+    return "loading it did not finish within " + std::to_string(static_cast<int>(timeout_s)) +
+           " s in the plugin probe (killed; XSQ_PLUGIN_PROBE_TIMEOUT sets the limit)" + suffix;
+  if (WIFSIGNALED(status))
+    return "loading or calling it crashed the plugin probe with " + signal_text(WTERMSIG(status)) +
+           " (a truncated or corrupt file, or a plugin that faults, aborts or is killed)" + suffix;
+  if (WIFEXITED(status)) {
+    const int code = WEXITSTATUS(status);
+    const bool finished = output.find("probed ") != std::string::npos;
+    if (code == 0 && finished) return std::nullopt;
+    if (code == 1 && output.empty()) return std::nullopt;  // not loadable: the host says why
+    return "the plugin ended the probe process with exit status " + std::to_string(code) +
+           " before the probe finished (a plugin may not exit)" + suffix;
+  }
+  return std::string("the plugin probe ended abnormally") + suffix;
+}
+
+}  // namespace
+
+std::string probe_program() {
+  const std::string mode = env_text("XSQ_PLUGIN_PROBE");
+  if (mode == "off") return std::string();
+  if (!mode.empty()) {
+    if (!executable(mode))
+      throw Error(ErrorCode::Io, "XSQ_PLUGIN_PROBE='" + mode +
+                                     "' is not an executable file (give the path of " + kProbeName +
+                                     ", or 'off' to load plugins without a probe)");
+    return mode;
+  }
+  std::string tried;
+  for (const auto& c : probe_candidates()) {
+    std::error_code ec;
+    const fs::path p = fs::weakly_canonical(fs::path(c), ec);
+    const std::string s = ec ? c : p.string();
+    if (executable(s)) return s;
+    tried += (tried.empty() ? "" : ", ") + s;
+  }
+  throw Error(ErrorCode::Io, std::string("the plugin probe ") + kProbeName +
+                                 " was not found (tried " + tried +
+                                 "); install it beside libxsq, set XSQ_PLUGIN_PROBE to its path, "
+                                 "or XSQ_PLUGIN_PROBE=off to load plugins in the process");
+}
+
+void probe_before_load(const std::string& path) {
+  std::string program;
+  try {
+    program = probe_program();
+  } catch (const Error& e) {
+    throw Refusal(ErrorCode::PluginNotLoadable, path, std::string("not probed: ") + e.what());
+  }
+  if (program.empty()) return;
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0)
+    throw Refusal(ErrorCode::PluginNotLoadable, path,
+                  std::string("cannot open: ") + std::strerror(errno));
+  const std::optional<uint64_t> hash = content_hash(path);
+  if (!hash)
+    throw Refusal(ErrorCode::PluginNotLoadable, path,
+                  std::string("cannot read: ") + std::strerror(errno));
+  const std::string key = path + '\n' + std::to_string(st.st_size) + '\n' +
+                          std::to_string(st.st_mtim.tv_sec) + '.' +
+                          std::to_string(st.st_mtim.tv_nsec) + '\n' + std::to_string(*hash);
+  static std::mutex mutex;
+  static std::map<std::string, std::optional<std::string>> cache;
+  std::optional<std::string> verdict;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto it = cache.find(key);
+    if (it != cache.end()) {
+      verdict = it->second;
+    } else {
+      verdict = run_probe(program, path);
+      cache.emplace(key, verdict);
+    }
+  }
+  if (verdict) throw Refusal(ErrorCode::PluginNotLoadable, path, *verdict);
+}
+
+bool is_mapped(const void* p, size_t n) {
+  if (p == nullptr) return false;
+  const long page = ::sysconf(_SC_PAGESIZE);
+  const uintptr_t a = reinterpret_cast<uintptr_t>(p);
+  if (n == 0) n = 1;
+  if (a + n < a) return false;
+  const uintptr_t first = a & ~static_cast<uintptr_t>(page - 1);
+  const uintptr_t last = (a + n - 1) & ~static_cast<uintptr_t>(page - 1);
+  for (uintptr_t q = first;; q += static_cast<uintptr_t>(page)) {
+    unsigned char vec = 0;
+    if (::mincore(reinterpret_cast<void*>(q), static_cast<size_t>(page), &vec) != 0) return false;
+    if (q == last) break;
+  }
+  return true;
+}
+
+}  // namespace xsq::plugins

@@ -1,0 +1,32 @@
+// The out-of-process probe of a plugin file (the model: GStreamer's plugin scanner). Before the
+// host dlopens a file it has not loaded yet, the helper program xsq-plugin-probe
+// (core/probe/xsq_plugin_probe.c) loads it and runs its entry and functions in a process of its
+// own; a file that crashes, aborts, exits or hangs there is refused with what happened, and the
+// host is untouched. Results are cached per process by path, size, modification time and a hash
+// of the content, so each file is probed once.
+//
+// XSQ_PLUGIN_PROBE (read with secure_getenv) selects the mode: unset or empty, the probe found
+// beside libxsq (or the executable that links the core) or in the install folder; "off", no probe
+// (files are loaded in the host directly: a file that crashes ends the host); any other value, the
+// path of the probe program. XSQ_PLUGIN_PROBE_TIMEOUT: seconds before a probe is killed (default
+// 10).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace xsq::plugins {
+
+// Throws Refusal when probing is on and the probe shows that loading `path` (canonical) would
+// harm the host, or when no probe program can be found (naming the places tried and the way to
+// turn probing off). Returns normally when probing is off.
+void probe_before_load(const std::string& path);
+
+// The probe program that probe_before_load uses ("" when probing is off), or throws Error(Io)
+// listing the places tried.
+std::string probe_program();
+
+// Whether the pages of [p, p + n) are mapped in this process (no read happens).
+bool is_mapped(const void* p, size_t n);
+
+}  // namespace xsq::plugins

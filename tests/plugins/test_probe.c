@@ -1,0 +1,262 @@
+/* The out-of-process plugin probe, through the C ABI: files that would crash, abort, end or hang a
+ * host that loaded them are refused with what happened, and the host goes on; a truncated copy of a
+ * shipped plugin (a partly copied install) is refused at every length; a descriptor pointer into
+ * unmapped memory is refused also without the probe; probe results are cached by file identity;
+ * files and folders writable by every user are refused. */
+#include <errno.h>
+#include <limits.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "xsq/xsq.h"
+
+#define FIXTURES XSQ_TEST_FIXTURE_DIR
+#define PLUGINS XSQ_TEST_PLUGIN_DIR
+#define PROBE XSQ_TEST_LIB_DIR "/xsq/xsq-plugin-probe"
+
+static void assert_contains(const char* text, const char* needle) {
+  if (strstr(text, needle) == NULL) fail_msg("'%s' does not contain '%s'", text, needle);
+}
+
+static char* fixture(const char* relative) {
+  static char out[PATH_MAX];
+  char joined[PATH_MAX];
+  snprintf(joined, sizeof joined, "%s/%s", FIXTURES, relative);
+  if (realpath(joined, out) == NULL) snprintf(out, PATH_MAX, "%s", joined);
+  return out;
+}
+
+/* A fresh folder of its own under the build's temporary space. */
+static void temp_folder(char* out, size_t n) {
+  snprintf(out, n, "%s/xsq-probe-XXXXXX", P_tmpdir);
+  assert_non_null(mkdtemp(out));
+}
+
+/* Copies the first `limit` bytes of `from` (all of it for SIZE_MAX) to `to` with `mode`. */
+static long copy_file(const char* from, const char* to, size_t limit, mode_t mode) {
+  FILE* in = fopen(from, "rb");
+  FILE* out = fopen(to, "wb");
+  char buf[4096];
+  size_t total = 0, n;
+  assert_non_null(in);
+  assert_non_null(out);
+  while (total < limit && (n = fread(buf, 1, sizeof buf, in)) > 0) {
+    if (n > limit - total) n = limit - total;
+    assert_int_equal(fwrite(buf, 1, n, out), n);
+    total += n;
+  }
+  fclose(in);
+  fclose(out);
+  assert_int_equal(chmod(to, mode), 0);
+  return (long)total;
+}
+
+/* Loads `path` into a fresh registry; it must be refused with `expected` and a message holding
+ * `needle`. Returns nothing; the host must still be running afterwards (it is: we are here). */
+static void expect_refused_path(const char* path, xsq_status expected, const char* needle) {
+  xsq_registry* r = NULL;
+  int32_t n = -1;
+  const char *rpath = NULL, *rmessage = NULL;
+  xsq_status rstatus = XSQ_OK;
+  assert_int_equal(xsq_registry_create(&r), XSQ_OK);
+  assert_int_equal(xsq_registry_load(r, path), expected);
+  assert_contains(xsq_last_error(), path);
+  assert_contains(xsq_last_error(), needle);
+  assert_int_equal(xsq_registry_num_refused(r, &n), XSQ_OK);
+  assert_int_equal(n, 1);
+  assert_int_equal(xsq_registry_refused(r, 0, &rpath, &rstatus, &rmessage), XSQ_OK);
+  assert_int_equal(rstatus, expected);
+  assert_contains(rmessage, needle);
+  xsq_registry_destroy(r);
+}
+
+static void test_bad_descriptor_pointer(void** state) {
+  (void)state;
+  expect_refused_path(fixture("crash/libxsq_badptr.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE,
+                      "crashed the plugin probe with signal 11 (SIGSEGV");
+}
+
+static void test_bad_descriptor_pointer_without_probe(void** state) {
+  (void)state;
+  setenv("XSQ_PLUGIN_PROBE", "off", 1);
+  expect_refused_path(fixture("crash/libxsq_badptr.so"), XSQ_ERR_PLUGIN_CONTRACT,
+                      "descriptor pointer (index 0) that points into no mapped memory");
+  unsetenv("XSQ_PLUGIN_PROBE");
+}
+
+static void test_abort_in_evaluate(void** state) {
+  (void)state;
+  expect_refused_path(fixture("crash/libxsq_abort.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE,
+                      "with signal 6 (SIGABRT");
+}
+
+static void test_exit_in_create(void** state) {
+  (void)state;
+  expect_refused_path(fixture("crash/libxsq_exit.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE,
+                      "ended the probe process with exit status 3");
+}
+
+static void test_hang_in_entry(void** state) {
+  (void)state;
+  setenv("XSQ_PLUGIN_PROBE_TIMEOUT", "1", 1);
+  expect_refused_path(fixture("crash/libxsq_hang.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE,
+                      "did not finish within 1 s in the plugin probe (killed");
+  unsetenv("XSQ_PLUGIN_PROBE_TIMEOUT");
+}
+
+/* A scan of the crash folder refuses all four and goes on. */
+static void test_scan_of_crashing_plugins(void** state) {
+  xsq_registry* r = NULL;
+  int32_t loaded = -1, refused = -1;
+  (void)state;
+  setenv("XSQ_PLUGIN_PROBE_TIMEOUT", "1", 1);
+  assert_int_equal(xsq_registry_create(&r), XSQ_OK);
+  (void)xsq_registry_scan_folder(r, fixture("crash"), NULL);
+  assert_int_equal(xsq_registry_num_loaded(r, &loaded), XSQ_OK);
+  assert_int_equal(xsq_registry_num_refused(r, &refused), XSQ_OK);
+  assert_int_equal(loaded, 0);
+  assert_int_equal(refused, 4);
+  xsq_registry_destroy(r);
+  unsetenv("XSQ_PLUGIN_PROBE_TIMEOUT");
+}
+
+/* head -c N of a shipped plugin, for lengths through the whole file: every copy is refused, or
+ * loaded when only the section headers at the end are cut (they are not needed to run); none ends
+ * this process. */
+static void test_truncated_plugin(void** state) {
+  char dir[PATH_MAX], path[PATH_MAX + 32];
+  const char* whole = PLUGINS "/libxsq_gaussian.so";
+  struct stat st;
+  const size_t lengths[] = {0, 16, 64, 1000, 3000, 8192, 20000};
+  size_t i, crashed = 0;
+  (void)state;
+  assert_int_equal(stat(whole, &st), 0);
+  temp_folder(dir, sizeof dir);
+  snprintf(path, sizeof path, "%s/libxsq_trunc.so", dir);
+  for (i = 0; i < sizeof lengths / sizeof lengths[0] + 2; ++i) {
+    const size_t n = i < sizeof lengths / sizeof lengths[0]
+                         ? lengths[i]
+                         : (i == sizeof lengths / sizeof lengths[0] ? (size_t)st.st_size / 2
+                                                                    : (size_t)st.st_size - 1);
+    xsq_registry* r = NULL;
+    int32_t loaded = -1;
+    const char *rpath = NULL, *rmessage = NULL;
+    xsq_status rstatus = XSQ_OK;
+    if (n >= (size_t)st.st_size) continue;
+    copy_file(whole, path, n, 0644);
+    assert_int_equal(xsq_registry_create(&r), XSQ_OK);
+    if (xsq_registry_load(r, path) == XSQ_OK) {
+      /* Only the section headers at the end are missing (not needed to run): a working file. */
+      assert_true(n > (size_t)st.st_size / 2);
+      printf("head -c %zu: loaded\n", n);
+    } else {
+      assert_int_equal(xsq_registry_num_loaded(r, &loaded), XSQ_OK);
+      assert_int_equal(loaded, 0);
+      assert_int_equal(xsq_registry_refused(r, 0, &rpath, &rstatus, &rmessage), XSQ_OK);
+      if (strstr(rmessage, "crashed the plugin probe") != NULL) ++crashed;
+      printf("head -c %zu: %s\n", n, rmessage);
+    }
+    xsq_registry_destroy(r);
+  }
+  /* The reported defect: 3000 bytes give a file that dlopen maps and then faults on. */
+  assert_true(crashed >= 1);
+  unlink(path);
+  rmdir(dir);
+}
+
+/* A probe per file identity: the same refused file twice, one probe run; touched, a second. */
+static void test_probe_results_cached(void** state) {
+  char dir[PATH_MAX], script[PATH_MAX + 32], count[PATH_MAX + 32], copy[PATH_MAX + 32];
+  FILE* f;
+  int runs = 0, c;
+  (void)state;
+  temp_folder(dir, sizeof dir);
+  snprintf(script, sizeof script, "%s/probe.sh", dir);
+  snprintf(count, sizeof count, "%s/count", dir);
+  snprintf(copy, sizeof copy, "%s/libxsq_abort_copy.so", dir);
+  copy_file(fixture("crash/libxsq_abort.so"), copy, SIZE_MAX, 0644);
+  f = fopen(script, "w");
+  assert_non_null(f);
+  fprintf(f, "#!/bin/sh\necho run >> '%s'\nexec '%s' \"$@\"\n", count, PROBE);
+  fclose(f);
+  assert_int_equal(chmod(script, 0755), 0);
+  setenv("XSQ_PLUGIN_PROBE", script, 1);
+  expect_refused_path(copy, XSQ_ERR_PLUGIN_NOT_LOADABLE, "SIGABRT");
+  expect_refused_path(copy, XSQ_ERR_PLUGIN_NOT_LOADABLE, "SIGABRT");
+  f = fopen(count, "r");
+  assert_non_null(f);
+  while ((c = fgetc(f)) != EOF) runs += c == '\n';
+  fclose(f);
+  assert_int_equal(runs, 1);
+  /* Another content (one byte appended): probed again. */
+  f = fopen(copy, "ab");
+  assert_non_null(f);
+  fputc(0, f);
+  fclose(f);
+  expect_refused_path(copy, XSQ_ERR_PLUGIN_NOT_LOADABLE, "SIGABRT");
+  f = fopen(count, "r");
+  runs = 0;
+  while ((c = fgetc(f)) != EOF) runs += c == '\n';
+  fclose(f);
+  assert_int_equal(runs, 2);
+  unsetenv("XSQ_PLUGIN_PROBE");
+  unlink(script);
+  unlink(count);
+  unlink(copy);
+  rmdir(dir);
+}
+
+static void test_probe_program_missing(void** state) {
+  (void)state;
+  setenv("XSQ_PLUGIN_PROBE", "/nonexistent/xsq-plugin-probe", 1);
+  expect_refused_path(fixture("crash/libxsq_abort.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE,
+                      "not probed: XSQ_PLUGIN_PROBE='/nonexistent/xsq-plugin-probe' is not an "
+                      "executable file");
+  unsetenv("XSQ_PLUGIN_PROBE");
+}
+
+/* Files and folders every user can write are refused; a sticky folder (like /tmp) with a file of
+ * this user is accepted. */
+static void test_world_writable(void** state) {
+  char dir[PATH_MAX], path[PATH_MAX + 32];
+  xsq_registry* r = NULL;
+  (void)state;
+  temp_folder(dir, sizeof dir);
+  snprintf(path, sizeof path, "%s/libxsq_ww.so", dir);
+  copy_file(PLUGINS "/libxsq_gaussian.so", path, SIZE_MAX, 0666);
+  expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, "the file is writable by every user");
+  assert_int_equal(chmod(path, 0644), 0);
+  assert_int_equal(chmod(dir, 0777), 0);
+  expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, "is writable by every user");
+  assert_int_equal(chmod(dir, 01777), 0);
+  assert_int_equal(xsq_registry_create(&r), XSQ_OK);
+  assert_int_equal(xsq_registry_load(r, path), XSQ_OK);
+  xsq_registry_destroy(r);
+  unlink(path);
+  rmdir(dir);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_bad_descriptor_pointer),
+      cmocka_unit_test(test_bad_descriptor_pointer_without_probe),
+      cmocka_unit_test(test_abort_in_evaluate),
+      cmocka_unit_test(test_exit_in_create),
+      cmocka_unit_test(test_hang_in_entry),
+      cmocka_unit_test(test_scan_of_crashing_plugins),
+      cmocka_unit_test(test_truncated_plugin),
+      cmocka_unit_test(test_probe_results_cached),
+      cmocka_unit_test(test_probe_program_missing),
+      cmocka_unit_test(test_world_writable),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
