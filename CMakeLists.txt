@@ -26,6 +26,7 @@ option(XSQ_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(XSQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(XSQ_TSAN "Build with ThreadSanitizer" OFF)
 option(XSQ_BUILD_DOCS "Build the API reference with Doxygen (docs/api)" ON)
+option(XSQ_FUZZ "Link the fuzz targets (tests/fuzz) with libFuzzer; needs clang" OFF)
 
 include(GNUInstallDirs)
 include(cmake/XsqDependencies.cmake)
@@ -41,6 +42,15 @@ endif()
 if(XSQ_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
+endif()
+if(XSQ_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "XSQ_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}.\n"
+                        "Install it with:  apt-get install clang\n"
+                        "and configure with CC=clang CXX=clang++ (.ci/sanitize fuzz does).")
+  endif()
+  # Coverage feedback for libFuzzer in every library the targets link; the targets add the driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # Every build product lands in one folder, so the shipped plugins sit next to libxsq.so in the

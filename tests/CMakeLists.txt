@@ -1,8 +1,8 @@
 add_subdirectory(core)
 add_subdirectory(capi)
 # Optional suites, each owning its folder: plugins (fixture plugins, install test), runner
-# (xsq-experiment end to end), python (the ctypes binding).
-foreach(suite plugins runner python)
+# (xsq-experiment end to end), python (the ctypes binding), fuzz (the parsers' fuzz targets).
+foreach(suite plugins runner python fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

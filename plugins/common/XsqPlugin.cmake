@@ -39,8 +39,14 @@ function(xsq_add_plugin)
   if(ARG_DEFINITIONS)
     target_compile_definitions(${ARG_TARGET} PRIVATE ${ARG_DEFINITIONS})
   endif()
-  target_link_options(${ARG_TARGET} PRIVATE
-    -Wl,-z,defs -Wl,--version-script=${ARG_VERSION_SCRIPT})
+  # -z,defs: every symbol resolved at link time. Not in the libFuzzer build (XSQ_FUZZ), where
+  # clang leaves the sanitizer and coverage runtime to the fuzz program that loads the plugin.
+  if(XSQ_FUZZ)
+    target_link_options(${ARG_TARGET} PRIVATE -Wl,--version-script=${ARG_VERSION_SCRIPT})
+  else()
+    target_link_options(${ARG_TARGET} PRIVATE
+      -Wl,-z,defs -Wl,--version-script=${ARG_VERSION_SCRIPT})
+  endif()
   target_link_libraries(${ARG_TARGET} PRIVATE xsq::plugin_abi m)
   if(NOT ARG_NO_INSTALL)
     install(TARGETS ${ARG_TARGET} LIBRARY DESTINATION ${XSQ_PLUGIN_INSTALL_DIR})
