@@ -1,5 +1,7 @@
 #include <cmath>
+#include <memory>
 #include <new>
+#include <string>
 
 #include "capi_internal.hpp"
 #include "handles.hpp"
@@ -60,6 +62,31 @@ XSQ_API xsq_status xsq_agent_create_with_registry(const char* algorithm, const x
     XSQ_CHECK_NOT_NULL(registry);
     XSQ_CHECK_NOT_NULL(out);
     *out = new_agent(algorithm, *env, config, xsq::capi::factory_of(registry));
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_create_with_similarity(const char* algorithm, const xsq_env* env,
+                                                    const xsq_config* config,
+                                                    const xsq_similarity* similarity,
+                                                    xsq_agent** out) {
+  XSQ_TRY("xsq_agent_create_with_similarity") {
+    XSQ_CHECK_NOT_NULL(algorithm);
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(similarity);
+    XSQ_CHECK_NOT_NULL(out);
+    const xsq::Config& cfg = xsq::capi::config_or_default(config);
+    for (const char* key : {"similarity", "similarity.params"})
+      if (cfg.is_set(key))
+        fail(ErrorCode::InvalidArgument,
+             std::string("configuration key '") + key + "' is set ('" + cfg.get_string(key) +
+                 "') but the similarity is given as a handle ('" + similarity->name +
+                 "'): leave 'similarity' and 'similarity.params' unset");
+    // Every name resolves to the given instance, which the agent then shares.
+    std::shared_ptr<xsq::Similarity> f = similarity->similarity;
+    const xsq::SimilarityFactory given = [f](const std::string&, const std::string&) { return f; };
+    *out = new_agent(algorithm, *env, config, given);
     return ok();
   }
   XSQ_CATCH

@@ -4,7 +4,7 @@ file(GLOB XSQ_CAPI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src ${XSQ_CAPI_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(capi_${name} ${src})
-  target_link_libraries(capi_${name} PRIVATE xsq::xsq cmocka::cmocka Threads::Threads)
+  target_link_libraries(capi_${name} PRIVATE xsq::xsq cmocka::cmocka Threads::Threads m)
   target_compile_options(capi_${name} PRIVATE ${XSQ_WARNINGS})
   target_compile_definitions(capi_${name} PRIVATE
     XSQ_TEST_FIXTURES="${PROJECT_SOURCE_DIR}/tests/fixtures")

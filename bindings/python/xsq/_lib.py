@@ -7,6 +7,7 @@ The ABI version is checked right after loading.
 
 import ctypes
 import os
+import threading
 from ctypes import POINTER, c_char_p, c_double, c_int, c_int32, c_int64, c_size_t, c_uint64, c_void_p
 
 ABI_VERSION = 1
@@ -221,11 +222,54 @@ if lib.xsq_abi_version() != ABI_VERSION:
 
 
 def check(status):
-    """Raises the exception of a non-zero xsq_status with libxsq's message."""
+    """Raises the exception of a non-zero xsq_status with libxsq's message (or the exception a
+    Python callback raised during the call: see set_pending_exception)."""
     if status != 0:
         message = lib.xsq_last_error().decode("utf-8", "replace")
+        _raise_pending_exception(message)
         raise _ERRORS.get(status, XsqError)(status, message)
 
 
 def encode(text):
     return text.encode("utf-8") if isinstance(text, str) else text
+
+
+# Similarity functions from callbacks (xsq/registry.h) and agents given a similarity handle
+# (xsq/agent.h).
+SIM_EVALUATE_FN = ctypes.CFUNCTYPE(c_int, c_void_p, POINTER(Pair), POINTER(Pair), c_size_t,
+                                   POINTER(c_double))
+SIM_RADIUS_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, POINTER(c_double))
+USER_DESTROY_FN = ctypes.CFUNCTYPE(None, c_void_p)
+
+_SIMILARITY_CALLBACK_PROTOTYPES = {
+    "xsq_similarity_create_callback": (c_int, [c_char_p, SIM_EVALUATE_FN, SIM_RADIUS_FN, c_void_p,
+                                               USER_DESTROY_FN, POINTER(_p)]),
+    "xsq_similarity_set_callback_error": (None, [c_char_p]),
+    "xsq_agent_create_with_similarity": (c_int, [c_char_p, _p, _p, _p, POINTER(_p)]),
+}
+for _name, (_restype, _argtypes) in _SIMILARITY_CALLBACK_PROTOTYPES.items():
+    _fn = getattr(lib, _name)
+    _fn.restype = _restype
+    _fn.argtypes = _argtypes
+_PROTOTYPES.update(_SIMILARITY_CALLBACK_PROTOTYPES)
+
+
+# An exception raised by a Python callback that libxsq called (a similarity from
+# Similarity.from_function): the callback stores it here and reports failure; check(), on the
+# failed call that ran the callback (on the same thread: libxsq runs callbacks on the caller's),
+# raises it instead of the XsqError.
+_pending = threading.local()
+
+
+def set_pending_exception(exc):
+    _pending.exc = exc
+
+
+def _raise_pending_exception(message):
+    exc = getattr(_pending, "exc", None)
+    if exc is None:
+        return
+    _pending.exc = None
+    if hasattr(exc, "add_note"):
+        exc.add_note("(raised in a callback of libxsq: %s)" % message)
+    raise exc

@@ -38,6 +38,17 @@ XSQ_API xsq_status xsq_agent_create(const char* algorithm, const xsq_env* env,
 XSQ_API xsq_status xsq_agent_create_with_registry(const char* algorithm, const xsq_env* env,
                                                   const xsq_config* config,
                                                   const xsq_registry* registry, xsq_agent** out);
+/* The same, with the similarity instance `similarity` (a plugin's from xsq_similarity_create, or a
+ * callback's from xsq_similarity_create_callback) instead of the `similarity` key: the
+ * configuration must then leave `similarity` and `similarity.params` unset
+ * (XSQ_ERR_INVALID_ARGUMENT naming the key otherwise). The agent shares the instance: the handle
+ * may be destroyed first, and several agents may share one instance (see registry.h for what that
+ * means for callbacks and threads). An algorithm that uses no similarity function ("q",
+ * "qlsmooth_obs", "qlsmooth_act") ignores it. */
+XSQ_API xsq_status xsq_agent_create_with_similarity(const char* algorithm, const xsq_env* env,
+                                                    const xsq_config* config,
+                                                    const xsq_similarity* similarity,
+                                                    xsq_agent** out);
 /* Accepts NULL. */
 XSQ_API void xsq_agent_destroy(xsq_agent* agent);
 

@@ -32,7 +32,10 @@
  * Thread safety: a registry may be used from several threads at once (loads and scans are
  * serialised inside); a scanned registry is read-only and may be shared. Distinct similarity
  * instances may be used concurrently; one instance may be evaluated from several threads at once
- * (plugins must allow it, see xsq/plugin.h). */
+ * (plugins must allow it, see xsq/plugin.h; for callback similarities see below).
+ *
+ * Similarity instances may also come from the caller's callbacks (xsq_similarity_create_callback,
+ * below) rather than from a plugin. */
 #ifndef XSQ_REGISTRY_H
 #define XSQ_REGISTRY_H
 
@@ -125,6 +128,54 @@ XSQ_API xsq_status xsq_similarity_check(const xsq_similarity* similarity,
 /* The same check on an environment's state and action features. */
 XSQ_API xsq_status xsq_similarity_check_env(const xsq_similarity* similarity, const xsq_env* env,
                                             int32_t samples, uint64_t seed);
+
+/* Similarity functions from callbacks: a similarity instance whose values come from the caller's
+ * code (any language with C callbacks) instead of a plugin. It is used exactly like a plugin
+ * instance: xsq_similarity_evaluate, _radius, _check and _check_env, and by agents through
+ * xsq_agent_create_with_similarity (agent.h).
+ *
+ * The callbacks mirror a plugin's evaluate() and radius() (xsq/plugin.h), with the caller's `user`
+ * pointer in place of the plugin instance:
+ *   evaluate  out[i] = f(*p, batch[i]) for i < n (n >= 1, one query pair against a batch, as
+ *             plugins are called); 0 on success, anything else on failure.
+ *   radius    optional (NULL: no bound). For 0 < delta <= 1 writes R(delta) >= 0 such that
+ *             f(p, q) >= delta implies ||x(s) - x(u)|| <= R(delta) and returns 1; returns 0 when
+ *             there is no bound (for every delta), or -1 on failure. Asked once at creation, with
+ *             delta 0.5, whether there is a bound.
+ *   destroy   optional (NULL: none). Frees `user`; called exactly once (see below).
+ * A callback that fails may first call xsq_similarity_set_callback_error with what was wrong.
+ *
+ * The checks are those of plugin values: a NaN, infinite or out-of-[0, 1] value is
+ * XSQ_ERR_NUMERIC naming the callback ("similarity callback '<name>'"), the pair's index in the
+ * batch and both pairs' features, and is never used; a failing callback is XSQ_ERR_CALLBACK with
+ * its message. Either stops an agent's step before any Q-value is written.
+ *
+ * Threads and lifetime: callbacks run on the thread that called into libxsq (libxsq starts no
+ * threads). Like a plugin instance, one callback similarity may be evaluated from several threads
+ * at once: when the handle, or several agents created with it, are used from several threads,
+ * evaluate and radius may run concurrently with the same `user` and must allow it; otherwise use
+ * it from one thread at a time (or create one per thread). Agents created with the handle share
+ * it: `destroy` runs once the handle and every such agent are destroyed, on the thread that
+ * destroys the last of them. */
+typedef int (*xsq_similarity_evaluate_fn)(void* user, const xsq_pair* p, const xsq_pair* batch,
+                                          size_t n, double* out);
+typedef int (*xsq_similarity_radius_fn)(void* user, double delta, double* out_radius);
+typedef void (*xsq_user_destroy_fn)(void* user);
+
+/* A similarity instance over the callbacks, named `name` in messages and by xsq_similarity_name
+ * (NULL or "": "callback"; at most 64 bytes). `evaluate` is required; `radius`, `user` and
+ * `destroy` may be NULL. Ownership of `user` passes with the call: `destroy` (when not NULL) is
+ * called exactly once, when the instance is freed, or before this function returns when it fails
+ * (a NULL evaluate or out, a bad name, a radius query that fails: XSQ_ERR_CALLBACK). Caller owns
+ * *out; free with xsq_similarity_destroy. */
+XSQ_API xsq_status xsq_similarity_create_callback(const char* name,
+                                                  xsq_similarity_evaluate_fn evaluate,
+                                                  xsq_similarity_radius_fn radius, void* user,
+                                                  xsq_user_destroy_fn destroy,
+                                                  xsq_similarity** out);
+/* Records the message of a similarity callback's failure (copied), reported after the callback's
+ * name in xsq_last_error(). Call it on the thread of the failing callback, before returning. */
+XSQ_API void xsq_similarity_set_callback_error(const char* message);
 
 #ifdef __cplusplus
 }

@@ -1,6 +1,7 @@
 // The contract check (xsq/core/plugins/contract.hpp): range, identity, symmetry and determinism on
-// sampled pairs. A plugin-backed similarity is checked on its raw values, so that a value out of
-// range is reported as a contract violation naming the pairs rather than as Error(Numeric).
+// sampled pairs. A similarity from outside the core (a plugin's or a user callback's, both
+// CheckedSimilarity) is checked on its raw values, so that a value out of range is reported as a
+// contract violation naming the pairs rather than as Error(Numeric).
 #include "xsq/core/plugins/contract.hpp"
 
 #include <cmath>
@@ -8,8 +9,8 @@
 #include <string>
 
 #include "format.hpp"
-#include "plugin_similarity.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/plugins/checked_similarity.hpp"
 #include "xsq/core/rng.hpp"
 
 namespace xsq {
@@ -40,8 +41,8 @@ void check_similarity(const Similarity& f, const Matrix& xs, const Matrix& ms,
   if (!(options.tolerance >= 0.0))
     fail(ErrorCode::InvalidArgument, "check: tolerance must be >= 0");
 
-  const auto* plugin = dynamic_cast<const plugins::PluginSimilarity*>(&f);
-  const std::string who = plugin != nullptr ? plugin->label() : "similarity '" + f.name() + "'";
+  const auto* checked = dynamic_cast<const plugins::CheckedSimilarity*>(&f);
+  const std::string who = checked != nullptr ? checked->label() : "similarity '" + f.name() + "'";
   auto contract = [&](const char* property, int32_t sample, const std::string& what) {
     fail(ErrorCode::PluginContract, who + " breaks the contract (" + property + ") on sample " +
                                         std::to_string(sample) + ": " + what);
@@ -50,8 +51,8 @@ void check_similarity(const Similarity& f, const Matrix& xs, const Matrix& ms,
                   double* out) {
     PairView batch[2];
     for (size_t i = 0; i < n; ++i) batch[i] = q[i].view;
-    if (plugin != nullptr) {
-      plugin->evaluate_raw(p.view, batch, n, out);
+    if (checked != nullptr) {
+      checked->evaluate_raw(p.view, batch, n, out);
     } else {
       try {
         f.evaluate(p.view, batch, n, out);

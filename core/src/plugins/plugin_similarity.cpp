@@ -1,11 +1,7 @@
 #include "plugin_similarity.hpp"
 
-#include <cmath>
 #include <cstddef>
-#include <limits>
 #include <utility>
-
-#include "format.hpp"
 
 namespace xsq::plugins {
 
@@ -20,10 +16,6 @@ static_assert(offsetof(PairView, action_len) == offsetof(xsq_pair, action_len), 
 inline const xsq_pair* as_pairs(const PairView* p) {
   return reinterpret_cast<const xsq_pair*>(p);
 }
-
-// Radius bounds are widened by this relative amount, so that rounding in the evaluation of f can
-// never exclude a pair with f >= delta from a radius search.
-constexpr double kRadiusSlack = 1e-9;
 
 }  // namespace
 
@@ -60,39 +52,11 @@ void PluginSimilarity::evaluate_raw(const PairView& p, const PairView* batch, si
     fail(ErrorCode::InvalidArgument, label() + ": evaluate failed: " + take_plugin_error());
 }
 
-void PluginSimilarity::evaluate(const PairView& p, const PairView* batch, size_t n,
-                                double* out) const {
-  evaluate_raw(p, batch, n, out);
-  for (size_t i = 0; i < n; ++i) {
-    const double v = out[i];
-    if (!(v >= 0.0 && v <= 1.0))
-      fail(ErrorCode::Numeric, label() + " returned " + format_number(v) +
-                                   (std::isfinite(v) ? ", outside [0, 1]," : "") + " for pair " +
-                                   std::to_string(i) + " of a batch of " + std::to_string(n) +
-                                   ": p = " + format_pair(p) + ", q = " + format_pair(batch[i]));
-  }
-}
-
-double PluginSimilarity::radius(double delta) const {
-  if (!has_radius_) fail(ErrorCode::InvalidArgument, label() + " has no radius bound");
-  if (std::isnan(delta))
-    fail(ErrorCode::OutOfRange, label() + ": radius bound asked for delta NaN");
-  // Outside (0, 1] no plugin call is needed: all pairs qualify for delta <= 0, none for delta
-  // > 1.
-  if (delta <= 0.0) return std::numeric_limits<double>::infinity();
-  if (delta > 1.0) return 0.0;
-  double r = 0.0;
+int PluginSimilarity::radius_raw(double delta, double* out) const {
   clear_plugin_error();
-  const int rc = entry_->desc.radius(instance_, delta, &r);
+  const int rc = entry_->desc.radius(instance_, delta, out);
   if (rc < 0) fail(ErrorCode::InvalidArgument, label() + ": radius failed: " + take_plugin_error());
-  if (rc == 0)
-    fail(ErrorCode::PluginContract,
-         label() + " declared a radius bound but gave none for delta " + format_number(delta));
-  if (!std::isfinite(r) || r < 0.0)
-    fail(ErrorCode::Numeric, label() + " returned the radius bound " + format_number(r) +
-                                 " for delta " + format_number(delta) +
-                                 " (must be finite and >= 0)");
-  return r + kRadiusSlack * (1.0 + r);
+  return rc;
 }
 
 }  // namespace xsq::plugins

@@ -1,6 +1,6 @@
 // The plugin-backed similarity: an xsq::Similarity over one instance of a plugin's similarity
-// function, created from parameter text. It keeps the plugin library loaded while it lives, checks
-// every value the plugin returns, and widens the plugin's radius bound against rounding.
+// function, created from parameter text. It keeps the plugin library loaded while it lives; its
+// values and radius bound go through the checks of CheckedSimilarity.
 #pragma once
 
 #include <cstddef>
@@ -8,11 +8,11 @@
 #include <string>
 
 #include "loader.hpp"
-#include "xsq/core/similarity.hpp"
+#include "xsq/core/plugins/checked_similarity.hpp"
 
 namespace xsq::plugins {
 
-class PluginSimilarity final : public Similarity {
+class PluginSimilarity final : public CheckedSimilarity {
  public:
   // Creates the instance (Error(PluginCreate) with the plugin's message when it fails) and asks
   // once whether it has a radius bound.
@@ -24,19 +24,19 @@ class PluginSimilarity final : public Similarity {
   std::string name() const override { return entry_->info.name; }
   const std::string& path() const { return entry_->info.path; }
   // "similarity '<name>' (<path>)": how messages name this function.
-  std::string label() const { return "similarity '" + entry_->info.name + "' (" + path() + ")"; }
+  std::string label() const override {
+    return "similarity '" + entry_->info.name + "' (" + path() + ")";
+  }
 
-  // The plugin's values, unchecked (for check_similarity).
-  void evaluate_raw(const PairView& p, const PairView* batch, size_t n, double* out) const;
+  // The plugin's values, unchecked; a failure it reports is Error(InvalidArgument).
+  void evaluate_raw(const PairView& p, const PairView* batch, size_t n, double* out) const override;
 
-  void evaluate(const PairView& p, const PairView* batch, size_t n, double* out) const override;
-  bool has_radius() const override { return has_radius_; }
-  double radius(double delta) const override;
+ protected:
+  int radius_raw(double delta, double* out) const override;
 
  private:
   std::shared_ptr<const Entry> entry_;
   void* instance_ = nullptr;
-  bool has_radius_ = false;
 };
 
 }  // namespace xsq::plugins

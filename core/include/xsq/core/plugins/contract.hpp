@@ -1,5 +1,5 @@
 // The contract check of docs/similarity.md on sampled pairs of an environment's features, for any
-// xsq::Similarity (a plugin-backed one is checked on its raw values).
+// xsq::Similarity (one from outside the core, a plugin or a user callback, on its raw values).
 #pragma once
 
 #include <cstdint>
