@@ -1,6 +1,7 @@
 """Classes over the C ABI: Config, Env (Gymnasium-style reset/step), Agent."""
 
 import ctypes
+import itertools
 import os
 import weakref
 from ctypes import byref, c_char_p, c_double, c_int32, c_int64, c_size_t, c_void_p
@@ -451,18 +452,149 @@ class Similarity(_Handle):
         """The contract check on an environment's features; raises XsqValueError on a violation."""
         check(lib.xsq_similarity_check_env(self.handle, env.handle, samples, seed))
 
+    @classmethod
+    def from_function(cls, f, radius=None, name=None):
+        """A similarity computed by the Python function f, used like a plugin's (evaluate, radius,
+        check, and Agent(..., similarity=...)). f(p, batch) gets the query pair p = (x, m), two 1-D
+        float arrays (state and action features), and the batch = (X, M), arrays of shape (n, d_s)
+        and (n, d_a) whose rows are the n candidate pairs; it returns n similarities (a sequence or
+        array of shape (n,)), each finite and in [0, 1]. radius(delta), optional, returns a bound R
+        with f(p, q) >= delta implying ||x(s) - x(u)|| <= R, or None for no bound (it is asked once,
+        at creation, for delta 0.5). An exception raised in f or radius propagates, as itself, from
+        the libxsq call that ran it; a result of the wrong shape raises ValueError; a NaN or a value
+        outside [0, 1] raises XsqValueError naming the function and the pair. `name` (default
+        f.__name__) names it in messages."""
+        if not callable(f):
+            raise TypeError("f must be callable, not %s" % type(f).__name__)
+        if radius is not None and not callable(radius):
+            raise TypeError("radius must be callable or None, not %s" % type(radius).__name__)
+        if name is None:
+            name = str(getattr(f, "__name__", "callback"))[:64]
+        key = next(_callback_keys)
+        _callback_similarities[key] = (f, radius, name)
+        h = c_void_p()
+        # From here on libxsq owns the entry: it calls _sim_destroy (which removes it) exactly
+        # once, when the instance is freed or at once if the creation fails.
+        check(lib.xsq_similarity_create_callback(
+            encode(name), _SIM_EVALUATE, _SIM_RADIUS if radius is not None else _lib.SIM_RADIUS_FN(),
+            key, _SIM_DESTROY, byref(h)))
+        self = cls.__new__(cls)
+        _Handle.__init__(self, h.value)
+        self.name = name
+        return self
+
+
+# Similarities from Python functions (Similarity.from_function): the functions by key (the user
+# pointer libxsq passes back), and one ctypes thunk of each kind for all of them, alive as long as
+# the module, so that no thunk is freed while libxsq may call it.
+_callback_similarities = {}
+_callback_keys = itertools.count(1)
+_PAIR_AS_WORDS = ctypes.sizeof(_lib.Pair) == 4 * 8 and ctypes.sizeof(c_size_t) == 8
+
+
+def _callback_failed(exc, status):
+    _lib.set_pending_exception(exc)
+    lib.xsq_similarity_set_callback_error(
+        ("%s: %s" % (type(exc).__name__, exc)).encode("utf-8", "replace"))
+    return status
+
+
+def _gather(np, addresses, d):
+    """The rows of d doubles at the given addresses, as an (n, d) array (copied)."""
+    n = len(addresses)
+    if d == 0:
+        return np.empty((n, 0))
+    base = int(addresses.min())
+    offsets = addresses - np.uint64(base)
+    if not (offsets % 8).any():  # one view over the span, one gather
+        words = offsets // 8
+        mem = np.ctypeslib.as_array(ctypes.cast(base, ctypes.POINTER(c_double)),
+                                    shape=(int(words.max()) + d,))
+        return mem[words.astype(np.intp)[:, None] + np.arange(d)]
+    return np.array([np.ctypeslib.as_array(ctypes.cast(int(a), ctypes.POINTER(c_double)),
+                                           shape=(d,)) for a in addresses])
+
+
+def _pair_arrays(p, batch, n):
+    """(x, m) of the query pair and (X, M) of the batch, as NumPy arrays (copies)."""
+    import numpy as np
+
+    q = p.contents
+    ds, da = q.state_len, q.action_len
+    x = np.ctypeslib.as_array(q.state, shape=(ds,)).copy() if ds else np.empty(0)
+    m = np.ctypeslib.as_array(q.action, shape=(da,)).copy() if da else np.empty(0)
+    if _PAIR_AS_WORDS:
+        words = np.ctypeslib.as_array(ctypes.cast(batch, ctypes.POINTER(ctypes.c_uint64)),
+                                      shape=(n, 4))
+        states, slen, actions, alen = words.T
+    else:
+        rows = [batch[i] for i in range(n)]
+        states = np.array([ctypes.cast(r.state, c_void_p).value or 0 for r in rows], np.uint64)
+        actions = np.array([ctypes.cast(r.action, c_void_p).value or 0 for r in rows], np.uint64)
+        slen = np.array([r.state_len for r in rows])
+        alen = np.array([r.action_len for r in rows])
+    if (slen != ds).any() or (alen != da).any():
+        i = int(np.argmax((slen != ds) | (alen != da)))
+        raise ValueError("batch pair %d has %d state and %d action features, the query pair %d and "
+                         "%d" % (i, slen[i], alen[i], ds, da))
+    return (x, m), (_gather(np, states, ds), _gather(np, actions, da))
+
+
+def _sim_evaluate(user, p, batch, n, out):
+    try:
+        import numpy as np
+
+        f, _, name = _callback_similarities[user]
+        pair, rows = _pair_arrays(p, batch, n)
+        values = np.asarray(f(pair, rows), dtype=float)
+        if values.shape != (n,):
+            raise ValueError("similarity function '%s' returned an array of shape %s for a batch "
+                             "of %d pairs; expected shape (%d,)" % (name, values.shape, n, n))
+        np.ctypeslib.as_array(out, shape=(n,))[:] = values
+        return 0
+    except BaseException as e:  # noqa: BLE001 - re-raised by check() after the libxsq call
+        return _callback_failed(e, 1)
+
+
+def _sim_radius(user, delta, out_radius):
+    try:
+        _, radius, _ = _callback_similarities[user]
+        r = radius(delta)
+        if r is None:
+            return 0
+        out_radius[0] = float(r)
+        return 1
+    except BaseException as e:  # noqa: BLE001 - re-raised by check() after the libxsq call
+        return _callback_failed(e, -1)
+
+
+def _sim_destroy(user):
+    _callback_similarities.pop(user, None)
+
+
+_SIM_EVALUATE = _lib.SIM_EVALUATE_FN(_sim_evaluate)
+_SIM_RADIUS = _lib.SIM_RADIUS_FN(_sim_radius)
+_SIM_DESTROY = _lib.USER_DESTROY_FN(_sim_destroy)
+
 
 class Agent(_Handle):
     """An agent by algorithm name ("q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq") for an
     environment, with a Config or dict; `registry` resolves the `similarity` key (default: the
-    process-wide registry)."""
+    process-wide registry), or `similarity` (a Similarity, e.g. Similarity.from_function) is the
+    function itself (the config then leaves `similarity` and `similarity.params` unset)."""
 
     _destroy = lib.xsq_agent_destroy
 
-    def __init__(self, algorithm, env, config=None, registry=None):
+    def __init__(self, algorithm, env, config=None, registry=None, similarity=None):
         cfg = _as_config(config)
         h = c_void_p()
-        if registry is None:
+        if similarity is not None:
+            if registry is not None:
+                raise ValueError("give a registry or a similarity, not both")
+            check(lib.xsq_agent_create_with_similarity(encode(algorithm), env.handle,
+                                                       cfg.handle if cfg else None,
+                                                       similarity.handle, byref(h)))
+        elif registry is None:
             check(lib.xsq_agent_create(encode(algorithm), env.handle, cfg.handle if cfg else None,
                                        byref(h)))
         else:
