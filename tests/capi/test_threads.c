@@ -1,10 +1,14 @@
-/* Threads: the last error is per thread, and distinct handles train concurrently with the same
- * results as one after the other. cmocka's asserts are used on the main thread only: the worker
- * threads record what they saw and the main thread checks it after joining them. */
+/* Threads: the last error is per thread, distinct handles train concurrently with the same
+ * results as one after the other, and so do agents on several threads sharing one callback
+ * similarity (whose callback then runs concurrently). cmocka's asserts are used on the main thread
+ * only: the worker threads record what they saw and the main thread checks it after joining them.
+ */
 #define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <pthread.h>
 #include <setjmp.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -272,11 +276,108 @@ static void test_concurrent_training_matches_sequential(void** state) {
   }
 }
 
+/* ---------------------------------------------------------------------------------------------
+ * One callback similarity shared by agents on several threads */
+
+typedef struct shared_user {
+  atomic_long evaluations;
+  atomic_int destroyed;
+} shared_user;
+
+/* inverse_distance; reentrant (the only shared state is an atomic counter). */
+static int shared_evaluate(void* user, const xsq_pair* p, const xsq_pair* batch, size_t n,
+                           double* out) {
+  shared_user* u = user;
+  atomic_fetch_add(&u->evaluations, 1);
+  for (size_t i = 0; i < n; ++i) {
+    double ds = 0.0, da = 0.0;
+    for (size_t k = 0; k < p->state_len; ++k)
+      ds += (p->state[k] - batch[i].state[k]) * (p->state[k] - batch[i].state[k]);
+    for (size_t k = 0; k < p->action_len; ++k)
+      da += (p->action[k] - batch[i].action[k]) * (p->action[k] - batch[i].action[k]);
+    out[i] = 1.0 / (sqrt(ds) + sqrt(da) + 1.0);
+  }
+  return 0;
+}
+
+static int shared_radius(void* user, double delta, double* out_radius) {
+  (void)user;
+  *out_radius = 1.0 / delta - 1.0;
+  return 1;
+}
+
+static void shared_destroy(void* user) {
+  atomic_fetch_add(&((shared_user*)user)->destroyed, 1);
+}
+
+typedef struct shared_job {
+  const xsq_similarity* f;
+  int64_t seed;
+  xsq_status status;
+  double q[38 * 8];
+} shared_job;
+
+static void* run_shared_job(void* arg) {
+  shared_job* j = arg;
+  xsq_env* e = NULL;
+  xsq_agent* a = NULL;
+  xsq_config* o = NULL;
+  j->status = xsq_env_create_scenario(1, NULL, &e);
+  if (j->status == XSQ_OK) j->status = xsq_config_create(&o);
+  if (j->status == XSQ_OK) j->status = xsq_config_set_i64(o, "train.steps", 3000);
+  if (j->status == XSQ_OK) j->status = xsq_config_set_i64(o, "train.eval_every", 0);
+  if (j->status == XSQ_OK) j->status = xsq_config_set_i64(o, "train.seed", j->seed);
+  if (j->status == XSQ_OK) j->status = xsq_agent_create_with_similarity("xsq", e, NULL, j->f, &a);
+  if (j->status == XSQ_OK) j->status = xsq_agent_train(a, e, o, NULL, NULL);
+  if (j->status == XSQ_OK) j->status = xsq_agent_get_q(a, j->q, 38 * 8, NULL);
+  xsq_agent_destroy(a);
+  xsq_config_destroy(o);
+  xsq_env_destroy(e);
+  return NULL;
+}
+
+static void test_shared_callback_similarity_across_threads(void** state) {
+  (void)state;
+  enum { kJobs = 3 };
+  shared_user u;
+  atomic_init(&u.evaluations, 0);
+  atomic_init(&u.destroyed, 0);
+  xsq_similarity* f = NULL;
+  assert_int_equal(xsq_similarity_create_callback("shared", shared_evaluate, shared_radius, &u,
+                                                  shared_destroy, &f),
+                   XSQ_OK);
+  shared_job seq[kJobs], par[kJobs];
+  memset(seq, 0, sizeof seq);
+  memset(par, 0, sizeof par);
+  for (int k = 0; k < kJobs; ++k) {
+    seq[k].f = par[k].f = f;
+    seq[k].seed = par[k].seed = 20 + k;
+  }
+  for (int k = 0; k < kJobs; ++k) run_shared_job(&seq[k]);
+  const long sequential_calls = atomic_load(&u.evaluations);
+  pthread_t threads[kJobs];
+  for (int k = 0; k < kJobs; ++k)
+    assert_int_equal(pthread_create(&threads[k], NULL, run_shared_job, &par[k]), 0);
+  for (int k = 0; k < kJobs; ++k) assert_int_equal(pthread_join(threads[k], NULL), 0);
+  for (int k = 0; k < kJobs; ++k) {
+    assert_int_equal(seq[k].status, XSQ_OK);
+    assert_int_equal(par[k].status, XSQ_OK);
+    assert_memory_equal(par[k].q, seq[k].q, sizeof seq[k].q);
+  }
+  assert_true(sequential_calls > 0);
+  assert_int_equal(atomic_load(&u.evaluations), 2 * sequential_calls);
+  assert_memory_not_equal(seq[0].q, seq[1].q, sizeof seq[0].q);
+  assert_int_equal(atomic_load(&u.destroyed), 0);
+  xsq_similarity_destroy(f);
+  assert_int_equal(atomic_load(&u.destroyed), 1);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_errors_stay_per_thread),
       cmocka_unit_test(test_errors_under_contention),
       cmocka_unit_test(test_concurrent_training_matches_sequential),
+      cmocka_unit_test(test_shared_callback_similarity_across_threads),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

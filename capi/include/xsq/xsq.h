@@ -10,7 +10,10 @@
  *
  * Thread safety: distinct handles may be used concurrently from different threads; one handle is
  * used by one thread at a time; a scanned plugin registry is read-only and may be shared; the last
- * error is per thread. */
+ * error is per thread. Exceptions: a similarity instance may be evaluated from several threads at
+ * once, and agents created with one (xsq_agent_create_with_similarity) share it, so a callback
+ * similarity's callbacks may then run concurrently (registry.h). Callbacks run on the thread that
+ * called into libxsq, which starts no threads of its own. */
 #ifndef XSQ_XSQ_H
 #define XSQ_XSQ_H
 
