@@ -2,7 +2,7 @@
 // xsq/registry.h): a CheckedSimilarity over an evaluate callback, an optional radius callback and
 // the caller's user pointer, so that its values go through the same checks as a plugin's and the
 // contract check sees its raw values.
-#include <cstring>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <utility>
@@ -27,6 +27,12 @@ std::string take_callback_error() {
 }
 
 constexpr size_t kMaxName = 64;
+
+std::string format_delta(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
 
 class CallbackSimilarity final : public xsq::plugins::CheckedSimilarity {
  public:
@@ -74,7 +80,7 @@ class CallbackSimilarity final : public xsq::plugins::CheckedSimilarity {
     const int rc = radius_(user_, delta, out);
     if (rc < 0)
       fail(ErrorCode::Callback, label() + ": radius returned " + std::to_string(rc) +
-                                    " for delta " + std::to_string(delta) + ": " +
+                                    " for delta " + format_delta(delta) + ": " +
                                     take_callback_error());
     return rc;
   }

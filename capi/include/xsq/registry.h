@@ -165,9 +165,10 @@ typedef void (*xsq_user_destroy_fn)(void* user);
 /* A similarity instance over the callbacks, named `name` in messages and by xsq_similarity_name
  * (NULL or "": "callback"; at most 64 bytes). `evaluate` is required; `radius`, `user` and
  * `destroy` may be NULL. Ownership of `user` passes with the call: `destroy` (when not NULL) is
- * called exactly once, when the instance is freed, or before this function returns when it fails
- * (a NULL evaluate or out, a bad name, a radius query that fails: XSQ_ERR_CALLBACK). Caller owns
- * *out; free with xsq_similarity_destroy. */
+ * called exactly once, when the instance is freed (xsq_similarity_destroy and every agent sharing
+ * it), or before this function returns when it fails: XSQ_ERR_NULL_ARGUMENT for a NULL evaluate or
+ * out, XSQ_ERR_INVALID_ARGUMENT for a longer name, XSQ_ERR_CALLBACK when the radius query fails.
+ * Caller owns *out; free with xsq_similarity_destroy. */
 XSQ_API xsq_status xsq_similarity_create_callback(const char* name,
                                                   xsq_similarity_evaluate_fn evaluate,
                                                   xsq_similarity_radius_fn radius, void* user,
