@@ -475,9 +475,9 @@ class Similarity(_Handle):
         h = c_void_p()
         # From here on libxsq owns the entry: it calls _sim_destroy (which removes it) exactly
         # once, when the instance is freed or at once if the creation fails.
-        check(lib.xsq_similarity_create_callback(
-            encode(name), _SIM_EVALUATE, _SIM_RADIUS if radius is not None else _lib.SIM_RADIUS_FN(),
-            key, _SIM_DESTROY, byref(h)))
+        radius_fn = _SIM_RADIUS if radius is not None else _lib.SIM_RADIUS_FN()  # NULL: no bound
+        check(lib.xsq_similarity_create_callback(encode(name), _SIM_EVALUATE, radius_fn, key,
+                                                 _SIM_DESTROY, byref(h)))
         self = cls.__new__(cls)
         _Handle.__init__(self, h.value)
         self.name = name
