@@ -3,12 +3,14 @@
 #include <cerrno>
 #include <cstdlib>
 #include <limits>
+#include <new>
 #include <set>
 
 #include "xsq/core/agent.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
+#include "xsq/experiment/outputs.hpp"
 
 namespace xsq_experiment {
 
@@ -227,7 +229,7 @@ Command parse(int argc, char** argv) {
       const std::string text = take();
       const auto slash = text.find('/');
       if (slash == std::string::npos) throw UsageError("--shard takes I/N, not '" + text + "'");
-      cmd.shard_count = parse_uint(text.substr(slash + 1), "--shard N", 1, 100000);
+      cmd.shard_count = parse_uint(text.substr(slash + 1), "--shard N", 1, xsq::kMaxShards);
       cmd.shard = parse_uint(text.substr(0, slash), "--shard I", 1, cmd.shard_count);
     } else if (arg.rfind("-", 0) == 0 && arg.size() > 1) {
       throw UsageError("unknown option '" + arg + "'");
@@ -328,6 +330,8 @@ Command parse(int argc, char** argv) {
       spec.map_text = xsq::GridMap::load(spec.map_path).to_string();
     } catch (const xsq::Error& e) {
       throw UsageError(std::string("--map: ") + e.what());
+    } catch (const std::bad_alloc&) {
+      throw UsageError("--map: '" + spec.map_path + "': out of memory reading the map");
     }
   } else {
     spec.map_text = xsq::builtin_base_map();

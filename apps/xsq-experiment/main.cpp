@@ -1,9 +1,17 @@
 // xsq-experiment: the paper's experiment protocol (docs/protocol.md) as one command. See
 // usage_text() in cli.cpp for the options, README.md beside this file for a walk-through and
 // SUMMARY_SCHEMA.md for summary.json.
+#include <fcntl.h>
 #include <spawn.h>
+#include <sys/stat.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <new>
 
 #include <algorithm>
 #include <cerrno>
@@ -146,39 +154,175 @@ std::string normalized_out(const std::string& out) {
   return p.string();
 }
 
-// A folder to write the outputs into before they are complete: "<out>.partial-<pid>" beside it.
-std::string make_staging(const std::string& out) {
+// The folder that holds `out` ("." for a bare name).
+fs::path parent_of(const std::string& out) {
+  const fs::path parent = fs::path(out).parent_path();
+  return parent.empty() ? fs::path(".") : parent;
+}
+
+// True when process `pid` is a running xsq-experiment (its /proc/PID/comm), so that a staging
+// folder of that pid may still be in use.
+bool live_runner(long pid) {
+  if (pid <= 0) return false;
+  if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno != EPERM) return false;
+  std::ifstream comm("/proc/" + std::to_string(pid) + "/comm");
+  std::string name;
+  if (!std::getline(comm, name)) return true;  // no /proc: assume it is one
+  return name == "xsq-experiment";
+}
+
+// Removes what interrupted runs left beside `out` (or, for parts, in the folder `out`): the
+// staging folders "<out>.partial-<pid>" (and "-old") and the temporary part files
+// ".<part>.tmp-<pid>" of processes that are gone or are not xsq-experiment, saying so on stderr.
+void remove_stale(const fs::path& dir, const std::string& prefix) {
   std::error_code ec;
-  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
-    throw UsageError("--out " + out + ": exists and is not a folder");
+  fs::directory_iterator it(dir, ec), end;
+  for (; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.compare(0, prefix.size(), prefix) != 0) continue;
+    std::string tail = name.substr(prefix.size());
+    if (tail.size() > 4 && tail.compare(tail.size() - 4, 4, "-old") == 0)
+      tail.resize(tail.size() - 4);
+    if (tail.empty() || tail.size() > 10 ||
+        tail.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    const long pid = std::strtol(tail.c_str(), nullptr, 10);
+    if (pid == static_cast<long>(getpid()) || live_runner(pid)) continue;
+    std::error_code rm;
+    fs::remove_all(it->path(), rm);
+    if (rm)
+      std::cerr << "xsq-experiment: warning: cannot remove the stale '" << it->path().string()
+                << "' of an interrupted run (process " << pid << "): " << rm.message() << "\n";
+    else
+      std::cerr << "xsq-experiment: removed '" << it->path().string()
+                << "', left by an interrupted run (process " << pid << " is gone)\n";
+  }
+}
+
+// The first bytes of summary.json in `dir` name this tool's schema.
+bool written_by_us(const fs::path& dir) {
+  struct stat st {};
+  const std::string summary = (dir / "summary.json").string();
+  if (::stat(summary.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+  std::ifstream in(summary, std::ios::binary);
+  char buf[128] = {};
+  in.read(buf, sizeof buf - 1);
+  return std::string(buf, static_cast<size_t>(in.gcount()))
+             .rfind("{\n  \"schema\": \"xsq-experiment/summary/1\",", 0) == 0;
+}
+
+// --out must be a folder this tool may replace as a whole: absent, empty, or holding a
+// summary.json of schema xsq-experiment/summary/1 (then its other regular files are carried over
+// into the new folder); never a filesystem root, a mount point or a symbolic link.
+void check_out(const std::string& out) {
+  std::error_code ec;
+  const fs::path canonical = fs::weakly_canonical(fs::absolute(out, ec), ec);
+  if (!ec && canonical == canonical.root_path())
+    throw UsageError("--out " + out + ": refusing to write into a filesystem root; give a folder");
+  struct stat st {};
+  if (::lstat(out.c_str(), &st) != 0) {
+    if (errno == ENOENT) return;
+    throw UsageError("--out " + out + ": " + std::strerror(errno));
+  }
+  if (S_ISLNK(st.st_mode))
+    throw UsageError("--out " + out +
+                     ": is a symbolic link; give the folder it points to (the folder is replaced "
+                     "as a whole)");
+  if (!S_ISDIR(st.st_mode)) throw UsageError("--out " + out + ": exists and is not a folder");
+  struct stat up {};
+  if (::stat(parent_of(out).c_str(), &up) == 0 && up.st_dev != st.st_dev)
+    throw UsageError("--out " + out +
+                     ": is a mount point, which cannot be replaced as a whole; give a folder "
+                     "inside it");
+  if (fs::is_empty(out, ec)) return;
+  if (!written_by_us(out))
+    throw UsageError("--out " + out +
+                     ": refusing to replace a folder that xsq-experiment did not write (it is not "
+                     "empty and has no summary.json of schema xsq-experiment/summary/1)");
+  for (const auto& e : fs::directory_iterator(out, ec)) {
+    std::error_code tec;
+    if (!e.is_regular_file(tec) || e.is_symlink(tec))
+      throw UsageError("--out " + out + ": holds '" + e.path().filename().string() +
+                       "', which is not a regular file; the folder is replaced as a whole, so "
+                       "move it away first");
+  }
+}
+
+// A folder to write the outputs into before they are complete: "<out>.partial-<pid>" beside it.
+// First removes the staging folders of earlier runs that were interrupted.
+std::string make_staging(const std::string& out) {
+  check_out(out);
+  std::error_code ec;
   const fs::path staging = fs::path(out + ".partial-" + std::to_string(getpid()));
   if (staging.has_parent_path()) fs::create_directories(staging.parent_path(), ec);
+  remove_stale(parent_of(out), fs::path(out).filename().string() + ".partial-");
   if (ec || !fs::create_directory(staging, ec) || ec)
     throw UsageError("--out " + out + ": cannot create '" + staging.string() + "'" +
                      (ec ? ": " + ec.message() : std::string()));
   return staging.string();
 }
 
-// Moves the staged outputs to `out`: a rename of the folder when `out` does not exist, else file by
-// file (outputs of an earlier run that this one did not produce are removed).
+// renameat2(RENAME_EXCHANGE): swaps two paths atomically. False with errno set when it fails.
+bool exchange_paths(const std::string& a, const std::string& b) {
+#ifdef SYS_renameat2
+  return ::syscall(SYS_renameat2, AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), 1 << 1) == 0;
+#else
+  errno = ENOSYS;
+  return false;
+#endif
+}
+
+// Makes the staged outputs `out`, so that `out` is at every instant either wholly the old folder
+// or wholly the new one: a rename when `out` does not exist, else the two folders are swapped
+// (renameat2 RENAME_EXCHANGE) and the old one, now at the staging name, is removed. Regular files
+// of the old folder that are not outputs are hard-linked (else copied) into the new one first.
 void commit(const std::string& staging, const std::string& out) {
   std::error_code ec;
-  if (!fs::exists(out, ec)) {
-    fs::rename(staging, out, ec);
-    if (!ec) return;
-    throw std::runtime_error("cannot rename '" + staging + "' to '" + out + "': " + ec.message());
+  struct stat st {};
+  if (::lstat(out.c_str(), &st) != 0 && errno == ENOENT) {
+    if (::rename(staging.c_str(), out.c_str()) == 0) return;
+    if (errno != EEXIST && errno != ENOTEMPTY)
+      throw std::runtime_error("cannot rename '" + staging + "' to '" + out +
+                               "': " + std::strerror(errno));
   }
-  for (const auto& name : output_files()) {
-    const fs::path from = fs::path(staging) / name, to = fs::path(out) / name;
-    if (fs::exists(from, ec)) {
-      fs::rename(from, to, ec);
-      if (ec)
-        throw std::runtime_error("cannot move '" + from.string() + "' to '" + to.string() + "'");
-    } else {
-      fs::remove(to, ec);
+  check_out(out);  // it may have changed during the run
+  const auto& outputs = output_files();
+  for (const auto& e : fs::directory_iterator(out, ec)) {
+    const std::string name = e.path().filename().string();
+    if (std::find(outputs.begin(), outputs.end(), name) != outputs.end()) continue;
+    const fs::path to = fs::path(staging) / name;
+    if (::link(e.path().c_str(), to.c_str()) != 0) {
+      std::error_code cec;
+      fs::copy_file(e.path(), to, cec);
+      if (cec)
+        throw std::runtime_error("cannot carry '" + e.path().string() + "' over into '" + staging +
+                                 "': " + cec.message());
     }
   }
-  fs::remove_all(staging, ec);
+  if (ec) throw std::runtime_error("cannot list '" + out + "': " + ec.message());
+  if (exchange_paths(staging, out)) {
+    fs::remove_all(staging, ec);  // the old outputs, now at the staging name
+  } else if (errno == ENOSYS || errno == EINVAL) {
+    // No RENAME_EXCHANGE on this filesystem (e.g. NFS): two renames. `out` is missing for an
+    // instant but never mixed.
+    const std::string old = staging + "-old";
+    if (::rename(out.c_str(), old.c_str()) != 0)
+      throw std::runtime_error("cannot rename '" + out + "' to '" + old +
+                               "': " + std::strerror(errno));
+    if (::rename(staging.c_str(), out.c_str()) != 0) {
+      const int err = errno;
+      ::rename(old.c_str(), out.c_str());
+      throw std::runtime_error("cannot rename '" + staging + "' to '" + out +
+                               "': " + std::strerror(err));
+    }
+    fs::remove_all(old, ec);
+  } else {
+    throw std::runtime_error("cannot exchange '" + staging + "' and '" + out +
+                             "': " + std::strerror(errno));
+  }
+  if (ec)
+    std::cerr << "xsq-experiment: warning: cannot remove the replaced outputs: " << ec.message()
+              << "\n";
 }
 
 std::string files_written(const std::string& dir) {
@@ -234,9 +378,15 @@ int run(const Command& cmd) {
     std::error_code ec;
     if (fs::exists(out, ec) && !fs::is_directory(out, ec))
       throw UsageError("--out " + out + ": exists and is not a folder");
+    const fs::path canonical = fs::weakly_canonical(fs::absolute(out, ec), ec);
+    if (!ec && canonical == canonical.root_path())
+      throw UsageError("--out " + out +
+                       ": refusing to write into a filesystem root; give a folder");
     fs::create_directories(out, ec);
     if (ec) throw UsageError("--out " + out + ": cannot create it: " + ec.message());
-    part_path = (fs::path(out) / part_file_name(cmd.shard, cmd.shard_count)).string();
+    const std::string name = part_file_name(cmd.shard, cmd.shard_count);
+    remove_stale(out, "." + name + ".tmp-");
+    part_path = (fs::path(out) / name).string();
   } else {
     staging = make_staging(out);
   }
@@ -257,6 +407,12 @@ int run(const Command& cmd) {
     std::error_code ec;
     if (!staging.empty()) fs::remove_all(staging, ec);
     std::cerr << "xsq-experiment: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::error_code ec;
+    if (!staging.empty()) fs::remove_all(staging, ec);
+    std::cerr << "xsq-experiment: out of memory during the runs (" << jobs.size()
+              << " runs; fewer at once with --shard I/N)\n";
     return 1;
   }
   const double seconds =
@@ -308,7 +464,13 @@ int merge(const Command& cmd) {
     }
   }
   std::vector<Part> parts;
-  for (const auto& f : files) parts.push_back(as_usage_error([&] { return read_part(f); }));
+  for (const auto& f : files) {
+    try {
+      parts.push_back(as_usage_error([&] { return read_part(f); }));
+    } catch (const std::bad_alloc&) {
+      throw UsageError("merge: part '" + f + "': out of memory reading it");
+    }
+  }
   const Part& first = parts.front();
   std::map<size_t, std::string> shards;
   for (const auto& p : parts) {
@@ -327,19 +489,56 @@ int merge(const Command& cmd) {
     throw UsageError("merge: shard(s) " + missing + " of " + std::to_string(first.count) +
                      " are missing");
 
-  const RunSpec spec = as_usage_error([&] { return xsq::deserialize_spec(first.spec_lines); });
-  const xsq::ExperimentPlan plan = as_usage_error([&] { return xsq::build_plan(spec); });
+  const RunSpec spec = as_usage_error([&] {
+    try {
+      return xsq::deserialize_spec(first.spec_lines);
+    } catch (const xsq::Error& e) {
+      xsq::fail(e.code(), "merge: part '" + first.path + "', field 'spec': " + e.what());
+    }
+  });
+  // The description must read back as it was written (serialize_spec is canonical).
+  if (xsq::serialize_spec(spec) != first.spec_lines)
+    throw UsageError("merge: part '" + first.path +
+                     "', field 'spec': the experiment description does not read back as "
+                     "xsq-experiment writes it (edited?)");
+  const xsq::ExperimentPlan plan = as_usage_error([&] {
+    try {
+      return xsq::build_plan(spec);
+    } catch (const xsq::Error& e) {
+      xsq::fail(e.code(), "merge: part '" + first.path + "', field 'spec': " + e.what());
+    }
+  });
   const std::vector<xsq::Job> jobs = make_jobs(plan);
   if (jobs.size() != first.total_jobs)
     throw UsageError("merge: the parts announce " + std::to_string(first.total_jobs) +
                      " runs but their specification makes " + std::to_string(jobs.size()));
   std::vector<std::vector<xsq::EvalPoint>> curves(jobs.size());
   std::vector<bool> filled(jobs.size(), false);
+  // Every curve must be one a run could give: its steps, and returns within the environment's.
+  std::vector<std::optional<xsq::ReturnBounds>> bounds;
+  for (size_t c = 0; c < plan.configs.size(); ++c)
+    for (size_t s = 0; s < plan.scenarios.size(); ++s)
+      bounds.push_back(as_usage_error([&] {
+        try {
+          return xsq::return_bounds(*xsq::make_world(plan, c, s));
+        } catch (const xsq::Error& e) {
+          xsq::fail(e.code(), "merge: part '" + first.path + "', field 'spec': " + e.what());
+        }
+      }));
   for (const auto& p : parts) {
-    for (const auto& r : p.runs) {
+    for (size_t k = 0; k < p.runs.size(); ++k) {
+      const auto& r = p.runs[k];
+      const std::string where =
+          "merge: part '" + p.path + "', line " + std::to_string(p.run_lines.at(k));
       if (r.first >= jobs.size() || r.first % p.count != p.shard - 1 || filled[r.first])
-        throw UsageError("merge: '" + p.path + "' holds run " + std::to_string(r.first) +
-                         ", which is not one of its shard's or is repeated");
+        throw UsageError(where + ", field 'run': run " + std::to_string(r.first) +
+                         " is not one of its shard's or is repeated");
+      const xsq::Job& job = jobs[r.first];
+      as_usage_error([&] {
+        xsq::check_part_curve(plan, job, r.second,
+                              bounds[job.config * plan.scenarios.size() + job.scenario],
+                              where + " (" + describe_job(plan, job) + ")");
+      });
       curves[r.first] = r.second;
       filled[r.first] = true;
     }
@@ -393,6 +592,9 @@ int main(int argc, char** argv) {
   } catch (const UsageError& e) {
     std::cerr << "xsq-experiment: " << e.what() << "\n(xsq-experiment --help lists the options)\n";
     return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "xsq-experiment: out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "xsq-experiment: " << e.what() << "\n";
     return 1;

@@ -23,6 +23,7 @@
 #include "xsq/core/choice.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/text_file.hpp"
 
 namespace xsq {
 
@@ -146,21 +147,8 @@ GridMap GridMap::parse(const std::string& text, const std::string& source) {
 }
 
 GridMap GridMap::load(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    fail(ErrorCode::Io, "GridMap::load: cannot read map file '" + path + "': it is a directory");
-  }
-  errno = 0;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int err = errno;
-    fail(ErrorCode::Io, "GridMap::load: cannot open map file '" + path + "'" +
-                            (err != 0 ? std::string(": ") + std::strerror(err) : std::string()));
-  }
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  if (in.bad()) fail(ErrorCode::Io, "GridMap::load: cannot read map file '" + path + "'");
-  return parse(buf.str(), path);
+  // A regular file of at most kMapMaxBytes (a FIFO or /dev/zero is refused, not read).
+  return parse(read_text_file(path, kMapMaxBytes, "map file"), path);
 }
 
 std::string GridMap::to_string() const {

@@ -16,6 +16,7 @@
 
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/text_file.hpp"
 
 namespace xsq {
 
@@ -360,25 +361,8 @@ TabularMdp parse_mdp(const std::string& text, const std::string& source, size_t 
 }
 
 TabularMdp read_mdp_file(const std::string& path, size_t max_bytes) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    fail(ErrorCode::Io, "cannot read MDP file '" + path + "': it is a directory");
-  errno = 0;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int err = errno;
-    fail(ErrorCode::Io, "cannot open MDP file '" + path + "'" +
-                            (err != 0 ? std::string(": ") + std::strerror(err) : std::string()));
-  }
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > max_bytes)
-    fail(ErrorCode::Parse, path + ": " + std::to_string(size) +
-                               " bytes is more than the MDP file size cap of " +
-                               cap_text(max_bytes));
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  if (in.bad()) fail(ErrorCode::Io, "cannot read MDP file '" + path + "'");
-  return parse_mdp(buf.str(), path, max_bytes);
+  // A regular file of at most max_bytes (a FIFO or /dev/zero is refused, not read).
+  return parse_mdp(read_text_file(path, max_bytes, "MDP file"), path, max_bytes);
 }
 
 void write_mdp(const Environment& env, std::ostream& out) {

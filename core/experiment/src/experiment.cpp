@@ -159,6 +159,38 @@ TrainOptions experiment_train_options(const Config& cfg, uint64_t seed) {
   return o;
 }
 
+std::vector<int64_t> evaluation_steps(const Config& cfg) {
+  const TrainOptions o = experiment_train_options(cfg, 0);
+  std::vector<int64_t> steps;
+  const int64_t n = o.steps / o.eval_every;
+  if (static_cast<uint64_t>(n) >= kMaxCurvePoints)
+    fail(ErrorCode::OutOfRange, "train.steps / train.eval_every: " + std::to_string(n) +
+                                    " evaluation points per run is more than the limit of " +
+                                    std::to_string(kMaxCurvePoints));
+  steps.reserve(static_cast<size_t>(n) + 1);
+  if (o.eval_at_start) steps.push_back(0);
+  for (int64_t k = 1; k <= n; ++k) steps.push_back(k * o.eval_every);
+  return steps;
+}
+
+std::optional<ReturnBounds> return_bounds(const Environment& env) {
+  const FiniteModel* m = env.model();
+  if (m == nullptr || env.max_steps() <= 0) return std::nullopt;
+  double lowest = 0.0, highest = 0.0;
+  std::vector<Outcome> out;
+  for (int32_t s = 0; s < env.num_states(); ++s) {
+    if (m->is_terminal(s)) continue;
+    for (int32_t a = 0; a < env.num_actions(); ++a) {
+      m->outcomes(s, a, out);
+      for (const auto& t : out) {
+        lowest = std::min(lowest, t.reward);
+        highest = std::max(highest, t.reward);
+      }
+    }
+  }
+  return ReturnBounds{lowest * env.max_steps(), highest * env.max_steps()};
+}
+
 std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
                                const SimilarityFactory& similarities) {
   const Config& cfg = plan.configs.at(job.config).config;

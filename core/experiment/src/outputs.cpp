@@ -1,7 +1,9 @@
 #include "xsq/experiment/outputs.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +21,7 @@
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
+#include "xsq/core/text_file.hpp"
 #include "xsq/core/value_iteration.hpp"
 
 namespace xsq {
@@ -634,14 +637,24 @@ const std::vector<std::string>& figure_files() {
 }
 
 void write_text_file(const std::string& path, const std::string& text) {
-  errno = 0;
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out)
-    throw std::runtime_error("cannot write '" + path + "'" +
-                             (errno ? std::string(": ") + std::strerror(errno) : ""));
-  out.write(text.data(), static_cast<std::streamsize>(text.size()));
-  out.close();
-  if (!out) throw std::runtime_error("cannot write '" + path + "'");
+  const auto failed = [&](int err, bool created) {
+    if (created) ::unlink(path.c_str());
+    throw std::runtime_error("cannot write '" + path + "': " + std::strerror(err));
+  };
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) failed(errno, false);
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : EIO;
+      ::close(fd);
+      failed(err, true);
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0) failed(errno, true);
 }
 
 void write_outputs(const std::string& dir, const RunSpec& spec, const ExperimentPlan& plan,
@@ -663,96 +676,248 @@ std::string part_file_name(size_t shard, size_t count) {
   return "part-" + std::to_string(shard) + "-of-" + std::to_string(count) + ".xsqpart";
 }
 
+uint64_t fnv1a64(const std::string& text) {
+  uint64_t h = 14695981039346656037ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+namespace {
+
+std::string hex64(uint64_t v) {
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+std::string spec_text(const std::vector<std::string>& lines) {
+  std::string t;
+  for (const auto& l : lines) t += l + "\n";
+  return t;
+}
+
+// The number of runs of shard `shard` of `count` in a plan of `total` runs (shard_jobs()).
+size_t runs_of_shard(size_t shard, size_t count, size_t total) {
+  return total / count + (shard - 1 < total % count ? 1 : 0);
+}
+
+}  // namespace
+
 void write_part(const std::string& path, const Part& part) {
-  std::string o = "xsq-experiment-part 1\n";
+  const auto refuse = [&](const std::string& why) {
+    throw std::runtime_error("cannot write part '" + path + "': " + why);
+  };
+  if (part.count < 1 || part.count > kMaxShards || part.shard < 1 || part.shard > part.count)
+    refuse("shard " + std::to_string(part.shard) + "/" + std::to_string(part.count) +
+           " is outside 1 <= I <= N <= " + std::to_string(kMaxShards));
+  if (part.total_jobs > kMaxRuns) refuse("more than " + std::to_string(kMaxRuns) + " runs");
+  std::string o = "xsq-experiment-part " + std::to_string(kPartVersion) + "\n";
   o += "shard " + std::to_string(part.shard) + " " + std::to_string(part.count) + "\n";
   o += "total " + std::to_string(part.total_jobs) + "\n";
   for (const auto& l : part.spec_lines) o += "spec " + l + "\n";
+  o += "spec-fnv1a64 " + hex64(fnv1a64(spec_text(part.spec_lines))) + "\n";
   char buf[64];
   for (const auto& run : part.runs) {
-    o += "run " + std::to_string(run.first) + " " + std::to_string(run.second.size());
+    if (run.second.size() > kMaxCurvePoints)
+      refuse("a curve of more than " + std::to_string(kMaxCurvePoints) + " points");
+    std::string line = "run " + std::to_string(run.first) + " " + std::to_string(run.second.size());
     for (const auto& p : run.second) {
       std::snprintf(buf, sizeof buf, " %lld %a", static_cast<long long>(p.step), p.mean_return);
-      o += buf;
+      line += buf;
     }
-    o += "\n";
+    if (line.size() >= kMaxPartLineBytes)
+      refuse("a line of more than " + byte_size_text(kMaxPartLineBytes));
+    o += line + "\n";
   }
-  o += "end\n";
+  o += "end fnv1a64 " + hex64(fnv1a64(o)) + "\n";
+  if (o.size() > kMaxPartBytes)
+    refuse("more than " + byte_size_text(kMaxPartBytes) + " (use more shards)");
   const fs::path target(path);
   const fs::path tmp = target.parent_path() /
                        ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()));
-  write_text_file(tmp.string(), o);
   std::error_code ec;
+  fs::remove(tmp, ec);               // a leftover of a dead process that had our pid
+  write_text_file(tmp.string(), o);  // removes the file on failure
   fs::rename(tmp, target, ec);
   if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error("cannot rename a part to '" + path + "'");
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw std::runtime_error("cannot rename '" + tmp.string() + "' to '" + path +
+                             "': " + ec.message());
   }
 }
 
 Part read_part(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(ErrorCode::Io, "cannot read part '" + path + "'");
+  const std::string text = read_text_file(path, kMaxPartBytes, "part");
   Part part;
   part.path = path;
-  std::string line;
-  size_t n = 0;
-  bool ended = false;
-  const auto bad = [&](const std::string& why) {
-    fail(ErrorCode::Parse, "part '" + path + "', line " + std::to_string(n) + ": " + why);
+  size_t n = 0;  // the line being read
+  const auto bad = [&](const std::string& field, const std::string& why) {
+    fail(ErrorCode::Parse,
+         "part '" + path + "', line " + std::to_string(n) + ", field '" + field + "': " + why);
   };
-  const auto to_size = [&](const std::string& t) -> size_t {
-    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
-      bad("'" + t + "' is not a count");
-    return static_cast<size_t>(std::strtoull(t.c_str(), nullptr, 10));
+  // The version first, so that an old part is named as such rather than as corrupted.
+  const std::string magic = "xsq-experiment-part ";
+  const size_t first_end = text.find('\n');
+  const std::string first = text.substr(0, std::min(first_end, size_t{64}));
+  n = 1;
+  if (first.compare(0, magic.size(), magic) != 0)
+    bad("header", "not an xsq-experiment part (no 'xsq-experiment-part " +
+                      std::to_string(kPartVersion) + "' line)");
+  if (first != magic + std::to_string(kPartVersion))
+    bad("header", "part format version '" + first.substr(magic.size()) +
+                      "' is not read by this xsq-experiment (it reads version " +
+                      std::to_string(kPartVersion) +
+                      "; version 1 parts carry no checksum): "
+                      "run the shard again with this version");
+  // The checksum of everything before the last line, "end fnv1a64 HEX".
+  if (text.empty() || text.back() != '\n')
+    fail(ErrorCode::Parse, "part '" + path + "' is incomplete (it does not end with a line break)");
+  const size_t last_start = text.rfind('\n', text.size() - 2) + 1;
+  const std::string last = text.substr(last_start, text.size() - 1 - last_start);
+  n = static_cast<size_t>(std::count(text.begin(), text.begin() + last_start, '\n')) + 1;
+  const std::string end_tag = "end fnv1a64 ";
+  if (last.compare(0, end_tag.size(), end_tag) != 0 || last.size() != end_tag.size() + 16)
+    fail(ErrorCode::Parse, "part '" + path + "' is incomplete or damaged: its last line (" +
+                               std::to_string(n) + ") is not 'end fnv1a64 <checksum>'");
+  const std::string stored = last.substr(end_tag.size());
+  const std::string actual = hex64(fnv1a64(text.substr(0, last_start)));
+  if (stored != actual)
+    bad("end fnv1a64", "checksum " + stored + " does not match the content (" + actual +
+                           "): the part is corrupted or was edited");
+  const size_t end_line = n;
+
+  // The lines, in their order: header, shard, total, spec..., spec-fnv1a64, run..., end.
+  const auto to_size = [&](const std::string& field, const std::string& t, size_t max) {
+    if (t.empty() || t.size() > 20 || t.find_first_not_of("0123456789") != std::string::npos)
+      bad(field, "'" + t + "' is not a count");
+    errno = 0;
+    const unsigned long long v = std::strtoull(t.c_str(), nullptr, 10);
+    if (errno == ERANGE || v > max)
+      bad(field, t + " is more than the limit of " + std::to_string(max));
+    return static_cast<size_t>(v);
   };
-  while (std::getline(in, line)) {
+  enum class Stage { Shard, Total, Spec, Runs } stage = Stage::Shard;
+  bool have_spec_sum = false;
+  size_t pos = first_end + 1;
+  n = 1;
+  while (pos < last_start) {
     ++n;
-    if (ended) bad("text after 'end'");
-    if (n == 1) {
-      if (line != "xsq-experiment-part 1") bad("not an xsq-experiment part (version 1)");
-      continue;
-    }
-    std::istringstream ls(line);
-    std::string kind;
-    ls >> kind;
-    if (kind == "shard") {
-      std::string i, c;
+    const size_t eol = text.find('\n', pos);
+    if (eol - pos >= kMaxPartLineBytes)
+      bad("line", "longer than the limit of " + byte_size_text(kMaxPartLineBytes));
+    const std::string line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    const size_t sp = line.find(' ');
+    const std::string kind = line.substr(0, sp);
+    const std::string rest = sp == std::string::npos ? std::string() : line.substr(sp + 1);
+    std::istringstream ls(rest);
+    if (kind == "shard" && stage == Stage::Shard) {
+      std::string i, c, extra;
       ls >> i >> c;
-      part.shard = to_size(i);
-      part.count = to_size(c);
-    } else if (kind == "total") {
-      std::string t;
+      if (ls >> extra) bad("shard", "text after 'shard I N'");
+      part.count = to_size("shard", c, kMaxShards);
+      part.shard = to_size("shard", i, part.count);
+      if (part.count < 1 || part.shard < 1) bad("shard", "needs 1 <= I <= N");
+      stage = Stage::Total;
+    } else if (kind == "total" && stage == Stage::Total) {
+      std::string t, extra;
       ls >> t;
-      part.total_jobs = to_size(t);
-    } else if (kind == "spec") {
-      part.spec_lines.push_back(line.substr(5));
-    } else if (kind == "run") {
+      if (ls >> extra) bad("total", "text after 'total T'");
+      part.total_jobs = to_size("total", t, kMaxRuns);
+      stage = Stage::Spec;
+    } else if (kind == "spec" && stage == Stage::Spec && !have_spec_sum) {
+      part.spec_lines.push_back(rest);
+    } else if (kind == "spec-fnv1a64" && stage == Stage::Spec && !have_spec_sum) {
+      if (rest != hex64(fnv1a64(spec_text(part.spec_lines))))
+        bad("spec-fnv1a64",
+            "the checksum of the experiment description does not match it: the "
+            "description was edited");
+      have_spec_sum = true;
+      stage = Stage::Runs;
+    } else if (kind == "run" && stage == Stage::Runs) {
       std::string idx, cnt;
       ls >> idx >> cnt;
-      std::vector<EvalPoint> curve(to_size(cnt));
-      for (auto& p : curve) {
+      const size_t index = to_size("run", idx, part.total_jobs == 0 ? 0 : part.total_jobs - 1);
+      if (index % part.count != part.shard - 1)
+        bad("run", "run " + idx + " is not one of shard " + std::to_string(part.shard) + "/" +
+                       std::to_string(part.count) + "'s");
+      if (!part.runs.empty() && index <= part.runs.back().first)
+        bad("run", "run " + idx + " is out of order or repeated");
+      if (part.runs.size() == runs_of_shard(part.shard, part.count, part.total_jobs))
+        bad("run", "more runs than the shard's " +
+                       std::to_string(runs_of_shard(part.shard, part.count, part.total_jobs)));
+      // Every point takes at least 4 characters (" S V"): a count the line cannot hold is
+      // refused before anything is allocated.
+      const size_t points = to_size("run", cnt, kMaxCurvePoints);
+      if (points > line.size() / 4)
+        bad("run", "run " + idx + " announces " + cnt + " points; its line cannot hold them");
+      std::vector<EvalPoint> curve(points);
+      for (size_t k = 0; k < points; ++k) {
+        EvalPoint& p = curve[k];
         std::string st, val;
-        if (!(ls >> st >> val)) bad("the curve is shorter than announced");
+        const std::string at = "run " + idx + ", point " + std::to_string(k);
+        if (!(ls >> st >> val)) bad("run", at + ": the curve is shorter than announced");
         char* end = nullptr;
+        errno = 0;
         p.step = std::strtoll(st.c_str(), &end, 10);
-        if (*end != '\0') bad("bad step '" + st + "'");
+        if (st.empty() || *end != '\0' || errno == ERANGE)
+          bad("run", at + ": bad step '" + st + "'");
+        errno = 0;
         p.mean_return = std::strtod(val.c_str(), &end);
-        if (*end != '\0' || !std::isfinite(p.mean_return)) bad("bad value '" + val + "'");
+        if (val.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(p.mean_return))
+          bad("run", at + ": bad value '" + val + "'");
       }
       std::string extra;
-      if (ls >> extra) bad("the curve is longer than announced");
-      part.runs.emplace_back(to_size(idx), std::move(curve));
-    } else if (kind == "end") {
-      ended = true;
+      if (ls >> extra) bad("run", "run " + idx + ": the curve is longer than announced");
+      part.runs.emplace_back(index, std::move(curve));
+      part.run_lines.push_back(n);
     } else {
-      bad("unknown line kind '" + kind + "'");
+      bad(kind.empty() ? std::string("line") : kind,
+          "unexpected line '" + line.substr(0, 40) + (line.size() > 40 ? "...'" : "'") +
+              " (the order is: header, shard, total, spec..., spec-fnv1a64, run..., end)");
     }
   }
-  if (!ended) fail(ErrorCode::Parse, "part '" + path + "' is incomplete (no 'end' line)");
-  if (part.count == 0 || part.shard == 0 || part.shard > part.count)
-    fail(ErrorCode::Parse, "part '" + path + "' has no valid 'shard I N' line");
+  n = end_line;
+  if (stage != Stage::Runs)
+    bad("end", "the part ends before its runs (no shard, total or spec-fnv1a64 line)");
+  const size_t expected = runs_of_shard(part.shard, part.count, part.total_jobs);
+  if (part.runs.size() != expected)
+    bad("run", "the part holds " + std::to_string(part.runs.size()) + " runs; shard " +
+                   std::to_string(part.shard) + "/" + std::to_string(part.count) + " of " +
+                   std::to_string(part.total_jobs) + " runs has " + std::to_string(expected));
   return part;
+}
+
+void check_part_curve(const ExperimentPlan& plan, const Job& job,
+                      const std::vector<EvalPoint>& curve,
+                      const std::optional<ReturnBounds>& bounds, const std::string& where) {
+  const std::vector<int64_t> steps = evaluation_steps(plan.configs.at(job.config).config);
+  const auto bad = [&](const std::string& why) {
+    fail(ErrorCode::Parse, where + ", field 'run' (run " + std::to_string(job.index) + "): " + why);
+  };
+  if (curve.size() != steps.size())
+    bad(std::to_string(curve.size()) + " points; the experiment evaluates every run at " +
+        std::to_string(steps.size()));
+  // A mean of sums of rewards: rounding may leave it a hair outside the exact bounds.
+  const auto slack = [](double b) { return 1e-9 * std::max(1.0, std::fabs(b)); };
+  for (size_t k = 0; k < curve.size(); ++k) {
+    const EvalPoint& p = curve[k];
+    const std::string at = "point " + std::to_string(k) + ": ";
+    if (p.step != steps[k])
+      bad(at + "step " + std::to_string(p.step) + ", but the experiment evaluates at step " +
+          std::to_string(steps[k]));
+    if (!std::isfinite(p.mean_return)) bad(at + "the mean return is not finite");
+    if (bounds && (p.mean_return < bounds->lowest - slack(bounds->lowest) ||
+                   p.mean_return > bounds->highest + slack(bounds->highest)))
+      bad(at + "mean return " + shortest(p.mean_return) + " is outside [" +
+          shortest(bounds->lowest) + ", " + shortest(bounds->highest) +
+          "], the returns an episode of this environment can have (max_steps x its lowest and "
+          "highest reward)");
+  }
 }
 
 }  // namespace xsq

@@ -8,20 +8,13 @@
 #include <sstream>
 
 #include "xsq/core/error.hpp"
+#include "xsq/core/text_file.hpp"
 
 namespace xsq {
 
 PaperFigures PaperFigures::load(const std::string& path) {
-  errno = 0;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int err = errno;
-    fail(ErrorCode::Io, "cannot read the paper's figures '" + path + "'" +
-                            (err != 0 ? std::string(": ") + std::strerror(err) : std::string()));
-  }
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  return parse(buf.str(), path);
+  // A regular file of at most 1 MiB (the shipped one is under 1 KiB).
+  return parse(read_text_file(path, size_t{1} << 20, "file of the paper's figures"), path);
 }
 
 PaperFigures PaperFigures::parse(const std::string& text, const std::string& source) {

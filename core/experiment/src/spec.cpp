@@ -1,5 +1,6 @@
 #include "xsq/experiment/spec.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <limits>
@@ -173,6 +174,23 @@ ExperimentPlan build_plan(const RunSpec& spec) {
     plan.configs = expand_sweep(base, axes);
   } catch (const Error& e) {
     bad(std::string("--grid: ") + e.what());
+  }
+  // The limits of a plan (experiment.hpp), which read_part applies to the parts too.
+  uint64_t runs = 1;
+  for (const size_t n :
+       {plan.configs.size(), plan.scenarios.size(), plan.algorithms.size(), plan.seeds.size()}) {
+    runs *= std::max<uint64_t>(n, 1);
+    if (runs > kMaxRuns)
+      bad("configurations x scenarios x algorithms x seeds: more than the limit of " +
+          std::to_string(kMaxRuns) + " runs");
+  }
+  for (const auto& lc : plan.configs) {
+    const int64_t every = lc.config.get_int("train.eval_every");
+    const int64_t steps = lc.config.get_int("train.steps");
+    if (every >= 1 && steps >= 0 && static_cast<uint64_t>(steps / every) >= kMaxCurvePoints)
+      bad("--steps / --eval-every: " + std::to_string(steps / every) +
+          " evaluation points per run is more than the limit of " +
+          std::to_string(kMaxCurvePoints) + " (configuration '" + lc.label + "')");
   }
   return plan;
 }

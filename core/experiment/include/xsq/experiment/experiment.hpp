@@ -74,6 +74,25 @@ struct ExperimentPlan {
   FailedStep failed_step = FailedStep::Formula;
 };
 
+// Limits of a plan, checked by build_plan (spec.hpp) and, for the same numbers, by read_part
+// (outputs.hpp): what is refused when written is refused when read.
+inline constexpr size_t kMaxRuns = 10000000;  // configurations x scenarios x algorithms x seeds
+inline constexpr size_t kMaxCurvePoints = 1000000;  // evaluation points of one run's curve
+
+// The evaluation steps of every run of a configuration (train.* keys: 0 when
+// train.eval_at_start, then every train.eval_every steps up to train.steps): what run_job's curve
+// holds. Throws as experiment_train_options.
+std::vector<int64_t> evaluation_steps(const Config& cfg);
+
+// The range [lowest, highest] every greedy evaluation's mean return lies in: an episode takes at
+// most max_steps() steps, each paying a reward of the model's (from a non-terminal state), so
+// [max_steps x min(0, lowest reward), max_steps x max(0, highest reward)] (0 for an episode that
+// ends before its first step). None without a model or without truncation.
+struct ReturnBounds {
+  double lowest = 0.0, highest = 0.0;
+};
+std::optional<ReturnBounds> return_bounds(const Environment& env);
+
 // One run: indices into the plan's lists.
 struct Job {
   size_t index = 0;  // position in make_jobs()

@@ -1,0 +1,25 @@
+// Bounded reading of the text files the library and its tools take from users (map files, MDP
+// files, experiment part files): only a regular file is opened (a FIFO, a device such as
+// /dev/zero or a folder is refused without blocking), and its size is checked against a cap before
+// anything is allocated.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace xsq {
+
+// The cap GridMap::load applies to a map file: 16 MiB.
+inline constexpr size_t kMapMaxBytes = size_t{16} << 20;
+
+// "16 MiB" for a whole number of MiB, else "N bytes".
+std::string byte_size_text(size_t bytes);
+
+// The whole content of the regular file `path`. `what` names the file in messages ("map file",
+// "MDP file", "part"). Throws Error(Io) "cannot open <what> '<path>': <reason>" when it cannot be
+// opened or is not a regular file (naming its kind: "it is a FIFO, not a regular file"), "cannot
+// read ..." when reading fails, and Error(Parse) "<path>: N bytes is more than the <what> size cap
+// of <max_bytes>" when it is larger than `max_bytes`, before reading it.
+std::string read_text_file(const std::string& path, size_t max_bytes, const std::string& what);
+
+}  // namespace xsq
