@@ -1,9 +1,14 @@
 // The experiment protocol (docs/protocol.md): the first-stable-maximum metric, the statistics of
-// Tables 3-5 and Figure 2, the job list, sweeps and the paper's own figures.
+// Tables 3-5 and Figure 2, the job list, sweeps, the paper's own figures, the part files
+// (checksums, limits, curves against the plan) and bounded reads of input files.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -11,8 +16,10 @@
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
+#include "xsq/core/text_file.hpp"
 #include "xsq/core/training.hpp"
 #include "xsq/experiment/experiment.hpp"
+#include "xsq/experiment/outputs.hpp"
 #include "xsq/experiment/paper.hpp"
 
 using namespace xsq;
@@ -466,4 +473,162 @@ TEST(FirstStableMaximum, FailedStepPolicies) {
   const std::vector<EvalPoint> ok = {{0, -200}, {500, 90}, {1000, 90}};
   const StableMaximum g = first_stable_maximum(ok);
   EXPECT_EQ(apply_failed_step(g, ok, -200, FailedStep::Budget).step, 500);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Part files: checksums, limits, curves checked against the plan; bounded reads
+
+namespace {
+
+std::string temp_path(const std::string& name) {
+  return ::testing::TempDir() + "xsq_exp_" + name;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void spit(const std::string& path, const std::string& text) {
+  std::remove(path.c_str());
+  write_text_file(path, text);
+}
+
+template <typename F>
+std::string message_of(F f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST(Parts, Fnv1a64KnownValues) {
+  EXPECT_EQ(fnv1a64(""), 0xcbf29ce484222325ULL);
+  EXPECT_EQ(fnv1a64("a"), 0xaf63dc4c8601ec8cULL);
+  EXPECT_EQ(fnv1a64("foobar"), 0x85944171f73967e8ULL);
+}
+
+TEST(Parts, RoundTripAndEveryByteChangeRefused) {
+  Part part;
+  part.spec_lines = {"scenarios 1", "algorithms q"};
+  part.shard = 2;
+  part.count = 3;
+  part.total_jobs = 5;  // shard 2 of 3: runs 1 and 4
+  part.runs = {{1, {{0, -200.0}, {500, 0.1}}}, {4, {{0, 95.0}, {500, -1e-3}}}};
+  const std::string path = temp_path("part-2-of-3.xsqpart");
+  std::remove(path.c_str());
+  write_part(path, part);
+  const Part back = read_part(path);
+  EXPECT_EQ(back.spec_lines, part.spec_lines);
+  ASSERT_EQ(back.runs.size(), 2u);
+  EXPECT_EQ(back.runs[1].second[1].mean_return, -1e-3);  // exact, through %a
+  const std::string text = slurp(path);
+  EXPECT_EQ(text.rfind("xsq-experiment-part 2\n", 0), 0u);
+  // Every single-byte change of the file is refused (FNV-1a changes with every byte).
+  size_t refused = 0;
+  for (size_t i = 0; i < text.size(); ++i) {
+    std::string t = text;
+    t[i] = static_cast<char>(t[i] ^ 0x01);
+    spit(path, t);
+    const std::string m = message_of([&] { read_part(path); });
+    EXPECT_NE(m, "(no error)") << "byte " << i;
+    EXPECT_NE(m.find(path), std::string::npos) << m;
+    EXPECT_NE(m.find("field '"), std::string::npos) << m;
+    refused += m != "(no error)";
+  }
+  EXPECT_EQ(refused, text.size());
+  std::remove(path.c_str());
+}
+
+TEST(Parts, WriteLimitsAreReadLimits) {
+  Part part;
+  part.shard = 1;
+  part.count = kMaxShards + 1;
+  EXPECT_NE(message_of([&] { write_part(temp_path("p.xsqpart"), part); }).find("100000"),
+            std::string::npos);
+  const std::string path = temp_path("limits.xsqpart");
+  // A crafted part with a huge shard count or curve count (checksum recomputed) is refused at
+  // once, before anything it announces is allocated.
+  const auto sealed = [](std::string body) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64(body)));
+    return body + "end fnv1a64 " + buf + "\n";
+  };
+  const std::string spec_sum = [] {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64("")));
+    return std::string(buf);
+  }();
+  spit(path, sealed("xsq-experiment-part 2\nshard 1 10000000\ntotal 1\n"));
+  EXPECT_NE(message_of([&] { read_part(path); }).find("field 'shard': 10000000 is more than"),
+            std::string::npos);
+  spit(path, sealed("xsq-experiment-part 2\nshard 1 1\ntotal 1\nspec-fnv1a64 " + spec_sum +
+                    "\nrun 0 999999999999 0 0x0p+0\n"));
+  EXPECT_NE(message_of([&] { read_part(path); }).find("field 'run': 999999999999 is more than"),
+            std::string::npos);
+  spit(path, sealed("xsq-experiment-part 2\nshard 1 1\ntotal 1\nspec-fnv1a64 " + spec_sum +
+                    "\nrun 0 1 99999999999999999999 0x0p+0\n"));
+  EXPECT_NE(message_of([&] { read_part(path); }).find("bad step"), std::string::npos);
+  spit(path, "xsq-experiment-part 1\nshard 1 1\ntotal 0\nend\n");
+  EXPECT_NE(message_of([&] { read_part(path); }).find("version '1'"), std::string::npos);
+  std::remove(path.c_str());
+}
+
+TEST(Parts, CurvesMustFitThePlan) {
+  const ExperimentPlan plan = small_plan(1);
+  const auto jobs = make_jobs(plan);
+  const auto world = make_world(plan, 0, 0);
+  const auto bounds = return_bounds(*world);
+  ASSERT_TRUE(bounds.has_value());
+  EXPECT_EQ(bounds->lowest, -200.0);  // 200 steps x -1
+  EXPECT_GE(bounds->highest, 100.0);
+  const std::vector<int64_t> steps = evaluation_steps(plan.configs[0].config);
+  ASSERT_EQ(steps.size(), 161u);
+  std::vector<EvalPoint> curve;
+  for (auto s : steps) curve.push_back({s, -200.0});
+  check_part_curve(plan, jobs[0], curve, bounds, "here");
+  auto bad = curve;
+  bad[3].mean_return = -712;
+  EXPECT_NE(message_of([&] {
+              check_part_curve(plan, jobs[0], bad, bounds, "here");
+            }).find("here, field 'run' (run 0): point 3: mean return -712 is outside [-200, "),
+            std::string::npos);
+  bad = curve;
+  bad[2].step = 1001;
+  EXPECT_NE(
+      message_of([&] { check_part_curve(plan, jobs[0], bad, bounds, "here"); }).find("step 1001"),
+      std::string::npos);
+  bad = curve;
+  bad.pop_back();
+  EXPECT_NE(
+      message_of([&] { check_part_curve(plan, jobs[0], bad, bounds, "here"); }).find("160 points"),
+      std::string::npos);
+}
+
+TEST(BoundedRead, RefusesNonRegularFilesAndTheCap) {
+  EXPECT_NE(message_of([] {
+              read_text_file("/dev/zero", 100, "map file");
+            }).find("cannot open map file '/dev/zero': it is a character device"),
+            std::string::npos);
+  const std::string fifo = temp_path("fifo");
+  std::remove(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(message_of([&] { read_text_file(fifo, 100, "part"); }).find("it is a FIFO"),
+            std::string::npos);  // and it does not block
+  std::remove(fifo.c_str());
+  const std::string file = temp_path("capped");
+  spit(file, std::string(101, 'x'));
+  EXPECT_NE(message_of([&] {
+              read_text_file(file, 100, "MDP file");
+            }).find(file + ": 101 bytes is more than the MDP file size cap of 100 bytes"),
+            std::string::npos);
+  EXPECT_EQ(read_text_file(file, 101, "MDP file").size(), 101u);
+  std::remove(file.c_str());
+  EXPECT_EQ(code_of([&] { read_text_file(file, 100, "map file"); }), ErrorCode::Io);
 }

@@ -2,8 +2,12 @@
 # files and summary.json schema of a small run, --threads determinism, --shard + merge equal to a
 # single run, bad arguments (exit 2, no output), a run without matplotlib, and a run on frozenlake (its
 # finite-horizon optimum, failed runs, layout and maps.png) and --env-file (the same runs as the
-# built-in frozenlake from its MDP file; bad files refused). The checks need only
-# the Python standard library.
+# built-in frozenlake from its MDP file; bad files refused), the integrity of the part files (500
+# mutations of a real part and crafted parts: none accepted), the read limits (/dev/zero, FIFOs,
+# files over their cap), the replacement of --out (roots and foreign folders refused, stale
+# staging folders removed), write errors (a file size limit, ENOSPC on a small tmpfs when one can
+# be mounted: no temporary file left) and 60 kill -9 around the final move (never mixed). The
+# checks need only the Python standard library.
 if(NOT TARGET xsq-experiment)
   message(STATUS "XSQ_BUILD_APPS is OFF: the xsq-experiment tests (tests/runner) are not added")
   return()
@@ -18,12 +22,14 @@ if(NOT XSQ_RUNNER_TEST_PYTHON)
   return()
 endif()
 
-foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file)
+foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
+              part_integrity read_limits out_folder write_errors kill_commit)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})
   set_tests_properties(runner.${check} PROPERTIES LABELS runner TIMEOUT 120)
 endforeach()
+set_tests_properties(runner.part_integrity runner.kill_commit PROPERTIES TIMEOUT 300)
 # --version: this project's version.
 string(REPLACE "." "\\." xsq_version_re "${PROJECT_VERSION}")
 add_test(NAME runner.version COMMAND xsq-experiment --version)

@@ -4,7 +4,7 @@
     check_runner.py CHECK RUNNER WORK_DIR
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
-env_file. RUNNER is the
+env_file, part_integrity, read_limits, out_folder, write_errors, kill_commit. RUNNER is the
 xsq-experiment executable; WORK_DIR a scratch folder (emptied first). Only the standard library is
 used; the figures are checked only when the runner's python (XSQ_PYTHON or /usr/bin/python3) has
 matplotlib. Exit status 0 passes, anything else fails.
@@ -389,6 +389,364 @@ def test_env_file(runner, work):
     check(not os.path.exists(out), "%s written for --env-file with --env" % out)
 
 
+# ---------------------------------------------------------------------------------------------
+# Integrity of the part files, limits, the replacement of --out, interrupted runs, write errors
+
+
+def fnv1a64(data):
+    h = 14695981039346656037
+    for b in data:
+        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def reseal(text):
+    """A part's text (bytes) with its checksums recomputed: a crafted part that passes them, so
+    that the checks behind them are exercised."""
+    lines = text.split(b"\n")[:-1]
+    body = [l for l in lines if not l.startswith(b"end fnv1a64 ")]
+    spec = b"".join(l[5:] + b"\n" for l in body if l.startswith(b"spec "))
+    body = [b"spec-fnv1a64 %016x" % fnv1a64(spec) if l.startswith(b"spec-fnv1a64 ") else l
+            for l in body]
+    out = b"".join(l + b"\n" for l in body)
+    return out + b"end fnv1a64 %016x\n" % fnv1a64(out)
+
+
+def small_parts(runner, work, name="parts", shards=2):
+    parts = os.path.join(work, name)
+    for i in range(1, shards + 1):
+        run(runner, ["--algorithms", "q,xsq" if "xsq" in algorithms(runner) else "q",
+                     "--scenario", "1", "--seeds", "2", "--steps", "1000", "--eval-every",
+                     "250", "--no-plot", "--shard", "%d/%d" % (i, shards), "--out", parts])
+    return parts
+
+
+def read_tree(d):
+    if not os.path.isdir(d):
+        return None
+    tree = {}
+    for name in sorted(os.listdir(d)):
+        path = os.path.join(d, name)
+        with open(path, "rb") as f:
+            tree[name] = f.read()
+    return tree
+
+
+def test_part_integrity(runner, work):
+    """merge refuses every corrupted part: 300 random single-byte changes and 200 digit changes
+    of a real part (the checksum), old versions, and crafted parts whose checksums were
+    recomputed (values outside the environment's returns, 1e308, an overflowing step, a wrong
+    step, huge shard and curve counts): exit 2 naming the file and the field, nothing written.
+    A mutation is only tolerated when the merge is byte-identical to the unmutated one."""
+    import random
+    import time
+    parts = small_parts(runner, work)
+    reference = os.path.join(work, "reference")
+    run(runner, ["merge", "--no-plot", "--out", reference, parts])
+    ref = read_tree(reference)
+    p1 = os.path.join(parts, "part-1-of-2.xsqpart")
+    with open(p1, "rb") as f:
+        original = f.read()
+    mutated_dir = os.path.join(work, "mutated")
+    os.makedirs(mutated_dir)
+    target = os.path.join(mutated_dir, "part-1-of-2.xsqpart")
+    shutil.copy(os.path.join(parts, "part-2-of-2.xsqpart"), mutated_dir)
+    out = os.path.join(work, "out")
+
+    p2 = os.path.join(mutated_dir, "part-2-of-2.xsqpart")
+    with open(p2, "rb") as f:
+        original2 = f.read()
+
+    def merge_with(data, data2=original2):
+        with open(target, "wb") as f:
+            f.write(data)
+        with open(p2, "wb") as f:
+            f.write(data2)
+        shutil.rmtree(out, ignore_errors=True)
+        return subprocess.run([runner, "merge", "--no-plot", "--out", out, mutated_dir],
+                              capture_output=True, text=True, errors="replace", timeout=60)
+
+    rng = random.Random(20261215)
+    digits = [i for i, c in enumerate(original) if chr(c).isdigit() or chr(c) in "abcdef"]
+    tried = accepted = identical = 0
+    for k in range(500):
+        data = bytearray(original)
+        if k < 300:
+            i = rng.randrange(len(data))
+            data[i] = (data[i] + rng.randrange(1, 256)) % 256
+        else:
+            i = rng.choice(digits)
+            data[i] = ord(rng.choice([c for c in "0123456789" if ord(c) != data[i]]))
+        proc = merge_with(bytes(data))
+        tried += 1
+        check(proc.returncode in (0, 2), "mutation %d at byte %d: exit %d: %s"
+              % (k, i, proc.returncode, proc.stderr))
+        if proc.returncode == 0:
+            accepted += 1
+            check(read_tree(out) == ref, "mutation %d at byte %d accepted with other results"
+                  % (k, i))
+            identical += 1
+        else:
+            check(target in proc.stderr and "field '" in proc.stderr,
+                  "mutation %d at byte %d: the message does not name the file and the field: %r"
+                  % (k, i, proc.stderr))
+            check(not os.path.exists(out), "a refused merge wrote %s" % out)
+    print("part mutations: %d tried, %d refused, %d accepted (%d with identical outputs)"
+          % (tried, tried - accepted, accepted, identical))
+    check(accepted == 0, "%d corrupted parts accepted" % accepted)
+
+    text = original.decode()
+    lines = text.split("\n")
+    run_line = next(i for i, l in enumerate(lines) if l.startswith("run "))
+    fields = lines[run_line].split(" ")
+
+    def with_run(new_fields):
+        ls = list(lines)
+        ls[run_line] = " ".join(new_fields)
+        return "\n".join(ls).encode()
+
+    def value(v):
+        f = list(fields)
+        f[4] = v
+        return with_run(f)
+
+    def step(v):
+        f = list(fields)
+        f[5] = v
+        return with_run(f)
+
+    crafted = [
+        ("an old version", original.replace(b"xsq-experiment-part 2", b"xsq-experiment-part 1"),
+         "version"),
+        ("the description edited", original.replace(b"spec steps 1000", b"spec steps 2000"),
+         "fnv1a64"),
+        ("a return of -712", reseal(value(float(-712).hex())), "outside"),
+        ("a return of 1e308", reseal(value("1e308")), "outside"),
+        ("a return of inf", reseal(value("inf")), "bad value"),
+        ("an overflowing step", reseal(step("99999999999999999999")), "bad step"),
+        ("a step off the evaluation grid", reseal(step("251")), "step 251"),
+        ("a huge shard count", reseal(original.replace(b"shard 1 2\n", b"shard 1 10000000\n")),
+         "limit"),
+        ("a huge curve count", reseal(with_run(fields[:2] + ["99999999999"] + fields[3:])),
+         "limit"),
+        ("a curve count its line cannot hold",
+         reseal(with_run(fields[:2] + ["999999"] + fields[3:])), "cannot hold"),
+        ("a missing run", reseal("\n".join(lines[:run_line] + lines[run_line + 1:]).encode()),
+         "runs"),
+        ("text after the end", original + b"run 0 0\n", "end fnv1a64"),
+        ("a truncated part", original[:len(original) // 2], "incomplete"),
+    ]
+    # The description edited in every part, the checksums recomputed: the curves no longer fit.
+    edit = (b"spec steps 1000", b"spec steps 2000")
+    proc = merge_with(reseal(original.replace(*edit)), reseal(original2.replace(*edit)))
+    check(proc.returncode == 2 and "points" in proc.stderr and "field 'run'" in proc.stderr,
+          "an edited description in every part: exit %d: %s" % (proc.returncode, proc.stderr))
+    proc = merge_with(original.replace(*edit), original2.replace(*edit))
+    check(proc.returncode == 2 and "fnv1a64" in proc.stderr,
+          "an edited description in every part: exit %d: %s" % (proc.returncode, proc.stderr))
+    for what, data, needle in crafted:
+        t0 = time.time()
+        proc = merge_with(data)
+        seconds = time.time() - t0
+        check(proc.returncode == 2, "%s: exit %d, expected 2: %s" % (what, proc.returncode,
+                                                                     proc.stderr))
+        check(target in proc.stderr and needle in proc.stderr,
+              "%s: the message %r does not name the file and %r" % (what, proc.stderr, needle))
+        check(seconds < 10, "%s: refused after %.1f s" % (what, seconds))
+        check(not os.path.exists(out), "%s: %s written" % (what, out))
+    print("crafted parts: %d refused" % len(crafted))
+    no_leftovers(work)
+
+
+def test_read_limits(runner, work):
+    """Every file the runner reads is a regular file within its cap, refused (exit 2, the path
+    named) without blocking or running out of memory: --map and --env-file on /dev/zero, a FIFO
+    and a file over the cap; a part that is a FIFO or over the cap."""
+    fifo = os.path.join(work, "fifo")
+    os.mkfifo(fifo)
+    big_map = os.path.join(work, "big.map")
+    with open(big_map, "wb") as f:
+        f.truncate((16 << 20) + 1)
+    big_mdp = os.path.join(work, "big.mdp")
+    with open(big_mdp, "wb") as f:
+        f.truncate((256 << 20) + 1)
+    out = os.path.join(work, "out")
+    cases = [
+        (["--map", "/dev/zero"], "character device"),
+        (["--map", fifo], "FIFO"),
+        (["--map", big_map], "size cap of 16 MiB"),
+        (["--env-file", "/dev/zero"], "character device"),
+        (["--env-file", fifo], "FIFO"),
+        (["--env-file", big_mdp], "size cap of 256 MiB"),
+    ]
+    for args, needle in cases:
+        proc = subprocess.run([runner, "--algorithms", "q", "--steps", "100", "--no-plot",
+                               "--out", out] + args, capture_output=True, text=True, timeout=30)
+        check(proc.returncode == 2, "%r: exit %d: %s" % (args, proc.returncode, proc.stderr))
+        check(args[1] in proc.stderr and needle in proc.stderr,
+              "%r: the message %r does not name the file and %r" % (args, proc.stderr, needle))
+        check(not os.path.exists(out), "%r left %s" % (args, out))
+    parts = os.path.join(work, "parts")
+    os.makedirs(parts)
+    os.mkfifo(os.path.join(parts, "part-1-of-1.xsqpart"))
+    big_parts = os.path.join(work, "big_parts")
+    os.makedirs(big_parts)
+    with open(os.path.join(big_parts, "part-1-of-1.xsqpart"), "wb") as f:
+        f.write(b"xsq-experiment-part 2\n")
+        f.truncate((1 << 30) + 1)
+    for d, needle in [(parts, "FIFO"), (big_parts, "size cap of 1024 MiB")]:
+        proc = subprocess.run([runner, "merge", "--no-plot", "--out", out, d],
+                              capture_output=True, text=True, timeout=30)
+        check(proc.returncode == 2, "merge %s: exit %d: %s" % (d, proc.returncode, proc.stderr))
+        check(d in proc.stderr and needle in proc.stderr, "merge %s: message %r" % (d, proc.stderr))
+        check(not os.path.exists(out), "merge %s left %s" % (d, out))
+    no_leftovers(work)
+
+
+def tiny_args(out, seeds, steps=200, every=100):
+    return ["--algorithms", "q", "--scenario", "1", "--seeds", str(seeds), "--steps", str(steps),
+            "--eval-every", str(every), "--no-plot", "--out", out]
+
+
+def test_out_folder(runner, work):
+    """--out: a filesystem root and a folder this tool did not write are refused (exit 2,
+    untouched); a folder it wrote is replaced as a whole, its other files carried over; stale
+    staging folders of dead processes (or of processes that are not xsq-experiment) are removed,
+    saying so."""
+    proc = run(runner, tiny_args("/", 1), expect=2)
+    check("root" in proc.stderr, "--out / message %r" % proc.stderr)
+    check(not os.path.exists("/runs.csv"), "--out / wrote /runs.csv")
+    foreign = os.path.join(work, "foreign")
+    os.makedirs(foreign)
+    with open(os.path.join(foreign, "notes.txt"), "w") as f:
+        f.write("mine\n")
+    proc = run(runner, tiny_args(foreign, 1), expect=2)
+    check("did not write" in proc.stderr, "foreign folder message %r" % proc.stderr)
+    check(os.listdir(foreign) == ["notes.txt"], "the foreign folder was touched")
+    out = os.path.join(work, "out")
+    run(runner, tiny_args(out, 2))
+    with open(os.path.join(out, "notes.txt"), "w") as f:
+        f.write("kept\n")
+    # A stale staging folder of a dead process, one of a live process that is not the runner.
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    stale = [out + ".partial-%d" % dead.pid, out + ".partial-%d" % os.getpid()]
+    for d in stale:
+        os.makedirs(d)
+    proc = run(runner, tiny_args(out, 1))
+    for d in stale:
+        check(not os.path.exists(d), "stale %s kept" % d)
+        check(d in proc.stderr and "removed" in proc.stderr, "no word of removing %s: %r"
+              % (d, proc.stderr))
+    with open(os.path.join(out, "notes.txt")) as f:
+        check(f.read() == "kept\n", "notes.txt not carried over")
+    with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+        check(json.load(f)["protocol"]["seeds"] == [0], "--out not replaced")
+    no_leftovers(work)
+
+
+def test_write_errors(runner, work):
+    """A failing write (a file size limit, and ENOSPC on a small tmpfs when one can be mounted)
+    leaves no temporary file or staging folder, keeps the old outputs, exits 1 and names the
+    file and the reason."""
+    import resource
+    import signal
+
+    def limited(limit):
+        def pre():
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+        return pre
+
+    def attempt(args, cwd_dir, reason, pre=None):
+        proc = subprocess.run([runner] + args, capture_output=True, text=True, timeout=60,
+                              preexec_fn=pre)
+        check(proc.returncode == 1, "%r: exit %d: %s" % (args, proc.returncode, proc.stderr))
+        check("cannot write '" in proc.stderr and reason in proc.stderr,
+              "%r: the message %r does not name the file and %r" % (args, proc.stderr, reason))
+        left = [n for n in os.listdir(cwd_dir) if ".partial-" in n or ".tmp-" in n]
+        check(not left, "%r left %r" % (args, left))
+        return proc
+
+    out = os.path.join(work, "out")
+    run(runner, tiny_args(out, 2))
+    before = read_tree(out)
+    attempt(tiny_args(out, 1), work, "File too large", limited(1000))
+    check(read_tree(out) == before, "a failed run changed %s" % out)
+    parts = os.path.join(work, "parts")
+    os.makedirs(parts)
+    attempt(tiny_args(parts, 1) + ["--shard", "1/1"], parts, "File too large", limited(300))
+    check(os.listdir(parts) == [], "a failed shard left %r" % os.listdir(parts))
+    small = os.path.join(work, "small")
+    os.makedirs(small)
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", small],
+                             capture_output=True).returncode == 0
+    if not mounted:
+        print("note: cannot mount a tmpfs here; ENOSPC tested through the file size limit only")
+        return
+    try:
+        big = (20, 2000, 10)  # outputs of more than 64 KiB
+        attempt(tiny_args(os.path.join(small, "out"), *big), small, "No space left on device")
+        check(os.listdir(small) == [], "ENOSPC left %r" % os.listdir(small))
+        attempt(tiny_args(small, *big) + ["--shard", "1/1"], small, "No space left on device")
+        check(os.listdir(small) == [], "ENOSPC left %r" % os.listdir(small))
+        print("ENOSPC on a 64 KiB tmpfs: both refused, nothing left")
+    finally:
+        subprocess.run(["umount", small])
+
+
+def test_kill_commit(runner, work):
+    """kill -9 at random points around the final move: --out is always wholly the old outputs
+    or wholly the new ones (the same bytes as a clean run of either), never mixed, and the
+    staging folders left by the kills are removed by the next run."""
+    import random
+    import signal
+    import time
+    refs = {}
+    for seeds in (1, 2):
+        d = os.path.join(work, "ref%d" % seeds)
+        run(runner, tiny_args(d, seeds))
+        refs[seeds] = read_tree(d)
+    check(refs[1] != refs[2], "the two reference runs do not differ")
+    out = os.path.join(work, "out")
+    run(runner, tiny_args(out, 1))
+    # How long a run takes here; the kills fall between 30 % and 110 % of it.
+    t0 = time.time()
+    for _ in range(3):
+        run(runner, tiny_args(os.path.join(work, "timing"), 2))
+    duration = (time.time() - t0) / 3
+    rng = random.Random(7)
+    counts = {"old": 0, "new": 0, "mixed": 0, "finished": 0}
+    kills = 60
+    for k in range(kills):
+        current = 1 if read_tree(out) == refs[1] else 2
+        target = 3 - current
+        proc = subprocess.Popen([runner] + tiny_args(out, target), stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        time.sleep(rng.uniform(0.3, 1.1) * duration)
+        finished = proc.poll() is not None
+        proc.send_signal(signal.SIGKILL) if not finished else None
+        proc.wait()
+        state = read_tree(out)
+        if finished:
+            counts["finished"] += 1
+        if state == refs[current]:
+            counts["old"] += 1
+        elif state == refs[target]:
+            counts["new"] += 1
+        else:
+            counts["mixed"] += 1
+            check(False, "kill %d: %s is mixed: %r" % (k, out, sorted((state or {}).keys())))
+        with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+            json.load(f)
+    print("kill -9 during a commit: %d runs (%d finished before the kill): %d old, %d new, "
+          "%d mixed" % (kills, counts["finished"], counts["old"], counts["new"], counts["mixed"]))
+    check(counts["mixed"] == 0, "mixed outputs")
+    # A clean run removes whatever the kills left.
+    run(runner, tiny_args(out, 1))
+    no_leftovers(work)
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
@@ -397,6 +755,11 @@ CHECKS = {
     "no_matplotlib": test_no_matplotlib,
     "other_env": test_other_env,
     "env_file": test_env_file,
+    "part_integrity": test_part_integrity,
+    "read_limits": test_read_limits,
+    "out_folder": test_out_folder,
+    "write_errors": test_write_errors,
+    "kill_commit": test_kill_commit,
 }
 
 

@@ -704,6 +704,30 @@ size_t runs_of_shard(size_t shard, size_t count, size_t total) {
   return total / count + (shard - 1 < total % count ? 1 : 0);
 }
 
+// A number in a message: %.15g ("-200", "1e+308"), %.17g when that does not read back.
+std::string message_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.15g", v);
+  if (std::strtod(buf, nullptr) != v) std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// Text of a part quoted in a message: bytes outside printable ASCII as \\xHH, at most 40.
+std::string printable(const std::string& text) {
+  std::string out;
+  for (size_t i = 0; i < text.size() && i < 40; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return text.size() > 40 ? out + "..." : out;
+}
+
 }  // namespace
 
 void write_part(const std::string& path, const Part& part) {
@@ -768,21 +792,21 @@ Part read_part(const std::string& path) {
     bad("header", "not an xsq-experiment part (no 'xsq-experiment-part " +
                       std::to_string(kPartVersion) + "' line)");
   if (first != magic + std::to_string(kPartVersion))
-    bad("header", "part format version '" + first.substr(magic.size()) +
+    bad("header", "part format version '" + printable(first.substr(magic.size())) +
                       "' is not read by this xsq-experiment (it reads version " +
                       std::to_string(kPartVersion) +
                       "; version 1 parts carry no checksum): "
                       "run the shard again with this version");
   // The checksum of everything before the last line, "end fnv1a64 HEX".
-  if (text.empty() || text.back() != '\n')
-    fail(ErrorCode::Parse, "part '" + path + "' is incomplete (it does not end with a line break)");
+  n = static_cast<size_t>(std::count(text.begin(), text.end(), '\n'));
+  if (text.back() != '\n')
+    bad("end fnv1a64", "the part is incomplete (it does not end with a line break)");
   const size_t last_start = text.rfind('\n', text.size() - 2) + 1;
   const std::string last = text.substr(last_start, text.size() - 1 - last_start);
-  n = static_cast<size_t>(std::count(text.begin(), text.begin() + last_start, '\n')) + 1;
   const std::string end_tag = "end fnv1a64 ";
   if (last.compare(0, end_tag.size(), end_tag) != 0 || last.size() != end_tag.size() + 16)
-    fail(ErrorCode::Parse, "part '" + path + "' is incomplete or damaged: its last line (" +
-                               std::to_string(n) + ") is not 'end fnv1a64 <checksum>'");
+    bad("end fnv1a64",
+        "the part is incomplete or damaged: its last line is not 'end fnv1a64 <checksum>'");
   const std::string stored = last.substr(end_tag.size());
   const std::string actual = hex64(fnv1a64(text.substr(0, last_start)));
   if (stored != actual)
@@ -793,7 +817,7 @@ Part read_part(const std::string& path) {
   // The lines, in their order: header, shard, total, spec..., spec-fnv1a64, run..., end.
   const auto to_size = [&](const std::string& field, const std::string& t, size_t max) {
     if (t.empty() || t.size() > 20 || t.find_first_not_of("0123456789") != std::string::npos)
-      bad(field, "'" + t + "' is not a count");
+      bad(field, "'" + printable(t) + "' is not a count");
     errno = 0;
     const unsigned long long v = std::strtoull(t.c_str(), nullptr, 10);
     if (errno == ERANGE || v > max)
@@ -865,19 +889,19 @@ Part read_part(const std::string& path) {
         errno = 0;
         p.step = std::strtoll(st.c_str(), &end, 10);
         if (st.empty() || *end != '\0' || errno == ERANGE)
-          bad("run", at + ": bad step '" + st + "'");
+          bad("run", at + ": bad step '" + printable(st) + "'");
         errno = 0;
         p.mean_return = std::strtod(val.c_str(), &end);
         if (val.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(p.mean_return))
-          bad("run", at + ": bad value '" + val + "'");
+          bad("run", at + ": bad value '" + printable(val) + "'");
       }
       std::string extra;
       if (ls >> extra) bad("run", "run " + idx + ": the curve is longer than announced");
       part.runs.emplace_back(index, std::move(curve));
       part.run_lines.push_back(n);
     } else {
-      bad(kind.empty() ? std::string("line") : kind,
-          "unexpected line '" + line.substr(0, 40) + (line.size() > 40 ? "...'" : "'") +
+      bad(kind.empty() ? std::string("line") : printable(kind),
+          "unexpected line '" + printable(line) + "'" +
               " (the order is: header, shard, total, spec..., spec-fnv1a64, run..., end)");
     }
   }
@@ -913,8 +937,8 @@ void check_part_curve(const ExperimentPlan& plan, const Job& job,
     if (!std::isfinite(p.mean_return)) bad(at + "the mean return is not finite");
     if (bounds && (p.mean_return < bounds->lowest - slack(bounds->lowest) ||
                    p.mean_return > bounds->highest + slack(bounds->highest)))
-      bad(at + "mean return " + shortest(p.mean_return) + " is outside [" +
-          shortest(bounds->lowest) + ", " + shortest(bounds->highest) +
+      bad(at + "mean return " + message_number(p.mean_return) + " is outside [" +
+          message_number(bounds->lowest) + ", " + message_number(bounds->highest) +
           "], the returns an episode of this environment can have (max_steps x its lowest and "
           "highest reward)");
   }
