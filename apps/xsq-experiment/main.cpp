@@ -151,6 +151,12 @@ bool draw_figures(const std::string& dir, const std::string& final_dir) {
 std::string normalized_out(const std::string& out) {
   fs::path p = fs::path(out).lexically_normal();
   if (p.filename().empty() && p.has_parent_path()) p = p.parent_path();
+  // "." or "..": the folder's own name, so that the new folder can be built beside it.
+  if (p.filename() == "." || p.filename() == "..") {
+    std::error_code ec;
+    const fs::path c = fs::weakly_canonical(fs::absolute(p, ec), ec);
+    if (!ec) p = c;
+  }
   return p.string();
 }
 

@@ -696,7 +696,9 @@ def test_write_errors(runner, work):
 
 
 def test_kill_commit(runner, work):
-    """kill -9 at random points around the final move: --out is always wholly the old outputs
+    """kill -9 at random points around the final move (half at random delays over a run, half
+    aimed at the commit, 0-1 ms after the last output is staged): --out is always wholly the old
+    outputs
     or wholly the new ones (the same bytes as a clean run of either), never mixed, and the
     staging folders left by the kills are removed by the next run."""
     import random
@@ -723,7 +725,16 @@ def test_kill_commit(runner, work):
         target = 3 - current
         proc = subprocess.Popen([runner] + tiny_args(out, target), stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.3, 1.1) * duration)
+        if k % 2 == 0:
+            time.sleep(rng.uniform(0.3, 1.1) * duration)
+        else:
+            # Aimed at the commit: once the staged tables.md (the last text output) is there,
+            # a delay of 0 to 1 ms.
+            last = os.path.join(out + ".partial-%d" % proc.pid, "tables.md")
+            deadline = time.time() + 30
+            while proc.poll() is None and not os.path.exists(last) and time.time() < deadline:
+                pass
+            time.sleep(rng.uniform(0, 0.001))
         finished = proc.poll() is not None
         proc.send_signal(signal.SIGKILL) if not finished else None
         proc.wait()
