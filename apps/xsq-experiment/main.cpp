@@ -349,6 +349,12 @@ int finish(const Command& cmd, const RunSpec& spec, const xsq::ExperimentPlan& p
     write_outputs(staging, spec, plan, jobs, curves, paper);
     if (cmd.plot) plotted = draw_figures(staging, out);
     commit(staging, out);
+  } catch (const std::bad_alloc&) {
+    std::error_code ec;
+    fs::remove_all(staging, ec);
+    std::cerr << "xsq-experiment: out of memory writing the outputs; '" << out
+              << "' is unchanged\n";
+    return 1;
   } catch (const std::exception& e) {
     std::error_code ec;
     fs::remove_all(staging, ec);
@@ -359,11 +365,22 @@ int finish(const Command& cmd, const RunSpec& spec, const xsq::ExperimentPlan& p
   return plotted ? 0 : 1;
 }
 
+// Runs f(), which reads inputs; running out of memory there is bad input (exit 2).
+template <typename F>
+auto reading_inputs(F f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const std::bad_alloc&) {
+    throw UsageError("out of memory reading the inputs (map, MDP file or parts): too large");
+  }
+}
+
 int run(const Command& cmd) {
-  const xsq::ExperimentPlan plan = as_usage_error([&] { return xsq::build_plan(cmd.spec); });
+  const xsq::ExperimentPlan plan =
+      reading_inputs([&] { return as_usage_error([&] { return xsq::build_plan(cmd.spec); }); });
   const xsq::SimilarityFactory factory = similarity_factory();
   try {
-    xsq::validate_plan(plan, factory);
+    reading_inputs([&] { xsq::validate_plan(plan, factory); });
   } catch (const xsq::Error& e) {
     throw UsageError(e.what());
   }
@@ -448,7 +465,15 @@ int run(const Command& cmd) {
   return finish(cmd, cmd.spec, plan, all, curves, paper, staging, out);
 }
 
+int merge_parts(const Command& cmd);
+
 int merge(const Command& cmd) {
+  // Running out of memory before the outputs are written is a part too large (exit 2); while
+  // writing them, finish() reports it (exit 1).
+  return reading_inputs([&] { return merge_parts(cmd); });
+}
+
+int merge_parts(const Command& cmd) {
   // The part files, in argument order (a folder's parts in name order).
   std::vector<std::string> files;
   for (const auto& in : cmd.inputs) {

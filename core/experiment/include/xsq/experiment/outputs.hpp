@@ -38,7 +38,8 @@ struct Part {
   std::vector<size_t> run_lines;  // read_part: the line of each run in the file
 };
 
-// The part file format (docs/protocol.md, "Part files"); a part of another version is refused.
+// The part file format (apps/xsq-experiment/README.md, "Part files and their integrity"); a
+// part of another version is refused.
 inline constexpr int kPartVersion = 2;
 // Limits of the part files, the same when writing and when reading (with kMaxRuns and
 // kMaxCurvePoints of experiment.hpp): N of --shard I/N, the size of a part file and of one of its
