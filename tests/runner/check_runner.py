@@ -697,7 +697,7 @@ def test_write_errors(runner, work):
 
 def test_kill_commit(runner, work):
     """kill -9 at random points around the final move (half at random delays over a run, half
-    aimed at the commit, 0-1 ms after the last output is staged): --out is always wholly the old
+    aimed at the commit, 0-0.5 ms after the last output is staged): --out is always wholly the old
     outputs
     or wholly the new ones (the same bytes as a clean run of either), never mixed, and the
     staging folders left by the kills are removed by the next run. XSQ_TEST_KILLS sets the number
@@ -731,12 +731,12 @@ def test_kill_commit(runner, work):
             time.sleep(rng.uniform(0.3, 1.1) * duration)
         else:
             # Aimed at the commit: once the staged tables.md (the last text output) is there,
-            # a delay of 0 to 1 ms.
+            # a delay of 0 to 0.5 ms.
             last = os.path.join(out + ".partial-%d" % proc.pid, "tables.md")
             deadline = time.time() + 30
             while proc.poll() is None and not os.path.exists(last) and time.time() < deadline:
                 pass
-            time.sleep(rng.uniform(0, 0.001))
+            time.sleep(rng.uniform(0, 0.0005))
         finished = proc.poll() is not None
         proc.send_signal(signal.SIGKILL) if not finished else None
         proc.wait()
