@@ -890,9 +890,9 @@ Part read_part(const std::string& path) {
         p.step = std::strtoll(st.c_str(), &end, 10);
         if (st.empty() || *end != '\0' || errno == ERANGE)
           bad("run", at + ": bad step '" + printable(st) + "'");
-        errno = 0;
+        // (An overflow reads as infinity; a subnormal value, which sets ERANGE too, is valid.)
         p.mean_return = std::strtod(val.c_str(), &end);
-        if (val.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(p.mean_return))
+        if (val.empty() || *end != '\0' || !std::isfinite(p.mean_return))
           bad("run", at + ": bad value '" + printable(val) + "'");
       }
       std::string extra;
