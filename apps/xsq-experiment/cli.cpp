@@ -64,8 +64,10 @@ What to run:
 
 How to run it:
   --threads N           worker threads (default: every core)
-  --out DIR             output folder (default: results); written under a temporary name and
-                        renamed when complete
+  --out DIR             output folder (default: results); written beside it as
+                        DIR.partial-<pid> and swapped in atomically when complete. An existing
+                        DIR must be empty or hold this tool's summary.json (else refused, as
+                        are / and mount points)
   --no-plot             do not draw the figures (needs python3 with matplotlib)
   --shard I/N           run only the I-th of N slices of the job list and write its part
                         DIR/part-I-of-N.xsqpart; combine the parts with `merge`
@@ -76,7 +78,9 @@ How to run it:
   --version             print the version and exit
 
 merge PART...           combine the parts written by --shard (folders holding part files, or
-                        the files) into the outputs a single run would have written
+                        the files) into the outputs a single run would have written; a part
+                        whose checksum, description, counts, steps or returns do not hold is
+                        refused (exit 2, naming the file, line and field)
 
 Exit status: 0 done, 1 a run or an output failed, 2 bad arguments (nothing is written).
 )";
