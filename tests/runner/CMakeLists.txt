@@ -2,7 +2,7 @@
 # files and summary.json schema of a small run, --threads determinism, --shard + merge equal to a
 # single run, bad arguments (exit 2, no output), a run without matplotlib, and a run on frozenlake (its
 # finite-horizon optimum, failed runs, layout and maps.png) and --env-file (the same runs as the
-# built-in frozenlake from its MDP file; bad files refused), the integrity of the part files (500
+# built-in frozenlake from its MDP file; bad files refused), the integrity of the part files (600
 # mutations of a real part and crafted parts: none accepted), the read limits (/dev/zero, FIFOs,
 # files over their cap), the replacement of --out (roots and foreign folders refused, stale
 # staging folders removed), write errors (a file size limit, ENOSPC on a small tmpfs when one can

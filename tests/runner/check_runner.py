@@ -433,8 +433,8 @@ def read_tree(d):
 
 
 def test_part_integrity(runner, work):
-    """merge refuses every corrupted part: 300 random single-byte changes and 200 digit changes
-    of a real part (the checksum), old versions, and crafted parts whose checksums were
+    """merge refuses every corrupted part: 300 random single-byte changes, 200 digit changes, 50
+    deleted and 50 inserted bytes of a real part (the checksum), old versions, and crafted parts whose checksums were
     recomputed (values outside the environment's returns, 1e308, an overflowing step, a wrong
     step, huge shard and curve counts): exit 2 naming the file and the field, nothing written.
     A mutation is only tolerated when the merge is byte-identical to the unmutated one."""
@@ -469,14 +469,20 @@ def test_part_integrity(runner, work):
     rng = random.Random(20261215)
     digits = [i for i, c in enumerate(original) if chr(c).isdigit() or chr(c) in "abcdef"]
     tried = accepted = identical = 0
-    for k in range(500):
+    for k in range(600):
         data = bytearray(original)
         if k < 300:
             i = rng.randrange(len(data))
             data[i] = (data[i] + rng.randrange(1, 256)) % 256
-        else:
+        elif k < 500:
             i = rng.choice(digits)
             data[i] = ord(rng.choice([c for c in "0123456789" if ord(c) != data[i]]))
+        elif k < 550:
+            i = rng.randrange(len(data))
+            del data[i]
+        else:
+            i = rng.randrange(len(data) + 1)
+            data[i:i] = bytes([rng.choice(b"0123456789 \n-.xp")])
         proc = merge_with(bytes(data))
         tried += 1
         check(proc.returncode in (0, 2), "mutation %d at byte %d: exit %d: %s"
