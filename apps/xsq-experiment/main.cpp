@@ -180,7 +180,8 @@ bool live_runner(long pid) {
 // Removes what interrupted runs left beside `out` (or, for parts, in the folder `out`): the
 // staging folders "<out>.partial-<pid>" (and "-old") and the temporary part files
 // ".<part>.tmp-<pid>" of processes that are gone or are not xsq-experiment, saying so on stderr.
-void remove_stale(const fs::path& dir, const std::string& prefix) {
+void remove_stale(const fs::path& dir, const std::string& prefix, const std::string& out = "") {
+  std::vector<std::pair<fs::path, long>> stale;
   std::error_code ec;
   fs::directory_iterator it(dir, ec), end;
   for (; !ec && it != end; it.increment(ec)) {
@@ -194,14 +195,29 @@ void remove_stale(const fs::path& dir, const std::string& prefix) {
       continue;
     const long pid = std::strtol(tail.c_str(), nullptr, 10);
     if (pid == static_cast<long>(getpid()) || live_runner(pid)) continue;
+    stale.emplace_back(it->path(), pid);
+  }
+  for (const auto& [path, pid] : stale) {
+    const bool alive = ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+    const std::string why =
+        " (process " + std::to_string(pid) + (alive ? " is not an xsq-experiment)" : " is gone)");
     std::error_code rm;
-    fs::remove_all(it->path(), rm);
+    // "-old": the previous outputs, moved aside by the two-rename fallback of commit(); when the
+    // run was killed before the new ones took their place, they are put back.
+    const std::string name = path.filename().string();
+    if (!out.empty() && name.size() > 4 && name.compare(name.size() - 4, 4, "-old") == 0 &&
+        !fs::exists(fs::symlink_status(out, rm)) && ::rename(path.c_str(), out.c_str()) == 0) {
+      std::cerr << "xsq-experiment: restored '" << out << "' from '" << path.string()
+                << "', left by an interrupted run" << why << "\n";
+      continue;
+    }
+    fs::remove_all(path, rm);
     if (rm)
-      std::cerr << "xsq-experiment: warning: cannot remove the stale '" << it->path().string()
-                << "' of an interrupted run (process " << pid << "): " << rm.message() << "\n";
+      std::cerr << "xsq-experiment: warning: cannot remove the stale '" << path.string()
+                << "' of an interrupted run" << why << ": " << rm.message() << "\n";
     else
-      std::cerr << "xsq-experiment: removed '" << it->path().string()
-                << "', left by an interrupted run (process " << pid << " is gone)\n";
+      std::cerr << "xsq-experiment: removed '" << path.string() << "', left by an interrupted run"
+                << why << "\n";
   }
 }
 
@@ -261,7 +277,7 @@ std::string make_staging(const std::string& out) {
   std::error_code ec;
   const fs::path staging = fs::path(out + ".partial-" + std::to_string(getpid()));
   if (staging.has_parent_path()) fs::create_directories(staging.parent_path(), ec);
-  remove_stale(parent_of(out), fs::path(out).filename().string() + ".partial-");
+  remove_stale(parent_of(out), fs::path(out).filename().string() + ".partial-", out);
   if (ec || !fs::create_directory(staging, ec) || ec)
     throw UsageError("--out " + out + ": cannot create '" + staging.string() + "'" +
                      (ec ? ": " + ec.message() : std::string()));

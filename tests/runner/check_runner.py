@@ -648,6 +648,15 @@ def test_out_folder(runner, work):
         check(f.read() == "kept\n", "notes.txt not carried over")
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         check(json.load(f)["protocol"]["seeds"] == [0], "--out not replaced")
+    # Killed between the two renames of the fallback (no RENAME_EXCHANGE): the old outputs,
+    # moved aside, are put back before the next run replaces them.
+    moved = out + ".partial-%d-old" % dead.pid
+    os.rename(out, moved)
+    proc = run(runner, tiny_args(out, 2))
+    check("restored" in proc.stderr and not os.path.exists(moved), "not restored: %r"
+          % proc.stderr)
+    with open(os.path.join(out, "notes.txt")) as f:
+        check(f.read() == "kept\n", "notes.txt lost in the restored folder")
     no_leftovers(work)
 
 
