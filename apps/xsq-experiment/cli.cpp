@@ -3,12 +3,14 @@
 #include <cerrno>
 #include <cstdlib>
 #include <limits>
+#include <new>
 #include <set>
 
 #include "xsq/core/agent.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
+#include "xsq/experiment/outputs.hpp"
 
 namespace xsq_experiment {
 
@@ -62,8 +64,10 @@ What to run:
 
 How to run it:
   --threads N           worker threads (default: every core)
-  --out DIR             output folder (default: results); written under a temporary name and
-                        renamed when complete
+  --out DIR             output folder (default: results); written beside it as
+                        DIR.partial-<pid> and swapped in atomically when complete. An existing
+                        DIR must be empty or hold this tool's summary.json (else refused, as
+                        are / and mount points)
   --no-plot             do not draw the figures (needs python3 with matplotlib)
   --shard I/N           run only the I-th of N slices of the job list and write its part
                         DIR/part-I-of-N.xsqpart; combine the parts with `merge`
@@ -74,7 +78,9 @@ How to run it:
   --version             print the version and exit
 
 merge PART...           combine the parts written by --shard (folders holding part files, or
-                        the files) into the outputs a single run would have written
+                        the files) into the outputs a single run would have written; a part
+                        whose checksum, description, counts, steps or returns do not hold is
+                        refused (exit 2, naming the file, line and field)
 
 Exit status: 0 done, 1 a run or an output failed, 2 bad arguments (nothing is written).
 )";
@@ -227,7 +233,7 @@ Command parse(int argc, char** argv) {
       const std::string text = take();
       const auto slash = text.find('/');
       if (slash == std::string::npos) throw UsageError("--shard takes I/N, not '" + text + "'");
-      cmd.shard_count = parse_uint(text.substr(slash + 1), "--shard N", 1, 100000);
+      cmd.shard_count = parse_uint(text.substr(slash + 1), "--shard N", 1, xsq::kMaxShards);
       cmd.shard = parse_uint(text.substr(0, slash), "--shard I", 1, cmd.shard_count);
     } else if (arg.rfind("-", 0) == 0 && arg.size() > 1) {
       throw UsageError("unknown option '" + arg + "'");
@@ -328,6 +334,8 @@ Command parse(int argc, char** argv) {
       spec.map_text = xsq::GridMap::load(spec.map_path).to_string();
     } catch (const xsq::Error& e) {
       throw UsageError(std::string("--map: ") + e.what());
+    } catch (const std::bad_alloc&) {
+      throw UsageError("--map: '" + spec.map_path + "': out of memory reading the map");
     }
   } else {
     spec.map_text = xsq::builtin_base_map();
