@@ -49,6 +49,20 @@ if(XSQ_FUZZ)
                         "Install it with:  apt-get install clang\n"
                         "and configure with CC=clang CXX=clang++ (.ci/sanitize fuzz does).")
   endif()
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS -fsanitize=fuzzer)
+  set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=fuzzer)
+  check_cxx_source_compiles("
+    #include <cstddef>
+    #include <cstdint>
+    extern \"C\" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }"
+    XSQ_HAVE_LIBFUZZER)
+  unset(CMAKE_REQUIRED_FLAGS)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(NOT XSQ_HAVE_LIBFUZZER)
+    message(FATAL_ERROR "XSQ_FUZZ: clang cannot link with -fsanitize=fuzzer: its runtime is missing.\n"
+                        "Install it with:  apt-get install libclang-rt-14-dev")
+  endif()
   # Coverage feedback for libFuzzer in every library the targets link; the targets add the driver.
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
