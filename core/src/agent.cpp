@@ -119,7 +119,8 @@ EpsilonSchedule epsilon_from_config(const Config& cfg) {
 }
 
 // The keys every agent reads (alpha, gamma and the epsilon schedule: make_agent, before the
-// algorithm's factory; seed: the C ABI's agent handle, for xsq_agent_act).
+// algorithm's factory; seed: the C ABI's agent handle, for xsq_agent_act, and double_q's role
+// draws).
 XSQ_REGISTER_KEYS(
     100,
     {
@@ -135,7 +136,7 @@ XSQ_REGISTER_KEYS(
         {"epsilon.steps", ValueType::Int, int64_t{50000}, "steps of the linear decay, >= 0",
          Range::at_least(0)},
         {"seed", ValueType::Int, int64_t{0},
-         "seed of the agent's own random stream (xsq_agent_act)"},
+         "seed of the agent's own random stream (xsq_agent_act; double_q's roles)"},
     })
 
 }  // namespace xsq

@@ -14,7 +14,8 @@ const std::vector<std::pair<std::string, ThresholdKind>>& threshold_kinds() {
       {"linear", ThresholdKind::Linear},
       {"exponential", ThresholdKind::Exponential},
       {"knn", ThresholdKind::Knn},
-      {"td", ThresholdKind::Td}};
+      {"td", ThresholdKind::Td},
+      {"visits", ThresholdKind::Visits}};
   return table;
 }
 
@@ -39,6 +40,7 @@ ThresholdParams threshold_params_from_config(const Config& cfg) {
   p.fast = cfg.get_double("xsq.threshold.fast");
   p.slow = cfg.get_double("xsq.threshold.slow");
   p.iota = cfg.get_double("xsq.iota");
+  p.n_conf = cfg.get_int("xsq.threshold.n_conf");
   return p;
 }
 
@@ -75,6 +77,11 @@ ThresholdPolicy::ThresholdPolicy(const ThresholdParams& params) : p_(params) {
       check("xsq.threshold.slow", p_.slow);
       check("xsq.iota", p_.iota);
       break;
+    case ThresholdKind::Visits:
+      check("xsq.delta", p_.delta0);
+      check("xsq.threshold.delta_end", p_.delta_end);
+      check("xsq.threshold.n_conf", p_.n_conf);
+      break;
   }
 }
 
@@ -105,8 +112,22 @@ double ThresholdPolicy::delta(int64_t t) const {
       return p_.delta_floor;
     case ThresholdKind::Td:
       return p_.delta_min + (1.0 - p_.delta_min) * e_fast_ / (e_fast_ + e_slow_ + p_.iota);
+    case ThresholdKind::Visits:
+      return delta_for_visits(0);
   }
   return 1.0;
+}
+
+double ThresholdPolicy::delta_for_visits(int64_t n) const {
+  const double lo = std::min(p_.delta0, p_.delta_end);
+  const double hi = std::max(p_.delta0, p_.delta_end);
+  const double f = n >= p_.n_conf ? 1.0 : static_cast<double>(n) / static_cast<double>(p_.n_conf);
+  const double v = p_.delta0 + (p_.delta_end - p_.delta0) * f;
+  return std::min(std::max(v, lo), hi);
+}
+
+double ThresholdPolicy::lowest_from_visits(int64_t n) const {
+  return p_.delta_end >= p_.delta0 ? delta_for_visits(n) : lowest();
 }
 
 double ThresholdPolicy::lowest() const {
@@ -115,6 +136,7 @@ double ThresholdPolicy::lowest() const {
       return p_.delta0;
     case ThresholdKind::Linear:
     case ThresholdKind::Exponential:
+    case ThresholdKind::Visits:
       return std::min(p_.delta0, p_.delta_end);
     case ThresholdKind::Knn:
       return p_.delta_floor;

@@ -409,6 +409,48 @@ static void test_nan_plugin_stops_training(void** state) {
   xsq_env_destroy(env);
 }
 
+/* The one-step TD rules by name: each trains through the loop (the same table twice); SARSA by hand
+ * through xsq_agent_update_next, and refused without the next action. */
+static void test_td_algorithms_by_name(void** state) {
+  (void)state;
+  static const char* const kTd[] = {"sarsa",     "expected_sarsa",     "double_q",
+                                    "xsq_sarsa", "xsq_expected_sarsa", "xsq_double_q"};
+  int64_t calls = 0;
+  xsq_env* env = chain_env(&calls);
+  xsq_config* cfg = agent_config();
+  xsq_config* opts = NULL;
+  CHECK_OK(xsq_config_create(&opts));
+  CHECK_OK(xsq_config_set_i64(opts, "train.steps", 500));
+  CHECK_OK(xsq_config_set_i64(opts, "train.eval_every", 0));
+  for (size_t i = 0; i < sizeof kTd / sizeof kTd[0]; ++i) {
+    double q[2][kChain * 3];
+    for (int rep = 0; rep < 2; ++rep) {
+      xsq_agent* a = NULL;
+      CHECK_OK(xsq_agent_create(kTd[i], env, cfg, &a));
+      CHECK_OK(xsq_agent_train(a, env, opts, NULL, NULL));
+      CHECK_OK(xsq_agent_get_q(a, q[rep], kChain * 3, NULL));
+      xsq_agent_destroy(a);
+    }
+    assert_memory_equal(q[0], q[1], sizeof q[0]);
+    int nonzero = 0;
+    for (int k = 0; k < kChain * 3; ++k) nonzero += q[0][k] != 0.0;
+    assert_true(nonzero > 0);
+  }
+  xsq_agent* s = NULL;
+  CHECK_OK(xsq_agent_create("sarsa", env, cfg, &s));
+  CHECK_ERR(xsq_agent_update(s, 1, 1, -1.0, 2, 0), XSQ_ERR_INVALID_ARGUMENT, "next_action");
+  CHECK_OK(xsq_agent_update_next(s, 2, 0, 4.0, 3, 1, -1, 0)); /* terminal: Q(2,0) = 0.1 * 4 */
+  CHECK_OK(xsq_agent_update_next(s, 1, 1, -1.0, 2, 0, 0, 1)); /* y = -1 + 0.99 * Q(2,0) */
+  double q[kChain * 3];
+  CHECK_OK(xsq_agent_get_q(s, q, kChain * 3, NULL));
+  assert_true(fabs(q[2 * 3 + 0] - 0.4) < 1e-15);
+  assert_true(fabs(q[1 * 3 + 1] - 0.1 * (-1.0 + 0.99 * 0.4)) < 1e-15);
+  xsq_agent_destroy(s);
+  xsq_config_destroy(opts);
+  xsq_config_destroy(cfg);
+  xsq_env_destroy(env);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_algorithm_names),
@@ -419,6 +461,7 @@ int main(void) {
       cmocka_unit_test(test_bad_key_or_value_is_named),
       cmocka_unit_test(test_unknown_plugin_is_named),
       cmocka_unit_test(test_nan_plugin_stops_training),
+      cmocka_unit_test(test_td_algorithms_by_name),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -500,9 +500,10 @@ TEST(MakeAgent, BadValuesNameTheirKey) {
   const std::string m = error_of([&] { make_agent("xsq", w, Config(), SimilarityFactory()); },
                                  ErrorCode::UnknownName);
   EXPECT_NE(m.find("similarity"), std::string::npos) << m;
-  EXPECT_NE(error_of([&] { make_agent("sarsa", w, Config(), fac); }, ErrorCode::UnknownName)
-                .find("sarsa"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { make_agent("no_such_algorithm", w, Config(), fac); }, ErrorCode::UnknownName)
+          .find("no_such_algorithm"),
+      std::string::npos);
 }
 
 TEST(MakeAgent, EagerBuildAndCacheBudgetGiveTheSameTable) {

@@ -199,3 +199,47 @@ TEST(Invariant4, SameSeedSameTableOnAnyThread) {
   for (auto& t : threads) t.join();
   for (const auto& r : out) expect_same_run(r, ref);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Invariant 1 for the xsq_* variants: a setting that propagates nothing gives the base bit for
+// bit. knn with k = 0 fetches no neighbourhood at all, whatever the features (provably nothing);
+// constant delta = 1 propagates only to pairs with f = 1, which the observer shows there are none
+// of on scenario 3.
+
+TEST(Invariant1, XsqVariantsThatPropagateNothingAreTheirBases) {
+  for (const std::string base : {"sarsa", "expected_sarsa", "double_q"}) {
+    const Trained reference = run(base, 3, 20000, {});
+    expect_same_run(run("xsq_" + base, 3, 20000, {"xsq.threshold=knn", "xsq.threshold.k=0"}),
+                    reference);
+    size_t events = 0;
+    expect_same_run(run("xsq_" + base, 3, 20000, {"xsq.threshold=constant", "xsq.delta=1"},
+                        xsq_test::test_factory(), [&](const PropagationEvent&) { ++events; }),
+                    reference);
+    EXPECT_EQ(events, 0u) << base;
+    // Not vacuous: at 0.8 the variant propagates and its table differs.
+    EXPECT_FALSE(
+        bit_identical(run("xsq_" + base, 3, 20000, {"xsq.threshold=constant"}).q, reference.q))
+        << base;
+    // And the bases differ from one another and from Q-learning.
+    EXPECT_FALSE(bit_identical(reference.q, q_reference().q)) << base;
+  }
+}
+
+TEST(Invariant1, VisitsWithEqualEndsOrAHugeNConfIsConstant) {
+  const Trained constant = run("xsq", 3, 20000, {"xsq.threshold=constant", "xsq.delta=0.8"});
+  expect_same_run(run("xsq", 3, 20000,
+                      {"xsq.threshold=visits", "xsq.delta=0.8", "xsq.threshold.delta_end=0.8"}),
+                  constant);
+  // n_conf = 10^15: delta(s,a) <= 0.8 + 0.2 * 20000 / 10^15, below the next similarity above 0.8.
+  expect_same_run(
+      run("xsq", 3, 20000,
+          {"xsq.threshold=visits", "xsq.delta=0.8", "xsq.threshold.n_conf=1000000000000000"}),
+      constant);
+  // Not vacuous: with the default n_conf the thresholds rise and the table differs.
+  EXPECT_FALSE(
+      bit_identical(run("xsq", 3, 20000, {"xsq.threshold=visits", "xsq.delta=0.8"}).q, constant.q));
+  // The variants take the policy too.
+  expect_same_run(run("xsq_sarsa", 3, 20000,
+                      {"xsq.threshold=visits", "xsq.delta=0.8", "xsq.threshold.delta_end=0.8"}),
+                  run("xsq_sarsa", 3, 20000, {"xsq.threshold=constant", "xsq.delta=0.8"}));
+}

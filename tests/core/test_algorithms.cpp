@@ -55,14 +55,15 @@ TEST(AlgorithmRegistry, NamesDisplayNamesAndOrder) {
     for (const auto& k : a.shared_keys) EXPECT_NE(find_key(k), nullptr) << a.name << ": " << k;
   }
   EXPECT_EQ(shipped, paper.size());
-  EXPECT_EQ(find_algorithm("sarsa"), nullptr);
-  EXPECT_EQ(algorithm_display_name("sarsa"), "sarsa");
+  EXPECT_EQ(find_algorithm("no_such_algorithm"), nullptr);
+  EXPECT_EQ(algorithm_display_name("no_such_algorithm"), "no_such_algorithm");
 }
 
 TEST(AlgorithmRegistry, UnknownNameListsTheAlgorithms) {
   const GridWorld w = GridWorld::scenario(1);
-  EXPECT_EQ(error_of([&] { make_agent("sarsa", w, Config()); }, ErrorCode::UnknownName),
-            "unknown algorithm 'sarsa' (expected one of: " + join_names(agent_algorithms()) + ")");
+  EXPECT_EQ(error_of([&] { make_agent("no_such_algorithm", w, Config()); }, ErrorCode::UnknownName),
+            "unknown algorithm 'no_such_algorithm' (expected one of: " +
+                join_names(agent_algorithms()) + ")");
   ASSERT_GE(agent_algorithms().size(), 5u);
   EXPECT_EQ(join_names(std::vector<std::string>(agent_algorithms().begin(),
                                                 agent_algorithms().begin() + 5)),
@@ -244,7 +245,7 @@ TEST(AlgorithmKeys, ChoicesUseTheUniformMessage) {
         "linear, constant)");
   check("xsq", "xsq.threshold=cosine",
         "unknown value of configuration key 'xsq.threshold': 'cosine' (expected one of: "
-        "constant, linear, exponential, knn, td)");
+        "constant, linear, exponential, knn, td, visits)");
   check("xsq", "xsq.propagation=both",
         "unknown value of configuration key 'xsq.propagation': 'both' (expected one of: target, "
         "td)");
@@ -267,6 +268,7 @@ TEST(NextAction, IsValidatedAndIgnoredByOffPolicyAlgorithms) {
   const GridWorld w = GridWorld::scenario(1);
   Requested r;
   for (const AlgorithmSpec& spec : algorithms()) {
+    if (spec.needs_next_action) continue;  // on-policy: needs it (test_td_agents.cpp)
     auto plain = make_agent(spec.name, w, Config(), recording_factory(r));
     auto with_next = make_agent(spec.name, w, Config(), recording_factory(r));
     Rng rng(7);

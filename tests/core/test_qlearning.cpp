@@ -126,11 +126,11 @@ TEST(Exploration, EpsilonGreedyFrequencies) {
 TEST(MakeAgent, UnknownAlgorithmIsNamed) {
   const GridWorld w = GridWorld::scenario(1);
   try {
-    make_agent("sarsa", w, Config{});
+    make_agent("no_such_algorithm", w, Config{});
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::UnknownName);
-    EXPECT_NE(std::string(e.what()).find("'sarsa'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("'no_such_algorithm'"), std::string::npos);
   }
   Config bad;
   bad.set("alpha", 0.0);

@@ -222,3 +222,68 @@ TEST(Threshold, ReadsItsKeysFromAConfig) {
   c.set_assignment("xsq.threshold=bogus");
   EXPECT_THROW(threshold_params_from_config(c), Error);
 }
+
+TEST(Threshold, VisitsByHandAfterKVisits) {
+  ThresholdParams p = params(ThresholdKind::Visits);
+  p.delta0 = 0.6;
+  p.delta_end = 1.0;
+  p.n_conf = 20;
+  ThresholdPolicy t(p);
+  EXPECT_TRUE(t.per_pair());
+  EXPECT_EQ(t.delta_for_visits(0), 0.6);
+  EXPECT_DOUBLE_EQ(t.delta_for_visits(5), 0.7);
+  EXPECT_DOUBLE_EQ(t.delta_for_visits(10), 0.8);
+  EXPECT_DOUBLE_EQ(t.delta_for_visits(19), 0.98);
+  EXPECT_EQ(t.delta_for_visits(20), 1.0);
+  EXPECT_EQ(t.delta_for_visits(1000000), 1.0);
+  EXPECT_EQ(t.delta(12345), 0.6);  // a pair never visited
+  EXPECT_EQ(t.lowest(), 0.6);
+  EXPECT_EQ(t.lowest_from(100), 0.6);  // over every pair
+  EXPECT_DOUBLE_EQ(t.lowest_from_visits(10), 0.8);
+  EXPECT_EQ(t.cap(), -1);
+  // Falling: 0.9 -> 0.5, clamped at 0.5; a pair can still reach the lowest.
+  p.delta0 = 0.9;
+  p.delta_end = 0.5;
+  p.n_conf = 4;
+  ThresholdPolicy f(p);
+  EXPECT_DOUBLE_EQ(f.delta_for_visits(1), 0.8);
+  EXPECT_DOUBLE_EQ(f.delta_for_visits(3), 0.6);
+  EXPECT_EQ(f.delta_for_visits(4), 0.5);
+  EXPECT_EQ(f.lowest_from_visits(1), 0.5);
+  EXPECT_FALSE(ThresholdPolicy(params(ThresholdKind::Constant)).per_pair());
+}
+
+TEST(Threshold, VisitsWithEqualEndsOrAHugeNConfIsConstant) {
+  ThresholdParams p = params(ThresholdKind::Visits);
+  p.delta0 = 0.8;
+  p.delta_end = 0.8;
+  ThresholdPolicy same(p);
+  for (int64_t n : {0, 1, 7, 20, 21, 1000000}) {
+    EXPECT_EQ(same.delta_for_visits(n), 0.8);
+    EXPECT_EQ(same.lowest_from_visits(n), 0.8);
+  }
+  p.delta_end = 1.0;
+  p.n_conf = int64_t{1} << 60;
+  ThresholdPolicy huge(p);
+  EXPECT_EQ(huge.delta_for_visits(0), 0.8);
+  EXPECT_NEAR(huge.delta_for_visits(1000000), 0.8, 1e-12);
+}
+
+TEST(Threshold, VisitsKeysAndRanges) {
+  ThresholdParams p = params(ThresholdKind::Visits);
+  EXPECT_EQ(p.n_conf, 20);
+  p.n_conf = 0;
+  EXPECT_NE(
+      error_of([&] { ThresholdPolicy t(p); }, ErrorCode::OutOfRange).find("xsq.threshold.n_conf"),
+      std::string::npos);
+  p.n_conf = 5;
+  p.delta_end = 0.0;
+  error_of([&] { ThresholdPolicy t(p); }, ErrorCode::OutOfRange);
+  Config c;
+  c.set("xsq.threshold", std::string("visits"));
+  c.set("xsq.threshold.n_conf", int64_t{7});
+  const ThresholdParams r = threshold_params_from_config(c);
+  EXPECT_EQ(r.kind, ThresholdKind::Visits);
+  EXPECT_EQ(r.n_conf, 7);
+  EXPECT_STREQ(to_string(ThresholdKind::Visits), "visits");
+}

@@ -57,8 +57,8 @@ def test_errors_map_to_builtin_exceptions():
     with pytest.raises(xsq.XsqRuntimeError):
         env.step(0)  # before reset
     with pytest.raises(KeyError) as e:
-        xsq.Agent("sarsa", env)
-    assert "'sarsa'" in str(e.value)
+        xsq.Agent("no_such_algorithm", env)
+    assert "'no_such_algorithm'" in str(e.value)
 
 
 def test_train_reaches_optimum_and_is_reproducible():
@@ -195,3 +195,17 @@ def test_registry_similarity_and_xsq_agent():
     with pytest.raises(OSError) as e:
         empty.load("/nonexistent/libxsq_none.so")
     assert "/nonexistent/libxsq_none.so" in str(e.value)
+
+
+def test_td_algorithms_by_name():
+    env = xsq.Env.scenario(1)
+    for name in ("sarsa", "expected_sarsa", "double_q", "xsq_sarsa", "xsq_expected_sarsa",
+                 "xsq_double_q"):
+        a, b = xsq.Agent(name, env), xsq.Agent(name, env)
+        curve = a.train(env, steps=3000, eval_every=1000, eval_episodes=3, seed=2)
+        assert len(curve) == 4 and a.steps == 3000, name
+        b.train(env, steps=3000, eval_every=1000, eval_episodes=3, seed=2)
+        assert a.q() == b.q(), name
+        assert any(v != 0.0 for row in a.q() for v in row), name
+        a.close()
+        b.close()

@@ -18,7 +18,8 @@ if(NOT XSQ_RUNNER_TEST_PYTHON)
   return()
 endif()
 
-foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file)
+foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
+              td_algorithms)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})

@@ -389,6 +389,32 @@ def test_env_file(runner, work):
     check(not os.path.exists(out), "%s written for --env-file with --env" % out)
 
 
+def test_td_algorithms(runner, work):
+    """The one-step TD rules and their XSQ variants by name: listed, run, shown by display name."""
+    known = run(runner, ["--list-algorithms"]).stdout.split()
+    names = ["sarsa", "xsq_sarsa", "expected_sarsa", "xsq_expected_sarsa", "double_q",
+             "xsq_double_q"]
+    for name in names:
+        check(name in known, "--list-algorithms does not list %s: %r" % (name, known))
+    out = os.path.join(work, "out")
+    run(runner, ["--algorithms", ",".join(names), "--scenario", "1", "--seeds", "2", "--steps",
+                 "2000", "--eval-every", "500", "--no-plot", "--out", out])
+    with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+        summary = json.load(f)
+    check(summary["protocol"]["algorithms"] == names,
+          "algorithms %r" % summary["protocol"]["algorithms"])
+    shown = sorted(g["name"] for g in summary["groups"])
+    check(shown == sorted(["SARSA", "XSQ-SARSA", "Expected SARSA", "XSQ-Expected-SARSA",
+                           "Double Q-Learning", "XSQ-Double-Q"]), "display names %r" % shown)
+    # Runs with different seeds differ (double_q's roles follow the run's seed as well).
+    curves = {}
+    for r in summary["runs"]:
+        curves.setdefault(r["algorithm"], []).append(r["curve"])
+    for name, cs in curves.items():
+        check(len(cs) == 2, "%s: %d runs" % (name, len(cs)))
+        check(cs[0] != cs[1], "%s: the two seeds give the same curve" % name)
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
@@ -397,6 +423,7 @@ CHECKS = {
     "no_matplotlib": test_no_matplotlib,
     "other_env": test_other_env,
     "env_file": test_env_file,
+    "td_algorithms": test_td_algorithms,
 }
 
 

@@ -163,7 +163,11 @@ std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
                                const SimilarityFactory& similarities) {
   const Config& cfg = plan.configs.at(job.config).config;
   const std::unique_ptr<Environment> world = make_world(plan, job.config, job.scenario);
-  auto agent = make_agent(plan.algorithms.at(job.algorithm), *world, cfg, similarities);
+  // The agent's own stream (`seed`: double_q's role draws) follows the run's seed unless the
+  // configuration sets it.
+  Config agent_cfg = cfg;
+  if (!cfg.is_set("seed")) agent_cfg.set("seed", static_cast<int64_t>(plan.seeds.at(job.seed)));
+  auto agent = make_agent(plan.algorithms.at(job.algorithm), *world, agent_cfg, similarities);
   return train(*agent, *world, experiment_train_options(cfg, plan.seeds.at(job.seed)));
 }
 

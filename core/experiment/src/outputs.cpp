@@ -86,6 +86,16 @@ std::string json_string(const std::string& s) {
   return out + "\"";
 }
 
+// Keys added to the schema after summary/1 was fixed appear in a configuration's "config" only
+// when it sets them to another value than their default, so that the summary of a setting that
+// summary/1 could already express stays byte-identical.
+bool listed_in_summary(const KeySpec& key, const Config& c) {
+  static const char* const kLater[] = {"xsq.threshold.n_conf"};
+  for (const char* later : kLater)
+    if (key.key == later) return !(c.get(key.key) == key.default_value);
+  return true;
+}
+
 std::string json_value(const Value& v) {
   switch (v.index()) {
     case 0:
@@ -356,6 +366,7 @@ std::string summary_json(const Analysis& an) {
       // The keys of other environments than the plan's play no part.
       const EnvironmentType* owner = environment_of_key(key.key);
       if (owner != nullptr && owner->name != plan.environment) continue;
+      if (!listed_in_summary(key, lc.config)) continue;
       o += (first ? "" : ", ") + json_string(key.key) + ": " + json_value(lc.config.get(key.key));
       first = false;
     }

@@ -1,6 +1,7 @@
 // XSQ-Learning (the paper, Section 3.3), docs/algorithms.md: the Q-learning update, then every pair
 // (u,b) != (s,a) with f(s,a,u,b) >= delta_t moves toward y by a step clipped at c, delta_t from a
-// threshold policy (threshold.hpp).
+// threshold policy (threshold.hpp). The propagation rule is XsqPropagator, shared with the xsq_*
+// variants of the other one-step TD rules (td_agents.hpp).
 #include <algorithm>
 #include <cmath>
 
@@ -8,6 +9,7 @@
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/td_agents.hpp"
 
 namespace xsq {
 
@@ -38,24 +40,97 @@ XsqParams xsq_params_from_config(const Config& cfg) {
   return p;
 }
 
-XSQLearning::XSQLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
-                         double gamma, EpsilonSchedule epsilon,
-                         std::shared_ptr<const Similarity> similarity, const XsqParams& params,
-                         NeighbourOptions options)
-    : PropagatingAgent(static_cast<int32_t>(state_features.rows()),
-                       static_cast<int32_t>(action_features.rows()), alpha, gamma, epsilon),
-      params_(validate(params)),
+namespace {
+using VT = ValueType;
+
+// The keys of the similarity and the neighbourhoods (similarity_options.cpp) XSQ reads.
+const std::vector<std::string>& xsq_similarity_keys() {
+  static const std::vector<std::string> keys = {"similarity", "similarity.params",
+                                                "neighbours.mode", "neighbours.cache_mb",
+                                                "neighbours.build"};
+  return keys;
+}
+
+// The keys of XSQ's propagation rule, declared with XSQ-Learning (its key group) and read as shared
+// keys by the xsq_* variants.
+const std::vector<KeySpec>& xsq_key_specs() {
+  static const std::vector<KeySpec> keys = {
+      {"xsq.threshold", VT::String, std::string("linear"),
+       "threshold policy: constant, linear, exponential, knn, td or visits", std::nullopt,
+       choice_names(threshold_kinds())},
+      {"xsq.delta", VT::Double, 0.8, "threshold delta (constant) or its start delta0",
+       Range::open_closed(0, 1)},
+      {"xsq.threshold.delta_end", VT::Double, 1.0, "linear/exponential/visits: final threshold",
+       Range::open_closed(0, 1)},
+      {"xsq.threshold.steps", VT::Int, int64_t{10000}, "linear: steps from delta0 to delta_end",
+       Range::at_least(0)},
+      {"xsq.threshold.half_life", VT::Double, 2500.0, "exponential: half-life in steps",
+       Range::above(0)},
+      {"xsq.threshold.k", VT::Int, int64_t{8}, "knn: neighbours per pair", Range::at_least(0)},
+      {"xsq.threshold.delta_floor", VT::Double, 0.5, "knn: lowest similarity considered",
+       Range::open_closed(0, 1)},
+      {"xsq.threshold.delta_min", VT::Double, 0.5, "td: lowest threshold",
+       Range::open_closed(0, 1)},
+      {"xsq.threshold.fast", VT::Double, 0.1, "td: rate of the fast moving average of |td|",
+       Range::open_closed(0, 1)},
+      {"xsq.threshold.slow", VT::Double, 0.001, "td: rate of the slow moving average of |td|",
+       Range::open_closed(0, 1)},
+      {"xsq.threshold.n_conf", VT::Int, int64_t{20},
+       "visits: updates of a pair after which its threshold is delta_end, >= 1",
+       Range::at_least(1)},
+      {"xsq.clip", VT::Double, 0.4, "sim_clip_value c, in [0, 1]", Range::closed(0, 1)},
+      {"xsq.iota", VT::Double, 1e-5, "iota, > 0", Range::above(0)},
+      {"xsq.propagation", VT::String, std::string("target"),
+       "target: neighbour moves toward y; td: neighbour receives beta_clip * td", std::nullopt,
+       choice_names(propagation_choices())},
+  };
+  return keys;
+}
+}  // namespace
+
+const std::vector<std::string>& xsq_propagation_keys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k;
+    for (const KeySpec& key : xsq_key_specs()) k.push_back(key.key);
+    for (const std::string& shared : xsq_similarity_keys()) k.push_back(shared);
+    return k;
+  }();
+  return keys;
+}
+
+// ---------------------------------------------------------------------------------------------
+// XsqPropagator
+
+XsqPropagator::XsqPropagator(const Matrix& state_features, const Matrix& action_features,
+                             std::shared_ptr<const Similarity> similarity, const XsqParams& params,
+                             NeighbourOptions options)
+    : params_(validate(params)),
       options_(options),
       similarity_(std::move(similarity)),
       threshold_(params.threshold),
       neighbours_(state_features, action_features, similarity_, options.mode,
                   ThresholdPolicy(params.threshold).lowest(), options.cache_bytes) {
   if (options.eager && threshold_.cap() != 0) neighbours_.build_all(threshold_.lowest_from(0));
+  if (threshold_.per_pair())
+    visits_.assign(static_cast<size_t>(state_features.rows() * action_features.rows()), 0);
 }
 
-std::vector<std::pair<std::string, Value>> XSQLearning::parameters() const {
+XsqPropagator XsqPropagator::from_context(const AgentContext& c) {
+  const XsqParams p = validate(xsq_params_from_config(c.cfg));  // the keys first
+  const NeighbourOptions options = neighbour_options_from_config(c.cfg);
+  return XsqPropagator(c.env.state_features(), c.env.action_features(), c.similarity(), p, options);
+}
+
+const XsqParams& XsqPropagator::validate(const XsqParams& params) {
+  check_key_value("xsq.clip", Value(params.clip));
+  check_key_value("xsq.iota", Value(params.iota));
+  ThresholdPolicy check(params.threshold);
+  (void)check;
+  return params;
+}
+
+void XsqPropagator::append_parameters(std::vector<std::pair<std::string, Value>>& p) const {
   const ThresholdParams& t = threshold_.params();
-  auto p = Agent::parameters();
   p.emplace_back("xsq.threshold", std::string(to_string(t.kind)));
   p.emplace_back("xsq.delta", t.delta0);
   p.emplace_back("xsq.threshold.delta_end", t.delta_end);
@@ -66,75 +141,99 @@ std::vector<std::pair<std::string, Value>> XSQLearning::parameters() const {
   p.emplace_back("xsq.threshold.delta_min", t.delta_min);
   p.emplace_back("xsq.threshold.fast", t.fast);
   p.emplace_back("xsq.threshold.slow", t.slow);
+  p.emplace_back("xsq.threshold.n_conf", t.n_conf);
   p.emplace_back("xsq.clip", params_.clip);
   p.emplace_back("xsq.iota", params_.iota);
   if (t.iota != params_.iota) p.emplace_back("xsq.iota", t.iota);  // would be a contradiction
   p.emplace_back("xsq.propagation",
                  std::string(choice_name(propagation_choices(), params_.propagation)));
-  append_parameters(options_, p);
-  return p;
+  xsq::append_parameters(options_, p);
 }
 
-const XsqParams& XSQLearning::validate(const XsqParams& params) {
-  check_key_value("xsq.clip", Value(params.clip));
-  check_key_value("xsq.iota", Value(params.iota));
-  ThresholdPolicy check(params.threshold);
-  (void)check;
-  return params;
+void XsqPropagator::prepare(int32_t pair, int64_t steps) {
+  const int64_t visits = threshold_.per_pair() ? visits_[static_cast<size_t>(pair)] : 0;
+  const double delta =
+      threshold_.per_pair() ? threshold_.delta_for_visits(visits) : threshold_.delta(steps);
+  const int64_t cap = threshold_.cap();
+  nb_ = NeighbourList();
+  if (cap != 0) {  // every similarity of the step is known before the first write
+    const double lowest = threshold_.per_pair() ? threshold_.lowest_from_visits(visits)
+                                                : threshold_.lowest_from(steps);
+    nb_ = neighbours_.get(pair, std::min(lowest, delta));
+  }
+  size_t n = 0;
+  while (n < nb_.size && nb_.sims[n] >= delta) ++n;
+  if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
+  pair_ = pair;
+  n_ = n;
 }
 
 template <bool kObserve, bool kTarget>
-void XSQLearning::propagate(const Transition& t, const NeighbourList& nb, size_t n, double y,
-                            double td) {
-  double* q = q_.data();
+void XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Transition& t, size_t n,
+                        double y, double td, const PropagationObserver& observer) {
   const double abs_td = std::abs(td);
-  const double alpha = alpha_, c = params_.clip, iota = params_.iota;
+  const double c = params_.clip, iota = params_.iota;
   for (size_t i = 0; i < n; ++i) {
-    const int32_t u = nb.base + nb.offsets[i];
-    const double f = nb.sims[i];
+    const int32_t u = nb_.base + nb_.offsets[i];
+    const double f = nb_.sims[i];
     const double old = q[u];
     const double diff = y - old;
     const double beta = alpha * f * abs_td / (std::abs(diff) + iota);
     const double beta_clip = std::min(beta, c);
     q[u] = old + beta_clip * (kTarget ? diff : td);
     if (kObserve)
-      observer_({t.state, t.action, u / num_actions(), u % num_actions(), f, old, q[u], y, td});
+      observer({t.state, t.action, u / num_actions, u % num_actions, f, old, q[u], y, td});
   }
 }
 
-void XSQLearning::apply(const Transition& t) {
-  const int32_t p = t.state * num_actions() + t.action;
-  const double delta = threshold_.delta(steps_);
-  const int64_t cap = threshold_.cap();
-  NeighbourList nb;
-  if (cap != 0)  // every similarity of the step is known before the first write
-    nb = neighbours_.get(p, std::min(threshold_.lowest_from(steps_), delta));
-  const double y = target(t);
-  double* q = q_.data();
-  const double td = y - q[p];
-  size_t n = 0;
-  while (n < nb.size && nb.sims[n] >= delta) ++n;
-  if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
-  q[p] += alpha_ * td;  // = QLearning::apply
+void XsqPropagator::propagate(double* table, int32_t num_actions, double alpha, const Transition& t,
+                              double y, double td, const PropagationObserver& observer) {
+  const size_t n = n_;
   const bool target_rule = params_.propagation == Propagation::Target;
   if (n > 0) {
-    if (observer_) {
+    if (observer) {
       if (target_rule) {
-        propagate<true, true>(t, nb, n, y, td);
+        run<true, true>(table, num_actions, alpha, t, n, y, td, observer);
       } else {
-        propagate<true, false>(t, nb, n, y, td);
+        run<true, false>(table, num_actions, alpha, t, n, y, td, observer);
       }
     } else if (target_rule) {
-      propagate<false, true>(t, nb, n, y, td);
+      run<false, true>(table, num_actions, alpha, t, n, y, td, observer);
     } else {
-      propagate<false, false>(t, nb, n, y, td);
+      run<false, false>(table, num_actions, alpha, t, n, y, td, observer);
     }
   }
   last_propagated_ = n;
   threshold_.observe(std::abs(td));
+  if (!visits_.empty()) ++visits_[static_cast<size_t>(pair_)];
 }
 
-using VT = ValueType;
+// ---------------------------------------------------------------------------------------------
+// XSQ-Learning
+
+XSQLearning::XSQLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
+                         double gamma, EpsilonSchedule epsilon,
+                         std::shared_ptr<const Similarity> similarity, const XsqParams& params,
+                         NeighbourOptions options)
+    : PropagatingAgent(static_cast<int32_t>(state_features.rows()),
+                       static_cast<int32_t>(action_features.rows()), alpha, gamma, epsilon),
+      prop_(state_features, action_features, std::move(similarity), params, options) {}
+
+std::vector<std::pair<std::string, Value>> XSQLearning::parameters() const {
+  auto p = Agent::parameters();
+  prop_.append_parameters(p);
+  return p;
+}
+
+void XSQLearning::apply(const Transition& t) {
+  const int32_t p = t.state * num_actions() + t.action;
+  prop_.prepare(p, steps_);
+  const double y = target(t);
+  double* q = q_.data();
+  const double td = y - q[p];
+  q[p] += alpha_ * td;  // = QLearning::apply
+  prop_.propagate(q, num_actions(), alpha_, t, y, td, observer_);
+}
 
 XSQ_REGISTER_ALGORITHM({
     /*name=*/kName,
@@ -142,37 +241,8 @@ XSQ_REGISTER_ALGORITHM({
     /*doc=*/"Q-learning, then pairs with f >= delta_t move toward y, by alpha * f * |td| clipped",
     /*rank=*/300,
     /*needs_next_action=*/false,
-    /*keys=*/
-    {
-        {"xsq.threshold", VT::String, std::string("linear"),
-         "threshold policy: constant, linear, exponential, knn or td", std::nullopt,
-         choice_names(threshold_kinds())},
-        {"xsq.delta", VT::Double, 0.8, "threshold delta (constant) or its start delta0",
-         Range::open_closed(0, 1)},
-        {"xsq.threshold.delta_end", VT::Double, 1.0, "linear/exponential: final threshold",
-         Range::open_closed(0, 1)},
-        {"xsq.threshold.steps", VT::Int, int64_t{10000}, "linear: steps from delta0 to delta_end",
-         Range::at_least(0)},
-        {"xsq.threshold.half_life", VT::Double, 2500.0, "exponential: half-life in steps",
-         Range::above(0)},
-        {"xsq.threshold.k", VT::Int, int64_t{8}, "knn: neighbours per pair", Range::at_least(0)},
-        {"xsq.threshold.delta_floor", VT::Double, 0.5, "knn: lowest similarity considered",
-         Range::open_closed(0, 1)},
-        {"xsq.threshold.delta_min", VT::Double, 0.5, "td: lowest threshold",
-         Range::open_closed(0, 1)},
-        {"xsq.threshold.fast", VT::Double, 0.1, "td: rate of the fast moving average of |td|",
-         Range::open_closed(0, 1)},
-        {"xsq.threshold.slow", VT::Double, 0.001, "td: rate of the slow moving average of |td|",
-         Range::open_closed(0, 1)},
-        {"xsq.clip", VT::Double, 0.4, "sim_clip_value c, in [0, 1]", Range::closed(0, 1)},
-        {"xsq.iota", VT::Double, 1e-5, "iota, > 0", Range::above(0)},
-        {"xsq.propagation", VT::String, std::string("target"),
-         "target: neighbour moves toward y; td: neighbour receives beta_clip * td", std::nullopt,
-         choice_names(propagation_choices())},
-    },
-    /*shared_keys=*/
-    {"similarity", "similarity.params", "neighbours.mode", "neighbours.cache_mb",
-     "neighbours.build"},
+    /*keys=*/xsq_key_specs(),
+    /*shared_keys=*/xsq_similarity_keys(),
     /*factory=*/
     [](const AgentContext& c) -> std::unique_ptr<Agent> {
       const XsqParams p = XSQLearning::validate(xsq_params_from_config(c.cfg));  // the keys first

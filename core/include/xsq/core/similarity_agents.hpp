@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "xsq/core/agent.hpp"
+#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/neighbourhood.hpp"
 #include "xsq/core/threshold.hpp"
 
@@ -178,12 +179,67 @@ struct XsqParams {
 // Reads the xsq.* keys of `cfg` (the threshold keys through threshold_params_from_config).
 XsqParams xsq_params_from_config(const Config& cfg);
 
-// XSQ-Learning: the Q-learning update, then for every pair (u,b) != (s,a) with
-// f(s,a,u,b) >= delta_t (knn: the first k of them):
+// XSQ's propagation rule, the component shared by XSQ-Learning and the xsq_* variants of the other
+// one-step TD rules (xsq_sarsa, xsq_expected_sarsa, xsq_double_q): after the base's own update of
+// (s,a) with its target y and td = y - Q(s,a), for every pair (u,b) != (s,a) with
+// f(s,a,u,b) >= delta (knn: the first k of them):
 //   beta      = alpha * f * |td| / (|y - Q(u,b)| + iota)
 //   beta_clip = min(beta, c)
 //   Q(u,b)   += beta_clip * (y - Q(u,b))        (propagation = target, the default)
 //   Q(u,b)   += beta_clip * td                  (propagation = td, the other reading of the paper)
+// A step calls prepare() before its first write (every similarity of the step is then known),
+// then the base's update, then propagate() with the table the base updated.
+class XsqPropagator {
+ public:
+  XsqPropagator(const Matrix& state_features, const Matrix& action_features,
+                std::shared_ptr<const Similarity> similarity, const XsqParams& params,
+                NeighbourOptions options);
+  // Throws Error(OutOfRange) naming the key of a bad clip, iota or threshold parameter.
+  static const XsqParams& validate(const XsqParams& params);
+  // Reads and validates the xsq.* and neighbours.* keys and the similarity of `c`.
+  static XsqPropagator from_context(const AgentContext& c);
+
+  // Before the step's first write: the neighbourhood of `pair` and the threshold of the step
+  // (`steps` the learning steps taken; visits: the pair's own count).
+  void prepare(int32_t pair, int64_t steps);
+  // After the base's update of the prepared pair: moves the neighbours in `table` (row-major,
+  // `num_actions` columns; their values from before the step) toward y, tells `observer` (when
+  // set) of each change, and absorbs |td| into the threshold policy and the pair's visit count.
+  void propagate(double* table, int32_t num_actions, double alpha, const Transition& t, double y,
+                 double td, const PropagationObserver& observer);
+
+  const ThresholdPolicy& threshold() const { return threshold_; }
+  PairNeighbourhoods& neighbourhoods() { return neighbours_; }
+  const XsqParams& params() const { return params_; }
+  const NeighbourOptions& neighbour_options() const { return options_; }
+  const Similarity& similarity() const { return *similarity_; }
+  // Appends the values of the xsq.* and neighbours.* keys (Agent::parameters).
+  void append_parameters(std::vector<std::pair<std::string, Value>>& out) const;
+  // Number of neighbours the last step propagated to, and their pair ids.
+  size_t last_propagated() const { return last_propagated_; }
+  int32_t propagated_pair(size_t i) const { return nb_.id(i); }
+  // visits: the updates of `pair` as a step's own pair so far (0 for the other policies).
+  int64_t visits(int32_t pair) const {
+    return visits_.empty() ? 0 : visits_[static_cast<size_t>(pair)];
+  }
+
+ private:
+  template <bool kObserve, bool kTarget>
+  void run(double* table, int32_t num_actions, double alpha, const Transition& t, size_t n,
+           double y, double td, const PropagationObserver& observer);
+  XsqParams params_;
+  NeighbourOptions options_;
+  std::shared_ptr<const Similarity> similarity_;
+  ThresholdPolicy threshold_;
+  PairNeighbourhoods neighbours_;
+  std::vector<int64_t> visits_;  // visits: per pair
+  NeighbourList nb_;             // the prepared step's neighbourhood
+  int32_t pair_ = -1;
+  size_t n_ = 0;  // the prepared step's neighbours with f >= delta (capped)
+  size_t last_propagated_ = 0;
+};
+
+// XSQ-Learning: the Q-learning update, then XSQ's propagation rule (XsqPropagator).
 // Neighbourhoods come from a PairNeighbourhoods built for the lowest threshold the policy can still
 // reach when the pair is first visited (ThresholdPolicy::lowest_from).
 class XSQLearning final : public PropagatingAgent {
@@ -193,28 +249,24 @@ class XSQLearning final : public PropagatingAgent {
               const XsqParams& params, NeighbourOptions options = {});
   std::string algorithm() const override;
   // Throws Error(OutOfRange) naming the key of a bad clip, iota or threshold parameter.
-  static const XsqParams& validate(const XsqParams& params);
-  const ThresholdPolicy& threshold() const { return threshold_; }
-  PairNeighbourhoods& neighbourhoods() { return neighbours_; }
-  const XsqParams& params() const { return params_; }
-  const NeighbourOptions& neighbour_options() const { return options_; }
-  const Similarity& similarity() const { return *similarity_; }
+  static const XsqParams& validate(const XsqParams& params) {
+    return XsqPropagator::validate(params);
+  }
+  const ThresholdPolicy& threshold() const { return prop_.threshold(); }
+  PairNeighbourhoods& neighbourhoods() { return prop_.neighbourhoods(); }
+  const XsqParams& params() const { return prop_.params(); }
+  const NeighbourOptions& neighbour_options() const { return prop_.neighbour_options(); }
+  const Similarity& similarity() const { return prop_.similarity(); }
   std::vector<std::pair<std::string, Value>> parameters() const override;
   // Number of neighbours the last step propagated to.
-  size_t last_propagated() const { return last_propagated_; }
+  size_t last_propagated() const { return prop_.last_propagated(); }
+  const XsqPropagator& propagator() const { return prop_; }
 
  protected:
   void apply(const Transition& t) override;
 
  private:
-  template <bool kObserve, bool kTarget>
-  void propagate(const Transition& t, const NeighbourList& nb, size_t n, double y, double td);
-  XsqParams params_;
-  NeighbourOptions options_;
-  std::shared_ptr<const Similarity> similarity_;
-  ThresholdPolicy threshold_;
-  PairNeighbourhoods neighbours_;
-  size_t last_propagated_ = 0;
+  XsqPropagator prop_;
 };
 
 }  // namespace xsq

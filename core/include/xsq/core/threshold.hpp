@@ -9,6 +9,9 @@
 //                id); delta_t = delta_floor and the neighbourhood is capped at k entries
 //   td           delta_min + (1 - delta_min) * e_fast / (e_fast + e_slow + iota), with e_fast and
 //                e_slow exponential moving averages of |td| (rates `fast` and `slow`)
+//   visits       per pair: delta(s,a) = delta0 + (delta_end - delta0) * min(1, n(s,a) / n_conf),
+//                n(s,a) the updates of (s,a) as the step's own pair before this step (the
+//                confidence in Q(s,a)); the agent keeps the counts (delta_for_visits)
 //
 // Choices where the paper is silent:
 // - td: both averages start at 0 and absorb a step's |td| after that step's update
@@ -16,6 +19,8 @@
 // - linear and exponential are clamped to the closed interval between delta0 and delta_end, so
 //   that rounding can never take them past delta_end; both are then monotone in t, which lets a
 //   neighbourhood built at step t cover only what the policy can still reach (lowest_from(t)).
+// - visits counts only the steps whose own pair is (s,a), not the propagated updates it receives,
+//   and is clamped like linear; the first visit of a pair propagates at delta0.
 #pragma once
 
 #include <cstdint>
@@ -27,9 +32,9 @@
 
 namespace xsq {
 
-enum class ThresholdKind { Constant, Linear, Exponential, Knn, Td };
+enum class ThresholdKind { Constant, Linear, Exponential, Knn, Td, Visits };
 
-// The values of xsq.threshold: "constant", "linear", "exponential", "knn", "td".
+// The values of xsq.threshold: "constant", "linear", "exponential", "knn", "td", "visits".
 const std::vector<std::pair<std::string, ThresholdKind>>& threshold_kinds();
 // Parses one of threshold_kinds(); Error(InvalidArgument) naming `key` and the choices.
 ThresholdKind parse_threshold_kind(const std::string& text, const std::string& key);
@@ -41,15 +46,16 @@ struct ThresholdParams {
   ThresholdKind kind = parse_threshold_kind(key_default_string("xsq.threshold"), "xsq.threshold");
   // constant: delta; linear/exponential: the start
   double delta0 = key_default_double("xsq.delta");
-  double delta_end = key_default_double("xsq.threshold.delta_end");      // linear/exponential
-  int64_t steps = key_default_int("xsq.threshold.steps");                // linear
-  double half_life = key_default_double("xsq.threshold.half_life");      // exponential
-  int64_t k = key_default_int("xsq.threshold.k");                        // knn
+  double delta_end = key_default_double("xsq.threshold.delta_end");  // linear/exponential/visits
+  int64_t steps = key_default_int("xsq.threshold.steps");            // linear
+  double half_life = key_default_double("xsq.threshold.half_life");  // exponential
+  int64_t k = key_default_int("xsq.threshold.k");                    // knn
   double delta_floor = key_default_double("xsq.threshold.delta_floor");  // knn
   double delta_min = key_default_double("xsq.threshold.delta_min");      // td
   double fast = key_default_double("xsq.threshold.fast");                // td
   double slow = key_default_double("xsq.threshold.slow");                // td
   double iota = key_default_double("xsq.iota");                          // td
+  int64_t n_conf = key_default_int("xsq.threshold.n_conf");              // visits
 };
 
 // Reads xsq.threshold and its parameters (and xsq.iota) from `cfg`. Does not validate ranges
@@ -59,19 +65,30 @@ ThresholdParams threshold_params_from_config(const Config& cfg);
 class ThresholdPolicy {
  public:
   // Validates the parameters its kind uses against the ranges of their keys: every threshold in
-  // (0, 1], steps >= 0, half_life > 0, k >= 0, fast and slow in (0, 1], iota > 0.
+  // (0, 1], steps >= 0, half_life > 0, k >= 0, fast and slow in (0, 1], iota > 0, n_conf >= 1.
   // Error(OutOfRange) naming the configuration key.
   explicit ThresholdPolicy(const ThresholdParams& params);
 
   ThresholdKind kind() const { return p_.kind; }
   const ThresholdParams& params() const { return p_; }
 
-  // delta_t after t learning steps (td: from the current averages; t is not used).
+  // delta_t after t learning steps (td: from the current averages; t is not used; visits: the
+  // threshold of a pair never visited, delta0).
   double delta(int64_t t) const;
+  // Whether the threshold is per pair (visits): the agent then asks delta_for_visits and
+  // lowest_from_visits with the pair's visit count instead of delta and lowest_from.
+  bool per_pair() const { return p_.kind == ThresholdKind::Visits; }
+  // visits: the threshold of a pair visited n times before this step; the other policies: delta(t)
+  // is not this, do not call.
+  double delta_for_visits(int64_t n) const;
+  // visits: the lowest threshold a pair visited n times can still reach (delta_for_visits(n) when
+  // delta_end >= delta0, lowest() otherwise).
+  double lowest_from_visits(int64_t n) const;
   // The lowest threshold the policy can ever reach (what a neighbourhood index must cover).
   double lowest() const;
   // The lowest threshold the policy can reach at any step >= t: delta(t) for a non-decreasing
-  // schedule (constant, rising linear or exponential), lowest() otherwise.
+  // schedule (constant, rising linear or exponential), lowest() otherwise (visits: lowest(), over
+  // every pair).
   double lowest_from(int64_t t) const;
   // knn: the cap k on the neighbourhood; -1 (no cap) for the other policies.
   int64_t cap() const { return p_.kind == ThresholdKind::Knn ? p_.k : -1; }
