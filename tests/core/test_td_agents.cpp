@@ -18,18 +18,12 @@
 #include "xsq/core/training.hpp"
 
 using namespace xsq;
+using xsq::test::constant_epsilon;
 using xsq::test::error_of;
 using xsq_test::id_features;
 using xsq_test::Table;
 
 namespace {
-
-EpsilonSchedule constant_epsilon(double e) {
-  EpsilonSchedule s;
-  s.kind = EpsilonSchedule::Kind::Constant;
-  s.start = e;
-  return s;
-}
 
 Transition with_next(int32_t s, int32_t a, double r, int32_t s2, int32_t a2) {
   Transition t{s, a, r, s2, false};

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
 
 namespace xsq::test {
@@ -21,6 +22,14 @@ std::string error_of(Fn fn, ErrorCode code) {
   }
   ADD_FAILURE() << "no xsq::Error thrown";
   return "";
+}
+
+// A constant epsilon schedule at `e`.
+inline EpsilonSchedule constant_epsilon(double e) {
+  EpsilonSchedule s;
+  s.kind = EpsilonSchedule::Kind::Constant;
+  s.start = e;
+  return s;
 }
 
 }  // namespace xsq::test
