@@ -75,7 +75,8 @@ class ExpectedSarsa final : public OneStepTdAgent {
 //   a* = argmax_b X(s', b)                 (ties: the lowest action index)
 //   y  = r (terminated) or r + gamma * Y(s', a*),  Y the other table
 //   X(s,a) += alpha * (y - X(s,a))
-// The variant propagates to X with that y and td. q() is (A + B) / 2, refreshed for every entry a
+// The variant propagates to X with that y and td (an observer's old_q and new_q are X's values).
+// q() is (A + B) / 2, refreshed for every entry a
 // step changes: its greedy actions and ties are those of A + B (halving is exact), so act(),
 // act_greedy() and the evaluation follow the sum. Writing q() changes the policy but not A or B.
 class DoubleQLearning final : public PropagatingAgent {
