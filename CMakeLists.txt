@@ -56,6 +56,7 @@ endif()
 add_subdirectory(plugins/abi)
 add_subdirectory(core)
 add_subdirectory(capi)
+add_subdirectory(bindings/python)  # installs the Python package
 add_subdirectory(plugins)
 if(XSQ_BUILD_APPS)
   add_subdirectory(apps)

@@ -1,5 +1,27 @@
 add_subdirectory(core)
 add_subdirectory(capi)
+# Debian's interpreter, for the Python binding's tests (python) and the install test (plugins), and
+# what it needs in its environment to load a sanitized libxsq.
+find_program(XSQ_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+set(XSQ_PYTHON_SANITIZER_ENV)
+if(XSQ_SANITIZE)
+  # A sanitized libxsq in an uninstrumented interpreter: the ASan runtime must be loaded first, and
+  # the interpreter's own allocations at exit are not ours to report.
+  # libstdc++ too, or ASan's __cxa_throw interceptor finds no real __cxa_throw.
+  execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE xsq_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6
+                  OUTPUT_VARIABLE xsq_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(XSQ_PYTHON_SANITIZER_ENV "LD_PRELOAD=${xsq_libasan} ${xsq_libstdcxx}" "ASAN_OPTIONS=detect_leaks=0")
+elseif(XSQ_TSAN)
+  # Likewise for ThreadSanitizer: its runtime is preloaded so that it starts with the interpreter.
+  execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libtsan.so
+                  OUTPUT_VARIABLE xsq_libtsan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6
+                  OUTPUT_VARIABLE xsq_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(XSQ_PYTHON_SANITIZER_ENV "LD_PRELOAD=${xsq_libtsan} ${xsq_libstdcxx}")
+endif()
+
 # Optional suites, each owning its folder: plugins (fixture plugins, install test), runner
 # (xsq-experiment end to end), python (the ctypes binding).
 foreach(suite plugins runner python)

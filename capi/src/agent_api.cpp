@@ -221,6 +221,42 @@ XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_con
   XSQ_CATCH
 }
 
+XSQ_API xsq_status xsq_agent_train_progress(xsq_agent* agent, xsq_env* env,
+                                            const xsq_config* options, xsq_eval_fn on_eval,
+                                            xsq_progress_fn on_progress, int64_t progress_every,
+                                            void* user) {
+  XSQ_TRY("xsq_agent_train_progress") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::Config& cfg = xsq::capi::config_or_default(options);
+    const xsq::TrainOptions o = xsq::train_options_from_config(cfg);
+    xsq::EvalCallback cb;
+    if (on_eval != nullptr)
+      cb = [on_eval, user](const xsq::EvalPoint& p) {
+        return on_eval(user, p.step, p.mean_return) == 0;
+      };
+    xsq::Progress progress;
+    if (on_progress != nullptr) {
+      if (progress_every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
+      progress.every = progress_every;
+      progress.fn = [on_progress, user](int64_t step) { return on_progress(user, step) == 0; };
+    }
+    xsq::train(*agent->agent, *env->env, o, cb, progress);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_needs_next_action(const xsq_agent* agent, int32_t* out) {
+  XSQ_TRY("xsq_agent_needs_next_action") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = agent->agent->needs_next_action() ? 1 : 0;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
 XSQ_API xsq_status xsq_agent_evaluate(const xsq_agent* agent, xsq_env* env, int32_t episodes,
                                       uint64_t seed, double* out_mean_return) {
   XSQ_TRY("xsq_agent_evaluate") {

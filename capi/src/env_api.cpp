@@ -1,4 +1,6 @@
 #include <new>
+#include <string>
+#include <vector>
 
 #include "capi_internal.hpp"
 #include "handles.hpp"
@@ -98,6 +100,27 @@ XSQ_API xsq_status xsq_env_write_mdp(const xsq_env* env, char* buffer, size_t bu
   XSQ_TRY("xsq_env_write_mdp") {
     XSQ_CHECK_NOT_NULL(env);
     xsq::capi::copy_string(xsq::write_mdp_string(*env->env), buffer, buffer_len, out_len);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_layout(const xsq_env* env, int32_t state, char* buffer,
+                                  size_t buffer_len, size_t* out_len) {
+  XSQ_TRY("xsq_env_layout") {
+    XSQ_CHECK_NOT_NULL(env);
+    std::vector<std::string> rows = env->env->layout();
+    if (state != -1) {
+      const auto cell = env->env->layout_cell(state);  // checks the state id
+      if (cell && cell->first >= 0 && static_cast<size_t>(cell->first) < rows.size()) {
+        std::string& row = rows[static_cast<size_t>(cell->first)];
+        if (cell->second >= 0 && static_cast<size_t>(cell->second) < row.size())
+          row[static_cast<size_t>(cell->second)] = '@';
+      }
+    }
+    std::string text;
+    for (const std::string& row : rows) text += row + '\n';
+    xsq::capi::copy_string(text, buffer, buffer_len, out_len);
     return ok();
   }
   XSQ_CATCH

@@ -67,6 +67,10 @@ class CliffWalking final : public Environment, public FiniteModel {
     rows[kRows - 1][kCols - 1] = 'G';
     return rows;
   }
+  std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const override {
+    check_id(state, kRows * kCols, "cliffwalking: state");
+    return std::pair<int32_t, int32_t>{state / kCols, state % kCols};
+  }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     check_id(state, kRows * kCols, "cliffwalking: state");
     check_id(action, 4, "cliffwalking: action");

@@ -8,6 +8,11 @@
 
 namespace xsq {
 
+std::optional<std::pair<int32_t, int32_t>> Environment::layout_cell(int32_t state) const {
+  check_id(state, num_states(), "state");
+  return std::nullopt;
+}
+
 std::optional<double> Environment::failure_return() const {
   const FiniteModel* m = model();
   if (m == nullptr || max_steps() <= 0) return std::nullopt;

@@ -75,6 +75,10 @@ class FrozenLake final : public Environment, public FiniteModel {
       rows.push_back(cells_.substr(static_cast<size_t>(r * side_), static_cast<size_t>(side_)));
     return rows;
   }
+  std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const override {
+    check_id(state, num_states(), "frozenlake: state");
+    return std::pair<int32_t, int32_t>{state / side_, state % side_};
+  }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     check_id(state, num_states(), "frozenlake: state");
     check_id(action, 4, "frozenlake: action");

@@ -138,6 +138,11 @@ class Taxi final : public Environment, public FiniteModel {
   // pickup or dropoff is a penalty an agent learns to avoid, not the cost of failing).
   std::optional<double> failure_return() const override { return -1.0 * max_steps_; }
   std::vector<std::string> layout() const override { return {kMap.begin(), kMap.end()}; }
+  std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const override {
+    check_id(state, num_states(), "taxi: state");
+    const Decoded d = decode(state);
+    return std::pair<int32_t, int32_t>{1 + d.row, 1 + 2 * d.col};
+  }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
     const StepResult& r = table_[static_cast<size_t>(state * kActions + action)];
     out.assign(1, {1.0, r.next_state, r.reward, r.terminated});

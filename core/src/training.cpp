@@ -41,7 +41,7 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
 }
 
 std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions& options,
-                             const EvalCallback& on_eval) {
+                             const EvalCallback& on_eval, const Progress& progress) {
   if (options.steps < 0) fail(ErrorCode::OutOfRange, "train.steps must be >= 0");
   if (options.eval_every < 0) fail(ErrorCode::OutOfRange, "train.eval_every must be >= 0");
   if (options.eval_every > 0 && options.eval_episodes < 1)
@@ -52,6 +52,14 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
                                          " but the environment has " +
                                          std::to_string(env.num_states()) + " states and " +
                                          std::to_string(env.num_actions()) + " actions");
+
+  if (progress.fn && progress.every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
+  const int64_t every = progress.fn ? progress.every : 0;
+  // After step t + 1: the progress callback, which may cancel between two steps.
+  const auto poll = [&](int64_t done) {
+    if (every > 0 && done % every == 0 && !progress.fn(done))
+      fail(ErrorCode::Cancelled, "training cancelled after " + std::to_string(done) + " steps");
+  };
 
   Rng explore(derive_seed(options.seed, 1));
   Rng dynamics(derive_seed(options.seed, 2));
@@ -79,6 +87,7 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
       agent.update({s, a, o.reward, o.state, o.terminated});
       if (!ep.active()) ep.reset(dynamics);
       if (options.eval_every > 0 && (t + 1) % options.eval_every == 0) evaluate(t + 1);
+      poll(t + 1);
     }
     return curve;
   }
@@ -103,6 +112,7 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
       a = tr.next_action;
     }
     if (options.eval_every > 0 && (t + 1) % options.eval_every == 0) evaluate(t + 1);
+    poll(t + 1);
   }
   return curve;
 }

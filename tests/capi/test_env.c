@@ -886,6 +886,59 @@ static void test_mdp_file(void** state) {
   assert_ptr_equal(out, sentinel);
 }
 
+static char* layout(const xsq_env* e, int32_t state) {
+  size_t len = 0;
+  CHECK_OK(xsq_env_layout(e, state, NULL, 0, &len));
+  char* text = malloc(len + 1);
+  assert_non_null(text);
+  if (len > 0)
+    CHECK_ERR(xsq_env_layout(e, state, text, len, &len), XSQ_ERR_BUFFER_TOO_SMALL, "xsq_env_layout",
+              "buffer_len");
+  CHECK_OK(xsq_env_layout(e, state, text, len + 1, &len));
+  assert_int_equal(strlen(text), len);
+  return text;
+}
+
+static void test_layout(void** state) {
+  (void)state;
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_map_string("S.#\n..G\n", NULL, &e));
+  char* text = layout(e, -1);
+  assert_string_equal(text, "S.#\n..G\n");
+  free(text);
+  int32_t s = -1;
+  CHECK_OK(xsq_env_state_id(e, 1, 1, &s));
+  text = layout(e, s);
+  assert_string_equal(text, "S.#\n.@G\n");
+  free(text);
+  CHECK_ERR(xsq_env_layout(e, 99, NULL, 0, NULL), XSQ_ERR_OUT_OF_RANGE, "xsq_env_layout", "state");
+  CHECK_ERR(xsq_env_layout(e, -2, NULL, 0, NULL), XSQ_ERR_OUT_OF_RANGE, "state");
+  CHECK_ERR(xsq_env_layout(NULL, -1, NULL, 0, NULL), XSQ_ERR_NULL_ARGUMENT, "'env'");
+  xsq_env_destroy(e);
+
+  CHECK_OK(xsq_env_create("frozenlake", NULL, &e));
+  text = layout(e, 5);
+  assert_string_equal(text, "SFFF\nF@FH\nFFFH\nHFFG\n");
+  free(text);
+  xsq_env_destroy(e);
+  CHECK_OK(xsq_env_create("cliffwalking", NULL, &e));
+  text = layout(e, 36);
+  assert_string_equal(text + 3 * 13, "@CCCCCCCCCCG\n");
+  free(text);
+  xsq_env_destroy(e);
+  CHECK_OK(xsq_env_create("taxi", NULL, &e));
+  text = layout(e, 0); /* taxi at row 0, column 0 */
+  assert_true(strncmp(text, "+---------+\n|@:", 15) == 0);
+  free(text);
+  xsq_env_destroy(e);
+  /* No layout: the empty text. */
+  CHECK_OK(xsq_env_create_mdp_file(XSQ_TEST_FIXTURES "/mdps/frozenlake-4x4.mdp", NULL, &e));
+  text = layout(e, 3);
+  assert_string_equal(text, "");
+  free(text);
+  xsq_env_destroy(e);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_create_by_name),
@@ -906,6 +959,7 @@ int main(void) {
       cmocka_unit_test(test_seeded_reproducibility),
       cmocka_unit_test(test_solve_optimal_returns),
       cmocka_unit_test(test_mdp_file),
+      cmocka_unit_test(test_layout),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -686,6 +686,81 @@ static void test_agent_seed(void** state) {
   xsq_env_destroy(e);
 }
 
+/* Progress: called every progress_every steps; cancelling stops between two steps with
+ * XSQ_ERR_CANCELLED and leaves the agent usable. The user pointer is shared by both callbacks:
+ * the curve comes first, so that `record` reads it as its own. */
+typedef struct progress {
+  curve cv;
+  int64_t step[64];
+  int n;
+  int cancel_at; /* return non-zero on this call (1-based); 0 = never */
+} progress;
+
+static int on_progress(void* user, int64_t step) {
+  progress* p = user;
+  if (p->n < 64) p->step[p->n] = step;
+  ++p->n;
+  return (p->cancel_at > 0 && p->n >= p->cancel_at) ? 1 : 0;
+}
+
+static void test_train_progress_and_cancel(void** state) {
+  (void)state;
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_scenario(1, NULL, &e));
+  xsq_agent *a = NULL, *b = NULL;
+  CHECK_OK(xsq_agent_create("q", e, NULL, &a));
+  CHECK_OK(xsq_agent_create("q", e, NULL, &b));
+  xsq_config* o = options(4000, 500, 3);
+  /* Not cancelled: the same table as xsq_agent_train, progress every 1000 steps. */
+  progress p;
+  memset(&p, 0, sizeof p);
+  CHECK_OK(xsq_agent_train_progress(a, e, o, NULL, on_progress, 1000, &p));
+  CHECK_OK(xsq_agent_train(b, e, o, NULL, NULL));
+  assert_int_equal(p.n, 4);
+  assert_int_equal(p.step[0], 1000);
+  assert_int_equal(p.step[3], 4000);
+  size_t na = 0, nb = 0;
+  double* qa = get_q(a, &na);
+  double* qb = get_q(b, &nb);
+  assert_memory_equal(qa, qb, na * sizeof(double));
+  free(qa);
+  free(qb);
+  /* No progress callback: progress_every is not read. */
+  CHECK_OK(xsq_agent_train_progress(b, e, o, NULL, NULL, 0, NULL));
+  /* Cancelled on the second call: after 2000 more steps, with eval callbacks still made. */
+  int32_t needs = -1;
+  CHECK_OK(xsq_agent_needs_next_action(a, &needs));
+  assert_int_equal(needs, 0);
+  progress c;
+  memset(&c, 0, sizeof c);
+  c.cancel_at = 2;
+  CHECK_ERR(xsq_agent_train_progress(a, e, o, record, on_progress, 1000, &c), XSQ_ERR_CANCELLED,
+            "xsq_agent_train_progress", "cancelled after 2000 steps");
+  assert_int_equal(c.n, 2);
+  assert_int_equal(c.cv.n, 5); /* at 0, 500, 1000, 1500, 2000 */
+  int64_t steps = 0;
+  CHECK_OK(xsq_agent_steps(a, &steps));
+  assert_int_equal(steps, 6000);
+  int32_t action = -1;
+  CHECK_OK(xsq_agent_act(a, 0, &action));
+  CHECK_OK(xsq_agent_train_progress(a, e, o, NULL, on_progress, 1000, &p));
+  CHECK_OK(xsq_agent_steps(a, &steps));
+  assert_int_equal(steps, 10000);
+  /* Errors. */
+  CHECK_ERR(xsq_agent_train_progress(a, e, o, NULL, on_progress, 0, &p), XSQ_ERR_OUT_OF_RANGE,
+            "xsq_agent_train_progress", "progress_every");
+  CHECK_ERR(xsq_agent_train_progress(NULL, e, o, NULL, NULL, 1, NULL), XSQ_ERR_NULL_ARGUMENT,
+            "'agent'");
+  CHECK_ERR(xsq_agent_train_progress(a, NULL, o, NULL, NULL, 1, NULL), XSQ_ERR_NULL_ARGUMENT,
+            "'env'");
+  CHECK_ERR(xsq_agent_needs_next_action(NULL, &needs), XSQ_ERR_NULL_ARGUMENT, "'agent'");
+  CHECK_ERR(xsq_agent_needs_next_action(a, NULL), XSQ_ERR_NULL_ARGUMENT, "'out'");
+  xsq_config_destroy(o);
+  xsq_agent_destroy(a);
+  xsq_agent_destroy(b);
+  xsq_env_destroy(e);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_train_scenario1_defaults),
@@ -700,6 +775,7 @@ int main(void) {
       cmocka_unit_test(test_update_by_hand),
       cmocka_unit_test(test_get_set_q),
       cmocka_unit_test(test_agent_seed),
+      cmocka_unit_test(test_train_progress_and_cancel),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

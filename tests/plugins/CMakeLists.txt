@@ -103,6 +103,9 @@ add_test(NAME plugins.install
     -DSANITIZE=${XSQ_SANITIZE}
     -DTSAN=${XSQ_TSAN}
     -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+    -DPYTHON=${XSQ_PYTHON}
+    -DPYTHON_INSTALL_DIR=${XSQ_PYTHON_INSTALL_DIR}
+    "-DPYTHON_ENV=${XSQ_PYTHON_SANITIZER_ENV}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(plugins.install PROPERTIES LABELS "plugins;install" TIMEOUT 600
   RUN_SERIAL TRUE)

@@ -96,4 +96,30 @@ if(pkgconfig)
     message(FATAL_ERROR "xsq.pc does not point at ${prefix}: ${RUN_OUTPUT}")
   endif()
 endif()
+# The Python package: installed into <prefix>/<PYTHON_INSTALL_DIR>/xsq, it finds the installed
+# libxsq.so.1 with XSQ_LIBRARY unset (the _paths.py the install wrote), imported from another folder
+# with only PYTHONPATH pointing at the installed package's folder, and trains a tiny agent.
+if(PYTHON)
+  if(IS_ABSOLUTE "${PYTHON_INSTALL_DIR}")
+    message(FATAL_ERROR "install_test.cmake needs a relative XSQ_PYTHON_INSTALL_DIR")
+  endif()
+  set(pydir ${prefix}/${PYTHON_INSTALL_DIR})
+  if(NOT EXISTS ${pydir}/xsq/__init__.py OR NOT EXISTS ${pydir}/xsq/_paths.py
+     OR NOT EXISTS ${pydir}/xsq/py.typed)
+    message(FATAL_ERROR "the Python package was not installed into ${pydir}/xsq")
+  endif()
+  set(elsewhere ${WORK_DIR}/elsewhere)
+  file(MAKE_DIRECTORY ${elsewhere})
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=XSQ_LIBRARY --unset=LD_LIBRARY_PATH
+                          PYTHONPATH=${pydir} ${PYTHON_ENV} ${PYTHON} ${SOURCE_DIR}/tests/python/check_installed.py
+                  WORKING_DIRECTORY ${elsewhere}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message(STATUS "installed Python package:\n${out}${err}")
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "the installed Python package failed (${rc})")
+  endif()
+  if(NOT out MATCHES "loaded ${prefix}/")
+    message(FATAL_ERROR "the installed Python package did not load the installed libxsq")
+  endif()
+endif()
 message(STATUS "install test passed")

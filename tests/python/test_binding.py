@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import xsq
@@ -71,7 +72,7 @@ def test_train_reaches_optimum_and_is_reproducible():
     assert all(-200.0 <= m <= 100.0 for _, m in curve)
     assert curve[-1][1] == optimum
     b.train(env, seed=1)
-    assert a.q() == b.q()
+    assert np.array_equal(a.q(), b.q())
     assert a.evaluate(env) == optimum
     a.close()
     with pytest.raises(xsq.XsqError):
@@ -103,9 +104,9 @@ def test_callback_environment_and_step_by_step():
 
     broken = xsq.Env.from_callbacks(feats, [[-1.0], [1.0]], lambda _r: 0, bad_step)
     broken.reset()
-    with pytest.raises(xsq.XsqRuntimeError) as e:
-        broken.step(0)
-    assert e.value.status == 9  # XSQ_ERR_CALLBACK
+    with pytest.raises(RuntimeError, match="boom") as e:
+        broken.step(0)  # the callback's own exception, re-raised (test_pythonic.py)
+    assert not isinstance(e.value, xsq.XsqError)
 
 
 def test_update_with_the_next_action():
@@ -113,7 +114,7 @@ def test_update_with_the_next_action():
     a, b = xsq.Agent("q", env), xsq.Agent("q", env)
     a.update(0, 1, -1.0, 2, False)
     b.update(0, 1, -1.0, 2, False, next_action=3, next_greedy=True)  # Q-learning ignores it
-    assert a.q() == b.q()
+    assert np.array_equal(a.q(), b.q())
     with pytest.raises(xsq.XsqIndexError) as e:
         b.update(0, 1, -1.0, 2, False, next_action=8)
     assert "next_action" in str(e.value)
@@ -128,17 +129,17 @@ def test_environments_by_name():
     with pytest.raises(xsq.XsqKeyError) as e:
         xsq.Env.create("no_such_env")
     assert "'no_such_env'" in str(e.value) and "grid" in str(e.value)
-    with pytest.raises(xsq.XsqIndexError):
+    with pytest.raises(xsq.XsqValueError):  # a value out of its key's range
         xsq.Env.create("grid", {"env.cell_size": 0})
 
 
 def test_load_error_lists_paths_tried(tmp_path):
     # A copy of the package outside the source tree, so that its own candidates (the package
-    # folder, <checkout>/build/lib) are known: the test does not depend on where the build is.
+    # folder) are known: the test does not depend on where the build is.
     import shutil
     pkg = tmp_path / "site" / "xsq"
     shutil.copytree(os.path.dirname(xsq.__file__), pkg,
-                    ignore=shutil.ignore_patterns("__pycache__"))
+                    ignore=shutil.ignore_patterns("__pycache__", "_paths.py"))
     real = os.environ["XSQ_LIBRARY"] if "XSQ_LIBRARY" in os.environ else xsq._lib.lib._name
     env = dict(os.environ, XSQ_LIBRARY="/nonexistent/libxsq.so.1",
                PYTHONPATH=str(tmp_path / "site"), LD_LIBRARY_PATH="")
@@ -149,7 +150,7 @@ def test_load_error_lists_paths_tried(tmp_path):
     assert out.returncode == 0, out.stderr
     name, order = out.stdout.splitlines()
     assert name == str(pkg / xsq._lib._SONAME)
-    assert order == str(["XSQ_LIBRARY", "package folder", "build tree", "system"])
+    assert order == str(["XSQ_LIBRARY", "package folder", "system"])
     # With no candidate loadable (unless a system copy is installed), one message lists them all.
     os.remove(pkg / xsq._lib._SONAME)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
@@ -159,7 +160,19 @@ def test_load_error_lists_paths_tried(tmp_path):
         assert "libxsq could not be loaded; tried:" in out.stderr
         assert "XSQ_LIBRARY: /nonexistent/libxsq.so.1 (no such file)" in out.stderr
         assert "package folder: %s" % (pkg / xsq._lib._SONAME) in out.stderr
-        assert "build tree: " in out.stderr and "system: " in out.stderr
+        assert "system: " in out.stderr and "build tree" not in out.stderr
+    # An installed package (cmake --install writes _paths.py) also tries the recorded folder.
+    (pkg / "_paths.py").write_text('LIBDIR = "../../lib"\n')
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        assert "install prefix: %s (no such file)" % (tmp_path / "lib" / xsq._lib._SONAME) \
+            in out.stderr
+    os.makedirs(tmp_path / "lib")
+    os.symlink(os.path.realpath(real), tmp_path / "lib" / xsq._lib._SONAME)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == [str(tmp_path / "lib" / xsq._lib._SONAME), str(
+        ["XSQ_LIBRARY", "package folder", "install prefix", "system"])]
 
 
 def test_registry_similarity_and_xsq_agent():

@@ -29,7 +29,6 @@ DOCUMENTED = {
 UNREACHABLE = {
     12: "out of memory: not provoked in a test",
     13: "an internal error is a libxsq bug",
-    24: "no current call returns CANCELLED (an on_eval returning False stops training normally)",
 }
 
 
@@ -67,6 +66,7 @@ def cases():
     bad_reset = xsq.Env.from_callbacks([[0.0], [1.0]], [[0.0]], lambda r: 7,
                                        lambda s, a, r: (0, 0.0, False), max_steps=5)
     out_len = ctypes.c_size_t()
+    cancel = _lib.PROGRESS_FN(lambda _user, _step: 1)
     return {
         1: lambda: _lib.check(_lib.lib.xsq_env_num_states(None, ctypes.byref(ctypes.c_int32()))),
         2: lambda: agent.train(small, steps=10),  # the table does not fit the environment
@@ -90,7 +90,9 @@ def cases():
         21: lambda: xsq.Registry.default().similarity("gaussian", "sigma=1"),
         22: lambda: load(fixture("behave", "libxsq_over.so")).similarity("over_fixture").check(env),
         23: lambda: xsq.Env.scenario(1).step(0),
-    }, (env, small, agent, bad_reset)
+        24: lambda: _lib.check(_lib.lib.xsq_agent_train_progress(
+            agent.handle, env.handle, None, _lib.EVAL_FN(0), cancel, 1, None)),
+    }, (env, small, agent, bad_reset, cancel)
 
 
 @pytest.mark.parametrize("code", sorted(DOCUMENTED))

@@ -17,7 +17,7 @@ def test_frozenlake_round_trip():
     q1, r1 = builtin.solve(0.99)
     q2, r2 = back.solve(0.99)
     assert r1 == r2
-    assert list(q1) == list(q2)
+    assert (q1 == q2).all()
     from_file = xsq.Env.from_mdp(FIXTURE)
     assert from_file.to_mdp() == text
     assert from_file.solve(0.99)[1] == r1

@@ -30,7 +30,7 @@ SCALARS = {
 }
 HANDLES = {"xsq_config", "xsq_env", "xsq_agent", "xsq_registry", "xsq_similarity"}
 CALLBACKS = {"xsq_eval_fn": _lib.EVAL_FN, "xsq_env_reset_fn": _lib.RESET_FN,
-             "xsq_env_step_fn": _lib.STEP_FN}
+             "xsq_env_step_fn": _lib.STEP_FN, "xsq_progress_fn": _lib.PROGRESS_FN}
 
 
 def headers_text():

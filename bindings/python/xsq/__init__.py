@@ -1,10 +1,19 @@
-"""libxsq for Python, over its C ABI (ctypes). See README.md "Python"."""
+"""libxsq for Python, over its C ABI (ctypes). See README.md "Python".
+
+`xsq.__version__` is the loaded library's version (`xsq.version()`); the package's own version
+(`xsq._version.VERSION`, its pip metadata) is the same release.
+"""
 
 from ._lib import (XsqError, XsqIndexError, XsqKeyError, XsqMemoryError, XsqOSError,
                    XsqRuntimeError, XsqTypeError, XsqValueError)
+from ._version import VERSION as _PACKAGE_VERSION
 from .core import (Agent, Config, Env, Registry, Similarity, abi_version, algorithms, config_keys,
                    environments, version)
+from . import spaces
+
+__version__: str = version()
 
 __all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "XsqError", "XsqIndexError",
            "XsqKeyError", "XsqMemoryError", "XsqOSError", "XsqRuntimeError", "XsqTypeError",
-           "XsqValueError", "abi_version", "algorithms", "config_keys", "environments", "version"]
+           "XsqValueError", "__version__", "abi_version", "algorithms", "config_keys",
+           "environments", "spaces", "version"]

@@ -1,13 +1,22 @@
 """The whole FFI of the Python binding: loading libxsq, one prototype table, error mapping.
 
-Load order: $XSQ_LIBRARY, this package's folder, the build tree (build/lib next to the source
-checkout), then the system's loader path. On failure one message lists every path tried and why.
-The ABI version is checked right after loading.
+Load order: $XSQ_LIBRARY, this package's folder, the library folder recorded by `cmake --install`
+(`_paths.py`, written next to this file by the install step), then the system's loader path. On
+failure one message lists every path tried and why. The ABI version is checked right after
+loading.
+
+Besides the prototypes, this module holds the argument checks shared by the classes (integers
+that must fit a C type raise OverflowError naming the argument) and the hand-over of exceptions
+raised in Python callbacks: a callback stores its exception (`stash`), returns a failure status to
+libxsq, and `check` re-raises that original exception object once the C call has returned.
 """
 
 import ctypes
+import operator
 import os
+import threading
 from ctypes import POINTER, c_char_p, c_double, c_int, c_int32, c_int64, c_size_t, c_uint64, c_void_p
+from typing import Any, Iterator, NoReturn, Optional, Tuple, Type
 
 ABI_VERSION = 1
 _SONAME = "libxsq.so.%d" % ABI_VERSION
@@ -16,39 +25,42 @@ _SONAME = "libxsq.so.%d" % ABI_VERSION
 class XsqError(Exception):
     """Base of every libxsq error; `status` is the xsq_status code, `message` libxsq's text."""
 
-    def __init__(self, status, message):
+    def __init__(self, status: int, message: str) -> None:
         super().__init__(message)
         self.status = status
         self.message = message
 
 
 class XsqValueError(XsqError, ValueError):
-    pass
+    """A bad value: a parse error, a non-finite number, a value out of its key's range."""
 
 
 class XsqKeyError(XsqError, KeyError):
-    def __str__(self):
+    """An unknown configuration key, algorithm, environment or plugin name."""
+
+    def __str__(self) -> str:
         return self.message
 
 
 class XsqTypeError(XsqError, TypeError):
-    pass
+    """A configuration value of the wrong type for its key."""
 
 
 class XsqIndexError(XsqError, IndexError):
-    pass
+    """An id (state, action, scenario, fine-grid cell) out of range."""
 
 
 class XsqOSError(XsqError, OSError):
-    pass
+    """A file or plugin that cannot be read or loaded."""
 
 
 class XsqMemoryError(XsqError, MemoryError):
-    pass
+    """libxsq ran out of memory."""
 
 
 class XsqRuntimeError(XsqError, RuntimeError):
-    pass
+    """A call in the wrong state (a closed handle, a step before reset), a failed callback, an
+    internal error, a cancelled call."""
 
 
 # xsq_status -> exception class (codes from xsq/common.h; append-only).
@@ -78,20 +90,34 @@ _ERRORS = {
     23: XsqRuntimeError,  # STATE
     24: XsqRuntimeError,  # CANCELLED
 }
+OUT_OF_RANGE = 3
+CANCELLED = 24
 
 
-def _candidates():
+def _installed_libdir() -> Optional[str]:
+    """The library folder `cmake --install` recorded in _paths.py, or None (not installed so)."""
+    try:
+        from . import _paths  # type: ignore[attr-defined]  # written by the install step
+    except ImportError:
+        return None
+    here = os.path.dirname(os.path.abspath(__file__))
+    return os.path.normpath(os.path.join(here, _paths.LIBDIR))
+
+
+def _candidates() -> Iterator[Tuple[str, str]]:
+    """(where, path) in load order."""
     here = os.path.dirname(os.path.abspath(__file__))
     env = os.environ.get("XSQ_LIBRARY")
     if env:
         yield "XSQ_LIBRARY", env
     yield "package folder", os.path.join(here, _SONAME)
-    root = os.path.abspath(os.path.join(here, "..", "..", ".."))
-    yield "build tree", os.path.join(root, "build", "lib", _SONAME)
+    libdir = _installed_libdir()
+    if libdir is not None:
+        yield "install prefix", os.path.join(libdir, _SONAME)
     yield "system", _SONAME
 
 
-def _load():
+def _load() -> ctypes.CDLL:
     tried = []
     for where, path in _candidates():
         if where != "system" and not os.path.exists(path):
@@ -101,7 +127,9 @@ def _load():
             return ctypes.CDLL(path)
         except OSError as e:
             tried.append("%s: %s (%s)" % (where, path, e))
-    raise OSError("libxsq could not be loaded; tried:\n  " + "\n  ".join(tried))
+    raise OSError("libxsq could not be loaded; tried:\n  " + "\n  ".join(tried) +
+                  "\nSet XSQ_LIBRARY to the path of libxsq.so.1 (e.g. <build>/lib/libxsq.so.1) or "
+                  "install it with cmake --install.")
 
 
 lib = _load()
@@ -111,6 +139,8 @@ RESET_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_uint64, POINTER(c_int32))
 STEP_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int32, c_int32, c_uint64, POINTER(c_int32),
                            POINTER(c_double), POINTER(c_int32))
 EVAL_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int64, c_double)
+PROGRESS_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int64)
+
 
 class Pair(ctypes.Structure):
     """xsq_pair: one state-action pair's features."""
@@ -148,6 +178,7 @@ _PROTOTYPES = {
     "xsq_env_create_mdp_string": (c_int, [c_char_p, _p, POINTER(_p)]),
     "xsq_env_create_mdp_file": (c_int, [c_char_p, _p, POINTER(_p)]),
     "xsq_env_write_mdp": (c_int, [_p, c_char_p, c_size_t, POINTER(c_size_t)]),
+    "xsq_env_layout": (c_int, [_p, c_int32, c_char_p, c_size_t, POINTER(c_size_t)]),
     "xsq_env_create_callbacks": (c_int, [c_int32, c_int32, POINTER(c_double), c_int32,
                                          POINTER(c_double), c_int32, c_int32, RESET_FN, STEP_FN,
                                          c_void_p, POINTER(_p)]),
@@ -183,10 +214,12 @@ _PROTOTYPES = {
     "xsq_agent_update": (c_int, [_p, c_int32, c_int32, c_double, c_int32, c_int32]),
     "xsq_agent_update_next": (c_int, [_p, c_int32, c_int32, c_double, c_int32, c_int32, c_int32,
                                       c_int32]),
+    "xsq_agent_needs_next_action": (c_int, [_p, POINTER(c_int32)]),
     "xsq_agent_get_q": (c_int, [_p, POINTER(c_double), c_size_t, POINTER(c_size_t)]),
     "xsq_agent_set_q": (c_int, [_p, POINTER(c_double), c_size_t]),
     "xsq_agent_get_q_value": (c_int, [_p, c_int32, c_int32, POINTER(c_double)]),
     "xsq_agent_train": (c_int, [_p, _p, _p, EVAL_FN, c_void_p]),
+    "xsq_agent_train_progress": (c_int, [_p, _p, _p, EVAL_FN, PROGRESS_FN, c_int64, c_void_p]),
     "xsq_agent_evaluate": (c_int, [_p, _p, c_int32, c_uint64, POINTER(c_double)]),
     "xsq_registry_create": (c_int, [POINTER(_p)]),
     "xsq_registry_destroy": (None, [_p]),
@@ -219,13 +252,72 @@ if lib.xsq_abi_version() != ABI_VERSION:
     raise OSError("libxsq at %s has ABI %d; this binding needs ABI %d"
                   % (lib._name, lib.xsq_abi_version(), ABI_VERSION))
 
+# ---- Exceptions of Python callbacks, handed back to the caller of the C function ----------------
+_tls = threading.local()
 
-def check(status):
-    """Raises the exception of a non-zero xsq_status with libxsq's message."""
+
+def stash(exc: BaseException) -> None:
+    """Keeps the first exception a callback raised during the current C call (this thread)."""
+    if getattr(_tls, "exc", None) is None:
+        _tls.exc = exc
+
+
+def take() -> Optional[BaseException]:
+    """The stashed exception (cleared), or None."""
+    exc = getattr(_tls, "exc", None)
+    if exc is not None:
+        _tls.exc = None
+    return exc
+
+
+def error(status: int, value: bool = False) -> XsqError:
+    """The exception of a non-zero xsq_status with libxsq's message. `value`: the call takes
+    values (configuration keys, counts), so XSQ_ERR_OUT_OF_RANGE is a ValueError, not an
+    IndexError."""
+    message = lib.xsq_last_error().decode("utf-8", "replace")
+    cls: Type[XsqError] = XsqValueError if value and status == OUT_OF_RANGE else \
+        _ERRORS.get(status, XsqError)
+    return cls(status, message)
+
+
+def check(status: int, value: bool = False) -> None:
+    """Raises the exception a Python callback stashed during the call (the original object, its
+    traceback intact), else the exception of a non-zero xsq_status."""
+    exc = take()
+    if exc is not None:
+        raise exc
     if status != 0:
-        message = lib.xsq_last_error().decode("utf-8", "replace")
-        raise _ERRORS.get(status, XsqError)(status, message)
+        raise error(status, value)
 
 
-def encode(text):
+def fail(status: int) -> NoReturn:
+    """check() for a status known to be non-zero (the fast paths test it first)."""
+    check(status)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def encode(text: Any) -> bytes:
+    """UTF-8 bytes of a str (bytes pass through)."""
     return text.encode("utf-8") if isinstance(text, str) else text
+
+
+# ---- Integer arguments --------------------------------------------------------------------------
+INT32 = (-2**31, 2**31 - 1, "int32")
+INT64 = (-2**63, 2**63 - 1, "int64")
+UINT64 = (0, 2**64 - 1, "uint64")
+
+
+def integer(value: Any, name: str, kind: Tuple[int, int, str] = INT32) -> int:
+    """`value` (an int, a NumPy integer, anything with __index__) as an int within the C type
+    `kind`; TypeError for a non-integer, OverflowError naming `name` outside the type's range."""
+    if value.__class__ is not int:
+        try:
+            value = operator.index(value)
+        except TypeError:
+            raise TypeError("%s must be an integer, not %s" % (name, type(value).__name__)) \
+                from None
+    lo, hi, cname = kind
+    if not lo <= value <= hi:
+        raise OverflowError("%s = %d does not fit in %s [%d, %d]" % (name, value, cname, lo, hi))
+    return value
+

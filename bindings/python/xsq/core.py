@@ -1,32 +1,55 @@
-"""Classes over the C ABI: Config, Env (Gymnasium-style reset/step), Agent."""
+"""Classes over the C ABI: Config, Env (Gymnasium's API), Registry, Similarity, Agent.
+
+Arrays (Q-tables, features, learning curves) are NumPy arrays; every int or float argument also
+takes NumPy scalars. Integers that do not fit the C type raise OverflowError naming the argument;
+bad values raise ValueError, bad ids IndexError (README.md "Python").
+"""
 
 import ctypes
+import numbers
 import os
+import signal
+import threading
 import weakref
-from ctypes import byref, c_char_p, c_double, c_int32, c_int64, c_size_t, c_void_p
+from ctypes import POINTER, byref, c_char_p, c_double, c_int32, c_int64, c_size_t, c_void_p
+from typing import (Any, Callable, Dict, List, Mapping, Optional, Sequence, SupportsFloat,
+                    Tuple, Union)
+
+import numpy as np
 
 from . import _lib
-from ._lib import check, encode, lib
+from ._lib import INT32, INT64, UINT64, check, encode, integer, lib
+from .spaces import Discrete
+
+__all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "abi_version", "algorithms",
+           "config_keys", "environments", "version"]
+
+_DOUBLE_P = POINTER(c_double)
+ConfigLike = Union["Config", Mapping[str, Any], None]
+Curve = np.ndarray
 
 
-def version():
+def version() -> str:
+    """libxsq's version, "major.minor.patch" (also xsq.__version__)."""
     return lib.xsq_version_string().decode()
 
 
-def abi_version():
+def abi_version() -> int:
+    """The ABI major of the loaded libxsq (the N of libxsq.so.N)."""
     return lib.xsq_abi_version()
 
 
-def algorithms():
+def algorithms() -> List[str]:
+    """The names of the built-in algorithms ("q", ..., "xsq"), for Agent."""
     return [lib.xsq_agent_algorithm_name(i).decode() for i in range(lib.xsq_agent_algorithm_count())]
 
 
-def environments():
+def environments() -> List[str]:
     """The names of the registered environments ("grid", ...), for Env.create."""
     return [lib.xsq_env_type_name(i).decode() for i in range(lib.xsq_env_type_count())]
 
 
-def config_keys():
+def config_keys() -> List[Tuple[str, str, str]]:
     """Every configuration key: a list of (name, type, doc)."""
     out = []
     for i in range(lib.xsq_config_key_count()):
@@ -36,134 +59,201 @@ def config_keys():
     return out
 
 
+_KINDS: Dict[str, str] = {}
+
+
+def _kind(key: str) -> Optional[str]:
+    if not _KINDS:
+        _KINDS.update((name, kind) for name, kind, _ in config_keys())
+    return _KINDS.get(key)
+
+
+def _doubles(getter: Callable[..., int], handle: Any, shape: Tuple[int, ...]) -> np.ndarray:
+    """A float64 array of `shape` filled by a libxsq getter (buffer, len, &len)."""
+    out = np.zeros(shape, dtype=np.float64)
+    n = c_size_t()
+    check(getter(handle, out.ctypes.data_as(_DOUBLE_P), out.size, byref(n)))
+    return out
+
+
+def _text(getter: Callable[..., int], *args: Any) -> str:
+    """The text of a libxsq getter (..., buffer, len, &len): size query, then the copy."""
+    n = c_size_t()
+    check(getter(*args, None, 0, byref(n)))
+    buf = ctypes.create_string_buffer(n.value + 1)
+    check(getter(*args, buf, n.value + 1, byref(n)))
+    return buf.value.decode()
+
+
+def _signed64(seed: Any, name: str = "seed") -> int:
+    """A uint64 seed as the int64 with the same bits (how an int configuration key holds it)."""
+    v = integer(seed, name, UINT64)
+    return v - 2**64 if v >= 2**63 else v
+
+
 class _Handle:
     """An owned libxsq handle, freed by close(), `with`, or when garbage collected."""
 
-    _destroy = None
+    _destroy: Optional[Callable[[int], None]] = None
 
-    def __init__(self, handle):
-        self._h = c_void_p(handle)
+    def __init__(self, handle: int) -> None:
+        self._hv: Optional[int] = handle  # the address; None once closed
         self._finalizer = weakref.finalize(self, type(self)._destroy, handle)
 
-    @property
-    def handle(self):
-        if not self._finalizer.alive:
-            raise _lib.XsqRuntimeError(23, "%s is closed" % type(self).__name__)
-        return self._h
+    def _closed_error(self) -> "_lib.XsqRuntimeError":
+        return _lib.XsqRuntimeError(23, "%s is closed" % type(self).__name__)
 
-    def close(self):
+    @property
+    def handle(self) -> c_void_p:
+        """The C handle (raises XsqRuntimeError once closed)."""
+        if self._hv is None:
+            raise self._closed_error()
+        return c_void_p(self._hv)
+
+    def _raise(self, status: int) -> None:
+        """The error of a failed fast-path call (which passes the raw address, NULL once closed)."""
+        if self._hv is None:
+            _lib.take()
+            raise self._closed_error()
+        _lib.fail(status)
+
+    def close(self) -> None:
+        """Frees the handle now (later calls raise XsqRuntimeError). Safe to call twice."""
+        self._hv = None
         self._finalizer()
 
-    def __enter__(self):
+    def __enter__(self) -> "_Handle":
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: Any) -> None:
         self.close()
 
 
-def _doubles(getter, handle):
-    n = c_size_t()
-    check(getter(handle, None, 0, byref(n)))
-    buf = (c_double * n.value)()
-    check(getter(handle, buf, n.value, byref(n)))
-    return list(buf)
-
-
 class Config(_Handle):
-    """Typed keyed configuration. Config(alpha=0.1) or Config({"xsq.delta": 0.8})."""
+    """Typed keyed configuration: Config(alpha=0.1) or Config({"xsq.delta": 0.8}).
+
+    Values are bool, int, float or str (NumPy scalars too). An unknown key is KeyError, a value of
+    the wrong type TypeError, a value outside its key's range ValueError, an int outside int64
+    OverflowError; each names the key."""
 
     _destroy = lib.xsq_config_destroy
 
-    def __init__(self, values=None, **kwargs):
+    def __init__(self, values: Optional[Mapping[str, Any]] = None, **kwargs: Any) -> None:
         h = c_void_p()
         check(lib.xsq_config_create(byref(h)))
         super().__init__(h.value)
         for key, value in dict(values or {}, **kwargs).items():
             self[key] = value
 
-    def __setitem__(self, key, value):
+    def __setitem__(self, key: str, value: Any) -> None:
         k = encode(key)
-        if isinstance(value, bool):
-            check(lib.xsq_config_set_bool(self.handle, k, int(value)))
-        elif isinstance(value, int):
-            check(lib.xsq_config_set_i64(self.handle, k, value))
-        elif isinstance(value, float):
-            check(lib.xsq_config_set_f64(self.handle, k, value))
+        if isinstance(value, (bool, np.bool_)):
+            st = lib.xsq_config_set_bool(self.handle, k, 1 if value else 0)
+        elif isinstance(value, numbers.Integral):
+            v = integer(value, "configuration key '%s'" % key, INT64)
+            st = lib.xsq_config_set_i64(self.handle, k, v)
+        elif isinstance(value, numbers.Real):
+            st = lib.xsq_config_set_f64(self.handle, k, float(value))
         elif isinstance(value, str):
-            check(lib.xsq_config_set_str(self.handle, k, encode(value)))
+            st = lib.xsq_config_set_str(self.handle, k, encode(value))
         else:
             raise _lib.XsqTypeError(5, "configuration key '%s': unsupported Python type %s"
                                     % (key, type(value).__name__))
+        check(st, value=True)
 
-    def get_text(self, key):
-        n = c_size_t()
-        check(lib.xsq_config_get_str(self.handle, encode(key), None, 0, byref(n)))
-        buf = ctypes.create_string_buffer(n.value + 1)
-        check(lib.xsq_config_get_str(self.handle, encode(key), buf, n.value + 1, byref(n)))
-        return buf.value.decode()
+    def get_text(self, key: str) -> str:
+        """The value of `key` as text (any type)."""
+        return _text(lib.xsq_config_get_str, self.handle, encode(key))
 
-    def __getitem__(self, key):
-        kinds = {name: kind for name, kind, _ in config_keys()}
-        kind = kinds.get(key)
+    def __getitem__(self, key: str) -> Any:
+        kind = _kind(key)
         if kind == "f64":
             v = c_double()
             check(lib.xsq_config_get_f64(self.handle, encode(key), byref(v)))
             return v.value
         if kind == "int":
-            v = c_int64()
-            check(lib.xsq_config_get_i64(self.handle, encode(key), byref(v)))
-            return v.value
+            i = c_int64()
+            check(lib.xsq_config_get_i64(self.handle, encode(key), byref(i)))
+            return i.value
         if kind == "bool":
-            v = c_int32()
-            check(lib.xsq_config_get_bool(self.handle, encode(key), byref(v)))
-            return bool(v.value)
+            b = c_int32()
+            check(lib.xsq_config_get_bool(self.handle, encode(key), byref(b)))
+            return bool(b.value)
         return self.get_text(key)  # strings, and unknown keys (raises XsqKeyError)
 
 
-def _as_config(config):
+def _as_config(config: ConfigLike) -> Optional[Config]:
     if config is None or isinstance(config, Config):
         return config
     return Config(config)
 
 
+def _cfg_handle(cfg: Optional[Config]) -> Optional[c_void_p]:
+    return cfg.handle if cfg is not None else None
+
+
 class Env(_Handle):
-    """An environment. Env.scenario(k), Env.from_map(text), Env.from_file(path), with an optional
-    Config or dict of env.* keys. reset(seed=None) -> (state, info); step(action) ->
-    (state, reward, terminated, truncated, info), as in Gymnasium."""
+    """An environment with Gymnasium's API: reset(seed=, options=) -> (obs, info), step(action)
+    -> (obs, reward, terminated, truncated, info), observation_space / action_space (Discrete),
+    render() (text), np_random, metadata. Observations and actions are ints.
+
+    Made by Env.create(name), Env.scenario(k), Env.from_map(text), Env.from_file(path),
+    Env.from_mdp(text or path), Env.from_arrays(P, R, ...) or Env.from_callbacks(...), with an
+    optional Config or dict of env.* keys."""
 
     _destroy = lib.xsq_env_destroy
+    metadata: Dict[str, Any] = {"render_modes": ["ansi"]}
+    render_mode: Optional[str] = "ansi"
+    spec: Any = None
 
-    def __init__(self, handle, keepalive=None):
+    def __init__(self, handle: int, keepalive: Any = None) -> None:
         super().__init__(handle)
         self._keepalive = keepalive  # ctypes callbacks of a callback environment
+        self._state: Optional[int] = None  # the running episode's state, None before reset
+        self._np_random: Optional[np.random.Generator] = None
+        self._spaces: Optional[Tuple[Any, Any]] = None
+        self._s, self._r, self._term, self._trunc = c_int32(), c_double(), c_int32(), c_int32()
+        self._ps, self._pr = ctypes.pointer(self._s), ctypes.pointer(self._r)
+        self._pterm, self._ptrunc = ctypes.pointer(self._term), ctypes.pointer(self._trunc)
 
     @classmethod
-    def _created(cls, create, first, config):
+    def _created(cls, create: Callable[..., int], first: Any, config: ConfigLike) -> "Env":
         """cls over create(first, config, &handle), one of the xsq_env_create* calls."""
         cfg = _as_config(config)
         h = c_void_p()
-        check(create(first, cfg.handle if cfg else None, byref(h)))
+        check(create(first, _cfg_handle(cfg), byref(h)), value=True)
         return cls(h.value)
 
     @classmethod
-    def create(cls, name, config=None):
+    def create(cls, name: str, config: ConfigLike = None) -> "Env":
         """An environment by registered name (environments()) with its keys from `config`."""
         return cls._created(lib.xsq_env_create, encode(name), config)
 
     @classmethod
-    def scenario(cls, k, config=None):
-        return cls._created(lib.xsq_env_create_scenario, k, config)
+    def scenario(cls, k: int, config: ConfigLike = None) -> "Env":
+        """Built-in scenario 1, 2 or 3 (IndexError otherwise); keys in `config` override its
+        options."""
+        k = integer(k, "k")
+        cfg = _as_config(config)
+        h = c_void_p()
+        # Out of range: the scenario number is an id (IndexError), a key of `config` a value.
+        check(lib.xsq_env_create_scenario(k, _cfg_handle(cfg), byref(h)), value=1 <= k <= 3)
+        return cls(h.value)
 
     @classmethod
-    def from_map(cls, text, config=None):
+    def from_map(cls, text: str, config: ConfigLike = None) -> "Env":
+        """A grid world from map text (README "Map format"); a bad map is ValueError naming the
+        line and column."""
         return cls._created(lib.xsq_env_create_map_string, encode(text), config)
 
     @classmethod
-    def from_file(cls, path, config=None):
-        return cls._created(lib.xsq_env_create_map_file, encode(str(path)), config)
+    def from_file(cls, path: Union[str, "os.PathLike[str]"], config: ConfigLike = None) -> "Env":
+        """A grid world from a map file (OSError naming the path when it cannot be read)."""
+        return cls._created(lib.xsq_env_create_map_file, encode(os.fspath(path)), config)
 
     @classmethod
-    def from_mdp(cls, path_or_text, config=None):
+    def from_mdp(cls, path_or_text: Union[str, "os.PathLike[str]"],
+                 config: ConfigLike = None) -> "Env":
         """Any finite MDP in the "xsq-mdp 1" format (docs/mdp-format.md), with its exact model: a
         str holding a line break or starting with "xsq-mdp" is the text, anything else (a str or
         os.PathLike) the path of a file. A bad text raises the parse error naming its line."""
@@ -173,16 +263,14 @@ class Env(_Handle):
         return cls._created(lib.xsq_env_create_mdp_file, encode(os.fspath(path_or_text)), config)
 
     @classmethod
-    def from_arrays(cls, P, R, state_features=None, action_features=None, terminal=None,
-                    start=None, max_steps=100):
+    def from_arrays(cls, P: Any, R: Any, state_features: Any = None, action_features: Any = None,
+                    terminal: Any = None, start: Any = None, max_steps: int = 100) -> "Env":
         """A finite MDP from NumPy arrays: P[s, a, s'] transition probabilities, R[s, a, s'] (or
         R[s, a]) rewards. state_features (|S| x d_s) and action_features (|A| x d_a) default to
         one-hot rows; terminal is a boolean |S| vector (default: none; the rows of P for a
         terminal state are ignored, a step into one terminates); start is a state id or an |S|
         probability vector (default: state 0); max_steps truncates (0: never). Raises ValueError
         naming what is wrong. Built through the "xsq-mdp 1" text (Env.from_mdp)."""
-        import numpy as np
-
         P = np.asarray(P, dtype=float)
         if P.ndim != 3 or P.shape[0] != P.shape[2] or P.shape[0] < 1 or P.shape[1] < 1:
             raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, not {P.shape}")
@@ -203,7 +291,7 @@ class Env(_Handle):
         if term.shape != (n,):
             raise ValueError(f"terminal must have shape ({n},), not {term.shape}")
 
-        def features(f, count, what):
+        def features(f: Any, count: int, what: str) -> np.ndarray:
             f = np.eye(count) if f is None else np.asarray(f, dtype=float)
             if f.ndim != 2 or f.shape[0] != count:
                 raise ValueError(f"{what} must have shape ({count}, d), not {f.shape}")
@@ -249,104 +337,189 @@ class Env(_Handle):
                 lines.append(" ".join(out))
         return cls.from_mdp("\n".join(lines) + "\n")
 
-    def to_mdp(self):
+    def to_mdp(self) -> str:
         """The environment in the "xsq-mdp 1" format (it must have an exact model)."""
-        n = c_size_t()
-        check(lib.xsq_env_write_mdp(self.handle, None, 0, byref(n)))
-        buf = ctypes.create_string_buffer(n.value + 1)
-        check(lib.xsq_env_write_mdp(self.handle, buf, n.value + 1, byref(n)))
-        return buf.value.decode()
+        return _text(lib.xsq_env_write_mdp, self.handle)
 
     @classmethod
-    def from_callbacks(cls, state_features, action_features, reset, step, max_steps=200):
-        """A user MDP. reset(random) -> state; step(state, action, random) ->
+    def from_callbacks(cls, state_features: Any, action_features: Any,
+                       reset: Callable[[int], int],
+                       step: Callable[[int, int, int], Tuple[int, SupportsFloat, bool]],
+                       max_steps: int = 200) -> "Env":
+        """A user MDP. state_features (|S| x d_s) and action_features (|A| x d_a) are arrays or
+        nested sequences; reset(random) -> state; step(state, action, random) ->
         (next_state, reward, terminated); `random` is a 64-bit int from libxsq's stream. An
-        exception in a callback fails the libxsq call with XSQ_ERR_CALLBACK."""
-        xs = [list(map(float, row)) for row in state_features]
-        ms = [list(map(float, row)) for row in action_features]
-        ds, da = (len(xs[0]) if xs else 0), (len(ms[0]) if ms else 0)
-        xbuf = (c_double * (len(xs) * ds))(*[v for row in xs for v in row])
-        mbuf = (c_double * (len(ms) * da))(*[v for row in ms for v in row])
+        exception raised in a callback (KeyboardInterrupt too) is re-raised, as the same object,
+        by the call into libxsq that ran it (reset, step, Agent.train, Agent.evaluate)."""
+        xs = np.ascontiguousarray(state_features, dtype=np.float64)
+        ms = np.ascontiguousarray(action_features, dtype=np.float64)
+        if xs.ndim == 1 and xs.size == 0:
+            xs = xs.reshape(0, 0)
+        if ms.ndim == 1 and ms.size == 0:
+            ms = ms.reshape(0, 0)
+        if xs.ndim != 2 or ms.ndim != 2:
+            raise ValueError("state_features and action_features must be 2-D (rows of features), "
+                             "not of shapes %s and %s" % (xs.shape, ms.shape))
+        max_steps = integer(max_steps, "max_steps")
 
-        def c_reset(_user, random, out_state):
+        def c_reset(_user: Any, random: int, out_state: Any) -> int:
             try:
-                out_state[0] = int(reset(random))
+                out_state[0] = integer(reset(random), "reset() state")
                 return 0
-            except Exception:  # noqa: BLE001 - reported to libxsq as a failed callback
+            except BaseException as e:  # noqa: BLE001 - re-raised after the C call returns
+                _lib.stash(e)
                 return 1
 
-        def c_step(_user, state, action, random, out_next, out_reward, out_terminated):
+        def c_step(_user: Any, state: int, action: int, random: int, out_next: Any,
+                   out_reward: Any, out_terminated: Any) -> int:
             try:
                 nxt, reward, terminated = step(state, action, random)
-                out_next[0], out_reward[0], out_terminated[0] = int(nxt), float(reward), int(
-                    bool(terminated))
+                out_next[0] = integer(nxt, "step() next_state")
+                out_reward[0] = float(reward)
+                out_terminated[0] = 1 if terminated else 0
                 return 0
-            except Exception:  # noqa: BLE001
+            except BaseException as e:  # noqa: BLE001
+                _lib.stash(e)
                 return 1
 
         r, s = _lib.RESET_FN(c_reset), _lib.STEP_FN(c_step)
         h = c_void_p()
-        check(lib.xsq_env_create_callbacks(len(xs), len(ms), xbuf, ds, mbuf, da, max_steps, r, s,
-                                           None, byref(h)))
+        check(lib.xsq_env_create_callbacks(
+            integer(xs.shape[0], "number of states"), integer(ms.shape[0], "number of actions"),
+            xs.ctypes.data_as(_DOUBLE_P), xs.shape[1], ms.ctypes.data_as(_DOUBLE_P), ms.shape[1],
+            max_steps, r, s, None, byref(h)), value=True)
         return cls(h.value, keepalive=(r, s))
 
-    def _int(self, fn):
+    def _int(self, fn: Callable[..., int]) -> int:
         v = c_int32()
         check(fn(self.handle, byref(v)))
         return v.value
 
     @property
-    def num_states(self):
+    def num_states(self) -> int:
+        """The number of states (observation_space.n)."""
         return self._int(lib.xsq_env_num_states)
 
     @property
-    def num_actions(self):
+    def num_actions(self) -> int:
+        """The number of actions (action_space.n)."""
         return self._int(lib.xsq_env_num_actions)
 
     @property
-    def max_steps(self):
+    def max_steps(self) -> int:
+        """The step count at which an episode is truncated (0: never)."""
         return self._int(lib.xsq_env_max_steps)
 
-    def state_features(self):
+    @property
+    def observation_space(self) -> Any:
+        """Discrete(num_states): gymnasium.spaces.Discrete when Gymnasium is importable, else
+        xsq.spaces.FallbackDiscrete (n, sample(), contains(), seed())."""
+        return self._get_spaces()[0]
+
+    @property
+    def action_space(self) -> Any:
+        """Discrete(num_actions), as observation_space."""
+        return self._get_spaces()[1]
+
+    def _get_spaces(self) -> Tuple[Any, Any]:
+        if self._spaces is None:
+            self._spaces = (Discrete(self.num_states), Discrete(self.num_actions))
+        return self._spaces
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """A numpy.random.Generator seeded by reset(seed=...) (from the OS until then). libxsq's
+        own dynamics use the environment's stream, seeded by the same seed."""
+        if self._np_random is None:
+            self._np_random = np.random.default_rng()
+        return self._np_random
+
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        self._np_random = value
+
+    @property
+    def unwrapped(self) -> "Env":
+        """The environment itself (no wrappers), as in Gymnasium."""
+        return self
+
+    def state_features(self) -> np.ndarray:
+        """The state features, a (num_states, state_dim) float64 array."""
         d = self._int(lib.xsq_env_state_dim)
-        flat = _doubles(lib.xsq_env_state_features, self.handle)
-        return [flat[i:i + d] for i in range(0, len(flat), d)] if d else [[]] * self.num_states
+        return _doubles(lib.xsq_env_state_features, self.handle, (self.num_states, d))
 
-    def action_features(self):
+    def action_features(self) -> np.ndarray:
+        """The action features, a (num_actions, action_dim) float64 array."""
         d = self._int(lib.xsq_env_action_dim)
-        flat = _doubles(lib.xsq_env_action_features, self.handle)
-        return [flat[i:i + d] for i in range(0, len(flat), d)] if d else [[]] * self.num_actions
+        return _doubles(lib.xsq_env_action_features, self.handle, (self.num_actions, d))
 
-    def state_id(self, row, col):
+    def state_id(self, row: int, col: int) -> int:
+        """Grid worlds: the state of fine cell (row, col), -1 for an obstacle or cliff cell."""
         v = c_int32()
-        check(lib.xsq_env_state_id(self.handle, row, col, byref(v)))
+        check(lib.xsq_env_state_id(self.handle, integer(row, "row"), integer(col, "col"),
+                                   byref(v)))
         return v.value
 
-    def coords(self, state):
+    def coords(self, state: int) -> Tuple[int, int]:
+        """Grid worlds: the fine cell (row, col) of `state`."""
         r, c = c_int32(), c_int32()
-        check(lib.xsq_env_state_coords(self.handle, state, byref(r), byref(c)))
+        check(lib.xsq_env_state_coords(self.handle, integer(state, "state"), byref(r), byref(c)))
         return r.value, c.value
 
-    def solve(self, gamma=0.99):
-        """Value iteration: (Q* as a list of rows, optimal return)."""
-        n = self.num_states * self.num_actions
-        buf = (c_double * n)()
+    def solve(self, gamma: float = 0.99) -> Tuple[np.ndarray, float]:
+        """Value iteration on the exact model: (Q*, a (num_states, num_actions) float64 array,
+        the optimal expected return of one episode)."""
+        q = np.zeros((self.num_states, self.num_actions), dtype=np.float64)
         ret = c_double()
-        check(lib.xsq_env_solve(self.handle, gamma, buf, n, byref(ret)))
-        a = self.num_actions
-        return [list(buf[i:i + a]) for i in range(0, n, a)], ret.value
+        check(lib.xsq_env_solve(self.handle, gamma, q.ctypes.data_as(_DOUBLE_P), q.size,
+                                byref(ret)), value=True)
+        return q, ret.value
 
-    def reset(self, seed=None):
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[Dict[str, Any]] = None) -> Tuple[int, Dict[str, Any]]:
+        """Starts an episode: (first state, info). `seed` (0 <= seed < 2**64) reseeds the
+        environment's stream and np_random first; `options` is accepted and unused (no option
+        applies yet)."""
         if seed is not None:
+            seed = integer(seed, "seed", UINT64)
             check(lib.xsq_env_seed(self.handle, seed))
-        s = c_int32()
-        check(lib.xsq_env_reset(self.handle, byref(s)))
-        return s.value, {}
+            self._np_random = np.random.default_rng(seed)
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError("options must be a dict or None, not %s" % type(options).__name__)
+        st = lib.xsq_env_reset(self._hv, self._ps)
+        if st:
+            self._raise(st)
+        self._state = self._s.value
+        return self._state, {}
 
-    def step(self, action):
-        s, r, term, trunc = c_int32(), c_double(), c_int32(), c_int32()
-        check(lib.xsq_env_step(self.handle, action, byref(s), byref(r), byref(term), byref(trunc)))
-        return s.value, r.value, bool(term.value), bool(trunc.value), {}
+    def step(self, action: int) -> Tuple[int, float, bool, bool, Dict[str, Any]]:
+        """One step of the running episode: (state, reward, terminated, truncated, info)."""
+        if action.__class__ is not int or not -2147483648 <= action <= 2147483647:
+            action = integer(action, "action")
+        st = lib.xsq_env_step(self._hv, action, self._ps, self._pr, self._pterm, self._ptrunc)
+        if st:
+            self._raise(st)
+        s = self._state = self._s.value
+        return s, self._r.value, self._term.value != 0, self._trunc.value != 0, {}
+
+    def layout(self, state: Optional[int] = None) -> str:
+        """The 2-D layout as text, one line per row (grid worlds, cliffwalking, frozenlake, taxi;
+        "" for an environment without one), with `state`'s cell shown as '@'."""
+        s = -1 if state is None else integer(state, "state")
+        return _text(lib.xsq_env_layout, self.handle, s)
+
+    def render(self) -> Optional[str]:
+        """The "ansi" rendering: the layout with the current state shown as '@' (before reset, the
+        bare layout); for an environment without a layout, "state <id>" on one line."""
+        text = self.layout(self._state)
+        if text:
+            return text
+        return "state %s\n" % ("-" if self._state is None else self._state)
+
+    def __repr__(self) -> str:
+        if self._hv is None:
+            return "<xsq.Env (closed)>"
+        return "<xsq.Env %d states, %d actions>" % (self.num_states, self.num_actions)
 
 
 class Registry(_Handle):
@@ -354,10 +527,10 @@ class Registry(_Handle):
     Registry.default() is the process-wide one agents use, scanned on first use."""
 
     @staticmethod
-    def _destroy(handle):
+    def _destroy(handle: int) -> None:
         lib.xsq_registry_destroy(handle)
 
-    def __init__(self, _handle=None):
+    def __init__(self, _handle: Optional[int] = None) -> None:
         if _handle is None:
             h = c_void_p()
             check(lib.xsq_registry_create(byref(h)))
@@ -365,31 +538,31 @@ class Registry(_Handle):
         super().__init__(_handle)
 
     @classmethod
-    def default(cls):
+    def default(cls) -> "Registry":
+        """The process-wide registry (XSQ_PLUGIN_PATH, else the shipped plugins)."""
         h = c_void_p()
         check(lib.xsq_registry_default(byref(h)))
         return cls(h.value)  # destroy is a no-op on the process-wide registry
 
-    def load(self, path):
-        check(lib.xsq_registry_load(self.handle, encode(str(path))))
+    def load(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Loads one plugin file (OSError naming the path and the reason on refusal)."""
+        check(lib.xsq_registry_load(self.handle, encode(os.fspath(path))))
 
-    def scan(self, folder=None):
+    def scan(self, folder: Optional[Union[str, "os.PathLike[str]"]] = None) -> int:
+        """Loads every plugin of `folder` (default: the search path); returns how many loaded."""
         n = c_int32()
         if folder is None:
             check(lib.xsq_registry_scan(self.handle, byref(n)))
         else:
-            check(lib.xsq_registry_scan_folder(self.handle, encode(str(folder)), byref(n)))
+            check(lib.xsq_registry_scan_folder(self.handle, encode(os.fspath(folder)), byref(n)))
         return n.value
 
     @staticmethod
-    def search_path():
-        n = c_size_t()
-        check(lib.xsq_registry_search_path(None, 0, byref(n)))
-        buf = ctypes.create_string_buffer(n.value + 1)
-        check(lib.xsq_registry_search_path(buf, n.value + 1, byref(n)))
-        return [p for p in buf.value.decode().split(":") if p]
+    def search_path() -> List[str]:
+        """The folders a scan searches, in order."""
+        return [p for p in _text(lib.xsq_registry_search_path).split(":") if p]
 
-    def loaded(self):
+    def loaded(self) -> List[Tuple[str, str, str, str]]:
         """[(name, description, version, path), ...] in load order."""
         n = c_int32()
         check(lib.xsq_registry_num_loaded(self.handle, byref(n)))
@@ -397,10 +570,11 @@ class Registry(_Handle):
         for i in range(n.value):
             f = [c_char_p() for _ in range(4)]
             check(lib.xsq_registry_loaded(self.handle, i, *[byref(x) for x in f]))
-            out.append(tuple((x.value or b"").decode() for x in f))
+            name, desc, ver, path = ((x.value or b"").decode() for x in f)
+            out.append((name, desc, ver, path))
         return out
 
-    def refused(self):
+    def refused(self) -> List[Tuple[str, int, str]]:
         """[(path, status, message), ...] in the order met."""
         n = c_int32()
         check(lib.xsq_registry_num_refused(self.handle, byref(n)))
@@ -412,129 +586,369 @@ class Registry(_Handle):
             out.append((path.value.decode(), status.value, message.value.decode()))
         return out
 
-    def similarity(self, name, params=""):
+    def similarity(self, name: str, params: str = "") -> "Similarity":
+        """An instance of the similarity `name` with its parameter text."""
         return Similarity(self, name, params)
 
 
+_Pairish = Tuple[Any, Any]
+
+
 class Similarity(_Handle):
-    """A similarity instance: f(p, batch) for pairs given as (state_features, action_features)."""
+    """A similarity instance: f(p, batch) for pairs given as (state_features, action_features)
+    (sequences or arrays); returns a float64 array of len(batch)."""
 
     _destroy = lib.xsq_similarity_destroy
 
-    def __init__(self, registry, name, params=""):
+    def __init__(self, registry: Registry, name: str, params: str = "") -> None:
         h = c_void_p()
         check(lib.xsq_similarity_create(registry.handle, encode(name), encode(params), byref(h)))
         super().__init__(h.value)
         self.name = name
 
     @staticmethod
-    def _pair(pair, keep):
-        xs, ms = (c_double * len(pair[0]))(*pair[0]), (c_double * len(pair[1]))(*pair[1])
+    def _pair(pair: _Pairish, keep: List[Any]) -> "_lib.Pair":
+        xs = np.ascontiguousarray(pair[0], dtype=np.float64).ravel()
+        ms = np.ascontiguousarray(pair[1], dtype=np.float64).ravel()
         keep.append((xs, ms))
-        return _lib.Pair(xs, len(pair[0]), ms, len(pair[1]))
+        return _lib.Pair(xs.ctypes.data_as(_DOUBLE_P), xs.size, ms.ctypes.data_as(_DOUBLE_P),
+                         ms.size)
 
-    def __call__(self, p, batch):
-        keep = []
+    def __call__(self, p: _Pairish, batch: Sequence[_Pairish]) -> np.ndarray:
+        keep: List[Any] = []
         pp = self._pair(p, keep)
         arr = (_lib.Pair * len(batch))(*[self._pair(q, keep) for q in batch])
-        out = (c_double * len(batch))()
-        check(lib.xsq_similarity_evaluate(self.handle, byref(pp), arr, len(batch), out))
-        return list(out)
+        out = np.zeros(len(batch), dtype=np.float64)
+        check(lib.xsq_similarity_evaluate(self.handle, byref(pp), arr, len(batch),
+                                          out.ctypes.data_as(_DOUBLE_P)))
+        return out
 
-    def radius(self, delta):
+    def radius(self, delta: float) -> Optional[float]:
         """R(delta), or None when the function declares no radius bound."""
         has, r = c_int32(), c_double()
-        check(lib.xsq_similarity_radius(self.handle, delta, byref(has), byref(r)))
+        check(lib.xsq_similarity_radius(self.handle, delta, byref(has), byref(r)), value=True)
         return r.value if has.value else None
 
-    def check(self, env, samples=1000, seed=0):
+    def check(self, env: Env, samples: int = 1000, seed: int = 0) -> None:
         """The contract check on an environment's features; raises XsqValueError on a violation."""
-        check(lib.xsq_similarity_check_env(self.handle, env.handle, samples, seed))
+        check(lib.xsq_similarity_check_env(self.handle, env.handle, integer(samples, "samples"),
+                                           integer(seed, "seed", UINT64)), value=True)
+
+
+# The fast paths call these directly (one attribute lookup less per call).
+_act, _act_greedy = lib.xsq_agent_act, lib.xsq_agent_act_greedy
+_update, _update_next = lib.xsq_agent_update, lib.xsq_agent_update_next
+_q_value = lib.xsq_agent_get_q_value
+
+# Training in C polls for Ctrl-C every this many steps (one Python call each, ~1 us).
+PROGRESS_EVERY = 1024
+
+
+class _SigintFlag:
+    """While active (main thread, default SIGINT handler), SIGINT only sets a flag: the C loop's
+    progress callback sees it and cancels, and the caller raises KeyboardInterrupt."""
+
+    def __init__(self) -> None:
+        self.hit = False
+        self._old: Any = None
+
+    def _handler(self, _signum: int, _frame: Any) -> None:
+        self.hit = True
+
+    def __enter__(self) -> "_SigintFlag":
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._old = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+
+def _curve(points: List[Tuple[int, float]]) -> np.ndarray:
+    return np.array(points, dtype=np.float64).reshape(len(points), 2)
 
 
 class Agent(_Handle):
     """An agent by algorithm name ("q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq") for an
-    environment, with a Config or dict; `registry` resolves the `similarity` key (default: the
-    process-wide registry)."""
+    environment (an Env, or anything with discrete observation_space.n and action_space.n), with
+    a Config or dict; `registry` resolves the `similarity` key (default: the process-wide
+    registry)."""
 
     _destroy = lib.xsq_agent_destroy
 
-    def __init__(self, algorithm, env, config=None, registry=None):
+    def __init__(self, algorithm: str, env: Any, config: ConfigLike = None,
+                 registry: Optional[Registry] = None) -> None:
         cfg = _as_config(config)
+        if not isinstance(env, Env):
+            raise TypeError("Agent needs an xsq.Env (for the features the similarity reads); "
+                            "to learn on another environment, create the agent on an xsq.Env "
+                            "with the same state and action sets (e.g. Env.from_arrays or "
+                            "Env.from_callbacks) and call learn()")
         h = c_void_p()
         if registry is None:
-            check(lib.xsq_agent_create(encode(algorithm), env.handle, cfg.handle if cfg else None,
-                                       byref(h)))
+            st = lib.xsq_agent_create(encode(algorithm), env.handle, _cfg_handle(cfg), byref(h))
         else:
-            check(lib.xsq_agent_create_with_registry(encode(algorithm), env.handle,
-                                                     cfg.handle if cfg else None, registry.handle,
-                                                     byref(h)))
+            st = lib.xsq_agent_create_with_registry(encode(algorithm), env.handle,
+                                                    _cfg_handle(cfg), registry.handle, byref(h))
+        check(st, value=True)
         super().__init__(h.value)
         self.algorithm = algorithm
+        self._a = c_int32()
+        self._pa = ctypes.pointer(self._a)
+        n = c_int32()
+        check(lib.xsq_agent_needs_next_action(self.handle, byref(n)))
+        self.needs_next_action = bool(n.value)  # on-policy: update() wants next_action
+        check(lib.xsq_agent_num_states(self.handle, byref(n)))
+        self.num_states = n.value
+        check(lib.xsq_agent_num_actions(self.handle, byref(n)))
+        self.num_actions = n.value
 
-    def act(self, state, greedy=False):
-        a = c_int32()
-        fn = lib.xsq_agent_act_greedy if greedy else lib.xsq_agent_act
-        check(fn(self.handle, state, byref(a)))
-        return a.value
+    def act(self, state: int, greedy: bool = False) -> int:
+        """An epsilon-greedy action in `state` (greedy=True: a greedy one), ties broken at random
+        from the agent's stream."""
+        if state.__class__ is not int or not -2147483648 <= state <= 2147483647:
+            state = integer(state, "state")
+        st = (_act_greedy if greedy else _act)(self._hv, state, self._pa)
+        if st:
+            self._raise(st)
+        return self._a.value
 
-    def update(self, state, action, reward, next_state, terminated, next_action=None,
-               next_greedy=False):
-        """One learning step. `next_action` (the action chosen in next_state, and whether it was
-        the greedy one) is for on-policy algorithms; off-policy ones ignore it."""
-        if next_action is None:
-            check(lib.xsq_agent_update(self.handle, state, action, reward, next_state,
-                                       int(bool(terminated))))
-        else:
-            check(lib.xsq_agent_update_next(self.handle, state, action, reward, next_state,
-                                            int(bool(terminated)), next_action,
-                                            int(bool(next_greedy))))
+    def update(self, state: int, action: int, reward: SupportsFloat, next_state: int,
+               terminated: bool, next_action: Optional[int] = None,
+               next_greedy: bool = False) -> None:
+        """One learning step on (state, action, reward, next_state, terminated); a truncation is
+        not a termination. `next_action` (the action chosen in next_state, and whether it was the
+        greedy one) is for on-policy algorithms (needs_next_action); off-policy ones ignore it."""
+        if state.__class__ is not int or action.__class__ is not int or \
+                next_state.__class__ is not int or not (
+                    -2147483648 <= state <= 2147483647 and -2147483648 <= action <= 2147483647
+                    and -2147483648 <= next_state <= 2147483647):
+            state, action = integer(state, "state"), integer(action, "action")
+            next_state = integer(next_state, "next_state")
+        try:
+            if next_action is None:
+                st = _update(self._hv, state, action, reward, next_state, 1 if terminated else 0)
+            else:
+                st = _update_next(self._hv, state, action, reward, next_state,
+                                  1 if terminated else 0, integer(next_action, "next_action"),
+                                  1 if next_greedy else 0)
+        except ctypes.ArgumentError:
+            raise TypeError("reward must be a number, not %s" % type(reward).__name__) from None
+        if st:
+            self._raise(st)
+
+    def seed(self, seed: int) -> None:
+        """Seeds the agent's own stream (act's exploration and tie-breaks), 0 <= seed < 2**64."""
+        check(lib.xsq_agent_seed(self.handle, integer(seed, "seed", UINT64)))
 
     @property
-    def steps(self):
+    def steps(self) -> int:
+        """Learning steps taken."""
         v = c_int64()
         check(lib.xsq_agent_steps(self.handle, byref(v)))
         return v.value
 
     @property
-    def epsilon(self):
+    def epsilon(self) -> float:
+        """Epsilon at the current step count."""
         v = c_double()
         check(lib.xsq_agent_epsilon(self.handle, byref(v)))
         return v.value
 
-    def q(self):
-        """The Q-table as a list of rows."""
-        flat = _doubles(lib.xsq_agent_get_q, self.handle)
-        a = c_int32()
-        check(lib.xsq_agent_num_actions(self.handle, byref(a)))
-        return [flat[i:i + a.value] for i in range(0, len(flat), a.value)]
+    def q(self) -> np.ndarray:
+        """A copy of the Q-table, a (num_states, num_actions) float64 array."""
+        return _doubles(lib.xsq_agent_get_q, self.handle, (self.num_states, self.num_actions))
 
-    def set_q(self, rows):
-        flat = [float(v) for row in rows for v in row]
-        check(lib.xsq_agent_set_q(self.handle, (c_double * len(flat))(*flat), len(flat)))
+    def q_value(self, state: int, action: int) -> float:
+        """Q(state, action)."""
+        v = c_double()
+        check(_q_value(self.handle, integer(state, "state"), integer(action, "action"), byref(v)))
+        return v.value
 
-    def train(self, env, steps=80000, eval_every=500, eval_episodes=21, seed=0,
-              eval_at_start=True, on_eval=None):
-        """The in-library loop; returns the curve [(step, mean_return), ...]. on_eval(step, mean)
-        returning True stops training."""
-        opts = Config({"train.steps": steps, "train.eval_every": eval_every,
-                       "train.eval_episodes": eval_episodes, "train.seed": seed,
-                       "train.eval_at_start": eval_at_start})
-        curve = []
+    def set_q(self, values: Any) -> None:
+        """Replaces the Q-table with `values`: a (num_states, num_actions) array (or nested
+        sequences, or a flat array of num_states * num_actions), finite floats."""
+        q = np.ascontiguousarray(values, dtype=np.float64)
+        if q.shape not in ((self.num_states, self.num_actions),
+                           (self.num_states * self.num_actions,)):
+            raise ValueError("set_q needs shape (%d, %d), not %s"
+                             % (self.num_states, self.num_actions, q.shape))
+        check(lib.xsq_agent_set_q(self.handle, q.ctypes.data_as(_DOUBLE_P), q.size), value=True)
 
-        def cb(_user, step, mean):
-            curve.append((step, mean))
+    def train(self, env: Env, steps: int = 80000, eval_every: int = 500, eval_episodes: int = 21,
+              seed: int = 0, eval_at_start: bool = True,
+              on_eval: Optional[Callable[[int, float], Any]] = None) -> np.ndarray:
+        """The in-library loop (docs/protocol.md) on an xsq.Env; returns the learning curve, an
+        (n, 2) float64 array of rows (step, mean greedy test return). on_eval(step, mean)
+        returning True stops training; an exception it raises stops training and is re-raised.
+        Ctrl-C stops within a few milliseconds with KeyboardInterrupt; the agent keeps what it
+        learned and stays usable."""
+        opts = Config({"train.steps": integer(steps, "steps", INT64),
+                       "train.eval_every": integer(eval_every, "eval_every", INT64),
+                       "train.eval_episodes": integer(eval_episodes, "eval_episodes", INT64),
+                       "train.seed": _signed64(seed), "train.eval_at_start": bool(eval_at_start)})
+        points: List[Tuple[int, float]] = []
+        sigint = _SigintFlag()
+
+        def cb(_user: Any, step: int, mean: float) -> int:
+            points.append((step, mean))
             try:
                 return 1 if on_eval is not None and on_eval(step, mean) else 0
-            except Exception:  # noqa: BLE001 - an exception in the callback stops training
+            except BaseException as e:  # noqa: BLE001 - re-raised after the C call returns
+                _lib.stash(e)
                 return 1
 
-        fn = _lib.EVAL_FN(cb)
-        with opts:
-            check(lib.xsq_agent_train(self.handle, env.handle, opts.handle, fn, None))
-        return curve
+        def progress(_user: Any, _step: int) -> int:
+            return 1 if sigint.hit else 0
 
-    def evaluate(self, env, episodes=21, seed=0):
+        fn, pfn = _lib.EVAL_FN(cb), _lib.PROGRESS_FN(progress)
+        with opts, sigint:
+            st = lib.xsq_agent_train_progress(self.handle, env.handle, opts.handle, fn, pfn,
+                                              PROGRESS_EVERY, None)
+        if sigint.hit:
+            _lib.take()
+            raise KeyboardInterrupt
+        check(st, value=True)
+        return _curve(points)
+
+    def evaluate(self, env: Env, episodes: int = 21, seed: int = 0) -> float:
+        """Mean return of `episodes` greedy episodes on an xsq.Env (its own episodes: the running
+        one is not disturbed), with dynamics and tie-breaks from `seed`."""
         v = c_double()
-        check(lib.xsq_agent_evaluate(self.handle, env.handle, episodes, seed, byref(v)))
+        check(lib.xsq_agent_evaluate(self.handle, env.handle, integer(episodes, "episodes"),
+                                     integer(seed, "seed", UINT64), byref(v)), value=True)
         return v.value
+
+    def _evaluate_foreign(self, env: Any, episodes: int, seed: int,
+                          max_episode_steps: Optional[int]) -> float:
+        """Mean return of greedy episodes on a Gymnasium-style environment (reset seeded once)."""
+        total = 0.0
+        for e in range(episodes):
+            obs, _ = env.reset(seed=seed) if e == 0 else env.reset()
+            t, done = 0, False
+            while not done:
+                obs, reward, terminated, truncated, _ = env.step(self.act(obs, greedy=True))
+                total += float(reward)
+                t += 1
+                done = terminated or truncated or (max_episode_steps is not None and
+                                                   t >= max_episode_steps)
+        return total / episodes
+
+    def learn(self, env: Any, steps: int, eval_env: Any = None, eval_every: int = 500,
+              eval_episodes: int = 21, on_eval: Optional[Callable[[int, float], Any]] = None,
+              seed: int = 0, eval_at_start: bool = True,
+              max_eval_steps: Optional[int] = None) -> np.ndarray:
+        """Learns for `steps` steps on any environment with Gymnasium's API (reset(seed=) ->
+        (obs, info), step(a) -> (obs, reward, terminated, truncated, info), integer observations
+        and actions in [0, num_states) and [0, num_actions)), written in Python or an xsq.Env,
+        through act() and update() (with the next action, SARSA order, when needs_next_action).
+
+        `seed` seeds env's first reset and the agent's stream (Agent.seed). Every `eval_every`
+        steps (0: never) and at the start (eval_at_start) the greedy policy is evaluated on
+        `eval_env` (default: `env` itself when it is an xsq.Env, whose evaluation does not disturb
+        the running episode; else no evaluation): `eval_episodes` episodes, an xsq.Env through
+        Agent.evaluate, another one stepped here with its first reset seeded and episodes cut
+        after `max_eval_steps` steps (default: no cut; the environment must end them). Returns the
+        learning curve as train() does, an (n, 2) float64 array of rows (step, mean return);
+        on_eval(step, mean) returning True stops learning. Exceptions of env, eval_env and on_eval
+        propagate; Ctrl-C raises KeyboardInterrupt and leaves the agent usable."""
+        steps = integer(steps, "steps", INT64)
+        eval_every = integer(eval_every, "eval_every", INT64)
+        eval_episodes = integer(eval_episodes, "eval_episodes")
+        seed = integer(seed, "seed", UINT64)
+        if steps < 0 or eval_every < 0:
+            raise ValueError("steps and eval_every must be >= 0, not %d and %d"
+                             % (steps, eval_every))
+        if eval_env is None and isinstance(env, Env):
+            eval_env = env
+        if eval_env is None:
+            eval_every = 0
+        if eval_every > 0 and eval_episodes < 1:
+            raise ValueError("eval_episodes must be >= 1, not %d" % eval_episodes)
+        self.seed(seed)
+        seeds = np.random.SeedSequence([seed, 3])
+        points: List[Tuple[int, float]] = []
+        evals = [0]
+
+        def evaluate(step: int) -> bool:
+            k = evals[0]
+            evals[0] += 1
+            s = int(np.random.SeedSequence(seeds.entropy, spawn_key=(k,)).generate_state(
+                2, np.uint32).view(np.uint64)[0])
+            if isinstance(eval_env, Env):
+                mean = self.evaluate(eval_env, eval_episodes, s)
+            else:
+                mean = self._evaluate_foreign(eval_env, eval_episodes, s, max_eval_steps)
+            points.append((step, mean))
+            return bool(on_eval is not None and on_eval(step, mean))
+
+        if eval_every > 0 and eval_at_start and evaluate(0):
+            return _curve(points)
+        if self.needs_next_action:
+            self._learn_on_policy(env, steps, seed, eval_every, evaluate)
+        else:
+            self._learn_off_policy(env, steps, seed, eval_every, evaluate)
+        return _curve(points)
+
+    def _learn_off_policy(self, env: Any, steps: int, seed: int, eval_every: int,
+                          evaluate: Callable[[int], bool]) -> None:
+        # The hot loop: the C functions, the handle and the output cell in locals; an
+        # observation is converted only when it is not already an int32-sized int.
+        h, pa, out, raise_ = self._hv, self._pa, self._a, self._raise
+        act, update, env_step = _act, _update, env.step
+        s, _ = env.reset(seed=seed)
+        if s.__class__ is not int or not -2147483648 <= s <= 2147483647:
+            s = integer(s, "observation")
+        for t in range(1, steps + 1):
+            st = act(h, s, pa)
+            if st:
+                raise_(st)
+            a = out.value
+            s2, reward, terminated, truncated, _ = env_step(a)
+            if s2.__class__ is not int or not -2147483648 <= s2 <= 2147483647:
+                s2 = integer(s2, "observation")
+            try:
+                st = update(h, s, a, reward, s2, 1 if terminated else 0)
+            except ctypes.ArgumentError:
+                raise TypeError("reward must be a number, not %s" % type(reward).__name__) \
+                    from None
+            if st:
+                raise_(st)
+            if terminated or truncated:
+                s, _ = env.reset()
+                if s.__class__ is not int or not -2147483648 <= s <= 2147483647:
+                    s = integer(s, "observation")
+            else:
+                s = s2
+            if eval_every and t % eval_every == 0 and evaluate(t):
+                return
+
+    def _greedy_in(self, state: int, action: int) -> bool:
+        """Whether `action` is a greedy action of the table in `state`."""
+        q = [self.q_value(state, b) for b in range(self.num_actions)]
+        return q[action] == max(q)
+
+    def _learn_on_policy(self, env: Any, steps: int, seed: int, eval_every: int,
+                         evaluate: Callable[[int], bool]) -> None:
+        # SARSA order, as train(): a' is chosen in s' before the update (unless s' is terminal)
+        # and is the next step's action; after a truncation it only serves the bootstrap.
+        s = integer(env.reset(seed=seed)[0], "observation")
+        a = self.act(s)
+        for t in range(1, steps + 1):
+            s2, reward, terminated, truncated, _ = env.step(a)
+            s2 = integer(s2, "observation")
+            if terminated:
+                self.update(s, a, reward, s2, True, next_action=-1)
+            else:
+                a2 = self.act(s2)
+                self.update(s, a, reward, s2, False, next_action=a2,
+                            next_greedy=self._greedy_in(s2, a2))
+            if terminated or truncated:
+                s = integer(env.reset()[0], "observation")
+                a = self.act(s)
+            else:
+                s, a = s2, a2
+            if eval_every and t % eval_every == 0 and evaluate(t):
+                return

@@ -94,6 +94,23 @@ typedef int (*xsq_eval_fn)(void* user, int64_t step, double mean_return);
  * and seed gives the same Q-table and curve. `on_eval` may be NULL; `user` is passed to it. */
 XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_config* options,
                                    xsq_eval_fn on_eval, void* user);
+/* Called by xsq_agent_train_progress every progress_every learning steps with the steps taken.
+ * Return 0 to go on, anything else to cancel training. */
+typedef int (*xsq_progress_fn)(void* user, int64_t step);
+
+/* xsq_agent_train with a progress callback, e.g. to cancel a long run on an interrupt. on_progress
+ * (may be NULL: then this is xsq_agent_train) is called after every progress_every-th learning
+ * step (progress_every >= 1, else XSQ_ERR_OUT_OF_RANGE naming it); when it returns non-zero,
+ * training stops between two steps with XSQ_ERR_CANCELLED. The agent keeps what it learned up to
+ * that step and stays usable (act, update, train again). An on_eval returning non-zero stops
+ * training normally (XSQ_OK), as in xsq_agent_train. `user` is passed to both callbacks. */
+XSQ_API xsq_status xsq_agent_train_progress(xsq_agent* agent, xsq_env* env,
+                                            const xsq_config* options, xsq_eval_fn on_eval,
+                                            xsq_progress_fn on_progress, int64_t progress_every,
+                                            void* user);
+/* *out = 1 when the agent's algorithm needs the next action in its updates (on-policy, SARSA
+ * order: pass it with xsq_agent_update_next), else 0 (every algorithm shipped today). */
+XSQ_API xsq_status xsq_agent_needs_next_action(const xsq_agent* agent, int32_t* out);
 /* Mean undiscounted return of `episodes` greedy episodes on `env` (its own episodes), with random
  * tie-breaks and dynamics from `seed`. */
 XSQ_API xsq_status xsq_agent_evaluate(const xsq_agent* agent, xsq_env* env, int32_t episodes,

@@ -52,6 +52,18 @@ XSQ_API xsq_status xsq_env_create_mdp_file(const char* path, const xsq_config* c
 XSQ_API xsq_status xsq_env_write_mdp(const xsq_env* env, char* buffer, size_t buffer_len,
                                      size_t* out_len);
 
+/* The environment's 2-D layout as text, one line per row, each ended by '\n', in the characters
+ * of its docs (grid world: its fine map, . open, # obstacle, ~ cliff, S start, G goal;
+ * cliffwalking and frozenlake: their cells; taxi: Gymnasium's map), with the cell of `state` (the
+ * taxi's for taxi) shown as '@'; state = -1 marks nothing. An environment without a layout (a
+ * callback or "xsq-mdp 1" environment) gives the empty text. Written with its terminating NUL into
+ * the caller-allocated `buffer` of `buffer_len` bytes, its length without the NUL into *out_len
+ * (if not NULL); buffer may be NULL with buffer_len 0 to query the length, and a short buffer
+ * gives XSQ_ERR_BUFFER_TOO_SMALL with *out_len set. A state outside [-1, num_states) is
+ * XSQ_ERR_OUT_OF_RANGE naming it. */
+XSQ_API xsq_status xsq_env_layout(const xsq_env* env, int32_t state, char* buffer,
+                                  size_t buffer_len, size_t* out_len);
+
 /* The registered environments ("grid", ...): xsq_env_type_count names, each a static string, or
  * NULL when index is out of range. */
 XSQ_API int32_t xsq_env_type_count(void);

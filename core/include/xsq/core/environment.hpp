@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "xsq/core/rng.hpp"
@@ -88,6 +89,9 @@ class Environment {
   // H hole, . open), taxi Gymnasium's wall map ('+', '-', '|' walls, ':' no wall, R G Y B the
   // four locations). Empty (the default) when the environment has no 2-D layout.
   virtual std::vector<std::string> layout() const { return {}; }
+  // The (row, column) of `state` in layout() (the taxi's cell for taxi), or nothing when the
+  // environment has no layout or the state has no cell. Errors: a state id out of range.
+  virtual std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const;
 };
 
 // An MDP given by callbacks. The callbacks may throw xsq::Error; results are validated (a state

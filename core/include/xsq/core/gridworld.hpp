@@ -85,6 +85,9 @@ class GridWorld final : public Environment, public FiniteModel {
   bool is_terminal(int32_t state) const override { return is_goal(state); }
   // The fine map, one string per fine row, with the start cell's 'S'.
   std::vector<std::string> layout() const override;
+  std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const override {
+    return coords(state);
+  }
 
   // Deterministic successor of (state, move direction `action`), ignoring slip.
   StepResult move(int32_t state, int32_t action) const;

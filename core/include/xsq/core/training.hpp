@@ -32,6 +32,14 @@ TrainOptions train_options_from_config(const Config& cfg);
 // Called after each evaluation; return false to stop training (train() then returns normally).
 using EvalCallback = std::function<bool(const EvalPoint&)>;
 
+// Called every `every` learning steps with the steps taken so far; return false to cancel:
+// train() then throws Error(Cancelled) between two steps, leaving the agent as it was after the
+// last completed step (usable: act, update and train again).
+struct Progress {
+  int64_t every = 0;  // > 0 when `fn` is set
+  std::function<bool(int64_t)> fn;
+};
+
 // Mean return of `episodes` greedy episodes (ties broken at random, with `rng`).
 double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, Rng& rng);
 
@@ -43,6 +51,6 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
 // update, passed in the Transition and taken as the next step's action (SARSA order); for the
 // others each step chooses its action first and the transition carries no next action.
 std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions& options,
-                             const EvalCallback& on_eval = {});
+                             const EvalCallback& on_eval = {}, const Progress& progress = {});
 
 }  // namespace xsq
