@@ -465,6 +465,12 @@ CHILD = textwrap.dedent("""
         env = xsq.Env.scenario(3)
         agent = xsq.Agent("xsq", env)
         run = lambda: agent.train(env, steps=10**12, eval_every=0)
+    elif mode == "callbacks":  # train() on an environment whose reset and step are Python
+        env = xsq.Env.from_callbacks([[0.0], [1.0], [2.0]], [[-1.0], [1.0]], lambda r: 0,
+                                     lambda s, a, r: (min(s + a, 2), -1.0, s + a >= 2),
+                                     max_steps=20)
+        agent = xsq.Agent("q", env)
+        run = lambda: agent.train(env, steps=10**12, eval_every=1000, eval_episodes=1)
     else:
         agent = corridor_agent()
         run = lambda: agent.learn(Corridor(), 10**12)
@@ -479,7 +485,7 @@ CHILD = textwrap.dedent("""
     # The agent is usable afterwards.
     steps = agent.steps
     assert steps > 0
-    if mode == "train":
+    if mode != "learn":
         agent.act(0)
         agent.train(env, steps=100, eval_every=0)
     else:
@@ -489,7 +495,7 @@ CHILD = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("mode", ["train", "learn"])
+@pytest.mark.parametrize("mode", ["train", "callbacks", "learn"])
 def test_ctrl_c_stops_within_half_a_second(mode, tmp_path):
     err = open(tmp_path / "stderr", "w+")
     child = subprocess.Popen([sys.executable, "-c", CHILD.format(here=HERE), mode],

@@ -6,7 +6,7 @@
 
 from ._lib import (XsqError, XsqIndexError, XsqKeyError, XsqMemoryError, XsqOSError,
                    XsqRuntimeError, XsqTypeError, XsqValueError)
-from ._version import VERSION as _PACKAGE_VERSION
+from . import _version  # noqa: F401 - xsq._version.VERSION, the pip metadata's version
 from .core import (Agent, Config, Env, Registry, Similarity, abi_version, algorithms, config_keys,
                    environments, version)
 from . import spaces

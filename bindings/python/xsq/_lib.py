@@ -248,6 +248,17 @@ for _name, (_restype, _argtypes) in _PROTOTYPES.items():
     _fn.restype = _restype
     _fn.argtypes = _argtypes
 
+# The per-step entry points once more, without argtypes, for the hot paths (act, update, step,
+# learn): ctypes' per-argument conversion is then skipped, which halves the cost of a call. Their
+# callers pass exactly what the prototypes above declare, checked in Python first: the handle as a
+# c_void_p, int32 arguments as Python ints within int32, doubles as c_double, out-pointers as
+# ctypes pointers. (The same library, opened a second time: dlopen returns the loaded copy.)
+raw = ctypes.CDLL(lib._name)
+FAST = ("xsq_agent_act", "xsq_agent_act_greedy", "xsq_agent_update", "xsq_agent_update_next",
+        "xsq_env_reset", "xsq_env_step")
+for _name in FAST:
+    getattr(raw, _name).restype = c_int
+
 if lib.xsq_abi_version() != ABI_VERSION:
     raise OSError("libxsq at %s has ABI %d; this binding needs ABI %d"
                   % (lib._name, lib.xsq_abi_version(), ABI_VERSION))

@@ -18,13 +18,14 @@ from typing import (Any, Callable, Dict, List, Mapping, Optional, Sequence, Supp
 import numpy as np
 
 from . import _lib
-from ._lib import INT32, INT64, UINT64, check, encode, integer, lib
+from ._lib import INT64, UINT64, check, encode, integer, lib
 from .spaces import Discrete
 
 __all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "abi_version", "algorithms",
            "config_keys", "environments", "version"]
 
 _DOUBLE_P = POINTER(c_double)
+_env_reset, _env_step = _lib.raw.xsq_env_reset, _lib.raw.xsq_env_step
 ConfigLike = Union["Config", Mapping[str, Any], None]
 Curve = np.ndarray
 
@@ -98,6 +99,7 @@ class _Handle:
 
     def __init__(self, handle: int) -> None:
         self._hv: Optional[int] = handle  # the address; None once closed
+        self._vp: Optional[c_void_p] = c_void_p(handle)  # for the fast paths (_lib.raw)
         self._finalizer = weakref.finalize(self, type(self)._destroy, handle)
 
     def _closed_error(self) -> "_lib.XsqRuntimeError":
@@ -119,7 +121,7 @@ class _Handle:
 
     def close(self) -> None:
         """Frees the handle now (later calls raise XsqRuntimeError). Safe to call twice."""
-        self._hv = None
+        self._hv = self._vp = None
         self._finalizer()
 
     def __enter__(self) -> "_Handle":
@@ -127,6 +129,40 @@ class _Handle:
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
+
+
+class _SigintFlag:
+    """While active (main thread, default SIGINT handler), SIGINT only sets a flag: the C loop's
+    progress callback sees it and cancels, and the caller raises KeyboardInterrupt."""
+
+    def __init__(self) -> None:
+        self.hit = False
+        self._old: Any = None
+
+    def _handler(self, _signum: int, _frame: Any) -> None:
+        self.hit = True
+
+    def __enter__(self) -> "_SigintFlag":
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._old = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+
+def _interruptible(call: Callable[..., int], *args: Any) -> int:
+    """call(*args) with SIGINT held as a flag (see _SigintFlag) while it may run Python callbacks,
+    so that a Ctrl-C during a callback is not lost in ctypes; raises KeyboardInterrupt after."""
+    flag = _SigintFlag()
+    with flag:
+        st = call(*args)
+    if flag.hit:
+        _lib.take()
+        raise KeyboardInterrupt
+    return st
 
 
 class Config(_Handle):
@@ -486,7 +522,10 @@ class Env(_Handle):
             self._np_random = np.random.default_rng(seed)
         if options is not None and not isinstance(options, Mapping):
             raise TypeError("options must be a dict or None, not %s" % type(options).__name__)
-        st = lib.xsq_env_reset(self._hv, self._ps)
+        if self._keepalive is None:
+            st = _env_reset(self._vp, self._ps)
+        else:  # Python callbacks run
+            st = _interruptible(_env_reset, self._vp, self._ps)
         if st:
             self._raise(st)
         self._state = self._s.value
@@ -496,7 +535,11 @@ class Env(_Handle):
         """One step of the running episode: (state, reward, terminated, truncated, info)."""
         if action.__class__ is not int or not -2147483648 <= action <= 2147483647:
             action = integer(action, "action")
-        st = lib.xsq_env_step(self._hv, action, self._ps, self._pr, self._pterm, self._ptrunc)
+        if self._keepalive is None:
+            st = _env_step(self._vp, action, self._ps, self._pr, self._pterm, self._ptrunc)
+        else:  # Python callbacks run
+            st = _interruptible(_env_step, self._vp, action, self._ps, self._pr, self._pterm,
+                                self._ptrunc)
         if st:
             self._raise(st)
         s = self._state = self._s.value
@@ -635,35 +678,13 @@ class Similarity(_Handle):
                                            integer(seed, "seed", UINT64)), value=True)
 
 
-# The fast paths call these directly (one attribute lookup less per call).
-_act, _act_greedy = lib.xsq_agent_act, lib.xsq_agent_act_greedy
-_update, _update_next = lib.xsq_agent_update, lib.xsq_agent_update_next
+# The fast paths call these directly: no argtypes (_lib.raw), one attribute lookup less.
+_act, _act_greedy = _lib.raw.xsq_agent_act, _lib.raw.xsq_agent_act_greedy
+_update, _update_next = _lib.raw.xsq_agent_update, _lib.raw.xsq_agent_update_next
 _q_value = lib.xsq_agent_get_q_value
 
 # Training in C polls for Ctrl-C every this many steps (one Python call each, ~1 us).
 PROGRESS_EVERY = 1024
-
-
-class _SigintFlag:
-    """While active (main thread, default SIGINT handler), SIGINT only sets a flag: the C loop's
-    progress callback sees it and cancels, and the caller raises KeyboardInterrupt."""
-
-    def __init__(self) -> None:
-        self.hit = False
-        self._old: Any = None
-
-    def _handler(self, _signum: int, _frame: Any) -> None:
-        self.hit = True
-
-    def __enter__(self) -> "_SigintFlag":
-        if threading.current_thread() is threading.main_thread() and \
-                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            self._old = signal.signal(signal.SIGINT, self._handler)
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        if self._old is not None:
-            signal.signal(signal.SIGINT, self._old)
 
 
 def _curve(points: List[Tuple[int, float]]) -> np.ndarray:
@@ -710,7 +731,7 @@ class Agent(_Handle):
         from the agent's stream."""
         if state.__class__ is not int or not -2147483648 <= state <= 2147483647:
             state = integer(state, "state")
-        st = (_act_greedy if greedy else _act)(self._hv, state, self._pa)
+        st = (_act_greedy if greedy else _act)(self._vp, state, self._pa)
         if st:
             self._raise(st)
         return self._a.value
@@ -728,14 +749,14 @@ class Agent(_Handle):
             state, action = integer(state, "state"), integer(action, "action")
             next_state = integer(next_state, "next_state")
         try:
-            if next_action is None:
-                st = _update(self._hv, state, action, reward, next_state, 1 if terminated else 0)
-            else:
-                st = _update_next(self._hv, state, action, reward, next_state,
-                                  1 if terminated else 0, integer(next_action, "next_action"),
-                                  1 if next_greedy else 0)
-        except ctypes.ArgumentError:
+            r = c_double(reward)
+        except TypeError:
             raise TypeError("reward must be a number, not %s" % type(reward).__name__) from None
+        if next_action is None:
+            st = _update(self._vp, state, action, r, next_state, 1 if terminated else 0)
+        else:
+            st = _update_next(self._vp, state, action, r, next_state, 1 if terminated else 0,
+                              integer(next_action, "next_action"), 1 if next_greedy else 0)
         if st:
             self._raise(st)
 
@@ -817,8 +838,9 @@ class Agent(_Handle):
         """Mean return of `episodes` greedy episodes on an xsq.Env (its own episodes: the running
         one is not disturbed), with dynamics and tie-breaks from `seed`."""
         v = c_double()
-        check(lib.xsq_agent_evaluate(self.handle, env.handle, integer(episodes, "episodes"),
-                                     integer(seed, "seed", UINT64), byref(v)), value=True)
+        check(_interruptible(lib.xsq_agent_evaluate, self.handle, env.handle,
+                             integer(episodes, "episodes"), integer(seed, "seed", UINT64),
+                             byref(v)), value=True)
         return v.value
 
     def _evaluate_foreign(self, env: Any, episodes: int, seed: int,
@@ -896,7 +918,7 @@ class Agent(_Handle):
                           evaluate: Callable[[int], bool]) -> None:
         # The hot loop: the C functions, the handle and the output cell in locals; an
         # observation is converted only when it is not already an int32-sized int.
-        h, pa, out, raise_ = self._hv, self._pa, self._a, self._raise
+        h, pa, out, raise_ = self._vp, self._pa, self._a, self._raise
         act, update, env_step = _act, _update, env.step
         s, _ = env.reset(seed=seed)
         if s.__class__ is not int or not -2147483648 <= s <= 2147483647:
@@ -910,10 +932,11 @@ class Agent(_Handle):
             if s2.__class__ is not int or not -2147483648 <= s2 <= 2147483647:
                 s2 = integer(s2, "observation")
             try:
-                st = update(h, s, a, reward, s2, 1 if terminated else 0)
-            except ctypes.ArgumentError:
+                r = c_double(reward)
+            except TypeError:
                 raise TypeError("reward must be a number, not %s" % type(reward).__name__) \
                     from None
+            st = update(h, s, a, r, s2, 1 if terminated else 0)
             if st:
                 raise_(st)
             if terminated or truncated:
