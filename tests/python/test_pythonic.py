@@ -242,6 +242,25 @@ def test_learn_on_a_python_environment():
     assert c2.shape == (3, 2) and c2[-1, 1] == small.solve()[1]
 
 
+def test_learn_in_sarsa_order_and_cut_evaluations():
+    # No shipped algorithm needs the next action; Q-learning takes it and ignores it, so the
+    # on-policy loop (SARSA order, update with next_action) runs on it and must learn as well.
+    agent = corridor_agent()
+    assert agent.needs_next_action is False
+    agent.needs_next_action = True
+    curve = agent.learn(Corridor(), 3000, eval_env=Corridor(), eval_every=1000, eval_episodes=2,
+                        seed=2)
+    assert curve[-1, 1] == pytest.approx(6.0) and agent.steps == 3000
+
+    class Endless(Corridor):  # never terminates nor truncates
+        def step(self, a):
+            return np.int64(0), 0.0, False, False, {}
+
+    c = corridor_agent().learn(Corridor(), 10, eval_env=Endless(), eval_every=5,
+                               eval_episodes=2, max_eval_steps=7)
+    assert c.shape == (3, 2) and (c[:, 1] == 0.0).all()
+
+
 def test_learn_matches_the_update_rule():
     # learn() is act + update: replaying its transitions through update() gives the same table.
     class Recorder(Corridor):

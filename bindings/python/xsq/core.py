@@ -533,7 +533,7 @@ class Env(_Handle):
 
     def step(self, action: int) -> Tuple[int, float, bool, bool, Dict[str, Any]]:
         """One step of the running episode: (state, reward, terminated, truncated, info)."""
-        if action.__class__ is not int or not -2147483648 <= action <= 2147483647:
+        if action.__class__ is not int or action >> 31:  # fast test: an int in [0, 2**31)
             action = integer(action, "action")
         if self._keepalive is None:
             st = _env_step(self._vp, action, self._ps, self._pr, self._pterm, self._ptrunc)
@@ -729,7 +729,7 @@ class Agent(_Handle):
     def act(self, state: int, greedy: bool = False) -> int:
         """An epsilon-greedy action in `state` (greedy=True: a greedy one), ties broken at random
         from the agent's stream."""
-        if state.__class__ is not int or not -2147483648 <= state <= 2147483647:
+        if state.__class__ is not int or state >> 31:  # fast test: an int in [0, 2**31)
             state = integer(state, "state")
         st = (_act_greedy if greedy else _act)(self._vp, state, self._pa)
         if st:
@@ -742,10 +742,9 @@ class Agent(_Handle):
         """One learning step on (state, action, reward, next_state, terminated); a truncation is
         not a termination. `next_action` (the action chosen in next_state, and whether it was the
         greedy one) is for on-policy algorithms (needs_next_action); off-policy ones ignore it."""
-        if state.__class__ is not int or action.__class__ is not int or \
-                next_state.__class__ is not int or not (
-                    -2147483648 <= state <= 2147483647 and -2147483648 <= action <= 2147483647
-                    and -2147483648 <= next_state <= 2147483647):
+        # Fast test: three ints in [0, 2**31); anything else is converted and checked.
+        if not (state.__class__ is action.__class__ is next_state.__class__ is int and
+                not (state | action | next_state) >> 31):
             state, action = integer(state, "state"), integer(action, "action")
             next_state = integer(next_state, "next_state")
         try:
@@ -921,7 +920,7 @@ class Agent(_Handle):
         h, pa, out, raise_ = self._vp, self._pa, self._a, self._raise
         act, update, env_step = _act, _update, env.step
         s, _ = env.reset(seed=seed)
-        if s.__class__ is not int or not -2147483648 <= s <= 2147483647:
+        if s.__class__ is not int or s >> 31:
             s = integer(s, "observation")
         for t in range(1, steps + 1):
             st = act(h, s, pa)
@@ -929,7 +928,7 @@ class Agent(_Handle):
                 raise_(st)
             a = out.value
             s2, reward, terminated, truncated, _ = env_step(a)
-            if s2.__class__ is not int or not -2147483648 <= s2 <= 2147483647:
+            if s2.__class__ is not int or s2 >> 31:
                 s2 = integer(s2, "observation")
             try:
                 r = c_double(reward)
@@ -941,7 +940,7 @@ class Agent(_Handle):
                 raise_(st)
             if terminated or truncated:
                 s, _ = env.reset()
-                if s.__class__ is not int or not -2147483648 <= s <= 2147483647:
+                if s.__class__ is not int or s >> 31:
                     s = integer(s, "observation")
             else:
                 s = s2
