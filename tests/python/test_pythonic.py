@@ -516,11 +516,13 @@ CHILD = textwrap.dedent("""
 
 @pytest.mark.parametrize("mode", ["train", "callbacks", "learn"])
 def test_ctrl_c_stops_within_half_a_second(mode, tmp_path):
-    if mode == "callbacks" and "libtsan" in os.environ.get("LD_PRELOAD", ""):
-        # Under ThreadSanitizer (preloaded into the uninstrumented interpreter) the SIGINT handler
-        # runs at once, but every later step of a C loop that calls Python callbacks is about
-        # 100 times slower, so the next progress poll comes tens of seconds later.
-        pytest.skip("ThreadSanitizer slows the callback loop after a signal")
+    preload = os.environ.get("LD_PRELOAD", "")
+    if mode == "callbacks" and ("libtsan" in preload or "libasan" in preload):
+        # Open: with a sanitizer runtime preloaded into the uninstrumented interpreter (.ci/sanitize),
+        # a C loop over Python callbacks slows to ~10 ms a step after SIGINT and the interrupt
+        # arrives after tens of seconds (without a sanitizer: a few milliseconds).
+        pytest.skip("with a preloaded sanitizer runtime, SIGINT in a C loop over Python callbacks "
+                    "is handled late (open issue)")
     err = open(tmp_path / "stderr", "w+")
     child = subprocess.Popen([sys.executable, "-c", CHILD.format(here=HERE), mode],
                              stdout=subprocess.PIPE, stderr=err, text=True)
