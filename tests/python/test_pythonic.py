@@ -489,7 +489,8 @@ CHILD = textwrap.dedent("""
                                      lambda s, a, r: (min(s + a, 2), -1.0, s + a >= 2),
                                      max_steps=20)
         agent = xsq.Agent("q", env)
-        run = lambda: agent.train(env, steps=10**12, eval_every=1000, eval_episodes=1)
+        # 10**8 steps, not more: train() reserves its curve (steps / eval_every points) up front.
+        run = lambda: agent.train(env, steps=10**8, eval_every=1000, eval_episodes=1)
     else:
         agent = corridor_agent()
         run = lambda: agent.learn(Corridor(), 10**12)
@@ -516,13 +517,6 @@ CHILD = textwrap.dedent("""
 
 @pytest.mark.parametrize("mode", ["train", "callbacks", "learn"])
 def test_ctrl_c_stops_within_half_a_second(mode, tmp_path):
-    preload = os.environ.get("LD_PRELOAD", "")
-    if mode == "callbacks" and ("libtsan" in preload or "libasan" in preload):
-        # Open: with a sanitizer runtime preloaded into the uninstrumented interpreter (.ci/sanitize),
-        # a C loop over Python callbacks slows to ~10 ms a step after SIGINT and the interrupt
-        # arrives after tens of seconds (without a sanitizer: a few milliseconds).
-        pytest.skip("with a preloaded sanitizer runtime, SIGINT in a C loop over Python callbacks "
-                    "is handled late (open issue)")
     err = open(tmp_path / "stderr", "w+")
     child = subprocess.Popen([sys.executable, "-c", CHILD.format(here=HERE), mode],
                              stdout=subprocess.PIPE, stderr=err, text=True)
