@@ -1,5 +1,6 @@
 #include "xsq/core/training.hpp"
 
+#include <algorithm>
 #include <string>
 
 #include "xsq/core/error.hpp"
@@ -64,8 +65,10 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
   Rng explore(derive_seed(options.seed, 1));
   Rng dynamics(derive_seed(options.seed, 2));
   std::vector<EvalPoint> curve;
+  // Reserved up front, within a bound: a run of 10^12 steps must not ask for its whole curve.
   if (options.eval_every > 0)
-    curve.reserve(static_cast<size_t>(options.steps / options.eval_every) + 2);
+    curve.reserve(static_cast<size_t>(
+        std::min<int64_t>(options.steps / options.eval_every + 2, int64_t{1} << 16)));
   uint64_t eval_index = 0;
   bool stop = false;
   const auto evaluate = [&](int64_t step) {
