@@ -218,7 +218,7 @@ def test_td_algorithms_by_name():
         curve = a.train(env, steps=3000, eval_every=1000, eval_episodes=3, seed=2)
         assert len(curve) == 4 and a.steps == 3000, name
         b.train(env, steps=3000, eval_every=1000, eval_episodes=3, seed=2)
-        assert a.q() == b.q(), name
-        assert any(v != 0.0 for row in a.q() for v in row), name
+        assert np.array_equal(a.q(), b.q()), name
+        assert np.any(a.q() != 0.0), name
         a.close()
         b.close()

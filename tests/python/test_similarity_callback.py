@@ -46,8 +46,8 @@ def plugin():
 def test_from_function_reproduces_the_gaussian_plugin(plugin):
     f = xsq.Similarity.from_function(gaussian, radius=gaussian_radius)
     assert f.name == "gaussian"
-    assert f(PAIR, BATCH) == plugin(PAIR, BATCH)
-    assert f(PAIR, []) == []
+    assert np.array_equal(f(PAIR, BATCH), plugin(PAIR, BATCH))
+    assert f(PAIR, []).tolist() == []
     for delta in (0.01, 0.3, 0.5, 1.0):
         assert f.radius(delta) == plugin.radius(delta)
     f.check(xsq.Env.scenario(1), samples=300)
@@ -61,7 +61,7 @@ def test_the_function_sees_numpy_arrays():
         return np.ones(len(batch[0]))
 
     f = xsq.Similarity.from_function(probe, name="probe")
-    assert f(PAIR, BATCH) == [1.0, 1.0, 1.0]
+    assert f(PAIR, BATCH).tolist() == [1.0, 1.0, 1.0]
     (x, m), (X, M) = seen[0]
     assert x.tolist() == PAIR[0] and m.tolist() == PAIR[1]
     assert X.shape == (3, 2) and M.shape == (3, 2)
@@ -80,8 +80,8 @@ def test_agents_train_as_with_the_plugin(algorithm):
     by_name.train(env, steps=1500, eval_every=0, seed=4)
     by_function.train(env, steps=1500, eval_every=0, seed=4)
     q = by_name.q()
-    assert by_function.q() == q
-    assert any(v != 0.0 for row in q for v in row)
+    assert np.array_equal(by_function.q(), q)
+    assert np.any(q != 0.0)
 
 
 def test_an_exception_in_f_propagates_as_itself():

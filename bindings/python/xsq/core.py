@@ -678,19 +678,6 @@ class Similarity(_Handle):
         check(lib.xsq_similarity_check_env(self.handle, env.handle, integer(samples, "samples"),
                                            integer(seed, "seed", UINT64)), value=True)
 
-
-# The fast paths call these directly: no argtypes (_lib.raw), one attribute lookup less.
-_act, _act_greedy = _lib.raw.xsq_agent_act, _lib.raw.xsq_agent_act_greedy
-_update, _update_next = _lib.raw.xsq_agent_update, _lib.raw.xsq_agent_update_next
-_q_value = lib.xsq_agent_get_q_value
-
-# Training in C polls for Ctrl-C every this many steps (one Python call each, ~1 us).
-PROGRESS_EVERY = 1024
-
-
-def _curve(points: List[Tuple[int, float]]) -> np.ndarray:
-    return np.array(points, dtype=np.float64).reshape(len(points), 2)
-
     @classmethod
     def from_function(cls, f, radius=None, name=None):
         """A similarity computed by the Python function f, used like a plugin's (evaluate, radius,
@@ -721,6 +708,19 @@ def _curve(points: List[Tuple[int, float]]) -> np.ndarray:
         _Handle.__init__(self, h.value)
         self.name = name
         return self
+
+
+# The fast paths call these directly: no argtypes (_lib.raw), one attribute lookup less.
+_act, _act_greedy = _lib.raw.xsq_agent_act, _lib.raw.xsq_agent_act_greedy
+_update, _update_next = _lib.raw.xsq_agent_update, _lib.raw.xsq_agent_update_next
+_q_value = lib.xsq_agent_get_q_value
+
+# Training in C polls for Ctrl-C every this many steps (one Python call each, ~1 us).
+PROGRESS_EVERY = 1024
+
+
+def _curve(points: List[Tuple[int, float]]) -> np.ndarray:
+    return np.array(points, dtype=np.float64).reshape(len(points), 2)
 
 
 # Similarities from Python functions (Similarity.from_function): the functions by key (the user

@@ -20,6 +20,8 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "loader.hpp"
 
@@ -105,8 +107,27 @@ std::optional<std::string> run_probe(const std::string& program, const std::stri
   posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
   std::string arg0 = program, arg1 = path;
   char* argv[] = {arg0.data(), arg1.data(), nullptr};
+  // The probe's environment: this one, except that a sanitizer runtime in the probe (a sanitizer
+  // build of libxsq) must let a crash be the crash it is (a signal, not its own report and exit
+  // status 1) and must not turn a plugin's exit() into a leak report.
+  std::vector<std::string> env_strings;
+  std::string asan = "ASAN_OPTIONS=", tsan = "TSAN_OPTIONS=";
+  for (char** e = environ; e != nullptr && *e != nullptr; ++e) {
+    const std::string entry(*e);
+    if (entry.rfind(asan, 0) == 0)
+      asan = entry + ":";
+    else if (entry.rfind(tsan, 0) == 0)
+      tsan = entry + ":";
+    else
+      env_strings.push_back(entry);
+  }
+  env_strings.push_back(asan + "handle_segv=0:handle_sigbus=0:handle_abort=0:detect_leaks=0");
+  env_strings.push_back(tsan + "handle_segv=0:handle_sigbus=0:handle_abort=0");
+  std::vector<char*> envp;
+  for (auto& e : env_strings) envp.push_back(e.data());
+  envp.push_back(nullptr);
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv, environ);
+  const int rc = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv, envp.data());
   posix_spawn_file_actions_destroy(&actions);
   ::close(fds[1]);
   if (rc != 0) {
