@@ -230,29 +230,14 @@ XSQ_API xsq_status xsq_agent_get_q_value(const xsq_agent* agent, int32_t state, 
   XSQ_CATCH
 }
 
-XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_config* options,
-                                   xsq_eval_fn on_eval, void* user) {
-  XSQ_TRY("xsq_agent_train") {
-    XSQ_CHECK_NOT_NULL(agent);
-    XSQ_CHECK_NOT_NULL(env);
-    const xsq::Config& cfg = xsq::capi::config_or_default(options);
-    const xsq::TrainOptions o = xsq::train_options_from_config(cfg);
-    xsq::EvalCallback cb;
-    if (on_eval != nullptr)
-      cb = [on_eval, user](const xsq::EvalPoint& p) {
-        return on_eval(user, p.step, p.mean_return) == 0;
-      };
-    xsq::train(*agent->agent, *env->env, o, cb);
-    return ok();
-  }
-  XSQ_CATCH
-}
+namespace {
 
-XSQ_API xsq_status xsq_agent_train_progress(xsq_agent* agent, xsq_env* env,
-                                            const xsq_config* options, xsq_eval_fn on_eval,
-                                            xsq_progress_fn on_progress, int64_t progress_every,
-                                            void* user) {
-  XSQ_TRY("xsq_agent_train_progress") {
+// xsq_agent_train and xsq_agent_train_progress (on_progress NULL: no progress calls); `name`
+// starts the error messages.
+xsq_status train_agent(const char* name, xsq_agent* agent, xsq_env* env, const xsq_config* options,
+                       xsq_eval_fn on_eval, xsq_progress_fn on_progress, int64_t progress_every,
+                       void* user) {
+  XSQ_TRY(name) {
     XSQ_CHECK_NOT_NULL(agent);
     XSQ_CHECK_NOT_NULL(env);
     const xsq::Config& cfg = xsq::capi::config_or_default(options);
@@ -272,6 +257,21 @@ XSQ_API xsq_status xsq_agent_train_progress(xsq_agent* agent, xsq_env* env,
     return ok();
   }
   XSQ_CATCH
+}
+
+}  // namespace
+
+XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_config* options,
+                                   xsq_eval_fn on_eval, void* user) {
+  return train_agent("xsq_agent_train", agent, env, options, on_eval, nullptr, 0, user);
+}
+
+XSQ_API xsq_status xsq_agent_train_progress(xsq_agent* agent, xsq_env* env,
+                                            const xsq_config* options, xsq_eval_fn on_eval,
+                                            xsq_progress_fn on_progress, int64_t progress_every,
+                                            void* user) {
+  return train_agent("xsq_agent_train_progress", agent, env, options, on_eval, on_progress,
+                     progress_every, user);
 }
 
 XSQ_API xsq_status xsq_agent_needs_next_action(const xsq_agent* agent, int32_t* out) {
