@@ -133,7 +133,7 @@ static void test_scan_of_crashing_plugins(void** state) {
  * loaded when only the section headers at the end are cut (they are not needed to run); none ends
  * this process. */
 static void test_truncated_plugin(void** state) {
-  char dir[PATH_MAX], path[PATH_MAX + 32];
+  char dir[PATH_MAX], path[PATH_MAX + 64];
   const char* whole = PLUGINS "/libxsq_gaussian.so";
   struct stat st;
   const size_t lengths[] = {0, 16, 64, 1000, 3000, 8192, 20000};
@@ -141,7 +141,6 @@ static void test_truncated_plugin(void** state) {
   (void)state;
   assert_int_equal(stat(whole, &st), 0);
   temp_folder(dir, sizeof dir);
-  snprintf(path, sizeof path, "%s/libxsq_trunc.so", dir);
   for (i = 0; i < sizeof lengths / sizeof lengths[0] + 2; ++i) {
     const size_t n = i < sizeof lengths / sizeof lengths[0]
                          ? lengths[i]
@@ -152,12 +151,23 @@ static void test_truncated_plugin(void** state) {
     const char *rpath = NULL, *rmessage = NULL;
     xsq_status rstatus = XSQ_OK;
     if (n >= (size_t)st.st_size) continue;
+    /* A new file each time: rewriting a loaded library's file in place changes its mapped pages
+     * in every process that loaded it (why installers rename), which is not what is tested. */
+    snprintf(path, sizeof path, "%s/libxsq_trunc_%zu.so", dir, n);
     copy_file(whole, path, n, 0644);
     assert_int_equal(xsq_registry_create(&r), XSQ_OK);
     if (xsq_registry_load(r, path) == XSQ_OK) {
-      /* Only the section headers at the end are missing (not needed to run): a working file. */
-      assert_true(n > (size_t)st.st_size / 2);
-      printf("head -c %zu: loaded\n", n);
+      /* Only what is not loaded at run time was cut (section headers, debug information): a
+       * working plugin, which must then work. */
+      xsq_similarity* f = NULL;
+      const double x[2] = {0.1, 0.2}, m[2] = {1.0, 0.0};
+      const xsq_pair p = {x, 2, m, 2};
+      double v = -1.0;
+      assert_int_equal(xsq_similarity_create(r, "gaussian", "", &f), XSQ_OK);
+      assert_int_equal(xsq_similarity_evaluate(f, &p, &p, 1, &v), XSQ_OK);
+      assert_true(v == 1.0);
+      xsq_similarity_destroy(f);
+      printf("head -c %zu: loaded, works\n", n);
     } else {
       assert_int_equal(xsq_registry_num_loaded(r, &loaded), XSQ_OK);
       assert_int_equal(loaded, 0);
@@ -166,10 +176,10 @@ static void test_truncated_plugin(void** state) {
       printf("head -c %zu: %s\n", n, rmessage);
     }
     xsq_registry_destroy(r);
+    unlink(path);
   }
   /* The reported defect: 3000 bytes give a file that dlopen maps and then faults on. */
   assert_true(crashed >= 1);
-  unlink(path);
   rmdir(dir);
 }
 
