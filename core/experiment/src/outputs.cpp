@@ -687,15 +687,6 @@ std::string part_file_name(size_t shard, size_t count) {
   return "part-" + std::to_string(shard) + "-of-" + std::to_string(count) + ".xsqpart";
 }
 
-uint64_t fnv1a64(const std::string& text) {
-  uint64_t h = 14695981039346656037ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
-
 namespace {
 
 std::string hex64(uint64_t v) {

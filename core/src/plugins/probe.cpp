@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "loader.hpp"
+#include "xsq/core/hash.hpp"
 
 extern char** environ;
 
@@ -65,17 +66,13 @@ std::vector<std::string> probe_candidates() {
 std::optional<uint64_t> content_hash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;
-  uint64_t h = 1469598103934665603ull;
+  Fnv1a64 h;
   char buf[65536];
   while (in) {
     in.read(buf, sizeof buf);
-    const std::streamsize n = in.gcount();
-    for (std::streamsize i = 0; i < n; ++i) {
-      h ^= static_cast<unsigned char>(buf[i]);
-      h *= 1099511628211ull;
-    }
+    h.update(buf, static_cast<size_t>(in.gcount()));
   }
-  return h;
+  return h.value();
 }
 
 std::string signal_text(int sig) {

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "xsq/core/hash.hpp"  // fnv1a64, the checksum of the part files
 #include "xsq/experiment/experiment.hpp"
 #include "xsq/experiment/paper.hpp"
 #include "xsq/experiment/spec.hpp"
@@ -47,9 +48,6 @@ inline constexpr int kPartVersion = 2;
 inline constexpr size_t kMaxShards = 100000;
 inline constexpr size_t kMaxPartBytes = size_t{1} << 30;
 inline constexpr size_t kMaxPartLineBytes = size_t{64} << 20;
-
-// FNV-1a, 64 bits, of `text`: the checksum of the part files.
-uint64_t fnv1a64(const std::string& text);
 
 // "part-I-of-N.xsqpart".
 std::string part_file_name(size_t shard, size_t count);
