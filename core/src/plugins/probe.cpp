@@ -151,9 +151,8 @@ std::optional<std::string> run_probe(const std::string& program, const std::stri
     struct pollfd pfd = {fds[0], POLLIN, 0};
     const int pr = ::poll(&pfd, 1, static_cast<int>(left));
     if (pr < 0 && errno == EINTR) continue;
-    if (pr <= 0) {
+    if (pr <= 0) {  // 0: the deadline passed; < 0: poll failed (then waitpid says what happened)
       timed_out = pr == 0;
-      if (pr == 0) break;
       break;
     }
     char buf[4096];
