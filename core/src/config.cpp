@@ -179,15 +179,19 @@ const KeySpec* find_key(const std::string& key) {
 void Config::set(const std::string& key, const Value& value) {
   const KeySpec& spec = require_key(key);
   const auto got = static_cast<ValueType>(value.index());
+  Value stored = value;
   if (got == spec.type) {
     if (got == ValueType::Double && !std::isfinite(std::get<double>(value)))
       fail(ErrorCode::Numeric, "configuration key '" + key + "' must be finite");
-    values_[key] = value;
   } else if (spec.type == ValueType::Double && got == ValueType::Int) {
-    values_[key] = static_cast<double>(std::get<int64_t>(value));
+    stored = static_cast<double>(std::get<int64_t>(value));
   } else {
     wrong_type(key, spec.type, held_type(value));
   }
+  // A value outside the key's range or choices is refused here, where the caller set it, and the
+  // config keeps its previous value (readers check again: check_value, checked_*).
+  check_value(spec, stored);
+  values_[key] = std::move(stored);
 }
 
 void Config::set_from_string(const std::string& key, const std::string& text) {

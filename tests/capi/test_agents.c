@@ -304,11 +304,12 @@ static void test_bad_key_or_value_is_named(void** state) {
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
     xsq_config* bad = NULL;
     CHECK_OK(xsq_config_create(&bad));
-    CHECK_OK(xsq_config_set_from_string(bad, cases[i].key, cases[i].text));
+    /* Refused where it is set; the configuration keeps the key's default, so the agent is made. */
+    CHECK_ERR(xsq_config_set_from_string(bad, cases[i].key, cases[i].text), cases[i].want,
+              "xsq_config_set_from_string", cases[i].key);
     xsq_agent* a = NULL;
-    CHECK_ERR(xsq_agent_create(cases[i].algorithm, env, bad, &a), cases[i].want, "xsq_agent_create",
-              cases[i].key);
-    assert_null(a);
+    CHECK_OK(xsq_agent_create(cases[i].algorithm, env, bad, &a));
+    xsq_agent_destroy(a);
     xsq_config_destroy(bad);
   }
   xsq_config_destroy(c);

@@ -142,20 +142,30 @@ static void test_bad_env_options(void** state) {
     int64_t value;
     xsq_status status;
     const char* named; /* what the message names */
+    int at_set;        /* outside the schema range: refused by xsq_config_set_i64; else by the
+                          environment (not an int32, too many cells) */
   } ints[] = {
-      {"env.actions", 3, XSQ_ERR_INVALID_ARGUMENT, "env.actions"},
-      {"env.actions", 6, XSQ_ERR_INVALID_ARGUMENT, "env.actions"},
-      {"env.actions", 0, XSQ_ERR_INVALID_ARGUMENT, "env.actions"},
-      {"env.cell_size", 0, XSQ_ERR_OUT_OF_RANGE, "env.cell_size"},
-      {"env.cell_size", -2, XSQ_ERR_OUT_OF_RANGE, "env.cell_size"},
-      {"env.cell_size", 1LL << 40, XSQ_ERR_OUT_OF_RANGE, "env.cell_size"},
+      {"env.actions", 3, XSQ_ERR_INVALID_ARGUMENT, "env.actions", 0},
+      {"env.actions", 6, XSQ_ERR_INVALID_ARGUMENT, "env.actions", 0},
+      {"env.actions", 0, XSQ_ERR_INVALID_ARGUMENT, "env.actions", 0},
+      {"env.cell_size", 0, XSQ_ERR_OUT_OF_RANGE, "env.cell_size", 1},
+      {"env.cell_size", -2, XSQ_ERR_OUT_OF_RANGE, "env.cell_size", 1},
+      {"env.cell_size", 1LL << 40, XSQ_ERR_OUT_OF_RANGE, "env.cell_size", 0},
       /* too many fine cells for this map: the grid's limit, naming the cell size */
-      {"env.cell_size", 100000, XSQ_ERR_OUT_OF_RANGE, "cell_size"},
-      {"env.max_steps", 0, XSQ_ERR_OUT_OF_RANGE, "env.max_steps"},
-      {"env.max_steps", -1, XSQ_ERR_OUT_OF_RANGE, "env.max_steps"},
-      {"env.max_steps", 1LL << 33, XSQ_ERR_OUT_OF_RANGE, "env.max_steps"},
+      {"env.cell_size", 100000, XSQ_ERR_OUT_OF_RANGE, "cell_size", 0},
+      {"env.max_steps", 0, XSQ_ERR_OUT_OF_RANGE, "env.max_steps", 1},
+      {"env.max_steps", -1, XSQ_ERR_OUT_OF_RANGE, "env.max_steps", 1},
+      {"env.max_steps", 1LL << 33, XSQ_ERR_OUT_OF_RANGE, "env.max_steps", 0},
   };
   for (size_t k = 0; k < sizeof ints / sizeof ints[0]; ++k) {
+    if (ints[k].at_set) {
+      xsq_config* c = NULL;
+      CHECK_OK(xsq_config_create(&c));
+      CHECK_ERR(xsq_config_set_i64(c, ints[k].key, ints[k].value), ints[k].status,
+                "xsq_config_set_i64", ints[k].named);
+      xsq_config_destroy(c);
+      continue;
+    }
     xsq_config* c = config_i64(ints[k].key, ints[k].value);
     xsq_env* e = NULL;
     CHECK_ERR(xsq_env_create_scenario(1, c, &e), ints[k].status, "xsq_env_create_scenario",
@@ -171,23 +181,20 @@ static void test_bad_env_options(void** state) {
     xsq_config* c = NULL;
     xsq_env* e = NULL;
     CHECK_OK(xsq_config_create(&c));
-    CHECK_OK(xsq_config_set_f64(c, "env.slip", slips[k]));
-    CHECK_ERR(xsq_env_create_scenario(1, c, &e), XSQ_ERR_OUT_OF_RANGE, "xsq_env_create_scenario",
-              "env.slip");
-    assert_null(e);
+    CHECK_ERR(xsq_config_set_f64(c, "env.slip", slips[k]), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_config_set_f64", "env.slip");
+    CHECK_OK(xsq_env_create_scenario(1, c, &e)); /* the config kept slip 0 */
+    xsq_env_destroy(e);
     xsq_config_destroy(c);
   }
 
-  xsq_config* c = config_str("env.features", "bogus");
-  xsq_env* e = NULL;
-  CHECK_ERR(xsq_env_create_scenario(1, c, &e), XSQ_ERR_INVALID_ARGUMENT, "xsq_env_create_scenario",
-            "env.features", "bogus");
+  xsq_config* c = NULL;
+  CHECK_OK(xsq_config_create(&c));
+  CHECK_ERR(xsq_config_set_str(c, "env.features", "bogus"), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_config_set_str", "env.features", "bogus");
+  CHECK_ERR(xsq_config_set_str(c, "env.action_features", "angle"), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_config_set_str", "env.action_features", "angle");
   xsq_config_destroy(c);
-  c = config_str("env.action_features", "angle");
-  CHECK_ERR(xsq_env_create_map_string("S.G", c, &e), XSQ_ERR_INVALID_ARGUMENT,
-            "xsq_env_create_map_string", "env.action_features", "angle");
-  xsq_config_destroy(c);
-  assert_null(e);
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -804,19 +811,19 @@ static void test_create_by_name_errors(void** state) {
   assert_ptr_equal(e, sentinel);
   CHECK_ERR(xsq_env_create(NULL, NULL, &e), XSQ_ERR_NULL_ARGUMENT, "xsq_env_create", "name");
   CHECK_ERR(xsq_env_create("grid", NULL, NULL), XSQ_ERR_NULL_ARGUMENT, "xsq_env_create", "out");
-  /* A key of the environment out of its range or choices names the key. */
-  xsq_config* c0 = config_i64("env.cell_size", 0);
-  CHECK_ERR(xsq_env_create("grid", c0, &e), XSQ_ERR_OUT_OF_RANGE, "xsq_env_create",
-            "environment 'grid'", "env.cell_size", ">= 1");
+  /* A key of the environment out of its range or choices names the key: where it is set when the
+   * schema's range or choices refuse it, else when the environment is made. */
+  xsq_config* c0 = NULL;
+  CHECK_OK(xsq_config_create(&c0));
+  CHECK_ERR(xsq_config_set_i64(c0, "env.cell_size", 0), XSQ_ERR_OUT_OF_RANGE, "xsq_config_set_i64",
+            "env.cell_size", ">= 1");
+  CHECK_ERR(xsq_config_set_str(c0, "env.features", "polar"), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_config_set_str", "env.features", "'polar'", "unit, cells, fine");
   xsq_config_destroy(c0);
   xsq_config* c7 = config_i64("env.actions", 7);
   CHECK_ERR(xsq_env_create("grid", c7, &e), XSQ_ERR_INVALID_ARGUMENT, "xsq_env_create",
-            "env.actions", "7");
+            "environment 'grid'", "env.actions", "7");
   xsq_config_destroy(c7);
-  xsq_config* cf = config_str("env.features", "polar");
-  CHECK_ERR(xsq_env_create("grid", cf, &e), XSQ_ERR_INVALID_ARGUMENT, "xsq_env_create",
-            "env.features", "'polar'", "unit, cells, fine");
-  xsq_config_destroy(cf);
   assert_ptr_equal(e, sentinel);
 }
 

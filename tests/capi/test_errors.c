@@ -352,25 +352,24 @@ static void test_bad_agent_config(void** state) {
              {"epsilon.end", 1.01}, {"epsilon.end", -1.0}};
   for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
     xsq_config* c = NULL;
-    xsq_agent* a = NULL;
     CHECK_OK(xsq_config_create(&c));
-    CHECK_OK(xsq_config_set_f64(c, bad[k].key, bad[k].value));
-    CHECK_ERR(xsq_agent_create("q", f->grid, c, &a), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_create",
-              bad[k].key);
-    assert_null(a);
+    CHECK_ERR(xsq_config_set_f64(c, bad[k].key, bad[k].value), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_config_set_f64", bad[k].key);
+    CHECK_ERR(xsq_config_set_from_string(c, bad[k].key, "7.5"), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_config_set_from_string", bad[k].key);
+    double kept = -1.0;
+    CHECK_OK(xsq_config_get_f64(c, bad[k].key, &kept)); /* the default, not the refused value */
+    assert_true(kept != bad[k].value && kept >= 0.0 && kept <= 1.0);
     xsq_config_destroy(c);
   }
   xsq_config* c = NULL;
   xsq_agent* a = NULL;
   CHECK_OK(xsq_config_create(&c));
-  CHECK_OK(xsq_config_set_i64(c, "epsilon.steps", -1));
-  CHECK_ERR(xsq_agent_create("q", f->grid, c, &a), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_create",
+  CHECK_ERR(xsq_config_set_i64(c, "epsilon.steps", -1), XSQ_ERR_OUT_OF_RANGE, "xsq_config_set_i64",
             "epsilon.steps");
   CHECK_OK(xsq_config_set_i64(c, "epsilon.steps", 10));
-  CHECK_OK(xsq_config_set_str(c, "epsilon.schedule", "cosine"));
-  CHECK_ERR(xsq_agent_create("q", f->grid, c, &a), XSQ_ERR_INVALID_ARGUMENT, "xsq_agent_create",
-            "epsilon.schedule", "cosine");
-  assert_null(a);
+  CHECK_ERR(xsq_config_set_str(c, "epsilon.schedule", "cosine"), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_config_set_str", "epsilon.schedule", "cosine");
   CHECK_OK(xsq_config_set_str(c, "epsilon.schedule", "constant"));
   CHECK_OK(xsq_agent_create("q", f->grid, c, &a));
   xsq_agent_destroy(a);
@@ -488,9 +487,8 @@ static void test_bad_train_options(void** state) {
     xsq_config* o = NULL;
     CHECK_OK(xsq_config_create(&o));
     CHECK_OK(xsq_config_set_i64(o, "train.steps", 10));
-    CHECK_OK(xsq_config_set_i64(o, bad[k].key, bad[k].value));
-    CHECK_ERR(xsq_agent_train(f->agent, f->grid, o, NULL, NULL), XSQ_ERR_OUT_OF_RANGE,
-              "xsq_agent_train", bad[k].key);
+    CHECK_ERR(xsq_config_set_i64(o, bad[k].key, bad[k].value), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_config_set_i64", bad[k].key);
     xsq_config_destroy(o);
   }
   int64_t steps = -1;

@@ -474,29 +474,35 @@ TEST(MakeAgent, DefaultsAreThePaperSettings) {
 TEST(MakeAgent, BadValuesNameTheirKey) {
   const GridWorld w = GridWorld::scenario(1);
   const auto fac = xsq_test::test_factory();
-  const auto check = [&](const std::string& algo, const std::string& assignment,
-                         const std::string& key, ErrorCode code) {
+  // Outside a key's range or choices: refused where it is set, and the config keeps its value.
+  const auto check = [&](const std::string& assignment, const std::string& key, ErrorCode code) {
     Config c;
-    c.set("similarity", std::string("test_inverse_distance"));
-    c.set_assignment(assignment);
-    const std::string m = error_of([&] { make_agent(algo, w, c, fac); }, code);
-    EXPECT_NE(m.find(key), std::string::npos) << algo << " " << assignment << ": " << m;
+    const std::string m = error_of([&] { c.set_assignment(assignment); }, code);
+    EXPECT_NE(m.find(key), std::string::npos) << assignment << ": " << m;
+    EXPECT_FALSE(c.is_set(key)) << assignment;
   };
-  check("qlsmooth_obs", "smooth.beta=1.5", "smooth.beta", ErrorCode::OutOfRange);
-  check("qlsmooth_act", "smooth.beta=-1", "smooth.beta", ErrorCode::OutOfRange);
-  check("qlsmooth_obs", "smooth.delta_s=-1", "smooth.delta_s", ErrorCode::OutOfRange);
-  check("qlsmooth_act", "smooth.delta_a=-0.5", "smooth.delta_a", ErrorCode::OutOfRange);
-  check("xsq", "xsq.clip=2", "xsq.clip", ErrorCode::OutOfRange);
-  check("xsq", "xsq.iota=0", "xsq.iota", ErrorCode::OutOfRange);
-  check("xsq", "xsq.delta=0", "xsq.delta", ErrorCode::OutOfRange);
-  check("xsq", "xsq.threshold=cosine", "xsq.threshold", ErrorCode::InvalidArgument);
-  check("xsq", "xsq.propagation=both", "xsq.propagation", ErrorCode::InvalidArgument);
-  check("xsq", "neighbours.mode=kdtree", "neighbours.mode", ErrorCode::InvalidArgument);
-  check("qs", "neighbours.cache_mb=-1", "neighbours.cache_mb", ErrorCode::OutOfRange);
-  check("qs", "neighbours.build=sometimes", "neighbours.build", ErrorCode::InvalidArgument);
-  check("xsq", "alpha=0", "alpha", ErrorCode::OutOfRange);
-  check("xsq", "similarity=cosine", "cosine", ErrorCode::UnknownName);
-  check("qs", "similarity=cosine", "similarity", ErrorCode::UnknownName);
+  check("smooth.beta=1.5", "smooth.beta", ErrorCode::OutOfRange);
+  check("smooth.beta=-1", "smooth.beta", ErrorCode::OutOfRange);
+  check("smooth.delta_s=-1", "smooth.delta_s", ErrorCode::OutOfRange);
+  check("smooth.delta_a=-0.5", "smooth.delta_a", ErrorCode::OutOfRange);
+  check("xsq.clip=2", "xsq.clip", ErrorCode::OutOfRange);
+  check("xsq.iota=0", "xsq.iota", ErrorCode::OutOfRange);
+  check("xsq.delta=0", "xsq.delta", ErrorCode::OutOfRange);
+  check("xsq.threshold=cosine", "xsq.threshold", ErrorCode::InvalidArgument);
+  check("xsq.propagation=both", "xsq.propagation", ErrorCode::InvalidArgument);
+  check("neighbours.mode=kdtree", "neighbours.mode", ErrorCode::InvalidArgument);
+  check("neighbours.cache_mb=-1", "neighbours.cache_mb", ErrorCode::OutOfRange);
+  check("neighbours.build=sometimes", "neighbours.build", ErrorCode::InvalidArgument);
+  check("alpha=0", "alpha", ErrorCode::OutOfRange);
+  // A similarity is looked up when the agent is made.
+  const auto check_make = [&](const std::string& algo, const std::string& key) {
+    Config c;
+    c.set("similarity", std::string("cosine"));
+    const std::string m = error_of([&] { make_agent(algo, w, c, fac); }, ErrorCode::UnknownName);
+    EXPECT_NE(m.find(key), std::string::npos) << algo << ": " << m;
+  };
+  check_make("xsq", "cosine");
+  check_make("qs", "similarity");
   const std::string m = error_of([&] { make_agent("xsq", w, Config(), SimilarityFactory()); },
                                  ErrorCode::UnknownName);
   EXPECT_NE(m.find("similarity"), std::string::npos) << m;

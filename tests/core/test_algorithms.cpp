@@ -234,11 +234,11 @@ TEST(AlgorithmKeys, ChoicesUseTheUniformMessage) {
   Requested r;
   const auto check = [&](const std::string& algorithm, const std::string& assignment,
                          const std::string& want) {
+    // Refused where it is set; the config keeps its default, so the agent is made.
     Config c;
-    c.set_assignment(assignment);
-    EXPECT_EQ(error_of([&] { make_agent(algorithm, w, c, recording_factory(r)); },
-                       ErrorCode::InvalidArgument),
-              want);
+    EXPECT_EQ(error_of([&] { c.set_assignment(assignment); }, ErrorCode::InvalidArgument), want);
+    EXPECT_TRUE(c.explicit_values().empty());
+    EXPECT_NO_THROW(make_agent(algorithm, w, c, recording_factory(r)));
   };
   check("q", "epsilon.schedule=cosine",
         "unknown value of configuration key 'epsilon.schedule': 'cosine' (expected one of: "
@@ -256,8 +256,7 @@ TEST(AlgorithmKeys, ChoicesUseTheUniformMessage) {
         "unknown value of configuration key 'neighbours.build': 'sometimes' (expected one of: "
         "lazy, eager)");
   Config c;
-  c.set("alpha", 0.0);
-  EXPECT_EQ(error_of([&] { make_agent("q", w, c); }, ErrorCode::OutOfRange),
+  EXPECT_EQ(error_of([&] { c.set("alpha", 0.0); }, ErrorCode::OutOfRange),
             "configuration key 'alpha' must be in (0, 1]");
 }
 

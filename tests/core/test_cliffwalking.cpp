@@ -132,9 +132,10 @@ TEST(CliffWalking, Keys) {
   Config cfg;
   cfg.set("env.cliffwalking.max_steps", int64_t{50});
   EXPECT_EQ(make(cfg)->max_steps(), 50);
-  cfg.set("env.cliffwalking.max_steps", int64_t{0});
-  const std::string m = error_of([&] { make(cfg); }, ErrorCode::OutOfRange);
+  const std::string m =
+      error_of([&] { cfg.set("env.cliffwalking.max_steps", int64_t{0}); }, ErrorCode::OutOfRange);
   EXPECT_NE(m.find("env.cliffwalking.max_steps"), std::string::npos) << m;
+  EXPECT_EQ(make(cfg)->max_steps(), 50);  // the refused value did not replace the old one
   const auto spec = xsq::parse_environment_spec("cliffwalking:max_steps=30");
   ASSERT_EQ(spec.values.size(), 1u);
   EXPECT_EQ(spec.values[0].first, "env.cliffwalking.max_steps");

@@ -160,11 +160,9 @@ TEST(Config, TrainOptionsDefaultsAreTheKeysDefaults) {
   EXPECT_EQ(plain.eval_at_start, from_keys.eval_at_start);
   EXPECT_EQ(plain.seed, from_keys.seed);
   Config c;
-  c.set("train.eval_episodes", int64_t{1000001});
-  expect_error([&] { xsq::train_options_from_config(c); }, ErrorCode::OutOfRange,
+  expect_error([&] { c.set("train.eval_episodes", int64_t{1000001}); }, ErrorCode::OutOfRange,
                "configuration key 'train.eval_episodes' must be in [1, 1000000]");
-  c.set("train.eval_episodes", int64_t{1});
-  c.set("train.steps", int64_t{-1});
-  expect_error([&] { xsq::train_options_from_config(c); }, ErrorCode::OutOfRange,
+  expect_error([&] { c.set("train.steps", int64_t{-1}); }, ErrorCode::OutOfRange,
                "configuration key 'train.steps' must be >= 0");
+  EXPECT_TRUE(c.explicit_values().empty());
 }

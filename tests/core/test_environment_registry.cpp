@@ -14,9 +14,6 @@
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/value_iteration.hpp"
 
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
-
 namespace {
 
 using xsq::Config;
@@ -59,16 +56,13 @@ TEST(EnvironmentRegistry, UnknownNameAndBadKeys) {
   EXPECT_CONTAINS(msg, "unknown environment 'nope' (expected one of: ");
   EXPECT_CONTAINS(msg, "grid");
   Config bad;
-  bad.set("env.cell_size", int64_t{0});
-  const std::string range =
-      error_of([&] { xsq::make_environment("grid", bad); }, ErrorCode::OutOfRange);
-  EXPECT_CONTAINS(range, "environment 'grid': configuration key 'env.cell_size' must be >= 1");
-  Config feat;
-  feat.set("env.features", std::string("polar"));
+  EXPECT_CONTAINS(error_of([&] { bad.set("env.cell_size", int64_t{0}); }, ErrorCode::OutOfRange),
+                  "configuration key 'env.cell_size' must be >= 1");
   EXPECT_CONTAINS(
-      error_of([&] { xsq::make_environment("grid", feat); }, ErrorCode::InvalidArgument),
+      error_of([&] { bad.set("env.features", std::string("polar")); }, ErrorCode::InvalidArgument),
       "unknown value of configuration key 'env.features': 'polar' (expected one of: "
       "unit, cells, fine)");
+  EXPECT_TRUE(bad.explicit_values().empty());
 }
 
 TEST(EnvironmentRegistry, ParsesNameAndParameters) {

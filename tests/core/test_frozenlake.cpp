@@ -228,16 +228,14 @@ TEST(FrozenLake, Features) {
 
 TEST(FrozenLake, KeyErrors) {
   Config cfg;
-  cfg.set("env.frozenlake.map", std::string("16x16"));
-  const std::string m =
-      error_of([&] { xsq::make_environment("frozenlake", cfg); }, ErrorCode::InvalidArgument);
+  const std::string m = error_of([&] { cfg.set("env.frozenlake.map", std::string("16x16")); },
+                                 ErrorCode::InvalidArgument);
   EXPECT_NE(m.find("env.frozenlake.map"), std::string::npos) << m;
   EXPECT_NE(m.find("unknown value"), std::string::npos) << m;
   EXPECT_NE(m.find("(expected one of: 4x4, 8x8)"), std::string::npos) << m;
   Config neg;
-  neg.set("env.frozenlake.max_steps", int64_t{-1});
   const std::string n =
-      error_of([&] { xsq::make_environment("frozenlake", neg); }, ErrorCode::OutOfRange);
+      error_of([&] { neg.set("env.frozenlake.max_steps", int64_t{-1}); }, ErrorCode::OutOfRange);
   EXPECT_NE(n.find("env.frozenlake.max_steps"), std::string::npos) << n;
   const auto spec = xsq::parse_environment_spec("frozenlake:map=8x8,slippery=false");
   ASSERT_EQ(spec.values.size(), 2u);

@@ -34,9 +34,6 @@ bool starts_with(const std::string& s, const std::string& prefix) {
   return s.compare(0, prefix.size(), prefix) == 0;
 }
 
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
-
 GridWorld make_world(const std::string& map, GridOptions o) {
   return GridWorld(GridMap::parse(map), o);
 }

@@ -17,9 +17,6 @@
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/value_iteration.hpp"
 
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
-
 namespace {
 using xsq::Config;
 using xsq::ErrorCode;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "test_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
@@ -10,18 +11,11 @@
 #include "xsq/core/value_iteration.hpp"
 
 using namespace xsq;
-
-namespace {
-EpsilonSchedule constant_eps(double e) {
-  EpsilonSchedule s;
-  s.kind = EpsilonSchedule::Kind::Constant;
-  s.start = e;
-  return s;
-}
-}  // namespace
+using xsq::test::constant_epsilon;
+using xsq::test::error_of;
 
 TEST(QLearning, NonTerminalUpdateByHand) {
-  QLearning a(3, 2, 0.1, 0.9, constant_eps(0));
+  QLearning a(3, 2, 0.1, 0.9, constant_epsilon(0));
   a.q()(1, 0) = 2.0;
   a.q()(1, 1) = 5.0;  // max_b Q(1, b) = 5
   a.q()(0, 1) = 1.0;
@@ -34,7 +28,7 @@ TEST(QLearning, NonTerminalUpdateByHand) {
 }
 
 TEST(QLearning, TerminalUpdateIgnoresNextState) {
-  QLearning a(2, 2, 0.5, 0.99, constant_eps(0));
+  QLearning a(2, 2, 0.5, 0.99, constant_epsilon(0));
   a.q()(1, 0) = 1000.0;
   a.q()(0, 0) = 10.0;
   a.update({0, 0, 100.0, 1, true});
@@ -44,14 +38,14 @@ TEST(QLearning, TerminalUpdateIgnoresNextState) {
 
 TEST(QLearning, TruncationBootstraps) {
   // A truncated step is passed with terminated = false: the target includes gamma * max Q(s').
-  QLearning a(2, 1, 1.0, 0.5, constant_eps(0));
+  QLearning a(2, 1, 1.0, 0.5, constant_epsilon(0));
   a.q()(1, 0) = 4.0;
   a.update({0, 0, -1.0, 1, false});
   EXPECT_DOUBLE_EQ(a.q()(0, 0), -1.0 + 0.5 * 4.0);
 }
 
 TEST(QLearning, SelfLoopUsesTableBeforeStep) {
-  QLearning a(1, 1, 0.5, 0.5, constant_eps(0));
+  QLearning a(1, 1, 0.5, 0.5, constant_epsilon(0));
   a.q()(0, 0) = 2.0;
   a.update({0, 0, 1.0, 0, false});
   // y = 1 + 0.5 * 2 = 2 (old value); Q = 2 + 0.5 * 0 = 2
@@ -59,7 +53,7 @@ TEST(QLearning, SelfLoopUsesTableBeforeStep) {
 }
 
 TEST(QLearning, RejectsBadTransitions) {
-  QLearning a(2, 2, 0.1, 0.9, constant_eps(0));
+  QLearning a(2, 2, 0.1, 0.9, constant_epsilon(0));
   EXPECT_THROW(a.update({2, 0, 0.0, 0, false}), Error);
   EXPECT_THROW(a.update({0, 2, 0.0, 0, false}), Error);
   EXPECT_THROW(a.update({0, 0, 0.0, -1, false}), Error);
@@ -73,8 +67,8 @@ TEST(Epsilon, LinearAndConstantSchedules) {
   EXPECT_DOUBLE_EQ(s.at(25000), 0.625);
   EXPECT_DOUBLE_EQ(s.at(50000), 0.25);
   EXPECT_DOUBLE_EQ(s.at(80000), 0.25);
-  EXPECT_DOUBLE_EQ(constant_eps(0.3).at(0), 0.3);
-  EXPECT_DOUBLE_EQ(constant_eps(0.3).at(1000000), 0.3);
+  EXPECT_DOUBLE_EQ(constant_epsilon(0.3).at(0), 0.3);
+  EXPECT_DOUBLE_EQ(constant_epsilon(0.3).at(1000000), 0.3);
   EpsilonSchedule up;
   up.start = 0.0;
   up.end = 1.0;
@@ -84,16 +78,16 @@ TEST(Epsilon, LinearAndConstantSchedules) {
 
 TEST(Epsilon, FromConfigValidates) {
   Config c;
-  c.set("epsilon.schedule", std::string("cosine"));
-  EXPECT_THROW(epsilon_from_config(c), Error);
+  EXPECT_CONTAINS(error_of([&] { c.set("epsilon.schedule", std::string("cosine")); },
+                           ErrorCode::InvalidArgument),
+                  "epsilon.schedule");
   c.set("epsilon.schedule", std::string("constant"));
-  c.set("epsilon.start", 1.5);
-  try {
-    epsilon_from_config(c);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("epsilon.start"), std::string::npos);
-  }
+  EXPECT_CONTAINS(error_of([&] { c.set("epsilon.start", 1.5); }, ErrorCode::OutOfRange),
+                  "epsilon.start");
+  // The failed sets left the config as it was: a valid schedule that reads.
+  EXPECT_EQ(c.get_string("epsilon.schedule"), "constant");
+  EXPECT_FALSE(c.is_set("epsilon.start"));
+  EXPECT_NO_THROW(epsilon_from_config(c));
 }
 
 TEST(Exploration, TiesBrokenUniformly) {
@@ -132,9 +126,10 @@ TEST(MakeAgent, UnknownAlgorithmIsNamed) {
     EXPECT_EQ(e.code(), ErrorCode::UnknownName);
     EXPECT_NE(std::string(e.what()).find("'no_such_algorithm'"), std::string::npos);
   }
+  // An out-of-range rate is refused where it is set (Config::set), so no agent sees it.
   Config bad;
-  bad.set("alpha", 0.0);
-  EXPECT_THROW(make_agent("q", w, bad), Error);
+  EXPECT_CONTAINS(error_of([&] { bad.set("alpha", 0.0); }, ErrorCode::OutOfRange), "'alpha'");
+  EXPECT_FALSE(bad.is_set("alpha"));
 }
 
 TEST(Training, CurveHasProtocolPoints) {

@@ -26,9 +26,6 @@ using xsq::ErrorCode;
 using xsq::Rng;
 using xsq::StepResult;
 
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
-
 enum Action { South = 0, North = 1, East = 2, West = 3, Pickup = 4, Dropoff = 5 };
 enum Location { R = 0, G = 1, Y = 2, B = 3, InTaxi = 4 };
 
@@ -323,9 +320,9 @@ TEST(Taxi, MaxStepsKey) {
   EXPECT_EQ(taxi(cfg)->max_steps(), 50);
   for (int64_t bad : {int64_t{0}, int64_t{-3}, int64_t{1000001}}) {
     Config c;
-    c.set("env.taxi.max_steps", bad);
-    const std::string msg = error_of([&] { taxi(c); }, ErrorCode::OutOfRange);
-    EXPECT_CONTAINS(msg, "environment 'taxi': configuration key 'env.taxi.max_steps'");
+    const std::string msg =
+        error_of([&] { c.set("env.taxi.max_steps", bad); }, ErrorCode::OutOfRange);
+    EXPECT_CONTAINS(msg, "configuration key 'env.taxi.max_steps' must be in [1, 1000000]");
   }
   EXPECT_CONTAINS(
       error_of([] { xsq::parse_environment_spec("taxi:max_steps=0"); }, ErrorCode::OutOfRange),

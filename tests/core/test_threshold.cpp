@@ -219,8 +219,8 @@ TEST(Threshold, ReadsItsKeysFromAConfig) {
   EXPECT_EQ(p.k, 5);
   EXPECT_EQ(p.half_life, 10.0);
   EXPECT_EQ(p.delta_floor, 0.3);
-  c.set_assignment("xsq.threshold=bogus");
-  EXPECT_THROW(threshold_params_from_config(c), Error);
+  EXPECT_THROW(c.set_assignment("xsq.threshold=bogus"), Error);
+  EXPECT_EQ(threshold_params_from_config(c).kind, ThresholdKind::Td);  // unchanged
 }
 
 TEST(Threshold, VisitsByHandAfterKVisits) {

@@ -8,6 +8,10 @@
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
 
+// Expects `needle` in `haystack` (a message), and prints the message when it is not.
+#define EXPECT_CONTAINS(haystack, needle) \
+  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
+
 namespace xsq::test {
 
 // Runs `fn`, expects an xsq::Error with `code` and returns its message ("" when none was thrown,

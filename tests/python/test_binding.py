@@ -54,6 +54,16 @@ def test_errors_map_to_builtin_exceptions():
     assert "/nonexistent/map.txt" in str(e.value)
     with pytest.raises(IndexError):
         xsq.Env.scenario(4)
+    # A value outside its key's range or choices is refused when it is set, as a ValueError
+    # naming the key, and the configuration keeps what it had.
+    with pytest.raises(ValueError, match=r"'alpha' must be in \(0, 1\]"):
+        xsq.Config({"alpha": 5.0})
+    c = xsq.Config(alpha=0.5)
+    with pytest.raises(ValueError, match="'alpha'"):
+        c["alpha"] = -1
+    with pytest.raises(ValueError, match="expected one of: linear, constant"):
+        c["epsilon.schedule"] = "cosine"
+    assert c["alpha"] == 0.5 and c["epsilon.schedule"] == "linear"
     env = xsq.Env.scenario(1)
     with pytest.raises(xsq.XsqRuntimeError):
         env.step(0)  # before reset

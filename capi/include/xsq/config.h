@@ -3,7 +3,10 @@
  * A configuration is a set of typed key/value pairs. Every key the library knows has a type and a
  * default (see xsq_config_key_count / xsq_config_key_name and README.md); setting an unknown key
  * fails with XSQ_ERR_UNKNOWN_KEY, a value of another type with XSQ_ERR_WRONG_TYPE, both naming the
- * key. An integer may be given for a number key.
+ * key. An integer may be given for a number key. A number outside the key's range fails with
+ * XSQ_ERR_OUT_OF_RANGE and a string that is not one of the key's choices with
+ * XSQ_ERR_INVALID_ARGUMENT, both naming the key and what it accepts; a failed set leaves the
+ * configuration as it was.
  *
  * Thread safety: one configuration is used by one thread at a time; configurations are read,
  * never kept, by the calls they are passed to. */

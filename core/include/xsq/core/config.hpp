@@ -102,7 +102,8 @@ const KeySpec* find_key(const std::string& key);
 class Config {
  public:
   // Throws Error(UnknownKey) naming the key, or Error(WrongType) naming the key and the expected
-  // type. An Int value is accepted for a Double key.
+  // type. An Int value is accepted for a Double key. A value outside the key's range or choices
+  // throws as check_value and leaves the config unchanged.
   void set(const std::string& key, const Value& value);
   // Parses text according to the key's type ("true"/"false"/"1"/"0" for Bool). Throws on bad text,
   // naming the key and the text.
