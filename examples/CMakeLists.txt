@@ -11,12 +11,12 @@ target_compile_options(xsq_readme_example PRIVATE ${XSQ_WARNINGS})
 if(XSQ_BUILD_TESTS)
   # Each example must exit 0 and learn: its greedy return at the documented optimum (train_q: within
   # 1 of it, and its value-iteration figure equal to it)
-  # (scenario 2 with 4 actions: 85; scenario 1 with 8 actions: 95), checked by tests/check_example.cmake.
+  # (scenario 2 with 4 actions: 80; scenario 1 with 8 actions: 94), checked by tests/check_example.cmake.
   add_test(NAME examples.readme_example
-    COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:xsq_readme_example> -DOPTIMUM=85 -DTOLERANCE=0
+    COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:xsq_readme_example> -DOPTIMUM=80 -DTOLERANCE=0
             -P ${PROJECT_SOURCE_DIR}/tests/check_example.cmake)
   add_test(NAME examples.train_q
-    COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:xsq_train_q> "-DARGS=1;0;20000" -DOPTIMUM=95
+    COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:xsq_train_q> "-DARGS=1;0;20000" -DOPTIMUM=94
             -DTOLERANCE=1 -P ${PROJECT_SOURCE_DIR}/tests/check_example.cmake)
   set_tests_properties(examples.readme_example examples.train_q PROPERTIES LABELS examples)
 endif()

@@ -24,6 +24,10 @@ install(TARGETS xsq-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES plot.py paper-figures.tsv README.md SUMMARY_SCHEMA.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
 install(PROGRAMS slurm_array.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
+# Map files (docs/gridworld.md): map B, the built-in map, and map A, the first release's.
+install(FILES ${PROJECT_SOURCE_DIR}/tests/fixtures/maps/map-a.map
+              ${PROJECT_SOURCE_DIR}/tests/fixtures/maps/map-b.map
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/maps)
 # Example MDP files (docs/mdp-format.md): FrozenLake 4x4 written by xsq::write_mdp.
 install(FILES ${PROJECT_SOURCE_DIR}/tests/fixtures/mdps/frozenlake-4x4.mdp
         DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/mdps)

@@ -202,14 +202,16 @@ const char* to_string(ActionFeatures f) {
 // ---------------------------------------------------------------------------------------------
 // Scenarios
 
+// "Map B": chosen among 309 random 7 x 7 maps by Q-learning's results alone (docs/gridworld.md);
+// the first release's map ("map A") is tests/fixtures/maps/map-a.map, installed as a map file.
 const char* builtin_base_map() {
   return ".......\n"
-         ".S.#...\n"
-         "...#.~.\n"
-         "...#.~G\n"
-         ".....~.\n"
-         "~~.....\n"
-         "~~~....\n";
+         "......G\n"
+         ".....~~\n"
+         "......#\n"
+         "..~.~.#\n"
+         "..~.~..\n"
+         "S.~.~..\n";
 }
 
 GridOptions scenario_options(int32_t scenario) {

@@ -18,6 +18,14 @@
 
 #include "xsq/xsq.h"
 
+/* The built-in scenarios (map B at cell size k, 8 actions): states, and scenario 1's Q-table
+ * length and state-feature length. */
+#define S1_STATES 39
+#define S2_STATES 156
+#define S3_STATES 351
+#define S1_Q_LEN (S1_STATES * 8)
+#define S1_FEATURE_LEN (S1_STATES * 2)
+
 /* Fails the test unless `got` is `want` and every string of the NULL-terminated `needles` occurs
  * in xsq_last_error(). */
 static inline void check_error_(xsq_status got, xsq_status want, const char* expr,

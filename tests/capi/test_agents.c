@@ -105,7 +105,7 @@ static void test_each_algorithm_trains_on_a_scenario(void** state) {
   CHECK_OK(xsq_config_set_i64(opts, "train.steps", 3000));
   CHECK_OK(xsq_config_set_i64(opts, "train.eval_every", 1000));
   CHECK_OK(xsq_config_set_i64(opts, "train.eval_episodes", 3));
-  double first_tables[kNumAlgorithms][38 * 8];
+  double first_tables[kNumAlgorithms][S1_Q_LEN];
   for (int i = 0; i < kNumAlgorithms; ++i) {
     for (int rep = 0; rep < 2; ++rep) {
       xsq_agent* a = NULL;
@@ -114,9 +114,9 @@ static void test_each_algorithm_trains_on_a_scenario(void** state) {
       int64_t steps = 0;
       CHECK_OK(xsq_agent_steps(a, &steps));
       assert_int_equal(steps, 3000);
-      assert_int_equal(table_size(a), 38 * 8);
-      double q[38 * 8];
-      CHECK_OK(xsq_agent_get_q(a, q, 38 * 8, NULL));
+      assert_int_equal(table_size(a), S1_Q_LEN);
+      double q[S1_Q_LEN];
+      CHECK_OK(xsq_agent_get_q(a, q, S1_Q_LEN, NULL));
       if (rep == 0) {
         memcpy(first_tables[i], q, sizeof q);
       } else {

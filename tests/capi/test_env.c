@@ -18,8 +18,9 @@
 #include "xsq/xsq.h"
 
 /* The built-in base map (docs/gridworld.md). */
-static const char* const kBase[7] = {".......", ".S.#...", "...#.~.", "...#.~G",
-                                     ".....~.", "~~.....", "~~~...."};
+/* Map B, the built-in map. */
+static const char* const kBase[7] = {".......", "......G", ".....~~", "......#",
+                                     "..~.~.#", "..~.~..", "S.~.~.."};
 
 static xsq_env* scenario(int32_t k, const xsq_config* config) {
   xsq_env* e = NULL;
@@ -63,7 +64,7 @@ static double* state_features(const xsq_env* e, size_t* n) {
 
 static void test_scenario_sizes(void** state) {
   (void)state;
-  const int32_t states[3] = {38, 152, 342};
+  const int32_t states[3] = {S1_STATES, S2_STATES, S3_STATES};
   for (int32_t k = 1; k <= 3; ++k) {
     xsq_env* e = scenario(k, NULL);
     assert_int_equal(get_int(xsq_env_num_states, e), states[k - 1]);
@@ -75,12 +76,12 @@ static void test_scenario_sizes(void** state) {
     CHECK_OK(xsq_env_grid_size(e, &rows, &cols));
     assert_int_equal(rows, 7 * k);
     assert_int_equal(cols, 7 * k);
-    /* The start: fine cell (k*1 + (k-1)/2, k*1 + (k-1)/2). */
+    /* The start, base cell (6, 0): fine cell (k*6 + (k-1)/2, k*0 + (k-1)/2). */
     const int32_t start = get_int(xsq_env_start_state, e);
     int32_t r = -1, c = -1;
     CHECK_OK(xsq_env_state_coords(e, start, &r, &c));
-    assert_int_equal(r, k + (k - 1) / 2);
-    assert_int_equal(c, k + (k - 1) / 2);
+    assert_int_equal(r, 6 * k + (k - 1) / 2);
+    assert_int_equal(c, (k - 1) / 2);
     int32_t s = -1;
     CHECK_OK(xsq_env_reset(e, &s));
     assert_int_equal(s, start);
@@ -93,7 +94,7 @@ static void test_config_overrides(void** state) {
   xsq_config* c = config_i64("env.actions", 4);
   xsq_env* e = scenario(1, c);
   assert_int_equal(get_int(xsq_env_num_actions, e), 4);
-  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+  assert_int_equal(get_int(xsq_env_num_states, e), S1_STATES);
   size_t len = 0;
   CHECK_OK(xsq_env_action_features(e, NULL, 0, &len));
   assert_int_equal(len, 8);
@@ -101,7 +102,7 @@ static void test_config_overrides(void** state) {
   CHECK_OK(xsq_config_set_i64(c, "env.actions", 5));
   e = scenario(3, c);
   assert_int_equal(get_int(xsq_env_num_actions, e), 5);
-  assert_int_equal(get_int(xsq_env_num_states, e), 342);
+  assert_int_equal(get_int(xsq_env_num_states, e), S3_STATES);
   xsq_env_destroy(e);
   CHECK_OK(xsq_config_set_i64(c, "env.actions", 9));
   e = scenario(1, c);
@@ -112,25 +113,25 @@ static void test_config_overrides(void** state) {
   /* A cell size set in the configuration overrides the scenario's. */
   c = config_i64("env.cell_size", 2);
   e = scenario(1, c);
-  assert_int_equal(get_int(xsq_env_num_states, e), 152);
+  assert_int_equal(get_int(xsq_env_num_states, e), S2_STATES);
   xsq_env_destroy(e);
   CHECK_OK(xsq_config_set_i64(c, "env.cell_size", 1));
   e = scenario(3, c);
-  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+  assert_int_equal(get_int(xsq_env_num_states, e), S1_STATES);
   xsq_env_destroy(e);
   xsq_config_destroy(c);
 
   c = config_i64("env.max_steps", 7);
   e = scenario(2, c);
   assert_int_equal(get_int(xsq_env_max_steps, e), 7);
-  assert_int_equal(get_int(xsq_env_num_states, e), 152); /* the rest is the scenario's */
+  assert_int_equal(get_int(xsq_env_num_states, e), S2_STATES); /* the rest is the scenario's */
   xsq_env_destroy(e);
   xsq_config_destroy(c);
 
   /* Keys unrelated to environments are ignored by it. */
   c = config_i64("train.steps", 5);
   e = scenario(1, c);
-  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+  assert_int_equal(get_int(xsq_env_num_states, e), S1_STATES);
   xsq_env_destroy(e);
   xsq_config_destroy(c);
 }
@@ -308,7 +309,7 @@ static void test_feature_buffers(void** state) {
   xsq_env* e = scenario(2, NULL);
   size_t len = 0;
   CHECK_OK(xsq_env_state_features(e, NULL, 0, &len));
-  assert_int_equal(len, 152 * 2);
+  assert_int_equal(len, S2_STATES * 2);
   CHECK_OK(xsq_env_action_features(e, NULL, 0, &len));
   assert_int_equal(len, 8 * 2);
 
@@ -317,15 +318,15 @@ static void test_feature_buffers(void** state) {
   for (int k = 0; k < 400; ++k) big[k] = 42.0;
   len = 0;
   CHECK_OK(xsq_env_state_features(e, big, 400, &len));
-  assert_int_equal(len, 304);
-  for (int k = 304; k < 400; ++k) assert_true(big[k] == 42.0);
-  for (int k = 0; k < 304; ++k) assert_true(big[k] > 0.0 && big[k] < 1.0); /* unit features */
+  assert_int_equal(len, S1_Q_LEN);
+  for (int k = S1_Q_LEN; k < 400; ++k) assert_true(big[k] == 42.0);
+  for (int k = 0; k < S1_Q_LEN; ++k) assert_true(big[k] > 0.0 && big[k] < 1.0); /* unit features */
 
   /* One short: too small, with the length needed. */
   len = 0;
   CHECK_ERR(xsq_env_state_features(e, big, 303, &len), XSQ_ERR_BUFFER_TOO_SMALL,
             "xsq_env_state_features");
-  assert_int_equal(len, 304);
+  assert_int_equal(len, S1_Q_LEN);
   CHECK_ERR(xsq_env_action_features(e, big, 1, &len), XSQ_ERR_BUFFER_TOO_SMALL,
             "xsq_env_action_features");
   assert_int_equal(len, 16);
@@ -377,9 +378,9 @@ static void test_state_id_coords_round_trip(void** state) {
     assert_int_equal(count, ns);
     /* An obstacle and a cliff cell by name; off the grid is out of range. */
     int32_t id = 0;
-    CHECK_OK(xsq_env_state_id(e, 1 * k, 3 * k, &id));
+    CHECK_OK(xsq_env_state_id(e, 3 * k, 6 * k, &id));
     assert_int_equal(id, -1);
-    CHECK_OK(xsq_env_state_id(e, 6 * k, 0, &id));
+    CHECK_OK(xsq_env_state_id(e, 2 * k, 5 * k, &id));
     assert_int_equal(id, -1);
     id = 5;
     CHECK_ERR(xsq_env_state_id(e, rows, 0, &id), XSQ_ERR_OUT_OF_RANGE, "xsq_env_state_id");
@@ -428,9 +429,15 @@ static void test_map_string(void** state) {
 
   /* The built-in map as text is scenario 1. */
   CHECK_OK(xsq_env_create_map_string(
-      ".......\n.S.#...\n...#.~.\n...#.~G\n.....~.\n~~.....\n~~~....\n", NULL, &e));
-  assert_int_equal(get_int(xsq_env_num_states, e), 38);
+      ".......\n......G\n.....~~\n......#\n..~.~.#\n..~.~..\nS.~.~..\n", NULL, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), S1_STATES);
   double opt = 0.0;
+  CHECK_OK(xsq_env_solve(e, 0.99, NULL, 0, &opt));
+  assert_float_equal(opt, 94.0, 1e-9);
+  xsq_env_destroy(e);
+  /* The first release's map (map A), shipped as a map file: 38 states, optimum 95. */
+  CHECK_OK(xsq_env_create_map_file(XSQ_TEST_FIXTURES "/maps/map-a.map", NULL, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), 38);
   CHECK_OK(xsq_env_solve(e, 0.99, NULL, 0, &opt));
   assert_float_equal(opt, 95.0, 1e-9);
   xsq_env_destroy(e);
@@ -546,9 +553,12 @@ static int32_t id_of(const xsq_env* e, int32_t r, int32_t c) {
 
 enum { N = 0, E = 1, S = 2, W = 3, NE = 4, SE = 5, SW = 6, NW = 7 };
 
+/* On map A (the first release's map, a shipped map file), whose start has an obstacle and a cliff
+ * a few moves away. */
 static void test_step_dynamics(void** state) {
   (void)state;
-  xsq_env* e = scenario(1, NULL);
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_map_file(XSQ_TEST_FIXTURES "/maps/map-a.map", NULL, &e));
   int32_t s = -1;
   CHECK_OK(xsq_env_reset(e, &s));
   assert_int_equal(s, id_of(e, 1, 1));
@@ -619,12 +629,12 @@ static void test_goal_terminates(void** state) {
   xsq_env* e = scenario(1, NULL);
   int32_t steps = 0;
   const double ret = walk_optimal_policy(e, &steps);
-  assert_float_equal(ret, 95.0, 1e-12);
-  assert_int_equal(steps, 6); /* 100 - (n - 1) = 95 */
+  assert_float_equal(ret, 94.0, 1e-12);
+  assert_int_equal(steps, 7); /* 100 - (n - 1) = 94 */
   /* The episode is over until the next reset. */
   CHECK_ERR(xsq_env_step(e, N, NULL, NULL, NULL, NULL), XSQ_ERR_STATE, "xsq_env_step");
   /* ...and a reset starts again from the start. */
-  assert_float_equal(walk_optimal_policy(e, &steps), 95.0, 1e-12);
+  assert_float_equal(walk_optimal_policy(e, &steps), 94.0, 1e-12);
   xsq_env_destroy(e);
 
   /* Reaching the goal on the last allowed step is a termination, not a truncation. */
@@ -734,8 +744,8 @@ static void test_seeded_reproducibility(void** state) {
 
 static void test_solve_optimal_returns(void** state) {
   (void)state;
-  const double eight[3] = {95.0, 89.0, 84.0};
-  const double four[3] = {92.0, 85.0, 78.0};
+  const double eight[3] = {94.0, 88.0, 81.0};
+  const double four[3] = {90.0, 80.0, 70.0};
   xsq_config* c4 = config_i64("env.actions", 4);
   for (int32_t k = 1; k <= 3; ++k) {
     xsq_env* e8 = scenario(k, NULL);
@@ -757,10 +767,10 @@ static void test_solve_optimal_returns(void** state) {
 
   /* Q* in the buffer: at the goal's neighbour, the move into the goal is worth 100. */
   xsq_env* e = scenario(1, NULL);
-  double q[38 * 8];
+  double q[S1_Q_LEN];
   double ret = 0.0;
-  CHECK_OK(xsq_env_solve(e, 0.99, q, 38 * 8, &ret));
-  const int32_t beside = id_of(e, 2, 6); /* north of the goal (3, 6) */
+  CHECK_OK(xsq_env_solve(e, 0.99, q, S1_Q_LEN, &ret));
+  const int32_t beside = id_of(e, 0, 6); /* north of the goal (1, 6) */
   assert_float_equal(q[beside * 8 + S], 100.0, 1e-9);
   for (int32_t a = 0; a < 8; ++a) assert_true(q[beside * 8 + a] <= q[beside * 8 + S]);
   xsq_env_destroy(e);
@@ -790,7 +800,7 @@ static void test_create_by_name(void** state) {
   CHECK_OK(xsq_env_solve(by_name, 0.99, NULL, 0, &r_name));
   CHECK_OK(xsq_env_solve(s2, 0.99, NULL, 0, &r_scenario));
   assert_true(r_name == r_scenario);
-  assert_float_equal(r_name, 89.0, 1e-9);
+  assert_float_equal(r_name, 88.0, 1e-9);
   xsq_env_destroy(by_name);
   xsq_env_destroy(s2);
   xsq_config_destroy(c2);
@@ -798,7 +808,7 @@ static void test_create_by_name(void** state) {
   /* NULL config: the grid at cell size 1 (scenario 1). */
   xsq_env* d = NULL;
   CHECK_OK(xsq_env_create("grid", NULL, &d));
-  assert_int_equal(get_int(xsq_env_num_states, d), 38);
+  assert_int_equal(get_int(xsq_env_num_states, d), S1_STATES);
   xsq_env_destroy(d);
 }
 

@@ -49,7 +49,7 @@ static const double ring_ms[2] = {1.0, 2.0};
 
 typedef struct fixture {
   xsq_config* config;
-  xsq_env* grid;    /* scenario 1: 38 states, 8 actions */
+  xsq_env* grid;    /* scenario 1: 39 states, 8 actions */
   xsq_env* ring;    /* callback environment, max_steps 10 */
   xsq_env* loop;    /* callback environment, max_steps 0 (never truncated) */
   xsq_agent* agent; /* "q" on grid */
@@ -216,7 +216,7 @@ static void test_null_env_calls(void** state) {
   CHECK_NULL(xsq_env_state_coords(g, 0, NULL, &j), "xsq_env_state_coords", "out_row");
   CHECK_NULL(xsq_env_state_coords(g, 0, &i, NULL), "xsq_env_state_coords", "out_col");
   CHECK_NULL(xsq_env_solve(NULL, 0.99, NULL, 0, &d), "xsq_env_solve", "env");
-  CHECK_NULL(xsq_env_solve(g, 0.99, NULL, 304, &d), "xsq_env_solve", "q_buffer");
+  CHECK_NULL(xsq_env_solve(g, 0.99, NULL, S1_Q_LEN, &d), "xsq_env_solve", "q_buffer");
 
   CHECK_NULL(xsq_env_seed(NULL, 1), "xsq_env_seed", "env");
   CHECK_NULL(xsq_env_reset(NULL, &i), "xsq_env_reset", "env");
@@ -240,7 +240,7 @@ static void test_null_agent(void** state) {
   int64_t l = 0;
   double d = 0.0;
   size_t len = 0;
-  double q[38 * 8] = {0};
+  double q[S1_Q_LEN] = {0};
 
   CHECK_NULL(xsq_agent_create(NULL, g, NULL, &out), "xsq_agent_create", "algorithm");
   CHECK_NULL(xsq_agent_create("q", NULL, NULL, &out), "xsq_agent_create", "env");
@@ -262,9 +262,9 @@ static void test_null_agent(void** state) {
   CHECK_NULL(xsq_agent_act_greedy(a, 0, NULL), "xsq_agent_act_greedy", "out_action");
   CHECK_NULL(xsq_agent_update(NULL, 0, 0, -1.0, 1, 0), "xsq_agent_update", "agent");
   CHECK_NULL(xsq_agent_get_q(NULL, NULL, 0, &len), "xsq_agent_get_q", "agent");
-  CHECK_NULL(xsq_agent_get_q(a, NULL, 304, &len), "xsq_agent_get_q", "buffer");
-  CHECK_NULL(xsq_agent_set_q(NULL, q, 304), "xsq_agent_set_q", "agent");
-  CHECK_NULL(xsq_agent_set_q(a, NULL, 304), "xsq_agent_set_q", "values");
+  CHECK_NULL(xsq_agent_get_q(a, NULL, S1_Q_LEN, &len), "xsq_agent_get_q", "buffer");
+  CHECK_NULL(xsq_agent_set_q(NULL, q, S1_Q_LEN), "xsq_agent_set_q", "agent");
+  CHECK_NULL(xsq_agent_set_q(a, NULL, S1_Q_LEN), "xsq_agent_set_q", "values");
   CHECK_NULL(xsq_agent_get_q_value(NULL, 0, 0, &d), "xsq_agent_get_q_value", "agent");
   CHECK_NULL(xsq_agent_get_q_value(a, 0, 0, NULL), "xsq_agent_get_q_value", "out");
   CHECK_NULL(xsq_agent_train(NULL, g, NULL, NULL, NULL), "xsq_agent_train", "agent");
@@ -274,7 +274,7 @@ static void test_null_agent(void** state) {
   CHECK_NULL(xsq_agent_evaluate(a, g, 1, 0, NULL), "xsq_agent_evaluate", "out_mean_return");
 
   /* Optional: get_q's out_len. */
-  CHECK_OK(xsq_agent_get_q(a, q, 304, NULL));
+  CHECK_OK(xsq_agent_get_q(a, q, S1_Q_LEN, NULL));
   /* Nothing above changed the agent. */
   CHECK_OK(xsq_agent_steps(a, &l));
   assert_int_equal(l, 0);
@@ -384,21 +384,21 @@ static void test_ids_out_of_range(void** state) {
   double d = 77.0;
 
   CHECK_ERR(xsq_agent_act(a, -1, &i), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_act", "state", "-1");
-  CHECK_ERR(xsq_agent_act(a, 38, &i), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_act", "state", "38");
-  CHECK_ERR(xsq_agent_act_greedy(a, 38, &i), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_act_greedy", "state",
-            "38");
+  CHECK_ERR(xsq_agent_act(a, S1_STATES, &i), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_act", "state", "39");
+  CHECK_ERR(xsq_agent_act_greedy(a, S1_STATES, &i), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_act_greedy",
+            "state", "39");
   CHECK_ERR(xsq_agent_act_greedy(a, INT32_MIN, &i), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_act_greedy",
             "state");
   assert_int_equal(i, 77);
 
-  CHECK_ERR(xsq_agent_update(a, 38, 0, -1.0, 0, 0), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_update",
-            "state", "38");
+  CHECK_ERR(xsq_agent_update(a, S1_STATES, 0, -1.0, 0, 0), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_update",
+            "state", "39");
   CHECK_ERR(xsq_agent_update(a, 0, 8, -1.0, 0, 0), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_update",
             "action", "8");
   CHECK_ERR(xsq_agent_update(a, 0, -1, -1.0, 0, 0), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_update",
             "action", "-1");
-  CHECK_ERR(xsq_agent_update(a, 0, 0, -1.0, 38, 0), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_update",
-            "next_state", "38");
+  CHECK_ERR(xsq_agent_update(a, 0, 0, -1.0, S1_STATES, 0), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_update",
+            "next_state", "39");
   CHECK_ERR(xsq_agent_update(a, 0, 0, NAN, 1, 0), XSQ_ERR_NUMERIC, "xsq_agent_update", "reward");
   CHECK_ERR(xsq_agent_update(a, 0, 0, INFINITY, 1, 0), XSQ_ERR_NUMERIC, "xsq_agent_update",
             "reward");
@@ -406,16 +406,16 @@ static void test_ids_out_of_range(void** state) {
   CHECK_OK(xsq_agent_steps(a, &steps));
   assert_int_equal(steps, 0); /* no failed update was counted */
 
-  CHECK_ERR(xsq_agent_get_q_value(a, 38, 0, &d), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_get_q_value",
-            "state", "38");
+  CHECK_ERR(xsq_agent_get_q_value(a, S1_STATES, 0, &d), XSQ_ERR_OUT_OF_RANGE,
+            "xsq_agent_get_q_value", "state", "39");
   CHECK_ERR(xsq_agent_get_q_value(a, 0, 8, &d), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_get_q_value",
             "action", "8");
   CHECK_ERR(xsq_agent_get_q_value(a, 0, -1, &d), XSQ_ERR_OUT_OF_RANGE, "xsq_agent_get_q_value",
             "action", "-1");
   assert_true(d == 77.0);
 
-  CHECK_ERR(xsq_env_state_coords(g, 38, &i, &j), XSQ_ERR_OUT_OF_RANGE, "xsq_env_state_coords",
-            "state", "38");
+  CHECK_ERR(xsq_env_state_coords(g, S1_STATES, &i, &j), XSQ_ERR_OUT_OF_RANGE,
+            "xsq_env_state_coords", "state", "39");
   CHECK_ERR(xsq_env_state_coords(g, -1, &i, &j), XSQ_ERR_OUT_OF_RANGE, "xsq_env_state_coords",
             "state", "-1");
   CHECK_ERR(xsq_env_state_id(g, -1, 0, &i), XSQ_ERR_OUT_OF_RANGE, "xsq_env_state_id", "row");
@@ -499,7 +499,7 @@ static void test_bad_train_options(void** state) {
   xsq_env* s2 = NULL;
   CHECK_OK(xsq_env_create_scenario(2, NULL, &s2));
   CHECK_ERR(xsq_agent_train(f->agent, s2, NULL, NULL, NULL), XSQ_ERR_INVALID_ARGUMENT,
-            "xsq_agent_train", "38", "152");
+            "xsq_agent_train", "39", "156");
   xsq_env_destroy(s2);
 
   /* Greedy evaluation of an environment that never truncates. */
@@ -519,19 +519,19 @@ static void test_buffer_too_small(void** state) {
   size_t len = 0;
 
   CHECK_ERR(xsq_env_state_features(f->grid, buf, 5, &len), XSQ_ERR_BUFFER_TOO_SMALL,
-            "xsq_env_state_features", "buffer_len", "76");
-  assert_int_equal(len, 38 * 2);
+            "xsq_env_state_features", "buffer_len", "78");
+  assert_int_equal(len, S1_FEATURE_LEN);
   CHECK_ERR(xsq_env_state_features(f->grid, buf, 75, &len), XSQ_ERR_BUFFER_TOO_SMALL,
             "xsq_env_state_features", "buffer_len");
-  assert_int_equal(len, 76);
+  assert_int_equal(len, S1_FEATURE_LEN);
   CHECK_ERR(xsq_env_action_features(f->grid, buf, 15, &len), XSQ_ERR_BUFFER_TOO_SMALL,
             "xsq_env_action_features", "buffer_len", "16");
   assert_int_equal(len, 16);
   CHECK_ERR(xsq_agent_get_q(f->agent, buf, 303, &len), XSQ_ERR_BUFFER_TOO_SMALL, "xsq_agent_get_q",
-            "buffer_len", "304");
-  assert_int_equal(len, 304);
+            "buffer_len", "312");
+  assert_int_equal(len, S1_Q_LEN);
   CHECK_ERR(xsq_env_solve(f->grid, 0.99, buf, 303, NULL), XSQ_ERR_BUFFER_TOO_SMALL, "xsq_env_solve",
-            "q_len", "304");
+            "q_len", "312");
   /* Nothing was written into a short buffer. */
   for (size_t k = 0; k < 400; ++k) assert_true(buf[k] == -7.0);
 
@@ -542,10 +542,10 @@ static void test_buffer_too_small(void** state) {
   assert_string_equal(text, "xyz");
 
   /* Exact sizes work. */
-  CHECK_OK(xsq_env_state_features(f->grid, buf, 76, &len));
+  CHECK_OK(xsq_env_state_features(f->grid, buf, S1_FEATURE_LEN, &len));
   CHECK_OK(xsq_env_action_features(f->grid, buf, 16, &len));
-  CHECK_OK(xsq_agent_get_q(f->agent, buf, 304, &len));
-  CHECK_OK(xsq_env_solve(f->grid, 0.99, buf, 304, NULL));
+  CHECK_OK(xsq_agent_get_q(f->agent, buf, S1_Q_LEN, &len));
+  CHECK_OK(xsq_env_solve(f->grid, 0.99, buf, S1_Q_LEN, NULL));
 }
 
 static void test_bad_gamma_for_solve(void** state) {

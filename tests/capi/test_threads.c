@@ -17,6 +17,7 @@
 
 #include <cmocka.h>
 
+#include "capi_check.h"
 #include "xsq/xsq.h"
 
 /* ---------------------------------------------------------------------------------------------
@@ -314,7 +315,7 @@ typedef struct shared_job {
   const xsq_similarity* f;
   int64_t seed;
   xsq_status status;
-  double q[38 * 8];
+  double q[S1_Q_LEN];
 } shared_job;
 
 static void* run_shared_job(void* arg) {
@@ -329,7 +330,7 @@ static void* run_shared_job(void* arg) {
   if (j->status == XSQ_OK) j->status = xsq_config_set_i64(o, "train.seed", j->seed);
   if (j->status == XSQ_OK) j->status = xsq_agent_create_with_similarity("xsq", e, NULL, j->f, &a);
   if (j->status == XSQ_OK) j->status = xsq_agent_train(a, e, o, NULL, NULL);
-  if (j->status == XSQ_OK) j->status = xsq_agent_get_q(a, j->q, 38 * 8, NULL);
+  if (j->status == XSQ_OK) j->status = xsq_agent_get_q(a, j->q, S1_Q_LEN, NULL);
   xsq_agent_destroy(a);
   xsq_config_destroy(o);
   xsq_env_destroy(e);

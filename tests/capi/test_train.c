@@ -136,7 +136,7 @@ static void test_train_scenario1_defaults(void** state) {
   assert_float_equal(eps, 0.25, 1e-15);
 
   const double best = optimum(e);
-  assert_float_equal(best, 95.0, 1e-9);
+  assert_float_equal(best, 94.0, 1e-9);
   assert_true(c->mean_return[0] < best); /* untrained: a random walk */
   double ret = 0.0;
   CHECK_OK(xsq_agent_evaluate(a, e, 21, 0, &ret));
@@ -167,7 +167,7 @@ static void test_train_same_seed_same_table(void** state) {
   double* q0 = get_q(a[0], &n0);
   double* q1 = get_q(a[1], &n1);
   double* q2 = get_q(a[2], &n2);
-  assert_int_equal(n0, 38 * 8);
+  assert_int_equal(n0, S1_Q_LEN);
   assert_int_equal(n1, n0);
   assert_int_equal(n2, n0);
   assert_memory_equal(q0, q1, n0 * sizeof(double));
@@ -513,7 +513,7 @@ static void test_step_by_step_training(void** state) {
   int32_t ns = 0, na = 0;
   CHECK_OK(xsq_agent_num_states(a, &ns));
   CHECK_OK(xsq_agent_num_actions(a, &na));
-  assert_int_equal(ns, 38);
+  assert_int_equal(ns, S1_STATES);
   assert_int_equal(na, 8);
   CHECK_OK(xsq_env_seed(e, 1));
   CHECK_OK(xsq_agent_seed(a, 2));
@@ -577,11 +577,11 @@ static void test_update_by_hand(void** state) {
   CHECK_OK(xsq_config_set_f64(c, "alpha", 0.5));
   CHECK_OK(xsq_config_set_f64(c, "gamma", 0.9));
   CHECK_OK(xsq_agent_create("q", e, c, &a));
-  double q[38 * 8];
-  for (int k = 0; k < 38 * 8; ++k) q[k] = 0.0;
+  double q[S1_Q_LEN];
+  for (int k = 0; k < S1_Q_LEN; ++k) q[k] = 0.0;
   q[1 * 8 + 3] = 10.0; /* max of state 1 */
   q[1 * 8 + 4] = -5.0;
-  CHECK_OK(xsq_agent_set_q(a, q, 38 * 8));
+  CHECK_OK(xsq_agent_set_q(a, q, S1_Q_LEN));
   double v = 0.0;
   /* Not terminated (or truncated): y = r + gamma max Q(s', .) = -1 + 9 = 8; Q += 0.5 (8 - 0). */
   CHECK_OK(xsq_agent_update(a, 0, 2, -1.0, 1, 0));
@@ -611,19 +611,19 @@ static void test_get_set_q(void** state) {
   CHECK_OK(xsq_agent_create("q", e, NULL, &a));
   size_t n = 0;
   CHECK_OK(xsq_agent_get_q(a, NULL, 0, &n));
-  assert_int_equal(n, 38 * 8);
+  assert_int_equal(n, S1_Q_LEN);
   double* zero = get_q(a, &n);
   for (size_t k = 0; k < n; ++k) assert_true(zero[k] == 0.0); /* zero-initialised */
 
-  double in[38 * 8], out[38 * 8 + 1];
-  for (int k = 0; k < 38 * 8; ++k) in[k] = (k % 17) * 0.25 - 1.0 + k * 1e-3;
-  CHECK_OK(xsq_agent_set_q(a, in, 38 * 8));
-  out[38 * 8] = 123.0;
-  CHECK_OK(xsq_agent_get_q(a, out, 38 * 8 + 1, &n));
-  assert_int_equal(n, 38 * 8);
+  double in[S1_Q_LEN], out[S1_Q_LEN + 1];
+  for (int k = 0; k < S1_Q_LEN; ++k) in[k] = (k % 17) * 0.25 - 1.0 + k * 1e-3;
+  CHECK_OK(xsq_agent_set_q(a, in, S1_Q_LEN));
+  out[S1_Q_LEN] = 123.0;
+  CHECK_OK(xsq_agent_get_q(a, out, S1_Q_LEN + 1, &n));
+  assert_int_equal(n, S1_Q_LEN);
   assert_memory_equal(in, out, sizeof in);
-  assert_true(out[38 * 8] == 123.0);
-  for (int32_t s = 0; s < 38; ++s) {
+  assert_true(out[S1_Q_LEN] == 123.0);
+  for (int32_t s = 0; s < S1_STATES; ++s) {
     for (int32_t b = 0; b < 8; ++b) {
       double v = 0.0;
       CHECK_OK(xsq_agent_get_q_value(a, s, b, &v));
@@ -632,17 +632,19 @@ static void test_get_set_q(void** state) {
   }
 
   /* Rejected tables leave the table as it was. */
-  double bad[38 * 8];
+  double bad[S1_Q_LEN];
   memcpy(bad, in, sizeof bad);
   bad[3] = NAN;
-  CHECK_ERR(xsq_agent_set_q(a, bad, 38 * 8), XSQ_ERR_NUMERIC, "xsq_agent_set_q", "values[3]");
+  CHECK_ERR(xsq_agent_set_q(a, bad, S1_Q_LEN), XSQ_ERR_NUMERIC, "xsq_agent_set_q", "values[3]");
   bad[3] = 0.0;
   bad[300] = -INFINITY;
-  CHECK_ERR(xsq_agent_set_q(a, bad, 38 * 8), XSQ_ERR_NUMERIC, "xsq_agent_set_q", "values[300]");
-  CHECK_ERR(xsq_agent_set_q(a, in, 38 * 8 - 1), XSQ_ERR_INVALID_ARGUMENT, "xsq_agent_set_q", "len");
-  CHECK_ERR(xsq_agent_set_q(a, in, 38 * 8 + 1), XSQ_ERR_INVALID_ARGUMENT, "xsq_agent_set_q", "len");
+  CHECK_ERR(xsq_agent_set_q(a, bad, S1_Q_LEN), XSQ_ERR_NUMERIC, "xsq_agent_set_q", "values[300]");
+  CHECK_ERR(xsq_agent_set_q(a, in, S1_Q_LEN - 1), XSQ_ERR_INVALID_ARGUMENT, "xsq_agent_set_q",
+            "len");
+  CHECK_ERR(xsq_agent_set_q(a, in, S1_Q_LEN + 1), XSQ_ERR_INVALID_ARGUMENT, "xsq_agent_set_q",
+            "len");
   CHECK_ERR(xsq_agent_set_q(a, in, 0), XSQ_ERR_INVALID_ARGUMENT, "xsq_agent_set_q", "len");
-  CHECK_OK(xsq_agent_get_q(a, out, 38 * 8, &n));
+  CHECK_OK(xsq_agent_get_q(a, out, S1_Q_LEN, &n));
   assert_memory_equal(in, out, sizeof in);
   free(zero);
   xsq_agent_destroy(a);

@@ -426,7 +426,7 @@ TEST(MakeAgent, EveryAlgorithmByName) {
   EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 5), shipped);
   GridWorld w = GridWorld::scenario(1);
   const double optimum = solve(w, 0.99).optimal_return;
-  ASSERT_EQ(optimum, 95.0);
+  ASSERT_EQ(optimum, 94.0);
   for (const auto& n : names) {
     Config c;
     c.set("similarity", std::string("test_inverse_distance"));
@@ -436,7 +436,7 @@ TEST(MakeAgent, EveryAlgorithmByName) {
     if (n == "qs") c.set("similarity", std::string("test_gaussian_narrow"));
     auto a = make_agent(n, w, c, xsq_test::test_factory());
     EXPECT_EQ(a->algorithm(), n);
-    EXPECT_EQ(a->num_states(), 38);
+    EXPECT_EQ(a->num_states(), 39);
     EXPECT_EQ(a->num_actions(), 8);
     TrainOptions o;
     o.steps = 20000;

@@ -153,7 +153,7 @@ TEST(GridModel, OutcomesFollowSlip) {
     total += out[b].probability;
   }
   EXPECT_NEAR(total, 1.0, 1e-15);
-  EXPECT_TRUE(slip.is_terminal(slip.state_id(3, 6)));
+  EXPECT_TRUE(slip.is_terminal(slip.state_id(1, 6)));  // map B's goal
   EXPECT_FALSE(slip.is_terminal(slip.start_state()));
   ASSERT_EQ(slip.start_distribution().size(), 1u);
   EXPECT_EQ(slip.start_distribution()[0].state, slip.start_state());

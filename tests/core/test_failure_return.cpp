@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "test_util.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
 #include "xsq/core/environment_registry.hpp"
@@ -95,12 +96,17 @@ TEST(FailureReturn, FailedRunCountOnSyntheticTaxiCurves) {
 }
 
 TEST(RunnerOptimum, FiniteHorizonEqualsSolveOnThePapersScenarios) {
-  const double expected[] = {95.0, 89.0, 84.0};
+  const double expected[] = {94.0, 88.0, 81.0};    // map B, the built-in map
+  const double expected_a[] = {95.0, 89.0, 84.0};  // map A, the first release's
   for (int32_t k = 1; k <= 3; ++k) {
     const GridWorld g = grid(k);
     const double fh = finite_horizon_value(g, g.max_steps());
     EXPECT_EQ(fh, solve(g, 0.99).optimal_return) << "scenario " << k;  // bit equality
     EXPECT_EQ(fh, expected[k - 1]) << "scenario " << k;
+    const GridWorld a = xsq::test::map_a_scenario(k);
+    const double fh_a = finite_horizon_value(a, a.max_steps());
+    EXPECT_EQ(fh_a, solve(a, 0.99).optimal_return) << "map A, scenario " << k;
+    EXPECT_EQ(fh_a, expected_a[k - 1]) << "map A, scenario " << k;
   }
 }
 

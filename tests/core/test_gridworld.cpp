@@ -15,6 +15,8 @@
 
 namespace {
 using xsq::test::error_of;
+using xsq::test::map_a;
+using xsq::test::map_a_scenario;
 
 using xsq::ActionFeatures;
 using xsq::Cell;
@@ -50,21 +52,34 @@ GridOptions opts(int32_t cell_size, int32_t actions = 8, double slip = 0.0) {
 // Map parsing
 
 TEST(MapParse, BuiltinMap) {
+  // Map B (docs/gridworld.md): start at the bottom-left corner, the goal on the right edge.
   const GridMap m = GridMap::parse(xsq::builtin_base_map());
   EXPECT_EQ(m.rows, 7);
   EXPECT_EQ(m.cols, 7);
-  EXPECT_EQ(m.start_row, 1);
-  EXPECT_EQ(m.start_col, 1);
-  EXPECT_EQ(m.at(1, 1), Cell::Start);
-  EXPECT_EQ(m.at(1, 3), Cell::Obstacle);
+  EXPECT_EQ(m.start_row, 6);
+  EXPECT_EQ(m.start_col, 0);
+  EXPECT_EQ(m.at(6, 0), Cell::Start);
+  EXPECT_EQ(m.at(1, 6), Cell::Goal);
   EXPECT_EQ(m.at(2, 5), Cell::Cliff);
-  EXPECT_EQ(m.at(3, 6), Cell::Goal);
-  EXPECT_EQ(m.at(6, 6), Cell::Open);
+  EXPECT_EQ(m.at(3, 6), Cell::Obstacle);
+  EXPECT_EQ(m.at(6, 2), Cell::Cliff);
+  EXPECT_EQ(m.at(0, 0), Cell::Open);
   EXPECT_EQ(m.to_string(), std::string(xsq::builtin_base_map()));
 }
 
 TEST(MapParse, BuiltinMapIsSpecMap) {
   EXPECT_EQ(std::string(xsq::builtin_base_map()),
+            ".......\n"
+            "......G\n"
+            ".....~~\n"
+            "......#\n"
+            "..~.~.#\n"
+            "..~.~..\n"
+            "S.~.~..\n");
+  // The shipped map files: map-b.map is the built-in map, map-a.map the first release's.
+  const std::string dir = std::string(XSQ_TEST_FIXTURES) + "/maps/";
+  EXPECT_EQ(GridMap::load(dir + "map-b.map").to_string(), std::string(xsq::builtin_base_map()));
+  EXPECT_EQ(map_a().to_string(),
             ".......\n"
             ".S.#...\n"
             "...#.~.\n"
@@ -259,8 +274,10 @@ TEST(GridScenario, Options) {
 }
 
 TEST(GridScenario, StateCounts) {
-  const int32_t expected[] = {38, 152, 342};
+  const int32_t expected[] = {39, 156, 351};  // map B: 49 cells less 10 cliffs/obstacles, times k^2
+  const int32_t map_a_states[] = {38, 152, 342};
   for (int32_t k = 1; k <= 3; ++k) {
+    EXPECT_EQ(map_a_scenario(k).num_states(), map_a_states[k - 1]) << "map A, scenario " << k;
     const GridWorld w = GridWorld::scenario(k);
     EXPECT_EQ(w.num_states(), expected[k - 1]) << "scenario " << k;
     EXPECT_EQ(w.num_actions(), 8);
@@ -278,7 +295,7 @@ TEST(GridScaling, StartCell) {
   // (c*r_S + (c-1)/2, c*col_S + (c-1)/2) with the start at base (1, 1).
   const std::pair<int32_t, int32_t> expected[] = {{1, 1}, {2, 2}, {4, 4}};
   for (int32_t k = 1; k <= 3; ++k) {
-    const GridWorld w = GridWorld::scenario(k);
+    const GridWorld w = map_a_scenario(k);
     EXPECT_EQ(w.coords(w.start_state()), expected[k - 1]) << "scenario " << k;
     EXPECT_EQ(w.fine_cell(expected[k - 1].first, expected[k - 1].second), Cell::Start);
   }
@@ -289,7 +306,7 @@ TEST(GridScaling, StartCell) {
 
 TEST(GridScaling, OnlyOneStartFineCell) {
   for (int32_t k = 1; k <= 3; ++k) {
-    const GridWorld w = GridWorld::scenario(k);
+    const GridWorld w = map_a_scenario(k);
     int32_t starts = 0, opens_in_base_start = 0;
     for (int32_t r = 0; r < w.rows(); ++r) {
       for (int32_t c = 0; c < w.cols(); ++c) {
@@ -306,7 +323,7 @@ TEST(GridScaling, OnlyOneStartFineCell) {
 }
 
 TEST(GridScaling, FineCellsKeepTheirType) {
-  const GridWorld w = GridWorld::scenario(3);
+  const GridWorld w = map_a_scenario(3);
   const GridMap& b = w.base();
   for (int32_t r = 0; r < w.rows(); ++r) {
     for (int32_t c = 0; c < w.cols(); ++c) {
@@ -325,7 +342,7 @@ TEST(GridScaling, FineCellsKeepTheirType) {
 
 TEST(GridScaling, GoalCells) {
   for (int32_t k = 1; k <= 3; ++k) {
-    const GridWorld w = GridWorld::scenario(k);
+    const GridWorld w = map_a_scenario(k);
     std::set<std::pair<int32_t, int32_t>> goals;
     for (int32_t s = 0; s < w.num_states(); ++s) {
       if (w.is_goal(s)) goals.insert(w.coords(s));
@@ -340,7 +357,7 @@ TEST(GridScaling, GoalCells) {
 
 TEST(GridStates, IdCoordsRoundTripRowMajor) {
   for (int32_t k = 1; k <= 3; ++k) {
-    const GridWorld w = GridWorld::scenario(k);
+    const GridWorld w = map_a_scenario(k);
     std::pair<int32_t, int32_t> prev{-1, -1};
     for (int32_t s = 0; s < w.num_states(); ++s) {
       const auto rc = w.coords(s);
@@ -363,7 +380,7 @@ TEST(GridStates, IdCoordsRoundTripRowMajor) {
     EXPECT_EQ(w.state_id(w.rows(), 0), -1);
     EXPECT_EQ(w.state_id(0, w.cols()), -1);
   }
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   EXPECT_EQ(w.state_id(1, 3), -1);  // obstacle
   EXPECT_EQ(w.state_id(2, 5), -1);  // cliff
   EXPECT_EQ(w.state_id(0, 0), 0);
@@ -396,7 +413,7 @@ TEST(GridActions, MoveVectors) {
 
 TEST(GridActions, ActionCounts) {
   for (int32_t n : {4, 5, 8, 9}) {
-    const GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(1, n));
+    const GridWorld w(map_a(), opts(1, n));
     EXPECT_EQ(w.num_actions(), n);
     EXPECT_EQ(w.action_features().rows(), n);
     // From the start (1,1), every action with a non-zero move reaches a distinct open neighbour.
@@ -408,7 +425,7 @@ TEST(GridActions, ActionCounts) {
 }
 
 TEST(GridDynamics, DirectionsNorthIsRowMinusOne) {
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   const int32_t s = w.start_state();                                   // (1, 1)
   EXPECT_EQ(w.coords(w.move(s, 0).next_state), std::make_pair(0, 1));  // N
   EXPECT_EQ(w.coords(w.move(s, 1).next_state), std::make_pair(1, 2));  // E
@@ -421,14 +438,14 @@ TEST(GridDynamics, DirectionsNorthIsRowMinusOne) {
 }
 
 TEST(GridDynamics, StepRewardOnOrdinaryMove) {
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   const auto r = w.move(w.start_state(), 1);
   EXPECT_EQ(r.reward, -1.0);
   EXPECT_FALSE(r.terminated);
 }
 
 TEST(GridDynamics, StayAtTheEdge) {
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   const int32_t corner = w.state_id(0, 0);
   for (int32_t a : {0, 3, 7, 4, 6}) {  // N, W, NW, NE, SW leave the grid
     const auto r = w.move(corner, a);
@@ -441,7 +458,7 @@ TEST(GridDynamics, StayAtTheEdge) {
 }
 
 TEST(GridDynamics, StayOnObstacle) {
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   const int32_t s = w.state_id(1, 2);
   for (int32_t a : {1, 5}) {  // E -> (1,3) '#', SE -> (2,3) '#'
     const auto r = w.move(s, a);
@@ -453,7 +470,7 @@ TEST(GridDynamics, StayOnObstacle) {
 
 TEST(GridDynamics, CliffSendsToStart) {
   for (int32_t k = 1; k <= 3; ++k) {
-    const GridWorld w = GridWorld::scenario(k);
+    const GridWorld w = map_a_scenario(k);
     // The fine cell just west of the base cliff (2, 5), moving east.
     const int32_t s = w.state_id(2 * k, 5 * k - 1);
     ASSERT_GE(s, 0);
@@ -462,13 +479,13 @@ TEST(GridDynamics, CliffSendsToStart) {
     EXPECT_EQ(r.reward, -1.0);
     EXPECT_FALSE(r.terminated);
   }
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   const auto r = w.move(w.state_id(4, 2), 6);  // SW -> (5, 1) '~'
   EXPECT_EQ(r.next_state, w.start_state());
 }
 
 TEST(GridDynamics, EnteringGoal) {
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   const int32_t goal = w.state_id(3, 6);
   ASSERT_TRUE(w.is_goal(goal));
   for (auto [s, a] : {std::make_pair(w.state_id(2, 6), 2), std::make_pair(w.state_id(4, 6), 0)}) {
@@ -483,7 +500,7 @@ TEST(GridDynamics, EnteringGoal) {
 
 TEST(GridDynamics, SteppingFromGoalIsLikeAnyState) {
   // Documented: reward and termination depend on the state the step ends in.
-  const GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(1, 9));
+  const GridWorld w(map_a(), opts(1, 9));
   const int32_t goal = w.state_id(3, 6);
   const auto out = w.move(goal, 0);  // N -> (2, 6), an open cell
   EXPECT_EQ(out.next_state, w.state_id(2, 6));
@@ -503,7 +520,7 @@ TEST(GridDynamics, SteppingFromGoalIsLikeAnyState) {
 
 TEST(GridDynamics, StayAction) {
   for (int32_t n : {5, 9}) {
-    const GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(2, n));
+    const GridWorld w(map_a(), opts(2, n));
     const auto r = w.move(w.start_state(), n - 1);
     EXPECT_EQ(r.next_state, w.start_state());
     EXPECT_EQ(r.reward, -1.0);
@@ -512,7 +529,7 @@ TEST(GridDynamics, StayAction) {
 }
 
 TEST(GridDynamics, ScaledMovesAreOneFineCell) {
-  const GridWorld w = GridWorld::scenario(3);
+  const GridWorld w = map_a_scenario(3);
   const int32_t s = w.start_state();  // (4, 4)
   EXPECT_EQ(w.coords(w.move(s, 1).next_state), std::make_pair(4, 5));
   EXPECT_EQ(w.coords(w.move(s, 5).next_state), std::make_pair(5, 5));
@@ -522,7 +539,7 @@ TEST(GridDynamics, ScaledMovesAreOneFineCell) {
 }
 
 TEST(GridDynamics, ResetDrawsNothingAndStepIsValidated) {
-  GridWorld w = GridWorld::scenario(2);
+  GridWorld w = map_a_scenario(2);
   Rng a(42), b(42);
   EXPECT_EQ(w.reset(a), w.start_state());
   EXPECT_EQ(a.next_u64(), b.next_u64());
@@ -535,7 +552,7 @@ TEST(GridDynamics, ResetDrawsNothingAndStepIsValidated) {
 }
 
 TEST(GridDynamics, StepWithoutSlipDrawsNothing) {
-  GridWorld w = GridWorld::scenario(1);
+  GridWorld w = map_a_scenario(1);
   Rng a(7), b(7);
   for (int32_t a_id = 0; a_id < 8; ++a_id) {
     const auto r = w.step(w.start_state(), a_id, a);
@@ -550,7 +567,7 @@ TEST(GridDynamics, StepWithoutSlipDrawsNothing) {
 TEST(GridSlip, DrawOrder) {
   // One uniform() for the slip test, then bounded(A - 1) among the other actions.
   const double slip = 0.4;
-  GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(1, 8, slip));
+  GridWorld w(map_a(), opts(1, 8, slip));
   Rng rng(123), mirror(123);
   const int32_t s = w.start_state();
   int32_t slipped = 0;
@@ -574,7 +591,7 @@ TEST(GridSlip, Frequencies) {
   // probability 0.7 and each of the 7 others with 0.3 / 7.
   const double slip = 0.3;
   const int32_t n = 100000;
-  GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(1, 8, slip));
+  GridWorld w(map_a(), opts(1, 8, slip));
   const int32_t s = w.start_state();
   std::map<int32_t, int32_t> direction_of;
   for (int32_t a = 0; a < 8; ++a) direction_of[w.move(s, a).next_state] = a;
@@ -595,7 +612,7 @@ TEST(GridSlip, Frequencies) {
 }
 
 TEST(GridSlip, SlipOneNeverTakesTheChosenAction) {
-  GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(1, 4, 1.0));
+  GridWorld w(map_a(), opts(1, 4, 1.0));
   const int32_t s = w.start_state();
   const int32_t north = w.move(s, 0).next_state;
   Rng rng(9);
@@ -609,7 +626,7 @@ TEST(GridSlip, SlipOneNeverTakesTheChosenAction) {
 }
 
 TEST(GridSlip, DeterministicGivenTheRng) {
-  GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(2, 8, 0.25));
+  GridWorld w(map_a(), opts(2, 8, 0.25));
   Rng a(77), b(77);
   int32_t sa = w.reset(a), sb = w.reset(b);
   for (int32_t i = 0; i < 500; ++i) {
@@ -628,11 +645,11 @@ TEST(GridSlip, DeterministicGivenTheRng) {
 TEST(GridFeatures, StateFeaturesUnitCellsFine) {
   GridOptions o = opts(2);
   o.features = StateFeatures::Unit;
-  const GridWorld unit(GridMap::parse(xsq::builtin_base_map()), o);
+  const GridWorld unit(map_a(), o);
   o.features = StateFeatures::Cells;
-  const GridWorld cells(GridMap::parse(xsq::builtin_base_map()), o);
+  const GridWorld cells(map_a(), o);
   o.features = StateFeatures::Fine;
-  const GridWorld fine(GridMap::parse(xsq::builtin_base_map()), o);
+  const GridWorld fine(map_a(), o);
   const int32_t s0 = 0;                    // fine (0, 0)
   const int32_t st = unit.start_state();   // fine (2, 2)
   const int32_t g = unit.state_id(7, 13);  // a fine goal cell
@@ -654,7 +671,7 @@ TEST(GridFeatures, StateFeaturesUnitCellsFine) {
 TEST(GridFeatures, CellsAtCellSizeThreeCentreTheBaseCell) {
   GridOptions o = opts(3);
   o.features = StateFeatures::Cells;
-  const GridWorld w(GridMap::parse(xsq::builtin_base_map()), o);
+  const GridWorld w(map_a(), o);
   const int32_t st = w.start_state();  // (4, 4): the centre of base cell (1, 1)
   EXPECT_DOUBLE_EQ(w.state_features()(st, 0), 1.5);
   EXPECT_DOUBLE_EQ(w.state_features()(st, 1), 1.5);
@@ -673,7 +690,7 @@ TEST(GridFeatures, UnitUsesTheLongerSide) {
 }
 
 TEST(GridFeatures, ActionVectorsWithoutSlip) {
-  const GridWorld w = GridWorld::scenario(1);
+  const GridWorld w = map_a_scenario(1);
   const auto& m = w.action_features();
   ASSERT_EQ(m.cols(), 2);
   EXPECT_EQ(m(0, 0), -1.0);
@@ -692,7 +709,7 @@ TEST(GridFeatures, ActionVectorsWithoutSlip) {
 TEST(GridFeatures, ActionVectorsWithSlip) {
   // 8 actions, slip 0.3: N -> 0.7*(-1, 0) + 0.3*mean(others); the others sum to (1, 0), so
   // (-0.7 + 0.3/7, 0) = (-0.657142857..., 0).
-  const GridWorld w(GridMap::parse(xsq::builtin_base_map()), opts(1, 8, 0.3));
+  const GridWorld w(map_a(), opts(1, 8, 0.3));
   const auto& m = w.action_features();
   EXPECT_NEAR(m(0, 0), -0.7 + 0.3 / 7, 1e-15);
   EXPECT_NEAR(m(0, 1), 0.0, 1e-15);
@@ -700,7 +717,7 @@ TEST(GridFeatures, ActionVectorsWithSlip) {
   EXPECT_NEAR(m(4, 1), 0.657142857142857, 1e-14);
   // 5 actions, slip 0.2: N -> 0.8*(-1, 0) + 0.2*((0,1)+(1,0)+(0,-1)+(0,0))/4 = (-0.75, 0);
   // stay -> 0.2 * mean of the 4 moves = (0, 0).
-  const GridWorld five(GridMap::parse(xsq::builtin_base_map()), opts(1, 5, 0.2));
+  const GridWorld five(map_a(), opts(1, 5, 0.2));
   EXPECT_NEAR(five.action_features()(0, 0), -0.75, 1e-15);
   EXPECT_NEAR(five.action_features()(0, 1), 0.0, 1e-15);
   EXPECT_NEAR(five.action_features()(2, 0), 0.75, 1e-15);
@@ -711,18 +728,18 @@ TEST(GridFeatures, ActionVectorsWithSlip) {
 TEST(GridFeatures, ActionLengths) {
   GridOptions o = opts(1, 8);
   o.action_features = ActionFeatures::Length;
-  const GridWorld w(GridMap::parse(xsq::builtin_base_map()), o);
+  const GridWorld w(map_a(), o);
   ASSERT_EQ(w.action_features().cols(), 1);
   EXPECT_DOUBLE_EQ(w.action_features()(0, 0), 1.0);
   EXPECT_DOUBLE_EQ(w.action_features()(3, 0), 1.0);
   EXPECT_DOUBLE_EQ(w.action_features()(5, 0), std::sqrt(2.0));
   o.slip = 0.3;
-  const GridWorld s(GridMap::parse(xsq::builtin_base_map()), o);
+  const GridWorld s(map_a(), o);
   EXPECT_NEAR(s.action_features()(0, 0), 0.657142857142857, 1e-14);
   EXPECT_NEAR(s.action_features()(6, 0), 0.657142857142857 * std::sqrt(2.0), 1e-14);
   o.slip = 0.0;
   o.actions = 9;
-  const GridWorld nine(GridMap::parse(xsq::builtin_base_map()), o);
+  const GridWorld nine(map_a(), o);
   EXPECT_EQ(nine.action_features()(8, 0), 0.0);
 }
 
@@ -730,7 +747,7 @@ TEST(GridFeatures, ActionLengths) {
 // Option validation
 
 TEST(GridOptionsCheck, CellSize) {
-  const GridMap m = GridMap::parse(xsq::builtin_base_map());
+  const GridMap m = map_a();
   for (int32_t c : {0, -1, std::numeric_limits<int32_t>::min()}) {
     EXPECT_CONTAINS(error_of([&] { GridWorld(m, opts(c)); }, ErrorCode::OutOfRange), "cell_size");
   }
@@ -741,7 +758,7 @@ TEST(GridOptionsCheck, CellSize) {
 }
 
 TEST(GridOptionsCheck, Actions) {
-  const GridMap m = GridMap::parse(xsq::builtin_base_map());
+  const GridMap m = map_a();
   for (int32_t a : {0, 3, 6, 7, 10, -4}) {
     const std::string msg = error_of([&] { GridWorld(m, opts(1, a)); }, ErrorCode::InvalidArgument);
     EXPECT_CONTAINS(msg, "actions");
@@ -750,7 +767,7 @@ TEST(GridOptionsCheck, Actions) {
 }
 
 TEST(GridOptionsCheck, Slip) {
-  const GridMap m = GridMap::parse(xsq::builtin_base_map());
+  const GridMap m = map_a();
   for (double s : {-0.01, 1.01, std::numeric_limits<double>::quiet_NaN(),
                    std::numeric_limits<double>::infinity()}) {
     EXPECT_CONTAINS(error_of([&] { GridWorld(m, opts(1, 8, s)); }, ErrorCode::OutOfRange), "slip");
@@ -760,7 +777,7 @@ TEST(GridOptionsCheck, Slip) {
 }
 
 TEST(GridOptionsCheck, MaxSteps) {
-  const GridMap m = GridMap::parse(xsq::builtin_base_map());
+  const GridMap m = map_a();
   GridOptions o = opts(1);
   o.max_steps = 0;
   EXPECT_CONTAINS(error_of([&] { GridWorld(m, o); }, ErrorCode::OutOfRange), "max_steps");
@@ -771,7 +788,7 @@ TEST(GridOptionsCheck, MaxSteps) {
 }
 
 TEST(GridOptionsCheck, FeatureEnums) {
-  const GridMap m = GridMap::parse(xsq::builtin_base_map());
+  const GridMap m = map_a();
   GridOptions o = opts(1);
   o.features = static_cast<StateFeatures>(7);
   EXPECT_CONTAINS(error_of([&] { GridWorld(m, o); }, ErrorCode::InvalidArgument), "features");

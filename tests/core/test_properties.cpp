@@ -206,11 +206,12 @@ TEST(TrainingStreams, GoldenValuesOfTheDerivation) {
 }
 
 TEST(TrainingStreams, GoldenChecksumOfASlipRun) {
-  // Scenario 1 with slip 0.2, Q-learning, 5000 steps, seed 11: the sum of the table and the last
-  // point of the curve are pinned (a change of any stream or of the slip draw changes them).
+  // Scenario 1 of map A (the first release's map, where the values were pinned) with slip 0.2,
+  // Q-learning, 5000 steps, seed 11: the sum of the table and the last point of the curve are
+  // pinned (a change of any stream or of the slip draw changes them).
   GridOptions g = scenario_options(1);
   g.slip = 0.2;
-  GridWorld w(GridMap::parse(builtin_base_map(), "<builtin>"), g);
+  GridWorld w(xsq::test::map_a(), g);
   EpsilonSchedule eps;
   eps.kind = EpsilonSchedule::Kind::Linear;
   eps.start = 1.0;

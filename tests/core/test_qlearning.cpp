@@ -204,12 +204,12 @@ TEST(Training, EpisodeTruncatesAtMaxSteps) {
   EXPECT_THROW(ep.step(0, rng), Error);
 }
 
-// docs/protocol.md parameters (the defaults): Q-learning reaches the value-iteration optimum (95)
+// docs/protocol.md parameters (the defaults): Q-learning reaches the value-iteration optimum (94)
 // on scenario 1 within 80,000 steps, for each of 5 seeds.
 TEST(Training, QLearningReachesOptimumOnScenario1) {
   GridWorld w = GridWorld::scenario(1);
   const double optimum = solve(w, 0.99).optimal_return;
-  ASSERT_EQ(optimum, 95.0);
+  ASSERT_EQ(optimum, 94.0);
   for (uint64_t seed = 0; seed < 5; ++seed) {
     auto agent = make_agent("q", w, Config{});
     TrainOptions o;

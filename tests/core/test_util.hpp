@@ -7,6 +7,7 @@
 
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/gridworld.hpp"
 
 // Expects `needle` in `haystack` (a message), and prints the message when it is not.
 #define EXPECT_CONTAINS(haystack, needle) \
@@ -34,6 +35,16 @@ inline EpsilonSchedule constant_epsilon(double e) {
   s.kind = EpsilonSchedule::Kind::Constant;
   s.start = e;
   return s;
+}
+
+// The first release's built-in map ("map A"), shipped as a map file: the tests that pin its
+// geometry and its optima run on it (the built-in scenarios use map B).
+inline GridMap map_a() {
+  return GridMap::load(std::string(XSQ_TEST_FIXTURES) + "/maps/map-a.map");
+}
+// Scenario k's options on map A.
+inline GridWorld map_a_scenario(int32_t k) {
+  return GridWorld(map_a(), scenario_options(k));
 }
 
 }  // namespace xsq::test

@@ -36,6 +36,11 @@ GridWorld builtin(int32_t cell_size, int32_t actions, double slip = 0.0, int32_t
                    opts(cell_size, actions, slip, max_steps));
 }
 
+// The first release's map (map A), shipped as a map file.
+GridWorld map_a(int32_t cell_size, int32_t actions) {
+  return GridWorld(xsq::test::map_a(), opts(cell_size, actions));
+}
+
 // Largest |Q(s,a) - (B Q)(s,a)| over non-goal states, with B the Bellman optimality operator
 // written independently of the solver (slip: 1 - slip on the chosen move, slip/(A-1) on others).
 double bellman_residual(const GridWorld& w, const xsq::Matrix& q, double gamma) {
@@ -112,35 +117,43 @@ TEST(ValueIteration, TiesPickTheLowestAction) {
   EXPECT_DOUBLE_EQ(sol.optimal_return, 99.0);
 }
 
+// Map B (the built-in map): 94, 88 and 81 with 8 (or 9) actions; map A: 95, 89 and 84.
 TEST(ValueIteration, ScenarioReturnsEightActions) {
-  const double expected[] = {95.0, 89.0, 84.0};
+  const double expected[] = {94.0, 88.0, 81.0};
+  const double expected_a[] = {95.0, 89.0, 84.0};
   for (int32_t k = 1; k <= 3; ++k) {
     const xsq::Solution sol = xsq::solve(GridWorld::scenario(k), 0.99);
     EXPECT_DOUBLE_EQ(sol.optimal_return, expected[k - 1]) << "scenario " << k;
     EXPECT_DOUBLE_EQ(xsq::solve(builtin(k, 9), 0.99).optimal_return, expected[k - 1]) << k;
+    for (int32_t n : {8, 9})
+      EXPECT_DOUBLE_EQ(xsq::solve(map_a(k, n), 0.99).optimal_return, expected_a[k - 1]) << k;
   }
 }
 
+// Map B: 90, 80 and 70 with 4 (or 5) actions; map A: 92, 85 and 78.
 TEST(ValueIteration, ScenarioReturnsFourActions) {
-  const double expected[] = {92.0, 85.0, 78.0};
+  const double expected[] = {90.0, 80.0, 70.0};
+  const double expected_a[] = {92.0, 85.0, 78.0};
   for (int32_t k = 1; k <= 3; ++k) {
-    EXPECT_DOUBLE_EQ(xsq::solve(builtin(k, 4), 0.99).optimal_return, expected[k - 1]) << k;
-    EXPECT_DOUBLE_EQ(xsq::solve(builtin(k, 5), 0.99).optimal_return, expected[k - 1]) << k;
+    for (int32_t n : {4, 5}) {
+      EXPECT_DOUBLE_EQ(xsq::solve(builtin(k, n), 0.99).optimal_return, expected[k - 1]) << k;
+      EXPECT_DOUBLE_EQ(xsq::solve(map_a(k, n), 0.99).optimal_return, expected_a[k - 1]) << k;
+    }
   }
 }
 
 TEST(ValueIteration, DeterministicQMatchesShortestPath) {
-  // Scenario 1: 6 moves from the start, so V(start) = -sum_{t<5} 0.99^t + 0.99^5 * 100.
+  // Scenario 1: 7 moves from the start, so V(start) = -sum_{t<6} 0.99^t + 0.99^6 * 100.
   const GridWorld w = GridWorld::scenario(1);
   const xsq::Solution sol = xsq::solve(w, 0.99);
   double v = 0.0;
-  for (int t = 0; t < 5; ++t) v -= std::pow(0.99, t);
-  v += std::pow(0.99, 5) * 100.0;
+  for (int t = 0; t < 6; ++t) v -= std::pow(0.99, t);
+  v += std::pow(0.99, 6) * 100.0;
   EXPECT_NEAR(sol.q.row(w.start_state()).maxCoeff(), v, 1e-9);
   // Undiscounted (gamma = 1) Q* is the return itself.
   const xsq::Solution undiscounted = xsq::solve(w, 1.0);
-  EXPECT_NEAR(undiscounted.q.row(w.start_state()).maxCoeff(), 95.0, 1e-9);
-  EXPECT_DOUBLE_EQ(undiscounted.optimal_return, 95.0);
+  EXPECT_NEAR(undiscounted.q.row(w.start_state()).maxCoeff(), 94.0, 1e-9);
+  EXPECT_DOUBLE_EQ(undiscounted.optimal_return, 94.0);
 }
 
 TEST(ValueIteration, GoalRowsAreZeroAndBellmanHolds) {
@@ -157,7 +170,7 @@ TEST(ValueIteration, GoalRowsAreZeroAndBellmanHolds) {
 }
 
 TEST(ValueIteration, SlipLowersTheReturnAndBellmanHolds) {
-  const double deterministic[] = {95.0, 89.0, 84.0};
+  const double deterministic[] = {94.0, 88.0, 81.0};
   for (int32_t k = 1; k <= 3; ++k) {
     for (double slip : {0.1, 0.3}) {
       const GridWorld w = builtin(k, 8, slip);
@@ -176,9 +189,9 @@ TEST(ValueIteration, SlipLowersTheReturnAndBellmanHolds) {
 }
 
 TEST(ValueIteration, TruncationAtMaxSteps) {
-  // The shortest path of scenario 1 has 6 moves.
-  EXPECT_DOUBLE_EQ(xsq::solve(builtin(1, 8, 0.0, 5), 0.99).optimal_return, -5.0);
-  EXPECT_DOUBLE_EQ(xsq::solve(builtin(1, 8, 0.0, 6), 0.99).optimal_return, 95.0);
+  // The shortest path of scenario 1 has 7 moves.
+  EXPECT_DOUBLE_EQ(xsq::solve(builtin(1, 8, 0.0, 6), 0.99).optimal_return, -6.0);
+  EXPECT_DOUBLE_EQ(xsq::solve(builtin(1, 8, 0.0, 7), 0.99).optimal_return, 94.0);
 }
 
 TEST(ValueIteration, UnreachableGoalGivesMinimumReturn) {
@@ -210,14 +223,14 @@ TEST(ValueIteration, ArgumentChecks) {
 }  // namespace
 
 // finite_horizon_value: the optimum within a step limit, on the built-in map at cell size 1 with 8
-// actions (a shortest path of 6 moves, the last into the goal: 95).
+// actions (a shortest path of 7 moves, the last into the goal: 94).
 TEST(FiniteHorizon, DeterministicShortestPath) {
   const GridWorld w = builtin(1, 8);
   EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 0), 0.0);
-  // Within 5 steps the goal cannot be reached: 5 steps of -1.
-  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 5), -5.0);
-  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 6), 95.0);
-  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 200), 95.0);
+  // Within 6 steps the goal cannot be reached: 6 steps of -1.
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 6), -6.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 7), 94.0);
+  EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 200), 94.0);
   EXPECT_DOUBLE_EQ(xsq::finite_horizon_value(w, 200), xsq::solve(w, 1.0).optimal_return);
 }
 

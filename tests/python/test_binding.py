@@ -35,13 +35,13 @@ def test_config_types_and_errors():
 
 def test_scenarios_and_gym_step():
     with xsq.Env.scenario(1) as env:
-        assert (env.num_states, env.num_actions, env.max_steps) == (38, 8, 200)
+        assert (env.num_states, env.num_actions, env.max_steps) == (39, 8, 200)
         s, info = env.reset(seed=3)
         assert info == {}
-        assert env.coords(s) == (1, 1)
+        assert env.coords(s) == (6, 0)  # the start, bottom left
         s2, r, term, trunc, _ = env.step(0)  # north
-        assert env.coords(s2) == (0, 1) and r == -1.0 and not term and not trunc
-    assert xsq.Env.scenario(3).num_states == 342
+        assert env.coords(s2) == (5, 0) and r == -1.0 and not term and not trunc
+    assert xsq.Env.scenario(3).num_states == 351
     assert xsq.Env.scenario(1, {"env.actions": 4}).num_actions == 4
 
 
@@ -75,7 +75,7 @@ def test_errors_map_to_builtin_exceptions():
 def test_train_reaches_optimum_and_is_reproducible():
     env = xsq.Env.scenario(1)
     _, optimum = env.solve()
-    assert optimum == 95.0
+    assert optimum == 94.0
     a, b = xsq.Agent("q", env), xsq.Agent("q", env)
     curve = a.train(env, seed=1)
     assert len(curve) == 161 and curve[0][0] == 0 and curve[-1][0] == 80000
@@ -134,7 +134,7 @@ def test_environments_by_name():
     assert "grid" in xsq.environments()
     a = xsq.Env.create("grid", {"env.cell_size": 2})
     b = xsq.Env.scenario(2)
-    assert (a.num_states, a.num_actions) == (b.num_states, b.num_actions) == (152, 8)
+    assert (a.num_states, a.num_actions) == (b.num_states, b.num_actions) == (156, 8)
     assert a.solve()[1] == b.solve()[1]
     with pytest.raises(xsq.XsqKeyError) as e:
         xsq.Env.create("no_such_env")

@@ -55,11 +55,11 @@ def test_arrays_out():
     env = xsq.Env.scenario(1)
     agent = xsq.Agent("q", env)
     q = agent.q()
-    assert isinstance(q, np.ndarray) and q.shape == (38, 8) and q.dtype == np.float64
+    assert isinstance(q, np.ndarray) and q.shape == (39, 8) and q.dtype == np.float64
     xs, ms = env.state_features(), env.action_features()
-    assert xs.shape == (38, 2) and ms.shape == (8, 2) and xs.dtype == np.float64
+    assert xs.shape == (39, 2) and ms.shape == (8, 2) and xs.dtype == np.float64
     qstar, ret = env.solve()
-    assert isinstance(qstar, np.ndarray) and qstar.shape == (38, 8) and ret == 95.0
+    assert isinstance(qstar, np.ndarray) and qstar.shape == (39, 8) and ret == 94.0
     curve = agent.train(env, steps=1000, eval_every=500, eval_episodes=2)
     assert isinstance(curve, np.ndarray) and curve.shape == (3, 2) and curve.dtype == np.float64
     assert list(curve[:, 0]) == [0, 500, 1000]
@@ -80,9 +80,9 @@ def test_numpy_scalars_in():
     agent.update(np.int64(s), np.int32(a), np.float64(r), np.int64(s2), np.bool_(term))
     agent.update(s, a, np.float32(-1.0), s2, False, next_action=np.int8(2))
     assert agent.steps == 2
-    assert env.coords(np.int64(s)) == (1, 1)
-    assert env.state_id(np.int64(1), np.int64(1)) == s
-    assert agent.evaluate(env, episodes=np.int64(2), seed=np.uint64(1)) <= 95.0
+    assert env.coords(np.int64(s)) == (6, 0)
+    assert env.state_id(np.int64(6), np.int64(0)) == s
+    assert agent.evaluate(env, episodes=np.int64(2), seed=np.uint64(1)) <= 94.0
     agent.train(env, steps=np.int64(100), eval_every=np.int64(50), eval_episodes=np.int32(1),
                 seed=np.uint64(2))
     f = xsq.Registry.default().similarity("inverse_distance")
@@ -97,16 +97,16 @@ def test_numpy_scalars_in():
 def test_set_q_takes_arrays():
     env = xsq.Env.scenario(1)
     agent = xsq.Agent("q", env)
-    q = np.arange(38 * 8, dtype=np.float32).reshape(38, 8)
+    q = np.arange(39 * 8, dtype=np.float32).reshape(39, 8)
     agent.set_q(q)
     assert np.array_equal(agent.q(), q)
     agent.set_q(q.ravel()[::-1].copy())  # flat, and any float dtype
-    assert agent.q()[0, 0] == 38 * 8 - 1
+    assert agent.q()[0, 0] == 39 * 8 - 1
     agent.set_q(q.tolist())
-    assert agent.q_value(np.int64(37), 7) == 38 * 8 - 1
-    with pytest.raises(ValueError, match=r"shape \(38, 8\)"):
-        agent.set_q(np.zeros((8, 38)))
-    bad = np.zeros((38, 8))
+    assert agent.q_value(np.int64(38), 7) == 39 * 8 - 1
+    with pytest.raises(ValueError, match=r"shape \(39, 8\)"):
+        agent.set_q(np.zeros((8, 39)))
+    bad = np.zeros((39, 8))
     bad[3, 4] = np.nan
     with pytest.raises(ValueError, match="not finite"):
         agent.set_q(bad)
@@ -342,7 +342,7 @@ def test_values_out_of_range_are_value_errors():
         agent.evaluate(env, episodes=0)
     # Ids stay IndexError.
     with pytest.raises(IndexError, match="state"):
-        agent.act(38)
+        agent.act(39)
     with pytest.raises(IndexError):
         env.coords(-5)
 

@@ -100,14 +100,14 @@ def check_schema(out, algs):
           and p["runs"] == len(algs) * SEEDS, "protocol: %r" % p)
     check(p["reference"] == ("xsq" if "xsq" in algs else None), "reference: %r" % p["reference"])
     check(isinstance(p["set"], list) and isinstance(p["grid"], list), "set/grid lists")
-    check(s["base_map"][1] == ".S.#...", "base map: %r" % s["base_map"])
+    check(s["base_map"][1] == "......G", "base map: %r" % s["base_map"])
     (config,) = s["configurations"]
     check(config["label"] == "default" and config["values"] == {}, "configuration %r" % config)
     check(config["config"]["train.steps"] == STEPS and config["config"]["alpha"] == 0.1,
           "effective configuration: %r" % config["config"])
     (world,) = s["worlds"]
-    check(world == {"config": "default", "scenario": 1, "rows": 7, "cols": 7, "states": 38,
-                    "actions": 8, "optimal_return": 95.0, "min_return": -200.0,
+    check(world == {"config": "default", "scenario": 1, "rows": 7, "cols": 7, "states": 39,
+                    "actions": 8, "optimal_return": 94.0, "min_return": -200.0,
                     "paper_setting": False}, "world: %r" % world)
     runs = s["runs"]
     check(len(runs) == len(algs) * SEEDS, "%d runs" % len(runs))
