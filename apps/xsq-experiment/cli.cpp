@@ -46,7 +46,7 @@ What to run:
   --scenario LIST       built-in scenarios, e.g. 1,2,3 (default: 1,2,3)
   --algorithms LIST     e.g. q,xsq (default: every algorithm of this build)
   --seeds N             seeds 0..N-1 (default: 20)
-  --seed-list LIST      explicit seeds, e.g. 3,7,11
+  --seed-list LIST      explicit seeds and ranges, e.g. 3,7,11 or 100-199
   --steps N             learning steps per run (default: 80000)
   --eval-every N        learning steps between evaluations (default: 500)
   --eval-episodes N     greedy test episodes per evaluation (default: 21)
@@ -188,9 +188,22 @@ Command parse(int argc, char** argv) {
     } else if (arg == "--seed-list") {
       run_only();
       if (have_seeds) throw UsageError("give the seeds once, with --seeds or --seed-list");
-      for (const auto& s : split_list(take(), "--seed-list"))
-        cmd.spec.seeds.push_back(
-            parse_uint(s, "--seed-list", 0, std::numeric_limits<uint64_t>::max()));
+      constexpr uint64_t kMaxSeeds = 1000000;  // as --seeds
+      for (const auto& s : split_list(take(), "--seed-list")) {
+        const size_t dash = s.find('-', 1);  // an element "A-B" is the seeds A..B
+        const uint64_t max = std::numeric_limits<uint64_t>::max();
+        const uint64_t lo = parse_uint(s.substr(0, dash), "--seed-list", 0, max);
+        const uint64_t hi =
+            dash == std::string::npos ? lo : parse_uint(s.substr(dash + 1), "--seed-list", 0, max);
+        if (hi < lo)
+          throw UsageError("--seed-list: the range '" + s + "' ends before it starts");
+        if (hi - lo >= kMaxSeeds - cmd.spec.seeds.size())
+          throw UsageError("--seed-list: more than " + std::to_string(kMaxSeeds) + " seeds");
+        for (uint64_t v = lo;; ++v) {
+          cmd.spec.seeds.push_back(v);
+          if (v == hi) break;
+        }
+      }
       reject_duplicates(cmd.spec.seeds, "--seed-list");
       have_seeds = true;
     } else if (arg == "--steps") {

@@ -267,6 +267,10 @@ def test_bad_arguments(runner, work):
         (["--seeds", "0"], "--seeds"),
         (["--seeds", "2", "--seed-list", "1,2"], "once"),
         (["--seed-list", "1,1"], "twice"),
+        (["--seed-list", "5-3"], "ends before it starts"),
+        (["--seed-list", "1-2,2"], "twice"),
+        (["--seed-list", "0-1000000"], "more than 1000000 seeds"),
+        (["--seed-list", "3-"], "not ''"),
         (["--steps", "abc"], "--steps"),
         (["--eval-every", "0"], "--eval-every"),
         (["--threads", "0"], "--threads"),
@@ -289,6 +293,13 @@ def test_bad_arguments(runner, work):
         no_leftovers(work)
     with open(a_file) as f:
         check(f.read() == "keep me\n", "--out FILE touched the file")
+    # Seed ranges: "A-B" is the seeds A..B, in the order given.
+    run(runner, ["--out", out, "--algorithms", "q", "--scenario", "1", "--steps", "100",
+                 "--eval-every", "100", "--no-plot", "--seed-list", "7,3-5"])
+    with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+        seeds = json.load(f)["protocol"]["seeds"]
+    check(seeds == [7, 3, 4, 5], "--seed-list 7,3-5 ran the seeds %r" % seeds)
+    shutil.rmtree(out)
     for args in (["merge"], ["merge", os.path.join(work, "nowhere")], ["merge", "--threads", "2", work]):
         run(runner, args + ["--out", out], expect=2)
         check(not os.path.exists(out), "%r left %s" % (args, out))
