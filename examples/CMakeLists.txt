@@ -4,6 +4,11 @@ add_executable(xsq_train_q train_q.c)
 target_link_libraries(xsq_train_q PRIVATE xsq::xsq)
 target_compile_options(xsq_train_q PRIVATE ${XSQ_WARNINGS})
 
+# XSQ on scenario 3, every number printed exactly: the reference of the Rust and Go examples.
+add_executable(xsq_train_xsq train_xsq.c)
+target_link_libraries(xsq_train_xsq PRIVATE xsq::xsq)
+target_compile_options(xsq_train_xsq PRIVATE ${XSQ_WARNINGS})
+
 # README.md's worked example, built (and run by ctest) so the README stays true.
 add_executable(xsq_readme_example readme_example.c)
 target_link_libraries(xsq_readme_example PRIVATE xsq::xsq)

@@ -1,0 +1,337 @@
+//! The safe layer: ownership, errors (status and message), buffers, callbacks and threads.
+//! Run by ctest (rust.binding), which sets XSQ_PLUGIN_DIR to the build's plugin folder.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use xsq::{Agent, Config, Env, Pair, Registry, Similarity, Status};
+
+fn plugin_dir() -> String {
+    std::env::var("XSQ_PLUGIN_DIR").expect("XSQ_PLUGIN_DIR is not set: run through ctest")
+}
+
+fn options(steps: i64) -> Config {
+    let mut c = Config::new().unwrap();
+    c.set("train.steps", steps).unwrap();
+    c
+}
+
+// Send for every handle; Sync only for the registry and similarities (the header's rules).
+fn is_send<T: Send>() {}
+fn is_sync<T: Sync>() {}
+trait AmbiguousIfSync<A> {
+    fn check() {}
+}
+impl<T: ?Sized> AmbiguousIfSync<()> for T {}
+impl<T: ?Sized + Sync> AmbiguousIfSync<u8> for T {}
+
+#[test]
+fn handles_are_send_and_only_shareable_ones_are_sync() {
+    is_send::<Config>();
+    is_send::<Env>();
+    is_send::<Agent>();
+    is_send::<Registry>();
+    is_send::<Similarity>();
+    is_sync::<Registry>();
+    is_sync::<Similarity>();
+    // Each line fails to compile (ambiguous impl) if the type is Sync.
+    <Config as AmbiguousIfSync<_>>::check();
+    <Env as AmbiguousIfSync<_>>::check();
+    <Agent as AmbiguousIfSync<_>>::check();
+}
+
+#[test]
+fn versions_match_the_declarations() {
+    assert_eq!(xsq::abi_version(), xsq::sys::XSQ_ABI_VERSION);
+    assert!(!xsq::version().is_empty());
+    assert_eq!(Status::UNKNOWN_KEY.text(), unsafe {
+        std::ffi::CStr::from_ptr(xsq::sys::xsq_status_string(xsq::sys::XSQ_ERR_UNKNOWN_KEY)).to_str().unwrap()
+    });
+}
+
+#[test]
+fn config_values_round_trip_and_errors_name_the_key() {
+    let mut c = Config::new().unwrap();
+    c.set("alpha", 0.25).unwrap();
+    c.set("train.steps", 1234).unwrap();
+    c.set("epsilon.schedule", "constant").unwrap();
+    c.set("train.eval_at_start", false).unwrap();
+    c.set_from_string("gamma", "0.5").unwrap();
+    assert_eq!(c.get_f64("alpha").unwrap(), 0.25);
+    assert_eq!(c.get_i64("train.steps").unwrap(), 1234);
+    assert_eq!(c.get_str("epsilon.schedule").unwrap(), "constant");
+    assert!(!c.get_bool("train.eval_at_start").unwrap());
+    assert_eq!(c.get_f64("gamma").unwrap(), 0.5);
+    assert_eq!(c.get_f64("epsilon.end").unwrap(), 0.25, "an unset key has its default");
+
+    let e = c.set("no.such.key", 1.0).unwrap_err();
+    assert_eq!(e.status, Status::UNKNOWN_KEY);
+    assert!(e.message.contains("no.such.key"), "{}", e);
+    let e = c.set("alpha", "fast").unwrap_err();
+    assert_eq!(e.status, Status::WRONG_TYPE);
+    assert!(e.message.contains("alpha"), "{}", e);
+    let e = c.set_from_string("train.steps", "many").unwrap_err();
+    assert!(e.message.contains("train.steps"), "{}", e);
+    let e = c.set("al\0pha", 1.0).unwrap_err();
+    assert_eq!(e.status, Status::INVALID_ARGUMENT);
+    assert!(e.message.contains("NUL byte at 2"), "{}", e);
+    assert!(e.to_string().ends_with(&format!("({})", Status::INVALID_ARGUMENT.text())));
+
+    let keys = Config::keys().unwrap();
+    let alpha = keys.iter().find(|k| k.name == "alpha").expect("alpha in the schema");
+    assert_eq!(alpha.type_name, "f64");
+    assert!(!alpha.doc.is_empty());
+}
+
+#[test]
+fn environments_fill_slices_and_report_bad_input() {
+    let mut env = Env::scenario(1, None).unwrap();
+    let (states, actions) = (env.num_states().unwrap(), env.num_actions().unwrap());
+    assert_eq!(actions, 8);
+    let features = env.state_features().unwrap();
+    assert_eq!(features.len(), (states * env.state_dim().unwrap()) as usize);
+    let mut short = vec![0.0; features.len() - 1];
+    let e = env.state_features_into(&mut short).unwrap_err();
+    assert_eq!(e.status, Status::BUFFER_TOO_SMALL);
+    assert!(e.message.contains(&features.len().to_string()), "{}", e);
+    let mut exact = vec![0.0; features.len()];
+    assert_eq!(env.state_features_into(&mut exact).unwrap(), features.len());
+    assert_eq!(exact, features);
+
+    let (q, optimum) = env.solve(0.99).unwrap();
+    assert_eq!(q.len(), (states * actions) as usize);
+    assert_eq!(optimum, 95.0); // README: scenario 1 with 8 actions
+    let start = env.start_state().unwrap();
+    assert!(env.layout(Some(start)).unwrap().contains('@'));
+    assert_eq!(env.state_id(-1, 0).unwrap_err().status, Status::OUT_OF_RANGE);
+
+    assert_eq!(env.step(0).unwrap_err().status, Status::STATE, "a step before reset");
+    env.seed(5).unwrap();
+    let s = env.reset().unwrap();
+    assert_eq!(s, start);
+    let step = env.step(0).unwrap();
+    assert!(step.state >= 0 && step.state < states);
+
+    let e = Env::scenario(9, None).err().unwrap();
+    assert!(e.message.contains('9'), "{}", e);
+    let e = Env::from_map("S.\n.X\n..G\n", None).err().unwrap();
+    assert_eq!(e.status, Status::PARSE);
+    assert!(e.message.contains("line 2"), "{}", e);
+    let e = Env::from_map_file("/nonexistent/map.txt", None).err().unwrap();
+    assert_eq!(e.status, Status::IO);
+    assert!(e.message.contains("/nonexistent/map.txt"), "{}", e);
+    assert!(Env::types().iter().any(|t| t == "grid"));
+    let mdp = Env::create("grid", None).unwrap().write_mdp().unwrap();
+    let again = Env::from_mdp(&mdp, None).unwrap();
+    assert_eq!(again.num_states().unwrap(), Env::create("grid", None).unwrap().num_states().unwrap());
+}
+
+#[test]
+fn training_callbacks_stop_cancel_and_carry_panics() {
+    let mut env = Env::scenario(1, None).unwrap();
+    let mut agent = Agent::new("q", &env, None).unwrap();
+    assert!(Agent::algorithms().iter().any(|a| a == "xsq"));
+    let mut points = Vec::new();
+    agent
+        .train_with(&mut env, Some(&options(5000)), |step, mean| {
+            points.push((step, mean));
+            points.len() < 3 // stop after the third evaluation
+        })
+        .unwrap();
+    assert_eq!(points.iter().map(|p| p.0).collect::<Vec<_>>(), vec![0, 500, 1000]);
+    assert_eq!(agent.steps().unwrap(), 1000);
+
+    let mut agent = Agent::new("q", &env, None).unwrap();
+    let e = agent.train_progress(&mut env, Some(&options(5000)), |_, _| true, 100, |steps| steps < 700).unwrap_err();
+    assert_eq!(e.status, Status::CANCELLED);
+    assert_eq!(agent.steps().unwrap(), 700, "the agent keeps what it learned");
+    let e = agent.train_progress(&mut env, None, |_, _| true, 0, |_| true).unwrap_err();
+    assert_eq!(e.status, Status::OUT_OF_RANGE);
+    assert!(e.message.contains("progress_every"), "{}", e);
+
+    let mut agent = Agent::new("q", &env, None).unwrap();
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        agent.train_with(&mut env, Some(&options(5000)), |step, _| {
+            assert!(step < 500, "stop at {}", step);
+            true
+        })
+    }));
+    assert!(caught.is_err(), "the callback's panic reaches the caller");
+    assert_eq!(agent.steps().unwrap(), 500, "training stopped at the panic");
+
+    let e = Agent::new("no_such_algorithm", &env, None).err().unwrap();
+    assert_eq!(e.status, Status::UNKNOWN_NAME);
+    assert!(e.message.contains("no_such_algorithm"), "{}", e);
+}
+
+#[test]
+fn q_tables_cross_as_slices() {
+    let env = Env::scenario(1, None).unwrap();
+    let mut agent = Agent::new("q", &env, None).unwrap();
+    let n = (agent.num_states().unwrap() * agent.num_actions().unwrap()) as usize;
+    let values: Vec<f64> = (0..n).map(|i| i as f64 * 0.5).collect();
+    agent.set_q_table(&values).unwrap();
+    assert_eq!(agent.q_table().unwrap(), values);
+    assert_eq!(agent.q_value(1, 2).unwrap(), values[8 + 2]);
+    let mut out = vec![0.0; n];
+    assert_eq!(agent.q_table_into(&mut out).unwrap(), n);
+    assert_eq!(out, values);
+    assert_eq!(agent.q_table_into(&mut out[..3]).unwrap_err().status, Status::BUFFER_TOO_SMALL);
+    let e = agent.set_q_table(&values[..n - 1]).unwrap_err();
+    assert!(e.message.contains("len"), "{}", e);
+    agent.update(0, 1, 1.0, 2, false).unwrap();
+    agent.update_next(0, 1, 1.0, 2, true, None, false).unwrap();
+    assert_eq!(agent.update_next(0, 1, 1.0, 2, false, Some(99), false).unwrap_err().status, Status::OUT_OF_RANGE);
+    assert!(!agent.needs_next_action().unwrap());
+    agent.seed(3).unwrap();
+    let a = agent.act_greedy(1).unwrap();
+    assert_eq!(a, (0..8).max_by(|&x, &y| values[8 + x].partial_cmp(&values[8 + y]).unwrap()).unwrap() as i32);
+}
+
+#[test]
+fn registries_load_plugins_and_report_refusals() {
+    let registry = Registry::new().unwrap();
+    assert!(registry.loaded().unwrap().is_empty());
+    let added = registry.scan_folder(plugin_dir()).unwrap();
+    assert!(added >= 1);
+    let loaded = registry.loaded().unwrap();
+    assert!(loaded.iter().any(|p| p.name == "inverse_distance"), "{:?}", loaded);
+
+    let e = registry.load("/nonexistent/libxsq_none.so").unwrap_err();
+    assert_eq!(e.status, Status::PLUGIN_NOT_LOADABLE);
+    assert!(e.message.contains("/nonexistent/libxsq_none.so: cannot open"), "{}", e);
+    let refused = registry.refused().unwrap();
+    assert_eq!(refused.len(), 1);
+    assert_eq!(refused[0].path, "/nonexistent/libxsq_none.so");
+    assert_eq!(refused[0].error.status, Status::PLUGIN_NOT_LOADABLE);
+    assert!(refused[0].error.message.starts_with("/nonexistent/libxsq_none.so"), "{:?}", refused);
+
+    let e = registry.similarity("no_such_similarity", "").err().unwrap();
+    assert_eq!(e.status, Status::UNKNOWN_NAME);
+    assert!(e.message.contains("inverse_distance"), "lists the loaded names: {}", e);
+    let e = registry.similarity("gaussian", "sigma=1").err().unwrap();
+    assert_eq!(e.status, Status::PLUGIN_CREATE);
+    assert!(e.message.contains("sigma"), "{}", e);
+
+    let f = registry.similarity("gaussian", "").unwrap();
+    drop(registry); // the instance keeps its library loaded
+    assert_eq!(f.name().unwrap(), "gaussian");
+    let (x, y, m) = ([0.0, 0.0], [0.3, 0.4], [1.0]);
+    let p = Pair::new(&x, &m);
+    let batch = [Pair::new(&x, &m), Pair::new(&y, &m)];
+    let mut out = [0.0; 2];
+    f.evaluate(&p, &batch, &mut out).unwrap();
+    assert_eq!(out[0], 1.0);
+    assert!(out[1] > 0.0 && out[1] < 1.0);
+    let e = f.evaluate(&p, &batch, &mut out[..1]).unwrap_err();
+    assert_eq!(e.status, Status::INVALID_ARGUMENT);
+    let env = Env::scenario(1, None).unwrap();
+    f.check_env(&env, 50, 1).unwrap();
+    let e = f.radius(0.0).unwrap_err();
+    assert_eq!(e.status, Status::OUT_OF_RANGE);
+    assert!(Registry::search_path().unwrap().contains('/'));
+    let default = Registry::default().unwrap();
+    drop(default); // borrowed: dropping it leaves the process-wide registry intact
+    assert!(Registry::default().unwrap().loaded().is_ok());
+}
+
+/// Counts how often it is dropped: the callback state must be freed exactly once.
+struct DropCounter(Arc<AtomicUsize>);
+impl Drop for DropCounter {
+    fn drop(&mut self) {
+        self.0.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
+#[test]
+fn closures_are_similarities_with_checked_values() {
+    let drops = Arc::new(AtomicUsize::new(0));
+    let guard = DropCounter(drops.clone());
+    let f = Similarity::from_fn_with_radius(
+        "near",
+        move |p: &Pair, batch: &[Pair], out: &mut [f64]| {
+            let _ = &guard;
+            for (o, q) in out.iter_mut().zip(batch) {
+                let d: f64 = p.state().iter().zip(q.state()).map(|(a, b)| (a - b).abs()).sum();
+                *o = 1.0 / (1.0 + d);
+            }
+            Ok(())
+        },
+        |delta| Ok(Some((1.0 - delta) / delta)),
+    )
+    .unwrap();
+    assert_eq!(f.name().unwrap(), "near");
+    // libxsq widens a bound R to R + 1e-9 * (1 + R) against rounding.
+    assert_eq!(f.radius(0.5).unwrap(), Some(1.0 + 1e-9 * 2.0));
+    let (x, y, m) = ([0.0], [1.0], [0.0]);
+    let mut out = [0.0; 2];
+    f.evaluate(&Pair::new(&x, &m), &[Pair::new(&x, &m), Pair::new(&y, &m)], &mut out).unwrap();
+    assert_eq!(out, [1.0, 0.5]);
+    f.evaluate(&Pair::new(&x, &m), &[], &mut []).unwrap();
+
+    let mut env = Env::scenario(1, None).unwrap();
+    f.check_env(&env, 100, 2).unwrap();
+    let mut agent = Agent::with_similarity("xsq", &env, None, &f).unwrap();
+    drop(f); // the agent shares the instance
+    assert_eq!(drops.load(Ordering::SeqCst), 0);
+    agent.train(&mut env, Some(&options(1000))).unwrap();
+    assert_eq!(agent.steps().unwrap(), 1000);
+    drop(agent);
+    assert_eq!(drops.load(Ordering::SeqCst), 1, "freed once, with the last holder");
+
+    let bad = Similarity::from_fn("out_of_range", |_: &Pair, _: &[Pair], out: &mut [f64]| {
+        out.iter_mut().for_each(|o| *o = 2.0);
+        Ok(())
+    })
+    .unwrap();
+    let e = bad.evaluate(&Pair::new(&x, &m), &[Pair::new(&y, &m)], &mut out[..1]).unwrap_err();
+    assert_eq!(e.status, Status::NUMERIC);
+    assert!(e.message.contains("out_of_range"), "{}", e);
+
+    let failing = Similarity::from_fn("", |_: &Pair, _: &[Pair], _: &mut [f64]| Err("no features here".to_string())).unwrap();
+    assert_eq!(failing.name().unwrap(), "callback");
+    let e = failing.evaluate(&Pair::new(&x, &m), &[Pair::new(&y, &m)], &mut out[..1]).unwrap_err();
+    assert_eq!(e.status, Status::CALLBACK);
+    assert!(e.message.contains("no features here"), "{}", e);
+
+    let panicking = Similarity::from_fn("p", |_: &Pair, _: &[Pair], _: &mut [f64]| panic!("boom")).unwrap();
+    let e = panicking.evaluate(&Pair::new(&x, &m), &[Pair::new(&y, &m)], &mut out[..1]).unwrap_err();
+    assert_eq!(e.status, Status::CALLBACK);
+    assert!(e.message.contains("panicked: boom"), "{}", e);
+
+    let drops = Arc::new(AtomicUsize::new(0));
+    let guard = DropCounter(drops.clone());
+    let e = Similarity::from_fn(&"x".repeat(65), move |_: &Pair, _: &[Pair], _: &mut [f64]| {
+        let _ = &guard;
+        Ok(())
+    })
+    .err()
+    .unwrap();
+    assert_eq!(e.status, Status::INVALID_ARGUMENT);
+    assert_eq!(drops.load(Ordering::SeqCst), 1, "a failed creation frees the closure once");
+}
+
+#[test]
+fn agents_train_on_their_own_threads_as_they_do_alone() {
+    let run = |seed: i64| {
+        let mut env = Env::scenario(2, None).unwrap();
+        let mut agent = Agent::new("q", &env, None).unwrap();
+        let mut o = options(3000);
+        o.set("train.seed", seed).unwrap();
+        agent.train(&mut env, Some(&o)).unwrap();
+        agent.q_table().unwrap()
+    };
+    let alone: Vec<_> = (0..2).map(run).collect();
+    let threads: Vec<_> = (0..2).map(|s| std::thread::spawn(move || run(s))).collect();
+    let together: Vec<_> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+    assert_eq!(alone, together);
+    // A handle moves to another thread (Send) and goes on there.
+    let env = Env::scenario(2, None).unwrap();
+    let agent = Agent::new("q", &env, None).unwrap();
+    let steps = std::thread::spawn(move || {
+        let (mut env, mut agent) = (env, agent);
+        agent.train(&mut env, Some(&options(500))).unwrap();
+        agent.steps().unwrap()
+    });
+    assert_eq!(steps.join().unwrap(), 500);
+}
