@@ -4,9 +4,8 @@
 # decimals, which each language formats in its own way, are left out of the comparison. The
 # reference must show a curve ("eval" lines), a "greedy" line and a "q" checksum line.
 #   cmake -DREFERENCE=... -DPROGRAM=... [-DARGS="a;b"] -P check_same_output.cmake
-# ENV may hold VAR=value items for PROGRAM's environment (the library path for Rust and Go).
 function(run_program what result)
-  execute_process(COMMAND ${CMAKE_COMMAND} -E env ${ENV} ${what} ${ARGS} RESULT_VARIABLE rc
+  execute_process(COMMAND ${what} ${ARGS} RESULT_VARIABLE rc
                   OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "${what} ${ARGS} exited with ${rc}\n${out}\n${err}")

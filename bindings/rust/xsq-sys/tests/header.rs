@@ -10,7 +10,7 @@
 //! but not here fails too. A control run shows the compiler rejects a declaration with a wrong
 //! integer width or a dropped `const`.
 //!
-//! Run by ctest (rust.header), which sets XSQ_CC, XSQ_INCLUDE_DIRS (';'-separated) and
+//! Run by ctest (rust.header), which sets XSQ_CC, XSQ_INCLUDE_DIRS (':'-separated) and
 //! XSQ_EXPORTED_SYMBOLS.
 
 use std::collections::BTreeSet;
@@ -67,7 +67,7 @@ fn compile(file: &str, source: &str) -> (bool, String) {
     std::fs::write(&path, source).unwrap();
     let mut cmd = Command::new(env("XSQ_CC"));
     cmd.args(["-std=gnu11", "-fsyntax-only", "-Wall", "-Werror"]);
-    for include in env("XSQ_INCLUDE_DIRS").split(';').filter(|s| !s.is_empty()) {
+    for include in env("XSQ_INCLUDE_DIRS").split(':').filter(|s| !s.is_empty()) {
         cmd.arg(format!("-I{}", include));
     }
     let out = cmd.arg(&path).output().expect("cannot run the C compiler XSQ_CC");

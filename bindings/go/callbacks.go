@@ -1,0 +1,118 @@
+package xsq
+
+// The Go functions libxsq calls back, through the C shims in xsq.go. cgo gives C no pointer to a
+// Go function, and a Go pointer cannot be kept by C, so every callback receives a cgo.Handle (as
+// the ABI's void* user, converted in C) that leads back to the Go state. A Go panic must not
+// unwind through C frames: each callback recovers it, fails the C call, and the panic is raised
+// again in Go once libxsq has returned (training) or reported as the callback's error
+// (similarities).
+
+/*
+#include <stdlib.h>
+#include "xsq/xsq.h"
+*/
+import "C"
+
+import (
+	"fmt"
+	"runtime/cgo"
+	"unsafe"
+)
+
+//export xsqGoEval
+func xsqGoEval(handle C.uintptr_t, step C.int64_t, meanReturn C.double) (stop C.int) {
+	t := cgo.Handle(handle).Value().(*training)
+	defer func() {
+		if p := recover(); p != nil {
+			t.panicked, t.panic, stop = true, p, 1
+		}
+	}()
+	if t.onEval(int64(step), float64(meanReturn)) {
+		return 0
+	}
+	return 1
+}
+
+//export xsqGoProgress
+func xsqGoProgress(handle C.uintptr_t, step C.int64_t) (stop C.int) {
+	t := cgo.Handle(handle).Value().(*training)
+	defer func() {
+		if p := recover(); p != nil {
+			t.panicked, t.panic, stop = true, p, 1
+		}
+	}()
+	if t.onProgress(int64(step)) {
+		return 0
+	}
+	return 1
+}
+
+func callbackFailed(message string) {
+	cs := C.CString(message)
+	defer C.free(unsafe.Pointer(cs))
+	C.xsq_similarity_set_callback_error(cs)
+}
+
+// pairOf views a C pair as Go slices (valid for the duration of the callback); a length of 0
+// ignores the pointer, as the ABI says.
+func pairOf(p *C.xsq_pair) Pair {
+	view := func(data *C.double, n C.size_t) []float64 {
+		if n == 0 {
+			return []float64{}
+		}
+		return unsafe.Slice((*float64)(unsafe.Pointer(data)), int(n))
+	}
+	return Pair{State: view(p.state, p.state_len), Action: view(p.action, p.action_len)}
+}
+
+//export xsqGoSimilarityEvaluate
+func xsqGoSimilarityEvaluate(handle C.uintptr_t, p *C.xsq_pair, batch *C.xsq_pair, n C.size_t,
+	out *C.double) (failed C.int) {
+	s := cgo.Handle(handle).Value().(*callbackSimilarity)
+	defer func() {
+		if r := recover(); r != nil {
+			callbackFailed(fmt.Sprint("panicked: ", r))
+			failed = 1
+		}
+	}()
+	pairs := make([]Pair, int(n))
+	for i, cp := range unsafe.Slice(batch, int(n)) {
+		cp := cp
+		pairs[i] = pairOf(&cp)
+	}
+	values := unsafe.Slice((*float64)(unsafe.Pointer(out)), int(n))
+	if err := s.evaluate(pairOf(p), pairs, values); err != nil {
+		callbackFailed(err.Error())
+		return 1
+	}
+	return 0
+}
+
+//export xsqGoSimilarityRadius
+func xsqGoSimilarityRadius(handle C.uintptr_t, delta C.double, out *C.double) (result C.int) {
+	s := cgo.Handle(handle).Value().(*callbackSimilarity)
+	if s.radius == nil {
+		return 0
+	}
+	defer func() {
+		if r := recover(); r != nil {
+			callbackFailed(fmt.Sprint("panicked: ", r))
+			result = -1
+		}
+	}()
+	r, ok, err := s.radius(float64(delta))
+	switch {
+	case err != nil:
+		callbackFailed(err.Error())
+		return -1
+	case !ok:
+		return 0
+	}
+	*out = C.double(r)
+	return 1
+}
+
+//export xsqGoSimilarityDestroy
+func xsqGoSimilarityDestroy(handle C.uintptr_t) {
+	cgo.Handle(handle).Delete()
+}

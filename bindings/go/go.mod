@@ -1,0 +1,3 @@
+module xsq
+
+go 1.19

@@ -1,0 +1,454 @@
+package xsq
+
+// Run by ctest (go.binding) in this folder, with XSQ_PLUGIN_DIR and XSQ_EXPORTED_SYMBOLS set.
+
+import (
+	"errors"
+	"fmt"
+	"os"
+	"regexp"
+	"runtime"
+	"strings"
+	"sync"
+	"sync/atomic"
+	"testing"
+)
+
+func must(t *testing.T, err error) {
+	t.Helper()
+	if err != nil {
+		t.Fatal(err)
+	}
+}
+
+// wantError checks that err is an *Error with the status and a message containing each part.
+func wantError(t *testing.T, err error, status Status, parts ...string) *Error {
+	t.Helper()
+	var e *Error
+	if !errors.As(err, &e) {
+		t.Fatalf("want a %v error, got %v", status, err)
+	}
+	if e.Status != status {
+		t.Fatalf("want status %v, got %v: %v", status, e.Status, e)
+	}
+	for _, p := range parts {
+		if !strings.Contains(e.Message, p) {
+			t.Fatalf("message %q does not name %q", e.Message, p)
+		}
+	}
+	return e
+}
+
+func steps(t *testing.T, n int64) *Config {
+	c, err := NewConfig()
+	must(t, err)
+	must(t, c.Set("train.steps", n))
+	return c
+}
+
+// cgo checks every call against the real prototypes; this checks that each exported function is
+// bound (or deliberately not, with the reason).
+var unbound = map[string]string{
+	"xsq_env_create_callbacks":       "Go environments from Go functions are not wrapped yet",
+	"xsq_env_max_steps":              "not wrapped yet",
+	"xsq_env_action_dim":             "not wrapped yet",
+	"xsq_env_action_features":        "not wrapped yet",
+	"xsq_env_grid_size":              "not wrapped yet",
+	"xsq_env_state_id":               "not wrapped yet",
+	"xsq_env_state_coords":           "not wrapped yet",
+	"xsq_agent_num_states":           "Env.NumStates gives it",
+	"xsq_agent_num_actions":          "Env.NumActions gives it",
+	"xsq_agent_epsilon":              "not wrapped yet",
+	"xsq_agent_seed":                 "not wrapped yet",
+	"xsq_agent_update_next":          "no shipped algorithm needs the next action",
+	"xsq_agent_needs_next_action":    "no shipped algorithm needs the next action",
+	"xsq_agent_get_q_value":          "QTable gives every value",
+	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
+	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
+	"xsq_registry_scan":              "ScanFolder and DefaultRegistry cover the tests' needs",
+	"xsq_registry_search_path":       "not wrapped yet",
+	"xsq_similarity_check":           "CheckEnv checks on an environment's features",
+	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",
+	"xsq_version_number":             "Version gives the text",
+}
+
+func TestEveryExportedFunctionIsBoundOrListed(t *testing.T) {
+	text, err := os.ReadFile(os.Getenv("XSQ_EXPORTED_SYMBOLS"))
+	must(t, err)
+	var sources strings.Builder
+	for _, f := range []string{"xsq.go", "callbacks.go"} {
+		b, err := os.ReadFile(f)
+		must(t, err)
+		sources.Write(b)
+	}
+	used := map[string]bool{}
+	for _, m := range regexp.MustCompile(`C\.(xsq_[a-z0-9_]+)\(`).FindAllStringSubmatch(sources.String(), -1) {
+		used[m[1]] = true
+	}
+	for _, name := range strings.Fields(string(text)) {
+		_, listed := unbound[name]
+		if used[name] == listed {
+			t.Errorf("%s: bound %v, listed as unbound %v", name, used[name], listed)
+		}
+		delete(unbound, name)
+	}
+	for name := range unbound {
+		t.Errorf("%s is listed as unbound but not exported", name)
+	}
+}
+
+func TestVersions(t *testing.T) {
+	if LoadedABIVersion() != ABIVersion || Version() == "" {
+		t.Fatalf("ABI %d (binding %d), version %q", LoadedABIVersion(), ABIVersion, Version())
+	}
+	if UnknownKey.String() == "" || Status(999).String() != "unknown status" {
+		t.Fatal(UnknownKey.String(), Status(999).String())
+	}
+}
+
+func TestConfig(t *testing.T) {
+	c, err := NewConfig()
+	must(t, err)
+	defer c.Close()
+	must(t, c.Set("alpha", 0.25))
+	must(t, c.Set("train.steps", 1234))
+	must(t, c.Set("epsilon.schedule", "constant"))
+	must(t, c.Set("train.eval_at_start", false))
+	must(t, c.SetFromString("gamma", "0.5"))
+	if v, err := c.Float64("alpha"); err != nil || v != 0.25 {
+		t.Fatal(v, err)
+	}
+	if v, err := c.Int64("train.steps"); err != nil || v != 1234 {
+		t.Fatal(v, err)
+	}
+	if v, err := c.String("epsilon.schedule"); err != nil || v != "constant" {
+		t.Fatal(v, err)
+	}
+	if v, err := c.Bool("train.eval_at_start"); err != nil || v {
+		t.Fatal(v, err)
+	}
+	wantError(t, c.Set("no.such.key", 1.0), UnknownKey, "no.such.key")
+	wantError(t, c.Set("alpha", "fast"), WrongType, "alpha")
+	wantError(t, c.Set("alpha", []int{1}), InvalidArgument, "alpha", "[]int")
+	wantError(t, c.Set("al\x00pha", 1.0), InvalidArgument, "NUL byte at 2")
+	keys, err := Keys()
+	must(t, err)
+	found := false
+	for _, k := range keys {
+		found = found || (k.Name == "alpha" && k.Type == "f64" && k.Doc != "")
+	}
+	if !found {
+		t.Fatal("alpha is not in the schema")
+	}
+	c.Close()
+	c.Close() // twice is fine
+	wantError(t, c.Set("alpha", 0.5), NullArgument, "config")
+}
+
+func TestEnv(t *testing.T) {
+	env, err := Scenario(1, nil)
+	must(t, err)
+	defer env.Close()
+	states, err := env.NumStates()
+	must(t, err)
+	dim, err := env.StateDim()
+	must(t, err)
+	features, err := env.StateFeatures()
+	must(t, err)
+	if len(features) != states*dim {
+		t.Fatal(len(features), states, dim)
+	}
+	short := make([]float64, len(features)-1)
+	_, err = env.StateFeaturesInto(short)
+	wantError(t, err, BufferTooSmall)
+	exact := make([]float64, len(features))
+	if n, err := env.StateFeaturesInto(exact); err != nil || n != len(features) || exact[len(exact)-1] != features[len(features)-1] {
+		t.Fatal(n, err)
+	}
+	_, optimum, err := env.Solve(0.99)
+	must(t, err)
+	if optimum != 95 {
+		t.Fatal(optimum)
+	}
+	start, err := env.StartState()
+	must(t, err)
+	layout, err := env.Layout(start)
+	must(t, err)
+	if !strings.Contains(layout, "@") {
+		t.Fatal(layout)
+	}
+	_, err = env.Step(0)
+	wantError(t, err, State)
+	must(t, env.Seed(5))
+	s, err := env.Reset()
+	must(t, err)
+	if s != start {
+		t.Fatal(s, start)
+	}
+	if st, err := env.Step(0); err != nil || st.State < 0 || st.State >= states {
+		t.Fatal(st, err)
+	}
+	_, err = Scenario(9, nil)
+	wantError(t, err, OutOfRange, "scenario", "9")
+	_, err = EnvFromMap("S.\n.X\n..G\n", nil)
+	wantError(t, err, Parse, "line 2")
+	_, err = EnvFromMapFile("/nonexistent/map.txt", nil)
+	wantError(t, err, IO, "/nonexistent/map.txt")
+	grid, err := NewEnv("grid", nil)
+	must(t, err)
+	mdp, err := grid.WriteMDP()
+	must(t, err)
+	again, err := EnvFromMDP(mdp, nil)
+	must(t, err)
+	n1, _ := grid.NumStates()
+	n2, _ := again.NumStates()
+	if n1 != n2 || len(EnvTypes()) == 0 {
+		t.Fatal(n1, n2, EnvTypes())
+	}
+}
+
+func TestTrainingCallbacks(t *testing.T) {
+	env, err := Scenario(1, nil)
+	must(t, err)
+	agent, err := NewAgent("q", env, nil)
+	must(t, err)
+	var points []int64
+	must(t, agent.Train(env, steps(t, 5000), func(step int64, _ float64) bool {
+		points = append(points, step)
+		return len(points) < 3
+	}))
+	if len(points) != 3 || points[2] != 1000 {
+		t.Fatal(points)
+	}
+	if n, _ := agent.Steps(); n != 1000 {
+		t.Fatal(n)
+	}
+
+	agent, err = NewAgent("q", env, nil)
+	must(t, err)
+	err = agent.TrainProgress(env, steps(t, 5000), nil, 100, func(step int64) bool { return step < 700 })
+	wantError(t, err, Cancelled)
+	if n, _ := agent.Steps(); n != 700 {
+		t.Fatal(n)
+	}
+	wantError(t, agent.TrainProgress(env, nil, nil, 0, func(int64) bool { return true }), OutOfRange, "progress_every")
+
+	agent, err = NewAgent("q", env, nil)
+	must(t, err)
+	func() {
+		defer func() {
+			if r := recover(); r != "stop at 500" {
+				t.Fatalf("the callback's panic does not reach the caller: %v", r)
+			}
+		}()
+		_ = agent.Train(env, steps(t, 5000), func(step int64, _ float64) bool {
+			if step >= 500 {
+				panic("stop at 500")
+			}
+			return true
+		})
+	}()
+	if n, _ := agent.Steps(); n != 500 {
+		t.Fatal(n)
+	}
+	_, err = NewAgent("no_such_algorithm", env, nil)
+	wantError(t, err, UnknownName, "no_such_algorithm")
+	if !strings.Contains(strings.Join(Algorithms(), ","), "xsq") {
+		t.Fatal(Algorithms())
+	}
+}
+
+func TestQTable(t *testing.T) {
+	env, err := Scenario(1, nil)
+	must(t, err)
+	agent, err := NewAgent("q", env, nil)
+	must(t, err)
+	q, err := agent.QTable()
+	must(t, err)
+	for i := range q {
+		q[i] = float64(i) * 0.5
+	}
+	must(t, agent.SetQTable(q))
+	out := make([]float64, len(q))
+	if n, err := agent.QTableInto(out); err != nil || n != len(q) || out[9] != 4.5 {
+		t.Fatal(n, err, out[9])
+	}
+	_, err = agent.QTableInto(out[:3])
+	wantError(t, err, BufferTooSmall)
+	wantError(t, agent.SetQTable(q[:len(q)-1]), InvalidArgument, "len")
+	if a, err := agent.ActGreedy(1); err != nil || a != 7 {
+		t.Fatal(a, err)
+	}
+	must(t, agent.Update(0, 1, 1.0, 2, false))
+	if _, err := agent.Act(0); err != nil {
+		t.Fatal(err)
+	}
+}
+
+func TestRegistry(t *testing.T) {
+	r, err := NewRegistry()
+	must(t, err)
+	defer r.Close()
+	added, err := r.ScanFolder(os.Getenv("XSQ_PLUGIN_DIR"))
+	must(t, err)
+	loaded, err := r.Loaded()
+	must(t, err)
+	if added < 1 || !strings.Contains(loaded[0].Path, "libxsq_") {
+		t.Fatal(added, loaded)
+	}
+	wantError(t, r.Load("/nonexistent/libxsq_none.so"), PluginNotLoadable, "/nonexistent/libxsq_none.so: cannot open")
+	refused, err := r.Refused()
+	must(t, err)
+	if len(refused) != 1 || refused[0].Error.Status != PluginNotLoadable || !strings.HasPrefix(refused[0].Error.Message, refused[0].Path) {
+		t.Fatal(refused)
+	}
+	_, err = r.Similarity("no_such_similarity", "")
+	wantError(t, err, UnknownName, "inverse_distance")
+	_, err = r.Similarity("gaussian", "sigma=1")
+	wantError(t, err, PluginCreate, "sigma")
+	f, err := r.Similarity("gaussian", "")
+	must(t, err)
+	r.Close() // the instance keeps its library loaded
+	defer f.Close()
+	if name, err := f.Name(); err != nil || name != "gaussian" {
+		t.Fatal(name, err)
+	}
+	p := Pair{[]float64{0, 0}, []float64{1}}
+	out := make([]float64, 2)
+	must(t, f.Evaluate(p, []Pair{p, {[]float64{0.3, 0.4}, []float64{1}}}, out))
+	if out[0] != 1 || out[1] <= 0 || out[1] >= 1 {
+		t.Fatal(out)
+	}
+	wantError(t, f.Evaluate(p, []Pair{p}, out), InvalidArgument, "batch of 1")
+	must(t, f.Evaluate(p, nil, nil))
+	env, err := Scenario(1, nil)
+	must(t, err)
+	must(t, f.CheckEnv(env, 50, 1))
+	_, _, err = f.Radius(0)
+	wantError(t, err, OutOfRange)
+	d, err := DefaultRegistry()
+	must(t, err)
+	d.Close() // borrowed: the process-wide registry stays
+	if _, err := d.Loaded(); err != nil {
+		t.Fatal(err)
+	}
+}
+
+func TestSimilarityFromFunc(t *testing.T) {
+	var calls int64
+	near := func(p Pair, batch []Pair, out []float64) error {
+		atomic.AddInt64(&calls, 1)
+		for i, q := range batch {
+			d := 0.0
+			for k := range p.State {
+				if x := p.State[k] - q.State[k]; x > 0 {
+					d += x
+				} else {
+					d -= x
+				}
+			}
+			out[i] = 1 / (1 + d)
+		}
+		return nil
+	}
+	f, err := SimilarityFromFunc("near", near, func(delta float64) (float64, bool, error) { return (1 - delta) / delta, true, nil })
+	must(t, err)
+	if r, ok, err := f.Radius(0.5); err != nil || !ok || r != 1+2e-9 {
+		t.Fatal(r, ok, err)
+	}
+	x, y, m := []float64{0}, []float64{1}, []float64{0}
+	out := make([]float64, 2)
+	must(t, f.Evaluate(Pair{x, m}, []Pair{{x, m}, {y, m}}, out))
+	if out[0] != 1 || out[1] != 0.5 {
+		t.Fatal(out)
+	}
+	env, err := Scenario(1, nil)
+	must(t, err)
+	must(t, f.CheckEnv(env, 100, 2))
+	agent, err := NewAgentWithSimilarity("xsq", env, nil, f)
+	must(t, err)
+	f.Close() // the agent shares the instance
+	before := atomic.LoadInt64(&calls)
+	must(t, agent.Train(env, steps(t, 1000), nil))
+	if n, _ := agent.Steps(); n != 1000 || atomic.LoadInt64(&calls) == before {
+		t.Fatal(n, calls, before)
+	}
+	agent.Close()
+
+	bad, err := SimilarityFromFunc("out_of_range", func(_ Pair, _ []Pair, out []float64) error {
+		out[0] = 2
+		return nil
+	}, nil)
+	must(t, err)
+	wantError(t, bad.Evaluate(Pair{x, m}, []Pair{{y, m}}, out[:1]), Numeric, "out_of_range")
+	failing, err := SimilarityFromFunc("", func(Pair, []Pair, []float64) error { return errors.New("no features here") }, nil)
+	must(t, err)
+	if name, _ := failing.Name(); name != "callback" {
+		t.Fatal(name)
+	}
+	wantError(t, failing.Evaluate(Pair{x, m}, []Pair{{y, m}}, out[:1]), Callback, "no features here")
+	panicking, err := SimilarityFromFunc("p", func(Pair, []Pair, []float64) error { panic("boom") }, nil)
+	must(t, err)
+	wantError(t, panicking.Evaluate(Pair{x, m}, []Pair{{y, m}}, out[:1]), Callback, "panicked: boom")
+	_, err = SimilarityFromFunc(strings.Repeat("x", 65), near, nil)
+	wantError(t, err, InvalidArgument)
+}
+
+func TestGoroutinesTrainAsTheyDoAlone(t *testing.T) {
+	run := func(seed int64) []float64 {
+		env, err := Scenario(2, nil)
+		must(t, err)
+		defer env.Close()
+		agent, err := NewAgent("q", env, nil)
+		must(t, err)
+		defer agent.Close()
+		o := steps(t, 3000)
+		defer o.Close()
+		must(t, o.Set("train.seed", seed))
+		must(t, agent.Train(env, o, nil))
+		q, err := agent.QTable()
+		must(t, err)
+		return q
+	}
+	alone := [][]float64{run(0), run(1)}
+	together := make([][]float64, 2)
+	var wg sync.WaitGroup
+	for i := range together {
+		wg.Add(1)
+		go func(i int) {
+			defer wg.Done()
+			together[i] = run(int64(i))
+		}(i)
+	}
+	wg.Wait()
+	for i := range alone {
+		for k := range alone[i] {
+			if alone[i][k] != together[i][k] {
+				t.Fatalf("seed %d, value %d: %v alone, %v on a goroutine", i, k, alone[i][k], together[i][k])
+			}
+		}
+	}
+	// Errors read on the thread of their call, with goroutines moving between threads.
+	var wrong int64
+	var wg2 sync.WaitGroup
+	for g := 0; g < 8; g++ {
+		wg2.Add(1)
+		go func(g int) {
+			defer wg2.Done()
+			c, err := NewConfig()
+			must(t, err)
+			defer c.Close()
+			key := fmt.Sprintf("no.such.key%d.z", g)
+			for i := 0; i < 200; i++ {
+				if err := c.Set(key, 1.0); err == nil || !strings.Contains(err.Error(), key) {
+					atomic.AddInt64(&wrong, 1)
+				}
+				runtime.Gosched()
+			}
+		}(g)
+	}
+	wg2.Wait()
+	if wrong != 0 {
+		t.Fatalf("%d errors carried another goroutine's message", wrong)
+	}
+}

@@ -1,0 +1,41 @@
+# The Rust binding, built by Debian's cargo offline (no dependencies; Cargo.lock is committed and
+# --locked keeps it as it is). Everything cargo writes goes to the build folder: its target folder
+# and CARGO_HOME (so a read-only HOME and the user's ~/.cargo play no part). Binaries get an rpath
+# to the build's libxsq.so.
+set(XSQ_RUST_TARGET_DIR ${CMAKE_BINARY_DIR}/rust-target)
+set(xsq_rustflags "-C link-arg=-Wl,-rpath,$<TARGET_FILE_DIR:xsq>")
+if(XSQ_WERROR)
+  string(APPEND xsq_rustflags " -D warnings")
+endif()
+set(xsq_cargo ${CMAKE_COMMAND} -E env RUSTC=${XSQ_RUSTC} RUSTDOC=${XSQ_RUSTDOC}
+    CARGO_HOME=${CMAKE_BINARY_DIR}/cargo-home CARGO_TARGET_DIR=${XSQ_RUST_TARGET_DIR}
+    XSQ_LIB_DIR=$<TARGET_FILE_DIR:xsq> "RUSTFLAGS=${xsq_rustflags}" ${XSQ_CARGO})
+set(xsq_cargo_args --offline --locked -j 2 --manifest-path ${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml)
+
+# Builds both crates, their tests and the example (cargo decides what is stale).
+add_custom_target(xsq_rust ALL
+  COMMAND ${xsq_cargo} test --no-run --quiet ${xsq_cargo_args}
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  COMMENT "cargo: the Rust binding (bindings/rust)" VERBATIM)
+add_dependencies(xsq_rust xsq)
+
+if(XSQ_BUILD_TESTS)
+  # xsq-sys against the header (tests/header.rs compiles its checks with the C compiler).
+  add_test(NAME rust.header
+    COMMAND ${CMAKE_COMMAND} -E env XSQ_CC=${CMAKE_C_COMPILER}
+            "XSQ_INCLUDE_DIRS=${PROJECT_SOURCE_DIR}/capi/include:${PROJECT_BINARY_DIR}/capi/include:${PROJECT_SOURCE_DIR}/plugins/abi/include"
+            XSQ_EXPORTED_SYMBOLS=${PROJECT_SOURCE_DIR}/tests/capi/exported_symbols.txt
+            ${xsq_cargo} test ${xsq_cargo_args} -p xsq-sys)
+  # The safe layer.
+  add_test(NAME rust.binding
+    COMMAND ${CMAKE_COMMAND} -E env XSQ_PLUGIN_DIR=${XSQ_PLUGIN_BUILD_DIR}
+            ${xsq_cargo} test ${xsq_cargo_args} -p xsq)
+  set_tests_properties(rust.header rust.binding PROPERTIES LABELS rust RESOURCE_LOCK cargo)
+  if(XSQ_BUILD_EXAMPLES)  # examples/train_xsq.c is the reference
+    add_test(NAME rust.same_as_c
+      COMMAND ${CMAKE_COMMAND} -DREFERENCE=$<TARGET_FILE:xsq_train_xsq>
+              -DPROGRAM=${XSQ_RUST_TARGET_DIR}/debug/examples/train_xsq "-DARGS=3;80000"
+              -P ${PROJECT_SOURCE_DIR}/tests/check_same_output.cmake)
+    set_tests_properties(rust.same_as_c PROPERTIES LABELS "rust;examples")
+  endif()
+endif()
