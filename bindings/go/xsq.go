@@ -195,6 +195,9 @@ func readDoubles(f func(buf *C.double, n C.size_t, length *C.size_t) C.xsq_statu
 // Version is the version of the library loaded ("0.1.0").
 func Version() string { return C.GoString(C.xsq_version_string()) }
 
+// VersionNumber is the loaded library's major * 10000 + minor * 100 + patch.
+func VersionNumber() int { return int(C.xsq_version_number()) }
+
 // LoadedABIVersion is the ABI major of the library loaded.
 func LoadedABIVersion() int32 { return int32(C.xsq_abi_version()) }
 
@@ -421,6 +424,48 @@ func (e *Env) StateDim() (int, error) {
 	return e.int(func(r *C.xsq_env, o *C.int32_t) C.xsq_status { return C.xsq_env_state_dim(r, o) })
 }
 
+// MaxSteps is the step limit of an episode (0: none).
+func (e *Env) MaxSteps() (int, error) {
+	return e.int(func(r *C.xsq_env, o *C.int32_t) C.xsq_status { return C.xsq_env_max_steps(r, o) })
+}
+
+// ActionDim is the length of an action's feature vector.
+func (e *Env) ActionDim() (int, error) {
+	return e.int(func(r *C.xsq_env, o *C.int32_t) C.xsq_status { return C.xsq_env_action_dim(r, o) })
+}
+
+// ActionFeatures are the num_actions x action_dim features, row-major.
+func (e *Env) ActionFeatures() ([]float64, error) {
+	defer runtime.KeepAlive(e)
+	return readDoubles(func(b *C.double, n C.size_t, l *C.size_t) C.xsq_status {
+		return C.xsq_env_action_features(e.raw, b, n, l)
+	})
+}
+
+// GridSize is a grid world's fine-grid size (rows, cols).
+func (e *Env) GridSize() (int, int, error) {
+	defer runtime.KeepAlive(e)
+	var rows, cols C.int32_t
+	err := call(func() C.xsq_status { return C.xsq_env_grid_size(e.raw, &rows, &cols) })
+	return int(rows), int(cols), err
+}
+
+// StateID is the state of a grid world's fine cell (row, col), -1 when the cell is not a state.
+func (e *Env) StateID(row, col int) (int, error) {
+	defer runtime.KeepAlive(e)
+	var out C.int32_t
+	err := call(func() C.xsq_status { return C.xsq_env_state_id(e.raw, C.int32_t(row), C.int32_t(col), &out) })
+	return int(out), err
+}
+
+// StateCoords is the fine cell (row, col) of a grid world's state.
+func (e *Env) StateCoords(state int) (int, int, error) {
+	defer runtime.KeepAlive(e)
+	var row, col C.int32_t
+	err := call(func() C.xsq_status { return C.xsq_env_state_coords(e.raw, C.int32_t(state), &row, &col) })
+	return int(row), int(col), err
+}
+
 // StartState is a grid world's start state.
 func (e *Env) StartState() (int, error) {
 	return e.int(func(r *C.xsq_env, o *C.int32_t) C.xsq_status { return C.xsq_env_start_state(r, o) })
@@ -578,6 +623,44 @@ func (a *Agent) Steps() (int64, error) {
 	return int64(out), err
 }
 
+// Epsilon is epsilon at the current step count.
+func (a *Agent) Epsilon() (float64, error) {
+	defer runtime.KeepAlive(a)
+	var out C.double
+	err := call(func() C.xsq_status { return C.xsq_agent_epsilon(a.raw, &out) })
+	return float64(out), err
+}
+
+// NumStates is the number of states of the agent's table.
+func (a *Agent) NumStates() (int, error) {
+	defer runtime.KeepAlive(a)
+	var out C.int32_t
+	err := call(func() C.xsq_status { return C.xsq_agent_num_states(a.raw, &out) })
+	return int(out), err
+}
+
+// NumActions is the number of actions of the agent's table.
+func (a *Agent) NumActions() (int, error) {
+	defer runtime.KeepAlive(a)
+	var out C.int32_t
+	err := call(func() C.xsq_status { return C.xsq_agent_num_actions(a.raw, &out) })
+	return int(out), err
+}
+
+// NeedsNextAction says whether updates need the next action (UpdateNext).
+func (a *Agent) NeedsNextAction() (bool, error) {
+	defer runtime.KeepAlive(a)
+	var out C.int32_t
+	err := call(func() C.xsq_status { return C.xsq_agent_needs_next_action(a.raw, &out) })
+	return out != 0, err
+}
+
+// Seed seeds the stream of Act and ActGreedy.
+func (a *Agent) Seed(seed uint64) error {
+	defer runtime.KeepAlive(a)
+	return call(func() C.xsq_status { return C.xsq_agent_seed(a.raw, C.uint64_t(seed)) })
+}
+
 // Act is an epsilon-greedy action in state.
 func (a *Agent) Act(state int) (int, error) {
 	defer runtime.KeepAlive(a)
@@ -600,6 +683,24 @@ func (a *Agent) Update(state, action int, reward float64, nextState int, termina
 	return call(func() C.xsq_status {
 		return C.xsq_agent_update(a.raw, C.int32_t(state), C.int32_t(action), C.double(reward), C.int32_t(nextState), bool32(terminated))
 	})
+}
+
+// UpdateNext is Update with the action chosen in nextState (-1: not given) and whether it was a
+// greedy action.
+func (a *Agent) UpdateNext(state, action int, reward float64, nextState int, terminated bool, nextAction int, nextGreedy bool) error {
+	defer runtime.KeepAlive(a)
+	return call(func() C.xsq_status {
+		return C.xsq_agent_update_next(a.raw, C.int32_t(state), C.int32_t(action), C.double(reward), C.int32_t(nextState),
+			bool32(terminated), C.int32_t(nextAction), bool32(nextGreedy))
+	})
+}
+
+// QValue is one entry of the Q-table.
+func (a *Agent) QValue(state, action int) (float64, error) {
+	defer runtime.KeepAlive(a)
+	var out C.double
+	err := call(func() C.xsq_status { return C.xsq_agent_get_q_value(a.raw, C.int32_t(state), C.int32_t(action), &out) })
+	return float64(out), err
 }
 
 // QTable is the Q-table, num_states x num_actions, row-major.
@@ -707,6 +808,19 @@ func (r *Registry) Close() {
 func (r *Registry) Load(path string) error {
 	defer runtime.KeepAlive(r)
 	return withStrings(func(cs []*C.char) C.xsq_status { return C.xsq_registry_load(r.raw, cs[0]) }, []string{"path"}, path)
+}
+
+// Scan scans the search path and returns the number of similarity functions added.
+func (r *Registry) Scan() (int, error) {
+	defer runtime.KeepAlive(r)
+	var added C.int32_t
+	err := call(func() C.xsq_status { return C.xsq_registry_scan(r.raw, &added) })
+	return int(added), err
+}
+
+// SearchPath is the folders Scan reads, joined with ':'.
+func SearchPath() (string, error) {
+	return readText(func(b *C.char, n C.size_t, l *C.size_t) C.xsq_status { return C.xsq_registry_search_path(b, n, l) })
 }
 
 // ScanFolder scans one folder and returns the number of similarity functions added.
@@ -882,6 +996,23 @@ func (s *Similarity) Radius(delta float64) (float64, bool, error) {
 	var r C.double
 	err := call(func() C.xsq_status { return C.xsq_similarity_radius(s.raw, C.double(delta), &has, &r) })
 	return float64(r), has != 0, err
+}
+
+// Check runs the contract check on samples random pairs drawn from numStates x stateDim state
+// features and numActions x actionDim action features (row-major; a dim may be 0).
+func (s *Similarity) Check(stateFeatures []float64, numStates, stateDim int, actionFeatures []float64, numActions, actionDim int,
+	samples int, seed uint64) error {
+	defer runtime.KeepAlive(s)
+	if numStates < 0 || stateDim < 0 || len(stateFeatures) != numStates*stateDim {
+		return &Error{InvalidArgument, fmt.Sprintf("xsq: %d state features are not %d rows of %d", len(stateFeatures), numStates, stateDim)}
+	}
+	if numActions < 0 || actionDim < 0 || len(actionFeatures) != numActions*actionDim {
+		return &Error{InvalidArgument, fmt.Sprintf("xsq: %d action features are not %d rows of %d", len(actionFeatures), numActions, actionDim)}
+	}
+	return call(func() C.xsq_status {
+		return C.xsq_similarity_check(s.raw, doublesPtr(stateFeatures), C.int32_t(numStates), C.int32_t(stateDim),
+			doublesPtr(actionFeatures), C.int32_t(numActions), C.int32_t(actionDim), C.int32_t(samples), C.uint64_t(seed))
+	})
 }
 
 // CheckEnv runs the contract check on samples random pairs of env's features.

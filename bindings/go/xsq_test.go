@@ -49,27 +49,10 @@ func steps(t *testing.T, n int64) *Config {
 // cgo checks every call against the real prototypes; this checks that each exported function is
 // bound (or deliberately not, with the reason).
 var unbound = map[string]string{
-	"xsq_env_create_callbacks":       "Go environments from Go functions are not wrapped yet",
-	"xsq_env_max_steps":              "not wrapped yet",
-	"xsq_env_action_dim":             "not wrapped yet",
-	"xsq_env_action_features":        "not wrapped yet",
-	"xsq_env_grid_size":              "not wrapped yet",
-	"xsq_env_state_id":               "not wrapped yet",
-	"xsq_env_state_coords":           "not wrapped yet",
-	"xsq_agent_num_states":           "Env.NumStates gives it",
-	"xsq_agent_num_actions":          "Env.NumActions gives it",
-	"xsq_agent_epsilon":              "not wrapped yet",
-	"xsq_agent_seed":                 "not wrapped yet",
-	"xsq_agent_update_next":          "no shipped algorithm needs the next action",
-	"xsq_agent_needs_next_action":    "no shipped algorithm needs the next action",
-	"xsq_agent_get_q_value":          "QTable gives every value",
+	"xsq_env_create_callbacks":       "environments from Go functions are not wrapped yet (the Rust binding has Env::from_model)",
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
-	"xsq_registry_scan":              "ScanFolder and DefaultRegistry cover the tests' needs",
-	"xsq_registry_search_path":       "not wrapped yet",
-	"xsq_similarity_check":           "CheckEnv checks on an environment's features",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",
-	"xsq_version_number":             "Version gives the text",
 }
 
 func TestEveryExportedFunctionIsBoundOrListed(t *testing.T) {
@@ -98,7 +81,7 @@ func TestEveryExportedFunctionIsBoundOrListed(t *testing.T) {
 }
 
 func TestVersions(t *testing.T) {
-	if LoadedABIVersion() != ABIVersion || Version() == "" {
+	if LoadedABIVersion() != ABIVersion || Version() == "" || VersionNumber() <= 0 {
 		t.Fatalf("ABI %d (binding %d), version %q", LoadedABIVersion(), ABIVersion, Version())
 	}
 	if UnknownKey.String() == "" || Status(999).String() != "unknown status" {
@@ -176,6 +159,24 @@ func TestEnv(t *testing.T) {
 	must(t, err)
 	if !strings.Contains(layout, "@") {
 		t.Fatal(layout)
+	}
+	if rows, cols, err := env.GridSize(); err != nil || rows <= 0 || cols <= 0 {
+		t.Fatal(rows, cols, err)
+	}
+	if r, c, err := env.StateCoords(start); err != nil {
+		t.Fatal(err)
+	} else if id, err := env.StateID(r, c); err != nil || id != start {
+		t.Fatal(id, err)
+	}
+	_, err = env.StateID(-1, 0)
+	wantError(t, err, OutOfRange)
+	if m, err := env.MaxSteps(); err != nil || m != 200 {
+		t.Fatal(m, err)
+	}
+	adim, err := env.ActionDim()
+	must(t, err)
+	if af, err := env.ActionFeatures(); err != nil || len(af) != 8*adim {
+		t.Fatal(len(af), err)
 	}
 	_, err = env.Step(0)
 	wantError(t, err, State)
@@ -279,7 +280,25 @@ func TestQTable(t *testing.T) {
 	if a, err := agent.ActGreedy(1); err != nil || a != 7 {
 		t.Fatal(a, err)
 	}
+	if v, err := agent.QValue(1, 2); err != nil || v != q[10] {
+		t.Fatal(v, err)
+	}
 	must(t, agent.Update(0, 1, 1.0, 2, false))
+	must(t, agent.UpdateNext(0, 1, 1.0, 2, true, -1, false))
+	wantError(t, agent.UpdateNext(0, 1, 1.0, 2, false, 99, false), OutOfRange, "next_action")
+	if needs, err := agent.NeedsNextAction(); err != nil || needs {
+		t.Fatal(needs, err)
+	}
+	if e, err := agent.Epsilon(); err != nil || e <= 0 || e > 1 {
+		t.Fatal(e, err)
+	}
+	if s, err := agent.NumStates(); err != nil || s*8 != len(q) {
+		t.Fatal(s, err)
+	}
+	if n, err := agent.NumActions(); err != nil || n != 8 {
+		t.Fatal(n, err)
+	}
+	must(t, agent.Seed(3))
 	if _, err := agent.Act(0); err != nil {
 		t.Fatal(err)
 	}
@@ -326,6 +345,18 @@ func TestRegistry(t *testing.T) {
 	must(t, f.CheckEnv(env, 50, 1))
 	_, _, err = f.Radius(0)
 	wantError(t, err, OutOfRange)
+	feats := []float64{0, 0, 1, 1}
+	must(t, f.Check(feats, 2, 2, []float64{1}, 1, 1, 20, 1))
+	wantError(t, f.Check(feats, 3, 2, nil, 0, 0, 20, 1), InvalidArgument, "4 state features")
+	if path, err := SearchPath(); err != nil || !strings.Contains(path, "/") {
+		t.Fatal(path, err)
+	}
+	r2, err := NewRegistry()
+	must(t, err)
+	defer r2.Close()
+	if _, err := r2.Scan(); err != nil {
+		t.Fatal(err)
+	}
 	d, err := DefaultRegistry()
 	must(t, err)
 	d.Close() // borrowed: the process-wide registry stays

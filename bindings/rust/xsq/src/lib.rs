@@ -302,9 +302,74 @@ pub struct Step {
     pub truncated: bool,
 }
 
+/// A finite MDP written in Rust, for [`Env::from_model`]. `random` is 64 bits from libxsq's
+/// stream, so a stochastic model is reproducible from the seed. An `Err` (or a panic) fails the
+/// calling function with CALLBACK; the binding adds the `Err`'s text to libxsq's message (the C
+/// ABI has no error channel for environment callbacks) and raises a panic again once libxsq has
+/// returned.
+pub trait Model: Send {
+    /// The first state of an episode.
+    fn reset(&mut self, random: u64) -> std::result::Result<i32, String>;
+    /// (next_state, reward, terminated) for taking `action` in `state`.
+    fn step(&mut self, state: i32, action: i32, random: u64) -> std::result::Result<(i32, f64, bool), String>;
+}
+
+/// A model behind the `user` pointer of its environment, with what its last failure was.
+struct ModelState {
+    model: Box<dyn Model>,
+    failure: Option<String>,
+    panic: Option<Box<dyn Any + Send>>,
+}
+
+impl ModelState {
+    fn run<T>(&mut self, f: impl FnOnce(&mut dyn Model) -> std::result::Result<T, String>) -> Option<T> {
+        let model = &mut *self.model;
+        match panic::catch_unwind(AssertUnwindSafe(|| f(model))) {
+            Ok(Ok(value)) => Some(value),
+            Ok(Err(message)) => {
+                self.failure = Some(message);
+                None
+            }
+            Err(payload) => {
+                self.panic = Some(payload);
+                None
+            }
+        }
+    }
+}
+
+unsafe extern "C" fn model_reset(user: *mut c_void, random: u64, out_state: *mut i32) -> c_int {
+    let state = &mut *(user as *mut ModelState);
+    match state.run(|m| m.reset(random)) {
+        Some(s) => {
+            *out_state = s;
+            0
+        }
+        None => 1,
+    }
+}
+
+unsafe extern "C" fn model_step(
+    user: *mut c_void, s: i32, a: i32, random: u64, out_next: *mut i32, out_reward: *mut f64, out_terminated: *mut i32,
+) -> c_int {
+    let state = &mut *(user as *mut ModelState);
+    match state.run(|m| m.step(s, a, random)) {
+        Some((next, reward, terminated)) => {
+            *out_next = next;
+            *out_reward = reward;
+            *out_terminated = terminated.into();
+            0
+        }
+        None => 1,
+    }
+}
+
 /// A finite MDP (`xsq_env`) with one running episode of its own.
 pub struct Env {
     raw: *mut sys::xsq_env,
+    // The model of Env::from_model: libxsq borrows it, so it lives as long as the handle (the
+    // handle is destroyed first, in Drop, then this field).
+    model: Option<Box<ModelState>>,
 }
 
 // One environment is used by one thread at a time.
@@ -316,7 +381,7 @@ impl Env {
     fn made(create: impl FnOnce(*mut *mut sys::xsq_env) -> xsq_status) -> Result<Env> {
         let mut raw = ptr::null_mut();
         check(create(&mut raw))?;
-        Ok(Env { raw })
+        Ok(Env { raw, model: None })
     }
 
     fn from_text(create: EnvCreate, what: &str, text: &str, config: Option<&Config>) -> Result<Env> {
@@ -355,6 +420,51 @@ impl Env {
 
     pub fn from_mdp_file(path: impl AsRef<Path>, config: Option<&Config>) -> Result<Env> {
         Env::from_file(sys::xsq_env_create_mdp_file, path.as_ref(), config)
+    }
+
+    /// Any finite MDP from a Rust [`Model`]: num_states x state_dim state features and
+    /// num_actions x action_dim action features, row-major (copied; the dims are the slices'
+    /// lengths over the counts), episodes truncated after max_steps (0: never).
+    pub fn from_model(
+        num_states: i32, num_actions: i32, state_features: &[f64], action_features: &[f64], max_steps: i32,
+        model: impl Model + 'static,
+    ) -> Result<Env> {
+        let dim = |what: &str, features: &[f64], rows: i32| -> Result<i32> {
+            if rows <= 0 {
+                return Ok(0); // libxsq names the bad count
+            }
+            if features.len() % rows as usize != 0 {
+                return Err(invalid(format!("xsq: {} {} features are not {} rows", features.len(), what, rows)));
+            }
+            i32::try_from(features.len() / rows as usize).map_err(|_| invalid(format!("xsq: too many {} features", what)))
+        };
+        let (sd, ad) = (dim("state", state_features, num_states)?, dim("action", action_features, num_actions)?);
+        let mut state = Box::new(ModelState { model: Box::new(model), failure: None, panic: None });
+        let user = &mut *state as *mut ModelState as *mut c_void;
+        let mut raw = ptr::null_mut();
+        check(unsafe {
+            sys::xsq_env_create_callbacks(
+                num_states, num_actions, state_features.as_ptr(), sd, action_features.as_ptr(), ad, max_steps,
+                Some(model_reset), Some(model_step), user, &mut raw,
+            )
+        })?;
+        Ok(Env { raw, model: Some(state) })
+    }
+
+    /// The result of a call that may have run the model's callbacks: a model's panic is raised
+    /// again, and its failure's text is added to libxsq's message.
+    fn finish(&mut self, status: xsq_status) -> Result<()> {
+        let mut result = check(status);
+        if let Some(state) = self.model.as_mut() {
+            let failure = state.failure.take();
+            if let Some(payload) = state.panic.take() {
+                panic::resume_unwind(payload);
+            }
+            if let (Err(e), Some(message)) = (&mut result, failure) {
+                e.message = format!("{}: {}", e.message, message);
+            }
+        }
+        result
     }
 
     /// The names of the registered environments.
@@ -454,16 +564,17 @@ impl Env {
     /// Starts an episode; returns its first state.
     pub fn reset(&mut self) -> Result<i32> {
         let mut out = 0;
-        check(unsafe { sys::xsq_env_reset(self.raw, &mut out) })?;
+        let status = unsafe { sys::xsq_env_reset(self.raw, &mut out) };
+        self.finish(status)?;
         Ok(out)
     }
 
     /// One step of the running episode (STATE before reset or after the episode ended).
     pub fn step(&mut self, action: i32) -> Result<Step> {
         let (mut state, mut reward, mut terminated, mut truncated) = (0, 0.0, 0, 0);
-        check(unsafe {
-            sys::xsq_env_step(self.raw, action, &mut state, &mut reward, &mut terminated, &mut truncated)
-        })?;
+        let status =
+            unsafe { sys::xsq_env_step(self.raw, action, &mut state, &mut reward, &mut terminated, &mut truncated) };
+        self.finish(status)?;
         Ok(Step { state, reward, terminated: terminated != 0, truncated: truncated != 0 })
     }
 
@@ -645,7 +756,8 @@ impl Agent {
 
     /// The in-library training loop (docs/protocol.md) with its options (train.steps, ...).
     pub fn train(&mut self, env: &mut Env, options: Option<&Config>) -> Result<()> {
-        check(unsafe { sys::xsq_agent_train(self.raw, env.raw, config_ptr(options), None, ptr::null_mut()) })
+        let status = unsafe { sys::xsq_agent_train(self.raw, env.raw, config_ptr(options), None, ptr::null_mut()) };
+        env.finish(status)
     }
 
     /// The same, calling `on_eval(step, mean_return)` after each evaluation; returning false
@@ -676,17 +788,17 @@ impl Agent {
                 self.raw, env.raw, config_ptr(options), Some(eval_trampoline::<E, P>), progress_fn, every, user,
             )
         };
-        let result = check(status);
         if let Some(payload) = t.panic {
             panic::resume_unwind(payload);
         }
-        result
+        env.finish(status)
     }
 
     /// Mean undiscounted return of `episodes` greedy episodes on `env`, from `seed`.
     pub fn evaluate(&self, env: &mut Env, episodes: i32, seed: u64) -> Result<f64> {
         let mut out = 0.0;
-        check(unsafe { sys::xsq_agent_evaluate(self.raw, env.raw, episodes, seed, &mut out) })?;
+        let status = unsafe { sys::xsq_agent_evaluate(self.raw, env.raw, episodes, seed, &mut out) };
+        env.finish(status)?;
         Ok(out)
     }
 

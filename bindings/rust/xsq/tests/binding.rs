@@ -335,3 +335,77 @@ fn agents_train_on_their_own_threads_as_they_do_alone() {
     });
     assert_eq!(steps.join().unwrap(), 500);
 }
+
+/// A corridor of 5 states: action 1 moves right, action 0 left; reaching state 4 ends the episode
+/// with reward 1. `haunted` makes a step into that state fail, `panics` makes it panic.
+struct Corridor {
+    haunted: Option<i32>,
+    panics: bool,
+    _drops: Option<DropCounter>,
+}
+
+impl xsq::Model for Corridor {
+    fn reset(&mut self, _random: u64) -> Result<i32, String> {
+        Ok(0)
+    }
+    fn step(&mut self, state: i32, action: i32, _random: u64) -> Result<(i32, f64, bool), String> {
+        let next = if action == 1 { state + 1 } else { (state - 1).max(0) };
+        if Some(next) == self.haunted {
+            if self.panics {
+                panic!("state {} panics", next);
+            }
+            return Err(format!("state {} is haunted", next));
+        }
+        Ok((next, if next == 4 { 1.0 } else { 0.0 }, next == 4))
+    }
+}
+
+fn corridor(haunted: Option<i32>, panics: bool, drops: Option<DropCounter>) -> xsq::Result<Env> {
+    let states: Vec<f64> = (0..5).map(f64::from).collect();
+    Env::from_model(5, 2, &states, &[-1.0, 1.0], 20, Corridor { haunted, panics, _drops: drops })
+}
+
+#[test]
+fn rust_models_are_environments() {
+    let drops = Arc::new(AtomicUsize::new(0));
+    let mut env = corridor(None, false, Some(DropCounter(drops.clone()))).unwrap();
+    assert_eq!((env.num_states().unwrap(), env.num_actions().unwrap(), env.state_dim().unwrap()), (5, 2, 1));
+    assert_eq!(env.reset().unwrap(), 0);
+    assert_eq!(env.step(1).unwrap(), xsq::Step { state: 1, reward: 0.0, terminated: false, truncated: false });
+    let mut agent = Agent::new("q", &env, None).unwrap();
+    let mut o = options(3000);
+    o.set("train.eval_every", 0).unwrap();
+    agent.train(&mut env, Some(&o)).unwrap();
+    assert_eq!(agent.evaluate(&mut env, 5, 1).unwrap(), 1.0, "the greedy policy walks right");
+    let e = env.solve(0.9).unwrap_err();
+    assert_eq!(e.status, Status::INVALID_ARGUMENT, "no exact model: {}", e);
+    drop(agent);
+    assert_eq!(drops.load(Ordering::SeqCst), 0);
+    drop(env);
+    assert_eq!(drops.load(Ordering::SeqCst), 1, "the model lives as long as its environment");
+
+    let mut env = corridor(Some(3), false, None).unwrap();
+    let mut agent = Agent::new("q", &env, None).unwrap();
+    let e = agent.train(&mut env, Some(&options(3000))).unwrap_err();
+    assert_eq!(e.status, Status::CALLBACK);
+    assert!(e.message.contains("step callback returned 1") && e.message.ends_with(": state 3 is haunted"), "{}", e);
+    env.reset().unwrap();
+    env.step(1).unwrap();
+    env.step(1).unwrap();
+    let e = env.step(1).unwrap_err();
+    assert!(e.message.ends_with(": state 3 is haunted"), "{}", e);
+    env.reset().unwrap();
+    assert_eq!(env.step(1).unwrap().state, 1, "the failure does not stick to later calls");
+
+    let mut env = corridor(Some(2), true, None).unwrap();
+    let mut agent = Agent::new("q", &env, None).unwrap();
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| agent.train(&mut env, Some(&options(3000)))));
+    let payload = caught.expect_err("the model's panic reaches the caller");
+    assert_eq!(payload.downcast_ref::<String>().map(String::as_str), Some("state 2 panics"));
+    assert_eq!(env.reset().unwrap(), 0, "the environment stays usable");
+
+    let e = Env::from_model(5, 2, &[0.0; 7], &[0.0; 2], 20, Corridor { haunted: None, panics: false, _drops: None }).err().unwrap();
+    assert!(e.message.contains("7 state features are not 5 rows"), "{}", e);
+    let e = Env::from_model(0, 2, &[], &[0.0; 2], 20, Corridor { haunted: None, panics: false, _drops: None }).err().unwrap();
+    assert!(e.message.contains("num_states"), "{}", e);
+}
