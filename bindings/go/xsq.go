@@ -149,6 +149,22 @@ func withStrings(f func(cs []*C.char) C.xsq_status, names []string, values ...st
 	return call(func() C.xsq_status { return f(cs) })
 }
 
+// get runs a getter of the C ABI and returns what it wrote into its out-parameter.
+func get[T any](getter func(out *T) C.xsq_status) (T, error) {
+	var out T
+	err := call(func() C.xsq_status { return getter(&out) })
+	return out, err
+}
+
+// names lists the static names of a list of the C ABI (environments, algorithms).
+func names(count C.int32_t, name func(C.int32_t) *C.char) []string {
+	out := make([]string, int(count))
+	for i := range out {
+		out[i] = C.GoString(name(C.int32_t(i)))
+	}
+	return out
+}
+
 func bool32(b bool) C.int32_t {
 	if b {
 		return 1
@@ -385,12 +401,7 @@ func EnvFromMDPFile(path string, config *Config) (*Env, error) {
 
 // EnvTypes are the names of the registered environments.
 func EnvTypes() []string {
-	n := int(C.xsq_env_type_count())
-	names := make([]string, n)
-	for i := range names {
-		names[i] = C.GoString(C.xsq_env_type_name(C.int32_t(i)))
-	}
-	return names
+	return names(C.xsq_env_type_count(), func(i C.int32_t) *C.char { return C.xsq_env_type_name(i) })
 }
 
 // Close frees the environment.
@@ -402,10 +413,9 @@ func (e *Env) Close() {
 	}
 }
 
-func (e *Env) int(get func(*C.xsq_env, *C.int32_t) C.xsq_status) (int, error) {
+func (e *Env) int(getter func(*C.xsq_env, *C.int32_t) C.xsq_status) (int, error) {
 	defer runtime.KeepAlive(e)
-	var out C.int32_t
-	err := call(func() C.xsq_status { return get(e.raw, &out) })
+	out, err := get(func(o *C.int32_t) C.xsq_status { return getter(e.raw, o) })
 	return int(out), err
 }
 
@@ -598,12 +608,7 @@ func NewAgentWithSimilarity(algorithm string, env *Env, config *Config, similari
 
 // Algorithms are the algorithm names built in.
 func Algorithms() []string {
-	n := int(C.xsq_agent_algorithm_count())
-	names := make([]string, n)
-	for i := range names {
-		names[i] = C.GoString(C.xsq_agent_algorithm_name(C.int32_t(i)))
-	}
-	return names
+	return names(C.xsq_agent_algorithm_count(), func(i C.int32_t) *C.char { return C.xsq_agent_algorithm_name(i) })
 }
 
 // Close frees the agent.
@@ -618,40 +623,35 @@ func (a *Agent) Close() {
 // Steps is the number of learning steps taken.
 func (a *Agent) Steps() (int64, error) {
 	defer runtime.KeepAlive(a)
-	var out C.int64_t
-	err := call(func() C.xsq_status { return C.xsq_agent_steps(a.raw, &out) })
+	out, err := get(func(o *C.int64_t) C.xsq_status { return C.xsq_agent_steps(a.raw, o) })
 	return int64(out), err
 }
 
 // Epsilon is epsilon at the current step count.
 func (a *Agent) Epsilon() (float64, error) {
 	defer runtime.KeepAlive(a)
-	var out C.double
-	err := call(func() C.xsq_status { return C.xsq_agent_epsilon(a.raw, &out) })
+	out, err := get(func(o *C.double) C.xsq_status { return C.xsq_agent_epsilon(a.raw, o) })
 	return float64(out), err
 }
 
 // NumStates is the number of states of the agent's table.
 func (a *Agent) NumStates() (int, error) {
 	defer runtime.KeepAlive(a)
-	var out C.int32_t
-	err := call(func() C.xsq_status { return C.xsq_agent_num_states(a.raw, &out) })
+	out, err := get(func(o *C.int32_t) C.xsq_status { return C.xsq_agent_num_states(a.raw, o) })
 	return int(out), err
 }
 
 // NumActions is the number of actions of the agent's table.
 func (a *Agent) NumActions() (int, error) {
 	defer runtime.KeepAlive(a)
-	var out C.int32_t
-	err := call(func() C.xsq_status { return C.xsq_agent_num_actions(a.raw, &out) })
+	out, err := get(func(o *C.int32_t) C.xsq_status { return C.xsq_agent_num_actions(a.raw, o) })
 	return int(out), err
 }
 
 // NeedsNextAction says whether updates need the next action (UpdateNext).
 func (a *Agent) NeedsNextAction() (bool, error) {
 	defer runtime.KeepAlive(a)
-	var out C.int32_t
-	err := call(func() C.xsq_status { return C.xsq_agent_needs_next_action(a.raw, &out) })
+	out, err := get(func(o *C.int32_t) C.xsq_status { return C.xsq_agent_needs_next_action(a.raw, o) })
 	return out != 0, err
 }
 

@@ -110,6 +110,18 @@ fn check(status: xsq_status) -> Result<()> {
     Err(Error { status: Status(status.0), message: unsafe { text_of(sys::xsq_last_error()) } })
 }
 
+/// The value a getter of the C ABI writes into its out-parameter.
+fn get<H, T: Default>(handle: *const H, getter: unsafe extern "C" fn(*const H, *mut T) -> xsq_status) -> Result<T> {
+    let mut out = T::default();
+    check(unsafe { getter(handle, &mut out) })?;
+    Ok(out)
+}
+
+/// The static names of a list of the C ABI (environments, algorithms).
+fn names(count: i32, name: unsafe extern "C" fn(i32) -> *const c_char) -> Vec<String> {
+    (0..count).map(|i| unsafe { text_of(name(i)) }).collect()
+}
+
 /// An error the binding finds before calling libxsq, in the library's words.
 fn invalid(message: String) -> Error {
     Error { status: Status::INVALID_ARGUMENT, message }
@@ -469,34 +481,27 @@ impl Env {
 
     /// The names of the registered environments.
     pub fn types() -> Vec<String> {
-        let count = unsafe { sys::xsq_env_type_count() };
-        (0..count).map(|i| unsafe { text_of(sys::xsq_env_type_name(i)) }).collect()
-    }
-
-    fn int(&self, get: unsafe extern "C" fn(*const sys::xsq_env, *mut i32) -> xsq_status) -> Result<i32> {
-        let mut out = 0;
-        check(unsafe { get(self.raw, &mut out) })?;
-        Ok(out)
+        names(unsafe { sys::xsq_env_type_count() }, sys::xsq_env_type_name)
     }
 
     pub fn num_states(&self) -> Result<i32> {
-        self.int(sys::xsq_env_num_states)
+        get(self.raw, sys::xsq_env_num_states)
     }
     pub fn num_actions(&self) -> Result<i32> {
-        self.int(sys::xsq_env_num_actions)
+        get(self.raw, sys::xsq_env_num_actions)
     }
     pub fn max_steps(&self) -> Result<i32> {
-        self.int(sys::xsq_env_max_steps)
+        get(self.raw, sys::xsq_env_max_steps)
     }
     pub fn state_dim(&self) -> Result<i32> {
-        self.int(sys::xsq_env_state_dim)
+        get(self.raw, sys::xsq_env_state_dim)
     }
     pub fn action_dim(&self) -> Result<i32> {
-        self.int(sys::xsq_env_action_dim)
+        get(self.raw, sys::xsq_env_action_dim)
     }
     /// Grid worlds only: the start state.
     pub fn start_state(&self) -> Result<i32> {
-        self.int(sys::xsq_env_start_state)
+        get(self.raw, sys::xsq_env_start_state)
     }
 
     /// The num_states x state_dim state features, row-major.
@@ -659,41 +664,30 @@ impl Agent {
 
     /// The algorithm names built in.
     pub fn algorithms() -> Vec<String> {
-        let count = unsafe { sys::xsq_agent_algorithm_count() };
-        (0..count).map(|i| unsafe { text_of(sys::xsq_agent_algorithm_name(i)) }).collect()
+        names(unsafe { sys::xsq_agent_algorithm_count() }, sys::xsq_agent_algorithm_name)
     }
 
     pub fn num_states(&self) -> Result<i32> {
-        let mut out = 0;
-        check(unsafe { sys::xsq_agent_num_states(self.raw, &mut out) })?;
-        Ok(out)
+        get(self.raw, sys::xsq_agent_num_states)
     }
 
     pub fn num_actions(&self) -> Result<i32> {
-        let mut out = 0;
-        check(unsafe { sys::xsq_agent_num_actions(self.raw, &mut out) })?;
-        Ok(out)
+        get(self.raw, sys::xsq_agent_num_actions)
     }
 
     /// Learning steps taken.
     pub fn steps(&self) -> Result<i64> {
-        let mut out = 0;
-        check(unsafe { sys::xsq_agent_steps(self.raw, &mut out) })?;
-        Ok(out)
+        get(self.raw, sys::xsq_agent_steps)
     }
 
     /// Epsilon at the current step count.
     pub fn epsilon(&self) -> Result<f64> {
-        let mut out = 0.0;
-        check(unsafe { sys::xsq_agent_epsilon(self.raw, &mut out) })?;
-        Ok(out)
+        get(self.raw, sys::xsq_agent_epsilon)
     }
 
     /// Whether updates need the next action ([`Agent::update_next`]).
     pub fn needs_next_action(&self) -> Result<bool> {
-        let mut out = 0;
-        check(unsafe { sys::xsq_agent_needs_next_action(self.raw, &mut out) })?;
-        Ok(out != 0)
+        Ok(get(self.raw, sys::xsq_agent_needs_next_action)? != 0)
     }
 
     /// Seeds the stream of [`Agent::act`] and [`Agent::act_greedy`].
