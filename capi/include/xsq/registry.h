@@ -111,7 +111,7 @@ XSQ_API xsq_status xsq_similarity_evaluate(const xsq_similarity* similarity, con
                                            const xsq_pair* batch, size_t n, double* out);
 /* The radius bound R(delta), 0 < delta <= 1 (else XSQ_ERR_OUT_OF_RANGE): f(p, q) >= delta implies
  * ||x(s) - x(u)|| <= R(delta). *out_has_radius receives 1 and *out_radius (may be NULL) the bound,
- * widened by a relative 1e-9 against rounding, when the function has one; else 0 and 0.0. */
+ * widened against rounding to R + 1e-9 * (1 + R), when the function has one; else 0 and 0.0. */
 XSQ_API xsq_status xsq_similarity_radius(const xsq_similarity* similarity, double delta,
                                          int32_t* out_has_radius, double* out_radius);
 /* The contract check (docs/similarity.md) on `samples` random pairs drawn (from `seed`) from the

@@ -68,8 +68,8 @@ class PluginRegistry {
   // Creates a similarity instance; the library stays loaded while the instance lives, even after
   // the registry is destroyed. Its evaluate() checks every value (Error(Numeric) naming the
   // plugin, its path, the pair's index and both pairs' features); a failure the plugin reports is
-  // Error(InvalidArgument) with its message. Its radius(delta) is the plugin's bound widened by a
-  // relative 1e-9 against rounding, +infinity for delta <= 0 and 0 for delta > 1. Throws
+  // Error(InvalidArgument) with its message. Its radius(delta) is the plugin's bound widened to
+  // R + 1e-9 * (1 + R) against rounding, +infinity for delta <= 0 and 0 for delta > 1. Throws
   // Error(UnknownName) naming the function and listing the loaded ones, or Error(PluginCreate) with
   // the plugin's message.
   std::shared_ptr<Similarity> create(const std::string& name, const std::string& params) const;

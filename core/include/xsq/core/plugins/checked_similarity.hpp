@@ -1,9 +1,10 @@
 // A similarity whose values come from outside the core (a plugin instance, or a user's callback
 // through the C ABI), checked the same way for every source: evaluate() throws Error(Numeric) for a
 // value that is NaN, infinite or outside [0, 1], naming the function (label()), the pair's index in
-// the batch and both pairs' features; radius() checks the bound (finite, >= 0) and widens it by a
-// relative 1e-9 against rounding. The contract check (contract.hpp) checks such a similarity on its
-// raw values (evaluate_raw), so a value out of range is a contract violation naming the pairs.
+// the batch and both pairs' features; radius() checks the bound (finite, >= 0) and widens it to
+// R + 1e-9 * (1 + R) against rounding. The contract check (contract.hpp) checks such a similarity
+// on its raw values (evaluate_raw), so a value out of range is a contract violation naming the
+// pairs.
 #pragma once
 
 #include <cstddef>
