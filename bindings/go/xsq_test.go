@@ -150,7 +150,7 @@ func TestEnv(t *testing.T) {
 	}
 	_, optimum, err := env.Solve(0.99)
 	must(t, err)
-	if optimum != 95 {
+	if optimum != 94 { // README: scenario 1 (map B) with 8 actions
 		t.Fatal(optimum)
 	}
 	start, err := env.StartState()
