@@ -243,8 +243,8 @@ def test_learn_on_a_python_environment():
 
 
 def test_learn_in_sarsa_order_and_cut_evaluations():
-    # No shipped algorithm needs the next action; Q-learning takes it and ignores it, so the
-    # on-policy loop (SARSA order, update with next_action) runs on it and must learn as well.
+    # Q-learning does not need the next action (SARSA does); it takes it and ignores it, so the
+    # on-policy loop (SARSA order, update with next_action) forced on it must learn as well.
     agent = corridor_agent()
     assert agent.needs_next_action is False
     agent.needs_next_action = True
