@@ -50,6 +50,7 @@ func steps(t *testing.T, n int64) *Config {
 // bound (or deliberately not, with the reason).
 var unbound = map[string]string{
 	"xsq_env_create_callbacks":       "environments from Go functions are not wrapped yet (the Rust binding has Env::from_model)",
+	"xsq_env_set_callback_error":     "only for environment callbacks, which are not wrapped yet",
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",

@@ -16,14 +16,12 @@ namespace {
 using xsq::ErrorCode;
 using xsq::fail;
 
-// The message a failing callback gives with xsq_similarity_set_callback_error, on its thread.
-thread_local std::string callback_error;
+using xsq::capi::clear_callback_error;
 
-std::string take_callback_error() {
-  std::string m = std::move(callback_error);
-  callback_error.clear();
-  if (m.empty()) return "the callback gave no reason";
-  return m;
+// The failing callback's message, or a placeholder when it gave none.
+std::string callback_reason() {
+  std::string m = xsq::capi::take_callback_error();
+  return m.empty() ? "the callback gave no reason" : m;
 }
 
 constexpr size_t kMaxName = 64;
@@ -64,24 +62,23 @@ class CallbackSimilarity final : public xsq::plugins::CheckedSimilarity {
                     double* out) const override {
     if (n == 0) return;
     static_assert(sizeof(xsq_pair) == sizeof(xsq::PairView), "one layout");
-    callback_error.clear();
+    clear_callback_error();
     const int rc = evaluate_(user_, reinterpret_cast<const xsq_pair*>(&p),
                              reinterpret_cast<const xsq_pair*>(batch), n, out);
     if (rc != 0)
       fail(ErrorCode::Callback, label() + ": evaluate returned " + std::to_string(rc) +
                                     " for p = " + describe(p) + " and a batch of " +
                                     std::to_string(n) + " (first q = " + describe(batch[0]) +
-                                    "): " + take_callback_error());
+                                    "): " + callback_reason());
   }
 
  protected:
   int radius_raw(double delta, double* out) const override {
-    callback_error.clear();
+    clear_callback_error();
     const int rc = radius_(user_, delta, out);
     if (rc < 0)
       fail(ErrorCode::Callback, label() + ": radius returned " + std::to_string(rc) +
-                                    " for delta " + format_delta(delta) + ": " +
-                                    take_callback_error());
+                                    " for delta " + format_delta(delta) + ": " + callback_reason());
     return rc;
   }
 
@@ -133,11 +130,7 @@ XSQ_API xsq_status xsq_similarity_create_callback(const char* name,
 }
 
 XSQ_API void xsq_similarity_set_callback_error(const char* message) {
-  try {
-    callback_error = message != nullptr ? message : "";
-  } catch (...) {
-    // Out of memory while copying the message: the call still fails, without a message.
-  }
+  xsq::capi::set_callback_error(message);
 }
 
 }  // extern "C"

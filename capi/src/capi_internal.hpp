@@ -34,6 +34,13 @@ inline xsq_status to_status(ErrorCode code) {
 // A handle or pointer argument that must not be NULL.
 [[noreturn]] void throw_null(const char* argument);
 
+// The message a failing callback of the caller's (a similarity's or an environment's) recorded
+// with xsq_similarity_set_callback_error / xsq_env_set_callback_error, on its thread: cleared
+// before each callback, taken (and cleared) after a failed one; "" when none was given.
+void clear_callback_error();
+void set_callback_error(const char* message);
+std::string take_callback_error();
+
 }  // namespace xsq::capi
 
 #define XSQ_TRY(function_name)                    \

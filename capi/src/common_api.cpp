@@ -4,6 +4,8 @@
 
 namespace {
 thread_local std::string last_error_message;
+// What the caller's failing callback said (xsq_*_set_callback_error), on its thread.
+thread_local std::string callback_error_message;
 
 // The numbers of xsq_status and xsq::ErrorCode are one and the same.
 using xsq::ErrorCode;
@@ -53,6 +55,24 @@ xsq_status ok() {
 
 void throw_null(const char* argument) {
   fail(ErrorCode::NullArgument, std::string("argument '") + argument + "' is NULL");
+}
+
+void clear_callback_error() {
+  callback_error_message.clear();
+}
+
+void set_callback_error(const char* message) {
+  try {
+    callback_error_message = message != nullptr ? message : "";
+  } catch (...) {
+    // Out of memory while copying the message: the call still fails, without a message.
+  }
+}
+
+std::string take_callback_error() {
+  std::string m = std::move(callback_error_message);
+  callback_error_message.clear();
+  return m;
 }
 
 }  // namespace xsq::capi

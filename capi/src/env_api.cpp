@@ -169,20 +169,29 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
       std::memcpy(ms.data(), action_features, sizeof(double) * num_actions * action_dim);
     if (!xs.allFinite()) fail(ErrorCode::Numeric, "state_features contain a NaN or infinity");
     if (!ms.allFinite()) fail(ErrorCode::Numeric, "action_features contain a NaN or infinity");
-    auto reset_fn = [reset, user](xsq::Rng& rng) {
+    // A failed callback's message (xsq_env_set_callback_error), after what failed.
+    const auto reason = [] {
+      const std::string m = xsq::capi::take_callback_error();
+      return m.empty() ? m : ": " + m;
+    };
+    auto reset_fn = [reset, user, reason](xsq::Rng& rng) {
       int32_t s = -1;
+      xsq::capi::clear_callback_error();
       const int rc = reset(user, rng.next_u64(), &s);
-      if (rc != 0) fail(ErrorCode::Callback, "reset callback returned " + std::to_string(rc));
+      if (rc != 0)
+        fail(ErrorCode::Callback, "reset callback returned " + std::to_string(rc) + reason());
       return s;
     };
-    auto step_fn = [step, user](int32_t s, int32_t a, xsq::Rng& rng) {
+    auto step_fn = [step, user, reason](int32_t s, int32_t a, xsq::Rng& rng) {
       xsq::StepResult r;
       int32_t next = -1, terminated = 0;
       double reward = 0.0;
+      xsq::capi::clear_callback_error();
       const int rc = step(user, s, a, rng.next_u64(), &next, &reward, &terminated);
       if (rc != 0)
         fail(ErrorCode::Callback, "step callback returned " + std::to_string(rc) + " for state " +
-                                      std::to_string(s) + ", action " + std::to_string(a));
+                                      std::to_string(s) + ", action " + std::to_string(a) +
+                                      reason());
       r.next_state = next;
       r.reward = reward;
       r.terminated = terminated != 0;
@@ -193,6 +202,10 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
     return ok();
   }
   XSQ_CATCH
+}
+
+XSQ_API void xsq_env_set_callback_error(const char* message) {
+  xsq::capi::set_callback_error(message);
 }
 
 XSQ_API void xsq_env_destroy(xsq_env* env) {

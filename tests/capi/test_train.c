@@ -71,6 +71,8 @@ typedef struct chain {
   int32_t bad_state;
   int32_t bad_reset_state; /* != 0: reset returns this state */
   int nan_reward;          /* step returns a NaN reward */
+  const char* reason;      /* != NULL: a failing callback says so (xsq_env_set_callback_error) */
+  int reason_on_success;   /* every callback records `reason`, also when it succeeds */
   uint64_t randoms[64];    /* the random words given to reset */
 } chain;
 
@@ -78,7 +80,11 @@ static int chain_reset(void* user, uint64_t random, int32_t* out_state) {
   chain* c = user;
   if (c->resets < 64) c->randoms[c->resets] = random;
   ++c->resets;
-  if (c->fail_reset_at > 0 && c->resets == c->fail_reset_at) return -7;
+  if (c->reason != NULL && c->reason_on_success) xsq_env_set_callback_error(c->reason);
+  if (c->fail_reset_at > 0 && c->resets == c->fail_reset_at) {
+    if (c->reason != NULL) xsq_env_set_callback_error(c->reason);
+    return -7;
+  }
   *out_state = c->bad_reset_state != 0 ? c->bad_reset_state : 0;
   return 0;
 }
@@ -88,7 +94,11 @@ static int chain_step(void* user, int32_t state, int32_t action, uint64_t random
   chain* c = user;
   (void)random;
   ++c->steps;
-  if (c->fail_step_at > 0 && c->steps == c->fail_step_at) return 3;
+  if (c->reason != NULL && c->reason_on_success) xsq_env_set_callback_error(c->reason);
+  if (c->fail_step_at > 0 && c->steps == c->fail_step_at) {
+    if (c->reason != NULL) xsq_env_set_callback_error(c->reason);
+    return 3;
+  }
   int32_t next = action == 1 ? state + 1 : state - 1;
   if (next < 0) next = 0;
   if (next >= kChain) next = kChain - 1;
@@ -447,6 +457,35 @@ static void test_callback_failures(void** state) {
   CHECK_ERR(xsq_agent_train(a, e, o, NULL, NULL), XSQ_ERR_CALLBACK, "xsq_agent_train", "callback",
             "returned 3");
   assert_int_equal(c.steps, 200); /* stopped at the failure */
+
+  /* A failing callback's reason (xsq_env_set_callback_error) follows what failed; the next failure
+   * without one has none, and a reason recorded by a callback that succeeded is not kept. */
+  memset(&c, 0, sizeof c);
+  c.reason = "the sensor is offline";
+  c.fail_step_at = 2;
+  CHECK_OK(xsq_env_reset(e, &s));
+  CHECK_OK(xsq_env_step(e, 1, &s, &r, NULL, NULL));
+  CHECK_ERR(xsq_env_step(e, 1, &s, &r, NULL, NULL), XSQ_ERR_CALLBACK, "xsq_env_step",
+            "step callback returned 3 for state 1, action 1: the sensor is offline");
+  c.fail_reset_at = 2;
+  CHECK_ERR(xsq_env_reset(e, &s), XSQ_ERR_CALLBACK, "xsq_env_reset",
+            "reset callback returned -7: the sensor is offline");
+  memset(&c, 0, sizeof c);
+  c.fail_step_at = 1;
+  CHECK_OK(xsq_env_reset(e, &s));
+  CHECK_ERR(xsq_env_step(e, 1, &s, &r, NULL, NULL), XSQ_ERR_CALLBACK, "xsq_env_step",
+            "returned 3 for state 0, action 1");
+  assert_null(strstr(xsq_last_error(), "sensor"));
+  assert_true(xsq_last_error()[strlen(xsq_last_error()) - 1] == '1'); /* ends with the action */
+  memset(&c, 0, sizeof c);
+  c.reason = "stale";
+  c.reason_on_success = 1;
+  CHECK_OK(xsq_env_reset(e, &s)); /* records "stale", succeeds */
+  c.reason = NULL;
+  c.fail_step_at = 1;
+  CHECK_ERR(xsq_env_step(e, 1, &s, &r, NULL, NULL), XSQ_ERR_CALLBACK, "xsq_env_step", "returned 3");
+  assert_null(strstr(xsq_last_error(), "stale"));
+  xsq_env_set_callback_error(NULL); /* outside a callback: harmless */
 
   /* A reset callback returning non-zero. */
   memset(&c, 0, sizeof c);

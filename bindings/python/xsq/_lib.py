@@ -326,6 +326,7 @@ _SIMILARITY_CALLBACK_PROTOTYPES = {
     "xsq_similarity_create_callback": (c_int, [c_char_p, SIM_EVALUATE_FN, SIM_RADIUS_FN, c_void_p,
                                                USER_DESTROY_FN, POINTER(_p)]),
     "xsq_similarity_set_callback_error": (None, [c_char_p]),
+    "xsq_env_set_callback_error": (None, [c_char_p]),
     "xsq_agent_create_with_similarity": (c_int, [c_char_p, _p, _p, _p, POINTER(_p)]),
 }
 for _name, (_restype, _argtypes) in _SIMILARITY_CALLBACK_PROTOTYPES.items():

@@ -92,6 +92,11 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
                                             const double* action_features, int32_t action_dim,
                                             int32_t max_steps, xsq_env_reset_fn reset,
                                             xsq_env_step_fn step, void* user, xsq_env** out);
+/* Records the message of a failing reset or step callback (copied), reported after "reset
+ * callback returned N" / "step callback returned N for state S, action A: " in xsq_last_error().
+ * Call it on the thread of the failing callback, before returning non-zero; a callback that
+ * fails without calling it gives the message without a reason. */
+XSQ_API void xsq_env_set_callback_error(const char* message);
 /* Accepts NULL. */
 XSQ_API void xsq_env_destroy(xsq_env* env);
 

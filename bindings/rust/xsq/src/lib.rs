@@ -326,10 +326,9 @@ pub trait Model: Send {
     fn step(&mut self, state: i32, action: i32, random: u64) -> std::result::Result<(i32, f64, bool), String>;
 }
 
-/// A model behind the `user` pointer of its environment, with what its last failure was.
+/// A model behind the `user` pointer of its environment, and the panic it last raised.
 struct ModelState {
     model: Box<dyn Model>,
-    failure: Option<String>,
     panic: Option<Box<dyn Any + Send>>,
 }
 
@@ -339,7 +338,8 @@ impl ModelState {
         match panic::catch_unwind(AssertUnwindSafe(|| f(model))) {
             Ok(Ok(value)) => Some(value),
             Ok(Err(message)) => {
-                self.failure = Some(message);
+                // libxsq adds it to its message (xsq_env_set_callback_error).
+                callback_failed(&message, sys::xsq_env_set_callback_error);
                 None
             }
             Err(payload) => {
@@ -451,7 +451,7 @@ impl Env {
             i32::try_from(features.len() / rows as usize).map_err(|_| invalid(format!("xsq: too many {} features", what)))
         };
         let (sd, ad) = (dim("state", state_features, num_states)?, dim("action", action_features, num_actions)?);
-        let mut state = Box::new(ModelState { model: Box::new(model), failure: None, panic: None });
+        let mut state = Box::new(ModelState { model: Box::new(model), panic: None });
         let user = &mut *state as *mut ModelState as *mut c_void;
         let mut raw = ptr::null_mut();
         check(unsafe {
@@ -464,16 +464,12 @@ impl Env {
     }
 
     /// The result of a call that may have run the model's callbacks: a model's panic is raised
-    /// again, and its failure's text is added to libxsq's message.
+    /// again (a model's `Err` text is already in libxsq's message).
     fn finish(&mut self, status: xsq_status) -> Result<()> {
-        let mut result = check(status);
+        let result = check(status);
         if let Some(state) = self.model.as_mut() {
-            let failure = state.failure.take();
             if let Some(payload) = state.panic.take() {
                 panic::resume_unwind(payload);
-            }
-            if let (Err(e), Some(message)) = (&mut result, failure) {
-                e.message = format!("{}: {}", e.message, message);
             }
         }
         result
@@ -965,10 +961,11 @@ struct Callbacks {
     radius: Option<Box<RadiusFn>>,
 }
 
-/// Records a callback's failure for xsq_last_error() (the message must not hold NUL).
-fn callback_failed(message: &str) {
+/// Records a callback's failure for xsq_last_error() with `set` (xsq_similarity_ or
+/// xsq_env_set_callback_error; NUL bytes become spaces).
+fn callback_failed(message: &str, set: unsafe extern "C" fn(*const c_char)) {
     let m = CString::new(message.replace('\0', " ")).unwrap_or_default();
-    unsafe { sys::xsq_similarity_set_callback_error(m.as_ptr()) }
+    unsafe { set(m.as_ptr()) }
 }
 
 fn panic_text(payload: &(dyn Any + Send)) -> String {
@@ -989,11 +986,11 @@ unsafe extern "C" fn similarity_evaluate(user: *mut c_void, p: *const sys::xsq_p
     match panic::catch_unwind(AssertUnwindSafe(|| (callbacks.evaluate)(p, batch, out))) {
         Ok(Ok(())) => 0,
         Ok(Err(message)) => {
-            callback_failed(&message);
+            callback_failed(&message, sys::xsq_similarity_set_callback_error);
             1
         }
         Err(payload) => {
-            callback_failed(&panic_text(payload.as_ref()));
+            callback_failed(&panic_text(payload.as_ref()), sys::xsq_similarity_set_callback_error);
             1
         }
     }
@@ -1012,11 +1009,11 @@ unsafe extern "C" fn similarity_radius(user: *mut c_void, delta: f64, out_radius
         }
         Ok(Ok(None)) => 0,
         Ok(Err(message)) => {
-            callback_failed(&message);
+            callback_failed(&message, sys::xsq_similarity_set_callback_error);
             -1
         }
         Err(payload) => {
-            callback_failed(&panic_text(payload.as_ref()));
+            callback_failed(&panic_text(payload.as_ref()), sys::xsq_similarity_set_callback_error);
             -1
         }
     }
