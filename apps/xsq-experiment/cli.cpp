@@ -1,5 +1,6 @@
 #include "cli.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <limits>
@@ -29,6 +30,7 @@ using xsq::split_list;
 const char* usage_text() {
   return R"(Usage: xsq-experiment [OPTIONS]
        xsq-experiment merge [--out DIR] [--no-plot] PART...
+       xsq-experiment status DIR
 
 Runs the experiment protocol of docs/protocol.md (the paper's Tables 3-5 and Figure 2): every
 configuration x scenario x algorithm x seed is one run of the training loop, evaluated greedily
@@ -71,6 +73,9 @@ How to run it:
   --no-plot             do not draw the figures (needs python3 with matplotlib)
   --shard I/N           run only the I-th of N slices of the job list and write its part
                         DIR/part-I-of-N.xsqpart; combine the parts with `merge`
+  --resume              with --shard: when DIR already holds the shard's intact part (its
+                        checksums, description and curves hold), keep it and run nothing; a
+                        damaged one is run again, a part of another experiment refused (exit 2)
   --list-algorithms     print the algorithms of this build, one a line
   --list-keys           print the configuration keys (--set, --grid) with defaults and meanings
   --list-envs           print the environments of this build with their parameters
@@ -80,7 +85,11 @@ How to run it:
 merge PART...           combine the parts written by --shard (folders holding part files, or
                         the files) into the outputs a single run would have written; a part
                         whose checksum, description, counts, steps or returns do not hold is
-                        refused (exit 2, naming the file, line and field)
+                        refused (exit 2, naming the file, line and field); an incomplete set
+                        is refused naming the missing shards
+status DIR              list the shards of the parts in DIR: done, missing and corrupt (with
+                        the reason), and the commands that run the missing ones and merge; exit
+                        0 when every shard is done, 1 when some are missing or corrupt
 
 Exit status: 0 done, 1 a run or an output failed, 2 bad arguments (nothing is written).
 )";
@@ -95,6 +104,17 @@ Command parse(int argc, char** argv) {
   if (!args.empty() && args[0] == "merge") {
     cmd.mode = Command::Mode::Merge;
     i = 1;
+  } else if (!args.empty() && args[0] == "status") {
+    for (size_t k = 1; k < args.size(); ++k)
+      if (args[k] == "-h" || args[k] == "--help") {
+        cmd.mode = Command::Mode::Help;
+        return cmd;
+      }
+    if (args.size() != 2 || args[1].empty() || args[1].rfind("-", 0) == 0)
+      throw UsageError("status takes one folder of parts: xsq-experiment status DIR");
+    cmd.mode = Command::Mode::Status;
+    cmd.inputs.push_back(args[1]);
+    return cmd;
   }
   bool paper = false;
   bool have_scenario = false, have_algorithms = false, have_seeds = false, have_cells = false;
@@ -228,6 +248,10 @@ Command parse(int argc, char** argv) {
       run_only();
       reference_text = take();
       have_reference = true;
+    } else if (arg == "--resume") {
+      run_only();
+      flag();
+      cmd.resume = true;
     } else if (arg == "--shard") {
       run_only();
       const std::string text = take();
@@ -341,10 +365,62 @@ Command parse(int argc, char** argv) {
     spec.map_text = xsq::builtin_base_map();
   }
   if (cmd.shard_count > 0 && cmd.shard == 0) throw UsageError("--shard takes I/N");
+  if (cmd.resume && cmd.shard_count == 0)
+    throw UsageError(
+        "--resume keeps a shard's part that is already written: give it with "
+        "--shard I/N");
   return cmd;
 }
 
+template <typename T>
+std::string join_numbers(const std::vector<T>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + std::to_string(x);
+  return s;
+}
+
 }  // namespace
+
+std::vector<std::string> command_line_of(const RunSpec& spec) {
+  std::vector<std::string> a;
+  const auto add = [&](const char* option, const std::string& value) {
+    a.emplace_back(option);
+    a.push_back(value);
+  };
+  if (!spec.environment.empty()) {
+    add("--env", spec.environment);
+  } else if (!spec.builtin_map) {
+    add("--map", spec.map_path);
+    add("--cell-size", join_numbers(spec.scenarios));
+  } else {
+    bool builtin = true;
+    for (const auto s : spec.scenarios) builtin = builtin && s >= 1 && s <= 3;
+    add(builtin ? "--scenario" : "--cell-size", join_numbers(spec.scenarios));
+  }
+  add("--algorithms", join(spec.algorithms, ","));
+  bool consecutive = true;
+  for (size_t k = 0; k < spec.seeds.size(); ++k) consecutive = consecutive && spec.seeds[k] == k;
+  if (consecutive)
+    add("--seeds", std::to_string(spec.seeds.size()));
+  else
+    add("--seed-list", join_numbers(spec.seeds));
+  const RunSpec defaults;
+  if (spec.steps != defaults.steps) add("--steps", std::to_string(spec.steps));
+  if (spec.eval_every != defaults.eval_every) add("--eval-every", std::to_string(spec.eval_every));
+  if (spec.eval_episodes != defaults.eval_episodes)
+    add("--eval-episodes", std::to_string(spec.eval_episodes));
+  for (const auto& s : spec.sets) add("--set", s);
+  for (const auto& g : spec.grids) add("--grid", g);
+  if (spec.stable_window != defaults.stable_window)
+    add("--stable-window", std::to_string(spec.stable_window));
+  if (spec.failed_step != defaults.failed_step) add("--failed-step", spec.failed_step);
+  // The default reference is xsq when it is run.
+  const bool runs_xsq =
+      std::find(spec.algorithms.begin(), spec.algorithms.end(), "xsq") != spec.algorithms.end();
+  if (!spec.reference.empty() && spec.reference != (runs_xsq ? "xsq" : ""))
+    add("--reference", spec.reference);
+  return a;
+}
 
 Command parse_command_line(int argc, char** argv) {
   return as_usage_error([&] { return parse(argc, argv); });

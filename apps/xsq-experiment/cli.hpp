@@ -24,7 +24,7 @@ class UsageError : public std::runtime_error {
 using RunSpec = xsq::RunSpec;
 
 struct Command {
-  enum class Mode { Run, Merge, Help, Version, ListAlgorithms, ListKeys, ListEnvs };
+  enum class Mode { Run, Merge, Status, Help, Version, ListAlgorithms, ListKeys, ListEnvs };
   Mode mode = Mode::Run;
   RunSpec spec;
   std::string out = "results";
@@ -32,13 +32,19 @@ struct Command {
   size_t shard = 0;    // 1-based; 0: no sharding
   size_t shard_count = 0;
   bool plot = true;
-  std::vector<std::string> inputs;  // merge: part folders or files
+  bool resume = false;              // --resume: keep the shard's part when it is intact
+  std::vector<std::string> inputs;  // merge: part folders or files; status: the folder
 };
 
 const char* usage_text();
 
 // Parses argv; reads the --map file. Throws UsageError with a message naming the option.
 Command parse_command_line(int argc, char** argv);
+
+// Options that give `spec` back when parsed (--env or --map/--cell-size/--scenario, --algorithms,
+// the seeds, the budgets and every --set and --grid; defaults left out): the command line that
+// runs more shards of the experiment a part describes. A --map is read again from its path.
+std::vector<std::string> command_line_of(const RunSpec& spec);
 
 // Runs f(); an xsq::Error it throws becomes a UsageError with the same message.
 template <typename F>

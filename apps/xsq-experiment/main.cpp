@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -391,6 +392,123 @@ auto reading_inputs(F f) -> decltype(f()) {
   }
 }
 
+// The return bounds of every world of `plan` (configuration-major), for check_part_curve. An error
+// names `where`, the part whose description made the plan.
+std::vector<std::optional<xsq::ReturnBounds>> world_bounds(const xsq::ExperimentPlan& plan,
+                                                           const std::string& where) {
+  std::vector<std::optional<xsq::ReturnBounds>> bounds;
+  for (size_t c = 0; c < plan.configs.size(); ++c)
+    for (size_t s = 0; s < plan.scenarios.size(); ++s)
+      bounds.push_back(as_usage_error([&] {
+        try {
+          return xsq::return_bounds(*xsq::make_world(plan, c, s));
+        } catch (const xsq::Error& e) {
+          xsq::fail(e.code(), where + ", field 'spec': " + e.what());
+        }
+      }));
+  return bounds;
+}
+
+// What the description of a part makes: the specification (which must read back exactly as it
+// was written), its plan and full job list (as many runs as the part announces), and the return
+// bounds of its worlds. Throws UsageError "<prefix>part 'FILE', field 'spec': ...".
+struct PartExperiment {
+  RunSpec spec;
+  xsq::ExperimentPlan plan;
+  std::vector<xsq::Job> jobs;
+  std::vector<std::optional<xsq::ReturnBounds>> bounds;
+};
+
+PartExperiment experiment_of(const Part& part, const std::string& prefix) {
+  const std::string where = prefix + "part '" + part.path + "'";
+  PartExperiment x;
+  x.spec = as_usage_error([&] {
+    try {
+      return xsq::deserialize_spec(part.spec_lines);
+    } catch (const xsq::Error& e) {
+      xsq::fail(e.code(), where + ", field 'spec': " + e.what());
+    }
+  });
+  // The description must read back as it was written (serialize_spec is canonical).
+  if (xsq::serialize_spec(x.spec) != part.spec_lines)
+    throw UsageError(where +
+                     ", field 'spec': the experiment description does not read back as "
+                     "xsq-experiment writes it (edited?)");
+  x.plan = as_usage_error([&] {
+    try {
+      return xsq::build_plan(x.spec);
+    } catch (const xsq::Error& e) {
+      xsq::fail(e.code(), where + ", field 'spec': " + e.what());
+    }
+  });
+  x.jobs = make_jobs(x.plan);
+  if (x.jobs.size() != part.total_jobs)
+    throw UsageError(prefix + "the parts announce " + std::to_string(part.total_jobs) +
+                     " runs but their specification makes " + std::to_string(x.jobs.size()));
+  x.bounds = world_bounds(x.plan, where);
+  return x;
+}
+
+// Checks every run of part `p` against the plan its description makes (`jobs` its full job list):
+// each run is one of its shard's, not already in `filled` (which it then marks), and its curve is
+// one a run could give. Throws UsageError naming the file, the line and the field.
+void check_part_runs(const xsq::ExperimentPlan& plan, const std::vector<xsq::Job>& jobs,
+                     const std::vector<std::optional<xsq::ReturnBounds>>& bounds, const Part& p,
+                     std::vector<bool>& filled) {
+  for (size_t k = 0; k < p.runs.size(); ++k) {
+    const auto& r = p.runs[k];
+    const std::string where = "part '" + p.path + "', line " + std::to_string(p.run_lines.at(k));
+    if (r.first >= jobs.size() || r.first % p.count != p.shard - 1 || filled[r.first])
+      throw UsageError(where + ", field 'run': run " + std::to_string(r.first) +
+                       " is not one of its shard's or is repeated");
+    const xsq::Job& job = jobs[r.first];
+    as_usage_error([&] {
+      xsq::check_part_curve(plan, job, r.second,
+                            bounds[job.config * plan.scenarios.size() + job.scenario],
+                            where + " (" + describe_job(plan, job) + ")");
+    });
+    filled[r.first] = true;
+  }
+}
+
+// --resume: true when `path` already holds shard `cmd.shard` of this experiment, intact (its
+// checksums, description, counts and curves hold), so that the shard need not run. False when
+// there is no such file, or when it is damaged (said on stderr: the shard runs again and replaces
+// it). A part of another experiment at that name is refused (UsageError), not replaced.
+bool intact_part_exists(const Command& cmd, const xsq::ExperimentPlan& plan,
+                        const std::vector<xsq::Job>& all, const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0 && errno == ENOENT) return false;
+  const auto damaged = [&](const std::string& why) {
+    std::cerr << "xsq-experiment: --resume: " << why << "; running shard " << cmd.shard << "/"
+              << cmd.shard_count << " again\n";
+    return false;
+  };
+  Part p;
+  try {
+    p = read_part(path);
+  } catch (const xsq::Error& e) {
+    return damaged(e.what());
+  } catch (const std::bad_alloc&) {
+    return damaged("part '" + path + "': out of memory reading it");
+  }
+  if (p.shard != cmd.shard || p.count != cmd.shard_count)
+    return damaged("part '" + path + "' holds shard " + std::to_string(p.shard) + "/" +
+                   std::to_string(p.count) + " (renamed?)");
+  if (p.spec_lines != xsq::serialize_spec(cmd.spec) || p.total_jobs != all.size())
+    throw UsageError("--resume: '" + path + "' is shard " + std::to_string(p.shard) + "/" +
+                     std::to_string(p.count) +
+                     " of another experiment (its description differs from these options); "
+                     "give another --out, or remove the file to run this one");
+  try {
+    std::vector<bool> filled(all.size(), false);
+    check_part_runs(plan, all, world_bounds(plan, "part '" + path + "'"), p, filled);
+  } catch (const UsageError& e) {
+    return damaged(e.what());
+  }
+  return true;
+}
+
 int run(const Command& cmd) {
   const xsq::ExperimentPlan plan =
       reading_inputs([&] { return as_usage_error([&] { return xsq::build_plan(cmd.spec); }); });
@@ -426,6 +544,14 @@ int run(const Command& cmd) {
     const std::string name = part_file_name(cmd.shard, cmd.shard_count);
     remove_stale(out, "." + name + ".tmp-");
     part_path = (fs::path(out) / name).string();
+    if (cmd.resume && intact_part_exists(cmd, plan, all, part_path)) {
+      std::cerr << "xsq-experiment: shard " << cmd.shard << "/" << cmd.shard_count
+                << " is already done: " << part_path << " is intact (" << jobs.size()
+                << " runs); nothing to run (--resume)\n";
+      std::cout << "xsq-experiment: kept " << part_path
+                << "; when every shard is done: xsq-experiment merge --out RESULTS " << out << "\n";
+      return 0;
+    }
   } else {
     staging = make_staging(out);
   }
@@ -483,6 +609,217 @@ int run(const Command& cmd) {
 
 int merge_parts(const Command& cmd);
 
+// `text` as one word of a POSIX shell command line: as it is when it is made of characters no
+// shell reads specially, else in single quotes.
+std::string shell_word(const std::string& text) {
+  const bool plain = !text.empty() && text.find_first_not_of(
+                                          "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                          "0123456789_-+=/.,:@%") == std::string::npos;
+  if (plain) return text;
+  std::string q = "'";
+  for (const char c : text) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string shell_words(const std::vector<std::string>& words) {
+  std::string s;
+  for (const auto& w : words) s += (s.empty() ? "" : " ") + shell_word(w);
+  return s;
+}
+
+// "1-3,5,7-8": the numbers (ascending) with runs of consecutive ones as ranges (Slurm's --array
+// syntax).
+std::string ranges_text(const std::vector<size_t>& v) {
+  std::string s;
+  for (size_t k = 0; k < v.size();) {
+    size_t e = k;
+    while (e + 1 < v.size() && v[e + 1] == v[e] + 1) ++e;
+    s += (s.empty() ? "" : ",") + std::to_string(v[k]);
+    if (e > k) s += (e == k + 1 ? "," : "-") + std::to_string(v[e]);
+    k = e + 1;
+  }
+  return s;
+}
+
+// The shard I and count N of a file named part-I-of-N.xsqpart (as part_file_name writes it, so no
+// leading zeros); false for any other name.
+bool parse_part_name(const std::string& name, size_t& shard, size_t& count) {
+  unsigned long long i = 0, n = 0;
+  char tail = 0;
+  if (std::sscanf(name.c_str(), "part-%llu-of-%llu.xsqpar%c", &i, &n, &tail) != 3 || tail != 't')
+    return false;
+  if (i < 1 || n < 1 || i > n || n > xsq::kMaxShards) return false;
+  shard = static_cast<size_t>(i);
+  count = static_cast<size_t>(n);
+  return part_file_name(shard, count) == name;
+}
+
+// `xsq-experiment status DIR`: the shards of the parts in DIR, done, missing and corrupt, and the
+// commands that run the missing ones (with the options the parts' description gives back) and
+// merge them. Exit 0 when every shard is done, 1 when some are missing or corrupt.
+int status(const Command& cmd) {
+  const std::string dir = cmd.inputs.at(0);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw UsageError("status: '" + dir + "' is not a folder (give the --out of the shards)");
+  std::map<size_t, std::map<size_t, std::string>> by_count;  // N -> I -> file
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    size_t i = 0, n = 0;
+    if (parse_part_name(it->path().filename().string(), i, n)) by_count[n][i] = it->path().string();
+  }
+  if (ec) throw UsageError("status: cannot list '" + dir + "': " + ec.message());
+  if (by_count.empty())
+    throw UsageError("status: '" + dir + "' holds no part file (part-I-of-N.xsqpart)");
+  if (by_count.size() > 1) {
+    std::string counts;
+    for (const auto& [n, files] : by_count)
+      counts += (counts.empty() ? "" : ", ") + std::to_string(files.size()) + " of " +
+                std::to_string(n) + " shards";
+    throw UsageError("status: '" + dir + "' holds the parts of sweeps split differently (" +
+                     counts + "); give a folder with the parts of one sweep");
+  }
+  const size_t count = by_count.begin()->first;
+  const auto& files = by_count.begin()->second;
+
+  // Read every part; a part that cannot be read, or holds another shard than its name, is corrupt.
+  std::map<size_t, Part> parts;
+  std::map<size_t, std::string> corrupt;  // shard -> why
+  for (const auto& [i, path] : files) {
+    try {
+      Part p = reading_inputs([&] { return as_usage_error([&] { return read_part(path); }); });
+      if (p.shard != i || p.count != count)
+        corrupt[i] = "part '" + path + "' holds shard " + std::to_string(p.shard) + "/" +
+                     std::to_string(p.count) + " (renamed?)";
+      else
+        parts.emplace(i, std::move(p));
+    } catch (const UsageError& e) {
+      corrupt[i] = e.what();
+    }
+  }
+  // The experiment: the description most parts give (the lowest shard's among equals); a part with
+  // another one is of another experiment.
+  std::map<std::pair<std::vector<std::string>, size_t>, size_t> votes;
+  for (const auto& [i, p] : parts) ++votes[{p.spec_lines, p.total_jobs}];
+  const Part* reference = nullptr;
+  size_t best = 0;
+  for (const auto& [i, p] : parts) {
+    const size_t v = votes[{p.spec_lines, p.total_jobs}];
+    if (v > best) {
+      best = v;
+      reference = &p;
+    }
+  }
+  std::optional<PartExperiment> x;
+  if (reference != nullptr) {
+    try {
+      x = experiment_of(*reference, "");
+    } catch (const UsageError& e) {
+      // The description itself is bad: every part that shares it is corrupt.
+      for (const auto& [i, p] : parts)
+        if (p.spec_lines == reference->spec_lines) corrupt[i] = e.what();
+    }
+  }
+  std::vector<size_t> done, missing, bad;
+  for (size_t i = 1; i <= count; ++i) {
+    if (corrupt.count(i) != 0) {
+      bad.push_back(i);
+      continue;
+    }
+    const auto it = parts.find(i);
+    if (it == parts.end()) {
+      missing.push_back(i);
+      continue;
+    }
+    const Part& p = it->second;
+    if (!x) {
+      bad.push_back(i);
+      continue;
+    }
+    if (p.spec_lines != reference->spec_lines || p.total_jobs != reference->total_jobs) {
+      corrupt[i] = "part '" + p.path + "' is of another experiment than '" + reference->path +
+                   "' (its description differs): move it away before running the shard again";
+      bad.push_back(i);
+      continue;
+    }
+    try {
+      std::vector<bool> filled(x->jobs.size(), false);
+      check_part_runs(x->plan, x->jobs, x->bounds, p, filled);
+      done.push_back(i);
+    } catch (const UsageError& e) {
+      corrupt[i] = e.what();
+      bad.push_back(i);
+    }
+  }
+
+  std::cout << dir << ": " << count << " shard(s)";
+  if (x)
+    std::cout << " of " << x->jobs.size() << " runs (" << x->plan.configs.size()
+              << " configuration(s) x " << x->plan.scenarios.size() << " scenario(s) x "
+              << x->plan.algorithms.size() << " algorithm(s) x " << x->plan.seeds.size()
+              << " seed(s), " << x->spec.steps << " steps each)";
+  std::cout << "\n";
+  const auto line = [](const char* what, const std::vector<size_t>& v) {
+    std::cout << "  " << what << v.size() << (v.empty() ? "" : ": " + ranges_text(v)) << "\n";
+  };
+  line("done:    ", done);
+  line("missing: ", missing);
+  line("corrupt: ", bad);
+  for (const auto& [i, why] : corrupt) std::cout << "    shard " << i << ": " << why << "\n";
+  const std::string merge_line = "  xsq-experiment merge --out RESULTS " + shell_word(dir) + "\n";
+  if (missing.empty() && bad.empty()) {
+    std::cout << "every shard is done; merge them:\n" << merge_line;
+    return 0;
+  }
+  std::vector<size_t> todo = missing;
+  todo.insert(todo.end(), bad.begin(), bad.end());
+  std::sort(todo.begin(), todo.end());
+  std::string options = "OPTIONS";
+  if (x) {
+    const std::vector<std::string> args = command_line_of(x->spec);
+    options = shell_words(args);
+    // The options must give the parts' description back (a --map or MDP file is read again).
+    std::vector<std::string> argv_text = {"xsq-experiment"};
+    argv_text.insert(argv_text.end(), args.begin(), args.end());
+    for (const char* a : {"--shard", "1/1", "--out", "x"}) argv_text.emplace_back(a);
+    std::vector<char*> argv;
+    for (auto& a : argv_text) argv.push_back(a.data());
+    bool same = false;
+    try {
+      same = xsq::serialize_spec(
+                 parse_command_line(static_cast<int>(argv.size()), argv.data()).spec) ==
+             reference->spec_lines;
+    } catch (const std::exception&) {
+      same = false;
+    }
+    if (!same)
+      std::cout << "note: these options no longer give the parts' description exactly (a map "
+                   "or MDP file they name moved or changed?); run the shards with the options "
+                   "the sweep was started with\n";
+  } else {
+    std::cout << "note: no intact part tells the experiment; OPTIONS are those the sweep was "
+                 "started with\n";
+  }
+  const std::string n = std::to_string(count);
+  std::cout << "to run the missing and corrupt shards (--resume keeps any that is done "
+               "meanwhile):\n";
+  if (todo.size() == 1) {
+    std::cout << "  xsq-experiment " << options << " --shard " << todo[0] << "/" << n << " --out "
+              << shell_word(dir) << " --resume\n";
+  } else {
+    std::cout << "  for i in";
+    for (const size_t i : todo) std::cout << " " << i;
+    std::cout << "; do xsq-experiment " << options << " --shard \"$i/" << n << "\" --out "
+              << shell_word(dir) << " --resume; done\n";
+  }
+  std::cout << "or as a Slurm job array (slurm_array.sh, installed beside this program's "
+               "README):\n"
+            << "  TASKS=" << ranges_text(todo) << " PARTS=" << shell_word(dir)
+            << " slurm_array.sh submit " << n << " " << options << "\n"
+            << "then merge them:\n"
+            << merge_line;
+  return 1;
+}
+
 int merge(const Command& cmd) {
   // Running out of memory before the outputs are written is a part too large (exit 2); while
   // writing them, finish() reports it (exit 1).
@@ -532,63 +869,28 @@ int merge_parts(const Command& cmd) {
   std::string missing;
   for (size_t i = 1; i <= first.count; ++i)
     if (shards.count(i) == 0) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
-  if (!missing.empty())
+  if (!missing.empty()) {
+    const std::string folder =
+        cmd.inputs.size() == 1 && fs::is_directory(cmd.inputs[0]) ? cmd.inputs[0] : "PARTS";
     throw UsageError("merge: shard(s) " + missing + " of " + std::to_string(first.count) +
-                     " are missing");
+                     " are missing (`xsq-experiment status " + shell_word(folder) +
+                     "` prints the commands that run them)");
+  }
 
-  const RunSpec spec = as_usage_error([&] {
-    try {
-      return xsq::deserialize_spec(first.spec_lines);
-    } catch (const xsq::Error& e) {
-      xsq::fail(e.code(), "merge: part '" + first.path + "', field 'spec': " + e.what());
-    }
-  });
-  // The description must read back as it was written (serialize_spec is canonical).
-  if (xsq::serialize_spec(spec) != first.spec_lines)
-    throw UsageError("merge: part '" + first.path +
-                     "', field 'spec': the experiment description does not read back as "
-                     "xsq-experiment writes it (edited?)");
-  const xsq::ExperimentPlan plan = as_usage_error([&] {
-    try {
-      return xsq::build_plan(spec);
-    } catch (const xsq::Error& e) {
-      xsq::fail(e.code(), "merge: part '" + first.path + "', field 'spec': " + e.what());
-    }
-  });
-  const std::vector<xsq::Job> jobs = make_jobs(plan);
-  if (jobs.size() != first.total_jobs)
-    throw UsageError("merge: the parts announce " + std::to_string(first.total_jobs) +
-                     " runs but their specification makes " + std::to_string(jobs.size()));
+  const PartExperiment x = experiment_of(first, "merge: ");
+  const RunSpec& spec = x.spec;
+  const xsq::ExperimentPlan& plan = x.plan;
+  const std::vector<xsq::Job>& jobs = x.jobs;
+  const auto& bounds = x.bounds;
   std::vector<std::vector<xsq::EvalPoint>> curves(jobs.size());
   std::vector<bool> filled(jobs.size(), false);
-  // Every curve must be one a run could give: its steps, and returns within the environment's.
-  std::vector<std::optional<xsq::ReturnBounds>> bounds;
-  for (size_t c = 0; c < plan.configs.size(); ++c)
-    for (size_t s = 0; s < plan.scenarios.size(); ++s)
-      bounds.push_back(as_usage_error([&] {
-        try {
-          return xsq::return_bounds(*xsq::make_world(plan, c, s));
-        } catch (const xsq::Error& e) {
-          xsq::fail(e.code(), "merge: part '" + first.path + "', field 'spec': " + e.what());
-        }
-      }));
   for (const auto& p : parts) {
-    for (size_t k = 0; k < p.runs.size(); ++k) {
-      const auto& r = p.runs[k];
-      const std::string where =
-          "merge: part '" + p.path + "', line " + std::to_string(p.run_lines.at(k));
-      if (r.first >= jobs.size() || r.first % p.count != p.shard - 1 || filled[r.first])
-        throw UsageError(where + ", field 'run': run " + std::to_string(r.first) +
-                         " is not one of its shard's or is repeated");
-      const xsq::Job& job = jobs[r.first];
-      as_usage_error([&] {
-        xsq::check_part_curve(plan, job, r.second,
-                              bounds[job.config * plan.scenarios.size() + job.scenario],
-                              where + " (" + describe_job(plan, job) + ")");
-      });
-      curves[r.first] = r.second;
-      filled[r.first] = true;
+    try {
+      check_part_runs(plan, jobs, bounds, p, filled);
+    } catch (const UsageError& e) {
+      throw UsageError(std::string("merge: ") + e.what());
     }
+    for (const auto& r : p.runs) curves[r.first] = r.second;
   }
   for (size_t i = 0; i < jobs.size(); ++i)
     if (!filled[i])
@@ -633,6 +935,8 @@ int main(int argc, char** argv) {
         return 0;
       case Command::Mode::Merge:
         return merge(cmd);
+      case Command::Mode::Status:
+        return status(cmd);
       case Command::Mode::Run:
         return run(cmd);
     }

@@ -47,12 +47,14 @@ class Progress {
       if (final) std::fputc('\n', stderr);
       std::fflush(stderr);
     } else {
-      // A line at every tenth of the runs (and at the end).
+      // A line at every tenth of the runs, at least once a minute, and at the end.
       const size_t tenth = done * 10 / total_;
-      if (tenth <= last_tenth_ && !final) return;
+      const auto now = Clock::now();
+      if (tenth <= last_tenth_ && !final && now - last_line_ < std::chrono::seconds(60)) return;
       if (final && done == last_done_) return;
       last_tenth_ = tenth;
       last_done_ = done;
+      last_line_ = now;
       std::fprintf(stderr, "xsq-experiment: %zu/%zu runs, %s elapsed, %s left\n", done, total_,
                    duration_text(elapsed).c_str(), duration_text(left).c_str());
       std::fflush(stderr);
@@ -66,6 +68,7 @@ class Progress {
   Clock::time_point start_;
   size_t last_tenth_ = 0;
   size_t last_done_ = static_cast<size_t>(-1);
+  Clock::time_point last_line_ = start_;
 };
 
 }  // namespace

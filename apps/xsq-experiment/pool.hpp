@@ -19,8 +19,8 @@ class RunError : public std::runtime_error {
 
 // Runs `jobs` of `plan` on `threads` threads (at least 1) and returns their curves in the order of
 // `jobs`. Progress goes to stderr: a bar redrawn in place when stderr is a terminal, plain lines
-// at every tenth otherwise (none when `quiet`). The first failing job (lowest position) stops the
-// pool and is thrown as RunError.
+// at every tenth (and at least once a minute) otherwise (none when `quiet`). The first failing job
+// (lowest position) stops the pool and is thrown as RunError.
 std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& plan,
                                                   const std::vector<xsq::Job>& jobs, size_t threads,
                                                   const xsq::SimilarityFactory& similarities,

@@ -4,10 +4,10 @@
     check_runner.py CHECK RUNNER WORK_DIR
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
-env_file, part_integrity, read_limits, out_folder, write_errors, kill_commit. RUNNER is the
-xsq-experiment executable; WORK_DIR a scratch folder (emptied first). Only the standard library is
-used; the figures are checked only when the runner's python (XSQ_PYTHON or /usr/bin/python3) has
-matplotlib. Exit status 0 passes, anything else fails.
+env_file, part_integrity, read_limits, out_folder, write_errors, kill_commit, td_algorithms,
+resume_status. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
+Only the standard library is used; the figures are checked only when the runner's python
+(XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
 """
 
 import csv
@@ -15,6 +15,7 @@ import filecmp
 import glob
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -804,6 +805,169 @@ def test_td_algorithms(runner, work):
         check(cs[0] != cs[1], "%s: the two seeds give the same curve" % name)
 
 
+def status_of(runner, parts, expect):
+    proc = run(runner, ["status", parts], expect=expect)
+    check(proc.stderr == "", "status wrote to stderr: %r" % proc.stderr)
+    return proc.stdout
+
+
+def rerun_commands(runner, text):
+    """The xsq-experiment command lines that `status` printed (the ones that run shards), with
+    the runner's path for the program's name."""
+    lines = [l.strip() for l in text.splitlines()
+             if l.strip().startswith(("xsq-experiment ", "for i in")) and "--shard" in l]
+    check(len(lines) == 1, "status prints %d shard commands: %r" % (len(lines), text))
+    return lines[0].replace("xsq-experiment ", shlex.quote(runner) + " ")
+
+
+def test_resume_status(runner, work):
+    """--resume keeps a shard's intact part, runs a missing or damaged one again and refuses a
+    part of another experiment; `status` lists done, missing and corrupt shards and prints the
+    commands that complete the sweep (run here as printed, for several kinds of experiment); the
+    completed sweep merges to the single run's bytes; `merge` names the missing shards."""
+    algs = ",".join(algorithms(runner))
+    single, parts = os.path.join(work, "single"), os.path.join(work, "parts")
+    base = small_args(runner, single, ["--no-plot"])
+    run(runner, base)
+    shard_args = lambda i, n=3, out=parts: (small_args(runner, out, ["--no-plot"])
+                                             + ["--shard", "%d/%d" % (i, n)])
+    for i in (1, 2, 3):
+        run(runner, shard_args(i))
+    names = ["part-%d-of-3.xsqpart" % i for i in (1, 2, 3)]
+    original = {}
+    for n in names:
+        with open(os.path.join(parts, n), "rb") as f:
+            original[n] = f.read()
+    text = status_of(runner, parts, 0)
+    check("  done:    3: 1-3\n" in text and "  missing: 0\n" in text
+          and "  corrupt: 0\n" in text and "every shard is done" in text
+          and "merge --out RESULTS " + parts in text, "status of a complete sweep: %r" % text)
+    # An intact part is kept: nothing runs, the file is not rewritten.
+    p1 = os.path.join(parts, names[0])
+    os.utime(p1, (1000000000, 1000000000))
+    proc = run(runner, shard_args(1) + ["--resume"])
+    check("is already done" in proc.stderr and "kept " + p1 in proc.stdout,
+          "--resume of an intact part: %r %r" % (proc.stdout, proc.stderr))
+    check(os.stat(p1).st_mtime == 1000000000, "--resume rewrote an intact part")
+    # A damaged part (one byte changed), a truncated one and a renamed one run again.
+    damaged = bytearray(original[names[1]])
+    at = damaged.index(b"run ") + 6
+    damaged[at] = ord("7") if damaged[at] != ord("7") else ord("8")
+    cases = [
+        (names[1], bytes(damaged), "checksum"),
+        (names[1], original[names[1]][:-10], "incomplete"),
+        (names[1], original[names[2]], "holds shard 3/3"),
+    ]
+    for name, content, needle in cases:
+        with open(os.path.join(parts, name), "wb") as f:
+            f.write(content)
+        text = status_of(runner, parts, 1)
+        check("  corrupt: 1: 2\n" in text and needle in text and "  done:    2: 1,3\n" in text,
+              "status with a %s part: %r" % (needle, text))
+        proc = run(runner, shard_args(2) + ["--resume"])
+        check(needle in proc.stderr and "running shard 2/3 again" in proc.stderr,
+              "--resume of a %s part: %r" % (needle, proc.stderr))
+        with open(os.path.join(parts, name), "rb") as f:
+            check(f.read() == original[name], "--resume did not rewrite the %s part" % needle)
+    # A part of another experiment at the shard's name is refused, and left as it is.
+    other = os.path.join(work, "other")
+    run(runner, ["--algorithms", algs, "--scenario", "1", "--seeds", "3", "--steps", str(STEPS),
+                 "--eval-every", str(EVAL_EVERY), "--out", other, "--shard", "2/3"])
+    with open(os.path.join(other, names[1]), "rb") as f:
+        foreign = f.read()
+    with open(os.path.join(parts, names[1]), "wb") as f:
+        f.write(foreign)
+    proc = run(runner, shard_args(2) + ["--resume"], expect=2)
+    check("another experiment" in proc.stderr, "--resume over a foreign part: %r" % proc.stderr)
+    with open(os.path.join(parts, names[1]), "rb") as f:
+        check(f.read() == foreign, "--resume replaced a part of another experiment")
+    text = status_of(runner, parts, 1)
+    check("another experiment" in text and "  corrupt: 1: 2\n" in text,
+          "status with a foreign part: %r" % text)
+    # Missing shards: status names them and prints the command that runs them; run as printed,
+    # it completes the sweep (the intact shard 3 is kept), which merges to the single run.
+    for n in names[:2]:
+        os.remove(os.path.join(parts, n))
+    text = status_of(runner, parts, 1)
+    check("  done:    1: 3\n" in text and "  missing: 2: 1,2\n" in text,
+          "status with shards 1 and 2 missing: %r" % text)
+    check("TASKS=1-2 PARTS=%s slurm_array.sh submit 3 " % parts in text
+          or "TASKS=1,2 PARTS=%s slurm_array.sh submit 3 " % parts in text,
+          "status prints no slurm_array.sh command: %r" % text)
+    proc = run(runner, ["merge", "--no-plot", "--out", os.path.join(work, "bad"), parts],
+               expect=2)
+    check("shard(s) 1, 2 of 3 are missing" in proc.stderr and "status " + parts in proc.stderr,
+          "merge of an incomplete set: %r" % proc.stderr)
+    p3 = os.path.join(parts, names[2])
+    os.utime(p3, (1000000000, 1000000000))
+    command = rerun_commands(runner, text)
+    done = subprocess.run(["/bin/sh", "-c", command], capture_output=True, text=True, timeout=120)
+    check(done.returncode == 0, "the printed command %r failed: %s" % (command, done.stderr))
+    check(os.stat(p3).st_mtime == 1000000000, "the printed command rewrote the intact shard 3")
+    status_of(runner, parts, 0)
+    merged = os.path.join(work, "merged")
+    run(runner, ["merge", "--no-plot", "--out", merged, parts])
+    same_tree(single, merged, TEXT_FILES)
+    # The printed options give the description back for other kinds of experiment too: a map
+    # file, explicit seeds, every option with a non-default value; another environment.
+    fixtures = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fixtures")
+    kinds = [
+        ["--map", os.path.join(fixtures, "maps", "corridor.map"), "--cell-size", "1,2",
+         "--algorithms", algs, "--seed-list", "3,7", "--steps", "1000", "--eval-every", "250",
+         "--eval-episodes", "5", "--set", "gamma=0.9", "--grid", "alpha=0.1,0.2",
+         "--stable-window", "2", "--failed-step", "budget", "--reference", "q"],
+        ["--env", "frozenlake:map=4x4", "--algorithms", algs, "--seeds", "2", "--steps", "1000"],
+        ["--env-file", os.path.join(fixtures, "mdps", "frozenlake-4x4.mdp"), "--algorithms",
+         "q", "--seeds", "3", "--steps", "500", "--eval-every", "100"],
+        ["--env", "grid:cell_size=2,actions=4", "--algorithms", algs, "--seeds", "2",
+         "--steps", "1000", "--set", "train.eval_at_start=false"],
+    ]
+    for k, args in enumerate(kinds):
+        ref, kparts = os.path.join(work, "kind%d" % k), os.path.join(work, "kind%d-parts" % k)
+        run(runner, args + ["--no-plot", "--out", ref])
+        run(runner, args + ["--shard", "2/2", "--out", kparts])
+        text = status_of(runner, kparts, 1)
+        check("note:" not in text, "%r: %r" % (args, text))
+        command = rerun_commands(runner, text)
+        done = subprocess.run(["/bin/sh", "-c", command], capture_output=True, text=True,
+                              timeout=120)
+        check(done.returncode == 0, "%r: the printed command %r failed: %s"
+              % (args, command, done.stderr))
+        status_of(runner, kparts, 0)
+        run(runner, ["merge", "--no-plot", "--out", ref + "-merged", kparts])
+        same_tree(ref, ref + "-merged", TEXT_FILES)
+    # A map file that changed since: the printed options no longer give the description back.
+    moved = os.path.join(work, "moved.map")
+    shutil.copy(os.path.join(fixtures, "maps", "corridor.map"), moved)
+    mparts = os.path.join(work, "moved-parts")
+    run(runner, ["--map", moved, "--algorithms", "q", "--seeds", "1", "--steps", "500",
+                 "--shard", "1/2", "--out", mparts])
+    with open(moved, "w") as f:
+        f.write("S..G\n....\n")
+    check("note: these options no longer give" in status_of(runner, mparts, 1),
+          "status does not warn of a changed map file")
+    # Bad uses: exit 2, a message naming the folder or the option.
+    mixed = os.path.join(work, "mixed")
+    run(runner, shard_args(1, 2, mixed))
+    run(runner, shard_args(1, 3, mixed))
+    empty = os.path.join(work, "empty")
+    os.makedirs(empty)
+    for args, needle in [
+        (["status", os.path.join(work, "nowhere")], "not a folder"),
+        (["status", p3], "not a folder"),
+        (["status", empty], "no part file"),
+        (["status", mixed], "split differently"),
+        (["status"], "one folder"),
+        (["status", parts, parts], "one folder"),
+        (["status", "--out", parts], "one folder"),
+        (small_args(runner, os.path.join(work, "r"), ["--resume"]), "--shard"),
+        (["merge", "--resume", parts], "not an option of merge"),
+    ]:
+        proc = run(runner, args, expect=2)
+        check(needle in proc.stderr and proc.stdout == "",
+              "%r: %r / %r, expected %r" % (args, proc.stdout, proc.stderr, needle))
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
@@ -818,6 +982,7 @@ CHECKS = {
     "write_errors": test_write_errors,
     "kill_commit": test_kill_commit,
     "td_algorithms": test_td_algorithms,
+    "resume_status": test_resume_status,
 }
 
 
