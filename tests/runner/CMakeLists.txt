@@ -6,8 +6,9 @@
 # mutations of a real part and crafted parts: none accepted), the read limits (/dev/zero, FIFOs,
 # files over their cap), the replacement of --out (roots and foreign folders refused, stale
 # staging folders removed), write errors (a file size limit, ENOSPC on a small tmpfs when one can
-# be mounted: no temporary file left) and 60 kill -9 around the final move (never mixed). The
-# checks need only the Python standard library.
+# be mounted: no temporary file left), 60 kill -9 around the final move (never mixed), and
+# --resume with `status` (intact parts kept, damaged ones run again, the printed commands complete
+# a sweep). The checks need only the Python standard library.
 if(NOT TARGET xsq-experiment)
   message(STATUS "XSQ_BUILD_APPS is OFF: the xsq-experiment tests (tests/runner) are not added")
   return()
@@ -24,7 +25,7 @@ endif()
 
 foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
               part_integrity read_limits out_folder write_errors kill_commit
-              td_algorithms)
+              td_algorithms resume_status)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})
@@ -38,3 +39,19 @@ set_tests_properties(runner.version PROPERTIES LABELS runner
   PASS_REGULAR_EXPRESSION "^xsq-experiment ${xsq_version_re} ")
 # The runner's thread pool: --threads determinism and shard + merge (.ci/sanitize tsan).
 set_property(TEST runner.threads runner.shard_merge APPEND PROPERTY LABELS concurrency)
+
+# A sweep as a Slurm job array on a real single-node Slurm started by the test (munged, slurmctld
+# and slurmd in a temporary folder, on free ports), through the shipped slurm_array.sh: the merged
+# outputs equal a local run's byte for byte, also after a task cancelled with scancel is completed
+# by submitting the sweep again (--resume). Skipped (exit 77) when Slurm or MUNGE is not installed
+# (apt-get install slurm-wlm munge). Its 3 array tasks run side by side on 2 CPUs: PROCESSORS 2.
+# Not run by .ci/sanitize (label slurm): the runner's code it drives is the resume_status test's.
+find_program(XSQ_BASH NAMES bash)
+if(XSQ_BASH)
+  add_test(NAME runner.slurm
+    COMMAND ${XSQ_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/check_slurm.sh
+            $<TARGET_FILE:xsq-experiment> ${PROJECT_SOURCE_DIR}/apps/xsq-experiment/slurm_array.sh
+            ${CMAKE_CURRENT_BINARY_DIR}/work/slurm)
+  set_tests_properties(runner.slurm PROPERTIES LABELS slurm TIMEOUT 240 SKIP_RETURN_CODE 77
+                       PROCESSORS 2)
+endif()
