@@ -15,7 +15,7 @@
 # it). By hand, without submit:
 #
 #   sbatch --array=1-16 slurm_array.sh [OPTIONS]
-#   sbatch --dependency=afterok:<array job id> slurm_array.sh merge
+#   sbatch --dependency=afterok:<array job id> --cpus-per-task=1 slurm_array.sh merge
 #
 # Environment (read at submit and passed on to the jobs): XSQ_EXPERIMENT (the program, default
 # xsq-experiment on PATH), PARTS (default parts), RESULTS (default results), LOGS (the folder of

@@ -79,9 +79,10 @@ cluster_processes() {
 alive() { kill -0 "$1" 2>/dev/null && [[ "$(ps -o stat= -p "$1" 2>/dev/null)" != Z* ]]; }
 
 cleanup() {
-  local rc=$? i pid left
+  local rc=$? i pid left steps
   set +e
   trap - EXIT INT TERM
+  steps=$(cluster_processes)
   if ((${#PIDS[@]} > 0)) && [[ -S "$T/munge.socket" ]]; then
     # Cancel what is left of our jobs (a failed check), so that slurmd ends their steps.
     jobs=$(squeue -h -o %A 2>/dev/null | sort -u)
@@ -102,6 +103,14 @@ cleanup() {
     wait "$pid" 2>/dev/null
     note "stopped ${NAMES[$i]}"
   done
+  # The step managers and programs of cancelled jobs: gone, and reaped (by init, their parent).
+  for _ in $(seq 50); do
+    left=
+    for pid in $steps; do kill -0 "$pid" 2>/dev/null && left+=" $pid"; done
+    [[ -z "$left" ]] && break
+    sleep 0.1
+  done
+  [[ -z "$left" ]] || echo "note: processes of cancelled jobs not yet reaped:" $left >&2
   left=$(cluster_processes)
   if [[ -n "$left" ]]; then
     echo "warning: processes of the test cluster left, killed:" >&2
@@ -227,7 +236,8 @@ expect_states() { # ID "TASK STATE" lines expected
 submit() { # DIR: the sweep with PARTS, RESULTS and LOGS in DIR; sets ARRAY and MERGE
   local out
   out=$(cd "$1" && XSQ_EXPERIMENT=$RUNNER PARTS=$1/parts RESULTS=$1/results LOGS=$1/logs \
-    CPUS_PER_TASK=1 "$SCRIPT" submit "$SHARDS" "${ARGS[@]}")
+    CPUS_PER_TASK=1 "$SCRIPT" submit "$SHARDS" "${ARGS[@]}" 2>&1) ||
+    fail "$SCRIPT submit $SHARDS ${ARGS[*]} failed: $out"
   echo "$out" | sed 's/^/  submit: /'
   ARRAY=$(echo "$out" | sed -n 's/^submitted array job \([0-9][0-9]*\):.*/\1/p')
   MERGE=$(echo "$out" | sed -n 's/^submitted merge job \([0-9][0-9]*\):.*/\1/p')
