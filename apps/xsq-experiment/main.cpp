@@ -23,6 +23,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -806,8 +807,16 @@ int status(const Command& cmd) {
     std::cout << "  xsq-experiment " << options << " --shard " << todo[0] << "/" << n << " --out "
               << shell_word(dir) << " --resume\n";
   } else {
+    // The shards as shell words: "1 $(seq 3 40)" for "1,3-40".
     std::cout << "  for i in";
-    for (const size_t i : todo) std::cout << " " << i;
+    std::stringstream items(ranges_text(todo));
+    for (std::string item; std::getline(items, item, ',');) {
+      const auto dash = item.find('-');
+      std::cout << " "
+                << (dash == std::string::npos
+                        ? item
+                        : "$(seq " + item.substr(0, dash) + " " + item.substr(dash + 1) + ")");
+    }
     std::cout << "; do xsq-experiment " << options << " --shard \"$i/" << n << "\" --out "
               << shell_word(dir) << " --resume; done\n";
   }

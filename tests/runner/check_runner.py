@@ -925,9 +925,10 @@ def test_resume_status(runner, work):
     for k, args in enumerate(kinds):
         ref, kparts = os.path.join(work, "kind%d" % k), os.path.join(work, "kind%d-parts" % k)
         run(runner, args + ["--no-plot", "--out", ref])
-        run(runner, args + ["--shard", "2/2", "--out", kparts])
+        run(runner, args + ["--shard", "4/4", "--out", kparts])
         text = status_of(runner, kparts, 1)
-        check("note:" not in text, "%r: %r" % (args, text))
+        check("note:" not in text and "  missing: 3: 1-3\n" in text
+              and "for i in $(seq 1 3); do " in text, "%r: %r" % (args, text))
         command = rerun_commands(runner, text)
         done = subprocess.run(["/bin/sh", "-c", command], capture_output=True, text=True,
                               timeout=120)
