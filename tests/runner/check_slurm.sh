@@ -111,6 +111,12 @@ cleanup() {
     sleep 0.1
   done
   [[ -z "$left" ]] || echo "note: processes of cancelled jobs not yet reaped:" $left >&2
+  # Step managers that ended before are zombies until init reaps them: give it a few seconds, so
+  # that `pgrep slurm` after the test shows nothing.
+  for _ in $(seq 50); do
+    ps -eo stat=,comm= | grep -q '^Z.* slurmstepd$' || break
+    sleep 0.1
+  done
   left=$(cluster_processes)
   if [[ -n "$left" ]]; then
     echo "warning: processes of the test cluster left, killed:" >&2
