@@ -152,8 +152,10 @@ start() { # NAME COMMAND...: a daemon in the foreground, in the background of th
   NAMES+=("$name")
 }
 
+# Two free ports (nothing listens there) below Linux's ephemeral range (32768-60999), so that no
+# outgoing connection holds them either.
 free_port() { ! (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
-port=$((20000 + RANDOM % 20000))
+port=$((20000 + RANDOM % 12000))
 while ! free_port "$port" || ! free_port $((port + 1)); do port=$((port + 2)); done
 host=$(hostname -s)
 cpus=$(nproc)
@@ -327,8 +329,9 @@ grep -qx "  done:    2: 1,3" "$WORK/status.txt" || fail "status does not list sh
 grep -qx "  missing: 1: 2" "$WORK/status.txt" || fail "status does not list shard 2 missing"
 grep -qF "TASKS=2 PARTS=$S2/parts slurm_array.sh submit 3 " "$WORK/status.txt" ||
   fail "status prints no slurm_array.sh command for shard 2"
-((mrc == 2)) && grep -q "merge: shard(s) 2 of 3 are missing" "$WORK/merge.txt" ||
+if ((mrc != 2)) || ! grep -q "merge: shard(s) 2 of 3 are missing" "$WORK/merge.txt"; then
   fail "merge of the incomplete set: exit $mrc, $(cat "$WORK/merge.txt")"
+fi
 note "interrupted: status lists shard 2 missing, merge refuses (exit 2); submitting again"
 submit "$S2"
 wait_finished "$ARRAY" "$MERGE"
