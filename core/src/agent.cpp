@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "xsq/core/algorithm_registry.hpp"
+#include "xsq/core/checkpoint.hpp"
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
 
@@ -97,6 +99,16 @@ int32_t Agent::act_greedy(int32_t state, Rng& rng) const {
 double Agent::target(const Transition& t) const {
   if (t.terminated) return t.reward;
   return t.reward + gamma_ * q_.row(t.next_state).maxCoeff();
+}
+
+void Agent::save_state(StateWriter& w) const {
+  w.i64(steps_);
+  w.table(q_);
+}
+
+void Agent::load_state(StateReader& r) {
+  steps_ = r.i64_in("steps", 0, std::numeric_limits<int64_t>::max());
+  r.table(q_, "Q-table");
 }
 
 const std::vector<std::pair<std::string, EpsilonSchedule::Kind>>& EpsilonSchedule::kinds() {

@@ -71,6 +71,18 @@ int32_t Episode::reset(Rng& rng) {
   return state_;
 }
 
+void Episode::resume(int32_t state, int32_t steps, const std::string& what) {
+  check_id(state, env_->num_states(), (what + " state").c_str());
+  if (steps < 0 || (env_->max_steps() > 0 && steps >= env_->max_steps()))
+    fail(ErrorCode::OutOfRange,
+         what + " step count " + std::to_string(steps) + " is outside [0, " +
+             (env_->max_steps() > 0 ? std::to_string(env_->max_steps()) : std::string("inf")) +
+             ")");
+  state_ = state;
+  steps_ = steps;
+  active_ = true;
+}
+
 Episode::Outcome Episode::step(int32_t action, Rng& rng) {
   if (!active_)
     fail(ErrorCode::State, "the episode has ended or was never reset: call reset first");

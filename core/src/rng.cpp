@@ -1,5 +1,7 @@
 #include "xsq/core/rng.hpp"
 
+#include "xsq/core/error.hpp"
+
 namespace xsq {
 
 namespace {
@@ -30,6 +32,12 @@ void Rng::reseed(uint64_t seed) {
   // xoshiro256** must not start from the all-zero state; SplitMix64 never gives four zeros, but
   // be explicit.
   if ((s_[0] | s_[1] | s_[2] | s_[3]) == 0) s_[0] = 1;
+}
+
+void Rng::set_state(const std::array<uint64_t, 4>& state) {
+  if ((state[0] | state[1] | state[2] | state[3]) == 0)
+    fail(ErrorCode::InvalidArgument, "a random stream's state is all zero (xoshiro256** never is)");
+  for (size_t i = 0; i < 4; ++i) s_[i] = state[i];
 }
 
 uint64_t Rng::next_u64() {

@@ -4,6 +4,8 @@
 
 #include <utility>
 
+#include "xsq/core/checkpoint.hpp"
+
 namespace xsq {
 
 double expected_value(const double* q, int32_t n, double epsilon) {
@@ -26,6 +28,16 @@ std::vector<std::pair<std::string, Value>> OneStepTdAgent::parameters() const {
   auto p = Agent::parameters();
   if (prop_) prop_->append_parameters(p);
   return p;
+}
+
+void OneStepTdAgent::save_state(StateWriter& w) const {
+  PropagatingAgent::save_state(w);
+  if (prop_) prop_->save_state(w);
+}
+
+void OneStepTdAgent::load_state(StateReader& r) {
+  PropagatingAgent::load_state(r);
+  if (prop_) prop_->load_state(r);
 }
 
 void OneStepTdAgent::apply(const Transition& t) {

@@ -1,12 +1,16 @@
 #include "xsq/core/text_file.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <vector>
 
 #include "xsq/core/error.hpp"
 
@@ -81,6 +85,69 @@ std::string read_text_file(const std::string& path, size_t max_bytes, const std:
   if (have > max_bytes) too_big("more than " + std::to_string(max_bytes) + " bytes");
   text.resize(have);
   return text;
+}
+
+namespace {
+
+// Removes the files "<prefix><pid>" in `dir` whose process is gone (a kill during a write).
+void remove_stale_temporaries(const std::string& dir, const std::string& prefix) {
+  DIR* d = ::opendir(dir.c_str());
+  if (d == nullptr) return;
+  std::vector<std::string> stale;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    if (name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string tail = name.substr(prefix.size());
+    if (tail.empty() || tail.size() > 10 ||
+        tail.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    const long pid = std::strtol(tail.c_str(), nullptr, 10);
+    if (pid == static_cast<long>(::getpid())) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) stale.push_back(name);
+  }
+  ::closedir(d);
+  for (const std::string& name : stale) ::unlink((dir + "/" + name).c_str());
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, const std::string& bytes, const std::string& what) {
+  const size_t slash = path.rfind('/');
+  const std::string dir =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  const std::string label = what.empty() ? std::string() : what + " ";
+  if (name.empty() || name == "." || name == "..")
+    fail(ErrorCode::Io, "cannot write " + label + "'" + path + "': it names a folder, not a file");
+  const std::string prefix = "." + name + ".tmp-";
+  const std::string tmp = (slash == std::string::npos ? std::string() : dir + "/") + prefix +
+                          std::to_string(::getpid());
+  remove_stale_temporaries(dir, prefix);
+  const auto failed = [&](const std::string& file, const std::string& step, int err, bool made) {
+    if (made) ::unlink(tmp.c_str());
+    fail(ErrorCode::Io, "cannot write " + label + "'" + file + "': " + step +
+                            (step.empty() ? "" : ": ") + std::strerror(err));
+  };
+  ::unlink(tmp.c_str());  // a leftover of a dead process that had our pid
+  Fd f{::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0644)};
+  if (f.fd < 0) failed(tmp, "", errno, false);
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(f.fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) failed(tmp, "", n < 0 ? errno : EIO, true);
+    done += static_cast<size_t>(n);
+  }
+  if (::fsync(f.fd) != 0) failed(tmp, "fsync", errno, true);
+  const int fd = f.fd;
+  f.fd = -1;
+  if (::close(fd) != 0) failed(tmp, "", errno, true);
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    failed(path, "cannot rename '" + tmp + "' to it", errno, true);
+  // The rename is durable once the folder is: fsync it.
+  Fd d{::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)};
+  if (d.fd < 0 || ::fsync(d.fd) != 0)
+    failed(path, "fsync of its folder '" + dir + "'", errno, false);
 }
 
 }  // namespace xsq

@@ -153,6 +153,13 @@ double ThresholdPolicy::lowest_from(int64_t t) const {
   return lowest();
 }
 
+void ThresholdPolicy::set_averages(double e_fast, double e_slow) {
+  if (!(e_fast >= 0.0 && e_slow >= 0.0 && std::isfinite(e_fast) && std::isfinite(e_slow)))
+    fail(ErrorCode::OutOfRange, "the td threshold's averages must be finite and >= 0");
+  e_fast_ = e_fast;
+  e_slow_ = e_slow;
+}
+
 void ThresholdPolicy::observe(double abs_td) {
   if (p_.kind != ThresholdKind::Td) return;
   e_fast_ += p_.fast * (abs_td - e_fast_);

@@ -3,6 +3,7 @@
 // X(s,a) += alpha * (y - X(s,a)); the variant then applies XSQ's propagation rule to X with that
 // y and td (td_agents.hpp).
 #include "xsq/core/algorithm_registry.hpp"
+#include "xsq/core/checkpoint.hpp"
 #include "xsq/core/td_agents.hpp"
 
 namespace xsq {
@@ -33,6 +34,24 @@ std::vector<std::pair<std::string, Value>> DoubleQLearning::parameters() const {
   p.emplace_back("seed", seed_);
   if (prop_) prop_->append_parameters(p);
   return p;
+}
+
+void DoubleQLearning::save_state(StateWriter& w) const {
+  PropagatingAgent::save_state(w);
+  w.table(a_);
+  w.table(b_);
+  w.rng(roles_);
+  w.u8(last_a_ ? 1 : 0);
+  if (prop_) prop_->save_state(w);
+}
+
+void DoubleQLearning::load_state(StateReader& r) {
+  PropagatingAgent::load_state(r);
+  r.table(a_, "double_q table A");
+  r.table(b_, "double_q table B");
+  r.rng(roles_, "double_q role stream");
+  last_a_ = r.flag("double_q last role");
+  if (prop_) prop_->load_state(r);
 }
 
 void DoubleQLearning::apply(const Transition& t) {

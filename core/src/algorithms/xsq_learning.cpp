@@ -4,8 +4,10 @@
 // variants of the other one-step TD rules (td_agents.hpp).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "xsq/core/algorithm_registry.hpp"
+#include "xsq/core/checkpoint.hpp"
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/similarity_agents.hpp"
@@ -150,6 +152,26 @@ void XsqPropagator::append_parameters(std::vector<std::pair<std::string, Value>>
   xsq::append_parameters(options_, p);
 }
 
+void XsqPropagator::save_state(StateWriter& w) const {
+  w.f64(threshold_.e_fast());
+  w.f64(threshold_.e_slow());
+  w.u64(visits_.size());
+  for (const int64_t v : visits_) w.i64(v);
+}
+
+void XsqPropagator::load_state(StateReader& r) {
+  const double fast = r.finite("xsq td average e_fast");
+  const double slow = r.finite("xsq td average e_slow");
+  if (fast < 0.0 || slow < 0.0) r.bad("xsq td averages", "negative");
+  threshold_.set_averages(fast, slow);
+  const uint64_t n = r.u64("xsq visit count size");
+  if (n != visits_.size())
+    r.bad("xsq visit count size",
+          std::to_string(n) + " counts where the agent keeps " + std::to_string(visits_.size()));
+  for (int64_t& v : visits_)
+    v = r.i64_in("xsq visit count", 0, std::numeric_limits<int64_t>::max());
+}
+
 void XsqPropagator::prepare(int32_t pair, int64_t steps) {
   const int64_t visits = threshold_.per_pair() ? visits_[static_cast<size_t>(pair)] : 0;
   const double delta =
@@ -223,6 +245,16 @@ std::vector<std::pair<std::string, Value>> XSQLearning::parameters() const {
   auto p = Agent::parameters();
   prop_.append_parameters(p);
   return p;
+}
+
+void XSQLearning::save_state(StateWriter& w) const {
+  PropagatingAgent::save_state(w);
+  prop_.save_state(w);
+}
+
+void XSQLearning::load_state(StateReader& r) {
+  PropagatingAgent::load_state(r);
+  prop_.load_state(r);
 }
 
 void XSQLearning::apply(const Transition& t) {

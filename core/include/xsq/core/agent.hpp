@@ -15,6 +15,9 @@
 
 namespace xsq {
 
+class StateWriter;  // checkpoint.hpp
+class StateReader;
+
 struct Transition {
   int32_t state;
   int32_t action;
@@ -86,6 +89,17 @@ class Agent {
 
   // y = r (terminated) or r + gamma max_b Q(s', b), from the table before this step.
   double target(const Transition& t) const;
+
+  // Checkpoints (checkpoint.hpp): the state that the configuration and the environment do not
+  // determine, everything a future step reads (the step count and Q-table here; each algorithm
+  // adds its tables, random streams and threshold state). load_state reads what save_state wrote
+  // into an agent made by make_agent from the same configuration and environment; a derived agent
+  // calls its base's first. Caches (neighbourhoods, similarity rows) are not state: they give the
+  // same values whether or not they are filled.
+  virtual void save_state(StateWriter& w) const;
+  virtual void load_state(StateReader& r);
+  // The similarity function the agent calls, or nullptr (the algorithms that use none).
+  virtual const Similarity* similarity_used() const { return nullptr; }
 
  protected:
   virtual void apply(const Transition& t) = 0;

@@ -134,6 +134,10 @@ class Episode {
   bool active() const { return active_; }
   int32_t state() const { return state_; }
   int32_t steps() const { return steps_; }
+  // Makes this a running episode in `state` after `steps` steps (a checkpointed training loop,
+  // checkpoint.hpp). Error(OutOfRange) naming `what` for a state outside [0, |S|) or a step count
+  // outside [0, max_steps) (any count >= 0 when the environment never truncates).
+  void resume(int32_t state, int32_t steps, const std::string& what);
 
  private:
   Environment* env_;

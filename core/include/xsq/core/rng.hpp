@@ -3,6 +3,7 @@
 // compiler and standard library (std:: distributions are not portable).
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 namespace xsq {
@@ -24,6 +25,12 @@ class Rng {
   double uniform();
   // Uniform integer in [0, n); n must be > 0. Lemire's multiply-and-reject method: unbiased.
   uint64_t bounded(uint64_t n);
+
+  // The four words of the generator's state, for checkpoints (checkpoint.hpp): set_state(state())
+  // continues the stream exactly. set_state refuses the all-zero state, which xoshiro256** never
+  // leaves (Error(InvalidArgument)).
+  std::array<uint64_t, 4> state() const { return {s_[0], s_[1], s_[2], s_[3]}; }
+  void set_state(const std::array<uint64_t, 4>& state);
 
  private:
   uint64_t s_[4];

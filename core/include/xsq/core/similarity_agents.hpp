@@ -150,6 +150,7 @@ class QSLearning final : public PropagatingAgent {
   SimilarityRows& rows() { return rows_; }
   const NeighbourOptions& neighbour_options() const { return options_; }
   const Similarity& similarity() const { return *similarity_; }
+  const Similarity* similarity_used() const override { return similarity_.get(); }
   std::vector<std::pair<std::string, Value>> parameters() const override;
 
  protected:
@@ -222,6 +223,9 @@ class XsqPropagator {
   int64_t visits(int32_t pair) const {
     return visits_.empty() ? 0 : visits_[static_cast<size_t>(pair)];
   }
+  // Checkpoints (Agent::save_state): the td averages and the visit counts.
+  void save_state(StateWriter& w) const;
+  void load_state(StateReader& r);
 
  private:
   template <bool kObserve, bool kTarget>
@@ -261,6 +265,9 @@ class XSQLearning final : public PropagatingAgent {
   // Number of neighbours the last step propagated to.
   size_t last_propagated() const { return prop_.last_propagated(); }
   const XsqPropagator& propagator() const { return prop_; }
+  void save_state(StateWriter& w) const override;
+  void load_state(StateReader& r) override;
+  const Similarity* similarity_used() const override { return &prop_.similarity(); }
 
  protected:
   void apply(const Transition& t) override;

@@ -38,6 +38,11 @@ class OneStepTdAgent : public PropagatingAgent {
   std::vector<std::pair<std::string, Value>> parameters() const override;
   // Null for a base.
   const XsqPropagator* propagator() const { return prop_ ? &*prop_ : nullptr; }
+  void save_state(StateWriter& w) const override;
+  void load_state(StateReader& r) override;
+  const Similarity* similarity_used() const override {
+    return prop_ ? &prop_->similarity() : nullptr;
+  }
 
  protected:
   // The rule's target, from the table as it is before the step.
@@ -96,6 +101,11 @@ class DoubleQLearning final : public PropagatingAgent {
   // Recomputes q() from A and B (after writing them directly).
   void refresh_q() { q_ = 0.5 * (a_ + b_); }
   const XsqPropagator* propagator() const { return prop_ ? &*prop_ : nullptr; }
+  void save_state(StateWriter& w) const override;
+  void load_state(StateReader& r) override;
+  const Similarity* similarity_used() const override {
+    return prop_ ? &prop_->similarity() : nullptr;
+  }
 
  protected:
   void apply(const Transition& t) override;

@@ -22,4 +22,12 @@ std::string byte_size_text(size_t bytes);
 // of <max_bytes>" when it is larger than `max_bytes`, before reading it.
 std::string read_text_file(const std::string& path, size_t max_bytes, const std::string& what);
 
+// Replaces the file `path` with `bytes` crash-safely: at every instant `path` is either its old
+// content or wholly the new one, also across a kill or a power loss. The bytes go to a temporary
+// file ".<name>.tmp-<pid>" in the same folder, which is fsync'ed, renamed over `path`, and the
+// folder fsync'ed. Temporary files of that name left by processes that are gone are removed first.
+// Throws Error(Io) "cannot write <what> '<file>': <reason>" ("cannot write '<file>'" when `what`
+// is empty), the temporary file removed.
+void write_file_atomic(const std::string& path, const std::string& bytes, const std::string& what);
+
 }  // namespace xsq

@@ -97,6 +97,8 @@ class ThresholdPolicy {
   void observe(double abs_td);
   double e_fast() const { return e_fast_; }
   double e_slow() const { return e_slow_; }
+  // td: sets the averages (a checkpoint's); finite and >= 0, else Error(OutOfRange).
+  void set_averages(double e_fast, double e_slow);
 
  private:
   double schedule(int64_t t) const;

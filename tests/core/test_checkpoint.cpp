@@ -1,0 +1,479 @@
+// Agent checkpoints (checkpoint.hpp) and resumable training (train_resume): for every registered
+// algorithm (and the threshold policies with state), on a deterministic and on a slippery
+// environment, train(40,000) + save + load + train_resume(40,000) equals train(80,000) bit for bit
+// (Q-table, curve, and the whole saved state); corrupted, truncated and foreign files are refused.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "test_agents_doubles.hpp"
+#include "test_util.hpp"
+#include "xsq/core/checkpoint.hpp"
+#include "xsq/core/environment_registry.hpp"
+#include "xsq/core/gridworld.hpp"
+#include "xsq/core/hash.hpp"
+#include "xsq/core/mdp_file.hpp"
+#include "xsq/core/td_agents.hpp"
+#include "xsq/core/text_file.hpp"
+#include "xsq/core/training.hpp"
+
+using namespace xsq;
+using xsq::test::error_of;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A fresh folder under the system's temporary folder.
+std::string scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("xsq_ckpt_" + name + "_" + std::to_string(static_cast<long>(::getpid())));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+std::unique_ptr<Environment> make_env(const std::string& which) {
+  Config c;
+  if (which == "grid_slip") {
+    c.set("env.slip", 0.2);
+    return make_environment("grid", c);
+  }
+  if (which == "grid") return make_environment("grid", c);
+  if (which == "frozenlake_slippery") return make_environment("frozenlake", c);
+
+  c.set("env.frozenlake.slippery", false);
+  return make_environment("frozenlake", c);
+}
+
+// "algorithm" or "algorithm|key=value|key=value".
+Config config_of(const std::string& spec, std::string& algorithm) {
+  Config c;
+  c.set("similarity", std::string("test_inverse_distance"));
+  c.set("seed", int64_t{11});
+  c.set("epsilon.steps", int64_t{30000});
+  size_t at = spec.find('|');
+  algorithm = spec.substr(0, at);
+  while (at != std::string::npos) {
+    const size_t next = spec.find('|', at + 1);
+    c.set_assignment(spec.substr(at + 1, next == std::string::npos ? next : next - at - 1));
+    at = next;
+  }
+  return c;
+}
+
+TrainOptions options(int64_t steps) {
+  TrainOptions o;
+  o.steps = steps;
+  o.eval_every = 1000;
+  o.eval_episodes = 3;
+  o.seed = 5;
+  return o;
+}
+
+bool same_bits(const Matrix& a, const Matrix& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), static_cast<size_t>(a.size()) * sizeof(double)) == 0;
+}
+
+bool same_curve(const std::vector<EvalPoint>& a, const std::vector<EvalPoint>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].step != b[i].step ||
+        std::memcmp(&a[i].mean_return, &b[i].mean_return, sizeof(double)) != 0)
+      return false;
+  return true;
+}
+
+CheckpointExtras extras_of(const Config& cfg, const TrainSession& s) {
+  CheckpointExtras e;
+  e.config = cfg;
+  e.act.reseed(99);
+  e.session = s;
+  return e;
+}
+
+struct Case {
+  std::string spec;
+  std::string env;
+};
+
+[[maybe_unused]] void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.spec << " on " << c.env;
+}
+
+std::vector<Case> cases() {
+  std::vector<Case> out;
+  std::vector<std::string> specs = agent_algorithms();
+  for (const char* extra : {"xsq|xsq.threshold=visits", "xsq|xsq.threshold=td",
+                            "xsq|xsq.threshold=knn", "xsq|xsq.threshold=exponential",
+                            "xsq_sarsa|xsq.threshold=visits", "xsq_double_q|xsq.threshold=td"})
+    specs.emplace_back(extra);
+  for (const std::string& s : specs)
+    for (const char* env : {"grid", "frozenlake_slippery"}) out.push_back({s, env});
+  out.push_back({"q", "grid_slip"});
+  out.push_back({"xsq", "grid_slip"});
+  out.push_back({"sarsa", "grid_slip"});
+  out.push_back({"double_q", "grid_slip"});
+  return out;
+}
+
+std::string case_name(const testing::TestParamInfo<Case>& info) {
+  std::string n = info.param.spec + "_" + info.param.env;
+  for (char& ch : n)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return n;
+}
+
+class Resume : public testing::TestWithParam<Case> {};
+
+}  // namespace
+
+// train(40k), save, load, train_resume(40k) = train(80k): Q-table, curve, and the bytes of a
+// checkpoint of each afterwards (every table, stream, count and the loop's state).
+TEST_P(Resume, SplitAcrossACheckpointEqualsOneRun) {
+  const Case& c = GetParam();
+  std::string algorithm;
+  const Config cfg = config_of(c.spec, algorithm);
+  const auto env = make_env(c.env);
+  const std::string desc = describe_environment(*env);
+  const SimilarityFactory factory = xsq_test::test_factory();
+
+  auto whole = make_agent(algorithm, *env, cfg, factory);
+  TrainSession whole_session;
+  const std::vector<EvalPoint> whole_curve =
+      train(*whole, *env, options(80000), {}, {}, &whole_session);
+
+  auto first = make_agent(algorithm, *env, cfg, factory);
+  TrainSession session;
+  std::vector<EvalPoint> curve = train(*first, *env, options(40000), {}, {}, &session);
+  const std::string dir = scratch("resume");
+  const std::string path = dir + "/agent.xsqckpt";
+  save_checkpoint(path, *first, desc, extras_of(cfg, session));
+  first.reset();
+  LoadedCheckpoint loaded = load_checkpoint(path, *env, factory);
+  ASSERT_TRUE(loaded.extras.session.has_value());
+  EXPECT_EQ(loaded.agent->steps(), 40000);
+  EXPECT_EQ(loaded.agent->algorithm(), algorithm);
+  const std::vector<EvalPoint> rest =
+      train_resume(*loaded.agent, *env, *loaded.extras.session, 40000);
+  curve.insert(curve.end(), rest.begin(), rest.end());
+
+  EXPECT_EQ(whole_curve.size(), 81u);
+  EXPECT_TRUE(same_curve(curve, whole_curve)) << c.spec << " on " << c.env;
+  EXPECT_TRUE(same_bits(loaded.agent->q(), whole->q())) << c.spec << " on " << c.env;
+  EXPECT_EQ(loaded.agent->steps(), whole->steps());
+  if (const auto* d = dynamic_cast<const DoubleQLearning*>(whole.get())) {
+    const auto& e = dynamic_cast<const DoubleQLearning&>(*loaded.agent);
+    EXPECT_TRUE(same_bits(d->table_a(), e.table_a()));
+    EXPECT_TRUE(same_bits(d->table_b(), e.table_b()));
+  }
+  // The whole state, but the budget of the call that started each run (40,000 and 80,000).
+  TrainSession resumed = *loaded.extras.session;
+  resumed.options.steps = whole_session.options.steps;
+  EXPECT_TRUE(encode_checkpoint(*loaded.agent, desc, extras_of(loaded.extras.config, resumed)) ==
+              encode_checkpoint(*whole, desc, extras_of(cfg, whole_session)))
+      << c.spec << " on " << c.env;
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryAlgorithm, Resume, testing::ValuesIn(cases()), case_name);
+
+// Every registered algorithm is among the cases.
+TEST(Checkpoint, CasesCoverEveryAlgorithm) {
+  for (const std::string& a : agent_algorithms()) {
+    bool found = false;
+    for (const Case& c : cases()) found = found || c.spec == a;
+    EXPECT_TRUE(found) << a;
+  }
+  EXPECT_GE(agent_algorithms().size(), 11u);
+}
+
+// Without the session, a second train() starts a new run from the seed: not a continuation
+// (why train_resume exists); train() + train_resume() in memory is one.
+TEST(Checkpoint, SecondTrainCallStartsOverResumeContinues) {
+  const auto env = make_env("frozenlake_slippery");
+  auto whole = make_agent("q", *env, Config());
+  const auto whole_curve = train(*whole, *env, options(80000));
+  auto twice = make_agent("q", *env, Config());
+  auto curve = train(*twice, *env, options(40000));
+  const auto again = train(*twice, *env, options(40000));
+  EXPECT_EQ(again.front().step, 0);  // evaluated at its own start, steps counted from 0
+  EXPECT_FALSE(same_bits(twice->q(), whole->q()));
+  auto resumed = make_agent("q", *env, Config());
+  TrainSession s;
+  curve = train(*resumed, *env, options(40000), {}, {}, &s);
+  const auto rest = train_resume(*resumed, *env, s, 40000);
+  EXPECT_EQ(rest.front().step, 41000);
+  curve.insert(curve.end(), rest.begin(), rest.end());
+  EXPECT_TRUE(same_curve(curve, whole_curve));
+  EXPECT_TRUE(same_bits(resumed->q(), whole->q()));
+  // Many small pieces are one run too.
+  auto pieces = make_agent("q", *env, Config());
+  TrainSession p;
+  train(*pieces, *env, options(0), {}, {}, &p);
+  for (int i = 0; i < 80; ++i) train_resume(*pieces, *env, p, 1000);
+  EXPECT_TRUE(same_bits(pieces->q(), whole->q()));
+}
+
+// A cancellation between two steps leaves a session that resumes exactly; an error midway breaks
+// it.
+TEST(Checkpoint, CancelledRunResumesFailedRunDoesNot) {
+  const auto env = make_env("grid_slip");
+  auto whole = make_agent("sarsa", *env, Config());
+  train(*whole, *env, options(30000));
+  auto cut = make_agent("sarsa", *env, Config());
+  TrainSession s;
+  Progress stop_at;
+  stop_at.every = 777;
+  stop_at.fn = [](int64_t done) { return done < 7770; };
+  error_of([&] { train(*cut, *env, options(30000), {}, stop_at, &s); }, ErrorCode::Cancelled);
+  EXPECT_FALSE(s.broken);
+  EXPECT_EQ(s.done, 7770);
+  train_resume(*cut, *env, s, 30000 - 7770);
+  EXPECT_TRUE(same_bits(cut->q(), whole->q()));
+
+  s.broken = true;
+  const std::string m = error_of([&] { train_resume(*cut, *env, s, 10); }, ErrorCode::State);
+  EXPECT_NE(m.find("failed midway"), std::string::npos) << m;
+  s.broken = false;
+  error_of([&] { train_resume(*cut, *env, s, -1); }, ErrorCode::OutOfRange);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Refusing bad files
+
+namespace {
+
+// A small checkpoint: Q-learning on frozenlake 4x4 after 300 steps.
+std::string small_checkpoint(Environment& env) {
+  auto a = make_agent("q", env, Config());
+  TrainSession s;
+  train(*a, env, options(300), {}, {}, &s);
+  return encode_checkpoint(*a, describe_environment(env), extras_of(Config(), s));
+}
+
+// Whether decoding `bytes` is refused with Error(Parse) naming the checkpoint.
+bool refused(const std::string& bytes, const Environment& env, std::string* message = nullptr) {
+  try {
+    decode_checkpoint(bytes, "checkpoint 'x.ckpt'", env, xsq_test::test_factory());
+  } catch (const Error& e) {
+    if (message != nullptr) *message = e.what();
+    return std::string(e.what()).rfind("checkpoint 'x.ckpt'", 0) == 0;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST(Checkpoint, EveryTruncationAndEveryBitFlipIsRefused) {
+  const auto env = make_env("frozenlake_slippery");
+  const std::string good = small_checkpoint(*env);
+  ASSERT_NO_THROW(decode_checkpoint(good, "checkpoint 'x.ckpt'", *env, xsq_test::test_factory()));
+  size_t accepted = 0, tried = 0;
+  for (size_t n = 0; n < good.size(); ++n, ++tried)
+    if (!refused(good.substr(0, n), *env)) ++accepted;
+  EXPECT_EQ(accepted, 0u);
+  const size_t truncations = tried;
+  tried = 0;
+  for (size_t i = 0; i < good.size(); ++i)
+    for (int bit = 0; bit < 8; ++bit, ++tried) {
+      std::string bad = good;
+      bad[i] = static_cast<char>(bad[i] ^ (1 << bit));
+      if (!refused(bad, *env)) ++accepted;
+    }
+  EXPECT_EQ(accepted, 0u);
+  // Appended bytes too.
+  EXPECT_TRUE(refused(good + "x", *env));
+  std::printf("checkpoint of %zu bytes: %zu truncations and %zu bit flips tried, %zu accepted\n",
+              good.size(), truncations, tried, accepted);
+}
+
+TEST(Checkpoint, MessagesNameWhatIsWrong) {
+  const auto env = make_env("frozenlake_slippery");
+  const std::string good = small_checkpoint(*env);
+  std::string m;
+  ASSERT_TRUE(refused("", *env, &m));
+  EXPECT_NE(m.find("truncated: 0 bytes"), std::string::npos) << m;
+  ASSERT_TRUE(refused("xsq-experiment-part 2\n", *env, &m));
+  EXPECT_NE(m.find("not an xsq agent checkpoint"), std::string::npos) << m;
+  ASSERT_TRUE(refused(good.substr(0, 20), *env, &m));
+  EXPECT_NE(m.find("the header has 24"), std::string::npos) << m;
+  ASSERT_TRUE(refused(good.substr(0, good.size() - 1), *env, &m));
+  EXPECT_NE(m.find("truncated"), std::string::npos) << m;
+  std::string v2 = good;
+  v2[8] = 2;
+  ASSERT_TRUE(refused(v2, *env, &m));
+  EXPECT_NE(m.find("format version 2 is not read by this libxsq (it reads version 1)"),
+            std::string::npos)
+      << m;
+  std::string flipped = good;
+  flipped[good.size() / 2] = static_cast<char>(flipped[good.size() / 2] ^ 4);
+  ASSERT_TRUE(refused(flipped, *env, &m));
+  EXPECT_NE(m.find("checksum mismatch"), std::string::npos) << m;
+}
+
+// A body that passes the checksum but whose fields are wrong is refused field by field.
+TEST(Checkpoint, BadFieldsBehindAGoodChecksumAreRefused) {
+  const auto env = make_env("frozenlake_slippery");
+  const std::string good = small_checkpoint(*env);
+  const auto resealed = [](std::string b) {
+    const uint64_t h = fnv1a64(b.substr(0, b.size() - 8));
+    for (int i = 0; i < 8; ++i)
+      b[b.size() - 8 + static_cast<size_t>(i)] = static_cast<char>(h >> (8 * i));
+    return b;
+  };
+  EXPECT_NO_THROW(decode_checkpoint(resealed(good), "c", *env, xsq_test::test_factory()));
+  // The algorithm name follows the 53-byte environment section (offset 24 + 53).
+  std::string other = good;
+  other[24 + 53 + 4] = 'Z';  // "q" -> "Z"
+  std::string m = error_of(
+      [&] { decode_checkpoint(resealed(other), "checkpoint 'c'", *env, xsq_test::test_factory()); },
+      ErrorCode::UnknownName);
+  EXPECT_NE(m.find("checkpoint 'c': cannot recreate its 'Z' agent: unknown algorithm 'Z'"),
+            std::string::npos)
+      << m;
+  // A NaN in the Q-table (its last value sits before the training section's 122 bytes).
+  std::string nan = good;
+  for (size_t i = 0; i < 8; ++i) nan[nan.size() - 8 - 122 - 8 + i] = '\xff';
+  m = error_of(
+      [&] { decode_checkpoint(resealed(nan), "checkpoint 'c'", *env, xsq_test::test_factory()); },
+      ErrorCode::Parse);
+  EXPECT_NE(m.find("field 'Q-table': entry 63 is not finite"), std::string::npos) << m;
+  // Every single-byte change behind a good checksum: refused or a valid agent, never a crash.
+  size_t loaded = 0;
+  for (size_t i = 24; i + 8 < good.size(); ++i) {
+    std::string b = good;
+    b[i] = static_cast<char>(b[i] + 77);
+    try {
+      decode_checkpoint(resealed(b), "c", *env, xsq_test::test_factory());
+      ++loaded;  // e.g. a Q value or a stream word: any value is a valid agent
+    } catch (const Error&) {
+    }
+  }
+  EXPECT_GT(loaded, 0u);
+}
+
+TEST(Checkpoint, AnotherEnvironmentIsRefusedNamingTheDifference) {
+  const auto slippery = make_env("frozenlake_slippery");
+  const std::string good = small_checkpoint(*slippery);
+  const auto check = [&](const Environment& env, const std::string& needle) {
+    const std::string m =
+        error_of([&] { decode_checkpoint(good, "checkpoint 'c'", env, xsq_test::test_factory()); },
+                 ErrorCode::InvalidArgument);
+    EXPECT_NE(m.find("checkpoint 'c' was saved for another environment: " + needle),
+              std::string::npos)
+        << m;
+  };
+  check(*make_env("frozenlake"), "its action features differ");
+  check(*make_env("grid"), "it has 16 states and 4 actions, this one 38 and 8");
+  Config big;
+  big.set("env.frozenlake.map", std::string("8x8"));
+  check(*make_environment("frozenlake", big), "it has 16 states and 4 actions, this one 64 and 4");
+  Config longer;
+  longer.set("env.frozenlake.max_steps", int64_t{50});
+  check(*make_environment("frozenlake", longer),
+        "its episodes are truncated after 100 steps (max_steps), this one's after 50");
+  // Same sizes, other features: a grid world with other state features.
+  Config unit, cells;
+  cells.set("env.features", std::string("cells"));
+  const auto g = make_environment("grid", unit);
+  auto a = make_agent("q", *g, Config());
+  const std::string gc = encode_checkpoint(*a, describe_environment(*g), CheckpointExtras());
+  const std::string m = error_of(
+      [&] {
+        decode_checkpoint(gc, "checkpoint 'g'", *make_environment("grid", cells),
+                          xsq_test::test_factory());
+      },
+      ErrorCode::InvalidArgument);
+  EXPECT_NE(m.find("its state features differ"), std::string::npos) << m;
+  // Same sizes and features, other dynamics: an MDP file with one transition changed.
+  const std::string text = write_mdp_string(*slippery);
+  std::string changed = text;
+  const std::string from = "t 0 0 0.3333333333333333 0 0 0";
+  ASSERT_NE(changed.find(from), std::string::npos);
+  changed.replace(changed.find(from), from.size(), "t 0 0 0.3333333333333333 0 -1 0");
+  auto same = std::make_unique<TabularMdp>(parse_mdp(text, "<a>"));
+  auto other = std::make_unique<TabularMdp>(parse_mdp(changed, "<b>"));
+  auto qa = make_agent("q", *same, Config());
+  const std::string mc = encode_checkpoint(*qa, describe_environment(*same), CheckpointExtras());
+  EXPECT_NO_THROW(decode_checkpoint(mc, "m", *same, {}));
+  const std::string dyn = error_of([&] { decode_checkpoint(mc, "checkpoint 'm'", *other, {}); },
+                                   ErrorCode::InvalidArgument);
+  EXPECT_NE(dyn.find("checkpoint 'm' was saved for another environment: its dynamics differ"),
+            std::string::npos)
+      << dyn;
+}
+
+TEST(Checkpoint, SimilarityHandleAndNames) {
+  const auto env = make_env("grid");
+  Config cfg;
+  cfg.set("similarity", std::string("test_inverse_distance"));
+  auto a = make_agent("xsq", *env, cfg, xsq_test::test_factory());
+  CheckpointExtras e;
+  e.config = cfg;
+  const std::string by_config = encode_checkpoint(*a, describe_environment(*env), e);
+  // Resolved now to another function: refused, naming both.
+  const SimilarityFactory other = [](const std::string&, const std::string&) {
+    return std::make_shared<xsq_test::Gaussian>(0.1, 1.0);
+  };
+  std::string m =
+      error_of([&] { decode_checkpoint(by_config, "c", *env, other); }, ErrorCode::InvalidArgument);
+  EXPECT_NE(m.find("trained with the similarity 'test_inverse_distance'"), std::string::npos) << m;
+  e.similarity_handle = "test_inverse_distance";
+  const std::string by_handle = encode_checkpoint(*a, describe_environment(*env), e);
+  m = error_of([&] { decode_checkpoint(by_handle, "c", *env, xsq_test::test_factory()); },
+               ErrorCode::InvalidArgument);
+  EXPECT_NE(m.find("created with the similarity handle 'test_inverse_distance'"), std::string::npos)
+      << m;
+  EXPECT_NO_THROW(decode_checkpoint(by_handle, "c", *env, xsq_test::test_factory(), true));
+  // An algorithm without a similarity ignores a handle.
+  auto q = make_agent("q", *env, Config());
+  EXPECT_NO_THROW(
+      decode_checkpoint(encode_checkpoint(*q, describe_environment(*env), e), "c", *env, {}));
+}
+
+TEST(Checkpoint, FilesAreReadBoundedAndWrittenAtomically) {
+  const auto env = make_env("frozenlake_slippery");
+  const std::string dir = scratch("files");
+  std::string m = error_of([&] { load_checkpoint(dir, *env, {}); }, ErrorCode::Io);
+  EXPECT_NE(m.find("cannot open checkpoint '" + dir + "': it is a directory"), std::string::npos)
+      << m;
+  const std::string fifo = dir + "/fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  m = error_of([&] { load_checkpoint(fifo, *env, {}); }, ErrorCode::Io);
+  EXPECT_NE(m.find("it is a FIFO"), std::string::npos) << m;
+  m = error_of([&] { load_checkpoint(dir + "/none", *env, {}); }, ErrorCode::Io);
+  EXPECT_NE(m.find("No such file"), std::string::npos) << m;
+
+  auto a = make_agent("q", *env, Config());
+  const std::string desc = describe_environment(*env);
+  const std::string path = dir + "/a.ckpt";
+  save_checkpoint(path, *a, desc, CheckpointExtras());
+  train(*a, *env, options(500));
+  save_checkpoint(path, *a, desc, CheckpointExtras());  // replaces it
+  EXPECT_EQ(load_checkpoint(path, *env, {}).agent->steps(), 500);
+  // A stale temporary file of a dead process is removed by the next save; nothing else is left.
+  const std::string stale = dir + "/.a.ckpt.tmp-999999999";
+  std::ofstream(stale) << "partial";
+  save_checkpoint(path, *a, desc, CheckpointExtras());
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"a.ckpt", "fifo"}));
+  // A folder that does not exist: Error(Io) naming the file, nothing written.
+  m = error_of([&] { save_checkpoint(dir + "/no/such/a.ckpt", *a, desc, CheckpointExtras()); },
+               ErrorCode::Io);
+  EXPECT_NE(m.find("cannot write checkpoint '" + dir + "/no/such/.a.ckpt.tmp-"), std::string::npos)
+      << m;
+  m = error_of([&] { save_checkpoint(dir, *a, desc, CheckpointExtras()); }, ErrorCode::Io);
+  EXPECT_NE(m.find("cannot write checkpoint"), std::string::npos) << m;
+  fs::remove_all(dir);
+}
