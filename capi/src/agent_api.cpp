@@ -5,6 +5,7 @@
 
 #include "capi_internal.hpp"
 #include "handles.hpp"
+#include "xsq/core/checkpoint.hpp"
 #include "xsq/core/training.hpp"
 
 using xsq::ErrorCode;
@@ -25,7 +26,30 @@ xsq_agent* new_agent(const char* algorithm, const xsq_env& env, const xsq_config
   auto h = std::make_unique<xsq_agent>();
   h->agent = xsq::make_agent(algorithm, *env.env, cfg, similarities);
   h->rng.reseed(static_cast<uint64_t>(cfg.get_int("seed")));
+  h->config = cfg;
+  h->env_description = xsq::describe_environment(*env.env);
   return h.release();
+}
+
+// xsq_agent_load*: the agent of the checkpoint at `path` for `env`.
+xsq_agent* load_agent(const char* path, const xsq_env& env,
+                      const xsq::SimilarityFactory& similarities, bool given) {
+  xsq::LoadedCheckpoint c = xsq::load_checkpoint(path, *env.env, similarities, given);
+  auto h = std::make_unique<xsq_agent>();
+  h->agent = std::move(c.agent);
+  h->rng = c.extras.act;
+  h->config = std::move(c.extras.config);
+  h->env_description = xsq::describe_environment(*env.env);
+  h->similarity_handle = std::move(c.extras.similarity_handle);
+  h->session = std::move(c.extras.session);
+  if (h->session) h->session_env = h->env_description;
+  return h.release();
+}
+
+// A factory that resolves every name to `similarity` (xsq_agent_*_with_similarity).
+xsq::SimilarityFactory given_factory(const xsq_similarity& similarity) {
+  std::shared_ptr<xsq::Similarity> f = similarity.similarity;
+  return [f](const std::string&, const std::string&) { return f; };
 }
 }  // namespace
 
@@ -84,9 +108,9 @@ XSQ_API xsq_status xsq_agent_create_with_similarity(const char* algorithm, const
                  "') but the similarity is given as a handle ('" + similarity->name +
                  "'): leave 'similarity' and 'similarity.params' unset");
     // Every name resolves to the given instance, which the agent then shares.
-    std::shared_ptr<xsq::Similarity> f = similarity->similarity;
-    const xsq::SimilarityFactory given = [f](const std::string&, const std::string&) { return f; };
-    *out = new_agent(algorithm, *env, config, given);
+    xsq_agent* a = new_agent(algorithm, *env, config, given_factory(*similarity));
+    a->similarity_handle = similarity->name;
+    *out = a;
     return ok();
   }
   XSQ_CATCH
@@ -253,7 +277,9 @@ xsq_status train_agent(const char* name, xsq_agent* agent, xsq_env* env, const x
       progress.every = progress_every;
       progress.fn = [on_progress, user](int64_t step) { return on_progress(user, step) == 0; };
     }
-    xsq::train(*agent->agent, *env->env, o, cb, progress);
+    agent->session.emplace();
+    agent->session_env = xsq::describe_environment(*env->env);
+    xsq::train(*agent->agent, *env->env, o, cb, progress, &*agent->session);
     return ok();
   }
   XSQ_CATCH
@@ -272,6 +298,106 @@ XSQ_API xsq_status xsq_agent_train_progress(xsq_agent* agent, xsq_env* env,
                                             void* user) {
   return train_agent("xsq_agent_train_progress", agent, env, options, on_eval, on_progress,
                      progress_every, user);
+}
+
+XSQ_API xsq_status xsq_agent_train_resume(xsq_agent* agent, xsq_env* env, int64_t steps,
+                                          xsq_eval_fn on_eval, xsq_progress_fn on_progress,
+                                          int64_t progress_every, void* user) {
+  XSQ_TRY("xsq_agent_train_resume") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(env);
+    if (steps < 0) fail(ErrorCode::OutOfRange, "steps must be >= 0");
+    if (!agent->session)
+      fail(ErrorCode::State,
+           "the agent has no training run to resume: it was never trained with xsq_agent_train "
+           "(or was loaded from a checkpoint saved without one); start one with xsq_agent_train");
+    xsq::check_environment(agent->session_env, *env->env,
+                           "the training run to resume ran on another environment",
+                           "resume it on that environment");
+    xsq::EvalCallback cb;
+    if (on_eval != nullptr)
+      cb = [on_eval, user](const xsq::EvalPoint& p) {
+        return on_eval(user, p.step, p.mean_return) == 0;
+      };
+    xsq::Progress progress;
+    if (on_progress != nullptr) {
+      if (progress_every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
+      progress.every = progress_every;
+      progress.fn = [on_progress, user](int64_t step) { return on_progress(user, step) == 0; };
+    }
+    xsq::train_resume(*agent->agent, *env->env, *agent->session, steps, cb, progress);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_save(const xsq_agent* agent, const char* path) {
+  XSQ_TRY("xsq_agent_save") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(path);
+    xsq::CheckpointExtras extras;
+    extras.config = agent->config;
+    extras.similarity_handle = agent->similarity_handle;
+    extras.act = agent->rng;
+    // A run on another environment than the agent's cannot be resumed after loading: left out.
+    if (agent->session && agent->session_env == agent->env_description)
+      extras.session = agent->session;
+    xsq::save_checkpoint(path, *agent->agent, agent->env_description, extras);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_load(const char* path, const xsq_env* env, xsq_agent** out) {
+  XSQ_TRY("xsq_agent_load") {
+    XSQ_CHECK_NOT_NULL(path);
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = load_agent(path, *env, xsq::capi::default_similarity_factory(), false);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_load_with_registry(const char* path, const xsq_env* env,
+                                                const xsq_registry* registry, xsq_agent** out) {
+  XSQ_TRY("xsq_agent_load_with_registry") {
+    XSQ_CHECK_NOT_NULL(path);
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(registry);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = load_agent(path, *env, xsq::capi::factory_of(registry), false);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_load_with_similarity(const char* path, const xsq_env* env,
+                                                  const xsq_similarity* similarity,
+                                                  xsq_agent** out) {
+  XSQ_TRY("xsq_agent_load_with_similarity") {
+    XSQ_CHECK_NOT_NULL(path);
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(similarity);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = load_agent(path, *env, given_factory(*similarity), true);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_agent_algorithm(const xsq_agent* agent, const char** out) {
+  XSQ_TRY("xsq_agent_algorithm") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    const std::string name = agent->agent->algorithm();
+    *out = nullptr;
+    for (const std::string& n : xsq::agent_algorithms())
+      if (n == name) *out = n.c_str();
+    if (*out == nullptr) fail(ErrorCode::Internal, "algorithm '" + name + "' is not registered");
+    return ok();
+  }
+  XSQ_CATCH
 }
 
 XSQ_API xsq_status xsq_agent_needs_next_action(const xsq_agent* agent, int32_t* out) {

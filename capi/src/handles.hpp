@@ -2,12 +2,15 @@
 #pragma once
 
 #include <memory>
+#include <optional>
+#include <string>
 
 #include "xsq/core/agent.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/rng.hpp"
+#include "xsq/core/training.hpp"
 
 struct xsq_config {
   xsq::Config config;
@@ -23,6 +26,15 @@ struct xsq_env {
 struct xsq_agent {
   std::unique_ptr<xsq::Agent> agent;
   xsq::Rng rng{0};  // xsq_agent_act's stream
+  // What a checkpoint needs besides the agent (checkpoint.hpp): the configuration it was made
+  // from, the name of the similarity handle it was given (empty: the configuration named it), the
+  // training loop of the last xsq_agent_train / xsq_agent_train_resume call and a description of
+  // the environment it ran on (describe_environment).
+  xsq::Config config;
+  std::string env_description;  // of the environment it was created for
+  std::string similarity_handle;
+  std::optional<xsq::TrainSession> session;
+  std::string session_env;
 };
 
 namespace xsq::capi {

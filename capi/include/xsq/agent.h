@@ -122,6 +122,47 @@ XSQ_API xsq_status xsq_agent_train_progress(xsq_agent* agent, xsq_env* env,
 /* *out = 1 when the agent's algorithm needs the next action in its updates (on-policy, SARSA
  * order: pass it with xsq_agent_update_next), else 0 (every algorithm shipped today). */
 XSQ_API xsq_status xsq_agent_needs_next_action(const xsq_agent* agent, int32_t* out);
+/* Goes on with the training run of the last xsq_agent_train, xsq_agent_train_progress or
+ * xsq_agent_train_resume call on this agent (or the one its checkpoint held) for `steps` more
+ * learning steps: the same episode, random streams, step count and evaluation schedule, as if the
+ * first call had been given the sum of the budgets. xsq_agent_train(n) then
+ * xsq_agent_train_resume(m) gives the Q-table of xsq_agent_train(n + m) bit for bit, and the
+ * evaluations (at the run's step counts: no evaluation at the start) are the rest of its curve;
+ * also across xsq_agent_save / xsq_agent_load. xsq_agent_train itself always starts a new run
+ * from its train.seed (a second call does not continue the first: use this function). `env` must
+ * be the run's environment (XSQ_ERR_INVALID_ARGUMENT naming the difference); no run to resume, or
+ * a run whose last call failed midway (an error of a callback, say), is XSQ_ERR_STATE. Callbacks as
+ * in xsq_agent_train_progress (on_progress may be NULL; progress steps count the whole run). */
+XSQ_API xsq_status xsq_agent_train_resume(xsq_agent* agent, xsq_env* env, int64_t steps,
+                                          xsq_eval_fn on_eval, xsq_progress_fn on_progress,
+                                          int64_t progress_every, void* user);
+
+/* Checkpoints (README "Checkpoints"). xsq_agent_save writes everything that decides the agent's
+ * future numbers to `path`: its algorithm and configuration, Q-table(s), step count, random streams
+ * (xsq_agent_act's, double_q's roles), threshold state (the td averages, the visits counts), and
+ * the training run of its last train call (see xsq_agent_train_resume), with a description of its
+ * environment, in a versioned binary format with an FNV-1a 64 checksum. The file is replaced
+ * crash-safely (a temporary file in the same folder, fsync, rename, fsync of the folder): after a
+ * crash `path` holds the old checkpoint or the new one, never a mix. XSQ_ERR_IO names the path and
+ * the reason. */
+XSQ_API xsq_status xsq_agent_save(const xsq_agent* agent, const char* path);
+/* Recreates the agent of the checkpoint at `path` for `env`, which must be the environment it was
+ * saved for (same sizes, max_steps, features, exact model and layout: XSQ_ERR_INVALID_ARGUMENT
+ * naming the difference otherwise; a callback environment's dynamics cannot be compared). Its
+ * similarity is resolved by name as at creation, through the process-wide registry (or
+ * `registry`); an agent created with a similarity handle needs xsq_agent_load_with_similarity and
+ * a handle of the same name. A file that is not a regular file or is over 1 GiB is XSQ_ERR_IO /
+ * XSQ_ERR_PARSE; a truncated, corrupted (checksum), foreign (magic) or newer (version) file is
+ * XSQ_ERR_PARSE naming the path and what is wrong. Caller owns *out. */
+XSQ_API xsq_status xsq_agent_load(const char* path, const xsq_env* env, xsq_agent** out);
+XSQ_API xsq_status xsq_agent_load_with_registry(const char* path, const xsq_env* env,
+                                                const xsq_registry* registry, xsq_agent** out);
+XSQ_API xsq_status xsq_agent_load_with_similarity(const char* path, const xsq_env* env,
+                                                  const xsq_similarity* similarity,
+                                                  xsq_agent** out);
+/* The agent's algorithm name ("q", ...), a static string (as xsq_agent_algorithm_name's). */
+XSQ_API xsq_status xsq_agent_algorithm(const xsq_agent* agent, const char** out);
+
 /* Mean undiscounted return of `episodes` greedy episodes on `env` (its own episodes), with random
  * tie-breaks and dynamics from `seed`. */
 XSQ_API xsq_status xsq_agent_evaluate(const xsq_agent* agent, xsq_env* env, int32_t episodes,
