@@ -847,7 +847,11 @@ class Agent(_Handle):
             st = lib.xsq_agent_create_with_registry(encode(algorithm), env.handle,
                                                     _cfg_handle(cfg), registry.handle, byref(h))
         check(st, value=True)
-        super().__init__(h.value)
+        self._adopt(h.value, algorithm)
+
+    def _adopt(self, handle: int, algorithm: str) -> None:
+        """Takes ownership of an agent handle of libxsq (created or loaded)."""
+        super().__init__(handle)
         self.algorithm = algorithm
         self._a = c_int32()
         self._pa = ctypes.pointer(self._a)
@@ -965,6 +969,82 @@ class Agent(_Handle):
             raise KeyboardInterrupt
         check(st, value=True)
         return _curve(points)
+
+    def train_resume(self, env: Env, steps: int,
+                     on_eval: Optional[Callable[[int, float], Any]] = None) -> np.ndarray:
+        """Goes on with the run of the last train() (or train_resume(), or the run a checkpoint
+        held: Agent.load) for `steps` more steps on the same xsq.Env: the same episode, random
+        streams and evaluation schedule, so train(n) then train_resume(m) gives the Q-table of
+        train(n + m) bit for bit and the two curves joined are its curve (this one has no point at
+        its start). A second train() does not continue the first: it starts over from its seed.
+        Raises XsqRuntimeError when there is no run to resume (or its last call failed midway),
+        XsqValueError for another environment than the run's. Callbacks and Ctrl-C as train()."""
+        points: List[Tuple[int, float]] = []
+        sigint = _SigintFlag()
+
+        def cb(_user: Any, step: int, mean: float) -> int:
+            points.append((step, mean))
+            try:
+                return 1 if on_eval is not None and on_eval(step, mean) else 0
+            except BaseException as e:  # noqa: BLE001 - re-raised after the C call returns
+                _lib.stash(e)
+                return 1
+
+        def progress(_user: Any, _step: int) -> int:
+            return 1 if sigint.hit else 0
+
+        fn, pfn = _lib.EVAL_FN(cb), _lib.PROGRESS_FN(progress)
+        with sigint:
+            st = lib.xsq_agent_train_resume(self.handle, env.handle,
+                                            integer(steps, "steps", INT64), fn, pfn,
+                                            PROGRESS_EVERY, None)
+        if sigint.hit:
+            _lib.take()
+            raise KeyboardInterrupt
+        check(st, value=True)
+        return _curve(points)
+
+    def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Writes a checkpoint of the agent to `path` (README "Checkpoints"): algorithm,
+        configuration, Q-table(s), step count, random streams, threshold state and the run of
+        its last train() call, so that Agent.load(path, env) recreates it exactly and
+        train_resume() goes on bit for bit. The file is replaced crash-safely (temporary file,
+        fsync, rename): after a crash it is the old checkpoint or the new one. XsqOSError names
+        the path and the reason."""
+        check(lib.xsq_agent_save(self.handle, encode(os.fspath(path))))
+
+    @classmethod
+    def load(cls, path: Union[str, "os.PathLike[str]"], env: Env,
+             registry: Optional[Registry] = None,
+             similarity: Optional["Similarity"] = None) -> "Agent":
+        """The agent of the checkpoint at `path` (Agent.save) for `env`, which must be the
+        environment it was saved for (XsqValueError naming the difference: sizes, max_steps,
+        features, dynamics or layout). Its similarity is resolved by name as at creation
+        (`registry`, default the process-wide one); an agent created with similarity= needs a
+        Similarity of the same name here. A truncated, corrupted or foreign file raises
+        XsqValueError naming the path and what is wrong; a missing one XsqOSError."""
+        if not isinstance(env, Env):
+            raise TypeError("Agent.load needs an xsq.Env, not %s" % type(env).__name__)
+        p = encode(os.fspath(path))
+        h = c_void_p()
+        if similarity is not None:
+            if registry is not None:
+                raise ValueError("give a registry or a similarity, not both")
+            st = lib.xsq_agent_load_with_similarity(p, env.handle, similarity.handle, byref(h))
+        elif registry is None:
+            st = lib.xsq_agent_load(p, env.handle, byref(h))
+        else:
+            st = lib.xsq_agent_load_with_registry(p, env.handle, registry.handle, byref(h))
+        check(st, value=True)
+        self = cls.__new__(cls)
+        name = ctypes.c_char_p()
+        try:
+            check(lib.xsq_agent_algorithm(h, byref(name)))
+        except BaseException:
+            lib.xsq_agent_destroy(h)
+            raise
+        self._adopt(h.value, name.value.decode("utf-8"))
+        return self
 
     def evaluate(self, env: Env, episodes: int = 21, seed: int = 0) -> float:
         """Mean return of `episodes` greedy episodes on an xsq.Env (its own episodes: the running
