@@ -23,8 +23,9 @@ elseif(XSQ_TSAN)
 endif()
 
 # Optional suites, each owning its folder: plugins (fixture plugins, install test), runner
-# (xsq-experiment end to end), python (the ctypes binding), fuzz (the parsers' fuzz targets).
-foreach(suite plugins runner python fuzz)
+# (xsq-experiment end to end), python (the ctypes binding), fuzz (the parsers' fuzz targets),
+# checkpoint (kill -9 during checkpoint saves).
+foreach(suite plugins runner python fuzz checkpoint)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()
