@@ -256,6 +256,27 @@ XSQ_API xsq_status xsq_agent_get_q_value(const xsq_agent* agent, int32_t state, 
 
 namespace {
 
+// The C callbacks of a training call as the core's (on_progress NULL: no progress calls).
+struct TrainCallbacks {
+  xsq::EvalCallback on_eval;
+  xsq::Progress progress;
+};
+
+TrainCallbacks train_callbacks(xsq_eval_fn on_eval, xsq_progress_fn on_progress,
+                               int64_t progress_every, void* user) {
+  TrainCallbacks c;
+  if (on_eval != nullptr)
+    c.on_eval = [on_eval, user](const xsq::EvalPoint& p) {
+      return on_eval(user, p.step, p.mean_return) == 0;
+    };
+  if (on_progress != nullptr) {
+    if (progress_every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
+    c.progress.every = progress_every;
+    c.progress.fn = [on_progress, user](int64_t step) { return on_progress(user, step) == 0; };
+  }
+  return c;
+}
+
 // xsq_agent_train and xsq_agent_train_progress (on_progress NULL: no progress calls); `name`
 // starts the error messages.
 xsq_status train_agent(const char* name, xsq_agent* agent, xsq_env* env, const xsq_config* options,
@@ -266,20 +287,10 @@ xsq_status train_agent(const char* name, xsq_agent* agent, xsq_env* env, const x
     XSQ_CHECK_NOT_NULL(env);
     const xsq::Config& cfg = xsq::capi::config_or_default(options);
     const xsq::TrainOptions o = xsq::train_options_from_config(cfg);
-    xsq::EvalCallback cb;
-    if (on_eval != nullptr)
-      cb = [on_eval, user](const xsq::EvalPoint& p) {
-        return on_eval(user, p.step, p.mean_return) == 0;
-      };
-    xsq::Progress progress;
-    if (on_progress != nullptr) {
-      if (progress_every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
-      progress.every = progress_every;
-      progress.fn = [on_progress, user](int64_t step) { return on_progress(user, step) == 0; };
-    }
+    const TrainCallbacks c = train_callbacks(on_eval, on_progress, progress_every, user);
     agent->session.emplace();
     agent->session_env = xsq::describe_environment(*env->env);
-    xsq::train(*agent->agent, *env->env, o, cb, progress, &*agent->session);
+    xsq::train(*agent->agent, *env->env, o, c.on_eval, c.progress, &*agent->session);
     return ok();
   }
   XSQ_CATCH
@@ -314,18 +325,8 @@ XSQ_API xsq_status xsq_agent_train_resume(xsq_agent* agent, xsq_env* env, int64_
     xsq::check_environment(agent->session_env, *env->env,
                            "the training run to resume ran on another environment",
                            "resume it on that environment");
-    xsq::EvalCallback cb;
-    if (on_eval != nullptr)
-      cb = [on_eval, user](const xsq::EvalPoint& p) {
-        return on_eval(user, p.step, p.mean_return) == 0;
-      };
-    xsq::Progress progress;
-    if (on_progress != nullptr) {
-      if (progress_every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
-      progress.every = progress_every;
-      progress.fn = [on_progress, user](int64_t step) { return on_progress(user, step) == 0; };
-    }
-    xsq::train_resume(*agent->agent, *env->env, *agent->session, steps, cb, progress);
+    const TrainCallbacks c = train_callbacks(on_eval, on_progress, progress_every, user);
+    xsq::train_resume(*agent->agent, *env->env, *agent->session, steps, c.on_eval, c.progress);
     return ok();
   }
   XSQ_CATCH

@@ -101,16 +101,7 @@ bool StateReader::flag(const char* field) {
   return v == 1;
 }
 
-int64_t StateReader::i64_in(const char* field, int64_t lo, int64_t hi) {
-  const int64_t v = i64(field);
-  if (v < lo || v > hi)
-    bad(field,
-        std::to_string(v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return v;
-}
-
-int64_t StateReader::i32_in(const char* field, int64_t lo, int64_t hi) {
-  const int64_t v = i32(field);
+int64_t StateReader::in_range(const char* field, int64_t v, int64_t lo, int64_t hi) const {
   if (v < lo || v > hi)
     bad(field,
         std::to_string(v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");

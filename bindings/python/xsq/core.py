@@ -946,39 +946,15 @@ class Agent(_Handle):
                        "train.eval_every": integer(eval_every, "eval_every", INT64),
                        "train.eval_episodes": integer(eval_episodes, "eval_episodes", INT64),
                        "train.seed": _signed64(seed), "train.eval_at_start": bool(eval_at_start)})
-        points: List[Tuple[int, float]] = []
-        sigint = _SigintFlag()
+        with opts:
+            return self._training(lambda fn, pfn: lib.xsq_agent_train_progress(
+                self.handle, env.handle, opts.handle, fn, pfn, PROGRESS_EVERY, None), on_eval)
 
-        def cb(_user: Any, step: int, mean: float) -> int:
-            points.append((step, mean))
-            try:
-                return 1 if on_eval is not None and on_eval(step, mean) else 0
-            except BaseException as e:  # noqa: BLE001 - re-raised after the C call returns
-                _lib.stash(e)
-                return 1
-
-        def progress(_user: Any, _step: int) -> int:
-            return 1 if sigint.hit else 0
-
-        fn, pfn = _lib.EVAL_FN(cb), _lib.PROGRESS_FN(progress)
-        with opts, sigint:
-            st = lib.xsq_agent_train_progress(self.handle, env.handle, opts.handle, fn, pfn,
-                                              PROGRESS_EVERY, None)
-        if sigint.hit:
-            _lib.take()
-            raise KeyboardInterrupt
-        check(st, value=True)
-        return _curve(points)
-
-    def train_resume(self, env: Env, steps: int,
-                     on_eval: Optional[Callable[[int, float], Any]] = None) -> np.ndarray:
-        """Goes on with the run of the last train() (or train_resume(), or the run a checkpoint
-        held: Agent.load) for `steps` more steps on the same xsq.Env: the same episode, random
-        streams and evaluation schedule, so train(n) then train_resume(m) gives the Q-table of
-        train(n + m) bit for bit and the two curves joined are its curve (this one has no point at
-        its start). A second train() does not continue the first: it starts over from its seed.
-        Raises XsqRuntimeError when there is no run to resume (or its last call failed midway),
-        XsqValueError for another environment than the run's. Callbacks and Ctrl-C as train()."""
+    @staticmethod
+    def _training(call: Callable[[Any, Any], int],
+                  on_eval: Optional[Callable[[int, float], Any]]) -> np.ndarray:
+        """Runs call(eval_fn, progress_fn), a training call of libxsq, collecting the curve,
+        passing evaluations to on_eval and stopping on Ctrl-C (train, train_resume)."""
         points: List[Tuple[int, float]] = []
         sigint = _SigintFlag()
 
@@ -995,14 +971,25 @@ class Agent(_Handle):
 
         fn, pfn = _lib.EVAL_FN(cb), _lib.PROGRESS_FN(progress)
         with sigint:
-            st = lib.xsq_agent_train_resume(self.handle, env.handle,
-                                            integer(steps, "steps", INT64), fn, pfn,
-                                            PROGRESS_EVERY, None)
+            st = call(fn, pfn)
         if sigint.hit:
             _lib.take()
             raise KeyboardInterrupt
         check(st, value=True)
         return _curve(points)
+
+    def train_resume(self, env: Env, steps: int,
+                     on_eval: Optional[Callable[[int, float], Any]] = None) -> np.ndarray:
+        """Goes on with the run of the last train() (or train_resume(), or the run a checkpoint
+        held: Agent.load) for `steps` more steps on the same xsq.Env: the same episode, random
+        streams and evaluation schedule, so train(n) then train_resume(m) gives the Q-table of
+        train(n + m) bit for bit and the two curves joined are its curve (this one has no point at
+        its start). A second train() does not continue the first: it starts over from its seed.
+        Raises XsqRuntimeError when there is no run to resume (or its last call failed midway),
+        XsqValueError for another environment than the run's. Callbacks and Ctrl-C as train()."""
+        n = integer(steps, "steps", INT64)
+        return self._training(lambda fn, pfn: lib.xsq_agent_train_resume(
+            self.handle, env.handle, n, fn, pfn, PROGRESS_EVERY, None), on_eval)
 
     def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Writes a checkpoint of the agent to `path` (README "Checkpoints"): algorithm,

@@ -761,18 +761,11 @@ void write_part(const std::string& path, const Part& part) {
   o += "end fnv1a64 " + hex64(fnv1a64(o)) + "\n";
   if (o.size() > kMaxPartBytes)
     refuse("more than " + byte_size_text(kMaxPartBytes) + " (use more shards)");
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() /
-                       ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()));
-  std::error_code ec;
-  fs::remove(tmp, ec);               // a leftover of a dead process that had our pid
-  write_text_file(tmp.string(), o);  // removes the file on failure
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw std::runtime_error("cannot rename '" + tmp.string() + "' to '" + path +
-                             "': " + ec.message());
+  // ".<name>.tmp-<pid>" beside it, fsync'ed and renamed over it (removed on failure).
+  try {
+    write_file_atomic(path, o, "");
+  } catch (const Error& e) {
+    throw std::runtime_error(e.what());
   }
 }
 

@@ -88,8 +88,12 @@ class StateReader {
   // 0 or 1.
   bool flag(const char* field);
   // An integer in [lo, hi] (an i64 field, an i32 field).
-  int64_t i64_in(const char* field, int64_t lo, int64_t hi);
-  int64_t i32_in(const char* field, int64_t lo, int64_t hi);
+  int64_t i64_in(const char* field, int64_t lo, int64_t hi) {
+    return in_range(field, i64(field), lo, hi);
+  }
+  int64_t i32_in(const char* field, int64_t lo, int64_t hi) {
+    return in_range(field, i32(field), lo, hi);
+  }
   std::string str(const char* field, size_t max_bytes);
   void rng(Rng& r, const char* field);
   // A table of exactly the rows and columns of `m`, finite values, into `m`.
@@ -100,6 +104,7 @@ class StateReader {
 
  private:
   const char* take(size_t n, const char* field);
+  int64_t in_range(const char* field, int64_t v, int64_t lo, int64_t hi) const;
   const char* p_;
   const char* end_;
   std::string where_;

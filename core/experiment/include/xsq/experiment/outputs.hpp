@@ -51,10 +51,11 @@ inline constexpr size_t kMaxPartLineBytes = size_t{64} << 20;
 
 // "part-I-of-N.xsqpart".
 std::string part_file_name(size_t shard, size_t count);
-// Writes a part (to a temporary name in the same folder, then renamed; the temporary file is
-// removed on any failure). Curves are stored with hexadecimal floats, so merging gives back the
-// exact doubles; the description (spec lines) and the whole file carry an FNV-1a 64 checksum.
-// Throws std::runtime_error naming the file and the reason, also for a part over the limits.
+// Writes a part crash-safely (write_file_atomic: a temporary name in the same folder, fsync,
+// rename, fsync of the folder; the temporary file is removed on any failure). Curves are stored
+// with hexadecimal floats, so merging gives back the exact doubles; the description (spec lines)
+// and the whole file carry an FNV-1a 64 checksum. Throws std::runtime_error naming the file and the
+// reason, also for a part over the limits.
 void write_part(const std::string& path, const Part& part);
 // Reads a part (a regular file of at most kMaxPartBytes): checks its version, its checksums, its
 // structure and its counts (the shard's run indices and number of runs, the limits above) before
