@@ -336,7 +336,11 @@ Config read_config(StateReader& r) {
       r.bad("configuration value type", "key '" + key + "' holds a " +
                                             value_type_name(static_cast<ValueType>(type)) +
                                             " where it is a " + value_type_name(spec->type));
-    cfg.set(key, v);
+    try {
+      cfg.set(key, v);  // a value that is not finite, say
+    } catch (const Error& e) {
+      r.bad("configuration value", e.what());
+    }
   }
   return cfg;
 }

@@ -23,12 +23,33 @@ def main():
     known = None  # the step count of the checkpoint at `path`
     counts = {"old": 0, "new": 0, "lost": 0, "saves": 0}
     failures = []
+    # How long a saver takes to its first save and between two saves here (a sanitizer build is
+    # slower): half the kills fall at random over its start and first saves, half at a random
+    # point of the save loop once it runs.
+    t0 = time.time()
+    proc = subprocess.Popen([saver, "save", os.path.join(work, "timing.xsqckpt")],
+                            stdout=subprocess.PIPE, text=True)
+    proc.stdout.readline()
+    first = time.time() - t0
+    for _ in range(5):
+        proc.stdout.readline()
+    period = (time.time() - t0 - first) / 5
+    proc.kill()
+    proc.communicate()
+    for name in os.listdir(work):
+        os.remove(os.path.join(work, name))
     for k in range(kills):
         proc = subprocess.Popen([saver, "save", path], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
-        time.sleep(rng.uniform(0.02, 0.25))
+        early = ""
+        if k % 2 == 0:
+            time.sleep(rng.uniform(0.3, 1.5) * (first + period))
+        else:
+            early = proc.stdout.readline()
+            time.sleep(rng.uniform(0, 3 * period))
         proc.kill()
         out, err = proc.communicate()
+        out = early + out
         if proc.returncode != -9:
             failures.append("kill %d: the saver ended by itself (%s): %s" % (k, proc.returncode,
                                                                            err.strip()))

@@ -347,6 +347,24 @@ TEST(Checkpoint, BadFieldsBehindAGoodChecksumAreRefused) {
       [&] { decode_checkpoint(resealed(nan), "checkpoint 'c'", *env, xsq_test::test_factory()); },
       ErrorCode::Parse);
   EXPECT_NE(m.find("field 'Q-table': entry 63 is not finite"), std::string::npos) << m;
+  // A configuration value that is not finite.
+  {
+    auto a = make_agent("q", *env, Config());
+    CheckpointExtras e;
+    e.config.set("alpha", 0.375);
+    std::string b = encode_checkpoint(*a, describe_environment(*env), e);
+    const double v = 0.375;
+    const std::string bits(reinterpret_cast<const char*>(&v), sizeof v);
+    const size_t at = b.find(bits);
+    ASSERT_NE(at, std::string::npos);
+    b.replace(at, 8, std::string(8, '\xff'));
+    m = error_of(
+        [&] { decode_checkpoint(resealed(b), "checkpoint 'c'", *env, xsq_test::test_factory()); },
+        ErrorCode::Parse);
+    EXPECT_NE(m.find("field 'configuration value': configuration key 'alpha' must be finite"),
+              std::string::npos)
+        << m;
+  }
   // Every single-byte change behind a good checksum: refused or a valid agent, never a crash.
   size_t loaded = 0;
   for (size_t i = 24; i + 8 < good.size(); ++i) {
