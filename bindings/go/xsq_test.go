@@ -51,6 +51,12 @@ func steps(t *testing.T, n int64) *Config {
 var unbound = map[string]string{
 	"xsq_env_create_callbacks":       "environments from Go functions are not wrapped yet (the Rust binding has Env::from_model)",
 	"xsq_env_set_callback_error":     "only for environment callbacks, which are not wrapped yet",
+	"xsq_agent_train_resume":         "checkpoints and resuming are not wrapped in Go yet",
+	"xsq_agent_save":                 "checkpoints and resuming are not wrapped in Go yet",
+	"xsq_agent_load":                 "checkpoints and resuming are not wrapped in Go yet",
+	"xsq_agent_load_with_registry":   "checkpoints and resuming are not wrapped in Go yet",
+	"xsq_agent_load_with_similarity": "checkpoints and resuming are not wrapped in Go yet",
+	"xsq_agent_algorithm":            "checkpoints and resuming are not wrapped in Go yet",
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",

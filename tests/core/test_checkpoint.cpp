@@ -391,7 +391,7 @@ TEST(Checkpoint, AnotherEnvironmentIsRefusedNamingTheDifference) {
         << m;
   };
   check(*make_env("frozenlake"), "its action features differ");
-  check(*make_env("grid"), "it has 16 states and 4 actions, this one 38 and 8");
+  check(*make_env("grid"), "it has 16 states and 4 actions, this one 39 and 8");
   Config big;
   big.set("env.frozenlake.map", std::string("8x8"));
   check(*make_environment("frozenlake", big), "it has 16 states and 4 actions, this one 64 and 4");

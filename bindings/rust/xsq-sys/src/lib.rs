@@ -277,6 +277,12 @@ declare! {
     pub fn xsq_agent_get_q_value(agent: *const xsq_agent, state: i32, action: i32, out: *mut f64) -> xsq_status;
     pub fn xsq_agent_train(agent: *mut xsq_agent, env: *mut xsq_env, options: *const xsq_config, on_eval: xsq_eval_fn, user: *mut c_void) -> xsq_status;
     pub fn xsq_agent_train_progress(agent: *mut xsq_agent, env: *mut xsq_env, options: *const xsq_config, on_eval: xsq_eval_fn, on_progress: xsq_progress_fn, progress_every: i64, user: *mut c_void) -> xsq_status;
+    pub fn xsq_agent_train_resume(agent: *mut xsq_agent, env: *mut xsq_env, steps: i64, on_eval: xsq_eval_fn, on_progress: xsq_progress_fn, progress_every: i64, user: *mut c_void) -> xsq_status;
+    pub fn xsq_agent_save(agent: *const xsq_agent, path: *const c_char) -> xsq_status;
+    pub fn xsq_agent_load(path: *const c_char, env: *const xsq_env, out: *mut *mut xsq_agent) -> xsq_status;
+    pub fn xsq_agent_load_with_registry(path: *const c_char, env: *const xsq_env, registry: *const xsq_registry, out: *mut *mut xsq_agent) -> xsq_status;
+    pub fn xsq_agent_load_with_similarity(path: *const c_char, env: *const xsq_env, similarity: *const xsq_similarity, out: *mut *mut xsq_agent) -> xsq_status;
+    pub fn xsq_agent_algorithm(agent: *const xsq_agent, out: *mut *const c_char) -> xsq_status;
     pub fn xsq_agent_needs_next_action(agent: *const xsq_agent, out: *mut i32) -> xsq_status;
     pub fn xsq_agent_evaluate(agent: *const xsq_agent, env: *mut xsq_env, episodes: i32, seed: u64, out_mean_return: *mut f64) -> xsq_status;
 
