@@ -8,12 +8,20 @@ if(NOT XSQ_PYTHON OR xsq_no_pytest)
                       "Install it with:  apt-get install python3-pytest")
 endif()
 add_test(NAME python.binding
-  COMMAND ${XSQ_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
+  COMMAND ${XSQ_PYTHON} -m pytest -q -p no:cacheprovider
+          --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_tune.py ${CMAKE_CURRENT_SOURCE_DIR})
+# xsq.tune (Optuna): its own test, reported as skipped, with the reason, when python3-optuna is
+# missing (apt-get install python3-optuna).
+add_test(NAME python.tune
+  COMMAND ${XSQ_PYTHON} -m pytest -q -rs -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_tune.py)
 set(xsq_python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python" "XSQ_LIBRARY=$<TARGET_FILE:xsq>"
     "XSQ_INCLUDE_DIR=${PROJECT_SOURCE_DIR}/capi/include"
     "XSQ_TEST_FIXTURE_DIR=${CMAKE_BINARY_DIR}/tests/plugins/fixtures")
 list(APPEND xsq_python_env ${XSQ_PYTHON_SANITIZER_ENV})
 set_tests_properties(python.binding PROPERTIES LABELS python ENVIRONMENT "${xsq_python_env}")
+set_tests_properties(python.tune PROPERTIES LABELS python ENVIRONMENT "${xsq_python_env}"
+  SKIP_REGULAR_EXPRESSION "optuna is not installed")
 
 # pip install of bindings/python, offline, into a venv, imported from another folder (skipped,
 # with the reason, when venv or pip is missing: apt-get install python3-venv python3-pip).

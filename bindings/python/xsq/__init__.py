@@ -13,6 +13,15 @@ from . import spaces
 
 __version__: str = version()
 
+
+def __getattr__(name: str):  # type: ignore[no-untyped-def]
+    """xsq.tune (the Optuna tuner, README "Tuning") is imported on first use."""
+    if name == "tune":
+        import importlib
+        return importlib.import_module(".tune", __name__)
+    raise AttributeError("module 'xsq' has no attribute '%s'" % name)
+
+
 __all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "XsqError", "XsqIndexError",
            "XsqKeyError", "XsqMemoryError", "XsqOSError", "XsqRuntimeError", "XsqTypeError",
            "XsqValueError", "__version__", "abi_version", "algorithms", "config_keys",

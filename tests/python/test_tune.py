@@ -1,0 +1,343 @@
+"""xsq.tune: the protocol's metric and objectives, the search space's checks, the thread pool's
+determinism, pruning reports, storage checks, resumption after an interruption, held-out validation
+and the report. Tiny budgets (a few thousand steps, a few seeds): seconds in all."""
+
+import os
+import sqlite3
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+optuna = pytest.importorskip(
+    "optuna", reason="optuna is not installed: apt-get install python3-optuna (xsq.tune skipped)")
+
+import xsq  # noqa: E402
+import xsq.tune as T  # noqa: E402
+
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+# A tiny protocol: scenario 1, 3000 steps, evaluations every 500 steps on 3 episodes.
+TINY = dict(envs=["scenario:1"], steps=3000, eval_every=500, eval_episodes=3, threads=2)
+SPACE = {"xsq.delta": (0.6, 0.95), "xsq.threshold": ["linear", "visits"],
+         "xsq.threshold.n_conf": (1, 40)}
+
+
+def curve(values, every=500):
+    return np.array([[i * every, v] for i, v in enumerate(values)], dtype=float)
+
+
+# ----------------------------------------------------------------------------- the metric
+
+def test_first_stable_maximum_follows_the_documented_formula():
+    # M = max_k min(R_k..R_K): the last value; its step where the curve last rose to it for good.
+    assert T.first_stable_maximum(curve([-200, 50, 94, 80, 94, 94])) == (94.0, 2000)
+    assert T.first_stable_maximum(curve([-200, 94, 94, 90])) == (90.0, 500)
+    assert T.first_stable_maximum(curve([5, 5, 5])) == (5.0, 0)  # flat from the start: step 0
+    assert T.first_stable_maximum(curve([-200, -200])) == (-200.0, 0)
+    with pytest.raises(ValueError, match="non-empty"):
+        T.first_stable_maximum(np.zeros((0, 2)))
+
+
+def test_objectives_charge_failed_runs_the_budget():
+    ok = T.RunResult("e", 0, 94.0, 2500, False, 94.0, 50.0, 8000)
+    bad = T.RunResult("e", 1, -200.0, 0, True, -200.0, -200.0, 8000)
+    assert T.score(ok, "steps") == 2500 and T.score(bad, "steps") == 8000
+    assert T.score(ok, "return") == 94.0 and T.score(bad, "auc") == -200.0
+    with pytest.raises(T.TuningError, match="unknown objective 'speed'"):
+        T.score(ok, "speed")
+
+
+def test_runs_are_the_library_protocol():
+    # evaluate() gives what Agent.train and the documented metric give, run by run.
+    runs = T.evaluate({"xsq.delta": 0.7}, ["scenario:1"], [3, 4], "xsq", steps=3000,
+                      eval_every=500, eval_episodes=3, threads=1)
+    for r in runs:
+        env = xsq.Env.scenario(1)
+        c = xsq.Agent("xsq", env, {"xsq.delta": 0.7}).train(env, 3000, 500, 3, seed=r.seed)
+        assert (r.m, r.step) == T.first_stable_maximum(c)
+        assert r.final == c[-1, 1] and r.failed == (r.m <= -200) and r.budget == 3000
+        auc = np.trapz(c[:, 1], c[:, 0]) / 3000
+        assert r.auc == pytest.approx(auc)
+
+
+def test_failure_returns_of_the_builtin_environments():
+    assert T.env_spec("scenario:2").failure_return == -200.0
+    assert T.env_spec("cliffwalking").failure_return == -200.0  # -max_steps, not 200 x -100
+    assert T.env_spec("frozenlake").failure_return == 0.0
+    spec = T.env_spec("cliffwalking:max_steps=50@1234")
+    assert (spec.label, spec.steps, spec.failure_return) == ("cliffwalking:max_steps=50", 1234,
+                                                            -50.0)
+
+
+def test_results_do_not_depend_on_the_thread_count():
+    args = ({"xsq.delta": 0.75, "xsq.threshold": "visits"}, ["scenario:1", "scenario:2"],
+            range(5), "xsq", 2500, 500, 3)
+    one = T.evaluate(*args, threads=1)
+    assert one == T.evaluate(*args, threads=2) == T.evaluate(*args, threads=4)
+    assert [(r.seed, r.env) for r in one] == [(s, e) for s in range(5)
+                                              for e in ("scenario:1", "scenario:2")]
+
+
+def test_on_seed_stops_the_remaining_runs():
+    seen = []
+
+    def stop_after_two(i, runs):
+        seen.append((i, len(runs)))
+        return i == 1
+
+    runs = T.evaluate({}, ["scenario:1", "scenario:3"], range(10), "q", 2000, 500, 2,
+                      threads=2, on_seed=stop_after_two)
+    assert seen == [(0, 2), (1, 4)] and len(runs) == 4
+
+
+# ----------------------------------------------------------------------------- bad input
+
+@pytest.mark.parametrize("space, message", [
+    ({"xsq.nope": (0.1, 0.2)}, "unknown configuration key 'xsq.nope'"),
+    ({"xsq.delta": (0.9, 0.6)}, r"empty range \(0.9, 0.6\)"),
+    ({"xsq.clip": (0.3, 0.3)}, "empty range"),
+    ({"xsq.delta": (0.5, 1.5)}, "upper bound 1.5 of key 'xsq.delta' is not accepted"),
+    ({"alpha": (0.0, 0.5)}, "lower bound 0.0 of key 'alpha' is not accepted"),
+    ({"xsq.threshold.n_conf": (0, 10)}, "lower bound 0 of key 'xsq.threshold.n_conf'"),
+    ({"xsq.threshold.n_conf": (1.5, 10.0)}, "integer key: its range needs integer bounds"),
+    ({"xsq.threshold": ("linear", "visits")}, "string key: give a list of choices"),
+    ({"xsq.threshold": []}, "list of choices is empty"),
+    ({"xsq.threshold": ["linear", "bogus"]}, "choice 'bogus' of key 'xsq.threshold'"),
+    ({"xsq.threshold": ["linear", "linear"]}, "repeated choices"),
+    ({"xsq.iota": (0.0, 0.1, "log")}, "log range needs lo > 0"),
+    ({"xsq.delta": 0.7}, "give a range tuple"),
+    ({}, "non-empty mapping"),
+])
+def test_bad_spaces_are_clear_errors_before_any_trial(space, message, tmp_path):
+    db = tmp_path / "s.db"
+    with pytest.raises(T.TuningError, match=message):
+        T.tune(space, seeds=range(2), n_trials=2, storage=str(db), heldout_seeds=(), **TINY)
+    assert not db.exists()  # nothing ran, nothing was created
+
+
+def test_keys_refused_by_the_environment_are_found_before_any_trial(tmp_path):
+    # env.actions takes any integer at set time; the grid world refuses 3 when it is built.
+    with pytest.raises(T.TuningError, match="env.actions=3 is refused on scenario:1"):
+        T.tune({"env.actions": [3, 8]}, seeds=range(2), n_trials=1, heldout_seeds=(), **TINY)
+
+
+def test_other_bad_input(tmp_path):
+    with pytest.raises(T.TuningError, match="also search seeds"):
+        T.tune(SPACE, seeds=range(5), heldout_seeds=range(4, 8), n_trials=1, **TINY)
+    with pytest.raises(T.TuningError, match="scenario:1, scenario:2 and scenario:3"):
+        T.tune(SPACE, envs=["scenario:4"], seeds=range(2), n_trials=1)
+    with pytest.raises(T.TuningError, match="environment 'nowhere'"):
+        T.env_spec("nowhere")
+    with pytest.raises(T.TuningError, match="unknown algorithm 'zz'"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, algorithm="zz", heldout_seeds=(), **TINY)
+    with pytest.raises(T.TuningError, match="both in the search space and fixed"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, base={"xsq.delta": 0.8}, **TINY)
+    with pytest.raises(T.TuningError, match="fixed value 7.0 of key 'gamma'"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, base={"gamma": 7.0}, **TINY)
+
+
+def test_a_storage_that_is_not_an_optuna_database_is_refused_and_left_alone(tmp_path):
+    text = tmp_path / "notes.db"
+    text.write_text("hello\n")
+    with pytest.raises(T.TuningError, match="notes.db is not an Optuna database"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, storage=str(text), **TINY)
+    other = tmp_path / "other.db"
+    con = sqlite3.connect(str(other))
+    con.execute("CREATE TABLE people (name TEXT)")
+    con.commit()
+    con.close()
+    with pytest.raises(T.TuningError, match="SQLite database but not an Optuna one.*people"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, storage="sqlite:///" + str(other), **TINY)
+    con = sqlite3.connect(str(other))
+    assert [r[0] for r in con.execute("SELECT name FROM sqlite_master")] == ["people"]
+    con.close()
+    with pytest.raises(T.TuningError, match="does not exist"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, storage=str(tmp_path / "no" / "s.db"), **TINY)
+
+
+# ----------------------------------------------------------------------------- the study
+
+def finished(study):
+    return [(t.params, t.value, t.state.name) for t in study.get_trials()
+            if t.state.name in ("COMPLETE", "PRUNED")]
+
+
+def run(db, n, **kw):
+    args = dict(TINY, seeds=range(6), n_trials=n, heldout_seeds=(), storage=str(db),
+                n_startup_trials=3)
+    args.update(kw)
+    return T.tune(SPACE, **args)
+
+
+def test_intermediate_values_are_reported_per_seed(tmp_path):
+    study = run(tmp_path / "a.db", 7).study
+    assert len(finished(study)) == 7
+    for t in study.get_trials():
+        if t.state.name == "COMPLETE":
+            assert sorted(t.intermediate_values) == list(range(6))
+            assert t.intermediate_values[5] == pytest.approx(t.value)
+        elif t.state.name == "PRUNED":
+            assert 4 <= len(t.intermediate_values) < 6  # pruned from the 4th seed on
+
+
+def test_resumption_after_an_interruption_gives_the_uninterrupted_trials(tmp_path, monkeypatch):
+    whole = finished(run(tmp_path / "whole.db", 8).study)
+    # Interrupted during the 4th trial (as Ctrl-C would): KeyboardInterrupt propagates, the trial
+    # is marked failed, and the resumed study runs the same configurations as the whole one.
+    calls = [0]
+    real = T._one_run
+
+    def interrupt(*args, **kw):
+        calls[0] += 1
+        if calls[0] == 3 * 6 + 2:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(T, "_one_run", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        run(tmp_path / "cut.db", 8)
+    monkeypatch.setattr(T, "_one_run", real)
+    study = optuna.load_study(study_name="xsq-tune", storage="sqlite:///%s" % (tmp_path / "cut.db"))
+    assert finished(study) == whole[:3]
+    assert [t.state.name for t in study.get_trials()][-1] == "FAIL"
+    assert finished(run(tmp_path / "cut.db", 8).study) == whole
+    # A process killed mid-trial leaves it RUNNING: the resumed study fails it and goes on.
+    run(tmp_path / "kill.db", 5)
+    killed = optuna.load_study(study_name="xsq-tune",
+                               storage="sqlite:///%s" % (tmp_path / "kill.db"))
+    killed.ask()
+    resumed = run(tmp_path / "kill.db", 8).study
+    assert finished(resumed) == whole
+    assert sum(t.state.name == "FAIL" for t in resumed.get_trials()) == 1
+    # A finished study runs no trial again.
+    assert finished(run(tmp_path / "kill.db", 8).study) == whole
+
+
+def test_resuming_with_other_settings_is_refused(tmp_path):
+    run(tmp_path / "s.db", 1)
+    with pytest.raises(T.TuningError, match="other settings \\(seeds differ\\)"):
+        run(tmp_path / "s.db", 2, seeds=range(7))
+
+
+def test_validation_report_and_figures(tmp_path):
+    res = T.tune(SPACE, seeds=range(3), n_trials=4, heldout_seeds=range(100, 103),
+                 heldout_envs=["cliffwalking@2000"], top=2, out_dir=str(tmp_path / "out"),
+                 n_startup_trials=2, **TINY)
+    names = [v["name"] for v in res.validation]
+    assert len(names) == 4 and names[2:] == ["xsq defaults", "q defaults"]
+    best = res.validation[0]
+    assert best["search"]["mean"] == pytest.approx(res.study.best_value)
+    assert list(best["heldout"]) == ["scenario:1", "cliffwalking"]
+    assert best["heldout"]["scenario:1"]["runs"] == 3
+    # The held-out score is a re-run on the held-out seeds, not the search score.
+    again = T.evaluate(best["values"], ["scenario:1"], range(100, 103), "xsq", 3000, 500, 3)
+    assert best["heldout"]["scenario:1"]["mean"] == pytest.approx(np.mean([r.step if not r.failed
+                                                                           else 3000
+                                                                           for r in again]))
+    assert res.validation[3]["search"] is None  # Q-learning was not searched
+    text = (tmp_path / "out" / "tuning.md").read_text()
+    for part in ("## Search score and held-out score", "## Held-out tables", "## Best "
+                 "configurations", "## Parameter importances", "![Optimisation history]",
+                 "against q defaults on the held-out seeds"):
+        assert part in text
+    assert (tmp_path / "out" / "history.png").stat().st_size > 1000
+    assert (tmp_path / "out" / "slices.png").stat().st_size > 1000
+    assert abs(sum(res.importances.values()) - 1) < 1e-9 and set(res.importances) == set(SPACE)
+
+
+def test_importance_fallback_without_sklearn():
+    try:
+        import sklearn  # noqa: F401
+        pytest.skip("scikit-learn is installed: Optuna's own fANOVA is used")
+    except ImportError:
+        pass
+    study = optuna.create_study()
+    for x, c, v in [(0.1, "a", 1.0), (0.2, "a", 1.1), (0.3, "b", 5.0), (0.4, "b", 5.2),
+                    (0.5, "a", 0.9), (0.6, "b", 5.1)]:
+        study.enqueue_trial({"x": x, "c": c})
+        t = study.ask({"x": optuna.distributions.FloatDistribution(0, 1),
+                       "c": optuna.distributions.CategoricalDistribution(["a", "b"])})
+        study.tell(t, v)
+    imp, method = T._importances(study, optuna)
+    assert method.startswith("fallback") and imp["c"] > imp["x"]
+
+
+def test_parse_seeds():
+    assert T.parse_seeds("0-3") == [0, 1, 2, 3] and T.parse_seeds("3") == [0, 1, 2]
+    assert T.parse_seeds("1,5-6") == [1, 5, 6]
+    with pytest.raises(T.TuningError, match="empty range"):
+        T.parse_seeds("5-2")
+
+
+def test_command_line(tmp_path):
+    env = dict(os.environ)
+    cmd = [sys.executable, "-m", "xsq.tune", "--param", "xsq.delta=0.6:0.9", "--param",
+           "xsq.threshold=linear,visits", "--env", "scenario:1", "--seeds", "0-1",
+           "--heldout-seeds", "10-11", "--steps", "2000", "--eval-episodes", "2", "--trials",
+           "2", "--storage", str(tmp_path / "c.db"), "--out", str(tmp_path / "o"), "--quiet"]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "best trial" in done.stdout and (tmp_path / "o" / "tuning.md").exists()
+    assert "python3 -m xsq.tune --param xsq.delta=0.6:0.9" in (tmp_path / "o" /
+                                                               "tuning.md").read_text()
+    bad = subprocess.run(cmd[:3] + ["--param", "xsq.delta=0.9:0.6"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "empty range (0.9, 0.6)" in bad.stderr
+
+
+def test_public_names_have_docstrings_and_the_module_loads_lazily():
+    assert xsq.tune is T
+    missing = []
+    for name in T.__all__:
+        obj = getattr(T, name)
+        if isinstance(obj, (dict, tuple)):
+            continue
+        if not (obj.__doc__ or "").strip():
+            missing.append(name)
+        if isinstance(obj, type):
+            for attr, member in vars(obj).items():
+                if not attr.startswith("_") and callable(member) and not (member.__doc__ or
+                                                                         "").strip():
+                    missing.append("%s.%s" % (name, attr))
+    assert not missing, "public names without a docstring: %s" % missing
+
+
+def test_ctrl_c_then_the_same_command_resumes(tmp_path):
+    # A real SIGINT to the command during the study: exit 130; the same command again completes
+    # the study with the trials of a run never interrupted.
+    import signal
+    import time
+
+    def cmd(db):
+        return [sys.executable, "-m", "xsq.tune", "--param", "xsq.delta=0.6:0.9", "--param",
+                "xsq.clip=0.1:0.6", "--env", "scenario:1", "--seeds", "0-2", "--heldout-seeds",
+                "none", "--steps", "10000", "--eval-episodes", "2", "--trials", "6",
+                "--startup-trials", "2", "--storage", str(db), "--quiet"]
+
+    def trials(db):
+        st = optuna.load_study(study_name="xsq-tune", storage="sqlite:///%s" % db)
+        return st, finished(st)
+
+    whole = tmp_path / "whole.db"
+    assert subprocess.run(cmd(whole), capture_output=True, timeout=300).returncode == 0
+    cut = tmp_path / "cut.db"
+    proc = subprocess.Popen(cmd(cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if cut.exists() and os.path.getsize(cut) > 0:
+            try:
+                if len(trials(cut)[1]) >= 2:
+                    break
+            except Exception:  # noqa: BLE001 - the study is not created yet
+                pass
+        time.sleep(0.05)
+    if proc.poll() is not None:
+        pytest.skip("the study finished before it could be interrupted (machine too fast)")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "run the same command again to resume" in err
+    assert 2 <= len(trials(cut)[1]) < 6
+    assert subprocess.run(cmd(cut), capture_output=True, timeout=300).returncode == 0
+    assert trials(cut)[1] == trials(whole)[1]
