@@ -24,6 +24,23 @@ SPACE = {"xsq.delta": (0.6, 0.95), "xsq.threshold": ["linear", "visits"],
          "xsq.threshold.n_conf": (1, 40)}
 
 
+@pytest.fixture
+def tmp_path(tmp_path):
+    """A folder in memory (/dev/shm) where there is one: Optuna commits to SQLite after every
+    report, and a disk's syncs would make these tests several times slower."""
+    import shutil
+    import tempfile
+
+    if not os.access("/dev/shm", os.W_OK):
+        yield tmp_path
+        return
+    folder = tempfile.mkdtemp(prefix="xsq-tune-test-", dir="/dev/shm")
+    try:
+        yield type(tmp_path)(folder)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def curve(values, every=500):
     return np.array([[i * every, v] for i, v in enumerate(values)], dtype=float)
 
@@ -183,36 +200,36 @@ def test_intermediate_values_are_reported_per_seed(tmp_path):
 
 
 def test_resumption_after_an_interruption_gives_the_uninterrupted_trials(tmp_path, monkeypatch):
-    whole = finished(run(tmp_path / "whole.db", 8).study)
-    # Interrupted during the 4th trial (as Ctrl-C would): KeyboardInterrupt propagates, the trial
+    whole = finished(run(tmp_path / "whole.db", 6).study)
+    # Interrupted during the 3rd trial (as Ctrl-C would): KeyboardInterrupt propagates, the trial
     # is marked failed, and the resumed study runs the same configurations as the whole one.
     calls = [0]
     real = T._one_run
 
     def interrupt(*args, **kw):
         calls[0] += 1
-        if calls[0] == 3 * 6 + 2:
+        if calls[0] == 2 * 6 + 2:
             raise KeyboardInterrupt
         return real(*args, **kw)
 
     monkeypatch.setattr(T, "_one_run", interrupt)
     with pytest.raises(KeyboardInterrupt):
-        run(tmp_path / "cut.db", 8)
+        run(tmp_path / "cut.db", 6)
     monkeypatch.setattr(T, "_one_run", real)
     study = optuna.load_study(study_name="xsq-tune", storage="sqlite:///%s" % (tmp_path / "cut.db"))
-    assert finished(study) == whole[:3]
+    assert finished(study) == whole[:2]
     assert [t.state.name for t in study.get_trials()][-1] == "FAIL"
-    assert finished(run(tmp_path / "cut.db", 8).study) == whole
+    assert finished(run(tmp_path / "cut.db", 6).study) == whole
     # A process killed mid-trial leaves it RUNNING: the resumed study fails it and goes on.
-    run(tmp_path / "kill.db", 5)
+    run(tmp_path / "kill.db", 4)
     killed = optuna.load_study(study_name="xsq-tune",
                                storage="sqlite:///%s" % (tmp_path / "kill.db"))
     killed.ask()
-    resumed = run(tmp_path / "kill.db", 8).study
+    resumed = run(tmp_path / "kill.db", 6).study
     assert finished(resumed) == whole
     assert sum(t.state.name == "FAIL" for t in resumed.get_trials()) == 1
     # A finished study runs no trial again.
-    assert finished(run(tmp_path / "kill.db", 8).study) == whole
+    assert finished(run(tmp_path / "kill.db", 6).study) == whole
 
 
 def test_resuming_with_other_settings_is_refused(tmp_path):
@@ -313,7 +330,7 @@ def test_ctrl_c_then_the_same_command_resumes(tmp_path):
     def cmd(db):
         return [sys.executable, "-m", "xsq.tune", "--param", "xsq.delta=0.6:0.9", "--param",
                 "xsq.clip=0.1:0.6", "--env", "scenario:1", "--seeds", "0-2", "--heldout-seeds",
-                "none", "--steps", "10000", "--eval-episodes", "2", "--trials", "6",
+                "none", "--steps", "6000", "--eval-episodes", "2", "--trials", "5",
                 "--startup-trials", "2", "--storage", str(db), "--quiet"]
 
     def trials(db):
@@ -321,7 +338,7 @@ def test_ctrl_c_then_the_same_command_resumes(tmp_path):
         return st, finished(st)
 
     whole = tmp_path / "whole.db"
-    assert subprocess.run(cmd(whole), capture_output=True, timeout=300).returncode == 0
+    assert T.main(cmd(whole)[3:]) == 0  # in this process: the same code as the command
     cut = tmp_path / "cut.db"
     proc = subprocess.Popen(cmd(cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 240
@@ -338,6 +355,6 @@ def test_ctrl_c_then_the_same_command_resumes(tmp_path):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "run the same command again to resume" in err
-    assert 2 <= len(trials(cut)[1]) < 6
-    assert subprocess.run(cmd(cut), capture_output=True, timeout=300).returncode == 0
+    assert 2 <= len(trials(cut)[1]) < 5
+    assert T.main(cmd(cut)[3:]) == 0
     assert trials(cut)[1] == trials(whole)[1]

@@ -198,17 +198,12 @@ class EnvSpec:
     failure_return: Optional[float] = None
 
 
-_model_failure: Dict[str, Optional[float]] = {}
-
-
-def _failure_return(label: str, env: Env) -> Optional[float]:
+def _failure_return(env: Env) -> Optional[float]:
     """The protocol's failure return (docs/protocol.md "Other environments"), which the C ABI does
     not expose: -max_steps when the model has a negative reward (the grid world's 200 x -1 = -200,
     cliffwalking's and taxi's truncated episode), 0 when no reward is negative (frozenlake), None
     without a model or without truncation (no run fails). A custom MDP whose per-step cost is not
     -1 should give EnvSpec.failure_return itself."""
-    if label in _model_failure:
-        return _model_failure[label]
     result: Optional[float] = None
     if env.max_steps > 0:
         try:
@@ -223,7 +218,6 @@ def _failure_return(label: str, env: Env) -> Optional[float]:
                     for i in range(0, len(fields), 4):
                         lowest = min(lowest, float(fields[i + 2]))
             result = -float(env.max_steps) if lowest < 0 else 0.0
-    _model_failure[label] = result
     return result
 
 
@@ -241,7 +235,7 @@ def env_spec(spec: EnvLike) -> EnvSpec:
         if not isinstance(probe, Env):
             raise TuningError("environment %s: the callable must return an xsq.Env, not %s"
                               % (name, type(probe).__name__))
-        built = EnvSpec(name, spec, None, _failure_return(name, probe))
+        built = EnvSpec(name, spec, None, _failure_return(probe))
         probe.close()
     elif isinstance(spec, str):
         text, steps = spec, None
@@ -285,7 +279,7 @@ def env_spec(spec: EnvLike) -> EnvSpec:
             probe = make(Config())
         except (_lib.XsqError, ValueError, KeyError, LookupError) as e:
             raise TuningError("environment '%s': %s" % (spec, e)) from None
-        built = EnvSpec(text, make, steps, _failure_return(text, probe))
+        built = EnvSpec(text, make, steps, _failure_return(probe))
         probe.close()
     else:
         raise TuningError("an environment is a spec string, an EnvSpec or a callable returning "
@@ -657,9 +651,7 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                         from None
                 raise
             summ = _summary(runs, objective)
-            trial.set_user_attr("failed_runs", summ["failed"])
-            trial.set_user_attr("runs", summ["runs"])
-            trial.set_user_attr("se", summ["se"])
+            trial.set_user_attr("summary", {k: summ[k] for k in ("runs", "se", "failed")})
             if pruned[0]:
                 study.tell(trial, state=optuna.trial.TrialState.PRUNED)
                 say("trial %d pruned after %d seeds: %.1f" % (trial.number, len(runs) //
@@ -678,8 +670,7 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                                                states=(optuna.trial.TrialState.COMPLETE,)),
                               key=lambda t: t.value, reverse=direction == "maximize")
             rows = [("trial %d" % t.number, algorithm, dict(base, **t.params),
-                     {"mean": t.value, "se": t.user_attrs.get("se"), "failed":
-                      t.user_attrs.get("failed_runs"), "runs": t.user_attrs.get("runs")})
+                     dict(t.user_attrs.get("summary", {}), mean=t.value))
                     for t in complete[:top]]
             rows.append(("%s defaults" % algorithm, algorithm, dict(base), None))
             rows += [("%s defaults" % a, a, dict(base), None) for a in compare if a != algorithm]
@@ -720,7 +711,7 @@ def _fmt(summary: Optional[Mapping[str, Any]], objective: str) -> str:
     mean = summary["mean"]
     text = ("%.0f" % mean) if objective == "steps" else ("%.2f" % mean)
     if summary.get("se") is not None:
-        text += (" ± %.0f" % summary["se"]) if objective == "steps" else (" ± %.2f" % summary["se"])
+        text += (" ± %.0f" if objective == "steps" else " ± %.2f") % summary["se"]
     if summary.get("failed"):
         text += " (%d/%d failed)" % (summary["failed"], summary["runs"])
     return text
@@ -757,8 +748,8 @@ def write_report(result: TuneResult, out_dir: str, command: Optional[str] = None
         "- Held-out: seeds %s on %s%s" % (
             _seed_text(s["heldout_seeds"]) or "none",
             ", ".join(s["envs"] + s["heldout_envs"]),
-            (" (held-out environments %s, budgets %s)" % (", ".join(s["heldout_envs"]),
-                                                          ", ".join(map(str, s["heldout_budgets"]))))
+            (" (held-out environments %s, budgets %s)"
+             % (", ".join(s["heldout_envs"]), ", ".join(map(str, s["heldout_budgets"]))))
             if s["heldout_envs"] else ""),
         "- Study `%s`%s: %d trials complete, %d pruned, %d failed; TPE sampler seed %d, "
         "MedianPruner %s" % (s["study_name"], " in `%s`" % s["storage"] if s["storage"] else "",
@@ -774,7 +765,8 @@ def write_report(result: TuneResult, out_dir: str, command: Optional[str] = None
         lines += ["## Search score and held-out score", "",
                   "Mean `%s` ± standard error over the runs%s. The search score is on the search "
                   "seeds, the held-out score on seeds the search never saw." %
-                  (objective, "; failed runs are charged the budget" if objective == "steps" else ""),
+                  (objective,
+                   "; failed runs are charged the budget" if objective == "steps" else ""),
                   "", "| configuration | search score | held-out score (search environments) |",
                   "|---|---|---|"]
         for v in result.validation:
@@ -809,8 +801,8 @@ def write_report(result: TuneResult, out_dir: str, command: Optional[str] = None
                 sig = abs(a["mean"] - b["mean"]) > 2 * math.hypot(a["se"], b["se"])
                 verdict.append("%s %s (%s)" % (e, "better" if better else "not better",
                                                 "beyond 2 se" if sig else "within 2 se"))
-            lines.append("- %s against %s on the held-out seeds: %s." % (best["name"], other["name"],
-                                                                       "; ".join(verdict)))
+            lines.append("- %s against %s on the held-out seeds: %s."
+                         % (best["name"], other["name"], "; ".join(verdict)))
         lines.append("")
     else:
         lines += ["No held-out validation was run (held-out seeds empty): the scores below are on "
