@@ -358,3 +358,15 @@ def test_ctrl_c_then_the_same_command_resumes(tmp_path):
     assert 2 <= len(trials(cut)[1]) < 5
     assert T.main(cmd(cut)[3:]) == 0
     assert trials(cut)[1] == trials(whole)[1]
+
+
+def test_a_run_the_library_refuses_mid_study_stops_it_with_the_reason(tmp_path, monkeypatch):
+    def refuse(*args, **kw):
+        raise xsq.XsqValueError(1, "refused for the test")
+
+    monkeypatch.setattr(T, "_one_run", refuse)
+    with pytest.raises(T.TuningError, match="trial 0 .* failed: .*refused for the test; the study "
+                                            "stops here"):
+        run(tmp_path / "r.db", 2)
+    study = optuna.load_study(study_name="xsq-tune", storage="sqlite:///%s" % (tmp_path / "r.db"))
+    assert [t.state.name for t in study.get_trials()] == ["FAIL"]

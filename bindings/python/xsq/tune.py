@@ -647,8 +647,9 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
             except BaseException as e:
                 study.tell(trial, state=optuna.trial.TrialState.FAIL)
                 if isinstance(e, (_lib.XsqError, ValueError)):
-                    raise TuningError("trial %d (%s) failed: %s" % (trial.number, values, e)) \
-                        from None
+                    raise TuningError("trial %d (%s) failed: %s; the study stops here (resuming "
+                                      "would try this configuration again): change the space or "
+                                      "the fixed keys" % (trial.number, values, e)) from None
                 raise
             summ = _summary(runs, objective)
             trial.set_user_attr("summary", {k: summ[k] for k in ("runs", "se", "failed")})
