@@ -51,6 +51,7 @@ func steps(t *testing.T, n int64) *Config {
 var unbound = map[string]string{
 	"xsq_env_create_callbacks":       "environments from Go functions are not wrapped yet (the Rust binding has Env::from_model)",
 	"xsq_env_set_callback_error":     "only for environment callbacks, which are not wrapped yet",
+	"xsq_env_failure_return":         "not wrapped in Go yet (Python's tuner uses it)",
 	"xsq_agent_train_resume":         "checkpoints and resuming are not wrapped in Go yet",
 	"xsq_agent_save":                 "checkpoints and resuming are not wrapped in Go yet",
 	"xsq_agent_load":                 "checkpoints and resuming are not wrapped in Go yet",

@@ -230,6 +230,19 @@ XSQ_ENV_INT_GETTER(xsq_env_state_dim, env->env->state_features().cols())
 XSQ_ENV_INT_GETTER(xsq_env_action_dim, env->env->action_features().cols())
 XSQ_ENV_INT_GETTER(xsq_env_start_state, require_grid(env).start_state())
 
+XSQ_API xsq_status xsq_env_failure_return(const xsq_env* env, int32_t* out_has, double* out_value) {
+  XSQ_TRY("xsq_env_failure_return") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out_has);
+    XSQ_CHECK_NOT_NULL(out_value);
+    const std::optional<double> r = env->env->failure_return();
+    *out_has = r.has_value() ? 1 : 0;
+    *out_value = r.value_or(0.0);
+    return ok();
+  }
+  XSQ_CATCH
+}
+
 XSQ_API xsq_status xsq_env_state_features(const xsq_env* env, double* buffer, size_t buffer_len,
                                           size_t* out_len) {
   XSQ_TRY("xsq_env_state_features") {

@@ -776,6 +776,67 @@ static void test_solve_optimal_returns(void** state) {
   xsq_env_destroy(e);
 }
 
+/* The failure return of each built-in environment (docs/protocol.md), none for an environment
+ * without a model or without truncation, and the NULL checks. */
+static int no_reset(void* user, uint64_t random, int32_t* out_state) {
+  (void)user;
+  (void)random;
+  *out_state = 0;
+  return 0;
+}
+
+static int no_step(void* user, int32_t state, int32_t action, uint64_t random,
+                   int32_t* out_next_state, double* out_reward, int32_t* out_terminated) {
+  (void)user;
+  (void)action;
+  (void)random;
+  *out_next_state = state;
+  *out_reward = -1.0;
+  *out_terminated = 0;
+  return 0;
+}
+
+static void test_failure_return(void** state) {
+  (void)state;
+  struct {
+    const char* name;
+    const char* key;
+    int64_t value;
+    double want;
+  } cases[] = {{"grid", NULL, 0, -200.0},
+               {"grid", "env.max_steps", 50, -50.0},
+               {"cliffwalking", NULL, 0, -200.0}, /* -max_steps, not 200 x the cliff's -100 */
+               {"taxi", NULL, 0, -200.0},
+               {"frozenlake", NULL, 0, 0.0}};
+  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
+    xsq_config* c = cases[k].key != NULL ? config_i64(cases[k].key, cases[k].value) : NULL;
+    xsq_env* e = NULL;
+    CHECK_OK(xsq_env_create(cases[k].name, c, &e));
+    int32_t has = -1;
+    double value = 1.0;
+    CHECK_OK(xsq_env_failure_return(e, &has, &value));
+    assert_int_equal(has, 1);
+    assert_true(value == cases[k].want);
+    xsq_env_destroy(e);
+    xsq_config_destroy(c);
+  }
+  const double xs[2] = {0.0, 1.0}, ms[1] = {0.0};
+  xsq_env* cb = NULL;
+  CHECK_OK(xsq_env_create_callbacks(2, 1, xs, 1, ms, 1, 10, no_reset, no_step, NULL, &cb));
+  int32_t has = -1;
+  double value = 1.0;
+  CHECK_OK(xsq_env_failure_return(cb, &has, &value)); /* no model: none */
+  assert_int_equal(has, 0);
+  assert_true(value == 0.0);
+  CHECK_ERR(xsq_env_failure_return(NULL, &has, &value), XSQ_ERR_NULL_ARGUMENT,
+            "xsq_env_failure_return", "env");
+  CHECK_ERR(xsq_env_failure_return(cb, NULL, &value), XSQ_ERR_NULL_ARGUMENT,
+            "xsq_env_failure_return", "out_has");
+  CHECK_ERR(xsq_env_failure_return(cb, &has, NULL), XSQ_ERR_NULL_ARGUMENT, "xsq_env_failure_return",
+            "out_value");
+  xsq_env_destroy(cb);
+}
+
 /* Registered environments by name: "grid" is listed and equals scenario k at cell size k. */
 static void test_create_by_name(void** state) {
   (void)state;
@@ -959,6 +1020,7 @@ static void test_layout(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_create_by_name),
+      cmocka_unit_test(test_failure_return),
       cmocka_unit_test(test_create_by_name_errors),
       cmocka_unit_test(test_scenario_sizes),
       cmocka_unit_test(test_config_overrides),

@@ -80,6 +80,12 @@ def test_runs_are_the_library_protocol():
 
 
 def test_failure_returns_of_the_builtin_environments():
+    # From libxsq (xsq_env_failure_return), for any environment with a model.
+    assert xsq.Env.scenario(1).failure_return == -200.0
+    assert xsq.Env.create("taxi").failure_return == -200.0
+    corridor = xsq.Env.from_callbacks([[0.0], [1.0]], [[0.0]], lambda rng: 0,
+                                      lambda s, a, rng: (0, -1.0, False), max_steps=10)
+    assert corridor.failure_return is None  # no model
     assert T.env_spec("scenario:2").failure_return == -200.0
     assert T.env_spec("cliffwalking").failure_return == -200.0  # -max_steps, not 200 x -100
     assert T.env_spec("frozenlake").failure_return == 0.0

@@ -333,6 +333,7 @@ _SIMILARITY_CALLBACK_PROTOTYPES = {
                                                USER_DESTROY_FN, POINTER(_p)]),
     "xsq_similarity_set_callback_error": (None, [c_char_p]),
     "xsq_env_set_callback_error": (None, [c_char_p]),
+    "xsq_env_failure_return": (c_int, [c_void_p, POINTER(c_int32), POINTER(c_double)]),
     "xsq_agent_create_with_similarity": (c_int, [c_char_p, _p, _p, _p, POINTER(_p)]),
 }
 for _name, (_restype, _argtypes) in _SIMILARITY_CALLBACK_PROTOTYPES.items():

@@ -448,6 +448,15 @@ class Env(_Handle):
         return self._int(lib.xsq_env_max_steps)
 
     @property
+    def failure_return(self) -> Optional[float]:
+        """The return of an episode that never succeeds: a run whose first stable maximum is at
+        or below it failed (docs/protocol.md). -200 in the grid world, -max_steps in cliffwalking
+        and taxi, 0 in frozenlake; None without an exact model (callbacks) or truncation."""
+        has, value = c_int32(), c_double()
+        check(lib.xsq_env_failure_return(self.handle, byref(has), byref(value)))
+        return value.value if has.value else None
+
+    @property
     def observation_space(self) -> Any:
         """Discrete(num_states): gymnasium.spaces.Discrete when Gymnasium is importable, else
         xsq.spaces.FallbackDiscrete (n, sample(), contains(), seed())."""

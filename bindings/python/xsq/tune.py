@@ -198,29 +198,6 @@ class EnvSpec:
     failure_return: Optional[float] = None
 
 
-def _failure_return(env: Env) -> Optional[float]:
-    """The protocol's failure return (docs/protocol.md "Other environments"), which the C ABI does
-    not expose: -max_steps when the model has a negative reward (the grid world's 200 x -1 = -200,
-    cliffwalking's and taxi's truncated episode), 0 when no reward is negative (frozenlake), None
-    without a model or without truncation (no run fails). A custom MDP whose per-step cost is not
-    -1 should give EnvSpec.failure_return itself."""
-    result: Optional[float] = None
-    if env.max_steps > 0:
-        try:
-            text = env.to_mdp()
-        except (_lib.XsqError, ValueError):
-            text = None
-        if text is not None:
-            lowest = 0.0
-            for line in text.splitlines():
-                if line.startswith("t "):
-                    fields = line.split()[3:]
-                    for i in range(0, len(fields), 4):
-                        lowest = min(lowest, float(fields[i + 2]))
-            result = -float(env.max_steps) if lowest < 0 else 0.0
-    return result
-
-
 def env_spec(spec: EnvLike) -> EnvSpec:
     """An EnvSpec from "scenario:K" (built-in scenario K of map B), "NAME" or
     "NAME:param=value,..." (a registered environment, xsq.environments(), with its env.NAME.*
@@ -235,7 +212,7 @@ def env_spec(spec: EnvLike) -> EnvSpec:
         if not isinstance(probe, Env):
             raise TuningError("environment %s: the callable must return an xsq.Env, not %s"
                               % (name, type(probe).__name__))
-        built = EnvSpec(name, spec, None, _failure_return(probe))
+        built = EnvSpec(name, spec, None, probe.failure_return)
         probe.close()
     elif isinstance(spec, str):
         text, steps = spec, None
@@ -279,7 +256,7 @@ def env_spec(spec: EnvLike) -> EnvSpec:
             probe = make(Config())
         except (_lib.XsqError, ValueError, KeyError, LookupError) as e:
             raise TuningError("environment '%s': %s" % (spec, e)) from None
-        built = EnvSpec(text, make, steps, _failure_return(probe))
+        built = EnvSpec(text, make, steps, probe.failure_return)
         probe.close()
     else:
         raise TuningError("an environment is a spec string, an EnvSpec or a callable returning "

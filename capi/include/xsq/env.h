@@ -103,6 +103,12 @@ XSQ_API void xsq_env_destroy(xsq_env* env);
 XSQ_API xsq_status xsq_env_num_states(const xsq_env* env, int32_t* out);
 XSQ_API xsq_status xsq_env_num_actions(const xsq_env* env, int32_t* out);
 XSQ_API xsq_status xsq_env_max_steps(const xsq_env* env, int32_t* out);
+/* The return of an episode that never succeeds, which the experiment protocol uses to count a run
+ * as failed (its first stable maximum at or below it; docs/protocol.md): -200 in the grid world
+ * (max_steps x the lowest reward), -max_steps in cliffwalking and taxi (a truncated episode that
+ * only paid the step cost), 0 in frozenlake. *out_has is 0 (and *out_value 0) when there is none:
+ * an environment without an exact model (callbacks) or without truncation. */
+XSQ_API xsq_status xsq_env_failure_return(const xsq_env* env, int32_t* out_has, double* out_value);
 XSQ_API xsq_status xsq_env_state_dim(const xsq_env* env, int32_t* out);
 XSQ_API xsq_status xsq_env_action_dim(const xsq_env* env, int32_t* out);
 /* Copies the num_states x state_dim (num_actions x action_dim) features, row-major, into the

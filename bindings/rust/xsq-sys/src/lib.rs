@@ -238,6 +238,7 @@ declare! {
     pub fn xsq_env_type_name(index: i32) -> *const c_char;
     pub fn xsq_env_create(name: *const c_char, config: *const xsq_config, out: *mut *mut xsq_env) -> xsq_status;
     pub fn xsq_env_set_callback_error(message: *const c_char);
+    pub fn xsq_env_failure_return(env: *const xsq_env, out_has: *mut i32, out_value: *mut f64) -> xsq_status;
     pub fn xsq_env_create_callbacks(num_states: i32, num_actions: i32, state_features: *const f64, state_dim: i32, action_features: *const f64, action_dim: i32, max_steps: i32, reset: xsq_env_reset_fn, step: xsq_env_step_fn, user: *mut c_void, out: *mut *mut xsq_env) -> xsq_status;
     pub fn xsq_env_destroy(env: *mut xsq_env);
     pub fn xsq_env_num_states(env: *const xsq_env, out: *mut i32) -> xsq_status;
