@@ -10,41 +10,6 @@
 
 namespace xsq {
 
-double EpsilonSchedule::at(int64_t t) const {
-  if (kind == Kind::Constant || t >= steps || steps <= 0)
-    return kind == Kind::Constant ? start : end;
-  const double f = static_cast<double>(t) / static_cast<double>(steps);
-  return start + (end - start) * f;
-}
-
-int32_t argmax_random_tie(const double* q, int32_t n, Rng& rng) {
-  double best = q[0];
-  int32_t count = 1;
-  for (int32_t i = 1; i < n; ++i) {
-    if (q[i] > best) {
-      best = q[i];
-      count = 1;
-    } else if (q[i] == best) {
-      ++count;
-    }
-  }
-  if (count == 1) {
-    for (int32_t i = 0; i < n; ++i)
-      if (q[i] == best) return i;
-  }
-  auto pick = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(count)));
-  for (int32_t i = 0; i < n; ++i) {
-    if (q[i] == best && pick-- == 0) return i;
-  }
-  return 0;  // unreachable
-}
-
-int32_t epsilon_greedy(const double* q, int32_t n, double epsilon, Rng& rng) {
-  if (epsilon > 0.0 && rng.uniform() < epsilon)
-    return static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(n)));
-  return argmax_random_tie(q, n, rng);
-}
-
 Agent::Agent(int32_t num_states, int32_t num_actions, double alpha, double gamma,
              EpsilonSchedule epsilon)
     : alpha_(alpha), gamma_(gamma), epsilon_(epsilon) {
@@ -96,7 +61,7 @@ int32_t Agent::act_greedy(int32_t state, Rng& rng) const {
 
 double Agent::target(const Transition& t) const {
   if (t.terminated) return t.reward;
-  return t.reward + gamma_ * q_.row(t.next_state).maxCoeff();
+  return t.reward + gamma_ * max_value(q_.row(t.next_state).data(), num_actions());
 }
 
 const std::vector<std::pair<std::string, EpsilonSchedule::Kind>>& EpsilonSchedule::kinds() {

@@ -1,6 +1,8 @@
 #include "xsq/core/training.hpp"
 
 #include <algorithm>
+#include <cstddef>
+#include <optional>
 #include <string>
 
 #include "xsq/core/error.hpp"
@@ -9,6 +11,66 @@ namespace xsq {
 
 namespace {
 using VT = ValueType;
+
+// A deterministic environment's model as tables (Environment::deterministic): pair id s|A| + a.
+struct Tables {
+  int32_t num_actions = 0, start = 0, max_steps = 0;
+  std::vector<int32_t> next;
+  std::vector<double> reward;
+  std::vector<uint8_t> terminal;
+};
+
+// Bounds the tables' memory (13 bytes a pair): larger environments step through Environment::step.
+constexpr int64_t kMaxTabulatedPairs = int64_t{1} << 20;
+
+// The tables of `env` when it declares itself deterministic and its model has one start state and
+// one outcome per pair; nothing otherwise.
+std::optional<Tables> tabulate(const Environment& env) {
+  const FiniteModel* m = env.model();
+  if (!env.deterministic() || m == nullptr || env.max_steps() <= 0) return std::nullopt;
+  const int32_t ns = env.num_states(), na = env.num_actions();
+  if (int64_t{ns} * na > kMaxTabulatedPairs) return std::nullopt;
+  const std::vector<StartState> starts = m->start_distribution();
+  if (starts.size() != 1) return std::nullopt;
+  Tables t;
+  t.num_actions = na;
+  t.start = starts[0].state;
+  t.max_steps = env.max_steps();
+  const auto pairs = static_cast<size_t>(ns) * static_cast<size_t>(na);
+  t.next.reserve(pairs);
+  t.reward.reserve(pairs);
+  t.terminal.reserve(pairs);
+  std::vector<Outcome> out;
+  for (int32_t s = 0; s < ns; ++s)
+    for (int32_t a = 0; a < na; ++a) {
+      m->outcomes(s, a, out);
+      if (out.size() != 1) return std::nullopt;
+      t.next.push_back(out[0].next_state);
+      t.reward.push_back(out[0].reward);
+      t.terminal.push_back(out[0].terminated ? 1 : 0);
+    }
+  return t;
+}
+
+// evaluate_greedy over tables: the same episodes, draws and sums.
+double evaluate_greedy_tables(const Agent& agent, const Tables& w, int32_t episodes, Rng& rng) {
+  const double* q = agent.q().data();
+  const int32_t na = w.num_actions;
+  double total = 0.0;
+  for (int32_t e = 0; e < episodes; ++e) {
+    int32_t s = w.start;
+    double ret = 0.0;
+    for (int32_t len = 1;; ++len) {
+      const int32_t i = s * na + argmax_random_tie(q + static_cast<ptrdiff_t>(s) * na, na, rng);
+      ret += w.reward[static_cast<size_t>(i)];
+      if (w.terminal[static_cast<size_t>(i)] != 0 || len >= w.max_steps) break;
+      s = w.next[static_cast<size_t>(i)];
+    }
+    total += ret;
+  }
+  return total / episodes;
+}
+
 }  // namespace
 
 TrainOptions train_options_from_config(const Config& cfg) {
@@ -41,6 +103,12 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
   return total / episodes;
 }
 
+// What train()'s fused loop needs of an agent besides its public members.
+class TrainingAccess {
+ public:
+  static void count_step(Agent& agent) { ++agent.steps_; }
+};
+
 std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions& options,
                              const EvalCallback& on_eval, const Progress& progress) {
   if (options.steps < 0) fail(ErrorCode::OutOfRange, "train.steps must be >= 0");
@@ -64,6 +132,8 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
 
   Rng explore(derive_seed(options.seed, 1));
   Rng dynamics(derive_seed(options.seed, 2));
+  // A deterministic environment steps through tables (the same outcomes, no draw either way).
+  const std::optional<Tables> tables = tabulate(env);
   std::vector<EvalPoint> curve;
   // Reserved up front, within a bound: a run of 10^12 steps must not ask for its whole curve.
   if (options.eval_every > 0)
@@ -73,12 +143,52 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
   bool stop = false;
   const auto evaluate = [&](int64_t step) {
     Rng rng(derive_seed(options.seed, 3, eval_index++));
-    const EvalPoint p{step, evaluate_greedy(agent, env, options.eval_episodes, rng)};
+    const EvalPoint p{step, tables
+                                ? evaluate_greedy_tables(agent, *tables, options.eval_episodes, rng)
+                                : evaluate_greedy(agent, env, options.eval_episodes, rng)};
     curve.push_back(p);
     if (on_eval && !on_eval(p)) stop = true;
   };
 
   if (options.eval_every > 0 && options.eval_at_start) evaluate(0);
+  if (tables && !agent.needs_next_action()) {
+    // The off-policy loop over tables: reset and step draw nothing from `dynamics`.
+    const Tables& w = *tables;
+    const int32_t na = w.num_actions;
+    int32_t s = w.start, len = 0;
+    auto* ql = dynamic_cast<QLearning*>(&agent);
+    for (int64_t t = 0; t < options.steps && !stop; ++t) {
+      int32_t a;
+      if (ql != nullptr) {
+        // Q-learning fused: Agent::act and Agent::update without their id checks (the ids come
+        // from the tables) and without the virtual call.
+        double* q = ql->q().data();
+        a = epsilon_greedy(q + static_cast<ptrdiff_t>(s) * na, na, ql->epsilon(), explore);
+        const auto i = static_cast<size_t>(s * na + a);
+        const int32_t next = w.next[i];
+        const double r = w.reward[i];
+        double y = r;
+        if (w.terminal[i] == 0)
+          y = r + ql->gamma() * max_value(q + static_cast<ptrdiff_t>(next) * na, na);
+        q[i] += ql->alpha() * (y - q[i]);
+        TrainingAccess::count_step(*ql);
+      } else {
+        a = agent.act(s, explore);
+        const auto i = static_cast<size_t>(s * na + a);
+        agent.update({s, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+      }
+      const auto i = static_cast<size_t>(s * na + a);
+      if (w.terminal[i] != 0 || ++len >= w.max_steps) {
+        s = w.start;
+        len = 0;
+      } else {
+        s = w.next[i];
+      }
+      if (options.eval_every > 0 && (t + 1) % options.eval_every == 0) evaluate(t + 1);
+      poll(t + 1);
+    }
+    return curve;
+  }
   Episode ep(env);
   ep.reset(dynamics);
   if (!agent.needs_next_action()) {

@@ -40,15 +40,50 @@ struct EpsilonSchedule {
   double start = key_default_double("epsilon.start");
   double end = key_default_double("epsilon.end");
   int64_t steps = key_default_int("epsilon.steps");
-  double at(int64_t t) const;
+  double at(int64_t t) const {
+    if (kind == Kind::Constant || t >= steps || steps <= 0)
+      return kind == Kind::Constant ? start : end;
+    const double f = static_cast<double>(t) / static_cast<double>(steps);
+    return start + (end - start) * f;
+  }
 };
 
 // Index of a maximal entry of q[0..n), ties broken uniformly at random (one rng draw when there is
-// more than one maximal entry, none otherwise).
-int32_t argmax_random_tie(const double* q, int32_t n, Rng& rng);
+// more than one maximal entry, none otherwise). Inline, as the two below: called on every step.
+inline int32_t argmax_random_tie(const double* q, int32_t n, Rng& rng) {
+  double best = q[0];
+  int32_t count = 1;
+  for (int32_t i = 1; i < n; ++i) {
+    if (q[i] > best) {
+      best = q[i];
+      count = 1;
+    } else if (q[i] == best) {
+      ++count;
+    }
+  }
+  if (count == 1) {
+    for (int32_t i = 0; i < n; ++i)
+      if (q[i] == best) return i;
+  }
+  auto pick = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(count)));
+  for (int32_t i = 0; i < n; ++i) {
+    if (q[i] == best && pick-- == 0) return i;
+  }
+  return 0;  // unreachable
+}
 // Epsilon-greedy: one uniform draw; below epsilon a uniform random action, else argmax_random_tie.
 // epsilon == 0 takes no exploration draw.
-int32_t epsilon_greedy(const double* q, int32_t n, double epsilon, Rng& rng);
+inline int32_t epsilon_greedy(const double* q, int32_t n, double epsilon, Rng& rng) {
+  if (epsilon > 0.0 && rng.uniform() < epsilon)
+    return static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(n)));
+  return argmax_random_tie(q, n, rng);
+}
+// max_b q[b] over q[0..n), n >= 1 (a plain loop: the same value as Eigen's maxCoeff).
+inline double max_value(const double* q, int32_t n) {
+  double m = q[0];
+  for (int32_t b = 1; b < n; ++b) m = q[b] > m ? q[b] : m;
+  return m;
+}
 
 class Agent {
  public:
@@ -89,6 +124,7 @@ class Agent {
 
  protected:
   virtual void apply(const Transition& t) = 0;
+  friend class TrainingAccess;  // train()'s fused loop counts its steps (training.cpp)
   QTable q_;
   double alpha_;
   double gamma_;

@@ -75,6 +75,11 @@ class Environment {
   // The exact model, or nullptr when there is none (the default). Borrowed: valid as long as the
   // environment.
   virtual const FiniteModel* model() const { return nullptr; }
+  // Whether the environment is deterministic and says so: reset() and step() draw nothing from
+  // their Rng and follow model() exactly, with one start state and one outcome (of probability 1)
+  // for every (state, action). train() then steps through tables of the model (the same episodes
+  // and results, faster). False by default.
+  virtual bool deterministic() const { return false; }
   // The return of an episode that never succeeds: what the experiment protocol counts as a failed
   // run (docs/protocol.md), a run whose first stable maximum is <= this value. The default is
   // max_steps() times the model's lowest reward over non-terminal states (0 when no reward is

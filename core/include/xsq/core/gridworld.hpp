@@ -76,6 +76,8 @@ class GridWorld final : public Environment, public FiniteModel {
   int32_t reset(Rng& rng) override;
   StepResult step(int32_t state, int32_t action, Rng& rng) override;
   const FiniteModel* model() const override { return this; }
+  // Without slip: step() draws nothing and reset() always returns the start state.
+  bool deterministic() const override { return options_.slip == 0.0; }
 
   // FiniteModel: the move of every action b in id order, with probability 1 - slip for b = action
   // and slip / (|A| - 1) for the others (zero-probability moves left out); the start state; the
