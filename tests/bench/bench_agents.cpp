@@ -13,6 +13,11 @@
 //   included) or brute force. side 0 is scenario 3 at delta 0.8 (unit features); side n > 0 an open
 //   n x n map with `cells` features at delta 0.3 (about 30 neighbours a pair whatever the size).
 //
+// - BM_MinimalXsqStep: the same steps as BM_XsqStep/side:0/mode:0 through a hand-written kernel
+//   over precomputed neighbour lists (minimal_loops.hpp, same arithmetic: test_minimal_loops.cpp
+//   checks the tables are equal bit for bit); the ratio BM_XsqStep / BM_MinimalXsqStep is the
+//   library's overhead.
+//
 // Similarities come from the shipped plugins (the process-wide registry: build/lib/xsq/plugins)
 // when they are built, else from an equivalent C++ inverse distance (the label says which).
 #include <benchmark/benchmark.h>
@@ -23,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "minimal_loops.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/plugin_registry.hpp"
@@ -206,6 +212,31 @@ BENCHMARK(BM_XsqStep)
     ->ArgNames({"side", "mode"})
     ->Iterations(400000)
     ->Unit(benchmark::kMicrosecond);
+
+// The hand-written kernel on BM_XsqStep's workload (scenario 3, delta 0.8), lists precomputed.
+void BM_MinimalXsqStep(benchmark::State& state) {
+  const Workload& w = workload(0);
+  xsq::PairNeighbourhoods index(w.world->state_features(), w.world->action_features(),
+                                factory()("inverse_distance", ""), xsq::NeighbourMode::Index,
+                                w.delta, size_t{1} << 32);
+  const xsq::minimal::Neighbours lists = xsq::minimal::neighbours_at(index, w.delta);
+  const xsq::XsqParams params;
+  std::vector<double> q(
+      static_cast<size_t>(w.world->num_states()) * static_cast<size_t>(w.world->num_actions()),
+      0.0);
+  size_t i = 0;
+  for (auto _ : state) {
+    xsq::minimal::xsq_update(lists, w.world->num_actions(), 0.1, 0.99, params.clip, params.iota,
+                             w.transitions[i], q.data());
+    if (++i == w.transitions.size()) i = 0;
+  }
+  benchmark::DoNotOptimize(q.data());
+  state.SetLabel(similarity_label());
+  state.counters["ns_per_step"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_MinimalXsqStep)->Unit(benchmark::kMicrosecond);
 
 // QSLearning's dense step on scenario 3 (rows cached after the first visit).
 void BM_QsStep(benchmark::State& state) {
