@@ -363,7 +363,7 @@ bool PairNeighbourhoods::store(int32_t pair, double level) {
   return true;
 }
 
-NeighbourList PairNeighbourhoods::get(int32_t pair, double level) {
+NeighbourList PairNeighbourhoods::get(int32_t pair, double level, double walk) {
   if (mode_ == NeighbourMode::Brute) {
     scan(pair, level, out_ids_, out_sims_);
     for (auto& id : out_ids_) id -= pair;
@@ -377,9 +377,12 @@ NeighbourList PairNeighbourhoods::get(int32_t pair, double level) {
     const auto count = static_cast<uint32_t>(h & ((uint64_t{1} << 24) - 1));
     const int32_t* offs = offs_.data() + begin;
     const double* sims = sims_.data() + begin;
-    // Ask for the whole list at once (it is walked right after the caller's other loads).
-    for (uint32_t i = 0; i < count; i += 16) __builtin_prefetch(offs + i);
-    for (uint32_t i = 0; i < count; i += 8) __builtin_prefetch(sims + i);
+    // Ask for the whole list at once (it is walked right after the caller's other loads), unless
+    // the walk stops at its first entry.
+    if (count > 0 && sims[0] >= walk) {
+      for (uint32_t i = 0; i < count; i += 16) __builtin_prefetch(offs + i);
+      for (uint32_t i = 0; i < count; i += 8) __builtin_prefetch(sims + i);
+    }
     return {offs, sims, count, pair};
   }
   search(pair, level, out_ids_, out_sims_);

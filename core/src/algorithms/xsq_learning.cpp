@@ -159,48 +159,56 @@ void XsqPropagator::prepare(int32_t pair, int64_t steps) {
   if (cap != 0) {  // every similarity of the step is known before the first write
     const double lowest = threshold_.per_pair() ? threshold_.lowest_from_visits(visits)
                                                 : threshold_.lowest_from(steps);
-    nb_ = neighbours_.get(pair, std::min(lowest, delta));
+    // The list is prefetched only when its first entry will be walked.
+    nb_ = neighbours_.get(pair, std::min(lowest, delta), delta);
   }
-  size_t n = 0;
-  while (n < nb_.size && nb_.sims[n] >= delta) ++n;
+  // The walk stops at the first similarity below delta (run): nothing more to count here.
+  size_t n = nb_.size;
   if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
   pair_ = pair;
+  delta_ = delta;
   n_ = n;
 }
 
 template <bool kObserve, bool kTarget>
-void XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Transition& t, size_t n,
-                        double y, double td, const PropagationObserver& observer) {
+size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Transition& t,
+                          size_t n, double y, double td, const PropagationObserver& observer) {
   const double abs_td = std::abs(td);
-  const double c = params_.clip, iota = params_.iota;
-  for (size_t i = 0; i < n; ++i) {
-    const int32_t u = nb_.base + nb_.offsets[i];
-    const double f = nb_.sims[i];
-    const double old = q[u];
+  const double c = params_.clip, iota = params_.iota, delta = delta_;
+  // Locals: the stores into q may not alias the list, but the compiler cannot know it of nb_.
+  const int32_t* const offsets = nb_.offsets;
+  const double* const sims = nb_.sims;
+  double* const qb = q + nb_.base;
+  size_t i = 0;
+  // One pass: the threshold test and the update (the list is sorted by descending similarity).
+  for (; i < n; ++i) {
+    const double f = sims[i];
+    if (!(f >= delta)) break;
+    double* const qu = qb + offsets[i];
+    const double old = *qu;
     const double diff = y - old;
     const double beta = alpha * f * abs_td / (std::abs(diff) + iota);
     const double beta_clip = std::min(beta, c);
-    q[u] = old + beta_clip * (kTarget ? diff : td);
-    if (kObserve)
-      observer({t.state, t.action, u / num_actions, u % num_actions, f, old, q[u], y, td});
+    *qu = old + beta_clip * (kTarget ? diff : td);
+    if (kObserve) {
+      const auto u = static_cast<int32_t>(qu - q);
+      observer({t.state, t.action, u / num_actions, u % num_actions, f, old, *qu, y, td});
+    }
   }
+  return i;
 }
 
 void XsqPropagator::propagate(double* table, int32_t num_actions, double alpha, const Transition& t,
                               double y, double td, const PropagationObserver& observer) {
-  const size_t n = n_;
   const bool target_rule = params_.propagation == Propagation::Target;
-  if (n > 0) {
+  size_t n = 0;
+  if (n_ > 0) {
     if (observer) {
-      if (target_rule) {
-        run<true, true>(table, num_actions, alpha, t, n, y, td, observer);
-      } else {
-        run<true, false>(table, num_actions, alpha, t, n, y, td, observer);
-      }
-    } else if (target_rule) {
-      run<false, true>(table, num_actions, alpha, t, n, y, td, observer);
+      n = target_rule ? run<true, true>(table, num_actions, alpha, t, n_, y, td, observer)
+                      : run<true, false>(table, num_actions, alpha, t, n_, y, td, observer);
     } else {
-      run<false, false>(table, num_actions, alpha, t, n, y, td, observer);
+      n = target_rule ? run<false, true>(table, num_actions, alpha, t, n_, y, td, observer)
+                      : run<false, false>(table, num_actions, alpha, t, n_, y, td, observer);
     }
   }
   last_propagated_ = n;

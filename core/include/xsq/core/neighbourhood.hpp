@@ -115,8 +115,9 @@ class PairNeighbourhoods {
                      std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                      double lowest, size_t cache_bytes);
 
-  // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned).
-  NeighbourList get(int32_t pair, double level);
+  // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned). A cached
+  // list is prefetched when its first similarity is >= `walk` (the caller will walk it).
+  NeighbourList get(int32_t pair, double level, double walk = 0.0);
   // Builds and caches the neighbourhood of every pair at `level` while the budget allows (index
   // mode; brute mode does nothing).
   void build_all(double level);

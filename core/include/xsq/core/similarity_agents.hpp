@@ -224,9 +224,10 @@ class XsqPropagator {
   }
 
  private:
+  // Walks the prepared list's first n entries while f >= delta_; returns the entries updated.
   template <bool kObserve, bool kTarget>
-  void run(double* table, int32_t num_actions, double alpha, const Transition& t, size_t n,
-           double y, double td, const PropagationObserver& observer);
+  size_t run(double* table, int32_t num_actions, double alpha, const Transition& t, size_t n,
+             double y, double td, const PropagationObserver& observer);
   XsqParams params_;
   NeighbourOptions options_;
   std::shared_ptr<const Similarity> similarity_;
@@ -235,7 +236,8 @@ class XsqPropagator {
   std::vector<int64_t> visits_;  // visits: per pair
   NeighbourList nb_;             // the prepared step's neighbourhood
   int32_t pair_ = -1;
-  size_t n_ = 0;  // the prepared step's neighbours with f >= delta (capped)
+  size_t n_ = 0;        // the prepared list's entries the step may walk (capped)
+  double delta_ = 1.0;  // the prepared step's threshold
   size_t last_propagated_ = 0;
 };
 
