@@ -394,7 +394,9 @@ auto reading_inputs(F f) -> decltype(f()) {
 int run(const Command& cmd) {
   const xsq::ExperimentPlan plan =
       reading_inputs([&] { return as_usage_error([&] { return xsq::build_plan(cmd.spec); }); });
-  const xsq::SimilarityFactory factory = similarity_factory();
+  // One similarity instance per name and parameters for all the runs (what they build from it is
+  // then built once).
+  const xsq::SimilarityFactory factory = xsq::shared_similarity_factory(similarity_factory());
   try {
     reading_inputs([&] { xsq::validate_plan(plan, factory); });
   } catch (const xsq::Error& e) {

@@ -1,9 +1,11 @@
 #include "xsq/core/neighbourhood.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <sstream>
 
@@ -412,6 +414,29 @@ size_t PairNeighbourhoods::memory_bytes() const {
 // ---------------------------------------------------------------------------------------------
 // SimilarityRows
 
+// The table of rows shared by the SimilarityRows of one similarity, features and budget.
+struct SimilarityRows::Shared {
+  Matrix xs, ms;
+  std::shared_ptr<const Similarity> f;
+  size_t budget = 0;
+  std::vector<PairView> views;  // into xs and ms
+  std::unique_ptr<std::atomic<const double*>[]> rows;
+  std::mutex build;                    // one row is built at a time
+  std::atomic<size_t> cached_rows{0};  // written under `build`
+  ~Shared() {
+    for (size_t p = 0; p < views.size(); ++p) delete[] rows[p].load(std::memory_order_relaxed);
+  }
+};
+
+namespace {
+
+bool same_bits(const Matrix& a, const Matrix& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), static_cast<size_t>(a.size()) * sizeof(double)) == 0;
+}
+
+}  // namespace
+
 SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& action_features,
                                std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                                size_t cache_bytes)
@@ -426,7 +451,36 @@ SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& actio
   for (int32_t u = 0; u < ns; ++u)
     for (int32_t b = 0; b < na; ++b) views_.push_back(make_view(xs_, ms_, u, b));
   scratch_.resize(views_.size());
-  if (mode_ == NeighbourMode::Index) rows_.resize(views_.size());
+  if (mode_ != NeighbourMode::Index) return;
+  // The process's tables, by similarity object; expired ones are dropped on the way.
+  static std::mutex mutex;
+  static std::vector<std::weak_ptr<Shared>> tables;
+  const std::lock_guard<std::mutex> lock(mutex);
+  for (size_t i = 0; i < tables.size();) {
+    std::shared_ptr<Shared> t = tables[i].lock();
+    if (!t) {
+      tables[i] = std::move(tables.back());
+      tables.pop_back();
+      continue;
+    }
+    if (t->f == f_ && t->budget == budget_ && same_bits(t->xs, xs_) && same_bits(t->ms, ms_)) {
+      shared_ = std::move(t);
+      return;
+    }
+    ++i;
+  }
+  auto t = std::make_shared<Shared>();
+  t->xs = xs_;
+  t->ms = ms_;
+  t->f = f_;
+  t->budget = budget_;
+  t->views.reserve(views_.size());
+  for (int32_t u = 0; u < ns; ++u)
+    for (int32_t b = 0; b < na; ++b) t->views.push_back(make_view(t->xs, t->ms, u, b));
+  t->rows.reset(new std::atomic<const double*>[views_.size()]);
+  for (size_t p = 0; p < views_.size(); ++p) t->rows[p].store(nullptr, std::memory_order_relaxed);
+  tables.push_back(t);
+  shared_ = std::move(t);
 }
 
 void SimilarityRows::compute(int32_t pair, double* out) {
@@ -443,15 +497,23 @@ const double* SimilarityRows::get(int32_t pair) {
     return scratch_.data();
   }
   check_id(pair, static_cast<int64_t>(views_.size()), "pair");
-  auto& row = rows_[static_cast<size_t>(pair)];
-  if (row) return row.get();
+  Shared& t = *shared_;
+  const auto p = static_cast<size_t>(pair);
+  const double* row = t.rows[p].load(std::memory_order_acquire);
+  if (row != nullptr) return row;
   const size_t row_bytes = views_.size() * sizeof(double);
-  if ((cached_rows_ + 1) * row_bytes <= budget_) {
-    std::unique_ptr<double[]> fresh(new double[views_.size()]);
-    compute(pair, fresh.get());
-    row = std::move(fresh);
-    ++cached_rows_;
-    return row.get();
+  {
+    const std::lock_guard<std::mutex> lock(t.build);
+    row = t.rows[p].load(std::memory_order_acquire);
+    if (row != nullptr) return row;  // built by another agent meanwhile
+    if ((t.cached_rows.load(std::memory_order_relaxed) + 1) * row_bytes <= t.budget) {
+      std::unique_ptr<double[]> fresh(new double[views_.size()]);
+      compute(pair, fresh.get());
+      row = fresh.release();
+      t.rows[p].store(row, std::memory_order_release);
+      t.cached_rows.fetch_add(1, std::memory_order_relaxed);
+      return row;
+    }
   }
   compute(pair, scratch_.data());
   return scratch_.data();
@@ -460,13 +522,18 @@ const double* SimilarityRows::get(int32_t pair) {
 void SimilarityRows::build_all() {
   if (mode_ != NeighbourMode::Index) return;
   const size_t row_bytes = views_.size() * sizeof(double);
-  for (size_t p = 0; p < views_.size() && (cached_rows_ + 1) * row_bytes <= budget_; ++p)
+  for (size_t p = 0; p < views_.size() && (cached_rows() + 1) * row_bytes <= budget_; ++p)
     get(static_cast<int32_t>(p));
 }
 
+size_t SimilarityRows::cached_rows() const {
+  return shared_ ? shared_->cached_rows.load(std::memory_order_relaxed) : 0;
+}
+
 size_t SimilarityRows::memory_bytes() const {
-  return cached_rows_ * views_.size() * sizeof(double) + views_.capacity() * sizeof(PairView) +
-         rows_.capacity() * sizeof(void*) + scratch_.capacity() * sizeof(double);
+  const size_t shared_bytes =
+      shared_ ? cached_rows() * views_.size() * sizeof(double) + views_.size() * sizeof(void*) : 0;
+  return shared_bytes + views_.capacity() * sizeof(PairView) + scratch_.capacity() * sizeof(double);
 }
 
 }  // namespace xsq

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <set>
 
 #include "xsq/core/agent.hpp"
@@ -189,6 +191,20 @@ std::optional<ReturnBounds> return_bounds(const Environment& env) {
     }
   }
   return ReturnBounds{lowest * env.max_steps(), highest * env.max_steps()};
+}
+
+SimilarityFactory shared_similarity_factory(SimilarityFactory inner) {
+  struct Instances {
+    std::mutex mutex;
+    std::map<std::pair<std::string, std::string>, std::shared_ptr<Similarity>> made;
+  };
+  auto instances = std::make_shared<Instances>();
+  return [inner = std::move(inner), instances](const std::string& name, const std::string& params) {
+    const std::lock_guard<std::mutex> lock(instances->mutex);
+    auto& slot = instances->made[{name, params}];
+    if (!slot) slot = inner(name, params);  // an error leaves the slot empty
+    return slot;
+  };
 }
 
 std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,

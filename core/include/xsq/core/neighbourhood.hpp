@@ -181,6 +181,13 @@ class PairNeighbourhoods {
 // of p itself exactly 1). Index mode caches a row per visited pair while the cache holds less than
 // cache_bytes (|S||A| * 8 bytes a row); brute mode recomputes on every call. Values are checked as
 // in PairNeighbourhoods; a failed computation leaves the cache as it was.
+//
+// Index mode's cache is one read-only table shared by every SimilarityRows of the process built
+// with the same similarity object (the same shared_ptr target), bit-identical features and the same
+// budget: the runs of an experiment (which share one similarity per name and parameters) and
+// their threads build each row once. A row is published atomically once complete; the values are
+// those any agent would compute (the similarity contract: deterministic, independent of the
+// batch), so sharing changes no result. The table lives as long as an agent using it.
 class SimilarityRows {
  public:
   SimilarityRows(const Matrix& state_features, const Matrix& action_features,
@@ -191,7 +198,8 @@ class SimilarityRows {
   void compute(int32_t pair, double* out);
   void build_all();
   size_t num_pairs() const { return views_.size(); }
-  size_t cached_rows() const { return cached_rows_; }
+  // Rows cached in the (shared) table.
+  size_t cached_rows() const;
   size_t memory_bytes() const;
 
  private:
@@ -200,9 +208,9 @@ class SimilarityRows {
   NeighbourMode mode_;
   size_t budget_;
   std::vector<PairView> views_;
-  std::vector<std::unique_ptr<double[]>> rows_;
   std::vector<double> scratch_;
-  size_t cached_rows_ = 0;
+  struct Shared;
+  std::shared_ptr<Shared> shared_;  // index mode
 };
 
 // Throws Error(Numeric) unless every values[i] is in [0, 1] (so not NaN), naming the similarity

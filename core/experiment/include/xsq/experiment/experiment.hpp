@@ -127,6 +127,14 @@ std::optional<double> lowest_return(const Environment& env);
 // train.eval_episodes < 1.
 TrainOptions experiment_train_options(const Config& cfg, uint64_t seed);
 
+// A factory that asks `inner` once per (name, parameters) and gives that instance to every later
+// call (thread-safe): the runs of an experiment then share one similarity instance per name and
+// parameters, and with it the neighbourhood data built from it (QS-Learning's table of similarity
+// rows, SimilarityRows), which each run would otherwise rebuild. Similarities are deterministic
+// and may be evaluated from several threads at once (docs/similarity.md), so the results are the
+// same.
+SimilarityFactory shared_similarity_factory(SimilarityFactory inner);
+
 // Runs one job: builds the world, makes the agent through make_agent (`similarities` resolves the
 // similarity of the algorithms that need one) and trains it with the job's seed. Deterministic:
 // the curve depends only on the plan and the job.
