@@ -414,17 +414,19 @@ size_t PairNeighbourhoods::memory_bytes() const {
 // ---------------------------------------------------------------------------------------------
 // SimilarityRows
 
-// The table of rows shared by the SimilarityRows of one similarity, features and budget.
+// The table of rows shared by the SimilarityRows of one similarity instance, features and budget.
+// It does not own the similarity (each SimilarityRows computes with its own reference to it), so
+// that it can be kept while the instance lives, and dropped once it does not.
 struct SimilarityRows::Shared {
-  Matrix xs, ms;
-  std::shared_ptr<const Similarity> f;
+  Matrix xs, ms;  // the key, with `owner` and `budget`
+  std::weak_ptr<const Similarity> owner;
   size_t budget = 0;
-  std::vector<PairView> views;  // into xs and ms
+  size_t pairs = 0;
   std::unique_ptr<std::atomic<const double*>[]> rows;
   std::mutex build;                    // one row is built at a time
   std::atomic<size_t> cached_rows{0};  // written under `build`
   ~Shared() {
-    for (size_t p = 0; p < views.size(); ++p) delete[] rows[p].load(std::memory_order_relaxed);
+    for (size_t p = 0; p < pairs; ++p) delete[] rows[p].load(std::memory_order_relaxed);
   }
 };
 
@@ -436,6 +438,31 @@ bool same_bits(const Matrix& a, const Matrix& b) {
 }
 
 }  // namespace
+
+// The process's tables: kept while their similarity instance lives (so that runs one after the
+// other, as well as at the same time, share them), dropped when a SimilarityRows is created or
+// destroyed after it has gone.
+std::mutex& SimilarityRows::registry_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+std::vector<std::shared_ptr<SimilarityRows::Shared>>& SimilarityRows::registry() {
+  static std::vector<std::shared_ptr<Shared>> tables;
+  return tables;
+}
+
+void SimilarityRows::prune_registry() {
+  auto& tables = registry();
+  for (size_t i = 0; i < tables.size();) {
+    if (tables[i]->owner.expired()) {
+      tables[i] = std::move(tables.back());
+      tables.pop_back();
+    } else {
+      ++i;
+    }
+  }
+}
 
 SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& action_features,
                                std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
@@ -452,35 +479,33 @@ SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& actio
     for (int32_t b = 0; b < na; ++b) views_.push_back(make_view(xs_, ms_, u, b));
   scratch_.resize(views_.size());
   if (mode_ != NeighbourMode::Index) return;
-  // The process's tables, by similarity object; expired ones are dropped on the way.
-  static std::mutex mutex;
-  static std::vector<std::weak_ptr<Shared>> tables;
-  const std::lock_guard<std::mutex> lock(mutex);
-  for (size_t i = 0; i < tables.size();) {
-    std::shared_ptr<Shared> t = tables[i].lock();
-    if (!t) {
-      tables[i] = std::move(tables.back());
-      tables.pop_back();
-      continue;
-    }
-    if (t->f == f_ && t->budget == budget_ && same_bits(t->xs, xs_) && same_bits(t->ms, ms_)) {
-      shared_ = std::move(t);
+  const std::lock_guard<std::mutex> lock(registry_mutex());
+  prune_registry();
+  for (const std::shared_ptr<Shared>& t : registry()) {
+    if (t->owner.lock() == f_ && t->budget == budget_ && same_bits(t->xs, xs_) &&
+        same_bits(t->ms, ms_)) {
+      shared_ = t;
       return;
     }
-    ++i;
   }
   auto t = std::make_shared<Shared>();
   t->xs = xs_;
   t->ms = ms_;
-  t->f = f_;
+  t->owner = f_;
   t->budget = budget_;
-  t->views.reserve(views_.size());
-  for (int32_t u = 0; u < ns; ++u)
-    for (int32_t b = 0; b < na; ++b) t->views.push_back(make_view(t->xs, t->ms, u, b));
+  t->pairs = views_.size();
   t->rows.reset(new std::atomic<const double*>[views_.size()]);
   for (size_t p = 0; p < views_.size(); ++p) t->rows[p].store(nullptr, std::memory_order_relaxed);
-  tables.push_back(t);
+  registry().push_back(t);
   shared_ = std::move(t);
+}
+
+SimilarityRows::~SimilarityRows() {
+  if (!shared_) return;
+  shared_.reset();
+  f_.reset();  // when this was the instance's last owner, its table goes now
+  const std::lock_guard<std::mutex> lock(registry_mutex());
+  prune_registry();
 }
 
 void SimilarityRows::compute(int32_t pair, double* out) {

@@ -79,6 +79,23 @@ TEST(SharedRows, AgentsOfOneSimilarityAndFeaturesShareTheRows) {
   EXPECT_EQ(other_budget.cached_rows(), 0u);
 }
 
+TEST(SharedRows, TheTableOutlivesItsAgentsWhileTheSimilarityLives) {
+  const GridWorld w = GridWorld::scenario(1);
+  auto f = std::make_shared<xsq_test::InverseDistance>();
+  const size_t budget = size_t{1} << 30;
+  {
+    SimilarityRows first(w.state_features(), w.action_features(), f, NeighbourMode::Index, budget);
+    first.get(3);
+    first.get(4);
+  }
+  // Runs one after the other (an experiment on one thread) still share the rows.
+  SimilarityRows later(w.state_features(), w.action_features(), f, NeighbourMode::Index, budget);
+  EXPECT_EQ(later.cached_rows(), 2u);
+  const int64_t calls = f->calls;
+  later.get(3);
+  EXPECT_EQ(f->calls, calls);
+}
+
 TEST(SharedRows, TheBudgetBoundsTheSharedTable) {
   const GridWorld w = GridWorld::scenario(1);
   auto f = std::make_shared<xsq_test::InverseDistance>();

@@ -49,6 +49,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -187,12 +188,17 @@ class PairNeighbourhoods {
 // budget: the runs of an experiment (which share one similarity per name and parameters) and
 // their threads build each row once. A row is published atomically once complete; the values are
 // those any agent would compute (the similarity contract: deterministic, independent of the
-// batch), so sharing changes no result. The table lives as long as an agent using it.
+// batch), so sharing changes no result. The table lives as long as an agent using it and as long as
+// its similarity instance (so that runs one after the other share it too); it is freed when an
+// agent using it, or a later SimilarityRows, finds the instance gone.
 class SimilarityRows {
  public:
   SimilarityRows(const Matrix& state_features, const Matrix& action_features,
                  std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                  size_t cache_bytes);
+  ~SimilarityRows();
+  SimilarityRows(const SimilarityRows&) = default;
+  SimilarityRows& operator=(const SimilarityRows&) = default;
   // Borrowed: valid until the next call.
   const double* get(int32_t pair);
   void compute(int32_t pair, double* out);
@@ -211,6 +217,9 @@ class SimilarityRows {
   std::vector<double> scratch_;
   struct Shared;
   std::shared_ptr<Shared> shared_;  // index mode
+  static std::mutex& registry_mutex();
+  static std::vector<std::shared_ptr<Shared>>& registry();
+  static void prune_registry();  // under registry_mutex()
 };
 
 // Throws Error(Numeric) unless every values[i] is in [0, 1] (so not NaN), naming the similarity
