@@ -10,6 +10,17 @@ namespace xsq {
 
 namespace {
 constexpr const char* kName = "qs";
+
+// q[i] += alpha * sigma[i] * (y - q[i]) for i < n, in that order of operations (Eigen's array
+// expression of before, as a plain loop), compiled for AVX2 and for the baseline, the one the
+// processor runs chosen at load time. ISO C++ mode contracts no multiply-add, so every path gives
+// the same values bit for bit.
+__attribute__((target_clones("avx2", "default"))) void dense_update(double* __restrict q,
+                                                                    const double* __restrict sigma,
+                                                                    size_t n, double alpha,
+                                                                    double y) {
+  for (size_t i = 0; i < n; ++i) q[i] += alpha * sigma[i] * (y - q[i]);
+}
 }  // namespace
 
 std::string QSLearning::algorithm() const {
@@ -50,9 +61,8 @@ void QSLearning::apply(const Transition& t) {
                  static_cast<int32_t>(i) % num_actions(), sigma[i], old, q[i], y, td});
     }
   } else {
-    Eigen::Map<Eigen::ArrayXd> qa(q, n);
-    const Eigen::Map<const Eigen::ArrayXd> sa(sigma, n);
-    qa += alpha_ * sa * (y - qa);  // sigma = 0 adds +-0: the pair is unchanged
+    // sigma = 0 adds +-0: the pair is unchanged.
+    dense_update(q, sigma, static_cast<size_t>(n), alpha_, y);
   }
   q[p] = qp + alpha_ * td;  // the pair itself: exactly the Q-learning update
 }
