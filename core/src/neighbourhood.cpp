@@ -1,9 +1,11 @@
 #include "xsq/core/neighbourhood.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <sstream>
 
@@ -363,7 +365,7 @@ bool PairNeighbourhoods::store(int32_t pair, double level) {
   return true;
 }
 
-NeighbourList PairNeighbourhoods::get(int32_t pair, double level) {
+NeighbourList PairNeighbourhoods::get(int32_t pair, double level, double walk) {
   if (mode_ == NeighbourMode::Brute) {
     scan(pair, level, out_ids_, out_sims_);
     for (auto& id : out_ids_) id -= pair;
@@ -377,9 +379,12 @@ NeighbourList PairNeighbourhoods::get(int32_t pair, double level) {
     const auto count = static_cast<uint32_t>(h & ((uint64_t{1} << 24) - 1));
     const int32_t* offs = offs_.data() + begin;
     const double* sims = sims_.data() + begin;
-    // Ask for the whole list at once (it is walked right after the caller's other loads).
-    for (uint32_t i = 0; i < count; i += 16) __builtin_prefetch(offs + i);
-    for (uint32_t i = 0; i < count; i += 8) __builtin_prefetch(sims + i);
+    // Ask for the whole list at once (it is walked right after the caller's other loads), unless
+    // the walk stops at its first entry.
+    if (count > 0 && sims[0] >= walk) {
+      for (uint32_t i = 0; i < count; i += 16) __builtin_prefetch(offs + i);
+      for (uint32_t i = 0; i < count; i += 8) __builtin_prefetch(sims + i);
+    }
     return {offs, sims, count, pair};
   }
   search(pair, level, out_ids_, out_sims_);
@@ -409,6 +414,56 @@ size_t PairNeighbourhoods::memory_bytes() const {
 // ---------------------------------------------------------------------------------------------
 // SimilarityRows
 
+// The table of rows shared by the SimilarityRows of one similarity instance, features and budget.
+// It does not own the similarity (each SimilarityRows computes with its own reference to it), so
+// that it can be kept while the instance lives, and dropped once it does not.
+struct SimilarityRows::Shared {
+  Matrix xs, ms;  // the key, with `owner` and `budget`
+  std::weak_ptr<const Similarity> owner;
+  size_t budget = 0;
+  size_t pairs = 0;
+  std::unique_ptr<std::atomic<const double*>[]> rows;
+  std::mutex build;                    // one row is built at a time
+  std::atomic<size_t> cached_rows{0};  // written under `build`
+  ~Shared() {
+    for (size_t p = 0; p < pairs; ++p) delete[] rows[p].load(std::memory_order_relaxed);
+  }
+};
+
+namespace {
+
+bool same_bits(const Matrix& a, const Matrix& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), static_cast<size_t>(a.size()) * sizeof(double)) == 0;
+}
+
+}  // namespace
+
+// The process's tables: kept while their similarity instance lives (so that runs one after the
+// other, as well as at the same time, share them), dropped when a SimilarityRows is created or
+// destroyed after it has gone.
+std::mutex& SimilarityRows::registry_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+std::vector<std::shared_ptr<SimilarityRows::Shared>>& SimilarityRows::registry() {
+  static std::vector<std::shared_ptr<Shared>> tables;
+  return tables;
+}
+
+void SimilarityRows::prune_registry() {
+  auto& tables = registry();
+  for (size_t i = 0; i < tables.size();) {
+    if (tables[i]->owner.expired()) {
+      tables[i] = std::move(tables.back());
+      tables.pop_back();
+    } else {
+      ++i;
+    }
+  }
+}
+
 SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& action_features,
                                std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                                size_t cache_bytes)
@@ -423,7 +478,34 @@ SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& actio
   for (int32_t u = 0; u < ns; ++u)
     for (int32_t b = 0; b < na; ++b) views_.push_back(make_view(xs_, ms_, u, b));
   scratch_.resize(views_.size());
-  if (mode_ == NeighbourMode::Index) rows_.resize(views_.size());
+  if (mode_ != NeighbourMode::Index) return;
+  const std::lock_guard<std::mutex> lock(registry_mutex());
+  prune_registry();
+  for (const std::shared_ptr<Shared>& t : registry()) {
+    if (t->owner.lock() == f_ && t->budget == budget_ && same_bits(t->xs, xs_) &&
+        same_bits(t->ms, ms_)) {
+      shared_ = t;
+      return;
+    }
+  }
+  auto t = std::make_shared<Shared>();
+  t->xs = xs_;
+  t->ms = ms_;
+  t->owner = f_;
+  t->budget = budget_;
+  t->pairs = views_.size();
+  t->rows.reset(new std::atomic<const double*>[views_.size()]);
+  for (size_t p = 0; p < views_.size(); ++p) t->rows[p].store(nullptr, std::memory_order_relaxed);
+  registry().push_back(t);
+  shared_ = std::move(t);
+}
+
+SimilarityRows::~SimilarityRows() {
+  if (!shared_) return;
+  shared_.reset();
+  f_.reset();  // when this was the instance's last owner, its table goes now
+  const std::lock_guard<std::mutex> lock(registry_mutex());
+  prune_registry();
 }
 
 void SimilarityRows::compute(int32_t pair, double* out) {
@@ -440,15 +522,23 @@ const double* SimilarityRows::get(int32_t pair) {
     return scratch_.data();
   }
   check_id(pair, static_cast<int64_t>(views_.size()), "pair");
-  auto& row = rows_[static_cast<size_t>(pair)];
-  if (row) return row.get();
+  Shared& t = *shared_;
+  const auto p = static_cast<size_t>(pair);
+  const double* row = t.rows[p].load(std::memory_order_acquire);
+  if (row != nullptr) return row;
   const size_t row_bytes = views_.size() * sizeof(double);
-  if ((cached_rows_ + 1) * row_bytes <= budget_) {
-    std::unique_ptr<double[]> fresh(new double[views_.size()]);
-    compute(pair, fresh.get());
-    row = std::move(fresh);
-    ++cached_rows_;
-    return row.get();
+  {
+    const std::lock_guard<std::mutex> lock(t.build);
+    row = t.rows[p].load(std::memory_order_acquire);
+    if (row != nullptr) return row;  // built by another agent meanwhile
+    if ((t.cached_rows.load(std::memory_order_relaxed) + 1) * row_bytes <= t.budget) {
+      std::unique_ptr<double[]> fresh(new double[views_.size()]);
+      compute(pair, fresh.get());
+      row = fresh.release();
+      t.rows[p].store(row, std::memory_order_release);
+      t.cached_rows.fetch_add(1, std::memory_order_relaxed);
+      return row;
+    }
   }
   compute(pair, scratch_.data());
   return scratch_.data();
@@ -457,13 +547,18 @@ const double* SimilarityRows::get(int32_t pair) {
 void SimilarityRows::build_all() {
   if (mode_ != NeighbourMode::Index) return;
   const size_t row_bytes = views_.size() * sizeof(double);
-  for (size_t p = 0; p < views_.size() && (cached_rows_ + 1) * row_bytes <= budget_; ++p)
+  for (size_t p = 0; p < views_.size() && (cached_rows() + 1) * row_bytes <= budget_; ++p)
     get(static_cast<int32_t>(p));
 }
 
+size_t SimilarityRows::cached_rows() const {
+  return shared_ ? shared_->cached_rows.load(std::memory_order_relaxed) : 0;
+}
+
 size_t SimilarityRows::memory_bytes() const {
-  return cached_rows_ * views_.size() * sizeof(double) + views_.capacity() * sizeof(PairView) +
-         rows_.capacity() * sizeof(void*) + scratch_.capacity() * sizeof(double);
+  const size_t shared_bytes =
+      shared_ ? cached_rows() * views_.size() * sizeof(double) + views_.size() * sizeof(void*) : 0;
+  return shared_bytes + views_.capacity() * sizeof(PairView) + scratch_.capacity() * sizeof(double);
 }
 
 }  // namespace xsq

@@ -1,6 +1,8 @@
 #include "xsq/core/training.hpp"
 
 #include <algorithm>
+#include <cstddef>
+#include <optional>
 #include <string>
 
 #include "xsq/core/error.hpp"
@@ -9,6 +11,66 @@ namespace xsq {
 
 namespace {
 using VT = ValueType;
+
+// A deterministic environment's model as tables (Environment::deterministic): pair id s|A| + a.
+struct Tables {
+  int32_t num_actions = 0, start = 0, max_steps = 0;
+  std::vector<int32_t> next;
+  std::vector<double> reward;
+  std::vector<uint8_t> terminal;
+};
+
+// Bounds the tables' memory (13 bytes a pair): larger environments step through Environment::step.
+constexpr int64_t kMaxTabulatedPairs = int64_t{1} << 20;
+
+// The tables of `env` when it declares itself deterministic and its model has one start state and
+// one outcome per pair; nothing otherwise.
+std::optional<Tables> tabulate(const Environment& env) {
+  const FiniteModel* m = env.model();
+  if (!env.deterministic() || m == nullptr || env.max_steps() <= 0) return std::nullopt;
+  const int32_t ns = env.num_states(), na = env.num_actions();
+  if (int64_t{ns} * na > kMaxTabulatedPairs) return std::nullopt;
+  const std::vector<StartState> starts = m->start_distribution();
+  if (starts.size() != 1) return std::nullopt;
+  Tables t;
+  t.num_actions = na;
+  t.start = starts[0].state;
+  t.max_steps = env.max_steps();
+  const auto pairs = static_cast<size_t>(ns) * static_cast<size_t>(na);
+  t.next.reserve(pairs);
+  t.reward.reserve(pairs);
+  t.terminal.reserve(pairs);
+  std::vector<Outcome> out;
+  for (int32_t s = 0; s < ns; ++s)
+    for (int32_t a = 0; a < na; ++a) {
+      m->outcomes(s, a, out);
+      if (out.size() != 1) return std::nullopt;
+      t.next.push_back(out[0].next_state);
+      t.reward.push_back(out[0].reward);
+      t.terminal.push_back(out[0].terminated ? 1 : 0);
+    }
+  return t;
+}
+
+// evaluate_greedy over tables: the same episodes, draws and sums.
+double evaluate_greedy_tables(const Agent& agent, const Tables& w, int32_t episodes, Rng& rng) {
+  const double* q = agent.q().data();
+  const int32_t na = w.num_actions;
+  double total = 0.0;
+  for (int32_t e = 0; e < episodes; ++e) {
+    int32_t s = w.start;
+    double ret = 0.0;
+    for (int32_t len = 1;; ++len) {
+      const int32_t i = s * na + argmax_random_tie(q + static_cast<ptrdiff_t>(s) * na, na, rng);
+      ret += w.reward[static_cast<size_t>(i)];
+      if (w.terminal[static_cast<size_t>(i)] != 0 || len >= w.max_steps) break;
+      s = w.next[static_cast<size_t>(i)];
+    }
+    total += ret;
+  }
+  return total / episodes;
+}
+
 }  // namespace
 
 TrainOptions train_options_from_config(const Config& cfg) {
@@ -41,6 +103,12 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
   return total / episodes;
 }
 
+// What train()'s fused loop needs of an agent besides its public members.
+class TrainingAccess {
+ public:
+  static void count_step(Agent& agent) { ++agent.steps_; }
+};
+
 namespace {
 
 // The checks train() and train_resume() share.
@@ -54,30 +122,38 @@ void check_call(const Agent& agent, const Environment& env, const Progress& prog
   if (progress.fn && progress.every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
 }
 
+// One greedy evaluation of the run: evaluation k draws from its own stream; over the tables of a
+// deterministic environment when there are some (the same episodes, draws and sums).
+EvalPoint evaluate_point(const Agent& agent, Environment& env, const std::optional<Tables>& tables,
+                         TrainSession& s, int64_t step) {
+  Rng rng(derive_seed(s.options.seed, 3, s.evaluations++));
+  return {step, tables ? evaluate_greedy_tables(agent, *tables, s.options.eval_episodes, rng)
+                       : evaluate_greedy(agent, env, s.options.eval_episodes, rng)};
+}
+
 // Runs `steps` loop steps of `s` (its running episode in s.state after s.episode_steps steps),
 // keeping `s` current after every completed step. An error other than a cancellation between two
-// steps marks the session broken.
-std::vector<EvalPoint> run(Agent& agent, Environment& env, TrainSession& s, int64_t steps,
-                           const EvalCallback& on_eval, const Progress& progress,
-                           std::vector<EvalPoint> curve) {
+// steps marks the session broken. A deterministic environment (`tables`) steps through its tables
+// in the off-policy loop: the same outcomes, and neither reset nor step draws from `dynamics`.
+std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<Tables>& tables,
+                           TrainSession& s, int64_t steps, const EvalCallback& on_eval,
+                           const Progress& progress, std::vector<EvalPoint> curve) {
   const int64_t every = progress.fn ? progress.every : 0;
   const int64_t eval_every = s.options.eval_every;
   Episode ep(env);
   ep.resume(s.state, s.episode_steps, "the training episode's");
   bool stop = false;
-  const auto evaluate = [&](int64_t step) {
-    Rng rng(derive_seed(s.options.seed, 3, s.evaluations++));
-    const EvalPoint p{step, evaluate_greedy(agent, env, s.options.eval_episodes, rng)};
-    curve.push_back(p);
-    if (on_eval && !on_eval(p)) stop = true;
-  };
-  // After a step: the session is current again; then the evaluation and the progress callback,
-  // which may cancel between two steps.
-  const auto finish_step = [&]() {
-    s.state = ep.state();
-    s.episode_steps = ep.steps();
+  // After a step, in state `state` `episode_steps` into its episode: the session is current
+  // again; then the evaluation and the progress callback, which may cancel between two steps.
+  const auto finish_step = [&](int32_t state, int32_t episode_steps) {
+    s.state = state;
+    s.episode_steps = episode_steps;
     ++s.done;
-    if (eval_every > 0 && s.done % eval_every == 0) evaluate(s.done);
+    if (eval_every > 0 && s.done % eval_every == 0) {
+      const EvalPoint p = evaluate_point(agent, env, tables, s, s.done);
+      curve.push_back(p);
+      if (on_eval && !on_eval(p)) stop = true;
+    }
     if (every > 0 && s.done % every == 0 && !progress.fn(s.done))
       fail(ErrorCode::Cancelled, "training cancelled after " + std::to_string(s.done) + " steps");
   };
@@ -89,7 +165,42 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, TrainSession& s, int6
   Rng& dynamics = s.dynamics;
   s.broken = true;  // until the steps are done: an error midway leaves it so
   try {
-    if (!agent.needs_next_action()) {
+    if (tables && !agent.needs_next_action()) {
+      // The off-policy loop over tables.
+      const Tables& w = *tables;
+      const int32_t na = w.num_actions;
+      int32_t st = s.state, len = s.episode_steps;
+      auto* ql = dynamic_cast<QLearning*>(&agent);
+      for (int64_t t = 0; t < steps && !stop; ++t) {
+        int32_t a;
+        if (ql != nullptr) {
+          // Q-learning fused: Agent::act and Agent::update without their id checks (the ids come
+          // from the tables) and without the virtual call.
+          double* q = ql->q().data();
+          a = epsilon_greedy(q + static_cast<ptrdiff_t>(st) * na, na, ql->epsilon(), explore);
+          const auto i = static_cast<size_t>(st * na + a);
+          const int32_t next = w.next[i];
+          const double r = w.reward[i];
+          double y = r;
+          if (w.terminal[i] == 0)
+            y = r + ql->gamma() * max_value(q + static_cast<ptrdiff_t>(next) * na, na);
+          q[i] += ql->alpha() * (y - q[i]);
+          TrainingAccess::count_step(*ql);
+        } else {
+          a = agent.act(st, explore);
+          const auto i = static_cast<size_t>(st * na + a);
+          agent.update({st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+        }
+        const auto i = static_cast<size_t>(st * na + a);
+        if (w.terminal[i] != 0 || ++len >= w.max_steps) {
+          st = w.start;
+          len = 0;
+        } else {
+          st = w.next[i];
+        }
+        finish_step(st, len);
+      }
+    } else if (!agent.needs_next_action()) {
       // Off-policy: a is chosen at the start of each step; the update does not see a'.
       for (int64_t t = 0; t < steps && !stop; ++t) {
         const int32_t st = ep.state();
@@ -97,7 +208,7 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, TrainSession& s, int6
         const Episode::Outcome o = ep.step(a, dynamics);
         agent.update({st, a, o.reward, o.state, o.terminated});
         if (!ep.active()) ep.reset(dynamics);
-        finish_step();
+        finish_step(ep.state(), ep.steps());
       }
     } else {
       // On-policy (SARSA order): a' is chosen in s' before the update (unless s' is terminal)
@@ -121,7 +232,7 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, TrainSession& s, int6
         } else {
           s.next_action = tr.next_action;
         }
-        finish_step();
+        finish_step(ep.state(), ep.steps());
       }
     }
   } catch (const Error& e) {
@@ -151,11 +262,11 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
   s.explore.reseed(derive_seed(options.seed, 1));
   s.dynamics.reseed(derive_seed(options.seed, 2));
   s.broken = true;  // until the episode runs
+  const std::optional<Tables> tables = tabulate(env);
   std::vector<EvalPoint> curve;
   bool stop = false;
   if (options.eval_every > 0 && options.eval_at_start) {
-    Rng rng(derive_seed(options.seed, 3, s.evaluations++));
-    const EvalPoint p{0, evaluate_greedy(agent, env, options.eval_episodes, rng)};
+    const EvalPoint p = evaluate_point(agent, env, tables, s, 0);
     curve.push_back(p);
     if (on_eval && !on_eval(p)) stop = true;
   }
@@ -164,7 +275,7 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
   s.episode_steps = 0;
   s.broken = false;
   if (stop) return curve;
-  return run(agent, env, s, options.steps, on_eval, progress, std::move(curve));
+  return run(agent, env, tables, s, options.steps, on_eval, progress, std::move(curve));
 }
 
 std::vector<EvalPoint> train_resume(Agent& agent, Environment& env, TrainSession& session,
@@ -176,7 +287,7 @@ std::vector<EvalPoint> train_resume(Agent& agent, Environment& env, TrainSession
          "the training run cannot be resumed: its last call failed midway, after " +
              std::to_string(session.done) + " steps; start a new one (train)");
   check_call(agent, env, progress);
-  return run(agent, env, session, steps, on_eval, progress, {});
+  return run(agent, env, tabulate(env), session, steps, on_eval, progress, {});
 }
 
 // Training loop

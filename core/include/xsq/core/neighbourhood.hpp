@@ -49,6 +49,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -115,8 +116,9 @@ class PairNeighbourhoods {
                      std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                      double lowest, size_t cache_bytes);
 
-  // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned).
-  NeighbourList get(int32_t pair, double level);
+  // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned). A cached
+  // list is prefetched when its first similarity is >= `walk` (the caller will walk it).
+  NeighbourList get(int32_t pair, double level, double walk = 0.0);
   // Builds and caches the neighbourhood of every pair at `level` while the budget allows (index
   // mode; brute mode does nothing).
   void build_all(double level);
@@ -180,17 +182,30 @@ class PairNeighbourhoods {
 // of p itself exactly 1). Index mode caches a row per visited pair while the cache holds less than
 // cache_bytes (|S||A| * 8 bytes a row); brute mode recomputes on every call. Values are checked as
 // in PairNeighbourhoods; a failed computation leaves the cache as it was.
+//
+// Index mode's cache is one read-only table shared by every SimilarityRows of the process built
+// with the same similarity object (the same shared_ptr target), bit-identical features and the same
+// budget: the runs of an experiment (which share one similarity per name and parameters) and
+// their threads build each row once. A row is published atomically once complete; the values are
+// those any agent would compute (the similarity contract: deterministic, independent of the
+// batch), so sharing changes no result. The table lives as long as an agent using it and as long as
+// its similarity instance (so that runs one after the other share it too); it is freed when an
+// agent using it, or a later SimilarityRows, finds the instance gone.
 class SimilarityRows {
  public:
   SimilarityRows(const Matrix& state_features, const Matrix& action_features,
                  std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                  size_t cache_bytes);
+  ~SimilarityRows();
+  SimilarityRows(const SimilarityRows&) = default;
+  SimilarityRows& operator=(const SimilarityRows&) = default;
   // Borrowed: valid until the next call.
   const double* get(int32_t pair);
   void compute(int32_t pair, double* out);
   void build_all();
   size_t num_pairs() const { return views_.size(); }
-  size_t cached_rows() const { return cached_rows_; }
+  // Rows cached in the (shared) table.
+  size_t cached_rows() const;
   size_t memory_bytes() const;
 
  private:
@@ -199,9 +214,12 @@ class SimilarityRows {
   NeighbourMode mode_;
   size_t budget_;
   std::vector<PairView> views_;
-  std::vector<std::unique_ptr<double[]>> rows_;
   std::vector<double> scratch_;
-  size_t cached_rows_ = 0;
+  struct Shared;
+  std::shared_ptr<Shared> shared_;  // index mode
+  static std::mutex& registry_mutex();
+  static std::vector<std::shared_ptr<Shared>>& registry();
+  static void prune_registry();  // under registry_mutex()
 };
 
 // Throws Error(Numeric) unless every values[i] is in [0, 1] (so not NaN), naming the similarity
