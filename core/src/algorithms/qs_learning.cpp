@@ -11,14 +11,21 @@ namespace xsq {
 namespace {
 constexpr const char* kName = "qs";
 
+// Clones for AVX2 and the baseline, chosen at load time by an ifunc resolver. Not under
+// ThreadSanitizer: the resolver runs during relocation, before TSan's runtime is set up, and its
+// instrumented code crashes the process at start (seen: every test program segfaulted).
+#if defined(__SANITIZE_THREAD__)
+#define XSQ_CLONES_AVX2
+#else
+#define XSQ_CLONES_AVX2 __attribute__((target_clones("avx2", "default")))
+#endif
+
 // q[i] += alpha * sigma[i] * (y - q[i]) for i < n, in that order of operations (Eigen's array
 // expression of before, as a plain loop), compiled for AVX2 and for the baseline, the one the
 // processor runs chosen at load time. ISO C++ mode contracts no multiply-add, so every path gives
 // the same values bit for bit.
-__attribute__((target_clones("avx2", "default"))) void dense_update(double* __restrict q,
-                                                                    const double* __restrict sigma,
-                                                                    size_t n, double alpha,
-                                                                    double y) {
+XSQ_CLONES_AVX2 void dense_update(double* __restrict q, const double* __restrict sigma, size_t n,
+                                  double alpha, double y) {
   for (size_t i = 0; i < n; ++i) q[i] += alpha * sigma[i] * (y - q[i]);
 }
 }  // namespace
