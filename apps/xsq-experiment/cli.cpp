@@ -97,6 +97,9 @@ Exit status: 0 done, 1 a run or an output failed, 2 bad arguments (nothing is wr
 
 namespace {
 
+// The most seeds one experiment takes, by --seeds or --seed-list.
+constexpr uint64_t kMaxSeeds = 1000000;
+
 Command parse(int argc, char** argv) {
   Command cmd;
   std::vector<std::string> args(argv + 1, argv + argc);
@@ -202,21 +205,19 @@ Command parse(int argc, char** argv) {
     } else if (arg == "--seeds") {
       run_only();
       if (have_seeds) throw UsageError("give the seeds once, with --seeds or --seed-list");
-      const uint64_t n = parse_uint(take(), "--seeds", 1, 1000000);
+      const uint64_t n = parse_uint(take(), "--seeds", 1, kMaxSeeds);
       for (uint64_t s = 0; s < n; ++s) cmd.spec.seeds.push_back(s);
       have_seeds = true;
     } else if (arg == "--seed-list") {
       run_only();
       if (have_seeds) throw UsageError("give the seeds once, with --seeds or --seed-list");
-      constexpr uint64_t kMaxSeeds = 1000000;  // as --seeds
       for (const auto& s : split_list(take(), "--seed-list")) {
         const size_t dash = s.find('-', 1);  // an element "A-B" is the seeds A..B
         const uint64_t max = std::numeric_limits<uint64_t>::max();
         const uint64_t lo = parse_uint(s.substr(0, dash), "--seed-list", 0, max);
         const uint64_t hi =
             dash == std::string::npos ? lo : parse_uint(s.substr(dash + 1), "--seed-list", 0, max);
-        if (hi < lo)
-          throw UsageError("--seed-list: the range '" + s + "' ends before it starts");
+        if (hi < lo) throw UsageError("--seed-list: the range '" + s + "' ends before it starts");
         if (hi - lo >= kMaxSeeds - cmd.spec.seeds.size())
           throw UsageError("--seed-list: more than " + std::to_string(kMaxSeeds) + " seeds");
         for (uint64_t v = lo;; ++v) {
