@@ -1,6 +1,7 @@
 #include "xsq/core/training.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -60,6 +61,7 @@ double evaluate_greedy_tables(const Agent& agent, const Tables& w, int32_t episo
   for (int32_t e = 0; e < episodes; ++e) {
     int32_t s = w.start;
     double ret = 0.0;
+    const std::array<uint64_t, 4> before = rng.state();
     for (int32_t len = 1;; ++len) {
       const int32_t i = s * na + argmax_random_tie(q + static_cast<ptrdiff_t>(s) * na, na, rng);
       ret += w.reward[static_cast<size_t>(i)];
@@ -67,6 +69,11 @@ double evaluate_greedy_tables(const Agent& agent, const Tables& w, int32_t episo
       s = w.next[static_cast<size_t>(i)];
     }
     total += ret;
+    if (rng.state() == before) {
+      // No tie on the way, so no draw: every later episode walks the same path to the same
+      // return (same start, same table, same Q). The sum is still taken one episode at a time.
+      for (++e; e < episodes; ++e) total += ret;
+    }
   }
   return total / episodes;
 }

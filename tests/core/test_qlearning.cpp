@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "test_agents_doubles.hpp"
 #include "test_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
@@ -217,5 +218,57 @@ TEST(Training, QLearningReachesOptimumOnScenario1) {
     const auto curve = train(*agent, w, o);
     ASSERT_EQ(curve.size(), 161u);
     EXPECT_EQ(curve.back().mean_return, optimum) << "seed " << seed;
+  }
+}
+
+namespace {
+// The same grid world, stepped through Environment::step: it does not declare itself
+// deterministic, so train() neither tabulates it nor evaluates over tables.
+class Untabulated : public Environment {
+ public:
+  explicit Untabulated(GridWorld& w) : w_(w) {}
+  int32_t num_states() const override { return w_.num_states(); }
+  int32_t num_actions() const override { return w_.num_actions(); }
+  const Matrix& state_features() const override { return w_.state_features(); }
+  const Matrix& action_features() const override { return w_.action_features(); }
+  int32_t max_steps() const override { return w_.max_steps(); }
+  int32_t reset(Rng& rng) override { return w_.reset(rng); }
+  StepResult step(int32_t s, int32_t a, Rng& rng) override { return w_.step(s, a, rng); }
+
+ private:
+  GridWorld& w_;
+};
+}  // namespace
+
+// The fused loop over a deterministic world's tables, and its greedy evaluation (which adds the
+// return of a tie-free episode for the later episodes instead of walking them again), give every
+// curve point and Q value of the general loop, bit for bit: early points (an all-zero table, ties
+// everywhere) and late ones (a learned policy with no tie).
+TEST(Training, TablesGiveTheGeneralLoopsNumbers) {
+  for (const char* algo : {"q", "xsq", "sarsa"}) {
+    for (int k : {1, 2}) {
+      GridWorld w = GridWorld::scenario(k);
+      ASSERT_TRUE(w.deterministic());
+      Untabulated u(w);
+      TrainOptions o;
+      o.steps = 40000;
+      o.eval_every = 1000;
+      o.eval_episodes = 21;
+      o.seed = 5;
+      Config c;
+      c.set("similarity", std::string("test_inverse_distance"));
+      auto a = make_agent(algo, w, c, xsq_test::test_factory());
+      auto b = make_agent(algo, w, c, xsq_test::test_factory());
+      const auto ca = train(*a, w, o);
+      const auto cb = train(*b, u, o);
+      ASSERT_EQ(ca.size(), cb.size());
+      for (size_t i = 0; i < ca.size(); ++i)
+        EXPECT_EQ(ca[i].mean_return, cb[i].mean_return) << algo << " " << k << " point " << i;
+      EXPECT_TRUE((a->q().array() == b->q().array()).all()) << algo << " " << k;
+      // The comparison covers both kinds of evaluation: a random walk of the untrained table and
+      // a learned greedy path.
+      EXPECT_LT(ca.front().mean_return, 0.0) << algo << " " << k;
+      EXPECT_GT(ca.back().mean_return, 0.0) << algo << " " << k;
+    }
   }
 }
