@@ -61,11 +61,6 @@ int32_t Agent::act_greedy(int32_t state, Rng& rng) const {
   return argmax_random_tie(q_.row(state).data(), num_actions(), rng);
 }
 
-double Agent::target(const Transition& t) const {
-  if (t.terminated) return t.reward;
-  return t.reward + gamma_ * max_value(q_.row(t.next_state).data(), num_actions());
-}
-
 void Agent::save_state(StateWriter& w) const {
   w.i64(steps_);
   w.table(q_);

@@ -365,28 +365,14 @@ bool PairNeighbourhoods::store(int32_t pair, double level) {
   return true;
 }
 
-NeighbourList PairNeighbourhoods::get(int32_t pair, double level, double walk) {
+NeighbourList PairNeighbourhoods::get_uncached(int32_t pair, double level) {
   if (mode_ == NeighbourMode::Brute) {
     scan(pair, level, out_ids_, out_sims_);
     for (auto& id : out_ids_) id -= pair;
     return {out_ids_.data(), out_sims_.data(), out_ids_.size(), pair};
   }
-  check_id(pair, int64_t{num_states()} * num_actions(), "pair");
   const auto p = static_cast<size_t>(pair);
   const uint64_t h = headers_[p];
-  if (h != kNone && (level >= max_level_ || levels_[p] <= level)) {
-    const uint64_t begin = h >> 24;
-    const auto count = static_cast<uint32_t>(h & ((uint64_t{1} << 24) - 1));
-    const int32_t* offs = offs_.data() + begin;
-    const double* sims = sims_.data() + begin;
-    // Ask for the whole list at once (it is walked right after the caller's other loads), unless
-    // the walk stops at its first entry.
-    if (count > 0 && sims[0] >= walk) {
-      for (uint32_t i = 0; i < count; i += 16) __builtin_prefetch(offs + i);
-      for (uint32_t i = 0; i < count; i += 8) __builtin_prefetch(sims + i);
-    }
-    return {offs, sims, count, pair};
-  }
   search(pair, level, out_ids_, out_sims_);
   for (auto& id : out_ids_) id -= pair;
   if (h == kNone && store(pair, level)) {

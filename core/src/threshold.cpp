@@ -101,7 +101,7 @@ double ThresholdPolicy::schedule(int64_t t) const {
   return std::min(std::max(v, lo), hi);
 }
 
-double ThresholdPolicy::delta(int64_t t) const {
+double ThresholdPolicy::delta_general(int64_t t) const {
   switch (p_.kind) {
     case ThresholdKind::Constant:
       return p_.delta0;
@@ -146,7 +146,7 @@ double ThresholdPolicy::lowest() const {
   return 1.0;
 }
 
-double ThresholdPolicy::lowest_from(int64_t t) const {
+double ThresholdPolicy::lowest_from_general(int64_t t) const {
   if ((p_.kind == ThresholdKind::Linear || p_.kind == ThresholdKind::Exponential) &&
       p_.delta_end >= p_.delta0)
     return schedule(t);
@@ -160,8 +160,7 @@ void ThresholdPolicy::set_averages(double e_fast, double e_slow) {
   e_slow_ = e_slow;
 }
 
-void ThresholdPolicy::observe(double abs_td) {
-  if (p_.kind != ThresholdKind::Td) return;
+void ThresholdPolicy::observe_td(double abs_td) {
   e_fast_ += p_.fast * (abs_td - e_fast_);
   e_slow_ += p_.slow * (abs_td - e_slow_);
 }

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <string>
 
 #include "xsq/core/error.hpp"
+#include "xsq/core/similarity_agents.hpp"
 
 namespace xsq {
 
@@ -45,7 +47,8 @@ std::optional<Tables> tabulate(const Environment& env) {
   for (int32_t s = 0; s < ns; ++s)
     for (int32_t a = 0; a < na; ++a) {
       m->outcomes(s, a, out);
-      if (out.size() != 1) return std::nullopt;
+      // A reward that is not finite is left to Agent::update, which names it.
+      if (out.size() != 1 || !std::isfinite(out[0].reward)) return std::nullopt;
       t.next.push_back(out[0].next_state);
       t.reward.push_back(out[0].reward);
       t.terminal.push_back(out[0].terminated ? 1 : 0);
@@ -114,6 +117,17 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
 class TrainingAccess {
  public:
   static void count_step(Agent& agent) { ++agent.steps_; }
+  // Agent::update without its checks, for transitions read from a model's tables (ids in range,
+  // rewards finite: tabulate() keeps no other) in the off-policy loop (no next action).
+  static void update_unchecked(Agent& agent, const Transition& t) {
+    agent.apply(t);
+    ++agent.steps_;
+  }
+  // The same for XSQ-Learning, through its final class: a direct call.
+  static void update_unchecked(XSQLearning& agent, const Transition& t) {
+    agent.apply(t);
+    count_step(agent);
+  }
 };
 
 namespace {
@@ -178,14 +192,15 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
       const int32_t na = w.num_actions;
       int32_t st = s.state, len = s.episode_steps;
       auto* ql = dynamic_cast<QLearning*>(&agent);
+      auto* xq = dynamic_cast<XSQLearning*>(&agent);
       for (int64_t t = 0; t < steps && !stop; ++t) {
-        int32_t a;
+        // Agent::act and Agent::update without their id checks: the ids come from the tables.
+        double* q = agent.q().data();
+        const int32_t a =
+            epsilon_greedy(q + static_cast<ptrdiff_t>(st) * na, na, agent.epsilon(), explore);
+        const auto i = static_cast<size_t>(st * na + a);
         if (ql != nullptr) {
-          // Q-learning fused: Agent::act and Agent::update without their id checks (the ids come
-          // from the tables) and without the virtual call.
-          double* q = ql->q().data();
-          a = epsilon_greedy(q + static_cast<ptrdiff_t>(st) * na, na, ql->epsilon(), explore);
-          const auto i = static_cast<size_t>(st * na + a);
+          // Q-learning fused, without the virtual call.
           const int32_t next = w.next[i];
           const double r = w.reward[i];
           double y = r;
@@ -193,12 +208,13 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
             y = r + ql->gamma() * max_value(q + static_cast<ptrdiff_t>(next) * na, na);
           q[i] += ql->alpha() * (y - q[i]);
           TrainingAccess::count_step(*ql);
+        } else if (xq != nullptr) {
+          TrainingAccess::update_unchecked(*xq,
+                                           {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
         } else {
-          a = agent.act(st, explore);
-          const auto i = static_cast<size_t>(st * na + a);
-          agent.update({st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+          TrainingAccess::update_unchecked(agent,
+                                           {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
         }
-        const auto i = static_cast<size_t>(st * na + a);
         if (w.terminal[i] != 0 || ++len >= w.max_steps) {
           st = w.start;
           len = 0;

@@ -6,6 +6,8 @@
 //   neighbourhood building is included.
 // - BM_ProtocolRun/<algorithm>/<scenario>: one whole protocol run (80,000 steps, 161 evaluations of
 //   21 greedy episodes).
+// - BM_TrainAfterAnneal/<algorithm>/<scenario>: training steps per second of an agent that has
+//   already trained 20,000 steps (XSQ's default threshold at its end, 1.0; epsilon at its end).
 // - BM_XsqStep/<side>/<mode>: XSQ per-step time (agent.update only, over a pre-generated
 // random-walk
 //   transition list with uniformly drawn episode starts) with a constant threshold, through the
@@ -91,6 +93,47 @@ void BM_Train(benchmark::State& state) {
 }
 BENCHMARK(BM_Train)
     ->ArgsProduct({{0, 1, 2, 3, 4}, {1, 2, 3}})
+    ->ArgNames({"algo", "scenario"})
+    ->Unit(benchmark::kMillisecond);
+
+// Training steps after XSQ's default threshold schedule has reached its end (delta 1.0 from step
+// 10,000: no neighbour is then walked, each list's first similarity is below it), against
+// Q-learning under the same conditions: both agents first train 20,000 steps (so epsilon is at
+// its end too), then each iteration trains 80,000 more steps, no evaluation.
+// Out of line, for callgrind: --toggle-collect='*train_after_anneal*' counts only the timed steps.
+[[gnu::noinline]] void train_after_anneal(xsq::Agent& agent, xsq::Environment& world,
+                                          const xsq::TrainOptions& o) {
+  xsq::train(agent, world, o);
+}
+
+void BM_TrainAfterAnneal(benchmark::State& state) {
+  const char* algorithm = kAlgorithms[state.range(0)];
+  const auto scenario = static_cast<int32_t>(state.range(1));
+  // The agents are kept across the framework's calls: the first 20,000 steps run once.
+  static std::map<std::pair<int64_t, int32_t>,
+                  std::pair<std::unique_ptr<xsq::GridWorld>, std::unique_ptr<xsq::Agent>>>
+      kept;
+  auto& slot = kept[{state.range(0), scenario}];
+  xsq::TrainOptions o;
+  o.eval_every = 0;
+  if (!slot.second) {
+    slot.first = std::make_unique<xsq::GridWorld>(xsq::GridWorld::scenario(scenario));
+    slot.second = xsq::make_agent(algorithm, *slot.first, xsq::Config{}, factory());
+    o.steps = 20000;
+    xsq::train(*slot.second, *slot.first, o);
+  }
+  o.steps = 80000;
+  for (auto _ : state) {
+    o.seed += 1;  // another run's streams, the same agent
+    train_after_anneal(*slot.second, *slot.first, o);
+    benchmark::DoNotOptimize(slot.second->q().data());
+  }
+  state.SetLabel(std::string(algorithm) + " " + similarity_label());
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(o.steps),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_TrainAfterAnneal)
+    ->ArgsProduct({{0, 4}, {1, 2, 3}})
     ->ArgNames({"algo", "scenario"})
     ->Unit(benchmark::kMillisecond);
 

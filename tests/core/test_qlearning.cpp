@@ -272,3 +272,54 @@ TEST(Training, TablesGiveTheGeneralLoopsNumbers) {
     }
   }
 }
+
+namespace {
+// A deterministic two-state chain whose action 1 in state 0 pays a reward that is not finite.
+class BadRewardChain : public Environment, public FiniteModel {
+ public:
+  explicit BadRewardChain(double bad)
+      : bad_(bad), xs_(Matrix::Zero(2, 1)), xa_(Matrix::Zero(2, 1)) {
+    xs_(1, 0) = 1.0;
+    xa_(1, 0) = 1.0;
+  }
+  int32_t num_states() const override { return 2; }
+  int32_t num_actions() const override { return 2; }
+  const Matrix& state_features() const override { return xs_; }
+  const Matrix& action_features() const override { return xa_; }
+  int32_t max_steps() const override { return 10; }
+  int32_t reset(Rng&) override { return 0; }
+  StepResult step(int32_t s, int32_t a, Rng&) override {
+    std::vector<Outcome> out;
+    outcomes(s, a, out);
+    return {out[0].next_state, out[0].reward, out[0].terminated};
+  }
+  const FiniteModel* model() const override { return this; }
+  bool deterministic() const override { return true; }
+  void outcomes(int32_t s, int32_t a, std::vector<Outcome>& out) const override {
+    out.clear();
+    out.push_back({1.0, 1 - s, s == 0 && a == 1 ? bad_ : -1.0, false});
+  }
+  std::vector<StartState> start_distribution() const override { return {{0, 1.0}}; }
+
+ private:
+  double bad_;
+  Matrix xs_, xa_;
+};
+}  // namespace
+
+// A deterministic model with a reward that is not finite is not stepped through tables (whose
+// loop does not check rewards): the update refuses it as it does for any environment.
+TEST(Training, NonFiniteRewardOfADeterministicModelIsRefused) {
+  for (const double bad : {std::nan(""), HUGE_VAL}) {
+    BadRewardChain env(bad);
+    for (const char* algo : {"q", "qlsmooth_act"}) {
+      auto agent = make_agent(algo, env, Config{});
+      TrainOptions o;
+      o.steps = 100;
+      o.eval_every = 0;
+      EXPECT_CONTAINS(error_of([&] { train(*agent, env, o); }, ErrorCode::Numeric),
+                      "reward is not finite")
+          << algo;
+    }
+  }
+}

@@ -173,20 +173,39 @@ void XsqPropagator::load_state(StateReader& r) {
 }
 
 void XsqPropagator::prepare(int32_t pair, int64_t steps) {
-  const int64_t visits = threshold_.per_pair() ? visits_[static_cast<size_t>(pair)] : 0;
-  const double delta =
-      threshold_.per_pair() ? threshold_.delta_for_visits(visits) : threshold_.delta(steps);
-  const int64_t cap = threshold_.cap();
-  nb_ = NeighbourList();
-  if (cap != 0) {  // every similarity of the step is known before the first write
-    const double lowest = threshold_.per_pair() ? threshold_.lowest_from_visits(visits)
-                                                : threshold_.lowest_from(steps);
-    // The list is prefetched only when its first entry will be walked.
-    nb_ = neighbours_.get(pair, std::min(lowest, delta), delta);
+  const ThresholdParams& tp = threshold_.params();
+  double delta = 0.0, level = 0.0;
+  size_t n = 0;
+  if (tp.kind == ThresholdKind::Constant ||
+      (tp.kind == ThresholdKind::Linear && steps >= tp.steps)) {
+    // The threshold is fixed from this step on (constant, or a linear schedule at its end):
+    // delta(t) = lowest_from(t), no cap, no count per pair. Most steps of a run.
+    delta = level = tp.kind == ThresholdKind::Constant ? tp.delta0 : tp.delta_end;
+    nb_ = neighbours_.get(pair, level, delta);
+    n = nb_.size;
+  } else {
+    const int64_t visits = threshold_.per_pair() ? visits_[static_cast<size_t>(pair)] : 0;
+    delta = threshold_.per_pair() ? threshold_.delta_for_visits(visits) : threshold_.delta(steps);
+    const int64_t cap = threshold_.cap();
+    nb_ = NeighbourList();
+    if (cap != 0) {  // every similarity of the step is known before the first write
+      const double lowest = threshold_.per_pair() ? threshold_.lowest_from_visits(visits)
+                                                  : threshold_.lowest_from(steps);
+      // The list is prefetched only when its first entry will be walked.
+      nb_ = neighbours_.get(pair, std::min(lowest, delta), delta);
+    }
+    n = nb_.size;
+    if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
   }
-  // The walk stops at the first similarity below delta (run): nothing more to count here.
-  size_t n = nb_.size;
-  if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
+  // The walk: the entries with f >= delta, a prefix (the list is sorted by descending
+  // similarity). Usually none (delta above the first similarity, e.g. 1.0 at the end of the
+  // default schedule) or all of it (a list built at this step's threshold): one comparison each.
+  if (n > 0 && !(nb_.sims[0] >= delta))
+    n = 0;
+  else if (n > 0 && !(nb_.sims[n - 1] >= delta))
+    n = static_cast<size_t>(
+        std::partition_point(nb_.sims, nb_.sims + n, [delta](double f) { return f >= delta; }) -
+        nb_.sims);
   pair_ = pair;
   delta_ = delta;
   n_ = n;
@@ -196,16 +215,14 @@ template <bool kObserve, bool kTarget>
 size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Transition& t,
                           size_t n, double y, double td, const PropagationObserver& observer) {
   const double abs_td = std::abs(td);
-  const double c = params_.clip, iota = params_.iota, delta = delta_;
+  const double c = params_.clip, iota = params_.iota;
   // Locals: the stores into q may not alias the list, but the compiler cannot know it of nb_.
   const int32_t* const offsets = nb_.offsets;
   const double* const sims = nb_.sims;
   double* const qb = q + nb_.base;
-  size_t i = 0;
-  // One pass: the threshold test and the update (the list is sorted by descending similarity).
-  for (; i < n; ++i) {
+  // One pass over the n entries with f >= delta (prepare counted them).
+  for (size_t i = 0; i < n; ++i) {
     const double f = sims[i];
-    if (!(f >= delta)) break;
     double* const qu = qb + offsets[i];
     const double old = *qu;
     const double diff = y - old;
@@ -217,7 +234,7 @@ size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Tr
       observer({t.state, t.action, u / num_actions, u % num_actions, f, old, *qu, y, td});
     }
   }
-  return i;
+  return n;
 }
 
 void XsqPropagator::propagate(double* table, int32_t num_actions, double alpha, const Transition& t,
@@ -265,7 +282,8 @@ void XSQLearning::load_state(StateReader& r) {
   prop_.load_state(r);
 }
 
-void XSQLearning::apply(const Transition& t) {
+// Flattened: prepare, propagate and its loop are inlined into the step (they live in this file).
+__attribute__((flatten)) void XSQLearning::apply(const Transition& t) {
   const int32_t p = t.state * num_actions() + t.action;
   prop_.prepare(p, steps_);
   const double y = target(t);

@@ -123,7 +123,10 @@ class Agent {
   virtual std::vector<std::pair<std::string, Value>> parameters() const;
 
   // y = r (terminated) or r + gamma max_b Q(s', b), from the table before this step.
-  double target(const Transition& t) const;
+  double target(const Transition& t) const {
+    if (t.terminated) return t.reward;
+    return t.reward + gamma_ * max_value(q_.row(t.next_state).data(), num_actions());
+  }
 
   // Checkpoints (checkpoint.hpp): the state that the configuration and the environment do not
   // determine, everything a future step reads (the step count and Q-table here; each algorithm

@@ -56,6 +56,7 @@
 #include <vector>
 
 #include "xsq/core/environment.hpp"
+#include "xsq/core/error.hpp"
 #include "xsq/core/similarity.hpp"
 
 namespace xsq {
@@ -118,7 +119,28 @@ class PairNeighbourhoods {
 
   // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned). A cached
   // list is prefetched when its first similarity is >= `walk` (the caller will walk it).
-  NeighbourList get(int32_t pair, double level, double walk = 0.0);
+  NeighbourList get(int32_t pair, double level, double walk = 0.0) {
+    // Inline: the cached list at a level it serves, the case of nearly every step.
+    if (mode_ == NeighbourMode::Index) {
+      check_id(pair, int64_t{num_states()} * num_actions(), "pair");
+      const auto p = static_cast<size_t>(pair);
+      const uint64_t h = headers_[p];
+      if (h != kNone && (level >= max_level_ || levels_[p] <= level)) {
+        const uint64_t begin = h >> 24;
+        const auto count = static_cast<uint32_t>(h & ((uint64_t{1} << 24) - 1));
+        const int32_t* offs = offs_.data() + begin;
+        const double* sims = sims_.data() + begin;
+        // Ask for the whole list at once (it is walked right after the caller's other loads),
+        // unless the walk stops at its first entry.
+        if (count > 0 && sims[0] >= walk) {
+          for (uint32_t i = 0; i < count; i += 16) __builtin_prefetch(offs + i);
+          for (uint32_t i = 0; i < count; i += 8) __builtin_prefetch(sims + i);
+        }
+        return {offs, sims, count, pair};
+      }
+    }
+    return get_uncached(pair, level);
+  }
   // Builds and caches the neighbourhood of every pair at `level` while the budget allows (index
   // mode; brute mode does nothing).
   void build_all(double level);
@@ -143,6 +165,9 @@ class PairNeighbourhoods {
   uint64_t evaluations() const { return evaluations_; }
 
  private:
+  // get() of a list not cached at `level` (index mode: searched, then cached when it may be) or
+  // of brute mode (scanned).
+  NeighbourList get_uncached(int32_t pair, double level);
   void finish(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
   void evaluate_candidates(int32_t pair);
   const std::vector<PairView>& all_views();

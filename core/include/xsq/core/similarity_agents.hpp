@@ -228,7 +228,7 @@ class XsqPropagator {
   void load_state(StateReader& r);
 
  private:
-  // Walks the prepared list's first n entries while f >= delta_; returns the entries updated.
+  // Updates the prepared list's first n entries (those with f >= delta_); returns n.
   template <bool kObserve, bool kTarget>
   size_t run(double* table, int32_t num_actions, double alpha, const Transition& t, size_t n,
              double y, double td, const PropagationObserver& observer);
@@ -273,6 +273,7 @@ class XSQLearning final : public PropagatingAgent {
 
  protected:
   void apply(const Transition& t) override;
+  friend class TrainingAccess;  // train()'s loop calls apply without the virtual call
 
  private:
   XsqPropagator prop_;

@@ -74,7 +74,12 @@ class ThresholdPolicy {
 
   // delta_t after t learning steps (td: from the current averages; t is not used; visits: the
   // threshold of a pair never visited, delta0).
-  double delta(int64_t t) const;
+  double delta(int64_t t) const {
+    // Inline: the constant threshold and a linear one after its steps (schedule(t) = delta_end).
+    if (p_.kind == ThresholdKind::Constant) return p_.delta0;
+    if (p_.kind == ThresholdKind::Linear && t >= p_.steps) return p_.delta_end;
+    return delta_general(t);
+  }
   // Whether the threshold is per pair (visits): the agent then asks delta_for_visits and
   // lowest_from_visits with the pair's visit count instead of delta and lowest_from.
   bool per_pair() const { return p_.kind == ThresholdKind::Visits; }
@@ -89,12 +94,20 @@ class ThresholdPolicy {
   // The lowest threshold the policy can reach at any step >= t: delta(t) for a non-decreasing
   // schedule (constant, rising linear or exponential), lowest() otherwise (visits: lowest(), over
   // every pair).
-  double lowest_from(int64_t t) const;
+  double lowest_from(int64_t t) const {
+    // Inline as delta(t): constant delta0; linear after its steps delta_end (rising: schedule(t);
+    // falling: lowest()).
+    if (p_.kind == ThresholdKind::Constant) return p_.delta0;
+    if (p_.kind == ThresholdKind::Linear && t >= p_.steps) return p_.delta_end;
+    return lowest_from_general(t);
+  }
   // knn: the cap k on the neighbourhood; -1 (no cap) for the other policies.
   int64_t cap() const { return p_.kind == ThresholdKind::Knn ? p_.k : -1; }
 
   // td: absorbs the |td| of one step into the averages. The other policies ignore it.
-  void observe(double abs_td);
+  void observe(double abs_td) {
+    if (p_.kind == ThresholdKind::Td) observe_td(abs_td);
+  }
   double e_fast() const { return e_fast_; }
   double e_slow() const { return e_slow_; }
   // td: sets the averages (a checkpoint's); finite and >= 0, else Error(OutOfRange).
@@ -102,6 +115,9 @@ class ThresholdPolicy {
 
  private:
   double schedule(int64_t t) const;
+  double delta_general(int64_t t) const;
+  double lowest_from_general(int64_t t) const;
+  void observe_td(double abs_td);
   ThresholdParams p_;
   double e_fast_ = 0.0;
   double e_slow_ = 0.0;
