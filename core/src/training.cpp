@@ -123,6 +123,13 @@ class TrainingAccess {
     agent.apply(t);
     ++agent.steps_;
   }
+  // XSQLearning::apply_fixed, counted as a step when taken.
+  static bool update_fixed(XSQLearning& agent, int32_t pair, double reward, int32_t next,
+                           bool terminated) {
+    if (!agent.apply_fixed(pair, reward, next, terminated)) return false;
+    count_step(agent);
+    return true;
+  }
   // The same for XSQ-Learning, through its final class: a direct call.
   static void update_unchecked(XSQLearning& agent, const Transition& t) {
     agent.apply(t);
@@ -209,8 +216,11 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
           q[i] += ql->alpha() * (y - q[i]);
           TrainingAccess::count_step(*ql);
         } else if (xq != nullptr) {
-          TrainingAccess::update_unchecked(*xq,
-                                           {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+          // XSQ at a fixed threshold inline; its other steps through apply, a direct call.
+          if (!TrainingAccess::update_fixed(*xq, static_cast<int32_t>(i), w.reward[i], w.next[i],
+                                            w.terminal[i] != 0))
+            TrainingAccess::update_unchecked(*xq,
+                                             {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
         } else {
           TrainingAccess::update_unchecked(agent,
                                            {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});

@@ -173,42 +173,31 @@ void XsqPropagator::load_state(StateReader& r) {
 }
 
 void XsqPropagator::prepare(int32_t pair, int64_t steps) {
-  const ThresholdParams& tp = threshold_.params();
-  double delta = 0.0, level = 0.0;
-  size_t n = 0;
-  if (tp.kind == ThresholdKind::Constant ||
-      (tp.kind == ThresholdKind::Linear && steps >= tp.steps)) {
-    // The threshold is fixed from this step on (constant, or a linear schedule at its end):
-    // delta(t) = lowest_from(t), no cap, no count per pair. Most steps of a run.
-    delta = level = tp.kind == ThresholdKind::Constant ? tp.delta0 : tp.delta_end;
-    nb_ = neighbours_.get(pair, level, delta);
-    n = nb_.size;
-  } else {
-    const int64_t visits = threshold_.per_pair() ? visits_[static_cast<size_t>(pair)] : 0;
-    delta = threshold_.per_pair() ? threshold_.delta_for_visits(visits) : threshold_.delta(steps);
-    const int64_t cap = threshold_.cap();
-    nb_ = NeighbourList();
-    if (cap != 0) {  // every similarity of the step is known before the first write
-      const double lowest = threshold_.per_pair() ? threshold_.lowest_from_visits(visits)
-                                                  : threshold_.lowest_from(steps);
-      // The list is prefetched only when its first entry will be walked.
-      nb_ = neighbours_.get(pair, std::min(lowest, delta), delta);
-    }
-    n = nb_.size;
-    if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
+  const double fixed = threshold_.fixed_delta(steps);
+  if (fixed > 0.0) {
+    prepare_fixed(pair, fixed);
+    return;
   }
-  // The walk: the entries with f >= delta, a prefix (the list is sorted by descending
-  // similarity). Usually none (delta above the first similarity, e.g. 1.0 at the end of the
-  // default schedule) or all of it (a list built at this step's threshold): one comparison each.
-  if (n > 0 && !(nb_.sims[0] >= delta))
-    n = 0;
-  else if (n > 0 && !(nb_.sims[n - 1] >= delta))
-    n = static_cast<size_t>(
-        std::partition_point(nb_.sims, nb_.sims + n, [delta](double f) { return f >= delta; }) -
-        nb_.sims);
-  pair_ = pair;
-  delta_ = delta;
-  n_ = n;
+  const int64_t visits = threshold_.per_pair() ? visits_[static_cast<size_t>(pair)] : 0;
+  const double delta =
+      threshold_.per_pair() ? threshold_.delta_for_visits(visits) : threshold_.delta(steps);
+  const int64_t cap = threshold_.cap();
+  nb_ = NeighbourList();
+  if (cap != 0) {  // every similarity of the step is known before the first write
+    const double lowest = threshold_.per_pair() ? threshold_.lowest_from_visits(visits)
+                                                : threshold_.lowest_from(steps);
+    // The list is prefetched only when its first entry will be walked.
+    nb_ = neighbours_.get(pair, std::min(lowest, delta), delta);
+  }
+  size_t n = nb_.size;
+  if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
+  set_walk(pair, delta, n);
+}
+
+size_t XsqPropagator::count_walk(size_t n, double delta) const {
+  return static_cast<size_t>(
+      std::partition_point(nb_.sims, nb_.sims + n, [delta](double f) { return f >= delta; }) -
+      nb_.sims);
 }
 
 template <bool kObserve, bool kTarget>
@@ -250,9 +239,12 @@ void XsqPropagator::propagate(double* table, int32_t num_actions, double alpha, 
                       : run<false, false>(table, num_actions, alpha, t, n_, y, td, observer);
     }
   }
-  last_propagated_ = n;
-  threshold_.observe(std::abs(td));
-  if (!visits_.empty()) ++visits_[static_cast<size_t>(pair_)];
+  finish_step(n, td);
+}
+
+size_t XsqPropagator::run_target(double* table, double alpha, double y, double td) {
+  static const PropagationObserver kNone;
+  return run<false, true>(table, 0, alpha, Transition{}, n_, y, td, kNone);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -264,7 +256,20 @@ XSQLearning::XSQLearning(const Matrix& state_features, const Matrix& action_feat
                          NeighbourOptions options)
     : PropagatingAgent(static_cast<int32_t>(state_features.rows()),
                        static_cast<int32_t>(action_features.rows()), alpha, gamma, epsilon),
-      prop_(state_features, action_features, std::move(similarity), params, options) {}
+      prop_(state_features, action_features, std::move(similarity), params, options) {
+  // When apply_fixed applies: the steps from which threshold().fixed_delta() is the threshold.
+  const ThresholdParams& tp = prop_.threshold().params();
+  fixed_from_ = std::numeric_limits<int64_t>::max();
+  if (prop_.params().propagation == Propagation::Target) {
+    if (tp.kind == ThresholdKind::Constant) {
+      fixed_from_ = 0;
+      fixed_delta_ = tp.delta0;
+    } else if (tp.kind == ThresholdKind::Linear) {
+      fixed_from_ = tp.steps;
+      fixed_delta_ = tp.delta_end;
+    }
+  }
+}
 
 std::vector<std::pair<std::string, Value>> XSQLearning::parameters() const {
   auto p = Agent::parameters();
@@ -282,8 +287,15 @@ void XSQLearning::load_state(StateReader& r) {
   prop_.load_state(r);
 }
 
-// Flattened: prepare, propagate and its loop are inlined into the step (they live in this file).
+// The step of most runs (a fixed threshold: constant, or linear at its end; no observer; the
+// target rule) takes the short path, everything inlined; the others the general one.
 __attribute__((flatten)) void XSQLearning::apply(const Transition& t) {
+  if (!apply_fixed(t.state * num_actions() + t.action, t.reward, t.next_state, t.terminated))
+    apply_general(t);
+}
+
+// Flattened: prepare, propagate and its loop are inlined into the step (they live in this file).
+__attribute__((flatten, noinline)) void XSQLearning::apply_general(const Transition& t) {
   const int32_t p = t.state * num_actions() + t.action;
   prop_.prepare(p, steps_);
   const double y = target(t);

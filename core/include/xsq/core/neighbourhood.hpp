@@ -120,9 +120,13 @@ class PairNeighbourhoods {
   // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned). A cached
   // list is prefetched when its first similarity is >= `walk` (the caller will walk it).
   NeighbourList get(int32_t pair, double level, double walk = 0.0) {
+    check_id(pair, int64_t{num_states()} * num_actions(), "pair");
+    return get_valid(pair, level, walk);
+  }
+  // get() of a pair id known to be in range (an agent's step computes it from checked ids).
+  NeighbourList get_valid(int32_t pair, double level, double walk = 0.0) {
     // Inline: the cached list at a level it serves, the case of nearly every step.
     if (mode_ == NeighbourMode::Index) {
-      check_id(pair, int64_t{num_states()} * num_actions(), "pair");
       const auto p = static_cast<size_t>(pair);
       const uint64_t h = headers_[p];
       if (h != kNone && (level >= max_level_ || levels_[p] <= level)) {

@@ -13,6 +13,7 @@
 // for bit.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -203,11 +204,21 @@ class XsqPropagator {
   // Before the step's first write: the neighbourhood of `pair` and the threshold of the step
   // (`steps` the learning steps taken; visits: the pair's own count).
   void prepare(int32_t pair, int64_t steps);
+  // prepare() at a threshold that no longer changes, delta = threshold().fixed_delta(steps) > 0
+  // (inline: XSQ-Learning's step at a fixed threshold). `pair` must be in range.
+  void prepare_fixed(int32_t pair, double delta) {
+    nb_ = neighbours_.get_valid(pair, delta, delta);
+    set_walk(pair, delta, nb_.size);
+  }
   // After the base's update of the prepared pair: moves the neighbours in `table` (row-major,
   // `num_actions` columns; their values from before the step) toward y, tells `observer` (when
   // set) of each change, and absorbs |td| into the threshold policy and the pair's visit count.
   void propagate(double* table, int32_t num_actions, double alpha, const Transition& t, double y,
                  double td, const PropagationObserver& observer);
+  // propagate() with the target rule (params().propagation) and no observer.
+  void propagate_target(double* table, double alpha, double y, double td) {
+    finish_step(n_ > 0 ? run_target(table, alpha, y, td) : 0, td);
+  }
 
   const ThresholdPolicy& threshold() const { return threshold_; }
   PairNeighbourhoods& neighbourhoods() { return neighbours_; }
@@ -228,6 +239,28 @@ class XsqPropagator {
   void load_state(StateReader& r);
 
  private:
+  // The prepared walk: pair, threshold and the number of entries with f >= delta among the n, a
+  // prefix (the list is sorted by descending similarity). Usually none (delta above the first
+  // similarity, e.g. 1.0 at the end of the default schedule) or all of them (a list built at this
+  // step's threshold): one comparison; else a binary search.
+  void set_walk(int32_t pair, double delta, size_t n) {
+    if (n > 0 && !(nb_.sims[0] >= delta))
+      n = 0;
+    else if (n > 0 && !(nb_.sims[n - 1] >= delta))
+      n = count_walk(n, delta);
+    pair_ = pair;
+    delta_ = delta;
+    n_ = n;
+  }
+  size_t count_walk(size_t n, double delta) const;
+  // After the walk: the entries updated, |td| to the policy, the pair's visit count.
+  void finish_step(size_t propagated, double td) {
+    last_propagated_ = propagated;
+    threshold_.observe(std::abs(td));
+    if (!visits_.empty()) ++visits_[static_cast<size_t>(pair_)];
+  }
+  // run<false, true> over the prepared walk (n_ > 0).
+  size_t run_target(double* table, double alpha, double y, double td);
   // Updates the prepared list's first n entries (those with f >= delta_); returns n.
   template <bool kObserve, bool kTarget>
   size_t run(double* table, int32_t num_actions, double alpha, const Transition& t, size_t n,
@@ -273,10 +306,30 @@ class XSQLearning final : public PropagatingAgent {
 
  protected:
   void apply(const Transition& t) override;
-  friend class TrainingAccess;  // train()'s loop calls apply without the virtual call
+  friend class TrainingAccess;  // train()'s loop steps through apply_fixed, or apply directly
+
+  // The step of a transition from (valid) pair `pair` when the threshold no longer changes
+  // (constant, or linear at its end), the rule is `target` and no observer is set, inline (apply()
+  // and train()'s loop over tables): returns false, doing nothing, in the other cases.
+  bool apply_fixed(int32_t pair, double reward, int32_t next_state, bool terminated) {
+    if (steps_ < fixed_from_ || observer_) return false;
+    prop_.prepare_fixed(pair, fixed_delta_);
+    const double y =
+        terminated ? reward : reward + gamma_ * max_value(q_.row(next_state).data(), num_actions());
+    double* q = q_.data();
+    const double td = y - q[pair];
+    q[pair] += alpha_ * td;  // = QLearning::apply
+    prop_.propagate_target(q, alpha_, y, td);
+    return true;
+  }
 
  private:
+  void apply_general(const Transition& t);
   XsqPropagator prop_;
+  // apply_fixed's condition: the first step from which the threshold is fixed_delta_ for good
+  // (INT64_MAX: never, or not the target rule).
+  int64_t fixed_from_ = 0;
+  double fixed_delta_ = 0.0;
 };
 
 }  // namespace xsq

@@ -94,6 +94,13 @@ class ThresholdPolicy {
   // The lowest threshold the policy can reach at any step >= t: delta(t) for a non-decreasing
   // schedule (constant, rising linear or exponential), lowest() otherwise (visits: lowest(), over
   // every pair).
+  // The threshold of every step >= t when it no longer changes: delta0 (constant) or delta_end
+  // (linear once t >= steps); 0 otherwise (the policy still moves, or it is per pair).
+  double fixed_delta(int64_t t) const {
+    if (p_.kind == ThresholdKind::Constant) return p_.delta0;
+    if (p_.kind == ThresholdKind::Linear && t >= p_.steps) return p_.delta_end;
+    return 0.0;
+  }
   double lowest_from(int64_t t) const {
     // Inline as delta(t): constant delta0; linear after its steps delta_end (rising: schedule(t);
     // falling: lowest()).
