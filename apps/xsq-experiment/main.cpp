@@ -365,7 +365,14 @@ int finish(const Command& cmd, const RunSpec& spec, const xsq::ExperimentPlan& p
   bool plotted = true;
   try {
     write_outputs(staging, spec, plan, jobs, curves, paper);
-    if (cmd.plot) plotted = draw_figures(staging, out);
+    if (cmd.plot) {
+      const auto t0 = std::chrono::steady_clock::now();
+      plotted = draw_figures(staging, out);
+      char took[96];
+      std::snprintf(took, sizeof took, "figures in %.2f s",
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      if (plotted) std::cerr << "xsq-experiment: " << took << "\n";
+    }
     commit(staging, out);
   } catch (const std::bad_alloc&) {
     std::error_code ec;
