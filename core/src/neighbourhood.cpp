@@ -417,16 +417,35 @@ size_t PairNeighbourhoods::memory_bytes() const {
 // The table of rows shared by the SimilarityRows of one similarity instance, features and budget.
 // It does not own the similarity (each SimilarityRows computes with its own reference to it), so
 // that it can be kept while the instance lives, and dropped once it does not.
+//
+// Rows are written under `build` and published with a release store of their pointer (dense or
+// packed, one of them, once); the blocks a packed row uses are written, and `blocks` raised with a
+// release store, before it. A reader that acquires a row pointer therefore sees the row and the
+// blocks it uses; block storage past `blocks` (tentative blocks of a row being packed) is never
+// read by others. Chunks are allocated in order and never move.
 struct SimilarityRows::Shared {
-  Matrix xs, ms;  // the key, with `owner` and `budget`
+  static constexpr size_t kChunk = 256;  // blocks per chunk
+  Matrix xs, ms;                         // the key, with `owner` and `budget`
   std::weak_ptr<const Similarity> owner;
   size_t budget = 0;
-  size_t pairs = 0;
-  std::unique_ptr<std::atomic<const double*>[]> rows;
-  std::mutex build;                    // one row is built at a time
-  std::atomic<size_t> cached_rows{0};  // written under `build`
+  size_t pairs = 0, actions = 0;
+  std::unique_ptr<std::atomic<const double*>[]> dense;
+  std::unique_ptr<std::atomic<const uint16_t*>[]> packed;
+  std::unique_ptr<std::unique_ptr<double[]>[]> chunks;  // kMaxBlocks / kChunk
+  std::unordered_multimap<uint64_t, uint32_t> intern;   // block hash -> index; under `build`
+  std::mutex build;                                     // one row is built at a time
+  std::atomic<size_t> blocks{0};                        // published blocks; written under `build`
+  std::atomic<size_t> cached_rows{0}, packed_rows{0}, bytes{0};  // written under `build`
+  double* block(size_t k) const { return chunks[k / kChunk].get() + (k % kChunk) * actions; }
+  // Bytes of `n` blocks: their chunks and intern entries.
+  size_t block_bytes(size_t n) const {
+    return (n + kChunk - 1) / kChunk * kChunk * actions * sizeof(double) + n * kInternBytes;
+  }
   ~Shared() {
-    for (size_t p = 0; p < pairs; ++p) delete[] rows[p].load(std::memory_order_relaxed);
+    for (size_t p = 0; p < pairs; ++p) {
+      delete[] dense[p].load(std::memory_order_relaxed);
+      delete[] packed[p].load(std::memory_order_relaxed);
+    }
   }
 };
 
@@ -494,8 +513,14 @@ SimilarityRows::SimilarityRows(const Matrix& state_features, const Matrix& actio
   t->owner = f_;
   t->budget = budget_;
   t->pairs = views_.size();
-  t->rows.reset(new std::atomic<const double*>[views_.size()]);
-  for (size_t p = 0; p < views_.size(); ++p) t->rows[p].store(nullptr, std::memory_order_relaxed);
+  t->actions = static_cast<size_t>(na);
+  t->dense.reset(new std::atomic<const double*>[views_.size()]);
+  t->packed.reset(new std::atomic<const uint16_t*>[views_.size()]);
+  for (size_t p = 0; p < views_.size(); ++p) {
+    t->dense[p].store(nullptr, std::memory_order_relaxed);
+    t->packed[p].store(nullptr, std::memory_order_relaxed);
+  }
+  t->chunks.reset(new std::unique_ptr<double[]>[kMaxBlocks / Shared::kChunk]);
   registry().push_back(t);
   shared_ = std::move(t);
 }
@@ -516,49 +541,186 @@ void SimilarityRows::compute(int32_t pair, double* out) {
   out[pair] = 1.0;  // sigma(p, p) = 1 (docs/algorithms.md)
 }
 
-const double* SimilarityRows::get(int32_t pair) {
+namespace {
+
+uint64_t block_hash(const double* v, size_t n) {
+  uint64_t key = mix(0, n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t bits;
+    std::memcpy(&bits, &v[i], sizeof bits);
+    key = mix(key, bits);
+  }
+  return key;
+}
+
+}  // namespace
+
+// The row of `pair`, built and cached if not yet (packed when that pays, see the header, else as
+// doubles) within the budget; false when it is not cached: then `out` is the row computed in
+// scratch_.
+bool SimilarityRows::build(size_t pair, Row& out) {
+  Shared& t = *shared_;
+  const std::lock_guard<std::mutex> lock(t.build);
+  out = {t.dense[pair].load(std::memory_order_acquire),
+         t.packed[pair].load(std::memory_order_acquire)};
+  if (out.values != nullptr || out.blocks != nullptr) return true;  // built by another agent
+  compute(static_cast<int32_t>(pair), scratch_.data());
+  out = {scratch_.data(), nullptr};
+  return store(pair, out);
+}
+
+// Caches the row computed in scratch_ (see build); under the table's lock.
+bool SimilarityRows::store(size_t pair, Row& out) {
+  Shared& t = *shared_;
+  const size_t na = t.actions, ns = views_.size() / na;
+  const size_t dense_bytes = views_.size() * sizeof(double);
+  const size_t used = t.bytes.load(std::memory_order_relaxed);
+  if (used + ns * sizeof(uint16_t) > t.budget) return false;  // no room for any row
+  // Intern the blocks, tentatively: blocks from `before` on are not published yet. The packed rows
+  // and their blocks may take at most one dense row more than those rows as doubles.
+  const size_t before = t.blocks.load(std::memory_order_relaxed);
+  const size_t block_entry = na * sizeof(double) + kInternBytes;
+  const size_t packed_rows = t.packed_rows.load(std::memory_order_relaxed);
+  const size_t allowed = (packed_rows + 2) * dense_bytes;
+  const size_t packed_bytes = (packed_rows + 1) * ns * sizeof(uint16_t) + before * block_entry;
+  size_t count = before;
+  bool fits = true;
+  indices_.resize(ns);
+  for (size_t u = 0; u < ns && fits; ++u) {
+    const double* v = scratch_.data() + u * na;
+    const uint64_t h = block_hash(v, na);
+    size_t k = count;
+    for (auto [it, end] = t.intern.equal_range(h); it != end; ++it) {
+      if (std::memcmp(t.block(it->second), v, na * sizeof(double)) == 0) {
+        k = it->second;
+        break;
+      }
+    }
+    if (k == count) {  // a new block
+      const size_t grown = ns * sizeof(uint16_t) + t.block_bytes(count + 1) - t.block_bytes(before);
+      if (count == kMaxBlocks || packed_bytes + (count + 1 - before) * block_entry > allowed ||
+          used + grown > t.budget) {
+        fits = false;
+        break;
+      }
+      std::unique_ptr<double[]>& chunk = t.chunks[count / Shared::kChunk];
+      if (!chunk) chunk.reset(new double[Shared::kChunk * na]);
+      std::memcpy(t.block(count), v, na * sizeof(double));
+      t.intern.emplace(h, static_cast<uint32_t>(count));
+      ++count;
+    }
+    indices_[u] = static_cast<uint16_t>(k);
+  }
+  if (fits) {
+    std::unique_ptr<uint16_t[]> row(new uint16_t[ns]);
+    std::memcpy(row.get(), indices_.data(), ns * sizeof(uint16_t));
+    t.bytes.store(used + ns * sizeof(uint16_t) + t.block_bytes(count) - t.block_bytes(before),
+                  std::memory_order_relaxed);
+    t.blocks.store(count, std::memory_order_release);
+    out = {nullptr, row.get()};
+    t.packed[pair].store(row.release(), std::memory_order_release);
+    t.packed_rows.fetch_add(1, std::memory_order_relaxed);
+    t.cached_rows.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  }
+  // Roll the tentative blocks back (their chunks past the published ones too).
+  for (size_t k = before; k < count; ++k) {
+    const uint64_t h = block_hash(t.block(k), na);
+    for (auto [it, end] = t.intern.equal_range(h); it != end; ++it) {
+      if (it->second == k) {
+        t.intern.erase(it);
+        break;
+      }
+    }
+  }
+  for (size_t c = (before + Shared::kChunk - 1) / Shared::kChunk;
+       c < kMaxBlocks / Shared::kChunk && t.chunks[c]; ++c)
+    t.chunks[c].reset();
+  if (used + dense_bytes > t.budget) return false;
+  std::unique_ptr<double[]> row(new double[views_.size()]);
+  std::memcpy(row.get(), scratch_.data(), dense_bytes);
+  t.bytes.store(used + dense_bytes, std::memory_order_relaxed);
+  out = {row.get(), nullptr};
+  t.dense[pair].store(row.release(), std::memory_order_release);
+  t.cached_rows.fetch_add(1, std::memory_order_relaxed);
+  return true;
+}
+
+SimilarityRows::Row SimilarityRows::row(int32_t pair) {
   if (mode_ == NeighbourMode::Brute) {
     compute(pair, scratch_.data());
-    return scratch_.data();
+    return {scratch_.data(), nullptr};
   }
   check_id(pair, static_cast<int64_t>(views_.size()), "pair");
   Shared& t = *shared_;
   const auto p = static_cast<size_t>(pair);
-  const double* row = t.rows[p].load(std::memory_order_acquire);
-  if (row != nullptr) return row;
-  const size_t row_bytes = views_.size() * sizeof(double);
-  {
-    const std::lock_guard<std::mutex> lock(t.build);
-    row = t.rows[p].load(std::memory_order_acquire);
-    if (row != nullptr) return row;  // built by another agent meanwhile
-    if ((t.cached_rows.load(std::memory_order_relaxed) + 1) * row_bytes <= t.budget) {
-      std::unique_ptr<double[]> fresh(new double[views_.size()]);
-      compute(pair, fresh.get());
-      row = fresh.release();
-      t.rows[p].store(row, std::memory_order_release);
-      t.cached_rows.fetch_add(1, std::memory_order_relaxed);
-      return row;
-    }
-  }
-  compute(pair, scratch_.data());
+  Row r{nullptr, t.packed[p].load(std::memory_order_acquire)};
+  if (r.blocks != nullptr) return r;
+  r.values = t.dense[p].load(std::memory_order_acquire);
+  if (r.values == nullptr) build(p, r);
+  return r;
+}
+
+const double* SimilarityRows::block(size_t k) const {
+  return shared_->block(k);
+}
+
+const double* SimilarityRows::get(int32_t pair) {
+  const Row r = row(pair);
+  if (r.values != nullptr) return r.values;
+  const size_t na = static_cast<size_t>(ms_.rows()), ns = views_.size() / na;
+  for (size_t u = 0; u < ns; ++u)
+    std::memcpy(scratch_.data() + u * na, block(r.blocks[u]), na * sizeof(double));
   return scratch_.data();
+}
+
+const double* SimilarityRows::scaled_blocks(double factor) {
+  const size_t n = shared_ ? shared_->blocks.load(std::memory_order_acquire) : 0;
+  const size_t na = static_cast<size_t>(ms_.rows());
+  if (!(factor == scale_) || std::signbit(factor) != std::signbit(scale_)) {
+    scale_ = factor;
+    scaled_count_ = 0;
+  }
+  if (scaled_count_ < n) {
+    scaled_.resize(n * na);
+    for (size_t k = scaled_count_; k < n; ++k) {
+      const double* v = block(k);
+      for (size_t b = 0; b < na; ++b) scaled_[k * na + b] = factor * v[b];
+    }
+    scaled_count_ = n;
+  }
+  return scaled_.data();
 }
 
 void SimilarityRows::build_all() {
   if (mode_ != NeighbourMode::Index) return;
-  const size_t row_bytes = views_.size() * sizeof(double);
-  for (size_t p = 0; p < views_.size() && (cached_rows() + 1) * row_bytes <= budget_; ++p)
-    get(static_cast<int32_t>(p));
+  const size_t smallest = views_.size() / static_cast<size_t>(ms_.rows()) * sizeof(uint16_t);
+  Row r;
+  for (size_t p = 0; p < views_.size() && table_bytes() + smallest <= budget_; ++p)
+    if (!build(p, r)) return;
 }
 
 size_t SimilarityRows::cached_rows() const {
   return shared_ ? shared_->cached_rows.load(std::memory_order_relaxed) : 0;
 }
 
+size_t SimilarityRows::packed_rows() const {
+  return shared_ ? shared_->packed_rows.load(std::memory_order_relaxed) : 0;
+}
+
+size_t SimilarityRows::distinct_blocks() const {
+  return shared_ ? shared_->blocks.load(std::memory_order_relaxed) : 0;
+}
+
+size_t SimilarityRows::table_bytes() const {
+  return shared_ ? shared_->bytes.load(std::memory_order_relaxed) : 0;
+}
+
 size_t SimilarityRows::memory_bytes() const {
-  const size_t shared_bytes =
-      shared_ ? cached_rows() * views_.size() * sizeof(double) + views_.size() * sizeof(void*) : 0;
-  return shared_bytes + views_.capacity() * sizeof(PairView) + scratch_.capacity() * sizeof(double);
+  const size_t shared_bytes = shared_ ? table_bytes() + views_.size() * 2 * sizeof(void*) : 0;
+  return shared_bytes + views_.capacity() * sizeof(PairView) +
+         scratch_.capacity() * sizeof(double) + indices_.capacity() * sizeof(uint16_t) +
+         scaled_.capacity() * sizeof(double);
 }
 
 }  // namespace xsq

@@ -180,32 +180,71 @@ class PairNeighbourhoods {
 
 // QSLearning's dense rows: for a pair p, f(p, q) for every pair q (|S||A| values, with the entry
 // of p itself exactly 1). Index mode caches a row per visited pair while the cache holds less than
-// cache_bytes (|S||A| * 8 bytes a row); brute mode recomputes on every call. Values are checked as
-// in PairNeighbourhoods; a failed computation leaves the cache as it was.
+// cache_bytes; brute mode recomputes on every call. Values are checked as in PairNeighbourhoods; a
+// failed computation leaves the cache as it was.
+//
+// Packed rows: a row is the |S| blocks of |A| values of the pairs (u, 0..|A|-1). On a grid few
+// blocks differ (they depend on the distance from s to u; scenario 3: 3,336 distinct blocks in the
+// whole table, at most 246 in a row), so the table interns each distinct block once (exactly: by
+// bit pattern) and stores a row as |S| uint16 block indices (702 bytes for scenario 3 instead of
+// 22 KB). A row is stored packed while the packed rows with all the blocks (|A| doubles and an
+// intern entry of about 40 bytes each) take at most one dense row more than those rows as doubles,
+// and the table has room for its new blocks (at most kMaxBlocks); else as |S||A| doubles (so a
+// similarity whose values barely repeat wastes at most one row's bytes). Both forms hold the same
+// values bit for bit. The bytes counted against the budget (table_bytes()) are the rows as stored,
+// the blocks (in chunks of 256) and their intern entries. An agent also keeps its own copy of the
+// blocks scaled by alpha (scaled_blocks()).
 //
 // Index mode's cache is one read-only table shared by every SimilarityRows of the process built
 // with the same similarity object (the same shared_ptr target), bit-identical features and the same
 // budget: the runs of an experiment (which share one similarity per name and parameters) and
-// their threads build each row once. A row is published atomically once complete; the values are
-// those any agent would compute (the similarity contract: deterministic, independent of the
-// batch), so sharing changes no result. The table lives as long as an agent using it and as long as
-// its similarity instance (so that runs one after the other share it too); it is freed when an
-// agent using it, or a later SimilarityRows, finds the instance gone.
+// their threads build each row once. A row is published atomically once complete (after the blocks
+// it uses); the values are those any agent would compute (the similarity contract: deterministic,
+// independent of the batch), so sharing changes no result. The table lives as long as an agent
+// using it and as long as its similarity instance (so that runs one after the other share it too);
+// it is freed when an agent using it, or a later SimilarityRows, finds the instance gone.
 class SimilarityRows {
  public:
+  // Blocks a table holds at most (uint16 indices).
+  static constexpr size_t kMaxBlocks = size_t{1} << 16;
+  // One row as stored: `values` (|S||A| doubles) or `blocks` (per state u, the index of the block
+  // of the pairs (u, b), whose values are block(index) and, scaled, scaled_blocks()); the other is
+  // null. Borrowed: valid until the next call (a cached row: as long as the object).
+  struct Row {
+    const double* values = nullptr;
+    const uint16_t* blocks = nullptr;
+  };
+
   SimilarityRows(const Matrix& state_features, const Matrix& action_features,
                  std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                  size_t cache_bytes);
   ~SimilarityRows();
   SimilarityRows(const SimilarityRows&) = default;
   SimilarityRows& operator=(const SimilarityRows&) = default;
-  // Borrowed: valid until the next call.
+  // The row of `pair` as |S||A| doubles (a packed row is unpacked). Borrowed: valid until the next
+  // call.
   const double* get(int32_t pair);
+  // The row of `pair` as stored (computed into doubles when not cached).
+  Row row(int32_t pair);
+  // The |A| values of block k, for k below a block index of a row this object returned.
+  const double* block(size_t k) const;
+  // factor * v for every value v of every block of the table (block k at [k |A|, (k + 1) |A|)),
+  // one multiplication each, covering every block index of the rows returned so far. Kept by this
+  // object: extended as the table grows, recomputed when the factor changes. Borrowed: valid
+  // until the next call.
+  const double* scaled_blocks(double factor);
   void compute(int32_t pair, double* out);
   void build_all();
   size_t num_pairs() const { return views_.size(); }
-  // Rows cached in the (shared) table.
+  // Rows cached in the (shared) table, of which packed.
   size_t cached_rows() const;
+  size_t packed_rows() const;
+  // Distinct blocks in the shared table.
+  size_t distinct_blocks() const;
+  // Bytes of the shared table counted against the budget (see above).
+  size_t table_bytes() const;
+  // Bytes held: the shared table, its two row pointers per pair, and this object's own (pair views,
+  // scratch row, scaled blocks).
   size_t memory_bytes() const;
 
  private:
@@ -215,8 +254,14 @@ class SimilarityRows {
   size_t budget_;
   std::vector<PairView> views_;
   std::vector<double> scratch_;
+  std::vector<uint16_t> indices_;  // scratch for packing
+  std::vector<double> scaled_;
+  size_t scaled_count_ = 0;  // blocks in scaled_
+  double scale_ = 0.0;
   struct Shared;
   std::shared_ptr<Shared> shared_;  // index mode
+  bool build(size_t pair, Row& out);
+  bool store(size_t pair, Row& out);
   static std::mutex& registry_mutex();
   static std::vector<std::shared_ptr<Shared>>& registry();
   static void prune_registry();  // under registry_mutex()
