@@ -140,7 +140,9 @@ class QLSmoothAction final : public PropagatingAgent {
 // QSLearning: Q(u,b) += alpha * sigma(s,a,u,b) * (y - Q(u,b)) for every pair (sigma(s,a,s,a) = 1,
 // so this contains the Q-learning update; pairs with sigma = 0 are unchanged). One dense,
 // vectorised pass over the table per step with the row of similarities of (s, a) (SimilarityRows:
-// cached per visited pair within the cache budget, |S||A| * 8 bytes a row).
+// cached per visited pair within the cache budget; a row packed as |S| indices of blocks of |A|
+// values when they repeat, as on a grid, the pass then reading alpha * sigma from the agent's
+// scaled copy of the blocks; else |S||A| doubles). Both give the same table bit for bit.
 class QSLearning final : public PropagatingAgent {
  public:
   QSLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
