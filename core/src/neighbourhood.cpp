@@ -584,58 +584,68 @@ bool SimilarityRows::store(size_t pair, Row& out) {
   const size_t allowed = (packed_rows + 2) * dense_bytes;
   const size_t packed_bytes = (packed_rows + 1) * ns * sizeof(uint16_t) + before * block_entry;
   size_t count = before;
+  // Drops the tentative blocks (and their chunks past the published ones).
+  const auto roll_back = [&] {
+    for (size_t k = before; k < count; ++k) {
+      const uint64_t h = block_hash(t.block(k), na);
+      for (auto [it, end] = t.intern.equal_range(h); it != end; ++it) {
+        if (it->second == k) {
+          t.intern.erase(it);
+          break;
+        }
+      }
+    }
+    for (size_t c = (before + Shared::kChunk - 1) / Shared::kChunk;
+         c < kMaxBlocks / Shared::kChunk && t.chunks[c]; ++c)
+      t.chunks[c].reset();
+  };
   bool fits = true;
-  indices_.resize(ns);
-  for (size_t u = 0; u < ns && fits; ++u) {
-    const double* v = scratch_.data() + u * na;
-    const uint64_t h = block_hash(v, na);
-    size_t k = count;
-    for (auto [it, end] = t.intern.equal_range(h); it != end; ++it) {
-      if (std::memcmp(t.block(it->second), v, na * sizeof(double)) == 0) {
-        k = it->second;
-        break;
+  std::unique_ptr<uint16_t[]> packed;
+  try {
+    indices_.resize(ns);
+    for (size_t u = 0; u < ns && fits; ++u) {
+      const double* v = scratch_.data() + u * na;
+      const uint64_t h = block_hash(v, na);
+      size_t k = count;
+      for (auto [it, end] = t.intern.equal_range(h); it != end; ++it) {
+        if (std::memcmp(t.block(it->second), v, na * sizeof(double)) == 0) {
+          k = it->second;
+          break;
+        }
       }
-    }
-    if (k == count) {  // a new block
-      const size_t grown = ns * sizeof(uint16_t) + t.block_bytes(count + 1) - t.block_bytes(before);
-      if (count == kMaxBlocks || packed_bytes + (count + 1 - before) * block_entry > allowed ||
-          used + grown > t.budget) {
-        fits = false;
-        break;
+      if (k == count) {  // a new block
+        const size_t grown =
+            ns * sizeof(uint16_t) + t.block_bytes(count + 1) - t.block_bytes(before);
+        if (count == kMaxBlocks || packed_bytes + (count + 1 - before) * block_entry > allowed ||
+            used + grown > t.budget) {
+          fits = false;
+          break;
+        }
+        std::unique_ptr<double[]>& chunk = t.chunks[count / Shared::kChunk];
+        if (!chunk) chunk.reset(new double[Shared::kChunk * na]);
+        std::memcpy(t.block(count), v, na * sizeof(double));
+        t.intern.emplace(h, static_cast<uint32_t>(count));
+        ++count;
       }
-      std::unique_ptr<double[]>& chunk = t.chunks[count / Shared::kChunk];
-      if (!chunk) chunk.reset(new double[Shared::kChunk * na]);
-      std::memcpy(t.block(count), v, na * sizeof(double));
-      t.intern.emplace(h, static_cast<uint32_t>(count));
-      ++count;
+      indices_[u] = static_cast<uint16_t>(k);
     }
-    indices_[u] = static_cast<uint16_t>(k);
+    if (fits) packed.reset(new uint16_t[ns]);
+  } catch (...) {  // out of memory: the table as it was
+    roll_back();
+    throw;
   }
   if (fits) {
-    std::unique_ptr<uint16_t[]> row(new uint16_t[ns]);
-    std::memcpy(row.get(), indices_.data(), ns * sizeof(uint16_t));
+    std::memcpy(packed.get(), indices_.data(), ns * sizeof(uint16_t));
     t.bytes.store(used + ns * sizeof(uint16_t) + t.block_bytes(count) - t.block_bytes(before),
                   std::memory_order_relaxed);
     t.blocks.store(count, std::memory_order_release);
-    out = {nullptr, row.get()};
-    t.packed[pair].store(row.release(), std::memory_order_release);
+    out = {nullptr, packed.get()};
+    t.packed[pair].store(packed.release(), std::memory_order_release);
     t.packed_rows.fetch_add(1, std::memory_order_relaxed);
     t.cached_rows.fetch_add(1, std::memory_order_relaxed);
     return true;
   }
-  // Roll the tentative blocks back (their chunks past the published ones too).
-  for (size_t k = before; k < count; ++k) {
-    const uint64_t h = block_hash(t.block(k), na);
-    for (auto [it, end] = t.intern.equal_range(h); it != end; ++it) {
-      if (it->second == k) {
-        t.intern.erase(it);
-        break;
-      }
-    }
-  }
-  for (size_t c = (before + Shared::kChunk - 1) / Shared::kChunk;
-       c < kMaxBlocks / Shared::kChunk && t.chunks[c]; ++c)
-    t.chunks[c].reset();
+  roll_back();
   if (used + dense_bytes > t.budget) return false;
   std::unique_ptr<double[]> row(new double[views_.size()]);
   std::memcpy(row.get(), scratch_.data(), dense_bytes);
