@@ -37,6 +37,12 @@ set(XSQ_WARNINGS -Wall -Wextra)
 if(XSQ_WERROR)
   list(APPEND XSQ_WARNINGS -Werror)
 endif()
+# Every number the library computes is the same on every machine and with any -march: no
+# multiply-add is contracted into an FMA (g++ contracts by default in C++ mode whenever the target
+# has FMA, e.g. with -march=native; an FMA rounds once where a multiply and an add round twice).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
 if(XSQ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

@@ -23,10 +23,10 @@ constexpr const char* kName = "qs";
 
 // q[i] += alpha * sigma[i] * (y - q[i]) for i < n, in that order of operations (Eigen's array
 // expression of before, as a plain loop), compiled for AVX2 and for the baseline, the one the
-// processor runs chosen at load time. Neither target has FMA, so no multiply-add is contracted
-// (g++ contracts in C++ whenever the target has FMA, -ffp-contract=fast, even with -std=c++17:
-// an "avx512f" or "fma" clone would change the values) and every path gives the same values bit
-// for bit.
+// processor runs chosen at load time. No multiply-add is contracted (the build passes
+// -ffp-contract=off: g++'s C++ default contracts whenever the target has FMA, even with
+// -std=c++17; neither clone's target has FMA anyway), so every path gives the same values bit for
+// bit.
 XSQ_CLONES_AVX2 void dense_update(double* __restrict q, const double* __restrict sigma, size_t n,
                                   double alpha, double y) {
   for (size_t i = 0; i < n; ++i) q[i] += alpha * sigma[i] * (y - q[i]);
