@@ -290,8 +290,10 @@ GridWorld::GridWorld(GridMap base, GridOptions options)
                                          ") is not a start cell 'S'");
   }
   bool have_goal = false;
+  int64_t open_cells = 0;  // base cells that are states
   for (size_t i = 0; i < b.cells.size(); ++i) {
     const char ch = static_cast<char>(b.cells[i]);
+    open_cells += ch != static_cast<char>(Cell::Obstacle) && ch != static_cast<char>(Cell::Cliff);
     if (!valid_cell(ch)) {
       fail(ErrorCode::InvalidArgument, "GridWorld: base map cell (" + std::to_string(i / b.cols) +
                                            ", " + std::to_string(i % b.cols) +
@@ -322,6 +324,8 @@ GridWorld::GridWorld(GridMap base, GridOptions options)
   const int32_t start_r = static_cast<int32_t>(c * b.start_row + (c - 1) / 2);
   const int32_t start_c = static_cast<int32_t>(c * b.start_col + (c - 1) / 2);
   cell_state_.assign(static_cast<size_t>(fr * fc), -1);
+  state_cells_.reserve(static_cast<size_t>(open_cells * c * c));  // no copies while growing
+  goal_.reserve(state_cells_.capacity());
   for (int32_t r = 0; r < rows_; ++r) {
     for (int32_t col = 0; col < cols_; ++col) {
       const Cell cell = b.at(r / o.cell_size, col / o.cell_size);

@@ -58,7 +58,13 @@ constexpr int64_t kMaxCells = (int64_t{1} << kBitsPerDim) - 1;
 constexpr double kRelativeSlack = 1e-9;
 }  // namespace
 
-StateGrid::StateGrid(const Matrix& features, double cell) : x_(features) {
+StateGrid::StateGrid(const Matrix& features, double cell)
+    : StateGrid(std::make_shared<const Matrix>(features), cell) {}
+
+StateGrid::StateGrid(std::shared_ptr<const Matrix> shared, double cell, double rows_per_cell)
+    : x_(std::move(shared)) {
+  if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateGrid: the features are null");
+  const Matrix& features = *x_;
   const Eigen::Index n = features.rows(), d = features.cols();
   double max_abs = 0.0;
   std::vector<std::pair<double, int>> extents;
@@ -79,6 +85,13 @@ StateGrid::StateGrid(const Matrix& features, double cell) : x_(features) {
   if (extents.size() > static_cast<size_t>(kMaxDims)) extents.resize(kMaxDims);
   if (std::isfinite(cell) && cell > 0.0 && !extents.empty()) {
     cell_ = std::max(cell, extents.front().first / static_cast<double>(kMaxCells - 1));
+    if (rows_per_cell > 0.0 && n > 0) {  // at most about n / rows_per_cell cells in the box
+      double volume = 1.0;
+      for (const auto& e : extents) volume *= e.first;
+      const double side = std::pow(volume * rows_per_cell / static_cast<double>(n),
+                                   1.0 / static_cast<double>(extents.size()));
+      if (std::isfinite(side)) cell_ = std::max(cell_, side);
+    }
     for (const auto& e : extents) {
       dims_.push_back(e.second);
       origin_.push_back(features.col(e.second).minCoeff());
@@ -86,25 +99,110 @@ StateGrid::StateGrid(const Matrix& features, double cell) : x_(features) {
     }
   }
   // Sort rows by cell key (then id) and record the non-empty cells.
-  std::vector<uint64_t> row_key(static_cast<size_t>(n), 0);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    int64_t c[kMaxDims] = {0, 0, 0};
-    for (size_t k = 0; k < dims_.size(); ++k) {
+  const size_t m = dims_.size();
+  const auto cell_of = [&](Eigen::Index i, int64_t* c) {
+    for (size_t k = 0; k < m; ++k) {
       const auto v = static_cast<int64_t>(std::floor((features(i, dims_[k]) - origin_[k]) / cell_));
       c[k] = std::min(std::max<int64_t>(v, 0), ncells_[k] - 1);
     }
-    row_key[static_cast<size_t>(i)] = key_of(c);
-  }
+  };
   order_.resize(static_cast<size_t>(n));
-  std::iota(order_.begin(), order_.end(), 0);
-  std::stable_sort(order_.begin(), order_.end(), [&](int32_t a, int32_t b) {
-    return row_key[static_cast<size_t>(a)] < row_key[static_cast<size_t>(b)];
-  });
-  for (size_t i = 0; i < order_.size(); ++i) {
-    const uint64_t k = row_key[static_cast<size_t>(order_[i])];
-    if (keys_.empty() || keys_.back() != k) {
-      keys_.push_back(k);
-      begin_.push_back(static_cast<uint32_t>(i));
+  // Counting sorts when their arrays stay small: one over the dense cell index c0 + n0 (c1 + n1 c2)
+  // (which orders cells as their keys do) when the box has few cells, else one per coordinate
+  // (c0, then c1, then c2: stable, so the last decides first). Rows enter in id order, so ties stay
+  // by id: the order of the key sort below, without a key per row.
+  const double limit = 2.0 * static_cast<double>(n) + 1024.0;
+  double dense = 1.0;
+  bool radix = true;
+  for (size_t k = 0; k < m; ++k) {
+    dense *= static_cast<double>(ncells_[k]);
+    radix = radix && static_cast<double>(ncells_[k]) <= limit;
+  }
+  if (radix) {
+    const bool one = dense <= limit;
+    const size_t passes = one ? std::min<size_t>(m, 1) : m;
+    const auto digit = [&](int32_t i, size_t pass) {
+      int64_t c[kMaxDims] = {0, 0, 0};
+      cell_of(i, c);
+      if (!one) return static_cast<size_t>(c[pass]);
+      int64_t index = 0;
+      for (size_t k = m; k-- > 0;) index = index * ncells_[k] + c[k];
+      return static_cast<size_t>(index);
+    };
+    std::vector<int32_t> from;
+    std::vector<uint32_t> start;
+    if (passes == 0) std::iota(order_.begin(), order_.end(), 0);
+    for (size_t pass = 0; pass < passes; ++pass) {
+      if (pass > 0) from.swap(order_), order_.resize(static_cast<size_t>(n));
+      // pass 0 reads the rows in id order, the next ones the previous pass's order
+      const auto row = [&](size_t j) { return pass == 0 ? static_cast<int32_t>(j) : from[j]; };
+      start.assign((one ? static_cast<size_t>(dense) : static_cast<size_t>(ncells_[pass])) + 1, 0);
+      for (size_t j = 0; j < order_.size(); ++j) ++start[digit(row(j), pass) + 1];
+      for (size_t j = 1; j < start.size(); ++j) start[j] += start[j - 1];
+      for (size_t j = 0; j < order_.size(); ++j) {
+        const int32_t i = row(j);
+        order_[start[digit(i, pass)]++] = i;
+      }
+    }
+    // The non-empty cells (counted first so that the arrays are allocated once): from the counts
+    // (start[j] is now the end of cell j) after the dense pass, else from the rows' keys.
+    if (one && passes == 1) {
+      size_t occupied = 0;
+      for (size_t j = 0; j + 1 < start.size(); ++j) occupied += start[j] != (j ? start[j - 1] : 0);
+      keys_.reserve(occupied);
+      begin_.reserve(occupied + 1);
+      for (size_t j = 0; j + 1 < start.size(); ++j) {
+        const uint32_t first = j ? start[j - 1] : 0;
+        if (start[j] == first) continue;
+        int64_t c[kMaxDims] = {0, 0, 0};
+        size_t rest = j;
+        for (size_t k = 0; k < m; ++k) {
+          c[k] = static_cast<int64_t>(rest % static_cast<size_t>(ncells_[k]));
+          rest /= static_cast<size_t>(ncells_[k]);
+        }
+        keys_.push_back(key_of(c));
+        begin_.push_back(first);
+      }
+    } else {
+      const auto key_at = [&](size_t i) {
+        int64_t c[kMaxDims] = {0, 0, 0};
+        cell_of(order_[i], c);
+        return key_of(c);
+      };
+      size_t occupied = 0;
+      uint64_t last = 0;
+      for (size_t i = 0; i < order_.size(); ++i) {
+        const uint64_t key = key_at(i);
+        occupied += i == 0 || key != last;
+        last = key;
+      }
+      keys_.reserve(occupied);
+      begin_.reserve(occupied + 1);
+      for (size_t i = 0; i < order_.size(); ++i) {
+        const uint64_t key = key_at(i);
+        if (keys_.empty() || keys_.back() != key) {
+          keys_.push_back(key);
+          begin_.push_back(static_cast<uint32_t>(i));
+        }
+      }
+    }
+  } else {
+    std::vector<uint64_t> row_key(static_cast<size_t>(n), 0);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      int64_t c[kMaxDims] = {0, 0, 0};
+      cell_of(i, c);
+      row_key[static_cast<size_t>(i)] = key_of(c);
+    }
+    std::iota(order_.begin(), order_.end(), 0);
+    std::stable_sort(order_.begin(), order_.end(), [&](int32_t a, int32_t b) {
+      return row_key[static_cast<size_t>(a)] < row_key[static_cast<size_t>(b)];
+    });
+    for (size_t i = 0; i < order_.size(); ++i) {
+      const uint64_t k = row_key[static_cast<size_t>(order_[i])];
+      if (keys_.empty() || keys_.back() != k) {
+        keys_.push_back(k);
+        begin_.push_back(static_cast<uint32_t>(i));
+      }
     }
   }
   begin_.push_back(static_cast<uint32_t>(order_.size()));
@@ -118,7 +216,7 @@ uint64_t StateGrid::key_of(const int64_t* c) const {
 }
 
 void StateGrid::query(int32_t row, double radius, std::vector<int32_t>& out) const {
-  const Matrix& x = x_;
+  const Matrix& x = *x_;
   const auto n = static_cast<int32_t>(x.rows());
   const auto d = static_cast<size_t>(x.cols());
   if (!std::isfinite(radius)) {
@@ -172,8 +270,12 @@ void StateGrid::query(int32_t row, double radius, std::vector<int32_t>& out) con
 }
 
 size_t StateGrid::memory_bytes() const {
-  return static_cast<size_t>(x_.size()) * sizeof(double) + keys_.capacity() * sizeof(uint64_t) +
-         begin_.capacity() * sizeof(uint32_t) + order_.capacity() * sizeof(int32_t);
+  return static_cast<size_t>(x_->size()) * sizeof(double) + index_bytes();
+}
+
+size_t StateGrid::index_bytes() const {
+  return keys_.capacity() * sizeof(uint64_t) + begin_.capacity() * sizeof(uint32_t) +
+         order_.capacity() * sizeof(int32_t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -199,26 +301,25 @@ constexpr size_t kEntryBytes = sizeof(int32_t) + sizeof(double);
 PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
                                        std::shared_ptr<const Similarity> similarity,
                                        NeighbourMode mode, double lowest, size_t cache_bytes)
-    : xs_(state_features),
-      ms_(action_features),
-      f_(std::move(similarity)),
-      mode_(mode),
-      budget_(cache_bytes) {
-  check_sizes(xs_, ms_, f_.get());
+    : ms_(action_features), f_(std::move(similarity)), mode_(mode), budget_(cache_bytes) {
+  check_sizes(state_features, ms_, f_.get());
+  xs_ = std::make_shared<const Matrix>(state_features);
   if (mode_ == NeighbourMode::Index) {
-    const size_t pairs = static_cast<size_t>(xs_.rows()) * static_cast<size_t>(ms_.rows());
-    headers_.assign(pairs, kNone);
-    levels_.assign(pairs, 0.0);
+    const size_t pairs = static_cast<size_t>(xs_->rows()) * static_cast<size_t>(ms_.rows());
+    headers_.allocate(pairs);  // 0: ~kNone, not cached
+    levels_.allocate(pairs);   // 0.0 bits
     if (f_->has_radius()) {
       const double r = f_->radius(lowest);
-      if (std::isfinite(r) && r >= 0.0) grid_ = std::make_unique<StateGrid>(xs_, r);
+      // Cells smaller than the rows' spacing would only make the index bigger (results do not
+      // depend on the cell: a search keeps the exact ball, and lists are sorted by value and id).
+      if (std::isfinite(r) && r >= 0.0) grid_ = std::make_unique<StateGrid>(xs_, r, 4.0);
     }
   }
 }
 
 PairView PairNeighbourhoods::view(int32_t pair) const {
   const int32_t na = num_actions();
-  return make_view(xs_, ms_, pair / na, pair % na);
+  return make_view(*xs_, ms_, pair / na, pair % na);
 }
 
 const std::vector<PairView>& PairNeighbourhoods::all_views() {
@@ -226,7 +327,7 @@ const std::vector<PairView>& PairNeighbourhoods::all_views() {
     const int32_t ns = num_states(), na = num_actions();
     all_views_.reserve(static_cast<size_t>(ns) * static_cast<size_t>(na));
     for (int32_t u = 0; u < ns; ++u)
-      for (int32_t b = 0; b < na; ++b) all_views_.push_back(make_view(xs_, ms_, u, b));
+      for (int32_t b = 0; b < na; ++b) all_views_.push_back(make_view(*xs_, ms_, u, b));
   }
   return all_views_;
 }
@@ -293,15 +394,20 @@ void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>
   }
   const int32_t na = num_actions();
   const int32_t s = pair / na;
-  states_.clear();
-  grid_->query(s, r, states_);
+  if (s != states_row_ || !(r == states_radius_)) {  // the pairs of one state share the query
+    states_row_ = -1;
+    states_.clear();
+    grid_->query(s, r, states_);
+    states_row_ = s;
+    states_radius_ = r;
+  }
   const size_t n = states_.size() * static_cast<size_t>(na);
   batch_.resize(n);
   batch_ids_.resize(n);
-  const auto ds = static_cast<size_t>(xs_.cols()), da = static_cast<size_t>(ms_.cols());
+  const auto ds = static_cast<size_t>(xs_->cols()), da = static_cast<size_t>(ms_.cols());
   size_t k = 0;
   for (const int32_t u : states_) {
-    const double* x = xs_.row(u).data();
+    const double* x = xs_->row(u).data();
     for (int32_t b = 0; b < na; ++b) {
       const int32_t q = u * na + b;
       if (q == pair) continue;
@@ -358,7 +464,7 @@ bool PairNeighbourhoods::store(int32_t pair, double level) {
     intern_.emplace(key, begin);
     ++distinct_lists_;
   }
-  headers_[static_cast<size_t>(pair)] = begin << 24 | n;
+  headers_[static_cast<size_t>(pair)] = ~(begin << 24 | n);
   levels_[static_cast<size_t>(pair)] = level;
   max_level_ = std::max(max_level_, level);
   ++cached_pairs_;
@@ -373,7 +479,7 @@ NeighbourList PairNeighbourhoods::get(int32_t pair, double level, double walk) {
   }
   check_id(pair, int64_t{num_states()} * num_actions(), "pair");
   const auto p = static_cast<size_t>(pair);
-  const uint64_t h = headers_[p];
+  const uint64_t h = ~headers_[p];
   if (h != kNone && (level >= max_level_ || levels_[p] <= level)) {
     const uint64_t begin = h >> 24;
     const auto count = static_cast<uint32_t>(h & ((uint64_t{1} << 24) - 1));
@@ -390,7 +496,7 @@ NeighbourList PairNeighbourhoods::get(int32_t pair, double level, double walk) {
   search(pair, level, out_ids_, out_sims_);
   for (auto& id : out_ids_) id -= pair;
   if (h == kNone && store(pair, level)) {
-    const uint64_t begin = headers_[p] >> 24;
+    const uint64_t begin = ~headers_[p] >> 24;
     return {offs_.data() + begin, sims_.data() + begin, out_ids_.size(), pair};
   }
   return {out_ids_.data(), out_sims_.data(), out_ids_.size(), pair};
@@ -401,14 +507,16 @@ void PairNeighbourhoods::build_all(double level) {
   const int32_t n = num_states() * num_actions();
   for (int32_t p = 0; p < n; ++p) {
     get(p, level);
-    if (headers_[static_cast<size_t>(p)] == kNone) break;  // the budget is exhausted
+    if (headers_[static_cast<size_t>(p)] == ~kNone) break;  // the budget is exhausted
   }
 }
 
 size_t PairNeighbourhoods::memory_bytes() const {
   return offs_.capacity() * sizeof(int32_t) + sims_.capacity() * sizeof(double) +
-         distinct_lists_ * kInternBytes + headers_.capacity() * sizeof(uint64_t) +
-         levels_.capacity() * sizeof(double) + (grid_ ? grid_->memory_bytes() : 0);
+         distinct_lists_ * kInternBytes + headers_.size * sizeof(uint64_t) +
+         levels_.size * sizeof(double) +
+         static_cast<size_t>(xs_->size() + ms_.size()) * sizeof(double) +
+         (grid_ ? grid_->index_bytes() : 0);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -111,11 +111,16 @@ TEST(StateGrid, QueriesContainTheExactBallInAnyDimension) {
     x.row(7) = x.row(8);  // a duplicate
     for (const double cell : {0.05, 0.3, 1e-12, 5.0}) {
       StateGrid grid(x, cell);
+      // Shared features, cells raised to hold about 4 rows: the same rows (PairNeighbourhoods').
+      const StateGrid coarse(std::make_shared<const Matrix>(x), cell, 4.0);
       for (const double r : {0.0, 1e-3, 0.05, 0.3, 2.0}) {
         for (int32_t row = 0; row < 300; row += 13) {
-          std::vector<int32_t> got;
+          std::vector<int32_t> got, got_coarse;
           grid.query(row, r, got);
+          coarse.query(row, r, got_coarse);
           std::sort(got.begin(), got.end());
+          std::sort(got_coarse.begin(), got_coarse.end());
+          EXPECT_EQ(got_coarse, got) << "d=" << d << " cell=" << cell << " r=" << r;
           EXPECT_TRUE(std::adjacent_find(got.begin(), got.end()) == got.end());
           const std::vector<int32_t> want = brute_ball(x, row, r);
           EXPECT_TRUE(std::includes(got.begin(), got.end(), want.begin(), want.end()))
@@ -137,6 +142,7 @@ TEST(StateGrid, DegenerateFeatures) {
   std::vector<int32_t> out;
   g.query(2, 0.0, out);
   EXPECT_EQ(out.size(), 5u);  // identical features are all at distance 0
+  EXPECT_THROW(StateGrid(std::shared_ptr<const Matrix>(), 0.1), Error);
   Matrix empty_cols(4, 0);
   StateGrid g0(empty_cols, 0.1);
   out.clear();

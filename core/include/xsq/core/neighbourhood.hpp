@@ -33,9 +33,11 @@
 // a regular map with exactly representable feature differences, e.g. `cells` features, nearly every
 // interior pair of an action shares one list). Memory: 12 bytes per stored neighbour (int32 offset
 // + double similarity) plus about 40 bytes per distinct list for the intern table, within the
-// budget; plus 16 bytes per pair of headers allocated at construction (|S||A| * 16 bytes: 8 read on
-// every step, 8 only when building), plus the grid (a copy of the state features and 12 bytes per
-// state). A list of 2^24 entries or more is never cached. Past the budget, neighbourhoods of pairs
+// budget; plus 16 bytes per pair of headers allocated zero-filled at construction (|S||A| * 16
+// bytes: 8 read on every step, 8 only when building; a page becomes resident when a pair on it is
+// first cached), plus one copy of the state and action features (8 * (|S| d_s + |A| d_a) bytes,
+// shared with the grid) and the grid's index (4 bytes per state and 12 per non-empty cell). A list
+// of 2^24 entries or more is never cached. Past the budget, neighbourhoods of pairs
 // not cached are recomputed through the index on every visit (same values, slower). A cached list
 // built at level L serves requests at every level >= L; a request below L is recomputed (not
 // cached again).
@@ -48,9 +50,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <string>
+#include <type_traits>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -70,24 +75,30 @@ NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& k
 // choice for the norms of docs/algorithms.md; summed in coordinate order, then one sqrt).
 double euclidean_distance(const double* a, const double* b, size_t n);
 
-// Radius queries over the rows of a feature matrix (see the file comment). Holds a copy of the
-// features (8 * |S| * d_s bytes) besides 12 bytes per row of cell index.
+// Radius queries over the rows of a feature matrix (see the file comment). Holds the features
+// (8 * |S| * d_s bytes: a copy, or shared with its owner) besides about 4 bytes per row and 12 per
+// non-empty cell of index.
 class StateGrid {
  public:
   // `cell` is the side of a grid cell (the radius queries will mostly use); it is raised where
   // needed to keep at most 2^20 cells per coordinate. A non-finite or non-positive cell makes a
-  // single cell.
+  // single cell. The first form copies the features, the second shares them (not null) and, when
+  // rows_per_cell > 0, raises the cell so that the box of the projected coordinates holds at most
+  // about |S| / rows_per_cell cells (queries return the same rows whatever the cell).
   StateGrid(const Matrix& features, double cell);
+  StateGrid(std::shared_ptr<const Matrix> features, double cell, double rows_per_cell = 0.0);
   // Appends to `out` (which is not cleared) every row u with ||x(u) - x(query)|| <= radius
   // (inflated as in the file comment), the query row itself included, in no particular order. A
   // radius that is not finite returns every row.
   void query(int32_t row, double radius, std::vector<int32_t>& out) const;
+  // Bytes held: the features (counted even when shared) and the index; index_bytes(): the index.
   size_t memory_bytes() const;
+  size_t index_bytes() const;
 
  private:
-  Matrix x_;                    // a copy, so that the grid may be moved with its owner
-  std::vector<int> dims_;       // projected coordinates, at most 3
-  std::vector<double> origin_;  // per projected coordinate: its minimum
+  std::shared_ptr<const Matrix> x_;  // owned or shared, so that the grid may move with its owner
+  std::vector<int> dims_;            // projected coordinates, at most 3
+  std::vector<double> origin_;       // per projected coordinate: its minimum
   std::vector<int64_t> ncells_;
   double cell_ = 0.0;
   double abs_eps_ = 0.0;
@@ -131,13 +142,14 @@ class PairNeighbourhoods {
   NeighbourMode mode() const { return mode_; }
   // True when searches use the radius bound.
   bool uses_radius() const { return grid_ != nullptr; }
-  int32_t num_states() const { return static_cast<int32_t>(xs_.rows()); }
+  int32_t num_states() const { return static_cast<int32_t>(xs_->rows()); }
   int32_t num_actions() const { return static_cast<int32_t>(ms_.rows()); }
   size_t cached_pairs() const { return cached_pairs_; }
   // Entries stored (shared lists once) and lists stored.
   size_t cached_entries() const { return offs_.size(); }
   size_t distinct_lists() const { return distinct_lists_; }
-  // Bytes held: arena, headers and grid.
+  // Bytes held: arena, intern table, headers (allocated, zeroed pages are only made resident
+  // when written), the feature copies and the grid's index.
   size_t memory_bytes() const;
   // Similarity evaluations done so far (by searches and scans).
   uint64_t evaluations() const { return evaluations_; }
@@ -148,17 +160,37 @@ class PairNeighbourhoods {
   const std::vector<PairView>& all_views();
   PairView view(int32_t pair) const;
 
-  Matrix xs_, ms_;
+  // Zero-filled by calloc, so that the pages of a large table are made resident only when first
+  // written (an agent on 10^6 states is created without touching its 128 MB of headers).
+  template <class T>
+  struct ZeroedArray {
+    static_assert(std::is_trivially_copyable<T>::value, "calloc'd elements must be trivial");
+    struct Free {
+      void operator()(T* p) const { std::free(p); }
+    };
+    std::unique_ptr<T[], Free> data;
+    size_t size = 0;
+    void allocate(size_t n) {
+      data.reset(static_cast<T*>(std::calloc(n, sizeof(T))));
+      if (data == nullptr && n > 0) throw std::bad_alloc();
+      size = n;
+    }
+    T& operator[](size_t i) const { return data[i]; }
+  };
+
+  std::shared_ptr<const Matrix> xs_;  // shared with the grid
+  Matrix ms_;
   std::shared_ptr<const Similarity> f_;
   NeighbourMode mode_;
   size_t budget_;
   std::unique_ptr<StateGrid> grid_;
-  // cache: per pair one 8-byte header, begin (40 bits) | count (24 bits), kNone when not cached;
-  // the level each list was built at is read only when a request is below max_level_ (never, when
-  // the levels asked do not decrease, as an agent's do).
+  // cache: per pair one 8-byte header, stored complemented: ~(begin (40 bits) | count (24 bits)),
+  // 0 (kNone once complemented) when not cached; the level each list was built at (0.0 until it
+  // is) is read only when a request is below max_level_ (never, when the levels asked do not
+  // decrease, as an agent's do).
   static constexpr uint64_t kNone = ~uint64_t{0};
-  std::vector<uint64_t> headers_;
-  std::vector<double> levels_;
+  ZeroedArray<uint64_t> headers_;
+  ZeroedArray<double> levels_;
   double max_level_ = -1.0;
   std::vector<int32_t> offs_;
   std::vector<double> sims_;
@@ -171,7 +203,9 @@ class PairNeighbourhoods {
   std::vector<PairView> batch_;
   std::vector<int32_t> batch_ids_;
   std::vector<double> values_;
-  std::vector<int32_t> states_;
+  std::vector<int32_t> states_;  // the grid's answer for states_row_ at states_radius_
+  int32_t states_row_ = -1;
+  double states_radius_ = 0.0;
   std::vector<std::pair<double, int32_t>> sorted_;
   std::vector<int32_t> out_ids_;
   std::vector<double> out_sims_;
