@@ -23,6 +23,9 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <map>
 #include <memory>
 #include <string>
@@ -197,18 +200,29 @@ void BM_XsqStep(benchmark::State& state) {
       static_cast<double>(propagated) / static_cast<double>(state.iterations());
   state.counters["cache_MB"] =
       static_cast<double>(x->neighbourhoods().memory_bytes()) / (1024.0 * 1024.0);
+  // Memory per state (after the steps): the Q-table (8 |A| bytes) and the neighbourhoods
+  // (PairNeighbourhoods::memory_bytes(): stored lists, intern table, 16 |A| bytes of headers, the
+  // feature copy, the grid's index; brute: the features), not the world.
+  const double states = static_cast<double>(w.world->num_states());
+  const double q_bytes = static_cast<double>(agent->q().size()) * sizeof(double);
+  const double nb_bytes = static_cast<double>(x->neighbourhoods().memory_bytes());
+  state.counters["q_B_per_state"] = q_bytes / states;
+  state.counters["nb_B_per_state"] = nb_bytes / states;
+  state.counters["B_per_state"] = (q_bytes + nb_bytes) / states;
   state.counters["ns_per_step"] =
       benchmark::Counter(static_cast<double>(state.iterations()) * 1e-9,
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 // Warm and brute: the framework picks the number of steps. Lazy: 400,000 steps from a fresh agent
-// (builds on first visits included).
+// (builds on first visits included). Side 1000 (10^6 states, 8 M pairs): no brute force (a scan
+// of 8 M pairs a step); its warm agent's eager build takes about 30 s, once.
 BENCHMARK(BM_XsqStep)
     ->ArgsProduct({{0, 32, 100, 317}, {0, 2}})
     ->ArgNames({"side", "mode"})
     ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_XsqStep)->Args({1000, 0})->ArgNames({"side", "mode"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_XsqStep)
-    ->ArgsProduct({{0, 32, 100, 317}, {1}})
+    ->ArgsProduct({{0, 32, 100, 317, 1000}, {1}})
     ->ArgNames({"side", "mode"})
     ->Iterations(400000)
     ->Unit(benchmark::kMicrosecond);
@@ -252,6 +266,80 @@ void BM_QsStep(benchmark::State& state) {
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_QsStep)->Unit(benchmark::kMicrosecond);
+
+// ---------------------------------------------------------------------------------------------
+// Creation on open maps (registered last: they fix glibc's mmap threshold, below).
+//
+// Large blocks are given to the program as fresh pages, and a page costs when it is first written
+// (on this virtual machine about 11 us a 4 KiB page: 64 MB, 180 ms). After a large block is freed,
+// glibc raises its mmap threshold and serves later blocks from pages already written, so
+// creating the same agent again in one process would look faster than creating it once in a
+// new one. The creation benchmarks set the threshold to glibc's default (128 KiB, which also turns
+// the adjustment off) so that every iteration gets fresh pages, as a new process does.
+void fresh_pages() {
+#ifdef __GLIBC__
+  static const bool done = mallopt(M_MMAP_THRESHOLD, 128 * 1024) == 1;
+  (void)done;
+#endif
+}
+
+// BM_OpenMapWorld/side: the grid world built from a parsed open map (`cells` features).
+void BM_OpenMapWorld(benchmark::State& state) {
+  fresh_pages();
+  const auto side = static_cast<int32_t>(state.range(0));
+  std::string text;
+  for (int32_t r = 0; r < side; ++r) {
+    std::string row(static_cast<size_t>(side), '.');
+    if (r == 0) row[0] = 'S';
+    if (r == side - 1) row[static_cast<size_t>(side - 1)] = 'G';
+    text += row + "\n";
+  }
+  const xsq::GridMap map = xsq::GridMap::parse(text);
+  xsq::GridOptions o;
+  o.features = xsq::StateFeatures::Cells;
+  int32_t states = 0;
+  for (auto _ : state) {
+    xsq::GridWorld world(map, o);
+    states = world.num_states();
+    benchmark::DoNotOptimize(world.state_features().data());
+    state.PauseTiming();  // destruction not timed
+    { const xsq::GridWorld gone = std::move(world); }
+    state.ResumeTiming();
+  }
+  state.counters["states"] = states;
+}
+BENCHMARK(BM_OpenMapWorld)->Arg(32)->Arg(1000)->ArgName("side")->Unit(benchmark::kMillisecond);
+
+// BM_MakeAgent/side/config: xsq::make_agent("xsq", ...) with the default lazy build on an open
+// map; config 0: BM_XsqStep's (constant threshold 0.3, about 34 neighbours a pair), 1: the
+// library's defaults (linear threshold from 0.8: a grid of smaller cells). Destruction not timed.
+void BM_MakeAgent(benchmark::State& state) {
+  fresh_pages();
+  const Workload& w = workload(static_cast<int32_t>(state.range(0)));
+  xsq::Config c;
+  if (state.range(1) == 0) {
+    c.set("xsq.threshold", std::string("constant"));
+    c.set("xsq.delta", w.delta);
+  }
+  size_t bytes = 0;
+  for (auto _ : state) {
+    std::unique_ptr<xsq::Agent> agent = xsq::make_agent("xsq", *w.world, c, factory());
+    benchmark::DoNotOptimize(agent->q().data());
+    state.PauseTiming();
+    bytes = agent->q().size() * sizeof(double) +
+            dynamic_cast<xsq::XSQLearning&>(*agent).neighbourhoods().memory_bytes();
+    agent.reset();
+    state.ResumeTiming();
+  }
+  state.SetLabel(similarity_label());
+  state.counters["states"] = static_cast<double>(w.world->num_states());
+  state.counters["B_per_state"] =
+      static_cast<double>(bytes) / static_cast<double>(w.world->num_states());
+}
+BENCHMARK(BM_MakeAgent)
+    ->ArgsProduct({{32, 1000}, {0, 1}})
+    ->ArgNames({"side", "config"})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
