@@ -40,7 +40,10 @@ struct Table {
   std::vector<size_t> group_first;  // per (s, a), plus one
   std::vector<double> group_probability;
   std::vector<size_t> group_end;  // outcome index past the group's last
-  size_t at(int32_t s, int32_t a) const { return static_cast<size_t>(s) * na + a; }
+  std::vector<int32_t> row;       // state -> its rows' index when only some states are tabulated
+  size_t at(int32_t s, int32_t a) const {
+    return static_cast<size_t>(row.empty() ? s : row[static_cast<size_t>(s)]) * na + a;
+  }
   // The expected r + gamma v(s') of (s, a), summed group by group (equal probabilities first
   // summed, then weighted). gamma = 1 gives exactly the undiscounted backup.
   double backup(int32_t s, int32_t a, const std::vector<double>& v, double gamma) const {
@@ -78,51 +81,53 @@ std::vector<uint8_t> terminal_states(const FiniteModel& model, int32_t ns) {
   return terminal;
 }
 
+// Appends the rows of state s (every action) to t.
+void tabulate_state(Table& t, const FiniteModel& model, int32_t ns, int32_t s,
+                    std::vector<Outcome>& out) {
+  for (int32_t a = 0; a < t.na; ++a) {
+    model.outcomes(s, a, out);
+    if (out.empty())
+      bad_model("has no outcome for state " + std::to_string(s) + ", action " + std::to_string(a));
+    double total = 0.0;
+    for (const auto& o : out) {
+      if (!(o.probability > 0.0) || !std::isfinite(o.probability) || !std::isfinite(o.reward))
+        bad_model("gives state " + std::to_string(s) + ", action " + std::to_string(a) +
+                  " an outcome with a probability that is not > 0 or a non-finite reward");
+      check_id(o.next_state, ns, "solve: the model's next state");
+      total += o.probability;
+    }
+    if (std::fabs(total - 1.0) > 1e-9)
+      bad_model("probabilities of state " + std::to_string(s) + ", action " + std::to_string(a) +
+                " sum to " + std::to_string(total) + ", not 1");
+    // Group by probability, in order of first appearance, keeping the listed order within.
+    std::vector<double> probs;
+    for (const auto& o : out)
+      if (std::find(probs.begin(), probs.end(), o.probability) == probs.end())
+        probs.push_back(o.probability);
+    for (double p : probs) {
+      for (const auto& o : out) {
+        if (o.probability != p) continue;
+        t.next.push_back(o.next_state);
+        t.reward.push_back(o.reward);
+        t.probability.push_back(o.probability);
+        t.terminated.push_back(o.terminated ? 1 : 0);
+      }
+      t.group_probability.push_back(p);
+      t.group_end.push_back(t.next.size());
+    }
+    t.first.push_back(t.next.size());
+    t.group_first.push_back(t.group_probability.size());
+  }
+}
+
 Table tabulate(const Environment& env, const FiniteModel& model) {
   Table t;
   const int32_t ns = env.num_states();
   t.na = env.num_actions();
   std::vector<Outcome> out;
-  std::vector<size_t> order;
   t.first.push_back(0);
   t.group_first.push_back(0);
-  for (int32_t s = 0; s < ns; ++s) {
-    for (int32_t a = 0; a < t.na; ++a) {
-      model.outcomes(s, a, out);
-      if (out.empty())
-        bad_model("has no outcome for state " + std::to_string(s) + ", action " +
-                  std::to_string(a));
-      double total = 0.0;
-      for (const auto& o : out) {
-        if (!(o.probability > 0.0) || !std::isfinite(o.probability) || !std::isfinite(o.reward))
-          bad_model("gives state " + std::to_string(s) + ", action " + std::to_string(a) +
-                    " an outcome with a probability that is not > 0 or a non-finite reward");
-        check_id(o.next_state, ns, "solve: the model's next state");
-        total += o.probability;
-      }
-      if (std::fabs(total - 1.0) > 1e-9)
-        bad_model("probabilities of state " + std::to_string(s) + ", action " + std::to_string(a) +
-                  " sum to " + std::to_string(total) + ", not 1");
-      // Group by probability, in order of first appearance, keeping the listed order within.
-      std::vector<double> probs;
-      for (const auto& o : out)
-        if (std::find(probs.begin(), probs.end(), o.probability) == probs.end())
-          probs.push_back(o.probability);
-      for (double p : probs) {
-        for (const auto& o : out) {
-          if (o.probability != p) continue;
-          t.next.push_back(o.next_state);
-          t.reward.push_back(o.reward);
-          t.probability.push_back(o.probability);
-          t.terminated.push_back(o.terminated ? 1 : 0);
-        }
-        t.group_probability.push_back(p);
-        t.group_end.push_back(t.next.size());
-      }
-      t.first.push_back(t.next.size());
-      t.group_first.push_back(t.group_probability.size());
-    }
-  }
+  for (int32_t s = 0; s < ns; ++s) tabulate_state(t, model, ns, s, out);
   return t;
 }
 
@@ -230,13 +235,58 @@ double finite_horizon_value(const Environment& env, int32_t horizon) {
   const FiniteModel* model = model_of(env, "finite_horizon_value");
   const int32_t ns = env.num_states();
   const int32_t na = env.num_actions();
-  const Table out = tabulate(env, *model);
   const std::vector<uint8_t> terminal = terminal_states(*model, ns);
 
-  // v holds V_{k-1}, v_next V_k.
+  // Only V_horizon at the start states is wanted, and V_k(s) reads V_{k-1} at the successors of s:
+  // V_k is needed only at the states within horizon - k steps of a start state. The states in
+  // breadth-first order from the start states (reach[d]: how many are within d steps), tabulated
+  // as they are reached up to horizon - 1 steps, bound each sweep to those (on a 1000 x 1000 open
+  // map and 200 steps, 40,000 states instead of 10^6; the model of the others is not read).
+  Table out;
+  out.na = na;
+  out.first.push_back(0);
+  out.group_first.push_back(0);
+  out.row.assign(static_cast<size_t>(ns), -1);
+  std::vector<int32_t> order;
+  std::vector<size_t> reach;
+  {
+    std::vector<uint8_t> seen(static_cast<size_t>(ns), 0);
+    for (const auto& st : model->start_distribution()) {
+      check_id(st.state, ns, "finite_horizon_value: the model's start state");
+      if (seen[static_cast<size_t>(st.state)]) continue;
+      seen[static_cast<size_t>(st.state)] = 1;
+      order.push_back(st.state);
+    }
+    std::vector<Outcome> scratch;
+    size_t level_begin = 0;
+    for (int32_t d = 0; d <= horizon && level_begin < order.size(); ++d) {
+      const size_t level_end = order.size();
+      reach.push_back(level_end);
+      if (d == horizon) break;  // states at the horizon are read (V_0 = 0), never backed up
+      for (size_t i = level_begin; i < level_end; ++i) {
+        const int32_t s = order[i];
+        out.row[static_cast<size_t>(s)] = static_cast<int32_t>(i);
+        tabulate_state(out, *model, ns, s, scratch);
+        const size_t sa = out.at(s, 0);
+        for (size_t k = out.first[sa]; k < out.first[sa + static_cast<size_t>(na)]; ++k) {
+          const auto u = static_cast<size_t>(out.next[k]);
+          if (!seen[u]) {
+            seen[u] = 1;
+            order.push_back(out.next[k]);
+          }
+        }
+      }
+      level_begin = level_end;
+    }
+  }
+  if (order.empty()) return 0.0;  // no start state
+  // v holds V_{k-1}, v_next V_k (at the states needed).
   std::vector<double> v(static_cast<size_t>(ns), 0.0), v_next(static_cast<size_t>(ns), 0.0);
   for (int32_t k = 1; k <= horizon; ++k) {
-    for (int32_t s = 0; s < ns; ++s) {
+    const auto within = static_cast<size_t>(horizon - k);
+    const size_t count = reach[std::min(within, reach.size() - 1)];
+    for (size_t i = 0; i < count; ++i) {
+      const int32_t s = order[i];
       double best = 0.0;
       if (!terminal[static_cast<size_t>(s)]) {
         for (int32_t a = 0; a < na; ++a) {
@@ -249,10 +299,8 @@ double finite_horizon_value(const Environment& env, int32_t horizon) {
     v.swap(v_next);
   }
   double value = 0.0;
-  for (const auto& st : model->start_distribution()) {
-    check_id(st.state, ns, "finite_horizon_value: the model's start state");
+  for (const auto& st : model->start_distribution())
     value += st.probability * v[static_cast<size_t>(st.state)];
-  }
   return value;
 }
 

@@ -273,3 +273,38 @@ TEST(FiniteHorizon, Arguments) {
                 .find("no exact model"),
             std::string::npos);
 }
+
+// Sweeps of every state (the definition) give the value the sweeps over the states within reach
+// of the start compute: slip, 4 or 8 actions, horizons shorter and longer than the map's size.
+TEST(FiniteHorizon, EqualsSweepsOverEveryState) {
+  const auto reference = [](const GridWorld& w, int32_t horizon) {
+    const auto ns = static_cast<size_t>(w.num_states());
+    std::vector<double> v(ns, 0.0), next(ns, 0.0);
+    std::vector<xsq::Outcome> out;
+    for (int32_t k = 1; k <= horizon; ++k) {
+      for (int32_t s = 0; s < w.num_states(); ++s) {
+        double best = -std::numeric_limits<double>::infinity();
+        for (int32_t a = 0; a < w.num_actions(); ++a) {
+          w.outcomes(s, a, out);
+          double q = 0.0;
+          for (const auto& o : out)
+            q += o.probability *
+                 (o.reward + (o.terminated ? 0.0 : v[static_cast<size_t>(o.next_state)]));
+          best = std::max(best, q);
+        }
+        next[static_cast<size_t>(s)] = w.is_terminal(s) ? 0.0 : best;
+      }
+      v.swap(next);
+    }
+    return v[static_cast<size_t>(w.start_state())];
+  };
+  for (const int32_t actions : {4, 8}) {
+    for (const double slip : {0.0, 0.2}) {
+      const GridWorld w = builtin(2, actions, slip, 200);
+      for (const int32_t horizon : {1, 3, 10, 25, 60}) {
+        EXPECT_NEAR(xsq::finite_horizon_value(w, horizon), reference(w, horizon), 1e-9)
+            << actions << " actions, slip " << slip << ", horizon " << horizon;
+      }
+    }
+  }
+}
