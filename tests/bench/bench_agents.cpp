@@ -271,15 +271,17 @@ BENCHMARK(BM_QsStep)->Unit(benchmark::kMicrosecond);
 // Creation on open maps (registered last: they fix glibc's mmap threshold, below).
 //
 // Large blocks are given to the program as fresh pages, and a page costs when it is first written
-// (on this virtual machine about 11 us a 4 KiB page: 64 MB, 180 ms). After a large block is freed,
-// glibc raises its mmap threshold and serves later blocks from pages already written, so
-// creating the same agent again in one process would look faster than creating it once in a
-// new one. The creation benchmarks set the threshold to glibc's default (128 KiB, which also turns
-// the adjustment off) so that every iteration gets fresh pages, as a new process does.
+// (on this virtual machine about 11 us a 4 KiB page: 64 MB, 180 ms). Once blocks have been freed,
+// glibc serves later ones from pages already written (and raises its mmap threshold), so creating
+// an agent again in one process (or after other benchmarks) would look faster than creating it
+// once in a new process. fresh_pages() sets the threshold to glibc's default (128 KiB, which also
+// turns the adjustment off) and returns the free pages to the system (malloc_trim), before every
+// timed creation: each one writes fresh pages, as in a new process.
 void fresh_pages() {
 #ifdef __GLIBC__
-  static const bool done = mallopt(M_MMAP_THRESHOLD, 128 * 1024) == 1;
-  (void)done;
+  static const bool fixed = mallopt(M_MMAP_THRESHOLD, 128 * 1024) == 1;
+  (void)fixed;
+  malloc_trim(0);
 #endif
 }
 
@@ -304,6 +306,7 @@ void BM_OpenMapWorld(benchmark::State& state) {
     benchmark::DoNotOptimize(world.state_features().data());
     state.PauseTiming();  // destruction not timed
     { const xsq::GridWorld gone = std::move(world); }
+    fresh_pages();
     state.ResumeTiming();
   }
   state.counters["states"] = states;
@@ -329,6 +332,7 @@ void BM_MakeAgent(benchmark::State& state) {
     bytes = agent->q().size() * sizeof(double) +
             dynamic_cast<xsq::XSQLearning&>(*agent).neighbourhoods().memory_bytes();
     agent.reset();
+    fresh_pages();
     state.ResumeTiming();
   }
   state.SetLabel(similarity_label());
