@@ -116,7 +116,8 @@ BENCHMARK(BM_ProtocolRun)
 // ---------------------------------------------------------------------------------------------
 // Per-step XSQ time: index against brute force, and its growth with the number of states.
 
-xsq::GridWorld open_map(int32_t side) {
+// An open side x side map: start top left, goal bottom right.
+std::string open_map_text(int32_t side) {
   std::string text;
   for (int32_t r = 0; r < side; ++r) {
     std::string row(static_cast<size_t>(side), '.');
@@ -124,9 +125,17 @@ xsq::GridWorld open_map(int32_t side) {
     if (r == side - 1) row[static_cast<size_t>(side - 1)] = 'G';
     text += row + "\n";
   }
+  return text;
+}
+
+xsq::GridOptions cells_features() {
   xsq::GridOptions o;
   o.features = xsq::StateFeatures::Cells;
-  return xsq::GridWorld(xsq::GridMap::parse(text), o);
+  return o;
+}
+
+xsq::GridWorld open_map(int32_t side) {
+  return xsq::GridWorld(xsq::GridMap::parse(open_map_text(side)), cells_features());
 }
 
 struct Workload {
@@ -288,17 +297,8 @@ void fresh_pages() {
 // BM_OpenMapWorld/side: the grid world built from a parsed open map (`cells` features).
 void BM_OpenMapWorld(benchmark::State& state) {
   fresh_pages();
-  const auto side = static_cast<int32_t>(state.range(0));
-  std::string text;
-  for (int32_t r = 0; r < side; ++r) {
-    std::string row(static_cast<size_t>(side), '.');
-    if (r == 0) row[0] = 'S';
-    if (r == side - 1) row[static_cast<size_t>(side - 1)] = 'G';
-    text += row + "\n";
-  }
-  const xsq::GridMap map = xsq::GridMap::parse(text);
-  xsq::GridOptions o;
-  o.features = xsq::StateFeatures::Cells;
+  const xsq::GridMap map = xsq::GridMap::parse(open_map_text(static_cast<int32_t>(state.range(0))));
+  const xsq::GridOptions o = cells_features();
   int32_t states = 0;
   for (auto _ : state) {
     xsq::GridWorld world(map, o);
