@@ -1,5 +1,7 @@
 #include "xsq/core/agent.hpp"
 
+#include "xsq/core/memory.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -17,7 +19,9 @@ Agent::Agent(int32_t num_states, int32_t num_actions, double alpha, double gamma
     : alpha_(alpha), gamma_(gamma), epsilon_(epsilon) {
   if (num_states < 1) fail(ErrorCode::OutOfRange, "the environment has no states");
   if (num_actions < 1) fail(ErrorCode::OutOfRange, "the environment has no actions");
-  q_ = QTable::Zero(num_states, num_actions);
+  q_.resize(num_states, num_actions);
+  advise_huge_pages(q_.data(), static_cast<size_t>(q_.size()) * sizeof(double));  // before writing
+  q_.setZero();
 }
 
 std::vector<std::pair<std::string, Value>> Agent::parameters() const {

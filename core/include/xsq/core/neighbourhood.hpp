@@ -62,6 +62,7 @@
 
 #include "xsq/core/environment.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/memory.hpp"
 #include "xsq/core/similarity.hpp"
 
 namespace xsq {
@@ -202,6 +203,7 @@ class PairNeighbourhoods {
     void allocate(size_t n) {
       data.reset(static_cast<T*>(std::calloc(n, sizeof(T))));
       if (data == nullptr && n > 0) throw std::bad_alloc();
+      advise_huge_pages(data.get(), n * sizeof(T));  // calloc'd pages are not written yet
       size = n;
     }
     T& operator[](size_t i) const { return data[i]; }
