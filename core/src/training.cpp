@@ -118,10 +118,12 @@ class TrainingAccess {
  public:
   static void count_step(Agent& agent) { ++agent.steps_; }
   // Agent::update without its checks, for transitions read from a model's tables (ids in range,
-  // rewards finite: tabulate() keeps no other) in the off-policy loop (no next action).
-  static void update_unchecked(Agent& agent, const Transition& t) {
+  // rewards finite: tabulate() keeps no other) in the off-policy loop (no next action). Through
+  // a final class (XSQLearning) the call is direct.
+  template <class A>
+  static void update_unchecked(A& agent, const Transition& t) {
     agent.apply(t);
-    ++agent.steps_;
+    count_step(agent);
   }
   // XSQLearning::apply_fixed, counted as a step when taken.
   static bool update_fixed(XSQLearning& agent, int32_t pair, double reward, int32_t next,
@@ -129,11 +131,6 @@ class TrainingAccess {
     if (!agent.apply_fixed(pair, reward, next, terminated)) return false;
     count_step(agent);
     return true;
-  }
-  // The same for XSQ-Learning, through its final class: a direct call.
-  static void update_unchecked(XSQLearning& agent, const Transition& t) {
-    agent.apply(t);
-    count_step(agent);
   }
 };
 

@@ -17,6 +17,8 @@ namespace xsq {
 
 namespace {
 constexpr const char* kName = "xsq";
+// run<false, ...> takes an observer it never calls (no function-local static: no guard per step).
+const PropagationObserver kNoObserver;
 }  // namespace
 
 std::string XSQLearning::algorithm() const {
@@ -243,8 +245,7 @@ void XsqPropagator::propagate(double* table, int32_t num_actions, double alpha, 
 }
 
 size_t XsqPropagator::run_target(double* table, double alpha, double y, double td) {
-  static const PropagationObserver kNone;
-  return run<false, true>(table, 0, alpha, Transition{}, n_, y, td, kNone);
+  return run<false, true>(table, 0, alpha, Transition{}, n_, y, td, kNoObserver);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -257,17 +258,12 @@ XSQLearning::XSQLearning(const Matrix& state_features, const Matrix& action_feat
     : PropagatingAgent(static_cast<int32_t>(state_features.rows()),
                        static_cast<int32_t>(action_features.rows()), alpha, gamma, epsilon),
       prop_(state_features, action_features, std::move(similarity), params, options) {
-  // When apply_fixed applies: the steps from which threshold().fixed_delta() is the threshold.
-  const ThresholdParams& tp = prop_.threshold().params();
-  fixed_from_ = std::numeric_limits<int64_t>::max();
+  // When apply_fixed applies: the target rule, from the step the threshold is fixed.
   if (prop_.params().propagation == Propagation::Target) {
-    if (tp.kind == ThresholdKind::Constant) {
-      fixed_from_ = 0;
-      fixed_delta_ = tp.delta0;
-    } else if (tp.kind == ThresholdKind::Linear) {
-      fixed_from_ = tp.steps;
-      fixed_delta_ = tp.delta_end;
-    }
+    fixed_from_ = prop_.threshold().fixed_from();
+    fixed_delta_ = prop_.threshold().fixed_delta(fixed_from_);  // 0 when never fixed
+  } else {
+    fixed_from_ = std::numeric_limits<int64_t>::max();
   }
 }
 

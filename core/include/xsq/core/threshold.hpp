@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -75,10 +76,9 @@ class ThresholdPolicy {
   // delta_t after t learning steps (td: from the current averages; t is not used; visits: the
   // threshold of a pair never visited, delta0).
   double delta(int64_t t) const {
-    // Inline: the constant threshold and a linear one after its steps (schedule(t) = delta_end).
-    if (p_.kind == ThresholdKind::Constant) return p_.delta0;
-    if (p_.kind == ThresholdKind::Linear && t >= p_.steps) return p_.delta_end;
-    return delta_general(t);
+    // Inline when fixed: the constant threshold, a linear one after its steps (delta_end).
+    const double fixed = fixed_delta(t);
+    return fixed > 0.0 ? fixed : delta_general(t);
   }
   // Whether the threshold is per pair (visits): the agent then asks delta_for_visits and
   // lowest_from_visits with the pair's visit count instead of delta and lowest_from.
@@ -91,22 +91,27 @@ class ThresholdPolicy {
   double lowest_from_visits(int64_t n) const;
   // The lowest threshold the policy can ever reach (what a neighbourhood index must cover).
   double lowest() const;
-  // The lowest threshold the policy can reach at any step >= t: delta(t) for a non-decreasing
-  // schedule (constant, rising linear or exponential), lowest() otherwise (visits: lowest(), over
-  // every pair).
-  // The threshold of every step >= t when it no longer changes: delta0 (constant) or delta_end
-  // (linear once t >= steps); 0 otherwise (the policy still moves, or it is per pair).
+  // The first step from which the threshold no longer changes: 0 (constant), `steps` (linear),
+  // INT64_MAX for the other policies (they still move, or are per pair).
+  int64_t fixed_from() const {
+    if (p_.kind == ThresholdKind::Constant) return 0;
+    if (p_.kind == ThresholdKind::Linear) return p_.steps;
+    return std::numeric_limits<int64_t>::max();
+  }
+  // The threshold of every step >= t when it no longer changes (t >= fixed_from()): delta0
+  // (constant) or delta_end (linear); 0 otherwise.
   double fixed_delta(int64_t t) const {
     if (p_.kind == ThresholdKind::Constant) return p_.delta0;
     if (p_.kind == ThresholdKind::Linear && t >= p_.steps) return p_.delta_end;
     return 0.0;
   }
+  // The lowest threshold the policy can reach at any step >= t: delta(t) for a non-decreasing
+  // schedule (constant, rising linear or exponential), lowest() otherwise (visits: lowest(), over
+  // every pair). Once the threshold is fixed, that threshold (linear falling: lowest() =
+  // delta_end too).
   double lowest_from(int64_t t) const {
-    // Inline as delta(t): constant delta0; linear after its steps delta_end (rising: schedule(t);
-    // falling: lowest()).
-    if (p_.kind == ThresholdKind::Constant) return p_.delta0;
-    if (p_.kind == ThresholdKind::Linear && t >= p_.steps) return p_.delta_end;
-    return lowest_from_general(t);
+    const double fixed = fixed_delta(t);
+    return fixed > 0.0 ? fixed : lowest_from_general(t);
   }
   // knn: the cap k on the neighbourhood; -1 (no cap) for the other policies.
   int64_t cap() const { return p_.kind == ThresholdKind::Knn ? p_.k : -1; }
