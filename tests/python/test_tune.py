@@ -360,7 +360,7 @@ def test_ctrl_c_then_the_same_command_resumes(tmp_path):
         pytest.skip("the study finished before it could be interrupted (machine too fast)")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130 and "run the same command again to resume" in err
+    assert proc.returncode == 130 and "run the same command again to resume" in err, err
     assert 2 <= len(trials(cut)[1]) < 5
     assert T.main(cmd(cut)[3:]) == 0
     assert trials(cut)[1] == trials(whole)[1]
