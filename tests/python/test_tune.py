@@ -226,6 +226,24 @@ def test_resumption_after_an_interruption_gives_the_uninterrupted_trials(tmp_pat
     assert finished(study) == whole[:2]
     assert [t.state.name for t in study.get_trials()][-1] == "FAIL"
     assert finished(run(tmp_path / "cut.db", 6).study) == whole
+    # Interrupted inside Optuna's storage (a Ctrl-C landing in trial.report's SQLite statement
+    # leaves its lock held, so telling the trial failed is refused): the interrupt is still what
+    # propagates (not the storage's error), the trial stays RUNNING, and resuming completes it.
+    def report_interrupted(self, value, step):
+        raise KeyboardInterrupt
+
+    def tell_refused(self, trial, values=None, state=None, **kw):
+        raise optuna.exceptions.StorageInternalError("database is locked (for the test)")
+
+    monkeypatch.setattr(optuna.trial.Trial, "report", report_interrupted)
+    monkeypatch.setattr(optuna.study.Study, "tell", tell_refused)
+    with pytest.raises(KeyboardInterrupt):
+        run(tmp_path / "locked.db", 6)
+    monkeypatch.undo()
+    locked = optuna.load_study(study_name="xsq-tune",
+                               storage="sqlite:///%s" % (tmp_path / "locked.db"))
+    assert [t.state.name for t in locked.get_trials()] == ["RUNNING"]
+    assert finished(run(tmp_path / "locked.db", 6).study) == whole
     # A process killed mid-trial leaves it RUNNING: the resumed study fails it and goes on.
     run(tmp_path / "kill.db", 4)
     killed = optuna.load_study(study_name="xsq-tune",
@@ -346,7 +364,10 @@ def test_ctrl_c_then_the_same_command_resumes(tmp_path):
     whole = tmp_path / "whole.db"
     assert T.main(cmd(whole)[3:]) == 0  # in this process: the same code as the command
     cut = tmp_path / "cut.db"
-    proc = subprocess.Popen(cmd(cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT's default disposition in the child: a shell's background job (nohup, `&`) starts
+    # with SIGINT ignored, and Python then installs no KeyboardInterrupt handler.
+    proc = subprocess.Popen(cmd(cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
         if cut.exists() and os.path.getsize(cut) > 0:

@@ -622,7 +622,15 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                 runs = evaluate(values, specs, seeds, algorithm, steps, eval_every, eval_episodes,
                                 executor=pool, on_seed=on_seed)
             except BaseException as e:
-                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                try:
+                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                except Exception:  # noqa: BLE001 - the storage may refuse after an interrupt
+                    # A Ctrl-C inside Optuna's storage (trial.report) can leave the interrupted
+                    # SQLite statement holding its lock, so this write fails ("database is
+                    # locked"). The trial then stays RUNNING, as after a killed process: the next
+                    # run of the command marks it failed and runs its configuration again. The
+                    # original exception is the one raised.
+                    pass
                 if isinstance(e, (_lib.XsqError, ValueError)):
                     raise TuningError("trial %d (%s) failed: %s; the study stops here (resuming "
                                       "would try this configuration again): change the space or "
