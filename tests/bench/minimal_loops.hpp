@@ -112,7 +112,8 @@ inline Neighbours neighbours_at(PairNeighbourhoods& nb, double delta) {
 
 // One XSQ-Learning update (constant threshold, target rule) of transition `t`: the Q-learning
 // update of (s, a), then every listed neighbour moves toward y by min(alpha f |td| / (|y - Q| +
-// iota), clip).
+// iota), clip); two neighbours at a time (GCC vector extensions, 2 doubles: SSE2 on x86-64),
+// as the library does, then the last one alone.
 [[gnu::noinline]] inline void xsq_update(const Neighbours& nb, int32_t na, double alpha,
                                          double gamma, double clip, double iota,
                                          const Transition& t, double* q) {
@@ -124,7 +125,25 @@ inline Neighbours neighbours_at(PairNeighbourhoods& nb, double delta) {
   q[p] += alpha * td;
   const double abs_td = std::abs(td);
   const uint32_t end = nb.begin[static_cast<size_t>(p) + 1];
-  for (uint32_t i = nb.begin[static_cast<size_t>(p)]; i < end; ++i) {
+  uint32_t i = nb.begin[static_cast<size_t>(p)];
+  typedef double D2 __attribute__((vector_size(16)));
+  typedef int64_t I2 __attribute__((vector_size(16)));
+  const D2 va = {alpha, alpha}, vy = {y, y}, vabs = {abs_td, abs_td}, vc = {clip, clip};
+  const D2 viota = {iota, iota};
+  const I2 no_sign = {INT64_MAX, INT64_MAX};
+  for (; i + 2 <= end; i += 2) {
+    double& q0 = q[nb.pair[i]];
+    double& q1 = q[nb.pair[i + 1]];
+    const D2 old = {q0, q1};
+    const D2 f = {nb.sim[i], nb.sim[i + 1]};
+    const D2 diff = vy - old;
+    const D2 abs_diff = reinterpret_cast<D2>(reinterpret_cast<I2>(diff) & no_sign);
+    const D2 beta = va * f * vabs / (abs_diff + viota);
+    const D2 r = old + (vc < beta ? vc : beta) * diff;
+    q0 = r[0];
+    q1 = r[1];
+  }
+  for (; i < end; ++i) {
     double& qu = q[nb.pair[i]];
     const double diff = y - qu;
     const double beta = alpha * nb.sim[i] * abs_td / (std::abs(diff) + iota);

@@ -534,45 +534,53 @@ TEST(MakeAgent, EagerBuildAndCacheBudgetGiveTheSameTable) {
 }
 
 // XSQ-Learning's step at a fixed threshold (constant, or linear at its end) takes a short path
-// when no observer is set; with an observer every step takes the general one. Both give the same
-// table bit for bit and the same neighbour counts, under both thresholds, through update() and
-// through train()'s loop, and the linear run crosses the end of its schedule.
+// when no observer is set, and the general path walks a list two entries at a time; with an
+// observer every step takes the general path's scalar loop. Both give the same table bit for bit
+// and the same neighbour counts, under both rules and both thresholds, through update() and
+// through train()'s loop; the linear run crosses the end of its schedule, and walks of odd and
+// even lengths occur (two entries at a time, then a last one alone).
 TEST(Xsq, FixedThresholdPathGivesTheGeneralPathsNumbers) {
-  for (const char* kind : {"constant", "linear"}) {
-    const GridWorld w = GridWorld::scenario(2);
-    Config c;
-    c.set("similarity", std::string("test_inverse_distance"));
-    c.set("xsq.threshold", std::string(kind));
-    c.set("xsq.threshold.steps", int64_t{300});
-    auto plain = make_agent("xsq", w, c, xsq_test::test_factory());
-    auto seen = make_agent("xsq", w, c, xsq_test::test_factory());
-    int64_t events = 0;
-    dynamic_cast<XSQLearning&>(*seen).set_observer([&](const PropagationEvent&) { ++events; });
-    Rng rng(4);
-    size_t propagated = 0;
-    for (int i = 0; i < 600; ++i) {
-      const auto s = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(w.num_states())));
-      const auto a = static_cast<int32_t>(rng.bounded(8));
-      const StepResult r = w.move(s, a);
-      plain->update({s, a, r.reward, r.next_state, r.terminated});
-      seen->update({s, a, r.reward, r.next_state, r.terminated});
-      const size_t n = dynamic_cast<XSQLearning&>(*plain).last_propagated();
-      ASSERT_EQ(n, dynamic_cast<XSQLearning&>(*seen).last_propagated()) << kind << " step " << i;
-      propagated += n;
+  for (const char* rule : {"target", "td"})
+    for (const char* kind : {"constant", "linear"}) {
+      SCOPED_TRACE(std::string(rule) + " " + kind);
+      const GridWorld w = GridWorld::scenario(2);
+      Config c;
+      c.set("similarity", std::string("test_inverse_distance"));
+      c.set("xsq.propagation", std::string(rule));
+      c.set("xsq.threshold", std::string(kind));
+      c.set("xsq.threshold.steps", int64_t{300});
+      auto plain = make_agent("xsq", w, c, xsq_test::test_factory());
+      auto seen = make_agent("xsq", w, c, xsq_test::test_factory());
+      int64_t events = 0;
+      dynamic_cast<XSQLearning&>(*seen).set_observer([&](const PropagationEvent&) { ++events; });
+      Rng rng(4);
+      size_t propagated = 0, odd = 0, even = 0;
+      for (int i = 0; i < 600; ++i) {
+        const auto s = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(w.num_states())));
+        const auto a = static_cast<int32_t>(rng.bounded(8));
+        const StepResult r = w.move(s, a);
+        plain->update({s, a, r.reward, r.next_state, r.terminated});
+        seen->update({s, a, r.reward, r.next_state, r.terminated});
+        const size_t n = dynamic_cast<XSQLearning&>(*plain).last_propagated();
+        ASSERT_EQ(n, dynamic_cast<XSQLearning&>(*seen).last_propagated()) << kind << " step " << i;
+        propagated += n;
+        (n % 2 == 1 ? odd : even) += n > 1;
+      }
+      EXPECT_GT(odd, 0u);
+      EXPECT_GT(even, 0u);
+      EXPECT_EQ(plain->q(), seen->q()) << kind;
+      EXPECT_EQ(static_cast<int64_t>(propagated), events) << kind;
+      EXPECT_GT(propagated, 0u) << kind;
+      // train()'s loop over the world's tables (the fixed path inline) and with the observer.
+      GridWorld tw = GridWorld::scenario(2);
+      TrainOptions o;
+      o.steps = 3000;
+      o.eval_every = 1000;
+      o.eval_episodes = 3;
+      const auto ca = train(*plain, tw, o);
+      const auto cb = train(*seen, tw, o);
+      EXPECT_EQ(plain->q(), seen->q()) << kind;
+      ASSERT_EQ(ca.size(), cb.size());
+      for (size_t k = 0; k < ca.size(); ++k) EXPECT_EQ(ca[k].mean_return, cb[k].mean_return);
     }
-    EXPECT_EQ(plain->q(), seen->q()) << kind;
-    EXPECT_EQ(static_cast<int64_t>(propagated), events) << kind;
-    EXPECT_GT(propagated, 0u) << kind;
-    // train()'s loop over the world's tables (the fixed path inline) and with the observer.
-    GridWorld tw = GridWorld::scenario(2);
-    TrainOptions o;
-    o.steps = 3000;
-    o.eval_every = 1000;
-    o.eval_episodes = 3;
-    const auto ca = train(*plain, tw, o);
-    const auto cb = train(*seen, tw, o);
-    EXPECT_EQ(plain->q(), seen->q()) << kind;
-    ASSERT_EQ(ca.size(), cb.size());
-    for (size_t k = 0; k < ca.size(); ++k) EXPECT_EQ(ca[k].mean_return, cb[k].mean_return);
-  }
 }

@@ -4,6 +4,7 @@
 // variants of the other one-step TD rules (td_agents.hpp).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "xsq/core/algorithm_registry.hpp"
@@ -202,6 +203,43 @@ size_t XsqPropagator::count_walk(size_t n, double delta) const {
       nb_.sims);
 }
 
+namespace {
+
+#if defined(__GNUC__)
+// Two entries at a time (SSE2 on x86-64, NEON on AArch64, or scalar code where neither): a list
+// holds each other pair once, so the two entries of a block are distinct table cells and their
+// updates independent; each lane computes exactly the scalar expression (the same IEEE
+// operations in the same order, no contraction: -ffp-contract=off), so the results are the
+// scalar loop's bit for bit (Xsq.* tests compare against the observer's scalar path).
+typedef double Double2 __attribute__((vector_size(16)));
+typedef int64_t Int2 __attribute__((vector_size(16)));
+
+template <bool kTarget>
+size_t run_pairs(double* qb, const int32_t* offsets, const double* sims, size_t n, double alpha,
+                 double y, double td, double abs_td, double c, double iota) {
+  const Double2 va = {alpha, alpha}, vy = {y, y}, vtd = {td, td}, vabs = {abs_td, abs_td};
+  const Double2 vc = {c, c}, viota = {iota, iota};
+  const Int2 no_sign = {INT64_MAX, INT64_MAX};
+  size_t i = 0;
+  for (; i + 2 <= n; i += 2) {
+    double* const q0 = qb + offsets[i];
+    double* const q1 = qb + offsets[i + 1];
+    const Double2 f = {sims[i], sims[i + 1]};
+    const Double2 old = {*q0, *q1};
+    const Double2 diff = vy - old;
+    const Double2 abs_diff = reinterpret_cast<Double2>(reinterpret_cast<Int2>(diff) & no_sign);
+    const Double2 beta = va * f * vabs / (abs_diff + viota);
+    const Double2 beta_clip = vc < beta ? vc : beta;  // std::min(beta, c)
+    const Double2 updated = old + beta_clip * (kTarget ? diff : vtd);
+    *q0 = updated[0];
+    *q1 = updated[1];
+  }
+  return i;
+}
+#endif
+
+}  // namespace
+
 template <bool kObserve, bool kTarget>
 size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Transition& t,
                           size_t n, double y, double td, const PropagationObserver& observer) {
@@ -211,8 +249,12 @@ size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Tr
   const int32_t* const offsets = nb_.offsets;
   const double* const sims = nb_.sims;
   double* const qb = q + nb_.base;
-  // One pass over the n entries with f >= delta (prepare counted them).
-  for (size_t i = 0; i < n; ++i) {
+  size_t i = 0;
+#if defined(__GNUC__)
+  if (!kObserve) i = run_pairs<kTarget>(qb, offsets, sims, n, alpha, y, td, abs_td, c, iota);
+#endif
+  // One pass over the n entries with f >= delta (prepare counted them); the rest after the pairs.
+  for (; i < n; ++i) {
     const double f = sims[i];
     double* const qu = qb + offsets[i];
     const double old = *qu;
