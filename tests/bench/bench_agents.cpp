@@ -9,11 +9,13 @@
 // - BM_TrainAfterAnneal/<algorithm>/<scenario>: training steps per second of an agent that has
 //   already trained 20,000 steps (XSQ's default threshold at its end, 1.0; epsilon at its end).
 // - BM_XsqStep/<side>/<mode>: XSQ per-step time (agent.update only, over a pre-generated
-// random-walk
-//   transition list with uniformly drawn episode starts) with a constant threshold, through the
-//   warm index (all neighbourhoods built up front), the lazy index (a fresh agent, builds
-//   included) or brute force. side 0 is scenario 3 at delta 0.8 (unit features); side n > 0 an open
-//   n x n map with `cells` features at delta 0.3 (about 30 neighbours a pair whatever the size).
+//   random-walk transition list with uniformly drawn episode starts) with a constant threshold,
+//   through the warm index (mode 0: all neighbourhoods built up front), the lazy index (1: a fresh
+//   agent, builds included) or brute force (2); mode 3 is the warm index over walks that all start
+//   from the map's centre, so that the cells they touch stay in the caches whatever the size (the
+//   step's cost without the memory traffic of a large table). side 0 is scenario 3 at delta 0.8
+//   (unit features); side n > 0 an open n x n map with `cells` features at delta 0.3 (about 30
+//   neighbours a pair whatever the size).
 //
 // - BM_MinimalXsqStep: the same steps as BM_XsqStep/side:0/mode:0 through a hand-written kernel
 //   over precomputed neighbour lists (minimal_loops.hpp, same arithmetic: test_minimal_loops.cpp
@@ -187,10 +189,11 @@ struct Workload {
   double delta;
 };
 
-// Random walks of 200 steps from uniformly drawn states, uniformly random actions.
-const Workload& workload(int32_t side) {
-  static std::map<int32_t, Workload> cache;
-  auto it = cache.find(side);
+// Random walks of 200 steps from uniformly drawn states (`local`: all from the middle state, the
+// map's centre), uniformly random actions.
+const Workload& workload(int32_t side, bool local = false) {
+  static std::map<std::pair<int32_t, bool>, Workload> cache;
+  auto it = cache.find({side, local});
   if (it != cache.end()) return it->second;
   Workload w;
   w.world =
@@ -198,15 +201,19 @@ const Workload& workload(int32_t side) {
   w.delta = side == 0 ? 0.8 : 0.3;
   xsq::Rng rng(11);
   const auto ns = static_cast<uint64_t>(w.world->num_states());
+  const auto middle = static_cast<int32_t>(ns / 2 + static_cast<uint64_t>(side / 2));
   int32_t s = 0;
   for (int i = 0; i < 400000; ++i) {
-    if (i % 200 == 0) s = static_cast<int32_t>(rng.bounded(ns));
+    if (i % 200 == 0) s = local ? middle : static_cast<int32_t>(rng.bounded(ns));
     const auto a = static_cast<int32_t>(rng.bounded(8));
     const xsq::StepResult r = w.world->move(s, a);
     w.transitions.push_back({s, a, r.reward, r.next_state, r.terminated});
-    s = r.terminated ? static_cast<int32_t>(rng.bounded(ns)) : r.next_state;
+    if (r.terminated)
+      s = local ? middle : static_cast<int32_t>(rng.bounded(ns));
+    else
+      s = r.next_state;
   }
-  return cache.emplace(side, std::move(w)).first->second;
+  return cache.emplace(std::make_pair(side, local), std::move(w)).first->second;
 }
 
 std::unique_ptr<xsq::Agent> xsq_agent(const Workload& w, const std::string& mode, bool eager) {
@@ -220,13 +227,14 @@ std::unique_ptr<xsq::Agent> xsq_agent(const Workload& w, const std::string& mode
   return xsq::make_agent("xsq", *w.world, c, factory());
 }
 
-const char* const kModes[] = {"index_warm", "index_lazy", "brute"};
+const char* const kModes[] = {"index_warm", "index_lazy", "brute", "index_warm_local"};
 
 void BM_XsqStep(benchmark::State& state) {
   const auto side = static_cast<int32_t>(state.range(0));
   const int mode = static_cast<int>(state.range(1));
-  const Workload& w = workload(side);
-  // Warm and brute agents are kept across the framework's calls (the eager build runs once).
+  const Workload& w = workload(side, mode == 3);
+  // Warm and brute agents are kept across the framework's calls (the eager build runs once; modes
+  // 0 and 3 share one agent).
   static std::map<std::pair<int32_t, int>, std::unique_ptr<xsq::Agent>> kept;
   std::unique_ptr<xsq::Agent> fresh;
   xsq::Agent* agent = nullptr;
@@ -234,8 +242,8 @@ void BM_XsqStep(benchmark::State& state) {
     fresh = xsq_agent(w, "index", false);
     agent = fresh.get();
   } else {
-    auto& slot = kept[{side, mode}];
-    if (!slot) slot = xsq_agent(w, mode == 2 ? "brute" : "index", mode == 0);
+    auto& slot = kept[{side, mode == 3 ? 0 : mode}];
+    if (!slot) slot = xsq_agent(w, mode == 2 ? "brute" : "index", mode != 2);
     agent = slot.get();
   }
   auto* x = dynamic_cast<xsq::XSQLearning*>(agent);
@@ -273,6 +281,10 @@ BENCHMARK(BM_XsqStep)
     ->ArgNames({"side", "mode"})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_XsqStep)->Args({1000, 0})->ArgNames({"side", "mode"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_XsqStep)
+    ->ArgsProduct({{32, 100, 317, 1000}, {3}})
+    ->ArgNames({"side", "mode"})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_XsqStep)
     ->ArgsProduct({{0, 32, 100, 317, 1000}, {1}})
     ->ArgNames({"side", "mode"})
