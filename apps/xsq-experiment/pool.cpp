@@ -85,6 +85,17 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
                                                   const std::vector<xsq::Job>& jobs, size_t threads,
                                                   const xsq::SimilarityFactory& similarities,
                                                   bool quiet) {
+  // A job whose run would repeat an earlier one's (a --grid key its algorithm does not read) takes
+  // that run's curve; only the others run.
+  const std::vector<size_t> first = xsq::first_equivalent_jobs(plan, jobs);
+  std::vector<size_t> distinct;
+  for (size_t i = 0; i < jobs.size(); ++i)
+    if (first[i] == i) distinct.push_back(i);
+  if (!quiet && distinct.size() < jobs.size())
+    std::fprintf(stderr,
+                 "xsq-experiment: %zu of the %zu runs repeat another run (they differ only in "
+                 "keys their algorithm does not read): %zu to run, the others take their curves\n",
+                 jobs.size() - distinct.size(), jobs.size(), distinct.size());
   std::vector<std::vector<xsq::EvalPoint>> results(jobs.size());
   std::vector<std::string> errors(jobs.size());
   std::atomic<size_t> next{0};
@@ -95,8 +106,9 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
 
   const auto worker = [&]() {
     while (!abort.load()) {
-      const size_t i = next.fetch_add(1);
-      if (i >= jobs.size()) break;
+      const size_t d = next.fetch_add(1);
+      if (d >= distinct.size()) break;
+      const size_t i = distinct[d];
       try {
         results[i] = xsq::run_job(plan, jobs[i], similarities);
       } catch (const std::exception& e) {
@@ -113,14 +125,14 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
     cv.notify_one();
   };
 
-  const size_t n = std::max<size_t>(1, std::min(threads, jobs.size()));
-  Progress progress(jobs.size(), quiet);
+  const size_t n = std::max<size_t>(1, std::min(threads, distinct.size()));
+  Progress progress(distinct.size(), quiet);
   std::vector<std::thread> pool;
   pool.reserve(n);
   for (size_t t = 0; t < n; ++t) pool.emplace_back(worker);
   {
     std::unique_lock<std::mutex> lock(mutex);
-    while (done < jobs.size() && !abort.load()) {
+    while (done < distinct.size() && !abort.load()) {
       cv.wait_for(lock, std::chrono::milliseconds(200));
       const size_t now = done;
       lock.unlock();
@@ -133,6 +145,8 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
   for (size_t i = 0; i < jobs.size(); ++i)
     if (!errors[i].empty())
       throw RunError("run failed (" + describe_job(plan, jobs[i]) + "): " + errors[i]);
+  for (size_t i = 0; i < jobs.size(); ++i)
+    if (first[i] != i) results[i] = results[first[i]];
   return results;
 }
 

@@ -20,7 +20,8 @@ class RunError : public std::runtime_error {
 // Runs `jobs` of `plan` on `threads` threads (at least 1) and returns their curves in the order of
 // `jobs`. Progress goes to stderr: a bar redrawn in place when stderr is a terminal, plain lines
 // at every tenth (and at least once a minute) otherwise (none when `quiet`). The first failing job
-// (lowest position) stops the pool and is thrown as RunError.
+// (lowest position) stops the pool and is thrown as RunError. A job whose run repeats an earlier
+// one's (xsq::first_equivalent_jobs) is not run again: it gets that run's curve.
 std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& plan,
                                                   const std::vector<xsq::Job>& jobs, size_t threads,
                                                   const xsq::SimilarityFactory& similarities,

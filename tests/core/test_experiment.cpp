@@ -22,6 +22,8 @@
 #include "xsq/experiment/outputs.hpp"
 #include "xsq/experiment/paper.hpp"
 
+#include "test_agents_doubles.hpp"
+
 using namespace xsq;
 
 namespace {
@@ -380,6 +382,135 @@ TEST(Jobs, RunJobIsTheTrainingLoopOnTheScenario) {
   // Deterministic: the same job gives the same curve.
   const auto again = run_job(plan, job, {});
   for (size_t k = 0; k < curve.size(); ++k) EXPECT_EQ(again[k].mean_return, curve[k].mean_return);
+}
+
+// A valid value of `key` other than its default (the key's range or choices allowing).
+Value another_value(const KeySpec& k) {
+  std::vector<Value> candidates;
+  switch (k.type) {
+    case ValueType::Bool:
+      candidates = {!std::get<bool>(k.default_value)};
+      break;
+    case ValueType::String:
+      for (const std::string& c : k.choices) candidates.push_back(c);
+      if (k.choices.empty()) candidates = {std::string("another")};
+      break;
+    case ValueType::Int: {
+      const int64_t d = std::get<int64_t>(k.default_value);
+      candidates = {d + 1, d - 1, d * 2};
+      break;
+    }
+    case ValueType::Double: {
+      const double d = std::get<double>(k.default_value);
+      candidates = {d * 0.5, d * 2.0, d + 0.1, d - 0.1};
+      break;
+    }
+  }
+  for (const Value& v : candidates) {
+    if (v == k.default_value) continue;
+    try {
+      check_value(k, v);
+      return v;
+    } catch (const Error&) {
+    }
+  }
+  ADD_FAILURE() << "no other valid value for '" << k.key << "'";
+  return k.default_value;
+}
+
+// What the runner relies on to give a job the curve of an equivalent earlier one
+// (first_equivalent_jobs): each key an algorithm does not read (keys_not_read), set to another
+// valid value, leaves that algorithm's Q-table and curve exactly as they are. Training goes through
+// run_job's steps on scenario 1 (so that an undeclared read of any of those keys would show), and a
+// key the algorithm reads (alpha) is checked to change both.
+TEST(Jobs, KeysAnAlgorithmDoesNotReadLeaveItsRunAsItIs) {
+  const GridWorld world = GridWorld::scenario(1);
+  for (const AlgorithmSpec& spec : algorithms()) {
+    SCOPED_TRACE(spec.name);
+    Config base;
+    base.set("similarity", std::string("test_inverse_distance"));
+    base.set("seed", int64_t{3});
+    const auto run = [&](const Config& cfg, std::vector<EvalPoint>& curve) {
+      GridWorld w = world;
+      auto agent = make_agent(spec.name, w, cfg, xsq_test::test_factory());
+      TrainOptions o;
+      o.steps = 1500;
+      o.eval_every = 500;
+      o.eval_episodes = 2;
+      o.seed = 3;
+      curve = train(*agent, w, o);
+      return Matrix(agent->q());
+    };
+    std::vector<EvalPoint> ref_curve, curve;
+    const Matrix ref = run(base, ref_curve);
+    const std::vector<std::string> not_read = keys_not_read(spec.name);
+    for (const std::string& key : not_read) {
+      const KeySpec* k = find_key(key);
+      ASSERT_NE(k, nullptr) << key;
+      Config cfg = base;
+      cfg.set(key, another_value(*k));
+      EXPECT_TRUE(run(cfg, curve) == ref) << key << " changes the table";
+      ASSERT_EQ(curve.size(), ref_curve.size());
+      for (size_t i = 0; i < curve.size(); ++i)
+        EXPECT_EQ(curve[i].mean_return, ref_curve[i].mean_return) << key;
+    }
+    Config read = base;
+    read.set("alpha", 0.3);
+    EXPECT_FALSE(run(read, curve) == ref);
+  }
+  // Q-learning reads none of XSQ-Learning's keys; XSQ-Learning reads them and the common ones.
+  const auto q = keys_not_read("q");
+  EXPECT_NE(std::find(q.begin(), q.end(), "xsq.delta"), q.end());
+  EXPECT_NE(std::find(q.begin(), q.end(), "similarity"), q.end());
+  const auto x = keys_not_read("xsq");
+  EXPECT_EQ(std::find(x.begin(), x.end(), "xsq.delta"), x.end());
+  EXPECT_EQ(std::find(x.begin(), x.end(), "similarity"), x.end());
+  for (const auto& keys : {q, x})
+    for (const char* common : {"alpha", "gamma", "epsilon.start", "train.steps", "env.slip"})
+      EXPECT_EQ(std::find(keys.begin(), keys.end(), common), keys.end()) << common;
+  EXPECT_EQ(code_of([] { keys_not_read("nope"); }), ErrorCode::InvalidArgument);
+}
+
+TEST(Jobs, JobsThatRepeatARunPointToTheFirstOne) {
+  ExperimentPlan plan = small_plan(2);
+  plan.scenarios = {1, 2};
+  plan.algorithms = {"q", "xsq"};
+  Config base;
+  base.set("train.steps", int64_t{1000});
+  plan.configs = expand_sweep(base, {{"xsq.delta", {"0.7", "0.9"}}, {"gamma", {"0.9", "0.99"}}});
+  ASSERT_EQ(plan.configs.size(), 4u);
+  const auto jobs = make_jobs(plan);
+  const auto first = first_equivalent_jobs(plan, jobs);
+  ASSERT_EQ(first.size(), jobs.size());
+  size_t repeats = 0;
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const Job& j = jobs[i];
+    const Job& f = jobs[first[i]];
+    EXPECT_LE(first[i], i);
+    EXPECT_EQ(first[first[i]], first[i]);  // the first of its kind points to itself
+    EXPECT_EQ(f.scenario, j.scenario);
+    EXPECT_EQ(f.algorithm, j.algorithm);
+    EXPECT_EQ(f.seed, j.seed);
+    const Config& a = plan.configs[j.config].config;
+    const Config& b = plan.configs[f.config].config;
+    EXPECT_EQ(a.get_double("gamma"), b.get_double("gamma"));  // read by both algorithms
+    if (plan.algorithms[j.algorithm] == "xsq") {
+      EXPECT_EQ(first[i], i);  // xsq reads xsq.delta: every configuration is its own
+    } else if (a.get_double("xsq.delta") != 0.7) {
+      EXPECT_LT(first[i], i);  // q at delta 0.9 repeats q at delta 0.7 (same gamma)
+      EXPECT_EQ(b.get_double("xsq.delta"), 0.7);
+    }
+    repeats += first[i] != i;
+  }
+  EXPECT_EQ(repeats, 2u * 2u * 2u);  // q: 2 gammas x 2 scenarios x 2 seeds at delta 0.9
+  // The runner's copy is what the repeated job's own run gives.
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (first[i] == i) continue;
+    const auto own = run_job(plan, jobs[i], {});
+    const auto copied = run_job(plan, jobs[first[i]], {});
+    ASSERT_EQ(own.size(), copied.size());
+    for (size_t k = 0; k < own.size(); ++k) EXPECT_EQ(own[k].mean_return, copied[k].mean_return);
+  }
 }
 
 TEST(Jobs, GridOptionsFollowTheScenarioAndTheEnvKeys) {

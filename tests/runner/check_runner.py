@@ -205,6 +205,33 @@ def test_threads(runner, work):
     with open(os.path.join(one, "summary.json"), encoding="utf-8") as f:
         labels = [c["label"] for c in json.load(f)["configurations"]]
     check(labels == ["alpha=0.1", "alpha=0.3"], "sweep labels %r" % labels)
+    # A sweep over a key only XSQ-Learning reads runs the other algorithm once per scenario and
+    # seed: its rows of every configuration are the rows of a run of that configuration alone.
+    if "xsq" not in algorithms(runner):
+        return
+    swept, alone = os.path.join(work, "swept"), os.path.join(work, "alone")
+    base = ["--algorithms", "q,xsq", "--scenario", "1,2", "--seeds", str(SEEDS), "--steps",
+            str(STEPS), "--eval-every", str(EVAL_EVERY), "--no-plot"]
+    for threads in ("1", "2"):
+        proc = run(runner, base + ["--grid", "xsq.delta=0.7,0.9", "--threads", threads, "--out",
+                                   swept + threads])
+        n = 2 * 2 * 2 * SEEDS
+        check("%d of the %d runs repeat another run" % (n // 4, n) in proc.stderr,
+              "no repeat count in: %r" % proc.stderr)
+    same_tree(swept + "1", swept + "2", TEXT_FILES)
+    run(runner, base + ["--set", "xsq.delta=0.9", "--out", alone])
+
+    def rows(folder, label):
+        with open(os.path.join(folder, "runs.csv"), encoding="utf-8") as f:
+            return [line.split(",", 1)[1] for line in f.read().splitlines()[1:]
+                    if line.split(",", 1)[0] == label]
+    for alg in ("q", "xsq"):
+        got = [r for r in rows(swept + "1", "xsq.delta=0.9") if r.split(",")[1] == alg]
+        want = [r for r in rows(alone, "default") if r.split(",")[1] == alg]
+        check(got and got == want, "%s rows at xsq.delta=0.9 differ from a run alone" % alg)
+    q7 = [r for r in rows(swept + "1", "xsq.delta=0.7") if r.split(",")[1] == "q"]
+    q9 = [r for r in rows(swept + "1", "xsq.delta=0.9") if r.split(",")[1] == "q"]
+    check(q7 == q9, "q's rows differ between the configurations")
 
 
 def test_shard_merge(runner, work):

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "xsq/core/agent.hpp"
+#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 
@@ -217,6 +218,49 @@ std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
   if (!cfg.is_set("seed")) agent_cfg.set("seed", static_cast<int64_t>(plan.seeds.at(job.seed)));
   auto agent = make_agent(plan.algorithms.at(job.algorithm), *world, agent_cfg, similarities);
   return train(*agent, *world, experiment_train_options(cfg, plan.seeds.at(job.seed)));
+}
+
+std::vector<std::string> keys_not_read(const std::string& algorithm) {
+  const AlgorithmSpec* own = find_algorithm(algorithm);
+  if (own == nullptr) fail(ErrorCode::InvalidArgument, "unknown algorithm '" + algorithm + "'");
+  std::set<std::string> read(own->shared_keys.begin(), own->shared_keys.end());
+  for (const KeySpec& k : own->keys) read.insert(k.key);
+  std::set<std::string> others;
+  for (const AlgorithmSpec& spec : algorithms()) {
+    for (const KeySpec& k : spec.keys)
+      if (read.count(k.key) == 0) others.insert(k.key);
+    for (const std::string& k : spec.shared_keys)
+      if (read.count(k) == 0) others.insert(k);
+  }
+  return {others.begin(), others.end()};
+}
+
+std::vector<size_t> first_equivalent_jobs(const ExperimentPlan& plan,
+                                          const std::vector<Job>& jobs) {
+  std::map<std::string, std::set<std::string>> not_read;  // by algorithm name
+  std::map<std::string, size_t> first;                    // identity -> index in jobs
+  std::vector<size_t> out(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const Job& j = jobs[i];
+    const std::string& algorithm = plan.algorithms.at(j.algorithm);
+    auto it = not_read.find(algorithm);
+    if (it == not_read.end()) {
+      const std::vector<std::string> keys = keys_not_read(algorithm);
+      it = not_read.emplace(algorithm, std::set<std::string>(keys.begin(), keys.end())).first;
+    }
+    // Identity: scenario, algorithm, seed, then each read key with its value's type and exact
+    // text (the shortest that reads back as the same double), the text's length first; the
+    // explicit values are in key order.
+    std::string id = std::to_string(j.scenario) + "\n" + algorithm + "\n" + std::to_string(j.seed);
+    for (const auto& kv : plan.configs.at(j.config).config.explicit_values()) {
+      if (it->second.count(kv.first) != 0) continue;
+      const std::string text = value_to_string(kv.second);
+      id += "\n" + kv.first + "=" + std::to_string(kv.second.index()) + ":" +
+            std::to_string(text.size()) + ":" + text;
+    }
+    out[i] = first.emplace(std::move(id), i).first->second;
+  }
+  return out;
 }
 
 void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similarities) {

@@ -141,6 +141,18 @@ SimilarityFactory shared_similarity_factory(SimilarityFactory inner);
 std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
                                const SimilarityFactory& similarities);
 
+// The keys a job's algorithm does not read: the agent keys that other algorithms declare
+// (AlgorithmSpec::keys and shared_keys) and `algorithm` does not. Every other key (the common agent
+// keys, env.*, train.*, anything else) counts as read. Throws Error(InvalidArgument) for an
+// algorithm that is not registered.
+std::vector<std::string> keys_not_read(const std::string& algorithm);
+
+// For each job, the index in `jobs` of the first job whose run gives the same curve (the job's own
+// index when none comes before it): the same scenario, algorithm and seed, and the same values of
+// every set key its algorithm reads (keys_not_read aside). A --grid over a key of one algorithm
+// (xsq.delta, say) thus runs the other algorithms once, not once per configuration.
+std::vector<size_t> first_equivalent_jobs(const ExperimentPlan& plan, const std::vector<Job>& jobs);
+
 // Builds the world and the agent of every (configuration, scenario, algorithm) once without
 // training, so that a bad key, algorithm or similarity is reported before any run. Throws the
 // first error, prefixed by the configuration label, scenario and algorithm.
