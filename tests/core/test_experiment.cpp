@@ -503,6 +503,18 @@ TEST(Jobs, JobsThatRepeatARunPointToTheFirstOne) {
     repeats += first[i] != i;
   }
   EXPECT_EQ(repeats, 2u * 2u * 2u);  // q: 2 gammas x 2 scenarios x 2 seeds at delta 0.9
+  // Within a shard (a subset of the list) a repeat points to the first job of its kind there.
+  const auto part = shard_jobs(jobs, 1, 4);  // q, seed 0 (a repeat is 16 jobs after its first)
+  const auto in_part = first_equivalent_jobs(plan, part);
+  size_t part_repeats = 0;
+  for (size_t i = 0; i < part.size(); ++i) {
+    const size_t f = in_part[i];
+    ASSERT_LE(f, i);
+    EXPECT_EQ(first[part[f].index], first[part[i].index]);  // of one kind in the whole list
+    for (size_t e = 0; e < f; ++e) EXPECT_NE(first[part[e].index], first[part[i].index]);
+    part_repeats += f != i;
+  }
+  EXPECT_GT(part_repeats, 0u);
   // The runner's copy is what the repeated job's own run gives.
   for (size_t i = 0; i < jobs.size(); ++i) {
     if (first[i] == i) continue;

@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <tuple>
 
 #include "xsq/core/agent.hpp"
 #include "xsq/core/algorithm_registry.hpp"
@@ -237,28 +238,40 @@ std::vector<std::string> keys_not_read(const std::string& algorithm) {
 
 std::vector<size_t> first_equivalent_jobs(const ExperimentPlan& plan,
                                           const std::vector<Job>& jobs) {
-  std::map<std::string, std::set<std::string>> not_read;  // by algorithm name
-  std::map<std::string, size_t> first;                    // identity -> index in jobs
+  // Per (algorithm, configuration): the first configuration with the same values of the keys the
+  // algorithm reads (each key with its value's type and exact text, the shortest that reads back
+  // as the same double, its length first; explicit values are in key order).
+  const size_t nc = plan.configs.size();
+  std::vector<size_t> same(plan.algorithms.size() * nc);
+  for (size_t a = 0; a < plan.algorithms.size(); ++a) {
+    const std::vector<std::string> keys = keys_not_read(plan.algorithms[a]);
+    const std::set<std::string> skip(keys.begin(), keys.end());
+    std::map<std::string, size_t> by_values;  // read values -> configuration
+    for (size_t c = 0; c < nc; ++c) {
+      std::string id;
+      for (const auto& kv : plan.configs[c].config.explicit_values()) {
+        if (skip.count(kv.first) != 0) continue;
+        const std::string text = value_to_string(kv.second);
+        id += kv.first + "=" + std::to_string(kv.second.index()) + ":" +
+              std::to_string(text.size()) + ":" + text + "\n";
+      }
+      same[a * nc + c] = by_values.emplace(std::move(id), c).first->second;
+    }
+  }
+  // Classes of more than one configuration (by their first); only their jobs can repeat, found by
+  // (class, scenario, algorithm, seed).
+  std::vector<bool> shared(same.size(), false);
+  for (size_t k = 0; k < same.size(); ++k)
+    if (same[k] != k % nc) shared[k - k % nc + same[k]] = true;
   std::vector<size_t> out(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i) out[i] = i;
+  if (std::find(shared.begin(), shared.end(), true) == shared.end()) return out;
+  std::map<std::tuple<size_t, size_t, size_t, size_t>, size_t> first;
   for (size_t i = 0; i < jobs.size(); ++i) {
     const Job& j = jobs[i];
-    const std::string& algorithm = plan.algorithms.at(j.algorithm);
-    auto it = not_read.find(algorithm);
-    if (it == not_read.end()) {
-      const std::vector<std::string> keys = keys_not_read(algorithm);
-      it = not_read.emplace(algorithm, std::set<std::string>(keys.begin(), keys.end())).first;
-    }
-    // Identity: scenario, algorithm, seed, then each read key with its value's type and exact
-    // text (the shortest that reads back as the same double), the text's length first; the
-    // explicit values are in key order.
-    std::string id = std::to_string(j.scenario) + "\n" + algorithm + "\n" + std::to_string(j.seed);
-    for (const auto& kv : plan.configs.at(j.config).config.explicit_values()) {
-      if (it->second.count(kv.first) != 0) continue;
-      const std::string text = value_to_string(kv.second);
-      id += "\n" + kv.first + "=" + std::to_string(kv.second.index()) + ":" +
-            std::to_string(text.size()) + ":" + text;
-    }
-    out[i] = first.emplace(std::move(id), i).first->second;
+    const size_t c = same[j.algorithm * nc + j.config];
+    if (!shared[j.algorithm * nc + c]) continue;
+    out[i] = first.emplace(std::make_tuple(c, j.scenario, j.algorithm, j.seed), i).first->second;
   }
   return out;
 }
