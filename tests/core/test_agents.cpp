@@ -584,3 +584,65 @@ TEST(Xsq, FixedThresholdPathGivesTheGeneralPathsNumbers) {
       for (size_t k = 0; k < ca.size(); ++k) EXPECT_EQ(ca[k].mean_return, cb[k].mean_return);
     }
 }
+
+// On a Q-table of XsqPropagator::kPrefetchBytes or more the walk prefetches (the headers of the
+// neighbours, the cells one move further); the numbers are those of the observer's scalar loop,
+// under both rules, through update() on random walks and through train()'s loop. A 256 x 256 open
+// map with `cells` features: 65,536 states x 8 actions = 4 MB of Q-table.
+TEST(Xsq, PrefetchingWalkOfALargeTableGivesTheScalarLoopsNumbers) {
+  std::string text;
+  for (int r = 0; r < 256; ++r) {
+    std::string row(256, '.');
+    if (r == 0) row[0] = 'S';
+    if (r == 255) row[255] = 'G';
+    text += row + "\n";
+  }
+  GridOptions go;
+  go.features = StateFeatures::Cells;
+  const GridWorld w(GridMap::parse(text), go);
+  ASSERT_GE(static_cast<size_t>(w.num_states()) * 8 * sizeof(double),
+            XsqPropagator::kPrefetchBytes);
+  for (const char* rule : {"target", "td"}) {
+    SCOPED_TRACE(rule);
+    Config c;
+    c.set("similarity", std::string("test_inverse_distance"));
+    c.set("xsq.propagation", std::string(rule));
+    c.set("xsq.threshold", std::string("constant"));
+    c.set("xsq.delta", 0.3);
+    auto plain = make_agent("xsq", w, c, xsq_test::test_factory());
+    auto seen = make_agent("xsq", w, c, xsq_test::test_factory());
+    auto& px = dynamic_cast<XSQLearning&>(*plain);
+    auto& sx = dynamic_cast<XSQLearning&>(*seen);
+    EXPECT_TRUE(px.prefetching());
+    sx.set_observer([](const PropagationEvent&) {});
+    Rng rng(8);
+    size_t propagated = 0;
+    int32_t s = 0;
+    for (int i = 0; i < 3000; ++i) {
+      if (i % 300 == 0)
+        s = static_cast<int32_t>(rng.bounded(static_cast<uint64_t>(w.num_states())));
+      const auto a = static_cast<int32_t>(rng.bounded(8));
+      const StepResult r = w.move(s, a);
+      plain->update({s, a, 1.0 + 0.001 * i, r.next_state, r.terminated});
+      seen->update({s, a, 1.0 + 0.001 * i, r.next_state, r.terminated});
+      ASSERT_EQ(px.last_propagated(), sx.last_propagated()) << "step " << i;
+      propagated += px.last_propagated();
+      s = r.terminated ? 0 : r.next_state;
+    }
+    EXPECT_GT(propagated, 3000u * 20);
+    EXPECT_EQ(plain->q(), seen->q());
+    GridWorld tw(GridMap::parse(text), go);
+    TrainOptions o;
+    o.steps = 3000;
+    o.eval_every = 0;
+    train(*plain, tw, o);
+    train(*seen, tw, o);
+    EXPECT_EQ(plain->q(), seen->q());
+  }
+  // A small table does not prefetch.
+  const GridWorld small = GridWorld::scenario(2);
+  Config c;
+  c.set("similarity", std::string("test_inverse_distance"));
+  EXPECT_FALSE(dynamic_cast<XSQLearning&>(*make_agent("xsq", small, c, xsq_test::test_factory()))
+                   .prefetching());
+}

@@ -4,6 +4,7 @@
 // variants of the other one-step TD rules (td_agents.hpp).
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -116,8 +117,9 @@ XsqPropagator::XsqPropagator(const Matrix& state_features, const Matrix& action_
       neighbours_(state_features, action_features, similarity_, options.mode,
                   ThresholdPolicy(params.threshold).lowest(), options.cache_bytes) {
   if (options.eager && threshold_.cap() != 0) neighbours_.build_all(threshold_.lowest_from(0));
-  if (threshold_.per_pair())
-    visits_.assign(static_cast<size_t>(state_features.rows() * action_features.rows()), 0);
+  const auto pairs = static_cast<size_t>(state_features.rows() * action_features.rows());
+  if (threshold_.per_pair()) visits_.assign(pairs, 0);
+  prefetch_ = neighbours_.header_data() != nullptr && pairs * sizeof(double) >= kPrefetchBytes;
 }
 
 XsqPropagator XsqPropagator::from_context(const AgentContext& c) {
@@ -214,9 +216,10 @@ namespace {
 typedef double Double2 __attribute__((vector_size(16)));
 typedef int64_t Int2 __attribute__((vector_size(16)));
 
-template <bool kTarget>
-size_t run_pairs(double* qb, const int32_t* offsets, const double* sims, size_t n, double alpha,
-                 double y, double td, double abs_td, double c, double iota) {
+template <bool kTarget, bool kPrefetch>
+size_t run_pairs(double* qb, const uint64_t* hb, ptrdiff_t moved_bytes, const int32_t* offsets,
+                 const double* sims, size_t n, double alpha, double y, double td, double abs_td,
+                 double c, double iota) {
   const Double2 va = {alpha, alpha}, vy = {y, y}, vtd = {td, td}, vabs = {abs_td, abs_td};
   const Double2 vc = {c, c}, viota = {iota, iota};
   const Int2 no_sign = {INT64_MAX, INT64_MAX};
@@ -224,6 +227,18 @@ size_t run_pairs(double* qb, const int32_t* offsets, const double* sims, size_t 
   for (; i + 2 <= n; i += 2) {
     double* const q0 = qb + offsets[i];
     double* const q1 = qb + offsets[i + 1];
+    if (kPrefetch) {
+      __builtin_prefetch(hb + offsets[i]);
+      __builtin_prefetch(hb + offsets[i + 1]);
+      // The cells `moved` states away, as addresses (they may lie outside the table: a prefetch
+      // does not fault, and no pointer is formed outside it).
+      __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<uintptr_t>(q0) +
+                                                       static_cast<uintptr_t>(moved_bytes)),
+                         1);
+      __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<uintptr_t>(q1) +
+                                                       static_cast<uintptr_t>(moved_bytes)),
+                         1);
+    }
     const Double2 f = {sims[i], sims[i + 1]};
     const Double2 old = {*q0, *q1};
     const Double2 diff = vy - old;
@@ -242,7 +257,8 @@ size_t run_pairs(double* qb, const int32_t* offsets, const double* sims, size_t 
 
 template <bool kObserve, bool kTarget>
 size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Transition& t,
-                          size_t n, double y, double td, const PropagationObserver& observer) {
+                          size_t n, double y, double td, int32_t moved,
+                          const PropagationObserver& observer) {
   const double abs_td = std::abs(td);
   const double c = params_.clip, iota = params_.iota;
   // Locals: the stores into q may not alias the list, but the compiler cannot know it of nb_.
@@ -251,7 +267,14 @@ size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Tr
   double* const qb = q + nb_.base;
   size_t i = 0;
 #if defined(__GNUC__)
-  if (!kObserve) i = run_pairs<kTarget>(qb, offsets, sims, n, alpha, y, td, abs_td, c, iota);
+  if (!kObserve && prefetch_) {
+    const ptrdiff_t moved_bytes =
+        static_cast<ptrdiff_t>(moved) * neighbours_.num_actions() * ptrdiff_t{sizeof(double)};
+    i = run_pairs<kTarget, true>(qb, neighbours_.header_data() + nb_.base, moved_bytes, offsets,
+                                 sims, n, alpha, y, td, abs_td, c, iota);
+  } else if (!kObserve) {
+    i = run_pairs<kTarget, false>(qb, nullptr, 0, offsets, sims, n, alpha, y, td, abs_td, c, iota);
+  }
 #endif
   // One pass over the n entries with f >= delta (prepare counted them); the rest after the pairs.
   for (; i < n; ++i) {
@@ -273,21 +296,22 @@ size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Tr
 void XsqPropagator::propagate(double* table, int32_t num_actions, double alpha, const Transition& t,
                               double y, double td, const PropagationObserver& observer) {
   const bool target_rule = params_.propagation == Propagation::Target;
+  const int32_t moved = t.next_state - t.state;
   size_t n = 0;
   if (n_ > 0) {
     if (observer) {
-      n = target_rule ? run<true, true>(table, num_actions, alpha, t, n_, y, td, observer)
-                      : run<true, false>(table, num_actions, alpha, t, n_, y, td, observer);
+      n = target_rule ? run<true, true>(table, num_actions, alpha, t, n_, y, td, moved, observer)
+                      : run<true, false>(table, num_actions, alpha, t, n_, y, td, moved, observer);
     } else {
-      n = target_rule ? run<false, true>(table, num_actions, alpha, t, n_, y, td, observer)
-                      : run<false, false>(table, num_actions, alpha, t, n_, y, td, observer);
+      n = target_rule ? run<false, true>(table, num_actions, alpha, t, n_, y, td, moved, observer)
+                      : run<false, false>(table, num_actions, alpha, t, n_, y, td, moved, observer);
     }
   }
   finish_step(n, td);
 }
 
-size_t XsqPropagator::run_target(double* table, double alpha, double y, double td) {
-  return run<false, true>(table, 0, alpha, Transition{}, n_, y, td, kNoObserver);
+size_t XsqPropagator::run_target(double* table, double alpha, double y, double td, int32_t moved) {
+  return run<false, true>(table, 0, alpha, Transition{}, n_, y, td, moved, kNoObserver);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -166,6 +166,9 @@ class PairNeighbourhoods {
   // Through the index (radius search when there is a bound, else a scan), not cached.
   void search(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
 
+  // The cache's per-pair headers (index mode; null in brute mode): a step may prefetch those of
+  // the pairs it will probably look up next.
+  const uint64_t* header_data() const { return headers_.data.get(); }
   NeighbourMode mode() const { return mode_; }
   // True when searches use the radius bound.
   bool uses_radius() const { return grid_ != nullptr; }

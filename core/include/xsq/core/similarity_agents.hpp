@@ -195,6 +195,8 @@ XsqParams xsq_params_from_config(const Config& cfg);
 // then the base's update, then propagate() with the table the base updated.
 class XsqPropagator {
  public:
+  // Q-tables of this many bytes and more (out of the caches) take the prefetching walk (run).
+  static constexpr size_t kPrefetchBytes = size_t{4} << 20;
   XsqPropagator(const Matrix& state_features, const Matrix& action_features,
                 std::shared_ptr<const Similarity> similarity, const XsqParams& params,
                 NeighbourOptions options);
@@ -217,9 +219,10 @@ class XsqPropagator {
   // set) of each change, and absorbs |td| into the threshold policy and the pair's visit count.
   void propagate(double* table, int32_t num_actions, double alpha, const Transition& t, double y,
                  double td, const PropagationObserver& observer);
-  // propagate() with the target rule (params().propagation) and no observer.
-  void propagate_target(double* table, double alpha, double y, double td) {
-    finish_step(n_ > 0 ? run_target(table, alpha, y, td) : 0, td);
+  // propagate() with the target rule (params().propagation) and no observer; `moved` is the
+  // step's next state minus its state (the prefetches below).
+  void propagate_target(double* table, double alpha, double y, double td, int32_t moved) {
+    finish_step(n_ > 0 ? run_target(table, alpha, y, td, moved) : 0, td);
   }
 
   const ThresholdPolicy& threshold() const { return threshold_; }
@@ -231,6 +234,8 @@ class XsqPropagator {
   void append_parameters(std::vector<std::pair<std::string, Value>>& out) const;
   // Number of neighbours the last step propagated to, and their pair ids.
   size_t last_propagated() const { return last_propagated_; }
+  // True when the walk prefetches (index mode, a Q-table of at least kPrefetchBytes: run()).
+  bool prefetching() const { return prefetch_; }
   int32_t propagated_pair(size_t i) const { return nb_.id(i); }
   // visits: the updates of `pair` as a step's own pair so far (0 for the other policies).
   int64_t visits(int32_t pair) const {
@@ -262,11 +267,16 @@ class XsqPropagator {
     if (!visits_.empty()) ++visits_[static_cast<size_t>(pair_)];
   }
   // run<false, true> over the prepared walk (n_ > 0).
-  size_t run_target(double* table, double alpha, double y, double td);
-  // Updates the prepared list's first n entries (those with f >= delta_); returns n.
+  size_t run_target(double* table, double alpha, double y, double td, int32_t moved);
+  // Updates the prepared list's first n entries (those with f >= delta_); returns n. On a large
+  // table (prefetch_) the walk also prefetches, for each entry, the cache header of that pair (the
+  // states of a step's neighbours are where the next steps mostly go, and the header is the first,
+  // dependent, load of their steps) and the table cell `moved` states further (the cells the next
+  // step's walk touches when neighbourhoods are the same shifted, as on a grid); wrong guesses
+  // cost only the prefetch.
   template <bool kObserve, bool kTarget>
   size_t run(double* table, int32_t num_actions, double alpha, const Transition& t, size_t n,
-             double y, double td, const PropagationObserver& observer);
+             double y, double td, int32_t moved, const PropagationObserver& observer);
   XsqParams params_;
   NeighbourOptions options_;
   std::shared_ptr<const Similarity> similarity_;
@@ -278,6 +288,7 @@ class XsqPropagator {
   size_t n_ = 0;        // the prepared list's entries the step may walk (capped)
   double delta_ = 1.0;  // the prepared step's threshold
   size_t last_propagated_ = 0;
+  bool prefetch_ = false;  // index mode on a table of at least kPrefetchBytes (run)
 };
 
 // XSQ-Learning: the Q-learning update, then XSQ's propagation rule (XsqPropagator).
@@ -301,6 +312,7 @@ class XSQLearning final : public PropagatingAgent {
   std::vector<std::pair<std::string, Value>> parameters() const override;
   // Number of neighbours the last step propagated to.
   size_t last_propagated() const { return prop_.last_propagated(); }
+  bool prefetching() const { return prop_.prefetching(); }
   const XsqPropagator& propagator() const { return prop_; }
   void save_state(StateWriter& w) const override;
   void load_state(StateReader& r) override;
@@ -321,7 +333,7 @@ class XSQLearning final : public PropagatingAgent {
     double* q = q_.data();
     const double td = y - q[pair];
     q[pair] += alpha_ * td;  // = QLearning::apply
-    prop_.propagate_target(q, alpha_, y, td);
+    prop_.propagate_target(q, alpha_, y, td, next_state - pair / num_actions());
     return true;
   }
 
