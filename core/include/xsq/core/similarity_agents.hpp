@@ -219,10 +219,12 @@ class XsqPropagator {
   // set) of each change, and absorbs |td| into the threshold policy and the pair's visit count.
   void propagate(double* table, int32_t num_actions, double alpha, const Transition& t, double y,
                  double td, const PropagationObserver& observer);
-  // propagate() with the target rule (params().propagation) and no observer; `moved` is the
-  // step's next state minus its state (the prefetches below).
-  void propagate_target(double* table, double alpha, double y, double td, int32_t moved) {
-    finish_step(n_ > 0 ? run_target(table, alpha, y, td, moved) : 0, td);
+  // propagate() with the target rule (params().propagation) and no observer, after
+  // prepare_fixed(): a fixed threshold (constant, or linear at its end) absorbs no |td| and keeps
+  // no visit counts, so nothing is left to do after the walk. `moved` is the step's next state
+  // minus its state (the prefetches of run()).
+  void propagate_fixed(double* table, double alpha, double y, double td, int32_t moved) {
+    last_propagated_ = n_ > 0 ? run_target(table, alpha, y, td, moved) : 0;
   }
 
   const ThresholdPolicy& threshold() const { return threshold_; }
@@ -246,7 +248,7 @@ class XsqPropagator {
   void load_state(StateReader& r);
 
  private:
-  // The prepared walk: pair, threshold and the number of entries with f >= delta among the n, a
+  // The prepared walk: the pair and the number of entries with f >= delta among the n, a
   // prefix (the list is sorted by descending similarity). Usually none (delta above the first
   // similarity, e.g. 1.0 at the end of the default schedule) or all of them (a list built at this
   // step's threshold): one comparison; else a binary search.
@@ -256,7 +258,6 @@ class XsqPropagator {
     else if (n > 0 && !(nb_.sims[n - 1] >= delta))
       n = count_walk(n, delta);
     pair_ = pair;
-    delta_ = delta;
     n_ = n;
   }
   size_t count_walk(size_t n, double delta) const;
@@ -285,8 +286,7 @@ class XsqPropagator {
   std::vector<int64_t> visits_;  // visits: per pair
   NeighbourList nb_;             // the prepared step's neighbourhood
   int32_t pair_ = -1;
-  size_t n_ = 0;        // the prepared list's entries the step may walk (capped)
-  double delta_ = 1.0;  // the prepared step's threshold
+  size_t n_ = 0;  // the prepared list's entries the step may walk (capped)
   size_t last_propagated_ = 0;
   bool prefetch_ = false;  // index mode on a table of at least kPrefetchBytes (run)
 };
@@ -333,7 +333,7 @@ class XSQLearning final : public PropagatingAgent {
     double* q = q_.data();
     const double td = y - q[pair];
     q[pair] += alpha_ * td;  // = QLearning::apply
-    prop_.propagate_target(q, alpha_, y, td, next_state - pair / num_actions());
+    prop_.propagate_fixed(q, alpha_, y, td, next_state - pair / num_actions());
     return true;
   }
 
