@@ -269,7 +269,7 @@ class XsqPropagator {
   }
   // run<false, true> over the prepared walk (n_ > 0).
   size_t run_target(double* table, double alpha, double y, double td, int32_t moved);
-  // Updates the prepared list's first n entries (those with f >= delta_); returns n. On a large
+  // Updates the prepared list's first n entries (f >= the step's threshold); returns n. On a large
   // table (prefetch_) the walk also prefetches, for each entry, the cache header of that pair (the
   // states of a step's neighbours are where the next steps mostly go, and the header is the first,
   // dependent, load of their steps) and the table cell `moved` states further (the cells the next
