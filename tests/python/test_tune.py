@@ -328,6 +328,26 @@ def test_command_line(tmp_path):
     assert bad.returncode == 2 and "empty range (0.9, 0.6)" in bad.stderr
 
 
+def test_ctrl_c_after_the_last_trial_ends_like_any_other(tmp_path, monkeypatch, capsys):
+    # A SIGINT that lands after the study's last trial, while the report is written or the best
+    # trial read from the storage: status 130 and the resume message, not a traceback.
+    args = ["--param", "xsq.delta=0.6:0.9", "--env", "scenario:1", "--seeds", "0-1",
+            "--heldout-seeds", "none", "--steps", "2000", "--eval-episodes", "2", "--trials", "2",
+            "--storage", str(tmp_path / "k.db"), "--quiet"]
+
+    def interrupt(*_args, **_kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(T, "write_report", interrupt)
+    assert T.main(args + ["--out", str(tmp_path / "o")]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted; run the same command again to resume" in err and "Traceback" not in err
+    monkeypatch.undo()
+    # The study is complete: the same command (no report this time) finishes at once with it.
+    assert T.main(args) == 0
+    assert "best trial" in capsys.readouterr().out
+
+
 def test_public_names_have_docstrings_and_the_module_loads_lazily():
     assert xsq.tune is T
     missing = []

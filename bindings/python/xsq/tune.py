@@ -1007,18 +1007,25 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("xsq.tune: error: %s" % e, file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("xsq.tune: interrupted; run the same command again to resume%s"
-              % ("" if a.storage else " (with --storage, a study survives this)"), file=sys.stderr)
-        return 130
-    if a.out:
-        for path in write_report(result, a.out, command):
-            print(path)
-    best = result.study.best_trial
-    print("best trial %d: %s = %.4g, %s" % (best.number, a.objective, best.value, best.params))
-    for v in result.validation:
-        print("%s: search %s, held-out %s" % (v["name"], _fmt(v["search"], a.objective),
-                                             _fmt(v["heldout_search_envs"], a.objective)))
+        return _interrupted(a.storage)
+    try:  # a Ctrl-C after the last trial (the report reads the storage) ends the same way
+        if a.out:
+            for path in write_report(result, a.out, command):
+                print(path)
+        best = result.study.best_trial
+        print("best trial %d: %s = %.4g, %s" % (best.number, a.objective, best.value, best.params))
+        for v in result.validation:
+            print("%s: search %s, held-out %s" % (v["name"], _fmt(v["search"], a.objective),
+                                                 _fmt(v["heldout_search_envs"], a.objective)))
+    except KeyboardInterrupt:
+        return _interrupted(a.storage)
     return 0
+
+
+def _interrupted(storage: Optional[str]) -> int:
+    print("xsq.tune: interrupted; run the same command again to resume%s"
+          % ("" if storage else " (with --storage, a study survives this)"), file=sys.stderr)
+    return 130
 
 
 if __name__ == "__main__":
