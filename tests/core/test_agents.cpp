@@ -599,7 +599,7 @@ TEST(Xsq, PrefetchingWalkOfALargeTableGivesTheScalarLoopsNumbers) {
   }
   GridOptions go;
   go.features = StateFeatures::Cells;
-  const GridWorld w(GridMap::parse(text), go);
+  GridWorld w(GridMap::parse(text), go);
   ASSERT_GE(static_cast<size_t>(w.num_states()) * 8 * sizeof(double),
             XsqPropagator::kPrefetchBytes);
   for (const char* rule : {"target", "td"}) {
@@ -613,7 +613,7 @@ TEST(Xsq, PrefetchingWalkOfALargeTableGivesTheScalarLoopsNumbers) {
     auto seen = make_agent("xsq", w, c, xsq_test::test_factory());
     auto& px = dynamic_cast<XSQLearning&>(*plain);
     auto& sx = dynamic_cast<XSQLearning&>(*seen);
-    EXPECT_TRUE(px.prefetching());
+    EXPECT_TRUE(px.propagator().prefetching());
     sx.set_observer([](const PropagationEvent&) {});
     Rng rng(8);
     size_t propagated = 0;
@@ -631,12 +631,11 @@ TEST(Xsq, PrefetchingWalkOfALargeTableGivesTheScalarLoopsNumbers) {
     }
     EXPECT_GT(propagated, 3000u * 20);
     EXPECT_EQ(plain->q(), seen->q());
-    GridWorld tw(GridMap::parse(text), go);
     TrainOptions o;
     o.steps = 3000;
     o.eval_every = 0;
-    train(*plain, tw, o);
-    train(*seen, tw, o);
+    train(*plain, w, o);
+    train(*seen, w, o);
     EXPECT_EQ(plain->q(), seen->q());
   }
   // A small table does not prefetch.
@@ -644,5 +643,6 @@ TEST(Xsq, PrefetchingWalkOfALargeTableGivesTheScalarLoopsNumbers) {
   Config c;
   c.set("similarity", std::string("test_inverse_distance"));
   EXPECT_FALSE(dynamic_cast<XSQLearning&>(*make_agent("xsq", small, c, xsq_test::test_factory()))
+                   .propagator()
                    .prefetching());
 }

@@ -312,7 +312,6 @@ class XSQLearning final : public PropagatingAgent {
   std::vector<std::pair<std::string, Value>> parameters() const override;
   // Number of neighbours the last step propagated to.
   size_t last_propagated() const { return prop_.last_propagated(); }
-  bool prefetching() const { return prop_.prefetching(); }
   const XsqPropagator& propagator() const { return prop_; }
   void save_state(StateWriter& w) const override;
   void load_state(StateReader& r) override;
