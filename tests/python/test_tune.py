@@ -6,6 +6,7 @@ import os
 import sqlite3
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -366,45 +367,58 @@ def test_public_names_have_docstrings_and_the_module_loads_lazily():
 
 
 def test_ctrl_c_then_the_same_command_resumes(tmp_path):
-    # A real SIGINT to the command during the study: exit 130; the same command again completes
-    # the study with the trials of a run never interrupted.
+    # A real SIGINT to the command during its third trial: exit 130 with two trials stored; the
+    # same command again completes the study with the trials of a run never interrupted.
     import signal
-    import time
 
-    def cmd(db):
-        return [sys.executable, "-m", "xsq.tune", "--param", "xsq.delta=0.6:0.9", "--param",
-                "xsq.clip=0.1:0.6", "--env", "scenario:1", "--seeds", "0-2", "--heldout-seeds",
-                "none", "--steps", "6000", "--eval-episodes", "2", "--trials", "5",
-                "--startup-trials", "2", "--storage", str(db), "--quiet"]
+    args = ["--param", "xsq.delta=0.6:0.9", "--param", "xsq.clip=0.1:0.6", "--env", "scenario:1",
+            "--seeds", "0-2", "--heldout-seeds", "none", "--steps", "6000", "--eval-episodes", "2",
+            "--trials", "5", "--startup-trials", "2", "--quiet"]
 
     def trials(db):
-        st = optuna.load_study(study_name="xsq-tune", storage="sqlite:///%s" % db)
-        return st, finished(st)
+        return finished(optuna.load_study(study_name="xsq-tune", storage="sqlite:///%s" % db))
 
     whole = tmp_path / "whole.db"
-    assert T.main(cmd(whole)[3:]) == 0  # in this process: the same code as the command
-    cut = tmp_path / "cut.db"
+    assert T.main(args + ["--storage", str(whole)]) == 0
+    # The child is the command's own main(); its only change: the third trial's evaluation tells
+    # the test it has started and waits for the signal, so the Ctrl-C lands inside a trial on any
+    # machine (polling the study for two finished trials let a fast machine finish all five first).
+    child = (
+        "import sys, time\n"
+        "import xsq.tune as T\n"
+        "real, calls = T.evaluate, []\n"
+        "def evaluate(*a, **k):\n"
+        "    calls.append(1)\n"
+        "    if len(calls) == 3:\n"
+        "        open(sys.argv[1], 'w').close()\n"
+        "        time.sleep(120)\n"
+        "    return real(*a, **k)\n"
+        "T.evaluate = evaluate\n"
+        "sys.exit(T.main(sys.argv[2:]))\n")
+    cut, started = tmp_path / "cut.db", tmp_path / "third-trial"
     # SIGINT's default disposition in the child: a shell's background job (nohup, `&`) starts
     # with SIGINT ignored, and Python then installs no KeyboardInterrupt handler.
-    proc = subprocess.Popen(cmd(cut), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen([sys.executable, "-c", child, str(started)] + args +
+                            ["--storage", str(cut)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and proc.poll() is None:
-        if cut.exists() and os.path.getsize(cut) > 0:
-            try:
-                if len(trials(cut)[1]) >= 2:
-                    break
-            except Exception:  # noqa: BLE001 - the study is not created yet
-                pass
-        time.sleep(0.05)
-    if proc.poll() is not None:
-        pytest.skip("the study finished before it could be interrupted (machine too fast)")
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    try:
+        deadline = time.monotonic() + 240
+        while not started.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert started.exists(), "the child never reached its third trial: %s" % (
+            proc.poll(), )
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130 and "run the same command again to resume" in err, err
-    assert 2 <= len(trials(cut)[1]) < 5
-    assert T.main(cmd(cut)[3:]) == 0
-    assert trials(cut)[1] == trials(whole)[1]
+    assert "Traceback" not in err, err
+    assert len(trials(cut)) == 2
+    assert T.main(args + ["--storage", str(cut)]) == 0
+    assert trials(cut) == trials(whole)
 
 
 def test_a_run_the_library_refuses_mid_study_stops_it_with_the_reason(tmp_path, monkeypatch):
