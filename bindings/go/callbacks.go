@@ -4,8 +4,8 @@ package xsq
 // Go function, and a Go pointer cannot be kept by C, so every callback receives a cgo.Handle (as
 // the ABI's void* user, converted in C) that leads back to the Go state. A Go panic must not
 // unwind through C frames: each callback recovers it, fails the C call, and the panic is raised
-// again in Go once libxsq has returned (training) or reported as the callback's error
-// (similarities).
+// again in Go once libxsq has returned (training, environments) or reported as the callback's
+// error (similarities).
 
 /*
 #include <stdlib.h>
@@ -15,6 +15,7 @@ import "C"
 
 import (
 	"fmt"
+	"math"
 	"runtime/cgo"
 	"unsafe"
 )
@@ -115,4 +116,66 @@ func xsqGoSimilarityRadius(handle C.uintptr_t, delta C.double, out *C.double) (r
 //export xsqGoSimilarityDestroy
 func xsqGoSimilarityDestroy(handle C.uintptr_t) {
 	cgo.Handle(handle).Delete()
+}
+
+func envCallbackFailed(message string) {
+	cs := C.CString(message)
+	defer C.free(unsafe.Pointer(cs))
+	C.xsq_env_set_callback_error(cs)
+}
+
+// state32 is a state the functions returned, as the ABI's int32 (false: it does not fit).
+func state32(what string, s int, out *C.int32_t) bool {
+	if s < math.MinInt32 || s > math.MaxInt32 {
+		envCallbackFailed(fmt.Sprintf("%s %d does not fit an int32", what, s))
+		return false
+	}
+	*out = C.int32_t(s)
+	return true
+}
+
+//export xsqGoEnvReset
+func xsqGoEnvReset(handle C.uintptr_t, random C.uint64_t, out *C.int32_t) (failed C.int) {
+	f := cgo.Handle(handle).Value().(*envFuncs)
+	defer func() {
+		if r := recover(); r != nil {
+			envCallbackFailed(fmt.Sprint("panicked: ", r))
+			f.panicked, f.panic, failed = true, r, 1
+		}
+	}()
+	s, err := f.reset(uint64(random))
+	if err != nil {
+		envCallbackFailed(err.Error())
+		return 1
+	}
+	if !state32("the state", s, out) {
+		return 1
+	}
+	return 0
+}
+
+//export xsqGoEnvStep
+func xsqGoEnvStep(handle C.uintptr_t, state, action C.int32_t, random C.uint64_t, outNext *C.int32_t,
+	outReward *C.double, outTerminated *C.int32_t) (failed C.int) {
+	f := cgo.Handle(handle).Value().(*envFuncs)
+	defer func() {
+		if r := recover(); r != nil {
+			envCallbackFailed(fmt.Sprint("panicked: ", r))
+			f.panicked, f.panic, failed = true, r, 1
+		}
+	}()
+	next, reward, terminated, err := f.step(int(state), int(action), uint64(random))
+	if err != nil {
+		envCallbackFailed(err.Error())
+		return 1
+	}
+	if !state32("the next state", next, outNext) {
+		return 1
+	}
+	*outReward = C.double(reward)
+	*outTerminated = 0
+	if terminated {
+		*outTerminated = 1
+	}
+	return 0
 }

@@ -30,6 +30,9 @@ extern int xsqGoSimilarityEvaluate(uintptr_t handle, xsq_pair* p, xsq_pair* batc
                                    double* out);
 extern int xsqGoSimilarityRadius(uintptr_t handle, double delta, double* out);
 extern void xsqGoSimilarityDestroy(uintptr_t handle);
+extern int xsqGoEnvReset(uintptr_t handle, uint64_t random, int32_t* out_state);
+extern int xsqGoEnvStep(uintptr_t handle, int32_t state, int32_t action, uint64_t random,
+                        int32_t* out_next_state, double* out_reward, int32_t* out_terminated);
 
 static int xsq_go_eval(void* user, int64_t step, double mean_return) {
   return xsqGoEval((uintptr_t)user, step, mean_return);
@@ -51,6 +54,23 @@ static int xsq_go_similarity_radius(void* user, double delta, double* out) {
   return xsqGoSimilarityRadius((uintptr_t)user, delta, out);
 }
 static void xsq_go_similarity_destroy(void* user) { xsqGoSimilarityDestroy((uintptr_t)user); }
+
+static int xsq_go_env_reset(void* user, uint64_t random, int32_t* out_state) {
+  return xsqGoEnvReset((uintptr_t)user, random, out_state);
+}
+static int xsq_go_env_step(void* user, int32_t state, int32_t action, uint64_t random,
+                           int32_t* out_next_state, double* out_reward, int32_t* out_terminated) {
+  return xsqGoEnvStep((uintptr_t)user, state, action, random, out_next_state, out_reward,
+                      out_terminated);
+}
+static xsq_status xsq_go_env_create(int32_t num_states, int32_t num_actions,
+                                    const double* state_features, int32_t state_dim,
+                                    const double* action_features, int32_t action_dim,
+                                    int32_t max_steps, uintptr_t handle, xsq_env** out) {
+  return xsq_env_create_callbacks(num_states, num_actions, state_features, state_dim,
+                                  action_features, action_dim, max_steps, xsq_go_env_reset,
+                                  xsq_go_env_step, (void*)handle, out);
+}
 static xsq_status xsq_go_similarity_create(const char* name, uintptr_t handle,
                                            xsq_similarity** out) {
   return xsq_similarity_create_callback(name, xsq_go_similarity_evaluate,
@@ -62,6 +82,7 @@ import "C"
 
 import (
 	"fmt"
+	"math"
 	"runtime"
 	"runtime/cgo"
 	"strings"
@@ -334,14 +355,17 @@ func Keys() ([]KeyInfo, error) {
 }
 
 // Env is a finite MDP (xsq_env) with one running episode of its own.
-type Env struct{ raw *C.xsq_env }
+type Env struct {
+	raw   *C.xsq_env
+	funcs cgo.Handle // EnvFromFuncs: the Go dynamics libxsq calls (0 otherwise)
+}
 
 func newEnv(create func(out **C.xsq_env) C.xsq_status) (*Env, error) {
 	var raw *C.xsq_env
 	if err := call(func() C.xsq_status { return create(&raw) }); err != nil {
 		return nil, err
 	}
-	e := &Env{raw}
+	e := &Env{raw: raw}
 	runtime.SetFinalizer(e, (*Env).Close)
 	return e, nil
 }
@@ -399,6 +423,90 @@ func EnvFromMDPFile(path string, config *Config) (*Env, error) {
 	}, "path", path, config)
 }
 
+// ResetFunc starts an episode of an EnvFromFuncs environment: its first state. random is a
+// 64-bit draw from libxsq's stream (the same for the same seed), for a stochastic start.
+type ResetFunc func(random uint64) (state int, err error)
+
+// StepFunc is one step of an EnvFromFuncs environment from state with action: the next state,
+// the reward and whether the episode terminated there. random is a 64-bit draw from libxsq's
+// stream, for stochastic dynamics.
+type StepFunc func(state, action int, random uint64) (next int, reward float64, terminated bool, err error)
+
+type envFuncs struct {
+	reset    ResetFunc
+	step     StepFunc
+	panicked bool
+	panic    interface{}
+}
+
+// rethrow raises again, once libxsq has returned, a panic of the environment's functions (it
+// stopped the call into libxsq that ran them).
+func (e *Env) rethrow() {
+	if e == nil || e.funcs == 0 {
+		return
+	}
+	if f := e.funcs.Value().(*envFuncs); f.panicked {
+		p := f.panic
+		f.panicked, f.panic = false, nil
+		panic(p)
+	}
+}
+
+// EnvFromFuncs is a user MDP whose dynamics are Go functions: one row of stateFeatures per
+// state and of actionFeatures per action (rows of one length each, possibly 0); maxSteps
+// truncates episodes (0: never; greedy evaluation then needs it > 0). libxsq checks what the
+// functions return (a state out of range, a reward that is not finite); an error returned by
+// them fails the call into libxsq that ran them (Reset, Step, Agent.Train, Agent.Evaluate) with
+// Callback and its message, and a panic in them stops that call and is raised again once libxsq
+// has returned. The functions run on the goroutine of that call; the Env keeps them
+// until Close. Like any Env, it is used by one goroutine at a time.
+func EnvFromFuncs(stateFeatures, actionFeatures [][]float64, maxSteps int, reset ResetFunc, step StepFunc) (*Env, error) {
+	if reset == nil || step == nil {
+		return nil, &Error{NullArgument, "xsq: EnvFromFuncs: reset and step must not be nil"}
+	}
+	flatten := func(what string, rows [][]float64) ([]float64, int, error) {
+		if len(rows) > math.MaxInt32 {
+			return nil, 0, &Error{OutOfRange, fmt.Sprintf("xsq: EnvFromFuncs: %d %s rows, more than an int32", len(rows), what)}
+		}
+		dim := 0
+		if len(rows) > 0 {
+			dim = len(rows[0])
+		}
+		flat := make([]float64, 0, len(rows)*dim)
+		for i, r := range rows {
+			if len(r) != dim {
+				return nil, 0, &Error{InvalidArgument, fmt.Sprintf("xsq: EnvFromFuncs: %s row %d has %d values, row 0 has %d", what, i, len(r), dim)}
+			}
+			flat = append(flat, r...)
+		}
+		return flat, dim, nil
+	}
+	xs, ds, err := flatten("stateFeatures", stateFeatures)
+	if err != nil {
+		return nil, err
+	}
+	ms, da, err := flatten("actionFeatures", actionFeatures)
+	if err != nil {
+		return nil, err
+	}
+	if maxSteps < 0 || maxSteps > math.MaxInt32 {
+		return nil, &Error{OutOfRange, fmt.Sprintf("xsq: EnvFromFuncs: maxSteps %d outside [0, %d]", maxSteps, math.MaxInt32)}
+	}
+	h := cgo.NewHandle(&envFuncs{reset: reset, step: step})
+	var raw *C.xsq_env
+	err = call(func() C.xsq_status {
+		return C.xsq_go_env_create(C.int32_t(len(stateFeatures)), C.int32_t(len(actionFeatures)), doublesPtr(xs), C.int32_t(ds),
+			doublesPtr(ms), C.int32_t(da), C.int32_t(maxSteps), C.uintptr_t(h), &raw)
+	})
+	if err != nil {
+		h.Delete()
+		return nil, err
+	}
+	e := &Env{raw: raw, funcs: h}
+	runtime.SetFinalizer(e, (*Env).Close)
+	return e, nil
+}
+
 // EnvTypes are the names of the registered environments.
 func EnvTypes() []string {
 	return names(C.xsq_env_type_count(), func(i C.int32_t) *C.char { return C.xsq_env_type_name(i) })
@@ -409,6 +517,10 @@ func (e *Env) Close() {
 	if e != nil && e.raw != nil {
 		C.xsq_env_destroy(e.raw)
 		e.raw = nil
+		if e.funcs != 0 {
+			e.funcs.Delete()
+			e.funcs = 0
+		}
 		runtime.SetFinalizer(e, nil)
 	}
 }
@@ -539,6 +651,7 @@ func (e *Env) Seed(seed uint64) error {
 
 // Reset starts an episode and returns its first state.
 func (e *Env) Reset() (int, error) {
+	defer e.rethrow()
 	return e.int(func(r *C.xsq_env, o *C.int32_t) C.xsq_status { return C.xsq_env_reset(r, o) })
 }
 
@@ -552,6 +665,7 @@ type Step struct {
 // Step takes one step of the running episode (State before Reset or after the episode ended).
 func (e *Env) Step(action int) (Step, error) {
 	defer runtime.KeepAlive(e)
+	defer e.rethrow()
 	var s, term, trunc C.int32_t
 	var r C.double
 	err := call(func() C.xsq_status { return C.xsq_env_step(e.raw, C.int32_t(action), &s, &r, &term, &trunc) })
@@ -733,7 +847,8 @@ type training struct {
 
 // Train runs the in-library training loop (docs/protocol.md) with options (may be nil).
 // onEval (may be nil) is called after each evaluation; returning false stops training early
-// (no error). A panic in it stops training and is raised again when libxsq has returned.
+// (no error). A panic in it, or in an EnvFromFuncs environment's functions, stops training and
+// is raised again when libxsq has returned.
 func (a *Agent) Train(env *Env, options *Config, onEval func(step int64, meanReturn float64) bool) error {
 	return a.TrainProgress(env, options, onEval, 1, nil)
 }
@@ -752,6 +867,7 @@ func (a *Agent) TrainProgress(env *Env, options *Config, onEval func(int64, floa
 		return C.xsq_go_train(a.raw, env.raw, options.ptr(), C.int(bool32(onEval != nil)), C.int(bool32(onProgress != nil)),
 			C.int64_t(every), C.uintptr_t(h))
 	})
+	env.rethrow()
 	if t.panicked {
 		panic(t.panic)
 	}
@@ -766,6 +882,7 @@ func (a *Agent) Evaluate(env *Env, episodes int, seed uint64) (float64, error) {
 	err := call(func() C.xsq_status {
 		return C.xsq_agent_evaluate(a.raw, env.raw, C.int32_t(episodes), C.uint64_t(seed), &out)
 	})
+	env.rethrow()
 	return float64(out), err
 }
 

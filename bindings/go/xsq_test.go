@@ -5,6 +5,7 @@ package xsq
 import (
 	"errors"
 	"fmt"
+	"math"
 	"os"
 	"regexp"
 	"runtime"
@@ -49,8 +50,7 @@ func steps(t *testing.T, n int64) *Config {
 // cgo checks every call against the real prototypes; this checks that each exported function is
 // bound (or deliberately not, with the reason).
 var unbound = map[string]string{
-	"xsq_env_create_callbacks":       "environments from Go functions are not wrapped yet (the Rust binding has Env::from_model)",
-	"xsq_env_set_callback_error":     "only for environment callbacks, which are not wrapped yet",
+	"xsq_env_create_callbacks":       "called from the C shim xsq_go_env_create",
 	"xsq_env_failure_return":         "not wrapped in Go yet (Python's tuner uses it)",
 	"xsq_agent_train_resume":         "checkpoints and resuming are not wrapped in Go yet",
 	"xsq_agent_save":                 "checkpoints and resuming are not wrapped in Go yet",
@@ -431,6 +431,219 @@ func TestSimilarityFromFunc(t *testing.T) {
 	wantError(t, panicking.Evaluate(Pair{x, m}, []Pair{{y, m}}, out[:1]), Callback, "panicked: boom")
 	_, err = SimilarityFromFunc(strings.Repeat("x", 65), near, nil)
 	wantError(t, err, InvalidArgument)
+}
+
+// corridor is EnvFromFuncs' test world: states 0 .. n-1 in a row, action 0 left, 1 right;
+// entering n-1 gives +10 and terminates, every other step -1. It records the draws it is given.
+type corridor struct {
+	n       int
+	draws   []uint64
+	steps   int
+	broken  error // returned by step when set
+	panicAt int   // step panics on its call number panicAt (0: never)
+}
+
+func (c *corridor) env(t *testing.T) *Env {
+	t.Helper()
+	xs := make([][]float64, c.n)
+	for i := range xs {
+		xs[i] = []float64{float64(i)}
+	}
+	e, err := EnvFromFuncs(xs, [][]float64{{-1}, {1}}, 20, func(random uint64) (int, error) {
+		c.draws = append(c.draws, random)
+		return 0, nil
+	}, func(s, a int, random uint64) (int, float64, bool, error) {
+		c.steps++
+		if c.steps == c.panicAt {
+			panic(fmt.Sprint("flood at step ", c.steps))
+		}
+		if c.broken != nil {
+			return 0, 0, false, c.broken
+		}
+		next := s - 1
+		if a == 1 {
+			next = s + 1
+		}
+		if next < 0 {
+			next = 0
+		}
+		if next == c.n-1 {
+			return next, 10, true, nil
+		}
+		return next, -1, false, nil
+	})
+	must(t, err)
+	return e
+}
+
+func TestEnvFromFuncs(t *testing.T) {
+	c := &corridor{n: 5}
+	env := c.env(t)
+	if n, _ := env.NumStates(); n != 5 {
+		t.Fatal(n)
+	}
+	if d, _ := env.StateDim(); d != 1 {
+		t.Fatal(d)
+	}
+	if m, _ := env.MaxSteps(); m != 20 {
+		t.Fatal(m)
+	}
+	if f, _ := env.StateFeatures(); len(f) != 5 || f[3] != 3 {
+		t.Fatal(f)
+	}
+	if f, _ := env.ActionFeatures(); len(f) != 2 || f[0] != -1 || f[1] != 1 {
+		t.Fatal(f)
+	}
+	// Step by step: the Go dynamics, with libxsq's truncation.
+	must(t, env.Seed(3))
+	if s, err := env.Reset(); err != nil || s != 0 {
+		t.Fatal(s, err)
+	}
+	for i := 0; i < 3; i++ {
+		st, err := env.Step(1)
+		must(t, err)
+		if st.State != i+1 || st.Reward != -1 || st.Terminated || st.Truncated {
+			t.Fatal(i, st)
+		}
+	}
+	if st, err := env.Step(1); err != nil || st != (Step{4, 10, true, false}) {
+		t.Fatal(st, err)
+	}
+	// The draws come from the seeded stream: the same seed gives the same ones.
+	must(t, env.Seed(3))
+	_, err := env.Reset()
+	must(t, err)
+	if len(c.draws) != 2 || c.draws[0] != c.draws[1] {
+		t.Fatal(c.draws)
+	}
+	// An agent learns the corridor, the same table for the same seed.
+	cfg, err := NewConfig()
+	must(t, err)
+	must(t, cfg.Set("epsilon.schedule", "constant"))
+	must(t, cfg.Set("epsilon.start", 0.3))
+	var tables [2][]float64
+	for rep := range tables {
+		agent, err := NewAgent("q", env, cfg)
+		must(t, err)
+		before := c.steps
+		must(t, agent.Train(env, steps(t, 3000), nil))
+		if c.steps-before < 3000 {
+			t.Fatal("the training ran", c.steps-before, "Go steps")
+		}
+		for s := 0; s < 4; s++ {
+			if a, _ := agent.ActGreedy(s); a != 1 {
+				t.Fatal("state", s, "greedy action", a)
+			}
+		}
+		if r, err := agent.Evaluate(env, 3, 0); err != nil || r != 10-3 {
+			t.Fatal(r, err)
+		}
+		tables[rep], err = agent.QTable()
+		must(t, err)
+		agent.Close()
+	}
+	if fmt.Sprint(tables[0]) != fmt.Sprint(tables[1]) {
+		t.Fatal(tables)
+	}
+
+	// Errors and panics of the functions fail the call that ran them, with their message.
+	c.broken = errors.New("the corridor is flooded")
+	_, err = env.Reset()
+	must(t, err)
+	_, err = env.Step(1)
+	wantError(t, err, Callback, "step callback returned 1 for state 0, action 1", "the corridor is flooded")
+	agent, err := NewAgent("q", env, nil)
+	must(t, err)
+	wantError(t, agent.Train(env, steps(t, 100), nil), Callback, "the corridor is flooded")
+	env.Close()
+	env.Close()
+	_, err = env.Reset()
+	wantError(t, err, NullArgument)
+	// The agent keeps no pointer to the closed environment: it still acts.
+	if _, err := agent.Act(0); err != nil {
+		t.Fatal(err)
+	}
+	agent.Close()
+
+	xs, ms := [][]float64{{0}, {1}}, [][]float64{{0}}
+	stay := func(s, a int, r uint64) (int, float64, bool, error) { return s, -1, false, nil }
+	// A panic stops the call into libxsq and is raised again once libxsq has returned.
+	wantPanic := func(want interface{}, f func()) {
+		t.Helper()
+		defer func() {
+			if r := recover(); r != want {
+				t.Fatalf("panic %v, want %v", r, want)
+			}
+		}()
+		f()
+	}
+	panicking, err := EnvFromFuncs(xs, ms, 5, func(uint64) (int, error) { panic("no start") }, stay)
+	must(t, err)
+	wantPanic("no start", func() { _, _ = panicking.Reset() })
+	wantPanic("no start", func() { _, _ = panicking.Reset() })
+	c = &corridor{n: 5}
+	flooding := c.env(t)
+	defer flooding.Close()
+	learner, err := NewAgent("q", flooding, nil)
+	must(t, err)
+	defer learner.Close()
+	must(t, learner.Train(flooding, steps(t, 50), nil))
+	noEval := steps(t, 100)
+	must(t, noEval.Set("train.eval_every", int64(0)))
+	c.panicAt = c.steps + 10
+	wantPanic(fmt.Sprint("flood at step ", c.panicAt), func() { _ = learner.Train(flooding, noEval, nil) })
+	if n, _ := learner.Steps(); n != 50+9 { // the agent learned from the nine steps before
+		t.Fatal(n)
+	}
+	c.panicAt = c.steps + 1
+	wantPanic(fmt.Sprint("flood at step ", c.panicAt), func() { _, _ = learner.Evaluate(flooding, 1, 0) })
+	// Nothing stale is left: the environment and the agent go on.
+	if r, err := learner.Evaluate(flooding, 1, 0); err != nil || r > 10 {
+		t.Fatal(r, err)
+	}
+	must(t, learner.Train(flooding, noEval, nil))
+	if n, _ := learner.Steps(); n != 50+9+100 {
+		t.Fatal(n)
+	}
+	for _, start := range []int{2, -1, 1 << 40} {
+		bad, err := EnvFromFuncs(xs, ms, 5, func(uint64) (int, error) { return start, nil }, stay)
+		must(t, err)
+		_, err = bad.Reset()
+		wantError(t, err, Callback, fmt.Sprint(start))
+	}
+	wrongNext, err := EnvFromFuncs(xs, ms, 5, func(uint64) (int, error) { return 0, nil },
+		func(int, int, uint64) (int, float64, bool, error) { return 7, 0, false, nil })
+	must(t, err)
+	_, err = wrongNext.Reset()
+	must(t, err)
+	_, err = wrongNext.Step(0)
+	wantError(t, err, Callback, "next state 7, outside [0, 2)")
+
+	// What EnvFromFuncs itself refuses, naming it.
+	start := func(uint64) (int, error) { return 0, nil }
+	_, err = EnvFromFuncs(xs, ms, 5, nil, stay)
+	wantError(t, err, NullArgument, "reset and step")
+	_, err = EnvFromFuncs(xs, ms, 5, start, nil)
+	wantError(t, err, NullArgument, "reset and step")
+	_, err = EnvFromFuncs([][]float64{{0, 1}, {2}}, ms, 5, start, stay)
+	wantError(t, err, InvalidArgument, "stateFeatures row 1 has 1 values, row 0 has 2")
+	_, err = EnvFromFuncs(xs, [][]float64{{0}, {}}, 5, start, stay)
+	wantError(t, err, InvalidArgument, "actionFeatures row 1")
+	_, err = EnvFromFuncs(xs, ms, -1, start, stay)
+	wantError(t, err, OutOfRange, "maxSteps -1")
+	_, err = EnvFromFuncs(nil, ms, 5, start, stay)
+	wantError(t, err, OutOfRange, "num_states")
+	_, err = EnvFromFuncs(xs, nil, 5, start, stay)
+	wantError(t, err, OutOfRange, "num_actions")
+	_, err = EnvFromFuncs([][]float64{{math.NaN()}, {1}}, ms, 5, start, stay)
+	wantError(t, err, Numeric, "state_features")
+	// Features of length 0 are allowed.
+	bare, err := EnvFromFuncs([][]float64{{}, {}}, [][]float64{{}}, 5, start, stay)
+	must(t, err)
+	if d, _ := bare.StateDim(); d != 0 {
+		t.Fatal(d)
+	}
+	bare.Close()
 }
 
 func TestGoroutinesTrainAsTheyDoAlone(t *testing.T) {
