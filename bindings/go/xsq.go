@@ -45,6 +45,12 @@ static xsq_status xsq_go_train(xsq_agent* agent, xsq_env* env, const xsq_config*
   return xsq_agent_train_progress(agent, env, options, with_eval ? xsq_go_eval : NULL,
                                   with_progress ? xsq_go_progress : NULL, every, (void*)handle);
 }
+static xsq_status xsq_go_train_resume(xsq_agent* agent, xsq_env* env, int64_t steps,
+                                      int with_eval, int with_progress, int64_t every,
+                                      uintptr_t handle) {
+  return xsq_agent_train_resume(agent, env, steps, with_eval ? xsq_go_eval : NULL,
+                                with_progress ? xsq_go_progress : NULL, every, (void*)handle);
+}
 
 static int xsq_go_similarity_evaluate(void* user, const xsq_pair* p, const xsq_pair* batch,
                                       size_t n, double* out) {
@@ -643,6 +649,17 @@ func (e *Env) WriteMDP() (string, error) {
 	return readText(func(b *C.char, n C.size_t, l *C.size_t) C.xsq_status { return C.xsq_env_write_mdp(e.raw, b, n, l) })
 }
 
+// FailureReturn is the return of an episode that never succeeds, by which the experiment
+// protocol counts a run as failed (-200 in the grid world), and true; false when the environment
+// has none (no exact model, or no truncation).
+func (e *Env) FailureReturn() (float64, bool, error) {
+	defer runtime.KeepAlive(e)
+	var has C.int32_t
+	var v C.double
+	err := call(func() C.xsq_status { return C.xsq_env_failure_return(e.raw, &has, &v) })
+	return float64(v), has != 0, err
+}
+
 // Seed seeds the episode stream.
 func (e *Env) Seed(seed uint64) error {
 	defer runtime.KeepAlive(e)
@@ -857,21 +874,110 @@ func (a *Agent) Train(env *Env, options *Config, onEval func(step int64, meanRet
 // returning false cancels training with a Cancelled error, the agent keeping what it learned.
 func (a *Agent) TrainProgress(env *Env, options *Config, onEval func(int64, float64) bool, every int64,
 	onProgress func(int64) bool) error {
+	defer runtime.KeepAlive(options)
+	return a.runTraining(env, onEval, onProgress, func(evals, progress C.int, h C.uintptr_t) C.xsq_status {
+		return C.xsq_go_train(a.raw, env.raw, options.ptr(), evals, progress, C.int64_t(every), h)
+	})
+}
+
+// Resume goes on with the training run of the agent's last Train, TrainProgress or Resume call
+// (or the run its checkpoint holds, LoadAgent) for `steps` more learning steps: the same episode,
+// random streams and evaluation schedule, so that Train(n) then Resume(m) gives the table of
+// Train(n + m) bit for bit and the rest of its curve (no evaluation at the start). env must be
+// the run's environment (InvalidArgument naming the difference); no run to resume is State.
+func (a *Agent) Resume(env *Env, steps int64, onEval func(step int64, meanReturn float64) bool) error {
+	return a.ResumeProgress(env, steps, onEval, 1, nil)
+}
+
+// ResumeProgress is Resume with onProgress, as in TrainProgress (steps count the whole run).
+func (a *Agent) ResumeProgress(env *Env, steps int64, onEval func(int64, float64) bool, every int64,
+	onProgress func(int64) bool) error {
+	return a.runTraining(env, onEval, onProgress, func(evals, progress C.int, h C.uintptr_t) C.xsq_status {
+		return C.xsq_go_train_resume(a.raw, env.raw, C.int64_t(steps), evals, progress, C.int64_t(every), h)
+	})
+}
+
+// runTraining runs a training call with the Go callbacks behind a handle, and raises again a
+// panic of theirs or of env's functions once libxsq has returned.
+func (a *Agent) runTraining(env *Env, onEval func(int64, float64) bool, onProgress func(int64) bool,
+	run func(evals, progress C.int, h C.uintptr_t) C.xsq_status) error {
 	defer runtime.KeepAlive(a)
 	defer runtime.KeepAlive(env)
-	defer runtime.KeepAlive(options)
 	t := &training{onEval: onEval, onProgress: onProgress}
 	h := cgo.NewHandle(t)
 	defer h.Delete()
 	err := call(func() C.xsq_status {
-		return C.xsq_go_train(a.raw, env.raw, options.ptr(), C.int(bool32(onEval != nil)), C.int(bool32(onProgress != nil)),
-			C.int64_t(every), C.uintptr_t(h))
+		return run(C.int(bool32(onEval != nil)), C.int(bool32(onProgress != nil)), C.uintptr_t(h))
 	})
 	env.rethrow()
 	if t.panicked {
 		panic(t.panic)
 	}
 	return err
+}
+
+// Save writes a checkpoint of the agent to path (README "Checkpoints"): everything that decides
+// its future numbers, with the training run of its last train call, replaced crash-safely (the
+// old checkpoint or the new one, never a mix). IO names the path and the reason.
+func (a *Agent) Save(path string) error {
+	defer runtime.KeepAlive(a)
+	p, err := cString("path", path)
+	if err != nil {
+		return err
+	}
+	defer free(p)
+	return call(func() C.xsq_status { return C.xsq_agent_save(a.raw, p) })
+}
+
+func loadAgent(path string, load func(*C.char, **C.xsq_agent) C.xsq_status) (*Agent, error) {
+	p, err := cString("path", path)
+	if err != nil {
+		return nil, err
+	}
+	defer free(p)
+	var raw *C.xsq_agent
+	if err := call(func() C.xsq_status { return load(p, &raw) }); err != nil {
+		return nil, err
+	}
+	agent := &Agent{raw}
+	runtime.SetFinalizer(agent, (*Agent).Close)
+	return agent, nil
+}
+
+// LoadAgent recreates the agent of the checkpoint at path for env, which must be the
+// environment it was saved for (InvalidArgument naming the difference); its similarity is
+// resolved by name through the process-wide registry. A damaged, foreign or newer file is Parse
+// naming the path and what is wrong.
+func LoadAgent(path string, env *Env) (*Agent, error) {
+	defer runtime.KeepAlive(env)
+	return loadAgent(path, func(p *C.char, out **C.xsq_agent) C.xsq_status { return C.xsq_agent_load(p, env.raw, out) })
+}
+
+// LoadAgentWithRegistry is LoadAgent resolving the similarity through registry.
+func LoadAgentWithRegistry(path string, env *Env, registry *Registry) (*Agent, error) {
+	defer runtime.KeepAlive(env)
+	defer runtime.KeepAlive(registry)
+	return loadAgent(path, func(p *C.char, out **C.xsq_agent) C.xsq_status {
+		return C.xsq_agent_load_with_registry(p, env.raw, registry.raw, out)
+	})
+}
+
+// LoadAgentWithSimilarity is LoadAgent for an agent created with a similarity instance
+// (NewAgentWithSimilarity): similarity must have the saved one's name.
+func LoadAgentWithSimilarity(path string, env *Env, similarity *Similarity) (*Agent, error) {
+	defer runtime.KeepAlive(env)
+	defer runtime.KeepAlive(similarity)
+	return loadAgent(path, func(p *C.char, out **C.xsq_agent) C.xsq_status {
+		return C.xsq_agent_load_with_similarity(p, env.raw, similarity.raw, out)
+	})
+}
+
+// Algorithm is the agent's algorithm name ("q", "xsq", ...).
+func (a *Agent) Algorithm() (string, error) {
+	defer runtime.KeepAlive(a)
+	var out *C.char
+	err := call(func() C.xsq_status { return C.xsq_agent_algorithm(a.raw, &out) })
+	return C.GoString(out), err
 }
 
 // Evaluate is the mean undiscounted return of `episodes` greedy episodes on env from seed.

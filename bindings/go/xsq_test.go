@@ -51,13 +51,7 @@ func steps(t *testing.T, n int64) *Config {
 // bound (or deliberately not, with the reason).
 var unbound = map[string]string{
 	"xsq_env_create_callbacks":       "called from the C shim xsq_go_env_create",
-	"xsq_env_failure_return":         "not wrapped in Go yet (Python's tuner uses it)",
-	"xsq_agent_train_resume":         "checkpoints and resuming are not wrapped in Go yet",
-	"xsq_agent_save":                 "checkpoints and resuming are not wrapped in Go yet",
-	"xsq_agent_load":                 "checkpoints and resuming are not wrapped in Go yet",
-	"xsq_agent_load_with_registry":   "checkpoints and resuming are not wrapped in Go yet",
-	"xsq_agent_load_with_similarity": "checkpoints and resuming are not wrapped in Go yet",
-	"xsq_agent_algorithm":            "checkpoints and resuming are not wrapped in Go yet",
+	"xsq_agent_train_resume":         "called from the C shim xsq_go_train_resume",
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",
@@ -644,6 +638,137 @@ func TestEnvFromFuncs(t *testing.T) {
 		t.Fatal(d)
 	}
 	bare.Close()
+}
+
+// point is one evaluation of a training curve.
+type point struct {
+	step int64
+	mean float64
+}
+
+func TestCheckpointsAndResume(t *testing.T) {
+	env, err := Scenario(1, nil)
+	must(t, err)
+	defer env.Close()
+	if v, ok, err := env.FailureReturn(); err != nil || !ok || v != -200 {
+		t.Fatal(v, ok, err)
+	}
+	record := func(curve *[]point) func(int64, float64) bool {
+		return func(step int64, mean float64) bool {
+			*curve = append(*curve, point{step, mean})
+			return true
+		}
+	}
+	// The reference: one run of 5000 steps.
+	whole, err := NewAgent("xsq", env, nil)
+	must(t, err)
+	defer whole.Close()
+	var wholeCurve []point
+	must(t, whole.Train(env, steps(t, 5000), record(&wholeCurve)))
+	want, err := whole.QTable()
+	must(t, err)
+
+	// 3000 steps, a checkpoint, and 2000 more steps of the loaded agent: the same table, and the
+	// evaluations after step 3000.
+	first, err := NewAgent("xsq", env, nil)
+	must(t, err)
+	defer first.Close()
+	var curve []point
+	must(t, first.Train(env, steps(t, 3000), record(&curve)))
+	path := t.TempDir() + "/xsq.ckpt"
+	must(t, first.Save(path))
+	loaded, err := LoadAgent(path, env)
+	must(t, err)
+	defer loaded.Close()
+	if name, err := loaded.Algorithm(); err != nil || name != "xsq" {
+		t.Fatal(name, err)
+	}
+	if n, _ := loaded.Steps(); n != 3000 {
+		t.Fatal(n)
+	}
+	var rest []point
+	must(t, loaded.Resume(env, 2000, record(&rest)))
+	got, err := loaded.QTable()
+	must(t, err)
+	if fmt.Sprint(got) != fmt.Sprint(want) {
+		t.Fatal("Train(3000), Save, LoadAgent, Resume(2000) differs from Train(5000)")
+	}
+	if fmt.Sprint(append(curve, rest...)) != fmt.Sprint(wholeCurve) || rest[0].step != 3500 {
+		t.Fatal(curve, rest, wholeCurve)
+	}
+	// Resume on the agent itself, with progress reports counting the whole run.
+	var progress []int64
+	must(t, first.ResumeProgress(env, 2000, nil, 1000, func(step int64) bool {
+		progress = append(progress, step)
+		return true
+	}))
+	if got, _ := first.QTable(); fmt.Sprint(got) != fmt.Sprint(want) || fmt.Sprint(progress) != "[4000 5000]" {
+		t.Fatal(progress)
+	}
+
+	// What fails, naming what.
+	fresh, err := NewAgent("q", env, nil)
+	must(t, err)
+	defer fresh.Close()
+	wantError(t, fresh.Resume(env, 10, nil), State)
+	missing := t.TempDir() + "/none.ckpt"
+	_, err = LoadAgent(missing, env)
+	wantError(t, err, IO, missing)
+	junk := t.TempDir() + "/junk.ckpt"
+	must(t, os.WriteFile(junk, []byte("not a checkpoint"), 0o600))
+	_, err = LoadAgent(junk, env)
+	wantError(t, err, Parse, junk)
+	other, err := Scenario(2, nil)
+	must(t, err)
+	defer other.Close()
+	_, err = LoadAgent(path, other)
+	wantError(t, err, InvalidArgument)
+	wantError(t, loaded.Resume(other, 10, nil), InvalidArgument)
+	wantError(t, first.Save(missing+"/no/such/folder/x.ckpt"), IO, "no/such/folder")
+	wantError(t, first.Save("a\x00b"), InvalidArgument, "path")
+
+	// Through a registry, and with a similarity instance of the saved one's name.
+	r, err := NewRegistry()
+	must(t, err)
+	defer r.Close()
+	_, err = r.ScanFolder(os.Getenv("XSQ_PLUGIN_DIR"))
+	must(t, err)
+	viaRegistry, err := LoadAgentWithRegistry(path, env, r)
+	must(t, err)
+	must(t, viaRegistry.Resume(env, 2000, nil))
+	if got, _ := viaRegistry.QTable(); fmt.Sprint(got) != fmt.Sprint(want) {
+		t.Fatal("LoadAgentWithRegistry")
+	}
+	viaRegistry.Close()
+	empty, err := NewRegistry()
+	must(t, err)
+	defer empty.Close()
+	_, err = LoadAgentWithRegistry(path, env, empty)
+	wantError(t, err, UnknownName)
+	f, err := r.Similarity("inverse_distance", "")
+	must(t, err)
+	defer f.Close()
+	own, err := NewAgentWithSimilarity("xsq", env, nil, f)
+	must(t, err)
+	defer own.Close()
+	must(t, own.Train(env, steps(t, 1000), nil))
+	ownPath := t.TempDir() + "/own.ckpt"
+	must(t, own.Save(ownPath))
+	back, err := LoadAgentWithSimilarity(ownPath, env, f)
+	must(t, err)
+	defer back.Close()
+	must(t, back.Resume(env, 500, nil))
+	must(t, own.Resume(env, 500, nil))
+	a, _ := own.QTable()
+	b, _ := back.QTable()
+	if fmt.Sprint(a) != fmt.Sprint(b) {
+		t.Fatal("LoadAgentWithSimilarity")
+	}
+	g, err := r.Similarity("gaussian", "")
+	must(t, err)
+	defer g.Close()
+	_, err = LoadAgentWithSimilarity(ownPath, env, g)
+	wantError(t, err, InvalidArgument, "gaussian")
 }
 
 func TestGoroutinesTrainAsTheyDoAlone(t *testing.T) {
