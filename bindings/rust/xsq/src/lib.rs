@@ -483,6 +483,14 @@ impl Env {
     pub fn num_states(&self) -> Result<i32> {
         get(self.raw, sys::xsq_env_num_states)
     }
+    /// The return of an episode that never succeeds, by which the experiment protocol counts a
+    /// run as failed (-200 in the grid world); None when the environment has none (no exact
+    /// model, or no truncation).
+    pub fn failure_return(&self) -> Result<Option<f64>> {
+        let (mut has, mut value) = (0i32, 0.0f64);
+        check(unsafe { sys::xsq_env_failure_return(self.raw, &mut has, &mut value) })?;
+        Ok(if has != 0 { Some(value) } else { None })
+    }
     pub fn num_actions(&self) -> Result<i32> {
         get(self.raw, sys::xsq_env_num_actions)
     }
@@ -767,21 +775,96 @@ impl Agent {
     fn run<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
         &mut self, env: &mut Env, options: Option<&Config>, on_eval: E, progress: Option<(i64, P)>,
     ) -> Result<()> {
+        let (agent, options) = (self.raw, config_ptr(options));
+        Agent::run_training(env, on_eval, progress, |env, eval, progress_fn, every, user| unsafe {
+            sys::xsq_agent_train_progress(agent, env, options, eval, progress_fn, every, user)
+        })
+    }
+
+    /// Goes on with the training run of the agent's last train call (or the run its checkpoint
+    /// holds, [`Agent::load`]) for `steps` more learning steps: the same episode, random streams
+    /// and evaluation schedule, so that `train(n)` then `train_resume(m)` gives the table of
+    /// `train(n + m)` bit for bit. `env` must be the run's environment (INVALID_ARGUMENT naming
+    /// the difference); no run to resume is STATE.
+    pub fn train_resume(&mut self, env: &mut Env, steps: i64) -> Result<()> {
+        self.train_resume_with(env, steps, |_, _| true)
+    }
+
+    /// The same, calling `on_eval` after each evaluation (the rest of `train(n + m)`'s curve).
+    pub fn train_resume_with<E: FnMut(i64, f64) -> bool>(&mut self, env: &mut Env, steps: i64, on_eval: E) -> Result<()> {
+        self.resume(env, steps, on_eval, None::<(i64, fn(i64) -> bool)>)
+    }
+
+    /// The same with `on_progress`, as in [`Agent::train_progress`] (steps count the whole run).
+    pub fn train_resume_progress<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
+        &mut self, env: &mut Env, steps: i64, on_eval: E, every: i64, on_progress: P,
+    ) -> Result<()> {
+        self.resume(env, steps, on_eval, Some((every, on_progress)))
+    }
+
+    fn resume<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
+        &mut self, env: &mut Env, steps: i64, on_eval: E, progress: Option<(i64, P)>,
+    ) -> Result<()> {
+        let agent = self.raw;
+        Agent::run_training(env, on_eval, progress, |env, eval, progress_fn, every, user| unsafe {
+            sys::xsq_agent_train_resume(agent, env, steps, eval, progress_fn, every, user)
+        })
+    }
+
+    /// Runs a training call with the callbacks behind `user`; a panic of theirs or of `env`'s
+    /// model resumes once libxsq has returned.
+    fn run_training<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
+        env: &mut Env, on_eval: E, progress: Option<(i64, P)>,
+        call: impl FnOnce(*mut sys::xsq_env, sys::xsq_eval_fn, sys::xsq_progress_fn, i64, *mut c_void) -> xsq_status,
+    ) -> Result<()> {
         let (every, on_progress, progress_fn): (i64, Option<P>, sys::xsq_progress_fn) = match progress {
             Some((every, p)) => (every, Some(p), Some(progress_trampoline::<E, P>)),
             None => (1, None, None),
         };
         let mut t = Training { on_eval, on_progress, panic: None };
         let user = &mut t as *mut Training<E, P> as *mut c_void;
-        let status = unsafe {
-            sys::xsq_agent_train_progress(
-                self.raw, env.raw, config_ptr(options), Some(eval_trampoline::<E, P>), progress_fn, every, user,
-            )
-        };
+        let status = call(env.raw, Some(eval_trampoline::<E, P>), progress_fn, every, user);
         if let Some(payload) = t.panic {
             panic::resume_unwind(payload);
         }
         env.finish(status)
+    }
+
+    /// Writes a checkpoint of the agent to `path` (README "Checkpoints"): everything that decides
+    /// its future numbers, with the training run of its last train call, replaced crash-safely
+    /// (the old checkpoint or the new one, never a mix). IO names the path and the reason.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let p = c_path("path", path.as_ref())?;
+        check(unsafe { sys::xsq_agent_save(self.raw, p.as_ptr()) })
+    }
+
+    /// Recreates the agent of the checkpoint at `path` for `env`, which must be the environment
+    /// it was saved for (INVALID_ARGUMENT naming the difference); its similarity is resolved by
+    /// name through the process-wide registry. A damaged, foreign or newer file is PARSE naming
+    /// the path and what is wrong.
+    pub fn load(path: impl AsRef<Path>, env: &Env) -> Result<Agent> {
+        let p = c_path("path", path.as_ref())?;
+        Agent::made(|out| unsafe { sys::xsq_agent_load(p.as_ptr(), env.raw, out) })
+    }
+
+    /// The same, resolving the similarity through `registry`.
+    pub fn load_with_registry(path: impl AsRef<Path>, env: &Env, registry: &Registry) -> Result<Agent> {
+        let p = c_path("path", path.as_ref())?;
+        Agent::made(|out| unsafe { sys::xsq_agent_load_with_registry(p.as_ptr(), env.raw, registry.raw, out) })
+    }
+
+    /// The same for an agent created with a similarity instance ([`Agent::with_similarity`]):
+    /// `similarity` must have the saved one's name.
+    pub fn load_with_similarity(path: impl AsRef<Path>, env: &Env, similarity: &Similarity) -> Result<Agent> {
+        let p = c_path("path", path.as_ref())?;
+        Agent::made(|out| unsafe { sys::xsq_agent_load_with_similarity(p.as_ptr(), env.raw, similarity.raw, out) })
+    }
+
+    /// The agent's algorithm name ("q", "xsq", ...).
+    pub fn algorithm(&self) -> Result<String> {
+        let mut out: *const c_char = ptr::null();
+        check(unsafe { sys::xsq_agent_algorithm(self.raw, &mut out) })?;
+        Ok(unsafe { text_of(out) })
     }
 
     /// Mean undiscounted return of `episodes` greedy episodes on `env`, from `seed`.

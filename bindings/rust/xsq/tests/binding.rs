@@ -409,3 +409,73 @@ fn rust_models_are_environments() {
     let e = Env::from_model(0, 2, &[], &[0.0; 2], 20, Corridor { haunted: None, panics: false, _drops: None }).err().unwrap();
     assert!(e.message.contains("num_states"), "{}", e);
 }
+
+#[test]
+fn checkpoints_resume_the_run_bit_for_bit() {
+    let mut env = Env::scenario(1, None).unwrap();
+    assert_eq!(env.failure_return().unwrap(), Some(-200.0));
+    // The reference: one run of 5000 steps.
+    let mut whole = Agent::new("xsq", &env, None).unwrap();
+    let mut whole_curve = Vec::new();
+    whole.train_with(&mut env, Some(&options(5000)), |s, m| { whole_curve.push((s, m)); true }).unwrap();
+    let want = whole.q_table().unwrap();
+
+    // 3000 steps, a checkpoint, 2000 more of the loaded agent: the same table and the rest of the
+    // curve (no evaluation at the start of the resumed part).
+    let mut first = Agent::new("xsq", &env, None).unwrap();
+    let mut curve = Vec::new();
+    first.train_with(&mut env, Some(&options(3000)), |s, m| { curve.push((s, m)); true }).unwrap();
+    let dir = std::env::temp_dir().join(format!("xsq-rust-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("xsq.ckpt");
+    first.save(&path).unwrap();
+    let mut loaded = Agent::load(&path, &env).unwrap();
+    assert_eq!(loaded.algorithm().unwrap(), "xsq");
+    assert_eq!(loaded.steps().unwrap(), 3000);
+    loaded.train_resume_with(&mut env, 2000, |s, m| { curve.push((s, m)); true }).unwrap();
+    assert!(loaded.q_table().unwrap() == want, "train(3000), save, load, resume(2000) != train(5000)");
+    assert_eq!(curve, whole_curve);
+    let mut progress = Vec::new();
+    first.train_resume_progress(&mut env, 2000, |_, _| true, 1000, |s| { progress.push(s); true }).unwrap();
+    assert_eq!(progress, vec![4000, 5000], "progress counts the whole run");
+    assert!(first.q_table().unwrap() == want);
+
+    // Through a registry, and with a similarity instance of the saved one's name.
+    let registry = Registry::new().unwrap();
+    registry.scan_folder(plugin_dir()).unwrap();
+    let mut via = Agent::load_with_registry(&path, &env, &registry).unwrap();
+    via.train_resume(&mut env, 2000).unwrap();
+    assert!(via.q_table().unwrap() == want);
+    let e = Agent::load_with_registry(&path, &env, &Registry::new().unwrap()).err().unwrap();
+    assert_eq!(e.status, Status::UNKNOWN_NAME, "{}", e);
+    let f = registry.similarity("inverse_distance", "").unwrap();
+    let mut own = Agent::with_similarity("xsq", &env, None, &f).unwrap();
+    own.train(&mut env, Some(&options(1000))).unwrap();
+    let own_path = dir.join("own.ckpt");
+    own.save(&own_path).unwrap();
+    let mut back = Agent::load_with_similarity(&own_path, &env, &f).unwrap();
+    back.train_resume(&mut env, 500).unwrap();
+    own.train_resume(&mut env, 500).unwrap();
+    assert!(back.q_table().unwrap() == own.q_table().unwrap());
+    let g = registry.similarity("gaussian", "").unwrap();
+    let e = Agent::load_with_similarity(&own_path, &env, &g).err().unwrap();
+    assert!(e.status == Status::INVALID_ARGUMENT && e.message.contains("gaussian"), "{}", e);
+
+    // What fails, naming what.
+    let mut fresh = Agent::new("q", &env, None).unwrap();
+    assert_eq!(fresh.train_resume(&mut env, 10).unwrap_err().status, Status::STATE);
+    let missing = dir.join("none.ckpt");
+    let e = Agent::load(&missing, &env).err().unwrap();
+    assert!(e.status == Status::IO && e.message.contains("none.ckpt"), "{}", e);
+    let junk = dir.join("junk.ckpt");
+    std::fs::write(&junk, b"not a checkpoint").unwrap();
+    let e = Agent::load(&junk, &env).err().unwrap();
+    assert!(e.status == Status::PARSE && e.message.contains("junk.ckpt"), "{}", e);
+    let mut other = Env::scenario(2, None).unwrap();
+    assert_eq!(Agent::load(&path, &other).err().unwrap().status, Status::INVALID_ARGUMENT);
+    assert_eq!(loaded.train_resume(&mut other, 10).unwrap_err().status, Status::INVALID_ARGUMENT);
+    let e = first.save(dir.join("no/such/folder/x.ckpt")).unwrap_err();
+    assert!(e.status == Status::IO && e.message.contains("no/such/folder"), "{}", e);
+    assert_eq!(first.save("a\0b").unwrap_err().status, Status::INVALID_ARGUMENT);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
