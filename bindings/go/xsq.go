@@ -692,14 +692,15 @@ func (e *Env) Step(action int) (Step, error) {
 // Agent is a learning agent (xsq_agent).
 type Agent struct{ raw *C.xsq_agent }
 
-func newAgent(algorithm string, create func(*C.char, **C.xsq_agent) C.xsq_status) (*Agent, error) {
-	a, err := cString("algorithm", algorithm)
+// agentFrom makes an agent with create, given a C copy of text (an algorithm name, a path).
+func agentFrom(what, text string, create func(*C.char, **C.xsq_agent) C.xsq_status) (*Agent, error) {
+	t, err := cString(what, text)
 	if err != nil {
 		return nil, err
 	}
-	defer free(a)
+	defer free(t)
 	var raw *C.xsq_agent
-	if err := call(func() C.xsq_status { return create(a, &raw) }); err != nil {
+	if err := call(func() C.xsq_status { return create(t, &raw) }); err != nil {
 		return nil, err
 	}
 	agent := &Agent{raw}
@@ -712,7 +713,7 @@ func newAgent(algorithm string, create func(*C.char, **C.xsq_agent) C.xsq_status
 func NewAgent(algorithm string, env *Env, config *Config) (*Agent, error) {
 	defer runtime.KeepAlive(env)
 	defer runtime.KeepAlive(config)
-	return newAgent(algorithm, func(a *C.char, out **C.xsq_agent) C.xsq_status {
+	return agentFrom("algorithm", algorithm, func(a *C.char, out **C.xsq_agent) C.xsq_status {
 		return C.xsq_agent_create(a, env.raw, config.ptr(), out)
 	})
 }
@@ -722,7 +723,7 @@ func NewAgentWithRegistry(algorithm string, env *Env, config *Config, registry *
 	defer runtime.KeepAlive(env)
 	defer runtime.KeepAlive(config)
 	defer runtime.KeepAlive(registry)
-	return newAgent(algorithm, func(a *C.char, out **C.xsq_agent) C.xsq_status {
+	return agentFrom("algorithm", algorithm, func(a *C.char, out **C.xsq_agent) C.xsq_status {
 		return C.xsq_agent_create_with_registry(a, env.raw, config.ptr(), registry.raw, out)
 	})
 }
@@ -732,7 +733,7 @@ func NewAgentWithSimilarity(algorithm string, env *Env, config *Config, similari
 	defer runtime.KeepAlive(env)
 	defer runtime.KeepAlive(config)
 	defer runtime.KeepAlive(similarity)
-	return newAgent(algorithm, func(a *C.char, out **C.xsq_agent) C.xsq_status {
+	return agentFrom("algorithm", algorithm, func(a *C.char, out **C.xsq_agent) C.xsq_status {
 		return C.xsq_agent_create_with_similarity(a, env.raw, config.ptr(), similarity.raw, out)
 	})
 }
@@ -929,35 +930,20 @@ func (a *Agent) Save(path string) error {
 	return call(func() C.xsq_status { return C.xsq_agent_save(a.raw, p) })
 }
 
-func loadAgent(path string, load func(*C.char, **C.xsq_agent) C.xsq_status) (*Agent, error) {
-	p, err := cString("path", path)
-	if err != nil {
-		return nil, err
-	}
-	defer free(p)
-	var raw *C.xsq_agent
-	if err := call(func() C.xsq_status { return load(p, &raw) }); err != nil {
-		return nil, err
-	}
-	agent := &Agent{raw}
-	runtime.SetFinalizer(agent, (*Agent).Close)
-	return agent, nil
-}
-
 // LoadAgent recreates the agent of the checkpoint at path for env, which must be the
 // environment it was saved for (InvalidArgument naming the difference); its similarity is
 // resolved by name through the process-wide registry. A damaged, foreign or newer file is Parse
 // naming the path and what is wrong.
 func LoadAgent(path string, env *Env) (*Agent, error) {
 	defer runtime.KeepAlive(env)
-	return loadAgent(path, func(p *C.char, out **C.xsq_agent) C.xsq_status { return C.xsq_agent_load(p, env.raw, out) })
+	return agentFrom("path", path, func(p *C.char, out **C.xsq_agent) C.xsq_status { return C.xsq_agent_load(p, env.raw, out) })
 }
 
 // LoadAgentWithRegistry is LoadAgent resolving the similarity through registry.
 func LoadAgentWithRegistry(path string, env *Env, registry *Registry) (*Agent, error) {
 	defer runtime.KeepAlive(env)
 	defer runtime.KeepAlive(registry)
-	return loadAgent(path, func(p *C.char, out **C.xsq_agent) C.xsq_status {
+	return agentFrom("path", path, func(p *C.char, out **C.xsq_agent) C.xsq_status {
 		return C.xsq_agent_load_with_registry(p, env.raw, registry.raw, out)
 	})
 }
@@ -967,7 +953,7 @@ func LoadAgentWithRegistry(path string, env *Env, registry *Registry) (*Agent, e
 func LoadAgentWithSimilarity(path string, env *Env, similarity *Similarity) (*Agent, error) {
 	defer runtime.KeepAlive(env)
 	defer runtime.KeepAlive(similarity)
-	return loadAgent(path, func(p *C.char, out **C.xsq_agent) C.xsq_status {
+	return agentFrom("path", path, func(p *C.char, out **C.xsq_agent) C.xsq_status {
 		return C.xsq_agent_load_with_similarity(p, env.raw, similarity.raw, out)
 	})
 }
