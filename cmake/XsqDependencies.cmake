@@ -51,4 +51,7 @@ if(XSQ_BUILD_GO)
   find_program(XSQ_GO go PATHS ${XSQ_TOOLCHAIN_DIR} NO_DEFAULT_PATH)
   xsq_require(XSQ_GO "go (in ${XSQ_TOOLCHAIN_DIR}) for the Go binding" golang-go
               "\nor leave the Go binding out with -DXSQ_BUILD_GO=OFF")
+  find_program(XSQ_GOFMT gofmt PATHS ${XSQ_TOOLCHAIN_DIR} NO_DEFAULT_PATH)
+  xsq_require(XSQ_GOFMT "gofmt (in ${XSQ_TOOLCHAIN_DIR}) for the Go binding's format check"
+              golang-go "\nor leave the Go binding out with -DXSQ_BUILD_GO=OFF")
 endif()

@@ -25,6 +25,9 @@ if(XSQ_BUILD_TESTS)
   add_test(NAME go.vet COMMAND ${xsq_go_env} vet ./...
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(go.vet PROPERTIES LABELS go)
+  add_test(NAME go.fmt COMMAND ${CMAKE_COMMAND} -DGOFMT=${XSQ_GOFMT}
+           -DDIR=${CMAKE_CURRENT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/tests/check_gofmt.cmake)
+  set_tests_properties(go.fmt PROPERTIES LABELS "go;format")
   if(XSQ_BUILD_EXAMPLES)  # examples/train_xsq.c is the reference
     add_test(NAME go.same_as_c
       COMMAND ${CMAKE_COMMAND} -DREFERENCE=$<TARGET_FILE:xsq_train_xsq> -DPROGRAM=${XSQ_GO_EXAMPLE}
