@@ -134,15 +134,19 @@ func state32(what string, s int, out *C.int32_t) bool {
 	return true
 }
 
+// recoverPanic, deferred by an environment callback, turns a panic of the Go functions into a
+// failed call: the message for libxsq's error, the panic kept for Env.rethrow.
+func (f *envFuncs) recoverPanic(failed *C.int) {
+	if r := recover(); r != nil {
+		envCallbackFailed(fmt.Sprint("panicked: ", r))
+		f.panicked, f.panic, *failed = true, r, 1
+	}
+}
+
 //export xsqGoEnvReset
 func xsqGoEnvReset(handle C.uintptr_t, random C.uint64_t, out *C.int32_t) (failed C.int) {
 	f := cgo.Handle(handle).Value().(*envFuncs)
-	defer func() {
-		if r := recover(); r != nil {
-			envCallbackFailed(fmt.Sprint("panicked: ", r))
-			f.panicked, f.panic, failed = true, r, 1
-		}
-	}()
+	defer f.recoverPanic(&failed)
 	s, err := f.reset(uint64(random))
 	if err != nil {
 		envCallbackFailed(err.Error())
@@ -158,12 +162,7 @@ func xsqGoEnvReset(handle C.uintptr_t, random C.uint64_t, out *C.int32_t) (faile
 func xsqGoEnvStep(handle C.uintptr_t, state, action C.int32_t, random C.uint64_t, outNext *C.int32_t,
 	outReward *C.double, outTerminated *C.int32_t) (failed C.int) {
 	f := cgo.Handle(handle).Value().(*envFuncs)
-	defer func() {
-		if r := recover(); r != nil {
-			envCallbackFailed(fmt.Sprint("panicked: ", r))
-			f.panicked, f.panic, failed = true, r, 1
-		}
-	}()
+	defer f.recoverPanic(&failed)
 	next, reward, terminated, err := f.step(int(state), int(action), uint64(random))
 	if err != nil {
 		envCallbackFailed(err.Error())
