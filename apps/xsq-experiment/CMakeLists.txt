@@ -2,7 +2,7 @@
 # library (xsq::experiment, core/experiment). Written to the build's bin/ folder with its data
 # beside it (bin/xsq-experiment-plot.py, bin/xsq-experiment-paper-figures.tsv), so the build tree
 # runs as installed.
-add_executable(xsq-experiment main.cpp cli.cpp pool.cpp)
+add_executable(xsq-experiment main.cpp cli.cpp)
 target_link_libraries(xsq-experiment PRIVATE xsq::experiment)
 target_compile_definitions(xsq-experiment PRIVATE XSQ_TOOL_VERSION="${PROJECT_VERSION}")
 target_compile_options(xsq-experiment PRIVATE ${XSQ_WARNINGS})

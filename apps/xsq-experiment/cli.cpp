@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdlib>
+#include <iostream>
 #include <limits>
 #include <new>
 #include <set>
@@ -10,7 +11,6 @@
 #include "xsq/core/agent.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/gridworld.hpp"
 #include "xsq/experiment/outputs.hpp"
 
 namespace xsq_experiment {
@@ -33,30 +33,32 @@ const char* usage_text() {
        xsq-experiment status DIR
 
 Runs the experiment protocol of docs/protocol.md (the paper's Tables 3-5 and Figure 2): every
-configuration x scenario x algorithm x seed is one run of the training loop, evaluated greedily
+configuration x environment x algorithm x seed is one run of the training loop, evaluated greedily
 along the way; the outputs go to DIR (runs.csv, summary.json, tables.md, curves.png, curves.svg,
 maps.png). The same arguments give byte-identical outputs whatever --threads is.
 
 What to run:
-  --paper               the paper's set: scenarios 1,2,3, the algorithms q, qlsmooth_act,
-                        qlsmooth_obs, qs and xsq, 20 seeds, 80000 steps, evaluation every 500
-                        steps on 21 episodes (options given as well override these)
-  --env NAME[:P=V,...]  the environment, by name with its parameters (default: grid, the grid
-                        world), e.g. --env grid:cell_size=2 (cell_size: the scenario) or
-                        --env grid:actions=4,slip=0.1; --list-envs lists them
+  --paper               the paper's set: its scenarios (--env grid:scenario=1, 2 and 3), the
+                        algorithms q, qlsmooth_act, qlsmooth_obs, qs and xsq, 20 seeds, 80000
+                        steps, evaluation every 500 steps on 21 episodes (options given as well
+                        override these)
+  --env NAME[:P=V,...]  an environment, by name with its parameters (repeatable: every one is a
+                        row group of the tables, labelled by this text), e.g. --env cliffwalking,
+                        --env grid:scenario=2 or --env grid:map=my.map,cell_size=2,slip=0.1
+                        (default: the paper's three scenarios); --list-envs lists them
   --env-file FILE       any finite MDP from a file (docs/mdp-format.md): --env mdp:file=FILE
-  --scenario LIST       built-in scenarios, e.g. 1,2,3 (default: 1,2,3)
   --algorithms LIST     e.g. q,xsq (default: every algorithm of this build)
   --seeds N             seeds 0..N-1 (default: 20)
   --seed-list LIST      explicit seeds and ranges, e.g. 3,7,11 or 100-199
   --steps N             learning steps per run (default: 80000)
   --eval-every N        learning steps between evaluations (default: 500)
   --eval-episodes N     greedy test episodes per evaluation (default: 21)
-  --set KEY=VALUE       any agent or environment key (repeatable), e.g. --set env.actions=4
+  --set KEY=VALUE       any agent or environment key (repeatable), e.g. --set env.grid.actions=4
   --grid KEY=V1,V2,...  sweep a key (repeatable): the cross product of all --grid options is run,
                         each configuration labelled "KEY=V, ..." in every output
-  --map FILE            a base map file instead of the built-in one (docs/gridworld.md)
-  --cell-size LIST      the scenarios as cell sizes of the map, e.g. 1,2 (default with --map: 1)
+  --scenario LIST       deprecated: --env grid:scenario=K for each K of LIST (1, 2 or 3)
+  --map FILE            deprecated: --env grid:map=FILE
+  --cell-size LIST      deprecated: --env grid:[map=FILE,]cell_size=K for each K of LIST
   --stable-window W     first stable maximum over windows of W evaluation points instead of to
                         the end of the curve (default: 0, to the end)
   --failed-step HOW     the step of a failed run (first stable maximum = the minimum return):
@@ -121,9 +123,7 @@ Command parse(int argc, char** argv) {
   }
   bool paper = false;
   bool have_scenario = false, have_algorithms = false, have_seeds = false, have_cells = false;
-  std::string scenario_text, cells_text, algorithms_text, reference_text, env_text;
-  bool have_env = false;
-  std::string env_arg;  // --env or --env-file, the option that gave it
+  std::string scenario_text, cells_text, algorithms_text, reference_text, map_path;
   bool have_reference = false;
 
   while (i < args.size()) {
@@ -168,15 +168,10 @@ Command parse(int argc, char** argv) {
       return cmd;
     } else if (arg == "--env" || arg == "--env-file") {
       run_only();
-      // One environment a run: a second --env or --env-file is a mistake, not an override.
-      if (have_env) throw UsageError(arg + ": the environment is already given (" + env_arg + ")");
-      env_arg = arg;
-      env_text = take();
-      if (arg == "--env-file") {
-        if (env_text.empty()) throw UsageError("--env-file needs a file name");
-        env_text = "mdp:file=" + env_text;
-      }
-      have_env = true;
+      std::string text = take();
+      if (text.empty()) throw UsageError(arg + " needs a value");
+      if (arg == "--env-file") text = "mdp:file=" + text;
+      cmd.spec.environments.push_back(text);
     } else if (arg == "--out") {
       cmd.out = take();
       if (cmd.out.empty()) throw UsageError("--out needs a folder name");
@@ -246,9 +241,8 @@ Command parse(int argc, char** argv) {
       cmd.spec.grids.push_back(take());
     } else if (arg == "--map") {
       run_only();
-      cmd.spec.map_path = take();
-      if (cmd.spec.map_path.empty()) throw UsageError("--map needs a file name");
-      cmd.spec.builtin_map = false;
+      map_path = take();
+      if (map_path.empty()) throw UsageError("--map needs a file name");
     } else if (arg == "--stable-window") {
       run_only();
       cmd.spec.stable_window = parse_uint(take(), "--stable-window", 0, 1000000000);
@@ -288,58 +282,40 @@ Command parse(int argc, char** argv) {
   }
 
   RunSpec& spec = cmd.spec;
-  // The environment. The grid world's parameters are its options: cell_size is the scenario list
-  // (as --cell-size), the others are --set; any other environment keeps its text (its keys are set
-  // from it) and has the one scenario 1.
-  std::string env_name = "grid";
-  if (have_env) {
-    xsq::EnvironmentSpec env;
-    try {
-      env = xsq::parse_environment_spec(env_text);
-    } catch (const xsq::Error& e) {
-      throw UsageError("--env " + env_text + ": " + e.what());
-    }
-    env_name = env.name;
-    if (env.name == "grid") {
-      for (const auto& [key, value] : env.values) {
-        if (key == "env.cell_size") {
-          if (have_scenario || have_cells)
-            throw UsageError("--env " + env_text +
-                             ": cell_size is the scenario; give it once, here or with "
-                             "--scenario/--cell-size");
-          cells_text = value;
-          have_cells = true;
-        } else {
-          spec.sets.insert(spec.sets.begin(), key + "=" + value);
-        }
-      }
-    } else {
-      if (have_scenario || have_cells || !spec.builtin_map)
-        throw UsageError("--scenario, --cell-size and --map are the grid world's; --env " +
-                         env.name + " has the one scenario 1");
-      spec.environment = env_text;
-      spec.scenarios = {1};
-    }
-  }
-  // Scenarios: cell sizes of the base map.
+  // The grid world's old options, spelled as environments ("grid:scenario=K", "grid:map=FILE,
+  // cell_size=K") after the --env ones.
   if (have_scenario && have_cells)
     throw UsageError("give the scenarios once, with --scenario (built-in map) or --cell-size");
-  if (!spec.builtin_map && have_scenario)
+  if (!map_path.empty() && have_scenario)
     throw UsageError("--scenario names the built-in scenarios; with --map give --cell-size");
-  if (env_name != "grid") {
-    // the one scenario, set above
-  } else if (have_scenario) {
-    for (const auto& s : split_list(scenario_text, "--scenario"))
-      spec.scenarios.push_back(static_cast<int32_t>(parse_uint(s, "--scenario", 1, 3)));
-  } else if (have_cells) {
-    for (const auto& s : split_list(cells_text, "--cell-size"))
-      spec.scenarios.push_back(static_cast<int32_t>(parse_uint(s, "--cell-size", 1, 1000)));
-  } else if (spec.builtin_map) {
-    spec.scenarios = {1, 2, 3};
-  } else {
-    spec.scenarios = {1};
+  const auto deprecated = [](const std::string& option, const std::string& instead) {
+    std::cerr << "xsq-experiment: note: " << option << " is deprecated: use " << instead << "\n";
+  };
+  if (have_scenario) {
+    deprecated("--scenario", "--env grid:scenario=K");
+    const auto list = split_list(scenario_text, "--scenario");
+    std::vector<uint64_t> ks;
+    for (const auto& k : list) ks.push_back(parse_uint(k, "--scenario", 1, 3));
+    reject_duplicates(ks, "--scenario");
+    for (const auto k : ks) spec.environments.push_back("grid:scenario=" + std::to_string(k));
+  } else if (have_cells || !map_path.empty()) {
+    deprecated(have_cells ? "--cell-size" : "--map",
+               map_path.empty() ? "--env grid:cell_size=K" : "--env grid:map=FILE[,cell_size=K]");
+    const std::string map = map_path.empty() ? "" : "map=" + map_path;
+    if (!have_cells) {
+      spec.environments.push_back("grid:" + map);
+    } else {
+      std::vector<uint64_t> ks;
+      for (const auto& k : split_list(cells_text, "--cell-size"))
+        ks.push_back(parse_uint(k, "--cell-size", 1, 1000));
+      reject_duplicates(ks, "--cell-size");
+      for (const auto k : ks)
+        spec.environments.push_back("grid:" + map + (map.empty() ? "" : ",") +
+                                    "cell_size=" + std::to_string(k));
+    }
   }
-  reject_duplicates(spec.scenarios, have_cells ? "--cell-size" : "--scenario");
+  if (spec.environments.empty()) spec.environments = xsq::paper_environments();
+  reject_duplicates(spec.environments, "--env");
 
   if (have_algorithms) {
     spec.algorithms = split_list(algorithms_text, "--algorithms");
@@ -365,19 +341,6 @@ Command parse(int argc, char** argv) {
       if (a == "xsq") spec.reference = "xsq";
   }
 
-  if (env_name != "grid") {
-    // no map
-  } else if (!spec.builtin_map) {
-    try {
-      spec.map_text = xsq::GridMap::load(spec.map_path).to_string();
-    } catch (const xsq::Error& e) {
-      throw UsageError(std::string("--map: ") + e.what());
-    } catch (const std::bad_alloc&) {
-      throw UsageError("--map: '" + spec.map_path + "': out of memory reading the map");
-    }
-  } else {
-    spec.map_text = xsq::builtin_base_map();
-  }
   if (cmd.shard_count > 0 && cmd.shard == 0) throw UsageError("--shard takes I/N");
   if (cmd.resume && cmd.shard_count == 0)
     throw UsageError(
@@ -401,16 +364,7 @@ std::vector<std::string> command_line_of(const RunSpec& spec) {
     a.emplace_back(option);
     a.push_back(value);
   };
-  if (!spec.environment.empty()) {
-    add("--env", spec.environment);
-  } else if (!spec.builtin_map) {
-    add("--map", spec.map_path);
-    add("--cell-size", join_numbers(spec.scenarios));
-  } else {
-    bool builtin = true;
-    for (const auto s : spec.scenarios) builtin = builtin && s >= 1 && s <= 3;
-    add(builtin ? "--scenario" : "--cell-size", join_numbers(spec.scenarios));
-  }
+  for (const auto& e : spec.environments) add("--env", e);
   add("--algorithms", join(spec.algorithms, ","));
   bool consecutive = true;
   for (size_t k = 0; k < spec.seeds.size(); ++k) consecutive = consecutive && spec.seeds[k] == k;

@@ -4,10 +4,11 @@
     python3 plot.py DIR/summary.json OUT_DIR
 
 writes OUT_DIR/curves.png and OUT_DIR/curves.svg (the analogue of the paper's Figure 2: one panel
-per scenario, and one row per configuration, mean test return against learning steps with a band
+per environment, and one row per configuration, mean test return against learning steps with a band
 of one standard deviation, one colour per algorithm) and OUT_DIR/maps.png (the analogue of its
-Figure 1: the scenarios' cells coloured by type, start and goal marked; for another environment
-with a 2-D layout, its "layout" in summary.json: cliffwalking, frozenlake, taxi).
+Figure 1: the grid worlds' cells coloured by type, start and goal marked, drawn from the summary's
+"base_map" at each world's scale; or each world's own "layout": cliffwalking, frozenlake, taxi, or
+grid worlds on different maps).
 
 Needs matplotlib (Debian: python3-matplotlib). Exit status: 0 drawn, 2 bad arguments or input,
 3 matplotlib is missing. The same summary gives the same bytes (no dates, fixed SVG ids).
@@ -117,10 +118,10 @@ def draw_wall_map(ax, layout):
 
 
 def plot_layouts(plt, summary, out_dir):
-    """maps.png for environments other than the grid world: each world's "layout"."""
+    """maps.png from each world's own "layout" (those without one are left out)."""
     from matplotlib.patches import Patch
     first = summary["configurations"][0]["label"]
-    worlds = [w for w in summary["worlds"] if w["config"] == first]
+    worlds = [w for w in summary["worlds"] if w["config"] == first and w.get("layout")]
     fig, axes = plt.subplots(1, len(worlds), figsize=(max(3.8, 0.42 * max(
         len(w["layout"][0]) for w in worlds) + 1.2) * len(worlds), 4.4), squeeze=False)
     kinds = []
@@ -132,8 +133,7 @@ def plot_layouts(plt, summary, out_dir):
         kinds += [k for k in drawn if k not in kinds]
         ax.tick_params(which="both", bottom=False, left=False, labelbottom=False,
                        labelleft=False)
-        ax.set_title("%s: %s, %d states" % (summary["protocol"]["environment"], size,
-                                             w["states"]), fontsize=10)
+        ax.set_title("%s: %s, %d states" % (w["env"], size, w["states"]), fontsize=10)
     if kinds:
         legend = [Patch(facecolor=LAYOUT_CELLS[k][0], edgecolor="#808080",
                         label=LAYOUT_CELLS[k][1]) for k in kinds]
@@ -169,10 +169,10 @@ def thousands(x, _pos=None):
 
 
 def run_curves(summary):
-    """(config, scenario, algorithm) -> the runs' curves, for the bands' clipping."""
+    """(config, env, algorithm) -> the runs' curves, for the bands' clipping."""
     out = {}
     for r in summary.get("runs", []):
-        out.setdefault((r["config"], r["scenario"], r["algorithm"]), []).append(r["curve"])
+        out.setdefault((r["config"], r["env"], r["algorithm"]), []).append(r["curve"])
     return out
 
 
@@ -180,12 +180,12 @@ def plot_curves(plt, summary, out_dir):
     from matplotlib.ticker import FuncFormatter, MaxNLocator
     protocol = summary["protocol"]
     configs = [c["label"] for c in summary["configurations"]]
-    scenarios = protocol["scenarios"]
+    envs = protocol["envs"]
     algorithms = protocol["algorithms"]
-    groups = {(g["config"], g["scenario"], g["algorithm"]): g for g in summary["groups"]}
-    worlds = {(w["config"], w["scenario"]): w for w in summary["worlds"]}
+    groups = {(g["config"], g["env"], g["algorithm"]): g for g in summary["groups"]}
+    worlds = {(w["config"], w["env"]): w for w in summary["worlds"]}
     curves_of = run_curves(summary)
-    nrows, ncols = len(configs), len(scenarios)
+    nrows, ncols = len(configs), len(envs)
     fig, axes = plt.subplots(nrows, ncols,
                              figsize=(max(4.6 * ncols, 7.4),
                                       3.6 * nrows + 0.6 + (0.3 if ncols < 3 else 0)),
@@ -202,11 +202,11 @@ def plot_curves(plt, summary, out_dir):
     handles = {}
     letters = "abcdefghijklmnopqrstuvwxyz"
     for r, config in enumerate(configs):
-        for c, scenario in enumerate(scenarios):
+        for c, env in enumerate(envs):
             ax = axes[r][c]
             drawn = []
             for algorithm in algorithms:
-                g = groups[(config, scenario, algorithm)]
+                g = groups[(config, env, algorithm)]
                 steps = g["curve"]["steps"]
                 mean = g["curve"]["mean"]
                 sd = g["curve"]["sd"]
@@ -216,7 +216,7 @@ def plot_curves(plt, summary, out_dir):
                                 label=g["name"], zorder=3 + z)
                 # Mean ± 1 sd, clipped to the range the runs themselves reached at each point
                 # (a band never shows a return no run had, e.g. above the optimum).
-                runs = curves_of.get((config, scenario, algorithm))
+                runs = curves_of.get((config, env, algorithm))
                 lower = [m - s for m, s in zip(mean, sd)]
                 upper = [m + s for m, s in zip(mean, sd)]
                 if runs:
@@ -237,13 +237,12 @@ def plot_curves(plt, summary, out_dir):
                         transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
                         color="#404040", zorder=20,
                         bbox=dict(facecolor="white", alpha=0.8, edgecolor="none", pad=1.5))
-            optimum = worlds[(config, scenario)]["optimal_return"]
+            optimum = worlds[(config, env)]["optimal_return"]
             if optimum is not None:
                 line = ax.axhline(optimum, color="black", linestyle="--", linewidth=0.8,
                                   label="optimum", zorder=2)
                 handles["optimum"] = line
-            title = ("Scenario %d" % scenario if "rows" in worlds[(config, scenario)]
-                     else protocol["environment"])
+            title = env
             if len(configs) > 1:
                 title += "\n" + config
             ax.set_title(title, fontsize=10)
@@ -273,15 +272,16 @@ def plot_maps(plt, summary, out_dir):
     from matplotlib.patches import Patch, Rectangle
 
     base = summary["base_map"]
-    scenarios = summary["protocol"]["scenarios"]
+    first = summary["configurations"][0]["label"]
+    worlds = [w for w in summary["worlds"] if w["config"] == first]
     kinds = [".", "#", "~", "G"]
     cmap = ListedColormap([CELLS[k][0] for k in kinds])
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(3.8 * len(scenarios), 4.4),
+    fig, axes = plt.subplots(1, len(worlds), figsize=(3.8 * len(worlds), 4.4),
                              squeeze=False)
     start = [(r, line.index("S")) for r, line in enumerate(base) if "S" in line][0]
-    states = {w["scenario"]: w["states"] for w in summary["worlds"]
-              if w["config"] == summary["configurations"][0]["label"]}
-    for i, k in enumerate(scenarios):
+    for i, w in enumerate(worlds):
+        # The world's scale: its rows over the base map's (docs/gridworld.md, scaling).
+        k = w["rows"] // len(base)
         ax = axes[0][i]
         grid = fine_grid(base, k)
         data = [[kinds.index("." if ch == "S" else ch) for ch in row] for row in grid]
@@ -304,10 +304,8 @@ def plot_maps(plt, summary, out_dir):
         gc = sum(c for _, c in goals) / len(goals)
         ax.text(gc, gr, "G", ha="center", va="center", fontsize=10, fontweight="bold",
                 color="#1a6b1a")
-        title = "Scenario %d: %d x %d cells" % (k, rows, cols)
-        if k in states:
-            title += ", %d states" % states[k]
-        ax.set_title(title, fontsize=10)
+        ax.set_title("%s: %d x %d cells, %d states" % (w["env"], rows, cols, w["states"]),
+                     fontsize=10)
     legend = [Patch(facecolor=CELLS[kd][0], edgecolor="#808080", label=CELLS[kd][1])
               for kd in kinds]
     legend.append(Patch(facecolor=START_COLOUR, edgecolor="#808080", label="start"))
@@ -335,18 +333,18 @@ def main(argv):
     except (OSError, ValueError) as e:
         print("plot.py: cannot read %s: %s" % (argv[1], e), file=sys.stderr)
         return 2
-    if summary.get("schema") != "xsq-experiment/summary/1":
+    if summary.get("schema") != "xsq-experiment/summary/2":
         print("plot.py: %s is not an xsq-experiment summary (schema %r)"
               % (argv[1], summary.get("schema")), file=sys.stderr)
         return 2
     matplotlib.rcParams["svg.hashsalt"] = "xsq-experiment"
     matplotlib.rcParams["path.simplify"] = True
     plot_curves(plt, summary, argv[2])
-    # maps.png: the grid world's scenarios from its base map, another environment from its
-    # worlds' "layout"; an environment without a 2-D layout (an MDP file) has no picture.
+    # maps.png: worlds drawn from a common base map at their scales, else from their own
+    # "layout"; an environment without a 2-D layout (an MDP file) has no picture.
     if summary.get("base_map") and all("rows" in w for w in summary["worlds"]):
         plot_maps(plt, summary, argv[2])
-    elif summary["worlds"] and all(w.get("layout") for w in summary["worlds"]):
+    elif any(w.get("layout") for w in summary["worlds"]):
         plot_layouts(plt, summary, argv[2])
     else:
         print("plot.py: no 2-D layout: no maps.png (curves only)", file=sys.stderr)

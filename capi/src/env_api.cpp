@@ -16,7 +16,6 @@ namespace {
 
 xsq_env* wrap(std::unique_ptr<xsq::Environment> env) {
   auto h = std::make_unique<xsq_env>();
-  h->grid = dynamic_cast<const xsq::GridWorld*>(env.get());
   h->env = std::move(env);
   h->episode = std::make_unique<xsq::Episode>(*h->env);
   return h.release();
@@ -28,10 +27,28 @@ xsq_env* make_grid(xsq::GridMap map, xsq::GridOptions base, const xsq_config* co
   return wrap(std::make_unique<xsq::GridWorld>(std::move(map), opts));
 }
 
-const xsq::GridWorld& require_grid(const xsq_env* env) {
-  if (env->grid == nullptr)
-    fail(ErrorCode::InvalidArgument, "env is not a grid world (it was made from callbacks)");
-  return *env->grid;
+// The environment of the grid calls: one whose states each have a cell of its layout (the grid
+// world), asked through the interface.
+const xsq::Environment& require_grid(const xsq_env* env) {
+  if (!env->env->one_state_per_cell())
+    fail(ErrorCode::InvalidArgument,
+         "env is not a grid world (its states do not each have a cell of a 2-D layout)");
+  return *env->env;
+}
+
+// The one start state of a grid-like environment's model.
+int32_t start_state_of(const xsq::Environment& g) {
+  const xsq::FiniteModel* m = g.model();
+  const std::vector<xsq::StartState> starts =
+      m != nullptr ? m->start_distribution() : std::vector<xsq::StartState>{};
+  if (starts.size() != 1) fail(ErrorCode::InvalidArgument, "env has no single start state");
+  return starts[0].state;
+}
+
+std::pair<int32_t, int32_t> layout_size(const xsq::Environment& g) {
+  const std::vector<std::string> rows = g.layout();
+  return {static_cast<int32_t>(rows.size()),
+          rows.empty() ? 0 : static_cast<int32_t>(rows[0].size())};
 }
 
 }  // namespace
@@ -228,7 +245,7 @@ XSQ_ENV_INT_GETTER(xsq_env_num_actions, env->env->num_actions())
 XSQ_ENV_INT_GETTER(xsq_env_max_steps, env->env->max_steps())
 XSQ_ENV_INT_GETTER(xsq_env_state_dim, env->env->state_features().cols())
 XSQ_ENV_INT_GETTER(xsq_env_action_dim, env->env->action_features().cols())
-XSQ_ENV_INT_GETTER(xsq_env_start_state, require_grid(env).start_state())
+XSQ_ENV_INT_GETTER(xsq_env_start_state, start_state_of(require_grid(env)))
 
 XSQ_API xsq_status xsq_env_failure_return(const xsq_env* env, int32_t* out_has, double* out_value) {
   XSQ_TRY("xsq_env_failure_return") {
@@ -270,9 +287,9 @@ XSQ_API xsq_status xsq_env_grid_size(const xsq_env* env, int32_t* out_rows, int3
     XSQ_CHECK_NOT_NULL(env);
     XSQ_CHECK_NOT_NULL(out_rows);
     XSQ_CHECK_NOT_NULL(out_cols);
-    const xsq::GridWorld& g = require_grid(env);
-    *out_rows = g.rows();
-    *out_cols = g.cols();
+    const auto size = layout_size(require_grid(env));
+    *out_rows = size.first;
+    *out_cols = size.second;
     return ok();
   }
   XSQ_CATCH
@@ -282,12 +299,7 @@ XSQ_API xsq_status xsq_env_state_id(const xsq_env* env, int32_t row, int32_t col
   XSQ_TRY("xsq_env_state_id") {
     XSQ_CHECK_NOT_NULL(env);
     XSQ_CHECK_NOT_NULL(out);
-    const xsq::GridWorld& g = require_grid(env);
-    if (row < 0 || row >= g.rows() || col < 0 || col >= g.cols())
-      fail(ErrorCode::OutOfRange,
-           "cell (row " + std::to_string(row) + ", col " + std::to_string(col) + ") is off the " +
-               std::to_string(g.rows()) + " x " + std::to_string(g.cols()) + " grid");
-    *out = g.state_id(row, col);
+    *out = *require_grid(env).layout_state(row, col);
     return ok();
   }
   XSQ_CATCH
@@ -299,9 +311,9 @@ XSQ_API xsq_status xsq_env_state_coords(const xsq_env* env, int32_t state, int32
     XSQ_CHECK_NOT_NULL(env);
     XSQ_CHECK_NOT_NULL(out_row);
     XSQ_CHECK_NOT_NULL(out_col);
-    const xsq::GridWorld& g = require_grid(env);
+    const xsq::Environment& g = require_grid(env);
     xsq::check_id(state, g.num_states(), "state");
-    const auto rc = g.coords(state);
+    const auto rc = *g.layout_cell(state);
     *out_row = rc.first;
     *out_col = rc.second;
     return ok();

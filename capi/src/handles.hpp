@@ -18,8 +18,7 @@ struct xsq_config {
 
 struct xsq_env {
   std::unique_ptr<xsq::Environment> env;
-  const xsq::GridWorld* grid = nullptr;  // env as a grid world, or nullptr
-  xsq::Rng rng{0};                       // the handle's episode stream
+  xsq::Rng rng{0};  // the handle's episode stream
   std::unique_ptr<xsq::Episode> episode;
 };
 

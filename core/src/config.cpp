@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <iostream>
+#include <mutex>
 #include <set>
 #include <sstream>
 
@@ -170,10 +172,70 @@ bool key_default_bool(const std::string& key) {
   return Config().get_bool(key);
 }
 
-const KeySpec* find_key(const std::string& key) {
+namespace {
+
+std::map<std::string, std::string>& alias_table() {
+  static std::map<std::string, std::string> aliases;
+  return aliases;
+}
+
+struct Deprecations {
+  std::mutex mutex;
+  std::set<std::string> noted;
+  DeprecationHandler handler = [](const std::string& note) {
+    std::cerr << "xsq: note: " << note << "\n";
+  };
+};
+
+Deprecations& deprecations() {
+  static Deprecations d;
+  return d;
+}
+
+const KeySpec* find_canonical_key(const std::string& key) {
   for (const auto& spec : config_schema())
     if (spec.key == key) return &spec;
   return nullptr;
+}
+
+}  // namespace
+
+bool register_key_alias(std::string old_key, std::string key) {
+  if (schema_built || old_key == key || !alias_table().emplace(old_key, key).second) std::abort();
+  return true;
+}
+
+const std::map<std::string, std::string>& key_aliases() {
+  return alias_table();
+}
+
+DeprecationHandler set_deprecation_handler(DeprecationHandler handler) {
+  Deprecations& d = deprecations();
+  const std::lock_guard<std::mutex> lock(d.mutex);
+  std::swap(d.handler, handler);
+  return handler;
+}
+
+const KeySpec* find_key(const std::string& key) {
+  if (const KeySpec* spec = find_canonical_key(key)) return spec;
+  const auto alias = alias_table().find(key);
+  if (alias == alias_table().end()) return nullptr;
+  const KeySpec* spec = find_canonical_key(alias->second);
+  if (spec == nullptr) return nullptr;
+  Deprecations& d = deprecations();
+  DeprecationHandler handler;
+  {
+    const std::lock_guard<std::mutex> lock(d.mutex);
+    if (d.noted.insert(key).second) handler = d.handler;
+  }
+  if (handler)
+    handler("configuration key '" + key + "' is deprecated: use '" + alias->second + "'");
+  return spec;
+}
+
+bool Config::is_set(const std::string& key) const {
+  const KeySpec* spec = find_key(key);
+  return spec != nullptr && values_.count(spec->key) != 0;
 }
 
 void Config::set(const std::string& key, const Value& value) {
@@ -191,7 +253,7 @@ void Config::set(const std::string& key, const Value& value) {
   // A value outside the key's range or choices is refused here, where the caller set it, and the
   // config keeps its previous value (readers check again: check_value, checked_*).
   check_value(spec, stored);
-  values_[key] = std::move(stored);
+  values_[spec.key] = std::move(stored);
 }
 
 void Config::set_from_string(const std::string& key, const std::string& text) {
@@ -240,13 +302,12 @@ void Config::set_assignment(const std::string& assignment) {
 }
 
 void Config::unset(const std::string& key) {
-  require_key(key);
-  values_.erase(key);
+  values_.erase(require_key(key).key);
 }
 
 Value Config::get(const std::string& key) const {
   const KeySpec& spec = require_key(key);
-  const auto it = values_.find(key);
+  const auto it = values_.find(spec.key);
   return it == values_.end() ? spec.default_value : it->second;
 }
 

@@ -13,6 +13,20 @@ std::optional<std::pair<int32_t, int32_t>> Environment::layout_cell(int32_t stat
   return std::nullopt;
 }
 
+std::optional<int32_t> Environment::layout_state(int32_t row, int32_t col) const {
+  if (!one_state_per_cell()) return std::nullopt;
+  const std::vector<std::string> rows = layout();
+  const int32_t height = static_cast<int32_t>(rows.size());
+  const int32_t width = rows.empty() ? 0 : static_cast<int32_t>(rows[0].size());
+  if (row < 0 || row >= height || col < 0 || col >= width)
+    fail(ErrorCode::OutOfRange, "cell (row " + std::to_string(row) + ", col " +
+                                    std::to_string(col) + ") is off the " + std::to_string(height) +
+                                    " x " + std::to_string(width) + " layout");
+  for (int32_t s = 0; s < num_states(); ++s)
+    if (layout_cell(s) == std::make_pair(row, col)) return s;
+  return -1;
+}
+
 std::optional<double> Environment::failure_return() const {
   const FiniteModel* m = model();
   if (m == nullptr || max_steps() <= 0) return std::nullopt;

@@ -111,4 +111,15 @@ EnvironmentSpec parse_environment_spec(const std::string& text) {
   return spec;
 }
 
+std::string environment_spec_text(const EnvironmentSpec& spec) {
+  const std::string& prefix = find_environment(spec.name).key_prefix;
+  std::string text = spec.name;
+  for (size_t i = 0; i < spec.values.size(); ++i) {
+    const std::string& key = spec.values[i].first;
+    text += (i == 0 ? ":" : ",") + (key.rfind(prefix, 0) == 0 ? key.substr(prefix.size()) : key) +
+            "=" + spec.values[i].second;
+  }
+  return text;
+}
+
 }  // namespace xsq

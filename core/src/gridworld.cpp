@@ -494,56 +494,106 @@ int32_t int32_key(const Config& cfg, const char* key) {
 
 // The keys' ranges and choices repeat the constructor's checks, so that the message names the key.
 GridOptions grid_options_from_config(const Config& cfg, GridOptions o) {
-  if (cfg.is_set("env.cell_size")) o.cell_size = int32_key(cfg, "env.cell_size");
-  if (cfg.is_set("env.actions")) {
-    o.actions = int32_key(cfg, "env.actions");
+  if (cfg.is_set("env.grid.cell_size")) o.cell_size = int32_key(cfg, "env.grid.cell_size");
+  if (cfg.is_set("env.grid.actions")) {
+    o.actions = int32_key(cfg, "env.grid.actions");
     if (!valid_action_count(o.actions))
       fail(ErrorCode::InvalidArgument,
-           "env.actions must be 4, 5, 8 or 9, got " + std::to_string(o.actions));
+           "env.grid.actions must be 4, 5, 8 or 9, got " + std::to_string(o.actions));
   }
-  if (cfg.is_set("env.slip")) o.slip = cfg.checked_double("env.slip");
-  if (cfg.is_set("env.max_steps")) o.max_steps = int32_key(cfg, "env.max_steps");
-  if (cfg.is_set("env.features"))
-    o.features = parse_state_features(cfg.checked_string("env.features"), "env.features");
-  if (cfg.is_set("env.action_features"))
-    o.action_features =
-        parse_action_features(cfg.checked_string("env.action_features"), "env.action_features");
+  if (cfg.is_set("env.grid.slip")) o.slip = cfg.checked_double("env.grid.slip");
+  if (cfg.is_set("env.grid.max_steps")) o.max_steps = int32_key(cfg, "env.grid.max_steps");
+  if (cfg.is_set("env.grid.features"))
+    o.features = parse_state_features(cfg.checked_string("env.grid.features"), "env.grid.features");
+  if (cfg.is_set("env.grid.action_features"))
+    o.action_features = parse_action_features(cfg.checked_string("env.grid.action_features"),
+                                              "env.grid.action_features");
   return o;
+}
+
+GridWorld grid_world_from_config(const Config& cfg) {
+  const int64_t scenario = cfg.checked_int("env.grid.scenario");
+  const std::string map = cfg.get_string("env.grid.map");
+  GridOptions base;
+  if (scenario != 0) {
+    // Scenario k is the built-in map at cell size k: it says both, so neither may be given too.
+    if (!map.empty())
+      fail(ErrorCode::InvalidArgument,
+           "env.grid.scenario: the scenarios are cell sizes of the built-in map; with "
+           "env.grid.map give env.grid.cell_size");
+    if (cfg.is_set("env.grid.cell_size"))
+      fail(ErrorCode::InvalidArgument,
+           "env.grid.scenario: scenario " + std::to_string(scenario) +
+               " is the built-in map at cell size " + std::to_string(scenario) +
+               "; give env.grid.scenario or env.grid.cell_size, not both");
+    base = scenario_options(static_cast<int32_t>(scenario));
+  }
+  return GridWorld(
+      map.empty() ? GridMap::parse(builtin_base_map(), "<builtin>") : GridMap::load(map),
+      grid_options_from_config(cfg, base));
+}
+
+std::optional<int32_t> GridWorld::layout_state(int32_t row, int32_t col) const {
+  if (row < 0 || row >= rows_ || col < 0 || col >= cols_)
+    fail(ErrorCode::OutOfRange, "cell (row " + std::to_string(row) + ", col " +
+                                    std::to_string(col) + ") is off the " + std::to_string(rows_) +
+                                    " x " + std::to_string(cols_) + " grid");
+  return state_id(row, col);
+}
+
+std::vector<std::string> GridWorld::base_layout() const {
+  std::vector<std::string> rows;
+  std::istringstream in(base_.to_string());
+  for (std::string line; std::getline(in, line);) rows.push_back(line);
+  return rows;
 }
 
 namespace {
 using VT = ValueType;
+const GridOptions kDefaults;
 }  // namespace
 
-// The grid world on the built-in base map; --map files and map strings go through GridWorld's
-// constructor (xsq_env_create_map_*, the runner's --map).
+// The keys' defaults are GridOptions' (written once, there).
 XSQ_REGISTER_ENVIRONMENT(EnvironmentType{
     "grid",
-    "the paper's grid world (docs/gridworld.md) on the built-in base map",
-    "env.",
+    "the paper's grid world (docs/gridworld.md) on the built-in base map or a map file",
+    "env.grid.",
     {
-        {"env.cell_size", VT::Int, int64_t{1}, "fine cells per base cell side, >= 1",
-         Range::at_least(1)},
-        {"env.actions", VT::Int, int64_t{8}, "4, 5, 8 or 9 actions"},
-        {"env.slip", VT::Double, 0.0, "probability that the move is replaced by another, in [0, 1]",
-         Range::closed(0, 1)},
-        {"env.features",
+        {"env.grid.scenario", VT::Int, int64_t{0},
+         "the paper's scenario 1, 2 or 3 (the built-in map at that cell size); 0: none",
+         Range::closed(0, 3)},
+        {"env.grid.map", VT::String, std::string(),
+         "a map file (docs/gridworld.md); empty: the built-in base map"},
+        {"env.grid.cell_size", VT::Int, int64_t{kDefaults.cell_size},
+         "fine cells per base cell side, >= 1", Range::at_least(1)},
+        {"env.grid.actions", VT::Int, int64_t{kDefaults.actions}, "4, 5, 8 or 9 actions"},
+        {"env.grid.slip", VT::Double, kDefaults.slip,
+         "probability that the move is replaced by another, in [0, 1]", Range::closed(0, 1)},
+        {"env.grid.features",
          VT::String,
-         std::string("unit"),
+         std::string(to_string(kDefaults.features)),
          "state features: unit, cells or fine",
          std::nullopt,
          {"unit", "cells", "fine"}},
-        {"env.action_features",
+        {"env.grid.action_features",
          VT::String,
-         std::string("vector"),
+         std::string(to_string(kDefaults.action_features)),
          "action features: vector or length",
          std::nullopt,
          {"vector", "length"}},
-        {"env.max_steps", VT::Int, int64_t{200}, "episode truncation, >= 1", Range::at_least(1)},
+        {"env.grid.max_steps", VT::Int, int64_t{kDefaults.max_steps}, "episode truncation, >= 1",
+         Range::at_least(1)},
     },
     [](const Config& cfg) -> std::unique_ptr<Environment> {
-      return std::make_unique<GridWorld>(GridMap::parse(builtin_base_map(), "<builtin>"),
-                                         grid_options_from_config(cfg));
+      return std::make_unique<GridWorld>(grid_world_from_config(cfg));
     }})
+
+// The grid's keys before every environment's keys had the environment's name in them.
+XSQ_REGISTER_KEY_ALIAS("env.cell_size", "env.grid.cell_size")
+XSQ_REGISTER_KEY_ALIAS("env.actions", "env.grid.actions")
+XSQ_REGISTER_KEY_ALIAS("env.slip", "env.grid.slip")
+XSQ_REGISTER_KEY_ALIAS("env.features", "env.grid.features")
+XSQ_REGISTER_KEY_ALIAS("env.action_features", "env.grid.action_features")
+XSQ_REGISTER_KEY_ALIAS("env.max_steps", "env.grid.max_steps")
 
 }  // namespace xsq

@@ -13,6 +13,7 @@
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/experiment/paper.hpp"
 
 namespace xsq {
 
@@ -23,12 +24,6 @@ std::string trim(const std::string& s) {
   if (first == std::string::npos) return std::string();
   const auto last = s.find_last_not_of(" \t");
   return s.substr(first, last - first + 1);
-}
-
-bool same_options(const GridOptions& a, const GridOptions& b) {
-  return a.cell_size == b.cell_size && a.actions == b.actions && a.slip == b.slip &&
-         a.features == b.features && a.action_features == b.action_features &&
-         a.max_steps == b.max_steps;
 }
 
 }  // namespace
@@ -106,10 +101,10 @@ std::vector<LabelledConfig> expand_sweep(const Config& base, const std::vector<S
 
 std::vector<Job> make_jobs(const ExperimentPlan& plan) {
   std::vector<Job> jobs;
-  jobs.reserve(plan.configs.size() * plan.scenarios.size() * plan.algorithms.size() *
+  jobs.reserve(plan.configs.size() * plan.environments.size() * plan.algorithms.size() *
                plan.seeds.size());
   for (size_t c = 0; c < plan.configs.size(); ++c)
-    for (size_t s = 0; s < plan.scenarios.size(); ++s)
+    for (size_t s = 0; s < plan.environments.size(); ++s)
       for (size_t a = 0; a < plan.algorithms.size(); ++a)
         for (size_t k = 0; k < plan.seeds.size(); ++k) jobs.push_back({jobs.size(), c, s, a, k});
   return jobs;
@@ -125,26 +120,17 @@ std::vector<Job> shard_jobs(const std::vector<Job>& jobs, size_t shard, size_t c
   return out;
 }
 
-GridOptions experiment_grid_options(int32_t scenario, const Config& cfg) {
-  GridOptions base;
-  if (scenario >= 1 && scenario <= 3) {
-    base = scenario_options(scenario);
-  } else {
-    if (scenario < 1)
-      fail(ErrorCode::OutOfRange,
-           "scenario (cell size) must be >= 1, got " + std::to_string(scenario));
-    base.cell_size = scenario;
-  }
-  return grid_options_from_config(cfg, base);
+Config world_config(const ExperimentPlan& plan, size_t config, size_t environment) {
+  Config cfg = plan.configs.at(config).config;
+  for (const auto& [key, value] : plan.environments.at(environment).spec.values)
+    cfg.set_from_string(key, value);
+  return cfg;
 }
 
 std::unique_ptr<Environment> make_world(const ExperimentPlan& plan, size_t config,
-                                        size_t scenario) {
-  const Config& cfg = plan.configs.at(config).config;
-  if (plan.environment == "grid")
-    return std::make_unique<GridWorld>(plan.map,
-                                       experiment_grid_options(plan.scenarios.at(scenario), cfg));
-  return make_environment(plan.environment, cfg);
+                                        size_t environment) {
+  return make_environment(plan.environments.at(environment).spec.name,
+                          world_config(plan, config, environment));
 }
 
 std::optional<double> lowest_return(const Environment& env) {
@@ -211,8 +197,9 @@ SimilarityFactory shared_similarity_factory(SimilarityFactory inner) {
 
 std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
                                const SimilarityFactory& similarities) {
-  const Config& cfg = plan.configs.at(job.config).config;
-  const std::unique_ptr<Environment> world = make_world(plan, job.config, job.scenario);
+  const Config cfg = world_config(plan, job.config, job.environment);
+  const std::unique_ptr<Environment> world =
+      make_environment(plan.environments.at(job.environment).spec.name, cfg);
   // The agent's own stream (`seed`: double_q's role draws) follows the run's seed unless the
   // configuration sets it.
   Config agent_cfg = cfg;
@@ -259,7 +246,7 @@ std::vector<size_t> first_equivalent_jobs(const ExperimentPlan& plan,
     }
   }
   // Classes of more than one configuration (by their first); only their jobs can repeat, found by
-  // (class, scenario, algorithm, seed).
+  // (class, environment, algorithm, seed).
   std::vector<bool> shared(same.size(), false);
   for (size_t k = 0; k < same.size(); ++k)
     if (same[k] != k % nc) shared[k - k % nc + same[k]] = true;
@@ -271,30 +258,31 @@ std::vector<size_t> first_equivalent_jobs(const ExperimentPlan& plan,
     const Job& j = jobs[i];
     const size_t c = same[j.algorithm * nc + j.config];
     if (!shared[j.algorithm * nc + c]) continue;
-    out[i] = first.emplace(std::make_tuple(c, j.scenario, j.algorithm, j.seed), i).first->second;
+    out[i] = first.emplace(std::make_tuple(c, j.environment, j.algorithm, j.seed), i).first->second;
   }
   return out;
 }
 
 void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similarities) {
-  if (plan.configs.empty() || plan.scenarios.empty() || plan.algorithms.empty() ||
+  if (plan.configs.empty() || plan.environments.empty() || plan.algorithms.empty() ||
       plan.seeds.empty())
     fail(ErrorCode::InvalidArgument,
-         "an experiment needs at least one configuration, scenario, algorithm and seed");
+         "an experiment needs at least one configuration, environment, algorithm and seed");
   for (size_t c = 0; c < plan.configs.size(); ++c) {
     const std::string where =
         plan.configs.size() > 1 ? "configuration '" + plan.configs[c].label + "': " : "";
-    const Config& cfg = plan.configs[c].config;
     try {
-      experiment_train_options(cfg, 0);
+      experiment_train_options(plan.configs[c].config, 0);
     } catch (const Error& e) {
       fail(e.code(), where + e.what());
     }
-    for (size_t s = 0; s < plan.scenarios.size(); ++s) {
-      const std::string at = where + "scenario " + std::to_string(plan.scenarios[s]) + ": ";
+    for (size_t s = 0; s < plan.environments.size(); ++s) {
+      const std::string at = where + "environment '" + plan.environments[s].label + "': ";
+      Config cfg;
       std::unique_ptr<Environment> world;
       try {
-        world = make_world(plan, c, s);
+        cfg = world_config(plan, c, s);
+        world = make_environment(plan.environments[s].spec.name, cfg);
       } catch (const Error& e) {
         fail(e.code(), at + e.what());
       }
@@ -309,20 +297,22 @@ void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similari
   }
 }
 
-bool is_paper_setting(const ExperimentPlan& plan, size_t config, size_t scenario) {
-  if (plan.environment != "grid" || !plan.builtin_map || plan.seeds.size() != 20 ||
-      plan.stable_window != 0)
-    return false;
-  const int32_t k = plan.scenarios.at(scenario);
-  if (k < 1 || k > 3) return false;
+int paper_setting(const ExperimentPlan& plan, size_t config, size_t environment) {
+  if (plan.seeds.size() != 20 || plan.stable_window != 0) return 0;
+  const PlanEnvironment& env = plan.environments.at(environment);
+  const int k = paper_scenario(env.label);
+  if (k == 0) return 0;
   const Config& cfg = plan.configs.at(config).config;
-  if (!same_options(experiment_grid_options(k, cfg), scenario_options(k))) return false;
   for (const auto& spec : config_schema()) {
-    if (spec.key.rfind("env.", 0) == 0 || spec.key == "seed" || spec.key == "neighbours.mode")
+    if (environment_of_key(spec.key) != nullptr) {
+      // The paper's environment as its label says: no key of it set by the configuration.
+      if (environment_of_key(spec.key)->name == env.spec.name && cfg.is_set(spec.key)) return 0;
       continue;
-    if (!(cfg.get(spec.key) == spec.default_value)) return false;
+    }
+    if (spec.key == "seed" || spec.key == "neighbours.mode") continue;
+    if (!(cfg.get(spec.key) == spec.default_value)) return 0;
   }
-  return true;
+  return k;
 }
 
 // ---------------------------------------------------------------------------------------------

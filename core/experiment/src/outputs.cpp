@@ -20,7 +20,6 @@
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/gridworld.hpp"
 #include "xsq/core/text_file.hpp"
 #include "xsq/core/value_iteration.hpp"
 
@@ -93,7 +92,7 @@ std::string json_string(const std::string& s) {
 // when it sets them to another value than their default, so that the summary of a setting that
 // summary/1 could already express stays byte-identical.
 bool listed_in_summary(const KeySpec& key, const Config& c) {
-  static const char* const kLater[] = {"xsq.threshold.n_conf"};
+  static const char* const kLater[] = {"xsq.threshold.n_conf", "env.grid.scenario", "env.grid.map"};
   for (const char* later : kLater)
     if (key.key == later) return !(c.get(key.key) == key.default_value);
   return true;
@@ -150,22 +149,19 @@ std::string seeds_text(const std::vector<uint64_t>& seeds) {
 
 struct WorldInfo {
   int32_t states = 0, actions = 0;
-  bool grid = false;  // a grid world: rows and cols are its fine grid's
-  int32_t rows = 0, cols = 0;
-  // Environment::layout() of another environment than the grid world (whose picture is the base
-  // map at the scenario's cell size)
-  std::vector<std::string> layout;
+  std::vector<std::string> layout;       // Environment::layout(); empty: none
+  std::vector<std::string> base_layout;  // Environment::base_layout(); empty: none
   // finite_horizon_value() within max_steps (solve() at gamma without truncation); none when
   // value iteration failed (e.g. no model)
   std::optional<double> optimum;
   std::optional<double> lowest;  // lowest_return(); none: no run counts as failed
-  bool paper = false;
+  int paper = 0;                 // paper_setting(): the paper's scenario, or 0
   // The threshold of a failed run.
   double min_return() const { return lowest ? *lowest : -std::numeric_limits<double>::infinity(); }
 };
 
 struct Group {
-  size_t config = 0, scenario = 0, algorithm = 0;
+  size_t config = 0, environment = 0, algorithm = 0;
   std::vector<size_t> runs;  // job indices, seed order
   GroupSummary to_end;
   std::optional<GroupSummary> windowed;
@@ -181,14 +177,17 @@ struct Analysis {
   const std::vector<Job>& jobs;
   const std::vector<std::vector<EvalPoint>>& curves;
   std::vector<StableMaximum> to_end, windowed;  // per job
-  std::vector<WorldInfo> worlds;                // per (config, scenario)
-  std::vector<Group> groups;                    // (config, scenario, algorithm) order
+  std::vector<WorldInfo> worlds;                // per (config, environment)
+  std::vector<Group> groups;                    // (config, environment, algorithm) order
   size_t reference = static_cast<size_t>(-1);   // algorithm index
+  // The base layout every world is drawn from at its scale (Environment::base_layout()), when
+  // they all have the same one; empty otherwise (each world then has its own layout).
+  std::vector<std::string> common_base;
 
   Analysis(const PaperFigures& f, const RunSpec& s, const ExperimentPlan& p,
            const std::vector<Job>& j, const std::vector<std::vector<EvalPoint>>& c)
       : figures(f), spec(s), plan(p), jobs(j), curves(c) {
-    const size_t S = plan.scenarios.size(), A = plan.algorithms.size();
+    const size_t S = plan.environments.size(), A = plan.algorithms.size();
     for (size_t a = 0; a < A; ++a)
       if (plan.algorithms[a] == spec.reference) reference = a;
     for (size_t c = 0; c < plan.configs.size(); ++c) {
@@ -197,13 +196,8 @@ struct Analysis {
         WorldInfo w;
         w.states = world->num_states();
         w.actions = world->num_actions();
-        if (const auto* grid = dynamic_cast<const GridWorld*>(world.get())) {
-          w.grid = true;
-          w.rows = grid->rows();
-          w.cols = grid->cols();
-        } else {
-          w.layout = world->layout();
-        }
+        w.layout = world->layout();
+        w.base_layout = world->base_layout();
         w.lowest = lowest_return(*world);
         try {
           // The protocol's returns are undiscounted over episodes truncated at max_steps: the
@@ -216,12 +210,15 @@ struct Analysis {
         } catch (const Error&) {
           w.optimum.reset();
         }
-        w.paper = is_paper_setting(plan, c, s);
+        w.paper = paper_setting(plan, c, s);
         worlds.push_back(w);
       }
     }
+    common_base = worlds.empty() ? std::vector<std::string>() : worlds[0].base_layout;
+    for (const auto& w : worlds)
+      if (w.layout.empty() || w.base_layout != common_base) common_base.clear();
     for (size_t i = 0; i < jobs.size(); ++i) {
-      const double min_return = world(jobs[i].config, jobs[i].scenario).min_return();
+      const double min_return = world(jobs[i].config, jobs[i].environment).min_return();
       const auto metric = [&](size_t window) {
         return xsq::apply_failed_step(xsq::first_stable_maximum(curves[i], window), curves[i],
                                       min_return, plan.failed_step);
@@ -232,13 +229,13 @@ struct Analysis {
     groups.resize(plan.configs.size() * S * A);
     for (size_t g = 0; g < groups.size(); ++g) {
       groups[g].config = g / (S * A);
-      groups[g].scenario = g / A % S;
+      groups[g].environment = g / A % S;
       groups[g].algorithm = g % A;
     }
     for (const auto& j : jobs)
-      groups[(j.config * S + j.scenario) * A + j.algorithm].runs.push_back(j.index);
+      groups[(j.config * S + j.environment) * A + j.algorithm].runs.push_back(j.index);
     for (auto& g : groups) {
-      const double min_return = world(g.config, g.scenario).min_return();
+      const double min_return = world(g.config, g.environment).min_return();
       std::vector<StableMaximum> te, wi;
       std::vector<std::vector<EvalPoint>> cs;
       for (size_t i : g.runs) {
@@ -252,24 +249,27 @@ struct Analysis {
     }
     if (reference < A) {
       for (auto& g : groups) {
-        const Group& ref = group(g.config, g.scenario, reference);
+        const Group& ref = group(g.config, g.environment, reference);
         g.relative = xsq::relative_step_difference(g.metric(), ref.metric());
       }
     }
   }
 
-  const WorldInfo& world(size_t c, size_t s) const { return worlds[c * plan.scenarios.size() + s]; }
+  const WorldInfo& world(size_t c, size_t s) const {
+    return worlds[c * plan.environments.size() + s];
+  }
   const Group& group(size_t c, size_t s, size_t a) const {
-    return groups[(c * plan.scenarios.size() + s) * plan.algorithms.size() + a];
+    return groups[(c * plan.environments.size() + s) * plan.algorithms.size() + a];
   }
   const StableMaximum& metric(size_t job) const {
     return plan.stable_window > 0 ? windowed[job] : to_end[job];
   }
-  // The paper's cell for (configuration, scenario, algorithm), when it applies.
+  // The paper's cell for (configuration, environment, algorithm), when it applies.
   const PaperCell* paper(size_t c, size_t s, size_t a) const {
-    if (!world(c, s).paper) return nullptr;
+    const int k = world(c, s).paper;
+    if (k == 0) return nullptr;
     const PaperRow* row = figures.row(plan.algorithms[a]);
-    return row != nullptr ? &row->scenario[plan.scenarios[s] - 1] : nullptr;
+    return row != nullptr ? &row->scenario[k - 1] : nullptr;
   }
   std::optional<double> paper_relative(size_t c, size_t s, size_t a) const {
     if (reference >= plan.algorithms.size()) return std::nullopt;
@@ -284,10 +284,10 @@ struct Analysis {
 // runs.csv
 
 std::string runs_csv(const Analysis& an) {
-  std::string out = "config,scenario,algorithm,seed,step,mean_return\n";
+  std::string out = "config,env,algorithm,seed,step,mean_return\n";
   for (const auto& j : an.jobs) {
     const std::string prefix = csv_field(an.plan.configs[j.config].label) + "," +
-                               std::to_string(an.plan.scenarios[j.scenario]) + "," +
+                               csv_field(an.plan.environments[j.environment].label) + "," +
                                csv_field(an.plan.algorithms[j.algorithm]) + "," +
                                std::to_string(an.plan.seeds[j.seed]) + ",";
     for (const auto& p : an.curves[j.index])
@@ -330,12 +330,11 @@ std::string summary_json(const Analysis& an) {
   const auto str = [](const std::string& s) { return json_string(s); };
   const auto int_text = [](auto x) { return std::to_string(x); };
   std::string o = "{\n";
-  o += "  \"schema\": \"xsq-experiment/summary/1\",\n";
+  o += "  \"schema\": \"" + std::string(kSummarySchema) + "\",\n";
   o += "  \"protocol\": {\n";
-  if (!spec.environment.empty())
-    o += "    \"environment\": " + json_string(spec.environment) + ",\n";
-  o += "    \"map\": " + json_string(plan.map_name) + ",\n";
-  o += "    \"scenarios\": " + json_list(plan.scenarios, int_text) + ",\n";
+  std::vector<std::string> labels;
+  for (const auto& e : plan.environments) labels.push_back(e.label);
+  o += "    \"envs\": " + json_list(labels, str) + ",\n";
   o += "    \"algorithms\": " + json_list(plan.algorithms, str) + ",\n";
   o += "    \"seeds\": " + json_list(plan.seeds, int_text) + ",\n";
   o += "    \"steps\": " + std::to_string(spec.steps) + ",\n";
@@ -349,12 +348,7 @@ std::string summary_json(const Analysis& an) {
   o += "    \"grid\": " + json_list(spec.grids, str) + ",\n";
   o += "    \"runs\": " + std::to_string(an.jobs.size()) + "\n";
   o += "  },\n";
-  std::vector<std::string> rows;
-  {
-    std::istringstream in(plan.map.to_string());
-    for (std::string line; std::getline(in, line);) rows.push_back(line);
-  }
-  o += "  \"base_map\": " + json_list(rows, str) + ",\n";
+  if (!an.common_base.empty()) o += "  \"base_map\": " + json_list(an.common_base, str) + ",\n";
 
   o += "  \"configurations\": [\n";
   for (size_t c = 0; c < plan.configs.size(); ++c) {
@@ -366,9 +360,12 @@ std::string summary_json(const Analysis& an) {
     o += "}, \"config\": {";
     bool first = true;
     for (const auto& key : config_schema()) {
-      // The keys of other environments than the plan's play no part.
+      // The keys of environments the plan does not run play no part.
       const EnvironmentType* owner = environment_of_key(key.key);
-      if (owner != nullptr && owner->name != plan.environment) continue;
+      if (owner != nullptr &&
+          std::none_of(plan.environments.begin(), plan.environments.end(),
+                       [&](const PlanEnvironment& e) { return e.spec.name == owner->name; }))
+        continue;
       if (!listed_in_summary(key, lc.config)) continue;
       o += (first ? "" : ", ") + json_string(key.key) + ": " + json_value(lc.config.get(key.key));
       first = false;
@@ -380,20 +377,24 @@ std::string summary_json(const Analysis& an) {
 
   o += "  \"worlds\": [\n";
   for (size_t c = 0; c < plan.configs.size(); ++c) {
-    for (size_t s = 0; s < plan.scenarios.size(); ++s) {
+    for (size_t s = 0; s < plan.environments.size(); ++s) {
       const WorldInfo& w = an.world(c, s);
+      // Drawn from the common base map at its scale (rows and columns of its layout), or from
+      // its own layout.
+      const bool scaled = !an.common_base.empty();
       o += "    {\"config\": " + json_string(plan.configs[c].label) +
-           ", \"scenario\": " + std::to_string(plan.scenarios[s]) +
-           (w.grid
-                ? ", \"rows\": " + std::to_string(w.rows) + ", \"cols\": " + std::to_string(w.cols)
-                : std::string()) +
+           ", \"env\": " + json_string(plan.environments[s].label) +
+           (scaled ? ", \"rows\": " + std::to_string(w.layout.size()) +
+                         ", \"cols\": " + std::to_string(w.layout[0].size())
+                   : std::string()) +
            ", \"states\": " + std::to_string(w.states) +
            ", \"actions\": " + std::to_string(w.actions) +
-           (w.layout.empty() ? std::string() : ", \"layout\": " + json_list(w.layout, str)) +
+           (scaled || w.layout.empty() ? std::string()
+                                       : ", \"layout\": " + json_list(w.layout, str)) +
            ", \"optimal_return\": " + optional_num(w.optimum) +
            ", \"min_return\": " + optional_num(w.lowest) +
            ", \"paper_setting\": " + (w.paper ? "true" : "false") + "}";
-      o += (c + 1 < plan.configs.size() || s + 1 < plan.scenarios.size()) ? ",\n" : "\n";
+      o += (c + 1 < plan.configs.size() || s + 1 < plan.environments.size()) ? ",\n" : "\n";
     }
   }
   o += "  ],\n";
@@ -402,13 +403,13 @@ std::string summary_json(const Analysis& an) {
   for (size_t i = 0; i < an.jobs.size(); ++i) {
     const Job& j = an.jobs[i];
     o += "    {\"config\": " + json_string(plan.configs[j.config].label) +
-         ", \"scenario\": " + std::to_string(plan.scenarios[j.scenario]) +
+         ", \"env\": " + json_string(plan.environments[j.environment].label) +
          ", \"algorithm\": " + json_string(plan.algorithms[j.algorithm]) +
          ", \"seed\": " + std::to_string(plan.seeds[j.seed]) +
          ", \"stable\": " + stable_json(an.to_end[i]);
     if (plan.stable_window > 0) o += ", \"stable_window\": " + stable_json(an.windowed[i]);
     o += ", \"failed\": ";
-    o += an.metric(i).reward <= an.world(j.config, j.scenario).min_return() ? "true" : "false";
+    o += an.metric(i).reward <= an.world(j.config, j.environment).min_return() ? "true" : "false";
     o += ", \"curve\": " +
          json_list(an.curves[i], [](const EvalPoint& p) { return num(p.mean_return); }) + "}";
     o += i + 1 < an.jobs.size() ? ",\n" : "\n";
@@ -419,19 +420,19 @@ std::string summary_json(const Analysis& an) {
   for (size_t g = 0; g < an.groups.size(); ++g) {
     const Group& gr = an.groups[g];
     o += "    {\"config\": " + json_string(plan.configs[gr.config].label) +
-         ", \"scenario\": " + std::to_string(plan.scenarios[gr.scenario]) +
+         ", \"env\": " + json_string(plan.environments[gr.environment].label) +
          ", \"algorithm\": " + json_string(plan.algorithms[gr.algorithm]) +
          ", \"name\": " + json_string(xsq::algorithm_display_name(plan.algorithms[gr.algorithm])) +
          ", \"runs\": " + std::to_string(gr.runs.size()) + ",\n";
     o += "     \"stable\": " + group_stats_json(gr.to_end) + ",\n";
     if (gr.windowed) o += "     \"stable_window\": " + group_stats_json(*gr.windowed) + ",\n";
     o += "     \"relative_steps\": " + optional_num(gr.relative) + ",\n";
-    const PaperCell* p = an.paper(gr.config, gr.scenario, gr.algorithm);
+    const PaperCell* p = an.paper(gr.config, gr.environment, gr.algorithm);
     if (p != nullptr) {
       o += "     \"paper\": {\"reward\": {\"mean\": " + num(p->reward) +
            ", \"se\": " + num(p->reward_se) + "}, \"step\": {\"mean\": " + num(p->steps) +
            ", \"se\": " + num(p->steps_se) + "}, \"relative_steps\": " +
-           optional_num(an.paper_relative(gr.config, gr.scenario, gr.algorithm)) + "},\n";
+           optional_num(an.paper_relative(gr.config, gr.environment, gr.algorithm)) + "},\n";
     } else {
       o += "     \"paper\": null,\n";
     }
@@ -449,8 +450,8 @@ std::string summary_json(const Analysis& an) {
 
 std::string table_header(const Analysis& an, size_t c, bool paper_columns) {
   std::string h = "| Algorithm |", rule = "|---|";
-  for (size_t s = 0; s < an.plan.scenarios.size(); ++s) {
-    const std::string k = "S" + std::to_string(an.plan.scenarios[s]);
+  for (size_t s = 0; s < an.plan.environments.size(); ++s) {
+    const std::string k = "`" + md(an.plan.environments[s].label) + "`";
     h += " " + k + " |";
     rule += "---:|";
     if (paper_columns && an.world(c, s).paper) {
@@ -464,35 +465,35 @@ std::string table_header(const Analysis& an, size_t c, bool paper_columns) {
 std::string tables_md(const Analysis& an) {
   const ExperimentPlan& plan = an.plan;
   const RunSpec& spec = an.spec;
-  const size_t S = plan.scenarios.size(), A = plan.algorithms.size();
+  const size_t S = plan.environments.size(), A = plan.algorithms.size();
   const size_t points = an.curves.empty() ? 0 : an.curves[0].size();
   std::string o = "# xsq-experiment results\n\n";
   o += std::to_string(an.jobs.size()) + " runs: " + std::to_string(plan.configs.size()) +
-       " configuration(s) x " + std::to_string(S) + " scenario(s) x " + std::to_string(A) +
+       " configuration(s) x " + std::to_string(S) + " environment(s) x " + std::to_string(A) +
        " algorithm(s) x " + std::to_string(plan.seeds.size()) + " seeds (" +
        seeds_text(plan.seeds) + "). " + std::to_string(spec.steps) +
        " learning steps per run, greedy evaluation every " + std::to_string(spec.eval_every) +
        " steps on " + std::to_string(spec.eval_episodes) + " test episodes (" +
        std::to_string(points) + " points per curve).\n\n";
-  if (plan.environment != "grid") {
-    o += "Environment: `" + md(spec.environment) + "` (" +
-         md(find_environment(plan.environment).doc) + "); one scenario, S1.";
-  } else {
-    o += "Map: " +
-         (plan.builtin_map ? std::string("the built-in base map (docs/gridworld.md)")
-                           : "`" + md(plan.map_name) + "`") +
-         "; scenario Sk is the map at cell size k.";
-  }
+  o += "Environments:";
+  for (size_t e = 0; e < S; ++e)
+    o += std::string(e ? ";" : "") + " `" + md(plan.environments[e].label) + "` (" +
+         md(find_environment(plan.environments[e].spec.name).doc) + ")";
+  o += ".";
   if (!spec.sets.empty()) {
     o += " Settings (`--set`):";
     for (const auto& s : spec.sets) o += " `" + md(s) + "`";
     o += ".";
   }
   o += "\n\n";
-  const std::string lowest = an.worlds.empty() ? std::string("-200")
-                             : an.worlds[0].lowest
-                                 ? fixed(*an.worlds[0].lowest, 0)
-                                 : std::string("none: the environment has no model");
+  // The threshold of a failed run in each environment (of the first configuration).
+  std::string lowest;
+  for (size_t e = 0; e < S && !an.worlds.empty(); ++e) {
+    const auto& w = an.world(0, e);
+    lowest += std::string(e ? "; " : "") +
+              (S > 1 ? "`" + md(plan.environments[e].label) + "`: " : "") +
+              (w.lowest ? fixed(*w.lowest, 0) : std::string("none: the environment has no model"));
+  }
   o += "Metric: the first stable maximum of each run's curve (docs/protocol.md): the value the "
        "curve holds ";
   o += plan.stable_window > 0
@@ -500,11 +501,8 @@ std::string tables_md(const Analysis& an) {
            : std::string("from a point to the end");
   o += ", maximised over the points, and the first step where it is reached (a curve flat from "
        "the start gives step 0, one still rising at its last point that point's step). A run "
-       "whose first stable maximum is " +
-       (plan.environment == "grid" ? std::string("the minimum return")
-                                   : std::string("at most the return of an episode that never "
-                                                 "succeeds")) +
-       " (" + lowest + ") failed; its step is ";
+       "whose first stable maximum is at most the return of an episode that never succeeds (" +
+       lowest + ") failed; its step is ";
   o += plan.failed_step == FailedStep::Budget
            ? "the last point's (`--failed-step budget`)"
            : "where the curve came down to the minimum for good, 0 for a run that never left "
@@ -542,18 +540,12 @@ std::string tables_md(const Analysis& an) {
       o += " " + (opt ? fixed(*opt, 2) : std::string("n/a")) + " |";
       if (an.world(c, s).paper) o += " — |";
     }
-    o += plan.environment == "grid"
-             ? "\n\n*optimum*: the return of an optimal policy (value iteration, "
-               "docs/gridworld.md).\n"
-             : "\n\n*optimum*: the optimal expected undiscounted return within the episode "
-               "step limit (finite-horizon value iteration on the exact model of `" +
-                   md(plan.environment) + "`).\n";
+    o += "\n\n*optimum*: the optimal expected undiscounted return within the episode step limit "
+         "(finite-horizon value iteration on the environment's exact model).\n";
     // Failed runs.
     o += "\n### Failed runs\n\n";
-    o += plan.environment == "grid"
-             ? "Runs whose first stable maximum is the minimum return.\n\n"
-             : "Runs whose first stable maximum is at most the return of an episode that never "
-               "succeeds (Environment::failure_return()).\n\n";
+    o += "Runs whose first stable maximum is at most the return of an episode that never "
+         "succeeds (Environment::failure_return()).\n\n";
     o += table_header(an, c, false);
     for (size_t a = 0; a < A; ++a) {
       o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
@@ -613,7 +605,7 @@ std::string tables_md(const Analysis& an) {
         const std::string name = md(xsq::algorithm_display_name(plan.algorithms[a]));
         const double fewer =
             (1.0 - an.group(c, s, an.reference).metric().step.mean / g.metric().step.mean) * 100.0;
-        o += "- S" + std::to_string(plan.scenarios[s]) + ": ";
+        o += "- `" + md(plan.environments[s].label) + "`: ";
         if (*g.relative >= 0.0) {
           o += name + " needs " + fixed(*g.relative, 2) + " % more steps than " + md(ref_name) +
                "; " + md(ref_name) + " needs " + fixed(fewer, 2) + " % fewer";

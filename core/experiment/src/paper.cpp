@@ -97,4 +97,10 @@ GroupSummary paper_summary(const PaperCell& cell) {
   return g;
 }
 
+int paper_scenario(const std::string& label) {
+  for (int k = 1; k <= 3; ++k)
+    if (label == "grid:scenario=" + std::to_string(k)) return k;
+  return 0;
+}
+
 }  // namespace xsq

@@ -9,7 +9,6 @@
 #include "xsq/core/agent.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/gridworld.hpp"
 
 namespace xsq {
 
@@ -85,35 +84,26 @@ void check_algorithms(const std::vector<std::string>& algorithms) {
   reject_duplicates(algorithms, "--algorithms");
 }
 
+std::vector<std::string> paper_environments() {
+  return {"grid:scenario=1", "grid:scenario=2", "grid:scenario=3"};
+}
+
 ExperimentPlan build_plan(const RunSpec& spec) {
   ExperimentPlan plan;
-  EnvironmentSpec env;
-  env.name = "grid";
-  if (!spec.environment.empty()) {
+  if (spec.environments.empty()) bad("--env: no environment");
+  for (const auto& text : spec.environments) {
+    PlanEnvironment env;
     try {
-      env = parse_environment_spec(spec.environment);
+      env.spec = parse_environment_spec(text);
     } catch (const Error& e) {
-      bad("--env " + spec.environment + ": " + e.what());
+      bad("--env " + text + ": " + e.what());
     }
+    env.label = environment_spec_text(env.spec);
+    for (const auto& other : plan.environments)
+      if (other.label == env.label)
+        bad("--env " + text + ": environment '" + env.label + "' is given twice");
+    plan.environments.push_back(std::move(env));
   }
-  plan.environment = env.name;
-  if (env.name == "grid") {
-    try {
-      plan.map = GridMap::parse(spec.map_text, spec.builtin_map ? "<builtin>" : spec.map_path);
-    } catch (const Error& e) {
-      bad(std::string("--map: ") + e.what());
-    }
-    plan.builtin_map = spec.builtin_map;
-    plan.map_name = spec.builtin_map ? "builtin" : spec.map_path;
-  } else {
-    if (!spec.builtin_map) bad("--map: maps are the grid world's; --env " + env.name + " has none");
-    if (spec.scenarios != std::vector<int32_t>{1})
-      bad("--scenario: the scenarios are the grid world's cell sizes; --env " + env.name +
-          " has the one scenario 1");
-    plan.builtin_map = false;
-    plan.map_name = "none";
-  }
-  plan.scenarios = spec.scenarios;
   plan.algorithms = spec.algorithms;
   plan.seeds = spec.seeds;
   plan.stable_window = spec.stable_window;
@@ -129,31 +119,35 @@ ExperimentPlan build_plan(const RunSpec& spec) {
   base.set("train.steps", spec.steps);
   base.set("train.eval_every", spec.eval_every);
   base.set("train.eval_episodes", spec.eval_episodes);
-  // A key of another environment than the plan's would be silently ignored.
+  // A key of an environment the plan does not run would be silently ignored, and one that an
+  // environment's specification gives would be overridden by it.
   const auto check_environment = [&](const std::string& option, const std::string& key) {
     const EnvironmentType* owner = environment_of_key(key);
-    if (owner != nullptr && owner->name != env.name)
-      bad(option + ": '" + key + "' is a key of environment '" + owner->name + "', not of '" +
-          env.name + "' (--env)");
+    if (owner == nullptr) return;
+    bool run = false;
+    for (const auto& env : plan.environments) {
+      if (env.spec.name != owner->name) continue;
+      run = true;
+      for (const auto& kv : env.spec.values)
+        if (find_key(kv.first) == find_key(key))
+          bad(option + ": '" + key + "' is also given with --env " + env.label);
+    }
+    if (!run)
+      bad(option + ": '" + key + "' is a key of environment '" + owner->name +
+          "', which no --env runs");
   };
-  std::set<std::string> env_keys;
-  for (const auto& [key, value] : env.values) {
-    base.set_from_string(key, value);
-    env_keys.insert(key);
-  }
   std::set<std::string> set_keys;
   for (const auto& a : spec.sets) {
     const auto eq = a.find('=');
     const std::string key = eq == std::string::npos ? a : a.substr(0, eq);
     if (const char* opt = owned_option(key))
       bad("--set " + a + ": '" + key + "' is set with " + opt);
-    check_environment("--set " + a, key);
-    if (env_keys.count(key) != 0) bad("--set " + a + ": '" + key + "' is also given with --env");
     try {
       base.set_assignment(a);
     } catch (const Error& e) {
       bad("--set " + a + ": " + e.what());
     }
+    check_environment("--set " + a, key);
     set_keys.insert(key);
   }
   std::vector<SweepAxis> axes;
@@ -167,7 +161,6 @@ ExperimentPlan build_plan(const RunSpec& spec) {
     if (const char* opt = owned_option(key))
       bad("--grid " + g + ": '" + key + "' is set with " + opt);
     if (set_keys.count(key) != 0) bad("--grid " + g + ": '" + key + "' is also given with --set");
-    if (env_keys.count(key) != 0) bad("--grid " + g + ": '" + key + "' is also given with --env");
     check_environment("--grid " + g, key);
   }
   try {
@@ -178,10 +171,10 @@ ExperimentPlan build_plan(const RunSpec& spec) {
   // The limits of a plan (experiment.hpp), which read_part applies to the parts too.
   uint64_t runs = 1;
   for (const size_t n :
-       {plan.configs.size(), plan.scenarios.size(), plan.algorithms.size(), plan.seeds.size()}) {
+       {plan.configs.size(), plan.environments.size(), plan.algorithms.size(), plan.seeds.size()}) {
     runs *= std::max<uint64_t>(n, 1);
     if (runs > kMaxRuns)
-      bad("configurations x scenarios x algorithms x seeds: more than the limit of " +
+      bad("configurations x environments x algorithms x seeds: more than the limit of " +
           std::to_string(kMaxRuns) + " runs");
   }
   for (const auto& lc : plan.configs) {
@@ -234,7 +227,7 @@ std::vector<std::string> serialize_spec(const RunSpec& spec) {
   const auto add = [&](const std::string& key, const std::string& value) {
     lines.push_back(key + " " + escape(value));
   };
-  add("scenarios", join_numbers(spec.scenarios));
+  for (const auto& e : spec.environments) add("env", e);
   add("algorithms", join(spec.algorithms, ","));
   add("seeds", join_numbers(spec.seeds));
   add("steps", std::to_string(spec.steps));
@@ -242,13 +235,9 @@ std::vector<std::string> serialize_spec(const RunSpec& spec) {
   add("eval_episodes", std::to_string(spec.eval_episodes));
   for (const auto& s : spec.sets) add("set", s);
   for (const auto& g : spec.grids) add("grid", g);
-  add("map", spec.builtin_map ? "builtin" : "file");
-  add("map_path", spec.map_path);
-  add("map_text", spec.map_text);
   add("stable_window", std::to_string(spec.stable_window));
   add("failed_step", spec.failed_step);
   add("reference", spec.reference);
-  if (!spec.environment.empty()) add("env", spec.environment);  // only for another environment
   return lines;
 }
 
@@ -263,11 +252,11 @@ RunSpec deserialize_spec(const std::vector<std::string>& lines) {
     if (sp == std::string::npos) bad("bad specification line '" + line + "'");
     const std::string key = line.substr(0, sp);
     const std::string value = unescape(line.substr(sp + 1));
-    if (key != "set" && key != "grid" && !seen.insert(key).second)
+    if (key != "set" && key != "grid" && key != "env" && !seen.insert(key).second)
       bad("specification field '" + key + "' is given twice");
-    if (key == "scenarios") {
-      for (const auto& s : split_list(value, key))
-        spec.scenarios.push_back(static_cast<int32_t>(parse_uint(s, key, 1, 1000)));
+    if (key == "env") {
+      seen.insert(key);
+      spec.environments.push_back(value);
     } else if (key == "algorithms") {
       spec.algorithms = split_list(value, key);
     } else if (key == "seeds") {
@@ -282,26 +271,17 @@ RunSpec deserialize_spec(const std::vector<std::string>& lines) {
       spec.sets.push_back(value);
     } else if (key == "grid") {
       spec.grids.push_back(value);
-    } else if (key == "map") {
-      if (value != "builtin" && value != "file") bad("bad map kind '" + value + "'");
-      spec.builtin_map = value == "builtin";
-    } else if (key == "map_path") {
-      spec.map_path = value;
-    } else if (key == "map_text") {
-      spec.map_text = value;
     } else if (key == "stable_window") {
       spec.stable_window = static_cast<size_t>(number(value, key));
     } else if (key == "failed_step") {
       spec.failed_step = value;
     } else if (key == "reference") {
       spec.reference = value;
-    } else if (key == "env") {
-      spec.environment = value;
     } else {
       bad("unknown specification field '" + key + "'");
     }
   }
-  for (const char* required : {"scenarios", "algorithms", "seeds", "map_text"})
+  for (const char* required : {"env", "algorithms", "seeds"})
     if (seen.count(required) == 0)
       bad(std::string("specification field '") + required + "' is missing");
   check_algorithms(spec.algorithms);

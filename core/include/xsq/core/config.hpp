@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <optional>
@@ -96,8 +97,27 @@ bool register_key_group(KeyGroup group);
 // All keys, in documentation order (the registered groups by rank). Throws Error(Internal) naming
 // the key when two groups declare the same key.
 const std::vector<KeySpec>& config_schema();
-// nullptr when the key is unknown.
+// nullptr when the key is unknown. A deprecated spelling (register_key_alias) gives the spec of the
+// key it stands for, and its deprecation note (once per spelling and process).
 const KeySpec* find_key(const std::string& key);
+
+// Registers `old_key` as an accepted, deprecated spelling of `key` (before main, like the key
+// groups; XSQ_REGISTER_KEY_ALIAS does): every Config call and find_key take it for `key`, and the
+// first use of it in a process passes a one-line note to the deprecation handler. Aborts on a
+// spelling registered twice (a programming error). Returns true.
+bool register_key_alias(std::string old_key, std::string key);
+#define XSQ_REGISTER_KEY_ALIAS(old_key, key)                                                  \
+  namespace {                                                                                 \
+  [[maybe_unused]] const bool XSQ_CONCAT(xsq_alias_registered_,                               \
+                                         __LINE__) = ::xsq::register_key_alias(old_key, key); \
+  }
+// Every deprecated spelling and the key it stands for, by spelling.
+const std::map<std::string, std::string>& key_aliases();
+// Receives the deprecation notes ("configuration key 'env.slip' is deprecated: use
+// 'env.grid.slip'"); the default handler writes "xsq: note: <note>" to stderr. An empty function
+// silences them. Returns the previous handler. Thread-safe.
+using DeprecationHandler = std::function<void(const std::string& note)>;
+DeprecationHandler set_deprecation_handler(DeprecationHandler handler);
 
 class Config {
  public:
@@ -112,7 +132,8 @@ class Config {
   void set_assignment(const std::string& assignment);
   void unset(const std::string& key);
 
-  bool is_set(const std::string& key) const { return values_.count(key) != 0; }
+  // Whether `key` (or the key a deprecated spelling stands for) has an explicit value.
+  bool is_set(const std::string& key) const;
   // Explicit value or the schema default. Throw Error(UnknownKey)/Error(WrongType).
   int64_t get_int(const std::string& key) const;
   double get_double(const std::string& key) const;

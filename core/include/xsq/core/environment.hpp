@@ -97,6 +97,18 @@ class Environment {
   // The (row, column) of `state` in layout() (the taxi's cell for taxi), or nothing when the
   // environment has no layout or the state has no cell. Errors: a state id out of range.
   virtual std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const;
+  // Whether every state has a cell of layout() of its own (layout_cell is one-to-one and
+  // layout_state its inverse): the grid world. False by default (no layout, or several states per
+  // cell, as the taxi's).
+  virtual bool one_state_per_cell() const { return false; }
+  // The state whose cell is (row, col) of layout(), -1 when that cell holds none (an obstacle).
+  // The default searches layout_cell(); none when one_state_per_cell() is false. Errors: a cell
+  // outside the layout (Error(OutOfRange) naming it).
+  virtual std::optional<int32_t> layout_state(int32_t row, int32_t col) const;
+  // The picture layout() is drawn from at a scale: layout() is this with every character repeated
+  // k x k times (k = its rows over these rows), the start marked once. The grid world gives its
+  // base map; empty (the default) when layout() is drawn as it is.
+  virtual std::vector<std::string> base_layout() const { return {}; }
 };
 
 // An MDP given by callbacks. The callbacks may throw xsq::Error; results are validated (a state

@@ -20,7 +20,7 @@ struct EnvironmentType {
   std::string name;  // [a-z0-9_]+
   std::string doc;   // one line
   // The prefix of the environment's keys, which parameters "name:param=value" are completed with:
-  // "env.<name>." (the grid world, the first environment, keeps its historical "env.").
+  // "env.<name>.".
   std::string key_prefix;
   std::vector<KeySpec> keys;  // each starts with key_prefix; registered at rank 500
   // Builds the environment from the keys of `cfg` (defaults for those not set); throws xsq::Error
@@ -58,5 +58,8 @@ struct EnvironmentSpec {
   std::vector<std::pair<std::string, std::string>> values;  // full key, value text; in order
 };
 EnvironmentSpec parse_environment_spec(const std::string& text);
+// The canonical text of a specification: "name", or "name:param=value,..." with the parameters in
+// their order and without the type's key prefix; parse_environment_spec reads it back.
+std::string environment_spec_text(const EnvironmentSpec& spec);
 
 }  // namespace xsq

@@ -1,6 +1,7 @@
 // The grid world of the paper's experiments (docs/gridworld.md): environment "grid" of the
-// registry (environment_registry.hpp), with its keys env.* (env.cell_size, env.actions, env.slip,
-// env.features, env.action_features, env.max_steps) and its exact model.
+// registry (environment_registry.hpp), with its keys env.grid.* (scenario, map, cell_size,
+// actions, slip, features, action_features, max_steps; the old spellings env.cell_size, ... are
+// deprecated aliases) and its exact model. "grid:scenario=2" is the paper's scenario 2.
 #pragma once
 
 #include <cstdint>
@@ -50,13 +51,21 @@ struct GridOptions {
   int32_t max_steps = 200;  // >= 1
 };
 
-// `base` with every env.* key that is set in `cfg` applied over it (errors name the key).
+// `base` with every env.grid.* option key that is set in `cfg` applied over it (errors name the
+// key). env.grid.scenario and env.grid.map are grid_world_from_config's.
 GridOptions grid_options_from_config(const Config& cfg, GridOptions base = {});
 
 // The base map of the built-in scenarios (docs/gridworld.md).
 const char* builtin_base_map();
 // Scenario k (1, 2 or 3): the base map at cell size k. Throws Error(OutOfRange) otherwise.
 GridOptions scenario_options(int32_t scenario);
+
+class GridWorld;
+// The world the keys of `cfg` describe (environment "grid"): env.grid.map (a file; empty: the
+// built-in base map), env.grid.scenario k (1-3: scenario_options(k), the built-in map at cell
+// size k; refused with a map or an explicit env.grid.cell_size) and the option keys over them.
+// Errors name the key, or the map file and its line.
+GridWorld grid_world_from_config(const Config& cfg);
 
 // The grid world is its own exact model: model() returns itself.
 class GridWorld final : public Environment, public FiniteModel {
@@ -90,6 +99,11 @@ class GridWorld final : public Environment, public FiniteModel {
   std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const override {
     return coords(state);
   }
+  bool one_state_per_cell() const override { return true; }
+  // state_id(row, col); Error(OutOfRange) "cell (row r, col c) is off the R x C grid".
+  std::optional<int32_t> layout_state(int32_t row, int32_t col) const override;
+  // The base map (with its 'S'): layout() is it at cell size options().cell_size.
+  std::vector<std::string> base_layout() const override;
 
   // Deterministic successor of (state, move direction `action`), ignoring slip.
   StepResult move(int32_t state, int32_t action) const;

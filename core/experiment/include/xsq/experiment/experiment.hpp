@@ -1,6 +1,6 @@
 // The experiment protocol of docs/protocol.md as a library (xsq::experiment, not part of
-// libxsq.so): the plan and its job list (configuration x scenario x algorithm x seed), one run of a
-// job on any registered environment, the first-stable-maximum metric and the statistics of the
+// libxsq.so): the plan and its job list (configuration x environment x algorithm x seed), one run
+// of a job on any registered environment, the first-stable-maximum metric and the statistics of the
 // paper's Tables 3 to 5 and of its Figure 2. spec.hpp builds a plan from a run specification,
 // paper.hpp reads the paper's figures, outputs.hpp writes the results and the shard parts. The
 // xsq-experiment runner (apps/xsq-experiment) is a command line over this library.
@@ -16,7 +16,7 @@
 
 #include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
-#include "xsq/core/gridworld.hpp"
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/similarity.hpp"
 #include "xsq/core/training.hpp"
 
@@ -58,15 +58,19 @@ std::vector<LabelledConfig> expand_sweep(const Config& base, const std::vector<S
 // QL-SmoothObservations row (-200 at 80,000 ± 0 steps) suggests.
 enum class FailedStep { Formula, Budget };
 
+// One environment of a plan: a registered environment with the values its specification gives
+// ("name:param=value,...", parse_environment_spec), labelled by that specification in canonical
+// form (environment_spec_text: "grid:scenario=1", "cliffwalking"). The paper's scenario k is
+// "grid:scenario=k".
+struct PlanEnvironment {
+  std::string label;
+  EnvironmentSpec spec;
+};
+
 struct ExperimentPlan {
-  // The registered environment the runs are on (environment_registry.hpp). Its keys come from
-  // each configuration. "grid" is the grid world on `map`, scenario k at cell size k; any other
-  // environment has the one scenario 1.
-  std::string environment = "grid";
-  GridMap map;                       // grid: the base map (builtin_base_map() for the paper)
-  std::string map_name = "builtin";  // grid: "builtin" or the path of a --map file
-  bool builtin_map = true;
-  std::vector<int32_t> scenarios;  // scenario k: the base map at cell size k (docs/gridworld.md)
+  // The environments the runs are on, each a row group of every table; their keys come from the
+  // specification over each configuration.
+  std::vector<PlanEnvironment> environments;
   std::vector<std::string> algorithms;
   std::vector<uint64_t> seeds;
   std::vector<LabelledConfig> configs;
@@ -76,7 +80,7 @@ struct ExperimentPlan {
 
 // Limits of a plan, checked by build_plan (spec.hpp) and, for the same numbers, by read_part
 // (outputs.hpp): what is refused when written is refused when read.
-inline constexpr size_t kMaxRuns = 10000000;  // configurations x scenarios x algorithms x seeds
+inline constexpr size_t kMaxRuns = 10000000;  // configurations x environments x algorithms x seeds
 inline constexpr size_t kMaxCurvePoints = 1000000;  // evaluation points of one run's curve
 
 // The evaluation steps of every run of a configuration (train.* keys: 0 when
@@ -97,25 +101,25 @@ std::optional<ReturnBounds> return_bounds(const Environment& env);
 struct Job {
   size_t index = 0;  // position in make_jobs()
   size_t config = 0;
-  size_t scenario = 0;
+  size_t environment = 0;
   size_t algorithm = 0;
   size_t seed = 0;
 };
 
-// Every job of the plan: configuration slowest, then scenario, algorithm, seed fastest.
+// Every job of the plan: configuration slowest, then environment, algorithm, seed fastest.
 std::vector<Job> make_jobs(const ExperimentPlan& plan);
 
 // The jobs of shard `shard` (1-based) of `count`: those whose index is shard-1 modulo count, so
-// every shard holds a mix of scenarios and algorithms. Throws Error(OutOfRange) unless
+// every shard holds a mix of environments and algorithms. Throws Error(OutOfRange) unless
 // 1 <= shard <= count.
 std::vector<Job> shard_jobs(const std::vector<Job>& jobs, size_t shard, size_t count);
 
-// The options of scenario k (scenario_options(k) for 1..3, the same reading at cell size k
-// otherwise) with every env.* key set in `cfg` applied over them.
-GridOptions experiment_grid_options(int32_t scenario, const Config& cfg);
-// The world of (configuration, scenario) of the plan: the grid world on the plan's map with
-// experiment_grid_options, or make_environment(plan.environment, configuration).
-std::unique_ptr<Environment> make_world(const ExperimentPlan& plan, size_t config, size_t scenario);
+// The configuration of the worlds of (configuration, environment): the configuration with the
+// environment's specification values set over it.
+Config world_config(const ExperimentPlan& plan, size_t config, size_t environment);
+// The world of (configuration, environment): make_environment(name, world_config(...)).
+std::unique_ptr<Environment> make_world(const ExperimentPlan& plan, size_t config,
+                                        size_t environment);
 // The threshold of a failed run: Environment::failure_return(), the return of an episode that
 // never succeeds (max_steps times the model's lowest reward by default: -200 in the grid world;
 // -max_steps in cliffwalking and taxi; 0 in frozenlake). A run fails when its first stable maximum
@@ -148,21 +152,22 @@ std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
 std::vector<std::string> keys_not_read(const std::string& algorithm);
 
 // For each job, the index in `jobs` of the first job whose run gives the same curve (the job's own
-// index when none comes before it): the same scenario, algorithm and seed, and the same values of
-// every set key its algorithm reads (keys_not_read aside). A --grid over a key of one algorithm
+// index when none comes before it): the same environment, algorithm and seed, and the same values
+// of every set key its algorithm reads (keys_not_read aside). A --grid over a key of one algorithm
 // (xsq.delta, say) thus runs the other algorithms once, not once per configuration.
 std::vector<size_t> first_equivalent_jobs(const ExperimentPlan& plan, const std::vector<Job>& jobs);
 
-// Builds the world and the agent of every (configuration, scenario, algorithm) once without
+// Builds the world and the agent of every (configuration, environment, algorithm) once without
 // training, so that a bad key, algorithm or similarity is reported before any run. Throws the
-// first error, prefixed by the configuration label, scenario and algorithm.
+// first error, prefixed by the configuration label, environment label and algorithm.
 void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similarities);
 
-// True when (configuration, scenario) is the paper's setting, so the paper's figures apply: the
-// built-in map, scenario 1, 2 or 3 with its own grid options, every non-environment key at its
-// default (agent "seed" and "neighbours.mode" excepted: they do not change a curve), 20 seeds and
-// the metric to the end of the curve.
-bool is_paper_setting(const ExperimentPlan& plan, size_t config, size_t scenario);
+// The paper's scenario (1, 2 or 3) whose figures apply to (configuration, environment), or 0: the
+// environment is the paper's scenario k (paper_scenario(label), paper.hpp), the configuration
+// sets none of the environment's keys and every other key at its default (agent "seed" and
+// "neighbours.mode" excepted: they do not change a curve), 20 seeds and the metric to the end of
+// the curve.
+int paper_setting(const ExperimentPlan& plan, size_t config, size_t environment);
 
 // ---------------------------------------------------------------------------------------------
 // The metric and the statistics

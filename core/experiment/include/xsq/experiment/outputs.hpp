@@ -17,6 +17,10 @@
 
 namespace xsq {
 
+// The schema summary.json names (apps/xsq-experiment/SUMMARY_SCHEMA.md); summary/1 was the schema
+// before environments were labelled by their specifications ("scenario": k).
+inline constexpr const char* kSummarySchema = "xsq-experiment/summary/2";
+
 // The files a complete run leaves in its folder, the figures last.
 const std::vector<std::string>& output_files();
 // The figures among them (drawn by plot.py).
@@ -41,7 +45,7 @@ struct Part {
 
 // The part file format (apps/xsq-experiment/README.md, "Part files and their integrity"); a
 // part of another version is refused.
-inline constexpr int kPartVersion = 2;
+inline constexpr int kPartVersion = 3;
 // Limits of the part files, the same when writing and when reading (with kMaxRuns and
 // kMaxCurvePoints of experiment.hpp): N of --shard I/N, the size of a part file and of one of its
 // lines.

@@ -43,6 +43,11 @@ class PaperFigures {
   std::vector<PaperRow> rows_;
 };
 
+// The paper's scenario k (1, 2 or 3) when `label` is the canonical specification of its
+// environment, "grid:scenario=k" (the built-in map at cell size k, every other grid key at its
+// default); 0 otherwise.
+int paper_scenario(const std::string& label);
+
 // The paper's Table 3/4 cell as a GroupSummary of 20 runs (failed = 20 when its reward is -200 with
 // standard error 0), for relative_step_difference().
 GroupSummary paper_summary(const PaperCell& cell);

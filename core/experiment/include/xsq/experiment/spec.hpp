@@ -18,7 +18,9 @@
 namespace xsq {
 
 struct RunSpec {
-  std::vector<int32_t> scenarios;  // cell sizes of the base map (another environment: {1})
+  // The environments, "name" or "name:param=value,..." as given to --env (the paper's scenarios:
+  // "grid:scenario=1", ...), in order.
+  std::vector<std::string> environments;
   std::vector<std::string> algorithms;
   std::vector<uint64_t> seeds;
   int64_t steps = 80000;
@@ -26,16 +28,13 @@ struct RunSpec {
   int64_t eval_episodes = 21;
   std::vector<std::string> sets;   // --set KEY=VALUE, in order
   std::vector<std::string> grids;  // --grid KEY=V1,V2,..., in order
-  bool builtin_map = true;
-  std::string map_path;  // --map FILE as given
-  std::string map_text;  // the base map's text
   size_t stable_window = 0;
   std::string failed_step = "formula";  // or "budget" (FailedStep)
   std::string reference;                // Table 5's reference algorithm; empty: none
-  // Another environment than the grid world, "name" or "name:param=value,...", as given to --env;
-  // empty for the grid world (serialized only when set, so grid runs keep their parts).
-  std::string environment;
 };
+
+// The paper's environments: its scenarios 1, 2 and 3 ("grid:scenario=k").
+std::vector<std::string> paper_environments();
 
 // The plan of a specification; Error(InvalidArgument) naming the option or key at fault.
 ExperimentPlan build_plan(const RunSpec& spec);

@@ -1,4 +1,4 @@
-#include "pool.hpp"
+#include "xsq/experiment/pool.hpp"
 
 #include <unistd.h>
 
@@ -11,7 +11,7 @@
 #include <mutex>
 #include <thread>
 
-namespace xsq_experiment {
+namespace xsq {
 
 namespace {
 
@@ -28,9 +28,9 @@ std::string duration_text(double seconds) {
   return buf;
 }
 
-class Progress {
+class RunProgress {
  public:
-  Progress(size_t total, bool quiet)
+  RunProgress(size_t total, bool quiet)
       : total_(total), quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), start_(Clock::now()) {}
 
   void show(size_t done, bool final) {
@@ -73,21 +73,20 @@ class Progress {
 
 }  // namespace
 
-std::string describe_job(const xsq::ExperimentPlan& plan, const xsq::Job& job) {
+std::string describe_job(const ExperimentPlan& plan, const Job& job) {
   std::string s;
   if (plan.configs.size() > 1) s += "configuration '" + plan.configs[job.config].label + "', ";
-  s += "scenario " + std::to_string(plan.scenarios[job.scenario]) + ", algorithm '" +
+  s += "environment '" + plan.environments[job.environment].label + "', algorithm '" +
        plan.algorithms[job.algorithm] + "', seed " + std::to_string(plan.seeds[job.seed]);
   return s;
 }
 
-std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& plan,
-                                                  const std::vector<xsq::Job>& jobs, size_t threads,
-                                                  const xsq::SimilarityFactory& similarities,
-                                                  bool quiet) {
+std::vector<std::vector<EvalPoint>> run_jobs(const ExperimentPlan& plan,
+                                             const std::vector<Job>& jobs, size_t threads,
+                                             const SimilarityFactory& similarities, bool quiet) {
   // A job whose run would repeat an earlier one's (a --grid key its algorithm does not read) takes
   // that run's curve; only the others run.
-  const std::vector<size_t> first = xsq::first_equivalent_jobs(plan, jobs);
+  const std::vector<size_t> first = first_equivalent_jobs(plan, jobs);
   std::vector<size_t> distinct;
   for (size_t i = 0; i < jobs.size(); ++i)
     if (first[i] == i) distinct.push_back(i);
@@ -96,7 +95,7 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
                  "xsq-experiment: %zu of the %zu runs repeat another run (they differ only in "
                  "keys their algorithm does not read): %zu to run, the others take their curves\n",
                  jobs.size() - distinct.size(), jobs.size(), distinct.size());
-  std::vector<std::vector<xsq::EvalPoint>> results(jobs.size());
+  std::vector<std::vector<EvalPoint>> results(jobs.size());
   std::vector<std::string> errors(jobs.size());
   std::atomic<size_t> next{0};
   std::atomic<bool> abort{false};
@@ -110,7 +109,7 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
       if (d >= distinct.size()) break;
       const size_t i = distinct[d];
       try {
-        results[i] = xsq::run_job(plan, jobs[i], similarities);
+        results[i] = run_job(plan, jobs[i], similarities);
       } catch (const std::exception& e) {
         errors[i] = e.what();
         if (errors[i].empty()) errors[i] = "unknown error";
@@ -126,7 +125,7 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
   };
 
   const size_t n = std::max<size_t>(1, std::min(threads, distinct.size()));
-  Progress progress(distinct.size(), quiet);
+  RunProgress progress(distinct.size(), quiet);
   std::vector<std::thread> pool;
   pool.reserve(n);
   for (size_t t = 0; t < n; ++t) pool.emplace_back(worker);
@@ -150,4 +149,4 @@ std::vector<std::vector<xsq::EvalPoint>> run_jobs(const xsq::ExperimentPlan& pla
   return results;
 }
 
-}  // namespace xsq_experiment
+}  // namespace xsq
