@@ -13,7 +13,8 @@ int main(void) {
   xsq_agent* agent = NULL;
   xsq_config* cfg = NULL;
   double greedy = 0.0;
-  if (xsq_config_create(&cfg) != XSQ_OK || xsq_config_set_i64(cfg, "env.actions", 4) != XSQ_OK ||
+  if (xsq_config_create(&cfg) != XSQ_OK ||
+      xsq_config_set_i64(cfg, "env.grid.actions", 4) != XSQ_OK ||
       xsq_config_set_f64(cfg, "alpha", 0.2) != XSQ_OK ||
       xsq_env_create_scenario(2, cfg, &env) != XSQ_OK ||
       xsq_agent_create("q", env, cfg, &agent) != XSQ_OK ||

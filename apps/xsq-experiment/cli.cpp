@@ -316,6 +316,8 @@ Command parse(int argc, char** argv) {
   }
   if (spec.environments.empty()) spec.environments = xsq::paper_environments();
   reject_duplicates(spec.environments, "--env");
+  // The files they read, by content (a part of a sweep whose map changed is another experiment's).
+  spec.files = as_usage_error([&] { return xsq::file_digests(spec); });
 
   if (have_algorithms) {
     spec.algorithms = split_list(algorithms_text, "--algorithms");

@@ -586,7 +586,8 @@ XSQ_REGISTER_ENVIRONMENT(EnvironmentType{
     },
     [](const Config& cfg) -> std::unique_ptr<Environment> {
       return std::make_unique<GridWorld>(grid_world_from_config(cfg));
-    }})
+    },
+    {"env.grid.map"}})
 
 // The grid's keys before every environment's keys had the environment's name in them.
 XSQ_REGISTER_KEY_ALIAS("env.cell_size", "env.grid.cell_size")

@@ -427,6 +427,7 @@ XSQ_REGISTER_ENVIRONMENT(EnvironmentType{
         fail(ErrorCode::InvalidArgument,
              "env.mdp.file: no MDP file given (set env.mdp.file, docs/mdp-format.md)");
       return std::make_unique<TabularMdp>(read_mdp_file(path));
-    }})
+    },
+    {"env.mdp.file"}})
 
 }  // namespace xsq

@@ -1,8 +1,8 @@
 /* Agent checkpoints through the C ABI: for every algorithm, xsq_agent_train(40,000) +
  * xsq_agent_save + xsq_agent_load + xsq_agent_train_resume(40,000) equals xsq_agent_train(80,000)
- * bit for bit (Q-table and curve) on slippery frozenlake and on a grid with env.slip; the error
- * paths (NULL arguments, missing, foreign, truncated files, another environment, no run to resume,
- * the similarity handle) name what is wrong. */
+ * bit for bit (Q-table and curve) on slippery frozenlake and on a grid with env.grid.slip; the
+ * error paths (NULL arguments, missing, foreign, truncated files, another environment, no run to
+ * resume, the similarity handle) name what is wrong. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -62,7 +62,7 @@ static xsq_env* slippery_env(const char* which) {
   if (strcmp(which, "grid") == 0) {
     xsq_config* c = NULL;
     CHECK_OK(xsq_config_create(&c));
-    CHECK_OK(xsq_config_set_f64(c, "env.slip", 0.2));
+    CHECK_OK(xsq_config_set_f64(c, "env.grid.slip", 0.2));
     CHECK_OK(xsq_env_create("grid", c, &env));
     xsq_config_destroy(c);
   } else {

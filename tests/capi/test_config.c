@@ -64,16 +64,16 @@ static void test_defaults(void** state) {
   assert_int_equal(b, 1);
   CHECK_OK(xsq_config_get_i64(c, "train.seed", &i));
   assert_int_equal(i, 0);
-  CHECK_OK(xsq_config_get_i64(c, "env.max_steps", &i));
+  CHECK_OK(xsq_config_get_i64(c, "env.grid.max_steps", &i));
   assert_int_equal(i, 200);
-  CHECK_OK(xsq_config_get_i64(c, "env.actions", &i));
+  CHECK_OK(xsq_config_get_i64(c, "env.grid.actions", &i));
   assert_int_equal(i, 8);
-  CHECK_OK(xsq_config_get_i64(c, "env.cell_size", &i));
+  CHECK_OK(xsq_config_get_i64(c, "env.grid.cell_size", &i));
   assert_int_equal(i, 1);
-  CHECK_OK(xsq_config_get_f64(c, "env.slip", &d));
+  CHECK_OK(xsq_config_get_f64(c, "env.grid.slip", &d));
   assert_true(d == 0.0);
-  assert_string_equal(text_of(c, "env.features"), "unit");
-  assert_string_equal(text_of(c, "env.action_features"), "vector");
+  assert_string_equal(text_of(c, "env.grid.features"), "unit");
+  assert_string_equal(text_of(c, "env.grid.action_features"), "vector");
 }
 
 static void test_set_get_each_type(void** state) {
@@ -221,12 +221,12 @@ static void test_wrong_type(void** state) {
             "'train.steps'");
   CHECK_ERR(xsq_config_get_i64(c, "gamma", &i), XSQ_ERR_WRONG_TYPE, "xsq_config_get_i64",
             "'gamma'");
-  CHECK_ERR(xsq_config_get_i64(c, "env.features", &i), XSQ_ERR_WRONG_TYPE, "xsq_config_get_i64",
-            "'env.features'");
+  CHECK_ERR(xsq_config_get_i64(c, "env.grid.features", &i), XSQ_ERR_WRONG_TYPE,
+            "xsq_config_get_i64", "'env.grid.features'");
   CHECK_ERR(xsq_config_get_bool(c, "train.steps", &b), XSQ_ERR_WRONG_TYPE, "xsq_config_get_bool",
             "'train.steps'");
-  CHECK_ERR(xsq_config_get_bool(c, "env.features", &b), XSQ_ERR_WRONG_TYPE, "xsq_config_get_bool",
-            "'env.features'");
+  CHECK_ERR(xsq_config_get_bool(c, "env.grid.features", &b), XSQ_ERR_WRONG_TYPE,
+            "xsq_config_get_bool", "'env.grid.features'");
   assert_true(d == 4.0);
   assert_int_equal(i, 4);
   assert_int_equal(b, 4);
@@ -435,12 +435,12 @@ static void test_schema(void** state) {
                               "epsilon.end",
                               "epsilon.steps",
                               "seed",
-                              "env.cell_size",
-                              "env.actions",
-                              "env.slip",
-                              "env.features",
-                              "env.action_features",
-                              "env.max_steps",
+                              "env.grid.cell_size",
+                              "env.grid.actions",
+                              "env.grid.slip",
+                              "env.grid.features",
+                              "env.grid.action_features",
+                              "env.grid.max_steps",
                               "train.steps",
                               "train.eval_every",
                               "train.eval_episodes",

@@ -91,7 +91,7 @@ static void test_scenario_sizes(void** state) {
 
 static void test_config_overrides(void** state) {
   (void)state;
-  xsq_config* c = config_i64("env.actions", 4);
+  xsq_config* c = config_i64("env.grid.actions", 4);
   xsq_env* e = scenario(1, c);
   assert_int_equal(get_int(xsq_env_num_actions, e), 4);
   assert_int_equal(get_int(xsq_env_num_states, e), S1_STATES);
@@ -99,29 +99,29 @@ static void test_config_overrides(void** state) {
   CHECK_OK(xsq_env_action_features(e, NULL, 0, &len));
   assert_int_equal(len, 8);
   xsq_env_destroy(e);
-  CHECK_OK(xsq_config_set_i64(c, "env.actions", 5));
+  CHECK_OK(xsq_config_set_i64(c, "env.grid.actions", 5));
   e = scenario(3, c);
   assert_int_equal(get_int(xsq_env_num_actions, e), 5);
   assert_int_equal(get_int(xsq_env_num_states, e), S3_STATES);
   xsq_env_destroy(e);
-  CHECK_OK(xsq_config_set_i64(c, "env.actions", 9));
+  CHECK_OK(xsq_config_set_i64(c, "env.grid.actions", 9));
   e = scenario(1, c);
   assert_int_equal(get_int(xsq_env_num_actions, e), 9);
   xsq_env_destroy(e);
   xsq_config_destroy(c);
 
   /* A cell size set in the configuration overrides the scenario's. */
-  c = config_i64("env.cell_size", 2);
+  c = config_i64("env.grid.cell_size", 2);
   e = scenario(1, c);
   assert_int_equal(get_int(xsq_env_num_states, e), S2_STATES);
   xsq_env_destroy(e);
-  CHECK_OK(xsq_config_set_i64(c, "env.cell_size", 1));
+  CHECK_OK(xsq_config_set_i64(c, "env.grid.cell_size", 1));
   e = scenario(3, c);
   assert_int_equal(get_int(xsq_env_num_states, e), S1_STATES);
   xsq_env_destroy(e);
   xsq_config_destroy(c);
 
-  c = config_i64("env.max_steps", 7);
+  c = config_i64("env.grid.max_steps", 7);
   e = scenario(2, c);
   assert_int_equal(get_int(xsq_env_max_steps, e), 7);
   assert_int_equal(get_int(xsq_env_num_states, e), S2_STATES); /* the rest is the scenario's */
@@ -146,17 +146,17 @@ static void test_bad_env_options(void** state) {
     int at_set;        /* outside the schema range: refused by xsq_config_set_i64; else by the
                           environment (not an int32, too many cells) */
   } ints[] = {
-      {"env.actions", 3, XSQ_ERR_INVALID_ARGUMENT, "env.actions", 0},
-      {"env.actions", 6, XSQ_ERR_INVALID_ARGUMENT, "env.actions", 0},
-      {"env.actions", 0, XSQ_ERR_INVALID_ARGUMENT, "env.actions", 0},
-      {"env.cell_size", 0, XSQ_ERR_OUT_OF_RANGE, "env.cell_size", 1},
-      {"env.cell_size", -2, XSQ_ERR_OUT_OF_RANGE, "env.cell_size", 1},
-      {"env.cell_size", 1LL << 40, XSQ_ERR_OUT_OF_RANGE, "env.cell_size", 0},
+      {"env.grid.actions", 3, XSQ_ERR_INVALID_ARGUMENT, "env.grid.actions", 0},
+      {"env.grid.actions", 6, XSQ_ERR_INVALID_ARGUMENT, "env.grid.actions", 0},
+      {"env.grid.actions", 0, XSQ_ERR_INVALID_ARGUMENT, "env.grid.actions", 0},
+      {"env.grid.cell_size", 0, XSQ_ERR_OUT_OF_RANGE, "env.grid.cell_size", 1},
+      {"env.grid.cell_size", -2, XSQ_ERR_OUT_OF_RANGE, "env.grid.cell_size", 1},
+      {"env.grid.cell_size", 1LL << 40, XSQ_ERR_OUT_OF_RANGE, "env.grid.cell_size", 0},
       /* too many fine cells for this map: the grid's limit, naming the cell size */
-      {"env.cell_size", 100000, XSQ_ERR_OUT_OF_RANGE, "cell_size", 0},
-      {"env.max_steps", 0, XSQ_ERR_OUT_OF_RANGE, "env.max_steps", 1},
-      {"env.max_steps", -1, XSQ_ERR_OUT_OF_RANGE, "env.max_steps", 1},
-      {"env.max_steps", 1LL << 33, XSQ_ERR_OUT_OF_RANGE, "env.max_steps", 0},
+      {"env.grid.cell_size", 100000, XSQ_ERR_OUT_OF_RANGE, "cell_size", 0},
+      {"env.grid.max_steps", 0, XSQ_ERR_OUT_OF_RANGE, "env.grid.max_steps", 1},
+      {"env.grid.max_steps", -1, XSQ_ERR_OUT_OF_RANGE, "env.grid.max_steps", 1},
+      {"env.grid.max_steps", 1LL << 33, XSQ_ERR_OUT_OF_RANGE, "env.grid.max_steps", 0},
   };
   for (size_t k = 0; k < sizeof ints / sizeof ints[0]; ++k) {
     if (ints[k].at_set) {
@@ -182,8 +182,8 @@ static void test_bad_env_options(void** state) {
     xsq_config* c = NULL;
     xsq_env* e = NULL;
     CHECK_OK(xsq_config_create(&c));
-    CHECK_ERR(xsq_config_set_f64(c, "env.slip", slips[k]), XSQ_ERR_OUT_OF_RANGE,
-              "xsq_config_set_f64", "env.slip");
+    CHECK_ERR(xsq_config_set_f64(c, "env.grid.slip", slips[k]), XSQ_ERR_OUT_OF_RANGE,
+              "xsq_config_set_f64", "env.grid.slip");
     CHECK_OK(xsq_env_create_scenario(1, c, &e)); /* the config kept slip 0 */
     xsq_env_destroy(e);
     xsq_config_destroy(c);
@@ -191,10 +191,10 @@ static void test_bad_env_options(void** state) {
 
   xsq_config* c = NULL;
   CHECK_OK(xsq_config_create(&c));
-  CHECK_ERR(xsq_config_set_str(c, "env.features", "bogus"), XSQ_ERR_INVALID_ARGUMENT,
-            "xsq_config_set_str", "env.features", "bogus");
-  CHECK_ERR(xsq_config_set_str(c, "env.action_features", "angle"), XSQ_ERR_INVALID_ARGUMENT,
-            "xsq_config_set_str", "env.action_features", "angle");
+  CHECK_ERR(xsq_config_set_str(c, "env.grid.features", "bogus"), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_config_set_str", "env.grid.features", "bogus");
+  CHECK_ERR(xsq_config_set_str(c, "env.grid.action_features", "angle"), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_config_set_str", "env.grid.action_features", "angle");
   xsq_config_destroy(c);
 }
 
@@ -204,9 +204,9 @@ static void test_bad_env_options(void** state) {
 static void test_state_features_readings(void** state) {
   (void)state;
   for (int32_t k = 1; k <= 3; ++k) {
-    xsq_config* cells_cfg = config_str("env.features", "cells");
-    xsq_config* fine_cfg = config_str("env.features", "fine");
-    xsq_config* unit_cfg = config_str("env.features", "unit");
+    xsq_config* cells_cfg = config_str("env.grid.features", "cells");
+    xsq_config* fine_cfg = config_str("env.grid.features", "fine");
+    xsq_config* unit_cfg = config_str("env.grid.features", "unit");
     xsq_env* dflt = scenario(k, NULL);
     xsq_env* unit = scenario(k, unit_cfg);
     xsq_env* cells = scenario(k, cells_cfg);
@@ -236,7 +236,7 @@ static void test_state_features_readings(void** state) {
       assert_true(ff[2 * s + 1] == (double)col);
       differs |= fc[2 * s] != fu[2 * s];
     }
-    assert_true(differs); /* env.features=cells changes the values */
+    assert_true(differs); /* env.grid.features=cells changes the values */
     free(fd);
     free(fu);
     free(fc);
@@ -267,7 +267,7 @@ static void test_action_features_readings(void** state) {
   }
   xsq_env_destroy(e);
 
-  xsq_config* c = config_str("env.action_features", "length");
+  xsq_config* c = config_str("env.grid.action_features", "length");
   e = scenario(1, c);
   assert_int_equal(get_int(xsq_env_action_dim, e), 1);
   CHECK_OK(xsq_env_action_features(e, m, 18, &len));
@@ -277,7 +277,7 @@ static void test_action_features_readings(void** state) {
   xsq_config_destroy(c);
 
   /* 9 actions: the last is "stay". */
-  c = config_i64("env.actions", 9);
+  c = config_i64("env.grid.actions", 9);
   e = scenario(1, c);
   CHECK_OK(xsq_env_action_features(e, m, 18, &len));
   assert_int_equal(len, 18);
@@ -285,8 +285,8 @@ static void test_action_features_readings(void** state) {
   xsq_env_destroy(e);
 
   /* With slip: (1 - slip) move(a) + slip mean(move(b), b != a), here 4 actions. */
-  CHECK_OK(xsq_config_set_i64(c, "env.actions", 4));
-  CHECK_OK(xsq_config_set_f64(c, "env.slip", 0.2));
+  CHECK_OK(xsq_config_set_i64(c, "env.grid.actions", 4));
+  CHECK_OK(xsq_config_set_f64(c, "env.grid.slip", 0.2));
   e = scenario(1, c);
   CHECK_OK(xsq_env_action_features(e, m, 18, &len));
   assert_int_equal(len, 8);
@@ -412,8 +412,8 @@ static void test_map_string(void** state) {
   xsq_env_destroy(e);
 
   /* CRLF line ends and no final newline are accepted; options apply. */
-  xsq_config* c = config_i64("env.cell_size", 3);
-  CHECK_OK(xsq_config_set_i64(c, "env.actions", 4));
+  xsq_config* c = config_i64("env.grid.cell_size", 3);
+  CHECK_OK(xsq_config_set_i64(c, "env.grid.actions", 4));
   CHECK_OK(xsq_env_create_map_string("S#G\r\n...", c, &e));
   assert_int_equal(get_int(xsq_env_num_states, e), 5 * 9);
   assert_int_equal(get_int(xsq_env_num_actions, e), 4);
@@ -454,7 +454,7 @@ static void test_map_file(void** state) {
 
   xsq_env* from_file = NULL;
   xsq_env* from_text = NULL;
-  xsq_config* c = config_str("env.features", "cells");
+  xsq_config* c = config_str("env.grid.features", "cells");
   CHECK_OK(xsq_env_create_map_file(path, c, &from_file));
   CHECK_OK(xsq_env_create_map_string(text, c, &from_text));
   assert_int_equal(get_int(xsq_env_num_states, from_file), 6);
@@ -638,7 +638,7 @@ static void test_goal_terminates(void** state) {
   xsq_env_destroy(e);
 
   /* Reaching the goal on the last allowed step is a termination, not a truncation. */
-  xsq_config* c = config_i64("env.max_steps", 1);
+  xsq_config* c = config_i64("env.grid.max_steps", 1);
   CHECK_OK(xsq_env_create_map_string("SG\n", c, &e));
   int32_t s = -1;
   CHECK_OK(xsq_env_reset(e, &s));
@@ -652,7 +652,7 @@ static void test_goal_terminates(void** state) {
 
 static void test_truncation(void** state) {
   (void)state;
-  xsq_config* c = config_i64("env.max_steps", 5);
+  xsq_config* c = config_i64("env.grid.max_steps", 5);
   xsq_env* e = scenario(1, c);
   for (int episode = 0; episode < 2; ++episode) {
     int32_t s = -1;
@@ -705,7 +705,7 @@ static void test_seeded_reproducibility(void** state) {
   enum { kSteps = 300 };
   xsq_config* c = NULL;
   CHECK_OK(xsq_config_create(&c));
-  CHECK_OK(xsq_config_set_f64(c, "env.slip", 0.5));
+  CHECK_OK(xsq_config_set_f64(c, "env.grid.slip", 0.5));
   xsq_env* e = scenario(1, c);
   xsq_env* fresh = scenario(1, c);
   int32_t a[kSteps], b[kSteps], d[kSteps], z[kSteps], f[kSteps];
@@ -746,7 +746,7 @@ static void test_solve_optimal_returns(void** state) {
   (void)state;
   const double eight[3] = {94.0, 88.0, 81.0};
   const double four[3] = {90.0, 80.0, 70.0};
-  xsq_config* c4 = config_i64("env.actions", 4);
+  xsq_config* c4 = config_i64("env.grid.actions", 4);
   for (int32_t k = 1; k <= 3; ++k) {
     xsq_env* e8 = scenario(k, NULL);
     xsq_env* e4 = scenario(k, c4);
@@ -804,7 +804,7 @@ static void test_failure_return(void** state) {
     int64_t value;
     double want;
   } cases[] = {{"grid", NULL, 0, -200.0},
-               {"grid", "env.max_steps", 50, -50.0},
+               {"grid", "env.grid.max_steps", 50, -50.0},
                {"cliffwalking", NULL, 0, -200.0}, /* -max_steps, not 200 x the cliff's -100 */
                {"taxi", NULL, 0, -200.0},
                {"frozenlake", NULL, 0, 0.0}};
@@ -851,7 +851,7 @@ static void test_create_by_name(void** state) {
   assert_null(xsq_env_type_name(n));
   assert_null(xsq_env_type_name(-1));
 
-  xsq_config* c2 = config_i64("env.cell_size", 2);
+  xsq_config* c2 = config_i64("env.grid.cell_size", 2);
   xsq_env* by_name = NULL;
   CHECK_OK(xsq_env_create("grid", c2, &by_name));
   xsq_env* s2 = scenario(2, NULL);
@@ -886,14 +886,14 @@ static void test_create_by_name_errors(void** state) {
    * schema's range or choices refuse it, else when the environment is made. */
   xsq_config* c0 = NULL;
   CHECK_OK(xsq_config_create(&c0));
-  CHECK_ERR(xsq_config_set_i64(c0, "env.cell_size", 0), XSQ_ERR_OUT_OF_RANGE, "xsq_config_set_i64",
-            "env.cell_size", ">= 1");
-  CHECK_ERR(xsq_config_set_str(c0, "env.features", "polar"), XSQ_ERR_INVALID_ARGUMENT,
-            "xsq_config_set_str", "env.features", "'polar'", "unit, cells, fine");
+  CHECK_ERR(xsq_config_set_i64(c0, "env.grid.cell_size", 0), XSQ_ERR_OUT_OF_RANGE,
+            "xsq_config_set_i64", "env.grid.cell_size", ">= 1");
+  CHECK_ERR(xsq_config_set_str(c0, "env.grid.features", "polar"), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_config_set_str", "env.grid.features", "'polar'", "unit, cells, fine");
   xsq_config_destroy(c0);
-  xsq_config* c7 = config_i64("env.actions", 7);
+  xsq_config* c7 = config_i64("env.grid.actions", 7);
   CHECK_ERR(xsq_env_create("grid", c7, &e), XSQ_ERR_INVALID_ARGUMENT, "xsq_env_create",
-            "environment 'grid'", "env.actions", "7");
+            "environment 'grid'", "env.grid.actions", "7");
   xsq_config_destroy(c7);
   assert_ptr_equal(e, sentinel);
 }

@@ -586,7 +586,7 @@ static void test_step_out_of_order(void** state) {
   /* After truncation. */
   xsq_config* c = NULL;
   CHECK_OK(xsq_config_create(&c));
-  CHECK_OK(xsq_config_set_i64(c, "env.max_steps", 2));
+  CHECK_OK(xsq_config_set_i64(c, "env.grid.max_steps", 2));
   CHECK_OK(xsq_env_create_map_string("S.G\n", c, &e));
   CHECK_OK(xsq_env_reset(e, &s));
   CHECK_OK(xsq_env_step(e, 3, &s, &r, &term, &trunc)); /* west: a wall */

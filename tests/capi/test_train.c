@@ -295,7 +295,7 @@ static void test_train_keeps_env_episode(void** state) {
    * goes on as if nothing happened. */
   xsq_config* c = NULL;
   CHECK_OK(xsq_config_create(&c));
-  CHECK_OK(xsq_config_set_f64(c, "env.slip", 0.3));
+  CHECK_OK(xsq_config_set_f64(c, "env.grid.slip", 0.3));
   xsq_env* e1 = NULL;
   xsq_env* e2 = NULL;
   CHECK_OK(xsq_env_create_scenario(1, c, &e1));

@@ -43,7 +43,7 @@ std::string scratch(const std::string& name) {
 std::unique_ptr<Environment> make_env(const std::string& which) {
   Config c;
   if (which == "grid_slip") {
-    c.set("env.slip", 0.2);
+    c.set("env.grid.slip", 0.2);
     return make_environment("grid", c);
   }
   if (which == "grid") return make_environment("grid", c);
@@ -401,7 +401,7 @@ TEST(Checkpoint, AnotherEnvironmentIsRefusedNamingTheDifference) {
         "its episodes are truncated after 100 steps (max_steps), this one's after 50");
   // Same sizes, other features: a grid world with other state features.
   Config unit, cells;
-  cells.set("env.features", std::string("cells"));
+  cells.set("env.grid.features", std::string("cells"));
   const auto g = make_environment("grid", unit);
   auto a = make_agent("q", *g, Config());
   const std::string gc = encode_checkpoint(*a, describe_environment(*g), CheckpointExtras());

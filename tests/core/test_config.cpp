@@ -44,7 +44,7 @@ TEST(Config, DefaultsAreSpecSection5) {
   EXPECT_EQ(c.get_int("train.steps"), 80000);
   EXPECT_EQ(c.get_int("train.eval_every"), 500);
   EXPECT_EQ(c.get_int("train.eval_episodes"), 21);
-  EXPECT_EQ(c.get_int("env.max_steps"), 200);
+  EXPECT_EQ(c.get_int("env.grid.max_steps"), 200);
 }
 
 TEST(Config, SetAndGet) {
@@ -165,4 +165,37 @@ TEST(Config, TrainOptionsDefaultsAreTheKeysDefaults) {
   expect_error([&] { c.set("train.steps", int64_t{-1}); }, ErrorCode::OutOfRange,
                "configuration key 'train.steps' must be >= 0");
   EXPECT_TRUE(c.explicit_values().empty());
+}
+
+// A deprecated spelling stands for its key in every call, and its first use in a process passes
+// one note to the deprecation handler.
+TEST(Config, DeprecatedSpellingsStandForTheirKeys) {
+  std::vector<std::string> notes;
+  const auto previous =
+      xsq::set_deprecation_handler([&](const std::string& note) { notes.push_back(note); });
+  ASSERT_EQ(xsq::key_aliases().at("env.slip"), "env.grid.slip");
+  Config c;
+  c.set("env.slip", 0.25);
+  EXPECT_TRUE(c.is_set("env.grid.slip"));
+  EXPECT_TRUE(c.is_set("env.slip"));
+  EXPECT_EQ(c.get_double("env.grid.slip"), 0.25);
+  EXPECT_EQ(c.explicit_values().count("env.slip"), 0u);  // stored under the key itself
+  c.set_from_string("env.grid.slip", "0.5");             // the same key: replaced
+  EXPECT_EQ(c.get_double("env.slip"), 0.5);
+  EXPECT_EQ(c.explicit_values().size(), 1u);
+  // A value the key refuses is refused under either spelling.
+  expect_error([&] { c.set("env.slip", 2.0); }, ErrorCode::OutOfRange,
+               "configuration key 'env.grid.slip' must be in [0, 1]");
+  c.unset("env.slip");
+  EXPECT_FALSE(c.is_set("env.grid.slip"));
+  ASSERT_NE(xsq::find_key("env.slip"), nullptr);
+  EXPECT_EQ(xsq::find_key("env.slip")->key, "env.grid.slip");
+  EXPECT_EQ(xsq::find_key("env.no_such_key"), nullptr);
+  // One note per spelling and process, whatever the number of uses (no other test of this binary
+  // spells env.slip).
+  size_t slip = 0;
+  for (const auto& n : notes)
+    if (n == "configuration key 'env.slip' is deprecated: use 'env.grid.slip'") ++slip;
+  EXPECT_EQ(slip, 1u);
+  xsq::set_deprecation_handler(previous);
 }

@@ -66,6 +66,13 @@ std::string keys_markdown() {
       << (d.empty() ? std::string("(empty)") : "`" + cell(d) + "`") << " | " << cell(accepted(k))
       << " | " << cell(k.doc) << " |\n";
   }
+  o << "\n## Deprecated spellings\n\n"
+       "Accepted everywhere a key is, for the key they stand for; the first use in a process "
+       "prints\na one-line note (`xsq: note: ...` on stderr).\n\n"
+       "| spelling | use |\n"
+       "|---|---|\n";
+  for (const auto& [old_key, key] : key_aliases())
+    o << "| `" << old_key << "` | `" << key << "` |\n";
   o << "\n## Algorithms\n\n"
        "Every agent reads `alpha`, `gamma` and the `epsilon.*` keys; `seed` seeds the C ABI "
        "agent's own\nstream (`xsq_agent_act`). An algorithm's other keys:\n\n"

@@ -22,12 +22,13 @@ using xsq::test::error_of;
 
 TEST(EnvironmentRegistry, GridIsRegisteredWithItsKeys) {
   const xsq::EnvironmentType& grid = xsq::find_environment("grid");
-  EXPECT_EQ(grid.key_prefix, "env.");
+  EXPECT_EQ(grid.key_prefix, "env.grid.");
   std::vector<std::string> keys;
   for (const auto& k : grid.keys) keys.push_back(k.key);
   EXPECT_EQ(keys,
-            (std::vector<std::string>{"env.cell_size", "env.actions", "env.slip", "env.features",
-                                      "env.action_features", "env.max_steps"}));
+            (std::vector<std::string>{"env.grid.scenario", "env.grid.map", "env.grid.cell_size",
+                                      "env.grid.actions", "env.grid.slip", "env.grid.features",
+                                      "env.grid.action_features", "env.grid.max_steps"}));
   for (const auto& k : keys) {
     ASSERT_NE(xsq::find_key(k), nullptr) << k;  // in the configuration schema
     EXPECT_EQ(xsq::environment_of_key(k), &grid);
@@ -40,7 +41,7 @@ TEST(EnvironmentRegistry, GridIsRegisteredWithItsKeys) {
 TEST(EnvironmentRegistry, GridByNameIsTheScenario) {
   for (int32_t k = 1; k <= 3; ++k) {
     Config cfg;
-    cfg.set("env.cell_size", int64_t{k});
+    cfg.set("env.grid.cell_size", int64_t{k});
     const auto env = xsq::make_environment("grid", cfg);
     const xsq::GridWorld scenario = xsq::GridWorld::scenario(k);
     ASSERT_EQ(env->num_states(), scenario.num_states());
@@ -56,26 +57,28 @@ TEST(EnvironmentRegistry, UnknownNameAndBadKeys) {
   EXPECT_CONTAINS(msg, "unknown environment 'nope' (expected one of: ");
   EXPECT_CONTAINS(msg, "grid");
   Config bad;
-  EXPECT_CONTAINS(error_of([&] { bad.set("env.cell_size", int64_t{0}); }, ErrorCode::OutOfRange),
-                  "configuration key 'env.cell_size' must be >= 1");
   EXPECT_CONTAINS(
-      error_of([&] { bad.set("env.features", std::string("polar")); }, ErrorCode::InvalidArgument),
-      "unknown value of configuration key 'env.features': 'polar' (expected one of: "
+      error_of([&] { bad.set("env.grid.cell_size", int64_t{0}); }, ErrorCode::OutOfRange),
+      "configuration key 'env.grid.cell_size' must be >= 1");
+  EXPECT_CONTAINS(
+      error_of([&] { bad.set("env.grid.features", std::string("polar")); },
+               ErrorCode::InvalidArgument),
+      "unknown value of configuration key 'env.grid.features': 'polar' (expected one of: "
       "unit, cells, fine)");
   EXPECT_TRUE(bad.explicit_values().empty());
 }
 
 TEST(EnvironmentRegistry, ParsesNameAndParameters) {
-  const xsq::EnvironmentSpec s = xsq::parse_environment_spec("grid:cell_size=2,env.actions=4");
+  const xsq::EnvironmentSpec s = xsq::parse_environment_spec("grid:cell_size=2,env.grid.actions=4");
   EXPECT_EQ(s.name, "grid");
   ASSERT_EQ(s.values.size(), 2u);
-  EXPECT_EQ(s.values[0], (std::pair<std::string, std::string>{"env.cell_size", "2"}));
-  EXPECT_EQ(s.values[1], (std::pair<std::string, std::string>{"env.actions", "4"}));
+  EXPECT_EQ(s.values[0], (std::pair<std::string, std::string>{"env.grid.cell_size", "2"}));
+  EXPECT_EQ(s.values[1], (std::pair<std::string, std::string>{"env.grid.actions", "4"}));
   EXPECT_TRUE(xsq::parse_environment_spec("grid").values.empty());
   error_of([] { xsq::parse_environment_spec("nope:x=1"); }, ErrorCode::UnknownName);
   EXPECT_CONTAINS(
       error_of([] { xsq::parse_environment_spec("grid:size=2"); }, ErrorCode::UnknownKey),
-      "'size' (expected one of: cell_size, actions, slip");
+      "'size' (expected one of: scenario, map, cell_size, actions, slip");
   error_of([] { xsq::parse_environment_spec("grid:cell_size"); }, ErrorCode::InvalidArgument);
   error_of([] { xsq::parse_environment_spec("grid:cell_size=1,cell_size=2"); },
            ErrorCode::InvalidArgument);

@@ -30,8 +30,7 @@ namespace {
 
 ExperimentPlan small_plan(size_t seeds = 2) {
   ExperimentPlan plan;
-  plan.map = GridMap::parse(builtin_base_map());
-  plan.scenarios = {1, 2, 3};
+  for (const auto& text : paper_environments()) plan.environments.push_back(plan_environment(text));
   plan.algorithms = {"q"};
   for (size_t s = 0; s < seeds; ++s) plan.seeds.push_back(s);
   plan.configs = expand_sweep(Config{}, {});
@@ -286,10 +285,10 @@ TEST(Sweep, ParsesAxesAndChecksValues) {
   EXPECT_EQ(code_of([] { parse_sweep_axis("alpha=0.1,,0.2"); }), ErrorCode::InvalidArgument);
   EXPECT_EQ(code_of([] { parse_sweep_axis("alpha"); }), ErrorCode::InvalidArgument);
   try {
-    parse_sweep_axis("env.actions=4,x");
+    parse_sweep_axis("env.grid.actions=4,x");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("env.actions"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("env.grid.actions"), std::string::npos);
   }
 }
 
@@ -297,13 +296,13 @@ TEST(Sweep, CrossProductFirstAxisSlowest) {
   Config base;
   base.set("gamma", 0.9);
   const auto configs = expand_sweep(
-      base, {parse_sweep_axis("env.actions=4,8"), parse_sweep_axis("alpha=0.1,0.2,0.3")});
+      base, {parse_sweep_axis("env.grid.actions=4,8"), parse_sweep_axis("alpha=0.1,0.2,0.3")});
   ASSERT_EQ(configs.size(), 6u);
-  EXPECT_EQ(configs[0].label, "env.actions=4, alpha=0.1");
-  EXPECT_EQ(configs[1].label, "env.actions=4, alpha=0.2");
-  EXPECT_EQ(configs[3].label, "env.actions=8, alpha=0.1");
-  EXPECT_EQ(configs[5].label, "env.actions=8, alpha=0.3");
-  EXPECT_EQ(configs[4].config.get_int("env.actions"), 8);
+  EXPECT_EQ(configs[0].label, "env.grid.actions=4, alpha=0.1");
+  EXPECT_EQ(configs[1].label, "env.grid.actions=4, alpha=0.2");
+  EXPECT_EQ(configs[3].label, "env.grid.actions=8, alpha=0.1");
+  EXPECT_EQ(configs[5].label, "env.grid.actions=8, alpha=0.3");
+  EXPECT_EQ(configs[4].config.get_int("env.grid.actions"), 8);
   EXPECT_DOUBLE_EQ(configs[4].config.get_double("alpha"), 0.2);
   EXPECT_DOUBLE_EQ(configs[4].config.get_double("gamma"), 0.9);  // the base is kept
   EXPECT_EQ(configs[4].values.size(), 2u);
@@ -327,9 +326,9 @@ TEST(Jobs, OrderAndCount) {
   EXPECT_EQ(jobs[1].seed, 1u);  // seed fastest
   EXPECT_EQ(jobs[1].algorithm, 0u);
   EXPECT_EQ(jobs[3].algorithm, 1u);
-  EXPECT_EQ(jobs[6].scenario, 1u);
+  EXPECT_EQ(jobs[6].environment, 1u);
   EXPECT_EQ(jobs[18].config, 1u);  // configuration slowest
-  EXPECT_EQ(jobs[18].scenario, 0u);
+  EXPECT_EQ(jobs[18].environment, 0u);
   // The same plan gives the same list.
   const auto again = make_jobs(plan);
   for (size_t i = 0; i < jobs.size(); ++i) {
@@ -466,14 +465,14 @@ TEST(Jobs, KeysAnAlgorithmDoesNotReadLeaveItsRunAsItIs) {
   EXPECT_EQ(std::find(x.begin(), x.end(), "xsq.delta"), x.end());
   EXPECT_EQ(std::find(x.begin(), x.end(), "similarity"), x.end());
   for (const auto& keys : {q, x})
-    for (const char* common : {"alpha", "gamma", "epsilon.start", "train.steps", "env.slip"})
+    for (const char* common : {"alpha", "gamma", "epsilon.start", "train.steps", "env.grid.slip"})
       EXPECT_EQ(std::find(keys.begin(), keys.end(), common), keys.end()) << common;
   EXPECT_EQ(code_of([] { keys_not_read("nope"); }), ErrorCode::InvalidArgument);
 }
 
 TEST(Jobs, JobsThatRepeatARunPointToTheFirstOne) {
   ExperimentPlan plan = small_plan(2);
-  plan.scenarios = {1, 2};
+  plan.environments.pop_back();  // scenarios 1 and 2
   plan.algorithms = {"q", "xsq"};
   Config base;
   base.set("train.steps", int64_t{1000});
@@ -488,7 +487,7 @@ TEST(Jobs, JobsThatRepeatARunPointToTheFirstOne) {
     const Job& f = jobs[first[i]];
     EXPECT_LE(first[i], i);
     EXPECT_EQ(first[first[i]], first[i]);  // the first of its kind points to itself
-    EXPECT_EQ(f.scenario, j.scenario);
+    EXPECT_EQ(f.environment, j.environment);
     EXPECT_EQ(f.algorithm, j.algorithm);
     EXPECT_EQ(f.seed, j.seed);
     const Config& a = plan.configs[j.config].config;
@@ -525,18 +524,48 @@ TEST(Jobs, JobsThatRepeatARunPointToTheFirstOne) {
   }
 }
 
-TEST(Jobs, GridOptionsFollowTheScenarioAndTheEnvKeys) {
+TEST(Jobs, WorldsFollowTheEnvironmentSpecAndTheConfiguration) {
+  ExperimentPlan plan = small_plan(1);
+  EXPECT_EQ(plan.environments[1].label, "grid:scenario=2");
+  EXPECT_EQ(plan.environments[1].spec.name, "grid");
+  ASSERT_EQ(plan.environments[1].spec.values.size(), 1u);
+  EXPECT_EQ(plan.environments[1].spec.values[0].first, "env.grid.scenario");
+  // Scenario k: the built-in map at cell size k (7 x 7 base cells), 8 actions.
+  for (size_t k = 0; k < 3; ++k) {
+    const auto world = make_world(plan, 0, k);
+    EXPECT_EQ(world->layout().size(), 7 * (k + 1)) << k;
+    EXPECT_EQ(world->num_actions(), 8);
+    EXPECT_EQ(world->base_layout().size(), 7u);
+  }
+  // The configuration's keys apply to every world; the spec's values over them.
   Config cfg;
-  EXPECT_EQ(experiment_grid_options(2, cfg).cell_size, 2);
-  EXPECT_EQ(experiment_grid_options(5, cfg).cell_size, 5);
-  EXPECT_EQ(experiment_grid_options(5, cfg).actions, 8);
-  cfg.set("env.actions", int64_t{4});
-  cfg.set("env.features", std::string("cells"));
-  const GridOptions o = experiment_grid_options(3, cfg);
-  EXPECT_EQ(o.cell_size, 3);
-  EXPECT_EQ(o.actions, 4);
-  EXPECT_EQ(o.features, StateFeatures::Cells);
-  EXPECT_EQ(code_of([&] { experiment_grid_options(0, cfg); }), ErrorCode::OutOfRange);
+  cfg.set("env.grid.actions", int64_t{4});
+  cfg.set("env.features", std::string("cells"));  // the deprecated spelling of env.grid.features
+  plan.configs = expand_sweep(cfg, {});
+  EXPECT_EQ(world_config(plan, 0, 2).get_int("env.grid.scenario"), 3);
+  EXPECT_EQ(world_config(plan, 0, 2).get_string("env.grid.features"), "cells");
+  const auto world = make_world(plan, 0, 2);
+  EXPECT_EQ(world->num_actions(), 4);
+  EXPECT_EQ(world->layout().size(), 21u);
+  EXPECT_EQ(world->state_features().cols(), 2);  // cells: the base cell's coordinates
+  // A scenario says the cell size: giving it too is refused, naming the key.
+  cfg.set("env.grid.cell_size", int64_t{2});
+  plan.configs = expand_sweep(cfg, {});
+  try {
+    make_world(plan, 0, 0);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("env.grid.scenario"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(code_of([] { plan_environment("grid:scenario=4"); }), ErrorCode::OutOfRange);
+  EXPECT_EQ(code_of([] { plan_environment("grid:no_such_key=1"); }), ErrorCode::UnknownKey);
+  // Another environment is made by its own name, with its own keys.
+  ExperimentPlan other = small_plan(1);
+  other.environments = {plan_environment("cliffwalking"), plan_environment("grid:cell_size=2")};
+  EXPECT_EQ(make_world(other, 0, 0)->num_states(), 48);
+  EXPECT_EQ(make_world(other, 0, 1)->layout().size(), 14u);
+  EXPECT_EQ(other.environments[1].label, "grid:cell_size=2");
 }
 
 TEST(Jobs, TrainOptionsNeedACurve) {
@@ -560,46 +589,57 @@ TEST(Jobs, ValidatePlanReportsTheCellAtFault) {
   }
   plan = small_plan(1);
   Config bad;
-  bad.set("env.actions", int64_t{7});
+  bad.set("env.grid.actions", int64_t{7});
   plan.configs = expand_sweep(bad, {});
-  EXPECT_THROW(validate_plan(plan, {}), Error);
+  try {
+    validate_plan(plan, {});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("environment 'grid:scenario=1'"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Jobs, PaperSetting) {
   ExperimentPlan plan = small_plan(20);
-  for (size_t s = 0; s < 3; ++s) EXPECT_TRUE(is_paper_setting(plan, 0, s));
+  for (size_t s = 0; s < 3; ++s) EXPECT_EQ(paper_setting(plan, 0, s), static_cast<int>(s + 1));
+  EXPECT_EQ(paper_scenario("grid:scenario=2"), 2);
+  EXPECT_EQ(paper_scenario("grid:cell_size=2"), 0);  // the same world, not the paper's spelling
+  EXPECT_EQ(paper_scenario("grid:scenario=2,slip=0.1"), 0);
   // The agent's own seed and the neighbour search do not change a curve.
   Config c;
   c.set("seed", int64_t{5});
   c.set("neighbours.mode", std::string("brute"));
   c.set("alpha", 0.1);  // explicitly the default
   plan.configs = expand_sweep(c, {});
-  EXPECT_TRUE(is_paper_setting(plan, 0, 0));
-  // Anything else does.
+  EXPECT_EQ(paper_setting(plan, 0, 0), 1);
+  // Anything else does, a key of the environment included.
   plan.configs = expand_sweep(
-      Config{}, {parse_sweep_axis("alpha=0.1,0.2"), parse_sweep_axis("env.actions=8,4")});
-  EXPECT_TRUE(is_paper_setting(plan, 0, 1));
-  EXPECT_FALSE(is_paper_setting(plan, 1, 1));
-  EXPECT_FALSE(is_paper_setting(plan, 2, 1));
-  // env.cell_size = 1 turns scenario 2 into scenario 1's grid, but leaves scenario 1 as it is.
-  c = Config{};
-  c.set("env.cell_size", int64_t{1});
-  plan.configs = expand_sweep(c, {});
-  EXPECT_TRUE(is_paper_setting(plan, 0, 0));
-  EXPECT_FALSE(is_paper_setting(plan, 0, 1));
+      Config{}, {parse_sweep_axis("alpha=0.1,0.2"), parse_sweep_axis("env.grid.actions=8,4")});
+  EXPECT_EQ(paper_setting(plan, 0, 1), 0);  // env.grid.actions set, if to its default
+  EXPECT_EQ(paper_setting(plan, 1, 1), 0);
+  EXPECT_EQ(paper_setting(plan, 2, 1), 0);
+  plan.configs = expand_sweep(Config{}, {parse_sweep_axis("alpha=0.1,0.2")});
+  EXPECT_EQ(paper_setting(plan, 0, 1), 2);
+  EXPECT_EQ(paper_setting(plan, 1, 1), 0);
+  // A key of another environment is no part of the grid's setting.
+  Config other;
+  other.set("env.cliffwalking.max_steps", int64_t{50});
+  plan.configs = expand_sweep(other, {});
+  EXPECT_EQ(paper_setting(plan, 0, 2), 3);
   plan = small_plan(19);
-  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+  EXPECT_EQ(paper_setting(plan, 0, 0), 0);
   plan = small_plan(20);
   plan.stable_window = 5;
-  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+  EXPECT_EQ(paper_setting(plan, 0, 0), 0);
   plan = small_plan(20);
-  plan.builtin_map = false;
-  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+  plan.environments[0] = plan_environment("grid:cell_size=1");
+  EXPECT_EQ(paper_setting(plan, 0, 0), 0);
   plan = small_plan(20);
   Config steps;
   steps.set("train.steps", int64_t{4000});
   plan.configs = expand_sweep(steps, {});
-  EXPECT_FALSE(is_paper_setting(plan, 0, 0));
+  EXPECT_EQ(paper_setting(plan, 0, 0), 0);
 }
 
 TEST(FirstStableMaximum, FailedStepPolicies) {
@@ -659,7 +699,7 @@ TEST(Parts, Fnv1a64KnownValues) {
 
 TEST(Parts, RoundTripAndEveryByteChangeRefused) {
   Part part;
-  part.spec_lines = {"scenarios 1", "algorithms q"};
+  part.spec_lines = {"env grid:scenario=1", "algorithms q"};
   part.shard = 2;
   part.count = 3;
   part.total_jobs = 5;  // shard 2 of 3: runs 1 and 4
@@ -672,7 +712,7 @@ TEST(Parts, RoundTripAndEveryByteChangeRefused) {
   ASSERT_EQ(back.runs.size(), 2u);
   EXPECT_EQ(back.runs[1].second[1].mean_return, -1e-3);  // exact, through %a
   const std::string text = slurp(path);
-  EXPECT_EQ(text.rfind("xsq-experiment-part 2\n", 0), 0u);
+  EXPECT_EQ(text.rfind("xsq-experiment-part 3\n", 0), 0u);
   // Every single-byte change of the file is refused (FNV-1a changes with every byte).
   size_t refused = 0;
   for (size_t i = 0; i < text.size(); ++i) {
@@ -708,14 +748,14 @@ TEST(Parts, WriteLimitsAreReadLimits) {
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64("")));
     return std::string(buf);
   }();
-  spit(path, sealed("xsq-experiment-part 2\nshard 1 10000000\ntotal 1\n"));
+  spit(path, sealed("xsq-experiment-part 3\nshard 1 10000000\ntotal 1\n"));
   EXPECT_NE(message_of([&] { read_part(path); }).find("field 'shard': 10000000 is more than"),
             std::string::npos);
-  spit(path, sealed("xsq-experiment-part 2\nshard 1 1\ntotal 1\nspec-fnv1a64 " + spec_sum +
+  spit(path, sealed("xsq-experiment-part 3\nshard 1 1\ntotal 1\nspec-fnv1a64 " + spec_sum +
                     "\nrun 0 999999999999 0 0x0p+0\n"));
   EXPECT_NE(message_of([&] { read_part(path); }).find("field 'run': 999999999999 is more than"),
             std::string::npos);
-  spit(path, sealed("xsq-experiment-part 2\nshard 1 1\ntotal 1\nspec-fnv1a64 " + spec_sum +
+  spit(path, sealed("xsq-experiment-part 3\nshard 1 1\ntotal 1\nspec-fnv1a64 " + spec_sum +
                     "\nrun 0 1 99999999999999999999 0x0p+0\n"));
   EXPECT_NE(message_of([&] { read_part(path); }).find("bad step"), std::string::npos);
   spit(path, "xsq-experiment-part 1\nshard 1 1\ntotal 0\nend\n");

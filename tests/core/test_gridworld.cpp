@@ -246,9 +246,9 @@ TEST(GridFeatureNames, UnknownNamesKeyAndChoices) {
   EXPECT_CONTAINS(s, "env.state_features");
   EXPECT_CONTAINS(s, "'Unit'");
   EXPECT_CONTAINS(s, "unit, cells, fine");
-  const std::string a = error_of([] { xsq::parse_action_features("", "env.action_features"); },
+  const std::string a = error_of([] { xsq::parse_action_features("", "env.grid.action_features"); },
                                  ErrorCode::InvalidArgument);
-  EXPECT_CONTAINS(a, "env.action_features");
+  EXPECT_CONTAINS(a, "env.grid.action_features");
   EXPECT_CONTAINS(a, "vector, length");
 }
 

@@ -42,7 +42,7 @@ def test_scenarios_and_gym_step():
         s2, r, term, trunc, _ = env.step(0)  # north
         assert env.coords(s2) == (5, 0) and r == -1.0 and not term and not trunc
     assert xsq.Env.scenario(3).num_states == 351
-    assert xsq.Env.scenario(1, {"env.actions": 4}).num_actions == 4
+    assert xsq.Env.scenario(1, {"env.grid.actions": 4}).num_actions == 4
 
 
 def test_errors_map_to_builtin_exceptions():
@@ -132,7 +132,7 @@ def test_update_with_the_next_action():
 
 def test_environments_by_name():
     assert "grid" in xsq.environments()
-    a = xsq.Env.create("grid", {"env.cell_size": 2})
+    a = xsq.Env.create("grid", {"env.grid.cell_size": 2})
     b = xsq.Env.scenario(2)
     assert (a.num_states, a.num_actions) == (b.num_states, b.num_actions) == (156, 8)
     assert a.solve()[1] == b.solve()[1]
@@ -140,7 +140,7 @@ def test_environments_by_name():
         xsq.Env.create("no_such_env")
     assert "'no_such_env'" in str(e.value) and "grid" in str(e.value)
     with pytest.raises(xsq.XsqValueError):  # a value out of its key's range
-        xsq.Env.create("grid", {"env.cell_size": 0})
+        xsq.Env.create("grid", {"env.grid.cell_size": 0})
 
 
 def test_load_error_lists_paths_tried(tmp_path):

@@ -111,7 +111,7 @@ def test_each_status_raises_its_class(code):
 def test_a_64_bit_seed_is_not_cut():
     # With slip, the dynamics depend on the seed: 3 and 2**32 + 3 must give different episodes.
     def trajectory(seed):
-        env = xsq.Env.scenario(1, {"env.slip": 0.5})
+        env = xsq.Env.scenario(1, {"env.grid.slip": 0.5})
         s, _ = env.reset(seed=seed)
         states = [s]
         for _ in range(60):

@@ -329,10 +329,10 @@ def test_values_out_of_range_are_value_errors():
         xsq.Agent("q", env, xsq.Config({"alpha": 5.0}))
     assert isinstance(e.value, xsq.XsqValueError) and e.value.status == 3
     assert not isinstance(e.value, IndexError)
-    with pytest.raises(ValueError, match="env.cell_size"):
-        xsq.Env.create("grid", {"env.cell_size": 0})
-    with pytest.raises(ValueError, match="env.cell_size"):
-        xsq.Env.scenario(1, {"env.cell_size": 0})
+    with pytest.raises(ValueError, match="env.grid.cell_size"):
+        xsq.Env.create("grid", {"env.grid.cell_size": 0})
+    with pytest.raises(ValueError, match="env.grid.cell_size"):
+        xsq.Env.scenario(1, {"env.grid.cell_size": 0})
     with pytest.raises(IndexError):
         xsq.Env.scenario(4)
     agent = xsq.Agent("q", env)

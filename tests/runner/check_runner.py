@@ -89,12 +89,12 @@ def no_leftovers(work):
 def check_schema(out, algs):
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         s = json.load(f)
-    check(s["schema"] == "xsq-experiment/summary/1", "schema tag: %r" % s.get("schema"))
+    check(s["schema"] == "xsq-experiment/summary/2", "schema tag: %r" % s.get("schema"))
     for key in ["protocol", "base_map", "configurations", "worlds", "runs", "groups"]:
         check(key in s, "summary.json has no %r" % key)
     p = s["protocol"]
-    check(p["map"] == "builtin" and p["scenarios"] == [1] and p["algorithms"] == algs,
-          "protocol: %r" % p)
+    check(p["envs"] == ["grid:scenario=1"] and p["algorithms"] == algs
+          and "map" not in p and "scenarios" not in p, "protocol: %r" % p)
     check(p["seeds"] == list(range(SEEDS)) and p["steps"] == STEPS
           and p["eval_every"] == EVAL_EVERY and p["eval_episodes"] == 21
           and p["stable_window"] == 0 and p["failed_step"] == "formula"
@@ -107,7 +107,8 @@ def check_schema(out, algs):
     check(config["config"]["train.steps"] == STEPS and config["config"]["alpha"] == 0.1,
           "effective configuration: %r" % config["config"])
     (world,) = s["worlds"]
-    check(world == {"config": "default", "scenario": 1, "rows": 7, "cols": 7, "states": 39,
+    check(world == {"config": "default", "env": "grid:scenario=1", "rows": 7, "cols": 7,
+                    "states": 39,
                     "actions": 8, "optimal_return": 94.0, "min_return": -200.0,
                     "paper_setting": False}, "world: %r" % world)
     runs = s["runs"]
@@ -115,7 +116,7 @@ def check_schema(out, algs):
     order = [(r["algorithm"], r["seed"]) for r in runs]
     check(order == [(a, k) for a in algs for k in range(SEEDS)], "run order %r" % order)
     for r in runs:
-        check(set(r) == {"config", "scenario", "algorithm", "seed", "stable", "failed", "curve"},
+        check(set(r) == {"config", "env", "algorithm", "seed", "stable", "failed", "curve"},
               "run keys %r" % sorted(r))
         check(len(r["curve"]) == POINTS, "curve of %d points" % len(r["curve"]))
         check(all(-200.0 <= v <= 100.0 for v in r["curve"]), "returns out of range")
@@ -130,7 +131,8 @@ def check_schema(out, algs):
     groups = s["groups"]
     check(len(groups) == len(algs), "%d groups" % len(groups))
     for g, a in zip(groups, algs):
-        check(g["algorithm"] == a and g["scenario"] == 1 and g["runs"] == SEEDS, "group %r" % a)
+        check(g["algorithm"] == a and g["env"] == "grid:scenario=1" and g["runs"] == SEEDS,
+              "group %r" % a)
         mine = [r for r in runs if r["algorithm"] == a]
         rewards = [r["stable"]["reward"] for r in mine]
         mean = sum(rewards) / len(rewards)
@@ -152,17 +154,19 @@ def check_schema(out, algs):
     # runs.csv: one row per run and point, in the run order.
     with open(os.path.join(out, "runs.csv"), newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
-    check(rows[0] == ["config", "scenario", "algorithm", "seed", "step", "mean_return"],
+    check(rows[0] == ["config", "env", "algorithm", "seed", "step", "mean_return"],
           "runs.csv header %r" % rows[0])
     check(len(rows) == 1 + len(runs) * POINTS, "runs.csv has %d rows" % len(rows))
-    check(rows[1][:5] == ["default", "1", algs[0], "0", "0"], "first row %r" % rows[1])
+    check(rows[1][:5] == ["default", "grid:scenario=1", algs[0], "0", "0"],
+          "first row %r" % rows[1])
     check(abs(float(rows[2][5]) - runs[0]["curve"][1]) < 1e-6, "runs.csv value")
     # tables.md: the three tables.
     with open(os.path.join(out, "tables.md"), encoding="utf-8") as f:
         tables = f.read()
-    for needle in ["Table 3", "Table 4", "Table 5", "Failed runs", "Q-Learning", "| S1 |"]:
+    for needle in ["Table 3", "Table 4", "Table 5", "Failed runs", "Q-Learning",
+                   "| `grid:scenario=1` |"]:
         check(needle in tables, "tables.md lacks %r" % needle)
-    check("S1 paper" not in tables, "tables.md shows the paper's figures for 4,000 steps")
+    check("paper |" not in tables, "tables.md shows the paper's figures for 4,000 steps")
 
 
 def check_figures(out):
@@ -283,9 +287,9 @@ def test_bad_arguments(runner, work):
         (["--set", "alpha=abc"], "alpha"),
         (["--set", "alpha=2"], "alpha"),
         (["--set", "train.seed=3"], "--seeds"),
-        (["--set", "env.actions=7"], "env.actions"),
+        (["--set", "env.grid.actions=7"], "env.grid.actions"),
         (["--grid", "xsq.delta=0.8,0.8"], "twice"),
-        (["--grid", "env.actions=4,7"], "env.actions"),
+        (["--grid", "env.grid.actions=4,7"], "env.grid.actions"),
         (["--grid", "nope=1,2"], "nope"),
         (["--algorithms", "q,no_such_algorithm"], "no_such_algorithm"),
         (["--map", os.path.join(work, "missing.map")], "missing.map"),
@@ -394,6 +398,71 @@ def test_other_env(runner, work):
         check_figures(out2)
 
 
+def test_two_envs(runner, work):
+    """Two environments of different kinds in one command (the grid world at cell size 2 with
+    slip, and cliffwalking): each is a row group labelled by its specification in tables.md,
+    summary.json, runs.csv and the figures, and its runs are those of a run on it alone. The
+    grid's old options and keys still work, each with a one-line deprecation note."""
+    envs = ["grid:scenario=2,slip=0.1", "cliffwalking"]
+    common = ["--algorithms", ",".join(algorithms(runner)), "--seeds", "2", "--steps", "2000"]
+    out = os.path.join(work, "two")
+    run(runner, common + ["--env", envs[0], "--env", envs[1], "--out", out]
+        + ([] if has_matplotlib() else ["--no-plot"]))
+    with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+        s = json.load(f)
+    check(s["protocol"]["envs"] == envs, "protocol envs %r" % s["protocol"]["envs"])
+    check([w["env"] for w in s["worlds"]] == envs, "worlds %r" % s["worlds"])
+    check("base_map" not in s, "a base map for worlds drawn from different pictures")
+    grid, cliff = s["worlds"]
+    check(len(grid["layout"]) == 14 and grid["layout"][2].endswith("GG"), "grid layout %r"
+          % grid.get("layout"))
+    check(cliff["layout"][-1] == "SCCCCCCCCCCG" and cliff["states"] == 48, "cliff %r" % cliff)
+    check(grid["paper_setting"] is False and grid["min_return"] == -200.0, "grid %r" % grid)
+    n = len(algorithms(runner)) * 2
+    check([r["env"] for r in s["runs"]] == [envs[0]] * n + [envs[1]] * n, "run labels")
+    check([g["env"] for g in s["groups"]] == [e for e in envs for _ in algorithms(runner)],
+          "group labels")
+    with open(os.path.join(out, "tables.md"), encoding="utf-8") as f:
+        tables = f.read()
+    check("| Algorithm | `grid:scenario=2,slip=0.1` | `cliffwalking` |" in tables,
+          "tables.md header: %r" % tables[:2000])
+    check("Environments: `grid:scenario=2,slip=0.1` (" in tables and "; `cliffwalking` ("
+          in tables, "tables.md does not name the environments")
+    headlines = [l for l in tables.splitlines() if l.startswith("- `")]
+    check(all(any(l.startswith("- `%s`: " % e) for e in envs) for l in headlines),
+          "headlines not labelled by environment: %r" % headlines)
+    if has_matplotlib():
+        check_figures(out)
+        with open(os.path.join(out, "curves.svg"), encoding="utf-8") as f:
+            svg = f.read()
+        for e in envs:
+            check("<!-- %s -->" % e in svg, "curves.svg has no panel titled %r" % e)
+
+    def rows(folder):
+        with open(os.path.join(folder, "runs.csv"), newline="", encoding="utf-8") as f:
+            return list(csv.reader(f))
+    both = rows(out)
+    check(both[0][1] == "env", "runs.csv header %r" % both[0])
+    for e in envs:
+        alone = os.path.join(work, "alone-" + e.split(":")[0])
+        run(runner, common + ["--env", e, "--no-plot", "--out", alone])
+        check([r for r in both[1:] if r[1] == e] == rows(alone)[1:],
+              "the runs on %s differ from a run on it alone" % e)
+    # The old spellings: --scenario and env.slip, with their notes; the same runs, labelled
+    # grid:scenario=2 (the slip is a --set of the configuration, not part of the spec).
+    old = os.path.join(work, "old")
+    proc = run(runner, common + ["--scenario", "2", "--set", "env.slip=0.1", "--no-plot",
+                                 "--out", old])
+    check("note: --scenario is deprecated: use --env grid:scenario=K" in proc.stderr
+          and "note: configuration key 'env.slip' is deprecated: use 'env.grid.slip'"
+          in proc.stderr, "deprecation notes: %r" % proc.stderr)
+    check(proc.stderr.count("is deprecated") == 2, "notes repeated: %r" % proc.stderr)
+    check([r[:1] + r[2:] for r in rows(old)[1:]]
+          == [r[:1] + r[2:] for r in both[1:] if r[1] == envs[0]]
+          and all(r[1] == "grid:scenario=2" for r in rows(old)[1:]),
+          "--scenario 2 --set env.slip=0.1 differs from --env grid:scenario=2,slip=0.1")
+
+
 def test_env_file(runner, work):
     """--env-file: the shipped MDP file (FrozenLake 4x4 written out by write_mdp) gives the same
     runs as the built-in frozenlake:map=4x4, byte for byte; a missing or malformed file is refused
@@ -405,12 +474,18 @@ def test_env_file(runner, work):
     from_file, builtin = os.path.join(work, "file"), os.path.join(work, "builtin")
     run(runner, ["--env-file", fixture, "--out", from_file] + common)
     run(runner, ["--env", "frozenlake:map=4x4", "--out", builtin] + common)
-    check(filecmp.cmp(os.path.join(from_file, "runs.csv"), os.path.join(builtin, "runs.csv"),
-                      shallow=False), "runs.csv of --env-file differs from frozenlake:map=4x4")
+    # The same rows but for the environment's label.
+    def rows_of(folder, label):
+        with open(os.path.join(folder, "runs.csv"), newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+        check(all(r[1] == label for r in rows[1:]), "%s: labels %r" % (folder, rows[1][1]))
+        return [r[:1] + r[2:] for r in rows]
+    check(rows_of(from_file, "mdp:file=" + fixture) == rows_of(builtin, "frozenlake:map=4x4"),
+          "runs.csv of --env-file differs from frozenlake:map=4x4")
     with open(os.path.join(from_file, "summary.json"), encoding="utf-8") as f:
         summary = json.load(f)
-    check(summary["protocol"]["environment"].startswith("mdp:file="), "environment %r"
-          % summary["protocol"]["environment"])
+    check(summary["protocol"]["envs"] == ["mdp:file=" + fixture], "environments %r"
+          % summary["protocol"]["envs"])
     world = summary["worlds"][0]
     check(abs(world["optimal_return"] - 0.7442) < 1e-4, "optimum %r" % world["optimal_return"])
     check("layout" not in world, "an MDP file has no 2-D layout: %r" % world.get("layout"))
@@ -423,8 +498,9 @@ def test_env_file(runner, work):
         proc = run(runner, ["--env-file", path, "--out", out] + common, expect=2)
         check(needle in proc.stderr, "message %r does not name %r" % (proc.stderr, needle))
         check(not os.path.exists(out), "%s written for a refused MDP file" % out)
-    proc = run(runner, ["--env-file", fixture, "--env", "taxi", "--out", out] + common, expect=2)
-    check("already given (--env-file)" in proc.stderr, "message %r" % proc.stderr)
+    proc = run(runner, ["--env-file", fixture, "--env-file", fixture, "--out", out] + common,
+               expect=2)
+    check("'mdp:file=%s' is given twice" % fixture in proc.stderr, "message %r" % proc.stderr)
     check(not os.path.exists(out), "%s written for --env-file with --env" % out)
 
 
@@ -561,7 +637,7 @@ def test_part_integrity(runner, work):
         return with_run(f)
 
     crafted = [
-        ("an old version", original.replace(b"xsq-experiment-part 2", b"xsq-experiment-part 1"),
+        ("an old version", original.replace(b"xsq-experiment-part 3", b"xsq-experiment-part 2"),
          "version"),
         ("the description edited", original.replace(b"spec steps 1000", b"spec steps 2000"),
          "fnv1a64"),
@@ -637,7 +713,7 @@ def test_read_limits(runner, work):
     big_parts = os.path.join(work, "big_parts")
     os.makedirs(big_parts)
     with open(os.path.join(big_parts, "part-1-of-1.xsqpart"), "wb") as f:
-        f.write(b"xsq-experiment-part 2\n")
+        f.write(b"xsq-experiment-part 3\n")
         f.truncate((1 << 30) + 1)
     for d, needle in [(parts, "FIFO"), (big_parts, "size cap of 1024 MiB")]:
         proc = subprocess.run([runner, "merge", "--no-plot", "--out", out, d],
@@ -1015,6 +1091,7 @@ CHECKS = {
     "no_matplotlib": test_no_matplotlib,
     "other_env": test_other_env,
     "env_file": test_env_file,
+    "two_envs": test_two_envs,
     "part_integrity": test_part_integrity,
     "read_limits": test_read_limits,
     "out_folder": test_out_folder,

@@ -120,6 +120,13 @@ std::vector<Job> shard_jobs(const std::vector<Job>& jobs, size_t shard, size_t c
   return out;
 }
 
+PlanEnvironment plan_environment(const std::string& text) {
+  PlanEnvironment env;
+  env.spec = parse_environment_spec(text);
+  env.label = environment_spec_text(env.spec);
+  return env;
+}
+
 Config world_config(const ExperimentPlan& plan, size_t config, size_t environment) {
   Config cfg = plan.configs.at(config).config;
   for (const auto& [key, value] : plan.environments.at(environment).spec.values)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <set>
@@ -9,6 +10,8 @@
 #include "xsq/core/agent.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/hash.hpp"
+#include "xsq/core/text_file.hpp"
 
 namespace xsq {
 
@@ -94,11 +97,10 @@ ExperimentPlan build_plan(const RunSpec& spec) {
   for (const auto& text : spec.environments) {
     PlanEnvironment env;
     try {
-      env.spec = parse_environment_spec(text);
+      env = plan_environment(text);
     } catch (const Error& e) {
       bad("--env " + text + ": " + e.what());
     }
-    env.label = environment_spec_text(env.spec);
     for (const auto& other : plan.environments)
       if (other.label == env.label)
         bad("--env " + text + ": environment '" + env.label + "' is given twice");
@@ -188,6 +190,70 @@ ExperimentPlan build_plan(const RunSpec& spec) {
   return plan;
 }
 
+namespace {
+
+std::string digest_of(const std::string& path) {
+  char buf[20];
+  std::snprintf(
+      buf, sizeof buf, "%016llx",
+      static_cast<unsigned long long>(fnv1a64(read_text_file(path, size_t{256} << 20, "file"))));
+  return buf;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> file_digests(const RunSpec& spec) {
+  std::vector<std::pair<std::string, std::string>> out;
+  const auto add = [&](const std::string& option, const EnvironmentType& type,
+                       const std::string& key, const std::string& path) {
+    const KeySpec* k = find_key(key);
+    if (k == nullptr || path.empty()) return;
+    if (std::find(type.file_keys.begin(), type.file_keys.end(), k->key) == type.file_keys.end())
+      return;
+    for (const auto& f : out)
+      if (f.first == path) return;
+    try {
+      out.emplace_back(path, digest_of(path));
+    } catch (const Error& e) {
+      fail(e.code(), option + ": " + e.what());
+    }
+  };
+  for (const auto& text : spec.environments) {
+    EnvironmentSpec env;
+    try {
+      env = parse_environment_spec(text);
+    } catch (const Error& e) {
+      bad("--env " + text + ": " + e.what());
+    }
+    for (const auto& [key, value] : env.values)
+      add("--env " + text, find_environment(env.name), key, value);
+  }
+  for (const auto& a : spec.sets) {
+    const auto eq = a.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string key = a.substr(0, eq);
+    if (const EnvironmentType* owner = environment_of_key(key))
+      add("--set " + a, *owner, key, a.substr(eq + 1));
+  }
+  return out;
+}
+
+void check_file_digests(const RunSpec& spec) {
+  for (const auto& [path, digest] : spec.files) {
+    std::string now;
+    try {
+      now = digest_of(path);
+    } catch (const Error& e) {
+      bad("file '" + path + "' of the experiment cannot be read again: " + e.what());
+    }
+    if (now != digest)
+      bad("file '" + path +
+          "' changed since the experiment was described (FNV-1a 64 of its "
+          "content " +
+          digest + ", now " + now + ")");
+  }
+}
+
 std::string escape(const std::string& text) {
   static const char* hex = "0123456789ABCDEF";
   std::string out;
@@ -238,6 +304,7 @@ std::vector<std::string> serialize_spec(const RunSpec& spec) {
   add("stable_window", std::to_string(spec.stable_window));
   add("failed_step", spec.failed_step);
   add("reference", spec.reference);
+  for (const auto& [path, digest] : spec.files) add("file", digest + ":" + path);
   return lines;
 }
 
@@ -252,11 +319,16 @@ RunSpec deserialize_spec(const std::vector<std::string>& lines) {
     if (sp == std::string::npos) bad("bad specification line '" + line + "'");
     const std::string key = line.substr(0, sp);
     const std::string value = unescape(line.substr(sp + 1));
-    if (key != "set" && key != "grid" && key != "env" && !seen.insert(key).second)
+    if (key != "set" && key != "grid" && key != "env" && key != "file" && !seen.insert(key).second)
       bad("specification field '" + key + "' is given twice");
     if (key == "env") {
       seen.insert(key);
       spec.environments.push_back(value);
+    } else if (key == "file") {
+      if (value.size() < 18 || value[16] != ':' ||
+          value.substr(0, 16).find_first_not_of("0123456789abcdef") != std::string::npos)
+        bad("specification field 'file' is not DIGEST:PATH: '" + value + "'");
+      spec.files.emplace_back(value.substr(17), value.substr(0, 16));
     } else if (key == "algorithms") {
       spec.algorithms = split_list(value, key);
     } else if (key == "seeds") {

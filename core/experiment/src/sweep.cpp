@@ -550,6 +550,11 @@ MergedParts merge_parts(const std::vector<std::string>& inputs) {
 
   MergedParts merged;
   merged.experiment = experiment_of(first, "merge: ");
+  try {
+    check_file_digests(merged.experiment.spec);
+  } catch (const Error& e) {
+    fail(e.code(), "merge: " + std::string(e.what()));
+  }
   const ExperimentPlan& plan = merged.experiment.plan;
   const std::vector<Job>& jobs = merged.experiment.jobs;
   const auto& bounds = merged.experiment.bounds;

@@ -26,6 +26,10 @@ struct EnvironmentType {
   // Builds the environment from the keys of `cfg` (defaults for those not set); throws xsq::Error
   // naming the key at fault.
   std::function<std::unique_ptr<Environment>(const Config& cfg)> create;
+  // The keys whose value names a file the environment reads (the grid's env.grid.map, the MDP
+  // file): the experiment protocol records their content's digest, so that parts of a sweep whose
+  // file changed are not mixed.
+  std::vector<std::string> file_keys = {};
 };
 
 // Registers a type and its key group; call it before main (XSQ_REGISTER_ENVIRONMENT does). Aborts

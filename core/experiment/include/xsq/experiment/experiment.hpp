@@ -66,6 +66,9 @@ struct PlanEnvironment {
   std::string label;
   EnvironmentSpec spec;
 };
+// The plan's environment of a specification text: parse_environment_spec and its canonical label
+// (errors as parse_environment_spec's).
+PlanEnvironment plan_environment(const std::string& text);
 
 struct ExperimentPlan {
   // The environments the runs are on, each a row group of every table; their keys come from the

@@ -10,6 +10,7 @@
 #include <set>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "xsq/core/error.hpp"
@@ -31,7 +32,18 @@ struct RunSpec {
   size_t stable_window = 0;
   std::string failed_step = "formula";  // or "budget" (FailedStep)
   std::string reference;                // Table 5's reference algorithm; empty: none
+  // Every file an environment reads (EnvironmentType::file_keys of the --env values and of --set)
+  // with the FNV-1a 64 of its content in 16 hex digits, in order (file_digests): parts of a sweep
+  // whose map or MDP file changed then describe different experiments.
+  std::vector<std::pair<std::string, std::string>> files;
 };
+
+// The files of `spec`'s environments and --set values that name one, each read once (a regular
+// file of at most 256 MiB), with its digest. Error(Io) naming the option and the path.
+std::vector<std::pair<std::string, std::string>> file_digests(const RunSpec& spec);
+// Error(InvalidArgument) naming the file when one of spec.files no longer has its digest (or
+// cannot be read): "file 'F' changed since the experiment was described".
+void check_file_digests(const RunSpec& spec);
 
 // The paper's environments: its scenarios 1, 2 and 3 ("grid:scenario=k").
 std::vector<std::string> paper_environments();
