@@ -4,7 +4,7 @@
 #   cmake --build build-custom
 #   XSQ_PLUGIN_PATH=$PWD/build-custom build-custom/custom_plugin_demo
 #
-# The plugin (libxsq_manhattan.so) needs only the header xsq/plugin.h: it does not link libxsq.
+# The plugin (libxsq_manhattan.so) needs only the header xsq/sys/plugin.h: it does not link libxsq.
 # The demo program links libxsq (xsq::xsq) and finds the plugin through XSQ_PLUGIN_PATH.
 cmake_minimum_required(VERSION 3.18)
 project(xsq_custom_plugin LANGUAGES C)
@@ -20,7 +20,7 @@ set_target_properties(xsq_manhattan PROPERTIES
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/manhattan.map)
 target_link_options(xsq_manhattan PRIVATE
   -Wl,-z,defs -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/manhattan.map)
-# xsq::plugin_abi is the header xsq/plugin.h alone (no library to link).
+# xsq::plugin_abi is the plugin headers alone, xsq/sys/plugin.h and xsq/pair.h (no library to link).
 target_link_libraries(xsq_manhattan PRIVATE xsq::plugin_abi m)
 
 # The program that uses it.

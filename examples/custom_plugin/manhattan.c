@@ -7,7 +7,7 @@
  * the Euclidean norm is at most the L1 norm, f >= delta implies
  * ||x(s) - x(u)|| <= |x(s) - x(u)|_1 <= scale * (1/delta - 1).
  *
- * Everything a plugin needs is in xsq/plugin.h; it does not link libxsq. Build it as
+ * Everything a plugin needs is in xsq/sys/plugin.h; it does not link libxsq. Build it as
  * libxsq_<name>.so with hidden visibility and export only xsq_plugin_entry (see CMakeLists.txt),
  * then put the folder holding it in XSQ_PLUGIN_PATH. */
 #include <math.h>
@@ -15,7 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "xsq/plugin.h"
+#include "xsq/sys/plugin.h"
 
 /* The host's services, given to the entry; set_error explains a failure to the user. */
 static const xsq_plugin_host* host = NULL;
@@ -28,8 +28,8 @@ typedef struct manhattan {
   double scale;
 } manhattan;
 
-/* Parameters arrive as "key=value;key=value" (the syntax of xsq/plugin.h). This plugin knows one
- * key; anything else is an error that names it. */
+/* Parameters arrive as "key=value;key=value" (the syntax of xsq/sys/plugin.h). This plugin knows
+ * one key; anything else is an error that names it. */
 static void* manhattan_create(const char* params) {
   manhattan cfg = {1.0};
   const char* p = params;

@@ -1,7 +1,7 @@
 /* Helpers shared by the similarity plugins shipped with libxsq (header-only, C99, everything
  * static): the host pointer and error reporting, the parameter-text reader of the syntax
- * documented in xsq/plugin.h, number parsing, and the distance kernels. A plugin of your own may
- * copy this file; it depends on nothing but xsq/plugin.h and the C library. */
+ * documented in xsq/sys/plugin.h, number parsing, and the distance kernels. A plugin of your own
+ * may copy this file; it depends on nothing but xsq/sys/plugin.h and the C library. */
 #ifndef XSQ_PLUGIN_UTIL_H
 #define XSQ_PLUGIN_UTIL_H
 
@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "xsq/plugin.h"
+#include "xsq/sys/plugin.h"
 
 #if defined(__GNUC__) || defined(__clang__)
 #define XSQP_UNUSED __attribute__((unused))

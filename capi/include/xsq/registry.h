@@ -1,8 +1,8 @@
 /* libxsq C ABI: the similarity plugin registry and similarity instances. Included by xsq.h.
  *
  * A registry finds, loads and validates similarity plugins (libxsq_*.so libraries built against
- * xsq/plugin.h) and creates similarity instances from them by name and parameter text
- * ("key=value;key=value", syntax in xsq/plugin.h).
+ * xsq/sys/plugin.h) and creates similarity instances from them by name and parameter text
+ * ("key=value;key=value", syntax in xsq/sys/plugin.h).
  *
  * Discovery happens only when asked: xsq_registry_load (one file, any name), xsq_registry_scan (the
  * folders of XSQ_PLUGIN_PATH, ':'-separated, which replaces the defaults when set; else the folder
@@ -32,7 +32,7 @@
  * Thread safety: a registry may be used from several threads at once (loads and scans are
  * serialised inside); a scanned registry is read-only and may be shared. Distinct similarity
  * instances may be used concurrently; one instance may be evaluated from several threads at once
- * (plugins must allow it, see xsq/plugin.h; for callback similarities see below).
+ * (plugins must allow it, see xsq/sys/plugin.h; for callback similarities see below).
  *
  * Similarity instances may also come from the caller's callbacks (xsq_similarity_create_callback,
  * below) rather than from a plugin. */
@@ -41,7 +41,7 @@
 
 #include "xsq/common.h"
 #include "xsq/env.h"
-#include "xsq/plugin.h"
+#include "xsq/pair.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -134,11 +134,10 @@ XSQ_API xsq_status xsq_similarity_check_env(const xsq_similarity* similarity, co
  * instance: xsq_similarity_evaluate, _radius, _check and _check_env, and by agents through
  * xsq_agent_create_with_similarity (agent.h).
  *
- * The callbacks mirror a plugin's evaluate() and radius() (xsq/plugin.h), with the caller's `user`
- * pointer in place of the plugin instance:
- *   evaluate  out[i] = f(*p, batch[i]) for i < n (n >= 1, one query pair against a batch, as
- *             plugins are called); 0 on success, anything else on failure.
- *   radius    optional (NULL: no bound). For 0 < delta <= 1 writes R(delta) >= 0 such that
+ * The callbacks mirror a plugin's evaluate() and radius() (xsq/sys/plugin.h), with the caller's
+ * `user` pointer in place of the plugin instance: evaluate  out[i] = f(*p, batch[i]) for i < n (n
+ * >= 1, one query pair against a batch, as plugins are called); 0 on success, anything else on
+ * failure. radius    optional (NULL: no bound). For 0 < delta <= 1 writes R(delta) >= 0 such that
  *             f(p, q) >= delta implies ||x(s) - x(u)|| <= R(delta) and returns 1; returns 0 when
  *             there is no bound (for every delta), or -1 on failure. Asked once at creation, with
  *             delta 0.5, whether there is a bound.
