@@ -1,4 +1,6 @@
 /* The worked example of README.md ("The C API in a page"), kept compiling. */
+/* xsq_env_create_scenario is deprecated until env.grid.scenario replaces it (docs/abi.md). */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 #include "xsq/xsq.h"
 

@@ -4,6 +4,10 @@
  *
  *   xsq_train_q [scenario] [seed] [steps]
  */
+/* xsq_env_create_scenario is deprecated in favour of xsq_env_create("grid", config) with
+ * env.grid.scenario; until that key is in every release this program supports, it keeps the
+ * older call and silences the warning. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 #include <stdlib.h>
 

@@ -14,6 +14,10 @@
  * The scan reads XSQ_PLUGIN_PATH (':'-separated) when it is set, else the folder of libxsq.so and
  * the install folder. Exit status: 0 on success, 1 when the check finds a violation or a step
  * fails, 2 on bad usage. */
+/* xsq_env_create_scenario is deprecated in favour of xsq_env_create("grid", config) with
+ * env.grid.scenario; until that key is in every release this program supports, it keeps the
+ * older call and silences the warning. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

@@ -6,6 +6,10 @@
  *   XSQ_PLUGIN_PATH=<folder of libxsq_manhattan.so> ./custom_plugin_demo
  *
  * Exits 0 when everything worked, 1 otherwise (with libxsq's message). */
+/* xsq_env_create_scenario is deprecated in favour of xsq_env_create("grid", config) with
+ * env.grid.scenario; until that key is in every release this program supports, it keeps the
+ * older call and silences the warning. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 
 #include "xsq/xsq.h"

@@ -8,6 +8,10 @@
  * XSQ_TEST_NAN_PLUGIN (environment) when set, else <XSQ_TEST_PLUGIN_FIXTURE_DIR>/behave/ when that
  * macro is defined, else ../tests/plugins/fixtures/behave/ beside this executable's folder (the
  * build tree's layout); when it is not there, that test is skipped. */
+/* This suite calls xsq_env_create_scenario (a fixture, or the function under test) and other
+ * deprecated constructors, which are kept and must keep working: their warnings are silenced
+ * here only. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>

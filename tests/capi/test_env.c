@@ -1,6 +1,10 @@
 /* Environments through the C ABI: the built-in scenarios, configuration overrides, maps from text
  * and files with their errors, features, state ids and coordinates, reset/step semantics and the
  * value-iteration optimum. */
+/* This suite calls xsq_env_create_scenario (a fixture, or the function under test) and other
+ * deprecated constructors, which are kept and must keep working: their warnings are silenced
+ * here only. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <setjmp.h>

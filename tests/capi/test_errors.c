@@ -2,6 +2,10 @@
  * with invalid arguments returns its status, and xsq_last_error() names the function and the
  * argument or key at fault; destroy(NULL) is a no-op; a successful call clears the last error;
  * out-pointers are left alone on failure; xsq_status_string covers every code. */
+/* This suite calls xsq_env_create_scenario (a fixture, or the function under test) and other
+ * deprecated constructors, which are kept and must keep working: their warnings are silenced
+ * here only. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>

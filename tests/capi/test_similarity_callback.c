@@ -8,6 +8,10 @@
  *
  * The plugin side uses the shipped inverse_distance plugin through the process-wide registry (found
  * beside libxsq.so in the build tree). */
+/* This suite calls xsq_env_create_scenario (a fixture, or the function under test) and other
+ * deprecated constructors, which are kept and must keep working: their warnings are silenced
+ * here only. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>

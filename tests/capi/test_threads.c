@@ -3,6 +3,10 @@
  * similarity (whose callback then runs concurrently). cmocka's asserts are used on the main thread
  * only: the worker threads record what they saw and the main thread checks it after joining them.
  */
+/* This suite calls xsq_env_create_scenario (a fixture, or the function under test) and other
+ * deprecated constructors, which are kept and must keep working: their warnings are silenced
+ * here only. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <pthread.h>

@@ -1,6 +1,10 @@
 /* Training and evaluation from C: the in-library loop on scenario 1 with the protocol's defaults,
  * a user MDP given by callbacks, callback failures, early stopping, reproducibility, and
  * step-by-step learning through act/update with get_q/set_q. */
+/* This suite calls xsq_env_create_scenario (a fixture, or the function under test) and other
+ * deprecated constructors, which are kept and must keep working: their warnings are silenced
+ * here only. */
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>

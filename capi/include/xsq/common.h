@@ -16,6 +16,18 @@
 #define XSQ_API
 #endif
 
+/* Marks a function that is kept (symbols only grow within an ABI major, docs/abi.md) but that a
+ * newer call replaces; `msg` names the replacement. GCC and Clang warn where it is used
+ * (-Wdeprecated-declarations); other compilers see nothing. Define XSQ_NO_DEPRECATION_WARNINGS
+ * before including any libxsq header to silence every such warning. */
+#if defined(XSQ_NO_DEPRECATION_WARNINGS) || defined(XSQ_BUILDING_LIBRARY)
+#define XSQ_DEPRECATED(msg)
+#elif defined(__GNUC__) || defined(__clang__)
+#define XSQ_DEPRECATED(msg) __attribute__((deprecated(msg)))
+#else
+#define XSQ_DEPRECATED(msg)
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif

@@ -26,14 +26,18 @@ typedef struct xsq_env xsq_env;
 
 /* Built-in scenario 1, 2 or 3: the base map at cell size k, 8 actions, unit features. Keys set in
  * `config` (may be NULL) override the scenario's options. Caller owns *out; free with
- * xsq_env_destroy. */
+ * xsq_env_destroy. Deprecated (kept, and working, within ABI 1): xsq_env_create("grid", config)
+ * with env.grid.scenario set to 1, 2 or 3 makes the same environment. */
+XSQ_DEPRECATED("use xsq_env_create(\"grid\", config) with env.grid.scenario = 1, 2 or 3")
 XSQ_API xsq_status xsq_env_create_scenario(int32_t scenario, const xsq_config* config,
                                            xsq_env** out);
 /* A grid world from map text (README "Map format"). A bad map gives XSQ_ERR_PARSE with the line,
  * column and character where the fault has a place (a missing start or goal has none). */
 XSQ_API xsq_status xsq_env_create_map_string(const char* map, const xsq_config* config,
                                              xsq_env** out);
-/* A grid world from a map file. XSQ_ERR_IO names the path; parse errors start with it. */
+/* A grid world from a map file. XSQ_ERR_IO names the path; parse errors start with it. Deprecated
+ * (kept within ABI 1): xsq_env_create("grid", config) with env.grid.map set to the path. */
+XSQ_DEPRECATED("use xsq_env_create(\"grid\", config) with env.grid.map = the map file's path")
 XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* config,
                                            xsq_env** out);
 /* Any finite MDP from text in the "xsq-mdp 1" format (docs/mdp-format.md), with its exact model
@@ -43,6 +47,9 @@ XSQ_API xsq_status xsq_env_create_map_file(const char* path, const xsq_config* c
  * to a file's MDP yet (reserved). Caller owns *out; free with xsq_env_destroy. */
 XSQ_API xsq_status xsq_env_create_mdp_string(const char* text, const xsq_config* config,
                                              xsq_env** out);
+/* The same from a file. Deprecated (kept within ABI 1): xsq_env_create("mdp", config) with
+ * env.mdp.file set to the path reads the same file into the same environment. */
+XSQ_DEPRECATED("use xsq_env_create(\"mdp\", config) with env.mdp.file = the file's path")
 XSQ_API xsq_status xsq_env_create_mdp_file(const char* path, const xsq_config* config,
                                            xsq_env** out);
 /* Writes `env` (which must have an exact model: else XSQ_ERR_INVALID_ARGUMENT) in the "xsq-mdp 1"
