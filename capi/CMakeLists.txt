@@ -12,8 +12,9 @@ target_include_directories(xsq PUBLIC
 target_include_directories(xsq PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(xsq PRIVATE XSQ_BUILDING_LIBRARY)
 target_compile_options(xsq PRIVATE ${XSQ_WARNINGS})
-# PUBLIC: xsq/registry.h includes xsq/plugin.h.
-target_link_libraries(xsq PUBLIC xsq::plugin_abi PRIVATE xsq::core)
+# PUBLIC: xsq/registry.h includes xsq/pair.h. xsq::experiment gives the experimental tier
+# (xsq/experimental.h) the protocol's metric; only the archive members it needs are linked.
+target_link_libraries(xsq PUBLIC xsq::plugin_abi PRIVATE xsq::core xsq::experiment)
 set_target_properties(xsq PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${XSQ_ABI_VERSION}
@@ -21,8 +22,9 @@ set_target_properties(xsq PROPERTIES
 target_link_options(xsq PRIVATE
   -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/libxsq.map -Wl,-z,defs)
 
-# Install: library, headers (xsq/plugin.h comes from plugins/abi, also into include/xsq), CMake
-# package (find_package(xsq) gives xsq::xsq, and xsq::plugin_abi for the header alone), pkg-config.
+# Install: library, headers (experimental.h too; xsq/sys/plugin.h, xsq/pair.h and xsq/plugin.h come
+# from plugins/abi, also into include/xsq), CMake package (find_package(xsq) gives xsq::xsq, and
+# xsq::plugin_abi for the plugin headers alone), pkg-config.
 include(CMakePackageConfigHelpers)
 install(TARGETS xsq EXPORT xsqTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

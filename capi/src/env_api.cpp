@@ -12,14 +12,18 @@ using xsq::ErrorCode;
 using xsq::fail;
 using xsq::capi::ok;
 
-namespace {
-
-xsq_env* wrap(std::unique_ptr<xsq::Environment> env) {
+xsq_env* xsq::capi::wrap_env(std::unique_ptr<xsq::Environment> env) {
   auto h = std::make_unique<xsq_env>();
   h->grid = dynamic_cast<const xsq::GridWorld*>(env.get());
   h->env = std::move(env);
   h->episode = std::make_unique<xsq::Episode>(*h->env);
   return h.release();
+}
+
+namespace {
+
+xsq_env* wrap(std::unique_ptr<xsq::Environment> env) {
+  return xsq::capi::wrap_env(std::move(env));
 }
 
 xsq_env* make_grid(xsq::GridMap map, xsq::GridOptions base, const xsq_config* config) {

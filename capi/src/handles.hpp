@@ -43,4 +43,6 @@ inline const Config& config_or_default(const xsq_config* c) {
   static const Config empty;
   return c != nullptr ? c->config : empty;
 }
+// A new handle owning `env`, with its episode (the caller owns it; free with xsq_env_destroy).
+xsq_env* wrap_env(std::unique_ptr<Environment> env);
 }  // namespace xsq::capi
