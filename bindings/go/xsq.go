@@ -18,6 +18,8 @@ package xsq
 
 /*
 #cgo LDFLAGS: -lxsq
+// Scenario, EnvFromMapFile and EnvFromMDPFile bind constructors xsq/env.h marks deprecated.
+#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdint.h>
 #include <stdlib.h>
 #include "xsq/xsq.h"

@@ -55,6 +55,14 @@ var unbound = map[string]string{
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",
+	// The experimental tier (xsq/experimental.h) may change in any minor release: not bound yet.
+	"xsq_experimental_first_stable_maximum": "experimental tier, not bound",
+	"xsq_experimental_env_spec_parse":       "experimental tier, not bound",
+	"xsq_experimental_env_spec_destroy":     "experimental tier, not bound",
+	"xsq_experimental_env_spec_name":        "experimental tier, not bound",
+	"xsq_experimental_env_spec_count":       "experimental tier, not bound",
+	"xsq_experimental_env_spec_value":       "experimental tier, not bound",
+	"xsq_experimental_env_create_spec":      "experimental tier, not bound",
 }
 
 func TestEveryExportedFunctionIsBoundOrListed(t *testing.T) {

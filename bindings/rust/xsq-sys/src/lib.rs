@@ -71,9 +71,9 @@ macro_rules! opaque {
         )*
     };
 }
-opaque!(xsq_config, xsq_env, xsq_agent, xsq_registry, xsq_similarity);
+opaque!(xsq_config, xsq_env, xsq_agent, xsq_registry, xsq_similarity, xsq_env_spec);
 
-/// One state-action pair (`xsq/plugin.h`): the state's features and the action's features,
+/// One state-action pair (`xsq/pair.h`): the state's features and the action's features,
 /// borrowed for the duration of a call.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
@@ -137,7 +137,7 @@ pub mod ctype {
         u32 => "uint32_t", u64 => "uint64_t", usize => "size_t", f64 => "double",
         xsq_status => "xsq_status", xsq_pair => "xsq_pair", xsq_config => "xsq_config",
         xsq_env => "xsq_env", xsq_agent => "xsq_agent", xsq_registry => "xsq_registry",
-        xsq_similarity => "xsq_similarity",
+        xsq_similarity => "xsq_similarity", xsq_env_spec => "xsq_env_spec",
     }
 
     fn pointer_to(pointee: String, constant: bool) -> String {
@@ -308,4 +308,14 @@ declare! {
     pub fn xsq_similarity_check_env(similarity: *const xsq_similarity, env: *const xsq_env, samples: i32, seed: u64) -> xsq_status;
     pub fn xsq_similarity_create_callback(name: *const c_char, evaluate: xsq_similarity_evaluate_fn, radius: xsq_similarity_radius_fn, user: *mut c_void, destroy: xsq_user_destroy_fn, out: *mut *mut xsq_similarity) -> xsq_status;
     pub fn xsq_similarity_set_callback_error(message: *const c_char);
+
+    // xsq/experimental.h (with XSQ_EXPERIMENTAL_API): may change or go away in any minor release;
+    // declared so that every exported name is, not wrapped by the safe crate.
+    pub fn xsq_experimental_first_stable_maximum(returns: *const f64, n: usize, eval_every: i64, window: usize, out_reward: *mut f64, out_index: *mut usize, out_step: *mut i64) -> xsq_status;
+    pub fn xsq_experimental_env_spec_parse(text: *const c_char, out: *mut *mut xsq_env_spec) -> xsq_status;
+    pub fn xsq_experimental_env_spec_destroy(spec: *mut xsq_env_spec);
+    pub fn xsq_experimental_env_spec_name(spec: *const xsq_env_spec, out: *mut *const c_char) -> xsq_status;
+    pub fn xsq_experimental_env_spec_count(spec: *const xsq_env_spec, out: *mut i32) -> xsq_status;
+    pub fn xsq_experimental_env_spec_value(spec: *const xsq_env_spec, index: i32, out_key: *mut *const c_char, out_value: *mut *const c_char) -> xsq_status;
+    pub fn xsq_experimental_env_create_spec(text: *const c_char, base: *const xsq_config, out: *mut *mut xsq_env) -> xsq_status;
 }

@@ -1,7 +1,7 @@
 //! The Rust declarations against the C header, checked by the C compiler rather than by parsing C.
 //!
 //! From `xsq_sys::declarations()` (generated from the same tokens as the `extern "C"` block) this
-//! test writes a C file that includes `xsq/xsq.h` and asserts, for every function,
+//! test writes a C file that includes `xsq/xsq.h` and `xsq/experimental.h` and asserts, for every function,
 //! `__builtin_types_compatible_p(__typeof__(&f), <the Rust declaration's C type>)`: return type,
 //! parameter count, each parameter's type with its pointer levels and `const`ness, and the
 //! callbacks' full signatures. The same file checks the status codes' values, `xsq_pair`'s layout
@@ -25,7 +25,11 @@ fn env(name: &str) -> String {
 }
 
 fn c_checks(declarations: &[(&'static str, String)]) -> String {
-    let mut c = String::from("#include <stddef.h>\n#include \"xsq/xsq.h\"\n\n");
+    // The experimental tier is declared too (its opt-in macro), and the deprecated constructors'
+    // addresses are taken without their warnings.
+    let mut c = String::from(
+        "#define XSQ_EXPERIMENTAL_API\n#define XSQ_NO_DEPRECATION_WARNINGS\n#include <stddef.h>\n#include \"xsq/xsq.h\"\n#include \"xsq/experimental.h\"\n\n",
+    );
     for (name, ty) in declarations {
         c += &format!(
             "_Static_assert(__builtin_types_compatible_p(__typeof__(&{name}), {ty}),\n               \"{name}: the Rust declaration is {ty}\");\n"
