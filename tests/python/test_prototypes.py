@@ -28,7 +28,7 @@ SCALARS = {
     "int32_t": c_int32, "int64_t": c_int64, "uint64_t": c_uint64, "uint32_t": c_uint32,
     "double": c_double, "size_t": c_size_t, "int": c_int, "xsq_status": c_int,
 }
-HANDLES = {"xsq_config", "xsq_env", "xsq_agent", "xsq_registry", "xsq_similarity"}
+HANDLES = {"xsq_config", "xsq_env", "xsq_agent", "xsq_registry", "xsq_similarity", "xsq_env_spec"}
 CALLBACKS = {"xsq_eval_fn": _lib.EVAL_FN, "xsq_env_reset_fn": _lib.RESET_FN,
              "xsq_env_step_fn": _lib.STEP_FN, "xsq_similarity_evaluate_fn": _lib.SIM_EVALUATE_FN,
              "xsq_similarity_radius_fn": _lib.SIM_RADIUS_FN,

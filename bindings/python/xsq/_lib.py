@@ -343,6 +343,26 @@ for _name, (_restype, _argtypes) in _SIMILARITY_CALLBACK_PROTOTYPES.items():
 _PROTOTYPES.update(_SIMILARITY_CALLBACK_PROTOTYPES)
 
 
+# The experimental tier (xsq/experimental.h): may change or go away in any minor release of libxsq,
+# like xsq.experimental, the module over it.
+_EXPERIMENTAL_PROTOTYPES = {
+    "xsq_experimental_first_stable_maximum": (c_int, [POINTER(c_double), c_size_t, c_int64,
+                                                      c_size_t, POINTER(c_double),
+                                                      POINTER(c_size_t), POINTER(c_int64)]),
+    "xsq_experimental_env_spec_parse": (c_int, [c_char_p, POINTER(_p)]),
+    "xsq_experimental_env_spec_destroy": (None, [_p]),
+    "xsq_experimental_env_spec_name": (c_int, [_p, POINTER(c_char_p)]),
+    "xsq_experimental_env_spec_count": (c_int, [_p, POINTER(c_int32)]),
+    "xsq_experimental_env_spec_value": (c_int, [_p, c_int32, POINTER(c_char_p), POINTER(c_char_p)]),
+    "xsq_experimental_env_create_spec": (c_int, [c_char_p, _p, POINTER(_p)]),
+}
+for _name, (_restype, _argtypes) in _EXPERIMENTAL_PROTOTYPES.items():
+    _fn = getattr(lib, _name)
+    _fn.restype = _restype
+    _fn.argtypes = _argtypes
+_PROTOTYPES.update(_EXPERIMENTAL_PROTOTYPES)
+
+
 def set_pending_exception(exc: BaseException) -> None:
     """A Python callback's exception, raised by check() on the failed C call that ran it (the
     similarity callbacks of Similarity.from_function use it; the same stash as the others)."""
@@ -353,6 +373,7 @@ def set_pending_exception(exc: BaseException) -> None:
 INT32 = (-2**31, 2**31 - 1, "int32")
 INT64 = (-2**63, 2**63 - 1, "int64")
 UINT64 = (0, 2**64 - 1, "uint64")
+SIZE = (0, 2**(8 * ctypes.sizeof(c_size_t)) - 1, "size_t")
 
 
 def integer(value: Any, name: str, kind: Tuple[int, int, str] = INT32) -> int:

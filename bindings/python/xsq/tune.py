@@ -40,6 +40,8 @@ import numpy as np
 
 from . import _lib
 from .core import Agent, Config, Env, algorithms, config_keys
+from .experimental import env_from_spec
+from .experimental import first_stable_maximum as _first_stable_maximum
 
 __all__ = ["DEFAULT_ENVS", "OBJECTIVES", "Dimension", "EnvSpec", "RunResult", "TuneResult",
            "TuningError", "env_spec", "evaluate", "first_stable_maximum", "main", "parse_seeds",
@@ -200,10 +202,11 @@ class EnvSpec:
 
 def env_spec(spec: EnvLike) -> EnvSpec:
     """An EnvSpec from "scenario:K" (built-in scenario K of map B), "NAME" or
-    "NAME:param=value,..." (a registered environment, xsq.environments(), with its env.NAME.*
-    keys), each optionally followed by "@STEPS" (its budget), or from a callable config -> Env, or
-    an EnvSpec. An unknown name or scenario is a TuningError (the environment is built once to
-    check it)."""
+    "NAME:param=value,..." (a registered environment, xsq.environments(), with its keys, read by
+    libxsq's spec parser as the runner's --env: xsq.experimental.parse_env_spec), each
+    optionally followed by "@STEPS" (its budget), or from a callable config -> Env, or an
+    EnvSpec. An unknown name or scenario is a TuningError (the environment is built once to check
+    it)."""
     if isinstance(spec, EnvSpec):
         built = spec
     elif callable(spec):
@@ -224,6 +227,9 @@ def env_spec(spec: EnvLike) -> EnvSpec:
             steps = int(budget)
         name, _, params = text.partition(":")
         if name == "scenario":
+            # "scenario:K", the tuner's historical spelling of built-in scenario K: the one place
+            # that maps it (to Env.scenario) until the grid world's own `scenario` key makes it
+            # "grid:scenario=K", which the generic parser below then reads.
             if params not in ("1", "2", "3"):
                 raise TuningError("environment '%s': the built-in scenarios are scenario:1, "
                                   "scenario:2 and scenario:3" % spec)
@@ -232,26 +238,10 @@ def env_spec(spec: EnvLike) -> EnvSpec:
             def make(config: Config, k: int = k) -> Env:
                 return Env.scenario(k, config)
         else:
-            keys: Dict[str, str] = {}
-            for item in filter(None, params.split(",")):
-                param, eq, value = item.partition("=")
-                if not eq or not param:
-                    raise TuningError("environment '%s': expected PARAM=VALUE, got '%s'"
-                                      % (spec, item))
-                if param.startswith("env."):
-                    keys[param] = value
-                elif name == "grid":
-                    keys["env." + param] = value
-                else:
-                    keys["env.%s.%s" % (name, param)] = value
-
-            def make(config: Config, name: str = name, keys: Dict[str, str] = keys) -> Env:
-                cfg = Config()
-                for k2, v in keys.items():
-                    _lib.check(_lib.lib.xsq_config_set_from_string(
-                        cfg.handle, _lib.encode(k2), _lib.encode(v)), value=True)
-                merged = _merge(cfg, config)
-                return Env.create(name, merged)
+            # libxsq's own spec parser (the runner's --env), through xsq.experimental: the spec's
+            # values over the run's keys (a run setting one of them otherwise is refused).
+            def make(config: Config, text: str = text) -> Env:
+                return env_from_spec(text, config)
         try:
             probe = make(Config())
         except (_lib.XsqError, ValueError, KeyError, LookupError) as e:
@@ -266,32 +256,18 @@ def env_spec(spec: EnvLike) -> EnvSpec:
     return built
 
 
-def _merge(first: Config, second: Config) -> Config:
-    """A Config with the keys set in `first`, then those of `second` whose text differs from the
-    default (Config has no iteration: compared key by key through the schema)."""
-    out = Config()
-    defaults = Config()
-    for key, _, _ in config_keys():
-        for src in (first, second):
-            v = src.get_text(key)
-            if v != defaults.get_text(key):
-                _lib.check(_lib.lib.xsq_config_set_from_string(
-                    out.handle, _lib.encode(key), _lib.encode(v)), value=True)
-    return out
-
-
 # --------------------------------------------------------------------------- the protocol
 
 def first_stable_maximum(curve: np.ndarray) -> Tuple[float, int]:
     """(M, its step) of a learning curve, rows (step, mean return): M = max_k min(R_k..R_K), its
-    step the step of the first k that attains it (docs/protocol.md)."""
+    step the step of the first k that attains it (docs/protocol.md). The metric is libxsq's
+    (xsq.experimental.first_stable_maximum, the runner's); the step is read from the curve."""
     r = np.asarray(curve, dtype=float)
-    if r.ndim != 2 or r.shape[0] == 0:
+    if r.ndim != 2 or r.shape[0] == 0 or r.shape[1] != 2:
         raise ValueError("a learning curve is a non-empty (n, 2) array, not of shape %s"
                          % (r.shape,))
-    held = np.minimum.accumulate(r[::-1, 1])[::-1]
-    m = float(held.max())
-    return m, int(r[int(np.argmax(held == m)), 0])
+    m, index, _ = _first_stable_maximum(r[:, 1])
+    return m, int(r[index, 0])
 
 
 @dataclasses.dataclass(frozen=True)
