@@ -13,6 +13,8 @@ set(xsq_api_headers
     ${PROJECT_SOURCE_DIR}/capi/include/xsq/agent.h
     ${PROJECT_SOURCE_DIR}/capi/include/xsq/registry.h
     ${PROJECT_BINARY_DIR}/capi/include/xsq/version.h
+    ${PROJECT_SOURCE_DIR}/plugins/abi/include/xsq/pair.h
+    ${PROJECT_SOURCE_DIR}/plugins/abi/include/xsq/sys/plugin.h
     ${PROJECT_SOURCE_DIR}/plugins/abi/include/xsq/plugin.h)
 file(GLOB xsq_api_extra_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/capi/include/xsq/*.h)
 list(APPEND xsq_api_headers ${xsq_api_extra_headers})

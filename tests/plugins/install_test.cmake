@@ -48,6 +48,12 @@ set(build_type Release)
 if(CONFIG)
   set(build_type ${CONFIG})
 endif()
+# Both tiers of the client's headers and the plugin author's, under their new and old spellings.
+foreach(h xsq.h experimental.h pair.h plugin.h sys/plugin.h)
+  if(NOT EXISTS ${prefix}/include/xsq/${h})
+    message(FATAL_ERROR "xsq/${h} was not installed into ${prefix}/include")
+  endif()
+endforeach()
 run(WHAT "configure examples/custom_plugin"
     COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/custom_plugin -B ${example_build}
             ${generator_args} -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=${build_type}

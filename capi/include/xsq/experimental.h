@@ -7,7 +7,7 @@
  * link (rather than misbehaving) against a libxsq without it.
  *
  * Opting in: define XSQ_EXPERIMENTAL_API before including this header (or with -D). Without it the
- * header stops the compilation with an #error that says so, so that no one depends on this tier by
+ * header stops the compilation with an error that says so, so that no one depends on this tier by
  * accident.
  *
  * What is here: the experiment protocol's metric (the first stable maximum of docs/protocol.md)
