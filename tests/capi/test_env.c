@@ -919,6 +919,19 @@ static void test_mdp_file(void** state) {
   CHECK_OK(xsq_env_solve(builtin, 0.99, q2, 64, &r2));
   assert_true(r1 == r2);
   assert_memory_equal(q1, q2, sizeof q1);
+  /* The generic call that replaces the deprecated xsq_env_create_mdp_file: the same MDP. */
+  xsq_config* cfg = NULL;
+  xsq_env* generic = NULL;
+  double q3[64], r3 = 0.0;
+  CHECK_OK(xsq_config_create(&cfg));
+  CHECK_OK(xsq_config_set_str(cfg, "env.mdp.file", XSQ_TEST_FIXTURES "/mdps/frozenlake-4x4.mdp"));
+  CHECK_OK(xsq_env_create("mdp", cfg, &generic));
+  assert_int_equal(get_int(xsq_env_max_steps, generic), 100);
+  CHECK_OK(xsq_env_solve(generic, 0.99, q3, 64, &r3));
+  assert_true(r3 == r1);
+  assert_memory_equal(q1, q3, sizeof q1);
+  xsq_env_destroy(generic);
+  xsq_config_destroy(cfg);
 
   /* Written out and read back from a string: the same text again. */
   size_t len = 0;
