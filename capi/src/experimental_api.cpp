@@ -8,7 +8,6 @@
 #include <limits>
 #include <memory>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "capi_internal.hpp"
@@ -25,19 +24,6 @@ struct xsq_env_spec {
 };
 
 namespace {
-
-// Whether two values of one key are the same (an integer and a double compare as numbers: a
-// Double key may hold an Int set through xsq_config_set_i64).
-bool same_value(const xsq::Value& a, const xsq::Value& b) {
-  const auto number = [](const xsq::Value& v, double* out) {
-    if (const auto* i = std::get_if<int64_t>(&v)) return *out = static_cast<double>(*i), true;
-    if (const auto* d = std::get_if<double>(&v)) return *out = *d, true;
-    return false;
-  };
-  double x = 0.0, y = 0.0;
-  if (number(a, &x) && number(b, &y)) return x == y;
-  return a == b;
-}
 
 // parse_environment_spec, its errors prefixed by the spec's text.
 xsq::EnvironmentSpec parse_spec(const char* text) {
@@ -139,7 +125,7 @@ XSQ_API xsq_status xsq_experimental_env_create_spec(const char* text, const xsq_
     for (const auto& [key, value] : spec.values) {
       xsq::Config probe;
       probe.set_from_string(key, value);
-      if (cfg.is_set(key) && !same_value(cfg.get(key), probe.get(key)))
+      if (cfg.is_set(key) && !(cfg.get(key) == probe.get(key)))
         fail(ErrorCode::InvalidArgument, std::string("spec '") + text + "' sets " + key + " = " +
                                              value + " but base sets it to " +
                                              xsq::value_to_string(cfg.get(key)));

@@ -75,7 +75,8 @@ XSQ_API xsq_status xsq_experimental_env_spec_value(const xsq_env_spec* spec, int
 /* The environment of a spec: xsq_env_create(name, c) where c holds the keys set in `base` (may be
  * NULL) and the spec's values. A key that both set must agree: base setting one of the spec's keys
  * to another value is XSQ_ERR_INVALID_ARGUMENT naming the spec, the key and both values (so a
- * value is never silently replaced, whichever side it came from). The parse errors are those of
+ * value is never silently replaced, whichever side it came from; values compare as the key's type
+ * holds them, so 0 and 0.0 agree on a number key). The parse errors are those of
  * xsq_experimental_env_spec_parse, the construction errors those of xsq_env_create. Caller owns
  * *out; free with xsq_env_destroy. */
 XSQ_API xsq_status xsq_experimental_env_create_spec(const char* text, const xsq_config* base,
