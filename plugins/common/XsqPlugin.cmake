@@ -4,7 +4,7 @@
 # Builds the similarity plugin libxsq_<name>.so (target xsq_plugin_<name>) the way every plugin
 # must be built: a MODULE library with hidden visibility, exporting only xsq_plugin_entry (linker
 # version script), linked with -Wl,-z,defs and never against libxsq: its only dependency is the
-# header-only xsq::plugin_abi (xsq/plugin.h). By default it is written to
+# header-only xsq::plugin_abi (xsq/sys/plugin.h). By default it is written to
 # XSQ_PLUGIN_BUILD_DIR (build/lib/xsq/plugins, scanned with no configuration) and installed into
 # XSQ_PLUGIN_INSTALL_DIR (lib/xsq/plugins under the prefix).
 set(XSQ_PLUGIN_COMMON_DIR ${CMAKE_CURRENT_LIST_DIR})

@@ -427,8 +427,8 @@ static void test_instance_outlives_registry(void** state) {
   xsq_similarity_destroy(s);
 }
 
-/* A library whose entry has run stays loaded until the process exits (xsq/plugin.h, "Threads"), so
- * its entry never runs a second time while another thread may still read what the first call
+/* A library whose entry has run stays loaded until the process exits (xsq/sys/plugin.h, "Threads"),
+ * so its entry never runs a second time while another thread may still read what the first call
  * stored: after the last registry and instance are gone, the library is still in the process. */
 static void test_library_stays_loaded_for_the_process(void** state) {
   (void)state;
