@@ -142,9 +142,9 @@ def test_bad_spaces_are_clear_errors_before_any_trial(space, message, tmp_path):
 
 
 def test_keys_refused_by_the_environment_are_found_before_any_trial(tmp_path):
-    # env.actions takes any integer at set time; the grid world refuses 3 when it is built.
-    with pytest.raises(T.TuningError, match="env.actions=3 is refused on scenario:1"):
-        T.tune({"env.actions": [3, 8]}, seeds=range(2), n_trials=1, heldout_seeds=(), **TINY)
+    # env.grid.actions takes any integer at set time; the grid world refuses 3 when it is built.
+    with pytest.raises(T.TuningError, match="env.grid.actions=3 is refused on scenario:1"):
+        T.tune({"env.grid.actions": [3, 8]}, seeds=range(2), n_trials=1, heldout_seeds=(), **TINY)
 
 
 def test_other_bad_input(tmp_path):

@@ -201,7 +201,7 @@ class EnvSpec:
 
 
 def env_spec(spec: EnvLike) -> EnvSpec:
-    """An EnvSpec from "scenario:K" (built-in scenario K of map B), "NAME" or
+    """An EnvSpec from "scenario:K" (the paper's scenario K, "grid:scenario=K"), "NAME" or
     "NAME:param=value,..." (a registered environment, xsq.environments(), with its keys, read by
     libxsq's spec parser as the runner's --env: xsq.experimental.parse_env_spec), each
     optionally followed by "@STEPS" (its budget), or from a callable config -> Env, or an
@@ -225,28 +225,25 @@ def env_spec(spec: EnvLike) -> EnvSpec:
                 raise TuningError("environment '%s': the budget after '@' must be a positive "
                                   "integer, not '%s'" % (spec, budget))
             steps = int(budget)
+        label = text
         name, _, params = text.partition(":")
         if name == "scenario":
-            # "scenario:K", the tuner's historical spelling of built-in scenario K: the one place
-            # that maps it (to Env.scenario) until the grid world's own `scenario` key makes it
-            # "grid:scenario=K", which the generic parser below then reads.
+            # "scenario:K", the tuner's spelling of the paper's scenario K: the grid world's
+            # "grid:scenario=K" (the label stays as written).
             if params not in ("1", "2", "3"):
                 raise TuningError("environment '%s': the built-in scenarios are scenario:1, "
                                   "scenario:2 and scenario:3" % spec)
-            k = int(params)
+            text = "grid:scenario=" + params
 
-            def make(config: Config, k: int = k) -> Env:
-                return Env.scenario(k, config)
-        else:
-            # libxsq's own spec parser (the runner's --env), through xsq.experimental: the spec's
-            # values over the run's keys (a run setting one of them otherwise is refused).
-            def make(config: Config, text: str = text) -> Env:
-                return env_from_spec(text, config)
+        # libxsq's own spec parser (the runner's --env), through xsq.experimental: the spec's
+        # values over the run's keys (a run setting one of them otherwise is refused).
+        def make(config: Config, text: str = text) -> Env:
+            return env_from_spec(text, config)
         try:
             probe = make(Config())
         except (_lib.XsqError, ValueError, KeyError, LookupError) as e:
             raise TuningError("environment '%s': %s" % (spec, e)) from None
-        built = EnvSpec(text, make, steps, probe.failure_return)
+        built = EnvSpec(label, make, steps, probe.failure_return)
         probe.close()
     else:
         raise TuningError("an environment is a spec string, an EnvSpec or a callable returning "
@@ -533,7 +530,7 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
         if a not in algorithms():
             raise TuningError("unknown algorithm '%s' (one of %s)" % (a, ", ".join(algorithms())))
     # Each bound and choice off the base configuration, on every environment: what a Config
-    # accepts at set time but an environment or agent refuses (env.actions, combinations).
+    # accepts at set time but an environment or agent refuses (env.grid.actions, combinations).
     for d in dims:
         probes = d.choices if d.kind == "choice" else (d.lo, d.hi)
         for v in probes:
