@@ -10,7 +10,8 @@ target_link_libraries(xsq_core PRIVATE xsq::plugin_abi)
 target_compile_options(xsq_core PRIVATE ${XSQ_WARNINGS})
 target_compile_definitions(xsq_core PRIVATE
   XSQ_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/xsq/plugins"
-  XSQ_INSTALL_PROBE="${CMAKE_INSTALL_FULL_LIBDIR}/xsq/xsq-plugin-probe")
+  XSQ_INSTALL_PROBE="${CMAKE_INSTALL_FULL_LIBDIR}/xsq/xsq-plugin-probe"
+  XSQ_CORE_VERSION="${PROJECT_VERSION}")
 
 # What the rest of the build links: the whole core archive. Algorithms, environments and key groups
 # register themselves from files that nothing references by name; linked member by member, such a

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "loader.hpp"
+#include "probe_cache.hpp"
 #include "xsq/core/hash.hpp"
 
 extern char** environ;
@@ -93,11 +94,22 @@ std::string tail_of(const std::string& out) {
   return t;
 }
 
-// Runs the probe on `path`; the reason to refuse it, or nothing.
-std::optional<std::string> run_probe(const std::string& program, const std::string& path) {
+// What one run of the probe said, and whether it says it of the file alone (a verdict another
+// process may reuse) or of this moment too (the probe could not start, took too long, was killed).
+struct ProbeRun {
+  ProbeVerdict verdict;
+  bool lasting = true;
+};
+
+ProbeRun refused(std::string why, bool lasting = true) {
+  return ProbeRun{ProbeVerdict{std::move(why)}, lasting};
+}
+
+// Runs the probe on `path`.
+ProbeRun run_probe(const std::string& program, const std::string& path) {
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
-    return std::string("cannot probe: pipe: ") + std::strerror(errno);
+    return refused(std::string("cannot probe: pipe: ") + std::strerror(errno), false);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
@@ -129,7 +141,7 @@ std::optional<std::string> run_probe(const std::string& program, const std::stri
   ::close(fds[1]);
   if (rc != 0) {
     ::close(fds[0]);
-    return "cannot run the plugin probe " + program + ": " + std::strerror(rc);
+    return refused("cannot run the plugin probe " + program + ": " + std::strerror(rc), false);
   }
   double timeout_s = 10.0;
   if (const std::string t = env_text("XSQ_PLUGIN_PROBE_TIMEOUT"); !t.empty()) {
@@ -170,20 +182,27 @@ std::optional<std::string> run_probe(const std::string& program, const std::stri
   const std::string said = tail_of(output);
   const std::string suffix = said.empty() ? std::string() : "; it printed: " + said;
   if (timed_out)
-    return "loading it did not finish within " + std::to_string(static_cast<int>(timeout_s)) +
-           " s in the plugin probe (killed; XSQ_PLUGIN_PROBE_TIMEOUT sets the limit)" + suffix;
+    return refused(
+        "loading it did not finish within " + std::to_string(static_cast<int>(timeout_s)) +
+            " s in the plugin probe (killed; XSQ_PLUGIN_PROBE_TIMEOUT sets the limit)" + suffix,
+        false);
   if (WIFSIGNALED(status))
-    return "loading or calling it crashed the plugin probe with " + signal_text(WTERMSIG(status)) +
-           " (a truncated or corrupt file, or a plugin that faults, aborts or is killed)" + suffix;
+    // SIGKILL comes from outside (the OOM killer, a user): not a verdict on the file.
+    return refused("loading or calling it crashed the plugin probe with " +
+                       signal_text(WTERMSIG(status)) +
+                       " (a truncated or corrupt file, or a plugin that faults, aborts or is "
+                       "killed)" +
+                       suffix,
+                   WTERMSIG(status) != SIGKILL);
   if (WIFEXITED(status)) {
     const int code = WEXITSTATUS(status);
     const bool finished = output.find("probed ") != std::string::npos;
-    if (code == 0 && finished) return std::nullopt;
-    if (code == 1 && output.empty()) return std::nullopt;  // not loadable: the host says why
-    return "the plugin ended the probe process with exit status " + std::to_string(code) +
-           " before the probe finished (a plugin may not exit)" + suffix;
+    if (code == 0 && finished) return ProbeRun{};
+    if (code == 1 && output.empty()) return ProbeRun{};  // not loadable: the host says why
+    return refused("the plugin ended the probe process with exit status " + std::to_string(code) +
+                   " before the probe finished (a plugin may not exit)" + suffix);
   }
-  return std::string("the plugin probe ended abnormally") + suffix;
+  return refused(std::string("the plugin probe ended abnormally") + suffix, false);
 }
 
 }  // namespace
@@ -228,23 +247,40 @@ void probe_before_load(const std::string& path) {
   if (!hash)
     throw Refusal(ErrorCode::PluginNotLoadable, path,
                   std::string("cannot read: ") + std::strerror(errno));
-  const std::string key = path + '\n' + std::to_string(st.st_size) + '\n' +
-                          std::to_string(st.st_mtim.tv_sec) + '.' +
-                          std::to_string(st.st_mtim.tv_nsec) + '\n' + std::to_string(*hash);
+  ProbedFile file;
+  file.path = path;
+  file.size = static_cast<int64_t>(st.st_size);
+  file.mtime_ns = static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
+  file.hash = *hash;
+  const std::string key = path + '\n' + std::to_string(file.size) + '\n' +
+                          std::to_string(file.mtime_ns) + '\n' + std::to_string(file.hash);
+  // First this process's verdicts, then those other processes left in the cache file
+  // (probe_cache.hpp), then the probe, whose lasting verdicts go to the file for the next process.
   static std::mutex mutex;
-  static std::map<std::string, std::optional<std::string>> cache;
-  std::optional<std::string> verdict;
+  static std::map<std::string, ProbeVerdict> cache;
+  ProbeVerdict verdict;
   {
     std::lock_guard<std::mutex> lock(mutex);
     const auto it = cache.find(key);
     if (it != cache.end()) {
       verdict = it->second;
     } else {
-      verdict = run_probe(program, path);
+      const std::string cache_file = probe_cache_file();
+      const std::string host = probe_cache_host(program);
+      if (auto kept = probe_cache_lookup(cache_file, host, file)) {
+        verdict = std::move(*kept);
+        if (verdict.refusal)
+          *verdict.refusal += " (the verdict of an earlier probe, kept in " + cache_file +
+                              "; XSQ_PLUGIN_CACHE=off probes again)";
+      } else {
+        ProbeRun run = run_probe(program, path);
+        if (run.lasting) probe_cache_store(cache_file, host, file, run.verdict);
+        verdict = std::move(run.verdict);
+      }
       cache.emplace(key, verdict);
     }
   }
-  if (verdict) throw Refusal(ErrorCode::PluginNotLoadable, path, *verdict);
+  if (verdict.refusal) throw Refusal(ErrorCode::PluginNotLoadable, path, *verdict.refusal);
 }
 
 bool is_mapped(const void* p, size_t n) {

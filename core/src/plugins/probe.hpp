@@ -2,8 +2,9 @@
 // host dlopens a file it has not loaded yet, the helper program xsq-plugin-probe
 // (core/probe/xsq_plugin_probe.c) loads it and runs its entry and functions in a process of its
 // own; a file that crashes, aborts, exits or hangs there is refused with what happened, and the
-// host is untouched. Results are cached per process by path, size, modification time and a hash
-// of the content, so each file is probed once.
+// host is untouched. Results are cached by path, size, modification time and a hash of the
+// content, per process and across processes (probe_cache.hpp: XSQ_PLUGIN_CACHE), so each file is
+// probed once.
 //
 // XSQ_PLUGIN_PROBE (read with secure_getenv) selects the mode: unset or empty, the probe found
 // beside libxsq (or the executable that links the core) or in the install folder; "off", no probe
