@@ -39,3 +39,13 @@ if(XSQ_CLANG_FORMAT)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/check_format.cmake)
   set_tests_properties(format.clang_format PROPERTIES LABELS format)
 endif()
+
+# No test touches the user's plugin probe cache (~/.cache/xsq): ctest points XSQ_PLUGIN_CACHE at
+# a file of the build tree for every test (unless it is set already), so the cache is exercised by
+# many processes at once and the tests that count probes set their own.
+file(WRITE ${CMAKE_BINARY_DIR}/xsq-test-environment.cmake
+  "if(NOT DEFINED ENV{XSQ_PLUGIN_CACHE})\n"
+  "  set(ENV{XSQ_PLUGIN_CACHE} \"${CMAKE_BINARY_DIR}/Testing/xsq-cache/probe-cache-v1\")\n"
+  "endif()\n")
+set_property(DIRECTORY ${PROJECT_SOURCE_DIR} APPEND PROPERTY TEST_INCLUDE_FILES
+  ${CMAKE_BINARY_DIR}/xsq-test-environment.cmake)

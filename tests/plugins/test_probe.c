@@ -1,8 +1,9 @@
 /* The out-of-process plugin probe, through the C ABI: files that would crash, abort, end or hang a
  * host that loaded them are refused with what happened, and the host goes on; a truncated copy of a
  * shipped plugin (a partly copied install) is refused at every length; a descriptor pointer into
- * unmapped memory is refused also without the probe; probe results are cached by file identity;
- * files and folders writable by every user are refused. */
+ * unmapped memory is refused also without the probe; probe results are cached in the process by
+ * file identity (with XSQ_PLUGIN_CACHE=off: the cross-process cache is test_probe_cache.c); files
+ * and folders writable by every user are refused. */
 #include <errno.h>
 #include <limits.h>
 #include <setjmp.h>
@@ -268,5 +269,8 @@ int main(void) {
       cmocka_unit_test(test_probe_program_missing),
       cmocka_unit_test(test_world_writable),
   };
+  /* These tests are of the probe itself: no verdict comes from the cross-process cache (that is
+   * test_probe_cache.c), so each file's first load in this process runs the probe. */
+  setenv("XSQ_PLUGIN_CACHE", "off", 1);
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
