@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -265,6 +266,17 @@ bool make_folders(const fs::path& folder) {
   return ::stat(folder.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
+// A file descriptor closed when it goes out of scope.
+struct Descriptor {
+  explicit Descriptor(int f) : fd(f) {}
+  Descriptor(const Descriptor&) = delete;
+  Descriptor& operator=(const Descriptor&) = delete;
+  ~Descriptor() {
+    if (fd >= 0) ::close(fd);
+  }
+  int fd;
+};
+
 bool write_all(int fd, const std::string& text) {
   size_t done = 0;
   while (done < text.size()) {
@@ -309,38 +321,40 @@ std::string probe_cache_host(const std::string& probe_program) {
 std::optional<ProbeVerdict> probe_cache_lookup(const std::string& cache_file,
                                                const std::string& host, const ProbedFile& file) {
   if (cache_file.empty()) return std::nullopt;
-  const Entries entries = read_entries(cache_file);
-  const auto it = entries.find({host, file.path});
-  if (it == entries.end()) return std::nullopt;
-  const Record& r = it->second;
-  if (r.size != file.size || r.mtime_ns != file.mtime_ns || r.hash != file.hash)
+  try {
+    const Entries entries = read_entries(cache_file);
+    const auto it = entries.find({host, file.path});
+    if (it == entries.end()) return std::nullopt;
+    const Record& r = it->second;
+    if (r.size != file.size || r.mtime_ns != file.mtime_ns || r.hash != file.hash)
+      return std::nullopt;
+    return r.verdict;
+  } catch (const std::exception&) {  // out of memory: no cache, the probe runs
     return std::nullopt;
-  return r.verdict;
+  }
 }
 
-bool probe_cache_store(const std::string& cache_file, const std::string& host,
-                       const ProbedFile& file, const ProbeVerdict& verdict) {
-  if (cache_file.empty()) return false;
+namespace {
+
+bool store(const std::string& cache_file, const std::string& host, const ProbedFile& file,
+           const ProbeVerdict& verdict) {
   const fs::path target(cache_file);
   if (target.has_parent_path() && !make_folders(target.parent_path())) return false;
   // Writers take turns (the lock file is never replaced, so all of them lock the same inode);
   // readers take no lock: they read whichever whole version of the file rename() left.
   const std::string lock_path = cache_file + ".lock";
-  const int lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOCTTY, 0600);
-  if (lock_fd < 0) return false;
+  const Descriptor lock(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOCTTY, 0600));
+  if (lock.fd < 0) return false;
   bool locked = false;
   for (int attempt = 0; attempt < kLockAttempts; ++attempt) {
-    if (::flock(lock_fd, LOCK_EX | LOCK_NB) == 0) {
+    if (::flock(lock.fd, LOCK_EX | LOCK_NB) == 0) {
       locked = true;
       break;
     }
     if (errno != EWOULDBLOCK && errno != EINTR) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  if (!locked) {
-    ::close(lock_fd);
-    return false;
-  }
+  if (!locked) return false;
   Entries entries = read_entries(cache_file);
   for (auto it = entries.begin(); it != entries.end();) {
     if (!unchanged(it->first.second, it->second))
@@ -361,8 +375,19 @@ bool probe_cache_store(const std::string& cache_file, const std::string& host,
     written = written && ::rename(temp.c_str(), cache_file.c_str()) == 0;
     if (!written) ::unlink(temp.c_str());
   }
-  ::close(lock_fd);  // releases the lock
-  return written;
+  return written;  // closing the lock file releases the lock
+}
+
+}  // namespace
+
+bool probe_cache_store(const std::string& cache_file, const std::string& host,
+                       const ProbedFile& file, const ProbeVerdict& verdict) {
+  if (cache_file.empty()) return false;
+  try {
+    return store(cache_file, host, file, verdict);
+  } catch (const std::exception&) {  // out of memory: not written (the lock file is closed)
+    return false;
+  }
 }
 
 }  // namespace xsq::plugins
