@@ -40,17 +40,19 @@ std::string scratch(const std::string& name) {
   return d.string();
 }
 
-std::unique_ptr<Environment> make_env(const std::string& which) {
+// An environment by its specification (environment_registry.hpp).
+std::unique_ptr<Environment> make_env(const std::string& spec) {
+  const EnvironmentSpec s = parse_environment_spec(spec);
   Config c;
-  if (which == "grid_slip") {
-    c.set("env.grid.slip", 0.2);
-    return make_environment("grid", c);
-  }
-  if (which == "grid") return make_environment("grid", c);
-  if (which == "frozenlake_slippery") return make_environment("frozenlake", c);
+  for (const auto& [key, value] : s.values) c.set_from_string(key, value);
+  return make_environment(s.name, c);
+}
 
-  c.set("env.frozenlake.slippery", false);
-  return make_environment("frozenlake", c);
+// The specification of a parameterised case's environment, named for the test's name.
+std::string spec_of(const std::string& name) {
+  if (name == "grid_slip") return "grid:slip=0.2";
+  if (name == "frozenlake_slippery") return "frozenlake:slippery=true";
+  return name;
 }
 
 // "algorithm" or "algorithm|key=value|key=value".
@@ -142,7 +144,7 @@ TEST_P(Resume, SplitAcrossACheckpointEqualsOneRun) {
   const Case& c = GetParam();
   std::string algorithm;
   const Config cfg = config_of(c.spec, algorithm);
-  const auto env = make_env(c.env);
+  const auto env = make_env(spec_of(c.env));
   const std::string desc = describe_environment(*env);
   const SimilarityFactory factory = xsq_test::test_factory();
 
@@ -199,7 +201,7 @@ TEST(Checkpoint, CasesCoverEveryAlgorithm) {
 // Without the session, a second train() starts a new run from the seed: not a continuation
 // (why train_resume exists); train() + train_resume() in memory is one.
 TEST(Checkpoint, SecondTrainCallStartsOverResumeContinues) {
-  const auto env = make_env("frozenlake_slippery");
+  const auto env = make_env("frozenlake:slippery=true");
   auto whole = make_agent("q", *env, Config());
   const auto whole_curve = train(*whole, *env, options(80000));
   auto twice = make_agent("q", *env, Config());
@@ -226,7 +228,7 @@ TEST(Checkpoint, SecondTrainCallStartsOverResumeContinues) {
 // A cancellation between two steps leaves a session that resumes exactly; an error midway breaks
 // it.
 TEST(Checkpoint, CancelledRunResumesFailedRunDoesNot) {
-  const auto env = make_env("grid_slip");
+  const auto env = make_env("grid:slip=0.2");
   auto whole = make_agent("sarsa", *env, Config());
   train(*whole, *env, options(30000));
   auto cut = make_agent("sarsa", *env, Config());
@@ -274,7 +276,7 @@ bool refused(const std::string& bytes, const Environment& env, std::string* mess
 }  // namespace
 
 TEST(Checkpoint, EveryTruncationAndEveryBitFlipIsRefused) {
-  const auto env = make_env("frozenlake_slippery");
+  const auto env = make_env("frozenlake:slippery=true");
   const std::string good = small_checkpoint(*env);
   ASSERT_NO_THROW(decode_checkpoint(good, "checkpoint 'x.ckpt'", *env, xsq_test::test_factory()));
   size_t accepted = 0, tried = 0;
@@ -297,7 +299,7 @@ TEST(Checkpoint, EveryTruncationAndEveryBitFlipIsRefused) {
 }
 
 TEST(Checkpoint, MessagesNameWhatIsWrong) {
-  const auto env = make_env("frozenlake_slippery");
+  const auto env = make_env("frozenlake:slippery=true");
   const std::string good = small_checkpoint(*env);
   std::string m;
   ASSERT_TRUE(refused("", *env, &m));
@@ -322,7 +324,7 @@ TEST(Checkpoint, MessagesNameWhatIsWrong) {
 
 // A body that passes the checksum but whose fields are wrong is refused field by field.
 TEST(Checkpoint, BadFieldsBehindAGoodChecksumAreRefused) {
-  const auto env = make_env("frozenlake_slippery");
+  const auto env = make_env("frozenlake:slippery=true");
   const std::string good = small_checkpoint(*env);
   const auto resealed = [](std::string b) {
     const uint64_t h = fnv1a64(b.substr(0, b.size() - 8));
@@ -380,7 +382,7 @@ TEST(Checkpoint, BadFieldsBehindAGoodChecksumAreRefused) {
 }
 
 TEST(Checkpoint, AnotherEnvironmentIsRefusedNamingTheDifference) {
-  const auto slippery = make_env("frozenlake_slippery");
+  const auto slippery = make_env("frozenlake:slippery=true");
   const std::string good = small_checkpoint(*slippery);
   const auto check = [&](const Environment& env, const std::string& needle) {
     const std::string m =
@@ -390,7 +392,7 @@ TEST(Checkpoint, AnotherEnvironmentIsRefusedNamingTheDifference) {
               std::string::npos)
         << m;
   };
-  check(*make_env("frozenlake"), "its action features differ");
+  check(*make_env("frozenlake:slippery=false"), "its action features differ");
   check(*make_env("grid"), "it has 16 states and 4 actions, this one 39 and 8");
   Config big;
   big.set("env.frozenlake.map", std::string("8x8"));
@@ -459,7 +461,7 @@ TEST(Checkpoint, SimilarityHandleAndNames) {
 }
 
 TEST(Checkpoint, FilesAreReadBoundedAndWrittenAtomically) {
-  const auto env = make_env("frozenlake_slippery");
+  const auto env = make_env("frozenlake:slippery=true");
   const std::string dir = scratch("files");
   std::string m = error_of([&] { load_checkpoint(dir, *env, {}); }, ErrorCode::Io);
   EXPECT_NE(m.find("cannot open checkpoint '" + dir + "': it is a directory"), std::string::npos)

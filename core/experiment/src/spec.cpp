@@ -300,7 +300,7 @@ std::vector<std::string> serialize_spec(const RunSpec& spec) {
   add("eval_every", std::to_string(spec.eval_every));
   add("eval_episodes", std::to_string(spec.eval_episodes));
   for (const auto& s : spec.sets) add("set", s);
-  for (const auto& g : spec.grids) add("grid", g);
+  for (const auto& g : spec.grids) add("sweep", g);
   add("stable_window", std::to_string(spec.stable_window));
   add("failed_step", spec.failed_step);
   add("reference", spec.reference);
@@ -319,7 +319,8 @@ RunSpec deserialize_spec(const std::vector<std::string>& lines) {
     if (sp == std::string::npos) bad("bad specification line '" + line + "'");
     const std::string key = line.substr(0, sp);
     const std::string value = unescape(line.substr(sp + 1));
-    if (key != "set" && key != "grid" && key != "env" && key != "file" && !seen.insert(key).second)
+    if (key != "set" && key != "sweep" && key != "env" && key != "file" &&
+        !seen.insert(key).second)
       bad("specification field '" + key + "' is given twice");
     if (key == "env") {
       seen.insert(key);
@@ -341,7 +342,7 @@ RunSpec deserialize_spec(const std::vector<std::string>& lines) {
       spec.eval_episodes = static_cast<int64_t>(number(value, key));
     } else if (key == "set") {
       spec.sets.push_back(value);
-    } else if (key == "grid") {
+    } else if (key == "sweep") {
       spec.grids.push_back(value);
     } else if (key == "stable_window") {
       spec.stable_window = static_cast<size_t>(number(value, key));
