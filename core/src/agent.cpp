@@ -7,7 +7,6 @@
 #include <limits>
 #include <string>
 
-#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/checkpoint.hpp"
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
@@ -31,11 +30,6 @@ std::vector<std::pair<std::string, Value>> Agent::parameters() const {
           {"epsilon.start", epsilon_.start},
           {"epsilon.end", epsilon_.end},
           {"epsilon.steps", epsilon_.steps}};
-}
-
-bool Agent::needs_next_action() const {
-  const AlgorithmSpec* spec = find_algorithm(algorithm());
-  return spec != nullptr && spec->needs_next_action;
 }
 
 void Agent::update(const Transition& t) {

@@ -6,7 +6,7 @@
 
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 
 namespace xsq {
 
@@ -20,7 +20,7 @@ bool registry_built = false;
 
 bool register_algorithm(AlgorithmSpec spec) {
   if (registry_built) std::abort();  // a registration after main started: a programming error
-  if (!spec.keys.empty()) register_key_group(KeyGroup{spec.rank, spec.keys});
+  if (!spec.keys.empty()) register_key_group(KeyGroup{algorithm_key_rank(spec.section), spec.keys});
   registered().push_back(std::move(spec));
   return true;
 }
@@ -30,7 +30,7 @@ const std::vector<AlgorithmSpec>& algorithms() {
     registry_built = true;
     std::vector<AlgorithmSpec> v = registered();
     std::sort(v.begin(), v.end(), [](const AlgorithmSpec& a, const AlgorithmSpec& b) {
-      return a.rank != b.rank ? a.rank < b.rank : a.name < b.name;
+      return a.section != b.section ? a.section < b.section : a.name < b.name;
     });
     std::set<std::string> seen;
     for (const auto& a : v)
@@ -74,7 +74,12 @@ std::unique_ptr<Agent> make_agent(const std::string& algorithm, const Environmen
   const double gamma = cfg.checked_double("gamma");
   const AgentContext context{
       spec->name, env, cfg, similarities, alpha, gamma, epsilon_from_config(cfg)};
-  return spec->factory(context);
+  std::unique_ptr<Agent> agent = spec->factory(context);
+  if (agent->needs_next_action() != spec->needs_next_action)
+    fail(ErrorCode::Internal,
+         "algorithm '" + spec->name + "' is registered with needs_next_action " +
+             (spec->needs_next_action ? "true" : "false") + " but its agent says otherwise");
+  return agent;
 }
 
 }  // namespace xsq

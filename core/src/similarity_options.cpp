@@ -4,7 +4,7 @@
 
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 
 namespace xsq {
 

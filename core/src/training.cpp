@@ -7,21 +7,16 @@
 #include <optional>
 #include <string>
 
+#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/table_loop.hpp"
 
 namespace xsq {
 
 namespace {
 using VT = ValueType;
 
-// A deterministic environment's model as tables (Environment::deterministic): pair id s|A| + a.
-struct Tables {
-  int32_t num_actions = 0, start = 0, max_steps = 0;
-  std::vector<int32_t> next;
-  std::vector<double> reward;
-  std::vector<uint8_t> terminal;
-};
+using Tables = ModelTables;
 
 // Bounds the tables' memory (13 bytes a pair): larger environments step through Environment::step.
 constexpr int64_t kMaxTabulatedPairs = int64_t{1} << 20;
@@ -113,26 +108,27 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
   return total / episodes;
 }
 
-// What train()'s fused loop needs of an agent besides its public members.
-class TrainingAccess {
+// Makes train()'s TableLoop.
+class TableLoopAccess {
  public:
-  static void count_step(Agent& agent) { ++agent.steps_; }
-  // Agent::update without its checks, for transitions read from a model's tables (ids in range,
-  // rewards finite: tabulate() keeps no other) in the off-policy loop (no next action). Through
-  // a final class (XSQLearning) the call is direct.
-  template <class A>
-  static void update_unchecked(A& agent, const Transition& t) {
-    agent.apply(t);
-    count_step(agent);
-  }
-  // XSQLearning::apply_fixed, counted as a step when taken.
-  static bool update_fixed(XSQLearning& agent, int32_t pair, double reward, int32_t next,
-                           bool terminated) {
-    if (!agent.apply_fixed(pair, reward, next, terminated)) return false;
-    count_step(agent);
-    return true;
+  static TableLoop make(const Tables& w, TrainSession& s, int64_t steps,
+                        const TableLoop::Context& c) {
+    return TableLoop(w, s, steps, c);
   }
 };
+
+void TableLoop::after_step() {
+  TrainSession& s = s_;
+  if (eval_every_ > 0 && s.done % eval_every_ == 0) {
+    // evaluate_point over the tables: evaluation k draws from its own stream.
+    Rng rng(derive_seed(s.options.seed, 3, s.evaluations++));
+    const EvalPoint p{s.done, evaluate_greedy_tables(*c_.agent, w_, s.options.eval_episodes, rng)};
+    c_.curve->push_back(p);
+    if (*c_.on_eval && !(*c_.on_eval)(p)) stop_ = true;
+  }
+  if (progress_every_ > 0 && s.done % progress_every_ == 0 && !c_.progress->fn(s.done))
+    fail(ErrorCode::Cancelled, "training cancelled after " + std::to_string(s.done) + " steps");
+}
 
 namespace {
 
@@ -191,44 +187,16 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
   s.broken = true;  // until the steps are done: an error midway leaves it so
   try {
     if (tables && !agent.needs_next_action()) {
-      // The off-policy loop over tables.
-      const Tables& w = *tables;
-      const int32_t na = w.num_actions;
-      int32_t st = s.state, len = s.episode_steps;
-      auto* ql = dynamic_cast<QLearning*>(&agent);
-      auto* xq = dynamic_cast<XSQLearning*>(&agent);
-      for (int64_t t = 0; t < steps && !stop; ++t) {
-        // Agent::act and Agent::update without their id checks: the ids come from the tables.
-        double* q = agent.q().data();
-        const int32_t a =
-            epsilon_greedy(q + static_cast<ptrdiff_t>(st) * na, na, agent.epsilon(), explore);
-        const auto i = static_cast<size_t>(st * na + a);
-        if (ql != nullptr) {
-          // Q-learning fused, without the virtual call.
-          const int32_t next = w.next[i];
-          const double r = w.reward[i];
-          double y = r;
-          if (w.terminal[i] == 0)
-            y = r + ql->gamma() * max_value(q + static_cast<ptrdiff_t>(next) * na, na);
-          q[i] += ql->alpha() * (y - q[i]);
-          TrainingAccess::count_step(*ql);
-        } else if (xq != nullptr) {
-          // XSQ at a fixed threshold inline; its other steps through apply, a direct call.
-          if (!TrainingAccess::update_fixed(*xq, static_cast<int32_t>(i), w.reward[i], w.next[i],
-                                            w.terminal[i] != 0))
-            TrainingAccess::update_unchecked(*xq,
-                                             {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
-        } else {
-          TrainingAccess::update_unchecked(agent,
-                                           {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
-        }
-        if (w.terminal[i] != 0 || ++len >= w.max_steps) {
-          st = w.start;
-          len = 0;
-        } else {
-          st = w.next[i];
-        }
-        finish_step(st, len);
+      // The off-policy loop over tables: fused with the algorithm's update when its registration
+      // provides a hook that takes this agent, else with Agent::apply.
+      TableLoop loop =
+          TableLoopAccess::make(*tables, s, steps, {&agent, &env, &on_eval, &progress, &curve});
+      const AlgorithmSpec* spec = find_algorithm(agent.algorithm());
+      if (spec == nullptr || spec->train_tables == nullptr || !spec->train_tables(agent, loop)) {
+        const Tables& w = *tables;
+        loop.run(agent, [&](size_t i, int32_t st, int32_t a) {
+          TableLoop::apply(agent, {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+        });
       }
     } else if (!agent.needs_next_action()) {
       // Off-policy: a is chosen at the start of each step; the update does not see a'.

@@ -35,11 +35,12 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/xsq_learning.hpp"
 #include "minimal_loops.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/plugin_registry.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/core/training.hpp"
 
 namespace {

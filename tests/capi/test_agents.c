@@ -23,7 +23,7 @@
 #include "capi_check.h"
 #include "xsq/xsq.h"
 
-static const char* const kAlgorithms[] = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
+static const char* const kAlgorithms[] = {"q", "qlsmooth_act", "qlsmooth_obs", "qs", "xsq"};
 enum { kNumAlgorithms = 5 };
 
 /* ---------------------------------------------------------------------------------------------

@@ -3,8 +3,10 @@ file(GLOB XSQ_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/te
 add_executable(xsq_core_tests ${XSQ_CORE_TEST_SOURCES})
 target_link_libraries(xsq_core_tests PRIVATE xsq::core xsq::experiment GTest::gtest_main)
 target_compile_options(xsq_core_tests PRIVATE ${XSQ_WARNINGS})
-# The benchmarks' hand-written baselines (tests/bench/minimal_loops.hpp), tested for equality.
-target_include_directories(xsq_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench)
+# The benchmarks' hand-written baselines (tests/bench/minimal_loops.hpp), tested for equality, and
+# the algorithms' classes (core/src/algorithms/<name>.hpp), which the tests make directly.
+target_include_directories(xsq_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/bench
+                                                  ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_definitions(xsq_core_tests PRIVATE
   XSQ_TEST_FIXTURES="${PROJECT_SOURCE_DIR}/tests/fixtures"
   XSQ_TEST_PLUGIN_DIR="${XSQ_PLUGIN_BUILD_DIR}"

@@ -8,12 +8,16 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/qlsmooth_act.hpp"
+#include "algorithms/qlsmooth_obs.hpp"
+#include "algorithms/qs_learning.hpp"
+#include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
 #include "test_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/core/training.hpp"
 #include "xsq/core/value_iteration.hpp"
 
@@ -420,7 +424,7 @@ TEST(QlSmooth, ActionByHand) {
 TEST(MakeAgent, EveryAlgorithmByName) {
   // The shipped algorithms come first, in documentation order; every registered one (an added
   // algorithm too) must be created by name and learn.
-  const std::vector<std::string> shipped = {"q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq"};
+  const std::vector<std::string> shipped = {"q", "qlsmooth_act", "qlsmooth_obs", "qs", "xsq"};
   const std::vector<std::string> names = agent_algorithms();
   ASSERT_GE(names.size(), shipped.size());
   EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 5), shipped);
@@ -613,7 +617,7 @@ TEST(Xsq, PrefetchingWalkOfALargeTableGivesTheScalarLoopsNumbers) {
     auto seen = make_agent("xsq", w, c, xsq_test::test_factory());
     auto& px = dynamic_cast<XSQLearning&>(*plain);
     auto& sx = dynamic_cast<XSQLearning&>(*seen);
-    EXPECT_TRUE(px.propagator().prefetching());
+    EXPECT_TRUE(px.propagator()->prefetching());
     sx.set_observer([](const PropagationEvent&) {});
     Rng rng(8);
     size_t propagated = 0;
@@ -644,5 +648,5 @@ TEST(Xsq, PrefetchingWalkOfALargeTableGivesTheScalarLoopsNumbers) {
   c.set("similarity", std::string("test_inverse_distance"));
   EXPECT_FALSE(dynamic_cast<XSQLearning&>(*make_agent("xsq", small, c, xsq_test::test_factory()))
                    .propagator()
-                   .prefetching());
+                   ->prefetching());
 }

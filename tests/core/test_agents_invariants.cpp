@@ -17,7 +17,7 @@
 #include "test_agents_doubles.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/gridworld.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/core/training.hpp"
 
 using namespace xsq;

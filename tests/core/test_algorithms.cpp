@@ -18,7 +18,7 @@
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/choice.hpp"
 #include "xsq/core/gridworld.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/core/training.hpp"
 
 using namespace xsq;
@@ -48,8 +48,11 @@ TEST(AlgorithmRegistry, NamesDisplayNamesAndOrder) {
     EXPECT_FALSE(a.doc.empty()) << a.name;
     EXPECT_FALSE(a.display_name.empty()) << a.name;
     EXPECT_TRUE(static_cast<bool>(a.factory)) << a.name;
-    if (i > 0) {
-      EXPECT_LT(algorithms()[i - 1].rank, a.rank);
+    if (i > 0) {  // by section, then by name
+      const AlgorithmSpec& before = algorithms()[i - 1];
+      EXPECT_TRUE(before.section < a.section ||
+                  (before.section == a.section && before.name < a.name))
+          << before.name << " is listed before " << a.name;
     }
     for (const auto& k : a.keys) EXPECT_NE(find_key(k.key), nullptr) << k.key;
     for (const auto& k : a.shared_keys) EXPECT_NE(find_key(k), nullptr) << a.name << ": " << k;
@@ -67,7 +70,23 @@ TEST(AlgorithmRegistry, UnknownNameListsTheAlgorithms) {
   ASSERT_GE(agent_algorithms().size(), 5u);
   EXPECT_EQ(join_names(std::vector<std::string>(agent_algorithms().begin(),
                                                 agent_algorithms().begin() + 5)),
-            "q, qlsmooth_obs, qlsmooth_act, qs, xsq");
+            "q, qlsmooth_act, qlsmooth_obs, qs, xsq");
+}
+
+TEST(AlgorithmRegistry, ShippedAlgorithmsAreListedBySectionThenName) {
+  // The paper's five (in the paper's order, which is by name), the other one-step TD rules, their
+  // XSQ variants; an added algorithm (section Added) comes after them.
+  std::vector<std::string> shipped;
+  for (const AlgorithmSpec& a : algorithms())
+    if (a.section != AlgorithmSection::Added) shipped.push_back(a.name);
+  EXPECT_EQ(join_names(shipped),
+            "q, qlsmooth_act, qlsmooth_obs, qs, xsq, double_q, expected_sarsa, sarsa, "
+            "xsq_double_q, xsq_expected_sarsa, xsq_sarsa");
+  // Their keys in the same order: the paper's (the shared smooth.beta first), then the others'.
+  std::vector<std::string> keys;
+  for (const KeySpec& k : config_schema())
+    if (k.key.rfind("smooth.", 0) == 0 || k.key == "xsq.threshold") keys.push_back(k.key);
+  EXPECT_EQ(join_names(keys), "smooth.beta, smooth.delta_a, smooth.delta_s, xsq.threshold");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/double_q.hpp"
 #include "test_agents_doubles.hpp"
 #include "test_util.hpp"
 #include "xsq/core/checkpoint.hpp"
@@ -21,7 +22,6 @@
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/hash.hpp"
 #include "xsq/core/mdp_file.hpp"
-#include "xsq/core/td_agents.hpp"
 #include "xsq/core/text_file.hpp"
 #include "xsq/core/training.hpp"
 

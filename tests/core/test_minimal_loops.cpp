@@ -6,11 +6,13 @@
 #include <memory>
 #include <vector>
 
+#include "algorithms/q_learning.hpp"
+#include "algorithms/xsq_learning.hpp"
 #include "minimal_loops.hpp"
 #include "test_agents_doubles.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/gridworld.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/core/training.hpp"
 
 namespace {

@@ -10,14 +10,17 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/q_learning.hpp"
+#include "algorithms/qs_learning.hpp"
+#include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
 #include "test_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/environment.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/core/rng.hpp"
-#include "xsq/core/similarity_agents.hpp"
 #include "xsq/core/threshold.hpp"
 #include "xsq/core/training.hpp"
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "algorithms/q_learning.hpp"
 #include "test_agents_doubles.hpp"
 #include "test_util.hpp"
 #include "xsq/core/agent.hpp"

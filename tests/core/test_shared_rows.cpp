@@ -9,11 +9,12 @@
 #include <thread>
 #include <vector>
 
+#include "algorithms/qs_learning.hpp"
 #include "test_agents_doubles.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/neighbourhood.hpp"
-#include "xsq/core/similarity_agents.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/core/training.hpp"
 #include "xsq/experiment/experiment.hpp"
 

@@ -1,7 +1,8 @@
-// SARSA, Expected SARSA and Double Q-learning and their XSQ variants (td_agents.hpp): single
-// updates computed by hand (Expected SARSA with ties, Double Q with both role draws), SARSA's
-// terminal and truncated steps through the training loop, Double Q's role stream, and the `visits`
-// threshold policy through an agent. The invariants against the bases over whole runs are in
+// SARSA, Expected SARSA and Double Q-learning and their XSQ variants
+// (core/src/algorithms/sarsa.cpp, expected_sarsa.cpp, double_q.cpp): single updates computed by
+// hand (Expected SARSA with ties, Double Q with both role draws), SARSA's terminal and truncated
+// steps through the training loop, Double Q's role stream, and the `visits` threshold policy
+// through an agent. The invariants against the bases over whole runs are in
 // test_agents_invariants.cpp.
 #include <gtest/gtest.h>
 
@@ -9,12 +10,15 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/double_q.hpp"
+#include "algorithms/expected_sarsa.hpp"
+#include "algorithms/sarsa.hpp"
+#include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
 #include "test_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
-#include "xsq/core/td_agents.hpp"
 #include "xsq/core/training.hpp"
 
 using namespace xsq;
@@ -301,13 +305,13 @@ TEST(VisitsThreshold, PerPairThresholdRisesWithItsOwnVisits) {
   XSQLearning a(id_features(2), id_features(1), 0.5, 0.9, constant_epsilon(0.0), f, p);
   const std::vector<size_t> want = {1, 1, 1, 0, 0};
   for (size_t k = 0; k < want.size(); ++k) {
-    EXPECT_EQ(a.propagator().visits(0), static_cast<int64_t>(k));
+    EXPECT_EQ(a.propagator()->visits(0), static_cast<int64_t>(k));
     a.update({0, 0, 1.0, 0, true});
     EXPECT_EQ(a.last_propagated(), want[k]) << k;
   }
   // Pair 1 has its own count: its first visit propagates at delta0 again.
   a.update({1, 0, 1.0, 0, true});
   EXPECT_EQ(a.last_propagated(), 1u);
-  EXPECT_EQ(a.propagator().visits(1), 1);
-  EXPECT_EQ(a.propagator().visits(0), 5);
+  EXPECT_EQ(a.propagator()->visits(1), 1);
+  EXPECT_EQ(a.propagator()->visits(0), 5);
 }

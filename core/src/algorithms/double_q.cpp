@@ -1,10 +1,11 @@
 // Double Q-learning (van Hasselt 2010) and XSQ-Double-Q, docs/algorithms.md: two tables, the one
 // updated each step drawn from the agent's own stream; y = r + gamma * Y(s', argmax_b X(s', b));
 // X(s,a) += alpha * (y - X(s,a)); the variant then applies XSQ's propagation rule to X with that
-// y and td (td_agents.hpp).
+// y and td.
+#include "double_q.hpp"
+
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/checkpoint.hpp"
-#include "xsq/core/td_agents.hpp"
 
 namespace xsq {
 
@@ -21,37 +22,29 @@ int32_t argmax_first(const double* q, int32_t n) {
 DoubleQLearning::DoubleQLearning(int32_t num_states, int32_t num_actions, double alpha,
                                  double gamma, EpsilonSchedule epsilon, int64_t seed,
                                  std::string name, std::optional<XsqPropagator> propagator)
-    : PropagatingAgent(num_states, num_actions, alpha, gamma, epsilon),
+    : PropagatingAgent(num_states, num_actions, alpha, gamma, epsilon, std::move(propagator)),
       name_(std::move(name)),
       seed_(seed),
       roles_(derive_seed(static_cast<uint64_t>(seed), kDoubleQStream)),
       a_(QTable::Zero(num_states, num_actions)),
-      b_(QTable::Zero(num_states, num_actions)),
-      prop_(std::move(propagator)) {}
+      b_(QTable::Zero(num_states, num_actions)) {}
 
-std::vector<std::pair<std::string, Value>> DoubleQLearning::parameters() const {
-  auto p = Agent::parameters();
+void DoubleQLearning::own_parameters(std::vector<std::pair<std::string, Value>>& p) const {
   p.emplace_back("seed", seed_);
-  if (prop_) prop_->append_parameters(p);
-  return p;
 }
 
-void DoubleQLearning::save_state(StateWriter& w) const {
-  PropagatingAgent::save_state(w);
+void DoubleQLearning::save_own_state(StateWriter& w) const {
   w.table(a_);
   w.table(b_);
   w.rng(roles_);
   w.u8(last_a_ ? 1 : 0);
-  if (prop_) prop_->save_state(w);
 }
 
-void DoubleQLearning::load_state(StateReader& r) {
-  PropagatingAgent::load_state(r);
+void DoubleQLearning::load_own_state(StateReader& r) {
   r.table(a_, "double_q table A");
   r.table(b_, "double_q table B");
   r.rng(roles_, "double_q role stream");
   last_a_ = r.flag("double_q last role");
-  if (prop_) prop_->load_state(r);
 }
 
 void DoubleQLearning::apply(const Transition& t) {
@@ -84,7 +77,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/"double_q",
     /*display_name=*/"Double Q-Learning",
     /*doc=*/"Double Q-learning: a random table X of two moves toward r + gamma * Y(s', argmax X)",
-    /*rank=*/330,
+    /*section=*/AlgorithmSection::TdRules,
     /*needs_next_action=*/false,
     /*keys=*/{},
     /*shared_keys=*/{"seed"},
@@ -100,7 +93,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/"xsq_double_q",
     /*display_name=*/"XSQ-Double-Q",
     /*doc=*/"Double Q-learning, then XSQ's propagation to the table updated",
-    /*rank=*/360,
+    /*section=*/AlgorithmSection::XsqVariants,
     /*needs_next_action=*/false,
     /*keys=*/{},
     /*shared_keys=*/

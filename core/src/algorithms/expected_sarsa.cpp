@@ -1,11 +1,21 @@
 // Expected SARSA (van Seijen et al. 2009) and XSQ-Expected-SARSA, docs/algorithms.md:
 // y = r (terminated) or r + gamma * sum_b pi(b|s') Q(s',b), pi epsilon-greedy at the agent's
-// current epsilon (expected_value, td_agents.hpp); Q(s,a) += alpha * (y - Q(s,a)); the variant then
+// current epsilon (expected_value); Q(s,a) += alpha * (y - Q(s,a)); the variant then
 // applies XSQ's propagation rule with that y and td.
+#include "expected_sarsa.hpp"
+
 #include "xsq/core/algorithm_registry.hpp"
-#include "xsq/core/td_agents.hpp"
 
 namespace xsq {
+
+double expected_value(const double* q, int32_t n, double epsilon) {
+  double best = q[0], sum = 0.0;
+  for (int32_t i = 0; i < n; ++i) {
+    sum += q[i];
+    if (q[i] > best) best = q[i];
+  }
+  return epsilon * (sum / static_cast<double>(n)) + (1.0 - epsilon) * best;
+}
 
 double ExpectedSarsa::target_of(const Transition& t) const {
   if (t.terminated) return t.reward;
@@ -17,7 +27,7 @@ XSQ_REGISTER_ALGORITHM({
     /*display_name=*/"Expected SARSA",
     /*doc=*/
     "Expected SARSA: y = r + gamma * E_pi Q(s',.), pi epsilon-greedy at the current epsilon",
-    /*rank=*/320,
+    /*section=*/AlgorithmSection::TdRules,
     /*needs_next_action=*/false,
     /*keys=*/{},
     /*shared_keys=*/{},
@@ -32,7 +42,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/"xsq_expected_sarsa",
     /*display_name=*/"XSQ-Expected-SARSA",
     /*doc=*/"Expected SARSA, then XSQ's propagation with its y and td",
-    /*rank=*/350,
+    /*section=*/AlgorithmSection::XsqVariants,
     /*needs_next_action=*/false,
     /*keys=*/{},
     /*shared_keys=*/xsq_propagation_keys(),

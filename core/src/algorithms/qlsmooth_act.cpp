@@ -1,8 +1,9 @@
 // QL-Smooth Action (paper ref. [7]), docs/algorithms.md: the Q-learning update, then
 // Q(s,b) += alpha * beta * (y - Q(s,b)) for every action b != a with ||m(b) - m(a)|| <= delta_a.
+#include "qlsmooth_act.hpp"
+
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
 
 namespace xsq {
 
@@ -36,11 +37,9 @@ QLSmoothAction::QLSmoothAction(int32_t num_states, const Matrix& action_features
   }
 }
 
-std::vector<std::pair<std::string, Value>> QLSmoothAction::parameters() const {
-  auto p = Agent::parameters();
+void QLSmoothAction::own_parameters(std::vector<std::pair<std::string, Value>>& p) const {
   p.emplace_back("smooth.beta", beta_);
   p.emplace_back("smooth.delta_a", delta_);
-  return p;
 }
 
 void QLSmoothAction::apply(const Transition& t) {
@@ -65,7 +64,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/kName,
     /*display_name=*/"QL-SmoothActions",
     /*doc=*/"Q-learning, then every action within delta_a in the same state moves toward y",
-    /*rank=*/230,
+    /*section=*/AlgorithmSection::Paper,
     /*needs_next_action=*/false,
     /*keys=*/
     {

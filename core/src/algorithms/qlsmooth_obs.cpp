@@ -1,10 +1,11 @@
 // QL-Smooth Observation (paper ref. [7]), docs/algorithms.md: the Q-learning update, then
 // Q(u,a) += alpha * beta * (y - Q(u,a)) for every state u != s with ||x(u) - x(s)|| <= delta_s.
+#include "qlsmooth_obs.hpp"
+
 #include <algorithm>
 
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
 
 namespace xsq {
 
@@ -36,12 +37,10 @@ QLSmoothObservation::QLSmoothObservation(const Matrix& state_features, int32_t n
   }
 }
 
-std::vector<std::pair<std::string, Value>> QLSmoothObservation::parameters() const {
-  auto p = Agent::parameters();
+void QLSmoothObservation::own_parameters(std::vector<std::pair<std::string, Value>>& p) const {
   p.emplace_back("smooth.beta", beta_);
   p.emplace_back("smooth.delta_s", delta_);
   append_parameters(options_, p);
-  return p;
 }
 
 void QLSmoothObservation::compute(int32_t state, std::vector<int32_t>& out) {
@@ -105,7 +104,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/kName,
     /*display_name=*/"QL-SmoothObservations",
     /*doc=*/"Q-learning, then the same action in every state within delta_s moves toward y",
-    /*rank=*/220,
+    /*section=*/AlgorithmSection::Paper,
     /*needs_next_action=*/false,
     /*keys=*/
     {

@@ -1,11 +1,12 @@
 // QSLearning (paper ref. [8]), docs/algorithms.md: Q(u,b) += alpha * sigma(s,a,u,b) * (y - Q(u,b))
 // for every pair (u,b) with sigma > 0, the pair (s,a) itself (sigma = 1) included.
+#include "qs_learning.hpp"
+
 #include <Eigen/Core>
 #include <cstring>
 
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
 
 namespace xsq {
 
@@ -96,10 +97,8 @@ QSLearning::QSLearning(const Matrix& state_features, const Matrix& action_featur
   if (options.eager) rows_.build_all();
 }
 
-std::vector<std::pair<std::string, Value>> QSLearning::parameters() const {
-  auto p = Agent::parameters();
+void QSLearning::own_parameters(std::vector<std::pair<std::string, Value>>& p) const {
   append_parameters(options_, p);
-  return p;
 }
 
 void QSLearning::apply(const Transition& t) {
@@ -135,7 +134,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/kName,
     /*display_name=*/"QS-Learning",
     /*doc=*/"every pair moves toward y by alpha * sigma(s,a,u,b), a similarity plugin's value",
-    /*rank=*/250,
+    /*section=*/AlgorithmSection::Paper,
     /*needs_next_action=*/false,
     /*keys=*/{},
     /*shared_keys=*/

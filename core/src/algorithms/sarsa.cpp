@@ -1,8 +1,9 @@
 // SARSA (Rummery & Niranjan 1994) and XSQ-SARSA, docs/algorithms.md: y = r (terminated) or
 // r + gamma * Q(s', a'), a' the action taken next; Q(s,a) += alpha * (y - Q(s,a)); XSQ-SARSA then
-// applies XSQ's propagation rule with that y and td (td_agents.hpp).
+// applies XSQ's propagation rule with that y and td.
+#include "sarsa.hpp"
+
 #include "xsq/core/algorithm_registry.hpp"
-#include "xsq/core/td_agents.hpp"
 
 namespace xsq {
 
@@ -15,7 +16,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/"sarsa",
     /*display_name=*/"SARSA",
     /*doc=*/"SARSA: Q(s,a) += alpha * (r + gamma * Q(s',a') - Q(s,a)), a' the next action",
-    /*rank=*/310,
+    /*section=*/AlgorithmSection::TdRules,
     /*needs_next_action=*/true,
     /*keys=*/{},
     /*shared_keys=*/{},
@@ -30,7 +31,7 @@ XSQ_REGISTER_ALGORITHM({
     /*name=*/"xsq_sarsa",
     /*display_name=*/"XSQ-SARSA",
     /*doc=*/"SARSA, then XSQ's propagation with SARSA's y and td",
-    /*rank=*/340,
+    /*section=*/AlgorithmSection::XsqVariants,
     /*needs_next_action=*/true,
     /*keys=*/{},
     /*shared_keys=*/xsq_propagation_keys(),

@@ -1,7 +1,9 @@
 // XSQ-Learning (the paper, Section 3.3), docs/algorithms.md: the Q-learning update, then every pair
 // (u,b) != (s,a) with f(s,a,u,b) >= delta_t moves toward y by a step clipped at c, delta_t from a
 // threshold policy (threshold.hpp). The propagation rule is XsqPropagator, shared with the xsq_*
-// variants of the other one-step TD rules (td_agents.hpp).
+// variants of the other one-step TD rules (sarsa.cpp, expected_sarsa.cpp, double_q.cpp).
+#include "xsq_learning.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -12,8 +14,6 @@
 #include "xsq/core/checkpoint.hpp"
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
-#include "xsq/core/similarity_agents.hpp"
-#include "xsq/core/td_agents.hpp"
 
 namespace xsq {
 
@@ -321,32 +321,29 @@ XSQLearning::XSQLearning(const Matrix& state_features, const Matrix& action_feat
                          double gamma, EpsilonSchedule epsilon,
                          std::shared_ptr<const Similarity> similarity, const XsqParams& params,
                          NeighbourOptions options)
-    : PropagatingAgent(static_cast<int32_t>(state_features.rows()),
-                       static_cast<int32_t>(action_features.rows()), alpha, gamma, epsilon),
-      prop_(state_features, action_features, std::move(similarity), params, options) {
+    : PropagatingAgent(
+          static_cast<int32_t>(state_features.rows()), static_cast<int32_t>(action_features.rows()),
+          alpha, gamma, epsilon,
+          XsqPropagator(state_features, action_features, std::move(similarity), params, options)) {
   // When apply_fixed applies: the target rule, from the step the threshold is fixed.
-  if (prop_.params().propagation == Propagation::Target) {
-    fixed_from_ = prop_.threshold().fixed_from();
-    fixed_delta_ = prop_.threshold().fixed_delta(fixed_from_);  // 0 when never fixed
+  if (prop_->params().propagation == Propagation::Target) {
+    fixed_from_ = prop_->threshold().fixed_from();
+    fixed_delta_ = prop_->threshold().fixed_delta(fixed_from_);  // 0 when never fixed
   } else {
     fixed_from_ = std::numeric_limits<int64_t>::max();
   }
 }
 
-std::vector<std::pair<std::string, Value>> XSQLearning::parameters() const {
-  auto p = Agent::parameters();
-  prop_.append_parameters(p);
-  return p;
-}
-
-void XSQLearning::save_state(StateWriter& w) const {
-  PropagatingAgent::save_state(w);
-  prop_.save_state(w);
-}
-
-void XSQLearning::load_state(StateReader& r) {
-  PropagatingAgent::load_state(r);
-  prop_.load_state(r);
+bool XSQLearning::train_tables(Agent& agent, TableLoop& loop) {
+  XSQLearning* x = exactly<XSQLearning>(agent);
+  if (x == nullptr) return false;
+  const ModelTables& w = loop.tables();
+  loop.run(*x, [x, &w](size_t i, int32_t st, int32_t a) {
+    // At a fixed threshold inline; the other steps through apply, a direct call.
+    if (!x->apply_fixed(static_cast<int32_t>(i), w.reward[i], w.next[i], w.terminal[i] != 0))
+      x->apply({st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+  });
+  return true;
 }
 
 // The step of most runs (a fixed threshold: constant, or linear at its end; no observer; the
@@ -359,19 +356,19 @@ __attribute__((flatten)) void XSQLearning::apply(const Transition& t) {
 // Flattened: prepare, propagate and its loop are inlined into the step (they live in this file).
 __attribute__((flatten, noinline)) void XSQLearning::apply_general(const Transition& t) {
   const int32_t p = t.state * num_actions() + t.action;
-  prop_.prepare(p, steps_);
+  prop_->prepare(p, steps_);
   const double y = target(t);
   double* q = q_.data();
   const double td = y - q[p];
   q[p] += alpha_ * td;  // = QLearning::apply
-  prop_.propagate(q, num_actions(), alpha_, t, y, td, observer_);
+  prop_->propagate(q, num_actions(), alpha_, t, y, td, observer_);
 }
 
 XSQ_REGISTER_ALGORITHM({
     /*name=*/kName,
     /*display_name=*/"XSQ-Learning",
     /*doc=*/"Q-learning, then pairs with f >= delta_t move toward y, by alpha * f * |td| clipped",
-    /*rank=*/300,
+    /*section=*/AlgorithmSection::Paper,
     /*needs_next_action=*/false,
     /*keys=*/xsq_key_specs(),
     /*shared_keys=*/xsq_similarity_keys(),
@@ -382,6 +379,7 @@ XSQ_REGISTER_ALGORITHM({
       return std::make_unique<XSQLearning>(c.env.state_features(), c.env.action_features(), c.alpha,
                                            c.gamma, c.epsilon, c.similarity(), p, options);
     },
+    /*train_tables=*/&XSQLearning::train_tables,
 })
 
 }  // namespace xsq

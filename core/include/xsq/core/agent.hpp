@@ -95,9 +95,9 @@ class Agent {
   virtual ~Agent() = default;
   virtual std::string algorithm() const = 0;
   // Whether update() needs Transition::next_action (an on-policy rule); train() then chooses a'
-  // before the update. By default the AlgorithmSpec::needs_next_action of the registered
-  // algorithm of that name (false for a name that is not registered).
-  virtual bool needs_next_action() const;
+  // before the update. False unless the algorithm's class says otherwise (make_agent checks that
+  // it agrees with the registration's AlgorithmSpec::needs_next_action).
+  virtual bool needs_next_action() const { return false; }
 
   // Validates the transition (ids in range, next_action -1 or in range, finite reward:
   // Error(OutOfRange/Numeric); next_action -1 on a non-terminal step of an algorithm that needs it:
@@ -141,7 +141,7 @@ class Agent {
 
  protected:
   virtual void apply(const Transition& t) = 0;
-  friend class TrainingAccess;  // train()'s fused loop counts its steps (training.cpp)
+  friend class TableLoop;  // train()'s loop over a model's tables steps and counts (table_loop.hpp)
   QTable q_;
   double alpha_;
   double gamma_;
@@ -152,18 +152,8 @@ class Agent {
   int8_t needs_next_ = -1;  // needs_next_action(), once known
 };
 
-// Watkins' Q-learning: Q(s,a) += alpha (y - Q(s,a)). Registered as "q" (algorithms/q_learning.cpp).
-class QLearning final : public Agent {
- public:
-  using Agent::Agent;
-  std::string algorithm() const override;
-
- protected:
-  void apply(const Transition& t) override;
-};
-
-// The names make_agent() knows, in documentation order: the registered algorithms by rank
-// (algorithm_registry.hpp).
+// The names make_agent() knows, in documentation order: the registered algorithms by section, then
+// by name (algorithm_registry.hpp).
 const std::vector<std::string>& agent_algorithms();
 
 // Reads the epsilon.* keys of `cfg`, validating them against their ranges and choices (Error

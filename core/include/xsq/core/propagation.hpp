@@ -1,16 +1,17 @@
-// The similarity-based agents of docs/algorithms.md: QL-Smooth Observation and Action (paper
-// ref. [7]), QSLearning (ref. [8]) and XSQ-Learning (the paper, Section 3.3). Each is implemented
-// and registered in its own file under core/src/algorithms/ (algorithm_registry.hpp); the options
-// they share (neighbours.*, similarity) are read in core/src/similarity_options.cpp.
+// What the similarity-based agents share (docs/algorithms.md): the options of their neighbourhoods
+// and similarity, the observer of propagated updates, XSQ's propagation rule (XsqPropagator: XSQ-
+// Learning's, and the xsq_* variants' of the other one-step TD rules) and their base class,
+// PropagatingAgent, which holds the propagator's plumbing once. Each algorithm's class and its code
+// live in its own file under core/src/algorithms/ (algorithm_registry.hpp); the options are read in
+// core/src/similarity_options.cpp, the propagator's code is in algorithms/xsq_learning.cpp.
 //
 // Common rules (docs/algorithms.md): y and td are computed once per step from the table as it is
 // before the step; every pair is updated at most once per step, and each propagated update reads
 // that pair's own value from before the step. Every value a step needs from a similarity function
 // (its neighbourhood or its dense row) is obtained before the first Q value is written, so an error
 // of the similarity (Error(Numeric) for a NaN, say) leaves the table, the step count and the
-// threshold state as they were. When a step has no neighbour the code does exactly what
-// QLearning::apply does (q += alpha * (y - q)), so the invariants of docs/algorithms.md hold bit
-// for bit.
+// threshold state as they were. When a step has no neighbour the code does exactly what Q-learning
+// does (q += alpha * (y - q)), so the invariants of docs/algorithms.md hold bit for bit.
 #pragma once
 
 #include <cmath>
@@ -18,16 +19,18 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "xsq/core/agent.hpp"
-#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/neighbourhood.hpp"
 #include "xsq/core/threshold.hpp"
 
 namespace xsq {
+
+struct AgentContext;  // algorithm_registry.hpp
 
 // One propagated update (a pair other than (s, a) changed by a step), for tests and diagnostics.
 struct PropagationEvent {
@@ -69,101 +72,6 @@ void append_parameters(const NeighbourOptions& o, std::vector<std::pair<std::str
 std::shared_ptr<const Similarity> similarity_from_config(const std::string& algorithm,
                                                          const Config& cfg,
                                                          const SimilarityFactory& similarities);
-
-// An agent whose step also changes other pairs; observers see every such change.
-class PropagatingAgent : public Agent {
- public:
-  using Agent::Agent;
-  // Called for every propagated update, after the step's writes (empty: none). Costs nothing when
-  // unset.
-  void set_observer(PropagationObserver observer) { observer_ = std::move(observer); }
-
- protected:
-  PropagationObserver observer_;
-};
-
-// QL-Smooth Observation: the Q-learning update, then Q(u,a) += alpha * beta * (y - Q(u,a)) for
-// every state u != s with ||x(u) - x(s)|| <= delta_s (Euclidean, euclidean_distance()). The states
-// within delta_s of a state are found through a StateGrid and cached per state (4 bytes a
-// neighbour, within the cache budget), or scanned on every step in brute mode.
-class QLSmoothObservation final : public PropagatingAgent {
- public:
-  QLSmoothObservation(const Matrix& state_features, int32_t num_actions, double alpha, double gamma,
-                      EpsilonSchedule epsilon, double beta, double delta_s,
-                      NeighbourOptions options = {});
-  std::string algorithm() const override;
-  // States u != s within delta_s, ascending ids (through the grid, or scanned in brute mode).
-  const std::vector<int32_t>& neighbours(int32_t state);
-  double beta() const { return beta_; }
-  double delta_s() const { return delta_; }
-  const NeighbourOptions& neighbour_options() const { return options_; }
-  std::vector<std::pair<std::string, Value>> parameters() const override;
-
- protected:
-  void apply(const Transition& t) override;
-
- private:
-  void compute(int32_t state, std::vector<int32_t>& out);
-  Matrix xs_;
-  double beta_, delta_;
-  NeighbourOptions options_;
-  std::unique_ptr<StateGrid> grid_;
-  std::vector<std::vector<int32_t>> lists_;
-  std::vector<uint8_t> built_;
-  size_t cached_bytes_ = 0;
-  std::vector<int32_t> scratch_, candidates_;
-};
-
-// QL-Smooth Action: the Q-learning update, then Q(s,b) += alpha * beta * (y - Q(s,b)) for every
-// action b != a with ||m(b) - m(a)|| <= delta_a (Euclidean). The action lists are computed once.
-class QLSmoothAction final : public PropagatingAgent {
- public:
-  QLSmoothAction(int32_t num_states, const Matrix& action_features, double alpha, double gamma,
-                 EpsilonSchedule epsilon, double beta, double delta_a);
-  std::string algorithm() const override;
-  const std::vector<int32_t>& neighbours(int32_t action) const {
-    return lists_[static_cast<size_t>(action)];
-  }
-  double beta() const { return beta_; }
-  double delta_a() const { return delta_; }
-  std::vector<std::pair<std::string, Value>> parameters() const override;
-
- protected:
-  void apply(const Transition& t) override;
-
- private:
-  Matrix ms_;
-  double beta_, delta_;
-  std::vector<std::vector<int32_t>> lists_;
-  std::vector<double> dist_;  // |A| x |A| distances
-};
-
-// QSLearning: Q(u,b) += alpha * sigma(s,a,u,b) * (y - Q(u,b)) for every pair (sigma(s,a,s,a) = 1,
-// so this contains the Q-learning update; pairs with sigma = 0 are unchanged). One dense,
-// vectorised pass over the table per step with the row of similarities of (s, a) (SimilarityRows:
-// cached per visited pair within the cache budget; a row packed as |S| indices of blocks of |A|
-// values when they repeat, as on a grid, the pass then reading alpha * sigma from the agent's
-// scaled copy of the blocks; else |S||A| doubles). Both give the same table bit for bit.
-class QSLearning final : public PropagatingAgent {
- public:
-  QSLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
-             double gamma, EpsilonSchedule epsilon, std::shared_ptr<const Similarity> similarity,
-             NeighbourOptions options = {});
-  std::string algorithm() const override;
-  SimilarityRows& rows() { return rows_; }
-  const NeighbourOptions& neighbour_options() const { return options_; }
-  const Similarity& similarity() const { return *similarity_; }
-  const Similarity* similarity_used() const override { return similarity_.get(); }
-  std::vector<std::pair<std::string, Value>> parameters() const override;
-
- protected:
-  void apply(const Transition& t) override;
-
- private:
-  NeighbourOptions options_;
-  std::shared_ptr<const Similarity> similarity_;
-  SimilarityRows rows_;
-};
 
 enum class Propagation { Target, Td };
 // Parses "target" / "td"; Error(InvalidArgument) naming `key` and the choices.
@@ -291,58 +199,42 @@ class XsqPropagator {
   bool prefetch_ = false;  // index mode on a table of at least kPrefetchBytes (run)
 };
 
-// XSQ-Learning: the Q-learning update, then XSQ's propagation rule (XsqPropagator).
-// Neighbourhoods come from a PairNeighbourhoods built for the lowest threshold the policy can still
-// reach when the pair is first visited (ThresholdPolicy::lowest_from).
-class XSQLearning final : public PropagatingAgent {
+// The keys an xsq_* variant reads besides the common ones: XSQ-Learning's (xsq.*, declared with
+// it) and the similarity and neighbours.* keys.
+const std::vector<std::string>& xsq_propagation_keys();
+
+// An agent whose step also changes other pairs; observers see every such change. An algorithm that
+// applies XSQ's propagation rule after its own update (xsq, the xsq_* variants) gives its
+// propagator to this base, which then reports the propagator's keys (parameters), saves and
+// restores its state after the algorithm's own (save_state) and names its similarity.
+class PropagatingAgent : public Agent {
  public:
-  XSQLearning(const Matrix& state_features, const Matrix& action_features, double alpha,
-              double gamma, EpsilonSchedule epsilon, std::shared_ptr<const Similarity> similarity,
-              const XsqParams& params, NeighbourOptions options = {});
-  std::string algorithm() const override;
-  // Throws Error(OutOfRange) naming the key of a bad clip, iota or threshold parameter.
-  static const XsqParams& validate(const XsqParams& params) {
-    return XsqPropagator::validate(params);
+  PropagatingAgent(int32_t num_states, int32_t num_actions, double alpha, double gamma,
+                   EpsilonSchedule epsilon, std::optional<XsqPropagator> propagator = std::nullopt);
+  // Called for every propagated update, after the step's writes (empty: none). Costs nothing when
+  // unset.
+  void set_observer(PropagationObserver observer) { observer_ = std::move(observer); }
+  // XSQ's propagation rule of the agent; null for the algorithms without it.
+  const XsqPropagator* propagator() const { return prop_ ? &*prop_ : nullptr; }
+  // Agent's values, the algorithm's own (own_parameters), then the propagator's keys.
+  std::vector<std::pair<std::string, Value>> parameters() const final;
+  // Agent's state, the algorithm's own (save_own_state), then the propagator's: the td averages
+  // and the visit counts (checkpoint.hpp).
+  void save_state(StateWriter& w) const final;
+  void load_state(StateReader& r) final;
+  // The propagator's similarity, or nullptr.
+  const Similarity* similarity_used() const override {
+    return prop_ ? &prop_->similarity() : nullptr;
   }
-  const ThresholdPolicy& threshold() const { return prop_.threshold(); }
-  PairNeighbourhoods& neighbourhoods() { return prop_.neighbourhoods(); }
-  const XsqParams& params() const { return prop_.params(); }
-  const NeighbourOptions& neighbour_options() const { return prop_.neighbour_options(); }
-  const Similarity& similarity() const { return prop_.similarity(); }
-  std::vector<std::pair<std::string, Value>> parameters() const override;
-  // Number of neighbours the last step propagated to.
-  size_t last_propagated() const { return prop_.last_propagated(); }
-  const XsqPropagator& propagator() const { return prop_; }
-  void save_state(StateWriter& w) const override;
-  void load_state(StateReader& r) override;
-  const Similarity* similarity_used() const override { return &prop_.similarity(); }
 
  protected:
-  void apply(const Transition& t) override;
-  friend class TrainingAccess;  // train()'s loop steps through apply_fixed, or apply directly
-
-  // The step of a transition from (valid) pair `pair` when the threshold no longer changes
-  // (constant, or linear at its end), the rule is `target` and no observer is set, inline (apply()
-  // and train()'s loop over tables): returns false, doing nothing, in the other cases.
-  bool apply_fixed(int32_t pair, double reward, int32_t next_state, bool terminated) {
-    if (steps_ < fixed_from_ || observer_) return false;
-    prop_.prepare_fixed(pair, fixed_delta_);
-    const double y =
-        terminated ? reward : reward + gamma_ * max_value(q_.row(next_state).data(), num_actions());
-    double* q = q_.data();
-    const double td = y - q[pair];
-    q[pair] += alpha_ * td;  // = QLearning::apply
-    prop_.propagate_fixed(q, alpha_, y, td, next_state - pair / num_actions());
-    return true;
-  }
-
- private:
-  void apply_general(const Transition& t);
-  XsqPropagator prop_;
-  // apply_fixed's condition: the first step from which the threshold is fixed_delta_ for good
-  // (INT64_MAX: never, or not the target rule).
-  int64_t fixed_from_ = 0;
-  double fixed_delta_ = 0.0;
+  // The values of the algorithm's own keys (Agent::parameters), appended after Agent's.
+  virtual void own_parameters(std::vector<std::pair<std::string, Value>>& /*out*/) const {}
+  // What a future step reads besides the step count, the Q-table and the propagator's state.
+  virtual void save_own_state(StateWriter& /*w*/) const {}
+  virtual void load_own_state(StateReader& /*r*/) {}
+  PropagationObserver observer_;
+  std::optional<XsqPropagator> prop_;
 };
 
 }  // namespace xsq
