@@ -1,0 +1,35 @@
+# The worked examples of docs/adding-an-algorithm.md and docs/adding-an-environment.md, built and
+# run as written: the blocks marked "<!-- example: PATH -->" are extracted at build time
+# (extract_examples.cmake), compiled with the core into xsq_docs_examples beside
+# test_docs_examples.cpp, and run (test docs.examples).
+set(XSQ_EXAMPLE_DOCS ${PROJECT_SOURCE_DIR}/docs/adding-an-algorithm.md
+                     ${PROJECT_SOURCE_DIR}/docs/adding-an-environment.md)
+set(XSQ_EXAMPLE_DIR ${CMAKE_CURRENT_BINARY_DIR}/examples)
+# The files the pages hold, from their markers (a new marker reconfigures).
+set(XSQ_EXAMPLE_SOURCES)
+foreach(doc ${XSQ_EXAMPLE_DOCS})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${doc})
+  file(STRINGS ${doc} markers REGEX "^<!-- example: [^ ]+ -->$")
+  foreach(m ${markers})
+    string(REGEX REPLACE "^<!-- example: ([^ ]+) -->$" "\\1" path "${m}")
+    get_filename_component(name ${path} NAME)
+    list(APPEND XSQ_EXAMPLE_SOURCES ${XSQ_EXAMPLE_DIR}/${name})
+  endforeach()
+endforeach()
+string(REPLACE ";" "|" xsq_example_docs_arg "${XSQ_EXAMPLE_DOCS}")  # one argument
+add_custom_command(
+  OUTPUT ${XSQ_EXAMPLE_SOURCES}
+  COMMAND ${CMAKE_COMMAND} -DDOCS=${xsq_example_docs_arg} -DOUT=${XSQ_EXAMPLE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/extract_examples.cmake
+  DEPENDS ${XSQ_EXAMPLE_DOCS} ${CMAKE_CURRENT_SOURCE_DIR}/extract_examples.cmake
+  COMMENT "Extracting the worked examples of docs/adding-an-*.md"
+  VERBATIM)
+add_executable(xsq_docs_examples test_docs_examples.cpp ${XSQ_EXAMPLE_SOURCES})
+target_link_libraries(xsq_docs_examples PRIVATE xsq::core GTest::gtest_main)
+target_compile_options(xsq_docs_examples PRIVATE ${XSQ_WARNINGS})
+# As in tests/core, where the pages put their tests (test_util.hpp).
+target_include_directories(xsq_docs_examples PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+target_compile_definitions(xsq_docs_examples PRIVATE
+  XSQ_TEST_FIXTURES="${PROJECT_SOURCE_DIR}/tests/fixtures")
+add_test(NAME docs.examples COMMAND xsq_docs_examples)
+set_tests_properties(docs.examples PROPERTIES LABELS "core;docs")
