@@ -319,8 +319,7 @@ RunSpec deserialize_spec(const std::vector<std::string>& lines) {
     if (sp == std::string::npos) bad("bad specification line '" + line + "'");
     const std::string key = line.substr(0, sp);
     const std::string value = unescape(line.substr(sp + 1));
-    if (key != "set" && key != "sweep" && key != "env" && key != "file" &&
-        !seen.insert(key).second)
+    if (key != "set" && key != "sweep" && key != "env" && key != "file" && !seen.insert(key).second)
       bad("specification field '" + key + "' is given twice");
     if (key == "env") {
       seen.insert(key);
