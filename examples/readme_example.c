@@ -1,6 +1,4 @@
 /* The worked example of README.md ("The C API in a page"), kept compiling. */
-/* xsq_env_create_scenario is deprecated until env.grid.scenario replaces it (docs/abi.md). */
-#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 #include "xsq/xsq.h"
 
@@ -16,9 +14,10 @@ int main(void) {
   xsq_config* cfg = NULL;
   double greedy = 0.0;
   if (xsq_config_create(&cfg) != XSQ_OK ||
+      xsq_config_set_i64(cfg, "env.grid.scenario", 2) != XSQ_OK ||
       xsq_config_set_i64(cfg, "env.grid.actions", 4) != XSQ_OK ||
       xsq_config_set_f64(cfg, "alpha", 0.2) != XSQ_OK ||
-      xsq_env_create_scenario(2, cfg, &env) != XSQ_OK ||
+      xsq_env_create("grid", cfg, &env) != XSQ_OK ||
       xsq_agent_create("q", env, cfg, &agent) != XSQ_OK ||
       xsq_agent_train(agent, env, NULL, on_eval, NULL) != XSQ_OK ||
       xsq_agent_evaluate(agent, env, 21, 0, &greedy) != XSQ_OK) {

@@ -4,10 +4,6 @@
  *
  *   xsq_train_q [scenario] [seed] [steps]
  */
-/* xsq_env_create_scenario is deprecated in favour of xsq_env_create("grid", config) with
- * env.grid.scenario; until that key is in every release this program supports, it keeps the
- * older call and silences the warning. */
-#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -38,7 +34,11 @@ int main(int argc, char** argv) {
   }
 
   xsq_env* env = NULL;
-  check(xsq_env_create_scenario(scenario, NULL, &env));
+  xsq_config* world = NULL; /* scenario k: the grid world with env.grid.scenario = k */
+  check(xsq_config_create(&world));
+  check(xsq_config_set_i64(world, "env.grid.scenario", scenario));
+  check(xsq_env_create("grid", world, &env));
+  xsq_config_destroy(world);
   xsq_agent* agent = NULL;
   check(xsq_agent_create("q", env, NULL, &agent)); /* defaults: alpha 0.1, gamma 0.99, ... */
 

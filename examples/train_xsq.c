@@ -6,10 +6,6 @@
  *
  *   xsq_train_xsq [seed] [steps]
  */
-/* xsq_env_create_scenario is deprecated in favour of xsq_env_create("grid", config) with
- * env.grid.scenario; until that key is in every release this program supports, it keeps the
- * older call and silences the warning. */
-#define XSQ_NO_DEPRECATION_WARNINGS
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -54,7 +50,11 @@ int main(int argc, char** argv) {
   const int64_t steps = argc > 2 ? strtoll(argv[2], NULL, 10) : 80000;
 
   xsq_env* env = NULL;
-  check(xsq_env_create_scenario(3, NULL, &env));
+  xsq_config* world = NULL; /* scenario 3: the grid world with env.grid.scenario = 3 */
+  check(xsq_config_create(&world));
+  check(xsq_config_set_i64(world, "env.grid.scenario", 3));
+  check(xsq_env_create("grid", world, &env));
+  xsq_config_destroy(world);
   xsq_agent* agent = NULL;
   check(xsq_agent_create("xsq", env, NULL, &agent)); /* defaults: the paper's XSQ settings */
   xsq_config* options = NULL;

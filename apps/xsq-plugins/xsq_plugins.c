@@ -14,10 +14,6 @@
  * The scan reads XSQ_PLUGIN_PATH (':'-separated) when it is set, else the folder of libxsq.so and
  * the install folder. Exit status: 0 on success, 1 when the check finds a violation or a step
  * fails, 2 on bad usage. */
-/* xsq_env_create_scenario is deprecated in favour of xsq_env_create("grid", config) with
- * env.grid.scenario; until that key is in every release this program supports, it keeps the
- * older call and silences the warning. */
-#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -81,6 +77,7 @@ static int check(xsq_registry* registry, int argc, char** argv) {
   int i, positional = 0, rc = 1;
   xsq_similarity* sim = NULL;
   xsq_env* env = NULL;
+  xsq_config* world = NULL;
   xsq_status st;
   int32_t has_radius = 0;
   for (i = 0; i < argc; ++i) {
@@ -124,7 +121,10 @@ static int check(xsq_registry* registry, int argc, char** argv) {
   }
   if ((st = xsq_similarity_create(registry, name, params, &sim)) != XSQ_OK)
     return fail("create", st);
-  if ((st = xsq_env_create_scenario((int32_t)scenario, NULL, &env)) != XSQ_OK) {
+  /* The scenario: the grid world with env.grid.scenario. */
+  if ((st = xsq_config_create(&world)) != XSQ_OK ||
+      (st = xsq_config_set_i64(world, "env.grid.scenario", scenario)) != XSQ_OK ||
+      (st = xsq_env_create("grid", world, &env)) != XSQ_OK) {
     rc = fail("scenario", st);
     goto done;
   }
@@ -158,6 +158,7 @@ static int check(xsq_registry* registry, int argc, char** argv) {
   rc = 0;
 done:
   xsq_env_destroy(env);
+  xsq_config_destroy(world);
   xsq_similarity_destroy(sim);
   return rc;
 }

@@ -6,10 +6,6 @@
  *   XSQ_PLUGIN_PATH=<folder of libxsq_manhattan.so> ./custom_plugin_demo
  *
  * Exits 0 when everything worked, 1 otherwise (with libxsq's message). */
-/* xsq_env_create_scenario is deprecated in favour of xsq_env_create("grid", config) with
- * env.grid.scenario; until that key is in every release this program supports, it keeps the
- * older call and silences the warning. */
-#define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdio.h>
 
 #include "xsq/xsq.h"
@@ -80,7 +76,8 @@ int main(void) {
   printf("manhattan: radius bound R(0.8) = %.4f (%s)\n", radius, has_radius ? "declared" : "none");
 
   /* The contract check on scenario 1's features: f(p,p) = 1, symmetry, range, determinism. */
-  if ((st = xsq_env_create_scenario(1, NULL, &env)) != XSQ_OK) {
+  /* Scenario 1 is the grid world with its defaults: the built-in map at cell size 1. */
+  if ((st = xsq_env_create("grid", NULL, &env)) != XSQ_OK) {
     rc = failed("scenario 1", st);
     goto done;
   }
