@@ -17,7 +17,7 @@ import optuna
 
 import xsq.tune
 
-# The keys XSQ's speed depends on (docs/keys.md): the threshold and its schedule, the clip and the
+# The keys XSQ's speed depends on (xsq-experiment --list-keys): the threshold and its schedule, the clip and the
 # residual iota. Ranges are floats or ints by the key's type; a list is a choice.
 SPACE = {
     "xsq.threshold": ["linear", "visits"],

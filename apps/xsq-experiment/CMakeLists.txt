@@ -20,6 +20,18 @@ configure_file(plot.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/xsq-experiment-plot.py 
 configure_file(paper-figures.tsv ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/xsq-experiment-paper-figures.tsv
                COPYONLY)
 
+# docs/keys.md of the build folder: the reference of every key of this build (generated, never
+# committed, so an algorithm or environment added to the tree is listed with no other edit).
+add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/docs/keys.md
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/docs
+  COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:xsq-experiment>
+          -DOUT=${PROJECT_BINARY_DIR}/docs/keys.md -P ${CMAKE_CURRENT_SOURCE_DIR}/keys_reference.cmake
+  DEPENDS xsq-experiment ${CMAKE_CURRENT_SOURCE_DIR}/keys_reference.cmake
+  COMMENT "Writing the keys reference docs/keys.md"
+  VERBATIM)
+add_custom_target(xsq_keys_reference ALL DEPENDS ${PROJECT_BINARY_DIR}/docs/keys.md)
+install(FILES ${PROJECT_BINARY_DIR}/docs/keys.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
 install(TARGETS xsq-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES plot.py paper-figures.tsv README.md SUMMARY_SCHEMA.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)

@@ -81,6 +81,7 @@ How to run it:
   --list-algorithms     print the algorithms of this build, one a line
   --list-keys           print the configuration keys (--set, --grid) with defaults and meanings
   --list-envs           print the environments of this build with their parameters
+  --keys-reference      print the reference of every key (Markdown: keys.md of the build)
   -h, --help            this text
   --version             print the version and exit
 
@@ -165,6 +166,9 @@ Command parse(int argc, char** argv) {
       return cmd;
     } else if (arg == "--list-envs") {
       cmd.mode = Command::Mode::ListEnvs;
+      return cmd;
+    } else if (arg == "--keys-reference") {
+      cmd.mode = Command::Mode::KeysReference;
       return cmd;
     } else if (arg == "--env" || arg == "--env-file") {
       run_only();

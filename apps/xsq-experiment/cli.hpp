@@ -24,7 +24,17 @@ class UsageError : public std::runtime_error {
 using RunSpec = xsq::RunSpec;
 
 struct Command {
-  enum class Mode { Run, Merge, Status, Help, Version, ListAlgorithms, ListKeys, ListEnvs };
+  enum class Mode {
+    Run,
+    Merge,
+    Status,
+    Help,
+    Version,
+    ListAlgorithms,
+    ListKeys,
+    ListEnvs,
+    KeysReference
+  };
   Mode mode = Mode::Run;
   RunSpec spec;
   std::string out = "results";

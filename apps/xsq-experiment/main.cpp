@@ -37,6 +37,7 @@
 #include "xsq/experiment/outputs.hpp"
 #include "xsq/experiment/paper.hpp"
 #include "xsq/experiment/pool.hpp"
+#include "xsq/experiment/reference.hpp"
 #include "xsq/experiment/spec.hpp"
 #include "xsq/experiment/sweep.hpp"
 
@@ -442,6 +443,9 @@ int main(int argc, char** argv) {
                       << xsq::value_to_string(k.default_value) << "  (" << k.key << ", "
                       << xsq::value_type_name(k.type) << ") " << k.doc << "\n";
         }
+        return 0;
+      case Command::Mode::KeysReference:
+        std::cout << xsq::keys_reference_markdown();
         return 0;
       case Command::Mode::Merge:
         return merge(cmd);

@@ -11,6 +11,6 @@ target_compile_definitions(xsq_core_tests PRIVATE
   XSQ_TEST_FIXTURES="${PROJECT_SOURCE_DIR}/tests/fixtures"
   XSQ_TEST_PLUGIN_DIR="${XSQ_PLUGIN_BUILD_DIR}"
   XSQ_PAPER_FIGURES="${PROJECT_SOURCE_DIR}/apps/xsq-experiment/paper-figures.tsv"
-  XSQ_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
+)
 include(GoogleTest)
 gtest_discover_tests(xsq_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
