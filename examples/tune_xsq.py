@@ -17,8 +17,8 @@ import optuna
 
 import xsq.tune
 
-# The keys XSQ's speed depends on (xsq-experiment --list-keys): the threshold and its schedule, the clip and the
-# residual iota. Ranges are floats or ints by the key's type; a list is a choice.
+# The keys XSQ's speed depends on (xsq-experiment --list-keys): the threshold and its schedule,
+# the clip and the residual iota. Ranges are floats or ints by the key's type; a list is a choice.
 SPACE = {
     "xsq.threshold": ["linear", "visits"],
     "xsq.delta": (0.5, 0.95),
