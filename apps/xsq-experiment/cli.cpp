@@ -303,8 +303,10 @@ Command parse(int argc, char** argv) {
     reject_duplicates(ks, "--scenario");
     for (const auto k : ks) spec.environments.push_back("grid:scenario=" + std::to_string(k));
   } else if (have_cells || !map_path.empty()) {
-    deprecated(have_cells ? "--cell-size" : "--map",
-               map_path.empty() ? "--env grid:cell_size=K" : "--env grid:map=FILE[,cell_size=K]");
+    if (!map_path.empty()) deprecated("--map", "--env grid:map=FILE");
+    if (have_cells)
+      deprecated("--cell-size",
+                 map_path.empty() ? "--env grid:cell_size=K" : "--env grid:map=FILE,cell_size=K");
     const std::string map = map_path.empty() ? "" : "map=" + map_path;
     if (!have_cells) {
       spec.environments.push_back("grid:" + map);

@@ -334,7 +334,12 @@ int status(const Command& cmd) {
   for (const auto& [i, why] : corrupt) std::cout << "    shard " << i << ": " << why << "\n";
   const std::string merge_line =
       "  xsq-experiment merge --out RESULTS " + xsq::shell_word(dir) + "\n";
+  if (!st.changed_files.empty())
+    std::cout << "note: " << st.changed_files
+              << ": merge refuses these parts; run the sweep again with the file as it was, or "
+                 "every shard anew into another folder\n";
   if (missing.empty() && bad.empty()) {
+    if (!st.changed_files.empty()) return 1;
     std::cout << "every shard is done; merge them:\n" << merge_line;
     return 0;
   }

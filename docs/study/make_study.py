@@ -32,8 +32,9 @@ def load(path):
         s = json.load(f)
     cells = {}
     for r in s["runs"]:
-        cells.setdefault((r["config"], r["scenario"], r["algorithm"]), []).append(r)
-    optimum = {w["scenario"]: w["optimal_return"] for w in s["worlds"]}
+        cells.setdefault((r["config"], r["env"], r["algorithm"]), []).append(r)
+    # By environment label (summary/2), in the run's order.
+    optimum = {w["env"]: w["optimal_return"] for w in s["worlds"]}
     last_step = s["protocol"]["steps"] - s["protocol"]["steps"] % s["protocol"]["eval_every"]
     return cells, optimum, last_step, s["protocol"]
 
@@ -59,8 +60,10 @@ def main(argv):
     for arg in argv[2:]:
         label, path = arg.split("=", 1)
         cells, optimum, last_step, proto = load(path)
-        for scen in sorted(optimum):
-            title = label if len(optimum) == 1 else "%s S%d" % (label, scen)
+        for scen in proto["envs"]:
+            # The paper's scenario k (grid:scenario=k) is "Sk" in the titles.
+            title = label if len(optimum) == 1 else "%s %s" % (label,
+                                                              scen.replace("grid:scenario=", "S"))
             lines += ["## %s (optimum %g, %s steps, %d seeds)" % (title, optimum[scen],
                       format(proto["steps"], ","), len(proto["seeds"])), "",
                       "| base | " + " | ".join(v for v, _ in VARIANTS) + " |",

@@ -56,7 +56,7 @@ def algorithms(runner):
 
 
 def small_args(runner, out, extra=()):
-    return ["--algorithms", ",".join(algorithms(runner)), "--scenario", "1", "--seeds",
+    return ["--algorithms", ",".join(algorithms(runner)), "--env", "grid:scenario=1", "--seeds",
             str(SEEDS), "--steps", str(STEPS), "--eval-every", str(EVAL_EVERY), "--out", out
             ] + list(extra)
 
@@ -202,7 +202,7 @@ def test_end_to_end(runner, work):
 
 def test_threads(runner, work):
     one, two = os.path.join(work, "t1"), os.path.join(work, "t2")
-    extra = ["--scenario", "1,2", "--grid", "alpha=0.1,0.3", "--no-plot"]
+    extra = ["--env", "grid:scenario=2", "--grid", "alpha=0.1,0.3", "--no-plot"]  # and S1
     run(runner, small_args(runner, one, extra + ["--threads", "1"]))
     run(runner, small_args(runner, two, extra + ["--threads", "2"]))
     same_tree(one, two, TEXT_FILES)
@@ -214,7 +214,8 @@ def test_threads(runner, work):
     if "xsq" not in algorithms(runner):
         return
     swept, alone = os.path.join(work, "swept"), os.path.join(work, "alone")
-    base = ["--algorithms", "q,xsq", "--scenario", "1,2", "--seeds", str(SEEDS), "--steps",
+    base = ["--algorithms", "q,xsq", "--env", "grid:scenario=1", "--env", "grid:scenario=2",
+            "--seeds", str(SEEDS), "--steps",
             str(STEPS), "--eval-every", str(EVAL_EVERY), "--no-plot"]
     for threads in ("1", "2"):
         proc = run(runner, base + ["--grid", "xsq.delta=0.7,0.9", "--threads", threads, "--out",
@@ -242,7 +243,7 @@ def test_shard_merge(runner, work):
     single, parts, merged = (os.path.join(work, n) for n in ["single", "parts", "merged"])
     plot = has_matplotlib()
     # Every part of the specification must survive the trip through the part files.
-    extra = ["--scenario", "1,2", "--set", "gamma=0.95", "--grid", "alpha=0.1,0.2",
+    extra = ["--env", "grid:scenario=2", "--set", "gamma=0.95", "--grid", "alpha=0.1,0.2",
              "--stable-window", "3", "--failed-step", "budget"] + ([] if plot else ["--no-plot"])
     run(runner, small_args(runner, single, extra))
     with open(os.path.join(single, "summary.json"), encoding="utf-8") as f:
@@ -266,7 +267,7 @@ def test_shard_merge(runner, work):
     check("missing" in proc.stderr, "missing shard message: %r" % proc.stderr)
     run(runner, ["merge", "--out", bad, parts, os.path.join(parts, names[0])], expect=2)
     other = os.path.join(work, "other")
-    run(runner, small_args(runner, other, ["--scenario", "1", "--shard", "2/2", "--no-plot"]))
+    run(runner, small_args(runner, other, ["--shard", "2/2", "--no-plot"]))
     proc = run(runner, ["merge", "--out", bad, os.path.join(parts, names[0]),
                         os.path.join(other, "part-2-of-2.xsqpart")], expect=2)
     check("another experiment" in proc.stderr, "mixed parts message: %r" % proc.stderr)
@@ -326,7 +327,7 @@ def test_bad_arguments(runner, work):
     with open(a_file) as f:
         check(f.read() == "keep me\n", "--out FILE touched the file")
     # Seed ranges: "A-B" is the seeds A..B, in the order given.
-    run(runner, ["--out", out, "--algorithms", "q", "--scenario", "1", "--steps", "100",
+    run(runner, ["--out", out, "--algorithms", "q", "--env", "grid:scenario=1", "--steps", "100",
                  "--eval-every", "100", "--no-plot", "--seed-list", "7,3-5"])
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         seeds = json.load(f)["protocol"]["seeds"]
@@ -531,7 +532,7 @@ def small_parts(runner, work, name="parts", shards=2):
     parts = os.path.join(work, name)
     for i in range(1, shards + 1):
         run(runner, ["--algorithms", "q,xsq" if "xsq" in algorithms(runner) else "q",
-                     "--scenario", "1", "--seeds", "2", "--steps", "1000", "--eval-every",
+                     "--env", "grid:scenario=1", "--seeds", "2", "--steps", "1000", "--eval-every",
                      "250", "--no-plot", "--shard", "%d/%d" % (i, shards), "--out", parts])
     return parts
 
@@ -725,7 +726,7 @@ def test_read_limits(runner, work):
 
 
 def tiny_args(out, seeds, steps=200, every=100):
-    return ["--algorithms", "q", "--scenario", "1", "--seeds", str(seeds), "--steps", str(steps),
+    return ["--algorithms", "q", "--env", "grid:scenario=1", "--seeds", str(seeds), "--steps", str(steps),
             "--eval-every", str(every), "--no-plot", "--out", out]
 
 
@@ -901,7 +902,7 @@ def test_td_algorithms(runner, work):
     for name in names:
         check(name in known, "--list-algorithms does not list %s: %r" % (name, known))
     out = os.path.join(work, "out")
-    run(runner, ["--algorithms", ",".join(names), "--scenario", "1", "--seeds", "2", "--steps",
+    run(runner, ["--algorithms", ",".join(names), "--env", "grid:scenario=1", "--seeds", "2", "--steps",
                  "2000", "--eval-every", "500", "--no-plot", "--out", out])
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         summary = json.load(f)
@@ -985,7 +986,7 @@ def test_resume_status(runner, work):
             check(f.read() == original[name], "--resume did not rewrite the %s part" % needle)
     # A part of another experiment at the shard's name is refused, and left as it is.
     other = os.path.join(work, "other")
-    run(runner, ["--algorithms", algs, "--scenario", "1", "--seeds", "3", "--steps", str(STEPS),
+    run(runner, ["--algorithms", algs, "--env", "grid:scenario=1", "--seeds", "3", "--steps", str(STEPS),
                  "--eval-every", str(EVAL_EVERY), "--out", other, "--shard", "2/3"])
     with open(os.path.join(other, names[1]), "rb") as f:
         foreign = f.read()
@@ -1057,8 +1058,20 @@ def test_resume_status(runner, work):
     mparts = os.path.join(work, "moved-parts")
     run(runner, ["--map", moved, "--algorithms", "q", "--seeds", "1", "--steps", "500",
                  "--shard", "1/2", "--out", mparts])
+    run(runner, ["--env", "grid:map=" + moved, "--algorithms", "q", "--seeds", "1", "--steps",
+                 "500", "--shard", "2/2", "--out", mparts])
+    status_of(runner, mparts, 0)  # complete, the map as it was
     with open(moved, "w") as f:
         f.write("S..G\n....\n")
+    text = status_of(runner, mparts, 1)
+    check("note: file '%s' changed since the experiment was described" % moved in text
+          and "merge refuses these parts" in text and "every shard is done" not in text,
+          "status does not warn of a changed map file: %r" % text)
+    proc = run(runner, ["merge", "--no-plot", "--out", os.path.join(work, "mmerged"), mparts],
+               expect=2)
+    check("file '%s' changed since the experiment was described" % moved in proc.stderr,
+          "merge of parts whose map changed: %r" % proc.stderr)
+    os.remove(os.path.join(mparts, "part-2-of-2.xsqpart"))
     check("note: these options no longer give" in status_of(runner, mparts, 1),
           "status does not warn of a changed map file")
     # Bad uses: exit 2, a message naming the folder or the option.

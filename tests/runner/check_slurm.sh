@@ -35,7 +35,7 @@ fi
 
 # The experiment: 96 runs, about 2 s of one core per shard of 3, so that a running task can be
 # caught and cancelled; small enough for the whole test to take well under a minute on 2 cores.
-ARGS=(--algorithms q,qs,xsq --scenario 2,3 --seeds 16 --steps 80000)
+ARGS=(--algorithms q,qs,xsq --env grid:scenario=2 --env grid:scenario=3 --seeds 16 --steps 80000)
 SHARDS=3
 DEADLINE=$((SECONDS + 200)) # every wait gives up before ctest's timeout (240 s)
 

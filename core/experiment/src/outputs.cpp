@@ -475,10 +475,19 @@ std::string tables_md(const Analysis& an) {
        " learning steps per run, greedy evaluation every " + std::to_string(spec.eval_every) +
        " steps on " + std::to_string(spec.eval_episodes) + " test episodes (" +
        std::to_string(points) + " points per curve).\n\n";
+  // Each environment by its label; those of one registered environment that follow each other
+  // share its one-line doc.
   o += "Environments:";
-  for (size_t e = 0; e < S; ++e)
-    o += std::string(e ? ";" : "") + " `" + md(plan.environments[e].label) + "` (" +
-         md(find_environment(plan.environments[e].spec.name).doc) + ")";
+  for (size_t e = 0; e < S; ++e) {
+    const std::string& name = plan.environments[e].spec.name;
+    const bool same_as_before = e > 0 && plan.environments[e - 1].spec.name == name;
+    o += std::string(e == 0           ? " "
+                     : same_as_before ? ", "
+                                      : "; ") +
+         "`" + md(plan.environments[e].label) + "`";
+    if (e + 1 == S || plan.environments[e + 1].spec.name != name)
+      o += " (" + md(find_environment(name).doc) + ")";
+  }
   o += ".";
   if (!spec.sets.empty()) {
     o += " Settings (`--set`):";

@@ -491,6 +491,13 @@ ShardStatus shard_status(const std::string& dir) {
   st.why = std::move(corrupt);
   st.experiment = std::move(x);
   if (reference != nullptr) st.spec_lines = reference->spec_lines;
+  if (st.experiment) {
+    try {
+      check_file_digests(st.experiment->spec);
+    } catch (const Error& e) {
+      st.changed_files = e.what();
+    }
+  }
   return st;
 }
 

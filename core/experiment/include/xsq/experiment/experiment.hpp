@@ -1,9 +1,12 @@
-// The experiment protocol of docs/protocol.md as a library (xsq::experiment, not part of
-// libxsq.so): the plan and its job list (configuration x environment x algorithm x seed), one run
-// of a job on any registered environment, the first-stable-maximum metric and the statistics of the
-// paper's Tables 3 to 5 and of its Figure 2. spec.hpp builds a plan from a run specification,
-// paper.hpp reads the paper's figures, outputs.hpp writes the results and the shard parts. The
-// xsq-experiment runner (apps/xsq-experiment) is a command line over this library.
+// The experiment protocol of docs/protocol.md as a library (xsq::experiment; libxsq.so takes from
+// it only what its experimental tier exports, xsq/experimental.h): the plan and its job list
+// (configuration x environment x algorithm x seed), one run of a job on any registered
+// environment, the first-stable-maximum metric and the statistics of the paper's Tables 3 to 5 and
+// of its Figure 2. spec.hpp builds a plan from a run specification, paper.hpp reads the paper's
+// figures, outputs.hpp writes the results and the shard parts, pool.hpp runs the jobs on threads,
+// sweep.hpp holds the output folder, resume, status and merge, reference.hpp renders the keys
+// reference. The xsq-experiment runner (apps/xsq-experiment) parses its options and prints what
+// this library returns.
 #pragma once
 
 #include <cstddef>
@@ -206,7 +209,7 @@ struct MeanSe {
 };
 MeanSe mean_se(const std::vector<double>& values);
 
-// The statistics of one (configuration, scenario, algorithm) cell over its runs.
+// The statistics of one (configuration, environment, algorithm) cell over its runs.
 struct GroupSummary {
   size_t runs = 0;
   size_t failed = 0;  // runs whose first stable maximum is the minimum return

@@ -106,6 +106,9 @@ struct ShardStatus {
   // equals), when an intact part gives it.
   std::optional<PartExperiment> experiment;
   std::vector<std::string> spec_lines;  // that description
+  // check_file_digests' message when a file the experiment reads changed since (merge then
+  // refuses the parts); empty when none did.
+  std::string changed_files;
 };
 // Reads every part-I-of-N.xsqpart of `dir`: Error(InvalidArgument) "status: ..." for a folder
 // that is not one, holds no part, or the parts of sweeps split differently.
