@@ -14,6 +14,11 @@ foreach(doc ${XSQ_EXAMPLE_DOCS})
     string(REGEX REPLACE "^<!-- example: ([^ ]+) -->$" "\\1" path "${m}")
     get_filename_component(name ${path} NAME)
     list(APPEND XSQ_EXAMPLE_SOURCES ${XSQ_EXAMPLE_DIR}/${name})
+    # A file a contributor has added to the tree as the page shows (core/src/...) is in the core
+    # already: compiled again here it would register its algorithm or environment twice.
+    if(NOT (path MATCHES "^core/" AND EXISTS ${PROJECT_SOURCE_DIR}/${path}))
+      list(APPEND XSQ_EXAMPLE_BUILT ${XSQ_EXAMPLE_DIR}/${name})
+    endif()
   endforeach()
 endforeach()
 string(REPLACE ";" "|" xsq_example_docs_arg "${XSQ_EXAMPLE_DOCS}")  # one argument
@@ -24,7 +29,10 @@ add_custom_command(
   DEPENDS ${XSQ_EXAMPLE_DOCS} ${CMAKE_CURRENT_SOURCE_DIR}/extract_examples.cmake
   COMMENT "Extracting the worked examples of docs/adding-an-*.md"
   VERBATIM)
-add_executable(xsq_docs_examples test_docs_examples.cpp ${XSQ_EXAMPLE_SOURCES})
+add_executable(xsq_docs_examples test_docs_examples.cpp ${XSQ_EXAMPLE_BUILT})
+# Extract them all, the ones left out above included.
+add_custom_target(xsq_docs_examples_extracted DEPENDS ${XSQ_EXAMPLE_SOURCES})
+add_dependencies(xsq_docs_examples xsq_docs_examples_extracted)
 target_link_libraries(xsq_docs_examples PRIVATE xsq::core GTest::gtest_main)
 target_compile_options(xsq_docs_examples PRIVATE ${XSQ_WARNINGS})
 # As in tests/core, where the pages put their tests (test_util.hpp).
