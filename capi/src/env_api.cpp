@@ -5,6 +5,7 @@
 #include "capi_internal.hpp"
 #include "handles.hpp"
 #include "xsq/core/environment_registry.hpp"
+#include "xsq/core/gridworld.hpp"
 #include "xsq/core/mdp_file.hpp"
 #include "xsq/core/value_iteration.hpp"
 

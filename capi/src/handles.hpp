@@ -8,7 +8,6 @@
 #include "xsq/core/agent.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
-#include "xsq/core/gridworld.hpp"
 #include "xsq/core/rng.hpp"
 #include "xsq/core/training.hpp"
 
