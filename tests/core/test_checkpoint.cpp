@@ -381,6 +381,28 @@ TEST(Checkpoint, BadFieldsBehindAGoodChecksumAreRefused) {
   EXPECT_GT(loaded, 0u);
 }
 
+// An episode step count must be below the step limit: a session whose running episode has
+// already taken max_steps steps would have been truncated, so the file is refused at load.
+TEST(Checkpoint, EpisodeStepsAtTheLimitAreRefused) {
+  const auto env = make_env("frozenlake:slippery=true");
+  ASSERT_GT(env->max_steps(), 0);
+  auto a = make_agent("q", *env, Config());
+  TrainSession s;
+  train(*a, *env, options(300), {}, {}, &s);
+  const auto with_steps = [&](int32_t steps) {
+    TrainSession t = s;
+    t.episode_steps = steps;
+    return encode_checkpoint(*a, describe_environment(*env), extras_of(Config(), t));
+  };
+  const LoadedCheckpoint ok =
+      decode_checkpoint(with_steps(env->max_steps() - 1), "c", *env, xsq_test::test_factory());
+  ASSERT_TRUE(ok.extras.session.has_value());
+  EXPECT_EQ(ok.extras.session->episode_steps, env->max_steps() - 1);
+  std::string m;
+  ASSERT_TRUE(refused(with_steps(env->max_steps()), *env, &m));
+  EXPECT_NE(m.find("field 'training episode steps'"), std::string::npos) << m;
+}
+
 TEST(Checkpoint, AnotherEnvironmentIsRefusedNamingTheDifference) {
   const auto slippery = make_env("frozenlake:slippery=true");
   const std::string good = small_checkpoint(*slippery);

@@ -763,6 +763,48 @@ TEST(Parts, WriteLimitsAreReadLimits) {
   std::remove(path.c_str());
 }
 
+TEST(Parts, RunIndexBelowTotalAndDescriptionChecksumChecked) {
+  const auto seal = [](const std::string& body) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64(body)));
+    return body + "end fnv1a64 " + buf + "\n";
+  };
+  const std::string path = temp_path("sealed.xsqpart");
+  char spec_sum[32];
+  std::snprintf(spec_sum, sizeof spec_sum, "%016llx", static_cast<unsigned long long>(fnv1a64("")));
+  // Runs are numbered 0 .. total - 1: with a total of 1, run 0 is read and run 1 is refused.
+  const std::string head =
+      std::string("xsq-experiment-part 3\nshard 1 1\ntotal 1\nspec-fnv1a64 ") + spec_sum + "\n";
+  spit(path, seal(head + "run 0 1 0 0x0p+0\n"));
+  EXPECT_EQ(read_part(path).runs.size(), 1u);
+  spit(path, seal(head + "run 1 1 0 0x0p+0\n"));
+  EXPECT_NE(message_of([&] { read_part(path); }).find("line 5, field 'run': 1 is more than"),
+            std::string::npos)
+      << message_of([&] { read_part(path); });
+  // An edited description with the end checksum recomputed: the description's own checksum
+  // still tells.
+  Part part;
+  part.spec_lines = {"env grid:scenario=1", "algorithms q"};
+  part.shard = 1;
+  part.count = 1;
+  part.total_jobs = 1;
+  part.runs = {{0, {{0, -200.0}}}};
+  write_part(path, part);
+  std::string text = slurp(path);
+  ASSERT_EQ(read_part(path).spec_lines, part.spec_lines);
+  const size_t at = text.find("scenario=1");
+  ASSERT_NE(at, std::string::npos);
+  text[at + 9] = '2';
+  text = seal(text.substr(0, text.rfind("end fnv1a64 ")));
+  spit(path, text);
+  EXPECT_NE(message_of([&] {
+              read_part(path);
+            }).find("field 'spec-fnv1a64': the checksum of the experiment description"),
+            std::string::npos)
+      << message_of([&] { read_part(path); });
+  std::remove(path.c_str());
+}
+
 TEST(Parts, CurvesMustFitThePlan) {
   const ExperimentPlan plan = small_plan(1);
   const auto jobs = make_jobs(plan);
