@@ -283,6 +283,56 @@ def test_learn_matches_the_update_rule():
     assert np.array_equal(agent.q(), replay.q())
 
 
+def one_state_agent(algorithm="q"):
+    env = xsq.Env.from_callbacks([[0.0]], [[0.0]], lambda r: 0, lambda s, a, r: (0, 1.0, False),
+                                 max_steps=50)
+    return xsq.Agent(algorithm, env, {"alpha": 1.0, "gamma": 0.5})
+
+
+def test_learn_bootstraps_through_a_truncation():
+    # A truncation is not a terminal state: the update still bootstraps from the next state.
+    # One state, one action, reward 1, every step truncated; alpha 1, gamma 0.5: Q = 1 after
+    # the first step, 1 + 0.5 * 1 = 1.5 after the second (1.0 if truncated were terminated).
+    class Truncating:
+        def reset(self, seed=None):
+            return 0, {}
+
+        def step(self, a):
+            assert a == 0
+            return 0, 1.0, False, True, {}
+
+    for algorithm in ("q", "sarsa"):  # the off-policy and the on-policy loops
+        agent = one_state_agent(algorithm)
+        agent.learn(Truncating(), 2)
+        assert agent.q_value(0, 0) == 1.5, algorithm
+
+
+def test_learn_gives_each_evaluation_its_own_seed():
+    # Evaluation k's first reset is seeded from (seed, k): four evaluations, four seeds. The one
+    # step's reward is derived from the seed the evaluation environment was reset with.
+    class SeedReward:
+        def __init__(self):
+            self.seed = None
+
+        def reset(self, seed=None):
+            if seed is not None:
+                self.seed = seed
+            return 0, {}
+
+        def step(self, a):
+            return 0, float(self.seed % 1000003), True, False, {}
+
+    class Plain(SeedReward):
+        def step(self, a):
+            return 0, 0.0, False, False, {}
+
+    agent = one_state_agent()
+    ev = SeedReward()
+    curve = agent.learn(Plain(), 3, eval_env=ev, eval_every=1, eval_episodes=1, seed=7)
+    assert list(curve[:, 0]) == [0, 1, 2, 3]
+    assert len(set(curve[:, 1])) == 4, curve
+
+
 def test_learn_errors():
     agent = corridor_agent()
 
