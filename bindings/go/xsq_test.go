@@ -837,3 +837,20 @@ func TestGoroutinesTrainAsTheyDoAlone(t *testing.T) {
 		t.Fatalf("%d errors carried another goroutine's message", wrong)
 	}
 }
+
+func TestEnvStepReportsTruncation(t *testing.T) {
+	// The corridor's limit is 20 steps: walking into the wall 20 times never terminates, and
+	// the 20th step is a truncation, reported as truncated and not as terminated.
+	env := (&corridor{n: 5}).env(t)
+	defer env.Close()
+	must(t, env.Seed(0))
+	_, err := env.Reset()
+	must(t, err)
+	for i := 1; i <= 20; i++ {
+		st, err := env.Step(0)
+		must(t, err)
+		if st.State != 0 || st.Reward != -1 || st.Terminated || st.Truncated != (i == 20) {
+			t.Fatal(i, st)
+		}
+	}
+}
