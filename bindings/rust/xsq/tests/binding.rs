@@ -479,3 +479,34 @@ fn checkpoints_resume_the_run_bit_for_bit() {
     assert_eq!(first.save("a\0b").unwrap_err().status, Status::INVALID_ARGUMENT);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn update_next_without_a_next_action_is_not_action_zero() {
+    // SARSA needs the next action on a non-terminal update: None is "not given" (-1 across the
+    // ABI) and is refused; Some(0) is a real action and is accepted.
+    let env = Env::scenario(1, None).unwrap();
+    let mut agent = Agent::new("sarsa", &env, None).unwrap();
+    let e = agent.update_next(0, 0, -1.0, 1, false, None, false).unwrap_err();
+    assert_eq!(e.status, Status::INVALID_ARGUMENT, "{}", e);
+    assert_eq!(agent.q_table().unwrap()[0], 0.0, "a refused update leaves the table as it was");
+    agent.update_next(0, 0, -1.0, 1, false, Some(0), true).unwrap();
+    assert_ne!(agent.q_table().unwrap()[0], 0.0);
+    agent.update_next(0, 1, -1.0, 1, true, None, false).unwrap(); // terminal: none needed
+}
+
+#[test]
+fn seeds_keep_all_64_bits() {
+    // With epsilon 1 every action is a draw of the agent's stream: seeds 0 and 2^32 (equal in
+    // their low 32 bits) must give different sequences, and the same seed the same sequence.
+    let env = Env::scenario(1, None).unwrap();
+    let mut c = Config::new().unwrap();
+    c.set("epsilon.schedule", "constant").unwrap();
+    c.set("epsilon.start", 1.0).unwrap();
+    let actions = |seed: u64| -> Vec<i32> {
+        let mut agent = Agent::new("q", &env, Some(&c)).unwrap();
+        agent.seed(seed).unwrap();
+        (0..32).map(|_| agent.act(0).unwrap()).collect()
+    };
+    assert_eq!(actions(1 << 32), actions(1 << 32));
+    assert_ne!(actions(0), actions(1 << 32));
+}
