@@ -22,6 +22,11 @@ if(XSQ_BUILD_TESTS)
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(go.binding PROPERTIES LABELS go ENVIRONMENT
     "XSQ_PLUGIN_DIR=${XSQ_PLUGIN_BUILD_DIR};XSQ_EXPORTED_SYMBOLS=${PROJECT_SOURCE_DIR}/tests/capi/exported_symbols.txt")
+  # The conformance suite's Go driver (tests/conformance/README.md; also run by go.binding).
+  add_test(NAME conformance.go COMMAND ${XSQ_GO_TESTS} -test.count=1 -test.v
+           -test.run ^TestConformance$ WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(conformance.go PROPERTIES LABELS "conformance;go" ENVIRONMENT
+    "XSQ_CONFORMANCE=${PROJECT_SOURCE_DIR}/tests/conformance/scenarios.txt")
   add_test(NAME go.vet COMMAND ${xsq_go_env} vet ./...
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(go.vet PROPERTIES LABELS go)

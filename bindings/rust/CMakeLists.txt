@@ -31,6 +31,12 @@ if(XSQ_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -E env XSQ_PLUGIN_DIR=${XSQ_PLUGIN_BUILD_DIR}
             ${xsq_cargo} test ${xsq_cargo_args} -p xsq)
   set_tests_properties(rust.header rust.binding PROPERTIES LABELS rust RESOURCE_LOCK cargo)
+  # The conformance suite's Rust driver (tests/conformance/README.md; also run by rust.binding).
+  add_test(NAME conformance.rust
+    COMMAND ${CMAKE_COMMAND} -E env
+            XSQ_CONFORMANCE=${PROJECT_SOURCE_DIR}/tests/conformance/scenarios.txt
+            ${xsq_cargo} test ${xsq_cargo_args} -p xsq --test conformance -- --nocapture)
+  set_tests_properties(conformance.rust PROPERTIES LABELS "conformance;rust" RESOURCE_LOCK cargo)
   if(XSQ_BUILD_EXAMPLES)  # examples/train_xsq.c is the reference
     add_test(NAME rust.same_as_c
       COMMAND ${CMAKE_COMMAND} -DREFERENCE=$<TARGET_FILE:xsq_train_xsq>
