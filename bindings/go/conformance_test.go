@@ -74,6 +74,7 @@ type conformanceWorld struct {
 	agent *Agent
 	state int
 	ckpt  string
+	base  string // the description's folder, for relative paths
 }
 
 func (w *conformanceWorld) close() {
@@ -246,6 +247,9 @@ func (w *conformanceWorld) run(c string, t []string) ([]string, error) {
 		path := w.ckpt
 		if c == "load" {
 			path = t[0]
+			if !filepath.IsAbs(path) {
+				path = filepath.Join(w.base, path)
+			}
 		} else {
 			defer os.Remove(path)
 			if err := w.agent.Save(path); err != nil {
@@ -297,7 +301,7 @@ func TestConformance(t *testing.T) {
 	f, err := os.Open(path)
 	must(t, err)
 	defer f.Close()
-	w := &conformanceWorld{ckpt: filepath.Join(t.TempDir(), "agent.ckpt")}
+	w := &conformanceWorld{ckpt: filepath.Join(t.TempDir(), "agent.ckpt"), base: filepath.Dir(path)}
 	defer w.close()
 	scenario, scenarios, commands, failures := "(none)", 0, 0, 0
 	in := bufio.NewScanner(f)

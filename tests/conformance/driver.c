@@ -51,6 +51,7 @@ typedef struct {
   int32_t corridor_n; /* the corridor's length, when env is the corridor */
   char result[RESULT_BYTES];
   char ckpt[256];
+  char base[4096]; /* the description's folder, for relative paths */
 } World;
 
 static void clear(World* w) {
@@ -258,7 +259,9 @@ static int run(World* w, char** t, int n) {
     remove(w->ckpt);
   } else if (strcmp(c, "load") == 0 && n == 2) {
     xsq_agent* back = NULL;
-    st = xsq_agent_load(t[1], w->env, &back);
+    char path[8192];
+    snprintf(path, sizeof path, "%s%s", t[1][0] == '/' ? "" : w->base, t[1]);
+    st = xsq_agent_load(path, w->env, &back);
     if (st == XSQ_OK) {
       xsq_agent_destroy(w->agent);
       w->agent = back;
@@ -332,6 +335,8 @@ int main(int argc, char** argv) {
   memset(&w, 0, sizeof w);
   snprintf(w.ckpt, sizeof w.ckpt, "%s/xsq_conformance_c_%ld.ckpt",
            getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp", (long)getpid());
+  const char* slash = strrchr(argv[2], '/');
+  if (slash != NULL) snprintf(w.base, sizeof w.base, "%.*s/", (int)(slash - argv[2]), argv[2]);
   char line[RESULT_BYTES], scenario[256] = "(none)";
   int lineno = 0, failures = 0, commands = 0, scenarios = 0;
   while (fgets(line, sizeof line, in) != NULL) {

@@ -51,10 +51,11 @@ def fnv1a64(data):
 
 
 class World:
-    def __init__(self, ckpt):
+    def __init__(self, ckpt, base):
         self.env = self.agent = None
         self.state = 0
         self.ckpt = ckpt
+        self.base = base  # the description's folder, for relative paths
 
     def corridor(self, n, max_steps):
         # The corridor of README.md: a draw that is a multiple of 5 leaves the state as it is.
@@ -132,7 +133,7 @@ class World:
                     os.remove(self.ckpt)
             return []
         if c == "load":
-            self.agent = xsq.Agent.load(t[0], self.env)
+            self.agent = xsq.Agent.load(os.path.join(self.base, t[0]), self.env)
             return []
         raise SyntaxError("unknown command %r" % c)
 
@@ -157,14 +158,14 @@ def main(path):
     failures = commands = scenarios = 0
     scenario = "(none)"
     with tempfile.TemporaryDirectory() as tmp:
-        world = World(os.path.join(tmp, "agent.ckpt"))
+        world = World(os.path.join(tmp, "agent.ckpt"), os.path.dirname(os.path.abspath(path)))
         with open(path) as f:
             for lineno, line in enumerate(f, 1):
                 line = line.strip()
                 if not line or line.startswith("#"):
                     continue
                 if line.startswith("scenario "):
-                    world = World(world.ckpt)
+                    world = World(world.ckpt, world.base)
                     scenario = line[len("scenario "):]
                     scenarios += 1
                     continue

@@ -88,6 +88,7 @@ struct World {
     agent: Option<Agent>,
     state: i32,
     ckpt: PathBuf,
+    base: PathBuf, // the description's folder, for relative paths
 }
 
 impl World {
@@ -206,7 +207,7 @@ impl World {
                 Ok(out)
             }
             "save_load" | "load" => {
-                let path = if c == "load" { PathBuf::from(t[0]) } else { self.ckpt.clone() };
+                let path = if c == "load" { self.base.join(t[0]) } else { self.ckpt.clone() };
                 if c == "save_load" {
                     let saved = self.agent()?.save(&path);
                     if saved.is_err() {
@@ -249,7 +250,8 @@ fn conformance_scenarios() {
     });
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {}", path.display(), e));
     let ckpt = std::env::temp_dir().join(format!("xsq_conformance_rust_{}.ckpt", std::process::id()));
-    let mut world = World { ckpt: ckpt.clone(), ..World::default() };
+    let base = path.parent().map(PathBuf::from).unwrap_or_default();
+    let mut world = World { ckpt: ckpt.clone(), base: base.clone(), ..World::default() };
     let (mut scenario, mut scenarios, mut commands, mut failures) = (String::from("(none)"), 0, 0, vec![]);
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -257,7 +259,7 @@ fn conformance_scenarios() {
             continue;
         }
         if let Some(name) = line.strip_prefix("scenario ") {
-            world = World { ckpt: ckpt.clone(), ..World::default() };
+            world = World { ckpt: ckpt.clone(), base: base.clone(), ..World::default() };
             scenario = name.to_string();
             scenarios += 1;
             continue;
