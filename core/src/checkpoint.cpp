@@ -151,6 +151,7 @@ constexpr size_t kHeaderBytes = 8 + 4 + 4 + 8;
 constexpr size_t kTrailerBytes = 8;
 constexpr size_t kMaxStringBytes = size_t{1} << 20;
 constexpr uint32_t kMaxConfigKeys = 4096;
+constexpr uint32_t kMaxEnvStateValues = 64;
 
 struct EnvDescription {
   int32_t num_states = 0, num_actions = 0, max_steps = 0;
@@ -367,9 +368,20 @@ void write_session(StateWriter& w, const std::optional<TrainSession>& session) {
   w.i32(s.state);
   w.i32(s.episode_steps);
   w.i32(s.next_action);
+  // Version 2 only: a stateful environment's continuous state (a version-1 file has none).
+  if (!s.env_state.empty()) {
+    w.u32(static_cast<uint32_t>(s.env_state.size()));
+    w.doubles(s.env_state.data(), s.env_state.size());
+  }
 }
 
-std::optional<TrainSession> read_session(StateReader& r, const Environment& env) {
+// The format version of a checkpoint of `session`: 2 when it carries a stateful environment's
+// continuous state, else 1 (the files of every stateless environment stay version 1).
+uint32_t version_for(const std::optional<TrainSession>& session) {
+  return session && !session->broken && !session->env_state.empty() ? 2 : 1;
+}
+
+std::optional<TrainSession> read_session(StateReader& r, const Environment& env, uint32_t version) {
   if (!r.flag("training present")) return std::nullopt;
   constexpr int64_t kMax = std::numeric_limits<int64_t>::max();
   TrainSession s;
@@ -387,6 +399,26 @@ std::optional<TrainSession> read_session(StateReader& r, const Environment& env)
       env.max_steps() > 0 ? env.max_steps() - 1 : std::numeric_limits<int32_t>::max();
   s.episode_steps = static_cast<int32_t>(r.i32_in("training episode steps", 0, last));
   s.next_action = static_cast<int32_t>(r.i32_in("training next action", -1, env.num_actions() - 1));
+  if (version >= 2) {
+    const uint32_t n = r.u32("training environment state");
+    if (n == 0 || n > kMaxEnvStateValues)
+      r.bad("training environment state",
+            std::to_string(n) + " values, not in [1, " + std::to_string(kMaxEnvStateValues) + "]");
+    s.env_state.resize(n);
+    for (double& v : s.env_state) v = r.finite("training environment state");
+  }
+  // The episode's continuous state must be one this environment can resume (a stateful one needs
+  // it, with its count and in the saved state id; a stateless one has none).
+  try {
+    if (env.stateful())
+      env.clone()->load_state(s.state, s.env_state);
+    else if (!s.env_state.empty())
+      fail(ErrorCode::InvalidArgument, std::to_string(s.env_state.size()) +
+                                           " values for an environment that keeps no episode "
+                                           "state");
+  } catch (const Error& e) {
+    r.bad("training environment state", e.what());
+  }
   return s;
 }
 
@@ -424,7 +456,7 @@ std::string encode_checkpoint(const Agent& agent, const std::string& env_descrip
                               const CheckpointExtras& extras) {
   StateWriter w;
   w.bytes().append(kCheckpointMagic, sizeof kCheckpointMagic);
-  w.u32(kCheckpointVersion);
+  w.u32(version_for(extras.session));
   w.u32(0);
   w.u64(0);  // the body's length, below
   w.bytes() += env_description;
@@ -468,10 +500,10 @@ LoadedCheckpoint decode_checkpoint(const std::string& bytes, const std::string& 
            std::to_string(kHeaderBytes));
   StateReader header(bytes.data() + magic.size(), kHeaderBytes - magic.size(), name);
   const uint32_t version = header.u32("version");
-  if (version != kCheckpointVersion)
+  if (version < 1 || version > kCheckpointVersion)
     refuse("checkpoint format version " + std::to_string(version) +
-           " is not read by this libxsq (it reads version " + std::to_string(kCheckpointVersion) +
-           ")");
+           " is not read by this libxsq (it reads versions 1 to " +
+           std::to_string(kCheckpointVersion) + ")");
   const uint32_t flags = header.u32("flags");
   if (flags != 0) refuse("unknown flags " + std::to_string(flags) + " (this libxsq writes 0)");
   const uint64_t body = header.u64("length");
@@ -520,7 +552,7 @@ LoadedCheckpoint decode_checkpoint(const std::string& bytes, const std::string& 
                                          similarity + "', the one given or resolved now is '" +
                                          now + "'");
   out.agent->load_state(r);
-  out.extras.session = read_session(r, env);
+  out.extras.session = read_session(r, env, version);
   if (r.remaining() != 0)
     r.bad("end", std::to_string(r.remaining()) + " bytes left after the last field");
   out.extras.config = std::move(cfg);

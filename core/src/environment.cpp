@@ -42,6 +42,17 @@ std::optional<double> Environment::failure_return() const {
   return lowest * max_steps();
 }
 
+std::unique_ptr<Environment> Environment::clone() const {
+  fail(ErrorCode::State, "this environment cannot be cloned (it is not stateful: share it)");
+}
+
+void Environment::load_state(int32_t /*state*/, const std::vector<double>& values) {
+  if (!values.empty())
+    fail(ErrorCode::InvalidArgument,
+         "environment state: " + std::to_string(values.size()) +
+             " values given to an environment that keeps no episode state (0 expected)");
+}
+
 CallbackEnvironment::CallbackEnvironment(Matrix state_features, Matrix action_features,
                                          int32_t max_steps, ResetFn reset, StepFn step)
     : xs_(std::move(state_features)),

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -93,9 +94,13 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
   if (env.max_steps() <= 0)
     fail(ErrorCode::InvalidArgument,
          "greedy evaluation needs an environment with max_steps > 0 (a greedy policy may loop)");
+  // A stateful environment's own episode (a training episode, a C handle's) is left untouched:
+  // the test episodes run on a clone.
+  const std::unique_ptr<Environment> copy = env.stateful() ? env.clone() : nullptr;
+  Environment& world = copy ? *copy : env;
   double total = 0.0;
   for (int32_t e = 0; e < episodes; ++e) {
-    Episode ep(env);
+    Episode ep(world);
     int32_t s = ep.reset(rng);
     double ret = 0.0;
     while (ep.active()) {
@@ -161,8 +166,16 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
                            const Progress& progress, std::vector<EvalPoint> curve) {
   const int64_t every = progress.fn ? progress.every : 0;
   const int64_t eval_every = s.options.eval_every;
-  Episode ep(env);
+  // A stateful environment runs the training episode on a clone holding the session's
+  // continuous state (the caller's object and the evaluations' clones stay apart from it).
+  const std::unique_ptr<Environment> own = env.stateful() ? env.clone() : nullptr;
+  if (own) own->load_state(s.state, s.env_state);
+  Episode ep(own ? *own : env);
   ep.resume(s.state, s.episode_steps, "the training episode's");
+  // The session keeps the continuous state of the episode after its last completed step.
+  const auto keep_state = [&] {
+    if (own) s.env_state = own->save_state();
+  };
   bool stop = false;
   // After a step, in state `state` `episode_steps` into its episode: the session is current
   // again; then the evaluation and the progress callback, which may cancel between two steps.
@@ -235,9 +248,13 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
     }
   } catch (const Error& e) {
     // A cancellation comes after a completed step: the session is whole.
-    if (e.code() == ErrorCode::Cancelled) s.broken = false;
+    if (e.code() == ErrorCode::Cancelled) {
+      keep_state();
+      s.broken = false;
+    }
     throw;
   }
+  keep_state();
   s.broken = false;
   return curve;
 }
@@ -268,9 +285,13 @@ std::vector<EvalPoint> train(Agent& agent, Environment& env, const TrainOptions&
     curve.push_back(p);
     if (on_eval && !on_eval(p)) stop = true;
   }
-  Episode ep(env);
+  // The first training episode (on a clone for a stateful environment, whose continuous state the
+  // session keeps).
+  const std::unique_ptr<Environment> own = env.stateful() ? env.clone() : nullptr;
+  Episode ep(own ? *own : env);
   s.state = ep.reset(s.dynamics);
   s.episode_steps = 0;
+  s.env_state = own ? own->save_state() : std::vector<double>();
   s.broken = false;
   if (stop) return curve;
   return run(agent, env, tables, s, options.steps, on_eval, progress, std::move(curve));

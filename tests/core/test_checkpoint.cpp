@@ -310,10 +310,10 @@ TEST(Checkpoint, MessagesNameWhatIsWrong) {
   EXPECT_NE(m.find("the header has 24"), std::string::npos) << m;
   ASSERT_TRUE(refused(good.substr(0, good.size() - 1), *env, &m));
   EXPECT_NE(m.find("truncated"), std::string::npos) << m;
-  std::string v2 = good;
-  v2[8] = 2;
-  ASSERT_TRUE(refused(v2, *env, &m));
-  EXPECT_NE(m.find("format version 2 is not read by this libxsq (it reads version 1)"),
+  std::string v3 = good;
+  v3[8] = 3;
+  ASSERT_TRUE(refused(v3, *env, &m));
+  EXPECT_NE(m.find("format version 3 is not read by this libxsq (it reads versions 1 to 2)"),
             std::string::npos)
       << m;
   std::string flipped = good;

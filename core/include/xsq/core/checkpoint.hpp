@@ -3,7 +3,7 @@
 //
 // File layout (every integer little-endian, doubles as their IEEE-754 bits):
 //   magic    8 bytes  "\x89XSQCKPT"
-//   version  u32      kCheckpointVersion
+//   version  u32      1, or 2 when the training section ends with an environment state (below)
 //   flags    u32      0 (reserved)
 //   length   u64      bytes of the body
 //   body     length bytes (below)
@@ -23,7 +23,10 @@
 //   training     present u8; then the loop's TrainSession: train.steps i64, train.eval_every i64,
 //                train.eval_episodes i32, train.eval_at_start u8, train.seed u64, the exploration
 //                and dynamics streams (4 x u64 each), steps done i64, evaluations u64, episode
-//                state i32 and steps i32, next action i32
+//                state i32 and steps i32, next action i32; version 2 only: the continuous state
+//                of a stateful environment's episode (Environment::save_state: count u32, 1 to
+//                64, then the doubles), which must load into the environment given
+//                (load_state: the count, finite values, the saved state id)
 // Strings are a u32 length and the bytes. Reading checks everything: the magic, the version, the
 // length against the file's size, the checksum, then every field (ranges, finite values, the
 // environment against the one given); the first fault is an error naming the file and the field.
@@ -45,7 +48,9 @@
 
 namespace xsq {
 
-inline constexpr uint32_t kCheckpointVersion = 1;
+// The newest format version read and written (a checkpoint without a stateful environment's state
+// is written as version 1, which every libxsq reads).
+inline constexpr uint32_t kCheckpointVersion = 2;
 inline constexpr char kCheckpointMagic[8] = {'\x89', 'X', 'S', 'Q', 'C', 'K', 'P', 'T'};
 // The largest checkpoint written or read: 1 GiB.
 inline constexpr size_t kCheckpointMaxBytes = size_t{1} << 30;

@@ -2,6 +2,13 @@
 // episode state, so the training loop and the greedy evaluation can share one environment object.
 // The episode bookkeeping (current state, step count, truncation) lives in Episode.
 //
+// The one exception is a stateful environment (stateful() true: the classic-control tasks of
+// docs/environments-control.md), whose observed state id is a discretisation of a continuous state
+// it keeps for its current episode: reset() sets that state, step() advances it (and refuses a
+// state id that is not its episode's). Whoever runs an episode beside another one gives each its
+// own clone() (train() and evaluate_greedy() do: they never step the caller's object), and
+// save_state()/load_state() carry the continuous state across (a checkpointed training loop).
+//
 // An environment may also expose its exact model (FiniteModel: the outcome distribution of every
 // (state, action) and the start distribution), which value iteration (value_iteration.hpp) solves.
 // Environments are created by name from a configuration through the registry
@@ -109,6 +116,25 @@ class Environment {
   // k x k times (k = its rows over these rows), the start marked once. The grid world gives its
   // base map; empty (the default) when layout() is drawn as it is.
   virtual std::vector<std::string> base_layout() const { return {}; }
+  // A documented "solved" return of the task (Gymnasium's reward threshold: MountainCar -110,
+  // CartPole 475, ...), which the runner shows as its reference row when there is no exact model
+  // to solve. None (the default) when the environment has none.
+  virtual std::optional<double> reference_return() const { return std::nullopt; }
+
+  // Stateful environments (see the top of this file). False by default: the environment keeps no
+  // episode state and one object serves every episode.
+  virtual bool stateful() const { return false; }
+  // A copy with the same configuration and the same current episode state, independent from then
+  // on. Every stateful environment provides it; the default is Error(State) "this environment
+  // cannot be cloned" (a stateless one needs none).
+  virtual std::unique_ptr<Environment> clone() const;
+  // The continuous state of the current episode (empty for a stateless environment or before the
+  // first reset), bit-exact: load_state(id, save_state()) on a clone resumes the same episode.
+  virtual std::vector<double> save_state() const { return {}; }
+  // Makes `values` (a save_state()) the current episode's state, whose observed id must be
+  // `state`. Errors name what is wrong: the count, a value that is not finite, an id that does not
+  // match (Error(InvalidArgument)). The default accepts only an empty `values`.
+  virtual void load_state(int32_t state, const std::vector<double>& values);
 };
 
 // An MDP given by callbacks. The callbacks may throw xsq::Error; results are validated (a state

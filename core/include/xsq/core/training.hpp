@@ -40,7 +40,8 @@ struct Progress {
   std::function<bool(int64_t)> fn;
 };
 
-// Mean return of `episodes` greedy episodes (ties broken at random, with `rng`).
+// Mean return of `episodes` greedy episodes (ties broken at random, with `rng`); on a clone of a
+// stateful environment (Environment::stateful), whose own episode it leaves as it was.
 double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, Rng& rng);
 
 // The state of the training loop between two of its steps: what train_resume() needs to go on
@@ -57,6 +58,10 @@ struct TrainSession {
   int32_t episode_steps = 0;
   // On-policy (SARSA order): the action already chosen for the next step, -1 when none.
   int32_t next_action = -1;
+  // A stateful environment's continuous state of the running episode (Environment::save_state);
+  // empty for the others. The loop steps a clone of the environment holding it, so the caller's
+  // environment object is never stepped by train() or train_resume().
+  std::vector<double> env_state;
   // A step failed midway (an error of the environment, the similarity or an id): the streams may
   // have moved without the agent learning, so train_resume refuses to go on.
   bool broken = false;
