@@ -176,6 +176,16 @@ def run_curves(summary):
     return out
 
 
+def line_of(world):
+    """The dashed line of a world: (value, label), the optimum, or the reference return where
+    there is no optimum (summary.json files older than reference_return have none); None."""
+    if world["optimal_return"] is not None:
+        return world["optimal_return"], "optimum"
+    if world.get("reference_return") is not None:
+        return world["reference_return"], "reference"
+    return None
+
+
 def plot_curves(plt, summary, out_dir):
     from matplotlib.ticker import FuncFormatter, MaxNLocator
     protocol = summary["protocol"]
@@ -190,12 +200,14 @@ def plot_curves(plt, summary, out_dir):
                              figsize=(max(4.6 * ncols, 7.4),
                                       3.6 * nrows + 0.6 + (0.3 if ncols < 3 else 0)),
                              squeeze=False, sharey=True)
-    # From the return of a failed run to the optimum (the grid world: -200 to 95), or the curves'
-    # range where the environment has neither.
+    # From the return of a failed run to the optimum (the grid world: -200 to 95), or to the
+    # reference return where there is no optimum (the classic-control tasks), or the curves'
+    # range where the environment has neither; never cutting off a curve below the failure
+    # threshold (cartpole's is above its shortest episodes).
     lows = [w["min_return"] for w in summary["worlds"] if w["min_return"] is not None]
-    highs = [w["optimal_return"] for w in summary["worlds"] if w["optimal_return"] is not None]
+    highs = [line_of(w)[0] for w in summary["worlds"] if line_of(w) is not None]
     means = [m for g in summary["groups"] for m in g["curve"]["mean"]]
-    lo = min(lows) if lows else min(means)
+    lo = min(lows + means) if lows else min(means)
     hi = max(highs) if highs else max(means)
     span = (hi - lo) or 1.0
     ylim = (lo - 0.034 * span, hi + 0.05 * span)
@@ -237,11 +249,11 @@ def plot_curves(plt, summary, out_dir):
                         transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
                         color="#404040", zorder=20,
                         bbox=dict(facecolor="white", alpha=0.8, edgecolor="none", pad=1.5))
-            optimum = worlds[(config, env)]["optimal_return"]
-            if optimum is not None:
-                line = ax.axhline(optimum, color="black", linestyle="--", linewidth=0.8,
-                                  label="optimum", zorder=2)
-                handles["optimum"] = line
+            level = line_of(worlds[(config, env)])
+            if level is not None:
+                line = ax.axhline(level[0], color="black", linestyle="--", linewidth=0.8,
+                                  label=level[1], zorder=2)
+                handles[level[1]] = line
             title = env
             if len(configs) > 1:
                 title += "\n" + config

@@ -109,7 +109,8 @@ def check_schema(out, algs):
     (world,) = s["worlds"]
     check(world == {"config": "default", "env": "grid:scenario=1", "rows": 7, "cols": 7,
                     "states": 39,
-                    "actions": 8, "optimal_return": 94.0, "min_return": -200.0,
+                    "actions": 8, "optimal_return": 94.0, "reference_return": None,
+                    "min_return": -200.0,
                     "paper_setting": False}, "world: %r" % world)
     runs = s["runs"]
     check(len(runs) == len(algs) * SEEDS, "%d runs" % len(runs))

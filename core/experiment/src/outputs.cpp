@@ -154,6 +154,9 @@ struct WorldInfo {
   // finite_horizon_value() within max_steps (solve() at gamma without truncation); none when
   // value iteration failed (e.g. no model)
   std::optional<double> optimum;
+  // Environment::reference_return(): a documented "solved" return, the tables' reference row
+  // where there is no optimum (no exact model)
+  std::optional<double> reference;
   std::optional<double> lowest;  // lowest_return(); none: no run counts as failed
   int paper = 0;                 // paper_setting(): the paper's scenario, or 0
   // The threshold of a failed run.
@@ -199,6 +202,7 @@ struct Analysis {
         w.layout = world->layout();
         w.base_layout = world->base_layout();
         w.lowest = lowest_return(*world);
+        w.reference = world->reference_return();
         try {
           // The protocol's returns are undiscounted over episodes truncated at max_steps: the
           // optimum is the finite-horizon one (solve()'s stationary greedy policy can fall short
@@ -392,6 +396,7 @@ std::string summary_json(const Analysis& an) {
            (scaled || w.layout.empty() ? std::string()
                                        : ", \"layout\": " + json_list(w.layout, str)) +
            ", \"optimal_return\": " + optional_num(w.optimum) +
+           ", \"reference_return\": " + optional_num(w.reference) +
            ", \"min_return\": " + optional_num(w.lowest) +
            ", \"paper_setting\": " + (w.paper ? "true" : "false") + "}";
       o += (c + 1 < plan.configs.size() || s + 1 < plan.environments.size()) ? ",\n" : "\n";
@@ -543,14 +548,33 @@ std::string tables_md(const Analysis& an) {
       }
       o += "\n";
     }
-    o += "| *optimum* |";
+    // The reference row: the optimum where value iteration gives one, else the environment's
+    // documented "solved" return (Environment::reference_return), marked as such.
+    bool optima = false, references = false;
     for (size_t s = 0; s < S; ++s) {
-      const auto& opt = an.world(c, s).optimum;
-      o += " " + (opt ? fixed(*opt, 2) : std::string("n/a")) + " |";
-      if (an.world(c, s).paper) o += " — |";
+      const WorldInfo& w = an.world(c, s);
+      optima = optima || w.optimum.has_value();
+      references = references || (!w.optimum && w.reference);
     }
-    o += "\n\n*optimum*: the optimal expected undiscounted return within the episode step limit "
-         "(finite-horizon value iteration on the environment's exact model).\n";
+    o +=
+        references ? (optima ? "| *optimum* / *reference* |" : "| *reference* |") : "| *optimum* |";
+    for (size_t s = 0; s < S; ++s) {
+      const WorldInfo& w = an.world(c, s);
+      const std::string cell = w.optimum     ? fixed(*w.optimum, 2)
+                               : w.reference ? fixed(*w.reference, 2) + (optima ? " (ref.)" : "")
+                                             : std::string("n/a");
+      o += " " + cell + " |";
+      if (w.paper) o += " — |";
+    }
+    o += "\n\n";
+    if (optima)
+      o += "*optimum*: the optimal expected undiscounted return within the episode step limit "
+           "(finite-horizon value iteration on the environment's exact model).\n";
+    if (references)
+      o += std::string(optima ? "*reference* (ref.)" : "*reference*") +
+           ": the task's documented \"solved\" return (Environment::reference_return(), e.g. "
+           "Gymnasium's reward threshold), for an environment without an exact model to "
+           "solve.\n";
     // Failed runs.
     o += "\n### Failed runs\n\n";
     o += "Runs whose first stable maximum is at most the return of an episode that never "
