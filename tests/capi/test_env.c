@@ -877,6 +877,57 @@ static void test_create_by_name(void** state) {
   xsq_env_destroy(d);
 }
 
+/* A classic-control task through the C ABI: the handle's episode keeps its continuous state, and
+ * training and evaluating an agent on the same handle (each on its own clone) leave it as it
+ * was. Mountaincar from (-0.5, 0) with 20 x 20 bins: position bin floor(0.7 / 1.8 * 20) = 7,
+ * velocity bin floor(0.07 / 0.14 * 20) = 10, state 7 * 20 + 10 = 150. */
+static void test_stateful_control_env(void** state) {
+  (void)state;
+  xsq_config* c = NULL;
+  CHECK_OK(xsq_config_create(&c));
+  CHECK_OK(xsq_config_set_str(c, "env.mountaincar.start", "-0.5,0"));
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create("mountaincar", c, &e));
+  assert_int_equal(get_int(xsq_env_num_states, e), 400);
+  assert_int_equal(get_int(xsq_env_num_actions, e), 3);
+  int32_t has = 0;
+  double failure = 0.0;
+  CHECK_OK(xsq_env_failure_return(e, &has, &failure));
+  assert_int_equal(has, 1);
+  assert_true(failure == -200.0);
+  int32_t s = -1, term = -1, trunc = -1;
+  double r = 0.0;
+  CHECK_OK(xsq_env_reset(e, &s));
+  assert_int_equal(s, 150);
+  /* One push right: (-0.49917684300416926, 0.0008231569958307428), still state 150. */
+  CHECK_OK(xsq_env_step(e, 2, &s, &r, &term, &trunc));
+  assert_int_equal(s, 150);
+  assert_true(r == -1.0);
+  assert_int_equal(term, 0);
+
+  xsq_agent* a = NULL;
+  CHECK_OK(xsq_agent_create("q", e, NULL, &a));
+  xsq_config* o = config_i64("train.steps", 3000);
+  CHECK_OK(xsq_config_set_i64(o, "train.eval_every", 100));
+  CHECK_OK(xsq_agent_train(a, e, o, NULL, NULL));
+  double mean = 0.0;
+  CHECK_OK(xsq_agent_evaluate(a, e, 2, 7, &mean));
+  assert_true(mean <= -1.0 && mean >= -200.0);
+  /* The handle's episode goes on after its first step: 199 more steps of no push, truncated at
+   * the 200th (from near the valley's bottom the car never reaches the goal). */
+  int steps = 1;
+  do {
+    CHECK_OK(xsq_env_step(e, 1, &s, &r, &term, &trunc));
+    ++steps;
+  } while (!term && !trunc);
+  assert_int_equal(steps, 200);
+  assert_int_equal(trunc, 1);
+  xsq_config_destroy(o);
+  xsq_agent_destroy(a);
+  xsq_env_destroy(e);
+  xsq_config_destroy(c);
+}
+
 static void test_create_by_name_errors(void** state) {
   (void)state;
   xsq_env* e = (xsq_env*)&e; /* untouched on failure */
@@ -1037,6 +1088,7 @@ static void test_layout(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_create_by_name),
+      cmocka_unit_test(test_stateful_control_env),
       cmocka_unit_test(test_failure_return),
       cmocka_unit_test(test_create_by_name_errors),
       cmocka_unit_test(test_scenario_sizes),

@@ -1097,6 +1097,34 @@ def test_resume_status(runner, work):
               "%r: %r / %r, expected %r" % (args, proc.stdout, proc.stderr, needle))
 
 
+def test_control(runner, work):
+    """A classic-control task (no exact model): bit-identical outputs on 1 and 2 threads, no
+    optimum but the reference return (MountainCar's -110) as the tables' reference row, and failed
+    runs counted against failure_return (-200)."""
+    one, two = os.path.join(work, "t1"), os.path.join(work, "t2")
+    base = ["--env", "mountaincar:bins=10", "--algorithms", "q,xsq", "--seeds", "2", "--steps",
+            "2000", "--no-plot"]
+    if "xsq" not in algorithms(runner):
+        base[3] = "q"
+    run(runner, base + ["--threads", "1", "--out", one])
+    run(runner, base + ["--threads", "2", "--out", two])
+    same_tree(one, two, TEXT_FILES)
+    with open(os.path.join(one, "summary.json"), encoding="utf-8") as f:
+        summary = json.load(f)
+    (world,) = summary["worlds"]
+    check(world["optimal_return"] is None, "optimum %r, not null" % world["optimal_return"])
+    check(world["reference_return"] == -110.0, "reference %r" % world["reference_return"])
+    check(world["min_return"] == -200.0, "failure threshold %r" % world["min_return"])
+    check(world["states"] == 100 and world["actions"] == 3, "world %r" % world)
+    for r in summary["runs"]:
+        check(all(-200.0 <= v <= -1.0 for v in r["curve"]), "returns out of range: %r" % r)
+        check(r["failed"] == (r["stable"]["reward"] <= -200.0), "run failed flag %r" % r)
+    with open(os.path.join(one, "tables.md"), encoding="utf-8") as f:
+        tables = f.read()
+    check("| *reference* | -110.00 |" in tables, "no reference row in tables.md:\n" + tables)
+    check("| *optimum* |" not in tables, "an optimum row without an optimum")
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
@@ -1106,6 +1134,7 @@ CHECKS = {
     "other_env": test_other_env,
     "env_file": test_env_file,
     "two_envs": test_two_envs,
+    "control": test_control,
     "part_integrity": test_part_integrity,
     "read_limits": test_read_limits,
     "out_folder": test_out_folder,
@@ -1114,7 +1143,6 @@ CHECKS = {
     "td_algorithms": test_td_algorithms,
     "resume_status": test_resume_status,
 }
-
 
 def main(argv):
     if len(argv) != 4 or argv[1] not in CHECKS:
