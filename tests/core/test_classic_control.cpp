@@ -536,3 +536,43 @@ TEST(ClassicControl, CheckpointMidEpisodeResumesExactly) {
   ge.session = gs;
   EXPECT_EQ(encode_checkpoint(*q, describe_environment(*grid), ge)[8], 1);
 }
+
+// Many steps: the arithmetic stays Gymnasium's over a trajectory (the same equations iterated in
+// plain Python floats from the same start with the same actions give these final states).
+TEST(ClassicControl, TrajectoriesMatchStepForStep) {
+  struct Case {
+    std::string name, start;
+    int32_t steps, period;
+    std::vector<double> want;
+  };
+  const std::vector<Case> cases = {
+      // action t % 3, 30 steps
+      {"mountaincar", "-0.5,0", 30, 3, {-0.5476942381310536, 0.00018286698026425546}},
+      // action t % 2, 12 steps (the pole still up: theta 0.092)
+      {"cartpole",
+       "0.01,-0.02,0.03,0.04",
+       12,
+       2,
+       {-0.019014482755174523, -0.0291208244435808, 0.09246282543310572, 0.24216419563095742}},
+      // torque index t % 3, 30 steps
+      {"acrobot",
+       "0.05,-0.03,0.02,0.01",
+       30,
+       3,
+       {-0.0476827307092359, 0.11634654104810574, -0.028733709745259524, 0.22348636160209434}},
+      // torque index t % 5 of 5 (-2, -1, 0, 1, 2), 30 steps
+      {"pendulum", "2,0.5", 30, 5, {2.3385457049600804, -2.905064299904937}},
+  };
+  for (const Case& c : cases) {
+    auto env = make(c.name, {{"start", c.start}});
+    Rng rng(1);
+    int32_t s = env->reset(rng);
+    for (int32_t t = 0; t < c.steps; ++t) {
+      const StepResult r = env->step(s, t % c.period, rng);
+      ASSERT_FALSE(r.terminated) << c.name << " step " << t;
+      s = r.next_state;
+    }
+    EXPECT_EQ(env->save_state(), c.want) << c.name;
+    EXPECT_EQ(s, id_of(*env, c.want)) << c.name;
+  }
+}
