@@ -104,7 +104,10 @@ typedef int (*xsq_eval_fn)(void* user, int64_t step, double mean_return);
  * train.eval_at_start (true), train.seed (0). Every run with the same agent configuration, options
  * and seed gives the same Q-table and curve. `on_eval` may be NULL; `user` is passed to it. Each
  * call starts a new run from train.seed (a new episode, an evaluation at step 0); the agent keeps
- * the run's state when the call ends, for xsq_agent_train_resume and xsq_agent_save. */
+ * the run's state when the call ends, for xsq_agent_train_resume and xsq_agent_save. Neither
+ * training nor its evaluations step the handle's own episode (xsq_env_reset, xsq_env_step): an
+ * environment that keeps its episode's continuous state (the classic-control tasks,
+ * docs/environments-control.md) is trained and evaluated on copies. */
 XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_config* options,
                                    xsq_eval_fn on_eval, void* user);
 /* Called by xsq_agent_train_progress every progress_every learning steps with the steps taken.
