@@ -576,3 +576,27 @@ TEST(ClassicControl, TrajectoriesMatchStepForStep) {
     EXPECT_EQ(s, id_of(*env, c.want)) << c.name;
   }
 }
+
+// A cancellation between two steps keeps the episode's continuous state in the session: resuming
+// after it gives the Q-table of one uninterrupted run.
+TEST(ClassicControl, CancelledRunResumesExactly) {
+  auto env = make("acrobot", {{"bins", "5"}});
+  TrainOptions o;
+  o.seed = 3;
+  o.eval_every = 250;
+  o.eval_episodes = 1;
+  o.steps = 2000;
+  auto whole = make_agent("q", *env, Config());
+  train(*whole, *env, o);
+  auto cut = make_agent("q", *env, Config());
+  TrainSession s;
+  Progress stop_at;
+  stop_at.every = 777;
+  stop_at.fn = [](int64_t done) { return done < 777; };
+  error_of([&] { train(*cut, *env, o, {}, stop_at, &s); }, ErrorCode::Cancelled);
+  EXPECT_EQ(s.done, 777);
+  EXPECT_FALSE(s.broken);
+  ASSERT_EQ(s.env_state.size(), 4u);
+  train_resume(*cut, *env, s, 2000 - 777);
+  EXPECT_TRUE(same_bits(cut->q(), whole->q()));
+}
