@@ -9,7 +9,7 @@ from ._lib import (XsqError, XsqIndexError, XsqKeyError, XsqMemoryError, XsqOSEr
 from . import _version  # noqa: F401 - xsq._version.VERSION, the pip metadata's version
 from .core import (Agent, Config, Env, Registry, Similarity, abi_version, algorithms, config_keys,
                    environments, version)
-from . import experimental, spaces
+from . import experimental, spaces, wrappers
 
 __version__: str = version()
 
@@ -25,4 +25,4 @@ def __getattr__(name: str):  # type: ignore[no-untyped-def]
 __all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "XsqError", "XsqIndexError",
            "XsqKeyError", "XsqMemoryError", "XsqOSError", "XsqRuntimeError", "XsqTypeError",
            "XsqValueError", "__version__", "abi_version", "algorithms", "config_keys",
-           "environments", "experimental", "spaces", "version"]
+           "environments", "experimental", "spaces", "version", "wrappers"]
