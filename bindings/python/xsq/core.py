@@ -825,12 +825,25 @@ _SIM_RADIUS = _lib.SIM_RADIUS_FN(_sim_radius)
 _SIM_DESTROY = _lib.USER_DESTROY_FN(_sim_destroy)
 
 
+def _features_env(env: Any) -> Any:
+    """`env` itself when it is an xsq.Env, else its `xsq_env` attribute when that is one (an
+    environment that carries its features in an xsq.Env, e.g. xsq.wrappers.Discretize), else
+    `env` unchanged (for the caller's TypeError)."""
+    if isinstance(env, Env):
+        return env
+    features = getattr(env, "xsq_env", None)
+    return features if isinstance(features, Env) else env
+
+
 class Agent(_Handle):
     """An agent by algorithm name ("q", "qlsmooth_obs", "qlsmooth_act", "qs", "xsq") for an
-    environment (an Env, or anything with discrete observation_space.n and action_space.n), with
-    a Config or dict; `registry` resolves the `similarity` key (default: the process-wide
-    registry), or `similarity` (a Similarity, e.g. Similarity.from_function) is the function
-    itself (the config then leaves `similarity` and `similarity.params` unset)."""
+    environment, with a Config or dict; `registry` resolves the `similarity` key (default: the
+    process-wide registry), or `similarity` (a Similarity, e.g. Similarity.from_function) is the
+    function itself (the config then leaves `similarity` and `similarity.params` unset).
+
+    The environment is an xsq.Env, or any object with an `xsq_env` attribute holding one with
+    the same state and action sets and the features (xsq.wrappers.Discretize has one): the agent
+    reads the features from it and keeps no reference to it."""
 
     _destroy = lib.xsq_agent_destroy
 
@@ -838,6 +851,7 @@ class Agent(_Handle):
                  registry: Optional[Registry] = None,
                  similarity: Optional["Similarity"] = None) -> None:
         cfg = _as_config(config)
+        env = _features_env(env)
         if not isinstance(env, Env):
             raise TypeError("Agent needs an xsq.Env (for the features the similarity reads); "
                             "to learn on another environment, create the agent on an xsq.Env "
@@ -1013,12 +1027,14 @@ class Agent(_Handle):
     def load(cls, path: Union[str, "os.PathLike[str]"], env: Env,
              registry: Optional[Registry] = None,
              similarity: Optional["Similarity"] = None) -> "Agent":
-        """The agent of the checkpoint at `path` (Agent.save) for `env`, which must be the
-        environment it was saved for (XsqValueError naming the difference: sizes, max_steps,
+        """The agent of the checkpoint at `path` (Agent.save) for `env` (an xsq.Env, or an object
+        with an `xsq_env` as Agent() takes), which must be the environment it was saved for
+        (XsqValueError naming the difference: sizes, max_steps,
         features, dynamics or layout). Its similarity is resolved by name as at creation
         (`registry`, default the process-wide one); an agent created with similarity= needs a
         Similarity of the same name here. A truncated, corrupted or foreign file raises
         XsqValueError naming the path and what is wrong; a missing one XsqOSError."""
+        env = _features_env(env)
         if not isinstance(env, Env):
             raise TypeError("Agent.load needs an xsq.Env, not %s" % type(env).__name__)
         p = encode(os.fspath(path))
@@ -1078,12 +1094,14 @@ class Agent(_Handle):
         `seed` seeds env's first reset and the agent's stream (Agent.seed). Every `eval_every`
         steps (0: never) and at the start (eval_at_start) the greedy policy is evaluated on
         `eval_env` (default: `env` itself when it is an xsq.Env, whose evaluation does not disturb
-        the running episode; else no evaluation): `eval_episodes` episodes, an xsq.Env through
-        Agent.evaluate, another one stepped here with its first reset seeded and episodes cut
-        after `max_eval_steps` steps (default: no cut; the environment must end them). Returns the
-        learning curve as train() does, an (n, 2) float64 array of rows (step, mean return);
-        on_eval(step, mean) returning True stops learning. Exceptions of env, eval_env and on_eval
-        propagate; Ctrl-C raises KeyboardInterrupt and leaves the agent usable."""
+        the running episode; else no evaluation, also for an xsq.wrappers.Discretize, which
+        could not be evaluated without disturbing its episode): `eval_episodes` episodes, an
+        xsq.Env through Agent.evaluate, another one stepped here with its first reset seeded and
+        episodes cut after `max_eval_steps` steps (default: no cut; the environment must end
+        them). Returns the learning curve as train() does, an (n, 2) float64 array of rows (step,
+        mean return); on_eval(step, mean) returning True stops learning. Exceptions of env,
+        eval_env and on_eval propagate; Ctrl-C raises KeyboardInterrupt and leaves the agent
+        usable."""
         steps = integer(steps, "steps", INT64)
         eval_every = integer(eval_every, "eval_every", INT64)
         eval_episodes = integer(eval_episodes, "eval_episodes")
