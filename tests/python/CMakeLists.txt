@@ -9,7 +9,12 @@ if(NOT XSQ_PYTHON OR xsq_no_pytest)
 endif()
 add_test(NAME python.binding
   COMMAND ${XSQ_PYTHON} -m pytest -q -p no:cacheprovider
-          --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_tune.py ${CMAKE_CURRENT_SOURCE_DIR})
+          --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_tune.py
+          --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_wrappers.py ${CMAKE_CURRENT_SOURCE_DIR})
+# xsq.wrappers (Discretize), with its cross-check against the built-in mountaincar.
+add_test(NAME python.wrappers
+  COMMAND ${XSQ_PYTHON} -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_wrappers.py)
 # xsq.tune (Optuna): its own test, reported as skipped, with the reason, when python3-optuna is
 # missing (apt-get install python3-optuna).
 add_test(NAME python.tune
@@ -19,7 +24,8 @@ set(xsq_python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python" "XSQ_LIBRA
     "XSQ_INCLUDE_DIR=${PROJECT_SOURCE_DIR}/capi/include"
     "XSQ_TEST_FIXTURE_DIR=${CMAKE_BINARY_DIR}/tests/plugins/fixtures")
 list(APPEND xsq_python_env ${XSQ_PYTHON_SANITIZER_ENV})
-set_tests_properties(python.binding PROPERTIES LABELS python ENVIRONMENT "${xsq_python_env}")
+set_tests_properties(python.binding python.wrappers PROPERTIES LABELS python
+  ENVIRONMENT "${xsq_python_env}")
 set_tests_properties(python.tune PROPERTIES LABELS python ENVIRONMENT "${xsq_python_env}"
   SKIP_REGULAR_EXPRESSION "optuna is not installed")
 
