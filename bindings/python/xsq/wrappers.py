@@ -90,7 +90,9 @@ class Discretize:
     bins; v == high is in bin n - 1). `bins` is an int (every dimension) or one int per dimension,
     each >= 1. `low` and `high` default to the Box's bounds: each is None, a number (every
     dimension) or one number (or None: the Box's) per dimension; a dimension whose Box bound is
-    not finite must be given. The state id is the mixed-radix number of the bin indices with the
+    not finite must be given. A float32 Box's bounds are used as stored (float32 -1.2 is
+    -1.2000000476837158): give low and high for decimal bounds. The state id is the mixed-radix
+    number of the bin indices with the
     first dimension most significant: id = sum_d k_d * prod_{e > d} bins[e].
 
     Actions: for a Discrete action space, action id a is passed to env as `start + a`; `actions`
