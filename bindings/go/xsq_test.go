@@ -854,3 +854,15 @@ func TestEnvStepReportsTruncation(t *testing.T) {
 		}
 	}
 }
+
+// Evaluate is refused up front on an environment of another shape, as Train is, naming both.
+func TestEvaluateRefusesAnotherShape(t *testing.T) {
+	small, err := Scenario(1, nil)
+	must(t, err)
+	big, err := Scenario(3, nil)
+	must(t, err)
+	agent, err := NewAgent("q", big, nil)
+	must(t, err)
+	_, err = agent.Evaluate(small, 3, 0)
+	wantError(t, err, InvalidArgument, "xsq_agent_evaluate", "351 x 8", "39 states and 8 actions")
+}

@@ -89,7 +89,22 @@ TrainOptions train_options_from_config(const Config& cfg) {
   return o;
 }
 
+namespace {
+
+// An agent runs only on an environment of its own shape (train, train_resume, evaluate_greedy).
+void check_shape(const Agent& agent, const Environment& env) {
+  if (agent.num_states() != env.num_states() || agent.num_actions() != env.num_actions())
+    fail(ErrorCode::InvalidArgument, "the agent's table is " + std::to_string(agent.num_states()) +
+                                         " x " + std::to_string(agent.num_actions()) +
+                                         " but the environment has " +
+                                         std::to_string(env.num_states()) + " states and " +
+                                         std::to_string(env.num_actions()) + " actions");
+}
+
+}  // namespace
+
 double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, Rng& rng) {
+  check_shape(agent, env);
   if (episodes < 1) fail(ErrorCode::OutOfRange, "eval_episodes must be >= 1");
   if (env.max_steps() <= 0)
     fail(ErrorCode::InvalidArgument,
@@ -139,12 +154,7 @@ namespace {
 
 // The checks train() and train_resume() share.
 void check_call(const Agent& agent, const Environment& env, const Progress& progress) {
-  if (agent.num_states() != env.num_states() || agent.num_actions() != env.num_actions())
-    fail(ErrorCode::InvalidArgument, "the agent's table is " + std::to_string(agent.num_states()) +
-                                         " x " + std::to_string(agent.num_actions()) +
-                                         " but the environment has " +
-                                         std::to_string(env.num_states()) + " states and " +
-                                         std::to_string(env.num_actions()) + " actions");
+  check_shape(agent, env);
   if (progress.fn && progress.every < 1) fail(ErrorCode::OutOfRange, "progress_every must be >= 1");
 }
 

@@ -731,6 +731,42 @@ static void test_agent_seed(void** state) {
   xsq_env_destroy(e);
 }
 
+/* An agent runs only on an environment of its own shape: evaluate is refused up front, as train
+ * is, naming both shapes (a smaller environment used to give a return, a larger one failed
+ * mid-episode on a state outside the table). */
+static void test_evaluate_refuses_other_shape(void** state) {
+  (void)state;
+  xsq_env *s1 = NULL, *s3 = NULL, *cliff = NULL, *lake = NULL;
+  CHECK_OK(xsq_env_create_scenario(1, NULL, &s1));
+  CHECK_OK(xsq_env_create_scenario(3, NULL, &s3));
+  CHECK_OK(xsq_env_create("cliffwalking", NULL, &cliff));
+  CHECK_OK(xsq_env_create("frozenlake", NULL, &lake));
+  xsq_agent *big = NULL, *small = NULL, *walker = NULL;
+  CHECK_OK(xsq_agent_create("q", s3, NULL, &big));
+  CHECK_OK(xsq_agent_create("q", s1, NULL, &small));
+  CHECK_OK(xsq_agent_create("q", cliff, NULL, &walker));
+  double mean = 12345.0;
+  CHECK_ERR(xsq_agent_evaluate(big, s1, 3, 0, &mean), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_agent_evaluate", "351 x 8", "39 states and 8 actions");
+  CHECK_ERR(xsq_agent_evaluate(small, s3, 3, 0, &mean), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_agent_evaluate", "39 x 8", "351 states and 8 actions");
+  CHECK_ERR(xsq_agent_evaluate(walker, lake, 3, 0, &mean), XSQ_ERR_INVALID_ARGUMENT,
+            "xsq_agent_evaluate", "48 x 4", "16 states and 4 actions");
+  assert_true(mean == 12345.0); /* not written on failure */
+  /* train refuses the same way. */
+  CHECK_ERR(xsq_agent_train(big, s1, NULL, NULL, NULL), XSQ_ERR_INVALID_ARGUMENT, "xsq_agent_train",
+            "351 x 8", "39 states and 8 actions");
+  /* Its own shape still evaluates. */
+  CHECK_OK(xsq_agent_evaluate(small, s1, 3, 0, &mean));
+  xsq_agent_destroy(big);
+  xsq_agent_destroy(small);
+  xsq_agent_destroy(walker);
+  xsq_env_destroy(s1);
+  xsq_env_destroy(s3);
+  xsq_env_destroy(cliff);
+  xsq_env_destroy(lake);
+}
+
 /* Progress: called every progress_every steps; cancelling stops between two steps with
  * XSQ_ERR_CANCELLED and leaves the agent usable. The user pointer is shared by both callbacks:
  * the curve comes first, so that `record` reads it as its own. */
@@ -820,6 +856,7 @@ int main(void) {
       cmocka_unit_test(test_update_by_hand),
       cmocka_unit_test(test_get_set_q),
       cmocka_unit_test(test_agent_seed),
+      cmocka_unit_test(test_evaluate_refuses_other_shape),
       cmocka_unit_test(test_train_progress_and_cancel),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -232,3 +232,20 @@ def test_td_algorithms_by_name():
         assert np.any(a.q() != 0.0), name
         a.close()
         b.close()
+
+
+def test_evaluate_refuses_an_environment_of_another_shape():
+    # Refused up front, as train is, naming both shapes: a smaller environment used to give a
+    # return (-200.0, 0.0), a larger one failed mid-episode on a state outside the table.
+    s1, s3 = xsq.Env.scenario(1), xsq.Env.scenario(3)
+    cases = [(xsq.Agent("q", s3), s1, "351 x 8", "39 states and 8 actions"),
+             (xsq.Agent("q", s1), s3, "39 x 8", "351 states and 8 actions"),
+             (xsq.Agent("q", xsq.Env.create("cliffwalking")), xsq.Env.create("frozenlake"),
+              "48 x 4", "16 states and 4 actions")]
+    for agent, env, mine, theirs in cases:
+        with pytest.raises(ValueError) as e:
+            agent.evaluate(env)
+        assert isinstance(e.value, xsq.XsqError)
+        for part in ("xsq_agent_evaluate", mine, theirs):
+            assert part in str(e.value)
+    assert isinstance(xsq.Agent("q", s1).evaluate(s1, episodes=2), float)

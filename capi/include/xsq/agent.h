@@ -169,7 +169,8 @@ XSQ_API xsq_status xsq_agent_load_with_similarity(const char* path, const xsq_en
 XSQ_API xsq_status xsq_agent_algorithm(const xsq_agent* agent, const char** out);
 
 /* Mean undiscounted return of `episodes` greedy episodes on `env` (its own episodes), with random
- * tie-breaks and dynamics from `seed`. */
+ * tie-breaks and dynamics from `seed`. An env whose states and actions are not the agent's is
+ * XSQ_ERR_INVALID_ARGUMENT naming both shapes, as for xsq_agent_train. */
 XSQ_API xsq_status xsq_agent_evaluate(const xsq_agent* agent, xsq_env* env, int32_t episodes,
                                       uint64_t seed, double* out_mean_return);
 

@@ -510,3 +510,16 @@ fn seeds_keep_all_64_bits() {
     assert_eq!(actions(1 << 32), actions(1 << 32));
     assert_ne!(actions(0), actions(1 << 32));
 }
+
+// evaluate is refused up front on an environment of another shape, as train is, naming both.
+#[test]
+fn evaluate_refuses_an_environment_of_another_shape() {
+    let mut small = Env::scenario(1, None).unwrap();
+    let big = Env::scenario(3, None).unwrap();
+    let agent = Agent::new("q", &big, None).unwrap();
+    let e = agent.evaluate(&mut small, 3, 0).unwrap_err();
+    assert_eq!(e.status, Status::INVALID_ARGUMENT);
+    for part in ["xsq_agent_evaluate", "351 x 8", "39 states and 8 actions"] {
+        assert!(e.message.contains(part), "{}", e);
+    }
+}
