@@ -124,3 +124,31 @@ def test_a_64_bit_seed_is_not_cut():
     assert trajectory(3) == trajectory(3)
     assert trajectory(3) != trajectory(2**32 + 3)
     assert trajectory(2**64 - 1) == trajectory(2**64 - 1)
+
+
+def test_embedded_nul_is_refused_not_cut(tmp_path):
+    # C reads a string up to its first NUL: without the check, the call would run on a shorter
+    # string (a different path, key, value or name). ValueError naming the function and the
+    # argument, as Python's own open() raises.
+    env = xsq.Env.scenario(1)
+    agent = xsq.Agent("q", env)
+
+    def refused(call, *names):
+        with pytest.raises(ValueError) as e:
+            call()
+        for name in names + ("NUL",):
+            assert name in str(e.value)
+
+    target = tmp_path / "run.xsqckpt"
+    refused(lambda: agent.save(str(target) + "\0.bak"), "Agent.save", "path")
+    assert not target.exists()
+    agent.save(target)
+    refused(lambda: xsq.Agent.load(str(target) + "\0x", env), "Agent.load", "path")
+    text = xsq.Env.create("frozenlake").to_mdp()
+    refused(lambda: xsq.Env.from_mdp(text + "\0garbage"), "Env.from_mdp", "text")
+    refused(lambda: xsq.Config({"alpha\0x": 0.5}), "Config", "key")
+    c = xsq.Config()
+    refused(lambda: c.__setitem__("xsq.threshold", "linear\0x"), "Config", "xsq.threshold")
+    assert c["xsq.threshold"] == "linear"
+    refused(lambda: xsq.Agent("q\0x", env), "Agent", "algorithm")
+    refused(lambda: xsq.Env.create("grid\0x"), "Env.create", "name")

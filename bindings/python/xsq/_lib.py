@@ -316,9 +316,14 @@ def fail(status: int) -> NoReturn:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def encode(text: Any) -> bytes:
-    """UTF-8 bytes of a str (bytes pass through)."""
-    return text.encode("utf-8") if isinstance(text, str) else text
+def encode(text: Any, what: str = "a string argument") -> bytes:
+    """UTF-8 bytes of a str (bytes pass through) for a C string: an embedded NUL, which C would
+    read as the end of the string, raises ValueError naming `what` (the function and argument),
+    as Python's own open() does."""
+    b = text.encode("utf-8") if isinstance(text, str) else text
+    if isinstance(b, bytes) and b"\0" in b:
+        raise ValueError("%s contains a NUL character at %d: %r" % (what, b.index(b"\0"), text))
+    return b
 
 
 # Similarity functions from callbacks (xsq/registry.h) and agents given a similarity handle

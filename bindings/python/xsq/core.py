@@ -183,7 +183,7 @@ class Config(_Handle):
             self[key] = value
 
     def __setitem__(self, key: str, value: Any) -> None:
-        k = encode(key)
+        k = encode(key, "Config: key")
         if isinstance(value, (bool, np.bool_)):
             st = lib.xsq_config_set_bool(self.handle, k, 1 if value else 0)
         elif isinstance(value, numbers.Integral):
@@ -192,7 +192,8 @@ class Config(_Handle):
         elif isinstance(value, numbers.Real):
             st = lib.xsq_config_set_f64(self.handle, k, float(value))
         elif isinstance(value, str):
-            st = lib.xsq_config_set_str(self.handle, k, encode(value))
+            v = encode(value, "Config: the value of %r" % key)
+            st = lib.xsq_config_set_str(self.handle, k, v)
         else:
             raise _lib.XsqTypeError(5, "configuration key '%s': unsupported Python type %s"
                                     % (key, type(value).__name__))
@@ -200,21 +201,21 @@ class Config(_Handle):
 
     def get_text(self, key: str) -> str:
         """The value of `key` as text (any type)."""
-        return _text(lib.xsq_config_get_str, self.handle, encode(key))
+        return _text(lib.xsq_config_get_str, self.handle, encode(key, "Config.get_text: key"))
 
     def __getitem__(self, key: str) -> Any:
         kind = _kind(key)
         if kind == "f64":
             v = c_double()
-            check(lib.xsq_config_get_f64(self.handle, encode(key), byref(v)))
+            check(lib.xsq_config_get_f64(self.handle, encode(key, "Config: key"), byref(v)))
             return v.value
         if kind == "int":
             i = c_int64()
-            check(lib.xsq_config_get_i64(self.handle, encode(key), byref(i)))
+            check(lib.xsq_config_get_i64(self.handle, encode(key, "Config: key"), byref(i)))
             return i.value
         if kind == "bool":
             b = c_int32()
-            check(lib.xsq_config_get_bool(self.handle, encode(key), byref(b)))
+            check(lib.xsq_config_get_bool(self.handle, encode(key, "Config: key"), byref(b)))
             return bool(b.value)
         return self.get_text(key)  # strings, and unknown keys (raises XsqKeyError)
 
@@ -264,7 +265,7 @@ class Env(_Handle):
     @classmethod
     def create(cls, name: str, config: ConfigLike = None) -> "Env":
         """An environment by registered name (environments()) with its keys from `config`."""
-        return cls._created(lib.xsq_env_create, encode(name), config)
+        return cls._created(lib.xsq_env_create, encode(name, "Env.create: name"), config)
 
     @classmethod
     def scenario(cls, k: int, config: ConfigLike = None) -> "Env":
@@ -281,12 +282,14 @@ class Env(_Handle):
     def from_map(cls, text: str, config: ConfigLike = None) -> "Env":
         """A grid world from map text (README "Map format"); a bad map is ValueError naming the
         line and column."""
-        return cls._created(lib.xsq_env_create_map_string, encode(text), config)
+        return cls._created(lib.xsq_env_create_map_string, encode(text, "Env.from_map: text"),
+                            config)
 
     @classmethod
     def from_file(cls, path: Union[str, "os.PathLike[str]"], config: ConfigLike = None) -> "Env":
         """A grid world from a map file (OSError naming the path when it cannot be read)."""
-        return cls._created(lib.xsq_env_create_map_file, encode(os.fspath(path)), config)
+        return cls._created(lib.xsq_env_create_map_file,
+                            encode(os.fspath(path), "Env.from_file: path"), config)
 
     @classmethod
     def from_mdp(cls, path_or_text: Union[str, "os.PathLike[str]"],
@@ -296,8 +299,10 @@ class Env(_Handle):
         os.PathLike) the path of a file. A bad text raises the parse error naming its line."""
         if isinstance(path_or_text, str) and ("\n" in path_or_text or
                                               path_or_text.lstrip().startswith("xsq-mdp")):
-            return cls._created(lib.xsq_env_create_mdp_string, encode(path_or_text), config)
-        return cls._created(lib.xsq_env_create_mdp_file, encode(os.fspath(path_or_text)), config)
+            return cls._created(lib.xsq_env_create_mdp_string,
+                                encode(path_or_text, "Env.from_mdp: text"), config)
+        return cls._created(lib.xsq_env_create_mdp_file,
+                            encode(os.fspath(path_or_text), "Env.from_mdp: path"), config)
 
     @classmethod
     def from_arrays(cls, P: Any, R: Any, state_features: Any = None, action_features: Any = None,
@@ -599,7 +604,7 @@ class Registry(_Handle):
 
     def load(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Loads one plugin file (OSError naming the path and the reason on refusal)."""
-        check(lib.xsq_registry_load(self.handle, encode(os.fspath(path))))
+        check(lib.xsq_registry_load(self.handle, encode(os.fspath(path), "Registry.load: path")))
 
     def scan(self, folder: Optional[Union[str, "os.PathLike[str]"]] = None) -> int:
         """Loads every plugin of `folder` (default: the search path); returns how many loaded."""
@@ -607,7 +612,8 @@ class Registry(_Handle):
         if folder is None:
             check(lib.xsq_registry_scan(self.handle, byref(n)))
         else:
-            check(lib.xsq_registry_scan_folder(self.handle, encode(os.fspath(folder)), byref(n)))
+            f = encode(os.fspath(folder), "Registry.scan: folder")
+            check(lib.xsq_registry_scan_folder(self.handle, f, byref(n)))
         return n.value
 
     @staticmethod
@@ -655,7 +661,8 @@ class Similarity(_Handle):
 
     def __init__(self, registry: Registry, name: str, params: str = "") -> None:
         h = c_void_p()
-        check(lib.xsq_similarity_create(registry.handle, encode(name), encode(params), byref(h)))
+        check(lib.xsq_similarity_create(registry.handle, encode(name, "Similarity: name"),
+                                        encode(params, "Similarity: params"), byref(h)))
         super().__init__(h.value)
         self.name = name
 
@@ -711,8 +718,9 @@ class Similarity(_Handle):
         # From here on libxsq owns the entry: it calls _sim_destroy (which removes it) exactly
         # once, when the instance is freed or at once if the creation fails.
         radius_fn = _SIM_RADIUS if radius is not None else _lib.SIM_RADIUS_FN()  # NULL: no bound
-        check(lib.xsq_similarity_create_callback(encode(name), _SIM_EVALUATE, radius_fn, key,
-                                                 _SIM_DESTROY, byref(h)))
+        check(lib.xsq_similarity_create_callback(encode(name, "Similarity.from_function: name"),
+                                                 _SIM_EVALUATE, radius_fn, key, _SIM_DESTROY,
+                                                 byref(h)))
         self = cls.__new__(cls)
         _Handle.__init__(self, h.value)
         self.name = name
@@ -857,17 +865,18 @@ class Agent(_Handle):
                             "to learn on another environment, create the agent on an xsq.Env "
                             "with the same state and action sets (e.g. Env.from_arrays or "
                             "Env.from_callbacks) and call learn()")
+        alg = encode(algorithm, "Agent: algorithm")
         h = c_void_p()
         if similarity is not None:
             if registry is not None:
                 raise ValueError("give a registry or a similarity, not both")
-            st = lib.xsq_agent_create_with_similarity(encode(algorithm), env.handle,
+            st = lib.xsq_agent_create_with_similarity(alg, env.handle,
                                                       _cfg_handle(cfg), similarity.handle,
                                                       byref(h))
         elif registry is None:
-            st = lib.xsq_agent_create(encode(algorithm), env.handle, _cfg_handle(cfg), byref(h))
+            st = lib.xsq_agent_create(alg, env.handle, _cfg_handle(cfg), byref(h))
         else:
-            st = lib.xsq_agent_create_with_registry(encode(algorithm), env.handle,
+            st = lib.xsq_agent_create_with_registry(alg, env.handle,
                                                     _cfg_handle(cfg), registry.handle, byref(h))
         check(st, value=True)
         self._adopt(h.value, algorithm)
@@ -1021,7 +1030,7 @@ class Agent(_Handle):
         train_resume() goes on bit for bit. The file is replaced crash-safely (temporary file,
         fsync, rename): after a crash it is the old checkpoint or the new one. XsqOSError names
         the path and the reason."""
-        check(lib.xsq_agent_save(self.handle, encode(os.fspath(path))))
+        check(lib.xsq_agent_save(self.handle, encode(os.fspath(path), "Agent.save: path")))
 
     @classmethod
     def load(cls, path: Union[str, "os.PathLike[str]"], env: Env,
@@ -1037,7 +1046,7 @@ class Agent(_Handle):
         env = _features_env(env)
         if not isinstance(env, Env):
             raise TypeError("Agent.load needs an xsq.Env, not %s" % type(env).__name__)
-        p = encode(os.fspath(path))
+        p = encode(os.fspath(path), "Agent.load: path")
         h = c_void_p()
         if similarity is not None:
             if registry is not None:

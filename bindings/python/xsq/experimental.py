@@ -41,7 +41,8 @@ def parse_env_spec(text: str) -> Tuple[str, Dict[str, str]]:
     KeyError (XsqKeyError), a malformed item, a repeated parameter or a bad value ValueError or
     TypeError; every message names the spec and the key."""
     h = c_void_p()
-    check(lib.xsq_experimental_env_spec_parse(encode(text), byref(h)), value=True)
+    check(lib.xsq_experimental_env_spec_parse(encode(text, "parse_env_spec: text"), byref(h)),
+          value=True)
     try:
         name, count = c_char_p(), c_int32()
         check(lib.xsq_experimental_env_spec_name(h, byref(name)))
@@ -64,7 +65,7 @@ def env_from_spec(text: str, config: ConfigLike = None) -> Env:
     cfg: Optional[Config] = config if config is None or isinstance(config, Config) \
         else Config(config)
     h = c_void_p()
-    check(lib.xsq_experimental_env_create_spec(encode(text),
+    check(lib.xsq_experimental_env_create_spec(encode(text, "env_from_spec: text"),
                                                cfg.handle if cfg is not None else None,
                                                byref(h)), value=True)
     return Env(h.value)
