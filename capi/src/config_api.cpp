@@ -1,4 +1,7 @@
+#include <cstdint>
 #include <new>
+#include <string>
+#include <variant>
 
 #include "capi_internal.hpp"
 #include "handles.hpp"
@@ -100,8 +103,13 @@ XSQ_API xsq_status xsq_config_get_str(const xsq_config* config, const char* key,
   XSQ_TRY("xsq_config_get_str") {
     XSQ_CHECK_NOT_NULL(config);
     XSQ_CHECK_NOT_NULL(key);
-    xsq::capi::copy_string(xsq::value_to_string(config->config.get(key)), buffer, buffer_len,
-                           out_len);
+    const xsq::Value v = config->config.get(key);
+    const xsq::KeySpec* spec = xsq::find_key(key);
+    // A seed's text is its uint64, the text xsq_config_set_from_string takes back.
+    const std::string text = spec != nullptr && xsq::is_seed_key(*spec)
+                                 ? std::to_string(static_cast<uint64_t>(std::get<int64_t>(v)))
+                                 : xsq::value_to_string(v);
+    xsq::capi::copy_string(text, buffer, buffer_len, out_len);
     return ok();
   }
   XSQ_CATCH

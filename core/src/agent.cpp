@@ -106,7 +106,7 @@ XSQ_REGISTER_KEYS(
         {"epsilon.steps", ValueType::Int, int64_t{50000}, "steps of the linear decay, >= 0",
          Range::at_least(0)},
         {"seed", ValueType::Int, int64_t{0},
-         "seed of the agent's own random stream (xsq_agent_act; double_q's roles)"},
+         "seed of the agent's own random stream (xsq_agent_act; double_q's roles), 0 .. 2^64-1"},
     })
 
 }  // namespace xsq

@@ -256,6 +256,14 @@ void Config::set(const std::string& key, const Value& value) {
   values_[spec.key] = std::move(stored);
 }
 
+bool is_seed_key(const KeySpec& spec) {
+  const std::string& k = spec.key;
+  const std::string tail = ".seed";
+  return spec.type == ValueType::Int &&
+         (k == "seed" ||
+          (k.size() > tail.size() && k.compare(k.size() - tail.size(), tail.size(), tail) == 0));
+}
+
 void Config::set_from_string(const std::string& key, const std::string& text) {
   const KeySpec& spec = require_key(key);
   const auto bad = [&](const char* what) {
@@ -264,6 +272,21 @@ void Config::set_from_string(const std::string& key, const std::string& text) {
   };
   switch (spec.type) {
     case ValueType::Int: {
+      if (is_seed_key(spec)) {
+        // A seed is a uint64: decimal digits only (strtoull would accept "-1" and wrap it).
+        const std::string digits = text.substr(text[0] == '-' || text[0] == '+' ? 1 : 0);
+        if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos)
+          bad("an integer");
+        errno = 0;
+        const unsigned long long v = std::strtoull(digits.c_str(), nullptr, 10);
+        if (text[0] == '-' || errno == ERANGE)
+          fail(ErrorCode::OutOfRange, "configuration key '" + key +
+                                          "' is a 64-bit seed: it must be in [0, "
+                                          "18446744073709551615], not " +
+                                          text);
+        set(key, static_cast<int64_t>(static_cast<uint64_t>(v)));
+        break;
+      }
       errno = 0;
       char* end = nullptr;
       const long long v = std::strtoll(text.c_str(), &end, 10);

@@ -328,7 +328,7 @@ XSQ_REGISTER_KEYS(
              {"train.eval_episodes", VT::Int, int64_t{21},
               "greedy test episodes per evaluation, >= 1", Range::closed(1, 1000000)},
              {"train.eval_at_start", VT::Bool, true, "evaluate once before the first step"},
-             {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams"},
+             {"train.seed", VT::Int, int64_t{0}, "seed of the run's random streams, 0 .. 2^64-1"},
          })
 
 }  // namespace xsq

@@ -265,7 +265,7 @@ static void test_set_from_string(void** state) {
   CHECK_OK(xsq_config_set_from_string(c, "train.steps", "80000"));
   CHECK_OK(xsq_config_get_i64(c, "train.steps", &i));
   assert_int_equal(i, 80000);
-  CHECK_OK(xsq_config_set_from_string(c, "seed", "-42"));
+  CHECK_OK(xsq_config_set_from_string(c, "seed", "18446744073709551574")); /* 2^64 - 42 */
   CHECK_OK(xsq_config_get_i64(c, "seed", &i));
   assert_int_equal(i, -42);
   CHECK_OK(xsq_config_set_from_string(c, "epsilon.schedule", "constant"));
@@ -332,6 +332,36 @@ static void test_set_from_string_errors(void** state) {
   assert_true(d == 0.1);
   CHECK_OK(xsq_config_get_bool(c, "train.eval_at_start", &b));
   assert_int_equal(b, 1);
+}
+
+/* Seeds are uint64 (README "The C API in a page"): as text, 0 .. 18446744073709551615 is accepted
+ * and stored as the int64 with the same bits (what xsq_config_set_i64 takes); "-1" and 2^64 are
+ * out of range, naming the key, and leave the previous value. */
+static void test_set_from_string_seeds(void** state) {
+  xsq_config* c = *state;
+  const char* fn = "xsq_config_set_from_string";
+  const char* keys[] = {"seed", "train.seed"};
+  for (size_t k = 0; k < 2; ++k) {
+    int64_t v = 0;
+    char quoted[64];
+    snprintf(quoted, sizeof quoted, "'%s'", keys[k]);
+    CHECK_OK(xsq_config_set_from_string(c, keys[k], "18446744073709551615"));
+    CHECK_OK(xsq_config_get_i64(c, keys[k], &v));
+    assert_true(v == -1);
+    assert_string_equal(text_of(c, keys[k]), "18446744073709551615"); /* get_str parses back */
+    CHECK_OK(xsq_config_set_i64(c, keys[k], -1)); /* the two's-complement bits stay accepted */
+    CHECK_OK(xsq_config_set_from_string(c, keys[k], "0"));
+    CHECK_OK(xsq_config_get_i64(c, keys[k], &v));
+    assert_true(v == 0);
+    CHECK_OK(xsq_config_set_from_string(c, keys[k], "5"));
+    CHECK_ERR(xsq_config_set_from_string(c, keys[k], "-1"), XSQ_ERR_OUT_OF_RANGE, fn, quoted,
+              "18446744073709551615");
+    CHECK_ERR(xsq_config_set_from_string(c, keys[k], "18446744073709551616"), XSQ_ERR_OUT_OF_RANGE,
+              fn, quoted);
+    CHECK_ERR(xsq_config_set_from_string(c, keys[k], "5x"), XSQ_ERR_WRONG_TYPE, fn, quoted);
+    CHECK_OK(xsq_config_get_i64(c, keys[k], &v));
+    assert_true(v == 5);
+  }
 }
 
 static void test_get_str_length_protocol(void** state) {
@@ -478,6 +508,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_non_finite_number, setup, teardown),
       cmocka_unit_test_setup_teardown(test_set_from_string, setup, teardown),
       cmocka_unit_test_setup_teardown(test_set_from_string_errors, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_set_from_string_seeds, setup, teardown),
       cmocka_unit_test_setup_teardown(test_get_str_length_protocol, setup, teardown),
       cmocka_unit_test_setup_teardown(test_schema, setup, teardown),
   };

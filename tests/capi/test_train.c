@@ -731,6 +731,51 @@ static void test_agent_seed(void** state) {
   xsq_env_destroy(e);
 }
 
+/* A seed of 2^64 - 1 given as text is the same seed as its two's-complement int64 and as
+ * xsq_agent_seed(UINT64_MAX): the same actions, and the same training run. */
+static void test_seed_text_is_the_uint64(void** state) {
+  (void)state;
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_scenario(1, NULL, &e));
+  xsq_config *text = NULL, *bits = NULL;
+  CHECK_OK(xsq_config_create(&text));
+  CHECK_OK(xsq_config_create(&bits));
+  CHECK_OK(xsq_config_set_from_string(text, "seed", "18446744073709551615"));
+  CHECK_OK(xsq_config_set_from_string(text, "train.seed", "18446744073709551615"));
+  CHECK_OK(xsq_config_set_i64(bits, "seed", -1));
+  CHECK_OK(xsq_config_set_i64(bits, "train.seed", -1));
+  CHECK_OK(xsq_config_set_i64(text, "train.steps", 300));
+  CHECK_OK(xsq_config_set_i64(bits, "train.steps", 300));
+  xsq_agent *a = NULL, *b = NULL, *c = NULL;
+  CHECK_OK(xsq_agent_create("q", e, text, &a));
+  CHECK_OK(xsq_agent_create("q", e, bits, &b));
+  CHECK_OK(xsq_agent_create("q", e, NULL, &c));
+  CHECK_OK(xsq_agent_seed(c, UINT64_MAX));
+  int32_t x[100], y[100], z[100];
+  for (int k = 0; k < 100; ++k) {
+    CHECK_OK(xsq_agent_act(a, 0, &x[k]));
+    CHECK_OK(xsq_agent_act(b, 0, &y[k]));
+    CHECK_OK(xsq_agent_act(c, 0, &z[k]));
+  }
+  assert_memory_equal(x, y, sizeof x);
+  assert_memory_equal(x, z, sizeof x);
+  CHECK_OK(xsq_agent_train(a, e, text, NULL, NULL));
+  CHECK_OK(xsq_agent_train(b, e, bits, NULL, NULL));
+  size_t n = 0, m = 0;
+  double* qa = get_q(a, &n);
+  double* qb = get_q(b, &m);
+  assert_int_equal(n, m);
+  assert_memory_equal(qa, qb, n * sizeof *qa);
+  free(qa);
+  free(qb);
+  xsq_agent_destroy(a);
+  xsq_agent_destroy(b);
+  xsq_agent_destroy(c);
+  xsq_config_destroy(text);
+  xsq_config_destroy(bits);
+  xsq_env_destroy(e);
+}
+
 /* An agent runs only on an environment of its own shape: evaluate is refused up front, as train
  * is, naming both shapes (a smaller environment used to give a return, a larger one failed
  * mid-episode on a state outside the table). */
@@ -857,6 +902,7 @@ int main(void) {
       cmocka_unit_test(test_get_set_q),
       cmocka_unit_test(test_agent_seed),
       cmocka_unit_test(test_evaluate_refuses_other_shape),
+      cmocka_unit_test(test_seed_text_is_the_uint64),
       cmocka_unit_test(test_train_progress_and_cancel),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

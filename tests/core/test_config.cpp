@@ -199,3 +199,39 @@ TEST(Config, DeprecatedSpellingsStandForTheirKeys) {
   EXPECT_EQ(slip, 1u);
   xsq::set_deprecation_handler(previous);
 }
+
+// Seeds are uint64 (README): as text, 0 .. 2^64-1 is accepted and stored as the two's-complement
+// int64 bits (what set() takes, and what the runs read back as the same uint64); a negative or
+// larger number is out of range, naming the key. Other int keys keep int64 text.
+TEST(Config, SeedKeysTakeTheWholeUint64RangeAsText) {
+  for (const char* key : {"seed", "train.seed"}) {
+    Config c;
+    c.set_from_string(key, "18446744073709551615");
+    EXPECT_EQ(c.get_int(key), -1) << key;
+    Config bits;
+    bits.set(key, int64_t{-1});  // the two's-complement form stays accepted
+    EXPECT_EQ(bits.get_int(key), -1) << key;
+    c.set_from_string(key, "9223372036854775808");
+    EXPECT_EQ(c.get_int(key), INT64_MIN) << key;
+    c.set_from_string(key, "0");
+    EXPECT_EQ(c.get_int(key), 0) << key;
+    c.set_from_string(key, "7");
+    expect_error([&] { c.set_from_string(key, "-1"); }, ErrorCode::OutOfRange,
+                 std::string("'") + key + "'");
+    expect_error([&] { c.set_from_string(key, "18446744073709551616"); }, ErrorCode::OutOfRange,
+                 std::string("'") + key + "'");
+    expect_error([&] { c.set_from_string(key, "12x"); }, ErrorCode::WrongType,
+                 std::string("'") + key + "'");
+    expect_error([&] { c.set_from_string(key, " 1"); }, ErrorCode::WrongType,
+                 std::string("'") + key + "'");
+    EXPECT_EQ(c.get_int(key), 7) << key << ": a refused value leaves the previous one";
+  }
+  Config c;
+  c.set_from_string("train.seed", "18446744073709551615");
+  EXPECT_EQ(xsq::train_options_from_config(c).seed, UINT64_MAX);
+  expect_error([&] { c.set_from_string("train.steps", "18446744073709551615"); },
+               ErrorCode::WrongType, "'train.steps'");
+  EXPECT_TRUE(xsq::is_seed_key(*xsq::find_key("seed")));
+  EXPECT_TRUE(xsq::is_seed_key(*xsq::find_key("train.seed")));
+  EXPECT_FALSE(xsq::is_seed_key(*xsq::find_key("train.steps")));
+}

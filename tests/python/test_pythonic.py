@@ -590,3 +590,23 @@ def test_ctrl_c_stops_within_half_a_second(mode, tmp_path):
         if child.poll() is None:
             child.kill()
             child.wait()
+
+
+def test_seed_keys_take_the_whole_uint64_range():
+    # One rule with the C library: a seed key holds [0, 2**64) (as the int64 with the same bits);
+    # outside it OverflowError naming the key, as for every seed argument.
+    env = xsq.Env.scenario(1)
+    for key in ("seed", "train.seed"):
+        for seed in (0, 2**63, 2**64 - 1):
+            c = xsq.Config({key: seed})
+            assert c[key] == seed
+        c = xsq.Config({key: 5})
+        for bad in (-1, 2**64):
+            with pytest.raises(OverflowError, match="'%s'" % key):
+                c[key] = bad
+            assert c[key] == 5
+    # The same stream as the seed argument.
+    a = xsq.Agent("q", env, xsq.Config({"seed": 2**64 - 1}))
+    b = xsq.Agent("q", env)
+    b.seed(2**64 - 1)
+    assert [a.act(0) for _ in range(100)] == [b.act(0) for _ in range(100)]

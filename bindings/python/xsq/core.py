@@ -70,6 +70,12 @@ def _kind(key: str) -> Optional[str]:
     return _KINDS.get(key)
 
 
+def _is_seed_key(key: str) -> bool:
+    """Whether `key` is a 64-bit seed (the C library's rule: an int key named "seed" or ending in
+    ".seed"), set and read as an int in [0, 2**64)."""
+    return _kind(key) == "int" and (key == "seed" or key.endswith(".seed"))
+
+
 def _doubles(getter: Callable[..., int], handle: Any, shape: Tuple[int, ...]) -> np.ndarray:
     """A float64 array of `shape` filled by a libxsq getter (buffer, len, &len)."""
     out = np.zeros(shape, dtype=np.float64)
@@ -187,7 +193,9 @@ class Config(_Handle):
         if isinstance(value, (bool, np.bool_)):
             st = lib.xsq_config_set_bool(self.handle, k, 1 if value else 0)
         elif isinstance(value, numbers.Integral):
-            v = integer(value, "configuration key '%s'" % key, INT64)
+            name = "configuration key '%s'" % key
+            # A seed key holds a uint64 in [0, 2**64) as the int64 with the same bits.
+            v = _signed64(value, name) if _is_seed_key(key) else integer(value, name, INT64)
             st = lib.xsq_config_set_i64(self.handle, k, v)
         elif isinstance(value, numbers.Real):
             st = lib.xsq_config_set_f64(self.handle, k, float(value))
@@ -212,7 +220,7 @@ class Config(_Handle):
         if kind == "int":
             i = c_int64()
             check(lib.xsq_config_get_i64(self.handle, encode(key, "Config: key"), byref(i)))
-            return i.value
+            return i.value % 2**64 if _is_seed_key(key) else i.value
         if kind == "bool":
             b = c_int32()
             check(lib.xsq_config_get_bool(self.handle, encode(key, "Config: key"), byref(b)))
@@ -977,7 +985,8 @@ class Agent(_Handle):
         opts = Config({"train.steps": integer(steps, "steps", INT64),
                        "train.eval_every": integer(eval_every, "eval_every", INT64),
                        "train.eval_episodes": integer(eval_episodes, "eval_episodes", INT64),
-                       "train.seed": _signed64(seed), "train.eval_at_start": bool(eval_at_start)})
+                       "train.seed": integer(seed, "seed", UINT64),
+                       "train.eval_at_start": bool(eval_at_start)})
         with opts:
             return self._training(lambda fn, pfn: lib.xsq_agent_train_progress(
                 self.handle, env.handle, opts.handle, fn, pfn, PROGRESS_EVERY, None), on_eval)

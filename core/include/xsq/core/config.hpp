@@ -54,6 +54,11 @@ struct KeySpec {
   std::vector<std::string> choices;  // String keys: the accepted values, when they are a list
 };
 
+// Whether `spec` is a 64-bit seed: an Int key named "seed" or ending in ".seed" ("train.seed").
+// Its int64 holds the bits of a uint64 in [0, 2^64): set() takes any int64 (the two's-complement
+// bits), set_from_string() a decimal text 0 .. 18446744073709551615 (Error(OutOfRange) otherwise).
+bool is_seed_key(const KeySpec& spec);
+
 // Error(OutOfRange) "configuration key 'K' must be in (0, 1]" for a number outside the key's
 // range; Error(InvalidArgument) "configuration key 'K': unknown value 'v' (expected one of: a, b)"
 // for a string not among its choices. Keys without a range or choices accept every value.
