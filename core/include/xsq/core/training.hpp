@@ -41,7 +41,9 @@ struct Progress {
 };
 
 // Mean return of `episodes` greedy episodes (ties broken at random, with `rng`); on a clone of a
-// stateful environment (Environment::stateful), whose own episode it leaves as it was.
+// stateful environment (Environment::stateful), whose own episode it leaves as it was. Throws
+// Error(InvalidArgument) naming both shapes, before any episode, when the agent's table is not
+// the environment's states x actions (as train() does).
 double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, Rng& rng);
 
 // The state of the training loop between two of its steps: what train_resume() needs to go on
