@@ -64,7 +64,12 @@ What to run:
   --failed-step HOW     the step of a failed run (first stable maximum = the minimum return):
                         formula (default: the protocol's metric as it stands, the first point from
                         which the minimum is held, often 0) or budget (the last point's step)
-  --reference ALG       the algorithm Table 5 compares with (default: xsq when it is run)
+  --reference ALG       the algorithm Table 5 and the paired comparisons compare with
+                        (default: xsq when it is run)
+  --level SPEC          the level L of "steps to level L" (the first step after which a run's
+                        curve never drops below L): default (optimum - 1 % of (optimum - failure
+                        return) where the environment has an exact optimum, else its reference
+                        return, else none), none, a number (every environment), or optimum-D
 
 How to run it:
   --threads N           worker threads (default: every core)
@@ -260,6 +265,9 @@ Command parse(int argc, char** argv) {
       run_only();
       reference_text = take();
       have_reference = true;
+    } else if (arg == "--level") {
+      run_only();
+      cmd.spec.level = xsq::level_spec_text(xsq::parse_level_spec(take()));
     } else if (arg == "--resume") {
       run_only();
       flag();
@@ -390,6 +398,7 @@ std::vector<std::string> command_line_of(const RunSpec& spec) {
   if (spec.stable_window != defaults.stable_window)
     add("--stable-window", std::to_string(spec.stable_window));
   if (spec.failed_step != defaults.failed_step) add("--failed-step", spec.failed_step);
+  if (spec.level != defaults.level) add("--level", spec.level);
   // The default reference is xsq when it is run.
   const bool runs_xsq =
       std::find(spec.algorithms.begin(), spec.algorithms.end(), "xsq") != spec.algorithms.end();

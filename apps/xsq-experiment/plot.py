@@ -345,7 +345,7 @@ def main(argv):
     except (OSError, ValueError) as e:
         print("plot.py: cannot read %s: %s" % (argv[1], e), file=sys.stderr)
         return 2
-    if summary.get("schema") != "xsq-experiment/summary/2":
+    if summary.get("schema") not in ("xsq-experiment/summary/2", "xsq-experiment/summary/3"):
         print("plot.py: %s is not an xsq-experiment summary (schema %r)"
               % (argv[1], summary.get("schema")), file=sys.stderr)
         return 2

@@ -89,7 +89,7 @@ def no_leftovers(work):
 def check_schema(out, algs):
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         s = json.load(f)
-    check(s["schema"] == "xsq-experiment/summary/2", "schema tag: %r" % s.get("schema"))
+    check(s["schema"] == "xsq-experiment/summary/3", "schema tag: %r" % s.get("schema"))
     for key in ["protocol", "base_map", "configurations", "worlds", "runs", "groups"]:
         check(key in s, "summary.json has no %r" % key)
     p = s["protocol"]
@@ -100,6 +100,10 @@ def check_schema(out, algs):
           and p["stable_window"] == 0 and p["failed_step"] == "formula"
           and p["runs"] == len(algs) * SEEDS, "protocol: %r" % p)
     check(p["reference"] == ("xsq" if "xsq" in algs else None), "reference: %r" % p["reference"])
+    check(p["level"] == "default", "level: %r" % p["level"])
+    check(p["statistics"] == {"bootstrap_seed": 20240229, "bootstrap_resamples": 10000,
+                              "confidence": 0.95, "alpha": 0.05, "level_fraction": 0.01,
+                              "wilcoxon_exact_max": 50}, "statistics: %r" % p["statistics"])
     check(isinstance(p["set"], list) and isinstance(p["grid"], list), "set/grid lists")
     check(s["base_map"][1] == "......G", "base map: %r" % s["base_map"])
     (config,) = s["configurations"]
@@ -110,15 +114,15 @@ def check_schema(out, algs):
     check(world == {"config": "default", "env": "grid:scenario=1", "rows": 7, "cols": 7,
                     "states": 39,
                     "actions": 8, "optimal_return": 94.0, "reference_return": None,
-                    "min_return": -200.0,
+                    "min_return": -200.0, "level": 91.06,
                     "paper_setting": False}, "world: %r" % world)
     runs = s["runs"]
     check(len(runs) == len(algs) * SEEDS, "%d runs" % len(runs))
     order = [(r["algorithm"], r["seed"]) for r in runs]
     check(order == [(a, k) for a in algs for k in range(SEEDS)], "run order %r" % order)
     for r in runs:
-        check(set(r) == {"config", "env", "algorithm", "seed", "stable", "failed", "curve"},
-              "run keys %r" % sorted(r))
+        check(set(r) == {"config", "env", "algorithm", "seed", "stable", "failed", "level",
+                         "curve"}, "run keys %r" % sorted(r))
         check(len(r["curve"]) == POINTS, "curve of %d points" % len(r["curve"]))
         check(all(-200.0 <= v <= 100.0 for v in r["curve"]), "returns out of range")
         st = r["stable"]
@@ -129,6 +133,16 @@ def check_schema(out, algs):
         check(abs(st["reward"] - m) < 1e-6 and st["index"] == k and st["step"] == EVAL_EVERY * k,
               "first stable maximum %r, expected %r at %d" % (st, m, k))
         check(r["failed"] == (m <= -200.0), "failed flag")
+        # Steps to level 91.06: the first point from which the curve stays >= L, censored at the
+        # last point when it ends below L.
+        lv = r["level"]
+        above = [k for k in range(POINTS) if all(v >= 91.06 for v in r["curve"][k:])]
+        if above:
+            check(lv == {"reached": True, "index": above[0], "step": EVAL_EVERY * above[0]},
+                  "steps to level %r, expected index %d" % (lv, above[0]))
+        else:
+            check(lv == {"reached": False, "index": POINTS - 1,
+                         "step": EVAL_EVERY * (POINTS - 1)}, "censored level %r" % lv)
     groups = s["groups"]
     check(len(groups) == len(algs), "%d groups" % len(groups))
     for g, a in zip(groups, algs):
@@ -142,6 +156,26 @@ def check_schema(out, algs):
         check(abs(st["reward"]["mean"] - mean) < 1e-5, "group mean reward")
         check(abs(st["reward"]["se"] - sd / len(rewards) ** 0.5) < 1e-5, "group se")
         check(st["failed_runs"] == sum(r["failed"] for r in mine), "failed count")
+        rob = g["robust"]
+        srt = sorted(rewards)
+        check(abs(rob["reward"]["median"] - (srt[(SEEDS - 1) // 2] + srt[SEEDS // 2]) / 2) < 1e-5,
+              "median reward %r" % rob["reward"])
+        check(rob["reward"]["q1"] <= rob["reward"]["median"] <= rob["reward"]["q3"], "quartiles")
+        check(rob["reward"]["mean_ci"][0] <= mean + 1e-6 <= rob["reward"]["mean_ci"][1] + 2e-6,
+              "bootstrap interval %r around the mean %r" % (rob["reward"]["mean_ci"], mean))
+        check(0.0 <= rob["failed_ci"][0] <= rob["failed_ci"][1] <= 1.0, "Wilson interval")
+        lev = g["level"]
+        check(lev["value"] == 91.06 and lev["reached"] + lev["censored"] == SEEDS
+              and lev["reached"] == sum(r["level"]["reached"] for r in mine), "level %r" % lev)
+        if a == p["reference"]:
+            check(g["comparison"] is None, "the reference compared with itself")
+        elif p["reference"] is not None:
+            cmp = g["comparison"]
+            check(cmp["reference"] == p["reference"] and cmp["level_steps"]["pairs"] == SEEDS
+                  and cmp["level_verdict"] in ("faster", "slower", "no detectable difference",
+                                               "faster but lower")
+                  and 0.0 <= cmp["level_steps"]["p"] <= cmp["level_steps"]["p_holm"] <= 1.0,
+                  "comparison %r" % cmp)
         check(g["paper"] is None, "paper figures shown for a non-paper setting")
         c = g["curve"]
         check(c["steps"] == [EVAL_EVERY * k for k in range(POINTS)], "curve steps")

@@ -22,6 +22,7 @@
 #include "xsq/core/error.hpp"
 #include "xsq/core/text_file.hpp"
 #include "xsq/core/value_iteration.hpp"
+#include "xsq/experiment/statistics.hpp"
 
 namespace xsq {
 
@@ -159,6 +160,7 @@ struct WorldInfo {
   std::optional<double> reference;
   std::optional<double> lowest;  // lowest_return(); none: no run counts as failed
   int paper = 0;                 // paper_setting(): the paper's scenario, or 0
+  std::optional<double> level;   // resolve_level() of --level; none: no level statistic
   // The threshold of a failed run.
   double min_return() const { return lowest ? *lowest : -std::numeric_limits<double>::infinity(); }
 };
@@ -171,6 +173,29 @@ struct Group {
   CurveBand band;
   std::optional<double> relative;  // Table 5 against the reference, on the tables' metric
   const GroupSummary& metric() const { return windowed ? *windowed : to_end; }
+  // On the tables' metric: robust summaries of the reward and the step, the Wilson interval of
+  // the failure rate.
+  RobustSummary reward_r, step_r;
+  Interval failed_ci;
+  // Steps to the world's level (none without one): runs that reached it, its summary over every
+  // run (a censored run counted at the budget) and the Wilson interval of the not-reached rate.
+  size_t level_reached = 0;
+  std::optional<RobustSummary> level_steps;
+  Interval not_reached_ci;
+};
+
+// One algorithm against the reference, in one (configuration, environment): paired by seed.
+struct Comparison {
+  std::optional<PairedDifference> level_steps;   // steps to level (none without a level)
+  std::optional<PairedDifference> stable_steps;  // steps to the first stable maximum (none: n/a)
+  PairedDifference stable_reward;                // first stable maximum reward
+  bool lower() const { return settles_lower(stable_reward); }
+  // The verdict word of a step comparison, "faster but lower" for a faster one that settles
+  // significantly lower (the plateau check).
+  std::string word(const PairedDifference& steps) const {
+    const Verdict v = step_verdict(steps);
+    return std::string(verdict_text(v)) + (v == Verdict::Faster && lower() ? " but lower" : "");
+  }
 };
 
 struct Analysis {
@@ -179,10 +204,13 @@ struct Analysis {
   const ExperimentPlan& plan;
   const std::vector<Job>& jobs;
   const std::vector<std::vector<EvalPoint>>& curves;
-  std::vector<StableMaximum> to_end, windowed;  // per job
-  std::vector<WorldInfo> worlds;                // per (config, environment)
-  std::vector<Group> groups;                    // (config, environment, algorithm) order
-  size_t reference = static_cast<size_t>(-1);   // algorithm index
+  std::vector<StableMaximum> to_end, windowed;   // per job
+  std::vector<std::optional<LevelReach>> level;  // per job; none where the world has no level
+  // Per group (groups' order), none for the reference's own and without a reference.
+  std::vector<std::optional<Comparison>> comparisons;
+  std::vector<WorldInfo> worlds;               // per (config, environment)
+  std::vector<Group> groups;                   // (config, environment, algorithm) order
+  size_t reference = static_cast<size_t>(-1);  // algorithm index
   // The base layout every world is drawn from at its scale (Environment::base_layout()), when
   // they all have the same one; empty otherwise (each world then has its own layout).
   std::vector<std::string> common_base;
@@ -215,6 +243,7 @@ struct Analysis {
           w.optimum.reset();
         }
         w.paper = paper_setting(plan, c, s);
+        w.level = resolve_level(plan.level, w.optimum, w.reference, w.lowest);
         worlds.push_back(w);
       }
     }
@@ -229,6 +258,9 @@ struct Analysis {
       };
       to_end.push_back(metric(0));
       if (plan.stable_window > 0) windowed.push_back(metric(plan.stable_window));
+      const std::optional<double>& l = world(jobs[i].config, jobs[i].environment).level;
+      level.push_back(l ? std::optional<LevelReach>(xsq::steps_to_level(curves[i], *l))
+                        : std::nullopt);
     }
     groups.resize(plan.configs.size() * S * A);
     for (size_t g = 0; g < groups.size(); ++g) {
@@ -250,13 +282,86 @@ struct Analysis {
       g.to_end = xsq::summarize_runs(te, min_return);
       if (plan.stable_window > 0) g.windowed = xsq::summarize_runs(wi, min_return);
       g.band = xsq::curve_band(cs);
+      g.reward_r = xsq::robust_summary(rewards_of(g));
+      g.step_r = xsq::robust_summary(steps_of(g));
+      g.failed_ci = xsq::wilson_interval(g.metric().failed, g.runs.size());
+      if (world(g.config, g.environment).level) {
+        std::vector<double> steps;
+        for (size_t i : g.runs) {
+          steps.push_back(static_cast<double>(level[i]->step));
+          if (level[i]->reached) ++g.level_reached;
+        }
+        g.level_steps = xsq::robust_summary(steps);
+        g.not_reached_ci = xsq::wilson_interval(g.runs.size() - g.level_reached, g.runs.size());
+      }
     }
     if (reference < A) {
       for (auto& g : groups) {
         const Group& ref = group(g.config, g.environment, reference);
         g.relative = xsq::relative_step_difference(g.metric(), ref.metric());
       }
+      compare();
+    } else {
+      comparisons.resize(groups.size());
     }
+  }
+
+  // The tables' metric of a group's runs, in seed order.
+  std::vector<double> rewards_of(const Group& g) const {
+    std::vector<double> v;
+    for (size_t i : g.runs) v.push_back(metric(i).reward);
+    return v;
+  }
+  std::vector<double> steps_of(const Group& g) const {
+    std::vector<double> v;
+    for (size_t i : g.runs) v.push_back(static_cast<double>(metric(i).step));
+    return v;
+  }
+  std::vector<double> level_steps_of(const Group& g) const {
+    std::vector<double> v;
+    for (size_t i : g.runs) v.push_back(static_cast<double>(level[i]->step));
+    return v;
+  }
+
+  // The paired comparisons against the reference, and Holm's correction over each table's family:
+  // per configuration, every (environment, algorithm) of one statistic.
+  void compare() {
+    const size_t S = plan.environments.size(), A = plan.algorithms.size();
+    comparisons.assign(groups.size(), std::nullopt);
+    for (size_t g = 0; g < groups.size(); ++g) {
+      const Group& gr = groups[g];
+      if (gr.algorithm == reference) continue;
+      const Group& ref = group(gr.config, gr.environment, reference);
+      Comparison cmp;
+      cmp.stable_reward = xsq::paired_difference(rewards_of(gr), rewards_of(ref));
+      // As Table 5: no step comparison where every run of either failed.
+      if (!gr.metric().all_failed() && !ref.metric().all_failed())
+        cmp.stable_steps = xsq::paired_difference(steps_of(gr), steps_of(ref));
+      if (gr.level_steps)
+        cmp.level_steps = xsq::paired_difference(level_steps_of(gr), level_steps_of(ref));
+      comparisons[g] = cmp;
+    }
+    using Member = std::optional<PairedDifference> Comparison::*;
+    const auto holm = [&](size_t c, auto get) {
+      std::vector<PairedDifference*> family;
+      for (size_t g = c * S * A; g < (c + 1) * S * A; ++g)
+        if (comparisons[g]) {
+          PairedDifference* d = get(*comparisons[g]);
+          if (d != nullptr) family.push_back(d);
+        }
+      std::vector<double> p;
+      for (const auto* d : family) p.push_back(d->test.p);
+      const std::vector<double> adjusted = xsq::holm_adjust(p);
+      for (size_t k = 0; k < family.size(); ++k) family[k]->p_holm = adjusted[k];
+    };
+    for (size_t c = 0; c < plan.configs.size(); ++c) {
+      for (Member m : {&Comparison::level_steps, &Comparison::stable_steps})
+        holm(c, [m](Comparison& x) -> PairedDifference* { return (x.*m) ? &*(x.*m) : nullptr; });
+      holm(c, [](Comparison& x) -> PairedDifference* { return &x.stable_reward; });
+    }
+  }
+  const std::optional<Comparison>& comparison(size_t c, size_t s, size_t a) const {
+    return comparisons[(c * plan.environments.size() + s) * plan.algorithms.size() + a];
   }
 
   const WorldInfo& world(size_t c, size_t s) const {
@@ -321,6 +426,32 @@ std::string optional_num(const std::optional<double>& v) {
   return v ? num(*v) : "null";
 }
 
+// p-values: six significant digits ("0.0123457", "1.90735e-06").
+std::string p_num(double p) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", p);
+  return buf;
+}
+
+std::string interval_json(const Interval& i) {
+  return "[" + num(i.lo) + ", " + num(i.hi) + "]";
+}
+
+std::string robust_json(const RobustSummary& r) {
+  return "{\"mean\": " + num(r.mean) + ", \"sd\": " + num(r.sd) + ", \"se\": " + num(r.se) +
+         ", \"median\": " + num(r.quartiles.median) + ", \"q1\": " + num(r.quartiles.q1) +
+         ", \"q3\": " + num(r.quartiles.q3) + ", \"mean_ci\": " + interval_json(r.mean_ci) + "}";
+}
+
+std::string difference_json(const PairedDifference& d) {
+  return "{\"pairs\": " + std::to_string(d.pairs) + ", \"median\": " + num(d.median) +
+         ", \"median_ci\": " + interval_json(d.median_ci) +
+         ", \"nonzero\": " + std::to_string(d.test.n) + ", \"w_plus\": " + num(d.test.w_plus) +
+         ", \"w_minus\": " + num(d.test.w_minus) + ", \"p\": " + p_num(d.test.p) +
+         ", \"p_holm\": " + p_num(d.p_holm) + ", \"exact\": " + (d.test.exact ? "true" : "false") +
+         "}";
+}
+
 template <typename T, typename F>
 std::string json_list(const std::vector<T>& v, F f) {
   std::string out = "[";
@@ -348,6 +479,12 @@ std::string summary_json(const Analysis& an) {
   o += "    \"failed_step\": " + json_string(spec.failed_step) + ",\n";
   o += "    \"reference\": " + (spec.reference.empty() ? "null" : json_string(spec.reference)) +
        ",\n";
+  o += "    \"level\": " + json_string(level_spec_text(plan.level)) + ",\n";
+  o += "    \"statistics\": {\"bootstrap_seed\": " + std::to_string(kBootstrapSeed) +
+       ", \"bootstrap_resamples\": " + std::to_string(kBootstrapResamples) +
+       ", \"confidence\": 0.95, \"alpha\": " + shortest(kAlpha) +
+       ", \"level_fraction\": " + shortest(kLevelFraction) +
+       ", \"wilcoxon_exact_max\": " + std::to_string(kWilcoxonExactMax) + "},\n";
   o += "    \"set\": " + json_list(spec.sets, str) + ",\n";
   o += "    \"grid\": " + json_list(spec.grids, str) + ",\n";
   o += "    \"runs\": " + std::to_string(an.jobs.size()) + "\n";
@@ -397,7 +534,7 @@ std::string summary_json(const Analysis& an) {
                                        : ", \"layout\": " + json_list(w.layout, str)) +
            ", \"optimal_return\": " + optional_num(w.optimum) +
            ", \"reference_return\": " + optional_num(w.reference) +
-           ", \"min_return\": " + optional_num(w.lowest) +
+           ", \"min_return\": " + optional_num(w.lowest) + ", \"level\": " + optional_num(w.level) +
            ", \"paper_setting\": " + (w.paper ? "true" : "false") + "}";
       o += (c + 1 < plan.configs.size() || s + 1 < plan.environments.size()) ? ",\n" : "\n";
     }
@@ -415,6 +552,15 @@ std::string summary_json(const Analysis& an) {
     if (plan.stable_window > 0) o += ", \"stable_window\": " + stable_json(an.windowed[i]);
     o += ", \"failed\": ";
     o += an.metric(i).reward <= an.world(j.config, j.environment).min_return() ? "true" : "false";
+    o += ", \"level\": ";
+    if (an.level[i]) {
+      const LevelReach& l = *an.level[i];
+      o += std::string("{\"reached\": ") + (l.reached ? "true" : "false") +
+           ", \"step\": " + std::to_string(l.step) + ", \"index\": " + std::to_string(l.index) +
+           "}";
+    } else {
+      o += "null";
+    }
     o += ", \"curve\": " +
          json_list(an.curves[i], [](const EvalPoint& p) { return num(p.mean_return); }) + "}";
     o += i + 1 < an.jobs.size() ? ",\n" : "\n";
@@ -432,6 +578,37 @@ std::string summary_json(const Analysis& an) {
     o += "     \"stable\": " + group_stats_json(gr.to_end) + ",\n";
     if (gr.windowed) o += "     \"stable_window\": " + group_stats_json(*gr.windowed) + ",\n";
     o += "     \"relative_steps\": " + optional_num(gr.relative) + ",\n";
+    o += "     \"robust\": {\"reward\": " + robust_json(gr.reward_r) +
+         ",\n                \"step\": " + robust_json(gr.step_r) +
+         ",\n                \"failed_ci\": " + interval_json(gr.failed_ci) + "},\n";
+    const WorldInfo& wi = an.world(gr.config, gr.environment);
+    if (gr.level_steps) {
+      o += "     \"level\": {\"value\": " + num(*wi.level) +
+           ", \"reached\": " + std::to_string(gr.level_reached) +
+           ", \"censored\": " + std::to_string(gr.runs.size() - gr.level_reached) +
+           ", \"not_reached_ci\": " + interval_json(gr.not_reached_ci) +
+           ",\n               \"step\": " + robust_json(*gr.level_steps) + "},\n";
+    } else {
+      o += "     \"level\": null,\n";
+    }
+    const std::optional<Comparison>& cmp = an.comparisons[g];
+    if (cmp) {
+      const auto diff = [](const std::optional<PairedDifference>& d) {
+        return d ? difference_json(*d) : std::string("null");
+      };
+      const auto word = [&](const std::optional<PairedDifference>& d) {
+        return d ? json_string(cmp->word(*d)) : std::string("null");
+      };
+      o += "     \"comparison\": {\"reference\": " + json_string(spec.reference) +
+           ",\n                    \"level_steps\": " + diff(cmp->level_steps) +
+           ",\n                    \"stable_steps\": " + diff(cmp->stable_steps) +
+           ",\n                    \"stable_reward\": " + difference_json(cmp->stable_reward) +
+           ",\n                    \"settles_lower\": " + (cmp->lower() ? "true" : "false") +
+           ", \"level_verdict\": " + word(cmp->level_steps) +
+           ", \"stable_verdict\": " + word(cmp->stable_steps) + "},\n";
+    } else {
+      o += "     \"comparison\": null,\n";
+    }
     const PaperCell* p = an.paper(gr.config, gr.environment, gr.algorithm);
     if (p != nullptr) {
       o += "     \"paper\": {\"reward\": {\"mean\": " + num(p->reward) +
@@ -465,6 +642,200 @@ std::string table_header(const Analysis& an, size_t c, bool paper_columns) {
     }
   }
   return h + "\n" + rule + "\n";
+}
+
+// ---------------------------------------------------------------------------------------------
+// tables.md: the level, robust and paired statistics (statistics.hpp, docs/protocol.md)
+
+std::string p_cell(double p) {
+  return p < 0.0001 ? std::string("< 0.0001") : fixed(p, 4);
+}
+std::string range_text(const Interval& i, int digits) {
+  return fixed(i.lo, digits) + " to " + fixed(i.hi, digits);
+}
+// "median [Q1, Q3]; CI lo to hi" of a robust summary.
+std::string robust_cell(const RobustSummary& r, int digits) {
+  return fixed(r.quartiles.median, digits) + " [" + fixed(r.quartiles.q1, digits) + ", " +
+         fixed(r.quartiles.q3, digits) + "]; CI " + range_text(r.mean_ci, digits);
+}
+// A paired difference in a cell: "median (CI lo to hi), p p_holm".
+std::string difference_cell(const PairedDifference& d, int digits) {
+  return fixed(d.median, digits) + " (" + range_text(d.median_ci, digits) + "), p " +
+         p_cell(d.p_holm);
+}
+// A paired difference in a sentence.
+std::string difference_text(const PairedDifference& d, int digits, const std::string& unit) {
+  const auto p_is = [](double p) { return p < 0.0001 ? "p " + p_cell(p) : "p = " + p_cell(p); };
+  return "median paired difference " + fixed(d.median, digits) + unit + ", 95 % CI " +
+         range_text(d.median_ci, digits) + "; Wilcoxon " + p_is(d.test.p) +
+         (d.test.exact ? " (exact)" : "") + ", Holm " + p_is(d.p_holm) + ", " +
+         std::to_string(d.pairs) + " pairs";
+}
+
+std::string algorithm_header(const Analysis& an) {
+  std::string h = "| Algorithm |", rule = "|---|";
+  for (size_t s = 0; s < an.plan.environments.size(); ++s) {
+    h += " `" + md(an.plan.environments[s].label) + "` |";
+    rule += "---:|";
+  }
+  return h + "\n" + rule + "\n";
+}
+
+std::string statistics_tables(const Analysis& an, size_t c, bool compared) {
+  const ExperimentPlan& plan = an.plan;
+  const size_t S = plan.environments.size(), A = plan.algorithms.size();
+  const auto name = [&](size_t a) { return md(xsq::algorithm_display_name(plan.algorithms[a])); };
+  std::string o;
+  bool any_level = false;
+  for (size_t s = 0; s < S; ++s) any_level = any_level || an.world(c, s).level.has_value();
+
+  // Steps to level L: the headline statistic where a level exists.
+  o += "\n### Table 4L. Steps to level L\n\n";
+  o += "The first evaluation step after which the run's greedy return never drops below L (a run "
+       "whose last point is below L did not reach it and is counted at the budget, " +
+       std::to_string(an.spec.steps) + " steps). L (`--level " + level_spec_text(plan.level) +
+       "`):";
+  for (size_t s = 0; s < S; ++s) {
+    const WorldInfo& w = an.world(c, s);
+    o += std::string(s ? ";" : "") + " `" + md(plan.environments[s].label) +
+         "`: " + (w.level ? fixed(*w.level, 2) : std::string("none"));
+  }
+  o += ". Cells: median [interquartile range]; 95 % bootstrap CI of the mean; runs that reached "
+       "L.\n\n";
+  if (!any_level) {
+    o += "No environment has a level (no optimum, no reference return, or `--level none`).\n";
+  } else {
+    o += algorithm_header(an);
+    for (size_t a = 0; a < A; ++a) {
+      o += "| " + name(a) + " |";
+      for (size_t s = 0; s < S; ++s) {
+        const Group& g = an.group(c, s, a);
+        o += g.level_steps
+                 ? " " + robust_cell(*g.level_steps, 0) + "; " + std::to_string(g.level_reached) +
+                       "/" + std::to_string(g.runs.size()) + " |"
+                 : std::string(" n/a |");
+      }
+      o += "\n";
+    }
+  }
+  // The robust summaries of the paper's metric.
+  o += "\n### Table 3R. First stable maximum reward: median and bootstrap interval\n\n";
+  o += "Median [interquartile range]; 95 % bootstrap CI of the mean (Table 3's means).\n\n";
+  o += algorithm_header(an);
+  for (size_t a = 0; a < A; ++a) {
+    o += "| " + name(a) + " |";
+    for (size_t s = 0; s < S; ++s) o += " " + robust_cell(an.group(c, s, a).reward_r, 2) + " |";
+    o += "\n";
+  }
+  o += "\n### Table 4R. Steps to the first stable maximum: median and bootstrap interval\n\n";
+  o += "Median [interquartile range]; 95 % bootstrap CI of the mean (Table 4's means).\n\n";
+  o += algorithm_header(an);
+  for (size_t a = 0; a < A; ++a) {
+    o += "| " + name(a) + " |";
+    for (size_t s = 0; s < S; ++s) o += " " + robust_cell(an.group(c, s, a).step_r, 0) + " |";
+    o += "\n";
+  }
+  if (!compared) return o;
+
+  const std::string ref = name(an.reference);
+  const auto verdict_cell = [&](const Comparison& cmp, const std::optional<PairedDifference>& d) {
+    if (!d) return std::string(" n/a |");
+    return " **" + cmp.word(*d) + "**: " + difference_cell(*d, 0) + " |";
+  };
+  const std::string rule_text =
+      "Runs of one seed form a pair; each cell is the verdict, the median of the paired "
+      "differences (algorithm minus " +
+      ref +
+      ") with its 95 % bootstrap CI, and the Holm-adjusted p of the Wilcoxon signed-rank test "
+      "(over this table's comparisons). Verdict: *faster* / *slower* when the adjusted p < 0.05, "
+      "by the sign of the median difference (of W+ - W- when the median is 0), else *no "
+      "detectable difference*; *faster but lower* when the algorithm also settles significantly "
+      "lower (Table 3P).";
+  if (any_level) {
+    o += "\n### Table 5L. Steps to level L against " + ref + ", paired by seed\n\n" + rule_text +
+         "\n\n" + algorithm_header(an);
+    for (size_t a = 0; a < A; ++a) {
+      if (a == an.reference) continue;
+      o += "| " + name(a) + " |";
+      for (size_t s = 0; s < S; ++s) {
+        const Comparison& cmp = *an.comparison(c, s, a);
+        o += verdict_cell(cmp, cmp.level_steps);
+      }
+      o += "\n";
+    }
+  }
+  o += "\n### Table 5P. Steps to the first stable maximum against " + ref + ", paired by seed\n\n" +
+       rule_text + " n/a where every run of either failed.\n\n" + algorithm_header(an);
+  for (size_t a = 0; a < A; ++a) {
+    if (a == an.reference) continue;
+    o += "| " + name(a) + " |";
+    for (size_t s = 0; s < S; ++s) {
+      const Comparison& cmp = *an.comparison(c, s, a);
+      o += verdict_cell(cmp, cmp.stable_steps);
+    }
+    o += "\n";
+  }
+  o += "\n### Table 3P. First stable maximum reward against " + ref + ", paired by seed\n\n";
+  o += "The level each algorithm settles at: median of the paired reward differences (algorithm "
+       "minus " +
+       ref +
+       ") with its 95 % bootstrap CI and the Holm-adjusted Wilcoxon p; *lower* where it is "
+       "significantly lower (adjusted p < 0.05, negative direction).\n\n" +
+       algorithm_header(an);
+  for (size_t a = 0; a < A; ++a) {
+    if (a == an.reference) continue;
+    o += "| " + name(a) + " |";
+    for (size_t s = 0; s < S; ++s) {
+      const Comparison& cmp = *an.comparison(c, s, a);
+      o += std::string(" ") + (cmp.lower() ? "**lower**: " : "") +
+           difference_cell(cmp.stable_reward, 2) + " |";
+    }
+    o += "\n";
+  }
+  // The comparisons in words: from the verdict rule only.
+  o += "\n";
+  for (size_t s = 0; s < S; ++s) {
+    for (size_t a = 0; a < A; ++a) {
+      if (a == an.reference) continue;
+      const Comparison& cmp = *an.comparison(c, s, a);
+      const WorldInfo& w = an.world(c, s);
+      o += "- `" + md(plan.environments[s].label) + "`: " + name(a) + " against " + ref + ": ";
+      bool faster = false;
+      if (cmp.level_steps) {
+        o += "steps to level " + fixed(*w.level, 2) + ": **" + cmp.word(*cmp.level_steps) + "** (" +
+             difference_text(*cmp.level_steps, 0, " steps") + "); ";
+        faster = faster || step_verdict(*cmp.level_steps) == Verdict::Faster;
+      }
+      o += "steps to the first stable maximum: ";
+      if (cmp.stable_steps) {
+        o += "**" + cmp.word(*cmp.stable_steps) + "** (" +
+             difference_text(*cmp.stable_steps, 0, " steps") + ")";
+        faster = faster || step_verdict(*cmp.stable_steps) == Verdict::Faster;
+      } else {
+        o += "n/a (every run of one of them failed)";
+      }
+      o += ". First stable maximum reward: " + difference_text(cmp.stable_reward, 2, "");
+      if (faster)
+        o += cmp.lower() ? ": faster but settles significantly lower"
+                         : ": faster without settling significantly lower";
+      o += ".\n";
+    }
+  }
+  return o;
+}
+
+// How the statistics are computed, once after the configurations.
+std::string statistics_note(const Analysis& an) {
+  if (an.worlds.empty()) return std::string();
+  return "\nStatistics (docs/protocol.md, \"Statistics\"): medians and quartiles by linear "
+         "interpolation (type 7); bootstrap intervals are percentile intervals of " +
+         std::to_string(kBootstrapResamples) + " resamples drawn with libxsq's Rng seeded " +
+         std::to_string(kBootstrapSeed) +
+         " (the same on every machine); the failure rate's interval (Failed runs) is Wilson's at "
+         "95 %; the Wilcoxon signed-rank test drops zero differences and is exact for up to " +
+         std::to_string(kWilcoxonExactMax) +
+         " nonzero differences without ties, else the normal approximation with tie and "
+         "continuity corrections; Holm's correction runs over each table's comparisons.\n";
 }
 
 std::string tables_md(const Analysis& an) {
@@ -578,13 +949,16 @@ std::string tables_md(const Analysis& an) {
     // Failed runs.
     o += "\n### Failed runs\n\n";
     o += "Runs whose first stable maximum is at most the return of an episode that never "
-         "succeeds (Environment::failure_return()).\n\n";
+         "succeeds (Environment::failure_return()), with the Wilson 95 % interval of the failure "
+         "rate.\n\n";
     o += table_header(an, c, false);
     for (size_t a = 0; a < A; ++a) {
       o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
       for (size_t s = 0; s < S; ++s) {
-        const GroupSummary& g = an.group(c, s, a).metric();
-        o += " " + std::to_string(g.failed) + "/" + std::to_string(g.runs) + " |";
+        const Group& gr = an.group(c, s, a);
+        const GroupSummary& g = gr.metric();
+        o += " " + std::to_string(g.failed) + "/" + std::to_string(g.runs) + " [" +
+             fixed(gr.failed_ci.lo, 2) + ", " + fixed(gr.failed_ci.hi, 2) + "] |";
       }
       o += "\n";
     }
@@ -604,58 +978,34 @@ std::string tables_md(const Analysis& an) {
     }
     // Table 5.
     o += "\n### Table 5. Relative steps to the first stable maximum\n\n";
+    const bool compared = an.reference < A && A > 1;
     if (an.reference < A && A == 1) {
       o += "Only the reference algorithm was run: nothing to compare.\n";
-      continue;
-    }
-    if (an.reference >= A) {
+    } else if (an.reference >= A) {
       o += "Table 5 compares every algorithm with a reference (XSQ-Learning, `xsq`); it was not "
            "run. Add it to `--algorithms` or name another with `--reference`.\n";
-      continue;
-    }
-    const std::string ref_name = xsq::algorithm_display_name(plan.algorithms[an.reference]);
-    o += "(steps / steps of " + md(ref_name) +
-         " - 1) x 100: how many more steps (negative: fewer) each algorithm needs than " +
-         md(ref_name) + ". n/a where every run failed.\n\n";
-    o += table_header(an, c, true);
-    for (size_t a = 0; a < A; ++a) {
-      if (a == an.reference) continue;
-      o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
-      for (size_t s = 0; s < S; ++s) {
-        o += " " + percent(an.group(c, s, a).relative) + " |";
-        if (an.world(c, s).paper)
-          o += " " + (an.paper(c, s, a) ? percent(an.paper_relative(c, s, a)) : "—") + " |";
-      }
-      o += "\n";
-    }
-    // Headlines: what the paper states in words.
-    o += "\n";
-    for (size_t s = 0; s < S; ++s) {
+    } else {
+      const std::string ref_name = xsq::algorithm_display_name(plan.algorithms[an.reference]);
+      o += "(steps / steps of " + md(ref_name) +
+           " - 1) x 100: how many more steps (negative: fewer) each algorithm needs than " +
+           md(ref_name) +
+           ", from the means of Table 4. n/a where every run failed. The "
+           "comparisons in words come from the paired tests below, not from these means.\n\n";
+      o += table_header(an, c, true);
       for (size_t a = 0; a < A; ++a) {
         if (a == an.reference) continue;
-        const Group& g = an.group(c, s, a);
-        if (!g.relative) continue;
-        const std::string name = md(xsq::algorithm_display_name(plan.algorithms[a]));
-        const double fewer =
-            (1.0 - an.group(c, s, an.reference).metric().step.mean / g.metric().step.mean) * 100.0;
-        o += "- `" + md(plan.environments[s].label) + "`: ";
-        if (*g.relative >= 0.0) {
-          o += name + " needs " + fixed(*g.relative, 2) + " % more steps than " + md(ref_name) +
-               "; " + md(ref_name) + " needs " + fixed(fewer, 2) + " % fewer";
-        } else {
-          o += name + " needs " + fixed(-*g.relative, 2) + " % fewer steps than " + md(ref_name);
+        o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
+        for (size_t s = 0; s < S; ++s) {
+          o += " " + percent(an.group(c, s, a).relative) + " |";
+          if (an.world(c, s).paper)
+            o += " " + (an.paper(c, s, a) ? percent(an.paper_relative(c, s, a)) : "—") + " |";
         }
-        const auto pr = an.paper_relative(c, s, a);
-        if (pr) {
-          const PaperCell* p = an.paper(c, s, a);
-          const PaperCell* r = an.paper(c, s, an.reference);
-          const double pf = (1.0 - r->steps / p->steps) * 100.0;
-          o += " (paper: " + fixed(*pr, 2) + " % more, " + fixed(pf, 2) + " % fewer)";
-        }
-        o += ".\n";
+        o += "\n";
       }
     }
+    o += statistics_tables(an, c, compared);
   }
+  o += statistics_note(an);
   return o;
 }
 

@@ -116,6 +116,11 @@ ExperimentPlan build_plan(const RunSpec& spec) {
   } else {
     bad("--failed-step takes 'formula' or 'budget', not '" + spec.failed_step + "'");
   }
+  try {
+    plan.level = parse_level_spec(spec.level);
+  } catch (const Error& e) {
+    bad(e.what());
+  }
 
   Config base;
   base.set("train.steps", spec.steps);
@@ -304,6 +309,9 @@ std::vector<std::string> serialize_spec(const RunSpec& spec) {
   add("stable_window", std::to_string(spec.stable_window));
   add("failed_step", spec.failed_step);
   add("reference", spec.reference);
+  // Only when not the default, so that the parts of an experiment without --level keep their
+  // description (and its checksum) byte for byte.
+  if (spec.level != "default") add("level", spec.level);
   for (const auto& [path, digest] : spec.files) add("file", digest + ":" + path);
   return lines;
 }
@@ -349,6 +357,8 @@ RunSpec deserialize_spec(const std::vector<std::string>& lines) {
       spec.failed_step = value;
     } else if (key == "reference") {
       spec.reference = value;
+    } else if (key == "level") {
+      spec.level = level_spec_text(parse_level_spec(value));
     } else {
       bad("unknown specification field '" + key + "'");
     }

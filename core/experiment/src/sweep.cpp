@@ -104,14 +104,15 @@ static bool written_by_us(const fs::path& dir) {
   char buf[128] = {};
   in.read(buf, sizeof buf - 1);
   const std::string head(buf, static_cast<size_t>(in.gcount()));
-  for (const char* schema : {"xsq-experiment/summary/1", kSummarySchema})
+  for (const char* schema :
+       {"xsq-experiment/summary/1", "xsq-experiment/summary/2", kSummarySchema})
     if (head.rfind(std::string("{\n  \"schema\": \"") + schema + "\",", 0) == 0) return true;
   return false;
 }
 
 // --out must be a folder this tool may replace as a whole: absent, empty, or holding a
-// summary.json of schema xsq-experiment/summary/1 or /2 (then its other regular files are carried
-// over into the new folder); never a filesystem root, a mount point or a symbolic link.
+// summary.json of schema xsq-experiment/summary/1, /2 or /3 (then its other regular files are
+// carried over into the new folder); never a filesystem root, a mount point or a symbolic link.
 void check_out(const std::string& out) {
   std::error_code ec;
   const fs::path canonical = fs::weakly_canonical(fs::absolute(out, ec), ec);
@@ -141,7 +142,7 @@ void check_out(const std::string& out) {
     fail(ErrorCode::InvalidArgument,
          "--out " + out +
              ": refusing to replace a folder that xsq-experiment did not write (it is not "
-             "empty and has no summary.json of schema xsq-experiment/summary/1 or /2)");
+             "empty and has no summary.json of schema xsq-experiment/summary/1, /2 or /3)");
   for (const auto& e : fs::directory_iterator(out, ec)) {
     std::error_code tec;
     if (!e.is_regular_file(tec) || e.is_symlink(tec))

@@ -22,6 +22,7 @@
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/similarity.hpp"
 #include "xsq/core/training.hpp"
+#include "xsq/experiment/statistics.hpp"
 
 namespace xsq {
 
@@ -82,6 +83,7 @@ struct ExperimentPlan {
   std::vector<LabelledConfig> configs;
   size_t stable_window = 0;  // window of the metric in points; 0: to the end of the curve
   FailedStep failed_step = FailedStep::Formula;
+  LevelSpec level;  // --level: the level L of "steps to level L" (statistics.hpp)
 };
 
 // Limits of a plan, checked by build_plan (spec.hpp) and, for the same numbers, by read_part

@@ -18,8 +18,9 @@
 namespace xsq {
 
 // The schema summary.json names (apps/xsq-experiment/SUMMARY_SCHEMA.md); summary/1 was the schema
-// before environments were labelled by their specifications ("scenario": k).
-inline constexpr const char* kSummarySchema = "xsq-experiment/summary/2";
+// before environments were labelled by their specifications ("scenario": k), summary/2 the one
+// before the level, robust and paired statistics (statistics.hpp).
+inline constexpr const char* kSummarySchema = "xsq-experiment/summary/3";
 
 // The files a complete run leaves in its folder, the figures last.
 const std::vector<std::string>& output_files();

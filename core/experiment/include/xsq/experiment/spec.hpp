@@ -32,6 +32,7 @@ struct RunSpec {
   size_t stable_window = 0;
   std::string failed_step = "formula";  // or "budget" (FailedStep)
   std::string reference;                // Table 5's reference algorithm; empty: none
+  std::string level = "default";        // --level (parse_level_spec), in canonical form
   // Every file an environment reads (EnvironmentType::file_keys of the --env values and of --set)
   // with the FNV-1a 64 of its content in 16 hex digits, in order (file_digests): parts of a sweep
   // whose map or MDP file changed then describe different experiments.

@@ -30,7 +30,7 @@ using NoteFn = std::function<void(const std::string& line)>;
 // `out` without a trailing separator; "." and ".." as the folder's own name.
 std::string normalized_out(const std::string& out);
 // Checks that `out` is a folder this tool may replace as a whole: absent, empty, or holding a
-// summary.json of this tool's schema (summary/1 or /2; its other regular files are then carried
+// summary.json of this tool's schema (summary/1, /2 or /3; its other regular files are then carried
 // over), never a filesystem root, a mount point or a symbolic link. Error(InvalidArgument)
 // "--out OUT: ..." otherwise.
 void check_out(const std::string& out);
