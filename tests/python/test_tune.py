@@ -67,6 +67,66 @@ def test_objectives_charge_failed_runs_the_budget():
         T.score(ok, "speed")
 
 
+def test_steps_to_level_follows_the_documented_definition():
+    # The first point from which the curve never drops below L.
+    assert T.steps_to_level(curve([-200, 50, 92, 95, 94]), 91.06) == (True, 1000)
+    # Reached at point 1, below at point 2, back for good from point 3.
+    assert T.steps_to_level(curve([-200, 95, 80, 93, 94]), 91.06) == (True, 1500)
+    # Ending below L: not reached, censored at the last point (the budget).
+    assert T.steps_to_level(curve([-200, 95, 80]), 91.06) == (False, 1000)
+    # Ties: R >= L counts; a curve at L from the start reaches it at step 0.
+    assert T.steps_to_level(curve([91, 91, 91]), 91.0) == (True, 0)
+    assert T.steps_to_level(curve([-200, 90.99, 91]), 91.0) == (True, 1000)
+    with pytest.raises(ValueError, match="finite"):
+        T.steps_to_level(curve([1, 2]), float("nan"))
+
+
+def test_the_level_objective_charges_runs_that_never_reach_it_the_budget():
+    reached = T.RunResult("e", 0, 94.0, 2500, False, 94.0, 50.0, 8000, 2000, True)
+    censored = T.RunResult("e", 1, 90.0, 500, False, 90.0, 40.0, 8000, 8000, False)
+    assert T.score(reached, "level") == 2000 and T.score(censored, "level") == 8000
+    assert T.OBJECTIVES["level"][0] == "minimize"
+    with pytest.raises(T.TuningError, match="has no level"):
+        T.score(T.RunResult("e", 0, 94.0, 2500, False, 94.0, 50.0, 8000), "level")
+
+
+def test_default_levels_are_the_runners():
+    # optimum - 1 % of (optimum - failure return): 94 - 2.94, 88 - 2.88, 81 - 2.81.
+    assert T.env_spec("scenario:1").level == pytest.approx(91.06)
+    assert T.env_spec("scenario:2").level == pytest.approx(85.12)
+    assert T.env_spec("scenario:3").level == pytest.approx(78.19)
+    assert T.env_spec("cliffwalking").level == pytest.approx(-13 - 0.01 * 187)
+    corridor = xsq.Env.from_callbacks([[0.0], [1.0]], [[0.0]], lambda rng: 0,
+                                      lambda s, a, rng: (0, -1.0, False), max_steps=10)
+    assert T.default_level(corridor) is None  # no model
+
+
+def test_level_runs_and_a_tiny_level_study(tmp_path):
+    runs = T.evaluate({}, ["scenario:1"], [0, 1], "q", steps=3000, eval_every=500,
+                      eval_episodes=3, threads=1)
+    level = T.env_spec("scenario:1").level
+    for r in runs:
+        env = xsq.Env.scenario(1)
+        c = xsq.Agent("q", env, {}).train(env, 3000, 500, 3, seed=r.seed)
+        assert (r.level_reached, r.level_step) == T.steps_to_level(c, level)
+    result = T.tune({"xsq.delta": (0.6, 0.95)}, seeds=range(2), n_trials=2, objective="level",
+                    heldout_seeds=(), **TINY)
+    assert result.settings["objective"] == "level"
+    assert result.settings["levels"] == [pytest.approx(91.06)]
+    for t in result.study.trials:
+        assert 0 <= t.value <= 3000
+    # An explicit level: every run of scenario 1 reaches -200 at step 0.
+    easy = T.tune({"xsq.delta": (0.6, 0.95)}, seeds=range(2), n_trials=1, objective="level",
+                  heldout_seeds=(), level=-200.0, **TINY)
+    assert easy.study.trials[0].value == 0.0
+    with pytest.raises(T.TuningError, match="not one of the environments"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, objective="level", heldout_seeds=(),
+               level={"scenario:9": 1.0}, **TINY)
+    with pytest.raises(T.TuningError, match="a finite number"):
+        T.tune(SPACE, seeds=range(2), n_trials=1, objective="level", heldout_seeds=(),
+               level=float("inf"), **TINY)
+
+
 def test_runs_are_the_library_protocol():
     # evaluate() gives what Agent.train and the documented metric give, run by run.
     runs = T.evaluate({"xsq.delta": 0.7}, ["scenario:1"], [3, 4], "xsq", steps=3000,

@@ -44,16 +44,23 @@ from .experimental import env_from_spec
 from .experimental import first_stable_maximum as _first_stable_maximum
 
 __all__ = ["DEFAULT_ENVS", "OBJECTIVES", "Dimension", "EnvSpec", "RunResult", "TuneResult",
-           "TuningError", "env_spec", "evaluate", "first_stable_maximum", "main", "parse_seeds",
-           "parse_space", "score", "tune", "write_report"]
+           "LEVEL_FRACTION", "TuningError", "default_level", "env_spec", "evaluate",
+           "first_stable_maximum", "main", "parse_seeds", "parse_space", "score", "steps_to_level",
+           "tune", "write_report"]
 
 #: The objectives: name -> (direction, meaning). A trial's value is the mean over its runs.
 OBJECTIVES: Dict[str, Tuple[str, str]] = {
     "steps": ("minimize", "steps to the first stable maximum, a failed run charged the budget"),
+    "level": ("minimize", "steps to level L (the first step after which the greedy return never "
+                          "drops below L), a run that does not reach it charged the budget"),
     "return": ("maximize", "final greedy return: the curve's last point (the stable maximum)"),
     "auc": ("maximize", "area under the learning curve divided by the budget: the mean greedy "
                         "return over training (trapezoids between evaluation points)"),
 }
+
+#: The default level L of objective "level" (the runner's --level default, docs/protocol.md):
+#: optimum - LEVEL_FRACTION x (optimum - failure return).
+LEVEL_FRACTION = 0.01
 
 #: The default environments: the built-in scenarios (map B) 1, 2 and 3.
 DEFAULT_ENVS: Tuple[str, ...] = ("scenario:1", "scenario:2", "scenario:3")
@@ -192,12 +199,31 @@ class EnvSpec:
     """An environment of the tuner: `make(config)` returns a new xsq.Env (one per run, so that
     runs can go on in parallel; `config` holds the run's keys, env.* ones included), `label`
     names it in reports, `steps` is its learning budget (None: the tuner's), `failure_return`
-    the return at or below which a run's stable maximum counts as failed (None: no run fails)."""
+    the return at or below which a run's stable maximum counts as failed (None: no run fails),
+    `level` the level L of objective "level" (None: none; env_spec gives default_level())."""
 
     label: str
     make: Callable[[Config], Env]
     steps: Optional[int] = None
     failure_return: Optional[float] = None
+    level: Optional[float] = None
+
+
+def default_level(env: Env) -> Optional[float]:
+    """The default level L of an environment, the runner's --level default: with the optimum
+    M* of Env.solve() (value iteration on the exact model) and the failure return F,
+    L = M* - LEVEL_FRACTION x (M* - F) (the grid world's scenarios: 94 - 2.94 = 91.06, 85.12,
+    78.19); M* - LEVEL_FRACTION x |M*| without a failure return; None without a model. solve()
+    gives the stationary optimum, the runner's finite-horizon one on the grid world; where the
+    step limit makes them differ (frozenlake) give `level=` to tune() to match the runner."""
+    try:
+        _, optimum = env.solve()
+    except (_lib.XsqError, ValueError, RuntimeError):
+        return None
+    failure = env.failure_return
+    if failure is not None and failure < optimum:
+        return optimum - LEVEL_FRACTION * (optimum - failure)
+    return optimum - LEVEL_FRACTION * abs(optimum)
 
 
 def env_spec(spec: EnvLike) -> EnvSpec:
@@ -215,7 +241,7 @@ def env_spec(spec: EnvLike) -> EnvSpec:
         if not isinstance(probe, Env):
             raise TuningError("environment %s: the callable must return an xsq.Env, not %s"
                               % (name, type(probe).__name__))
-        built = EnvSpec(name, spec, None, probe.failure_return)
+        built = EnvSpec(name, spec, None, probe.failure_return, default_level(probe))
         probe.close()
     elif isinstance(spec, str):
         text, steps = spec, None
@@ -243,7 +269,7 @@ def env_spec(spec: EnvLike) -> EnvSpec:
             probe = make(Config())
         except (_lib.XsqError, ValueError, KeyError, LookupError) as e:
             raise TuningError("environment '%s': %s" % (spec, e)) from None
-        built = EnvSpec(label, make, steps, probe.failure_return)
+        built = EnvSpec(label, make, steps, probe.failure_return, default_level(probe))
         probe.close()
     else:
         raise TuningError("an environment is a spec string, an EnvSpec or a callable returning "
@@ -267,10 +293,32 @@ def first_stable_maximum(curve: np.ndarray) -> Tuple[float, int]:
     return m, int(r[index, 0])
 
 
+def steps_to_level(curve: np.ndarray, level: float) -> Tuple[bool, int]:
+    """(reached, step) of a learning curve, rows (step, mean return), for the level L: the step of
+    the first point from which the curve never drops below L (R_j >= L for every later j), as the
+    runner's steps to level L (docs/protocol.md). A curve whose last point is below L did not
+    reach it: (False, the last point's step), censored at the budget."""
+    r = np.asarray(curve, dtype=float)
+    if r.ndim != 2 or r.shape[0] == 0 or r.shape[1] != 2:
+        raise ValueError("a learning curve is a non-empty (n, 2) array, not of shape %s"
+                         % (r.shape,))
+    if not math.isfinite(level):
+        raise ValueError("the level must be finite, not %r" % level)
+    below = np.nonzero(r[:, 1] < level)[0]
+    if below.size == 0:
+        return True, int(r[0, 0])
+    last = int(below[-1])
+    if last == r.shape[0] - 1:
+        return False, int(r[-1, 0])
+    return True, int(r[last + 1, 0])
+
+
 @dataclasses.dataclass(frozen=True)
 class RunResult:
     """One run: its environment label, seed, first stable maximum `m` and `step`, whether it
-    failed, the final greedy return, the area under the curve / budget and the budget."""
+    failed, the final greedy return, the area under the curve / budget and the budget; with a
+    level (EnvSpec.level), the step from which it held the level (`level_step`, the budget when
+    not reached) and whether it reached it."""
 
     env: str
     seed: int
@@ -280,13 +328,21 @@ class RunResult:
     final: float
     auc: float
     budget: int
+    level_step: Optional[int] = None
+    level_reached: bool = False
 
 
 def score(run: RunResult, objective: str) -> float:
-    """The run's value for `objective` (OBJECTIVES): steps (a failed run: the budget), the final
-    return, or the area under the curve."""
+    """The run's value for `objective` (OBJECTIVES): steps (a failed run: the budget), steps to
+    the level (a run that did not reach it: the budget), the final return, or the area under the
+    curve."""
     if objective == "steps":
         return float(run.budget if run.failed else run.step)
+    if objective == "level":
+        if run.level_step is None:
+            raise TuningError("run on '%s' has no level: give tune(level=...) for an environment "
+                              "without an exact model" % run.env)
+        return float(run.level_step if run.level_reached else run.budget)
     if objective == "return":
         return run.final
     if objective == "auc":
@@ -309,7 +365,9 @@ def _one_run(algorithm: str, values: Mapping[str, Any], env: EnvSpec, seed: int,
     failed = env.failure_return is not None and m <= env.failure_return
     x, y = curve[:, 0], curve[:, 1]
     auc = float(np.sum((y[1:] + y[:-1]) / 2 * np.diff(x)) / budget) if len(x) > 1 else float(y[0])
-    return RunResult(env.label, int(seed), m, step, bool(failed), float(y[-1]), auc, int(budget))
+    reached, level_step = (False, None) if env.level is None else steps_to_level(curve, env.level)
+    return RunResult(env.label, int(seed), m, step, bool(failed), float(y[-1]), auc, int(budget),
+                     level_step, bool(reached))
 
 
 def evaluate(values: Mapping[str, Any], envs: Sequence[EnvLike] = DEFAULT_ENVS,
@@ -374,6 +432,25 @@ class TuneResult:
     importances: Dict[str, float]
     importance_method: str
     wall_seconds: float
+
+
+def _with_level(specs: Sequence[EnvSpec],
+                level: Union[None, float, Mapping[str, float]]) -> List[EnvSpec]:
+    """The specs with tune()'s `level` over their default levels."""
+    if level is None:
+        return list(specs)
+    if isinstance(level, Mapping):
+        return [dataclasses.replace(s, level=_level_value(level[s.label], s.label))
+                if s.label in level else s for s in specs]
+    value = _level_value(level, "every environment")
+    return [dataclasses.replace(s, level=value) for s in specs]
+
+
+def _level_value(v: Any, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(float(v)):
+        raise TuningError("level of %s: a finite number, not %r" % (where, v))
+    return float(v)
 
 
 def _check_storage(storage: Optional[str]) -> Optional[str]:
@@ -474,7 +551,8 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
          threads: Optional[int] = None, storage: Optional[str] = None,
          study_name: str = "xsq-tune", sampler_seed: int = 0, n_startup_trials: int = 10,
          prune: bool = True, out_dir: Optional[str] = None,
-         progress: Optional[Callable[[str], None]] = None) -> TuneResult:
+         progress: Optional[Callable[[str], None]] = None,
+         level: Union[None, float, Mapping[str, float]] = None) -> TuneResult:
     """Runs (or resumes) an Optuna study over `space` and validates its best configurations.
 
     space: configuration key -> (lo, hi) / (lo, hi, "log") / [choices] (parse_space). envs: the
@@ -494,7 +572,13 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
     algorithm's defaults (`base` alone) and each algorithm of `compare` (defaults, `base` keys
     included) are trained on the held-out seeds on envs + heldout_envs. Held-out seeds that are
     also search seeds are a TuningError. out_dir: write_report() there. Every input is checked
-    (TuningError) before any trial runs."""
+    (TuningError) before any trial runs.
+
+    level: the level L of objective "level" (steps to level L, a run that does not reach it
+    charged the budget): None for each environment's default_level() (the runner's --level
+    default), a number for every environment, or a mapping environment label -> L (the others
+    keep their default). An environment left without a level (no exact model) is a TuningError
+    with objective "level"."""
     optuna = _import_optuna()
     say = progress or (lambda _m: None)
     if objective not in OBJECTIVES:
@@ -526,6 +610,17 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
     labels = [s.label for s in specs + extra]
     if len(set(labels)) != len(labels):
         raise TuningError("environments repeat: %s" % ", ".join(labels))
+    if isinstance(level, Mapping):
+        unknown = [k for k in level if k not in labels]
+        if unknown:
+            raise TuningError("level: %s is not one of the environments (%s)"
+                              % (", ".join(map(str, unknown)), ", ".join(labels)))
+    specs, extra = _with_level(specs, level), _with_level(extra, level)
+    if objective == "level":
+        missing = [s.label for s in specs + extra if s.level is None]
+        if missing:
+            raise TuningError("objective 'level': %s has no level (no exact model): give "
+                              "level=L" % ", ".join(missing))
     for a in (algorithm, *compare):
         if a not in algorithms():
             raise TuningError("unknown algorithm '%s' (one of %s)" % (a, ", ".join(algorithms())))
@@ -550,6 +645,8 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                 "eval_every": eval_every, "eval_episodes": eval_episodes,
                 "base": {k: _text(v) for k, v in base.items()}, "sampler_seed": sampler_seed,
                 "n_startup_trials": n_startup_trials, "prune": prune}
+    if objective == "level":  # only then, so that studies of the other objectives still resume
+        settings["levels"] = [s.level for s in specs]
     direction = OBJECTIVES[objective][0]
     try:
         study = optuna.create_study(storage=url, study_name=study_name, direction=direction,
@@ -668,9 +765,9 @@ def _fmt(summary: Optional[Mapping[str, Any]], objective: str) -> str:
     if summary is None:
         return "-"
     mean = summary["mean"]
-    text = ("%.0f" % mean) if objective == "steps" else ("%.2f" % mean)
+    text = ("%.0f" % mean) if objective in ("steps", "level") else ("%.2f" % mean)
     if summary.get("se") is not None:
-        text += (" ± %.0f" if objective == "steps" else " ± %.2f") % summary["se"]
+        text += (" ± %.0f" if objective in ("steps", "level") else " ± %.2f") % summary["se"]
     if summary.get("failed"):
         text += " (%d/%d failed)" % (summary["failed"], summary["runs"])
     return text
@@ -720,12 +817,14 @@ def write_report(result: TuneResult, out_dir: str, command: Optional[str] = None
            s["threads"]),
         ""]
     if result.validation:
-        unit = "steps" if objective == "steps" else "return"
+        unit = "steps" if objective in ("steps", "level") else "return"
         lines += ["## Search score and held-out score", "",
                   "Mean `%s` ± standard error over the runs%s. The search score is on the search "
                   "seeds, the held-out score on seeds the search never saw." %
                   (objective,
-                   "; failed runs are charged the budget" if objective == "steps" else ""),
+                   "; failed runs are charged the budget" if objective == "steps" else
+                   "; runs that do not reach the level are charged the budget"
+                   if objective == "level" else ""),
                   "", "| configuration | search score | held-out score (search environments) |",
                   "|---|---|---|"]
         for v in result.validation:
@@ -756,7 +855,8 @@ def write_report(result: TuneResult, out_dir: str, command: Optional[str] = None
             pairs.append(("all search environments", best["heldout_search_envs"],
                           other["heldout_search_envs"]))
             for e, a, b in pairs:
-                better = a["mean"] < b["mean"] if objective == "steps" else a["mean"] > b["mean"]
+                better = (a["mean"] < b["mean"] if objective in ("steps", "level")
+                          else a["mean"] > b["mean"])
                 sig = abs(a["mean"] - b["mean"]) > 2 * math.hypot(a["se"], b["se"])
                 verdict.append("%s %s (%s)" % (e, "better" if better else "not better",
                                                 "beyond 2 se" if sig else "within 2 se"))
@@ -930,6 +1030,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--heldout-seeds", default="100-199",
                    help="validation seeds (default 100-199); 'none' skips validation")
     p.add_argument("--objective", choices=sorted(OBJECTIVES), default="steps")
+    p.add_argument("--level", type=float, default=None,
+                   help="objective level: the level L of every environment (default: each one's "
+                        "optimum - 1 %% of (optimum - failure return))")
     p.add_argument("--trials", type=int, default=30, help="finished trials of the study")
     p.add_argument("--steps", type=int, default=80000, help="learning steps per run")
     p.add_argument("--eval-every", type=int, default=500)
@@ -975,7 +1078,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                       threads=a.threads, storage=a.storage, study_name=a.study_name,
                       sampler_seed=a.sampler_seed, n_startup_trials=a.startup_trials,
                       prune=not a.no_prune,
-                      progress=None if a.quiet else (lambda m: print(m, file=sys.stderr)))
+                      progress=None if a.quiet else (lambda m: print(m, file=sys.stderr)),
+                      level=a.level)
     except (TuningError, ImportError) as e:
         print("xsq.tune: error: %s" % e, file=sys.stderr)
         return 2
