@@ -86,7 +86,8 @@ TEST(LevelSpec, ParsesAndPrintsEveryForm) {
   const LevelSpec d = parse_level_spec("optimum-1");
   EXPECT_EQ(d.kind, LevelSpec::Kind::OptimumMinus);
   EXPECT_EQ(d.value, 1.0);
-  for (const char* text : {"default", "none", "91", "-13.5", "optimum-1", "optimum-0.5"})
+  for (const char* text :
+       {"default", "none", "91", "-13.5", "-150", "1e-20", "optimum-1", "optimum-0.5"})
     EXPECT_EQ(level_spec_text(parse_level_spec(text)), text);
   for (const char* bad : {"", "nan", "inf", "abc", "optimum", "optimum-", "optimum--1", "optimum-x",
                           "91 ", "optimum+1"})

@@ -3,12 +3,14 @@
 // one at the same level, and a run that never reaches the level (censored at the budget).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "xsq/core/error.hpp"
 #include "xsq/experiment/experiment.hpp"
 #include "xsq/experiment/outputs.hpp"
 #include "xsq/experiment/paper.hpp"
@@ -108,4 +110,21 @@ TEST(StatisticsTables, ARunThatNeverReachesTheLevelIsCensored) {
   EXPECT_NE(t.find("| Q-Learning | **slower**: 1500 ("), std::string::npos) << t;
   EXPECT_NE(summary.find("\"level\": {\"reached\": false, \"step\": 5000, \"index\": 10}"),
             std::string::npos);
+}
+
+TEST(StatisticsTables, TheLevelTravelsThroughThePartDescription) {
+  RunSpec spec;
+  spec.environments = {"grid:scenario=1"};
+  spec.algorithms = {"q"};
+  spec.seeds = {0};
+  // The default is not written: parts of an experiment without --level keep their description.
+  for (const auto& line : serialize_spec(spec)) EXPECT_NE(line.rfind("level ", 0), 0u) << line;
+  EXPECT_EQ(deserialize_spec(serialize_spec(spec)).level, "default");
+  spec.level = "optimum-1";
+  const std::vector<std::string> lines = serialize_spec(spec);
+  EXPECT_NE(std::find(lines.begin(), lines.end(), "level optimum-1"), lines.end());
+  EXPECT_EQ(deserialize_spec(lines).level, "optimum-1");
+  EXPECT_EQ(build_plan(spec).level.kind, LevelSpec::Kind::OptimumMinus);
+  spec.level = "soon";
+  EXPECT_THROW(build_plan(spec), Error);
 }

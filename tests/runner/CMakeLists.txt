@@ -8,7 +8,8 @@
 # staging folders removed), write errors (a file size limit, ENOSPC on a small tmpfs when one can
 # be mounted: no temporary file left), 60 kill -9 around the final move (never mixed), and
 # --resume with `status` (intact parts kept, damaged ones run again, the printed commands complete
-# a sweep). The checks need only the Python standard library.
+# a sweep), and --level (its forms in summary.json and tables.md, through parts and merge). The
+# checks need only the Python standard library.
 if(NOT TARGET xsq-experiment)
   message(STATUS "XSQ_BUILD_APPS is OFF: the xsq-experiment tests (tests/runner) are not added")
   return()
@@ -25,7 +26,7 @@ endif()
 
 foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
               part_integrity read_limits out_folder write_errors kill_commit
-              td_algorithms resume_status two_envs control)
+              td_algorithms resume_status two_envs control level)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})

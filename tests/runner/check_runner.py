@@ -5,7 +5,7 @@
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
 env_file, part_integrity, read_limits, out_folder, write_errors, kill_commit, td_algorithms,
-resume_status. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
+resume_status, level. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
 """
@@ -310,6 +310,70 @@ def test_shard_merge(runner, work):
     no_leftovers(work)
 
 
+def test_level(runner, work):
+    """--level: optimum-D, a number and none in summary.json and tables.md; a non-default level
+    survives --shard and merge (byte-identical to a single run) and `status`'s commands."""
+    algs = algorithms(runner)
+
+    def summary_of(out):
+        with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+            return json.load(f)
+
+    def tables_of(out):
+        with open(os.path.join(out, "tables.md"), encoding="utf-8") as f:
+            return f.read()
+
+    for spec, value in (("optimum-1", 93.0), ("-150", -150.0), ("none", None)):
+        out = os.path.join(work, "level-" + spec)
+        run(runner, small_args(runner, out, ["--no-plot", "--level", spec]))
+        s = summary_of(out)
+        check(s["protocol"]["level"] == spec, "protocol.level %r" % s["protocol"]["level"])
+        check(s["worlds"][0]["level"] == value, "world level %r" % s["worlds"][0]["level"])
+        for r in s["runs"]:
+            if value is None:
+                check(r["level"] is None, "a run's level without one: %r" % r["level"])
+                continue
+            above = [k for k in range(POINTS) if all(v >= value for v in r["curve"][k:])]
+            want = ({"reached": True, "index": above[0], "step": EVAL_EVERY * above[0]} if above
+                    else {"reached": False, "index": POINTS - 1,
+                          "step": EVAL_EVERY * (POINTS - 1)})
+            check(r["level"] == want, "level %s: %r, expected %r" % (spec, r["level"], want))
+        for g in s["groups"]:
+            check((g["level"] is None) == (value is None), "group level %r" % g["level"])
+            if g["comparison"] is not None:
+                check((g["comparison"]["level_steps"] is None) == (value is None)
+                      and g["comparison"]["stable_reward"]["pairs"] == SEEDS,
+                      "comparison %r" % g["comparison"])
+        t = tables_of(out)
+        check("### Table 4L. Steps to level L" in t and "--level %s" % spec in t,
+              "tables.md of --level %s:\n%s" % (spec, t))
+        if value is None:
+            check("No environment has a level" in t and "Table 5L" not in t,
+                  "tables.md of --level none:\n%s" % t)
+        elif len(algs) > 1:
+            check("### Table 5L." in t and "steps to level %.2f: **" % value in t,
+                  "tables.md of --level %s:\n%s" % (spec, t))
+    # Through the part files: the same bytes as one run; status prints --level.
+    single, parts, merged = (os.path.join(work, n) for n in ["single", "parts", "merged"])
+    extra = ["--no-plot", "--level", "90"]
+    run(runner, small_args(runner, single, extra))
+    run(runner, small_args(runner, parts, extra + ["--shard", "1/2"]))
+    text = status_of(runner, parts, 1)
+    check("--level 90" in text, "status does not repeat --level: %r" % text)
+    run(runner, small_args(runner, parts, extra + ["--shard", "2/2"]))
+    with open(os.path.join(parts, "part-1-of-2.xsqpart"), encoding="utf-8") as f:
+        check("spec level 90\n" in f.read(), "the part does not describe the level")
+    run(runner, ["merge", "--no-plot", "--out", merged, parts])
+    same_tree(single, merged, TEXT_FILES)
+    check(summary_of(merged)["protocol"]["level"] == "90", "merged level")
+    # The default level is not written into the parts (parts of earlier versions still merge).
+    dparts = os.path.join(work, "default-parts")
+    run(runner, small_args(runner, dparts, ["--no-plot", "--shard", "1/1"]))
+    with open(os.path.join(dparts, "part-1-of-1.xsqpart"), encoding="utf-8") as f:
+        check("spec level" not in f.read(), "the default level is in the part")
+    no_leftovers(work)
+
+
 def test_bad_arguments(runner, work):
     ragged = os.path.join(work, "ragged.map")
     with open(ragged, "w") as f:
@@ -347,6 +411,9 @@ def test_bad_arguments(runner, work):
         (["--stable-window", "-1"], "--stable-window"),
         (["--reference", "xsq", "--algorithms", "q"], "--reference"),
         (["--failed-step", "never"], "--failed-step"),
+        (["--level", "abc"], "--level"),
+        (["--level", "optimum-x"], "--level"),
+        (["--level", "nan"], "--level"),
         (["stray"], "unexpected"),
         (["--out", a_file], "not a folder"),
     ]
@@ -1164,6 +1231,7 @@ CHECKS = {
     "threads": test_threads,
     "shard_merge": test_shard_merge,
     "bad_arguments": test_bad_arguments,
+    "level": test_level,
     "no_matplotlib": test_no_matplotlib,
     "other_env": test_other_env,
     "env_file": test_env_file,

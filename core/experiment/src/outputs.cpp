@@ -692,9 +692,12 @@ std::string statistics_tables(const Analysis& an, size_t c, bool compared) {
   // Steps to level L: the headline statistic where a level exists.
   o += "\n### Table 4L. Steps to level L\n\n";
   o += "The first evaluation step after which the run's greedy return never drops below L (a run "
-       "whose last point is below L did not reach it and is counted at the budget, " +
-       std::to_string(an.spec.steps) + " steps). L (`--level " + level_spec_text(plan.level) +
-       "`):";
+       "whose last point is below L did not reach it and is counted at the budget, its last "
+       "point's step" +
+       (an.curves.empty() || an.curves[0].empty()
+            ? std::string()
+            : ", " + std::to_string(an.curves[0].back().step)) +
+       "). L (`--level " + level_spec_text(plan.level) + "`):";
   for (size_t s = 0; s < S; ++s) {
     const WorldInfo& w = an.world(c, s);
     o += std::string(s ? ";" : "") + " `" + md(plan.environments[s].label) +

@@ -30,8 +30,16 @@ double sorted_quantile(const std::vector<double>& s, double q) {
   return s[lo] == s[lo + 1] ? s[lo] : s[lo] + frac * (s[lo + 1] - s[lo]);
 }
 
+// The shortest text that reads back as v: fixed notation where it does ("-150", "91.06"), else
+// %g's.
 std::string shortest_text(double v) {
-  char buf[40];
+  char buf[64];
+  if (std::fabs(v) < 1e15) {
+    for (int d = 0; d <= 17; ++d) {
+      std::snprintf(buf, sizeof buf, "%.*f", d, v);
+      if (std::strtod(buf, nullptr) == v) return buf;
+    }
+  }
   for (int p = 1; p <= 17; ++p) {
     std::snprintf(buf, sizeof buf, "%.*g", p, v);
     if (std::strtod(buf, nullptr) == v) break;
