@@ -150,6 +150,19 @@ TEST(Bootstrap, ReproducibleFromItsSeed) {
             ErrorCode::InvalidArgument);
 }
 
+TEST(Bootstrap, PinnedValues) {
+  // The seeded stream (Rng(20240229), bounded(n) per index) fixes every interval: these values are
+  // what every machine and thread count gives; a change to the Rng, the draw or the percentile
+  // rule changes them.
+  const std::vector<double> x = {3500, 4000, 4000, 5500, 6000, 9000, 12000, 80000, 4500, 5000};
+  const Interval a = bootstrap_ci(x, BootstrapStatistic::Mean);
+  const Interval m = bootstrap_ci(x, BootstrapStatistic::Median);
+  EXPECT_EQ(a.lo, 4800.0);
+  EXPECT_EQ(a.hi, 28700.0);
+  EXPECT_EQ(m.lo, 4000.0);
+  EXPECT_EQ(m.hi, 9000.0);
+}
+
 TEST(Wilson, MatchesAHandComputation) {
   // k = 2, n = 20, z = 1.959963984540054, z^2 = 3.841458820694124: p = 0.1,
   // centre = (0.1 + z^2/40) / (1 + z^2/20) = 0.19603647 / 1.19207294 = 0.16445,
