@@ -896,7 +896,10 @@ std::string tables_md(const Analysis& an) {
            : "where the curve came down to the minimum for good, 0 for a run that never left "
              "it, so a mean step over cells with failed runs says little (`--failed-step "
              "budget` gives failed runs the last point's step instead)";
-  o += ". Cells are the mean ± standard error over the runs.\n";
+  o += ". Cells are the mean ± standard error over the runs.\n\nTables 3, 4 and 5 are the paper's "
+       "(from means); the headline statistic is the steps to level L (Table 4L), and every "
+       "comparison in words comes from the paired tests of Tables 5L, 5P and 3P (the verdict "
+       "rule of docs/protocol.md, \"Statistics\").\n";
 
   bool any_paper = false;
   for (const auto& w : an.worlds) any_paper = any_paper || w.paper;
