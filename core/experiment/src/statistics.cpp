@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <numeric>
@@ -32,6 +33,17 @@ double sorted_quantile(const std::vector<double>& s, double q) {
 
 // The shortest text that reads back as v: fixed notation where it does ("-150", "91.06"), else
 // %g's.
+// The median of a sample, reordering it: sorted_quantile(sorted, 0.5) bit for bit, by partial
+// selection (nth_element) rather than a full sort.
+double median_in_place(std::vector<double>& s) {
+  const size_t lo = (s.size() - 1) / 2;
+  std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(lo), s.end());
+  const double a = s[lo];
+  if (s.size() % 2 == 1) return a;
+  const double b = *std::min_element(s.begin() + static_cast<std::ptrdiff_t>(lo) + 1, s.end());
+  return a == b ? a : a + 0.5 * (b - a);
+}
+
 std::string shortest_text(double v) {
   char buf[64];
   if (std::fabs(v) < 1e15) {
@@ -190,8 +202,7 @@ Interval bootstrap_ci(const std::vector<double>& values, BootstrapStatistic stat
       for (double v : sample) sum += v;
       stats[b] = sum / static_cast<double>(n);
     } else {
-      std::sort(sample.begin(), sample.end());
-      stats[b] = sorted_quantile(sample, 0.5);
+      stats[b] = median_in_place(sample);
     }
   }
   std::sort(stats.begin(), stats.end());
