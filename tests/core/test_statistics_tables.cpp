@@ -71,7 +71,10 @@ TEST(StatisticsTables, AFasterRunThatSettlesLowerIsFlagged) {
   const std::string t = write_tables(92.0, "lower", &summary);
   EXPECT_NE(t.find("### Table 4L. Steps to level L"), std::string::npos) << t;
   EXPECT_NE(t.find("`grid:scenario=1`: 91.06"), std::string::npos) << t;
-  EXPECT_NE(t.find("### Table 5L. Steps to level L against XSQ-Learning"), std::string::npos);
+  EXPECT_NE(t.find("### Table 6L. Steps to level L against XSQ-Learning"), std::string::npos);
+  // Table 5L, from the medians of Table 4L: q's median 1250, xsq's 3500: (1250 / 3500 - 1) x 100.
+  EXPECT_NE(t.find("### Table 5L. Relative steps to level L"), std::string::npos);
+  EXPECT_NE(t.find("| Q-Learning | -64.29 % |"), std::string::npos) << t;
   EXPECT_NE(t.find("| Q-Learning | **faster but lower**: -2000 ("), std::string::npos) << t;
   EXPECT_NE(t.find("| Q-Learning | **lower**: -2.00 (-2.00 to -2.00), p "), std::string::npos) << t;
   EXPECT_NE(t.find("steps to level 91.06: **faster but lower** (median paired difference -2000 "
@@ -108,6 +111,8 @@ TEST(StatisticsTables, ARunThatNeverReachesTheLevelIsCensored) {
   EXPECT_NE(t.find("| Q-Learning | 5000 [5000, 5000]; CI 5000 to 5000; 0/8 |"), std::string::npos)
       << t;
   EXPECT_NE(t.find("| Q-Learning | **slower**: 1500 ("), std::string::npos) << t;
+  // Every q run censored: no relative steps.
+  EXPECT_NE(t.find("| Q-Learning | n/a |"), std::string::npos) << t;
   EXPECT_NE(summary.find("\"level\": {\"reached\": false, \"step\": 5000, \"index\": 10}"),
             std::string::npos);
 }

@@ -166,7 +166,10 @@ def check_schema(out, algs):
         check(0.0 <= rob["failed_ci"][0] <= rob["failed_ci"][1] <= 1.0, "Wilson interval")
         lev = g["level"]
         check(lev["value"] == 91.06 and lev["reached"] + lev["censored"] == SEEDS
-              and lev["reached"] == sum(r["level"]["reached"] for r in mine), "level %r" % lev)
+              and lev["reached"] == sum(r["level"]["reached"] for r in mine)
+              and "relative_steps" in lev, "level %r" % lev)
+        if a == p["reference"] and lev["reached"] > 0 and lev["step"]["median"] > 0:
+            check(lev["relative_steps"] == 0.0, "the reference's own relative steps to L")
         if a == p["reference"]:
             check(g["comparison"] is None, "the reference compared with itself")
         elif p["reference"] is not None:
@@ -348,10 +351,12 @@ def test_level(runner, work):
         check("### Table 4L. Steps to level L" in t and "--level %s" % spec in t,
               "tables.md of --level %s:\n%s" % (spec, t))
         if value is None:
-            check("No environment has a level" in t and "Table 5L" not in t,
+            check("No environment has a level" in t and "Table 5L" not in t
+                  and "Table 6L" not in t,
                   "tables.md of --level none:\n%s" % t)
         elif len(algs) > 1:
-            check("### Table 5L." in t and "steps to level %.2f: **" % value in t,
+            check("### Table 5L." in t and "### Table 6L." in t
+                  and "steps to level %.2f: **" % value in t,
                   "tables.md of --level %s:\n%s" % (spec, t))
     # Through the part files: the same bytes as one run; status prints --level.
     single, parts, merged = (os.path.join(work, n) for n in ["single", "parts", "merged"])

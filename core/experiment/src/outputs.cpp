@@ -182,6 +182,9 @@ struct Group {
   size_t level_reached = 0;
   std::optional<RobustSummary> level_steps;
   Interval not_reached_ci;
+  // Table 5L: (median steps to L / the reference's - 1) x 100; none where every run of either
+  // was censored or the reference's median is 0.
+  std::optional<double> level_relative;
 };
 
 // One algorithm against the reference, in one (configuration, environment): paired by seed.
@@ -299,6 +302,9 @@ struct Analysis {
       for (auto& g : groups) {
         const Group& ref = group(g.config, g.environment, reference);
         g.relative = xsq::relative_step_difference(g.metric(), ref.metric());
+        if (g.level_steps && ref.level_steps && g.level_reached > 0 && ref.level_reached > 0)
+          g.level_relative = xsq::relative_step_difference(g.level_steps->quartiles.median,
+                                                           ref.level_steps->quartiles.median);
       }
       compare();
     } else {
@@ -587,6 +593,7 @@ std::string summary_json(const Analysis& an) {
            ", \"reached\": " + std::to_string(gr.level_reached) +
            ", \"censored\": " + std::to_string(gr.runs.size() - gr.level_reached) +
            ", \"not_reached_ci\": " + interval_json(gr.not_reached_ci) +
+           ", \"relative_steps\": " + optional_num(gr.level_relative) +
            ",\n               \"step\": " + robust_json(*gr.level_steps) + "},\n";
     } else {
       o += "     \"level\": null,\n";
@@ -721,6 +728,26 @@ std::string statistics_tables(const Analysis& an, size_t c, bool compared) {
       o += "\n";
     }
   }
+  if (any_level && compared) {
+    const std::string ref = name(an.reference);
+    o += "\n### Table 5L. Relative steps to level L\n\n(median steps to L / median of " + ref +
+         " - 1) x 100, from the medians of Table 4L: how many more steps (negative: fewer) each "
+         "algorithm needs than " +
+         ref +
+         ". n/a where every run of either was censored. The comparisons in words come from the "
+         "paired tests of Table 6L.\n\n" +
+         algorithm_header(an);
+    for (size_t a = 0; a < A; ++a) {
+      if (a == an.reference) continue;
+      o += "| " + name(a) + " |";
+      for (size_t s = 0; s < S; ++s)
+        o += " " +
+             (an.group(c, s, a).level_steps ? percent(an.group(c, s, a).level_relative)
+                                            : std::string("n/a")) +
+             " |";
+      o += "\n";
+    }
+  }
   // The robust summaries of the paper's metric.
   o += "\n### Table 3R. First stable maximum reward: median and bootstrap interval\n\n";
   o += "Median [interquartile range]; 95 % bootstrap CI of the mean (Table 3's means).\n\n";
@@ -753,9 +780,9 @@ std::string statistics_tables(const Analysis& an, size_t c, bool compared) {
       "(over this table's comparisons). Verdict: *faster* / *slower* when the adjusted p < 0.05, "
       "by the sign of the median difference (of W+ - W- when the median is 0), else *no "
       "detectable difference*; *faster but lower* when the algorithm also settles significantly "
-      "lower (Table 3P).";
+      "lower (Table 6R).";
   if (any_level) {
-    o += "\n### Table 5L. Steps to level L against " + ref + ", paired by seed\n\n" + rule_text +
+    o += "\n### Table 6L. Steps to level L against " + ref + ", paired by seed\n\n" + rule_text +
          "\n\n" + algorithm_header(an);
     for (size_t a = 0; a < A; ++a) {
       if (a == an.reference) continue;
@@ -767,7 +794,7 @@ std::string statistics_tables(const Analysis& an, size_t c, bool compared) {
       o += "\n";
     }
   }
-  o += "\n### Table 5P. Steps to the first stable maximum against " + ref + ", paired by seed\n\n" +
+  o += "\n### Table 6P. Steps to the first stable maximum against " + ref + ", paired by seed\n\n" +
        rule_text + " n/a where every run of either failed.\n\n" + algorithm_header(an);
   for (size_t a = 0; a < A; ++a) {
     if (a == an.reference) continue;
@@ -778,7 +805,7 @@ std::string statistics_tables(const Analysis& an, size_t c, bool compared) {
     }
     o += "\n";
   }
-  o += "\n### Table 3P. First stable maximum reward against " + ref + ", paired by seed\n\n";
+  o += "\n### Table 6R. First stable maximum reward against " + ref + ", paired by seed\n\n";
   o += "The level each algorithm settles at: median of the paired reward differences (algorithm "
        "minus " +
        ref +
@@ -898,7 +925,7 @@ std::string tables_md(const Analysis& an) {
              "budget` gives failed runs the last point's step instead)";
   o += ". Cells are the mean ± standard error over the runs.\n\nTables 3, 4 and 5 are the paper's "
        "(from means); the headline statistic is the steps to level L (Table 4L), and every "
-       "comparison in words comes from the paired tests of Tables 5L, 5P and 3P (the verdict "
+       "comparison in words comes from the paired tests of Tables 6L, 6P and 6R (the verdict "
        "rule of docs/protocol.md, \"Statistics\").\n";
 
   bool any_paper = false;
