@@ -5,7 +5,7 @@
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
 env_file, part_integrity, read_limits, out_folder, write_errors, kill_commit, td_algorithms,
-resume_status. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
+resume_status, level. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
 """
@@ -89,7 +89,7 @@ def no_leftovers(work):
 def check_schema(out, algs):
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         s = json.load(f)
-    check(s["schema"] == "xsq-experiment/summary/2", "schema tag: %r" % s.get("schema"))
+    check(s["schema"] == "xsq-experiment/summary/3", "schema tag: %r" % s.get("schema"))
     for key in ["protocol", "base_map", "configurations", "worlds", "runs", "groups"]:
         check(key in s, "summary.json has no %r" % key)
     p = s["protocol"]
@@ -100,6 +100,10 @@ def check_schema(out, algs):
           and p["stable_window"] == 0 and p["failed_step"] == "formula"
           and p["runs"] == len(algs) * SEEDS, "protocol: %r" % p)
     check(p["reference"] == ("xsq" if "xsq" in algs else None), "reference: %r" % p["reference"])
+    check(p["level"] == "default", "level: %r" % p["level"])
+    check(p["statistics"] == {"bootstrap_seed": 20240229, "bootstrap_resamples": 10000,
+                              "confidence": 0.95, "alpha": 0.05, "level_fraction": 0.01,
+                              "wilcoxon_exact_max": 50}, "statistics: %r" % p["statistics"])
     check(isinstance(p["set"], list) and isinstance(p["grid"], list), "set/grid lists")
     check(s["base_map"][1] == "......G", "base map: %r" % s["base_map"])
     (config,) = s["configurations"]
@@ -110,15 +114,15 @@ def check_schema(out, algs):
     check(world == {"config": "default", "env": "grid:scenario=1", "rows": 7, "cols": 7,
                     "states": 39,
                     "actions": 8, "optimal_return": 94.0, "reference_return": None,
-                    "min_return": -200.0,
+                    "min_return": -200.0, "level": 91.06,
                     "paper_setting": False}, "world: %r" % world)
     runs = s["runs"]
     check(len(runs) == len(algs) * SEEDS, "%d runs" % len(runs))
     order = [(r["algorithm"], r["seed"]) for r in runs]
     check(order == [(a, k) for a in algs for k in range(SEEDS)], "run order %r" % order)
     for r in runs:
-        check(set(r) == {"config", "env", "algorithm", "seed", "stable", "failed", "curve"},
-              "run keys %r" % sorted(r))
+        check(set(r) == {"config", "env", "algorithm", "seed", "stable", "failed", "level",
+                         "curve"}, "run keys %r" % sorted(r))
         check(len(r["curve"]) == POINTS, "curve of %d points" % len(r["curve"]))
         check(all(-200.0 <= v <= 100.0 for v in r["curve"]), "returns out of range")
         st = r["stable"]
@@ -129,6 +133,16 @@ def check_schema(out, algs):
         check(abs(st["reward"] - m) < 1e-6 and st["index"] == k and st["step"] == EVAL_EVERY * k,
               "first stable maximum %r, expected %r at %d" % (st, m, k))
         check(r["failed"] == (m <= -200.0), "failed flag")
+        # Steps to level 91.06: the first point from which the curve stays >= L, censored at the
+        # last point when it ends below L.
+        lv = r["level"]
+        above = [k for k in range(POINTS) if all(v >= 91.06 for v in r["curve"][k:])]
+        if above:
+            check(lv == {"reached": True, "index": above[0], "step": EVAL_EVERY * above[0]},
+                  "steps to level %r, expected index %d" % (lv, above[0]))
+        else:
+            check(lv == {"reached": False, "index": POINTS - 1,
+                         "step": EVAL_EVERY * (POINTS - 1)}, "censored level %r" % lv)
     groups = s["groups"]
     check(len(groups) == len(algs), "%d groups" % len(groups))
     for g, a in zip(groups, algs):
@@ -142,6 +156,29 @@ def check_schema(out, algs):
         check(abs(st["reward"]["mean"] - mean) < 1e-5, "group mean reward")
         check(abs(st["reward"]["se"] - sd / len(rewards) ** 0.5) < 1e-5, "group se")
         check(st["failed_runs"] == sum(r["failed"] for r in mine), "failed count")
+        rob = g["robust"]
+        srt = sorted(rewards)
+        check(abs(rob["reward"]["median"] - (srt[(SEEDS - 1) // 2] + srt[SEEDS // 2]) / 2) < 1e-5,
+              "median reward %r" % rob["reward"])
+        check(rob["reward"]["q1"] <= rob["reward"]["median"] <= rob["reward"]["q3"], "quartiles")
+        check(rob["reward"]["mean_ci"][0] <= mean + 1e-6 <= rob["reward"]["mean_ci"][1] + 2e-6,
+              "bootstrap interval %r around the mean %r" % (rob["reward"]["mean_ci"], mean))
+        check(0.0 <= rob["failed_ci"][0] <= rob["failed_ci"][1] <= 1.0, "Wilson interval")
+        lev = g["level"]
+        check(lev["value"] == 91.06 and lev["reached"] + lev["censored"] == SEEDS
+              and lev["reached"] == sum(r["level"]["reached"] for r in mine)
+              and "relative_steps" in lev, "level %r" % lev)
+        if a == p["reference"] and lev["reached"] > 0 and lev["step"]["median"] > 0:
+            check(lev["relative_steps"] == 0.0, "the reference's own relative steps to L")
+        if a == p["reference"]:
+            check(g["comparison"] is None, "the reference compared with itself")
+        elif p["reference"] is not None:
+            cmp = g["comparison"]
+            check(cmp["reference"] == p["reference"] and cmp["level_steps"]["pairs"] == SEEDS
+                  and cmp["level_verdict"] in ("faster", "slower", "no detectable difference",
+                                               "faster but lower")
+                  and 0.0 <= cmp["level_steps"]["p"] <= cmp["level_steps"]["p_holm"] <= 1.0,
+                  "comparison %r" % cmp)
         check(g["paper"] is None, "paper figures shown for a non-paper setting")
         c = g["curve"]
         check(c["steps"] == [EVAL_EVERY * k for k in range(POINTS)], "curve steps")
@@ -276,6 +313,72 @@ def test_shard_merge(runner, work):
     no_leftovers(work)
 
 
+def test_level(runner, work):
+    """--level: optimum-D, a number and none in summary.json and tables.md; a non-default level
+    survives --shard and merge (byte-identical to a single run) and `status`'s commands."""
+    algs = algorithms(runner)
+
+    def summary_of(out):
+        with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+            return json.load(f)
+
+    def tables_of(out):
+        with open(os.path.join(out, "tables.md"), encoding="utf-8") as f:
+            return f.read()
+
+    for spec, value in (("optimum-1", 93.0), ("-150", -150.0), ("none", None)):
+        out = os.path.join(work, "level-" + spec)
+        run(runner, small_args(runner, out, ["--no-plot", "--level", spec]))
+        s = summary_of(out)
+        check(s["protocol"]["level"] == spec, "protocol.level %r" % s["protocol"]["level"])
+        check(s["worlds"][0]["level"] == value, "world level %r" % s["worlds"][0]["level"])
+        for r in s["runs"]:
+            if value is None:
+                check(r["level"] is None, "a run's level without one: %r" % r["level"])
+                continue
+            above = [k for k in range(POINTS) if all(v >= value for v in r["curve"][k:])]
+            want = ({"reached": True, "index": above[0], "step": EVAL_EVERY * above[0]} if above
+                    else {"reached": False, "index": POINTS - 1,
+                          "step": EVAL_EVERY * (POINTS - 1)})
+            check(r["level"] == want, "level %s: %r, expected %r" % (spec, r["level"], want))
+        for g in s["groups"]:
+            check((g["level"] is None) == (value is None), "group level %r" % g["level"])
+            if g["comparison"] is not None:
+                check((g["comparison"]["level_steps"] is None) == (value is None)
+                      and g["comparison"]["stable_reward"]["pairs"] == SEEDS,
+                      "comparison %r" % g["comparison"])
+        t = tables_of(out)
+        check("### Table 4L. Steps to level L" in t and "--level %s" % spec in t,
+              "tables.md of --level %s:\n%s" % (spec, t))
+        if value is None:
+            check("No environment has a level" in t and "Table 5L" not in t
+                  and "Table 6L" not in t,
+                  "tables.md of --level none:\n%s" % t)
+        elif len(algs) > 1:
+            check("### Table 5L." in t and "### Table 6L." in t
+                  and "steps to level %.2f: **" % value in t,
+                  "tables.md of --level %s:\n%s" % (spec, t))
+    # Through the part files: the same bytes as one run; status prints --level.
+    single, parts, merged = (os.path.join(work, n) for n in ["single", "parts", "merged"])
+    extra = ["--no-plot", "--level", "90"]
+    run(runner, small_args(runner, single, extra))
+    run(runner, small_args(runner, parts, extra + ["--shard", "1/2"]))
+    text = status_of(runner, parts, 1)
+    check("--level 90" in text, "status does not repeat --level: %r" % text)
+    run(runner, small_args(runner, parts, extra + ["--shard", "2/2"]))
+    with open(os.path.join(parts, "part-1-of-2.xsqpart"), encoding="utf-8") as f:
+        check("spec level 90\n" in f.read(), "the part does not describe the level")
+    run(runner, ["merge", "--no-plot", "--out", merged, parts])
+    same_tree(single, merged, TEXT_FILES)
+    check(summary_of(merged)["protocol"]["level"] == "90", "merged level")
+    # The default level is not written into the parts (parts of earlier versions still merge).
+    dparts = os.path.join(work, "default-parts")
+    run(runner, small_args(runner, dparts, ["--no-plot", "--shard", "1/1"]))
+    with open(os.path.join(dparts, "part-1-of-1.xsqpart"), encoding="utf-8") as f:
+        check("spec level" not in f.read(), "the default level is in the part")
+    no_leftovers(work)
+
+
 def test_bad_arguments(runner, work):
     ragged = os.path.join(work, "ragged.map")
     with open(ragged, "w") as f:
@@ -313,6 +416,9 @@ def test_bad_arguments(runner, work):
         (["--stable-window", "-1"], "--stable-window"),
         (["--reference", "xsq", "--algorithms", "q"], "--reference"),
         (["--failed-step", "never"], "--failed-step"),
+        (["--level", "abc"], "--level"),
+        (["--level", "optimum-x"], "--level"),
+        (["--level", "nan"], "--level"),
         (["stray"], "unexpected"),
         (["--out", a_file], "not a folder"),
     ]
@@ -1130,6 +1236,7 @@ CHECKS = {
     "threads": test_threads,
     "shard_merge": test_shard_merge,
     "bad_arguments": test_bad_arguments,
+    "level": test_level,
     "no_matplotlib": test_no_matplotlib,
     "other_env": test_other_env,
     "env_file": test_env_file,
