@@ -33,6 +33,7 @@
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/plugin_registry.hpp"
+#include "xsq/core/text_file.hpp"
 #include "xsq/experiment/experiment.hpp"
 #include "xsq/experiment/outputs.hpp"
 #include "xsq/experiment/paper.hpp"
@@ -237,6 +238,8 @@ int run(const Command& cmd) {
     const std::string name = part_file_name(cmd.shard, cmd.shard_count);
     xsq::remove_stale(out, "." + name + ".tmp-", say);
     part_path = (fs::path(out) / name).string();
+    // Before any run: a FIFO, device, folder or symbolic link there is not replaced.
+    as_usage_error([&] { xsq::check_replaceable(part_path, ""); });
     if (cmd.resume && as_usage_error([&] {
           return xsq::intact_part_exists(cmd.spec, cmd.shard, cmd.shard_count, plan, all, part_path,
                                          say);

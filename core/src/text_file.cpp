@@ -111,6 +111,19 @@ void remove_stale_temporaries(const std::string& dir, const std::string& prefix)
 
 }  // namespace
 
+void check_replaceable(const std::string& path, const std::string& what) {
+  struct stat st {};
+  // lstat: a symbolic link is itself what a rename would replace.
+  if (::lstat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode)) return;
+  const std::string label = what.empty() ? std::string() : what + " ";
+  if (S_ISLNK(st.st_mode))
+    fail(ErrorCode::Io, "cannot write " + label + "'" + path +
+                            "': it is a symbolic link; saving replaces the link, not its target: "
+                            "give the target's path");
+  fail(ErrorCode::Io, "cannot write " + label + "'" + path + "': it is " + kind_of(st.st_mode) +
+                          ", not a regular file; only a regular file is replaced");
+}
+
 void write_file_atomic(const std::string& path, const std::string& bytes, const std::string& what) {
   const size_t slash = path.rfind('/');
   const std::string dir =
@@ -119,6 +132,8 @@ void write_file_atomic(const std::string& path, const std::string& bytes, const 
   const std::string label = what.empty() ? std::string() : what + " ";
   if (name.empty() || name == "." || name == "..")
     fail(ErrorCode::Io, "cannot write " + label + "'" + path + "': it names a folder, not a file");
+  // Before anything is created beside it (a device's folder is /dev), and again before the rename.
+  check_replaceable(path, what);
   const std::string prefix = "." + name + ".tmp-";
   const std::string tmp = (slash == std::string::npos ? std::string() : dir + "/") + prefix +
                           std::to_string(::getpid());
@@ -142,6 +157,12 @@ void write_file_atomic(const std::string& path, const std::string& bytes, const 
   const int fd = f.fd;
   f.fd = -1;
   if (::close(fd) != 0) failed(tmp, "", errno, true);
+  try {
+    check_replaceable(path, what);
+  } catch (...) {
+    ::unlink(tmp.c_str());
+    throw;
+  }
   if (::rename(tmp.c_str(), path.c_str()) != 0)
     failed(path, "cannot rename '" + tmp + "' to it", errno, true);
   // The rename is durable once the folder is: fsync it.

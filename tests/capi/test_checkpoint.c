@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -308,12 +309,50 @@ static void test_similarity_handle(void** state) {
   xsq_env_destroy(env);
 }
 
+/* Saving replaces only a regular file: a FIFO or a symbolic link at the path is refused naming
+ * its kind and left as it is (the link's target too). */
+static void test_save_refuses_what_is_not_a_regular_file(void** state) {
+  (void)state;
+  xsq_env* env = slippery_env("frozenlake");
+  xsq_agent* a = NULL;
+  CHECK_OK(xsq_agent_create("q", env, NULL, &a));
+  char fifo[256], target[256], link[256];
+  path_in_tmp(fifo, sizeof fifo, "fifo");
+  path_in_tmp(target, sizeof target, "target.xsqckpt");
+  path_in_tmp(link, sizeof link, "link.xsqckpt");
+  unlink(fifo);
+  unlink(link);
+  assert_int_equal(mkfifo(fifo, 0600), 0);
+  CHECK_ERR(xsq_agent_save(a, fifo), XSQ_ERR_IO, "cannot write checkpoint '", fifo,
+            "': it is a FIFO");
+  struct stat st;
+  assert_int_equal(lstat(fifo, &st), 0);
+  assert_true(S_ISFIFO(st.st_mode));
+  CHECK_OK(xsq_agent_save(a, target));
+  assert_int_equal(symlink(target, link), 0);
+  CHECK_ERR(xsq_agent_save(a, link), XSQ_ERR_IO, link,
+            "it is a symbolic link; saving replaces the link, not its target: give the target's "
+            "path");
+  assert_int_equal(lstat(link, &st), 0);
+  assert_true(S_ISLNK(st.st_mode));
+  CHECK_ERR(xsq_agent_save(a, "/dev/null"), XSQ_ERR_IO, "'/dev/null': it is a character device");
+  assert_int_equal(lstat("/dev/null", &st), 0);
+  assert_true(S_ISCHR(st.st_mode));
+  CHECK_ERR(xsq_agent_save(a, "/tmp"), XSQ_ERR_IO, "'/tmp': it is a directory");
+  unlink(fifo);
+  unlink(link);
+  unlink(target);
+  xsq_agent_destroy(a);
+  xsq_env_destroy(env);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_algorithm_resumes_bit_for_bit),
       cmocka_unit_test(test_cancelled_run_resumes),
       cmocka_unit_test(test_errors_name_what_is_wrong),
       cmocka_unit_test(test_similarity_handle),
+      cmocka_unit_test(test_save_refuses_what_is_not_a_regular_file),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

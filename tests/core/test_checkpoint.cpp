@@ -516,6 +516,73 @@ TEST(Checkpoint, FilesAreReadBoundedAndWrittenAtomically) {
   EXPECT_NE(m.find("cannot write checkpoint '" + dir + "/no/such/.a.ckpt.tmp-"), std::string::npos)
       << m;
   m = error_of([&] { save_checkpoint(dir, *a, desc, CheckpointExtras()); }, ErrorCode::Io);
-  EXPECT_NE(m.find("cannot write checkpoint"), std::string::npos) << m;
+  EXPECT_NE(m.find("cannot write checkpoint '" + dir + "': it is a directory"), std::string::npos)
+      << m;
   fs::remove_all(dir);
+}
+
+// Saving replaces only a regular file: a FIFO, a device, a folder or a symbolic link at the path is
+// refused naming its kind, and left as it was (the link's target too); nothing else is written.
+TEST(Checkpoint, SavingRefusesAPathThatIsNotARegularFile) {
+  const auto env = make_env("frozenlake:slippery=true");
+  const std::string dir = scratch("kinds");
+  auto a = make_agent("q", *env, Config());
+  const std::string desc = describe_environment(*env);
+  const auto save = [&](const std::string& path) {
+    return error_of([&] { save_checkpoint(path, *a, desc, CheckpointExtras()); }, ErrorCode::Io);
+  };
+  const std::string fifo = dir + "/fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string m = save(fifo);
+  EXPECT_NE(m.find("cannot write checkpoint '" + fifo + "': it is a FIFO"), std::string::npos) << m;
+  struct stat st {};
+  ASSERT_EQ(::lstat(fifo.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
+  const std::string sub = dir + "/sub";
+  fs::create_directories(sub);
+  m = save(sub);
+  EXPECT_NE(m.find("cannot write checkpoint '" + sub + "': it is a directory"), std::string::npos)
+      << m;
+  // A symbolic link, to a checkpoint and to nothing: refused, the link and its target kept.
+  const std::string target = dir + "/target.ckpt";
+  save_checkpoint(target, *a, desc, CheckpointExtras());
+  const std::string before = read_text_file(target, size_t{1} << 30, "checkpoint");
+  for (const std::string& to : {target, dir + "/dangling"}) {
+    const std::string link = dir + "/link.ckpt";
+    fs::remove(link);
+    fs::create_symlink(to, link);
+    m = save(link);
+    EXPECT_NE(m.find("cannot write checkpoint '" + link +
+                     "': it is a symbolic link; saving replaces the link, not its target: give "
+                     "the target's path"),
+              std::string::npos)
+        << m;
+    EXPECT_TRUE(fs::is_symlink(link));
+    EXPECT_EQ(fs::read_symlink(link), to);
+  }
+  EXPECT_EQ(read_text_file(target, size_t{1} << 30, "checkpoint"), before);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"fifo", "link.ckpt", "sub", "target.ckpt"}));
+  fs::remove_all(dir);
+}
+
+// A device is refused before anything is created beside it (/dev/null: a non-root user cannot
+// make a device node, but every system has this one; as root, replacing it would break the
+// system).
+TEST(Checkpoint, SavingRefusesACharacterDevice) {
+  const auto env = make_env("frozenlake:slippery=true");
+  auto a = make_agent("q", *env, Config());
+  const std::string m = error_of(
+      [&] { save_checkpoint("/dev/null", *a, describe_environment(*env), CheckpointExtras()); },
+      ErrorCode::Io);
+  EXPECT_NE(m.find("cannot write checkpoint '/dev/null': it is a character device"),
+            std::string::npos)
+      << m;
+  struct stat st {};
+  ASSERT_EQ(::lstat("/dev/null", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));
+  for (const auto& e : fs::directory_iterator("/dev"))
+    EXPECT_EQ(e.path().filename().string().rfind(".null.tmp-", 0), std::string::npos) << e.path();
 }

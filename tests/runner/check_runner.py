@@ -4,8 +4,8 @@
     check_runner.py CHECK RUNNER WORK_DIR
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
-env_file, part_integrity, read_limits, out_folder, write_errors, kill_commit, td_algorithms,
-resume_status. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
+env_file, part_integrity, read_limits, out_folder, write_errors, write_kinds, kill_commit,
+td_algorithms, resume_status. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
 """
@@ -827,6 +827,44 @@ def test_write_errors(runner, work):
         subprocess.run(["umount", small])
 
 
+def test_write_kinds(runner, work):
+    """The part writer replaces only a regular file: a part path that is a FIFO, a symbolic link
+    (to a part or to nothing) or a folder is refused before any run (exit 2, the path and its kind
+    named, with or without --resume), and left as it was; nothing else is written."""
+    parts = os.path.join(work, "parts")
+    os.makedirs(parts)
+    part = os.path.join(parts, "part-1-of-1.xsqpart")
+    target = os.path.join(work, "target.xsqpart")
+    with open(target, "w") as f:
+        f.write("mine\n")
+    kinds = [("FIFO", lambda: os.mkfifo(part), "is a FIFO"),
+             ("symlink", lambda: os.symlink(target, part),
+              "is a symbolic link; saving replaces the link, not its target"),
+             ("dangling symlink", lambda: os.symlink(os.path.join(work, "none"), part),
+              "is a symbolic link"),
+             ("folder", lambda: os.makedirs(part), "is a directory")]
+    for name, make, needle in kinds:
+        for resume in [[], ["--resume"]]:
+            make()
+            before = os.lstat(part)
+            proc = run(runner, tiny_args(parts, 1) + ["--shard", "1/1"] + resume, expect=2)
+            check(part in proc.stderr and needle in proc.stderr,
+                  "%s%s: the message %r does not name %s and %r"
+                  % (name, " --resume" if resume else "", proc.stderr, part, needle))
+            after = os.lstat(part)
+            check((after.st_mode, after.st_ino) == (before.st_mode, before.st_ino),
+                  "%s: the part path was replaced" % name)
+            check(sorted(os.listdir(parts)) == ["part-1-of-1.xsqpart"],
+                  "%s: left %r" % (name, os.listdir(parts)))
+            if os.path.isdir(part) and not os.path.islink(part):
+                os.rmdir(part)
+            else:
+                os.unlink(part)
+    with open(target) as f:
+        check(f.read() == "mine\n", "the symbolic link's target was changed")
+    print("FIFO, symbolic links and a folder at the part path: refused, nothing replaced")
+
+
 def test_kill_commit(runner, work):
     """kill -9 at random points around the final move (half at random delays over a run, half
     aimed at the commit, 0-0.5 ms after the last output is staged): --out is always wholly the old
@@ -1139,6 +1177,7 @@ CHECKS = {
     "read_limits": test_read_limits,
     "out_folder": test_out_folder,
     "write_errors": test_write_errors,
+    "write_kinds": test_write_kinds,
     "kill_commit": test_kill_commit,
     "td_algorithms": test_td_algorithms,
     "resume_status": test_resume_status,

@@ -22,12 +22,20 @@ std::string byte_size_text(size_t bytes);
 // of <max_bytes>" when it is larger than `max_bytes`, before reading it.
 std::string read_text_file(const std::string& path, size_t max_bytes, const std::string& what);
 
+// Throws Error(Io) "cannot write <what> '<path>': it is <kind>, not a regular file; only a regular
+// file is replaced" when `path` exists and is not a regular file (a FIFO, a character or block
+// device, a folder, a socket), and "...: it is a symbolic link; saving replaces the link, not its
+// target: give the target's path" for a symbolic link (lstat: the link itself, whatever it points
+// to). A path that does not exist passes. What every writer of a file by atomic replace checks.
+void check_replaceable(const std::string& path, const std::string& what);
+
 // Replaces the file `path` with `bytes` crash-safely: at every instant `path` is either its old
 // content or wholly the new one, also across a kill or a power loss. The bytes go to a temporary
 // file ".<name>.tmp-<pid>" in the same folder, which is fsync'ed, renamed over `path`, and the
 // folder fsync'ed. Temporary files of that name left by processes that are gone are removed first.
-// Throws Error(Io) "cannot write <what> '<file>': <reason>" ("cannot write '<file>'" when `what`
-// is empty), the temporary file removed.
+// Only a regular file or nothing is replaced: check_replaceable(path, what) runs before the
+// temporary file is made and again before the rename. Throws Error(Io) "cannot write <what>
+// '<file>': <reason>" ("cannot write '<file>'" when `what` is empty), the temporary file removed.
 void write_file_atomic(const std::string& path, const std::string& bytes, const std::string& what);
 
 }  // namespace xsq
