@@ -135,8 +135,9 @@ void write_file_atomic(const std::string& path, const std::string& bytes, const 
   // Before anything is created beside it (a device's folder is /dev), and again before the rename.
   check_replaceable(path, what);
   const std::string prefix = "." + name + ".tmp-";
-  const std::string tmp = (slash == std::string::npos ? std::string() : dir + "/") + prefix +
-                          std::to_string(::getpid());
+  // The folder's part of `path` as given, its slash included ("/" for "/a": not "//.a.tmp-").
+  const std::string tmp = (slash == std::string::npos ? std::string() : path.substr(0, slash + 1)) +
+                          prefix + std::to_string(::getpid());
   remove_stale_temporaries(dir, prefix);
   const auto failed = [&](const std::string& file, const std::string& step, int err, bool made) {
     if (made) ::unlink(tmp.c_str());

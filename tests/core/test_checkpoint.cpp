@@ -2,9 +2,11 @@
 // algorithm (and the threshold policies with state), on a deterministic and on a slippery
 // environment, train(40,000) + save + load + train_resume(40,000) equals train(80,000) bit for bit
 // (Q-table, curve, and the whole saved state); corrupted, truncated and foreign files are refused.
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -566,6 +568,33 @@ TEST(Checkpoint, SavingRefusesAPathThatIsNotARegularFile) {
   std::sort(names.begin(), names.end());
   EXPECT_EQ(names, (std::vector<std::string>{"fifo", "link.ckpt", "sub", "target.ckpt"}));
   fs::remove_all(dir);
+}
+
+// A file directly in the root folder: its temporary file is "/.<name>.tmp-<pid>", named so in the
+// message (not "//..."). The write is made to fail by a file size limit of 0 bytes (as root too).
+TEST(Checkpoint, TemporaryFileInTheRootFolderIsNamedWithOneSlash) {
+  const auto env = make_env("frozenlake:slippery=true");
+  auto a = make_agent("q", *env, Config());
+  const std::string name = "xsq_ckpt_root_" + std::to_string(static_cast<long>(::getpid()));
+  struct rlimit old {};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit none = old;
+  none.rlim_cur = 0;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &none), 0);
+  std::string m;
+  try {
+    save_checkpoint("/" + name, *a, describe_environment(*env), CheckpointExtras());
+  } catch (const Error& e) {
+    m = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_NE(m.find("cannot write checkpoint '/." + name + ".tmp-"), std::string::npos) << m;
+  EXPECT_EQ(m.find("//"), std::string::npos) << m;
+  EXPECT_FALSE(fs::exists("/" + name));
+  for (const auto& e : fs::directory_iterator("/"))
+    EXPECT_EQ(e.path().filename().string().rfind("." + name, 0), std::string::npos) << e.path();
 }
 
 // A device is refused before anything is created beside it (/dev/null: a non-root user cannot
