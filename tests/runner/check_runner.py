@@ -1050,8 +1050,16 @@ def test_resume_status(runner, work):
           "status prints no slurm_array.sh command: %r" % text)
     proc = run(runner, ["merge", "--no-plot", "--out", os.path.join(work, "bad"), parts],
                expect=2)
-    check("shard(s) 1, 2 of 3 are missing" in proc.stderr and "status " + parts in proc.stderr,
+    check("2 missing shard(s) 1,2 of 3 (" in proc.stderr and "status " + parts in proc.stderr,
           "merge of an incomplete set: %r" % proc.stderr)
+    # A part of 100,000 shards alone: the missing ones as a range, a short message.
+    many = os.path.join(work, "many")
+    run(runner, tiny_args(many, 1) + ["--shard", "1/100000"])
+    proc = run(runner, ["merge", "--no-plot", "--out", os.path.join(work, "bad"), many],
+               expect=2)
+    check("99999 missing shard(s) 2-100000 of 100000 (" in proc.stderr
+          and len(proc.stderr) < 400, "merge of 1 of 100000 shards: %d bytes: %r"
+          % (len(proc.stderr), proc.stderr[:400]))
     p3 = os.path.join(parts, names[2])
     os.utime(p3, (1000000000, 1000000000))
     command = rerun_commands(runner, text)

@@ -543,16 +543,17 @@ MergedParts merge_parts(const std::vector<std::string>& inputs) {
                                            std::to_string(p.count) + " is given twice ('" +
                                            shards[p.shard] + "' and '" + p.path + "')");
   }
-  std::string missing;
+  // As ranges, as `status` prints them: "2-100000", not 99,999 numbers.
+  std::vector<size_t> missing;
   for (size_t i = 1; i <= first.count; ++i)
-    if (shards.count(i) == 0) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+    if (shards.count(i) == 0) missing.push_back(i);
   if (!missing.empty()) {
     const std::string folder =
         inputs.size() == 1 && fs::is_directory(inputs[0]) ? inputs[0] : "PARTS";
     fail(ErrorCode::InvalidArgument,
-         "merge: shard(s) " + missing + " of " + std::to_string(first.count) +
-             " are missing (`xsq-experiment status " + shell_word(folder) +
-             "` prints the commands that run them)");
+         "merge: " + std::to_string(missing.size()) + " missing shard(s) " + ranges_text(missing) +
+             " of " + std::to_string(first.count) + " (`xsq-experiment status " +
+             shell_word(folder) + "` prints the commands that run them)");
   }
 
   MergedParts merged;
