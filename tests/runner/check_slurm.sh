@@ -329,7 +329,7 @@ grep -qx "  done:    2: 1,3" "$WORK/status.txt" || fail "status does not list sh
 grep -qx "  missing: 1: 2" "$WORK/status.txt" || fail "status does not list shard 2 missing"
 grep -qF "TASKS=2 PARTS=$S2/parts slurm_array.sh submit 3 " "$WORK/status.txt" ||
   fail "status prints no slurm_array.sh command for shard 2"
-if ((mrc != 2)) || ! grep -q "merge: shard(s) 2 of 3 are missing" "$WORK/merge.txt"; then
+if ((mrc != 2)) || ! grep -q "merge: 1 missing shard(s) 2 of 3 (" "$WORK/merge.txt"; then
   fail "merge of the incomplete set: exit $mrc, $(cat "$WORK/merge.txt")"
 fi
 note "interrupted: status lists shard 2 missing, merge refuses (exit 2); submitting again"
