@@ -44,17 +44,6 @@ bool valid_action_count(int32_t n) {
   return n == 4 || n == 5 || n == 8 || n == 9;
 }
 
-std::string describe_char(unsigned char ch) {
-  char buf[64];
-  if (ch >= 0x20 && ch < 0x7f) {
-    std::snprintf(buf, sizeof buf, "'%c'", static_cast<char>(ch));
-  } else {
-    std::snprintf(buf, sizeof buf, "with code %u (0x%02X)", static_cast<unsigned>(ch),
-                  static_cast<unsigned>(ch));
-  }
-  return buf;
-}
-
 [[noreturn]] void parse_fail(const std::string& source, size_t line, size_t column,
                              const std::string& what) {
   std::ostringstream os;

@@ -109,7 +109,16 @@ class Parser {
       if (end == std::string::npos) end = text_.size();
       ++line_;
       std::string_view l(text_.data() + pos, end - pos);
+      // One CR just before the line's end is part of it (CRLF files); a CR anywhere else is not.
+      if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
       if (const size_t hash = l.find('#'); hash != std::string_view::npos) l = l.substr(0, hash);
+      for (size_t c = 0; c < l.size(); ++c) {
+        const auto ch = static_cast<unsigned char>(l[c]);
+        if ((ch < 0x20 && ch != '\t') || ch == 0x7f)
+          bad("text", "column " + std::to_string(c + 1) + ": character " + describe_char(ch) +
+                          ": tokens are separated by spaces or tabs, and a line holds no other "
+                          "control character (a CR only just before its end)");
+      }
       tokens_.clear();
       size_t i = 0;
       while (i < l.size()) {
@@ -137,9 +146,8 @@ class Parser {
   }
 
  private:
-  static bool is_space(char c) {
-    return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
-  }
+  // Spaces and tabs, as docs/mdp-format.md says (a CR, VT or FF is refused above).
+  static bool is_space(char c) { return c == ' ' || c == '\t'; }
 
   [[noreturn]] void bad(const std::string& field, const std::string& what) const {
     fail(ErrorCode::Parse,

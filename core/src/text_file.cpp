@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <vector>
@@ -36,6 +37,17 @@ struct Fd {
 };
 
 }  // namespace
+
+std::string describe_char(unsigned char ch) {
+  char buf[64];
+  if (ch >= 0x20 && ch < 0x7f) {
+    std::snprintf(buf, sizeof buf, "'%c'", static_cast<char>(ch));
+  } else {
+    std::snprintf(buf, sizeof buf, "with code %u (0x%02X)", static_cast<unsigned>(ch),
+                  static_cast<unsigned>(ch));
+  }
+  return buf;
+}
 
 std::string byte_size_text(size_t bytes) {
   if (bytes % (size_t{1} << 20) == 0) return std::to_string(bytes >> 20) + " MiB";

@@ -217,6 +217,36 @@ TEST(MdpFile, BadValuesAndIds) {
   EXPECT_CONTAINS(message("xsq-mdp 1\nstart 0 1\n"), "line 2: start: comes before the 'states'");
 }
 
+// Tokens are separated by spaces or tabs only; any other control character (a NUL, a CR inside a
+// line, a VT or FF) is refused naming its line, column and code, never copied into the message
+// (a NUL would cut it in C). A CR just before the line's end (CRLF) is part of the line end.
+TEST(MdpFile, ControlCharactersAndLineEnds) {
+  const std::string nul = message(edit(11, std::string("t 0 0  1 1 0 0") + '\0'));
+  EXPECT_CONTAINS(nul, "m.mdp: line 11: text: column 15: character with code 0 (0x00): ");
+  EXPECT_EQ(nul.find('\0'), std::string::npos);
+  const std::string cr = message("xsq-mdp\r1\n");
+  EXPECT_CONTAINS(cr, "m.mdp: line 1: text: column 8: character with code 13 (0x0D): ");
+  EXPECT_CONTAINS(cr, "tokens are separated by spaces or tabs");
+  EXPECT_EQ(cr.find('\r'), std::string::npos);
+  EXPECT_CONTAINS(message(edit(3, "states\v3 1")),
+                  "m.mdp: line 3: text: column 7: character with code 11 (0x0B): ");
+  EXPECT_CONTAINS(message(edit(3, "states 3 1\f")),
+                  "line 3: text: column 11: character with code 12");
+  EXPECT_CONTAINS(message(edit(3, "states 3 1\r\r")),
+                  "line 3: text: column 11: character with code 13");
+  // A control character in a comment is not refused (the comment is not read); tabs separate.
+  EXPECT_NO_THROW(xsq::parse_mdp(edit(2, std::string("# a \x01 comment")), "m"));
+  EXPECT_NO_THROW(xsq::parse_mdp(edit(3, "states\t3\t1"), "m"));
+  // CRLF line ends, also on the last line without a final LF: the same MDP.
+  std::string crlf;
+  for (const char* c = kThree; *c != '\0'; ++c)
+    crlf += *c == '\n' ? std::string("\r\n") : std::string(1, *c);
+  const xsq::TabularMdp plain = xsq::parse_mdp(kThree, "m");
+  expect_same_model(xsq::parse_mdp(crlf, "m"), plain);
+  crlf.pop_back();
+  expect_same_model(xsq::parse_mdp(crlf, "m"), plain);
+}
+
 TEST(MdpFile, MissingAndDuplicateEntries) {
   // Missing (s, a) of a non-terminal state: named at the last line.
   EXPECT_CONTAINS(message(edit(14, "")),

@@ -12,6 +12,11 @@ namespace xsq {
 // The cap GridMap::load applies to a map file: 16 MiB.
 inline constexpr size_t kMapMaxBytes = size_t{16} << 20;
 
+// A character as the parsers name it in a message, never copied raw when it is not printable
+// ASCII: "'x'" for a printable one, else "with code 0 (0x00)" (a NUL would cut a C string, a CR
+// would garble a terminal). The map and MDP parsers' "unknown character ..." messages.
+std::string describe_char(unsigned char ch);
+
 // "16 MiB" for a whole number of MiB, else "N bytes".
 std::string byte_size_text(size_t bytes);
 
