@@ -276,6 +276,10 @@ class Parser {
         o.probability = probability(i, "t probability");
         o.next_state = state_id(i + 1, "t next");
         o.reward = real(i + 2, "t reward");
+        if (std::fabs(o.reward) > kMdpMaxAbsReward)
+          bad("t reward", tok(i + 2) +
+                              " is outside [-1e12, 1e12] (the bound that keeps returns "
+                              "and values finite, docs/mdp-format.md)");
         o.terminated = integer(i + 3, "t terminated", 0, 1) == 1;
         sum += o.probability;
         outcomes_[sa].push_back(o);

@@ -247,6 +247,23 @@ TEST(MdpFile, ControlCharactersAndLineEnds) {
   expect_same_model(xsq::parse_mdp(crlf, "m"), plain);
 }
 
+// Rewards are bounded (|R| <= 1e12, xsq::kMdpMaxAbsReward) so that every return and value
+// function of the MDP stays finite (max_steps x |R| <= 2^31 x 1e12): a finite reward of 1e308 is
+// refused, naming the file, the line and the field.
+TEST(MdpFile, RewardsAreBounded) {
+  EXPECT_CONTAINS(message(edit(13, "t 1 0  0.5 2 1e308 1  0.5 0 0 0")),
+                  "m.mdp: line 13: t reward: 1e308 is outside [-1e12, 1e12] (the bound that "
+                  "keeps returns and values finite, docs/mdp-format.md)");
+  EXPECT_CONTAINS(message(edit(13, "t 1 0  0.5 2 -1.0000001e12 1  0.5 0 0 0")),
+                  "line 13: t reward: -1.0000001e12 is outside [-1e12, 1e12]");
+  const xsq::TabularMdp edge = xsq::parse_mdp(edit(13, "t 1 0  0.5 2 1e12 1  0.5 0 -1e12 0"), "m");
+  std::vector<xsq::Outcome> out;
+  edge.outcomes(1, 0, out);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0].reward, 1e12);
+  EXPECT_EQ(out[1].reward, -1e12);
+}
+
 TEST(MdpFile, MissingAndDuplicateEntries) {
   // Missing (s, a) of a non-terminal state: named at the last line.
   EXPECT_CONTAINS(message(edit(14, "")),

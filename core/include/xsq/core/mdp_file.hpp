@@ -16,6 +16,12 @@ namespace xsq {
 
 // The largest text parse_mdp / read_mdp_file accept by default: 256 MiB.
 inline constexpr size_t kMdpMaxBytes = size_t{256} << 20;
+// The largest |reward| of an outcome: 1e12. Every return and value of an MDP it parses is then
+// finite, with room to spare: an episode of max_steps <= 2^31 steps sums to at most 2.2e21, a
+// discounted value is at most 1e12 / (1 - gamma), and a learner's Q-values stay within its
+// targets' range. A finite reward of 1e308 would overflow to inf in a return or in an update's
+// target (docs/mdp-format.md).
+inline constexpr double kMdpMaxAbsReward = 1e12;
 
 // A finite MDP given by its tables. step(s, a) samples the outcomes of (s, a) with one
 // Rng::uniform() draw (inverse CDF in the listed order); reset() draws one uniform() unless the
