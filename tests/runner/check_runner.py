@@ -504,6 +504,19 @@ def test_env_file(runner, work):
                expect=2)
     check("'mdp:file=%s' is given twice" % fixture in proc.stderr, "message %r" % proc.stderr)
     check(not os.path.exists(out), "%s written for --env-file with --env" % out)
+    # max_steps 0 (never truncated): the runner's greedy evaluation needs a step limit; refused
+    # before any run (exit 2, with and without --shard), naming the environment, not a scenario.
+    with open(fixture, encoding="utf-8") as f:
+        text = f.read()
+    endless = os.path.join(work, "endless.mdp")
+    with open(endless, "w", encoding="utf-8") as f:
+        f.write("".join("max_steps 0\n" if line.startswith("max_steps ") else line
+                        for line in text.splitlines(True)))
+    for shard in [[], ["--shard", "1/1"]]:
+        proc = run(runner, ["--env-file", endless, "--out", out] + common + shard, expect=2)
+        check("environment 'mdp:file=%s': max_steps is 0" % endless in proc.stderr
+              and "scenario" not in proc.stderr, "max_steps 0 %r: message %r" % (shard, proc.stderr))
+        check(not os.path.exists(out), "%s written for max_steps 0" % out)
 
 
 # ---------------------------------------------------------------------------------------------

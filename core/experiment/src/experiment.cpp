@@ -293,6 +293,12 @@ void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similari
       } catch (const Error& e) {
         fail(e.code(), at + e.what());
       }
+      // Before any run: each run's greedy evaluation would fail on it.
+      if (world->max_steps() <= 0)
+        fail(ErrorCode::InvalidArgument,
+             at + "max_steps is 0 (episodes are never truncated), but the runner evaluates "
+                  "greedy policies, which may loop forever: give the environment a step limit "
+                  "(an MDP file's 'max_steps K' with K > 0, docs/mdp-format.md)");
       for (const auto& algorithm : plan.algorithms) {
         try {
           make_agent(algorithm, *world, cfg, similarities);

@@ -165,7 +165,9 @@ std::vector<size_t> first_equivalent_jobs(const ExperimentPlan& plan, const std:
 
 // Builds the world and the agent of every (configuration, environment, algorithm) once without
 // training, so that a bad key, algorithm or similarity is reported before any run. Throws the
-// first error, prefixed by the configuration label, environment label and algorithm.
+// first error, prefixed by the configuration label, environment label and algorithm. A world with
+// max_steps 0 (an MDP file's "never truncated") is Error(InvalidArgument): greedy evaluation needs
+// a step limit.
 void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similarities);
 
 // The paper's scenario (1, 2 or 3) whose figures apply to (configuration, environment), or 0: the
