@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <string>
 
@@ -32,6 +35,18 @@ std::vector<std::pair<std::string, Value>> Agent::parameters() const {
           {"epsilon.steps", epsilon_.steps}};
 }
 
+namespace {
+
+// "1.7e+308": %.15g, %.17g when that does not read back.
+std::string short_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.15g", v);
+  if (std::strtod(buf, nullptr) != v) std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
 void Agent::update(const Transition& t) {
   check_id(t.state, num_states(), "state");
   check_id(t.next_state, num_states(), "next_state");
@@ -45,7 +60,35 @@ void Agent::update(const Transition& t) {
                                            "' needs the next action (next_action) of a transition "
                                            "that is not terminal");
   }
+  // The rows of state s of every table the step writes, to put back when a value it computed is
+  // not finite (a finite reward can overflow the target: 1.7e308 + 0.99 * 1.7e308 = inf).
+  const int32_t n = num_actions();
+  step_tables_.clear();
+  step_tables_.push_back(&q_);
+  tables_written(step_tables_);
+  undo_.clear();
+  for (const QTable* m : step_tables_) {
+    const double* row = m->data() + static_cast<ptrdiff_t>(t.state) * n;
+    undo_.insert(undo_.end(), row, row + n);
+  }
   apply(t);
+  bool finite = true;
+  for (const QTable* m : step_tables_) {
+    const double* row = m->data() + static_cast<ptrdiff_t>(t.state) * n;
+    for (int32_t b = 0; b < n; ++b) finite = finite && std::isfinite(row[b]);
+  }
+  if (!finite) {
+    for (size_t k = 0; k < step_tables_.size(); ++k)
+      std::copy(undo_.begin() + static_cast<ptrdiff_t>(k) * n,
+                undo_.begin() + static_cast<ptrdiff_t>(k + 1) * n,
+                step_tables_[k]->data() + static_cast<ptrdiff_t>(t.state) * n);
+    fail(ErrorCode::Numeric,
+         "update of state " + std::to_string(t.state) + ", action " + std::to_string(t.action) +
+             " (reward " + short_number(t.reward) +
+             "): a new Q-value is not finite (the target overflowed: the reward or the Q-values "
+             "are too large for doubles); the table keeps its values from before the step, "
+             "which is not counted");
+  }
   ++steps_;
 }
 

@@ -1,12 +1,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "algorithms/q_learning.hpp"
 #include "test_agents_doubles.hpp"
 #include "test_util.hpp"
 #include "xsq/core/agent.hpp"
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/gridworld.hpp"
 #include "xsq/core/training.hpp"
@@ -61,6 +63,39 @@ TEST(QLearning, RejectsBadTransitions) {
   EXPECT_THROW(a.update({0, 0, 0.0, -1, false}), Error);
   EXPECT_THROW(a.update({0, 0, std::nan(""), 0, false}), Error);
   EXPECT_EQ(a.steps(), 0);
+}
+
+// A finite reward can still overflow the target (1.7e308 + 0.99 * 1.7e308 = inf; then inf - inf is
+// NaN): the update is Error(Numeric) naming the pair and the reward, and the table keeps its
+// values from before the step, which is not counted. Every algorithm without a similarity.
+TEST(QLearning, AnUpdateThatWouldMakeAValueNonFiniteIsRefused) {
+  Config cfg;
+  cfg.set("alpha", 1.0);
+  const auto env = make_environment("frozenlake", Config());
+  for (const std::string name : {"q", "sarsa", "expected_sarsa", "double_q"}) {
+    SCOPED_TRACE(name);
+    auto a = make_agent(name, *env, cfg);
+    std::string m;
+    for (int k = 0; k < 10 && m.empty(); ++k) {
+      const QTable before = a->q();
+      const int64_t steps = a->steps();
+      try {
+        a->update({0, 0, 1.7e308, 0, false, 0});
+      } catch (const Error& e) {
+        EXPECT_EQ(e.code(), ErrorCode::Numeric);
+        m = e.what();
+        EXPECT_TRUE(a->q().cwiseEqual(before).all());
+        EXPECT_EQ(a->steps(), steps);
+      }
+      EXPECT_TRUE(a->q().allFinite()) << a->q()(0, 0);
+    }
+    EXPECT_NE(m.find("update of state 0, action 0 (reward 1.7e+308): "), std::string::npos) << m;
+    EXPECT_NE(m.find("not finite"), std::string::npos) << m;
+    // The refused step left nothing behind: the next one is refused the same way.
+    const QTable kept = a->q();
+    EXPECT_THROW(a->update({0, 0, 1.7e308, 0, false, 0}), Error);
+    EXPECT_TRUE(a->q().cwiseEqual(kept).all());
+  }
 }
 
 TEST(Epsilon, LinearAndConstantSchedules) {

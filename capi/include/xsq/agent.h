@@ -66,7 +66,10 @@ XSQ_API xsq_status xsq_agent_seed(xsq_agent* agent, uint64_t seed);
 XSQ_API xsq_status xsq_agent_act(xsq_agent* agent, int32_t state, int32_t* out_action);
 XSQ_API xsq_status xsq_agent_act_greedy(xsq_agent* agent, int32_t state, int32_t* out_action);
 /* One learning step on the transition (state, action, reward, next_state, terminated). A time-limit
- * truncation is not a termination: pass terminated = 0 and the step bootstraps. */
+ * truncation is not a termination: pass terminated = 0 and the step bootstraps. A finite reward
+ * that makes a new Q-value of the state's row not finite (1.7e308 + 0.99 * 1.7e308 overflows) is
+ * XSQ_ERR_NUMERIC naming the state, action and reward: the row is left as it was before the step
+ * and the step is not counted. */
 XSQ_API xsq_status xsq_agent_update(xsq_agent* agent, int32_t state, int32_t action, double reward,
                                     int32_t next_state, int32_t terminated);
 /* The same step with the action chosen in next_state (SARSA order: chosen by the behaviour policy

@@ -40,6 +40,10 @@ class DoubleQLearning final : public PropagatingAgent {
 
  protected:
   void apply(const Transition& t) override;
+  void tables_written(std::vector<QTable*>& out) override {
+    out.push_back(&a_);
+    out.push_back(&b_);
+  }
   void own_parameters(std::vector<std::pair<std::string, Value>>& out) const override;
   // Tables A and B, the role stream and the last role.
   void save_own_state(StateWriter& w) const override;

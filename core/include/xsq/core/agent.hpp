@@ -102,6 +102,13 @@ class Agent {
   // Validates the transition (ids in range, next_action -1 or in range, finite reward:
   // Error(OutOfRange/Numeric); next_action -1 on a non-terminal step of an algorithm that needs it:
   // Error(InvalidArgument)), applies the algorithm's update and counts one learning step.
+  // A finite reward can still overflow (1.7e308 + 0.99 * 1.7e308 = inf, then inf - inf = NaN):
+  // when a value of row s of the Q-table (or of a table of tables_written, double_q's A and B)
+  // is not finite after the update, the rows are put back as they were, the step is not counted
+  // and Error(Numeric) "update of state s, action a (reward r): a new Q-value is not finite ..."
+  // is thrown (XSQ_ERR_NUMERIC). The random draws the step made (double_q's role) stay drawn.
+  // Values that a similarity propagates to other states' rows are not checked here (the runner
+  // refuses a run whose curve is not finite, xsq-experiment).
   void update(const Transition& t);
 
   // Epsilon-greedy at the current schedule value.
@@ -141,6 +148,8 @@ class Agent {
 
  protected:
   virtual void apply(const Transition& t) = 0;
+  // The tables besides q_ whose row s an update writes (double_q: A and B), added to `out`.
+  virtual void tables_written(std::vector<QTable*>& out) { (void)out; }
   friend class TableLoop;  // train()'s loop over a model's tables steps and counts (table_loop.hpp)
   QTable q_;
   double alpha_;
@@ -149,7 +158,9 @@ class Agent {
   int64_t steps_ = 0;
 
  private:
-  int8_t needs_next_ = -1;  // needs_next_action(), once known
+  int8_t needs_next_ = -1;            // needs_next_action(), once known
+  std::vector<QTable*> step_tables_;  // update(): the tables it checks, and
+  std::vector<double> undo_;          // their rows s from before the step
 };
 
 // The names make_agent() knows, in documentation order: the registered algorithms by section, then
