@@ -279,6 +279,20 @@ int run(const Command& cmd) {
               << " runs; fewer at once with --shard I/N)\n";
     return 1;
   }
+  // A run whose curve merge would refuse (a value that is not finite or outside the returns its
+  // environment can give) is a failed run, with or without --shard: no part, no outputs.
+  try {
+    const auto bounds = xsq::world_bounds(plan, "the plan");
+    for (size_t i = 0; i < jobs.size(); ++i)
+      xsq::check_part_curve(plan, jobs[i], curves[i],
+                            bounds[jobs[i].config * plan.environments.size() + jobs[i].environment],
+                            "run failed (" + xsq::describe_job(plan, jobs[i]) + "): its curve");
+  } catch (const xsq::Error& e) {
+    std::error_code ec;
+    if (!staging.empty()) fs::remove_all(staging, ec);
+    std::cerr << "xsq-experiment: " << e.what() << "\n";
+    return 1;
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   char rate[128];

@@ -5,8 +5,12 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <limits>
+#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -727,6 +731,110 @@ TEST(Parts, RoundTripAndEveryByteChangeRefused) {
   }
   EXPECT_EQ(refused, text.size());
   std::remove(path.c_str());
+}
+
+namespace {
+
+// A double for a property test: one of the extreme but finite values (the largest, the smallest
+// normal and subnormal, -0.0, ...), a random finite bit pattern, or (when `bad` is set) a value
+// that is not finite.
+double property_value(std::mt19937_64& gen, bool bad) {
+  static const double special[] = {1.7e308,
+                                   -1.7e308,
+                                   std::numeric_limits<double>::max(),
+                                   -std::numeric_limits<double>::max(),
+                                   std::numeric_limits<double>::min(),
+                                   -std::numeric_limits<double>::min(),
+                                   std::numeric_limits<double>::denorm_min(),
+                                   -std::numeric_limits<double>::denorm_min(),
+                                   1e-310,
+                                   0.0,
+                                   -0.0,
+                                   0.1,
+                                   -200.0,
+                                   94.0};
+  if (bad) {
+    const double non_finite[] = {std::numeric_limits<double>::infinity(),
+                                 -std::numeric_limits<double>::infinity(),
+                                 std::numeric_limits<double>::quiet_NaN()};
+    return non_finite[gen() % 3];
+  }
+  if (gen() % 2 == 0) return special[gen() % (sizeof special / sizeof special[0])];
+  for (;;) {
+    const uint64_t bits = gen();
+    double v = 0;
+    std::memcpy(&v, &bits, sizeof v);
+    if (std::isfinite(v)) return v;
+  }
+}
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+}  // namespace
+
+// Property of the part writer and reader: 250 random parts (random shard counts, runs, curves of
+// extreme but finite values: +-1.7e308, subnormals, -0.0, random bit patterns) are read back
+// bit for bit; a part with a value that is not finite (which merge refuses) is refused by the
+// writer, naming the run and the point, and leaves no file. Whatever the writer accepts, the
+// reader accepts, with finite values only (merge's first check of a curve).
+TEST(Parts, PropertyWrittenPartsReadBackBitExactly) {
+  std::mt19937_64 gen(20261223);
+  const std::string path = temp_path("property.xsqpart");
+  size_t written = 0, refused = 0, values = 0;
+  for (int trial = 0; trial < 250; ++trial) {
+    Part part;
+    part.spec_lines = {"env grid:scenario=1", "algorithms q", "trial " + std::to_string(trial)};
+    part.count = 1 + gen() % 6;
+    part.shard = 1 + gen() % part.count;
+    part.total_jobs = gen() % 20;
+    const bool poisoned = gen() % 5 == 0;
+    bool has_bad = false;
+    for (size_t i = part.shard - 1; i < part.total_jobs; i += part.count) {
+      std::vector<EvalPoint> curve(gen() % 7);
+      for (size_t k = 0; k < curve.size(); ++k) {
+        const bool bad = poisoned && gen() % 4 == 0;
+        has_bad = has_bad || bad;
+        curve[k] = {static_cast<int64_t>(k * 500), property_value(gen, bad)};
+      }
+      part.runs.emplace_back(i, curve);
+    }
+    std::remove(path.c_str());
+    if (has_bad) {
+      const std::string m = message_of([&] { write_part(path, part); });
+      EXPECT_NE(m.find("cannot write part '" + path + "': run "), std::string::npos) << m;
+      EXPECT_NE(m.find("the mean return is not finite"), std::string::npos) << m;
+      struct stat st {};
+      EXPECT_NE(::stat(path.c_str(), &st), 0) << "trial " << trial << " left a part";
+      ++refused;
+      continue;
+    }
+    write_part(path, part);
+    const Part back = read_part(path);
+    ASSERT_EQ(back.runs.size(), part.runs.size()) << trial;
+    EXPECT_EQ(back.spec_lines, part.spec_lines);
+    for (size_t r = 0; r < part.runs.size(); ++r) {
+      EXPECT_EQ(back.runs[r].first, part.runs[r].first);
+      ASSERT_EQ(back.runs[r].second.size(), part.runs[r].second.size());
+      for (size_t k = 0; k < part.runs[r].second.size(); ++k) {
+        const double want = part.runs[r].second[k].mean_return;
+        const double got = back.runs[r].second[k].mean_return;
+        EXPECT_TRUE(same_bits(want, got))
+            << "trial " << trial << ": " << want << " read as " << got;
+        EXPECT_TRUE(std::isfinite(got));
+        EXPECT_EQ(back.runs[r].second[k].step, part.runs[r].second[k].step);
+        ++values;
+      }
+    }
+    ++written;
+  }
+  std::remove(path.c_str());
+  EXPECT_GT(written, 150u);
+  EXPECT_GT(refused, 20u);
+  EXPECT_GT(values, 1000u);
+  std::printf("parts: %zu written and read back (%zu values bit for bit), %zu refused\n", written,
+              values, refused);
 }
 
 TEST(Parts, WriteLimitsAreReadLimits) {

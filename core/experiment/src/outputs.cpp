@@ -774,6 +774,12 @@ void write_part(const std::string& path, const Part& part) {
   for (const auto& run : part.runs) {
     if (run.second.size() > kMaxCurvePoints)
       refuse("a curve of more than " + std::to_string(kMaxCurvePoints) + " points");
+    // What merge refuses (check_part_curve) is not written.
+    for (size_t k = 0; k < run.second.size(); ++k)
+      if (!std::isfinite(run.second[k].mean_return))
+        refuse("run " + std::to_string(run.first) + ", point " + std::to_string(k) +
+               ": the mean return is not finite (" + message_number(run.second[k].mean_return) +
+               "), which merge refuses");
     std::string line = "run " + std::to_string(run.first) + " " + std::to_string(run.second.size());
     for (const auto& p : run.second) {
       std::snprintf(buf, sizeof buf, " %lld %a", static_cast<long long>(p.step), p.mean_return);
