@@ -104,7 +104,7 @@ int32_t Agent::act_greedy(int32_t state, Rng& rng) const {
 
 void Agent::save_state(StateWriter& w) const {
   w.i64(steps_);
-  w.table(q_);
+  w.table(q_, "Q-table");
 }
 
 void Agent::load_state(StateReader& r) {

@@ -45,7 +45,38 @@ void StateWriter::rng(const Rng& r) {
   for (const uint64_t w : r.state()) u64(w);
 }
 
-void StateWriter::table(const Matrix& m) {
+namespace {
+
+[[noreturn]] void not_finite(const char* field, const std::string& what, double v) {
+  fail(ErrorCode::Numeric, std::string("cannot save a checkpoint: field '") + field + "': " + what +
+                               " is not finite (" +
+                               (std::isnan(v) ? "nan"
+                                : v > 0       ? "inf"
+                                              : "-inf") +
+                               "); a checkpoint holds finite values only, as loading requires");
+}
+
+}  // namespace
+
+void StateWriter::finite(double v, const char* field) {
+  if (!std::isfinite(v)) not_finite(field, "the value", v);
+  f64(v);
+}
+
+void StateWriter::finite_doubles(const double* v, size_t n, const char* field) {
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) not_finite(field, "entry " + std::to_string(i), v[i]);
+  doubles(v, n);
+}
+
+void StateWriter::table(const Matrix& m, const char* field) {
+  const double* v = m.data();
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    if (!std::isfinite(v[i]))
+      not_finite(field,
+                 "entry " + std::to_string(i) + " (row " + std::to_string(i / m.cols()) +
+                     ", column " + std::to_string(i % m.cols()) + ")",
+                 v[i]);
   u32(static_cast<uint32_t>(m.rows()));
   u32(static_cast<uint32_t>(m.cols()));
   doubles(m.data(), static_cast<size_t>(m.size()));
@@ -371,7 +402,7 @@ void write_session(StateWriter& w, const std::optional<TrainSession>& session) {
   // Version 2 only: a stateful environment's continuous state (a version-1 file has none).
   if (!s.env_state.empty()) {
     w.u32(static_cast<uint32_t>(s.env_state.size()));
-    w.doubles(s.env_state.data(), s.env_state.size());
+    w.finite_doubles(s.env_state.data(), s.env_state.size(), "training environment state");
   }
 }
 

@@ -6,13 +6,17 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cfloat>
+#include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -520,6 +524,84 @@ TEST(Checkpoint, FilesAreReadBoundedAndWrittenAtomically) {
   m = error_of([&] { save_checkpoint(dir, *a, desc, CheckpointExtras()); }, ErrorCode::Io);
   EXPECT_NE(m.find("cannot write checkpoint '" + dir + "': it is a directory"), std::string::npos)
       << m;
+  fs::remove_all(dir);
+}
+
+// Property of the checkpoint writer and reader: random Q-tables (q, sarsa; double_q's A, B and Q)
+// of extreme but finite values (+-1.7e308, the largest double, subnormals, -0.0, random bit
+// patterns) are loaded back bit for bit; a table with a value that is not finite, which loading
+// refuses, is refused by save (Error(Numeric) naming the field and the entry) and the file on disk
+// stays the last good checkpoint. Whatever save accepts, load accepts.
+TEST(Checkpoint, PropertySavedTablesLoadBackBitExactly) {
+  const auto env = make_env("frozenlake:slippery=true");
+  const std::string dir = scratch("property");
+  const std::string path = dir + "/p.ckpt";
+  const std::string desc = describe_environment(*env);
+  std::mt19937_64 gen(20261223);
+  const auto value = [&](bool bad) {
+    static const double special[] = {1.7e308,  -1.7e308,  DBL_MAX, -DBL_MAX, DBL_MIN, -DBL_MIN,
+                                     4.9e-324, -4.9e-324, 1e-310,  0.0,      -0.0,    0.25};
+    if (bad) {
+      const double non_finite[] = {HUGE_VAL, -HUGE_VAL, std::nan("")};
+      return non_finite[gen() % 3];
+    }
+    if (gen() % 2 == 0) return special[gen() % (sizeof special / sizeof special[0])];
+    for (;;) {
+      const uint64_t bits = gen();
+      double v = 0;
+      std::memcpy(&v, &bits, sizeof v);
+      if (std::isfinite(v)) return v;
+    }
+  };
+  const auto same_bits = [](const QTable& a, const QTable& b) {
+    return a.size() == b.size() &&
+           std::memcmp(a.data(), b.data(), static_cast<size_t>(a.size()) * sizeof(double)) == 0;
+  };
+  size_t saved = 0, refused = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    const std::string algorithm = std::vector<std::string>{"q", "sarsa", "double_q"}[trial % 3];
+    auto a = make_agent(algorithm, *env, Config());
+    auto* dq = dynamic_cast<DoubleQLearning*>(a.get());
+    std::vector<QTable*> tables = {&a->q()};
+    if (dq != nullptr) {
+      tables.push_back(&dq->table_a());
+      tables.push_back(&dq->table_b());
+    }
+    const bool poisoned = gen() % 4 == 0;
+    bool has_bad = false;
+    for (QTable* t : tables)
+      for (Eigen::Index i = 0; i < t->size(); ++i) {
+        const bool bad = poisoned && gen() % 16 == 0;
+        has_bad = has_bad || bad;
+        t->data()[i] = value(bad);
+      }
+    if (has_bad) {
+      const std::string before = fs::exists(path) ? read_text_file(path, size_t{1} << 30, "c") : "";
+      const std::string m = error_of([&] { save_checkpoint(path, *a, desc, CheckpointExtras()); },
+                                     ErrorCode::Numeric);
+      EXPECT_NE(m.find("cannot save a checkpoint: field '"), std::string::npos) << m;
+      EXPECT_NE(m.find("is not finite"), std::string::npos) << m;
+      EXPECT_EQ(fs::exists(path) ? read_text_file(path, size_t{1} << 30, "c") : "", before);
+      ++refused;
+      continue;
+    }
+    save_checkpoint(path, *a, desc, CheckpointExtras());
+    const LoadedCheckpoint back = load_checkpoint(path, *env, {});
+    EXPECT_TRUE(same_bits(back.agent->q(), a->q())) << algorithm << " trial " << trial;
+    if (dq != nullptr) {
+      auto* bq = dynamic_cast<DoubleQLearning*>(back.agent.get());
+      ASSERT_NE(bq, nullptr);
+      EXPECT_TRUE(same_bits(bq->table_a(), dq->table_a())) << trial;
+      EXPECT_TRUE(same_bits(bq->table_b(), dq->table_b())) << trial;
+    }
+    ++saved;
+  }
+  EXPECT_GT(saved, 90u);
+  EXPECT_GT(refused, 20u);
+  std::printf("checkpoints: %zu saved and loaded bit for bit, %zu refused\n", saved, refused);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, std::vector<std::string>{"p.ckpt"});
   fs::remove_all(dir);
 }
 

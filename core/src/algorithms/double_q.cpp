@@ -34,8 +34,8 @@ void DoubleQLearning::own_parameters(std::vector<std::pair<std::string, Value>>&
 }
 
 void DoubleQLearning::save_own_state(StateWriter& w) const {
-  w.table(a_);
-  w.table(b_);
+  w.table(a_, "double_q table A");
+  w.table(b_, "double_q table B");
   w.rng(roles_);
   w.u8(last_a_ ? 1 : 0);
 }

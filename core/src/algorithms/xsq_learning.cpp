@@ -158,8 +158,8 @@ void XsqPropagator::append_parameters(std::vector<std::pair<std::string, Value>>
 }
 
 void XsqPropagator::save_state(StateWriter& w) const {
-  w.f64(threshold_.e_fast());
-  w.f64(threshold_.e_slow());
+  w.finite(threshold_.e_fast(), "xsq td average e_fast");
+  w.finite(threshold_.e_slow(), "xsq td average e_slow");
   w.u64(visits_.size());
   for (const int64_t v : visits_) w.i64(v);
 }

@@ -66,9 +66,15 @@ class StateWriter {
   void f64(double v);
   void str(const std::string& s);
   void doubles(const double* v, size_t n);
+  // f64 of a value the reader requires finite (StateReader::finite): a value that is not finite is
+  // Error(Numeric) "cannot save a checkpoint: field '<field>': ... is not finite", so that what is
+  // written is always read back.
+  void finite(double v, const char* field);
+  void finite_doubles(const double* v, size_t n, const char* field);
   void rng(const Rng& r);
-  // rows u32, cols u32, the values row-major.
-  void table(const Matrix& m);
+  // rows u32, cols u32, the values row-major; every value finite (as StateReader::table requires),
+  // else Error(Numeric) naming the field, the entry, its row and column.
+  void table(const Matrix& m, const char* field);
   const std::string& bytes() const { return bytes_; }
   std::string& bytes() { return bytes_; }
 
