@@ -106,3 +106,27 @@ def test_similarity_given_as_a_function(tmp_path):
     loaded.train_resume(env, 1000)
     assert loaded.q().tobytes() == agent.q().tobytes()
     assert os.path.getsize(path) > 0
+
+
+def test_save_refuses_a_path_that_is_not_a_regular_file(tmp_path):
+    """agent.save replaces only a regular file: a FIFO, /dev/null, a folder or a symbolic link is
+    refused naming its kind, and left as it was (the link's target too)."""
+    agent = xsq.Agent("q", slippery())
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(_lib.XsqOSError, match="it is a FIFO"):
+        agent.save(fifo)
+    assert fifo.is_fifo()
+    with pytest.raises(_lib.XsqOSError, match="'/dev/null': it is a character device"):
+        agent.save("/dev/null")
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+    with pytest.raises(_lib.XsqOSError, match="it is a directory"):
+        agent.save(tmp_path)
+    target = tmp_path / "target.xsqckpt"
+    agent.save(target)
+    before = target.read_bytes()
+    link = tmp_path / "link.xsqckpt"
+    link.symlink_to(target)
+    with pytest.raises(_lib.XsqOSError, match="it is a symbolic link; saving replaces the link"):
+        agent.save(link)
+    assert link.is_symlink() and target.read_bytes() == before
