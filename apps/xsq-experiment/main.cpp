@@ -309,6 +309,10 @@ int run(const Command& cmd) {
     for (size_t i = 0; i < jobs.size(); ++i) part.runs.emplace_back(jobs[i].index, curves[i]);
     try {
       write_part(part_path, part);
+    } catch (const std::bad_alloc&) {
+      std::cerr << "xsq-experiment: cannot write part '" << part_path
+                << "': out of memory; the file is unchanged\n";
+      return 1;
     } catch (const std::exception& e) {
       std::cerr << "xsq-experiment: " << e.what() << "\n";
       return 1;

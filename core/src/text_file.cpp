@@ -7,10 +7,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <vector>
 
 #include "xsq/core/error.hpp"
@@ -37,6 +39,47 @@ struct Fd {
 };
 
 }  // namespace
+
+namespace testing_only {
+
+namespace {
+std::atomic<long> g_fault_at{-1};  // -1: not yet read from XSQ_FAULT_INJECT
+std::atomic<long> g_fault_points{0};
+
+long fault_at() {
+  long at = g_fault_at.load();
+  if (at < 0) {
+    const char* v = std::getenv("XSQ_FAULT_INJECT");
+    at = v != nullptr ? std::max(0L, std::strtol(v, nullptr, 10)) : 0;
+    long unset = -1;
+    if (!g_fault_at.compare_exchange_strong(unset, at)) at = g_fault_at.load();
+  }
+  return at;
+}
+}  // namespace
+
+void set_io_fault(long n) {
+  g_fault_at = std::max(0L, n);
+  g_fault_points = 0;
+}
+
+long io_fault_points() {
+  return g_fault_points.load();
+}
+
+bool io_fault() {
+  const long at = fault_at();
+  if (at <= 0) return false;
+  if (++g_fault_points != at) return false;
+  errno = EIO;
+  return true;
+}
+
+void alloc_fault() {
+  if (io_fault()) throw std::bad_alloc();
+}
+
+}  // namespace testing_only
 
 std::string describe_char(unsigned char ch) {
   char buf[64];
@@ -156,19 +199,28 @@ void write_file_atomic(const std::string& path, const std::string& bytes, const 
     fail(ErrorCode::Io, "cannot write " + label + "'" + file + "': " + step +
                             (step.empty() ? "" : ": ") + std::strerror(err));
   };
+  using testing_only::io_fault;
+  testing_only::alloc_fault();
   ::unlink(tmp.c_str());  // a leftover of a dead process that had our pid
-  Fd f{::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0644)};
+  Fd f{io_fault()
+           ? -1
+           : ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0644)};
   if (f.fd < 0) failed(tmp, "", errno, false);
   size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(f.fd, bytes.data() + done, bytes.size() - done);
+    const ssize_t n = io_fault() ? -1 : ::write(f.fd, bytes.data() + done, bytes.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) failed(tmp, "", n < 0 ? errno : EIO, true);
     done += static_cast<size_t>(n);
   }
-  if (::fsync(f.fd) != 0) failed(tmp, "fsync", errno, true);
+  if (io_fault() || ::fsync(f.fd) != 0) failed(tmp, "fsync", errno, true);
   const int fd = f.fd;
   f.fd = -1;
+  if (io_fault()) {
+    ::close(fd);
+    errno = EIO;
+    failed(tmp, "", errno, true);
+  }
   if (::close(fd) != 0) failed(tmp, "", errno, true);
   try {
     check_replaceable(path, what);
@@ -176,11 +228,11 @@ void write_file_atomic(const std::string& path, const std::string& bytes, const 
     ::unlink(tmp.c_str());
     throw;
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0)
+  if (io_fault() || ::rename(tmp.c_str(), path.c_str()) != 0)
     failed(path, "cannot rename '" + tmp + "' to it", errno, true);
   // The rename is durable once the folder is: fsync it.
-  Fd d{::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)};
-  if (d.fd < 0 || ::fsync(d.fd) != 0)
+  Fd d{io_fault() ? -1 : ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)};
+  if (d.fd < 0 || io_fault() || ::fsync(d.fd) != 0)
     failed(path, "fsync of its folder '" + dir + "'", errno, false);
 }
 

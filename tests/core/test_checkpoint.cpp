@@ -16,6 +16,7 @@
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <new>
 #include <random>
 #include <string>
 #include <vector>
@@ -602,6 +603,68 @@ TEST(Checkpoint, PropertySavedTablesLoadBackBitExactly) {
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
   EXPECT_EQ(names, std::vector<std::string>{"p.ckpt"});
+  fs::remove_all(dir);
+}
+
+// I/O torture (curl's and SQLite's way): the n-th fault point of a save (an allocation, the open,
+// a write, the fsync, the close, the rename, the folder's open and fsync) fails, for every n until
+// the save succeeds. Each failure is a clear Error naming the file (or std::bad_alloc for the
+// allocation), leaves no temporary file, and leaves the old checkpoint, except a failure after the
+// rename (the folder's fsync), which leaves the new one, whole. Never a mix, never nothing.
+TEST(Checkpoint, IoTortureEveryFaultPointFailsCleanly) {
+  const auto env = make_env("frozenlake:slippery=true");
+  const std::string dir = scratch("torture");
+  const std::string path = dir + "/t.ckpt";
+  const std::string desc = describe_environment(*env);
+  auto a = make_agent("q", *env, Config());
+  save_checkpoint(path, *a, desc, CheckpointExtras());
+  const std::string old_bytes = read_text_file(path, size_t{1} << 30, "c");
+  train(*a, *env, options(300));
+  const std::string new_bytes = encode_checkpoint(*a, desc, CheckpointExtras());
+  ASSERT_NE(old_bytes, new_bytes);
+  size_t failed = 0, kept_old = 0, whole_new = 0, lost = 0;
+  for (long n = 1;; ++n) {
+    ASSERT_LT(n, 100) << "the save never succeeded";
+    std::string m;
+    testing_only::set_io_fault(n);
+    try {
+      save_checkpoint(path, *a, desc, CheckpointExtras());
+    } catch (const Error& e) {
+      m = e.what();
+    } catch (const std::bad_alloc&) {
+      m = "bad_alloc";
+    }
+    testing_only::set_io_fault(0);
+    const std::string now = read_text_file(path, size_t{1} << 30, "c");
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+    EXPECT_EQ(names, std::vector<std::string>{"t.ckpt"}) << "fault point " << n << ": " << m;
+    if (m.empty()) {
+      EXPECT_EQ(now, new_bytes);
+      std::printf(
+          "checkpoint save: %zu fault points failed (%zu kept the old file, %zu the new "
+          "one whole), results lost: %zu; point %ld passed\n",
+          failed, kept_old, whole_new, lost, n);
+      break;
+    }
+    ++failed;
+    EXPECT_TRUE(m == "bad_alloc" || m.find("cannot write checkpoint '" + dir) == 0) << m;
+    EXPECT_NE(m.find(m == "bad_alloc" ? "bad_alloc" : "Input/output error"), std::string::npos)
+        << m;
+    if (now == old_bytes) {
+      ++kept_old;
+    } else if (now == new_bytes && m.find("fsync of its folder") != std::string::npos) {
+      ++whole_new;
+      // Back to the old one for the next point.
+      std::ofstream(path, std::ios::binary | std::ios::trunc) << old_bytes;
+    } else {
+      ++lost;
+      ADD_FAILURE() << "fault point " << n
+                    << ": the file is neither the old nor the new one: " << m;
+    }
+  }
+  EXPECT_GE(failed, 7u);
+  EXPECT_EQ(lost, 0u);
   fs::remove_all(dir);
 }
 

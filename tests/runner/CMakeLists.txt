@@ -7,7 +7,8 @@
 # files over their cap), the replacement of --out (roots and foreign folders refused, stale
 # staging folders removed), write errors (a file size limit, ENOSPC on a small tmpfs when one can
 # be mounted: no temporary file left), a part path that is a FIFO, a symbolic link or a folder
-# (refused, not replaced), 60 kill -9 around the final move (never mixed), and
+# (refused, not replaced), I/O torture (XSQ_FAULT_INJECT=n fails the n-th write, fsync, rename,
+# ... of a part and of the outputs' commit, for every n: a clear error, nothing lost or left), 60 kill -9 around the final move (never mixed), and
 # --resume with `status` (intact parts kept, damaged ones run again, the printed commands complete
 # a sweep). The checks need only the Python standard library.
 if(NOT TARGET xsq-experiment)
@@ -25,7 +26,7 @@ if(NOT XSQ_RUNNER_TEST_PYTHON)
 endif()
 
 foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
-              part_integrity read_limits out_folder write_errors write_kinds kill_commit
+              part_integrity read_limits out_folder write_errors write_kinds io_torture kill_commit
               td_algorithms resume_status two_envs control)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}

@@ -4,8 +4,8 @@
     check_runner.py CHECK RUNNER WORK_DIR
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
-env_file, part_integrity, read_limits, out_folder, write_errors, write_kinds, kill_commit,
-td_algorithms, resume_status. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
+env_file, part_integrity, read_limits, out_folder, write_errors, write_kinds, io_torture,
+kill_commit, td_algorithms, resume_status. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
 """
@@ -878,6 +878,95 @@ def test_write_kinds(runner, work):
     print("FIFO, symbolic links and a folder at the part path: refused, nothing replaced")
 
 
+def test_io_torture(runner, work):
+    """I/O torture (curl's and SQLite's way): XSQ_FAULT_INJECT=n makes the n-th fault point of the
+    runner's writes fail (an open, write, fsync, close, rename, link or exchange of the part writer
+    and of the outputs' files and final move, and the part writer's allocation), for every n until
+    the command succeeds. Each failure exits 1 with a message naming a file and the error, leaves
+    no temporary file or staging folder, and leaves the old part or outputs as they were (a
+    failure after the part's rename, at its folder's fsync, leaves the new part, whole)."""
+    def attempt(args, folder, old_of, new_of, restore):
+        """Fault points 1, 2, ... each from the old state, until three in a row succeed (past the
+        last point; a point with a fallback, the link of a carried-over file, also succeeds)."""
+        failed = kept = whole_new = passed = streak = 0
+        n = 0
+        while streak < 3:
+            n += 1
+            check(n < 200, "the command never succeeded three times in a row")
+            restore()
+            env = dict(os.environ, XSQ_FAULT_INJECT=str(n))
+            proc = subprocess.run([runner] + args, capture_output=True, text=True, timeout=60,
+                                  env=env)
+            left = [p for p in os.listdir(os.path.dirname(folder))
+                    if ".partial-" in p or ".tmp-" in p]
+            left += [p for p in os.listdir(folder) if ".tmp-" in p]
+            check(not left, "fault point %d left %r" % (n, left))
+            if proc.returncode == 0:
+                check(new_of(), "fault point %d: success without the new result" % n)
+                passed += 1
+                streak += 1
+                continue
+            streak = 0
+            failed += 1
+            check(proc.returncode == 1, "fault point %d: exit %d: %s" % (n, proc.returncode,
+                                                                        proc.stderr))
+            check(("cannot " in proc.stderr and "Input/output error" in proc.stderr)
+                  or "out of memory" in proc.stderr,
+                  "fault point %d: unclear message %r" % (n, proc.stderr))
+            if old_of():
+                kept += 1
+            elif new_of() and "fsync of its folder" in proc.stderr:
+                whole_new += 1
+            else:
+                raise Failure("fault point %d: neither the old nor the new result (lost): %s"
+                              % (n, proc.stderr))
+        return failed, kept, whole_new, 0, passed - 3
+
+    # The part writer: an old part (--steps 200) replaced by a new one (--steps 300).
+    parts = os.path.join(work, "parts")
+    part = os.path.join(parts, "part-1-of-1.xsqpart")
+    run(runner, tiny_args(parts, 1, steps=200) + ["--shard", "1/1"])
+    with open(part, "rb") as f:
+        old_part = f.read()
+    def restore_part():
+        with open(part, "wb") as f:
+            f.write(old_part)
+    def part_is(steps):
+        def test():
+            with open(part, "rb") as f:
+                return (b"spec steps %d\n" % steps) in f.read()
+        return test
+    counts = attempt(tiny_args(parts, 1, steps=300) + ["--shard", "1/1"], parts,
+                     lambda: open(part, "rb").read() == old_part, part_is(300), restore_part)
+    print("part writer: %d fault points failed (%d kept the old part, %d left the new one "
+          "whole), results lost: %d; %d points with a fallback succeeded" % counts)
+    check(counts[0] >= 7, "only %d fault points in the part writer" % counts[0])
+    # The outputs: an old folder (1 seed) replaced by a new one (2 seeds), a file of the user's
+    # carried over.
+    out = os.path.join(work, "out")
+    run(runner, tiny_args(out, 1))
+    with open(os.path.join(out, "notes.txt"), "w") as f:
+        f.write("kept\n")
+    before = read_tree(out)
+    pristine = os.path.join(work, "pristine")
+    shutil.copytree(out, pristine)
+    def restore_out():
+        shutil.rmtree(out)
+        shutil.copytree(pristine, out)
+    def seeds_are(k):
+        def test():
+            with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
+                return (json.load(f)["protocol"]["seeds"] == list(range(k))
+                        and open(os.path.join(out, "notes.txt")).read() == "kept\n")
+        return test
+    counts = attempt(tiny_args(out, 2), out, lambda: read_tree(out) == before, seeds_are(2),
+                     restore_out)
+    check(counts[2] == 0, "the outputs' commit left new outputs on a failure")
+    print("outputs: %d fault points failed (%d kept the old outputs, %d left the new ones), "
+          "results lost: %d; %d points with a fallback succeeded" % counts)
+    check(counts[0] >= 10, "only %d fault points in the outputs' commit" % counts[0])
+
+
 def test_kill_commit(runner, work):
     """kill -9 at random points around the final move (half at random delays over a run, half
     aimed at the commit, 0-0.5 ms after the last output is staged): --out is always wholly the old
@@ -1199,6 +1288,7 @@ CHECKS = {
     "out_folder": test_out_folder,
     "write_errors": test_write_errors,
     "write_kinds": test_write_kinds,
+    "io_torture": test_io_torture,
     "kill_commit": test_kill_commit,
     "td_algorithms": test_td_algorithms,
     "resume_status": test_resume_status,

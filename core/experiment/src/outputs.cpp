@@ -677,11 +677,13 @@ void write_text_file(const std::string& path, const std::string& text) {
     if (created) ::unlink(path.c_str());
     throw std::runtime_error("cannot write '" + path + "': " + std::strerror(err));
   };
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  using testing_only::io_fault;  // the I/O torture tests' fault points (text_file.hpp)
+  const int fd =
+      io_fault() ? -1 : ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) failed(errno, false);
   size_t done = 0;
   while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    const ssize_t n = io_fault() ? -1 : ::write(fd, text.data() + done, text.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       const int err = n < 0 ? errno : EIO;
@@ -689,6 +691,10 @@ void write_text_file(const std::string& path, const std::string& text) {
       failed(err, true);
     }
     done += static_cast<size_t>(n);
+  }
+  if (io_fault()) {
+    ::close(fd);
+    failed(EIO, true);
   }
   if (::close(fd) != 0) failed(errno, true);
 }

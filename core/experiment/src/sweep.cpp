@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "xsq/core/error.hpp"
+#include "xsq/core/text_file.hpp"
 #include "xsq/experiment/pool.hpp"
 
 namespace xsq {
@@ -195,8 +196,9 @@ static bool exchange_paths(const std::string& a, const std::string& b) {
 void commit(const std::string& staging, const std::string& out, const NoteFn& note) {
   std::error_code ec;
   struct stat st {};
+  using testing_only::io_fault;  // the I/O torture tests' fault points (text_file.hpp)
   if (::lstat(out.c_str(), &st) != 0 && errno == ENOENT) {
-    if (::rename(staging.c_str(), out.c_str()) == 0) return;
+    if (!io_fault() && ::rename(staging.c_str(), out.c_str()) == 0) return;
     if (errno != EEXIST && errno != ENOTEMPTY)
       throw std::runtime_error("cannot rename '" + staging + "' to '" + out +
                                "': " + std::strerror(errno));
@@ -207,25 +209,26 @@ void commit(const std::string& staging, const std::string& out, const NoteFn& no
     const std::string name = e.path().filename().string();
     if (std::find(outputs.begin(), outputs.end(), name) != outputs.end()) continue;
     const fs::path to = fs::path(staging) / name;
-    if (::link(e.path().c_str(), to.c_str()) != 0) {
+    if (io_fault() || ::link(e.path().c_str(), to.c_str()) != 0) {
       std::error_code cec;
-      fs::copy_file(e.path(), to, cec);
+      if (io_fault()) cec = std::make_error_code(std::errc::io_error);
+      if (!cec) fs::copy_file(e.path(), to, cec);
       if (cec)
         throw std::runtime_error("cannot carry '" + e.path().string() + "' over into '" + staging +
                                  "': " + cec.message());
     }
   }
   if (ec) throw std::runtime_error("cannot list '" + out + "': " + ec.message());
-  if (exchange_paths(staging, out)) {
+  if (!io_fault() && exchange_paths(staging, out)) {
     fs::remove_all(staging, ec);  // the old outputs, now at the staging name
   } else if (errno == ENOSYS || errno == EINVAL) {
     // No RENAME_EXCHANGE on this filesystem (e.g. NFS): two renames. `out` is missing for an
     // instant but never mixed.
     const std::string old = staging + "-old";
-    if (::rename(out.c_str(), old.c_str()) != 0)
+    if (io_fault() || ::rename(out.c_str(), old.c_str()) != 0)
       throw std::runtime_error("cannot rename '" + out + "' to '" + old +
                                "': " + std::strerror(errno));
-    if (::rename(staging.c_str(), out.c_str()) != 0) {
+    if (io_fault() || ::rename(staging.c_str(), out.c_str()) != 0) {
       const int err = errno;
       ::rename(old.c_str(), out.c_str());
       throw std::runtime_error("cannot rename '" + staging + "' to '" + out +

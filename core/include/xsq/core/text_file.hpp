@@ -43,4 +43,21 @@ void check_replaceable(const std::string& path, const std::string& what);
 // '<file>': <reason>" ("cannot write '<file>'" when `what` is empty), the temporary file removed.
 void write_file_atomic(const std::string& path, const std::string& bytes, const std::string& what);
 
+// Test-only fault injection (the I/O torture tests, as curl's and SQLite's): every write, fsync,
+// open, close, rename or link of write_file_atomic, of the runner's output files and of its final
+// move, and one allocation of write_file_atomic, is a fault point. When injection is on, the n-th
+// fault point passed fails (an I/O call with EIO, the allocation with std::bad_alloc), once. It is
+// on after set_io_fault(n) with n >= 1, or when the environment variable XSQ_FAULT_INJECT=n was set
+// when the first fault point was reached (a process of the runner). Not in the C ABI.
+namespace testing_only {
+// Arms injection at the n-th fault point from now (0: off); resets the count of points passed.
+void set_io_fault(long n);
+// The fault points passed since set_io_fault (or the start).
+long io_fault_points();
+// A fault point: true (errno = EIO) when this one is to fail.
+bool io_fault();
+// A fault point of an allocation: throws std::bad_alloc when this one is to fail.
+void alloc_fault();
+}  // namespace testing_only
+
 }  // namespace xsq
