@@ -33,6 +33,7 @@
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/plugin_registry.hpp"
+#include "xsq/core/text_file.hpp"
 #include "xsq/experiment/experiment.hpp"
 #include "xsq/experiment/outputs.hpp"
 #include "xsq/experiment/paper.hpp"
@@ -237,6 +238,8 @@ int run(const Command& cmd) {
     const std::string name = part_file_name(cmd.shard, cmd.shard_count);
     xsq::remove_stale(out, "." + name + ".tmp-", say);
     part_path = (fs::path(out) / name).string();
+    // Before any run: a FIFO, device, folder or symbolic link there is not replaced.
+    as_usage_error([&] { xsq::check_replaceable(part_path, ""); });
     if (cmd.resume && as_usage_error([&] {
           return xsq::intact_part_exists(cmd.spec, cmd.shard, cmd.shard_count, plan, all, part_path,
                                          say);
@@ -276,6 +279,20 @@ int run(const Command& cmd) {
               << " runs; fewer at once with --shard I/N)\n";
     return 1;
   }
+  // A run whose curve merge would refuse (a value that is not finite or outside the returns its
+  // environment can give) is a failed run, with or without --shard: no part, no outputs.
+  try {
+    const auto bounds = xsq::world_bounds(plan, "the plan");
+    for (size_t i = 0; i < jobs.size(); ++i)
+      xsq::check_part_curve(plan, jobs[i], curves[i],
+                            bounds[jobs[i].config * plan.environments.size() + jobs[i].environment],
+                            "run failed (" + xsq::describe_job(plan, jobs[i]) + "): its curve");
+  } catch (const xsq::Error& e) {
+    std::error_code ec;
+    if (!staging.empty()) fs::remove_all(staging, ec);
+    std::cerr << "xsq-experiment: " << e.what() << "\n";
+    return 1;
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   char rate[128];
@@ -292,6 +309,10 @@ int run(const Command& cmd) {
     for (size_t i = 0; i < jobs.size(); ++i) part.runs.emplace_back(jobs[i].index, curves[i]);
     try {
       write_part(part_path, part);
+    } catch (const std::bad_alloc&) {
+      std::cerr << "xsq-experiment: cannot write part '" << part_path
+                << "': out of memory; the file is unchanged\n";
+      return 1;
     } catch (const std::exception& e) {
       std::cerr << "xsq-experiment: " << e.what() << "\n";
       return 1;

@@ -2,15 +2,22 @@
 // algorithm (and the threshold policies with state), on a deterministic and on a slippery
 // environment, train(40,000) + save + load + train_resume(40,000) equals train(80,000) bit for bit
 // (Q-table, curve, and the whole saved state); corrupted, truncated and foreign files are refused.
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cfloat>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <new>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -516,6 +523,240 @@ TEST(Checkpoint, FilesAreReadBoundedAndWrittenAtomically) {
   EXPECT_NE(m.find("cannot write checkpoint '" + dir + "/no/such/.a.ckpt.tmp-"), std::string::npos)
       << m;
   m = error_of([&] { save_checkpoint(dir, *a, desc, CheckpointExtras()); }, ErrorCode::Io);
-  EXPECT_NE(m.find("cannot write checkpoint"), std::string::npos) << m;
+  EXPECT_NE(m.find("cannot write checkpoint '" + dir + "': it is a directory"), std::string::npos)
+      << m;
   fs::remove_all(dir);
+}
+
+// Property of the checkpoint writer and reader: random Q-tables (q, sarsa; double_q's A, B and Q)
+// of extreme but finite values (+-1.7e308, the largest double, subnormals, -0.0, random bit
+// patterns) are loaded back bit for bit; a table with a value that is not finite, which loading
+// refuses, is refused by save (Error(Numeric) naming the field and the entry) and the file on disk
+// stays the last good checkpoint. Whatever save accepts, load accepts.
+TEST(Checkpoint, PropertySavedTablesLoadBackBitExactly) {
+  const auto env = make_env("frozenlake:slippery=true");
+  const std::string dir = scratch("property");
+  const std::string path = dir + "/p.ckpt";
+  const std::string desc = describe_environment(*env);
+  std::mt19937_64 gen(20261223);
+  const auto value = [&](bool bad) {
+    static const double special[] = {1.7e308,  -1.7e308,  DBL_MAX, -DBL_MAX, DBL_MIN, -DBL_MIN,
+                                     4.9e-324, -4.9e-324, 1e-310,  0.0,      -0.0,    0.25};
+    if (bad) {
+      const double non_finite[] = {HUGE_VAL, -HUGE_VAL, std::nan("")};
+      return non_finite[gen() % 3];
+    }
+    if (gen() % 2 == 0) return special[gen() % (sizeof special / sizeof special[0])];
+    for (;;) {
+      const uint64_t bits = gen();
+      double v = 0;
+      std::memcpy(&v, &bits, sizeof v);
+      if (std::isfinite(v)) return v;
+    }
+  };
+  const auto same_bits = [](const QTable& a, const QTable& b) {
+    return a.size() == b.size() &&
+           std::memcmp(a.data(), b.data(), static_cast<size_t>(a.size()) * sizeof(double)) == 0;
+  };
+  size_t saved = 0, refused = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    const std::string algorithm = std::vector<std::string>{"q", "sarsa", "double_q"}[trial % 3];
+    auto a = make_agent(algorithm, *env, Config());
+    auto* dq = dynamic_cast<DoubleQLearning*>(a.get());
+    std::vector<QTable*> tables = {&a->q()};
+    if (dq != nullptr) {
+      tables.push_back(&dq->table_a());
+      tables.push_back(&dq->table_b());
+    }
+    const bool poisoned = gen() % 4 == 0;
+    bool has_bad = false;
+    for (QTable* t : tables)
+      for (Eigen::Index i = 0; i < t->size(); ++i) {
+        const bool bad = poisoned && gen() % 16 == 0;
+        has_bad = has_bad || bad;
+        t->data()[i] = value(bad);
+      }
+    if (has_bad) {
+      const std::string before = fs::exists(path) ? read_text_file(path, size_t{1} << 30, "c") : "";
+      const std::string m = error_of([&] { save_checkpoint(path, *a, desc, CheckpointExtras()); },
+                                     ErrorCode::Numeric);
+      EXPECT_NE(m.find("cannot save a checkpoint: field '"), std::string::npos) << m;
+      EXPECT_NE(m.find("is not finite"), std::string::npos) << m;
+      EXPECT_EQ(fs::exists(path) ? read_text_file(path, size_t{1} << 30, "c") : "", before);
+      ++refused;
+      continue;
+    }
+    save_checkpoint(path, *a, desc, CheckpointExtras());
+    const LoadedCheckpoint back = load_checkpoint(path, *env, {});
+    EXPECT_TRUE(same_bits(back.agent->q(), a->q())) << algorithm << " trial " << trial;
+    if (dq != nullptr) {
+      auto* bq = dynamic_cast<DoubleQLearning*>(back.agent.get());
+      ASSERT_NE(bq, nullptr);
+      EXPECT_TRUE(same_bits(bq->table_a(), dq->table_a())) << trial;
+      EXPECT_TRUE(same_bits(bq->table_b(), dq->table_b())) << trial;
+    }
+    ++saved;
+  }
+  EXPECT_GT(saved, 90u);
+  EXPECT_GT(refused, 20u);
+  std::printf("checkpoints: %zu saved and loaded bit for bit, %zu refused\n", saved, refused);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, std::vector<std::string>{"p.ckpt"});
+  fs::remove_all(dir);
+}
+
+// I/O torture (curl's and SQLite's way): the n-th fault point of a save (an allocation, the open,
+// a write, the fsync, the close, the rename, the folder's open and fsync) fails, for every n until
+// the save succeeds. Each failure is a clear Error naming the file (or std::bad_alloc for the
+// allocation), leaves no temporary file, and leaves the old checkpoint, except a failure after the
+// rename (the folder's fsync), which leaves the new one, whole. Never a mix, never nothing.
+TEST(Checkpoint, IoTortureEveryFaultPointFailsCleanly) {
+  const auto env = make_env("frozenlake:slippery=true");
+  const std::string dir = scratch("torture");
+  const std::string path = dir + "/t.ckpt";
+  const std::string desc = describe_environment(*env);
+  auto a = make_agent("q", *env, Config());
+  save_checkpoint(path, *a, desc, CheckpointExtras());
+  const std::string old_bytes = read_text_file(path, size_t{1} << 30, "c");
+  train(*a, *env, options(300));
+  const std::string new_bytes = encode_checkpoint(*a, desc, CheckpointExtras());
+  ASSERT_NE(old_bytes, new_bytes);
+  size_t failed = 0, kept_old = 0, whole_new = 0, lost = 0;
+  for (long n = 1;; ++n) {
+    ASSERT_LT(n, 100) << "the save never succeeded";
+    std::string m;
+    testing_only::set_io_fault(n);
+    try {
+      save_checkpoint(path, *a, desc, CheckpointExtras());
+    } catch (const Error& e) {
+      m = e.what();
+    } catch (const std::bad_alloc&) {
+      m = "bad_alloc";
+    }
+    testing_only::set_io_fault(0);
+    const std::string now = read_text_file(path, size_t{1} << 30, "c");
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+    EXPECT_EQ(names, std::vector<std::string>{"t.ckpt"}) << "fault point " << n << ": " << m;
+    if (m.empty()) {
+      EXPECT_EQ(now, new_bytes);
+      std::printf(
+          "checkpoint save: %zu fault points failed (%zu kept the old file, %zu the new "
+          "one whole), results lost: %zu; point %ld passed\n",
+          failed, kept_old, whole_new, lost, n);
+      break;
+    }
+    ++failed;
+    EXPECT_TRUE(m == "bad_alloc" || m.find("cannot write checkpoint '" + dir) == 0) << m;
+    EXPECT_NE(m.find(m == "bad_alloc" ? "bad_alloc" : "Input/output error"), std::string::npos)
+        << m;
+    if (now == old_bytes) {
+      ++kept_old;
+    } else if (now == new_bytes && m.find("fsync of its folder") != std::string::npos) {
+      ++whole_new;
+      // Back to the old one for the next point.
+      std::ofstream(path, std::ios::binary | std::ios::trunc) << old_bytes;
+    } else {
+      ++lost;
+      ADD_FAILURE() << "fault point " << n
+                    << ": the file is neither the old nor the new one: " << m;
+    }
+  }
+  EXPECT_GE(failed, 7u);
+  EXPECT_EQ(lost, 0u);
+  fs::remove_all(dir);
+}
+
+// Saving replaces only a regular file: a FIFO, a device, a folder or a symbolic link at the path is
+// refused naming its kind, and left as it was (the link's target too); nothing else is written.
+TEST(Checkpoint, SavingRefusesAPathThatIsNotARegularFile) {
+  const auto env = make_env("frozenlake:slippery=true");
+  const std::string dir = scratch("kinds");
+  auto a = make_agent("q", *env, Config());
+  const std::string desc = describe_environment(*env);
+  const auto save = [&](const std::string& path) {
+    return error_of([&] { save_checkpoint(path, *a, desc, CheckpointExtras()); }, ErrorCode::Io);
+  };
+  const std::string fifo = dir + "/fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string m = save(fifo);
+  EXPECT_NE(m.find("cannot write checkpoint '" + fifo + "': it is a FIFO"), std::string::npos) << m;
+  struct stat st {};
+  ASSERT_EQ(::lstat(fifo.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
+  const std::string sub = dir + "/sub";
+  fs::create_directories(sub);
+  m = save(sub);
+  EXPECT_NE(m.find("cannot write checkpoint '" + sub + "': it is a directory"), std::string::npos)
+      << m;
+  // A symbolic link, to a checkpoint and to nothing: refused, the link and its target kept.
+  const std::string target = dir + "/target.ckpt";
+  save_checkpoint(target, *a, desc, CheckpointExtras());
+  const std::string before = read_text_file(target, size_t{1} << 30, "checkpoint");
+  for (const std::string& to : {target, dir + "/dangling"}) {
+    const std::string link = dir + "/link.ckpt";
+    fs::remove(link);
+    fs::create_symlink(to, link);
+    m = save(link);
+    EXPECT_NE(m.find("cannot write checkpoint '" + link +
+                     "': it is a symbolic link; saving replaces the link, not its target: give "
+                     "the target's path"),
+              std::string::npos)
+        << m;
+    EXPECT_TRUE(fs::is_symlink(link));
+    EXPECT_EQ(fs::read_symlink(link), to);
+  }
+  EXPECT_EQ(read_text_file(target, size_t{1} << 30, "checkpoint"), before);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"fifo", "link.ckpt", "sub", "target.ckpt"}));
+  fs::remove_all(dir);
+}
+
+// A file directly in the root folder: its temporary file is "/.<name>.tmp-<pid>", named so in the
+// message (not "//..."). The write is made to fail by a file size limit of 0 bytes (as root too).
+TEST(Checkpoint, TemporaryFileInTheRootFolderIsNamedWithOneSlash) {
+  const auto env = make_env("frozenlake:slippery=true");
+  auto a = make_agent("q", *env, Config());
+  const std::string name = "xsq_ckpt_root_" + std::to_string(static_cast<long>(::getpid()));
+  struct rlimit old {};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit none = old;
+  none.rlim_cur = 0;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &none), 0);
+  std::string m;
+  try {
+    save_checkpoint("/" + name, *a, describe_environment(*env), CheckpointExtras());
+  } catch (const Error& e) {
+    m = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_NE(m.find("cannot write checkpoint '/." + name + ".tmp-"), std::string::npos) << m;
+  EXPECT_EQ(m.find("//"), std::string::npos) << m;
+  EXPECT_FALSE(fs::exists("/" + name));
+  for (const auto& e : fs::directory_iterator("/"))
+    EXPECT_EQ(e.path().filename().string().rfind("." + name, 0), std::string::npos) << e.path();
+}
+
+// A device is refused before anything is created beside it (/dev/null: a non-root user cannot
+// make a device node, but every system has this one; as root, replacing it would break the
+// system).
+TEST(Checkpoint, SavingRefusesACharacterDevice) {
+  const auto env = make_env("frozenlake:slippery=true");
+  auto a = make_agent("q", *env, Config());
+  const std::string m = error_of(
+      [&] { save_checkpoint("/dev/null", *a, describe_environment(*env), CheckpointExtras()); },
+      ErrorCode::Io);
+  EXPECT_NE(m.find("cannot write checkpoint '/dev/null': it is a character device"),
+            std::string::npos)
+      << m;
+  struct stat st {};
+  ASSERT_EQ(::lstat("/dev/null", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));
+  for (const auto& e : fs::directory_iterator("/dev"))
+    EXPECT_EQ(e.path().filename().string().rfind(".null.tmp-", 0), std::string::npos) << e.path();
 }

@@ -1060,11 +1060,13 @@ void write_text_file(const std::string& path, const std::string& text) {
     if (created) ::unlink(path.c_str());
     throw std::runtime_error("cannot write '" + path + "': " + std::strerror(err));
   };
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  using testing_only::io_fault;  // the I/O torture tests' fault points (text_file.hpp)
+  const int fd =
+      io_fault() ? -1 : ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) failed(errno, false);
   size_t done = 0;
   while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    const ssize_t n = io_fault() ? -1 : ::write(fd, text.data() + done, text.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       const int err = n < 0 ? errno : EIO;
@@ -1072,6 +1074,10 @@ void write_text_file(const std::string& path, const std::string& text) {
       failed(err, true);
     }
     done += static_cast<size_t>(n);
+  }
+  if (io_fault()) {
+    ::close(fd);
+    failed(EIO, true);
   }
   if (::close(fd) != 0) failed(errno, true);
 }
@@ -1157,6 +1163,12 @@ void write_part(const std::string& path, const Part& part) {
   for (const auto& run : part.runs) {
     if (run.second.size() > kMaxCurvePoints)
       refuse("a curve of more than " + std::to_string(kMaxCurvePoints) + " points");
+    // What merge refuses (check_part_curve) is not written.
+    for (size_t k = 0; k < run.second.size(); ++k)
+      if (!std::isfinite(run.second[k].mean_return))
+        refuse("run " + std::to_string(run.first) + ", point " + std::to_string(k) +
+               ": the mean return is not finite (" + message_number(run.second[k].mean_return) +
+               "), which merge refuses");
     std::string line = "run " + std::to_string(run.first) + " " + std::to_string(run.second.size());
     for (const auto& p : run.second) {
       std::snprintf(buf, sizeof buf, " %lld %a", static_cast<long long>(p.step), p.mean_return);
