@@ -8,7 +8,8 @@
 # staging folders removed), write errors (a file size limit, ENOSPC on a small tmpfs when one can
 # be mounted: no temporary file left), a part path that is a FIFO, a symbolic link or a folder
 # (refused, not replaced), I/O torture (XSQ_FAULT_INJECT=n fails the n-th write, fsync, rename,
-# ... of a part and of the outputs' commit, for every n: a clear error, nothing lost or left), 60 kill -9 around the final move (never mixed), and
+# ... of a part and of the outputs' commit, for every n: a clear error, nothing lost or left),
+# 60 kill -9 around the final move (never mixed), and
 # --resume with `status` (intact parts kept, damaged ones run again, the printed commands complete
 # a sweep), and --level (its forms in summary.json and tables.md, through parts and merge). The
 # checks need only the Python standard library.

@@ -5,7 +5,8 @@
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
 env_file, part_integrity, read_limits, out_folder, write_errors, write_kinds, io_torture,
-kill_commit, td_algorithms, resume_status, level. RUNNER is the xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
+kill_commit, td_algorithms, resume_status, level. RUNNER is the xsq-experiment executable;
+WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
 """
