@@ -2,6 +2,7 @@
 determinism, pruning reports, storage checks, resumption after an interruption, held-out validation
 and the report. Tiny budgets (a few thousand steps, a few seeds): seconds in all."""
 
+import math
 import os
 import sqlite3
 import subprocess
@@ -342,11 +343,47 @@ def test_validation_report_and_figures(tmp_path):
     text = (tmp_path / "out" / "tuning.md").read_text()
     for part in ("## Search score and held-out score", "## Held-out tables", "## Best "
                  "configurations", "## Parameter importances", "![Optimisation history]",
-                 "against q defaults on the held-out seeds"):
+                 "against q defaults on the held-out seeds", "Holm p"):
         assert part in text
     assert (tmp_path / "out" / "history.png").stat().st_size > 1000
     assert (tmp_path / "out" / "slices.png").stat().st_size > 1000
     assert abs(sum(res.importances.values()) - 1) < 1e-9 and set(res.importances) == set(SPACE)
+
+
+def test_the_wilcoxon_test_is_the_runners():
+    # Exact: five positive differences, P(W+ = 15) = 1/32 on each side.
+    assert T._wilcoxon_p([1, 2, 3, 4, 5]) == (15.0, 0.0, 0.0625)
+    # Zeros are dropped; one negative of rank 1 among six: W+ = 20, P(W+ >= 20) = 2/64.
+    assert T._wilcoxon_p([0, -1, 2, 3, 4, 5, 6, 0]) == (20.0, 1.0, 0.0625)
+    # Ties: the normal approximation with the tie and continuity corrections (scipy's
+    # wilcoxon(d, correction=True, mode="approx") gives the same p).
+    wp, wm, p = T._wilcoxon_p([500, 500, -500, 1000, 1500, 1500, 2000, 2500])
+    assert (wp, wm) == (34.0, 2.0)
+    var = 8 * 9 * 17 / 24 - ((3 ** 3 - 3) + (2 ** 3 - 2)) / 48
+    assert p == pytest.approx(math.erfc((abs(34 - 18) - 0.5) / math.sqrt(var) / math.sqrt(2)))
+    assert p == pytest.approx(0.028972768135078587)
+    assert T._wilcoxon_p([0, 0]) == (0.0, 0.0, 1.0)
+    assert T._holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+
+
+def test_report_verdicts_are_paired_and_check_the_plateau():
+    seeds = range(20)
+    base = [(s, 1000.0 + 10 * s, 88.0) for s in seeds]
+    faster = [(s, 700.0 + 10 * s + (s % 3), 88.0) for s in seeds]   # 300 fewer, same M
+    lower = [(s, 700.0 + 10 * s + (s % 3), 87.0 - 0.01 * s) for s in seeds]  # and M lower
+    noisy = [(s, 1000.0 + 10 * s + (50 if s % 2 else -50) + s, 88.0) for s in seeds]
+    row = lambda runs: {"heldout_runs": {"e": runs}}  # noqa: E731
+    (v1,), (v2,), (v3,) = T._paired_verdicts(row(faster), [row(base)], "steps"), \
+        T._paired_verdicts(row(lower), [row(base)], "steps"), \
+        T._paired_verdicts(row(noisy), [row(base)], "steps")
+    assert v1[0][1].startswith("better (median difference -299")
+    assert v2[0][1].startswith("better but lower (")
+    assert v3[0][1].startswith("no detectable difference (")
+    # The other way round it is worse; for "return" a larger value is better.
+    assert T._paired_verdicts(row(base), [row(faster)], "level")[0][0][1].startswith("worse")
+    assert T._paired_verdicts(row(base), [row(faster)], "return")[0][0][1].startswith("better (")
+    with pytest.raises(T.TuningError, match="other seeds"):
+        T._paired_verdicts(row(base), [row(faster[1:] + faster[:1])], "steps")
 
 
 def test_importance_fallback_without_sklearn():

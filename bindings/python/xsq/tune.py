@@ -423,7 +423,9 @@ def _summary(runs: Sequence[RunResult], objective: str) -> Dict[str, Any]:
 class TuneResult:
     """What tune() found: the study, its settings, the validated configurations and the figures'
     data. `validation` rows: {"name", "algorithm", "values", "search" (summary on the search seeds
-    and environments, None for a comparison), "heldout": {env label: summary}}."""
+    and environments, None for a comparison), "heldout": {env label: summary},
+    "heldout_search_envs": summary, "heldout_runs": {env label or "all search environments":
+    [(seed, score, first stable maximum reward M)] in (seed, environment) order}}."""
 
     study: Any
     settings: Dict[str, Any]
@@ -740,10 +742,17 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                 per_env = {s.label: _summary([r for r in runs if r.env == s.label], objective)
                            for s in specs + extra}
                 search_envs = _summary([r for r in runs if r.env in settings["envs"]], objective)
+                # Per run, in (seed, environment) order: the paired comparisons of the report.
+                paired = {s.label: [r for r in runs if r.env == s.label] for s in specs + extra}
+                paired["all search environments"] = [r for r in runs
+                                                     if r.env in settings["envs"]]
                 validation.append({"name": name, "algorithm": algo,
                                    "values": {k: v for k, v in values.items()},
                                    "search": search, "heldout": per_env,
-                                   "heldout_search_envs": search_envs})
+                                   "heldout_search_envs": search_envs,
+                                   "heldout_runs": {k: [(r.seed, score(r, objective), r.m)
+                                                        for r in v]
+                                                    for k, v in paired.items()}})
     finally:
         pool.shutdown()
     imp, method = _importances(study, optuna)
@@ -760,6 +769,97 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
 
 
 # --------------------------------------------------------------------------- the report
+
+def _wilcoxon_p(diffs: Sequence[float]) -> Tuple[float, float, float]:
+    """(W+, W-, two-sided p) of the Wilcoxon signed-rank test, xsq-experiment's rule
+    (docs/protocol.md "Statistics"): zero differences dropped, average ranks for ties, exact up to
+    50 nonzero differences without ties, else the normal approximation with the tie correction
+    and a continuity correction of 1/2."""
+    d = [float(x) for x in diffs if x != 0]
+    n = len(d)
+    if n == 0:
+        return 0.0, 0.0, 1.0
+    order = sorted(range(n), key=lambda i: abs(d[i]))
+    rank = [0.0] * n
+    tie_term, i = 0.0, 0
+    while i < n:
+        j = i
+        while j + 1 < n and abs(d[order[j + 1]]) == abs(d[order[i]]):
+            j += 1
+        for k in range(i, j + 1):
+            rank[order[k]] = (i + j + 2) / 2.0
+        tie_term += (j - i + 1) ** 3 - (j - i + 1)
+        i = j + 1
+    wp = sum(r for r, x in zip(rank, d) if x > 0)
+    wm = sum(r for r, x in zip(rank, d) if x < 0)
+    if tie_term == 0 and n <= 50:
+        top = n * (n + 1) // 2
+        counts = [1] + [0] * top
+        for k in range(1, n + 1):
+            for t in range(top, k - 1, -1):
+                counts[t] += counts[t - k]
+        w = int(round(wp))
+        return wp, wm, min(1.0, 2 * min(sum(counts[:w + 1]), sum(counts[w:])) / 2 ** n)
+    var = n * (n + 1) * (2 * n + 1) / 24.0 - tie_term / 48.0
+    if not var > 0:
+        return wp, wm, 1.0
+    z = max(0.0, abs(wp - n * (n + 1) / 4.0) - 0.5) / math.sqrt(var)
+    return wp, wm, min(1.0, math.erfc(z / math.sqrt(2.0)))
+
+
+def _holm(ps: Sequence[float]) -> List[float]:
+    """Holm's step-down adjustment, in the input order."""
+    order = sorted(range(len(ps)), key=lambda i: ps[i])
+    out, running = [0.0] * len(ps), 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(ps) - rank) * ps[i]))
+        out[i] = running
+    return out
+
+
+def _paired(a: Sequence[Tuple[int, float, float]], b: Sequence[Tuple[int, float, float]],
+            k: int) -> Dict[str, float]:
+    """Field k of the runs a minus b, paired by position (the same seed and environment):
+    the median difference, the direction (its sign, or that of W+ - W- at 0) and the p-value."""
+    if [r[0] for r in a] != [r[0] for r in b]:
+        raise TuningError("paired comparison of runs on other seeds")
+    d = [round(x[k] - y[k], 9) + 0.0 for x, y in zip(a, b)]
+    med = float(np.median(d)) if d else 0.0
+    wp, wm, p = _wilcoxon_p(d)
+    direction = (med > 0) - (med < 0) if med != 0 else (wp > wm) - (wp < wm)
+    return {"median": med, "direction": direction, "p": p}
+
+
+def _paired_verdicts(best: Mapping[str, Any], others: Sequence[Mapping[str, Any]],
+                     objective: str) -> List[List[Tuple[str, str]]]:
+    """Per other configuration, [(environment, verdict text)]: best against it on the held-out
+    runs, paired by seed. Better / worse when the Holm-adjusted p (over every comparison of the
+    report, one family per statistic) is < 0.05 and the median paired difference points that
+    way, else no detectable difference; for the steps and level objectives a better one whose
+    first stable maximum reward M is significantly lower by the same rule is "better but lower"."""
+    lower_is_better = objective in ("steps", "level")
+    cells = [(i, e, _paired(best["heldout_runs"][e], o["heldout_runs"][e], 1),
+              _paired(best["heldout_runs"][e], o["heldout_runs"][e], 2))
+             for i, o in enumerate(others) for e in o["heldout_runs"]]
+    for j in (2, 3):
+        for c, p in zip(cells, _holm([c[j]["p"] for c in cells])):
+            c[j]["p_holm"] = p
+    out: List[List[Tuple[str, str]]] = [[] for _ in others]
+    for i, e, sc, m in cells:
+        good = sc["direction"] < 0 if lower_is_better else sc["direction"] > 0
+        if sc["p_holm"] < 0.05 and sc["direction"] != 0:
+            word = "better" if good else "worse"
+            if good and lower_is_better and m["p_holm"] < 0.05 and m["direction"] < 0:
+                word = "better but lower"
+        else:
+            word = "no detectable difference"
+        text = ("median difference %s, Holm p %.2g" % (
+            ("%+.0f" if lower_is_better else "%+.2f") % sc["median"], sc["p_holm"]))
+        if lower_is_better:
+            text += "; M %+.2f, p %.2g" % (m["median"], m["p_holm"])
+        out[i].append((e, "%s (%s)" % (word, text)))
+    return out
+
 
 def _fmt(summary: Optional[Mapping[str, Any]], objective: str) -> str:
     if summary is None:
@@ -847,21 +947,18 @@ def write_report(result: TuneResult, out_dir: str, command: Optional[str] = None
                 "`%s=%s`" % (k, _text(x)) for k, x in v["values"].items()) or "defaults"))
         lines.append("")
         best = result.validation[0]
-        for other in result.validation[1:]:
-            if not other["name"].endswith("defaults"):
-                continue
-            verdict = []
-            pairs = [(e, best["heldout"][e], other["heldout"][e]) for e in envs]
-            pairs.append(("all search environments", best["heldout_search_envs"],
-                          other["heldout_search_envs"]))
-            for e, a, b in pairs:
-                better = (a["mean"] < b["mean"] if objective in ("steps", "level")
-                          else a["mean"] > b["mean"])
-                sig = abs(a["mean"] - b["mean"]) > 2 * math.hypot(a["se"], b["se"])
-                verdict.append("%s %s (%s)" % (e, "better" if better else "not better",
-                                                "beyond 2 se" if sig else "within 2 se"))
+        others = [o for o in result.validation[1:] if o["name"].endswith("defaults")]
+        if others:
+            lines += ["Paired by held-out seed (and environment), %s minus each default: the "
+                      "median difference of `%s`, the two-sided Wilcoxon signed-rank test with "
+                      "Holm's correction over these comparisons, and the verdict of "
+                      "xsq-experiment's rule (docs/protocol.md \"Statistics\"; *better but "
+                      "lower*: better, but its first stable maximum reward M is significantly "
+                      "lower)." % (best["name"], objective), ""]
+        for other, verdict in zip(others, _paired_verdicts(best, others, objective)):
             lines.append("- %s against %s on the held-out seeds: %s."
-                         % (best["name"], other["name"], "; ".join(verdict)))
+                         % (best["name"], other["name"],
+                            "; ".join("%s %s" % ev for ev in verdict)))
         lines.append("")
     else:
         lines += ["No held-out validation was run (held-out seeds empty): the scores below are on "
