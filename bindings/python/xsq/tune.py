@@ -727,7 +727,10 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
             complete = sorted(study.get_trials(deepcopy=False,
                                                states=(optuna.trial.TrialState.COMPLETE,)),
                               key=lambda t: t.value, reverse=direction == "maximize")
-            rows = [("trial %d" % t.number, algorithm, dict(base, **t.params),
+            # The values in the space's order (a trial read back from storage has its
+            # parameters sorted by name).
+            rows = [("trial %d" % t.number, algorithm,
+                     dict(base, **{d.key: t.params[d.key] for d in dims if d.key in t.params}),
                      dict(t.user_attrs.get("summary", {}), mean=t.value))
                     for t in complete[:top]]
             rows.append(("%s defaults" % algorithm, algorithm, dict(base), None))
