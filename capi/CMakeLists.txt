@@ -11,7 +11,12 @@ target_include_directories(xsq PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(xsq PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(xsq PRIVATE XSQ_BUILDING_LIBRARY)
-target_compile_options(xsq PRIVATE ${XSQ_WARNINGS})
+# -g: the debug information of the C ABI's objects (its extern "C" wrappers) describes the public
+# headers' types and the exported functions' signatures, which the ABI check (tests/abi) compares
+# with its baseline; it changes no code. The source paths in it are relative to the project.
+target_compile_options(xsq PRIVATE ${XSQ_WARNINGS} -g
+                       -fdebug-prefix-map=${PROJECT_SOURCE_DIR}/=
+                       -fdebug-prefix-map=${PROJECT_BINARY_DIR}/=build/)
 # PUBLIC: xsq/registry.h includes xsq/pair.h. xsq::experiment gives the experimental tier
 # (xsq/experimental.h) the protocol's metric; only the archive members it needs are linked.
 target_link_libraries(xsq PUBLIC xsq::plugin_abi PRIVATE xsq::core xsq::experiment)

@@ -25,8 +25,9 @@ endif()
 # Optional suites, each owning its folder: plugins (fixture plugins, install test), runner
 # (xsq-experiment end to end), python (the ctypes binding), fuzz (the parsers' fuzz targets),
 # checkpoint (kill -9 during checkpoint saves), docs (the worked examples of docs/adding-an-*.md),
-# conformance (the scenarios every binding runs, tests/conformance/README.md).
-foreach(suite plugins runner python fuzz checkpoint docs conformance)
+# conformance (the scenarios every binding runs, tests/conformance/README.md), abi (the ABI
+# against its baselines, with libabigail: tests/abi/CMakeLists.txt).
+foreach(suite plugins runner python fuzz checkpoint docs conformance abi)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()
