@@ -3,8 +3,11 @@
  * shipped plugin (a partly copied install) is refused at every length; a descriptor pointer into
  * unmapped memory is refused also without the probe; probe results are cached in the process by
  * file identity (with XSQ_PLUGIN_CACHE=off: the cross-process cache is test_probe_cache.c); files
- * and folders writable by every user are refused. */
+ * and folders writable by every user are refused; an invalid XSQ_PLUGIN_PROBE_TIMEOUT is refused,
+ * naming it. */
+#include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -14,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -256,6 +260,43 @@ static void test_world_writable(void** state) {
   rmdir(dir);
 }
 
+/* The reported defect: an invalid XSQ_PLUGIN_PROBE_TIMEOUT was ignored for the default 10 s. It is
+ * refused like an invalid XSQ_PLUGIN_PROBE: the file is not probed, hence not loaded, and the
+ * message names the variable and its value. */
+static void test_invalid_probe_timeout(void** state) {
+  const char* const bad[] = {"abc", "-1", "0", "1e9", "3601", "inf", "nan", " 5", "5s", "0x10"};
+  size_t i;
+  (void)state;
+  for (i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+    char needle[64];
+    setenv("XSQ_PLUGIN_PROBE_TIMEOUT", bad[i], 1);
+    snprintf(needle, sizeof needle, "XSQ_PLUGIN_PROBE_TIMEOUT='%s'", bad[i]);
+    expect_refused_path(fixture("crash/libxsq_abort.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE, needle);
+    expect_refused_path(fixture("crash/libxsq_abort.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE,
+                        "not a number of seconds in (0, 3600]");
+  }
+  /* Valid values: the probe runs (and refuses this file for what it does). */
+  setenv("XSQ_PLUGIN_PROBE_TIMEOUT", "2.5", 1);
+  expect_refused_path(fixture("crash/libxsq_abort.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE, "SIGABRT");
+  setenv("XSQ_PLUGIN_PROBE_TIMEOUT", "", 1); /* empty: the default */
+  expect_refused_path(fixture("crash/libxsq_abort.so"), XSQ_ERR_PLUGIN_NOT_LOADABLE, "SIGABRT");
+  unsetenv("XSQ_PLUGIN_PROBE_TIMEOUT");
+}
+
+/* A fractional time-out is named as given. */
+static void test_fractional_timeout_named(void** state) {
+  char dir[PATH_MAX], copy[PATH_MAX + 32];
+  (void)state;
+  temp_folder(dir, sizeof dir);
+  snprintf(copy, sizeof copy, "%s/libxsq_hang_copy.so", dir);
+  copy_file(fixture("crash/libxsq_hang.so"), copy, SIZE_MAX, 0644);
+  setenv("XSQ_PLUGIN_PROBE_TIMEOUT", "0.5", 1);
+  expect_refused_path(copy, XSQ_ERR_PLUGIN_NOT_LOADABLE, "did not finish within 0.5 s");
+  unsetenv("XSQ_PLUGIN_PROBE_TIMEOUT");
+  unlink(copy);
+  rmdir(dir);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_bad_descriptor_pointer),
@@ -268,6 +309,8 @@ int main(void) {
       cmocka_unit_test(test_probe_results_cached),
       cmocka_unit_test(test_probe_program_missing),
       cmocka_unit_test(test_world_writable),
+      cmocka_unit_test(test_invalid_probe_timeout),
+      cmocka_unit_test(test_fractional_timeout_named),
   };
   /* These tests are of the probe itself: no verdict comes from the cross-process cache (that is
    * test_probe_cache.c), so each file's first load in this process runs the probe. */

@@ -10,9 +10,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -41,6 +43,8 @@ namespace {
 
 constexpr const char* kProbeName = "xsq-plugin-probe";
 constexpr size_t kKeptOutput = 2048;
+constexpr double kDefaultTimeout = 10.0;  // seconds (XSQ_PLUGIN_PROBE_TIMEOUT)
+constexpr double kMaxTimeout = 3600.0;
 
 std::string env_text(const char* name) {
   const char* v = secure_getenv(name);
@@ -105,8 +109,43 @@ ProbeRun refused(std::string why, bool lasting = true) {
   return ProbeRun{ProbeVerdict{std::move(why)}, lasting};
 }
 
+// The seconds a probe may take: XSQ_PLUGIN_PROBE_TIMEOUT, a decimal number in (0, 3600] (10 when
+// unset or empty). Anything else throws Error(InvalidArgument) naming the variable and its value:
+// a typo must not silently give the default.
+double probe_timeout() {
+  const std::string t = env_text("XSQ_PLUGIN_PROBE_TIMEOUT");
+  if (t.empty()) return kDefaultTimeout;
+  // Digits with at most one '.': no sign, exponent, "inf", hexadecimal or spaces around.
+  const bool plain = t.find_first_not_of("0123456789.") == std::string::npos &&
+                     std::count(t.begin(), t.end(), '.') <= 1 && t != ".";
+  double v = 0.0, scale = 1.0;  // read here, not by strtod: the same whatever the locale
+  bool fraction = false;
+  for (const char c : plain ? t : std::string()) {
+    if (c == '.') {
+      fraction = true;
+    } else if (fraction) {
+      scale /= 10;
+      v += (c - '0') * scale;
+    } else {
+      v = v * 10 + (c - '0');
+    }
+  }
+  if (!(v > 0 && v <= kMaxTimeout))
+    throw Error(ErrorCode::InvalidArgument,
+                "XSQ_PLUGIN_PROBE_TIMEOUT='" + t +
+                    "' is not a number of seconds in (0, 3600] (a decimal such as 10 or 2.5; "
+                    "unset, the default is 10)");
+  return v;
+}
+
+std::string seconds_text(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", s);
+  return buf;
+}
+
 // Runs the probe on `path`.
-ProbeRun run_probe(const std::string& program, const std::string& path) {
+ProbeRun run_probe(const std::string& program, const std::string& path, double timeout_s) {
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
     return refused(std::string("cannot probe: pipe: ") + std::strerror(errno), false);
@@ -143,12 +182,6 @@ ProbeRun run_probe(const std::string& program, const std::string& path) {
     ::close(fds[0]);
     return refused("cannot run the plugin probe " + program + ": " + std::strerror(rc), false);
   }
-  double timeout_s = 10.0;
-  if (const std::string t = env_text("XSQ_PLUGIN_PROBE_TIMEOUT"); !t.empty()) {
-    char* end = nullptr;
-    const double v = std::strtod(t.c_str(), &end);
-    if (end != t.c_str() && *end == '\0' && v > 0 && v <= 3600) timeout_s = v;
-  }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   std::string output;
   bool timed_out = false;
@@ -182,10 +215,10 @@ ProbeRun run_probe(const std::string& program, const std::string& path) {
   const std::string said = tail_of(output);
   const std::string suffix = said.empty() ? std::string() : "; it printed: " + said;
   if (timed_out)
-    return refused(
-        "loading it did not finish within " + std::to_string(static_cast<int>(timeout_s)) +
-            " s in the plugin probe (killed; XSQ_PLUGIN_PROBE_TIMEOUT sets the limit)" + suffix,
-        false);
+    return refused("loading it did not finish within " + seconds_text(timeout_s) +
+                       " s in the plugin probe (killed; XSQ_PLUGIN_PROBE_TIMEOUT sets the limit)" +
+                       suffix,
+                   false);
   if (WIFSIGNALED(status))
     // SIGKILL comes from outside (the OOM killer, a user): not a verdict on the file.
     return refused("loading or calling it crashed the plugin probe with " +
@@ -239,6 +272,12 @@ void probe_before_load(const std::string& path) {
     throw Refusal(ErrorCode::PluginNotLoadable, path, std::string("not probed: ") + e.what());
   }
   if (program.empty()) return;
+  double timeout_s = kDefaultTimeout;
+  try {
+    timeout_s = probe_timeout();
+  } catch (const Error& e) {
+    throw Refusal(ErrorCode::PluginNotLoadable, path, std::string("not probed: ") + e.what());
+  }
   struct stat st;
   if (::stat(path.c_str(), &st) != 0)
     throw Refusal(ErrorCode::PluginNotLoadable, path,
@@ -273,7 +312,7 @@ void probe_before_load(const std::string& path) {
           *verdict.refusal += " (the verdict of an earlier probe, kept in " + cache_file +
                               "; XSQ_PLUGIN_CACHE=off probes again)";
       } else {
-        ProbeRun run = run_probe(program, path);
+        ProbeRun run = run_probe(program, path, timeout_s);
         if (run.lasting) probe_cache_store(cache_file, host, file, run.verdict);
         verdict = std::move(run.verdict);
       }

@@ -9,8 +9,8 @@
 // XSQ_PLUGIN_PROBE (read with secure_getenv) selects the mode: unset or empty, the probe found
 // beside libxsq (or the executable that links the core) or in the install folder; "off", no probe
 // (files are loaded in the host directly: a file that crashes ends the host); any other value, the
-// path of the probe program. XSQ_PLUGIN_PROBE_TIMEOUT: seconds before a probe is killed (default
-// 10).
+// path of the probe program. XSQ_PLUGIN_PROBE_TIMEOUT: seconds before a probe is killed, a plain
+// decimal in (0, 3600] (default 10); another value refuses every file probed, naming it.
 #pragma once
 
 #include <string>
