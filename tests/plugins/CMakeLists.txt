@@ -46,6 +46,9 @@ xsq_fixture(badptr crash FIXTURE_BADPTR)
 xsq_fixture(abort crash FIXTURE_ABORT)
 xsq_fixture(exit crash FIXTURE_EXIT)
 xsq_fixture(hang crash FIXTURE_HANG)
+# fork/: a library whose evaluate() forks a child that outlives the call (test_probe.c).
+file(MAKE_DIRECTORY ${XSQ_FIXTURE_ROOT}/fork)
+xsq_fixture(fork fork FIXTURE_FORK)
 # custom/: the plugin of examples/custom_plugin, built in-tree.
 xsq_add_plugin(NAME manhattan TARGET xsq_fixture_custom_manhattan NO_INSTALL
   SOURCES ${PROJECT_SOURCE_DIR}/examples/custom_plugin/manhattan.c

@@ -3,8 +3,8 @@
  * shipped plugin (a partly copied install) is refused at every length; a descriptor pointer into
  * unmapped memory is refused also without the probe; probe results are cached in the process by
  * file identity (with XSQ_PLUGIN_CACHE=off: the cross-process cache is test_probe_cache.c); files
- * and folders writable by every user are refused; an invalid XSQ_PLUGIN_PROBE_TIMEOUT is refused,
- * naming it. */
+ * and folders writable by every user are refused; a plugin whose evaluate forks is refused promptly
+ * and its processes are ended; an invalid XSQ_PLUGIN_PROBE_TIMEOUT is refused, naming it. */
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -260,6 +260,126 @@ static void test_world_writable(void** state) {
   rmdir(dir);
 }
 
+static double now_s(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + (double)t.tv_nsec / 1e9;
+}
+
+/* The number of processes in process group `pgid` that are not zombies (a zombie is ended: it
+ * waits for its parent, init for an orphan, to collect it), from /proc. */
+static int live_in_group(long pgid) {
+  DIR* d = opendir("/proc");
+  struct dirent* e;
+  int n = 0;
+  assert_non_null(d);
+  while ((e = readdir(d)) != NULL) {
+    char path[300], text[1024];
+    FILE* f;
+    size_t got;
+    const char* close_paren;
+    char state = 0;
+    long ppid = 0, pgrp = 0;
+    if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
+    snprintf(path, sizeof path, "/proc/%s/stat", e->d_name);
+    f = fopen(path, "r");
+    if (f == NULL) continue;
+    got = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[got] = '\0';
+    close_paren = strrchr(text, ')');
+    if (close_paren == NULL || sscanf(close_paren + 1, " %c %ld %ld", &state, &ppid, &pgrp) != 3)
+      continue;
+    if (pgrp == pgid && state != 'Z') ++n;
+  }
+  closedir(d);
+  return n;
+}
+
+/* Waits up to 2 s for the processes of group `pgid` to end (SIGKILL is delivered asynchronously).
+ */
+static int group_ends(long pgid) {
+  const double until = now_s() + 2.0;
+  while (live_in_group(pgid) > 0) {
+    if (now_s() > until) return 0;
+    usleep(10000);
+  }
+  return 1;
+}
+
+/* The process ids the fork fixture's child wrote: its own and its process group's. */
+static void read_pids(const char* file, long* pid, long* pgid) {
+  FILE* f = fopen(file, "r");
+  assert_non_null(f);
+  assert_int_equal(fscanf(f, "%ld %ld", pid, pgid), 2);
+  fclose(f);
+}
+
+/* The reported defect: a plugin whose evaluate forks a child that keeps the probe's output pipe
+ * open kept a scan waiting for the whole time-out (10 s), was reported as not finishing although
+ * the probe had, and left the child running. Now the scan returns as soon as the probe has ended,
+ * the message says what happened, and the probe's process group (the probe and all it started) is
+ * gone. */
+static void test_fork_in_evaluate(void** state) {
+  char dir[PATH_MAX], pids[PATH_MAX + 32];
+  xsq_registry* r = NULL;
+  int32_t loaded = -1, refused = -1;
+  const char *rpath = NULL, *rmessage = NULL;
+  xsq_status rstatus = XSQ_OK;
+  long pid = 0, pgid = 0;
+  double start, took;
+  (void)state;
+  temp_folder(dir, sizeof dir);
+  snprintf(pids, sizeof pids, "%s/pids", dir);
+  setenv("XSQ_FIXTURE_FORK_PIDS", pids, 1);
+  unsetenv("XSQ_PLUGIN_PROBE_TIMEOUT"); /* the default, 10 s */
+  assert_int_equal(xsq_registry_create(&r), XSQ_OK);
+  start = now_s();
+  (void)xsq_registry_scan_folder(r, fixture("fork"), NULL);
+  took = now_s() - start;
+  printf("scan of fork/: %.3f s\n", took);
+  assert_int_equal(xsq_registry_num_loaded(r, &loaded), XSQ_OK);
+  assert_int_equal(xsq_registry_num_refused(r, &refused), XSQ_OK);
+  assert_int_equal(loaded, 0);
+  assert_int_equal(refused, 1);
+  assert_int_equal(xsq_registry_refused(r, 0, &rpath, &rstatus, &rmessage), XSQ_OK);
+  printf("%s\n", rmessage);
+  assert_int_equal(rstatus, XSQ_ERR_PLUGIN_NOT_LOADABLE);
+  assert_contains(rmessage, fixture("fork/libxsq_fork.so"));
+  assert_contains(rmessage, "the probe finished, but the plugin left");
+  assert_contains(rmessage, "holding the probe's output open");
+  assert_true(took < 3.0);
+  read_pids(pids, &pid, &pgid);
+  assert_true(pgid != pid); /* the child is in the probe's group, not a group of its own */
+  assert_true(group_ends(pgid));
+  xsq_registry_destroy(r);
+  unsetenv("XSQ_FIXTURE_FORK_PIDS");
+  unlink(pids);
+  rmdir(dir);
+}
+
+/* The same with a child that closes its inherited output: the probe's pipe ends with the probe, so
+ * only the processes left show what happened. They are ended and the file is refused. */
+static void test_fork_in_evaluate_closing_output(void** state) {
+  char dir[PATH_MAX], pids[PATH_MAX + 32], copy[PATH_MAX + 32];
+  long pid = 0, pgid = 0;
+  (void)state;
+  temp_folder(dir, sizeof dir);
+  snprintf(pids, sizeof pids, "%s/pids", dir);
+  snprintf(copy, sizeof copy, "%s/libxsq_fork_closing.so", dir);
+  copy_file(fixture("fork/libxsq_fork.so"), copy, SIZE_MAX, 0644);
+  setenv("XSQ_FIXTURE_FORK_PIDS", pids, 1);
+  setenv("XSQ_FIXTURE_FORK_CLOSE", "1", 1);
+  expect_refused_path(copy, XSQ_ERR_PLUGIN_NOT_LOADABLE, "the probe finished, but the plugin left");
+  read_pids(pids, &pid, &pgid);
+  assert_true(group_ends(pgid));
+  unsetenv("XSQ_FIXTURE_FORK_PIDS");
+  unsetenv("XSQ_FIXTURE_FORK_CLOSE");
+  unlink(pids);
+  unlink(copy);
+  rmdir(dir);
+}
+
 /* The reported defect: an invalid XSQ_PLUGIN_PROBE_TIMEOUT was ignored for the default 10 s. It is
  * refused like an invalid XSQ_PLUGIN_PROBE: the file is not probed, hence not loaded, and the
  * message names the variable and its value. */
@@ -309,6 +429,8 @@ int main(void) {
       cmocka_unit_test(test_probe_results_cached),
       cmocka_unit_test(test_probe_program_missing),
       cmocka_unit_test(test_world_writable),
+      cmocka_unit_test(test_fork_in_evaluate),
+      cmocka_unit_test(test_fork_in_evaluate_closing_output),
       cmocka_unit_test(test_invalid_probe_timeout),
       cmocka_unit_test(test_fractional_timeout_named),
   };

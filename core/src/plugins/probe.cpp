@@ -7,6 +7,7 @@
 #include <spawn.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,6 +20,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -144,7 +146,57 @@ std::string seconds_text(double s) {
   return buf;
 }
 
-// Runs the probe on `path`.
+// A descriptor that reports the exit of the child `pid` as readable (Linux 5.3), or -1: then its
+// exit is checked every few milliseconds.
+int open_pidfd(pid_t pid) {
+#ifdef SYS_pidfd_open
+  const long fd = ::syscall(SYS_pidfd_open, pid, 0);
+  if (fd >= 0) {
+    ::fcntl(static_cast<int>(fd), F_SETFD, FD_CLOEXEC);
+    return static_cast<int>(fd);
+  }
+#else
+  (void)pid;
+#endif
+  return -1;
+}
+
+// Whether the child `pid` has ended, without collecting it: until waitpid, it stays a zombie, so
+// neither its id nor that of its process group can be given to another process.
+bool has_ended(pid_t pid) {
+  siginfo_t info;
+  std::memset(&info, 0, sizeof info);
+  for (;;) {
+    if (::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0)
+      return info.si_pid == pid;
+    if (errno != EINTR) return true;  // not our child any more: nothing to wait for
+  }
+}
+
+// The processes of process group `pgid` other than `leader` that have not ended (zombies are not
+// counted), from /proc.
+size_t others_in_group(pid_t pgid, pid_t leader) {
+  size_t n = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it("/proc", ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (std::to_string(leader) == name) continue;
+    std::ifstream in("/proc/" + name + "/stat");
+    std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto paren = stat.rfind(')');  // the command name before it may hold anything
+    if (paren == std::string::npos) continue;
+    char state = 0;
+    long ppid = 0, pgrp = 0;
+    if (std::sscanf(stat.c_str() + paren + 1, " %c %ld %ld", &state, &ppid, &pgrp) != 3) continue;
+    if (pgrp == static_cast<long>(pgid) && state != 'Z' && state != 'X') ++n;
+  }
+  return n;
+}
+
+// Runs the probe on `path`, in a process group of its own (its id is the probe's pid): whatever
+// the plugin starts there is ended with it, and the probe's end is seen when it happens, not when
+// its output pipe closes (a process the plugin forked may hold that open).
 ProbeRun run_probe(const std::string& program, const std::string& path, double timeout_s) {
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
@@ -153,6 +205,10 @@ ProbeRun run_probe(const std::string& program, const std::string& path, double t
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
   posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);  // a new group, whose id is the probe's pid
   std::string arg0 = program, arg1 = path;
   char* argv[] = {arg0.data(), arg1.data(), nullptr};
   // The probe's environment: this one, except that a sanitizer runtime in the probe (a sanitizer
@@ -175,17 +231,29 @@ ProbeRun run_probe(const std::string& program, const std::string& path, double t
   for (auto& e : env_strings) envp.push_back(e.data());
   envp.push_back(nullptr);
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv, envp.data());
+  const int rc = posix_spawn(&pid, program.c_str(), &actions, &attr, argv, envp.data());
   posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
   ::close(fds[1]);
   if (rc != 0) {
     ::close(fds[0]);
     return refused("cannot run the plugin probe " + program + ": " + std::strerror(rc), false);
   }
+  const int pidfd = open_pidfd(pid);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   std::string output;
-  bool timed_out = false;
+  const auto keep = [&output](const char* buf, ssize_t n) {
+    output.append(buf, static_cast<size_t>(n));
+    if (output.size() > 4 * kKeptOutput) output.erase(0, output.size() - 2 * kKeptOutput);
+  };
+  bool ended = false, eof = false, timed_out = false;
+  // Until the probe ends (or the deadline): its output is read as it comes, and its end is seen
+  // on the pidfd (or, without one, by a look every 10 ms), whether or not the pipe is still open.
   for (;;) {
+    if (has_ended(pid)) {
+      ended = true;
+      break;
+    }
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
                           deadline - std::chrono::steady_clock::now())
                           .count();
@@ -193,22 +261,44 @@ ProbeRun run_probe(const std::string& program, const std::string& path, double t
       timed_out = true;
       break;
     }
-    struct pollfd pfd = {fds[0], POLLIN, 0};
-    const int pr = ::poll(&pfd, 1, static_cast<int>(left));
-    if (pr < 0 && errno == EINTR) continue;
-    if (pr <= 0) {  // 0: the deadline passed; < 0: poll failed (then waitpid says what happened)
-      timed_out = pr == 0;
+    struct pollfd pfd[2];
+    nfds_t n = 0;
+    if (!eof) pfd[n++] = {fds[0], POLLIN, 0};
+    if (pidfd >= 0) pfd[n++] = {pidfd, POLLIN, 0};
+    const int wait_ms = static_cast<int>(pidfd >= 0 ? left : std::min<long long>(left, 10));
+    const int pr = ::poll(pfd, n, wait_ms);
+    if (pr < 0 && errno != EINTR) {
+      timed_out = true;  // cannot watch it: treated as a probe that does not finish
       break;
     }
-    char buf[4096];
-    const ssize_t n = ::read(fds[0], buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;  // EOF: the probe (and whatever it started) closed its output
-    output.append(buf, static_cast<size_t>(n));
-    if (output.size() > 4 * kKeptOutput) output.erase(0, output.size() - 2 * kKeptOutput);
+    if (pr > 0 && !eof && (pfd[0].revents & (POLLIN | POLLHUP | POLLERR)) != 0) {
+      char buf[4096];
+      const ssize_t got = ::read(fds[0], buf, sizeof buf);
+      if (got > 0)
+        keep(buf, got);
+      else if (got == 0 || errno != EINTR)
+        eof = true;  // the probe (and whatever it started) closed its output
+    }
   }
+  // What the probe wrote before it ended is in the pipe: read what is there without waiting.
+  for (int reads = 0; ended && !eof && reads < 64; ++reads) {
+    struct pollfd pfd = {fds[0], POLLIN, 0};
+    if (::poll(&pfd, 1, 0) <= 0) break;  // nothing more now, and the pipe still open
+    char buf[4096];
+    const ssize_t got = ::read(fds[0], buf, sizeof buf);
+    if (got > 0) {
+      keep(buf, got);
+    } else if (got == 0 || errno != EINTR) {
+      eof = true;
+    }
+  }
+  // What the plugin left running, then the end of the whole group: the probe (if it still runs)
+  // and everything it started. The probe is not collected yet, so the group's id is still ours.
+  const size_t left_behind = ended ? others_in_group(pid, pid) : 0;
+  const bool pipe_held = ended && !eof;
+  ::kill(-pid, SIGKILL);
   ::close(fds[0]);
-  if (timed_out) ::kill(pid, SIGKILL);
+  if (pidfd >= 0) ::close(pidfd);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
@@ -216,20 +306,39 @@ ProbeRun run_probe(const std::string& program, const std::string& path, double t
   const std::string suffix = said.empty() ? std::string() : "; it printed: " + said;
   if (timed_out)
     return refused("loading it did not finish within " + seconds_text(timeout_s) +
-                       " s in the plugin probe (killed; XSQ_PLUGIN_PROBE_TIMEOUT sets the limit)" +
+                       " s in the plugin probe (killed, with all it started; "
+                       "XSQ_PLUGIN_PROBE_TIMEOUT sets the limit)" +
                        suffix,
                    false);
+  // A plugin that leaves processes behind (it forked in a call): refused, whatever else it did.
+  std::string left_text;
+  if (left_behind > 0 || pipe_held) {
+    if (left_behind > 0)
+      left_text = std::to_string(left_behind) + " process(es) running" +
+                  (pipe_held ? ", holding the probe's output open" : "") +
+                  " (ended: a plugin may not leave processes behind)";
+    else
+      left_text =
+          "a process holding the probe's output open, outside the probe's process group (not "
+          "ended; a plugin may not leave processes behind)";
+  }
   if (WIFSIGNALED(status))
     // SIGKILL comes from outside (the OOM killer, a user): not a verdict on the file.
-    return refused("loading or calling it crashed the plugin probe with " +
-                       signal_text(WTERMSIG(status)) +
-                       " (a truncated or corrupt file, or a plugin that faults, aborts or is "
-                       "killed)" +
-                       suffix,
-                   WTERMSIG(status) != SIGKILL);
+    return refused(
+        "loading or calling it crashed the plugin probe with " + signal_text(WTERMSIG(status)) +
+            " (a truncated or corrupt file, or a plugin that faults, aborts or is "
+            "killed)" +
+            (left_text.empty() ? std::string() : "; the plugin also left " + left_text) + suffix,
+        WTERMSIG(status) != SIGKILL || !left_text.empty());
   if (WIFEXITED(status)) {
     const int code = WEXITSTATUS(status);
     const bool finished = output.find("probed ") != std::string::npos;
+    if (!left_text.empty()) {
+      if (code == 0 && finished)
+        return refused("the probe finished, but the plugin left " + left_text);
+      return refused("the probe ended with exit status " + std::to_string(code) +
+                     ", but the plugin left " + left_text + suffix);
+    }
     if (code == 0 && finished) return ProbeRun{};
     if (code == 1 && output.empty()) return ProbeRun{};  // not loadable: the host says why
     return refused("the plugin ended the probe process with exit status " + std::to_string(code) +

@@ -1,8 +1,9 @@
 // The out-of-process probe of a plugin file (the model: GStreamer's plugin scanner). Before the
 // host dlopens a file it has not loaded yet, the helper program xsq-plugin-probe
 // (core/probe/xsq_plugin_probe.c) loads it and runs its entry and functions in a process of its
-// own; a file that crashes, aborts, exits or hangs there is refused with what happened, and the
-// host is untouched. Results are cached by path, size, modification time and a hash of the
+// own (and process group: killed when the probe ends, with all the plugin started); a file that
+// crashes, aborts, exits, hangs or leaves processes behind there is refused with what happened,
+// and the host is untouched. Results are cached by path, size, modification time and a hash of the
 // content, per process and across processes (probe_cache.hpp: XSQ_PLUGIN_CACHE), so each file is
 // probed once.
 //
