@@ -4,7 +4,8 @@
  * unmapped memory is refused also without the probe; probe results are cached in the process by
  * file identity (with XSQ_PLUGIN_CACHE=off: the cross-process cache is test_probe_cache.c); files
  * and folders writable by every user are refused; a plugin whose evaluate forks is refused promptly
- * and its processes are ended; an invalid XSQ_PLUGIN_PROBE_TIMEOUT is refused, naming it. */
+ * and its processes are ended; a file over the size limit is refused before it is read, and one
+ * that is not ELF is not probed; an invalid XSQ_PLUGIN_PROBE_TIMEOUT is refused, naming it. */
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -380,6 +381,62 @@ static void test_fork_in_evaluate_closing_output(void** state) {
   rmdir(dir);
 }
 
+/* The reported defect: a 2 GB file named like a plugin stalled every scan for the time a hash of
+ * all of it took. A file over the limit (256 MiB) is refused before any byte is read, naming its
+ * size and the limit; a sparse file makes the test fast. */
+static void test_file_over_size_limit(void** state) {
+  char dir[PATH_MAX], path[PATH_MAX + 32];
+  int fd;
+  double start, took;
+  (void)state;
+  temp_folder(dir, sizeof dir);
+  snprintf(path, sizeof path, "%s/libxsq_huge.so", dir);
+  fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  assert_true(fd >= 0);
+  assert_int_equal(write(fd, "\177ELF", 4), 4); /* an ELF start does not help it */
+  assert_int_equal(ftruncate(fd, (off_t)2147483648LL), 0);
+  close(fd);
+  start = now_s();
+  expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE,
+                      "2147483648 bytes, over the 268435456-byte limit");
+  took = now_s() - start;
+  printf("2 GiB file refused in %.3f s\n", took);
+  assert_true(took < 1.0);
+  unlink(path);
+  rmdir(dir);
+}
+
+/* A file that does not start like an ELF file is neither hashed nor probed: dlopen reads its
+ * header only, and refuses it with its reason. The probe program here counts its runs. */
+static void test_not_elf_not_probed(void** state) {
+  char dir[PATH_MAX], script[PATH_MAX + 32], count[PATH_MAX + 32], path[PATH_MAX + 32];
+  struct stat st;
+  int fd;
+  (void)state;
+  temp_folder(dir, sizeof dir);
+  snprintf(script, sizeof script, "%s/probe.sh", dir);
+  snprintf(count, sizeof count, "%s/count", dir);
+  snprintf(path, sizeof path, "%s/libxsq_zeros.so", dir);
+  {
+    FILE* f = fopen(script, "w");
+    assert_non_null(f);
+    fprintf(f, "#!/bin/sh\necho run >> '%s'\nexec '%s' \"$@\"\n", count, PROBE);
+    fclose(f);
+  }
+  assert_int_equal(chmod(script, 0755), 0);
+  fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  assert_true(fd >= 0);
+  assert_int_equal(ftruncate(fd, (off_t)64 << 20), 0); /* 64 MiB of zeros, sparse */
+  close(fd);
+  setenv("XSQ_PLUGIN_PROBE", script, 1);
+  expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, "not loadable: ");
+  unsetenv("XSQ_PLUGIN_PROBE");
+  assert_int_not_equal(stat(count, &st), 0); /* the probe never ran */
+  unlink(script);
+  unlink(path);
+  rmdir(dir);
+}
+
 /* The reported defect: an invalid XSQ_PLUGIN_PROBE_TIMEOUT was ignored for the default 10 s. It is
  * refused like an invalid XSQ_PLUGIN_PROBE: the file is not probed, hence not loaded, and the
  * message names the variable and its value. */
@@ -431,6 +488,8 @@ int main(void) {
       cmocka_unit_test(test_world_writable),
       cmocka_unit_test(test_fork_in_evaluate),
       cmocka_unit_test(test_fork_in_evaluate_closing_output),
+      cmocka_unit_test(test_file_over_size_limit),
+      cmocka_unit_test(test_not_elf_not_probed),
       cmocka_unit_test(test_invalid_probe_timeout),
       cmocka_unit_test(test_fractional_timeout_named),
   };

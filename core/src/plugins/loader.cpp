@@ -238,6 +238,11 @@ std::vector<std::shared_ptr<const Entry>> open_library(const std::string& path,
 // ---------------------------------------------------------------------------------------------
 // Discovery on the file system.
 
+std::string size_limit_text(int64_t size) {
+  return std::to_string(size) + " bytes, over the " + std::to_string(kMaxPluginFileSize) +
+         "-byte limit of a plugin file (not a plugin; refused unread)";
+}
+
 void check_permissions(const std::string& path) {
   struct stat file, folder;
   if (::stat(path.c_str(), &file) != 0) return;  // reported by the load itself
@@ -264,6 +269,9 @@ std::string canonical_file(const std::string& path) {
   if (ec) throw Refusal(ErrorCode::PluginNotLoadable, path, "cannot open: " + ec.message());
   if (!fs::is_regular_file(p, ec))
     throw Refusal(ErrorCode::PluginNotLoadable, p.string(), "not a regular file");
+  struct stat st;
+  if (::stat(p.c_str(), &st) == 0 && static_cast<uint64_t>(st.st_size) > kMaxPluginFileSize)
+    throw Refusal(ErrorCode::PluginNotLoadable, p.string(), size_limit_text(st.st_size));
   check_permissions(p.string());
   return p.string();
 }

@@ -72,9 +72,17 @@ std::vector<std::shared_ptr<const Entry>> open_library(const std::string& path,
 // ---------------------------------------------------------------------------------------------
 // Discovery on the file system.
 
+// The largest file a load or a scan opens: 256 MiB. The shipped plugins are tens of KiB and a
+// plugin with debug information a few MiB; a larger file named like a plugin is not one, and
+// refusing it before any byte is read keeps a scan from hashing (for the probe cache) gigabytes.
+constexpr uint64_t kMaxPluginFileSize = uint64_t{256} << 20;
+// "SIZE bytes, over the 268435456-byte limit ..." (the refusal of a larger file).
+std::string size_limit_text(int64_t size);
+
 // Canonical path of an existing regular file, or a Refusal(PluginNotLoadable); also refused: a
-// file writable by every user, or in a folder writable by every user (unless the folder is sticky,
-// like /tmp, and the file belongs to this user or root): check_permissions.
+// file over kMaxPluginFileSize, a file writable by every user, or one in a folder writable by
+// every user (unless the folder is sticky, like /tmp, and the file belongs to this user or root):
+// check_permissions.
 std::string canonical_file(const std::string& path);
 void check_permissions(const std::string& path);
 // The folder of the file holding the core: libxsq.so, or the program that links the core.

@@ -69,18 +69,35 @@ std::vector<std::string> probe_candidates() {
   return out;
 }
 
-// FNV-1a, 64 bits, over the file's bytes: with size and mtime, the cache key of a probe result.
-std::optional<uint64_t> content_hash(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
+// FNV-1a, 64 bits, over the bytes of the open file `fd` from its start: with size and mtime, the
+// cache key of a probe result. At most kMaxPluginFileSize bytes are read (canonical_file refused
+// larger files).
+std::optional<uint64_t> content_hash(int fd) {
   Fnv1a64 h;
   char buf[65536];
-  while (in) {
-    in.read(buf, sizeof buf);
-    h.update(buf, static_cast<size_t>(in.gcount()));
+  uint64_t total = 0;
+  for (off_t at = 0; total <= kMaxPluginFileSize;) {
+    const ssize_t n = ::pread(fd, buf, sizeof buf, at);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return std::nullopt;
+    if (n == 0) break;
+    h.update(buf, static_cast<size_t>(n));
+    at += n;
+    total += static_cast<uint64_t>(n);
   }
   return h.value();
 }
+
+// A file descriptor closed when it goes out of scope.
+struct Fd {
+  explicit Fd(int f) : fd(f) {}
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+  int fd;
+};
 
 std::string signal_text(int sig) {
   const char* abbrev = sigabbrev_np(sig);
@@ -387,11 +404,30 @@ void probe_before_load(const std::string& path) {
   } catch (const Error& e) {
     throw Refusal(ErrorCode::PluginNotLoadable, path, std::string("not probed: ") + e.what());
   }
-  struct stat st;
-  if (::stat(path.c_str(), &st) != 0)
+  // The file is opened once: its identity, its first bytes and its hash come from one inode.
+  const Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY));
+  if (fd.fd < 0)
     throw Refusal(ErrorCode::PluginNotLoadable, path,
                   std::string("cannot open: ") + std::strerror(errno));
-  const std::optional<uint64_t> hash = content_hash(path);
+  struct stat st;
+  if (::fstat(fd.fd, &st) != 0)
+    throw Refusal(ErrorCode::PluginNotLoadable, path,
+                  std::string("cannot open: ") + std::strerror(errno));
+  if (static_cast<uint64_t>(st.st_size) > kMaxPluginFileSize)  // grown since canonical_file
+    throw Refusal(ErrorCode::PluginNotLoadable, path, size_limit_text(st.st_size));
+  // A file that does not start like an ELF file is neither hashed nor probed: dlopen reads its
+  // header only and refuses it with its own reason ("invalid ELF header", "file too short").
+  unsigned char magic[4] = {0, 0, 0, 0};
+  ssize_t got = -1;
+  do {
+    got = ::pread(fd.fd, magic, sizeof magic, 0);
+  } while (got < 0 && errno == EINTR);
+  if (got != static_cast<ssize_t>(sizeof magic) || std::memcmp(magic,
+                                                               "\x7f"
+                                                               "ELF",
+                                                               4) != 0)
+    return;
+  const std::optional<uint64_t> hash = content_hash(fd.fd);
   if (!hash)
     throw Refusal(ErrorCode::PluginNotLoadable, path,
                   std::string("cannot read: ") + std::strerror(errno));

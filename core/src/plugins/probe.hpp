@@ -3,9 +3,10 @@
 // (core/probe/xsq_plugin_probe.c) loads it and runs its entry and functions in a process of its
 // own (and process group: killed when the probe ends, with all the plugin started); a file that
 // crashes, aborts, exits, hangs or leaves processes behind there is refused with what happened,
-// and the host is untouched. Results are cached by path, size, modification time and a hash of the
-// content, per process and across processes (probe_cache.hpp: XSQ_PLUGIN_CACHE), so each file is
-// probed once.
+// and the host is untouched. A file that does not start with the ELF magic is not probed (dlopen
+// refuses it reading its header only). Results are cached by path, size, modification time and a
+// hash of the content, per process and across processes (probe_cache.hpp: XSQ_PLUGIN_CACHE), so
+// each file is probed once.
 //
 // XSQ_PLUGIN_PROBE (read with secure_getenv) selects the mode: unset or empty, the probe found
 // beside libxsq (or the executable that links the core) or in the install folder; "off", no probe
