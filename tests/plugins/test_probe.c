@@ -3,9 +3,11 @@
  * shipped plugin (a partly copied install) is refused at every length; a descriptor pointer into
  * unmapped memory is refused also without the probe; probe results are cached in the process by
  * file identity (with XSQ_PLUGIN_CACHE=off: the cross-process cache is test_probe_cache.c); files
- * and folders writable by every user are refused; a plugin whose evaluate forks is refused promptly
- * and its processes are ended; a file over the size limit is refused before it is read, and one
- * that is not ELF is not probed; an invalid XSQ_PLUGIN_PROBE_TIMEOUT is refused, naming it. */
+ * and folders writable by every user are refused, and so are files under a parent folder every
+ * user can write (but a sticky one of root's or this user's, like /tmp); a plugin whose evaluate
+ * forks is refused promptly and its processes are ended; a file over the size limit is refused
+ * before it is read, and one that is not ELF is not probed; an invalid XSQ_PLUGIN_PROBE_TIMEOUT is
+ * refused, naming it. */
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -437,6 +439,48 @@ static void test_not_elf_not_probed(void** state) {
   rmdir(dir);
 }
 
+/* The reported defect: a parent of the plugin's folder that every user can write was accepted,
+ * although anyone could rename the folder away and put another in its place. Each folder up to /
+ * is checked; a sticky one (like /tmp) is accepted when it belongs to root or this user and the
+ * entry below it (the next folder of the path) too. */
+static void test_world_writable_parent(void** state) {
+  char top[PATH_MAX], mid[PATH_MAX + 8], low[PATH_MAX + 16], path[PATH_MAX + 32];
+  xsq_registry* r = NULL;
+  (void)state;
+  temp_folder(top, sizeof top);
+  snprintf(mid, sizeof mid, "%s/a", top);
+  snprintf(low, sizeof low, "%s/b", mid);
+  snprintf(path, sizeof path, "%s/libxsq_deep.so", low);
+  assert_int_equal(mkdir(mid, 0755), 0);
+  assert_int_equal(mkdir(low, 0755), 0);
+  copy_file(PLUGINS "/libxsq_gaussian.so", path, SIZE_MAX, 0644);
+  assert_int_equal(chmod(top, 0777), 0); /* two levels above the file */
+  expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, top);
+  expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, "is writable by every user");
+  assert_int_equal(chmod(top, 0755), 0);
+  assert_int_equal(chmod(mid, 0777), 0); /* the folder's parent */
+  expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, mid);
+  assert_int_equal(chmod(mid, 01777), 0); /* sticky, this user's: accepted */
+  assert_int_equal(xsq_registry_create(&r), XSQ_OK);
+  assert_int_equal(xsq_registry_load(r, path), XSQ_OK);
+  xsq_registry_destroy(r);
+  if (geteuid() == 0) {
+    /* Sticky, but the folder below it belongs to another user, who can rename it: refused. */
+    assert_int_equal(chown(low, 65534, 65534), 0);
+    expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, "belongs to another user");
+    assert_int_equal(chown(low, 0, 0), 0);
+    /* Sticky, but of another user, who can rename anything in it: refused. */
+    assert_int_equal(chown(mid, 65534, 65534), 0);
+    expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, mid);
+    assert_int_equal(chown(mid, 0, 0), 0);
+  }
+  assert_int_equal(chmod(mid, 0755), 0);
+  unlink(path);
+  rmdir(low);
+  rmdir(mid);
+  rmdir(top);
+}
+
 /* The reported defect: an invalid XSQ_PLUGIN_PROBE_TIMEOUT was ignored for the default 10 s. It is
  * refused like an invalid XSQ_PLUGIN_PROBE: the file is not probed, hence not loaded, and the
  * message names the variable and its value. */
@@ -490,6 +534,7 @@ int main(void) {
       cmocka_unit_test(test_fork_in_evaluate_closing_output),
       cmocka_unit_test(test_file_over_size_limit),
       cmocka_unit_test(test_not_elf_not_probed),
+      cmocka_unit_test(test_world_writable_parent),
       cmocka_unit_test(test_invalid_probe_timeout),
       cmocka_unit_test(test_fractional_timeout_named),
   };

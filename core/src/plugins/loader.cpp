@@ -244,22 +244,46 @@ std::string size_limit_text(int64_t size) {
 }
 
 void check_permissions(const std::string& path) {
-  struct stat file, folder;
+  struct stat file;
   if (::stat(path.c_str(), &file) != 0) return;  // reported by the load itself
   if (file.st_mode & S_IWOTH)
     throw Refusal(ErrorCode::PluginNotLoadable, path,
                   "refused: the file is writable by every user (anyone could replace the code "
                   "this process would run; chmod o-w it)");
-  const std::string dir = fs::path(path).parent_path().string();
-  if (::stat(dir.c_str(), &folder) != 0) return;
-  if (!(folder.st_mode & S_IWOTH)) return;
-  const bool sticky = (folder.st_mode & S_ISVTX) != 0;
-  const bool trusted_owner = file.st_uid == ::geteuid() || file.st_uid == 0;
-  if (!sticky || !trusted_owner)
-    throw Refusal(ErrorCode::PluginNotLoadable, path,
-                  std::string("refused: its folder ") + dir + " is writable by every user" +
-                      (sticky ? " and the file belongs to another user" : "") +
-                      " (anyone could put code there for this process to run)");
+  const auto trusted = [](uid_t uid) { return uid == 0 || uid == ::geteuid(); };
+  // From the file's folder up to /: each folder, and the entry in it that the path goes through.
+  fs::path entry(path);
+  uid_t entry_uid = file.st_uid;
+  for (fs::path dir = entry.parent_path();; dir = dir.parent_path()) {
+    struct stat folder;
+    if (::stat(dir.c_str(), &folder) != 0) return;
+    if (folder.st_mode & S_IWOTH) {
+      const bool own = dir == fs::path(path).parent_path();
+      const bool sticky = (folder.st_mode & S_ISVTX) != 0;
+      const bool folder_trusted = trusted(folder.st_uid);
+      const bool entry_trusted = trusted(entry_uid);
+      if (!sticky || !folder_trusted || !entry_trusted) {
+        std::string why;
+        if (own)
+          why = std::string("refused: its folder ") + dir.string() + " is writable by every user" +
+                (!sticky           ? ""
+                 : !folder_trusted ? " and belongs to another user"
+                                   : " and the file belongs to another user") +
+                " (anyone could put code there for this process to run)";
+        else
+          why = "refused: its parent folder " + dir.string() + " is writable by every user" +
+                (!sticky           ? ""
+                 : !folder_trusted ? " and belongs to another user"
+                                   : " and " + entry.string() + " belongs to another user") +
+                " (anyone could rename " + entry.string() +
+                " away and put a folder of other code in its place)";
+        throw Refusal(ErrorCode::PluginNotLoadable, path, why);
+      }
+    }
+    if (dir == dir.parent_path()) break;  // the root
+    entry = dir;
+    entry_uid = folder.st_uid;
+  }
 }
 
 std::string canonical_file(const std::string& path) {

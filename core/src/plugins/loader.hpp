@@ -80,10 +80,16 @@ constexpr uint64_t kMaxPluginFileSize = uint64_t{256} << 20;
 std::string size_limit_text(int64_t size);
 
 // Canonical path of an existing regular file, or a Refusal(PluginNotLoadable); also refused: a
-// file over kMaxPluginFileSize, a file writable by every user, or one in a folder writable by
-// every user (unless the folder is sticky, like /tmp, and the file belongs to this user or root):
-// check_permissions.
+// file over kMaxPluginFileSize, a file writable by every user, or one under a folder writable by
+// every user (check_permissions).
 std::string canonical_file(const std::string& path);
+// Refuses (Refusal(PluginNotLoadable)) a file that another user could replace: the file writable
+// by every user, or any folder from its own up to / writable by every user, unless that folder is
+// sticky (like /tmp: an entry in it can be renamed or removed only by its owner, the folder's
+// owner or root), belongs to root or this user, and its entry on the path (the file, or the next
+// folder) belongs to root or this user too. OpenSSH's check of the paths it trusts (safe_path)
+// walks the same chain; it refuses group-writable folders too, which this check leaves to the
+// administrator. `path` must be canonical (no symbolic links, absolute).
 void check_permissions(const std::string& path);
 // The folder of the file holding the core: libxsq.so, or the program that links the core.
 std::string core_binary_dir();
