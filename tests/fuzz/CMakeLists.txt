@@ -1,6 +1,6 @@
 # Fuzz targets (libFuzzer entry points LLVMFuzzerTestOneInput), one per parser of outside input:
 # maps, MDP files, configuration values, the shipped plugins' parameter texts, the runner's part
-# files, agent checkpoints. Seed corpora in
+# files, agent checkpoints, environment specifications ("name:param=value,..."). Seed corpora in
 # corpus/<target>/.
 #
 # - In every build the targets are linked with fuzz_replay.cpp and ctest replays their corpus
@@ -9,7 +9,7 @@
 #   AddressSanitizer + UndefinedBehaviorSanitizer, and ctest runs each for a few seconds
 #   (fuzz.<target>.smoke, label fuzz) on a scratch copy of its corpus. A long run by hand:
 #     build-fuzz/bin/fuzz_mdp -max_total_time=3600 build-fuzz/tests/fuzz/work/mdp
-set(XSQ_FUZZ_TARGETS map mdp config plugin_params part checkpoint)
+set(XSQ_FUZZ_TARGETS map mdp config plugin_params part checkpoint environment_spec)
 set(XSQ_FUZZ_SMOKE_SECONDS 5 CACHE STRING "Seconds of each fuzz target's smoke run (XSQ_FUZZ)")
 foreach(target ${XSQ_FUZZ_TARGETS})
   if(XSQ_FUZZ)
