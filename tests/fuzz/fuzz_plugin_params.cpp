@@ -21,6 +21,13 @@ xsq::PluginRegistry& registry() {
     reg->scan_folder(XSQ_FUZZ_PLUGIN_DIR);
     for (const char* name : kPlugins)
       if (!reg->contains(name)) std::abort();  // the build's plugins must load
+    // And every plugin the build ships is in kPlugins: a new one must be added here (and seeds for
+    // it to corpus/plugin_params/, first byte its index).
+    for (const auto& info : reg->loaded()) {
+      bool listed = false;
+      for (const char* name : kPlugins) listed = listed || info.name == name;
+      if (!listed) std::abort();
+    }
     return reg;
   }();
   return *r;
@@ -29,7 +36,7 @@ xsq::PluginRegistry& registry() {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
-  const std::string name = kPlugins[data[0] % 4];
+  const std::string name = kPlugins[data[0] % (sizeof kPlugins / sizeof kPlugins[0])];
   const std::string params(reinterpret_cast<const char*>(data + 1), size - 1);
   if (params.find('\0') != std::string::npos) return 0;  // C strings end at the NUL
   std::shared_ptr<xsq::Similarity> f;
