@@ -266,6 +266,12 @@ bool is_seed_key(const KeySpec& spec) {
 
 void Config::set_from_string(const std::string& key, const std::string& text) {
   const KeySpec& spec = require_key(key);
+  // strtoll and strtod stop at a NUL, and a string value is used as a C string (a path, a name):
+  // a value with a NUL would be cut there ("12\0x" read as 12), so it is refused.
+  if (const auto nul = text.find('\0'); nul != std::string::npos)
+    fail(ErrorCode::InvalidArgument, "configuration key '" + key +
+                                         "': the value holds a NUL byte (at offset " +
+                                         std::to_string(nul) + "); a value is text without NUL");
   const auto bad = [&](const char* what) {
     fail(ErrorCode::WrongType,
          "configuration key '" + key + "' takes " + what + ", not '" + text + "'");

@@ -5,6 +5,7 @@
 
 #include "xsq/core/choice.hpp"
 #include "xsq/core/config.hpp"
+#include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/training.hpp"
 
@@ -83,6 +84,25 @@ TEST(Config, WrongTypeIsNamed) {
   expect_error([&] { c.get_string("alpha"); }, ErrorCode::WrongType, "'alpha'");
   expect_error([&] { c.set_assignment("alpha"); }, ErrorCode::InvalidArgument, "KEY=VALUE");
   expect_error([&] { c.set("alpha", std::nan("")); }, ErrorCode::Numeric, "'alpha'");
+}
+
+// A value with a NUL byte was cut at it: "12\0x" set the integer 12, "a.map\0junk" the path a.map
+// (strtoll and strtod stop at the NUL, and a path is used as a C string). Found by fuzzing the
+// environment specification parser ("grid:cell_size=3\0\0\0e\0,..." was accepted).
+TEST(Config, EmbeddedNulIsRefused) {
+  Config c;
+  expect_error([&] { c.set_from_string("epsilon.steps", std::string("12\0x", 4)); },
+               ErrorCode::InvalidArgument, "'epsilon.steps'");
+  expect_error([&] { c.set_from_string("alpha", std::string("0.5\0", 4)); },
+               ErrorCode::InvalidArgument, "NUL byte");
+  expect_error([&] { c.set_from_string("env.grid.map", std::string("a.map\0junk", 10)); },
+               ErrorCode::InvalidArgument, "NUL byte");
+  expect_error([&] { c.set_assignment(std::string("env.grid.cell_size=3\0", 21)); },
+               ErrorCode::InvalidArgument, "NUL byte");
+  EXPECT_FALSE(c.is_set("epsilon.steps"));
+  EXPECT_FALSE(c.is_set("env.grid.map"));
+  expect_error([&] { xsq::parse_environment_spec(std::string("grid:cell_size=3\0\0\0e", 20)); },
+               ErrorCode::InvalidArgument, "NUL byte");
 }
 
 TEST(Config, Merge) {
