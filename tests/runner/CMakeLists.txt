@@ -11,8 +11,9 @@
 # ... of a part and of the outputs' commit, for every n: a clear error, nothing lost or left),
 # 60 kill -9 around the final move (never mixed), and
 # --resume with `status` (intact parts kept, damaged ones run again, the printed commands complete
-# a sweep), and --level (its forms in summary.json and tables.md, through parts and merge). The
-# checks need only the Python standard library.
+# a sweep), --level (its forms in summary.json and tables.md, through parts and merge), and the
+# format fixtures of tests/fixtures/formats (an old part merges to its runs, an old summary.json
+# is still this tool's). The checks need only the Python standard library.
 if(NOT TARGET xsq-experiment)
   message(STATUS "XSQ_BUILD_APPS is OFF: the xsq-experiment tests (tests/runner) are not added")
   return()
@@ -29,7 +30,7 @@ endif()
 
 foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
               part_integrity read_limits out_folder write_errors write_kinds io_torture kill_commit
-              td_algorithms resume_status two_envs control level)
+              td_algorithms resume_status two_envs control level formats)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})

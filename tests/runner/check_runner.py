@@ -5,7 +5,7 @@
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
 env_file, part_integrity, read_limits, out_folder, write_errors, write_kinds, io_torture,
-kill_commit, td_algorithms, resume_status, level. RUNNER is the xsq-experiment executable;
+kill_commit, td_algorithms, resume_status, level, formats. RUNNER is the xsq-experiment executable;
 WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
@@ -1380,6 +1380,44 @@ def test_control(runner, work):
     check("| *optimum* |" not in tables, "an optimum row without an optimum")
 
 
+def test_formats(runner, work):
+    """Old files keep loading (tests/fixtures/formats, docs/compatibility.md): a part written by
+    an earlier build merges into the runs a single run of the same options wrote then (runs.csv,
+    byte for byte), and its summary.json is still this tool's (an --out folder holding it is
+    replaced) and still drawn by plot.py."""
+    fixtures = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fixtures",
+                            "formats")
+    parts = sorted(f for f in os.listdir(fixtures) if f.endswith(".xsqpart"))
+    check(parts, "no part fixture in %s" % fixtures)
+    for part in parts:
+        out = os.path.join(work, "merged-" + part)
+        run(runner, ["merge", "--no-plot", "--out", out, os.path.join(fixtures, part)])
+        with open(os.path.join(out, "runs.csv")) as f:
+            merged = f.read()
+        with open(os.path.join(fixtures, part.replace(".xsqpart", ".runs.csv"))) as f:
+            expected = f.read()
+        check(merged == expected, "merging %s gives other runs than it was written with" % part)
+    summaries = sorted(f for f in os.listdir(fixtures) if f.startswith("summary-"))
+    check(summaries, "no summary fixture in %s" % fixtures)
+    for summary in summaries:
+        old = os.path.join(work, "old-" + summary)
+        os.makedirs(old)
+        shutil.copy(os.path.join(fixtures, summary), os.path.join(old, "summary.json"))
+        run(runner, ["--env", "grid:scenario=1", "--algorithms", "q", "--seeds", "1", "--steps",
+                     "500", "--no-plot", "--out", old])
+        check(os.path.exists(os.path.join(old, "runs.csv")),
+              "an --out folder holding %s was not replaced" % summary)
+        if has_matplotlib():
+            figures = os.path.join(work, "figures-" + summary)
+            os.makedirs(figures)
+            plot = os.path.join(os.path.dirname(runner), "xsq-experiment-plot.py")
+            python = os.environ.get("XSQ_PYTHON", "/usr/bin/python3")
+            proc = subprocess.run([python, plot, os.path.join(fixtures, summary), figures],
+                                  capture_output=True, text=True, timeout=120)
+            check(proc.returncode == 0 and os.path.exists(os.path.join(figures, "curves.png")),
+                  "plot.py does not draw %s: %s" % (summary, proc.stderr))
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
@@ -1400,6 +1438,7 @@ CHECKS = {
     "kill_commit": test_kill_commit,
     "td_algorithms": test_td_algorithms,
     "resume_status": test_resume_status,
+    "formats": test_formats,
 }
 
 def main(argv):
