@@ -33,6 +33,11 @@ foreach(suite plugins runner python fuzz checkpoint docs conformance abi)
   endif()
 endforeach()
 
+# One release number everywhere (CMakeLists.txt, CITATION.cff, the bindings, CHANGELOG.md).
+add_test(NAME version.files
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_versions.cmake)
+
 # The sources are formatted with the repository's .clang-format (when clang-format is installed).
 find_program(XSQ_CLANG_FORMAT NAMES clang-format clang-format-14)
 if(XSQ_CLANG_FORMAT)

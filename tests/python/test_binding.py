@@ -13,6 +13,8 @@ import xsq
 def test_version_and_abi():
     assert xsq.abi_version() == 1
     assert xsq.version().count(".") == 2
+    # the package's own release (its pip metadata) is the loaded library's
+    assert xsq._version.VERSION == xsq.version()
     assert "q" in xsq.algorithms()
 
 

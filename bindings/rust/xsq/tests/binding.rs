@@ -44,6 +44,8 @@ fn handles_are_send_and_only_shareable_ones_are_sync() {
 fn versions_match_the_declarations() {
     assert_eq!(xsq::abi_version(), xsq::sys::XSQ_ABI_VERSION);
     assert!(!xsq::version().is_empty());
+    // the crate's release is the loaded library's
+    assert_eq!(xsq::version(), env!("CARGO_PKG_VERSION"));
     assert_eq!(Status::UNKNOWN_KEY.text(), unsafe {
         std::ffi::CStr::from_ptr(xsq::sys::xsq_status_string(xsq::sys::XSQ_ERR_UNKNOWN_KEY)).to_str().unwrap()
     });
