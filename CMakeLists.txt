@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.24)
-project(xsq VERSION 0.1.0 LANGUAGES C CXX
+project(xsq VERSION 1.0.0 LANGUAGES C CXX
         DESCRIPTION "Similarity-based tabular reinforcement learning (XSQ-Learning)")
 
 # ABI major: the SONAME is libxsq.so.${XSQ_ABI_VERSION}. Bump only on an incompatible change.

@@ -237,7 +237,7 @@ func readDoubles(f func(buf *C.double, n C.size_t, length *C.size_t) C.xsq_statu
 	return out, nil
 }
 
-// Version is the version of the library loaded ("0.1.0").
+// Version is the version of the library loaded ("1.0.0").
 func Version() string { return C.GoString(C.xsq_version_string()) }
 
 // VersionNumber is the loaded library's major * 10000 + minor * 100 + patch.

@@ -9,7 +9,7 @@
 cmake_minimum_required(VERSION 3.18)
 project(xsq_custom_plugin LANGUAGES C)
 
-find_package(xsq 0.1 REQUIRED)
+find_package(xsq 1.0 REQUIRED)
 
 # The plugin: a MODULE named libxsq_<name>.so, hidden visibility, only xsq_plugin_entry exported,
 # every symbol resolved at link time (-z defs), no libxsq: only the header target xsq::plugin_abi.

@@ -159,7 +159,7 @@ fn read_doubles(mut call: impl FnMut(*mut f64, usize, *mut usize) -> xsq_status)
     Ok(buffer)
 }
 
-/// The version of the library loaded ("0.1.0").
+/// The version of the library loaded ("1.0.0").
 pub fn version() -> String {
     unsafe { text_of(sys::xsq_version_string()) }
 }
