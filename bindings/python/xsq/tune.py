@@ -29,6 +29,8 @@ import json
 import math
 import os
 import re
+import signal
+import socket
 import sqlite3
 import sys
 import threading
@@ -458,6 +460,8 @@ def _check_storage(storage: Optional[str]) -> Optional[str]:
     SQLite database is a TuningError (checked before Optuna opens, and so changes, it)."""
     if storage is None:
         return None
+    if storage.startswith("journal:"):
+        return _check_journal(storage)
     if "://" not in storage:
         storage = "sqlite:///" + os.path.abspath(storage)
     if storage.startswith("sqlite:///"):
@@ -487,6 +491,193 @@ def _check_storage(storage: Optional[str]) -> Optional[str]:
             raise TuningError("storage %s: folder %s does not exist"
                               % (path, os.path.dirname(os.path.abspath(path))))
     return storage
+
+
+# --------------------------------------------------------------------------- storage and workers
+
+#: Seconds after which a lock file (the journal's, or the one around a worker's ask) is taken as
+#: left by a dead process and broken: each is held for a few file operations, milliseconds.
+LOCK_GRACE_SECONDS = 60.0
+
+
+class _NoLock:
+    """The lock of a study in memory or on a server: none."""
+
+    def __enter__(self) -> "_NoLock":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        pass
+
+
+class _FileLock:
+    """An exclusive lock file for processes on one machine or on many sharing a file system (NFS
+    included): os.symlink() creates it atomically (Optuna's JournalFileSymlinkLock), release()
+    renames it away. A lock older than `grace` seconds (its holder was killed, kill -9 or a node
+    lost, while it held it) is broken, which Optuna 3.1's own lock never does: the journal's
+    writers would wait for it forever. Also the journal's lock (JournalFileStorage(lock_obj=))."""
+
+    def __init__(self, path: str, grace: float = LOCK_GRACE_SECONDS) -> None:
+        self._path = path
+        self._grace = grace
+        self._target = os.path.basename(path)
+        self._away = "%s.%s.release" % (path, os.urandom(8).hex())
+
+    def acquire(self) -> bool:
+        sleep = 0.001
+        while True:
+            try:
+                os.symlink(self._target, self._path)
+                return True
+            except FileExistsError:
+                try:
+                    age = time.time() - os.lstat(self._path).st_mtime
+                except FileNotFoundError:
+                    continue
+                if age > self._grace:
+                    broken = "%s.%s.broken" % (self._path, os.urandom(8).hex())
+                    try:
+                        os.rename(self._path, broken)
+                        os.unlink(broken)
+                    except FileNotFoundError:
+                        pass
+                    continue
+                time.sleep(sleep)
+                sleep = min(2 * sleep, 0.05)
+
+    def release(self) -> None:
+        os.rename(self._path, self._away)
+        os.unlink(self._away)
+
+    def __enter__(self) -> "_FileLock":
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.release()
+
+
+def _storage_file(url: Optional[str]) -> Optional[str]:
+    """The file of a journal or SQLite storage (None for memory or a server's URL)."""
+    if url is None:
+        return None
+    if url.startswith("journal:"):
+        return url[len("journal:"):]
+    if url.startswith("sqlite:///"):
+        return url[len("sqlite:///"):]
+    return None
+
+
+def _check_journal(storage: str) -> str:
+    """journal:PATH, PATH made absolute; checked as _check_storage checks an SQLite file."""
+    path = storage[len("journal:"):]
+    if not path:
+        raise TuningError("storage journal:PATH needs a path")
+    path = os.path.abspath(path)
+    if os.path.isdir(path):
+        raise TuningError("storage %s is a folder, not a journal file" % path)
+    if not os.path.isdir(os.path.dirname(path)):
+        raise TuningError("storage %s: folder %s does not exist" % (path, os.path.dirname(path)))
+    if os.path.exists(path) and os.path.getsize(path) > 0:
+        with open(path, "rb") as f:
+            head = f.readline(1 << 20)
+        try:
+            first = json.loads(head)
+        except ValueError:
+            first = None
+        if not isinstance(first, dict) or "op_code" not in first:
+            raise TuningError("storage %s is not an Optuna journal (its first line is not a "
+                              "journal record)" % path)
+    return "journal:" + path
+
+
+def _open_storage(optuna: Any, url: Optional[str]) -> Any:
+    """What optuna.create_study(storage=) takes: the URL, or for journal:PATH Optuna 3.1's
+    JournalStorage(JournalFileStorage(PATH)) with a lock that is broken when stale."""
+    if url is None or not url.startswith("journal:"):
+        return url
+    import warnings
+
+    path = _storage_file(url)
+    with warnings.catch_warnings():  # JournalStorage is "experimental" in Optuna 3.1
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        return optuna.storages.JournalStorage(optuna.storages.JournalFileStorage(
+            path, lock_obj=_FileLock(path + ".lock")))
+
+
+def _process_start(pid: int) -> Optional[str]:
+    """The start time of process `pid` (field 22 of /proc/PID/stat), to tell it from a later
+    process given the same pid; None where there is no /proc or no such process."""
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            return f.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+#: The tune() calls of this process running now (tokens in their trials' "xsq.worker").
+_LIVE_CALLS: set = set()
+
+
+def _worker_id(token: str, heartbeat: float) -> Dict[str, Any]:
+    return {"host": socket.gethostname(), "pid": os.getpid(),
+            "start": _process_start(os.getpid()), "call": token, "heartbeat": heartbeat}
+
+
+def _stale(trial: Any, now: float) -> bool:
+    """True when a RUNNING trial's process is gone: it has no "xsq.worker" (a process that died
+    before it wrote one, or an older xsq.tune), it is this process's but of no tune() call still
+    running, its process on this host is gone (or the pid is another process's now), or, on
+    another host, its heartbeat is older than 4 of its intervals (and 10 s)."""
+    w = trial.user_attrs.get("xsq.worker")
+    if not isinstance(w, dict):
+        return True
+    if w.get("host") == socket.gethostname():
+        if w.get("pid") == os.getpid():
+            return w.get("call") not in _LIVE_CALLS
+        start = _process_start(int(w.get("pid", 0)))
+        if start is not None or os.path.isdir("/proc"):
+            return start is None or start != w.get("start")
+    beat = trial.user_attrs.get("xsq.heartbeat", 0.0)
+    return now - float(beat) > max(10.0, 4 * float(w.get("heartbeat", 30.0)))
+
+
+class _Heartbeat:
+    """Writes "xsq.heartbeat" (time.time()) on a running trial every `every` seconds, from a
+    thread, so that workers on other hosts can tell a running trial from one of a dead worker."""
+
+    def __init__(self, trial: Any, every: float) -> None:
+        self._trial, self._every = trial, every
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="xsq.tune heartbeat", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self._every):
+            try:
+                self._trial.set_user_attr("xsq.heartbeat", time.time())
+            except Exception:  # noqa: BLE001 - a missed beat only makes the trial look older
+                pass
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+def _rerun_pending(study: Any, optuna: Any, names: Sequence[str]) -> Optional[Any]:
+    """The oldest failed trial whose configuration has not run again: no later trial has its
+    parameters or names it in "xsq.rerun_of". A trial failed before all its parameters were
+    suggested is left (the seeded sampler gives its configuration again)."""
+    state = optuna.trial.TrialState
+    trials = study.get_trials(deepcopy=False)
+    for t in trials:
+        if t.state != state.FAIL or set(t.params) != set(names):
+            continue
+        later = [u for u in trials if u.number > t.number]
+        if not any(u.params == t.params or u.user_attrs.get("xsq.rerun_of") == t.number
+                   for u in later):
+            return t
+    return None
 
 
 def _import_optuna() -> Any:
@@ -552,7 +743,8 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
          study_name: str = "xsq-tune", sampler_seed: int = 0, n_startup_trials: int = 10,
          prune: bool = True, out_dir: Optional[str] = None,
          progress: Optional[Callable[[str], None]] = None,
-         level: Union[None, float, Mapping[str, float]] = None) -> TuneResult:
+         level: Union[None, float, Mapping[str, float]] = None, worker: bool = False,
+         heartbeat: float = 30.0) -> TuneResult:
     """Runs (or resumes) an Optuna study over `space` and validates its best configurations.
 
     space: configuration key -> (lo, hi) / (lo, hi, "log") / [choices] (parse_space). envs: the
@@ -578,7 +770,17 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
     charged the budget): None for each environment's default_level() (the runner's --level
     default), a number for every environment, or a mapping environment label -> L (the others
     keep their default). An environment left without a level (no exact model) is a TuningError
-    with objective "level"."""
+    with objective "level".
+
+    storage "journal:PATH" is Optuna's JournalStorage(JournalFileStorage(PATH)), one file that
+    processes on many hosts append to (NFS included). worker=True runs trials of the study (made
+    if it does not exist) until it holds n_trials finished or running ones, then returns without
+    validation (out_dir must be None): N workers on one storage file share the study, and a run
+    without worker=True afterwards (it waits for trials still running elsewhere) validates and
+    reports. A running trial's "xsq.heartbeat" attribute is written every `heartbeat` seconds;
+    one whose process is gone (same host: by its pid; another host: no heartbeat for 4 intervals)
+    is marked failed by the next worker or run, and its configuration runs again. README
+    "Tuning", "On a cluster"."""
     optuna = _import_optuna()
     say = progress or (lambda _m: None)
     if objective not in OBJECTIVES:
@@ -648,35 +850,86 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
     if objective == "level":  # only then, so that studies of the other objectives still resume
         settings["levels"] = [s.level for s in specs]
     direction = OBJECTIVES[objective][0]
+    if not (isinstance(heartbeat, (int, float)) and not isinstance(heartbeat, bool)
+            and 0 < heartbeat < 1e6):
+        raise TuningError("heartbeat must be a positive number of seconds, not %r" % (heartbeat,))
+    lock_path = _storage_file(url)
+    if worker:
+        if lock_path is None:
+            raise TuningError("a worker needs a storage file that every worker opens: "
+                              "--storage journal:PATH (many hosts, NFS) or an SQLite file (one "
+                              "host), not %s" % (storage or "memory"))
+        if out_dir is not None:
+            raise TuningError("a worker writes no report: run the command without --worker "
+                              "(and with --out) once the workers are done")
+    # Opening the study, failing the trials of dead processes and asking for a trial hold this
+    # lock, so that workers count the trials the same way and never start more than n_trials.
+    lock: Any = _FileLock(lock_path + ".xsq-ask.lock") if lock_path else _NoLock()
     try:
-        study = optuna.create_study(storage=url, study_name=study_name, direction=direction,
-                                    load_if_exists=True,
-                                    pruner=optuna.pruners.MedianPruner(
-                                        n_startup_trials=5, n_warmup_steps=3)
-                                    if prune else optuna.pruners.NopPruner())
+        with lock:
+            study = optuna.create_study(storage=_open_storage(optuna, url),
+                                        study_name=study_name, direction=direction,
+                                        load_if_exists=True,
+                                        pruner=optuna.pruners.MedianPruner(
+                                            n_startup_trials=5, n_warmup_steps=3)
+                                        if prune else optuna.pruners.NopPruner())
+            stored = study.user_attrs.get("xsq.tune")
+            if stored is None:
+                study.set_user_attr("xsq.tune", settings)
     except Exception as e:  # noqa: BLE001 - Optuna's storage errors: name the storage
         raise TuningError("storage %s: cannot open the study: %s: %s"
                           % (storage, type(e).__name__, e)) from None
-    stored = study.user_attrs.get("xsq.tune")
-    if stored is None:
-        study.set_user_attr("xsq.tune", settings)
-    elif stored != json.loads(json.dumps(settings)):
+    if stored is not None and stored != json.loads(json.dumps(settings)):
         diff = [k for k in settings if json.loads(json.dumps(settings[k])) != stored.get(k)]
         raise TuningError("study '%s' in %s was made with other settings (%s differ): give "
                           "another --study-name or storage" % (study_name, storage,
                                                                ", ".join(diff)))
-    # Trials left RUNNING by a killed process: failed, tried again below.
-    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        study.tell(t.number, state=optuna.trial.TrialState.FAIL)
-        say("trial %d was interrupted: marked failed, its configuration runs again" % t.number)
 
+    state = optuna.trial.TrialState
+    names = [d.key for d in dims]
+    token = os.urandom(8).hex()
+    ran = 0
     start = time.monotonic()
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=threads or os.cpu_count() or 1)
+    _LIVE_CALLS.add(token)
     try:
-        while len(_finished(study, optuna)) < n_trials:
-            done = len(_finished(study, optuna))
-            study.sampler = _seeded_sampler(optuna, sampler_seed, done, n_startup_trials)
-            trial = study.ask()
+        waiting = False
+        while True:
+            trial = None
+            with lock:
+                # Trials left RUNNING by a process that is gone (killed, Ctrl-C inside Optuna's
+                # storage): failed, and their configuration runs again (_rerun_pending).
+                now = time.time()
+                for t in study.get_trials(deepcopy=False, states=(state.RUNNING,)):
+                    if _stale(t, now):
+                        study.tell(t.number, state=state.FAIL)
+                        say("trial %d was interrupted: marked failed, its configuration runs "
+                            "again" % t.number)
+                done = len(_finished(study, optuna))
+                running = len(study.get_trials(deepcopy=False, states=(state.RUNNING,)))
+                if done >= n_trials:
+                    break
+                if done + running < n_trials:
+                    rerun = _rerun_pending(study, optuna, names)
+                    if rerun is not None:
+                        study.enqueue_trial(rerun.params,
+                                            user_attrs={"xsq.rerun_of": rerun.number})
+                    # Seeded from the trials finished or running (one process: finished), so
+                    # that each trial of concurrent workers gets its own seed.
+                    study.sampler = _seeded_sampler(optuna, sampler_seed, done + running,
+                                                    n_startup_trials)
+                    trial = study.ask()
+                    trial.set_user_attr("xsq.worker", _worker_id(token, float(heartbeat)))
+                    trial.set_user_attr("xsq.heartbeat", time.time())
+            if trial is None:  # the other trials of the budget run in other processes
+                if worker:
+                    break
+                if not waiting:
+                    say("waiting for %d trial(s) running in other processes" % running)
+                    waiting = True
+                time.sleep(min(float(heartbeat), 1.0))
+                continue
+            waiting = False
             values = dict(base, **{d.key: d.suggest(trial) for d in dims})
             pruned = [False]
 
@@ -688,10 +941,12 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                     return True
                 return False
 
+            beat = _Heartbeat(trial, float(heartbeat))
             try:
                 runs = evaluate(values, specs, seeds, algorithm, steps, eval_every, eval_episodes,
                                 executor=pool, on_seed=on_seed)
             except BaseException as e:
+                beat.stop()
                 try:
                     study.tell(trial, state=optuna.trial.TrialState.FAIL)
                 except Exception:  # noqa: BLE001 - the storage may refuse after an interrupt
@@ -706,6 +961,8 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                                       "would try this configuration again): change the space or "
                                       "the fixed keys" % (trial.number, values, e)) from None
                 raise
+            beat.stop()
+            ran += 1
             summ = _summary(runs, objective)
             trial.set_user_attr("summary", {k: summ[k] for k in ("runs", "se", "failed")})
             if pruned[0]:
@@ -717,11 +974,12 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                 say("trial %d: %.1f (best %.1f) %s" % (trial.number, summ["mean"],
                                                         study.best_value, trial.params))
         search_wall = time.monotonic() - start
-        if search_wall > 0.5:  # trials ran: add their time to the study's total
-            study.set_user_attr("search_seconds",
-                                study.user_attrs.get("search_seconds", 0.0) + search_wall)
+        if search_wall > 0.5 and ran:  # trials ran: add their time to the study's total
+            with lock:
+                study.set_user_attr("search_seconds",
+                                    study.user_attrs.get("search_seconds", 0.0) + search_wall)
         validation: List[Dict[str, Any]] = []
-        if held:
+        if held and not worker:
             complete = sorted(study.get_trials(deepcopy=False,
                                                states=(optuna.trial.TrialState.COMPLETE,)),
                               key=lambda t: t.value, reverse=direction == "maximize")
@@ -745,13 +1003,15 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                                    "search": search, "heldout": per_env,
                                    "heldout_search_envs": search_envs})
     finally:
+        _LIVE_CALLS.discard(token)
         pool.shutdown()
     imp, method = _importances(study, optuna)
     settings = dict(settings, heldout_seeds=held, heldout_envs=[s.label for s in extra],
                     heldout_budgets=[s.steps or steps for s in extra], compare=list(compare),
                     storage=storage, study_name=study_name, n_trials=n_trials,
                     threads=threads or os.cpu_count() or 1, search_wall_seconds=search_wall,
-                    study_search_seconds=study.user_attrs.get("search_seconds", search_wall))
+                    study_search_seconds=study.user_attrs.get("search_seconds", search_wall),
+                    worker=worker, trials_run=ran)
     result = TuneResult(study, settings, dims, validation, imp, method,
                         time.monotonic() - start)
     if out_dir is not None:
@@ -1042,7 +1302,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--top", type=int, default=3, help="best configurations validated")
     p.add_argument("--threads", type=int, default=None, help="runs at a time (default: cores)")
     p.add_argument("--storage", default=None,
-                   help="Optuna storage: sqlite:///path.db or a path (default: in memory)")
+                   help="Optuna storage: sqlite:///path.db or a path (an SQLite file), or "
+                        "journal:PATH (one file for processes on many hosts; default: in memory)")
+    p.add_argument("--worker", action="store_true",
+                   help="run trials of the study until it holds --trials finished or running "
+                        "ones, then stop: no validation, no report (many workers, one storage)")
+    p.add_argument("--heartbeat", type=float, default=30.0, metavar="SECONDS",
+                   help="a running trial's heartbeat: one with none for 4 of them, of a worker "
+                        "on another host, is taken as dead (default 30)")
     p.add_argument("--study-name", default="xsq-tune")
     p.add_argument("--sampler-seed", type=int, default=0)
     p.add_argument("--startup-trials", type=int, default=10,
@@ -1051,6 +1318,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--out", default=None, help="folder for tuning.md and the figures")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
+    if a.worker and a.out:
+        print("xsq.tune: error: a worker writes no report: give --out to the run without "
+              "--worker that follows the workers", file=sys.stderr)
+        return 2
     try:
         kinds = {name: kind for name, kind, _ in config_keys()}
         if not a.param:
@@ -1079,13 +1350,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                       sampler_seed=a.sampler_seed, n_startup_trials=a.startup_trials,
                       prune=not a.no_prune,
                       progress=None if a.quiet else (lambda m: print(m, file=sys.stderr)),
-                      level=a.level)
+                      level=a.level, worker=a.worker, heartbeat=a.heartbeat)
     except (TuningError, ImportError) as e:
         print("xsq.tune: error: %s" % e, file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return _interrupted(a.storage)
     try:  # a Ctrl-C after the last trial (the report reads the storage) ends the same way
+        if a.worker:
+            running = result.study.get_trials(
+                deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
+            print("worker done: ran %d trial(s); the study holds %d finished and %d running "
+                  "trial(s) of %d" % (result.settings["trials_run"],
+                                      len(_finished(result.study, optuna)), len(running),
+                                      a.trials))
+            return 0
         if a.out:
             for path in write_report(result, a.out, command):
                 print(path)
@@ -1099,6 +1378,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     return 0
 
 
+def _sigterm(_signum: int, _frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def _interrupted(storage: Optional[str]) -> int:
     print("xsq.tune: interrupted; run the same command again to resume%s"
           % ("" if storage else " (with --storage, a study survives this)"), file=sys.stderr)
@@ -1106,4 +1389,7 @@ def _interrupted(storage: Optional[str]) -> int:
 
 
 if __name__ == "__main__":
+    # A SIGTERM (Slurm's scancel, a time limit) ends the command as a Ctrl-C does: the running
+    # trial is marked failed (its configuration runs again), exit 130.
+    signal.signal(signal.SIGTERM, _sigterm)
     sys.exit(main())
