@@ -10,6 +10,7 @@ endif()
 add_test(NAME python.binding
   COMMAND ${XSQ_PYTHON} -m pytest -q -p no:cacheprovider
           --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_tune.py
+          --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_tune_workers.py
           --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_wrappers.py ${CMAKE_CURRENT_SOURCE_DIR})
 # xsq.wrappers (Discretize), with its cross-check against the built-in mountaincar.
 add_test(NAME python.wrappers
@@ -20,13 +21,19 @@ add_test(NAME python.wrappers
 add_test(NAME python.tune
   COMMAND ${XSQ_PYTHON} -m pytest -q -rs -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR}/test_tune.py)
+# xsq.tune on a cluster: the journal storage and --worker (three concurrent worker processes on
+# one study, a worker killed with kill -9 mid-trial and recovered, the locks); skipped as above.
+add_test(NAME python.tune_workers
+  COMMAND ${XSQ_PYTHON} -m pytest -q -rs -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_tune_workers.py)
 set(xsq_python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python" "XSQ_LIBRARY=$<TARGET_FILE:xsq>"
     "XSQ_INCLUDE_DIR=${PROJECT_SOURCE_DIR}/capi/include"
     "XSQ_TEST_FIXTURE_DIR=${CMAKE_BINARY_DIR}/tests/plugins/fixtures")
 list(APPEND xsq_python_env ${XSQ_PYTHON_SANITIZER_ENV})
 set_tests_properties(python.binding python.wrappers PROPERTIES LABELS python
   ENVIRONMENT "${xsq_python_env}")
-set_tests_properties(python.tune PROPERTIES LABELS python ENVIRONMENT "${xsq_python_env}"
+set_tests_properties(python.tune python.tune_workers PROPERTIES LABELS python
+  ENVIRONMENT "${xsq_python_env}"
   SKIP_REGULAR_EXPRESSION "optuna is not installed")
 
 # pip install of bindings/python, offline, into a venv, imported from another folder (skipped,
