@@ -35,7 +35,7 @@ install(FILES ${PROJECT_BINARY_DIR}/docs/keys.md DESTINATION ${CMAKE_INSTALL_DOC
 install(TARGETS xsq-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES plot.py paper-figures.tsv README.md SUMMARY_SCHEMA.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
-install(PROGRAMS slurm_array.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
+install(PROGRAMS slurm_array.sh tune_array.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/xsq/xsq-experiment)
 # Map files (docs/gridworld.md): map B, the built-in map, and map A, the first release's.
 install(FILES ${PROJECT_SOURCE_DIR}/tests/fixtures/maps/map-a.map
               ${PROJECT_SOURCE_DIR}/tests/fixtures/maps/map-b.map

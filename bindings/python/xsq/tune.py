@@ -914,6 +914,7 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                     if rerun is not None:
                         study.enqueue_trial(rerun.params,
                                             user_attrs={"xsq.rerun_of": rerun.number})
+                        say("trial %d failed: its configuration runs again" % rerun.number)
                     # Seeded from the trials finished or running (one process: finished), so
                     # that each trial of concurrent workers gets its own seed.
                     study.sampler = _seeded_sampler(optuna, sampler_seed, done + running,
