@@ -58,4 +58,18 @@ if(XSQ_BASH)
             ${CMAKE_CURRENT_BINARY_DIR}/work/slurm)
   set_tests_properties(runner.slurm PROPERTIES LABELS slurm TIMEOUT 240 SKIP_RETURN_CODE 77
                        PROCESSORS 2)
+  # An xsq.tune study as a job array of workers on one journal and its report job, through the
+  # shipped tune_array.sh, on the same kind of cluster (check_slurm_tune.sh): exactly --trials
+  # trials, each value reproduced alone, the report of a one-process run's form; a worker
+  # cancelled with scancel mid-study, the study completed by the report job. Skipped (exit 77)
+  # without Slurm, MUNGE or Optuna.
+  if(TARGET xsq)
+    add_test(NAME runner.slurm_tune
+      COMMAND ${XSQ_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/check_slurm.sh ${XSQ_RUNNER_TEST_PYTHON}
+              ${PROJECT_SOURCE_DIR}/apps/xsq-experiment/tune_array.sh
+              ${CMAKE_CURRENT_BINARY_DIR}/work/slurm_tune tune)
+    set_tests_properties(runner.slurm_tune PROPERTIES LABELS slurm TIMEOUT 240
+      SKIP_RETURN_CODE 77 PROCESSORS 2
+      ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python;XSQ_LIBRARY=$<TARGET_FILE:xsq>")
+  endif()
 endif()

@@ -2,6 +2,7 @@
 # A sweep of xsq-experiment as a Slurm job array on a real single-node Slurm (ctest label slurm).
 #
 #   check_slurm.sh RUNNER SLURM_ARRAY_SH WORK_DIR
+#   check_slurm.sh PYTHON TUNE_ARRAY_SH WORK_DIR tune
 #
 # Starts munged, slurmctld and slurmd on this machine (everything in a temporary folder, on free
 # non-default ports; process tracking and task plugins that need neither systemd nor cgroups),
@@ -13,6 +14,8 @@
 #      the merge job, that `xsq-experiment status` names shard 2 missing and `merge` refuses the
 #      incomplete set, then submits the same sweep once more: tasks 1 and 3 keep their parts
 #      (--resume), task 2 runs, and the merged outputs are byte-identical to the local run.
+# With "tune", it runs check_slurm_tune.sh (beside this file) on that cluster instead: an xsq.tune
+# study as a job array of workers and its report job, through the shipped tune_array.sh.
 # Every daemon it started, and every process of its jobs, is stopped on exit, also on failure.
 # Exit 77 (ctest: skipped) when the Slurm or MUNGE programs are not installed
 # (apt-get install slurm-wlm munge); any other failure exits 1 with the daemons' logs.
@@ -21,6 +24,7 @@ set -euo pipefail
 RUNNER=$(readlink -f "$1")
 SCRIPT=$(readlink -f "$2")
 WORK=$3
+MODE=${4:-sweep}
 PATH=$PATH:/usr/sbin:/sbin
 
 missing=()
@@ -30,6 +34,10 @@ done
 if ((${#missing[@]} > 0)); then
   echo "SKIP: the Slurm test needs Slurm and MUNGE (apt-get install slurm-wlm munge);" \
     "not found: ${missing[*]}"
+  exit 77
+fi
+if [[ "$MODE" == tune ]] && ! "$RUNNER" -c "import optuna" 2>/dev/null; then
+  echo "SKIP: the Slurm tuning test needs Optuna for $RUNNER (apt-get install python3-optuna)"
   exit 77
 fi
 
@@ -241,6 +249,12 @@ expect_states() { # ID "TASK STATE" lines expected
   [[ "$got" == "$(printf '%s\n' "${@:2}" | sort)" ]] ||
     fail "job $1: states '$(echo $got)', expected '${*:2}'"
 }
+if [[ "$MODE" == tune ]]; then
+  # shellcheck source=check_slurm_tune.sh
+  source "$(dirname "$(readlink -f "$0")")/check_slurm_tune.sh"
+  exit 0
+fi
+
 submit() { # DIR: the sweep with PARTS, RESULTS and LOGS in DIR; sets ARRAY and MERGE
   local out
   out=$(cd "$1" && XSQ_EXPERIMENT=$RUNNER PARTS=$1/parts RESULTS=$1/results LOGS=$1/logs \
