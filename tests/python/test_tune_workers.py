@@ -298,3 +298,60 @@ def test_bad_journal_and_worker_input(tmp_path):
     # A worker on SQLite (processes of one host) works too.
     res = T.tune(SPACE, n_trials=2, worker=True, storage=str(tmp_path / "w.db"), **TINY)
     assert res.settings["trials_run"] == 2
+
+
+def test_a_trial_taken_as_dead_elsewhere_is_dropped_by_its_worker(tmp_path, monkeypatch):
+    # A worker that was silent too long (a stopped process, a heartbeat lost): another process
+    # marked its trial failed. When the worker resumes, Optuna refuses its reports; it drops the
+    # trial (its configuration runs again) and goes on, without a traceback.
+    store = "journal:%s" % (tmp_path / "t.journal")
+    real, calls, said = T.evaluate, [], []
+
+    def evaluate(values, *a, **k):
+        calls.append(values)
+        if len(calls) == 2:
+            other = load(tmp_path / "t.journal")
+            running = [t for t in other.get_trials() if t.state.name == "RUNNING"]
+            other.tell(running[0].number, state=optuna.trial.TrialState.FAIL)
+        return real(values, *a, **k)
+
+    monkeypatch.setattr(T, "evaluate", evaluate)
+    res = T.tune(SPACE, n_trials=4, storage=store, worker=True, progress=said.append, **TINY)
+    assert any("was taken as dead by another process" in m for m in said), said
+    trials = res.study.get_trials()
+    assert [t.state.name for t in trials].count("FAIL") == 1
+    assert sum(t.state.name in ("COMPLETE", "PRUNED") for t in trials) == 4
+    failed = [t for t in trials if t.state.name == "FAIL"][0]
+    assert [t.user_attrs.get("xsq.rerun_of") for t in trials].count(failed.number) == 1
+
+
+def test_the_journal_reads_complete_lines_only(tmp_path):
+    # A record being written (no newline yet) is left for the next read; a record torn by a
+    # writer killed in its middle is closed by the next writer and skipped by every reader.
+    path = tmp_path / "j.journal"
+    storage = T._journal_file(optuna)(str(path), lock_obj=T._FileLock(str(path) + ".lock"))
+    storage.append_logs([{"op_code": 0, "n": 1}, {"op_code": 0, "n": 2}])
+    with open(path, "ab") as f:
+        f.write(b'{"op_code": 0, "n": 3, "na')  # being written, or torn
+    assert [r["n"] for r in storage.read_logs(0)] == [1, 2]
+    assert storage.read_logs(2) == []
+    storage.append_logs([{"op_code": 0, "n": 4}])
+    assert [r["n"] for r in storage.read_logs(2)] == [4]  # the torn line is not a record
+    assert storage.read_logs(3) == []
+    storage.append_logs([{"op_code": 0, "n": 5}])
+    assert [r["n"] for r in storage.read_logs(3)] == [5]
+    fresh = T._journal_file(optuna)(str(path), lock_obj=T._FileLock(str(path) + ".lock"))
+    assert [r["n"] for r in fresh.read_logs(0)] == [1, 2, 4, 5]
+    assert [r["n"] for r in fresh.read_logs(3)] == [5]
+    assert b'"na\n{"op_code": 0, "n": 4}\n' in path.read_bytes()
+    # A study on a journal with a torn record opens and goes on.
+    study = optuna.create_study(storage=T._open_storage(optuna, "journal:%s" % (tmp_path / "s")))
+    study.tell(study.ask(), 1.0)
+    with open(tmp_path / "s", "ab") as f:
+        f.write(b'{"op_code": 4, "worker_id": "x", "trial_id"')
+    study = optuna.load_study(study_name=study.study_name,
+                              storage=T._open_storage(optuna, "journal:%s" % (tmp_path / "s")))
+    study.tell(study.ask(), 2.0)
+    again = optuna.load_study(study_name=study.study_name,
+                              storage=T._open_storage(optuna, "journal:%s" % (tmp_path / "s")))
+    assert [t.value for t in again.get_trials()] == [1.0, 2.0]

@@ -601,8 +601,60 @@ def _open_storage(optuna: Any, url: Optional[str]) -> Any:
     path = _storage_file(url)
     with warnings.catch_warnings():  # JournalStorage is "experimental" in Optuna 3.1
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        return optuna.storages.JournalStorage(optuna.storages.JournalFileStorage(
+        return optuna.storages.JournalStorage(_journal_file(optuna)(
             path, lock_obj=_FileLock(path + ".lock")))
+
+
+def _journal_file(optuna: Any) -> Any:
+    """Optuna 3.1's JournalFileStorage, reading only complete lines. Its own read_logs iterates
+    over the file while other processes append to it: a record being written is read as a torn
+    line and its rest as the next one, and that torn line, followed by a line, is raised as a
+    JSONDecodeError (seen with three workers). Here a last line without its newline is left for
+    the next read; appending starts a new line when the file does not end with one (a writer
+    killed in the middle of its record), and a complete line that is not JSON (that torn record)
+    is skipped, and not numbered, by every reader alike: a write that never happened."""
+
+    class JournalFile(optuna.storages.JournalFileStorage):  # type: ignore[misc]
+        def read_logs(self, log_number_from: int) -> List[Dict[str, Any]]:
+            number = log_number_from if log_number_from in self._log_number_offset else 0
+            offset = self._log_number_offset[number]
+            with open(self._file_path, "rb") as f:
+                f.seek(offset)
+                data = f.read()
+            logs: List[Dict[str, Any]] = []
+            pos = 0
+            while True:
+                end = data.find(b"\n", pos)
+                if end < 0:  # a record still being written: read it next time
+                    return logs
+                line = data[pos:end + 1]
+                offset += len(line)
+                pos = end + 1
+                try:
+                    log = json.loads(line)
+                except ValueError:  # a torn record: not a record, not numbered
+                    continue
+                number += 1
+                self._log_number_offset[number] = offset
+                if number > log_number_from:
+                    logs.append(log)
+
+        def append_logs(self, logs: List[Dict[str, Any]]) -> None:
+            text = "".join(json.dumps(log) + "\n" for log in logs).encode("utf-8")
+            self._lock.acquire()
+            try:
+                with open(self._file_path, "a+b") as f:
+                    if f.seek(0, os.SEEK_END) > 0:
+                        f.seek(-1, os.SEEK_END)
+                        if f.read(1) != b"\n":
+                            text = b"\n" + text
+                    f.write(text)
+                    f.flush()
+                    os.fsync(f.fileno())
+            finally:
+                self._lock.release()
+
+    return JournalFile
 
 
 def _process_start(pid: int) -> Optional[str]:
@@ -662,6 +714,17 @@ class _Heartbeat:
     def stop(self) -> None:
         self._stop.set()
         self._thread.join()
+
+
+_DROPPED = ("trial %d was taken as dead by another process (no heartbeat in time) and marked "
+            "failed there: its result is dropped, its configuration runs again")
+
+
+def _taken(study: Any, number: int) -> bool:
+    """True when trial `number`, which this process runs, is no longer RUNNING in the storage:
+    another process took it as dead (_stale) and marked it failed."""
+    return any(t.number == number and t.state.name != "RUNNING"
+               for t in study.get_trials(deepcopy=False))
 
 
 def _rerun_pending(study: Any, optuna: Any, names: Sequence[str]) -> Optional[Any]:
@@ -948,6 +1011,9 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                                 executor=pool, on_seed=on_seed)
             except BaseException as e:
                 beat.stop()
+                if isinstance(e, RuntimeError) and _taken(study, trial.number):
+                    say(_DROPPED % trial.number)
+                    continue
                 try:
                     study.tell(trial, state=optuna.trial.TrialState.FAIL)
                 except Exception:  # noqa: BLE001 - the storage may refuse after an interrupt
@@ -965,13 +1031,21 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
             beat.stop()
             ran += 1
             summ = _summary(runs, objective)
-            trial.set_user_attr("summary", {k: summ[k] for k in ("runs", "se", "failed")})
+            try:
+                trial.set_user_attr("summary", {k: summ[k] for k in ("runs", "se", "failed")})
+                if pruned[0]:
+                    study.tell(trial, state=state.PRUNED)
+                else:
+                    study.tell(trial, summ["mean"])
+            except (RuntimeError, ValueError):
+                if not _taken(study, trial.number):
+                    raise
+                say(_DROPPED % trial.number)
+                continue
             if pruned[0]:
-                study.tell(trial, state=optuna.trial.TrialState.PRUNED)
                 say("trial %d pruned after %d seeds: %.1f" % (trial.number, len(runs) //
                                                              len(specs), summ["mean"]))
             else:
-                study.tell(trial, summ["mean"])
                 say("trial %d: %.1f (best %.1f) %s" % (trial.number, summ["mean"],
                                                         study.best_value, trial.params))
         search_wall = time.monotonic() - start
