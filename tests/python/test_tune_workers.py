@@ -122,6 +122,10 @@ def test_three_concurrent_workers_share_one_study(tmp_path):
     assert sorted(t.number for t in trials) == list(range(n))
     assert all(t.state.name in ("COMPLETE", "PRUNED") for t in trials)
     assert len({tuple(sorted(t.params.items())) for t in trials}) == n  # n configurations
+    # Each sampler seeded from the trials finished or running when it was asked for: with no
+    # failure, that is the trial's number (counted from one snapshot of the study, under the
+    # ask lock: two reads once let a trial finishing in between be counted in neither).
+    assert [t.user_attrs["xsq.worker"]["sampler_count"] for t in trials] == list(range(n))
     check_values_are_pure(study)
     # The run without --worker validates and reports: it runs no trial, and its report has the
     # form of a one-process run's.

@@ -968,8 +968,11 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                         study.tell(t.number, state=state.FAIL)
                         say("trial %d was interrupted: marked failed, its configuration runs "
                             "again" % t.number)
-                done = len(_finished(study, optuna))
-                running = len(study.get_trials(deepcopy=False, states=(state.RUNNING,)))
+                # One snapshot for both counts: a trial that finishes between two reads (its
+                # tell does not wait for this lock) would be in neither.
+                snapshot = [t.state for t in study.get_trials(deepcopy=False)]
+                done = snapshot.count(state.COMPLETE) + snapshot.count(state.PRUNED)
+                running = snapshot.count(state.RUNNING)
                 if done >= n_trials:
                     break
                 if done + running < n_trials:
@@ -983,7 +986,8 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                     study.sampler = _seeded_sampler(optuna, sampler_seed, done + running,
                                                     n_startup_trials)
                     trial = study.ask()
-                    trial.set_user_attr("xsq.worker", _worker_id(token, float(heartbeat)))
+                    trial.set_user_attr("xsq.worker", dict(_worker_id(token, float(heartbeat)),
+                                                           sampler_count=done + running))
                     trial.set_user_attr("xsq.heartbeat", time.time())
             if trial is None:  # the other trials of the budget run in other processes
                 if worker:
