@@ -359,3 +359,51 @@ def test_the_journal_reads_complete_lines_only(tmp_path):
     again = optuna.load_study(study_name=study.study_name,
                               storage=T._open_storage(optuna, "journal:%s" % (tmp_path / "s")))
     assert [t.value for t in again.get_trials()] == [1.0, 2.0]
+
+
+def test_the_report_run_waits_for_trials_running_in_live_workers(tmp_path):
+    # A worker is inside a trial (it waits there for a file); the run without --worker runs the
+    # rest of the budget, then waits for that trial instead of failing it, and validates once
+    # the worker has finished it.
+    store = tmp_path / "w.journal"
+    started, go = tmp_path / "started", tmp_path / "go"
+    child = (
+        "import os, sys, time\n"
+        "import xsq.tune as T\n"
+        "real, calls = T.evaluate, []\n"
+        "def evaluate(*a, **k):\n"
+        "    calls.append(1)\n"
+        "    if len(calls) == 1:\n"
+        "        open(sys.argv[1], 'w').close()\n"
+        "        while not os.path.exists(sys.argv[2]):\n"
+        "            time.sleep(0.05)\n"
+        "    return real(*a, **k)\n"
+        "T.evaluate = evaluate\n"
+        "sys.exit(T.main(sys.argv[3:]))\n")
+    worker = subprocess.Popen([sys.executable, "-c", child, str(started), str(go)] + ARGS +
+                              ["--trials", "3", "--storage", "journal:%s" % store, "--worker"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    said = []
+
+    def progress(message):
+        said.append(message)
+        if message.startswith("waiting for"):
+            go.write_text("")  # the report run waits: let the worker finish its trial
+
+    try:
+        deadline = time.monotonic() + 60
+        while not started.exists() and worker.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert started.exists(), worker.communicate()
+        res = T.tune(SPACE, n_trials=3, storage="journal:%s" % store, progress=progress,
+                     **dict(TINY, heldout_seeds=range(100, 102), top=1, compare=()))
+        _, err = worker.communicate(timeout=60)
+    finally:
+        if worker.poll() is None:
+            worker.kill()
+            worker.communicate()
+    assert worker.returncode == 0, err
+    assert "waiting for 1 trial(s) running in other processes" in said, said
+    trials = res.study.get_trials()
+    assert [t.state.name in ("COMPLETE", "PRUNED") for t in trials] == [True] * 3
+    assert res.settings["trials_run"] == 2 and len(res.validation) == 2
