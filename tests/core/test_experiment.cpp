@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "test_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/error.hpp"
@@ -47,15 +48,7 @@ const PaperFigures& figures() {
   return f;
 }
 
-template <typename F>
-ErrorCode code_of(F f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  return ErrorCode::Ok;
-}
+using xsq::test::code_of;
 
 }  // namespace
 

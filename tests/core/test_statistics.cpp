@@ -8,6 +8,7 @@
 #include <optional>
 #include <vector>
 
+#include "test_util.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/experiment/statistics.hpp"
 
@@ -15,15 +16,7 @@ using namespace xsq;
 
 namespace {
 
-template <typename F>
-ErrorCode code_of(F f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  return ErrorCode::Ok;
-}
+using xsq::test::code_of;
 
 }  // namespace
 

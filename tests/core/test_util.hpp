@@ -29,6 +29,17 @@ std::string error_of(Fn fn, ErrorCode code) {
   return "";
 }
 
+// The code of the xsq::Error `f` throws, ErrorCode::Ok when it throws none.
+template <typename F>
+ErrorCode code_of(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.code();
+  }
+  return ErrorCode::Ok;
+}
+
 // A constant epsilon schedule at `e`.
 inline EpsilonSchedule constant_epsilon(double e) {
   EpsilonSchedule s;

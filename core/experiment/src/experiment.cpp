@@ -367,10 +367,14 @@ StableMaximum first_stable_maximum(const std::vector<double>& returns, int64_t e
   return m;
 }
 
-StableMaximum first_stable_maximum(const std::vector<EvalPoint>& curve, size_t window) {
+std::vector<double> curve_returns(const std::vector<EvalPoint>& curve) {
   std::vector<double> r(curve.size());
   for (size_t k = 0; k < curve.size(); ++k) r[k] = curve[k].mean_return;
-  StableMaximum m = first_stable_maximum(r, 0, window);
+  return r;
+}
+
+StableMaximum first_stable_maximum(const std::vector<EvalPoint>& curve, size_t window) {
+  StableMaximum m = first_stable_maximum(curve_returns(curve), 0, window);
   m.step = curve[m.index].step;
   return m;
 }

@@ -9,6 +9,7 @@
 
 #include "xsq/core/error.hpp"
 #include "xsq/core/rng.hpp"
+#include "xsq/experiment/experiment.hpp"
 
 namespace xsq {
 
@@ -91,9 +92,7 @@ LevelReach steps_to_level(const std::vector<double>& returns, int64_t eval_every
 }
 
 LevelReach steps_to_level(const std::vector<EvalPoint>& curve, double level) {
-  std::vector<double> r(curve.size());
-  for (size_t k = 0; k < curve.size(); ++k) r[k] = curve[k].mean_return;
-  LevelReach out = steps_to_level(r, 0, level);
+  LevelReach out = steps_to_level(curve_returns(curve), 0, level);
   out.step = curve[out.index].step;
   return out;
 }

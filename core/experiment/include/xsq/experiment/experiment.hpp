@@ -197,6 +197,8 @@ StableMaximum first_stable_maximum(const std::vector<double>& returns, int64_t e
                                    size_t window = 0);
 // The same on a training curve; the step is curve[index].step.
 StableMaximum first_stable_maximum(const std::vector<EvalPoint>& curve, size_t window = 0);
+// The mean returns of `curve`, point by point.
+std::vector<double> curve_returns(const std::vector<EvalPoint>& curve);
 
 // `m` (the first stable maximum of `curve`) with the step `policy` gives a failed run: unchanged
 // unless m.reward <= min_return and the policy is Budget, then the last point's index and step.
