@@ -123,7 +123,12 @@ static XSQP_UNUSED int xsqp_number(const char* what, const char* text, double* o
   }
   v = strtod(text, &end);
   if (end == text || *end != '\0') {
-    xsqp_fail("%s: '%s' is not a number", what, text);
+    /* "sigma_s=0.1,sigma_a=1" (the separator of environment parameters) for a top-level
+     * parameter: name the right separator (a mixed component's options have their own, ':') */
+    if (*end == ',' && strchr(end, '=') != NULL && strncmp(what, "parameter '", 11) == 0)
+      xsqp_fail("%s: '%s' is not a number (parameters are separated by ';', not ',')", what, text);
+    else
+      xsqp_fail("%s: '%s' is not a number", what, text);
     return -1;
   }
   if (!isfinite(v)) {

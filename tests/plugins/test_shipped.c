@@ -336,6 +336,9 @@ static void test_parameter_errors(void** state) {
       {"gaussian", "sigma_a=-1", "parameter 'sigma_a' must be > 0, got -1"},
       {"gaussian", "sigma_s=abc", "parameter 'sigma_s': 'abc' is not a number"},
       {"gaussian", "sigma_s=0.5x", "parameter 'sigma_s': '0.5x' is not a number"},
+      {"gaussian", "sigma_s=0.1,sigma_a=1.0",
+       "parameter 'sigma_s': '0.1,sigma_a=1.0' is not a number (parameters are separated by "
+       "';', not ',')"},
       {"gaussian", "sigma_a=inf", "parameter 'sigma_a': 'inf' is not finite"},
       {"gaussian", "sigma_s=", "parameter 'sigma_s' has no value"},
       {"gaussian", "sigma=1", "unknown parameter 'sigma' (known: sigma_s, sigma_a)"},
