@@ -610,3 +610,33 @@ def test_seed_keys_take_the_whole_uint64_range():
     b = xsq.Agent("q", env)
     b.seed(2**64 - 1)
     assert [a.act(0) for _ in range(100)] == [b.act(0) for _ in range(100)]
+
+
+class _Space:
+    def __init__(self, n):
+        self.n = n
+
+
+def test_learn_refuses_an_environment_of_another_size_up_front():
+    # A taxi agent on a 16-state, 4-action environment: refused before any step, naming both
+    # shapes (it used to fail inside the loop, or in Gymnasium with KeyError 4).
+    agent = xsq.Agent("q", xsq.Env.create("taxi"))
+    other = Corridor()
+    other.observation_space, other.action_space = _Space(16), _Space(4)
+    with pytest.raises(ValueError, match="env has 16 states and 4 actions, the agent 500 "
+                                         "states and 6 actions"):
+        agent.learn(other, 100)
+    assert agent.steps == 0
+    with pytest.raises(ValueError, match="env has 48 states and 4 actions"):
+        agent.learn(xsq.Env.create("cliffwalking"), 100)
+    small = corridor_agent()  # 6 states, 2 actions
+    ev = Corridor()
+    ev.observation_space, ev.action_space = _Space(7), _Space(2)
+    with pytest.raises(ValueError, match="eval_env has 7 states and 2 actions"):
+        small.learn(Corridor(), 100, eval_env=ev, eval_every=50)
+    # An environment that states its size, rightly, is accepted; one that states nothing is
+    # checked observation by observation as before.
+    ok = Corridor()
+    ok.observation_space, ok.action_space = _Space(6), _Space(2)
+    assert small.learn(ok, 100).shape == (0, 2)
+    assert small.learn(Corridor(), 100).shape == (0, 2)

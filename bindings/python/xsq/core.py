@@ -744,6 +744,21 @@ _q_value = lib.xsq_agent_get_q_value
 PROGRESS_EVERY = 1024
 
 
+def _env_shape(env: Any) -> Optional[Tuple[int, int]]:
+    """(states, actions) of an environment that states them: num_states and num_actions (an
+    xsq.Env, xsq.wrappers.Discretize), else Gymnasium's Discrete spaces (observation_space.n,
+    action_space.n); None when it states neither (its observations are checked step by step)."""
+    for states, actions in ((getattr(env, "num_states", None), getattr(env, "num_actions", None)),
+                            (getattr(getattr(env, "observation_space", None), "n", None),
+                             getattr(getattr(env, "action_space", None), "n", None))):
+        try:
+            if states is not None and actions is not None:
+                return int(states), int(actions)
+        except (TypeError, ValueError):
+            pass
+    return None
+
+
 def _curve(points: List[Tuple[int, float]]) -> np.ndarray:
     return np.array(points, dtype=np.float64).reshape(len(points), 2)
 
@@ -1131,6 +1146,12 @@ class Agent(_Handle):
             eval_env = env
         if eval_env is None:
             eval_every = 0
+        for e, what in ((env, "env"), (eval_env, "eval_env")):
+            shape = _env_shape(e) if e is not None else None
+            if shape is not None and shape != (self.num_states, self.num_actions):
+                raise ValueError("learn: %s has %d states and %d actions, the agent %d states "
+                                 "and %d actions" % ((what,) + shape
+                                                     + (self.num_states, self.num_actions)))
         if eval_every > 0 and eval_episodes < 1:
             raise ValueError("eval_episodes must be >= 1, not %d" % eval_episodes)
         self.seed(seed)
