@@ -1146,6 +1146,8 @@ class Agent(_Handle):
             eval_env = env
         if eval_env is None:
             eval_every = 0
+        if self._hv is None:  # a closed agent says so before anything else
+            raise self._closed_error()
         for e, what in ((env, "env"), (eval_env, "eval_env")):
             shape = _env_shape(e) if e is not None else None
             if shape is not None and shape != (self.num_states, self.num_actions):
