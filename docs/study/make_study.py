@@ -207,6 +207,33 @@ def parse(argv):
     return sets
 
 
+def verdict_rows(titles, set_names, panels, which):
+    """The rows of a verdict table: per environment, base and threshold, the verdict of each seed
+    set on statistic `which` of the comparison (0: steps to level L, 1: steps to the first stable
+    maximum) with its median paired difference, and whether every set agrees."""
+    rows = ["| environment | base | threshold | " + " | ".join(set_names) + " | holds |",
+            "|---|---|---|" + "---|" * len(set_names) + "---|"]
+    for title in titles:
+        for _, name in BASES:
+            for vlabel, cfg in VARIANTS[1:]:
+                words = []
+                for sn in set_names:
+                    p = panels[title].get(sn)
+                    if p is None:
+                        words.append(None)
+                        continue
+                    cmp = p["cmp"][(name, vlabel)]
+                    words.append((verdict(cmp[which], cmp[2]), cmp[which].median))
+                present = [w for w in words if w is not None]
+                agree = present and all(w[0] == present[0][0] for w in present)
+                rows.append("| %s | %s | %s | %s | %s |" % (
+                    title, name, vlabel.split(", ")[1], " | ".join(
+                        "-" if w is None else "%s (%s)" % (SHORT[w[0]], format(round(w[1]), "+,"))
+                        for w in words),
+                    SHORT[present[0][0]] if agree else "mixed"))
+    return rows
+
+
 def main(argv):
     if len(argv) < 3:
         print(__doc__, file=sys.stderr)
@@ -280,48 +307,10 @@ def main(argv):
               "the plateau check on the first stable maximum reward). In brackets: the median "
               "paired difference of steps to L. *holds* is the verdict when every seed set "
               "gives it, else *mixed*.", "",
-              "| environment | base | threshold | " + " | ".join(set_names) + " | holds |",
-              "|---|---|---|" + "---|" * len(set_names) + "---|"]
-    for title in titles:
-        for _, name in BASES:
-            for vlabel, cfg in VARIANTS[1:]:
-                words = []
-                for sn in set_names:
-                    p = panels[title].get(sn)
-                    if p is None:
-                        words.append(None)
-                        continue
-                    lv, _, rw = p["cmp"][(name, vlabel)]
-                    words.append((verdict(lv, rw), lv.median))
-                present = [w for w in words if w is not None]
-                agree = present and all(w[0] == present[0][0] for w in present)
-                lines.append("| %s | %s | %s | %s | %s |" % (
-                    title, name, vlabel.split(", ")[1], " | ".join(
-                        "-" if w is None else "%s (%s)" % (SHORT[w[0]], format(round(w[1]), "+,"))
-                        for w in words),
-                    SHORT[present[0][0]] if agree else "mixed"))
+              ] + verdict_rows(titles, set_names, panels, 0)
     lines.append("")
-    lines += ["The same for steps to the first stable maximum (budget reading):", "",
-              "| environment | base | threshold | " + " | ".join(set_names) + " | holds |",
-              "|---|---|---|" + "---|" * len(set_names) + "---|"]
-    for title in titles:
-        for _, name in BASES:
-            for vlabel, cfg in VARIANTS[1:]:
-                words = []
-                for sn in set_names:
-                    p = panels[title].get(sn)
-                    if p is None:
-                        words.append(None)
-                        continue
-                    _, st, rw = p["cmp"][(name, vlabel)]
-                    words.append((verdict(st, rw), st.median))
-                present = [w for w in words if w is not None]
-                agree = present and all(w[0] == present[0][0] for w in present)
-                lines.append("| %s | %s | %s | %s | %s |" % (
-                    title, name, vlabel.split(", ")[1], " | ".join(
-                        "-" if w is None else "%s (%s)" % (SHORT[w[0]], format(round(w[1]), "+,"))
-                        for w in words),
-                    SHORT[present[0][0]] if agree else "mixed"))
+    lines += ["The same for steps to the first stable maximum (budget reading):", ""
+              ] + verdict_rows(titles, set_names, panels, 1)
     lines.append("")
     for title in titles:
         opt, level, last_step, steps = info[title]
