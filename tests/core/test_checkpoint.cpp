@@ -542,17 +542,7 @@ TEST(Checkpoint, PropertySavedTablesLoadBackBitExactly) {
   const auto value = [&](bool bad) {
     static const double special[] = {1.7e308,  -1.7e308,  DBL_MAX, -DBL_MAX, DBL_MIN, -DBL_MIN,
                                      4.9e-324, -4.9e-324, 1e-310,  0.0,      -0.0,    0.25};
-    if (bad) {
-      const double non_finite[] = {HUGE_VAL, -HUGE_VAL, std::nan("")};
-      return non_finite[gen() % 3];
-    }
-    if (gen() % 2 == 0) return special[gen() % (sizeof special / sizeof special[0])];
-    for (;;) {
-      const uint64_t bits = gen();
-      double v = 0;
-      std::memcpy(&v, &bits, sizeof v);
-      if (std::isfinite(v)) return v;
-    }
+    return xsq::test::property_double(gen, bad, special);
   };
   const auto same_bits = [](const QTable& a, const QTable& b) {
     return a.size() == b.size() &&

@@ -746,19 +746,7 @@ double property_value(std::mt19937_64& gen, bool bad) {
                                    0.1,
                                    -200.0,
                                    94.0};
-  if (bad) {
-    const double non_finite[] = {std::numeric_limits<double>::infinity(),
-                                 -std::numeric_limits<double>::infinity(),
-                                 std::numeric_limits<double>::quiet_NaN()};
-    return non_finite[gen() % 3];
-  }
-  if (gen() % 2 == 0) return special[gen() % (sizeof special / sizeof special[0])];
-  for (;;) {
-    const uint64_t bits = gen();
-    double v = 0;
-    std::memcpy(&v, &bits, sizeof v);
-    if (std::isfinite(v)) return v;
-  }
+  return xsq::test::property_double(gen, bad, special);
 }
 
 bool same_bits(double a, double b) {

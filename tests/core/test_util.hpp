@@ -3,6 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <random>
 #include <string>
 
 #include "xsq/core/agent.hpp"
@@ -38,6 +44,26 @@ ErrorCode code_of(F f) {
     return e.code();
   }
   return ErrorCode::Ok;
+}
+
+// A double for the writer/reader property tests: with `bad`, one of inf, -inf and NaN; else half
+// the time one of `special` (the extreme but finite values a test cares about), else a random
+// finite bit pattern.
+template <size_t N>
+double property_double(std::mt19937_64& gen, bool bad, const double (&special)[N]) {
+  if (bad) {
+    const double non_finite[] = {std::numeric_limits<double>::infinity(),
+                                 -std::numeric_limits<double>::infinity(),
+                                 std::numeric_limits<double>::quiet_NaN()};
+    return non_finite[gen() % 3];
+  }
+  if (gen() % 2 == 0) return special[gen() % N];
+  for (;;) {
+    const uint64_t bits = gen();
+    double v = 0;
+    std::memcpy(&v, &bits, sizeof v);
+    if (std::isfinite(v)) return v;
+  }
 }
 
 // A constant epsilon schedule at `e`.
