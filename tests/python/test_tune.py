@@ -27,20 +27,9 @@ SPACE = {"xsq.delta": (0.6, 0.95), "xsq.threshold": ["linear", "visits"],
 
 
 @pytest.fixture
-def tmp_path(tmp_path):
-    """A folder in memory (/dev/shm) where there is one: Optuna commits to SQLite after every
-    report, and a disk's syncs would make these tests several times slower."""
-    import shutil
-    import tempfile
-
-    if not os.access("/dev/shm", os.W_OK):
-        yield tmp_path
-        return
-    folder = tempfile.mkdtemp(prefix="xsq-tune-test-", dir="/dev/shm")
-    try:
-        yield type(tmp_path)(folder)
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
+def tmp_path(memory_tmp_path):
+    """This module's scratch folders are in memory where possible (conftest.py)."""
+    return memory_tmp_path
 
 
 def curve(values, every=500):

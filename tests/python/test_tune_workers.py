@@ -29,19 +29,9 @@ ARGS = ["--param", "xsq.delta=0.6:0.95", "--param", "xsq.threshold=linear,visits
 
 
 @pytest.fixture
-def tmp_path(tmp_path):
-    """A folder in memory (/dev/shm) where there is one: each journal write is fsync'ed."""
-    import shutil
-    import tempfile
-
-    if not os.access("/dev/shm", os.W_OK):
-        yield tmp_path
-        return
-    folder = tempfile.mkdtemp(prefix="xsq-tune-workers-", dir="/dev/shm")
-    try:
-        yield type(tmp_path)(folder)
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
+def tmp_path(memory_tmp_path):
+    """This module's scratch folders are in memory where possible (conftest.py)."""
+    return memory_tmp_path
 
 
 def finished(study):
