@@ -56,6 +56,27 @@ std::pair<int32_t, int32_t> layout_size(const xsq::Environment& g) {
           rows.empty() ? 0 : static_cast<int32_t>(rows[0].size())};
 }
 
+// The exact model of `env`, or XSQ_ERR_INVALID_ARGUMENT saying it has none.
+const xsq::FiniteModel& model_of(const xsq_env* env) {
+  const xsq::FiniteModel* m = env->env->model();
+  if (m == nullptr)
+    fail(ErrorCode::InvalidArgument,
+         "env has no exact model (it was made from callbacks, or is a classic-control task)");
+  return *m;
+}
+
+// For n entries to copy into caller-allocated arrays of `len` entries: sets *out_len (if not
+// NULL) to n and returns whether to write them (`any`: some array is given), failing when an
+// array is given and len < n.
+bool rows_to_write(size_t n, size_t len, size_t* out_len, bool any) {
+  if (out_len != nullptr) *out_len = n;
+  if (!any) return false;
+  if (len < n)
+    fail(ErrorCode::BufferTooSmall,
+         "len is " + std::to_string(len) + " but " + std::to_string(n) + " entries are needed");
+  return true;
+}
+
 }  // namespace
 
 extern "C" {
@@ -335,7 +356,8 @@ XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buf
       fail(ErrorCode::InvalidArgument,
            "env has no exact model (it is neither a grid world nor a registered environment "
            "with one: it was made from callbacks)");
-    if (!(gamma >= 0.0 && gamma < 1.0)) fail(ErrorCode::OutOfRange, "gamma must be in [0, 1)");
+    if (!(gamma >= 0.0 && gamma <= 1.0))
+      fail(ErrorCode::OutOfRange, "gamma must be in [0, 1] (1: only for a proper problem)");
     const size_t need = static_cast<size_t>(g.num_states()) * static_cast<size_t>(g.num_actions());
     if (q_buffer != nullptr && q_len < need)
       fail(ErrorCode::BufferTooSmall,
@@ -344,6 +366,80 @@ XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buf
     const xsq::Solution sol = xsq::solve(g, gamma);
     if (q_buffer != nullptr) std::memcpy(q_buffer, sol.q.data(), need * sizeof(double));
     if (out_optimal_return != nullptr) *out_optimal_return = sol.optimal_return;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_has_model(const xsq_env* env, int32_t* out) {
+  XSQ_TRY("xsq_env_has_model") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = env->env->model() != nullptr ? 1 : 0;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_is_terminal(const xsq_env* env, int32_t state, int32_t* out) {
+  XSQ_TRY("xsq_env_is_terminal") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out);
+    const xsq::FiniteModel& m = model_of(env);
+    xsq::check_id(state, env->env->num_states(), "state");
+    *out = m.is_terminal(state) ? 1 : 0;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_start_distribution(const xsq_env* env, int32_t* states,
+                                              double* probabilities, size_t len, size_t* out_len) {
+  XSQ_TRY("xsq_env_start_distribution") {
+    XSQ_CHECK_NOT_NULL(env);
+    const std::vector<xsq::StartState> starts = model_of(env).start_distribution();
+    if (rows_to_write(starts.size(), len, out_len, states != nullptr || probabilities != nullptr))
+      for (size_t i = 0; i < starts.size(); ++i) {
+        if (states != nullptr) states[i] = starts[i].state;
+        if (probabilities != nullptr) probabilities[i] = starts[i].probability;
+      }
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_outcomes(const xsq_env* env, int32_t state, int32_t action,
+                                    int32_t* next_states, double* probabilities, double* rewards,
+                                    int32_t* terminated, size_t len, size_t* out_len) {
+  XSQ_TRY("xsq_env_outcomes") {
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::FiniteModel& m = model_of(env);
+    xsq::check_id(state, env->env->num_states(), "state");
+    xsq::check_id(action, env->env->num_actions(), "action");
+    std::vector<xsq::Outcome> out;
+    m.outcomes(state, action, out);
+    const bool any = next_states != nullptr || probabilities != nullptr || rewards != nullptr ||
+                     terminated != nullptr;
+    if (rows_to_write(out.size(), len, out_len, any))
+      for (size_t i = 0; i < out.size(); ++i) {
+        if (next_states != nullptr) next_states[i] = out[i].next_state;
+        if (probabilities != nullptr) probabilities[i] = out[i].probability;
+        if (rewards != nullptr) rewards[i] = out[i].reward;
+        if (terminated != nullptr) terminated[i] = out[i].terminated ? 1 : 0;
+      }
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_finite_horizon_value(const xsq_env* env, int32_t horizon, double* out) {
+  XSQ_TRY("xsq_env_finite_horizon_value") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(out);
+    model_of(env);
+    if (horizon < 0)
+      fail(ErrorCode::OutOfRange, "horizon must be >= 0, got " + std::to_string(horizon));
+    *out = xsq::finite_horizon_value(*env->env, horizon);
     return ok();
   }
   XSQ_CATCH

@@ -131,6 +131,100 @@ Table tabulate(const Environment& env, const FiniteModel& model) {
   return t;
 }
 
+// gamma = 1 needs a problem whose undiscounted values are finite; refused otherwise, naming a
+// state and action that show why (docs/environments-toytext.md, "Undiscounted optima"):
+// - no policy may collect a positive reward forever: in the largest set C of non-terminal states
+//   where some policy can stay for ever (every state of C has an action all of whose outcomes
+//   continue the episode inside C), such a "staying" action must pay no positive reward;
+// - from a state where no policy can ever end the episode, every reward must be 0 (else its value
+//   is -infinity, or the first rule fails).
+// A problem that passes has finite optimal values, and value iteration from 0 converges to them.
+void check_proper(const Table& t, const std::vector<uint8_t>& terminal, int32_t ns) {
+  const size_t n = static_cast<size_t>(ns), na = static_cast<size_t>(t.na);
+  // Predecessors (s, a) of every next state, and whether (s, a) stays in C (at first: never
+  // terminates and only reaches non-terminal states).
+  std::vector<size_t> pred_first(n + 1, 0);
+  for (size_t k = 0; k < t.next.size(); ++k) ++pred_first[static_cast<size_t>(t.next[k]) + 1];
+  for (size_t i = 0; i < n; ++i) pred_first[i + 1] += pred_first[i];
+  std::vector<size_t> pred(t.next.size()), fill(pred_first.begin(), pred_first.end() - 1);
+  std::vector<uint8_t> staying(n * na, 0), in_c(n, 0);
+  std::vector<int32_t> count(n, 0);
+  for (size_t s = 0; s < n; ++s) {
+    for (size_t a = 0; a < na; ++a) {
+      const size_t sa = s * na + a;
+      bool stays = terminal[s] == 0;
+      for (size_t k = t.first[sa]; k < t.first[sa + 1]; ++k) {
+        pred[fill[static_cast<size_t>(t.next[k])]++] = sa;
+        if (t.terminated[k] || terminal[static_cast<size_t>(t.next[k])]) stays = false;
+      }
+      staying[sa] = stays ? 1 : 0;
+      count[s] += stays ? 1 : 0;
+    }
+    in_c[s] = count[s] > 0 ? 1 : 0;
+  }
+  std::vector<int32_t> work;
+  for (size_t s = 0; s < n; ++s)
+    if (!in_c[s]) work.push_back(static_cast<int32_t>(s));
+  while (!work.empty()) {  // a state left C: its predecessors' actions no longer stay in C
+    const auto u = static_cast<size_t>(work.back());
+    work.pop_back();
+    for (size_t i = pred_first[u]; i < pred_first[u + 1]; ++i) {
+      const size_t sa = pred[i];
+      if (!staying[sa]) continue;
+      staying[sa] = 0;
+      const size_t s = sa / na;
+      if (--count[s] == 0 && in_c[s]) {
+        in_c[s] = 0;
+        work.push_back(static_cast<int32_t>(s));
+      }
+    }
+  }
+  for (size_t sa = 0; sa < n * na; ++sa) {
+    if (!staying[sa]) continue;
+    for (size_t k = t.first[sa]; k < t.first[sa + 1]; ++k) {
+      if (t.reward[k] > 0.0) {
+        std::ostringstream os;
+        os << "solve: gamma = 1 needs a proper problem, but state " << sa / na << ", action "
+           << sa % na << " pays reward " << t.reward[k]
+           << " and a policy can repeat it for ever without ending the episode (the undiscounted "
+              "return is unbounded): use gamma < 1";
+        fail(ErrorCode::InvalidArgument, os.str());
+      }
+    }
+  }
+  // States from which some policy can end the episode: backwards from the terminating outcomes.
+  std::vector<uint8_t> ends(n, 0);
+  for (size_t s = 0; s < n; ++s) {
+    if (terminal[s]) continue;
+    for (size_t k = t.first[s * na]; k < t.first[(s + 1) * na] && !ends[s]; ++k)
+      if (t.terminated[k] || terminal[static_cast<size_t>(t.next[k])]) ends[s] = 1;
+    if (ends[s]) work.push_back(static_cast<int32_t>(s));
+  }
+  while (!work.empty()) {
+    const auto u = static_cast<size_t>(work.back());
+    work.pop_back();
+    for (size_t i = pred_first[u]; i < pred_first[u + 1]; ++i) {
+      const size_t s = pred[i] / na;
+      if (!ends[s] && !terminal[s]) {
+        ends[s] = 1;
+        work.push_back(static_cast<int32_t>(s));
+      }
+    }
+  }
+  for (size_t s = 0; s < n; ++s) {
+    if (terminal[s] || ends[s]) continue;
+    for (size_t k = t.first[s * na]; k < t.first[(s + 1) * na]; ++k) {
+      if (t.reward[k] != 0.0) {
+        std::ostringstream os;
+        os << "solve: gamma = 1 needs a proper problem, but from state " << s
+           << " no policy ever ends the episode and its rewards are not all 0 (reward "
+           << t.reward[k] << "): its undiscounted value is not finite; use gamma < 1";
+        fail(ErrorCode::InvalidArgument, os.str());
+      }
+    }
+  }
+}
+
 }  // namespace
 
 Solution solve(const Environment& env, double gamma, double tol, int32_t max_iter) {
@@ -152,6 +246,7 @@ Solution solve(const Environment& env, double gamma, double tol, int32_t max_ite
   const int32_t na = env.num_actions();
   const Table out = tabulate(env, *model);
   const std::vector<uint8_t> terminal = terminal_states(*model, ns);
+  if (gamma == 1.0) check_proper(out, terminal, ns);
 
   Solution sol;
   sol.q = Matrix::Zero(ns, na);

@@ -3,7 +3,8 @@
 #             abidiff BASELINE CURRENT; added functions and variables are allowed, any other
 #             reported change fails with abidiff's report
 #   baseline  abidw BINARY into BASELINE
-#   symbols   the function and variable symbols of BASELINE equal the names of EXPECTED
+#   symbols   the function and variable symbols of BASELINE are all names of EXPECTED (which
+#             may add names since the baseline, never drop one)
 cmake_minimum_required(VERSION 3.24)
 
 function(run_abidw out)
@@ -58,16 +59,23 @@ elseif(MODE STREQUAL "symbols")
   list(SORT names)
   file(STRINGS ${EXPECTED} expected)
   list(SORT expected)
-  if(NOT names STREQUAL expected)
-    set(extra ${names})
-    list(REMOVE_ITEM extra ${expected})
-    set(missing ${expected})
-    list(REMOVE_ITEM missing ${names})
-    message(FATAL_ERROR "the symbols of the ABI baseline ${BASELINE} differ from ${EXPECTED}\n"
-                        "  in the baseline only: ${extra}\n  in the list only: ${missing}")
+  # Within an ABI major the list may only grow: every baseline symbol is still listed (and
+  # capi.exported_symbols checks that the library exports exactly the list); names added since
+  # the release are reported.
+  set(missing ${names})
+  if(expected)
+    list(REMOVE_ITEM missing ${expected})
   endif()
+  if(missing)
+    message(FATAL_ERROR "the symbols of the ABI baseline ${BASELINE} are not all in ${EXPECTED}: "
+                        "removed (not allowed within ABI 1, docs/compatibility.md): ${missing}")
+  endif()
+  set(added ${expected})
+  list(REMOVE_ITEM added ${names})
   list(LENGTH names n)
-  message(STATUS "the ${n} symbols of ${BASELINE} are ${EXPECTED}'s")
+  list(LENGTH added n_added)
+  message(STATUS "the ${n} symbols of ${BASELINE} are in ${EXPECTED}, which adds ${n_added} "
+                 "since the baseline: ${added}")
 else()
   message(FATAL_ERROR "check_abi.cmake: unknown MODE '${MODE}'")
 endif()

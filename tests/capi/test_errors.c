@@ -555,7 +555,7 @@ static void test_buffer_too_small(void** state) {
 static void test_bad_gamma_for_solve(void** state) {
   fixture* f = *state;
   double d = 3.0;
-  CHECK_ERR(xsq_env_solve(f->grid, 1.0, NULL, 0, &d), XSQ_ERR_OUT_OF_RANGE, "xsq_env_solve",
+  CHECK_ERR(xsq_env_solve(f->grid, 1.0001, NULL, 0, &d), XSQ_ERR_OUT_OF_RANGE, "xsq_env_solve",
             "gamma");
   CHECK_ERR(xsq_env_solve(f->grid, -0.1, NULL, 0, &d), XSQ_ERR_OUT_OF_RANGE, "xsq_env_solve",
             "gamma");

@@ -199,9 +199,12 @@ TEST(ValueIteration, UnreachableGoalGivesMinimumReturn) {
   const xsq::Solution sol = xsq::solve(w, 0.9);
   EXPECT_NEAR(sol.q(w.start_state(), 0), -10.0, 1e-9);  // -1 / (1 - 0.9)
   EXPECT_DOUBLE_EQ(sol.optimal_return, -200.0);
-  // Undiscounted, the values diverge: no convergence.
-  const std::string msg = error_of([&] { xsq::solve(w, 1.0, 1e-12, 1000); }, ErrorCode::Numeric);
-  EXPECT_NE(msg.find("converge"), std::string::npos) << msg;
+  // Undiscounted, the values diverge (the start can never end its episode and pays -1 a step):
+  // refused before iterating, naming the state.
+  const std::string msg =
+      error_of([&] { xsq::solve(w, 1.0, 1e-12, 1000); }, ErrorCode::InvalidArgument);
+  EXPECT_NE(msg.find("gamma = 1 needs a proper problem"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("from state " + std::to_string(w.start_state())), std::string::npos) << msg;
 }
 
 TEST(ValueIteration, ArgumentChecks) {

@@ -138,9 +138,46 @@ XSQ_API xsq_status xsq_env_start_state(const xsq_env* env, int32_t* out);
 /* Value iteration on the environment's exact model (grid worlds and registered environments that
  * have one; XSQ_ERR_INVALID_ARGUMENT for an environment made from callbacks): writes Q* (num_states
  * x num_actions, row-major) into the caller-allocated q_buffer (may be NULL with q_len 0) and the
- * optimal expected return of one episode from the start into *out_optimal_return (may be NULL). */
+ * optimal expected return of one episode from the start into *out_optimal_return (may be NULL).
+ * gamma is in [0, 1] (XSQ_ERR_OUT_OF_RANGE otherwise). gamma = 1 (since 1.1; before, [0, 1))
+ * needs a proper problem, checked before iterating: no action a policy can repeat for ever without
+ * ending the episode pays a positive reward, and from every state where no policy can end the
+ * episode every reward is 0; otherwise XSQ_ERR_INVALID_ARGUMENT names the state, action and
+ * reward ("gamma = 1 needs a proper problem ..."). All built-in environments with a model are
+ * proper. */
 XSQ_API xsq_status xsq_env_solve(const xsq_env* env, double gamma, double* q_buffer, size_t q_len,
                                  double* out_optimal_return);
+
+/* The exact model (since 1.1). Every call below but xsq_env_has_model gives
+ * XSQ_ERR_INVALID_ARGUMENT for an environment without one (callbacks, classic control) and
+ * XSQ_ERR_OUT_OF_RANGE naming a state or action id outside [0, num_states) or [0, num_actions).
+ *
+ * *out is 1 when env has an exact model, 0 when not. */
+XSQ_API xsq_status xsq_env_has_model(const xsq_env* env, int32_t* out);
+/* *out is 1 when `state` is terminal, else 0: an episode never acts from a terminal state (a step
+ * into it ends the episode) and its values are 0, whatever outcomes the model lists for it. */
+XSQ_API xsq_status xsq_env_is_terminal(const xsq_env* env, int32_t state, int32_t* out);
+/* The start distribution (what xsq_env_reset draws from): *out_len (if not NULL) gets the number
+ * of start states; the caller-allocated arrays `states` and `probabilities` (each may be NULL: not
+ * written) of `len` entries get them, probabilities > 0 summing to 1. Query the count with both
+ * NULL; a len below it with an array given is XSQ_ERR_BUFFER_TOO_SMALL. */
+XSQ_API xsq_status xsq_env_start_distribution(const xsq_env* env, int32_t* states,
+                                              double* probabilities, size_t len, size_t* out_len);
+/* The outcomes of `action` in `state`, in the model's order (what xsq_env_step samples from):
+ * outcome i moves to next_states[i] with probability probabilities[i] (> 0; they sum to 1), pays
+ * rewards[i] and ends the episode when terminated[i] is 1. Several outcomes may share a next state
+ * (Gymnasium's slippery FrozenLake lists a move into a wall and a slip into it apart). The four
+ * caller-allocated arrays of `len` entries may each be NULL (not written); *out_len (if not NULL)
+ * gets the number of outcomes: query it with all four NULL. A len below it with an array given is
+ * XSQ_ERR_BUFFER_TOO_SMALL. */
+XSQ_API xsq_status xsq_env_outcomes(const xsq_env* env, int32_t state, int32_t action,
+                                    int32_t* next_states, double* probabilities, double* rewards,
+                                    int32_t* terminated, size_t len, size_t* out_len);
+/* The optimal expected undiscounted return within `horizon` steps from the start distribution
+ * (finite-horizon value iteration, the best policy allowed to depend on the steps left): the
+ * runner's "optimum" with horizon = max_steps (FrozenLake 4x4 0.7442, 8x8 0.9132). horizon 0
+ * gives 0; a negative horizon is XSQ_ERR_OUT_OF_RANGE naming it. */
+XSQ_API xsq_status xsq_env_finite_horizon_value(const xsq_env* env, int32_t horizon, double* out);
 
 /* Seeds the handle's episode stream (0 at creation). */
 XSQ_API xsq_status xsq_env_seed(xsq_env* env, uint64_t seed);

@@ -21,11 +21,14 @@ struct Solution {
   std::vector<int32_t> policy;
 };
 
-// Discounted value iteration (gamma in [0, 1]; 1 converges only where every policy's values are
-// finite) to tolerance `tol` on the sup norm, at most `max_iter` synchronous sweeps. Terminal
-// states and terminating outcomes bootstrap 0. Throws Error(InvalidArgument) for an environment
-// without a model, Error(OutOfRange) for a bad argument, Error(Numeric) when it does not converge,
-// and Error(Callback) for a model whose probabilities are not positive or do not sum to 1.
+// Discounted value iteration (gamma in [0, 1]) to tolerance `tol` on the sup norm, at most
+// `max_iter` synchronous sweeps. Terminal states and terminating outcomes bootstrap 0. gamma = 1
+// needs a proper problem, checked first: no action that a policy can repeat for ever without
+// ending the episode pays a positive reward, and from every state where no policy can end the
+// episode every reward is 0 (Error(InvalidArgument) naming the state, action and reward
+// otherwise). Throws Error(InvalidArgument) for an environment without a model, Error(OutOfRange)
+// for a bad argument, Error(Numeric) when it does not converge, and Error(Callback) for a model
+// whose probabilities are not positive or do not sum to 1.
 Solution solve(const Environment& env, double gamma, double tol = 1e-12, int32_t max_iter = 100000);
 
 // The optimal expected undiscounted return from the start distribution within `horizon` steps:
