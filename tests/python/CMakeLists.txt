@@ -26,12 +26,24 @@ add_test(NAME python.tune
 add_test(NAME python.tune_workers
   COMMAND ${XSQ_PYTHON} -m pytest -q -rs -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR}/test_tune_workers.py)
+# xsq.gym against the stand-in Gymnasium of tests/python/gymnasium_standin (CI has no Gymnasium;
+# docs/python.md gives the by-hand run against the real one). python.binding runs the same file
+# without it (the adapter over its own base class).
+add_test(NAME python.gym
+  COMMAND ${XSQ_PYTHON} -m pytest -q -rs -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_gym.py)
 set(xsq_python_env "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python" "XSQ_LIBRARY=$<TARGET_FILE:xsq>"
     "XSQ_INCLUDE_DIR=${PROJECT_SOURCE_DIR}/capi/include"
     "XSQ_TEST_FIXTURE_DIR=${CMAKE_BINARY_DIR}/tests/plugins/fixtures")
 list(APPEND xsq_python_env ${XSQ_PYTHON_SANITIZER_ENV})
 set_tests_properties(python.binding python.wrappers PROPERTIES LABELS python
   ENVIRONMENT "${xsq_python_env}")
+set(xsq_python_gym_env ${xsq_python_env})
+list(REMOVE_AT xsq_python_gym_env 0)
+set(xsq_standin ${CMAKE_CURRENT_SOURCE_DIR}/gymnasium_standin)
+list(INSERT xsq_python_gym_env 0 "PYTHONPATH=${xsq_standin}:${PROJECT_SOURCE_DIR}/bindings/python"
+     "XSQ_TEST_GYMNASIUM_STANDIN=1")
+set_tests_properties(python.gym PROPERTIES LABELS python ENVIRONMENT "${xsq_python_gym_env}")
 set_tests_properties(python.tune python.tune_workers PROPERTIES LABELS python
   ENVIRONMENT "${xsq_python_env}"
   SKIP_REGULAR_EXPRESSION "optuna is not installed")

@@ -7,9 +7,9 @@
 from ._lib import (XsqError, XsqIndexError, XsqKeyError, XsqMemoryError, XsqOSError,
                    XsqRuntimeError, XsqTypeError, XsqValueError)
 from . import _version  # noqa: F401 - xsq._version.VERSION, the pip metadata's version
-from .core import (Agent, Config, Env, Registry, Similarity, abi_version, algorithms, config_keys,
-                   environments, version)
-from . import experimental, spaces, wrappers
+from .core import (Agent, Config, CsvLogger, Env, Evaluation, Model, Registry, Similarity,
+                   SparseModel, abi_version, algorithms, config_keys, environments, version)
+from . import experimental, gym, spaces, wrappers
 
 __version__: str = version()
 
@@ -22,7 +22,8 @@ def __getattr__(name: str):  # type: ignore[no-untyped-def]
     raise AttributeError("module 'xsq' has no attribute '%s'" % name)
 
 
-__all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "XsqError", "XsqIndexError",
+__all__ = ["Agent", "Config", "CsvLogger", "Env", "Evaluation", "Model", "Registry", "Similarity",
+           "SparseModel", "XsqError", "XsqIndexError",
            "XsqKeyError", "XsqMemoryError", "XsqOSError", "XsqRuntimeError", "XsqTypeError",
            "XsqValueError", "__version__", "abi_version", "algorithms", "config_keys",
-           "environments", "experimental", "spaces", "version", "wrappers"]
+           "environments", "experimental", "gym", "spaces", "version", "wrappers"]

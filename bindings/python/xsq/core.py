@@ -7,14 +7,15 @@ bad values raise ValueError, bad ids IndexError (README.md "Python").
 
 import ctypes
 import itertools
+import math
 import numbers
 import os
 import signal
 import threading
 import weakref
 from ctypes import POINTER, byref, c_char_p, c_double, c_int32, c_int64, c_size_t, c_void_p
-from typing import (Any, Callable, Dict, List, Mapping, Optional, Sequence, SupportsFloat,
-                    Tuple, Union)
+from typing import (Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Sequence,
+                    SupportsFloat, Tuple, Union)
 
 import numpy as np
 
@@ -22,8 +23,8 @@ from . import _lib
 from ._lib import INT64, UINT64, check, encode, integer, lib
 from .spaces import Discrete
 
-__all__ = ["Agent", "Config", "Env", "Registry", "Similarity", "abi_version", "algorithms",
-           "config_keys", "environments", "version"]
+__all__ = ["Agent", "Config", "CsvLogger", "Env", "Evaluation", "Model", "Registry", "Similarity",
+           "SparseModel", "abi_version", "algorithms", "config_keys", "environments", "version"]
 
 _DOUBLE_P = POINTER(c_double)
 _env_reset, _env_step = _lib.raw.xsq_env_reset, _lib.raw.xsq_env_step
@@ -238,6 +239,42 @@ def _cfg_handle(cfg: Optional[Config]) -> Optional[c_void_p]:
     return cfg.handle if cfg is not None else None
 
 
+#: The largest |S| * |A| * |S| Env.model() builds dense arrays for (16,777,216: three float64
+#: arrays of 128 MiB each); above it, Env.model(sparse=True) or a larger max_entries.
+MODEL_MAX_ENTRIES = 2**24
+
+
+class Model(NamedTuple):
+    """An environment's exact model as dense NumPy arrays (Env.model()).
+
+    P[s, a, t]: the probability that action a in state s moves to t (each row sums to 1).
+    R[s, a, t]: the expected reward of that transition (the probability-weighted mean over the
+    model's outcomes s, a -> t; 0 where P is 0), so sum_t P * R is the expected reward of (s, a).
+    terminates[s, a, t]: the probability that the transition s, a -> t ends the episode (0 or 1
+    for every built-in environment). terminal[s]: s is terminal (never acted from; its rows are
+    the model's listing and unused). start[s]: the start distribution."""
+    P: np.ndarray
+    R: np.ndarray
+    terminates: np.ndarray
+    terminal: np.ndarray
+    start: np.ndarray
+
+
+class SparseModel(NamedTuple):
+    """The model as its list of outcomes (Env.model(sparse=True)), in the model's order: outcome
+    i of the flat arrays is (state[i], action[i]) -> next_state[i] with probability[i], reward[i],
+    terminated[i] (the outcomes of one (s, a) are consecutive, (s, a) in increasing order; several
+    may share a next state, as Gymnasium's P lists them). terminal and start as in Model."""
+    state: np.ndarray
+    action: np.ndarray
+    next_state: np.ndarray
+    probability: np.ndarray
+    reward: np.ndarray
+    terminated: np.ndarray
+    terminal: np.ndarray
+    start: np.ndarray
+
+
 class Env(_Handle):
     """An environment with Gymnasium's API: reset(seed=, options=) -> (obs, info), step(action)
     -> (obs, reward, terminated, truncated, info), observation_space / action_space (Discrete),
@@ -254,6 +291,7 @@ class Env(_Handle):
 
     def __init__(self, handle: int, keepalive: Any = None) -> None:
         super().__init__(handle)
+        self.name: Optional[str] = None  # the registered name, for an Env.create environment
         self._keepalive = keepalive  # ctypes callbacks of a callback environment
         self._state: Optional[int] = None  # the running episode's state, None before reset
         self._np_random: Optional[np.random.Generator] = None
@@ -273,7 +311,9 @@ class Env(_Handle):
     @classmethod
     def create(cls, name: str, config: ConfigLike = None) -> "Env":
         """An environment by registered name (environments()) with its keys from `config`."""
-        return cls._created(lib.xsq_env_create, encode(name, "Env.create: name"), config)
+        env = cls._created(lib.xsq_env_create, encode(name, "Env.create: name"), config)
+        env.name = name
+        return env
 
     @classmethod
     def scenario(cls, k: int, config: ConfigLike = None) -> "Env":
@@ -527,12 +567,126 @@ class Env(_Handle):
 
     def solve(self, gamma: float = 0.99) -> Tuple[np.ndarray, float]:
         """Value iteration on the exact model: (Q*, a (num_states, num_actions) float64 array,
-        the optimal expected return of one episode)."""
+        the expected return of one episode of at most max_steps steps under Q*'s greedy policy).
+        gamma is in [0, 1]; gamma = 1 (undiscounted) needs a proper problem: no action a policy
+        can repeat for ever without ending the episode may pay a positive reward, and from a
+        state where no policy can end the episode every reward must be 0; otherwise
+        XsqValueError names the state, action and reward. Every built-in environment with a
+        model is proper (CliffWalking -13, Taxi 7.93, the grid world's scenarios 94, 88, 81).
+        For the best return within a step limit (the runner's optimum), see optimum()."""
         q = np.zeros((self.num_states, self.num_actions), dtype=np.float64)
         ret = c_double()
         check(lib.xsq_env_solve(self.handle, gamma, q.ctypes.data_as(_DOUBLE_P), q.size,
                                 byref(ret)), value=True)
         return q, ret.value
+
+    def optimum(self, horizon: Optional[int] = None) -> float:
+        """The optimal expected undiscounted return within `horizon` steps from the start
+        distribution (finite-horizon value iteration, the best policy allowed to depend on the
+        steps left): the runner's "optimum" row. horizon defaults to max_steps (ValueError when
+        the environment never truncates: give one); FrozenLake 4x4 gives 0.7442 (100 steps) and
+        8x8 0.9132 (200 steps). A negative horizon or an environment without a model raises
+        XsqValueError naming what is wrong."""
+        if horizon is None:
+            horizon = self.max_steps
+            if horizon == 0:
+                raise ValueError("optimum: the environment never truncates (max_steps 0): give a "
+                                 "horizon")
+        h = integer(horizon, "horizon")
+        v = c_double()
+        check(lib.xsq_env_finite_horizon_value(self.handle, h, byref(v)), value=True)
+        return v.value
+
+    @property
+    def has_model(self) -> bool:
+        """Whether the environment has an exact model (model(), solve(), optimum())."""
+        return self._int(lib.xsq_env_has_model) != 0
+
+    def outcomes(self, state: int, action: int) -> List[Tuple[float, int, float, bool]]:
+        """The model's outcomes of `action` in `state`, in its order, as Gymnasium's P[s][a]
+        lists them: [(probability, next_state, reward, terminated), ...]. An id out of range is
+        XsqIndexError naming it, an environment without a model XsqValueError."""
+        s, a = integer(state, "state"), integer(action, "action")
+        n = c_size_t()
+        check(lib.xsq_env_outcomes(self.handle, s, a, None, None, None, None, 0, byref(n)))
+        k = n.value
+        nx, pt = (c_int32 * k)(), (c_int32 * k)()
+        pp, pr = (c_double * k)(), (c_double * k)()
+        check(lib.xsq_env_outcomes(self.handle, s, a, nx, pp, pr, pt, k, byref(n)))
+        return [(pp[i], nx[i], pr[i], pt[i] != 0) for i in range(k)]
+
+    def start_distribution(self) -> Dict[int, float]:
+        """The start distribution of the exact model: {state: probability} (XsqValueError
+        without a model)."""
+        n = c_size_t()
+        check(lib.xsq_env_start_distribution(self.handle, None, None, 0, byref(n)), value=True)
+        st, sp = (c_int32 * n.value)(), (c_double * n.value)()
+        check(lib.xsq_env_start_distribution(self.handle, st, sp, n.value, byref(n)))
+        out: Dict[int, float] = {}
+        for i in range(n.value):
+            out[st[i]] = out.get(st[i], 0.0) + sp[i]
+        return out
+
+    def model(self, sparse: bool = False,
+              max_entries: int = MODEL_MAX_ENTRIES) -> Union[Model, SparseModel]:
+        """The exact model as NumPy arrays: a Model (dense P, R, terminates of shape
+        (S, A, S), terminal (S,) bool, start (S,) float64), or with sparse=True a SparseModel (the
+        flat list of outcomes). Dense arrays above max_entries = S * A * S entries (default
+        MODEL_MAX_ENTRIES, 2**24) raise MemoryError naming the size and the way out
+        (sparse=True). An environment without a model raises XsqValueError. Env.from_arrays(m.P,
+        m.R, terminal=m.terminal, start=m.start, max_steps=env.max_steps) rebuilds the same
+        dynamics."""
+        h = self.handle
+        has = c_int32()
+        check(lib.xsq_env_has_model(h, byref(has)))
+        if not has.value:  # the C error: "env has no exact model (...)"
+            check(lib.xsq_env_start_distribution(h, None, None, 0, None), value=True)
+        ns, na = self.num_states, self.num_actions
+        if not sparse and ns * na * ns > max_entries:
+            raise MemoryError("Env.model: dense arrays of %d x %d x %d = %d entries exceed "
+                              "max_entries = %d; use model(sparse=True) or a larger max_entries"
+                              % (ns, na, ns, ns * na * ns, max_entries))
+        terminal = np.zeros(ns, dtype=bool)
+        t = c_int32()
+        for s in range(ns):
+            check(lib.xsq_env_is_terminal(h, s, byref(t)))
+            terminal[s] = t.value != 0
+        n = c_size_t()
+        check(lib.xsq_env_start_distribution(h, None, None, 0, byref(n)))
+        st, sp = np.zeros(n.value, dtype=np.int32), np.zeros(n.value, dtype=np.float64)
+        check(lib.xsq_env_start_distribution(h, st.ctypes.data_as(POINTER(c_int32)),
+                                             sp.ctypes.data_as(_DOUBLE_P), n.value, byref(n)))
+        start = np.zeros(ns, dtype=np.float64)
+        np.add.at(start, st, sp)
+        cap = 16
+        nx, pt = (c_int32 * cap)(), (c_int32 * cap)()
+        pp, pr = (c_double * cap)(), (c_double * cap)()
+        rows: List[Tuple[int, int, int, float, float, int]] = []
+        for s in range(ns):
+            for a in range(na):
+                st_ = lib.xsq_env_outcomes(h, s, a, nx, pp, pr, pt, cap, byref(n))
+                if st_ == 8:  # XSQ_ERR_BUFFER_TOO_SMALL: n holds the count
+                    cap = max(2 * cap, n.value)
+                    nx, pt = (c_int32 * cap)(), (c_int32 * cap)()
+                    pp, pr = (c_double * cap)(), (c_double * cap)()
+                    st_ = lib.xsq_env_outcomes(h, s, a, nx, pp, pr, pt, cap, byref(n))
+                check(st_)
+                rows.extend((s, a, nx[i], pp[i], pr[i], pt[i]) for i in range(n.value))
+        flat = np.array(rows, dtype=np.float64).reshape(len(rows), 6)
+        sa, aa, ta = (flat[:, i].astype(np.int32) for i in range(3))
+        prob, rew, term = flat[:, 3].copy(), flat[:, 4].copy(), flat[:, 5] != 0
+        if sparse:
+            return SparseModel(sa, aa, ta, prob, rew, term, terminal, start)
+        P = np.zeros((ns, na, ns), dtype=np.float64)
+        PR = np.zeros((ns, na, ns), dtype=np.float64)
+        PT = np.zeros((ns, na, ns), dtype=np.float64)
+        np.add.at(P, (sa, aa, ta), prob)
+        np.add.at(PR, (sa, aa, ta), prob * rew)
+        np.add.at(PT, (sa, aa, ta), prob * term)
+        nz = P > 0
+        R, T = np.zeros_like(P), np.zeros_like(P)
+        R[nz], T[nz] = PR[nz] / P[nz], PT[nz] / P[nz]
+        return Model(P, R, T, terminal, start)
 
     def reset(self, *, seed: Optional[int] = None,
               options: Optional[Dict[str, Any]] = None) -> Tuple[int, Dict[str, Any]]:
@@ -759,6 +913,20 @@ def _env_shape(env: Any) -> Optional[Tuple[int, int]]:
     return None
 
 
+def _failure_return(env: Any) -> Optional[float]:
+    """The failure_return an environment states (itself, its unwrapped, or their xsq_env), or
+    None."""
+    for e in (env, getattr(env, "unwrapped", None)):
+        for holder in (e, getattr(e, "xsq_env", None)):
+            try:
+                v = getattr(holder, "failure_return", None)
+            except Exception:  # noqa: BLE001 - a closed handle, a wrapper refusing the attribute
+                v = None
+            if isinstance(v, numbers.Real):
+                return float(v)
+    return None
+
+
 def _curve(points: List[Tuple[int, float]]) -> np.ndarray:
     return np.array(points, dtype=np.float64).reshape(len(points), 2)
 
@@ -858,12 +1026,107 @@ _SIM_DESTROY = _lib.USER_DESTROY_FN(_sim_destroy)
 
 def _features_env(env: Any) -> Any:
     """`env` itself when it is an xsq.Env, else its `xsq_env` attribute when that is one (an
-    environment that carries its features in an xsq.Env, e.g. xsq.wrappers.Discretize), else
-    `env` unchanged (for the caller's TypeError)."""
+    environment that carries its features in an xsq.Env, e.g. xsq.wrappers.Discretize or
+    xsq.gym.XsqEnv), looked up on `env` and then on `env.unwrapped` (Gymnasium's wrappers do not
+    forward attributes), else `env` unchanged (for the caller's TypeError)."""
     if isinstance(env, Env):
         return env
-    features = getattr(env, "xsq_env", None)
-    return features if isinstance(features, Env) else env
+    for e in (env, getattr(env, "unwrapped", None)):
+        features = getattr(e, "xsq_env", None)
+        if isinstance(features, Env):
+            return features
+    return env
+
+
+class Evaluation(float):
+    """The result of Agent.evaluate on an environment with Gymnasium's API: a float (the mean
+    return, so it compares and prints as one) with the episodes' details. `mean` and `sd` (the
+    sample standard deviation, ddof=1; 0.0 for one episode) of the returns; `returns` (float64),
+    `lengths` (int64), `terminated` and `succeeded` (bool), one entry per episode; and
+    `success_rate`, the fraction that succeeded (see Agent.evaluate for the rule)."""
+
+    mean: float
+    sd: float
+    returns: np.ndarray
+    lengths: np.ndarray
+    terminated: np.ndarray
+    succeeded: np.ndarray
+    success_rate: float
+
+    def __new__(cls, returns: Sequence[float], lengths: Sequence[int], terminated: Sequence[bool],
+                succeeded: Sequence[bool]) -> "Evaluation":
+        r = np.asarray(returns, dtype=np.float64)
+        self = super().__new__(cls, float(r.mean()))
+        self.mean = float(self)
+        self.sd = float(r.std(ddof=1)) if len(r) > 1 else 0.0
+        self.returns = r
+        self.lengths = np.asarray(lengths, dtype=np.int64)
+        self.terminated = np.asarray(terminated, dtype=bool)
+        self.succeeded = np.asarray(succeeded, dtype=bool)
+        self.success_rate = float(self.succeeded.mean())
+        return self
+
+    def __repr__(self) -> str:
+        return ("Evaluation(mean=%r, sd=%r, episodes=%d, mean_length=%r, success_rate=%r)"
+                % (self.mean, self.sd, len(self.returns), float(self.lengths.mean()),
+                   self.success_rate))
+
+
+class CsvLogger:
+    """A training-curve logger for on_eval (Agent.train, train_resume, learn): each evaluation
+    appends a row "step,mean_return" to the CSV file at `path` (a header first when the file is
+    new or empty) and flushes it, so the curve can be followed while training runs. Returns
+    None, so it never stops training; `then` (optional) is another on_eval called after the row
+    is written, whose result is returned (True stops). Use as a context manager or call close().
+    `append=False` replaces an existing file."""
+
+    def __init__(self, path: Union[str, "os.PathLike[str]"], append: bool = True,
+                 then: Optional[Callable[[int, float], Any]] = None) -> None:
+        self.path = os.fspath(path)
+        self.then = then
+        self._file = open(self.path, "a" if append else "w", encoding="utf-8", newline="")
+        if self._file.tell() == 0:
+            self._file.write("step,mean_return\n")
+            self._file.flush()
+
+    def __call__(self, step: int, mean: float) -> Any:
+        if self._file.closed:
+            raise ValueError("CsvLogger: %s is closed" % self.path)
+        self._file.write("%d,%r\n" % (int(step), float(mean)))
+        self._file.flush()
+        return self.then(step, mean) if self.then is not None else None
+
+    def close(self) -> None:
+        """Closes the file (safe to call twice)."""
+        self._file.close()
+
+    def __enter__(self) -> "CsvLogger":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+class _Progress:
+    """A tqdm bar over `total` steps when `enabled` and tqdm is importable, else nothing."""
+
+    def __init__(self, enabled: Any, total: int, desc: str) -> None:
+        self.bar = None
+        if enabled:
+            try:
+                from tqdm import tqdm  # type: ignore[import-untyped]
+            except ImportError:
+                return
+            self.bar = tqdm(total=total, desc=desc, unit="step" if desc == "learn" else "episode",
+                            leave=False, **(enabled if isinstance(enabled, dict) else {}))
+
+    def update(self, n: int = 1) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 class Agent(_Handle):
@@ -1091,9 +1354,33 @@ class Agent(_Handle):
         self._adopt(h.value, name.value.decode("utf-8"))
         return self
 
-    def evaluate(self, env: Env, episodes: int = 21, seed: int = 0) -> float:
-        """Mean return of `episodes` greedy episodes on an xsq.Env (its own episodes: the running
-        one is not disturbed), with dynamics and tie-breaks from `seed`."""
+    def evaluate(self, env: Any, episodes: int = 21, seed: int = 0,
+                 max_steps: Optional[int] = None, success: Any = None,
+                 progress: Any = False) -> float:
+        """Greedy episodes of the agent on `env`.
+
+        On an xsq.Env: the mean return (a float) of `episodes` greedy episodes (its own episodes:
+        the running one is not disturbed), with dynamics and tie-breaks from `seed`.
+
+        On any other environment with Gymnasium's API (a Gymnasium environment, wrapped or not,
+        xsq.gym.XsqEnv, or your own): an Evaluation, a float (the mean return) that also holds
+        `sd`, `returns`, `lengths`, `terminated`, `succeeded` and `success_rate`. The first reset
+        is seeded with `seed` (env.reset(seed=seed), later resets unseeded: Gymnasium's
+        convention) and the agent's stream is seeded with `seed` for the tie-breaks; an episode
+        ends when the environment terminates or truncates it, or after `max_steps` steps (default
+        None: no cut; the environment must end its episodes). The observations are checked
+        against the agent's sizes first (ValueError naming both). An episode succeeded when
+        `success(ret, length, terminated, truncated)` is true, for a callable `success`; when its
+        return is above `success`, for a number; by default, when its return is above the
+        environment's failure_return (found on env, its `unwrapped` or their `xsq_env`: FrozenLake
+        0, Taxi and CliffWalking -max_steps, the grid world -200), else (no failure return known)
+        when it terminated rather than being truncated or cut. `progress` (True, or a dict of
+        tqdm options) shows a tqdm bar over the episodes when tqdm is importable (Debian's
+        python3-tqdm); without tqdm it is ignored."""
+        if not isinstance(env, Env):
+            return self._evaluate_foreign(env, integer(episodes, "episodes"),
+                                          integer(seed, "seed", UINT64), max_steps, success,
+                                          progress)
         v = c_double()
         check(_interruptible(lib.xsq_agent_evaluate, self.handle, env.handle,
                              integer(episodes, "episodes"), integer(seed, "seed", UINT64),
@@ -1101,24 +1388,65 @@ class Agent(_Handle):
         return v.value
 
     def _evaluate_foreign(self, env: Any, episodes: int, seed: int,
-                          max_episode_steps: Optional[int]) -> float:
-        """Mean return of greedy episodes on a Gymnasium-style environment (reset seeded once)."""
-        total = 0.0
-        for e in range(episodes):
-            obs, _ = env.reset(seed=seed) if e == 0 else env.reset()
-            t, done = 0, False
-            while not done:
-                obs, reward, terminated, truncated, _ = env.step(self.act(obs, greedy=True))
-                total += float(reward)
-                t += 1
-                done = terminated or truncated or (max_episode_steps is not None and
-                                                   t >= max_episode_steps)
-        return total / episodes
+                          max_episode_steps: Optional[int], success: Any = None,
+                          progress: Any = False, reseed: bool = True) -> "Evaluation":
+        """Greedy episodes on a Gymnasium-style environment (reset seeded once): Evaluation."""
+        if episodes < 1:
+            raise ValueError("episodes must be >= 1, not %d" % episodes)
+        if max_episode_steps is not None:
+            max_episode_steps = integer(max_episode_steps, "max_steps")
+            if max_episode_steps < 1:
+                raise ValueError("max_steps must be >= 1 or None, not %d" % max_episode_steps)
+        self._check_shape(env, "env")
+        if success is None:
+            failure = _failure_return(env)
+            if failure is not None:
+                def success(ret: float, _n: int, _term: bool, _trunc: bool) -> bool:
+                    return ret > failure
+            else:
+                def success(_ret: float, _n: int, term: bool, _trunc: bool) -> bool:
+                    return bool(term)
+        elif not callable(success):
+            threshold = float(success)
+
+            def success(ret: float, _n: int, _term: bool, _trunc: bool) -> bool:
+                return ret > threshold
+        if reseed:
+            self.seed(seed)
+        returns, lengths, terms, wins = [], [], [], []
+        bar = _Progress(progress, episodes, "evaluate")
+        try:
+            for e in range(episodes):
+                obs, _ = env.reset(seed=seed) if e == 0 else env.reset()
+                ret, t = 0.0, 0
+                terminated = truncated = False
+                while True:
+                    obs, reward, terminated, truncated, _ = env.step(self.act(obs, greedy=True))
+                    ret += float(reward)
+                    t += 1
+                    if terminated or truncated or (max_episode_steps is not None and
+                                                   t >= max_episode_steps):
+                        break
+                returns.append(ret)
+                lengths.append(t)
+                terms.append(bool(terminated))
+                wins.append(bool(success(ret, t, bool(terminated), bool(truncated))))
+                bar.update()
+        finally:
+            bar.close()
+        return Evaluation(returns, lengths, terms, wins)
+
+    def _check_shape(self, env: Any, what: str) -> None:
+        """ValueError when `env` states sizes that are not the agent's."""
+        shape = _env_shape(env)
+        if shape is not None and shape != (self.num_states, self.num_actions):
+            raise ValueError("%s has %d states and %d actions, the agent %d states and %d "
+                             "actions" % ((what,) + shape + (self.num_states, self.num_actions)))
 
     def learn(self, env: Any, steps: int, eval_env: Any = None, eval_every: int = 500,
               eval_episodes: int = 21, on_eval: Optional[Callable[[int, float], Any]] = None,
               seed: int = 0, eval_at_start: bool = True,
-              max_eval_steps: Optional[int] = None) -> np.ndarray:
+              max_eval_steps: Optional[int] = None, progress: Any = False) -> np.ndarray:
         """Learns for `steps` steps on any environment with Gymnasium's API (reset(seed=) ->
         (obs, info), step(a) -> (obs, reward, terminated, truncated, info), integer observations
         and actions in [0, num_states) and [0, num_actions)), written in Python or an xsq.Env,
@@ -1132,9 +1460,14 @@ class Agent(_Handle):
         xsq.Env through Agent.evaluate, another one stepped here with its first reset seeded and
         episodes cut after `max_eval_steps` steps (default: no cut; the environment must end
         them). Returns the learning curve as train() does, an (n, 2) float64 array of rows (step,
-        mean return); on_eval(step, mean) returning True stops learning. Exceptions of env,
-        eval_env and on_eval propagate; Ctrl-C raises KeyboardInterrupt and leaves the agent
-        usable."""
+        mean return); on_eval(step, mean) returning True stops learning (xsq.CsvLogger(path)
+        writes the curve to a CSV file as it goes). Before the first step, the sizes `env` and
+        `eval_env` state (num_states / num_actions, or Discrete observation and action spaces'
+        n) are compared with the agent's: ValueError "learn: env has 16 states and 4 actions, the
+        agent 500 states and 6 actions". `progress` (True, or a dict of tqdm options) shows a
+        tqdm bar over the steps when tqdm is importable; without tqdm it is ignored. Exceptions
+        of env, eval_env and on_eval propagate; Ctrl-C raises KeyboardInterrupt and leaves the
+        agent usable."""
         steps = integer(steps, "steps", INT64)
         eval_every = integer(eval_every, "eval_every", INT64)
         eval_episodes = integer(eval_episodes, "eval_episodes")
@@ -1148,12 +1481,9 @@ class Agent(_Handle):
             eval_every = 0
         if self._hv is None:  # a closed agent says so before anything else
             raise self._closed_error()
-        for e, what in ((env, "env"), (eval_env, "eval_env")):
-            shape = _env_shape(e) if e is not None else None
-            if shape is not None and shape != (self.num_states, self.num_actions):
-                raise ValueError("learn: %s has %d states and %d actions, the agent %d states "
-                                 "and %d actions" % ((what,) + shape
-                                                     + (self.num_states, self.num_actions)))
+        for e, what in ((env, "learn: env"), (eval_env, "learn: eval_env")):
+            if e is not None:
+                self._check_shape(e, what)
         if eval_every > 0 and eval_episodes < 1:
             raise ValueError("eval_episodes must be >= 1, not %d" % eval_episodes)
         self.seed(seed)
@@ -1169,16 +1499,30 @@ class Agent(_Handle):
             if isinstance(eval_env, Env):
                 mean = self.evaluate(eval_env, eval_episodes, s)
             else:
-                mean = self._evaluate_foreign(eval_env, eval_episodes, s, max_eval_steps)
+                mean = float(self._evaluate_foreign(eval_env, eval_episodes, s, max_eval_steps,
+                                                    reseed=False))
             points.append((step, mean))
             return bool(on_eval is not None and on_eval(step, mean))
 
-        if eval_every > 0 and eval_at_start and evaluate(0):
-            return _curve(points)
-        if self.needs_next_action:
-            self._learn_on_policy(env, steps, seed, eval_every, evaluate)
-        else:
-            self._learn_off_policy(env, steps, seed, eval_every, evaluate)
+        bar = _Progress(progress, steps, "learn")
+        hook, every = evaluate, eval_every
+        if bar.bar is not None:  # the loops call hook every `every` steps; it advances the bar
+            every = math.gcd(eval_every, 1000) if eval_every > 0 else 1000
+            done = [0]
+
+            def hook(step: int) -> bool:
+                bar.update(step - done[0])
+                done[0] = step
+                return eval_every > 0 and step % eval_every == 0 and evaluate(step)
+        try:
+            if eval_every > 0 and eval_at_start and evaluate(0):
+                return _curve(points)
+            if self.needs_next_action:
+                self._learn_on_policy(env, steps, seed, every, hook)
+            else:
+                self._learn_off_policy(env, steps, seed, every, hook)
+        finally:
+            bar.close()
         return _curve(points)
 
     def _learn_off_policy(self, env: Any, steps: int, seed: int, eval_every: int,

@@ -1,0 +1,1 @@
+"""gymnasium.envs (stand-in)."""
