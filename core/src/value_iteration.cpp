@@ -132,7 +132,7 @@ Table tabulate(const Environment& env, const FiniteModel& model) {
 }
 
 // gamma = 1 needs a problem whose undiscounted values are finite; refused otherwise, naming a
-// state and action that show why (docs/environments-toytext.md, "Undiscounted optima"):
+// state and action that show why (docs/gymnasium.md, "The model and optima as arrays"):
 // - no policy may collect a positive reward forever: in the largest set C of non-terminal states
 //   where some policy can stay for ever (every state of C has an action all of whose outcomes
 //   continue the episode inside C), such a "staying" action must pay no positive reward;
