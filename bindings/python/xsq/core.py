@@ -1056,7 +1056,10 @@ class Evaluation(float):
     def __new__(cls, returns: Sequence[float], lengths: Sequence[int], terminated: Sequence[bool],
                 succeeded: Sequence[bool]) -> "Evaluation":
         r = np.asarray(returns, dtype=np.float64)
-        self = super().__new__(cls, float(r.mean()))
+        total = 0.0
+        for v in returns:  # in episode order, as libxsq's own evaluation sums them
+            total += float(v)
+        self = super().__new__(cls, total / len(r))
         self.mean = float(self)
         self.sd = float(r.std(ddof=1)) if len(r) > 1 else 0.0
         self.returns = r
