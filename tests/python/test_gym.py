@@ -191,6 +191,22 @@ def test_agents_learn_and_evaluate_on_the_adapter():
         agent.learn(xgym.XsqEnv("taxi"), 10)
 
 
+def test_an_environment_without_a_model_or_name():
+    # A callback environment: no model (info {}), no name (float rewards), features kept.
+    env = xgym.XsqEnv(xsq.Env.from_callbacks(np.eye(3), np.eye(2), lambda r: 0,
+                                             lambda s, a, r: (min(s + a, 2), 1.0, s + a >= 2),
+                                             max_steps=5))
+    assert env.reset(seed=0) == (0, {})
+    assert env.step(1) == (1, 1.0, False, False, {})
+    assert env.step(1) == (2, 1.0, True, False, {})
+    m = env._taxi
+    assert m is None
+    taxi = xgym.XsqEnv("taxi")
+    _, info = taxi.reset(seed=0)
+    info["action_mask"][:] = 9  # a fresh array each time: changing it changes nothing
+    assert set(taxi._taxi.mask(taxi._state)) <= {0, 1}
+
+
 def test_close_owns_only_what_it_created():
     base = xsq.Env.create("taxi")
     env = xgym.XsqEnv(base)

@@ -338,6 +338,7 @@ class _TaxiMask:
     the four locations."""
 
     def __init__(self, layout: str) -> None:
+        self.cache: Dict[int, np.ndarray] = {}
         self.rows = layout.split("\n")
         self.locs = []
         for letter in "RGYB":  # the four locations, in Gymnasium's index order
@@ -347,6 +348,13 @@ class _TaxiMask:
                     self.locs.append((r, (c - 1) // 2))
 
     def mask(self, state: int) -> np.ndarray:
+        """The mask of `state`: a new np.int8 array of 6 entries (computed once per state)."""
+        m = self.cache.get(state)
+        if m is None:
+            m = self.cache[state] = self._compute(state)
+        return m.copy()
+
+    def _compute(self, state: int) -> np.ndarray:
         dest = state % 4
         passenger = (state // 4) % 5
         col = (state // 20) % 5
