@@ -173,6 +173,7 @@ def test_transition_table_P():
     assert env.P[0][0] == [(1 / 3, 0, 0, False), (1 / 3, 0, 0, False), (1 / 3, 4, 0, False)]
     assert env.P[5][2] == [(1.0, 5, 0, True)]
     assert all(type(r) is int for s in env.P for a in env.P[s] for _, _, r, _ in env.P[s][a])
+    assert env.P is env.P  # built once
     with pytest.raises(AttributeError, match="no exact model"):
         xgym.XsqEnv("cartpole").P
 

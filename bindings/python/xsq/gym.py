@@ -220,6 +220,7 @@ class XsqEnv(_Base):  # type: ignore[misc,valid-type]
         self._max_steps = env.max_steps
         self._outcomes: Dict[Tuple[int, int], List[Tuple[float, int, float, bool]]] = {}
         self._start: Optional[Dict[int, float]] = None
+        self._P: Optional[Dict[int, Dict[int, List[Tuple[float, int, Any, bool]]]]] = None
         self._taxi = _TaxiMask(env.layout()) if self._name == "taxi" else None
         self._state: Optional[int] = None
         self._steps = 0
@@ -249,8 +250,11 @@ class XsqEnv(_Base):  # type: ignore[misc,valid-type]
         first use; AttributeError for an environment without a model."""
         if not self._has_model:
             raise AttributeError("P: this environment has no exact model")
-        return {s: {a: [(p, t, self._reward(r), d) for p, t, r, d in self._listed(s, a)]
-                    for a in range(self._env.num_actions)} for s in range(self._env.num_states)}
+        if self._P is None:
+            self._P = {s: {a: [(p, t, self._reward(r), d) for p, t, r, d in self._listed(s, a)]
+                           for a in range(self._env.num_actions)}
+                       for s in range(self._env.num_states)}
+        return self._P
 
     def _reward(self, r: float) -> Any:
         return int(r) if self._toy and float(r).is_integer() else r
