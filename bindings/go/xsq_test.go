@@ -55,6 +55,12 @@ var unbound = map[string]string{
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",
+	// The exact model and the finite-horizon optimum (1.1): not bound in Go yet.
+	"xsq_env_has_model":            "model readers added in 1.1, not bound yet",
+	"xsq_env_is_terminal":          "model readers added in 1.1, not bound yet",
+	"xsq_env_start_distribution":   "model readers added in 1.1, not bound yet",
+	"xsq_env_outcomes":             "model readers added in 1.1, not bound yet",
+	"xsq_env_finite_horizon_value": "model readers added in 1.1, not bound yet",
 	// The experimental tier (xsq/experimental.h) may change in any minor release: not bound yet.
 	"xsq_experimental_first_stable_maximum": "experimental tier, not bound",
 	"xsq_experimental_env_spec_parse":       "experimental tier, not bound",

@@ -253,6 +253,11 @@ declare! {
     pub fn xsq_env_state_coords(env: *const xsq_env, state: i32, out_row: *mut i32, out_col: *mut i32) -> xsq_status;
     pub fn xsq_env_start_state(env: *const xsq_env, out: *mut i32) -> xsq_status;
     pub fn xsq_env_solve(env: *const xsq_env, gamma: f64, q_buffer: *mut f64, q_len: usize, out_optimal_return: *mut f64) -> xsq_status;
+    pub fn xsq_env_has_model(env: *const xsq_env, out: *mut i32) -> xsq_status;
+    pub fn xsq_env_is_terminal(env: *const xsq_env, state: i32, out: *mut i32) -> xsq_status;
+    pub fn xsq_env_start_distribution(env: *const xsq_env, states: *mut i32, probabilities: *mut f64, len: usize, out_len: *mut usize) -> xsq_status;
+    pub fn xsq_env_outcomes(env: *const xsq_env, state: i32, action: i32, next_states: *mut i32, probabilities: *mut f64, rewards: *mut f64, terminated: *mut i32, len: usize, out_len: *mut usize) -> xsq_status;
+    pub fn xsq_env_finite_horizon_value(env: *const xsq_env, horizon: i32, out: *mut f64) -> xsq_status;
     pub fn xsq_env_seed(env: *mut xsq_env, seed: u64) -> xsq_status;
     pub fn xsq_env_reset(env: *mut xsq_env, out_state: *mut i32) -> xsq_status;
     pub fn xsq_env_step(env: *mut xsq_env, action: i32, out_state: *mut i32, out_reward: *mut f64, out_terminated: *mut i32, out_truncated: *mut i32) -> xsq_status;
