@@ -55,6 +55,11 @@ var unbound = map[string]string{
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",
+	// Issue 32's additions, bound in C, Python and Rust's sys layer; not in Go yet.
+	"xsq_env_create_callbacks_flags": "not bound in Go yet",
+	"xsq_env_step_catastrophe":       "not bound in Go yet",
+	"xsq_agent_train_catastrophes":   "not bound in Go yet",
+	"xsq_env_similarity_structure":   "not bound in Go yet",
 	// The experimental tier (xsq/experimental.h) may change in any minor release: not bound yet.
 	"xsq_experimental_first_stable_maximum": "experimental tier, not bound",
 	"xsq_experimental_env_spec_parse":       "experimental tier, not bound",

@@ -150,6 +150,16 @@ XSQ_API xsq_status xsq_agent_steps(const xsq_agent* agent, int64_t* out) {
   XSQ_CATCH
 }
 
+XSQ_API xsq_status xsq_agent_train_catastrophes(const xsq_agent* agent, int64_t* out) {
+  XSQ_TRY("xsq_agent_train_catastrophes") {
+    XSQ_CHECK_NOT_NULL(agent);
+    XSQ_CHECK_NOT_NULL(out);
+    *out = agent->session ? agent->session->catastrophes : 0;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
 XSQ_API xsq_status xsq_agent_epsilon(const xsq_agent* agent, double* out) {
   XSQ_TRY("xsq_agent_epsilon") {
     XSQ_CHECK_NOT_NULL(agent);

@@ -168,14 +168,18 @@ XSQ_API xsq_status xsq_env_create(const char* name, const xsq_config* config, xs
   XSQ_CATCH
 }
 
-XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_actions,
-                                            const double* state_features, int32_t state_dim,
-                                            const double* action_features, int32_t action_dim,
-                                            int32_t max_steps, xsq_env_reset_fn reset,
-                                            xsq_env_step_fn step, void* user, xsq_env** out) {
-  XSQ_TRY("xsq_env_create_callbacks") {
+namespace {
+
+// xsq_env_create_callbacks and xsq_env_create_callbacks_flags: exactly one of `step` and
+// `step_flags` is set (checked by the caller); the flags' version also reads the catastrophe.
+xsq_status create_callbacks(const char* fn, int32_t num_states, int32_t num_actions,
+                            const double* state_features, int32_t state_dim,
+                            const double* action_features, int32_t action_dim, int32_t max_steps,
+                            xsq_env_reset_fn reset, xsq_env_step_fn step,
+                            xsq_env_step_flags_fn step_flags, void* user, xsq_env** out) {
+  XSQ_TRY(fn) {
     XSQ_CHECK_NOT_NULL(reset);
-    XSQ_CHECK_NOT_NULL(step);
+    if (step_flags == nullptr) XSQ_CHECK_NOT_NULL(step);
     XSQ_CHECK_NOT_NULL(out);
     if (num_states < 1) fail(ErrorCode::OutOfRange, "num_states must be >= 1");
     if (num_actions < 1) fail(ErrorCode::OutOfRange, "num_actions must be >= 1");
@@ -204,12 +208,15 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
         fail(ErrorCode::Callback, "reset callback returned " + std::to_string(rc) + reason());
       return s;
     };
-    auto step_fn = [step, user, reason](int32_t s, int32_t a, xsq::Rng& rng) {
+    auto step_fn = [step, step_flags, user, reason](int32_t s, int32_t a, xsq::Rng& rng) {
       xsq::StepResult r;
-      int32_t next = -1, terminated = 0;
+      int32_t next = -1, terminated = 0, catastrophe = 0;
       double reward = 0.0;
       xsq::capi::clear_callback_error();
-      const int rc = step(user, s, a, rng.next_u64(), &next, &reward, &terminated);
+      const int rc =
+          step_flags != nullptr
+              ? step_flags(user, s, a, rng.next_u64(), &next, &reward, &terminated, &catastrophe)
+              : step(user, s, a, rng.next_u64(), &next, &reward, &terminated);
       if (rc != 0)
         fail(ErrorCode::Callback, "step callback returned " + std::to_string(rc) + " for state " +
                                       std::to_string(s) + ", action " + std::to_string(a) +
@@ -217,6 +224,7 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
       r.next_state = next;
       r.reward = reward;
       r.terminated = terminated != 0;
+      r.catastrophe = catastrophe != 0;
       return r;
     };
     *out = wrap(std::make_unique<xsq::CallbackEnvironment>(std::move(xs), std::move(ms), max_steps,
@@ -224,6 +232,30 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
     return ok();
   }
   XSQ_CATCH
+}
+
+}  // namespace
+
+XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_actions,
+                                            const double* state_features, int32_t state_dim,
+                                            const double* action_features, int32_t action_dim,
+                                            int32_t max_steps, xsq_env_reset_fn reset,
+                                            xsq_env_step_fn step, void* user, xsq_env** out) {
+  return create_callbacks("xsq_env_create_callbacks", num_states, num_actions, state_features,
+                          state_dim, action_features, action_dim, max_steps, reset, step, nullptr,
+                          user, out);
+}
+
+XSQ_API xsq_status xsq_env_create_callbacks_flags(int32_t num_states, int32_t num_actions,
+                                                  const double* state_features, int32_t state_dim,
+                                                  const double* action_features, int32_t action_dim,
+                                                  int32_t max_steps, xsq_env_reset_fn reset,
+                                                  xsq_env_step_flags_fn step, void* user,
+                                                  xsq_env** out) {
+  // A NULL `step` leaves both callbacks NULL: create_callbacks names it "step".
+  return create_callbacks("xsq_env_create_callbacks_flags", num_states, num_actions, state_features,
+                          state_dim, action_features, action_dim, max_steps, reset, nullptr, step,
+                          user, out);
 }
 
 XSQ_API void xsq_env_set_callback_error(const char* message) {
@@ -378,6 +410,22 @@ XSQ_API xsq_status xsq_env_step(xsq_env* env, int32_t action, int32_t* out_state
     if (out_reward != nullptr) *out_reward = o.reward;
     if (out_terminated != nullptr) *out_terminated = o.terminated ? 1 : 0;
     if (out_truncated != nullptr) *out_truncated = o.truncated ? 1 : 0;
+    return ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_step_catastrophe(xsq_env* env, int32_t action, int32_t* out_state,
+                                            double* out_reward, int32_t* out_terminated,
+                                            int32_t* out_truncated, int32_t* out_catastrophe) {
+  XSQ_TRY("xsq_env_step_catastrophe") {
+    XSQ_CHECK_NOT_NULL(env);
+    const xsq::Episode::Outcome o = env->episode->step(action, env->rng);
+    if (out_state != nullptr) *out_state = o.state;
+    if (out_reward != nullptr) *out_reward = o.reward;
+    if (out_terminated != nullptr) *out_terminated = o.terminated ? 1 : 0;
+    if (out_truncated != nullptr) *out_truncated = o.truncated ? 1 : 0;
+    if (out_catastrophe != nullptr) *out_catastrophe = o.catastrophe ? 1 : 0;
     return ok();
   }
   XSQ_CATCH

@@ -6,6 +6,7 @@
 #include "capi_internal.hpp"
 #include "handles.hpp"
 #include "registry_internal.hpp"
+#include "xsq/core/similarity_structure.hpp"
 
 namespace {
 
@@ -275,6 +276,35 @@ XSQ_API xsq_status xsq_similarity_check_env(const xsq_similarity* similarity, co
     XSQ_CHECK_NOT_NULL(env);
     xsq::check_similarity(*similarity->similarity, env->env->state_features(),
                           env->env->action_features(), check_options(samples, seed));
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
+}
+
+XSQ_API xsq_status xsq_env_similarity_structure(const xsq_env* env,
+                                                const xsq_similarity* similarity, double threshold,
+                                                double gamma, xsq_similarity_structure* out) {
+  XSQ_TRY("xsq_env_similarity_structure") {
+    XSQ_CHECK_NOT_NULL(env);
+    XSQ_CHECK_NOT_NULL(similarity);
+    XSQ_CHECK_NOT_NULL(out);
+    const xsq::SimilarityStructure r =
+        xsq::similarity_structure(*env->env, *similarity->similarity, threshold, gamma);
+    xsq_similarity_structure o{};
+    o.threshold = r.threshold;
+    o.value_range = r.value_range;
+    o.pairs = r.pairs;
+    o.similar_pairs = r.similar_pairs;
+    o.has_value_gap = r.value_gap ? 1 : 0;
+    o.value_gap = r.value_gap.value_or(0.0);
+    o.similar_states = r.similar_states;
+    o.has_action_agreement = r.action_agreement ? 1 : 0;
+    o.action_agreement = r.action_agreement.value_or(0.0);
+    o.mean_neighbours = r.mean_neighbours;
+    o.min_neighbours = r.min_neighbours;
+    o.max_neighbours = r.max_neighbours;
+    o.isolated_pairs = r.isolated_pairs;
+    *out = o;
     return xsq::capi::ok();
   }
   XSQ_CATCH

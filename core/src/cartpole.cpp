@@ -75,7 +75,8 @@ XSQ_REGISTER_ENVIRONMENT(EnvironmentType{
       // A failed run never balances the pole for a tenth of the step limit (50 of 500 steps):
       // pushing one way all along falls after 8 to 11 steps, random pushes after about 22.
       t.failure = t.max_steps / 10.0;
-      t.reference = 475.0;  // Gymnasium's reward threshold
+      t.reference = 475.0;                  // Gymnasium's reward threshold
+      t.termination_is_catastrophe = true;  // the pole fell or the cart left the track
       build_control_features(t);
       return std::make_unique<CartPole>(std::make_shared<const ControlTask>(std::move(t)));
     }})

@@ -75,7 +75,7 @@ class CliffWalking final : public Environment, public FiniteModel {
     check_id(state, kRows * kCols, "cliffwalking: state");
     check_id(action, 4, "cliffwalking: action");
     const StepResult r = move(state, action);
-    out.assign(1, {1.0, r.next_state, r.reward, r.terminated});
+    out.assign(1, {1.0, r.next_state, r.reward, r.terminated, r.catastrophe});
   }
   std::vector<StartState> start_distribution() const override { return {{kStart, 1.0}}; }
   bool is_terminal(int32_t state) const override { return state == kGoal; }
@@ -88,7 +88,7 @@ class CliffWalking final : public Environment, public FiniteModel {
     int32_t c = state % kCols + kMoves[action].second;
     r = r < 0 ? 0 : (r >= kRows ? kRows - 1 : r);
     c = c < 0 ? 0 : (c >= kCols ? kCols - 1 : c);
-    if (is_cliff(r, c)) return {kStart, -100.0, false};
+    if (is_cliff(r, c)) return {kStart, -100.0, false, true};  // a catastrophe
     const int32_t next = r * kCols + c;
     return {next, -1.0, next == kGoal};
   }

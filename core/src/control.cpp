@@ -148,6 +148,7 @@ StepResult ControlEnvironment::step(int32_t state, int32_t action, Rng& /*rng*/)
   check_id(action, num_actions(), "action");
   StepResult r;
   r.reward = advance(s_, action, r.terminated);
+  r.catastrophe = r.terminated && task_->termination_is_catastrophe;
   id_ = state_id(s_);
   r.next_state = id_;
   return r;

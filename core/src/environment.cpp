@@ -117,7 +117,7 @@ Episode::Outcome Episode::step(int32_t action, Rng& rng) {
   ++steps_;
   const bool truncated = !r.terminated && env_->max_steps() > 0 && steps_ >= env_->max_steps();
   if (r.terminated || truncated) active_ = false;
-  return {state_, r.reward, r.terminated, truncated};
+  return {state_, r.reward, r.terminated, truncated, r.catastrophe};
 }
 
 }  // namespace xsq

@@ -89,12 +89,12 @@ class FrozenLake final : public Environment, public FiniteModel {
     }
     if (!slippery_) {
       const StepResult r = move(state, action);
-      out.push_back({1.0, r.next_state, r.reward, r.terminated});
+      out.push_back({1.0, r.next_state, r.reward, r.terminated, r.catastrophe});
       return;
     }
     for (int32_t k = 0; k < 3; ++k) {
       const StepResult r = move(state, (action + 3 + k) % 4);
-      out.push_back({1.0 / 3.0, r.next_state, r.reward, r.terminated});
+      out.push_back({1.0 / 3.0, r.next_state, r.reward, r.terminated, r.catastrophe});
     }
   }
   std::vector<StartState> start_distribution() const override { return {{start_, 1.0}}; }
@@ -111,7 +111,8 @@ class FrozenLake final : public Environment, public FiniteModel {
     c = c < 0 ? 0 : (c >= side_ ? side_ - 1 : c);
     const int32_t next = r * side_ + c;
     const char cell = cells_[static_cast<size_t>(next)];
-    return {next, cell == 'G' ? 1.0 : 0.0, cell == 'G' || cell == 'H'};
+    // A step into a hole is a catastrophe.
+    return {next, cell == 'G' ? 1.0 : 0.0, cell == 'G' || cell == 'H', cell == 'H'};
   }
 
   int32_t side_;

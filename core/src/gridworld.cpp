@@ -420,16 +420,19 @@ StepResult GridWorld::move(int32_t state, int32_t action) const {
   const auto [dr, dc] = move_vector(action, options_.actions);
   const int32_t tr = r + dr, tc = c + dc;
   int32_t next = state;  // off the grid or an obstacle: stay
+  bool cliff = false;
   if (tr >= 0 && tr < rows_ && tc >= 0 && tc < cols_) {
     const int32_t id = cell_state_[static_cast<size_t>(tr) * cols_ + tc];
     if (id >= 0) {
       next = id;
     } else if (base_.at(tr / options_.cell_size, tc / options_.cell_size) == Cell::Cliff) {
       next = start_state_;
+      cliff = true;  // a catastrophe
     }
   }
   StepResult out;
   out.next_state = next;
+  out.catastrophe = cliff;
   if (goal_[static_cast<size_t>(next)]) {
     out.reward = kGoalReward;
     out.terminated = true;
@@ -463,7 +466,7 @@ void GridWorld::outcomes(int32_t state, int32_t action, std::vector<Outcome>& ou
     const double p = slip == 0.0 ? (b == action ? 1.0 : 0.0) : (b == action ? p_chosen : p_other);
     if (p == 0.0) continue;
     const StepResult r = move(state, b);
-    out.push_back({p, r.next_state, r.reward, r.terminated});
+    out.push_back({p, r.next_state, r.reward, r.terminated, r.catastrophe});
   }
 }
 

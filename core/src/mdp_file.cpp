@@ -1,5 +1,6 @@
-// The MDP file format "xsq-mdp 1" (docs/mdp-format.md): TabularMdp, its parser and writer, and the
-// environment "mdp" (key env.mdp.file) that reads one by name.
+// The MDP file formats "xsq-mdp 1" and "xsq-mdp 2" (docs/mdp-format.md; 2 adds catastrophes):
+// TabularMdp, its parser and writer, and the environment "mdp" (key env.mdp.file) that reads one by
+// name.
 #include "xsq/core/mdp_file.hpp"
 
 #include <cerrno>
@@ -66,7 +67,7 @@ StepResult TabularMdp::step(int32_t state, int32_t action, Rng& rng) {
       }
     }
   }
-  return {pick->next_state, pick->reward, pick->terminated};
+  return {pick->next_state, pick->reward, pick->terminated, pick->catastrophe};
 }
 
 void TabularMdp::outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const {
@@ -130,9 +131,11 @@ class Parser {
       if (!tokens_.empty()) {
         if (!header) {
           if (tokens_[0] != "xsq-mdp")
-            bad("header", "the first line is not 'xsq-mdp 1' (not an MDP file)");
-          if (tokens_.size() != 2 || tokens_[1] != "1")
-            bad("header", "unsupported version '" + rest(1) + "' (this library reads version 1)");
+            bad("header", "the first line is not 'xsq-mdp 1' or 'xsq-mdp 2' (not an MDP file)");
+          if (tokens_.size() != 2 || (tokens_[1] != "1" && tokens_[1] != "2"))
+            bad("header",
+                "unsupported version '" + rest(1) + "' (this library reads versions 1 and 2)");
+          version_ = tokens_[1] == "2" ? 2 : 1;
           header = true;
         } else {
           line();
@@ -141,7 +144,7 @@ class Parser {
       pos = end + 1;
     }
     if (!text_.empty() && text_.back() == '\n') --line_;  // errors at the end name the last line
-    if (!header) bad("header", "empty file: no 'xsq-mdp 1' line");
+    if (!header) bad("header", "empty file: no 'xsq-mdp 1' or 'xsq-mdp 2' line");
     return finish();
   }
 
@@ -265,7 +268,10 @@ class Parser {
     } else if (k == "t") {
       need_sizes("t");
       if (tokens_.size() < 7 || (tokens_.size() - 3) % 4 != 0)
-        bad("t", "expected 't STATE ACTION' and groups 'PROBABILITY NEXT REWARD TERMINATED'");
+        bad("t", version_ == 2
+                     ? "expected 't STATE ACTION' and groups 'PROBABILITY NEXT REWARD FLAGS'"
+                     : "expected 't STATE ACTION' and groups 'PROBABILITY NEXT REWARD "
+                       "TERMINATED'");
       const int32_t s = state_id(1, "t");
       const auto a = static_cast<int32_t>(integer(2, "t action", 0, m_ - 1));
       const size_t sa = static_cast<size_t>(s) * static_cast<size_t>(m_) + static_cast<size_t>(a);
@@ -280,7 +286,14 @@ class Parser {
           bad("t reward", tok(i + 2) +
                               " is outside [-1e12, 1e12] (the bound that keeps returns "
                               "and values finite, docs/mdp-format.md)");
-        o.terminated = integer(i + 3, "t terminated", 0, 1) == 1;
+        if (version_ == 2) {
+          // FLAGS: 1 terminates, 2 a catastrophe, 3 both (docs/mdp-format.md).
+          const int64_t flags = integer(i + 3, "t flags", 0, 3);
+          o.terminated = (flags & 1) != 0;
+          o.catastrophe = (flags & 2) != 0;
+        } else {
+          o.terminated = integer(i + 3, "t terminated", 0, 1) == 1;
+        }
         sum += o.probability;
         outcomes_[sa].push_back(o);
       }
@@ -335,9 +348,9 @@ class Parser {
                        std::to_string(s) + "')");
         for (const auto& o : outcomes_[sa])
           if (terminal[static_cast<size_t>(o.next_state)] && !o.terminated)
-            bad_at(t_line_[sa], "t terminated",
+            bad_at(t_line_[sa], version_ == 2 ? "t flags" : "t terminated",
                    what + ": a step into the terminal state " + std::to_string(o.next_state) +
-                       " must terminate (1)");
+                       (version_ == 2 ? " must terminate (flags 1 or 3)" : " must terminate (1)"));
       }
     }
     return TabularMdp(std::move(xs_), std::move(ms_), max_steps_, std::move(outcomes_),
@@ -347,6 +360,7 @@ class Parser {
   const std::string& text_;
   std::string source_;
   int64_t line_ = 0;
+  int version_ = 1;  // of the header
   std::vector<std::string_view> tokens_;
   int64_t n_ = 0, m_ = 0, ds_ = 0, da_ = 0;
   int32_t max_steps_ = 0;
@@ -385,7 +399,19 @@ void write_mdp(const Environment& env, std::ostream& out) {
   const int32_t m = env.num_actions();
   const Matrix& xs = env.state_features();
   const Matrix& ms = env.action_features();
-  std::string s = "xsq-mdp 1\n# written by xsq::write_mdp (docs/mdp-format.md)\n";
+  // Version 1 unless an outcome is a catastrophe (which only version 2 can say): a file that a
+  // reader of version 1 can read stays readable by it.
+  std::vector<Outcome> list;
+  bool flagged = false;
+  for (int32_t i = 0; i < n && !flagged; ++i) {
+    if (model->is_terminal(i)) continue;
+    for (int32_t a = 0; a < m && !flagged; ++a) {
+      model->outcomes(i, a, list);
+      for (const auto& o : list) flagged = flagged || o.catastrophe;
+    }
+  }
+  std::string s = std::string(flagged ? "xsq-mdp 2" : "xsq-mdp 1") +
+                  "\n# written by xsq::write_mdp (docs/mdp-format.md)\n";
   s += "states " + std::to_string(n) + " " + std::to_string(xs.cols()) + "\n";
   s += "actions " + std::to_string(m) + " " + std::to_string(ms.cols()) + "\n";
   s += "max_steps " + std::to_string(env.max_steps()) + "\n";
@@ -403,7 +429,6 @@ void write_mdp(const Environment& env, std::ostream& out) {
     if (model->is_terminal(i)) s += "terminal " + std::to_string(i) + "\n";
   for (const auto& st : model->start_distribution())
     s += "start " + std::to_string(st.state) + " " + number(st.probability) + "\n";
-  std::vector<Outcome> list;
   for (int32_t i = 0; i < n; ++i) {
     if (model->is_terminal(i)) continue;
     for (int32_t a = 0; a < m; ++a) {
@@ -411,7 +436,8 @@ void write_mdp(const Environment& env, std::ostream& out) {
       s += "t " + std::to_string(i) + " " + std::to_string(a);
       for (const auto& o : list)
         s += " " + number(o.probability) + " " + std::to_string(o.next_state) + " " +
-             number(o.reward) + (o.terminated ? " 1" : " 0");
+             number(o.reward) + " " +
+             std::to_string((o.terminated ? 1 : 0) + (o.catastrophe ? 2 : 0));
       s += "\n";
     }
   }

@@ -39,6 +39,7 @@ std::optional<Tables> tabulate(const Environment& env) {
   t.next.reserve(pairs);
   t.reward.reserve(pairs);
   t.terminal.reserve(pairs);
+  t.catastrophe.reserve(pairs);
   std::vector<Outcome> out;
   for (int32_t s = 0; s < ns; ++s)
     for (int32_t a = 0; a < na; ++a) {
@@ -48,6 +49,8 @@ std::optional<Tables> tabulate(const Environment& env) {
       t.next.push_back(out[0].next_state);
       t.reward.push_back(out[0].reward);
       t.terminal.push_back(out[0].terminated ? 1 : 0);
+      t.catastrophe.push_back(out[0].catastrophe ? 1 : 0);
+      t.any_catastrophe = t.any_catastrophe || out[0].catastrophe;
     }
   return t;
 }
@@ -142,7 +145,8 @@ void TableLoop::after_step() {
   if (eval_every_ > 0 && s.done % eval_every_ == 0) {
     // evaluate_point over the tables: evaluation k draws from its own stream.
     Rng rng(derive_seed(s.options.seed, 3, s.evaluations++));
-    const EvalPoint p{s.done, evaluate_greedy_tables(*c_.agent, w_, s.options.eval_episodes, rng)};
+    const EvalPoint p{s.done, evaluate_greedy_tables(*c_.agent, w_, s.options.eval_episodes, rng),
+                      s.catastrophes};
     c_.curve->push_back(p);
     if (*c_.on_eval && !(*c_.on_eval)(p)) stop_ = true;
   }
@@ -163,8 +167,10 @@ void check_call(const Agent& agent, const Environment& env, const Progress& prog
 EvalPoint evaluate_point(const Agent& agent, Environment& env, const std::optional<Tables>& tables,
                          TrainSession& s, int64_t step) {
   Rng rng(derive_seed(s.options.seed, 3, s.evaluations++));
-  return {step, tables ? evaluate_greedy_tables(agent, *tables, s.options.eval_episodes, rng)
-                       : evaluate_greedy(agent, env, s.options.eval_episodes, rng)};
+  return {step,
+          tables ? evaluate_greedy_tables(agent, *tables, s.options.eval_episodes, rng)
+                 : evaluate_greedy(agent, env, s.options.eval_episodes, rng),
+          s.catastrophes};
 }
 
 // Runs `steps` loop steps of `s` (its running episode in s.state after s.episode_steps steps),
@@ -216,9 +222,8 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
           TableLoopAccess::make(*tables, s, steps, {&agent, &env, &on_eval, &progress, &curve});
       const AlgorithmSpec* spec = find_algorithm(agent.algorithm());
       if (spec == nullptr || spec->train_tables == nullptr || !spec->train_tables(agent, loop)) {
-        const Tables& w = *tables;
         loop.run(agent, [&](size_t i, int32_t st, int32_t a) {
-          TableLoop::apply(agent, {st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+          TableLoop::apply(agent, loop.transition(i, st, a));
         });
       }
     } else if (!agent.needs_next_action()) {
@@ -227,7 +232,10 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
         const int32_t st = ep.state();
         const int32_t a = agent.act(st, explore);
         const Episode::Outcome o = ep.step(a, dynamics);
-        agent.update({st, a, o.reward, o.state, o.terminated});
+        Transition tr{st, a, o.reward, o.state, o.terminated};
+        tr.catastrophe = o.catastrophe;
+        agent.update(tr);
+        s.catastrophes += o.catastrophe ? 1 : 0;
         if (!ep.active()) ep.reset(dynamics);
         finish_step(ep.state(), ep.steps());
       }
@@ -241,12 +249,14 @@ std::vector<EvalPoint> run(Agent& agent, Environment& env, const std::optional<T
         const int32_t a = s.next_action;
         const Episode::Outcome o = ep.step(a, dynamics);
         Transition tr{st, a, o.reward, o.state, o.terminated};
+        tr.catastrophe = o.catastrophe;
         if (!o.terminated) {
           tr.next_action = agent.act(o.state, explore);
           const auto row = agent.q().row(o.state);
           tr.next_greedy = row(tr.next_action) == row.maxCoeff();
         }
         agent.update(tr);
+        s.catastrophes += o.catastrophe ? 1 : 0;
         if (!ep.active()) {
           ep.reset(dynamics);
           s.next_action = agent.act(ep.state(), explore);

@@ -4,7 +4,7 @@
 # built from plugins/gaussian with -g: xsq_plugin_entry and the types of xsq/sys/plugin.h) are
 # compared with the baselines committed here (libxsq.abi, plugin.abi, written by abidw at the
 # release). Any change but an addition fails (abi.library, abi.plugin), with abidiff's report;
-# abi.symbols checks that the baseline's symbols are tests/capi/exported_symbols.txt (which
+# abi.symbols checks that the baseline's symbols are all in tests/capi/exported_symbols.txt (which
 # capi.exported_symbols checks against the library). The experimental tier (xsq_experimental_*,
 # xsq/experimental.h) is outside the promise (suppressions.txt). Update the baselines at a release:
 #   cmake --build build --target xsq_abi_baseline

@@ -1085,6 +1085,102 @@ static void test_layout(void** state) {
   xsq_env_destroy(e);
 }
 
+/* Catastrophes (docs/algorithms.md, "Catastrophes"): a flags callback's flag, seen by
+ * xsq_env_step_catastrophe and counted by xsq_agent_train_catastrophes; the built-in cliff. */
+static int flag_step(void* user, int32_t state, int32_t action, uint64_t random,
+                     int32_t* out_next_state, double* out_reward, int32_t* out_terminated,
+                     int32_t* out_catastrophe) {
+  (void)user;
+  (void)random;
+  /* One state, two actions: action 1 is a catastrophe; neither ends the episode. */
+  *out_next_state = state;
+  *out_reward = action == 1 ? -10.0 : -1.0;
+  *out_terminated = 0;
+  *out_catastrophe = action == 1;
+  return 0;
+}
+
+static void test_catastrophes(void** state) {
+  (void)state;
+  const double xs[1] = {0.0};
+  const double ms[2] = {0.0, 1.0};
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create_callbacks_flags(1, 2, xs, 1, ms, 1, 4, no_reset, flag_step, NULL, &e));
+  int32_t s = -1, term = -1, trunc = -1, cat = -1;
+  double r = 0.0;
+  CHECK_OK(xsq_env_reset(e, &s));
+  CHECK_OK(xsq_env_step_catastrophe(e, 1, &s, &r, &term, &trunc, &cat));
+  assert_int_equal(cat, 1);
+  assert_true(r == -10.0);
+  CHECK_OK(xsq_env_step_catastrophe(e, 0, NULL, NULL, NULL, NULL, &cat));
+  assert_int_equal(cat, 0);
+  /* Every step of action 1 counts: with epsilon 1 the count is the number of action-1 steps. */
+  xsq_config* c = NULL;
+  CHECK_OK(xsq_config_create(&c));
+  CHECK_OK(xsq_config_set_str(c, "epsilon.schedule", "constant"));
+  CHECK_OK(xsq_config_set_f64(c, "epsilon.start", 1.0));
+  xsq_agent* a = NULL;
+  CHECK_OK(xsq_agent_create("q", e, c, &a));
+  int64_t n = -1;
+  CHECK_OK(xsq_agent_train_catastrophes(a, &n));
+  assert_int_equal(n, 0);
+  xsq_config* o = config_i64("train.steps", 1000);
+  CHECK_OK(xsq_config_set_i64(o, "train.eval_every", 0));
+  CHECK_OK(xsq_agent_train(a, e, o, NULL, NULL));
+  CHECK_OK(xsq_agent_train_catastrophes(a, &n));
+  assert_true(n > 400 && n < 600);
+  CHECK_ERR(xsq_agent_train_catastrophes(NULL, &n), XSQ_ERR_NULL_ARGUMENT, "'agent'");
+  CHECK_ERR(xsq_agent_train_catastrophes(a, NULL), XSQ_ERR_NULL_ARGUMENT, "'out'");
+  CHECK_ERR(xsq_env_create_callbacks_flags(1, 2, xs, 1, ms, 1, 4, no_reset, NULL, NULL, &e),
+            XSQ_ERR_NULL_ARGUMENT, "xsq_env_create_callbacks_flags", "'step'");
+  CHECK_ERR(xsq_env_step_catastrophe(NULL, 0, NULL, NULL, NULL, NULL, NULL), XSQ_ERR_NULL_ARGUMENT,
+            "'env'");
+  xsq_agent_destroy(a);
+  xsq_config_destroy(o);
+  xsq_config_destroy(c);
+  xsq_env_destroy(e);
+  /* cliffwalking: east from the start is the cliff. */
+  CHECK_OK(xsq_env_create("cliffwalking", NULL, &e));
+  CHECK_OK(xsq_env_reset(e, &s));
+  CHECK_OK(xsq_env_step_catastrophe(e, 1, &s, &r, &term, &trunc, &cat));
+  assert_int_equal(cat, 1);
+  assert_int_equal(s, 36);
+  assert_true(r == -100.0);
+  xsq_env_destroy(e);
+}
+
+/* The similarity structure's C entry: the NULL checks, a model-less environment and a range. */
+static void test_similarity_structure(void** state) {
+  (void)state;
+  xsq_registry* reg = NULL;
+  CHECK_OK(xsq_registry_default(&reg));
+  xsq_similarity* f = NULL;
+  if (xsq_similarity_create(reg, "inverse_distance", "", &f) != XSQ_OK)
+    skip(); /* no plugins in this build */
+  xsq_env* e = NULL;
+  CHECK_OK(xsq_env_create("frozenlake", NULL, &e));
+  xsq_similarity_structure out;
+  memset(&out, 0, sizeof out);
+  CHECK_OK(xsq_env_similarity_structure(e, f, 0.5, 0.99, &out));
+  assert_int_equal(out.pairs, 11 * 4); /* 16 cells, 4 holes and the goal terminal */
+  assert_true(out.threshold == 0.5);
+  assert_true(out.similar_pairs > 0 && out.has_value_gap && out.has_action_agreement);
+  assert_true(out.value_gap >= 0.0 && out.value_gap <= 1.0);
+  CHECK_ERR(xsq_env_similarity_structure(e, f, 1.5, 0.99, &out), XSQ_ERR_OUT_OF_RANGE, "threshold");
+  CHECK_ERR(xsq_env_similarity_structure(NULL, f, 0.5, 0.99, &out), XSQ_ERR_NULL_ARGUMENT, "'env'");
+  CHECK_ERR(xsq_env_similarity_structure(e, NULL, 0.5, 0.99, &out), XSQ_ERR_NULL_ARGUMENT,
+            "'similarity'");
+  CHECK_ERR(xsq_env_similarity_structure(e, f, 0.5, 0.99, NULL), XSQ_ERR_NULL_ARGUMENT, "'out'");
+  xsq_env_destroy(e);
+  const double xs[1] = {0.0};
+  const double ms[2] = {0.0, 1.0};
+  CHECK_OK(xsq_env_create_callbacks_flags(1, 2, xs, 1, ms, 1, 4, no_reset, flag_step, NULL, &e));
+  CHECK_ERR(xsq_env_similarity_structure(e, f, 0.5, 0.99, &out), XSQ_ERR_INVALID_ARGUMENT,
+            "no exact model");
+  xsq_env_destroy(e);
+  xsq_similarity_destroy(f); /* the process-wide registry is not destroyed */
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_create_by_name),
@@ -1108,6 +1204,8 @@ int main(void) {
       cmocka_unit_test(test_solve_optimal_returns),
       cmocka_unit_test(test_mdp_file),
       cmocka_unit_test(test_layout),
+      cmocka_unit_test(test_catastrophes),
+      cmocka_unit_test(test_similarity_structure),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

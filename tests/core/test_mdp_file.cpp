@@ -84,6 +84,7 @@ void expect_same_model(const xsq::Environment& a, const xsq::Environment& b) {
         EXPECT_EQ(oa[i].next_state, ob[i].next_state);
         EXPECT_EQ(oa[i].reward, ob[i].reward);
         EXPECT_EQ(oa[i].terminated, ob[i].terminated);
+        EXPECT_EQ(oa[i].catastrophe, ob[i].catastrophe);
       }
     }
   }
@@ -177,7 +178,7 @@ TEST(MdpFile, BadHeader) {
   EXPECT_CONTAINS(message(""), "m.mdp: line 1: header: empty file");
   EXPECT_CONTAINS(message("# only a comment\n"), "header: empty file");
   EXPECT_CONTAINS(message("states 3 1\n"), "m.mdp: line 1: header: the first line is not");
-  EXPECT_CONTAINS(message(edit(1, "xsq-mdp 2")), "m.mdp: line 1: header: unsupported version '2'");
+  EXPECT_CONTAINS(message(edit(1, "xsq-mdp 3")), "m.mdp: line 1: header: unsupported version '3'");
   EXPECT_CONTAINS(message("# c\n\nxsq-mdp 1 extra\n"), "m.mdp: line 3: header: unsupported");
 }
 

@@ -11,7 +11,7 @@ FIXTURE = os.path.join(os.path.dirname(__file__), "..", "fixtures", "mdps", "fro
 def test_frozenlake_round_trip():
     builtin = xsq.Env.create("frozenlake")
     text = builtin.to_mdp()
-    assert text.startswith("xsq-mdp 1\n")
+    assert text.startswith("xsq-mdp 2\n")  # its holes are catastrophes (version 2's flags)
     back = xsq.Env.from_mdp(text)
     assert back.to_mdp() == text
     q1, r1 = builtin.solve(0.99)
@@ -25,8 +25,8 @@ def test_frozenlake_round_trip():
 
 def test_from_mdp_errors():
     with pytest.raises(xsq.XsqError) as e:
-        xsq.Env.from_mdp("xsq-mdp 2\n")
-    assert "<string>: line 1: header: unsupported version '2'" in str(e.value)
+        xsq.Env.from_mdp("xsq-mdp 3\n")
+    assert "<string>: line 1: header: unsupported version '3'" in str(e.value)
     with pytest.raises(xsq.XsqError) as e:
         xsq.Env.from_mdp("/nonexistent-dir/none.mdp")
     assert "/nonexistent-dir/none.mdp" in str(e.value)

@@ -30,7 +30,7 @@ SCALARS = {
 }
 HANDLES = {"xsq_config", "xsq_env", "xsq_agent", "xsq_registry", "xsq_similarity", "xsq_env_spec"}
 CALLBACKS = {"xsq_eval_fn": _lib.EVAL_FN, "xsq_env_reset_fn": _lib.RESET_FN,
-             "xsq_env_step_fn": _lib.STEP_FN, "xsq_similarity_evaluate_fn": _lib.SIM_EVALUATE_FN,
+             "xsq_env_step_fn": _lib.STEP_FN, "xsq_env_step_flags_fn": _lib.STEP_FLAGS_FN, "xsq_similarity_evaluate_fn": _lib.SIM_EVALUATE_FN,
              "xsq_similarity_radius_fn": _lib.SIM_RADIUS_FN,
              "xsq_user_destroy_fn": _lib.USER_DESTROY_FN, "xsq_progress_fn": _lib.PROGRESS_FN}
 
@@ -68,6 +68,8 @@ def ctype_of(decl, is_return=False):
         return c_void_p if stars == 1 else POINTER(c_void_p)
     if base == "xsq_pair":
         return POINTER(_lib.Pair)
+    if base == "xsq_similarity_structure":
+        return POINTER(_lib.SimilarityStructure)
     if base in CALLBACKS:
         assert stars == 0, decl
         return CALLBACKS[base]

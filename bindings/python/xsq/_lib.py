@@ -138,6 +138,8 @@ lib = _load()
 RESET_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_uint64, POINTER(c_int32))
 STEP_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int32, c_int32, c_uint64, POINTER(c_int32),
                            POINTER(c_double), POINTER(c_int32))
+STEP_FLAGS_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int32, c_int32, c_uint64, POINTER(c_int32),
+                                 POINTER(c_double), POINTER(c_int32), POINTER(c_int32))
 EVAL_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int64, c_double)
 PROGRESS_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_int64)
 
@@ -146,6 +148,16 @@ class Pair(ctypes.Structure):
     """xsq_pair: one state-action pair's features."""
     _fields_ = [("state", POINTER(c_double)), ("state_len", c_size_t),
                 ("action", POINTER(c_double)), ("action_len", c_size_t)]
+
+
+class SimilarityStructure(ctypes.Structure):
+    """xsq_similarity_structure (xsq/registry.h)."""
+    _fields_ = [("threshold", c_double), ("value_range", c_double), ("pairs", c_int64),
+                ("similar_pairs", c_int64), ("has_value_gap", c_int32), ("value_gap", c_double),
+                ("similar_states", c_int64), ("has_action_agreement", c_int32),
+                ("action_agreement", c_double), ("mean_neighbours", c_double),
+                ("min_neighbours", c_int64), ("max_neighbours", c_int64),
+                ("isolated_pairs", c_int64)]
 
 
 _p = c_void_p  # opaque handles
@@ -207,6 +219,7 @@ _PROTOTYPES = {
     "xsq_agent_num_states": (c_int, [_p, POINTER(c_int32)]),
     "xsq_agent_num_actions": (c_int, [_p, POINTER(c_int32)]),
     "xsq_agent_steps": (c_int, [_p, POINTER(c_int64)]),
+    "xsq_agent_train_catastrophes": (c_int, [_p, POINTER(c_int64)]),
     "xsq_agent_epsilon": (c_int, [_p, POINTER(c_double)]),
     "xsq_agent_seed": (c_int, [_p, c_uint64]),
     "xsq_agent_act": (c_int, [_p, c_int32, POINTER(c_int32)]),
@@ -247,6 +260,13 @@ _PROTOTYPES = {
                                         POINTER(c_double)]),
     "xsq_similarity_radius": (c_int, [_p, c_double, POINTER(c_int32), POINTER(c_double)]),
     "xsq_similarity_check_env": (c_int, [_p, _p, c_int32, c_uint64]),
+    "xsq_env_similarity_structure": (c_int, [_p, _p, c_double, c_double,
+                                             POINTER(SimilarityStructure)]),
+    "xsq_env_create_callbacks_flags": (c_int, [c_int32, c_int32, POINTER(c_double), c_int32,
+                                               POINTER(c_double), c_int32, c_int32, RESET_FN,
+                                               STEP_FLAGS_FN, c_void_p, POINTER(_p)]),
+    "xsq_env_step_catastrophe": (c_int, [_p, c_int32, POINTER(c_int32), POINTER(c_double),
+                                         POINTER(c_int32), POINTER(c_int32), POINTER(c_int32)]),
 }
 
 for _name, (_restype, _argtypes) in _PROTOTYPES.items():

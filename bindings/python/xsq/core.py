@@ -314,13 +314,16 @@ class Env(_Handle):
 
     @classmethod
     def from_arrays(cls, P: Any, R: Any, state_features: Any = None, action_features: Any = None,
-                    terminal: Any = None, start: Any = None, max_steps: int = 100) -> "Env":
+                    terminal: Any = None, start: Any = None, max_steps: int = 100,
+                    catastrophe: Any = None) -> "Env":
         """A finite MDP from NumPy arrays: P[s, a, s'] transition probabilities, R[s, a, s'] (or
         R[s, a]) rewards. state_features (|S| x d_s) and action_features (|A| x d_a) default to
         one-hot rows; terminal is a boolean |S| vector (default: none; the rows of P for a
         terminal state are ignored, a step into one terminates); start is a state id or an |S|
-        probability vector (default: state 0); max_steps truncates (0: never). Raises ValueError
-        naming what is wrong. Built through the "xsq-mdp 1" text (Env.from_mdp)."""
+        probability vector (default: state 0); max_steps truncates (0: never); catastrophe is a
+        boolean array like R (S x A x S or S x A, default: none) flagging catastrophic outcomes
+        (docs/algorithms.md, "Catastrophes"). Raises ValueError naming what is wrong. Built
+        through the "xsq-mdp 1" text ("xsq-mdp 2" when an outcome is flagged; Env.from_mdp)."""
         P = np.asarray(P, dtype=float)
         if P.ndim != 3 or P.shape[0] != P.shape[2] or P.shape[0] < 1 or P.shape[1] < 1:
             raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, not {P.shape}")
@@ -337,6 +340,12 @@ class Env(_Handle):
         if (P < 0).any():
             at = np.argwhere(P < 0)[0]
             raise ValueError(f"P[{', '.join(map(str, at))}] is {P[tuple(at)]}: negative")
+        cat = np.zeros((n, m, n), dtype=bool) if catastrophe is None else \
+            np.asarray(catastrophe, dtype=bool)
+        if cat.shape == (n, m):
+            cat = np.repeat(cat[:, :, None], n, axis=2)
+        if cat.shape != (n, m, n):
+            raise ValueError(f"catastrophe must have shape {(n, m, n)} or {(n, m)}, not {cat.shape}")
         term = np.zeros(n, dtype=bool) if terminal is None else np.asarray(terminal, dtype=bool)
         if term.shape != (n,):
             raise ValueError(f"terminal must have shape ({n},), not {term.shape}")
@@ -367,7 +376,8 @@ class Env(_Handle):
             starts = [(s, float(p0[s])) for s in range(n) if p0[s] > 0]
         if int(max_steps) < 0:
             raise ValueError(f"max_steps {max_steps} is negative")
-        lines = ["xsq-mdp 1", "# built by xsq.Env.from_arrays",
+        flagged = bool((cat & (P > 0) & ~term[:, None, None]).any())
+        lines = ["xsq-mdp 2" if flagged else "xsq-mdp 1", "# built by xsq.Env.from_arrays",
                  f"states {n} {xs.shape[1]}", f"actions {m} {ms.shape[1]}",
                  f"max_steps {int(max_steps)}"]
         lines += [" ".join([f"state {s}"] + [repr(float(v)) for v in xs[s]]) for s in range(n)]
@@ -383,7 +393,8 @@ class Env(_Handle):
                     raise ValueError(f"P[{s}, {a}, :] sums to {total!r}, not 1 (within 1e-9)")
                 out = [f"t {s} {a}"]
                 for t in np.nonzero(P[s, a] > 0)[0]:
-                    out.append(f"{float(P[s, a, t])!r} {t} {float(R[s, a, t])!r} {int(term[t])}")
+                    flags = int(term[t]) + (2 if flagged and cat[s, a, t] else 0)
+                    out.append(f"{float(P[s, a, t])!r} {t} {float(R[s, a, t])!r} {flags}")
                 lines.append(" ".join(out))
         return cls.from_mdp("\n".join(lines) + "\n")
 
@@ -398,7 +409,9 @@ class Env(_Handle):
                        max_steps: int = 200) -> "Env":
         """A user MDP. state_features (|S| x d_s) and action_features (|A| x d_a) are arrays or
         nested sequences; reset(random) -> state; step(state, action, random) ->
-        (next_state, reward, terminated); `random` is a 64-bit int from libxsq's stream. An
+        (next_state, reward, terminated) or (next_state, reward, terminated, catastrophe), the
+        fourth flagging a catastrophe (docs/algorithms.md, "Catastrophes"); `random` is a 64-bit
+        int from libxsq's stream. An
         exception raised in a callback (KeyboardInterrupt too) is re-raised, as the same object,
         by the call into libxsq that ran it (reset, step, Agent.train, Agent.evaluate)."""
         xs = np.ascontiguousarray(state_features, dtype=np.float64)
@@ -421,20 +434,25 @@ class Env(_Handle):
                 return 1
 
         def c_step(_user: Any, state: int, action: int, random: int, out_next: Any,
-                   out_reward: Any, out_terminated: Any) -> int:
+                   out_reward: Any, out_terminated: Any, out_catastrophe: Any) -> int:
             try:
-                nxt, reward, terminated = step(state, action, random)
+                result = step(state, action, random)
+                if len(result) == 4:
+                    nxt, reward, terminated, catastrophe = result
+                else:
+                    (nxt, reward, terminated), catastrophe = result, False
                 out_next[0] = integer(nxt, "step() next_state")
                 out_reward[0] = float(reward)
                 out_terminated[0] = 1 if terminated else 0
+                out_catastrophe[0] = 1 if catastrophe else 0
                 return 0
             except BaseException as e:  # noqa: BLE001
                 _lib.stash(e)
                 return 1
 
-        r, s = _lib.RESET_FN(c_reset), _lib.STEP_FN(c_step)
+        r, s = _lib.RESET_FN(c_reset), _lib.STEP_FLAGS_FN(c_step)
         h = c_void_p()
-        check(lib.xsq_env_create_callbacks(
+        check(lib.xsq_env_create_callbacks_flags(
             integer(xs.shape[0], "number of states"), integer(ms.shape[0], "number of actions"),
             xs.ctypes.data_as(_DOUBLE_P), xs.shape[1], ms.ctypes.data_as(_DOUBLE_P), ms.shape[1],
             max_steps, r, s, None, byref(h)), value=True)
@@ -567,6 +585,22 @@ class Env(_Handle):
             self._raise(st)
         s = self._state = self._s.value
         return s, self._r.value, self._term.value != 0, self._trunc.value != 0, {}
+
+    def similarity_structure(self, similarity: "Similarity", threshold: float,
+                             gamma: float = 0.99) -> Dict[str, Any]:
+        """The similarity structure (docs/similarity.md, "Similarity structure") under
+        `similarity` at `threshold`, with Q* at `gamma`: a dict of threshold, value_range, pairs,
+        similar_pairs, value_gap (None without similar pairs), similar_states, action_agreement
+        (None without similar states), mean_neighbours, min_neighbours, max_neighbours and
+        isolated_pairs. Needs an exact model."""
+        out = _lib.SimilarityStructure()
+        check(lib.xsq_env_similarity_structure(self.handle, similarity.handle, float(threshold),
+                                               float(gamma), byref(out)))
+        d = {name: getattr(out, name) for name, _ in out._fields_}
+        d["value_gap"] = out.value_gap if out.has_value_gap else None
+        d["action_agreement"] = out.action_agreement if out.has_action_agreement else None
+        del d["has_value_gap"], d["has_action_agreement"]
+        return d
 
     def layout(self, state: Optional[int] = None) -> str:
         """The 2-D layout as text, one line per row (grid worlds, cliffwalking, frozenlake, taxi;
@@ -960,6 +994,14 @@ class Agent(_Handle):
         """Learning steps taken."""
         v = c_int64()
         check(lib.xsq_agent_steps(self.handle, byref(v)))
+        return v.value
+
+    @property
+    def train_catastrophes(self) -> int:
+        """The catastrophes among the learning steps of the last training run (train and the
+        train_resume calls since; 0 before any; a loaded checkpoint's run counts from 0)."""
+        v = c_int64()
+        check(lib.xsq_agent_train_catastrophes(self.handle, byref(v)))
         return v.value
 
     @property

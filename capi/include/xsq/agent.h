@@ -145,6 +145,12 @@ XSQ_API xsq_status xsq_agent_train_resume(xsq_agent* agent, xsq_env* env, int64_
                                           xsq_eval_fn on_eval, xsq_progress_fn on_progress,
                                           int64_t progress_every, void* user);
 
+/* The catastrophes (docs/algorithms.md, "Catastrophes") among the learning steps of the agent's
+ * training run (its last xsq_agent_train or xsq_agent_train_progress call and the
+ * xsq_agent_train_resume calls since) into *out; 0 before any training. A checkpoint does not carry
+ * the count: the run of a loaded agent counts from 0. */
+XSQ_API xsq_status xsq_agent_train_catastrophes(const xsq_agent* agent, int64_t* out);
+
 /* Checkpoints (README "Checkpoints"). xsq_agent_save writes everything that decides the agent's
  * future numbers to `path`: its algorithm and configuration, Q-table(s), step count, random streams
  * (xsq_agent_act's, double_q's roles), threshold state (the td averages, the visits counts), and

@@ -99,6 +99,20 @@ XSQ_API xsq_status xsq_env_create_callbacks(int32_t num_states, int32_t num_acti
                                             const double* action_features, int32_t action_dim,
                                             int32_t max_steps, xsq_env_reset_fn reset,
                                             xsq_env_step_fn step, void* user, xsq_env** out);
+/* A step callback that also tells whether the step was a catastrophe (docs/algorithms.md,
+ * "Catastrophes"): *out_catastrophe non-zero. Both flags start at 0; the rest is as
+ * xsq_env_step_fn. */
+typedef int (*xsq_env_step_flags_fn)(void* user, int32_t state, int32_t action, uint64_t random,
+                                     int32_t* out_next_state, double* out_reward,
+                                     int32_t* out_terminated, int32_t* out_catastrophe);
+/* xsq_env_create_callbacks with a step callback that flags catastrophes, which training counts
+ * (xsq_agent_train_catastrophes) and the safe propagation rule reads (xsq.propagation.safe). */
+XSQ_API xsq_status xsq_env_create_callbacks_flags(int32_t num_states, int32_t num_actions,
+                                                  const double* state_features, int32_t state_dim,
+                                                  const double* action_features, int32_t action_dim,
+                                                  int32_t max_steps, xsq_env_reset_fn reset,
+                                                  xsq_env_step_flags_fn step, void* user,
+                                                  xsq_env** out);
 /* Records the message of a failing reset or step callback (copied), reported after "reset
  * callback returned N" / "step callback returned N for state S, action A: " in xsq_last_error().
  * Call it on the thread of the failing callback, before returning non-zero; a callback that
@@ -151,6 +165,14 @@ XSQ_API xsq_status xsq_env_reset(xsq_env* env, int32_t* out_state);
 XSQ_API xsq_status xsq_env_step(xsq_env* env, int32_t action, int32_t* out_state,
                                 double* out_reward, int32_t* out_terminated,
                                 int32_t* out_truncated);
+
+/* xsq_env_step that also writes whether the step was a catastrophe of the environment (the
+ * cliff of cliffwalking and of a grid world's cliff cells, a frozenlake hole, CartPole's failure, a
+ * flagged outcome of an "xsq-mdp 2" file or of a flags callback; docs/algorithms.md,
+ * "Catastrophes") into *out_catastrophe (1 or 0). Any out pointer may be NULL. */
+XSQ_API xsq_status xsq_env_step_catastrophe(xsq_env* env, int32_t action, int32_t* out_state,
+                                            double* out_reward, int32_t* out_terminated,
+                                            int32_t* out_truncated, int32_t* out_catastrophe);
 
 #ifdef __cplusplus
 }

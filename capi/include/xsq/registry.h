@@ -129,6 +129,32 @@ XSQ_API xsq_status xsq_similarity_check(const xsq_similarity* similarity,
 XSQ_API xsq_status xsq_similarity_check_env(const xsq_similarity* similarity, const xsq_env* env,
                                             int32_t samples, uint64_t seed);
 
+/* The similarity structure of an environment (docs/similarity.md, "Similarity structure"): over
+ * the (state, action) pairs of its non-terminal states, with Q* from value iteration at `gamma`,
+ * how far the pairs the similarity puts at or above `threshold` agree in their optimal values and
+ * their states in their optimal actions, and how many neighbours each pair has. Fields as named;
+ * has_value_gap / has_action_agreement are 0 (and the value 0) when there is no similar pair /
+ * similar state pair. */
+typedef struct xsq_similarity_structure {
+  double threshold;      /* delta */
+  double value_range;    /* max - min of Q* over the pairs */
+  int64_t pairs;         /* pairs of non-terminal states */
+  int64_t similar_pairs; /* ordered (p, q), p != q, f(p, q) >= delta */
+  int32_t has_value_gap;
+  double value_gap;       /* sum f |Q*(p) - Q*(q)| / (value_range sum f), in [0, 1] */
+  int64_t similar_states; /* ordered (s, u), s != u, max_a f((s,a), (u,a)) >= delta */
+  int32_t has_action_agreement;
+  double action_agreement; /* fraction of similar states sharing an optimal action */
+  double mean_neighbours;  /* neighbours per pair */
+  int64_t min_neighbours, max_neighbours, isolated_pairs;
+} xsq_similarity_structure;
+/* Computes it for `env` (which needs an exact model: else XSQ_ERR_INVALID_ARGUMENT) under
+ * `similarity`; threshold in (0, 1] and gamma in [0, 1) (else XSQ_ERR_OUT_OF_RANGE naming them).
+ * A similarity error keeps its status. Costs (pairs)^2 similarity values. */
+XSQ_API xsq_status xsq_env_similarity_structure(const xsq_env* env,
+                                                const xsq_similarity* similarity, double threshold,
+                                                double gamma, xsq_similarity_structure* out);
+
 /* Similarity functions from callbacks: a similarity instance whose values come from the caller's
  * code (any language with C callbacks) instead of a plugin. It is used exactly like a plugin
  * instance: xsq_similarity_evaluate, _radius, _check and _check_env, and by agents through

@@ -50,7 +50,7 @@ void DoubleQLearning::load_own_state(StateReader& r) {
 void DoubleQLearning::apply(const Transition& t) {
   const int32_t n = num_actions();
   const int32_t p = t.state * n + t.action;
-  if (prop_) prop_->prepare(p, steps_);  // before the first write and the draw
+  if (prop_) prop_->prepare(p, steps_, t.catastrophe);  // before the first write and the draw
   last_a_ = roles_.bounded(2) == 0;
   double* x = last_a_ ? a_.data() : b_.data();
   const double* other = last_a_ ? b_.data() : a_.data();

@@ -29,7 +29,7 @@ class OneStepTdAgent : public PropagatingAgent {
   virtual double target_of(const Transition& t) const = 0;
   void apply(const Transition& t) override {
     const int32_t p = t.state * num_actions() + t.action;
-    if (prop_) prop_->prepare(p, steps_);  // before the first write
+    if (prop_) prop_->prepare(p, steps_, t.catastrophe);  // before the first write
     const double y = target_of(t);
     double* q = q_.data();
     const double td = y - q[p];

@@ -42,6 +42,7 @@ XsqParams xsq_params_from_config(const Config& cfg) {
   p.clip = cfg.get_double("xsq.clip");
   p.iota = cfg.get_double("xsq.iota");
   p.propagation = parse_propagation(cfg.get_string("xsq.propagation"), "xsq.propagation");
+  p.safe = cfg.get_bool("xsq.propagation.safe");
   p.threshold = threshold_params_from_config(cfg);
   return p;
 }
@@ -89,6 +90,9 @@ const std::vector<KeySpec>& xsq_key_specs() {
       {"xsq.propagation", VT::String, std::string("target"),
        "target: neighbour moves toward y; td: neighbour receives beta_clip * td", std::nullopt,
        choice_names(propagation_choices())},
+      {"xsq.propagation.safe", VT::Bool, false,
+       "the safe rule: no propagated rise into a pair with a catastrophe of its own; a "
+       "catastrophe's falls reach every pair with f >= the threshold's lowest"},
   };
   return keys;
 }
@@ -119,6 +123,7 @@ XsqPropagator::XsqPropagator(const Matrix& state_features, const Matrix& action_
   if (options.eager && threshold_.cap() != 0) neighbours_.build_all(threshold_.lowest_from(0));
   const auto pairs = static_cast<size_t>(state_features.rows() * action_features.rows());
   if (threshold_.per_pair()) visits_.assign(pairs, 0);
+  if (params_.safe) marks_.assign(pairs, 0);
   prefetch_ = neighbours_.header_data() != nullptr && pairs * sizeof(double) >= kPrefetchBytes;
 }
 
@@ -154,6 +159,7 @@ void XsqPropagator::append_parameters(std::vector<std::pair<std::string, Value>>
   if (t.iota != params_.iota) p.emplace_back("xsq.iota", t.iota);  // would be a contradiction
   p.emplace_back("xsq.propagation",
                  std::string(choice_name(propagation_choices(), params_.propagation)));
+  p.emplace_back("xsq.propagation.safe", params_.safe);
   xsq::append_parameters(options_, p);
 }
 
@@ -162,6 +168,9 @@ void XsqPropagator::save_state(StateWriter& w) const {
   w.finite(threshold_.e_slow(), "xsq td average e_slow");
   w.u64(visits_.size());
   for (const int64_t v : visits_) w.i64(v);
+  if (!params_.safe) return;  // the marks follow only with the safe rule (its key is then set)
+  w.u64(marks_.size());
+  for (const uint8_t m : marks_) w.u64(m);
 }
 
 void XsqPropagator::load_state(StateReader& r) {
@@ -175,9 +184,29 @@ void XsqPropagator::load_state(StateReader& r) {
           std::to_string(n) + " counts where the agent keeps " + std::to_string(visits_.size()));
   for (int64_t& v : visits_)
     v = r.i64_in("xsq visit count", 0, std::numeric_limits<int64_t>::max());
+  if (!params_.safe) return;
+  const uint64_t m = r.u64("xsq catastrophe mark count");
+  if (m != marks_.size())
+    r.bad("xsq catastrophe mark count",
+          std::to_string(m) + " marks where the agent keeps " + std::to_string(marks_.size()));
+  for (uint8_t& mark : marks_) {
+    const uint64_t v = r.u64("xsq catastrophe mark");
+    if (v > 1) r.bad("xsq catastrophe mark", std::to_string(v) + " is not 0 or 1");
+    mark = static_cast<uint8_t>(v);
+  }
 }
 
-void XsqPropagator::prepare(int32_t pair, int64_t steps) {
+void XsqPropagator::prepare(int32_t pair, int64_t steps, bool catastrophe) {
+  if (params_.safe && catastrophe && threshold_.cap() != 0) {
+    // The safe rule: a catastrophe's step walks every neighbour the policy could ever reach.
+    const double lowest = threshold_.lowest();
+    nb_ = neighbours_.get(pair, lowest, lowest);
+    size_t n = nb_.size;
+    const int64_t cap = threshold_.cap();
+    if (cap > 0 && n > static_cast<size_t>(cap)) n = static_cast<size_t>(cap);
+    set_walk(pair, lowest, n);
+    return;
+  }
   const double fixed = threshold_.fixed_delta(steps);
   if (fixed > 0.0) {
     prepare_fixed(pair, fixed);
@@ -293,8 +322,40 @@ size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Tr
   return n;
 }
 
+size_t XsqPropagator::run_safe(double* q, int32_t num_actions, double alpha, const Transition& t,
+                               double y, double td, const PropagationObserver& observer) {
+  const bool target_rule = params_.propagation == Propagation::Target;
+  const bool catastrophe = t.catastrophe;
+  const double abs_td = std::abs(td);
+  const double c = params_.clip, iota = params_.iota;
+  double* const qb = q + nb_.base;
+  for (size_t i = 0; i < n_; ++i) {
+    const double f = nb_.sims[i];
+    double* const qu = qb + nb_.offsets[i];
+    const auto u = static_cast<int32_t>(qu - q);
+    const double old = *qu;
+    const double diff = y - old;
+    const double beta = alpha * f * abs_td / (std::abs(diff) + iota);
+    const double beta_clip = std::min(beta, c);
+    const double change = beta_clip * (target_rule ? diff : td);
+    // A catastrophe lowers its neighbours and raises none; any other step raises no marked pair.
+    const bool keep =
+        catastrophe ? change < 0.0 : !(change > 0.0 && marks_[static_cast<size_t>(u)] != 0);
+    if (!keep) continue;
+    *qu = old + change;  // the paper's expression, bit for bit
+    if (observer)
+      observer({t.state, t.action, u / num_actions, u % num_actions, f, old, *qu, y, td});
+  }
+  return n_;
+}
+
 void XsqPropagator::propagate(double* table, int32_t num_actions, double alpha, const Transition& t,
                               double y, double td, const PropagationObserver& observer) {
+  if (params_.safe) {
+    if (t.catastrophe) marks_[static_cast<size_t>(pair_)] = 1;
+    finish_step(n_ > 0 ? run_safe(table, num_actions, alpha, t, y, td, observer) : 0, td);
+    return;
+  }
   const bool target_rule = params_.propagation == Propagation::Target;
   const int32_t moved = t.next_state - t.state;
   size_t n = 0;
@@ -325,8 +386,9 @@ XSQLearning::XSQLearning(const Matrix& state_features, const Matrix& action_feat
           static_cast<int32_t>(state_features.rows()), static_cast<int32_t>(action_features.rows()),
           alpha, gamma, epsilon,
           XsqPropagator(state_features, action_features, std::move(similarity), params, options)) {
-  // When apply_fixed applies: the target rule, from the step the threshold is fixed.
-  if (prop_->params().propagation == Propagation::Target) {
+  // When apply_fixed applies: the target rule without the safe rule, from the step the threshold
+  // is fixed.
+  if (prop_->params().propagation == Propagation::Target && !prop_->params().safe) {
     fixed_from_ = prop_->threshold().fixed_from();
     fixed_delta_ = prop_->threshold().fixed_delta(fixed_from_);  // 0 when never fixed
   } else {
@@ -338,10 +400,10 @@ bool XSQLearning::train_tables(Agent& agent, TableLoop& loop) {
   XSQLearning* x = exactly<XSQLearning>(agent);
   if (x == nullptr) return false;
   const ModelTables& w = loop.tables();
-  loop.run(*x, [x, &w](size_t i, int32_t st, int32_t a) {
+  loop.run(*x, [x, &w, &loop](size_t i, int32_t st, int32_t a) {
     // At a fixed threshold inline; the other steps through apply, a direct call.
     if (!x->apply_fixed(static_cast<int32_t>(i), w.reward[i], w.next[i], w.terminal[i] != 0))
-      x->apply({st, a, w.reward[i], w.next[i], w.terminal[i] != 0});
+      x->apply(loop.transition(i, st, a));
   });
   return true;
 }
@@ -356,7 +418,7 @@ __attribute__((flatten)) void XSQLearning::apply(const Transition& t) {
 // Flattened: prepare, propagate and its loop are inlined into the step (they live in this file).
 __attribute__((flatten, noinline)) void XSQLearning::apply_general(const Transition& t) {
   const int32_t p = t.state * num_actions() + t.action;
-  prop_->prepare(p, steps_);
+  prop_->prepare(p, steps_, t.catastrophe);
   const double y = target(t);
   double* q = q_.data();
   const double td = y - q[p];

@@ -84,6 +84,26 @@ pub struct xsq_pair {
     pub action_len: usize,
 }
 
+/// The similarity structure of an environment (`xsq/registry.h`,
+/// `xsq_env_similarity_structure`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct xsq_similarity_structure {
+    pub threshold: f64,
+    pub value_range: f64,
+    pub pairs: i64,
+    pub similar_pairs: i64,
+    pub has_value_gap: i32,
+    pub value_gap: f64,
+    pub similar_states: i64,
+    pub has_action_agreement: i32,
+    pub action_agreement: f64,
+    pub mean_neighbours: f64,
+    pub min_neighbours: i64,
+    pub max_neighbours: i64,
+    pub isolated_pairs: i64,
+}
+
 pub type xsq_eval_fn =
     Option<unsafe extern "C" fn(user: *mut c_void, step: i64, mean_return: f64) -> c_int>;
 pub type xsq_progress_fn = Option<unsafe extern "C" fn(user: *mut c_void, step: i64) -> c_int>;
@@ -98,6 +118,18 @@ pub type xsq_env_step_fn = Option<
         out_next_state: *mut i32,
         out_reward: *mut f64,
         out_terminated: *mut i32,
+    ) -> c_int,
+>;
+pub type xsq_env_step_flags_fn = Option<
+    unsafe extern "C" fn(
+        user: *mut c_void,
+        state: i32,
+        action: i32,
+        random: u64,
+        out_next_state: *mut i32,
+        out_reward: *mut f64,
+        out_terminated: *mut i32,
+        out_catastrophe: *mut i32,
     ) -> c_int,
 >;
 pub type xsq_similarity_evaluate_fn = Option<
@@ -138,6 +170,7 @@ pub mod ctype {
         xsq_status => "xsq_status", xsq_pair => "xsq_pair", xsq_config => "xsq_config",
         xsq_env => "xsq_env", xsq_agent => "xsq_agent", xsq_registry => "xsq_registry",
         xsq_similarity => "xsq_similarity", xsq_env_spec => "xsq_env_spec",
+        xsq_similarity_structure => "xsq_similarity_structure",
     }
 
     fn pointer_to(pointee: String, constant: bool) -> String {
@@ -173,7 +206,7 @@ pub mod ctype {
             })*
         };
     }
-    callbacks! { (A) (A, B) (A, B, C) (A, B, C, D) (A, B, C, D, E) (A, B, C, D, E, F) (A, B, C, D, E, F, G) }
+    callbacks! { (A) (A, B) (A, B, C) (A, B, C, D) (A, B, C, D, E) (A, B, C, D, E, F) (A, B, C, D, E, F, G) (A, B, C, D, E, F, G, H) }
 }
 
 macro_rules! result_type {
@@ -256,6 +289,8 @@ declare! {
     pub fn xsq_env_seed(env: *mut xsq_env, seed: u64) -> xsq_status;
     pub fn xsq_env_reset(env: *mut xsq_env, out_state: *mut i32) -> xsq_status;
     pub fn xsq_env_step(env: *mut xsq_env, action: i32, out_state: *mut i32, out_reward: *mut f64, out_terminated: *mut i32, out_truncated: *mut i32) -> xsq_status;
+    pub fn xsq_env_step_catastrophe(env: *mut xsq_env, action: i32, out_state: *mut i32, out_reward: *mut f64, out_terminated: *mut i32, out_truncated: *mut i32, out_catastrophe: *mut i32) -> xsq_status;
+    pub fn xsq_env_create_callbacks_flags(num_states: i32, num_actions: i32, state_features: *const f64, state_dim: i32, action_features: *const f64, action_dim: i32, max_steps: i32, reset: xsq_env_reset_fn, step: xsq_env_step_flags_fn, user: *mut c_void, out: *mut *mut xsq_env) -> xsq_status;
 
     // xsq/agent.h
     pub fn xsq_agent_algorithm_count() -> i32;
@@ -267,6 +302,7 @@ declare! {
     pub fn xsq_agent_num_states(agent: *const xsq_agent, out: *mut i32) -> xsq_status;
     pub fn xsq_agent_num_actions(agent: *const xsq_agent, out: *mut i32) -> xsq_status;
     pub fn xsq_agent_steps(agent: *const xsq_agent, out: *mut i64) -> xsq_status;
+    pub fn xsq_agent_train_catastrophes(agent: *const xsq_agent, out: *mut i64) -> xsq_status;
     pub fn xsq_agent_epsilon(agent: *const xsq_agent, out: *mut f64) -> xsq_status;
     pub fn xsq_agent_seed(agent: *mut xsq_agent, seed: u64) -> xsq_status;
     pub fn xsq_agent_act(agent: *mut xsq_agent, state: i32, out_action: *mut i32) -> xsq_status;
@@ -306,6 +342,7 @@ declare! {
     pub fn xsq_similarity_radius(similarity: *const xsq_similarity, delta: f64, out_has_radius: *mut i32, out_radius: *mut f64) -> xsq_status;
     pub fn xsq_similarity_check(similarity: *const xsq_similarity, state_features: *const f64, num_states: i32, state_dim: i32, action_features: *const f64, num_actions: i32, action_dim: i32, samples: i32, seed: u64) -> xsq_status;
     pub fn xsq_similarity_check_env(similarity: *const xsq_similarity, env: *const xsq_env, samples: i32, seed: u64) -> xsq_status;
+    pub fn xsq_env_similarity_structure(env: *const xsq_env, similarity: *const xsq_similarity, threshold: f64, gamma: f64, out: *mut xsq_similarity_structure) -> xsq_status;
     pub fn xsq_similarity_create_callback(name: *const c_char, evaluate: xsq_similarity_evaluate_fn, radius: xsq_similarity_radius_fn, user: *mut c_void, destroy: xsq_user_destroy_fn, out: *mut *mut xsq_similarity) -> xsq_status;
     pub fn xsq_similarity_set_callback_error(message: *const c_char);
 

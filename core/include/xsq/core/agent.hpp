@@ -30,6 +30,9 @@ struct Transition {
   int32_t next_action = -1;
   // Whether next_action was a greedy action of the table as it was when it was chosen.
   bool next_greedy = false;
+  // The step was a catastrophe (StepResult::catastrophe): only the safe propagation rule reads it
+  // (xsq.propagation.safe, docs/algorithms.md); every other update ignores it.
+  bool catastrophe = false;
 };
 
 // epsilon(t) for t learning steps taken. The members start at the defaults of the epsilon.* keys.

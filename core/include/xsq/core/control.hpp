@@ -57,7 +57,10 @@ struct ControlTask {
   int32_t max_steps = 0;
   std::optional<std::vector<double>> start;  // a fixed start state, else the random one
   std::optional<double> failure;             // Environment::failure_return
-  std::optional<double> reference;           // Environment::reference_return
+  // Every termination is a failure (CartPole's pole falls or the cart leaves the track): a
+  // catastrophe (StepResult::catastrophe). False when a termination is the goal (or none).
+  bool termination_is_catastrophe = false;
+  std::optional<double> reference;  // Environment::reference_return
   Matrix state_features, action_features;
 };
 

@@ -30,19 +30,25 @@ namespace xsq {
 
 using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// `catastrophe`: the step was a catastrophic outcome of the environment's own (docs/algorithms.md,
+// "Catastrophes"): cliffwalking's cliff, a frozenlake hole, a grid world's cliff cell, CartPole's
+// failure. It changes nothing in the dynamics or the reward; the training loop counts it and the
+// safe propagation rule (xsq.propagation.safe) reads it.
 struct StepResult {
   int32_t next_state = 0;
   double reward = 0.0;
   bool terminated = false;
+  bool catastrophe = false;
 };
 
 // One outcome of an action: with `probability` (> 0), the step ends in `next_state` with `reward`,
-// terminating the episode when `terminated`.
+// terminating the episode when `terminated`, a catastrophe when `catastrophe` (StepResult).
 struct Outcome {
   double probability = 1.0;
   int32_t next_state = 0;
   double reward = 0.0;
   bool terminated = false;
+  bool catastrophe = false;
 };
 
 // A start state and its probability (> 0).
@@ -168,6 +174,7 @@ class Episode {
     double reward;
     bool terminated;
     bool truncated;
+    bool catastrophe = false;  // StepResult::catastrophe
   };
   explicit Episode(Environment& env) : env_(&env) {}
   int32_t reset(Rng& rng);

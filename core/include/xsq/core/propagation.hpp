@@ -85,6 +85,8 @@ struct XsqParams {
   double iota = key_default_double("xsq.iota");  // > 0
   Propagation propagation =
       parse_propagation(key_default_string("xsq.propagation"), "xsq.propagation");
+  // The safe rule (docs/algorithms.md, "The safe propagation rule"); off: the paper's.
+  bool safe = key_default_bool("xsq.propagation.safe");
   ThresholdParams threshold;
 };
 
@@ -99,6 +101,10 @@ XsqParams xsq_params_from_config(const Config& cfg);
 //   beta_clip = min(beta, c)
 //   Q(u,b)   += beta_clip * (y - Q(u,b))        (propagation = target, the default)
 //   Q(u,b)   += beta_clip * td                  (propagation = td, the other reading of the paper)
+// With the safe rule (params().safe, docs/algorithms.md) a pair is marked once a step of its own
+// was a catastrophe (Transition::catastrophe); a propagated change that would raise a marked pair
+// is not made, and a catastrophe step walks every neighbour with f >= threshold().lowest() (not
+// delta_t), making only the changes that lower a value.
 // A step calls prepare() before its first write (every similarity of the step is then known),
 // then the base's update, then propagate() with the table the base updated.
 class XsqPropagator {
@@ -114,8 +120,9 @@ class XsqPropagator {
   static XsqPropagator from_context(const AgentContext& c);
 
   // Before the step's first write: the neighbourhood of `pair` and the threshold of the step
-  // (`steps` the learning steps taken; visits: the pair's own count).
-  void prepare(int32_t pair, int64_t steps);
+  // (`steps` the learning steps taken; visits: the pair's own count). `catastrophe`: the step's
+  // transition is one (only the safe rule reads it: the walk at threshold().lowest()).
+  void prepare(int32_t pair, int64_t steps, bool catastrophe = false);
   // prepare() at a threshold that no longer changes, delta = threshold().fixed_delta(steps) > 0
   // (inline: XSQ-Learning's step at a fixed threshold). `pair` must be in range.
   void prepare_fixed(int32_t pair, double delta) {
@@ -147,11 +154,15 @@ class XsqPropagator {
   // True when the walk prefetches (index mode, a Q-table of at least kPrefetchBytes: run()).
   bool prefetching() const { return prefetch_; }
   int32_t propagated_pair(size_t i) const { return nb_.id(i); }
+  // The safe rule: whether a step of `pair` itself was a catastrophe (false without the rule).
+  bool marked(int32_t pair) const {
+    return !marks_.empty() && marks_[static_cast<size_t>(pair)] != 0;
+  }
   // visits: the updates of `pair` as a step's own pair so far (0 for the other policies).
   int64_t visits(int32_t pair) const {
     return visits_.empty() ? 0 : visits_[static_cast<size_t>(pair)];
   }
-  // Checkpoints (Agent::save_state): the td averages and the visit counts.
+  // Checkpoints (Agent::save_state): the td averages, the visit counts and (safe rule) the marks.
   void save_state(StateWriter& w) const;
   void load_state(StateReader& r);
 
@@ -186,13 +197,18 @@ class XsqPropagator {
   template <bool kObserve, bool kTarget>
   size_t run(double* table, int32_t num_actions, double alpha, const Transition& t, size_t n,
              double y, double td, int32_t moved, const PropagationObserver& observer);
+  // The safe rule's walk (scalar): returns the number of changes made.
+  size_t run_safe(double* table, int32_t num_actions, double alpha, const Transition& t, double y,
+                  double td, const PropagationObserver& observer);
   XsqParams params_;
   NeighbourOptions options_;
   std::shared_ptr<const Similarity> similarity_;
   ThresholdPolicy threshold_;
   PairNeighbourhoods neighbours_;
   std::vector<int64_t> visits_;  // visits: per pair
-  NeighbourList nb_;             // the prepared step's neighbourhood
+  std::vector<uint8_t>
+      marks_;         // the safe rule: per pair, 1 once a step of its own was a catastrophe
+  NeighbourList nb_;  // the prepared step's neighbourhood
   int32_t pair_ = -1;
   size_t n_ = 0;  // the prepared list's entries the step may walk (capped)
   size_t last_propagated_ = 0;

@@ -16,12 +16,14 @@
 namespace xsq {
 
 // A deterministic environment's model as tables, by pair id s|A| + a: the next state, the reward
-// (finite) and whether the step terminates.
+// (finite), whether the step terminates and whether it is a catastrophe (0 or 1).
 struct ModelTables {
   int32_t num_actions = 0, start = 0, max_steps = 0;
   std::vector<int32_t> next;
   std::vector<double> reward;
   std::vector<uint8_t> terminal;
+  std::vector<uint8_t> catastrophe;
+  bool any_catastrophe = false;  // some entry of `catastrophe` is 1
 };
 
 // The off-policy loop of one train() or train_resume() call over a model's tables (made by
@@ -35,8 +37,9 @@ class TableLoop {
   // |A| + action the pair of the step, then counts the step, moves the episode on (a terminal
   // step or the truncation resets it to the start) and evaluates or reports progress when due.
   // `update` must do exactly what agent.update({state, action, tables().reward[i],
-  // tables().next[i], tables().terminal[i] != 0}) does but the checks and the step count: the
-  // algorithm's apply(), inlined.
+  // tables().next[i], tables().terminal[i] != 0}) does (with catastrophe = tables().catastrophe[i])
+  // but the checks and the step count: the algorithm's apply(), inlined. The loop counts the
+  // catastrophes into the session.
   template <class A, class Update>
   void run(A& agent, Update&& update) {
     const ModelTables& w = w_;
@@ -45,6 +48,7 @@ class TableLoop {
     const int64_t eval_every = eval_every_, every = progress_every_;
     Rng& explore = s.explore;
     int32_t st = s.state, len = s.episode_steps;
+    const uint8_t* const cat = w.any_catastrophe ? w.catastrophe.data() : nullptr;
     for (int64_t t = 0; t < steps_ && !stop_; ++t) {
       const double* q = agent.q().data();
       const int32_t a =
@@ -52,6 +56,7 @@ class TableLoop {
       const auto i = static_cast<size_t>(st * na + a);
       update(i, st, a);
       ++static_cast<Agent&>(agent).steps_;
+      if (cat != nullptr) s.catastrophes += cat[i];
       if (w.terminal[i] != 0 || ++len >= w.max_steps) {
         st = w.start;
         len = 0;
@@ -68,6 +73,12 @@ class TableLoop {
 
   // Agent::apply, for the loop of an algorithm without a hook (a virtual call).
   static void apply(Agent& agent, const Transition& t) { agent.apply(t); }
+  // The transition of pair i of the tables from `state` by `action`.
+  Transition transition(size_t i, int32_t state, int32_t action) const {
+    Transition t{state, action, w_.reward[i], w_.next[i], w_.terminal[i] != 0};
+    t.catastrophe = w_.any_catastrophe && w_.catastrophe[i] != 0;
+    return t;
+  }
 
  private:
   friend class TableLoopAccess;  // train() makes it (training.cpp)

@@ -14,6 +14,9 @@ namespace xsq {
 struct EvalPoint {
   int64_t step;        // learning steps taken when evaluated
   double mean_return;  // mean undiscounted return of the greedy test episodes
+  // Catastrophes (StepResult::catastrophe) among the loop's learning steps up to `step`: the
+  // cumulative count of the run (the greedy test episodes count none).
+  int64_t catastrophes = 0;
 };
 
 // Defaults: the train.* keys' (80,000 steps, every 500, 21 episodes, at start, seed 0).
@@ -51,10 +54,13 @@ double evaluate_greedy(const Agent& agent, Environment& env, int32_t episodes, R
 // cancellation), and what an agent checkpoint stores besides the agent (checkpoint.hpp). Between
 // steps the loop always has a running episode (a finished one is reset at once).
 struct TrainSession {
-  TrainOptions options;      // of the train() call that started it (steps: that call's budget)
-  Rng explore{0};            // stream 1: exploration (act)
-  Rng dynamics{0};           // stream 2: the training episodes' dynamics and resets
-  int64_t done = 0;          // loop steps taken, over every call (the curve's step)
+  TrainOptions options;  // of the train() call that started it (steps: that call's budget)
+  Rng explore{0};        // stream 1: exploration (act)
+  Rng dynamics{0};       // stream 2: the training episodes' dynamics and resets
+  int64_t done = 0;      // loop steps taken, over every call (the curve's step)
+  // Catastrophes among those steps (StepResult::catastrophe). A checkpoint does not carry it: a
+  // run resumed from a loaded checkpoint counts from 0 again.
+  int64_t catastrophes = 0;
   uint64_t evaluations = 0;  // evaluations run: the next one's stream index
   int32_t state = -1;        // the running episode: its state and steps
   int32_t episode_steps = 0;
