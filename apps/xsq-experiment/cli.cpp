@@ -83,6 +83,8 @@ How to run it:
   --resume              with --shard: when DIR already holds the shard's intact part (its
                         checksums, description and curves hold), keep it and run nothing; a
                         damaged one is run again, a part of another experiment refused (exit 2)
+  --characterise        run nothing: print each environment's similarity structure (every
+                        configuration's similarity, at its xsq.delta and gamma; docs/similarity.md)
   --list-algorithms     print the algorithms of this build, one a line
   --list-keys           print the configuration keys (--set, --grid) with defaults and meanings
   --list-envs           print the environments of this build with their parameters
@@ -175,6 +177,10 @@ Command parse(int argc, char** argv) {
     } else if (arg == "--keys-reference") {
       cmd.mode = Command::Mode::KeysReference;
       return cmd;
+    } else if (arg == "--characterise") {
+      run_only();
+      flag();
+      cmd.mode = Command::Mode::Characterise;
     } else if (arg == "--env" || arg == "--env-file") {
       run_only();
       std::string text = take();

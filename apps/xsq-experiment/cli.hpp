@@ -33,7 +33,8 @@ struct Command {
     ListAlgorithms,
     ListKeys,
     ListEnvs,
-    KeysReference
+    KeysReference,
+    Characterise
   };
   Mode mode = Mode::Run;
   RunSpec spec;

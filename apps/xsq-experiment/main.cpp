@@ -33,6 +33,7 @@
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/plugin_registry.hpp"
+#include "xsq/core/similarity_structure.hpp"
 #include "xsq/core/text_file.hpp"
 #include "xsq/experiment/experiment.hpp"
 #include "xsq/experiment/outputs.hpp"
@@ -207,6 +208,46 @@ auto reading_inputs(F f) -> decltype(f()) {
   } catch (const std::bad_alloc&) {
     throw UsageError("out of memory reading the inputs (map, MDP file or parts): too large");
   }
+}
+
+// --characterise: per configuration and environment, the similarity structure under the
+// configuration's similarity at its xsq.delta (the threshold a step starts from) and gamma, as a
+// Markdown table on stdout.
+int characterise(const Command& cmd) {
+  const xsq::ExperimentPlan plan =
+      reading_inputs([&] { return as_usage_error([&] { return xsq::build_plan(cmd.spec); }); });
+  const xsq::SimilarityFactory factory = similarity_factory();
+  const auto opt = [](const std::optional<double>& v) {
+    char buf[32];
+    if (!v) return std::string("n/a");
+    std::snprintf(buf, sizeof buf, "%.4f", *v);
+    return std::string(buf);
+  };
+  std::cout << "| configuration | environment | similarity | delta | pairs | similar pairs | "
+               "mean neighbours | isolated pairs | value gap | action agreement |\n"
+            << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (size_t c = 0; c < plan.configs.size(); ++c)
+    for (size_t e = 0; e < plan.environments.size(); ++e) {
+      const std::string where = "environment '" + plan.environments[e].label + "'";
+      const xsq::SimilarityStructure r = as_usage_error([&] {
+        const xsq::Config cfg = xsq::world_config(plan, c, e);
+        const std::unique_ptr<xsq::Environment> world = xsq::make_world(plan, c, e);
+        if (world->model() == nullptr)
+          xsq::fail(xsq::ErrorCode::InvalidArgument,
+                    where + ": no exact model, so no similarity structure (Q* is needed)");
+        const auto f = factory(cfg.get_string("similarity"), cfg.get_string("similarity.params"));
+        return xsq::similarity_structure(*world, *f, cfg.get_double("xsq.delta"),
+                                         cfg.get_double("gamma"));
+      });
+      const xsq::Config cfg = xsq::world_config(plan, c, e);
+      char mean[32];
+      std::snprintf(mean, sizeof mean, "%.2f", r.mean_neighbours);
+      std::cout << "| " << plan.configs[c].label << " | `" << plan.environments[e].label << "` | "
+                << cfg.get_string("similarity") << " | " << opt(r.threshold) << " | " << r.pairs
+                << " | " << r.similar_pairs << " | " << mean << " | " << r.isolated_pairs << " | "
+                << opt(r.value_gap) << " | " << opt(r.action_agreement) << " |\n";
+    }
+  return 0;
 }
 
 int run(const Command& cmd) {
@@ -479,6 +520,8 @@ int main(int argc, char** argv) {
         return status(cmd);
       case Command::Mode::Run:
         return run(cmd);
+      case Command::Mode::Characterise:
+        return characterise(cmd);
     }
   } catch (const UsageError& e) {
     std::cerr << "xsq-experiment: " << e.what() << "\n(xsq-experiment --help lists the options)\n";

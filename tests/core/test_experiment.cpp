@@ -700,7 +700,7 @@ TEST(Parts, RoundTripAndEveryByteChangeRefused) {
   part.shard = 2;
   part.count = 3;
   part.total_jobs = 5;  // shard 2 of 3: runs 1 and 4
-  part.runs = {{1, {{0, -200.0}, {500, 0.1}}}, {4, {{0, 95.0}, {500, -1e-3}}}};
+  part.runs = {{1, {{0, -200.0}, {500, 0.1, 7}}}, {4, {{0, 95.0}, {500, -1e-3}}}};
   const std::string path = temp_path("part-2-of-3.xsqpart");
   std::remove(path.c_str());
   write_part(path, part);
@@ -708,8 +708,10 @@ TEST(Parts, RoundTripAndEveryByteChangeRefused) {
   EXPECT_EQ(back.spec_lines, part.spec_lines);
   ASSERT_EQ(back.runs.size(), 2u);
   EXPECT_EQ(back.runs[1].second[1].mean_return, -1e-3);  // exact, through %a
+  EXPECT_EQ(back.runs[0].second[1].catastrophes, 7);     // version 4: the counts
+  EXPECT_EQ(back.runs[0].second[0].catastrophes, 0);
   const std::string text = slurp(path);
-  EXPECT_EQ(text.rfind("xsq-experiment-part 3\n", 0), 0u);
+  EXPECT_EQ(text.rfind("xsq-experiment-part 4\n", 0), 0u);
   // Every single-byte change of the file is refused (FNV-1a changes with every byte).
   size_t refused = 0;
   for (size_t i = 0; i < text.size(); ++i) {

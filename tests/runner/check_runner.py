@@ -123,7 +123,10 @@ def check_schema(out, algs):
     check(order == [(a, k) for a in algs for k in range(SEEDS)], "run order %r" % order)
     for r in runs:
         check(set(r) == {"config", "env", "algorithm", "seed", "stable", "failed", "level",
-                         "curve"}, "run keys %r" % sorted(r))
+                         "curve", "catastrophes"}, "run keys %r" % sorted(r))
+        # Catastrophes during learning (the grid's cliff cells): a count, at most the steps taken.
+        check(isinstance(r["catastrophes"], int) and 0 <= r["catastrophes"] <= STEPS,
+              "catastrophes %r" % r["catastrophes"])
         check(len(r["curve"]) == POINTS, "curve of %d points" % len(r["curve"]))
         check(all(-200.0 <= v <= 100.0 for v in r["curve"]), "returns out of range")
         st = r["stable"]
@@ -157,6 +160,13 @@ def check_schema(out, algs):
         check(abs(st["reward"]["mean"] - mean) < 1e-5, "group mean reward")
         check(abs(st["reward"]["se"] - sd / len(rewards) ** 0.5) < 1e-5, "group se")
         check(st["failed_runs"] == sum(r["failed"] for r in mine), "failed count")
+        cats = sorted(r["catastrophes"] for r in mine)
+        check(abs(g["catastrophes"]["mean"] - sum(cats) / len(cats)) < 1e-5
+              and abs(g["catastrophes"]["median"] - (cats[(SEEDS - 1) // 2] + cats[SEEDS // 2]) / 2)
+              < 1e-5, "group catastrophes %r of %r" % (g["catastrophes"], cats))
+        cc = g["catastrophe_curve"]["mean"]
+        check(len(cc) == POINTS and cc[0] == 0.0 and all(x <= y for x, y in zip(cc, cc[1:]))
+              and abs(cc[-1] - sum(cats) / len(cats)) < 1e-5, "cumulative curve %r" % cc)
         rob = g["robust"]
         srt = sorted(rewards)
         check(abs(rob["reward"]["median"] - (srt[(SEEDS - 1) // 2] + srt[SEEDS // 2]) / 2) < 1e-5,
@@ -755,12 +765,19 @@ def test_part_integrity(runner, work):
 
     def step(v):
         f = list(fields)
-        f[5] = v
+        f[6] = v  # the second point's step (part 4: step, value, catastrophes per point)
+        return with_run(f)
+
+    def catastrophes(first, second):
+        f = list(fields)
+        f[5], f[8] = first, second
         return with_run(f)
 
     crafted = [
-        ("an old version", original.replace(b"xsq-experiment-part 3", b"xsq-experiment-part 2"),
+        ("an old version", original.replace(b"xsq-experiment-part 4", b"xsq-experiment-part 2"),
          "version"),
+        ("a falling catastrophe count", reseal(catastrophes("5", "4")), "cumulative"),
+        ("a negative catastrophe count", reseal(catastrophes("-1", "0")), "bad catastrophe count"),
         ("the description edited", original.replace(b"spec steps 1000", b"spec steps 2000"),
          "fnv1a64"),
         ("a return of -712", reseal(value(float(-712).hex())), "outside"),

@@ -93,7 +93,8 @@ std::string json_string(const std::string& s) {
 // when it sets them to another value than their default, so that the summary of a setting that
 // summary/1 could already express stays byte-identical.
 bool listed_in_summary(const KeySpec& key, const Config& c) {
-  static const char* const kLater[] = {"xsq.threshold.n_conf", "env.grid.scenario", "env.grid.map"};
+  static const char* const kLater[] = {"xsq.threshold.n_conf", "env.grid.scenario", "env.grid.map",
+                                       "xsq.propagation.safe"};
   for (const char* later : kLater)
     if (key.key == later) return !(c.get(key.key) == key.default_value);
   return true;
@@ -185,7 +186,21 @@ struct Group {
   // Table 5L: (median steps to L / the reference's - 1) x 100; none where every run of either
   // was censored or the reference's median is 0.
   std::optional<double> level_relative;
+  // Catastrophes during learning (run_catastrophes) over the runs, and their cumulative curve's
+  // mean per evaluation point; none when a run's counts are unknown (merged from a part of
+  // version 3).
+  std::optional<RobustSummary> catastrophes;
+  std::vector<double> catastrophe_curve;
 };
+
+// The catastrophes of a run's learning steps up to its curve's last point (its cumulative count
+// there); none when the curve does not carry them (a version 3 part's: counts of -1).
+std::optional<int64_t> run_catastrophes(const std::vector<EvalPoint>& curve) {
+  if (curve.empty()) return std::nullopt;
+  for (const EvalPoint& p : curve)
+    if (p.catastrophes < 0) return std::nullopt;
+  return curve.back().catastrophes;
+}
 
 // One algorithm against the reference, in one (configuration, environment): paired by seed.
 struct Comparison {
@@ -296,6 +311,19 @@ struct Analysis {
         }
         g.level_steps = xsq::robust_summary(steps);
         g.not_reached_ci = xsq::wilson_interval(g.runs.size() - g.level_reached, g.runs.size());
+      }
+      std::vector<double> counts;
+      for (size_t i : g.runs)
+        if (const auto n = run_catastrophes(curves[i])) counts.push_back(static_cast<double>(*n));
+      if (!g.runs.empty() && counts.size() == g.runs.size()) {
+        g.catastrophes = xsq::robust_summary(counts);
+        const size_t points = curves[g.runs[0]].size();
+        g.catastrophe_curve.assign(points, 0.0);
+        for (size_t k = 0; k < points; ++k) {
+          double sum = 0.0;
+          for (size_t i : g.runs) sum += static_cast<double>(curves[i][k].catastrophes);
+          g.catastrophe_curve[k] = sum / static_cast<double>(g.runs.size());
+        }
       }
     }
     if (reference < A) {
@@ -568,7 +596,9 @@ std::string summary_json(const Analysis& an) {
       o += "null";
     }
     o += ", \"curve\": " +
-         json_list(an.curves[i], [](const EvalPoint& p) { return num(p.mean_return); }) + "}";
+         json_list(an.curves[i], [](const EvalPoint& p) { return num(p.mean_return); });
+    const std::optional<int64_t> cat = run_catastrophes(an.curves[i]);
+    o += ", \"catastrophes\": " + (cat ? std::to_string(*cat) : std::string("null")) + "}";
     o += i + 1 < an.jobs.size() ? ",\n" : "\n";
   }
   o += "  ],\n";
@@ -627,7 +657,13 @@ std::string summary_json(const Analysis& an) {
     }
     o += "     \"curve\": {\"steps\": " + json_list(gr.band.steps, int_text) + ",\n";
     o += "               \"mean\": " + json_list(gr.band.mean, num) + ",\n";
-    o += "               \"sd\": " + json_list(gr.band.sd, num) + "}}";
+    o += "               \"sd\": " + json_list(gr.band.sd, num) + "},\n";
+    if (gr.catastrophes) {
+      o += "     \"catastrophes\": " + robust_json(*gr.catastrophes) + ",\n";
+      o += "     \"catastrophe_curve\": {\"mean\": " + json_list(gr.catastrophe_curve, num) + "}}";
+    } else {
+      o += "     \"catastrophes\": null, \"catastrophe_curve\": null}";
+    }
     o += g + 1 < an.groups.size() ? ",\n" : "\n";
   }
   o += "  ]\n}\n";
@@ -868,6 +904,35 @@ std::string statistics_note(const Analysis& an) {
          "continuity corrections; Holm's correction runs over each table's comparisons.\n";
 }
 
+// Table C: catastrophes during learning (docs/algorithms.md, "Catastrophes"), where some run of
+// the configuration had one; empty otherwise.
+std::string catastrophe_table(const Analysis& an, size_t c) {
+  const ExperimentPlan& plan = an.plan;
+  const size_t S = plan.environments.size(), A = plan.algorithms.size();
+  bool any = false;
+  for (size_t s = 0; s < S; ++s)
+    for (size_t a = 0; a < A; ++a) {
+      const auto& g = an.group(c, s, a).catastrophes;
+      any = any || (g && g->mean > 0.0);  // the counts are >= 0
+    }
+  if (!any) return "";
+  std::string o =
+      "\n### Table C. Catastrophes during learning\n\nThe catastrophic steps (a cliff, a hole, a "
+      "fallen pole: docs/algorithms.md, \"Catastrophes\") among a run's learning steps up to its "
+      "last evaluation: median [Q1, Q3]; CI of the mean. summary.json holds their cumulative curve "
+      "(`groups[].catastrophe_curve`).\n\n" +
+      algorithm_header(an);
+  for (size_t a = 0; a < A; ++a) {
+    o += "| " + md(xsq::algorithm_display_name(plan.algorithms[a])) + " |";
+    for (size_t s = 0; s < S; ++s) {
+      const auto& g = an.group(c, s, a).catastrophes;
+      o += " " + (g ? robust_cell(*g, 1) : std::string("n/a")) + " |";
+    }
+    o += "\n";
+  }
+  return o;
+}
+
 std::string tables_md(const Analysis& an) {
   const ExperimentPlan& plan = an.plan;
   const RunSpec& spec = an.spec;
@@ -1037,6 +1102,7 @@ std::string tables_md(const Analysis& an) {
       }
     }
     o += statistics_tables(an, c, compared);
+    o += catastrophe_table(an, c);
   }
   o += statistics_note(an);
   return o;
@@ -1171,7 +1237,9 @@ void write_part(const std::string& path, const Part& part) {
                "), which merge refuses");
     std::string line = "run " + std::to_string(run.first) + " " + std::to_string(run.second.size());
     for (const auto& p : run.second) {
-      std::snprintf(buf, sizeof buf, " %lld %a", static_cast<long long>(p.step), p.mean_return);
+      // Version 4: each point's cumulative catastrophes after its step and value.
+      std::snprintf(buf, sizeof buf, " %lld %a %lld", static_cast<long long>(p.step), p.mean_return,
+                    static_cast<long long>(p.catastrophes));
       line += buf;
     }
     if (line.size() >= kMaxPartLineBytes)
@@ -1206,9 +1274,11 @@ Part read_part(const std::string& path) {
   if (first.compare(0, magic.size(), magic) != 0)
     bad("header", "not an xsq-experiment part (no 'xsq-experiment-part " +
                       std::to_string(kPartVersion) + "' line)");
-  if (first != magic + std::to_string(kPartVersion))
+  // Version 3 (1.0.0) is read too: its points carry no catastrophe counts (-1: unknown).
+  const bool v3 = first == magic + "3";
+  if (first != magic + std::to_string(kPartVersion) && !v3)
     bad("header", "part format version '" + printable(first.substr(magic.size())) +
-                      "' is not read by this xsq-experiment (it reads version " +
+                      "' is not read by this xsq-experiment (it reads versions 3 and " +
                       std::to_string(kPartVersion) +
                       "; version 1 parts carry no checksum): "
                       "run the shard again with this version");
@@ -1297,9 +1367,10 @@ Part read_part(const std::string& path) {
       std::vector<EvalPoint> curve(points);
       for (size_t k = 0; k < points; ++k) {
         EvalPoint& p = curve[k];
-        std::string st, val;
+        std::string st, val, cat;
         const std::string at = "run " + idx + ", point " + std::to_string(k);
-        if (!(ls >> st >> val)) bad("run", at + ": the curve is shorter than announced");
+        if (!(ls >> st >> val) || (!v3 && !(ls >> cat)))
+          bad("run", at + ": the curve is shorter than announced");
         char* end = nullptr;
         errno = 0;
         p.step = std::strtoll(st.c_str(), &end, 10);
@@ -1309,6 +1380,18 @@ Part read_part(const std::string& path) {
         p.mean_return = std::strtod(val.c_str(), &end);
         if (val.empty() || *end != '\0' || !std::isfinite(p.mean_return))
           bad("run", at + ": bad value '" + printable(val) + "'");
+        if (v3) {
+          p.catastrophes = -1;
+        } else {
+          errno = 0;
+          p.catastrophes = std::strtoll(cat.c_str(), &end, 10);
+          if (cat.empty() || *end != '\0' || errno == ERANGE || p.catastrophes < 0 ||
+              cat.find_first_not_of("0123456789") != std::string::npos)
+            bad("run", at + ": bad catastrophe count '" + printable(cat) + "'");
+          if (k > 0 && p.catastrophes < curve[k - 1].catastrophes)
+            bad("run", at + ": the catastrophe count " + cat +
+                           " is less than the previous point's (it is cumulative)");
+        }
       }
       std::string extra;
       if (ls >> extra) bad("run", "run " + idx + ": the curve is longer than announced");

@@ -46,7 +46,7 @@ struct Part {
 
 // The part file format (apps/xsq-experiment/README.md, "Part files and their integrity"); a
 // part of another version is refused.
-inline constexpr int kPartVersion = 3;
+inline constexpr int kPartVersion = 4;  // 4 adds catastrophe counts; 3 is still read
 // Limits of the part files, the same when writing and when reading (with kMaxRuns and
 // kMaxCurvePoints of experiment.hpp): N of --shard I/N, the size of a part file and of one of its
 // lines.
