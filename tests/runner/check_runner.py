@@ -1435,6 +1435,48 @@ def test_formats(runner, work):
                   "plot.py does not draw %s: %s" % (summary, proc.stderr))
 
 
+def test_characterise(runner, work):
+    """--characterise (docs/similarity.md, "Similarity structure"): on MDP files whose score is
+    known by construction, identical neighbours agree perfectly and opposite ones not at all; an
+    environment without a model is refused (exit 2, named); the grid world's run reports its
+    catastrophes (Table C)."""
+    def mdp(name, states, rewards):
+        # One step from each state to the terminal state (feature 100); actions 0 and 1 (features
+        # 0 and 10: never similar to each other under inverse_distance).
+        lines = ["xsq-mdp 1", "states %d 1" % (len(states) + 1), "actions 2 1", "max_steps 5"]
+        lines += ["state %d %r" % (i, x) for i, x in enumerate(states + [100.0])]
+        lines += ["action 0 0", "action 1 10", "terminal %d" % len(states), "start 0 1"]
+        for i, (r0, r1) in enumerate(rewards):
+            lines += ["t %d 0 1 %d %r 1" % (i, len(states), r0),
+                      "t %d 1 1 %d %r 1" % (i, len(states), r1)]
+        path = os.path.join(work, name)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write("\n".join(lines) + "\n")
+        return path
+
+    # 0 ~ 1 (f = 1 / 1.1) pay 1 for action 0; 2 ~ 3 pay 1 for action 1; the two groups are apart.
+    same = mdp("same.mdp", [0.0, 0.1, 5.0, 5.1], [(1, 0), (1, 0), (0, 1), (0, 1)])
+    # 0 ~ 1 with opposite best actions.
+    opposite = mdp("opposite.mdp", [0.0, 0.1], [(1, 0), (0, 1)])
+    out = run(runner, ["--characterise", "--env-file", same, "--env-file", opposite]).stdout
+    rows = [l.split("|")[1:-1] for l in out.splitlines()[2:]]
+    check(len(rows) == 2, "two rows: %r" % out)
+    cells = [[c.strip() for c in r] for r in rows]
+    # configuration, environment, similarity, delta, pairs, similar pairs, mean, isolated, gap,
+    # agreement
+    check(cells[0][4:] == ["8", "8", "1.00", "0", "0.0000", "1.0000"], "identical: %r" % cells[0])
+    check(cells[1][4:] == ["4", "4", "1.00", "0", "1.0000", "0.0000"], "opposite: %r" % cells[1])
+    proc = run(runner, ["--characterise", "--env", "cartpole"], expect=2)
+    check("'cartpole'" in proc.stderr and "no exact model" in proc.stderr, proc.stderr)
+    # A run on scenario 1 (cliff cells): Table C.
+    folder = os.path.join(work, "grid")
+    run(runner, ["--env", "grid:scenario=1", "--algorithms", "q", "--seeds", "2", "--steps", "2000",
+                 "--no-plot", "--out", folder])
+    with open(os.path.join(folder, "tables.md"), encoding="utf-8") as f:
+        tables = f.read()
+    check("### Table C. Catastrophes during learning" in tables, "no Table C")
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
@@ -1456,6 +1498,7 @@ CHECKS = {
     "td_algorithms": test_td_algorithms,
     "resume_status": test_resume_status,
     "formats": test_formats,
+    "characterise": test_characterise,
 }
 
 def main(argv):
