@@ -331,7 +331,7 @@ TEST(CatastropheCounts, ACallbackEnvironmentsFlagIsCounted) {
 
 // Three states, one action: f(0,1) = 0.8, f(0,2) = 0.6, f(1,2) = 0.6. The threshold falls from 1
 // (step 0: no neighbour) to 0.5 (from step 1 on); its lowest is 0.5.
-XSQLearning three_states(bool safe) {
+XSQLearning three_states(bool safe, bool lowest = true) {
   Matrix xs(3, 1);
   xs << 0, 1, 2;
   Matrix ms(1, 1);
@@ -342,6 +342,7 @@ XSQLearning three_states(bool safe) {
   p.clip = 0.4;
   p.iota = 1e-5;
   p.safe = safe;
+  p.safe_lowest = lowest;
   p.threshold.kind = ThresholdKind::Linear;
   p.threshold.delta0 = 1.0;
   p.threshold.delta_end = 0.5;
@@ -380,6 +381,33 @@ TEST(SafeRule, ACatastropheLowersItsNeighboursBeyondTheThresholdAndRaisesNone) {
   EXPECT_TRUE(safe.propagator()->marked(0));
   EXPECT_FALSE(safe.propagator()->marked(1));
   EXPECT_FALSE(paper.propagator()->marked(0));  // no marks without the rule
+}
+
+TEST(SafeRule, ReachScheduleKeepsTheStepsThreshold) {
+  // safe_reach = schedule: the catastrophe at step 0 (threshold 1) reaches no neighbour, but marks
+  // its pair; at step 1 (threshold 0.5) a catastrophe from 1 lowers pair 0 and raises nothing.
+  XSQLearning a = three_states(true, false);
+  Transition t{0, 0, -10.0, 2, true};
+  t.catastrophe = true;
+  a.update(t);
+  EXPECT_EQ(a.q()(0, 0), -5.0);
+  EXPECT_EQ(a.q()(1, 0), 2.0);
+  EXPECT_EQ(a.q()(2, 0), -20.0);
+  EXPECT_TRUE(a.propagator()->marked(0));
+  Transition u{1, 0, -4.0, 2, true};
+  u.catastrophe = true;
+  a.update(u);
+  // y = -4, td = -6, Q(1) = 2 - 3 = -1. Pair 0 (f = 0.8): y - Q(0) = 1 > 0, a rise: not made.
+  // Pair 2 (f = 0.6): y - Q(2) = 16, a rise: not made.
+  EXPECT_EQ(a.q()(1, 0), -1.0);
+  EXPECT_EQ(a.q()(0, 0), -5.0);
+  EXPECT_EQ(a.q()(2, 0), -20.0);
+  // From 2 (f(2, 1) = 0.6 >= 0.5): reward -30, y - Q(1) = -29: lowered by the paper's formula.
+  Transition v{2, 0, -30.0, 2, true};
+  v.catastrophe = true;
+  a.update(v);
+  const double beta = std::min(0.5 * 0.6 * 10.0 / (29.0 + 1e-5), 0.4);  // |td| = |-30 + 20|
+  EXPECT_EQ(a.q()(1, 0), -1.0 + beta * -29.0);
 }
 
 TEST(SafeRule, NoPropagatedRiseIntoAPairWithACatastropheOfItsOwn) {

@@ -94,7 +94,7 @@ std::string json_string(const std::string& s) {
 // summary/1 could already express stays byte-identical.
 bool listed_in_summary(const KeySpec& key, const Config& c) {
   static const char* const kLater[] = {"xsq.threshold.n_conf", "env.grid.scenario", "env.grid.map",
-                                       "xsq.propagation.safe"};
+                                       "xsq.propagation.safe", "xsq.propagation.safe_reach"};
   for (const char* later : kLater)
     if (key.key == later) return !(c.get(key.key) == key.default_value);
   return true;

@@ -43,6 +43,7 @@ XsqParams xsq_params_from_config(const Config& cfg) {
   p.iota = cfg.get_double("xsq.iota");
   p.propagation = parse_propagation(cfg.get_string("xsq.propagation"), "xsq.propagation");
   p.safe = cfg.get_bool("xsq.propagation.safe");
+  p.safe_lowest = cfg.get_string("xsq.propagation.safe_reach") == "lowest";
   p.threshold = threshold_params_from_config(cfg);
   return p;
 }
@@ -93,6 +94,10 @@ const std::vector<KeySpec>& xsq_key_specs() {
       {"xsq.propagation.safe", VT::Bool, false,
        "the safe rule: no propagated rise into a pair with a catastrophe of its own; a "
        "catastrophe's falls reach every pair with f >= the threshold's lowest"},
+      {"xsq.propagation.safe_reach", VT::String, std::string("lowest"),
+       "the safe rule's reach of a catastrophe: lowest (every pair with f >= the threshold's "
+       "lowest) or schedule (the step's delta_t)",
+       std::nullopt, std::vector<std::string>{"lowest", "schedule"}},
   };
   return keys;
 }
@@ -160,6 +165,8 @@ void XsqPropagator::append_parameters(std::vector<std::pair<std::string, Value>>
   p.emplace_back("xsq.propagation",
                  std::string(choice_name(propagation_choices(), params_.propagation)));
   p.emplace_back("xsq.propagation.safe", params_.safe);
+  p.emplace_back("xsq.propagation.safe_reach",
+                 std::string(params_.safe_lowest ? "lowest" : "schedule"));
   xsq::append_parameters(options_, p);
 }
 
@@ -197,7 +204,7 @@ void XsqPropagator::load_state(StateReader& r) {
 }
 
 void XsqPropagator::prepare(int32_t pair, int64_t steps, bool catastrophe) {
-  if (params_.safe && catastrophe && threshold_.cap() != 0) {
+  if (params_.safe && params_.safe_lowest && catastrophe && threshold_.cap() != 0) {
     // The safe rule: a catastrophe's step walks every neighbour the policy could ever reach.
     const double lowest = threshold_.lowest();
     nb_ = neighbours_.get(pair, lowest, lowest);

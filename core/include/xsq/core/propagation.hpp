@@ -87,6 +87,9 @@ struct XsqParams {
       parse_propagation(key_default_string("xsq.propagation"), "xsq.propagation");
   // The safe rule (docs/algorithms.md, "The safe propagation rule"); off: the paper's.
   bool safe = key_default_bool("xsq.propagation.safe");
+  // xsq.propagation.safe_reach: "lowest" (true: a catastrophe walks every neighbour with f >=
+  // threshold().lowest()) or "schedule" (false: the step's own delta_t, as any step).
+  bool safe_lowest = key_default_string("xsq.propagation.safe_reach") == "lowest";
   ThresholdParams threshold;
 };
 
@@ -103,8 +106,8 @@ XsqParams xsq_params_from_config(const Config& cfg);
 //   Q(u,b)   += beta_clip * td                  (propagation = td, the other reading of the paper)
 // With the safe rule (params().safe, docs/algorithms.md) a pair is marked once a step of its own
 // was a catastrophe (Transition::catastrophe); a propagated change that would raise a marked pair
-// is not made, and a catastrophe step walks every neighbour with f >= threshold().lowest() (not
-// delta_t), making only the changes that lower a value.
+// is not made, and a catastrophe step makes only the changes that lower a value, walking every
+// neighbour with f >= threshold().lowest() (not delta_t) unless safe_reach is "schedule".
 // A step calls prepare() before its first write (every similarity of the step is then known),
 // then the base's update, then propagate() with the table the base updated.
 class XsqPropagator {
