@@ -57,3 +57,16 @@ def test_mdp_fixture_loads_to_the_model_it_was_written_from():
     v_loaded, _ = loaded.solve(0.99)
     v_builtin, _ = builtin.solve(0.99)
     assert np.array_equal(v_loaded, v_builtin)
+
+
+def test_mdp_v2_fixture_has_the_builtin_flags():
+    path = os.path.join(FIXTURES, "frozenlake-4x4-v2.mdp")
+    with open(path) as f:
+        text = f.read()
+    assert text.startswith("xsq-mdp 2\n")
+    loaded = xsq.Env.from_mdp(path)
+    builtin = xsq.Env.create("frozenlake", {"env.frozenlake.map": "4x4"})
+    assert loaded.to_mdp() == text == builtin.to_mdp()
+    v_loaded, _ = loaded.solve(0.99)
+    v_builtin, _ = builtin.solve(0.99)
+    assert np.array_equal(v_loaded, v_builtin)
