@@ -123,7 +123,10 @@ def check_schema(out, algs):
     check(order == [(a, k) for a in algs for k in range(SEEDS)], "run order %r" % order)
     for r in runs:
         check(set(r) == {"config", "env", "algorithm", "seed", "stable", "failed", "level",
-                         "curve"}, "run keys %r" % sorted(r))
+                         "curve", "catastrophes"}, "run keys %r" % sorted(r))
+        # Catastrophes during learning (the grid's cliff cells): a count, at most the steps taken.
+        check(isinstance(r["catastrophes"], int) and 0 <= r["catastrophes"] <= STEPS,
+              "catastrophes %r" % r["catastrophes"])
         check(len(r["curve"]) == POINTS, "curve of %d points" % len(r["curve"]))
         check(all(-200.0 <= v <= 100.0 for v in r["curve"]), "returns out of range")
         st = r["stable"]
@@ -157,6 +160,13 @@ def check_schema(out, algs):
         check(abs(st["reward"]["mean"] - mean) < 1e-5, "group mean reward")
         check(abs(st["reward"]["se"] - sd / len(rewards) ** 0.5) < 1e-5, "group se")
         check(st["failed_runs"] == sum(r["failed"] for r in mine), "failed count")
+        cats = sorted(r["catastrophes"] for r in mine)
+        check(abs(g["catastrophes"]["mean"] - sum(cats) / len(cats)) < 1e-5
+              and abs(g["catastrophes"]["median"] - (cats[(SEEDS - 1) // 2] + cats[SEEDS // 2]) / 2)
+              < 1e-5, "group catastrophes %r of %r" % (g["catastrophes"], cats))
+        cc = g["catastrophe_curve"]["mean"]
+        check(len(cc) == POINTS and cc[0] == 0.0 and all(x <= y for x, y in zip(cc, cc[1:]))
+              and abs(cc[-1] - sum(cats) / len(cats)) < 1e-5, "cumulative curve %r" % cc)
         rob = g["robust"]
         srt = sorted(rewards)
         check(abs(rob["reward"]["median"] - (srt[(SEEDS - 1) // 2] + srt[SEEDS // 2]) / 2) < 1e-5,
@@ -755,12 +765,19 @@ def test_part_integrity(runner, work):
 
     def step(v):
         f = list(fields)
-        f[5] = v
+        f[6] = v  # the second point's step (part 4: step, value, catastrophes per point)
+        return with_run(f)
+
+    def catastrophes(first, second):
+        f = list(fields)
+        f[5], f[8] = first, second
         return with_run(f)
 
     crafted = [
-        ("an old version", original.replace(b"xsq-experiment-part 3", b"xsq-experiment-part 2"),
+        ("an old version", original.replace(b"xsq-experiment-part 4", b"xsq-experiment-part 2"),
          "version"),
+        ("a falling catastrophe count", reseal(catastrophes("5", "4")), "cumulative"),
+        ("a negative catastrophe count", reseal(catastrophes("-1", "0")), "bad catastrophe count"),
         ("the description edited", original.replace(b"spec steps 1000", b"spec steps 2000"),
          "fnv1a64"),
         ("a return of -712", reseal(value(float(-712).hex())), "outside"),
@@ -1418,6 +1435,48 @@ def test_formats(runner, work):
                   "plot.py does not draw %s: %s" % (summary, proc.stderr))
 
 
+def test_characterise(runner, work):
+    """--characterise (docs/similarity.md, "Similarity structure"): on MDP files whose score is
+    known by construction, identical neighbours agree perfectly and opposite ones not at all; an
+    environment without a model is refused (exit 2, named); the grid world's run reports its
+    catastrophes (Table C)."""
+    def mdp(name, states, rewards):
+        # One step from each state to the terminal state (feature 100); actions 0 and 1 (features
+        # 0 and 10: never similar to each other under inverse_distance).
+        lines = ["xsq-mdp 1", "states %d 1" % (len(states) + 1), "actions 2 1", "max_steps 5"]
+        lines += ["state %d %r" % (i, x) for i, x in enumerate(states + [100.0])]
+        lines += ["action 0 0", "action 1 10", "terminal %d" % len(states), "start 0 1"]
+        for i, (r0, r1) in enumerate(rewards):
+            lines += ["t %d 0 1 %d %r 1" % (i, len(states), r0),
+                      "t %d 1 1 %d %r 1" % (i, len(states), r1)]
+        path = os.path.join(work, name)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write("\n".join(lines) + "\n")
+        return path
+
+    # 0 ~ 1 (f = 1 / 1.1) pay 1 for action 0; 2 ~ 3 pay 1 for action 1; the two groups are apart.
+    same = mdp("same.mdp", [0.0, 0.1, 5.0, 5.1], [(1, 0), (1, 0), (0, 1), (0, 1)])
+    # 0 ~ 1 with opposite best actions.
+    opposite = mdp("opposite.mdp", [0.0, 0.1], [(1, 0), (0, 1)])
+    out = run(runner, ["--characterise", "--env-file", same, "--env-file", opposite]).stdout
+    rows = [l.split("|")[1:-1] for l in out.splitlines()[2:]]
+    check(len(rows) == 2, "two rows: %r" % out)
+    cells = [[c.strip() for c in r] for r in rows]
+    # configuration, environment, similarity, delta, pairs, similar pairs, mean, isolated, gap,
+    # agreement
+    check(cells[0][4:] == ["8", "8", "1.00", "0", "0.0000", "1.0000"], "identical: %r" % cells[0])
+    check(cells[1][4:] == ["4", "4", "1.00", "0", "1.0000", "0.0000"], "opposite: %r" % cells[1])
+    proc = run(runner, ["--characterise", "--env", "cartpole"], expect=2)
+    check("'cartpole'" in proc.stderr and "no exact model" in proc.stderr, proc.stderr)
+    # A run on scenario 1 (cliff cells): Table C.
+    folder = os.path.join(work, "grid")
+    run(runner, ["--env", "grid:scenario=1", "--algorithms", "q", "--seeds", "2", "--steps", "2000",
+                 "--no-plot", "--out", folder])
+    with open(os.path.join(folder, "tables.md"), encoding="utf-8") as f:
+        tables = f.read()
+    check("### Table C. Catastrophes during learning" in tables, "no Table C")
+
+
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
@@ -1439,6 +1498,7 @@ CHECKS = {
     "td_algorithms": test_td_algorithms,
     "resume_status": test_resume_status,
     "formats": test_formats,
+    "characterise": test_characterise,
 }
 
 def main(argv):
