@@ -3,7 +3,8 @@
 # is, relative to the package, so the installed package finds <prefix>/<libdir>/libxsq.so.1 with
 # no environment variable (and the prefix can be moved). Debian's interpreter searches
 # /usr/lib/python3/dist-packages; another prefix needs PYTHONPATH=<prefix>/lib/python3/dist-packages.
-# pip installs the same folder without the library (README.md "Python").
+# pip installs the same folder with its own copy of the library and the plugins (setup.py,
+# docs/python.md).
 set(XSQ_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
     "Where cmake --install puts the Python package xsq (relative to the prefix, or absolute)")
 

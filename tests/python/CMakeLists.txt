@@ -36,10 +36,15 @@ set_tests_properties(python.tune python.tune_workers PROPERTIES LABELS python
   ENVIRONMENT "${xsq_python_env}"
   SKIP_REGULAR_EXPRESSION "optuna is not installed")
 
-# pip install of bindings/python, offline, into a venv, imported from another folder (skipped,
-# with the reason, when venv or pip is missing: apt-get install python3-venv python3-pip).
+# The README's pip install on a fresh copy of the source tree (git ls-files, committed in a new
+# repository): /usr/bin/python3 -m venv --system-site-packages, pip install --no-build-isolation
+# ./bindings/python (setup.py builds libxsq, its plugins and the probe with CMake, reusing nothing
+# of this build), then training from / with no XSQ_* variable; the copy's git status must stay
+# empty. The library is its own, never sanitized (no sanitizer environment). Skipped, with the
+# reason, when venv, pip or git is missing (apt-get install python3-venv python3-pip git). A CMake
+# build of the library at -j2 takes minutes, hence the timeout.
 add_test(NAME python.pip_install
   COMMAND ${XSQ_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_pip_install.py
-          ${PROJECT_SOURCE_DIR}/bindings/python ${CMAKE_CURRENT_BINARY_DIR}/pip_install)
-set_tests_properties(python.pip_install PROPERTIES LABELS "python;install" SKIP_RETURN_CODE 77
-  TIMEOUT 600 ENVIRONMENT "XSQ_LIBRARY=$<TARGET_FILE:xsq>;${XSQ_PYTHON_SANITIZER_ENV}")
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pip_install)
+set_tests_properties(python.pip_install PROPERTIES LABELS "python;install;packaging"
+  SKIP_RETURN_CODE 77 TIMEOUT 1800)

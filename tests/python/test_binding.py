@@ -156,22 +156,26 @@ def test_load_error_lists_paths_tried(tmp_path):
     env = dict(os.environ, XSQ_LIBRARY="/nonexistent/libxsq.so.1",
                PYTHONPATH=str(tmp_path / "site"), LD_LIBRARY_PATH="")
     code = "import xsq._lib as L\nprint(L.lib._name)\nprint([w for w, _ in L._candidates()])"
-    # XSQ_LIBRARY is tried first; the next candidate, the package folder, loads after it.
-    os.symlink(os.path.realpath(real), pkg / xsq._lib._SONAME)
+    # XSQ_LIBRARY is tried first; the next candidate, the package folder (lib/, where pip's build
+    # puts its copy), loads after it.
+    bundled = pkg / "lib" / xsq._lib._SONAME
+    os.makedirs(pkg / "lib")
+    os.symlink(os.path.realpath(real), bundled)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     name, order = out.stdout.splitlines()
-    assert name == str(pkg / xsq._lib._SONAME)
+    assert name == str(bundled)
     assert order == str(["XSQ_LIBRARY", "package folder", "system"])
     # With no candidate loadable (unless a system copy is installed), one message lists them all.
-    os.remove(pkg / xsq._lib._SONAME)
+    os.remove(bundled)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     if out.returncode == 0:
         assert out.stdout.splitlines()[0] == xsq._lib._SONAME  # the system's loader found one
     else:
         assert "libxsq could not be loaded; tried:" in out.stderr
         assert "XSQ_LIBRARY: /nonexistent/libxsq.so.1 (no such file)" in out.stderr
-        assert "package folder: %s" % (pkg / xsq._lib._SONAME) in out.stderr
+        assert "package folder: %s (no such file)" % bundled in out.stderr
+        assert "pip install --no-build-isolation ./bindings/python" in out.stderr
         assert "system: " in out.stderr and "build tree" not in out.stderr
     # An installed package (cmake --install writes _paths.py) also tries the recorded folder.
     (pkg / "_paths.py").write_text('LIBDIR = "../../lib"\n')

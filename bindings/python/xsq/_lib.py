@@ -1,9 +1,10 @@
 """The whole FFI of the Python binding: loading libxsq, one prototype table, error mapping.
 
-Load order: $XSQ_LIBRARY, this package's folder, the library folder recorded by `cmake --install`
-(`_paths.py`, written next to this file by the install step), then the system's loader path. On
-failure one message lists every path tried and why. The ABI version is checked right after
-loading.
+Load order: $XSQ_LIBRARY, the package's own copy (`lib/libxsq.so.1` beside this file, which
+`pip install ./bindings/python` bundles with the shipped plugins in `lib/xsq/plugins`: libxsq finds
+them beside itself), the library folder recorded by `cmake --install` (`_paths.py`, written next to
+this file by the install step), then the system's loader path. On failure one message lists every
+path tried and why. The ABI version is checked right after loading.
 
 Besides the prototypes, this module holds the argument checks shared by the classes (integers
 that must fit a C type raise OverflowError naming the argument) and the hand-over of exceptions
@@ -110,7 +111,7 @@ def _candidates() -> Iterator[Tuple[str, str]]:
     env = os.environ.get("XSQ_LIBRARY")
     if env:
         yield "XSQ_LIBRARY", env
-    yield "package folder", os.path.join(here, _SONAME)
+    yield "package folder", os.path.join(here, "lib", _SONAME)  # pip's bundled copy (setup.py)
     libdir = _installed_libdir()
     if libdir is not None:
         yield "install prefix", os.path.join(libdir, _SONAME)
@@ -128,8 +129,10 @@ def _load() -> ctypes.CDLL:
         except OSError as e:
             tried.append("%s: %s (%s)" % (where, path, e))
     raise OSError("libxsq could not be loaded; tried:\n  " + "\n  ".join(tried) +
-                  "\nSet XSQ_LIBRARY to the path of libxsq.so.1 (e.g. <build>/lib/libxsq.so.1) or "
-                  "install it with cmake --install.")
+                  "\nSet XSQ_LIBRARY to the path of libxsq.so.1 (e.g. <build>/lib/libxsq.so.1), "
+                  "install it with cmake --install, or install the package with pip, which "
+                  "bundles it (/usr/bin/python3 -m venv --system-site-packages VENV && "
+                  "VENV/bin/pip install --no-build-isolation ./bindings/python).")
 
 
 lib = _load()
