@@ -51,5 +51,13 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/xsqConfig.cmake
 # The prefix relative to the .pc file, so that `cmake --install --prefix DIR` gives a right file.
 file(RELATIVE_PATH XSQ_PC_PREFIX_FROM_PCDIR "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
      "${CMAKE_INSTALL_PREFIX}")
+# Libs carries -Wl,-rpath,${libdir}: a program linked with `pkg-config --libs xsq` (cgo's
+# `#cgo pkg-config: xsq`, the Rust build script) finds libxsq.so.1 where it is installed, whatever
+# the prefix, with no LD_LIBRARY_PATH.
 configure_file(${PROJECT_SOURCE_DIR}/cmake/xsq.pc.in ${CMAKE_CURRENT_BINARY_DIR}/xsq.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/xsq.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+# The same for the build folder, in the layout of an install: PKG_CONFIG_PATH=<build>/lib/pkgconfig
+# gives the build's libxsq (the Rust and Go bindings' CMake builds use it; docs/rust.md).
+set(XSQ_PC_BUILD_LIBDIR ${CMAKE_LIBRARY_OUTPUT_DIRECTORY})
+configure_file(${PROJECT_SOURCE_DIR}/cmake/xsq-build-tree.pc.in
+               ${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/pkgconfig/xsq.pc @ONLY)

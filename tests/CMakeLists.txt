@@ -26,8 +26,9 @@ endif()
 # (xsq-experiment end to end), python (the ctypes binding), fuzz (the parsers' fuzz targets),
 # checkpoint (kill -9 during checkpoint saves), docs (the worked examples of docs/adding-an-*.md),
 # conformance (the scenarios every binding runs, tests/conformance/README.md), abi (the ABI
-# against its baselines, with libabigail: tests/abi/CMakeLists.txt).
-foreach(suite plugins runner python fuzz checkpoint docs conformance abi)
+# against its baselines, with libabigail: tests/abi/CMakeLists.txt), packaging (the Rust and Go
+# bindings from copies outside the tree, against an install).
+foreach(suite plugins runner python fuzz checkpoint docs conformance abi packaging)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

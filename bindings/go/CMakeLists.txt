@@ -1,11 +1,12 @@
 # The Go binding (cgo), built by Debian's go offline: no module proxy (GOPROXY=off, no
 # dependencies), and the build cache and GOPATH inside the build folder (HOME may be read-only).
-# cgo gets the headers and the build's libxsq.so, with an rpath to it, through CGO_CFLAGS and
-# CGO_LDFLAGS.
+# cgo gets the headers and the build's libxsq.so, with an rpath to it, from the build folder's
+# xsq.pc (`#cgo pkg-config: xsq`, PKG_CONFIG_PATH=<build>/lib/pkgconfig: the way docs/go.md
+# documents, with an install's xsq.pc).
 set(xsq_go_env ${CMAKE_COMMAND} -E env GOCACHE=${CMAKE_BINARY_DIR}/go/cache
     GOPATH=${CMAKE_BINARY_DIR}/go/path GOFLAGS=-mod=mod GOPROXY=off GO111MODULE=on CGO_ENABLED=1
-    "CGO_CFLAGS=-I${PROJECT_SOURCE_DIR}/capi/include -I${PROJECT_BINARY_DIR}/capi/include -I${PROJECT_SOURCE_DIR}/plugins/abi/include"
-    "CGO_LDFLAGS=-L$<TARGET_FILE_DIR:xsq> -Wl,-rpath,$<TARGET_FILE_DIR:xsq>" ${XSQ_GO})
+    PKG_CONFIG_PATH=${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/pkgconfig --unset=CGO_CFLAGS
+    --unset=CGO_LDFLAGS ${XSQ_GO})
 set(XSQ_GO_EXAMPLE ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/xsq_go_train_xsq)
 set(XSQ_GO_TESTS ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/xsq_go_tests)
 
@@ -20,8 +21,10 @@ add_dependencies(xsq_go xsq)
 if(XSQ_BUILD_TESTS)
   add_test(NAME go.binding COMMAND ${XSQ_GO_TESTS} -test.count=1
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  # The shipped plugins from beside the build's libxsq.so (as with no variable); the exported names
+  # from the checked-in list.
   set_tests_properties(go.binding PROPERTIES LABELS go ENVIRONMENT
-    "XSQ_PLUGIN_DIR=${XSQ_PLUGIN_BUILD_DIR};XSQ_EXPORTED_SYMBOLS=${PROJECT_SOURCE_DIR}/tests/capi/exported_symbols.txt")
+    "XSQ_EXPORTED_SYMBOLS=${PROJECT_SOURCE_DIR}/tests/capi/exported_symbols.txt")
   # The conformance suite's Go driver (tests/conformance/README.md; also run by go.binding).
   add_test(NAME conformance.go COMMAND ${XSQ_GO_TESTS} -test.count=1 -test.v
            -test.run ^TestConformance$ WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

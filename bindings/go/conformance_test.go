@@ -297,6 +297,10 @@ func TestConformance(t *testing.T) {
 	path := os.Getenv("XSQ_CONFORMANCE")
 	if path == "" {
 		path = filepath.Join("..", "..", "tests", "conformance", "scenarios.txt")
+		if _, err := os.Stat(path); err != nil {
+			// A copy of bindings/go outside the source tree: the scenarios are not beside it.
+			t.Skipf("%s: %v (set XSQ_CONFORMANCE to the source tree's tests/conformance/scenarios.txt)", path, err)
+		}
 	}
 	f, err := os.Open(path)
 	must(t, err)

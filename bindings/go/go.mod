@@ -1,3 +1,3 @@
-module xsq
+module github.com/libxsq/libxsq/bindings/go
 
 go 1.19

@@ -11,13 +11,15 @@
 // one Config, Env or Agent is used by one goroutine at a time; a Registry and a Similarity may be
 // used by several at once.
 //
-// Build: cgo needs the headers and the library: CGO_CFLAGS=-I<prefix>/include and
-// CGO_LDFLAGS=-L<prefix>/lib (nothing for /usr or /usr/local); CMake sets both for the build
-// tree (bindings/go/CMakeLists.txt).
+// Build: cgo asks pkg-config for libxsq's xsq.pc (headers, library, and an rpath to the library,
+// so programs and tests run with no LD_LIBRARY_PATH): `cmake --install` writes it to
+// <prefix>/lib/pkgconfig, found with no configuration for /usr and /usr/local, else with
+// PKG_CONFIG_PATH=<prefix>/lib/pkgconfig; a build folder has its own in <build>/lib/pkgconfig,
+// which CMake uses for the build tree (bindings/go/CMakeLists.txt, docs/go.md).
 package xsq
 
 /*
-#cgo LDFLAGS: -lxsq
+#cgo pkg-config: xsq
 // Scenario, EnvFromMapFile and EnvFromMDPFile bind constructors xsq/env.h marks deprecated.
 #define XSQ_NO_DEPRECATION_WARNINGS
 #include <stdint.h>

@@ -1,12 +1,17 @@
 package xsq
 
-// Run by ctest (go.binding) in this folder, with XSQ_PLUGIN_DIR and XSQ_EXPORTED_SYMBOLS set.
+// `go test ./...` needs no variable: the shipped plugins are read from XSQ_PLUGIN_DIR, else from
+// xsq/plugins beside the libxsq.so this process loaded (where an install and a build folder both
+// put them); the exported names from XSQ_EXPORTED_SYMBOLS (ctest gives
+// tests/capi/exported_symbols.txt), else from the loaded library's dynamic symbols.
 
 import (
+	"debug/elf"
 	"errors"
 	"fmt"
 	"math"
 	"os"
+	"path/filepath"
 	"regexp"
 	"runtime"
 	"strings"
@@ -20,6 +25,67 @@ func must(t *testing.T, err error) {
 	if err != nil {
 		t.Fatal(err)
 	}
+}
+
+// loadedLibrary is the file of the libxsq.so this process loaded, from /proc/self/maps.
+func loadedLibrary(t *testing.T) string {
+	t.Helper()
+	if LoadedABIVersion() != ABIVersion { // and libxsq is loaded
+		t.Fatalf("libxsq's ABI is %d, the binding's %d", LoadedABIVersion(), ABIVersion)
+	}
+	maps, err := os.ReadFile("/proc/self/maps")
+	must(t, err)
+	for _, line := range strings.Split(string(maps), "\n") {
+		if i := strings.IndexByte(line, '/'); i >= 0 && strings.HasPrefix(filepath.Base(line[i:]), "libxsq.so") {
+			return line[i:]
+		}
+	}
+	t.Fatal("no libxsq.so is mapped in this process")
+	return ""
+}
+
+// pluginDir is the folder of the shipped plugins: XSQ_PLUGIN_DIR, else xsq/plugins beside the
+// libxsq.so loaded.
+func pluginDir(t *testing.T) string {
+	t.Helper()
+	if dir := os.Getenv("XSQ_PLUGIN_DIR"); dir != "" {
+		return dir
+	}
+	lib := loadedLibrary(t)
+	dir := filepath.Join(filepath.Dir(lib), "xsq", "plugins")
+	if info, err := os.Stat(dir); err != nil || !info.IsDir() {
+		t.Fatalf("%s (beside the libxsq loaded, %s) is not a folder: set XSQ_PLUGIN_DIR to the folder of the shipped plugins", dir, lib)
+	}
+	return dir
+}
+
+// exportedNames are the functions libxsq exports: XSQ_EXPORTED_SYMBOLS's lines, else the defined
+// dynamic symbols of the library loaded.
+func exportedNames(t *testing.T) []string {
+	t.Helper()
+	if path := os.Getenv("XSQ_EXPORTED_SYMBOLS"); path != "" {
+		text, err := os.ReadFile(path)
+		must(t, err)
+		return strings.Fields(string(text))
+	}
+	lib := loadedLibrary(t)
+	f, err := elf.Open(lib)
+	if err != nil {
+		t.Fatalf("%s: %v (set XSQ_EXPORTED_SYMBOLS to the source tree's tests/capi/exported_symbols.txt)", lib, err)
+	}
+	defer f.Close()
+	symbols, err := f.DynamicSymbols()
+	must(t, err)
+	var names []string
+	for _, s := range symbols {
+		if s.Section != elf.SHN_UNDEF && s.Section != elf.SHN_ABS && elf.ST_BIND(s.Info) == elf.STB_GLOBAL {
+			names = append(names, s.Name)
+		}
+	}
+	if len(names) == 0 {
+		t.Fatalf("%s defines no dynamic symbol", lib)
+	}
+	return names
 }
 
 // wantError checks that err is an *Error with the status and a message containing each part.
@@ -66,8 +132,7 @@ var unbound = map[string]string{
 }
 
 func TestEveryExportedFunctionIsBoundOrListed(t *testing.T) {
-	text, err := os.ReadFile(os.Getenv("XSQ_EXPORTED_SYMBOLS"))
-	must(t, err)
+	exported := exportedNames(t)
 	var sources strings.Builder
 	for _, f := range []string{"xsq.go", "callbacks.go"} {
 		b, err := os.ReadFile(f)
@@ -78,7 +143,7 @@ func TestEveryExportedFunctionIsBoundOrListed(t *testing.T) {
 	for _, m := range regexp.MustCompile(`C\.(xsq_[a-z0-9_]+)\(`).FindAllStringSubmatch(sources.String(), -1) {
 		used[m[1]] = true
 	}
-	for _, name := range strings.Fields(string(text)) {
+	for _, name := range exported {
 		_, listed := unbound[name]
 		if used[name] == listed {
 			t.Errorf("%s: bound %v, listed as unbound %v", name, used[name], listed)
@@ -318,7 +383,7 @@ func TestRegistry(t *testing.T) {
 	r, err := NewRegistry()
 	must(t, err)
 	defer r.Close()
-	added, err := r.ScanFolder(os.Getenv("XSQ_PLUGIN_DIR"))
+	added, err := r.ScanFolder(pluginDir(t))
 	must(t, err)
 	loaded, err := r.Loaded()
 	must(t, err)
@@ -739,7 +804,7 @@ func TestCheckpointsAndResume(t *testing.T) {
 	r, err := NewRegistry()
 	must(t, err)
 	defer r.Close()
-	_, err = r.ScanFolder(os.Getenv("XSQ_PLUGIN_DIR"))
+	_, err = r.ScanFolder(pluginDir(t))
 	must(t, err)
 	viaRegistry, err := LoadAgentWithRegistry(path, env, r)
 	must(t, err)

@@ -1,15 +1,17 @@
 # The Rust binding, built by Debian's cargo offline (no dependencies; Cargo.lock is committed and
 # --locked keeps it as it is). Everything cargo writes goes to the build folder: its target folder
-# and CARGO_HOME (so a read-only HOME and the user's ~/.cargo play no part). Binaries get an rpath
-# to the build's libxsq.so.
+# and CARGO_HOME (so a read-only HOME and the user's ~/.cargo play no part). xsq-sys's build script
+# finds the build's libxsq through the build folder's xsq.pc (PKG_CONFIG_PATH=<build>/lib/pkgconfig,
+# the way docs/rust.md documents) and gives the binaries an rpath to it.
 set(XSQ_RUST_TARGET_DIR ${CMAKE_BINARY_DIR}/rust-target)
-set(xsq_rustflags "-C link-arg=-Wl,-rpath,$<TARGET_FILE_DIR:xsq>")
+set(xsq_rustflags "")
 if(XSQ_WERROR)
-  string(APPEND xsq_rustflags " -D warnings")
+  set(xsq_rustflags "-D warnings")
 endif()
 set(xsq_cargo ${CMAKE_COMMAND} -E env RUSTC=${XSQ_RUSTC} RUSTDOC=${XSQ_RUSTDOC}
     CARGO_HOME=${CMAKE_BINARY_DIR}/cargo-home CARGO_TARGET_DIR=${XSQ_RUST_TARGET_DIR}
-    XSQ_LIB_DIR=$<TARGET_FILE_DIR:xsq> "RUSTFLAGS=${xsq_rustflags}" ${XSQ_CARGO})
+    --unset=XSQ_LIB_DIR PKG_CONFIG_PATH=${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/pkgconfig
+    "RUSTFLAGS=${xsq_rustflags}" ${XSQ_CARGO})
 set(xsq_cargo_args --offline --locked -j 2 --manifest-path ${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml)
 
 # Builds both crates, their tests and the example (cargo decides what is stale).
@@ -20,15 +22,15 @@ add_custom_target(xsq_rust ALL
 add_dependencies(xsq_rust xsq)
 
 if(XSQ_BUILD_TESTS)
-  # xsq-sys against the header (tests/header.rs compiles its checks with the C compiler).
+  # xsq-sys against the header (tests/header.rs compiles its checks with the C compiler; the header
+  # folders come from the build folder's xsq.pc), and its names against the checked-in list.
   add_test(NAME rust.header
-    COMMAND ${CMAKE_COMMAND} -E env XSQ_CC=${CMAKE_C_COMPILER}
-            "XSQ_INCLUDE_DIRS=${PROJECT_SOURCE_DIR}/capi/include:${PROJECT_BINARY_DIR}/capi/include:${PROJECT_SOURCE_DIR}/plugins/abi/include"
+    COMMAND ${CMAKE_COMMAND} -E env XSQ_CC=${CMAKE_C_COMPILER} --unset=XSQ_INCLUDE_DIRS
             XSQ_EXPORTED_SYMBOLS=${PROJECT_SOURCE_DIR}/tests/capi/exported_symbols.txt
             ${xsq_cargo} test ${xsq_cargo_args} -p xsq-sys)
-  # The safe layer.
+  # The safe layer (the shipped plugins from beside the build's libxsq.so, as with no variable).
   add_test(NAME rust.binding
-    COMMAND ${CMAKE_COMMAND} -E env XSQ_PLUGIN_DIR=${XSQ_PLUGIN_BUILD_DIR}
+    COMMAND ${CMAKE_COMMAND} -E env --unset=XSQ_PLUGIN_DIR
             ${xsq_cargo} test ${xsq_cargo_args} -p xsq)
   set_tests_properties(rust.header rust.binding PROPERTIES LABELS rust RESOURCE_LOCK cargo)
   # The conformance suite's Rust driver (tests/conformance/README.md; also run by rust.binding).

@@ -12,7 +12,7 @@ import (
 	"os"
 	"strconv"
 
-	"xsq"
+	xsq "github.com/libxsq/libxsq/bindings/go"
 )
 
 func fnv1a64(values []float64) uint64 {

@@ -10,18 +10,75 @@
 //! but not here fails too. A control run shows the compiler rejects a declaration with a wrong
 //! integer width or a dropped `const`.
 //!
-//! Run by ctest (rust.header), which sets XSQ_CC, XSQ_INCLUDE_DIRS (':'-separated) and
-//! XSQ_EXPORTED_SYMBOLS.
+//! `cargo test` runs it with no variable: the C compiler is `XSQ_CC`, else `CC`, else `cc`; the
+//! header folders `XSQ_INCLUDE_DIRS` (':'-separated), else those of pkg-config's xsq.pc (the build
+//! script's); the exported names `XSQ_EXPORTED_SYMBOLS` (ctest gives tests/capi/exported_symbols.txt),
+//! else what `nm -D` reads in the libxsq.so.1 this process loaded.
 
 use std::collections::BTreeSet;
 use std::ffi::CStr;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn env(name: &str) -> String {
-    std::env::var(name).unwrap_or_else(|_| {
-        panic!("{} is not set: run this test through ctest (ctest -R rust.header)", name)
-    })
+fn c_compiler() -> String {
+    std::env::var("XSQ_CC").or_else(|_| std::env::var("CC")).unwrap_or_else(|_| "cc".to_string())
+}
+
+fn include_dirs() -> String {
+    if let Ok(dirs) = std::env::var("XSQ_INCLUDE_DIRS") {
+        return dirs;
+    }
+    if env!("XSQ_SYS_FOUND_BY") != "pkg-config" {
+        panic!(
+            "XSQ_INCLUDE_DIRS is not set, and xsq-sys was linked through {}, which names no header \
+             folder: set XSQ_INCLUDE_DIRS to the folders of xsq/xsq.h, xsq/version.h and \
+             xsq/sys/plugin.h (':'-separated), or let pkg-config's xsq.pc give them (docs/rust.md)",
+            env!("XSQ_SYS_FOUND_BY")
+        );
+    }
+    env!("XSQ_SYS_INCLUDE_DIRS").to_string() // empty for /usr/include, which the compiler reads
+}
+
+/// The file of the libxsq.so this process loaded, from /proc/self/maps.
+fn loaded_library() -> String {
+    assert_eq!(unsafe { xsq_sys::xsq_abi_version() }, xsq_sys::XSQ_ABI_VERSION);
+    let maps = std::fs::read_to_string("/proc/self/maps").expect("cannot read /proc/self/maps");
+    maps.lines()
+        .filter_map(|line| line.find('/').map(|i| &line[i..]))
+        .find(|path| Path::new(path).file_name().map_or(false, |n| n.to_string_lossy().starts_with("libxsq.so")))
+        .expect("no libxsq.so is mapped in this process")
+        .to_string()
+}
+
+/// The names libxsq exports: XSQ_EXPORTED_SYMBOLS's lines, else the defined dynamic symbols of the
+/// library loaded (as tests/capi/check_symbols.cmake reads them; the version node XSQ_1 left out).
+fn exported_names() -> Vec<String> {
+    if let Ok(path) = std::env::var("XSQ_EXPORTED_SYMBOLS") {
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("XSQ_EXPORTED_SYMBOLS={}: {}", path, e));
+        return text.lines().map(str::trim).filter(|l| !l.is_empty()).map(String::from).collect();
+    }
+    let lib = loaded_library();
+    let out = Command::new("nm").args(["-D", "--defined-only"]).arg(&lib).output().unwrap_or_else(|e| {
+        panic!(
+            "cannot run nm on {} ({}): install binutils, or set XSQ_EXPORTED_SYMBOLS to the source \
+             tree's tests/capi/exported_symbols.txt",
+            lib, e
+        )
+    });
+    assert!(out.status.success(), "nm -D --defined-only {}: {}", lib, String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let names: Vec<String> = text
+        .lines()
+        .filter_map(|line| {
+            let fields: Vec<&str> = line.split_whitespace().collect();
+            match fields.as_slice() {
+                [_, kind, name] if *kind != "A" => Some(name.split('@').next().unwrap().to_string()),
+                _ => None,
+            }
+        })
+        .collect();
+    assert!(!names.is_empty(), "nm -D found no symbol in {}", lib);
+    names
 }
 
 fn c_checks(declarations: &[(&'static str, String)]) -> String {
@@ -69,12 +126,15 @@ fn compile(file: &str, source: &str) -> (bool, String) {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     let path = dir.join(file);
     std::fs::write(&path, source).unwrap();
-    let mut cmd = Command::new(env("XSQ_CC"));
+    let compiler = c_compiler();
+    let mut cmd = Command::new(&compiler);
     cmd.args(["-std=gnu11", "-fsyntax-only", "-Wall", "-Werror"]);
-    for include in env("XSQ_INCLUDE_DIRS").split(':').filter(|s| !s.is_empty()) {
+    for include in include_dirs().split(':').filter(|s| !s.is_empty()) {
         cmd.arg(format!("-I{}", include));
     }
-    let out = cmd.arg(&path).output().expect("cannot run the C compiler XSQ_CC");
+    let out = cmd.arg(&path).output().unwrap_or_else(|e| {
+        panic!("cannot run the C compiler {} ({}): set XSQ_CC (or CC) to one", compiler, e)
+    });
     (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
@@ -107,8 +167,8 @@ fn the_check_rejects_a_wrong_width_and_a_dropped_const() {
 
 #[test]
 fn every_exported_function_is_declared_once() {
-    let text = std::fs::read_to_string(env("XSQ_EXPORTED_SYMBOLS")).unwrap();
-    let exported: BTreeSet<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    let names = exported_names();
+    let exported: BTreeSet<&str> = names.iter().map(String::as_str).collect();
     let declarations = xsq_sys::declarations();
     let declared: BTreeSet<&str> = declarations.iter().map(|(name, _)| *name).collect();
     assert_eq!(declared.len(), declarations.len(), "a function is declared twice");

@@ -1,13 +1,33 @@
 //! The safe layer: ownership, errors (status and message), buffers, callbacks and threads.
-//! Run by ctest (rust.binding), which sets XSQ_PLUGIN_DIR to the build's plugin folder.
+//! The shipped plugins are read from XSQ_PLUGIN_DIR, else from xsq/plugins beside the libxsq.so
+//! this process loaded (where an install and a build folder both put them).
 
+use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use xsq::{Agent, Config, Env, Pair, Registry, Similarity, Status};
 
 fn plugin_dir() -> String {
-    std::env::var("XSQ_PLUGIN_DIR").expect("XSQ_PLUGIN_DIR is not set: run through ctest")
+    if let Ok(dir) = std::env::var("XSQ_PLUGIN_DIR") {
+        return dir;
+    }
+    assert_eq!(xsq::abi_version(), xsq::sys::XSQ_ABI_VERSION); // libxsq is loaded
+    let maps = std::fs::read_to_string("/proc/self/maps").expect("cannot read /proc/self/maps");
+    let lib = maps
+        .lines()
+        .filter_map(|line| line.find('/').map(|i| &line[i..]))
+        .find(|path| Path::new(path).file_name().map_or(false, |n| n.to_string_lossy().starts_with("libxsq.so")))
+        .expect("no libxsq.so is mapped in this process")
+        .to_string();
+    let dir = Path::new(&lib).parent().unwrap().join("xsq").join("plugins");
+    assert!(
+        dir.is_dir(),
+        "{} (beside the libxsq loaded, {}) is not a folder: set XSQ_PLUGIN_DIR to the folder of the shipped plugins",
+        dir.display(),
+        lib
+    );
+    dir.to_string_lossy().into_owned()
 }
 
 fn options(steps: i64) -> Config {

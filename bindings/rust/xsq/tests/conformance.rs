@@ -248,6 +248,15 @@ fn conformance_scenarios() {
     let path = std::env::var("XSQ_CONFORMANCE").map(PathBuf::from).unwrap_or_else(|_| {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../tests/conformance/scenarios.txt")
     });
+    if std::env::var_os("XSQ_CONFORMANCE").is_none() && !path.exists() {
+        // A copy of bindings/rust outside the source tree: the scenarios are not beside it.
+        eprintln!(
+            "conformance_scenarios: skipped: {} does not exist (set XSQ_CONFORMANCE to the source \
+             tree's tests/conformance/scenarios.txt)",
+            path.display()
+        );
+        return;
+    }
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {}", path.display(), e));
     let ckpt = std::env::temp_dir().join(format!("xsq_conformance_rust_{}.ckpt", std::process::id()));
     let base = path.parent().map(PathBuf::from).unwrap_or_default();
