@@ -14,12 +14,14 @@ use std::process::Command;
 fn pkg_config(args: &[&str]) -> Result<String, String> {
     let program = std::env::var("PKG_CONFIG").unwrap_or_else(|_| "pkg-config".to_string());
     let out = Command::new(&program)
+        .arg("--print-errors")
         .args(args)
         .arg("xsq")
         .output()
         .map_err(|e| format!("cannot run {} ({}; Debian: apt-get install pkg-config)", program, e))?;
     if !out.status.success() {
-        return Err(String::from_utf8_lossy(&out.stderr).trim().to_string());
+        let why = String::from_utf8_lossy(&out.stderr).trim().to_string();
+        return Err(if why.is_empty() { format!("{} {} xsq failed", program, args.join(" ")) } else { why });
     }
     Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
