@@ -101,10 +101,19 @@ EnvironmentSpec parse_environment_spec(const std::string& text) {
       if (v.first == key)
         fail(ErrorCode::InvalidArgument, "environment '" + spec.name + "': parameter '" +
                                              item.substr(0, eq) + "' is given twice");
-    Config probe;
-    probe.set_from_string(key, item.substr(eq + 1));  // throws naming the key
-    check_value(*find_key(key), probe.get(key));
-    spec.values.emplace_back(key, item.substr(eq + 1));
+    const std::string value = item.substr(eq + 1);
+    try {
+      Config probe;
+      probe.set_from_string(key, value);  // throws naming the key
+      check_value(*find_key(key), probe.get(key));
+    } catch (const Error& e) {
+      // "slippery=1;map=8x8": ';' is the separator of plugin parameters, not of these.
+      const size_t semicolon = value.find(';');
+      if (semicolon == std::string::npos || value.find('=', semicolon) == std::string::npos) throw;
+      fail(e.code(),
+           std::string(e.what()) + " (environment parameters are separated by ',', not ';')");
+    }
+    spec.values.emplace_back(key, value);
     if (comma == std::string::npos) break;
     start = comma + 1;
   }

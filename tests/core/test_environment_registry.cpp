@@ -84,6 +84,21 @@ TEST(EnvironmentRegistry, ParsesNameAndParameters) {
            ErrorCode::InvalidArgument);
   error_of([] { xsq::parse_environment_spec("grid:cell_size=x"); }, ErrorCode::WrongType);
   error_of([] { xsq::parse_environment_spec("grid:cell_size=0"); }, ErrorCode::OutOfRange);
+  // ';' (the separator of plugin parameters) where ',' was meant: the message names ','; a bad
+  // value without it, or with a ';' that starts no parameter, does not.
+  EXPECT_CONTAINS(error_of([] { xsq::parse_environment_spec("grid:scenario=1;slip=0.1"); },
+                           ErrorCode::WrongType),
+                  "not '1;slip=0.1' (environment parameters are separated by ',', not ';')");
+  EXPECT_CONTAINS(error_of([] { xsq::parse_environment_spec("grid:cell_size=0;actions=4"); },
+                           ErrorCode::WrongType),
+                  "(environment parameters are separated by ',', not ';')");
+  EXPECT_EQ(error_of([] { xsq::parse_environment_spec("grid:cell_size=x"); }, ErrorCode::WrongType)
+                .find("separated"),
+            std::string::npos);
+  EXPECT_EQ(
+      error_of([] { xsq::parse_environment_spec("grid:cell_size=2;3"); }, ErrorCode::WrongType)
+          .find("separated"),
+      std::string::npos);
 }
 
 // A two-state MDP that is not a grid: from state 0, action 0 reaches the terminal state 1 with

@@ -398,6 +398,13 @@ def test_bad_arguments(runner, work):
         (["--grid", "env.grid.actions=4,7"], "env.grid.actions"),
         (["--grid", "nope=1,2"], "nope"),
         (["--algorithms", "q,no_such_algorithm"], "no_such_algorithm"),
+        # ';' is the separator of plugin parameters only: lists and environment parameters take ','
+        (["--algorithms", "q;xsq"], "'q;xsq' (this build knows: q, "),
+        (["--algorithms", "q;xsq"], "(the items of a list are separated by ',', not ';')"),
+        (["--seed-list", "1;2"], "not '1;2' (the items of a list are separated by ',', not ';')"),
+        (["--grid", "alpha=0.1;0.2"], "(the items of a list are separated by ',', not ';')"),
+        (["--env", "frozenlake:slippery=1;map=8x8"],
+         "not '1;map=8x8' (environment parameters are separated by ',', not ';')"),
         (["--map", os.path.join(work, "missing.map")], "missing.map"),
         (["--map", ragged], "line 2"),
         (["--scenario", "4"], "--scenario"),

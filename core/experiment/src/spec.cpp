@@ -30,6 +30,14 @@ const char* owned_option(const std::string& key) {
   return nullptr;
 }
 
+// The runner's lists (--algorithms, --seed-list, --grid values) are separated by ',': a refused
+// text holding ';' (the separator of plugin parameters) says so.
+std::string comma_hint(const std::string& text) {
+  return text.find(';') == std::string::npos
+             ? std::string()
+             : std::string(" (the items of a list are separated by ',', not ';')");
+}
+
 template <typename T>
 std::string join_numbers(const std::vector<T>& v) {
   std::string out;
@@ -65,7 +73,7 @@ uint64_t parse_uint(const std::string& text, const std::string& option, uint64_t
   const unsigned long long v = digits ? std::strtoull(text.c_str(), &end, 10) : 0;
   if (!digits || errno == ERANGE || v < min || v > max)
     bad(option + " takes an integer in [" + std::to_string(min) + ", " + std::to_string(max) +
-        "], not '" + text + "'");
+        "], not '" + text + "'" + comma_hint(text));
   return v;
 }
 
@@ -82,7 +90,7 @@ void check_algorithms(const std::vector<std::string>& algorithms) {
     for (const auto& k : known) found = found || k == a;
     if (!found)
       bad("--algorithms: unknown algorithm '" + a + "' (this build knows: " + join(known, ", ") +
-          ")");
+          ")" + comma_hint(a));
   }
   reject_duplicates(algorithms, "--algorithms");
 }
@@ -162,7 +170,7 @@ ExperimentPlan build_plan(const RunSpec& spec) {
     try {
       axes.push_back(parse_sweep_axis(g));
     } catch (const Error& e) {
-      bad("--grid " + g + ": " + e.what());
+      bad("--grid " + g + ": " + e.what() + comma_hint(g));
     }
     const std::string& key = axes.back().key;
     if (const char* opt = owned_option(key))
