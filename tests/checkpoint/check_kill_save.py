@@ -48,7 +48,13 @@ def main():
             early = proc.stdout.readline()
             time.sleep(rng.uniform(0, 3 * period))
         proc.kill()
-        out, err = proc.communicate()
+        # Read through the pipes' file objects, not communicate(): communicate() reads the file
+        # descriptors directly and would drop lines that readline() above had already buffered
+        # (a saver that printed several saves before the first readline ran, on a loaded machine).
+        out, err = proc.stdout.read(), proc.stderr.read()
+        proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
         out = early + out
         if proc.returncode != -9:
             failures.append("kill %d: the saver ended by itself (%s): %s" % (k, proc.returncode,
