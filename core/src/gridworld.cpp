@@ -530,6 +530,14 @@ std::optional<int32_t> GridWorld::layout_state(int32_t row, int32_t col) const {
   return state_id(row, col);
 }
 
+std::optional<Lattice> GridWorld::lattice() const {
+  Lattice l{{rows_, cols_}, {}};
+  if (state_cells_.size() == cell_state_.size()) return l;  // every cell a state, in cell order
+  l.cells.reserve(state_cells_.size());
+  for (const auto& [r, c] : state_cells_) l.cells.push_back(r * cols_ + c);
+  return l;
+}
+
 std::vector<std::string> GridWorld::base_layout() const {
   std::vector<std::string> rows;
   std::istringstream in(base_.to_string());

@@ -11,6 +11,7 @@
 
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/rng.hpp"
 
 namespace xsq {
 
@@ -22,6 +23,18 @@ const std::vector<std::pair<std::string, NeighbourMode>>& neighbour_modes() {
 
 NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key) {
   return parse_choice(key_choice_what(key), text, neighbour_modes());
+}
+
+const std::vector<std::pair<std::string, NeighbourIndex>>& neighbour_indexes() {
+  static const std::vector<std::pair<std::string, NeighbourIndex>> table = {
+      {"exact", NeighbourIndex::Exact},
+      {"auto", NeighbourIndex::Auto},
+      {"stencil", NeighbourIndex::Stencil}};
+  return table;
+}
+
+NeighbourIndex parse_neighbour_index(const std::string& text, const std::string& key) {
+  return parse_choice(key_choice_what(key), text, neighbour_indexes());
 }
 
 double euclidean_distance(const double* a, const double* b, size_t n) {
@@ -300,21 +313,294 @@ constexpr size_t kEntryBytes = sizeof(int32_t) + sizeof(double);
 
 PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
                                        std::shared_ptr<const Similarity> similarity,
-                                       NeighbourMode mode, double lowest, size_t cache_bytes)
+                                       NeighbourMode mode, double lowest, size_t cache_bytes,
+                                       NeighbourIndex index, const Lattice* lattice)
     : ms_(action_features), f_(std::move(similarity)), mode_(mode), budget_(cache_bytes) {
   check_sizes(state_features, ms_, f_.get());
   xs_ = std::make_shared<const Matrix>(state_features);
+  na_ = static_cast<int32_t>(ms_.rows());
   if (mode_ == NeighbourMode::Index) {
-    const size_t pairs = static_cast<size_t>(xs_->rows()) * static_cast<size_t>(ms_.rows());
-    headers_.allocate(pairs);  // 0: ~kNone, not cached
-    levels_.allocate(pairs);   // 0.0 bits
     if (f_->has_radius()) {
       const double r = f_->radius(lowest);
       // Cells smaller than the rows' spacing would only make the index bigger (results do not
       // depend on the cell: a search keeps the exact ball, and lists are sorted by value and id).
       if (std::isfinite(r) && r >= 0.0) grid_ = std::make_unique<StateGrid>(xs_, r, 4.0);
     }
+    if (index != NeighbourIndex::Exact) {
+      stencil_note_ = lattice != nullptr ? try_stencil(*lattice, lowest)
+                                         : "the environment declares no lattice";
+      if (!stencil_ && index == NeighbourIndex::Stencil)
+        fail(ErrorCode::InvalidArgument,
+             "configuration key 'neighbours.index' = 'stencil': no stencil neighbourhood (" +
+                 stencil_note_ + "); 'auto' falls back to lists");
+    }
+    const size_t rows = stencil_ ? border_states_ : static_cast<size_t>(xs_->rows());
+    const size_t pairs = rows * static_cast<size_t>(ms_.rows());
+    headers_.allocate(pairs);  // 0: ~kNone, not cached
+    levels_.allocate(pairs);   // 0.0 bits
   }
+}
+
+size_t PairNeighbourhoods::header_index(int32_t pair) const {
+  if (!stencil_) return static_cast<size_t>(pair);
+  const int32_t s = pair / na_;
+  const int32_t slot = slot_[static_cast<size_t>(s)];
+  if (slot < 0) return SIZE_MAX;
+  return static_cast<size_t>(slot) * static_cast<size_t>(na_) + static_cast<size_t>(pair - s * na_);
+}
+
+namespace {
+
+// The coordinates of `cell` in a lattice of `shape` (the first dimension most significant).
+void cell_coords(int64_t cell, const std::vector<int32_t>& shape, int64_t* c) {
+  for (size_t k = shape.size(); k-- > 0;) {
+    c[k] = cell % shape[k];
+    cell /= shape[k];
+  }
+}
+
+}  // namespace
+
+std::string PairNeighbourhoods::try_stencil(const Lattice& lattice, double lowest) {
+  const std::vector<int32_t>& shape = lattice.shape;
+  const size_t d = shape.size();
+  const int64_t ns = xs_->rows();
+  const int32_t na = na_;
+  if (d == 0) return "the lattice has no dimension";
+  int64_t ncells = 1;
+  for (const int32_t n : shape) {
+    if (n < 1) return "the lattice has a dimension of " + std::to_string(n) + " cells";
+    ncells *= n;
+    if (ncells > std::numeric_limits<int32_t>::max()) return "the lattice has more than 2^31 cells";
+  }
+  const bool holes = !lattice.cells.empty();
+  if (holes ? static_cast<int64_t>(lattice.cells.size()) != ns : ncells != ns)
+    return "the lattice gives " +
+           std::to_string(holes ? static_cast<int64_t>(lattice.cells.size()) : ncells) +
+           " states' cells for " + std::to_string(ns) + " states";
+  std::vector<int64_t> stride(d, 1);
+  for (size_t k = d - 1; k-- > 0;) stride[k] = stride[k + 1] * shape[k + 1];
+  // Lattices with holes: the state of each cell (-1: none) and, along the last dimension, the run
+  // of cells ending at each one that hold states with consecutive ids.
+  std::vector<int32_t> cell_state, run;
+  if (holes) {
+    cell_state.assign(static_cast<size_t>(ncells), -1);
+    for (int64_t s = 0; s < ns; ++s) {
+      const int32_t cell = lattice.cells[static_cast<size_t>(s)];
+      if (cell < 0 || cell >= ncells || cell_state[static_cast<size_t>(cell)] >= 0)
+        return "state " + std::to_string(s) + " has cell " + std::to_string(cell) +
+               " (outside the lattice or another state's)";
+      cell_state[static_cast<size_t>(cell)] = static_cast<int32_t>(s);
+    }
+    run.assign(static_cast<size_t>(ncells), 0);
+    const int64_t last = shape[d - 1];
+    for (int64_t cell = 0; cell < ncells; ++cell) {
+      const int32_t u = cell_state[static_cast<size_t>(cell)];
+      if (u < 0) continue;
+      const bool extends = cell % last != 0 && cell_state[static_cast<size_t>(cell - 1)] == u - 1;
+      run[static_cast<size_t>(cell)] = extends ? run[static_cast<size_t>(cell - 1)] + 1 : 1;
+    }
+  }
+  const auto cell_of = [&](int64_t s) -> int64_t {
+    return holes ? lattice.cells[static_cast<size_t>(s)] : s;
+  };
+  const auto state_at = [&](int64_t cell) -> int64_t {
+    return holes ? cell_state[static_cast<size_t>(cell)] : cell;
+  };
+
+  // The box of a state: lo_k + 1 cells before it and hi_k + 1 after along dimension k. `ref` holds
+  // the reference's id offsets of its rows (the box's lines along the last dimension).
+  std::vector<int64_t> lo(d, 0), hi(d, 0);
+  std::vector<int64_t> ref;
+  int64_t ref_state = -1;
+  const auto row_count = [&] {
+    int64_t rows = 1;
+    for (size_t k = 0; k + 1 < d; ++k) rows *= lo[k] + hi[k] + 3;
+    return rows;
+  };
+  // Calls fn(first cell of row r) for every row of the box of cell `c` (coordinates cc).
+  const auto for_rows = [&](const int64_t* cc, const auto& fn) {
+    std::vector<int64_t> at(d, 0);
+    for (size_t k = 0; k + 1 < d; ++k) at[k] = cc[k] - lo[k] - 1;
+    at[d - 1] = cc[d - 1] - lo[d - 1] - 1;
+    const int64_t rows = row_count();
+    for (int64_t r = 0; r < rows; ++r) {
+      int64_t cell = 0;
+      for (size_t k = 0; k < d; ++k) cell += at[k] * stride[k];
+      if (!fn(r, cell)) return false;
+      for (size_t k = d - 1; k-- > 0;) {  // odometer over the leading dimensions
+        if (++at[k] <= cc[k] + hi[k] + 1) break;
+        at[k] = cc[k] - lo[k] - 1;
+      }
+    }
+    return true;
+  };
+  // Whether the box of state s lies in the lattice and (holes) is the reference's, translated.
+  std::vector<int64_t> cc(d);
+  const auto interior = [&](int64_t s) {
+    cell_coords(cell_of(s), shape, cc.data());
+    for (size_t k = 0; k < d; ++k)
+      if (cc[k] - lo[k] - 1 < 0 || cc[k] + hi[k] + 1 >= shape[k]) return false;
+    if (!holes) return true;
+    const int64_t w = lo[d - 1] + hi[d - 1] + 3;
+    return for_rows(cc.data(), [&](int64_t r, int64_t first) {
+      const int64_t end = first + w - 1;
+      return run[static_cast<size_t>(end)] >= w &&
+             state_at(first) - s == ref[static_cast<size_t>(r)];
+    });
+  };
+
+  std::vector<int32_t> ids;
+  std::vector<double> sims;
+  std::vector<std::vector<int32_t>> offs(static_cast<size_t>(na));
+  std::vector<std::vector<double>> vals(static_cast<size_t>(na));
+  // The reference: the centre cell's state, else the first of some random states whose box is
+  // full.
+  Rng rng(0x5354454e43494cULL);
+  std::vector<int64_t> c0(d);
+  for (int attempt = 0; attempt < 64 && ref_state < 0; ++attempt) {
+    int64_t s = -1;
+    if (attempt == 0) {
+      int64_t cell = 0;
+      for (size_t k = 0; k < d; ++k) cell += (shape[k] / 2) * stride[k];
+      s = state_at(cell);
+    } else {
+      s = static_cast<int64_t>(rng.bounded(static_cast<uint64_t>(ns)));
+    }
+    if (s < 0) continue;
+    cell_coords(cell_of(s), shape, c0.data());
+    std::fill(lo.begin(), lo.end(), 0);
+    std::fill(hi.begin(), hi.end(), 0);
+    for (int32_t b = 0; b < na; ++b) {
+      const int32_t pair = static_cast<int32_t>(s) * na + b;
+      search(pair, lowest, ids, sims);
+      offs[static_cast<size_t>(b)].resize(ids.size());
+      vals[static_cast<size_t>(b)] = sims;
+      std::vector<int64_t> cu(d);
+      for (size_t i = 0; i < ids.size(); ++i) {
+        offs[static_cast<size_t>(b)][i] = ids[i] - pair;
+        cell_coords(cell_of(ids[i] / na), shape, cu.data());
+        for (size_t k = 0; k < d; ++k) {
+          lo[k] = std::max(lo[k], c0[k] - cu[k]);
+          hi[k] = std::max(hi[k], cu[k] - c0[k]);
+        }
+      }
+    }
+    bool inside = true;
+    for (size_t k = 0; k < d; ++k)
+      inside = inside && c0[k] - lo[k] - 1 >= 0 && c0[k] + hi[k] + 1 < shape[k];
+    if (!inside) continue;
+    if (holes) {  // every cell of the box holds a state, ids consecutive along rows
+      const int64_t w = lo[d - 1] + hi[d - 1] + 3;
+      ref.clear();
+      const bool full = for_rows(c0.data(), [&](int64_t, int64_t first) {
+        if (run[static_cast<size_t>(first + w - 1)] < w) return false;
+        ref.push_back(state_at(first) - s);
+        return true;
+      });
+      if (!full) continue;
+    }
+    ref_state = s;
+  }
+  if (ref_state < 0)
+    return "no state whose neighbourhood (plus one cell) fits a full box of the lattice";
+
+  // The samples: the corners of the interior box, states on its faces, random interior states.
+  std::vector<int64_t> ilo(d), ihi(d);
+  for (size_t k = 0; k < d; ++k) {
+    ilo[k] = lo[k] + 1;
+    ihi[k] = shape[k] - 2 - hi[k];
+  }
+  std::vector<int64_t> samples;
+  const auto cell_at = [&](const std::vector<int64_t>& c) {
+    int64_t cell = 0;
+    for (size_t k = 0; k < d; ++k) cell += c[k] * stride[k];
+    return cell;
+  };
+  const auto draw = [&](size_t fixed_dim, int side) {
+    std::vector<int64_t> c(d);
+    for (size_t k = 0; k < d; ++k)
+      c[k] = ilo[k] + static_cast<int64_t>(rng.bounded(static_cast<uint64_t>(ihi[k] - ilo[k] + 1)));
+    if (fixed_dim < d) c[fixed_dim] = side == 0 ? ilo[fixed_dim] : ihi[fixed_dim];
+    return cell_at(c);
+  };
+  for (size_t corner = 0; corner < (size_t{1} << std::min<size_t>(d, 4)); ++corner) {
+    std::vector<int64_t> c(d);
+    for (size_t k = 0; k < d; ++k) c[k] = (k < 4 && (corner >> k & 1)) ? ihi[k] : ilo[k];
+    samples.push_back(cell_at(c));
+  }
+  for (size_t k = 0; k < d; ++k)
+    for (int side = 0; side < 2; ++side)
+      for (int i = 0; i < 4; ++i) samples.push_back(draw(k, side));
+  for (int i = 0; i < 32; ++i) samples.push_back(draw(d, 0));
+  // The slots: interior states read the template, the others their own lists.
+  slot_.assign(static_cast<size_t>(ns), -1);
+  size_t border = 0;
+  std::vector<int64_t> first_interior;  // a few, for when the samples miss (lattices with holes)
+  for (int64_t s = 0; s < ns; ++s) {
+    if (!interior(s))
+      slot_[static_cast<size_t>(s)] = static_cast<int32_t>(border++);
+    else if (first_interior.size() < 16 && s != ref_state)
+      first_interior.push_back(s);
+  }
+  const auto verify = [&](int64_t s) {
+    for (int32_t b = 0; b < na; ++b) {
+      const int32_t pair = static_cast<int32_t>(s) * na + b;
+      search(pair, lowest, ids, sims);
+      const std::vector<int32_t>& o = offs[static_cast<size_t>(b)];
+      bool same = ids.size() == o.size();
+      for (size_t i = 0; same && i < ids.size(); ++i) same = ids[i] - pair == o[i];
+      same = same && std::memcmp(sims.data(), vals[static_cast<size_t>(b)].data(),
+                                 sims.size() * sizeof(double)) == 0;
+      if (!same) {
+        std::ostringstream os;
+        os << "the similarity is not translation-invariant on the lattice: the neighbourhood of "
+              "(state "
+           << s << ", action " << b << ") is not that of (state " << ref_state << ", action " << b
+           << ") translated";
+        return os.str();
+      }
+    }
+    return std::string();
+  };
+  size_t checked = 0;
+  for (const int64_t cell : samples) {
+    const int64_t s = state_at(cell);
+    if (s < 0 || s == ref_state || slot_[static_cast<size_t>(s)] >= 0) continue;
+    ++checked;
+    const std::string why = verify(s);
+    if (!why.empty()) {
+      slot_.clear();
+      return why;
+    }
+  }
+  if (checked < 16) {  // the samples missed the interior (holes): the first interior states too
+    for (const int64_t s : first_interior) {
+      ++checked;
+      const std::string why = verify(s);
+      if (!why.empty()) {
+        slot_.clear();
+        return why;
+      }
+    }
+  }
+  slot_.shrink_to_fit();
+  tmpl_begin_.assign(1, 0);
+  for (int32_t b = 0; b < na; ++b) {
+    tmpl_offs_.insert(tmpl_offs_.end(), offs[static_cast<size_t>(b)].begin(),
+                      offs[static_cast<size_t>(b)].end());
+    tmpl_sims_.insert(tmpl_sims_.end(), vals[static_cast<size_t>(b)].begin(),
+                      vals[static_cast<size_t>(b)].end());
+    tmpl_begin_.push_back(static_cast<uint32_t>(tmpl_offs_.size()));
+  }
+  tmpl_level_ = lowest;
+  border_states_ = border;
+  stencil_ = true;
+  std::ostringstream os;
+  os << "stencil: " << static_cast<size_t>(ns) - border << " interior states, " << border
+     << " border states, " << tmpl_offs_.size() << " template entries, " << checked
+     << " sample states verified";
+  return os.str();
 }
 
 PairView PairNeighbourhoods::view(int32_t pair) const {
@@ -431,7 +717,7 @@ uint64_t mix(uint64_t h, uint64_t v) {
 }
 }  // namespace
 
-bool PairNeighbourhoods::store(int32_t pair, double level) {
+bool PairNeighbourhoods::store(int32_t pair, size_t header, double level) {
   // out_ids_ holds the offsets, out_sims_ the similarities of the list to store.
   const size_t n = out_ids_.size();
   if (n >= (size_t{1} << 24)) return false;
@@ -464,8 +750,12 @@ bool PairNeighbourhoods::store(int32_t pair, double level) {
     intern_.emplace(key, begin);
     ++distinct_lists_;
   }
-  headers_[static_cast<size_t>(pair)] = ~(begin << 24 | n);
-  levels_[static_cast<size_t>(pair)] = level;
+  (void)pair;
+  headers_[header] = ~(begin << 24 | n);
+  float stored = static_cast<float>(level);  // rounded up: never below the level built at
+  if (static_cast<double>(stored) < level)
+    stored = std::nextafter(stored, std::numeric_limits<float>::infinity());
+  levels_[header] = stored;
   max_level_ = std::max(max_level_, level);
   ++cached_pairs_;
   return true;
@@ -477,11 +767,11 @@ NeighbourList PairNeighbourhoods::get_uncached(int32_t pair, double level) {
     for (auto& id : out_ids_) id -= pair;
     return {out_ids_.data(), out_sims_.data(), out_ids_.size(), pair};
   }
-  const auto p = static_cast<size_t>(pair);
-  const uint64_t h = ~headers_[p];
+  const size_t p = header_index(pair);
+  const uint64_t h = p == SIZE_MAX ? 0 : ~headers_[p];  // an interior pair is never stored
   search(pair, level, out_ids_, out_sims_);
   for (auto& id : out_ids_) id -= pair;
-  if (h == kNone && store(pair, level)) {
+  if (h == kNone && store(pair, p, level)) {
     const uint64_t begin = ~headers_[p] >> 24;
     return {offs_.data() + begin, sims_.data() + begin, out_ids_.size(), pair};
   }
@@ -492,15 +782,18 @@ void PairNeighbourhoods::build_all(double level) {
   if (mode_ != NeighbourMode::Index) return;
   const int32_t n = num_states() * num_actions();
   for (int32_t p = 0; p < n; ++p) {
+    const size_t h = header_index(p);
+    if (h == SIZE_MAX) continue;  // interior: the stencil's
     get(p, level);
-    if (headers_[static_cast<size_t>(p)] == ~kNone) break;  // the budget is exhausted
+    if (headers_[h] == ~kNone) break;  // the budget is exhausted
   }
 }
 
 size_t PairNeighbourhoods::memory_bytes() const {
   return offs_.capacity() * sizeof(int32_t) + sims_.capacity() * sizeof(double) +
          distinct_lists_ * kInternBytes + headers_.size * sizeof(uint64_t) +
-         levels_.size * sizeof(double) +
+         levels_.size * sizeof(float) + slot_.capacity() * sizeof(int32_t) +
+         tmpl_offs_.capacity() * sizeof(int32_t) + tmpl_sims_.capacity() * sizeof(double) +
          static_cast<size_t>(xs_->size() + ms_.size()) * sizeof(double) +
          (grid_ ? grid_->index_bytes() : 0);
 }

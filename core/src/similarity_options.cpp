@@ -2,6 +2,7 @@
 // the options of their neighbourhood searches (the similarity.* and neighbours.* keys).
 #include <string>
 
+#include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
 #include "xsq/core/propagation.hpp"
@@ -28,6 +29,16 @@ NeighbourOptions neighbour_options_from_config(const Config& cfg) {
   o.mode = parse_neighbour_mode(cfg.get_string("neighbours.mode"), "neighbours.mode");
   o.cache_bytes = cache_mb_to_bytes(cfg.checked_double("neighbours.cache_mb"));
   o.eager = parse_neighbour_build(cfg.get_string("neighbours.build"));
+  return o;
+}
+
+NeighbourOptions xsq_neighbour_options(const AgentContext& c) {
+  NeighbourOptions o = neighbour_options_from_config(c.cfg);
+  o.index = parse_neighbour_index(c.cfg.get_string("neighbours.index"), "neighbours.index");
+  if (o.index != NeighbourIndex::Exact) {
+    std::optional<Lattice> l = c.env.lattice();
+    if (l) o.lattice = std::make_shared<const Lattice>(std::move(*l));
+  }
   return o;
 }
 
@@ -76,6 +87,11 @@ XSQ_REGISTER_KEYS(
          "memory bound of an agent's neighbourhood cache in MiB, in [0, 1048576]; past it, "
          "neighbourhoods are recomputed on each visit",
          Range::closed(0, 1048576)},
+        {"neighbours.index", ValueType::String, std::string("exact"),
+         "XSQ's neighbourhood index: exact (a list per pair), stencil (one template for the "
+         "interior states of the environment's lattice, verified at creation; an error when it "
+         "does not hold) or auto (stencil when it verifies, else exact); same numbers",
+         std::nullopt, choice_names(neighbour_indexes())},
         {"neighbours.build", ValueType::String, std::string("lazy"),
          "lazy (a neighbourhood is built on its pair's first visit) or eager (all at creation)",
          std::nullopt, choice_names(build_choices())},

@@ -51,9 +51,9 @@ using VT = ValueType;
 
 // The keys of the similarity and the neighbourhoods (similarity_options.cpp) XSQ reads.
 const std::vector<std::string>& xsq_similarity_keys() {
-  static const std::vector<std::string> keys = {"similarity", "similarity.params",
-                                                "neighbours.mode", "neighbours.cache_mb",
-                                                "neighbours.build"};
+  static const std::vector<std::string> keys = {"similarity",       "similarity.params",
+                                                "neighbours.mode",  "neighbours.cache_mb",
+                                                "neighbours.build", "neighbours.index"};
   return keys;
 }
 
@@ -115,16 +115,18 @@ XsqPropagator::XsqPropagator(const Matrix& state_features, const Matrix& action_
       similarity_(std::move(similarity)),
       threshold_(params.threshold),
       neighbours_(state_features, action_features, similarity_, options.mode,
-                  ThresholdPolicy(params.threshold).lowest(), options.cache_bytes) {
+                  ThresholdPolicy(params.threshold).lowest(), options.cache_bytes, options.index,
+                  options.lattice.get()) {
   if (options.eager && threshold_.cap() != 0) neighbours_.build_all(threshold_.lowest_from(0));
   const auto pairs = static_cast<size_t>(state_features.rows() * action_features.rows());
   if (threshold_.per_pair()) visits_.assign(pairs, 0);
-  prefetch_ = neighbours_.header_data() != nullptr && pairs * sizeof(double) >= kPrefetchBytes;
+  prefetch_ =
+      neighbours_.mode() == NeighbourMode::Index && pairs * sizeof(double) >= kPrefetchBytes;
 }
 
 XsqPropagator XsqPropagator::from_context(const AgentContext& c) {
   const XsqParams p = validate(xsq_params_from_config(c.cfg));  // the keys first
-  const NeighbourOptions options = neighbour_options_from_config(c.cfg);
+  const NeighbourOptions options = xsq_neighbour_options(c);
   return XsqPropagator(c.env.state_features(), c.env.action_features(), c.similarity(), p, options);
 }
 
@@ -155,6 +157,7 @@ void XsqPropagator::append_parameters(std::vector<std::pair<std::string, Value>>
   p.emplace_back("xsq.propagation",
                  std::string(choice_name(propagation_choices(), params_.propagation)));
   xsq::append_parameters(options_, p);
+  p.emplace_back("neighbours.index", std::string(choice_name(neighbour_indexes(), options_.index)));
 }
 
 void XsqPropagator::save_state(StateWriter& w) const {
@@ -216,7 +219,7 @@ namespace {
 typedef double Double2 __attribute__((vector_size(16)));
 typedef int64_t Int2 __attribute__((vector_size(16)));
 
-template <bool kTarget, bool kPrefetch>
+template <bool kTarget, bool kPrefetch, bool kHeaders = kPrefetch>
 size_t run_pairs(double* qb, const uint64_t* hb, ptrdiff_t moved_bytes, const int32_t* offsets,
                  const double* sims, size_t n, double alpha, double y, double td, double abs_td,
                  double c, double iota) {
@@ -227,9 +230,11 @@ size_t run_pairs(double* qb, const uint64_t* hb, ptrdiff_t moved_bytes, const in
   for (; i + 2 <= n; i += 2) {
     double* const q0 = qb + offsets[i];
     double* const q1 = qb + offsets[i + 1];
-    if (kPrefetch) {
+    if (kHeaders) {
       __builtin_prefetch(hb + offsets[i]);
       __builtin_prefetch(hb + offsets[i + 1]);
+    }
+    if (kPrefetch) {
       // The cells `moved` states away, as addresses (they may lie outside the table: a prefetch
       // does not fault, and no pointer is formed outside it).
       __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<uintptr_t>(q0) +
@@ -270,8 +275,13 @@ size_t XsqPropagator::run(double* q, int32_t num_actions, double alpha, const Tr
   if (!kObserve && prefetch_) {
     const ptrdiff_t moved_bytes =
         static_cast<ptrdiff_t>(moved) * neighbours_.num_actions() * ptrdiff_t{sizeof(double)};
-    i = run_pairs<kTarget, true>(qb, neighbours_.header_data() + nb_.base, moved_bytes, offsets,
-                                 sims, n, alpha, y, td, abs_td, c, iota);
+    const uint64_t* headers = neighbours_.header_data();
+    if (headers != nullptr)
+      i = run_pairs<kTarget, true>(qb, headers + nb_.base, moved_bytes, offsets, sims, n, alpha, y,
+                                   td, abs_td, c, iota);
+    else  // a stencil: no per-pair headers to prefetch
+      i = run_pairs<kTarget, true, false>(qb, nullptr, moved_bytes, offsets, sims, n, alpha, y, td,
+                                          abs_td, c, iota);
   } else if (!kObserve) {
     i = run_pairs<kTarget, false>(qb, nullptr, 0, offsets, sims, n, alpha, y, td, abs_td, c, iota);
   }
@@ -375,7 +385,7 @@ XSQ_REGISTER_ALGORITHM({
     /*factory=*/
     [](const AgentContext& c) -> std::unique_ptr<Agent> {
       const XsqParams p = XSQLearning::validate(xsq_params_from_config(c.cfg));  // the keys first
-      const NeighbourOptions options = neighbour_options_from_config(c.cfg);
+      const NeighbourOptions options = xsq_neighbour_options(c);
       return std::make_unique<XSQLearning>(c.env.state_features(), c.env.action_features(), c.alpha,
                                            c.gamma, c.epsilon, c.similarity(), p, options);
     },

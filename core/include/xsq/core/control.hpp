@@ -79,6 +79,8 @@ class ControlEnvironment : public Environment {
   int32_t max_steps() const override { return task_->max_steps; }
   std::optional<double> failure_return() const override { return task_->failure; }
   std::optional<double> reference_return() const override { return task_->reference; }
+  // The bins: the state id is their mixed-radix number.
+  std::optional<Lattice> lattice() const override { return Lattice{task_->bins, {}}; }
   bool stateful() const override { return true; }
   // The start key's state, or one drawn from `rng`.
   int32_t reset(Rng& rng) override;

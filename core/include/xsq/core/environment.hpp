@@ -67,6 +67,17 @@ class FiniteModel {
   virtual bool is_terminal(int32_t /*state*/) const { return false; }
 };
 
+// The regular lattice an environment's states lie on (Environment::lattice): cells indexed by the
+// mixed-radix number of their coordinates (the first dimension most significant), shape[k] cells
+// along dimension k. `cells` gives each state's cell (distinct, in [0, product of shape)); empty
+// when the state id is the cell index (every cell a state). A stencil neighbourhood index
+// (neighbourhood.hpp, neighbours.index) uses it; the similarity's translation invariance over the
+// lattice is verified, not assumed.
+struct Lattice {
+  std::vector<int32_t> shape;
+  std::vector<int32_t> cells;
+};
+
 class Environment {
  public:
   virtual ~Environment() = default;
@@ -120,6 +131,9 @@ class Environment {
   // CartPole 475, ...), which the runner shows as its reference row when there is no exact model
   // to solve. None (the default) when the environment has none.
   virtual std::optional<double> reference_return() const { return std::nullopt; }
+  // The lattice the states lie on, when they do: the grid world's fine cells, the bins of a
+  // discretised control task. None by default.
+  virtual std::optional<Lattice> lattice() const { return std::nullopt; }
 
   // Stateful environments (see the top of this file). False by default: the environment keeps no
   // episode state and one object serves every episode.

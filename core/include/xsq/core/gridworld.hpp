@@ -104,6 +104,8 @@ class GridWorld final : public Environment, public FiniteModel {
   std::optional<int32_t> layout_state(int32_t row, int32_t col) const override;
   // The base map (with its 'S'): layout() is it at cell size options().cell_size.
   std::vector<std::string> base_layout() const override;
+  // The fine cells (rows x cols), each open cell's state on it.
+  std::optional<Lattice> lattice() const override;
 
   // Deterministic successor of (state, move direction `action`), ignoring slip.
   StepResult move(int32_t state, int32_t action) const;

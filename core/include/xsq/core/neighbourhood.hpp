@@ -26,6 +26,24 @@
 // query box (a superset, since |x_i - u_i| <= ||x - u||), then keeps the states within the
 // inflated radius in all coordinates. No dependency; exact for any dimension.
 //
+// Stencil (index mode, neighbours.index = stencil or auto, with the environment's Lattice): when
+// the similarity depends only on the offset between two cells and on the two actions, the lists of
+// every interior state are the same (same pair offsets, same similarities), so one template per
+// action serves them all and only the border states keep lists of their own. At construction the
+// lists of a reference state (the centre cell, or a state whose box is full) give the template and
+// its extent (lo_k, hi_k cells along dimension k); a state is interior when its box of the
+// template's extent plus one cell on each side lies in the lattice and (a lattice with holes)
+// holds a state on every cell with the reference's id offsets. The template is then verified,
+// bit for bit, against the exact lists of sample interior states (the corners of the interior box,
+// states on its faces next to the border, random ones: about 60, from a fixed seed); any
+// difference (a similarity that is not translation-invariant, or feature differences that round
+// differently from cell to cell) makes the stencil unavailable: `stencil` is then an error, `auto`
+// keeps the lists. A step of an interior pair reads the template of its action (the same entries
+// in the same order as its list: the same arithmetic, the same numbers); a border pair goes
+// through the cache below, whose headers exist for the border pairs only. Memory: 4 bytes per
+// state (its border slot, or interior) and 12 per template entry, instead of 12 bytes of headers
+// per pair; the verification trusts its sample (documented in docs/performance.md).
+//
 // Cache (index mode): a neighbourhood is built on the first visit of its pair (lazily), or for all
 // pairs up front (build_all), and kept while the cache holds less than its byte budget
 // (neighbours.cache_mb). Lists are stored relative to their pair (offsets q - p) and interned:
@@ -33,8 +51,9 @@
 // a regular map with exactly representable feature differences, e.g. `cells` features, nearly every
 // interior pair of an action shares one list). Memory: 12 bytes per stored neighbour (int32 offset
 // + double similarity) plus about 40 bytes per distinct list for the intern table, within the
-// budget; plus 16 bytes per pair of headers allocated zero-filled at construction (|S||A| * 16
-// bytes: 8 read on every step, 8 only when building; a page becomes resident when a pair on it is
+// budget; plus 12 bytes per pair of headers allocated zero-filled at construction (|S||A| * 12
+// bytes: 8 read on every step, 4 (the level the list was built at, a float rounded up) only when
+// building or asked below a level already built; a page becomes resident when a pair on it is
 // first cached), plus one copy of the state and action features (8 * (|S| d_s + |A| d_a) bytes,
 // shared with the grid) and the grid's index (4 bytes per state and 12 per non-empty cell). A list
 // of 2^24 entries or more is never cached. Past the budget, neighbourhoods of pairs
@@ -68,10 +87,17 @@
 namespace xsq {
 
 enum class NeighbourMode { Index, Brute };
+// neighbours.index: exact (lists per pair), stencil (a lattice's template, refused when it does
+// not verify), auto (the stencil when it verifies, else lists).
+enum class NeighbourIndex { Exact, Stencil, Auto };
 // The values of neighbours.mode: "index", "brute".
 const std::vector<std::pair<std::string, NeighbourMode>>& neighbour_modes();
 // Parses "index" / "brute"; Error(InvalidArgument) naming `key` and the choices.
 NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key);
+// The values of neighbours.index: "exact", "auto", "stencil".
+const std::vector<std::pair<std::string, NeighbourIndex>>& neighbour_indexes();
+// Parses them; Error(InvalidArgument) naming `key` and the choices.
+NeighbourIndex parse_neighbour_index(const std::string& text, const std::string& key);
 
 // The Euclidean norm ||a - b|| over n coordinates: QL-Smooth's distance in the core (the library's
 // choice for the norms of docs/algorithms.md; summed in coordinate order, then one sqrt).
@@ -124,10 +150,16 @@ class PairNeighbourhoods {
  public:
   // Copies the features. `lowest` is the lowest level that will be asked (it sets the grid cell);
   // cache_bytes bounds the arena. Throws Error(InvalidArgument) when the feature matrices are empty
-  // or `similarity` is null.
+  // or `similarity` is null. With `index` stencil or auto (index mode) and a `lattice` (borrowed
+  // during the call), builds and verifies the stencil (file comment): `stencil` throws
+  // Error(InvalidArgument) naming neighbours.index and the reason when it is unavailable (no
+  // lattice, a lattice that does not match the states, no interior state, a failed verification),
+  // `auto` keeps lists then (stencil_note() says why).
   PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
                      std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
-                     double lowest, size_t cache_bytes);
+                     double lowest, size_t cache_bytes,
+                     NeighbourIndex index = NeighbourIndex::Exact,
+                     const Lattice* lattice = nullptr);
 
   // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned). A cached
   // list is prefetched when its first similarity is >= `walk` (the caller will walk it).
@@ -139,7 +171,19 @@ class PairNeighbourhoods {
   NeighbourList get_valid(int32_t pair, double level, double walk = 0.0) {
     // Inline: the cached list at a level it serves, the case of nearly every step.
     if (mode_ == NeighbourMode::Index) {
-      const auto p = static_cast<size_t>(pair);
+      auto p = static_cast<size_t>(pair);
+      if (stencil_) {
+        const int32_t s = pair / na_;
+        const int32_t b = pair - s * na_;
+        const int32_t slot = slot_[static_cast<size_t>(s)];
+        if (slot < 0) {  // interior: the template of action b
+          if (!(level >= tmpl_level_)) return get_uncached(pair, level);
+          const uint32_t begin = tmpl_begin_[static_cast<size_t>(b)];
+          const uint32_t count = tmpl_begin_[static_cast<size_t>(b) + 1] - begin;
+          return {tmpl_offs_.data() + begin, tmpl_sims_.data() + begin, count, pair};
+        }
+        p = static_cast<size_t>(slot) * static_cast<size_t>(na_) + static_cast<size_t>(b);
+      }
       const uint64_t h = ~headers_[p];
       if (h != kNone && (level >= max_level_ || levels_[p] <= level)) {
         const uint64_t begin = h >> 24;
@@ -168,7 +212,14 @@ class PairNeighbourhoods {
 
   // The cache's per-pair headers (index mode; null in brute mode): a step may prefetch those of
   // the pairs it will probably look up next.
-  const uint64_t* header_data() const { return headers_.data.get(); }
+  // Null with a stencil (the headers are the border pairs' only).
+  const uint64_t* header_data() const { return stencil_ ? nullptr : headers_.data.get(); }
+  // Whether the stencil serves the interior states; why not (or a summary of it).
+  bool stencil() const { return stencil_; }
+  const std::string& stencil_note() const { return stencil_note_; }
+  // With a stencil: states served by lists of their own, template entries (all actions).
+  size_t border_states() const { return border_states_; }
+  size_t template_entries() const { return tmpl_offs_.size(); }
   NeighbourMode mode() const { return mode_; }
   // True when searches use the radius bound.
   bool uses_radius() const { return grid_ != nullptr; }
@@ -190,6 +241,10 @@ class PairNeighbourhoods {
   NeighbourList get_uncached(int32_t pair, double level);
   void finish(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
   void evaluate_candidates(int32_t pair);
+  // Builds the stencil over `lattice` at `lowest`; the reason when it is unavailable, else empty.
+  std::string try_stencil(const Lattice& lattice, double lowest);
+  // The header of `pair` (its own, or its border slot's); SIZE_MAX for an interior pair.
+  size_t header_index(int32_t pair) const;
   const std::vector<PairView>& all_views();
   PairView view(int32_t pair) const;
 
@@ -224,14 +279,24 @@ class PairNeighbourhoods {
   // decrease, as an agent's do).
   static constexpr uint64_t kNone = ~uint64_t{0};
   ZeroedArray<uint64_t> headers_;
-  ZeroedArray<double> levels_;
+  ZeroedArray<float> levels_;  // rounded up: a list serves a request only at or above its level
   double max_level_ = -1.0;
   std::vector<int32_t> offs_;
   std::vector<double> sims_;
   std::unordered_multimap<uint64_t, uint64_t> intern_;  // content hash -> begin
   size_t cached_pairs_ = 0;
   size_t distinct_lists_ = 0;
-  bool store(int32_t pair, double level);
+  bool store(int32_t pair, size_t header, double level);
+  // stencil
+  bool stencil_ = false;
+  std::string stencil_note_;
+  int32_t na_ = 1;
+  std::vector<int32_t> slot_;         // per state: -1 interior, else its border slot
+  std::vector<int32_t> tmpl_offs_;    // per action b, from tmpl_begin_[b]: pair offsets
+  std::vector<double> tmpl_sims_;     // and similarities (the reference state's lists)
+  std::vector<uint32_t> tmpl_begin_;  // |A| + 1
+  double tmpl_level_ = 0.0;
+  size_t border_states_ = 0;
   // scratch
   std::vector<PairView> all_views_;
   std::vector<PairView> batch_;

@@ -59,10 +59,17 @@ struct NeighbourOptions {
       parse_neighbour_mode(key_default_string("neighbours.mode"), "neighbours.mode");
   size_t cache_bytes = cache_mb_to_bytes(key_default_double("neighbours.cache_mb"));
   bool eager = parse_neighbour_build(key_default_string("neighbours.build"));
+  // XSQ's propagation only (PairNeighbourhoods): neighbours.index and the environment's lattice.
+  NeighbourIndex index =
+      parse_neighbour_index(key_default_string("neighbours.index"), "neighbours.index");
+  std::shared_ptr<const Lattice> lattice;
 };
 
 // Reads neighbours.mode, neighbours.cache_mb and neighbours.build (Error naming the key).
 NeighbourOptions neighbour_options_from_config(const Config& cfg);
+// neighbour_options_from_config, with neighbours.index and the lattice of the context's
+// environment (XSQ's propagation).
+NeighbourOptions xsq_neighbour_options(const AgentContext& c);
 // Appends the neighbours.* values of `o` (Agent::parameters).
 void append_parameters(const NeighbourOptions& o, std::vector<std::pair<std::string, Value>>& out);
 
@@ -137,6 +144,7 @@ class XsqPropagator {
 
   const ThresholdPolicy& threshold() const { return threshold_; }
   PairNeighbourhoods& neighbourhoods() { return neighbours_; }
+  const PairNeighbourhoods& neighbourhoods() const { return neighbours_; }
   const XsqParams& params() const { return params_; }
   const NeighbourOptions& neighbour_options() const { return options_; }
   const Similarity& similarity() const { return *similarity_; }
