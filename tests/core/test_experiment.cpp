@@ -946,3 +946,32 @@ TEST(BoundedRead, RefusesNonRegularFilesAndTheCap) {
   std::remove(file.c_str());
   EXPECT_EQ(code_of([&] { read_text_file(file, 100, "map file"); }), ErrorCode::Io);
 }
+
+TEST(AgentMemoryNote, NamesTheQTableAndHowTheNeighbourhoodsAreHeld) {
+  const GridWorld w = GridWorld::scenario(2);
+  Config c;
+  c.set("similarity", std::string("test_inverse_distance"));
+  const auto q = make_agent("q", w, c, xsq_test::test_factory());
+  const auto x = make_agent("xsq", w, c, xsq_test::test_factory());
+  // Below the threshold: nothing.
+  EXPECT_EQ(agent_memory_note(*q, size_t{1} << 40), "");
+  EXPECT_EQ(agent_memory_note(*x, size_t{1} << 40), "");
+  // 156 states x 8 actions x 8 bytes.
+  char table[64];
+  std::snprintf(table, sizeof table, "Q-table %.1f MiB", 156.0 * 8 * 8 / 1048576.0);
+  EXPECT_EQ(agent_memory_note(*q, 0), table);
+  const std::string note = agent_memory_note(*x, 0);
+  EXPECT_EQ(note.rfind(std::string(table) + ", neighbourhoods ", 0), 0u) << note;
+  EXPECT_NE(note.find("(lists: 0 pairs cached"), std::string::npos) << note;
+  // A stencil says so (fine features: exact differences on the lattice).
+  GridOptions o;
+  o.cell_size = 4;
+  o.features = StateFeatures::Fine;
+  const GridWorld fine(GridMap::parse(builtin_base_map()), o);
+  c.set("similarity", std::string("test_gaussian"));
+  c.set("neighbours.index", std::string("auto"));
+  c.set("xsq.delta", 0.99);
+  const auto s = make_agent("xsq", fine, c, xsq_test::test_factory());
+  EXPECT_NE(agent_memory_note(*s, 0).find("(stencil: "), std::string::npos)
+      << agent_memory_note(*s, 0);
+}

@@ -10,7 +10,7 @@
 # (refused, not replaced), I/O torture (XSQ_FAULT_INJECT=n fails the n-th write, fsync, rename,
 # ... of a part and of the outputs' commit, for every n: a clear error, nothing lost or left),
 # 60 kill -9 around the final move (never mixed), and
-# --resume with `status` (intact parts kept, damaged ones run again, the printed commands complete
+# the memory of a large environment's agents in the progress output, --resume with `status` (intact parts kept, damaged ones run again, the printed commands complete
 # a sweep), --level (its forms in summary.json and tables.md, through parts and merge), and the
 # format fixtures of tests/fixtures/formats (an old part merges to its runs, an old summary.json
 # is still this tool's). The checks need only the Python standard library.
@@ -30,7 +30,7 @@ endif()
 
 foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
               part_integrity read_limits out_folder write_errors write_kinds io_torture kill_commit
-              td_algorithms resume_status two_envs control level formats)
+              td_algorithms resume_status two_envs control level formats memory)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})

@@ -1380,6 +1380,28 @@ def test_control(runner, work):
     check("| *optimum* |" not in tables, "an optimum row without an optimum")
 
 
+def test_memory(runner, work):
+    """A large environment's agents report their memory in the progress output (stderr): the
+    Q-table of every algorithm, XSQ's neighbourhoods and how they are held (a stencil here: the
+    bins are powers of two, so the similarity is translation-invariant bit for bit); a small one
+    reports nothing."""
+    base = ["--algorithms", ",".join(algorithms(runner)), "--seeds", "1", "--steps", "200",
+            "--no-plot", "--set", "neighbours.index=auto", "--set", "similarity=gaussian",
+            "--set", "similarity.params=sigma_s=0.002;sigma_a=1"]
+    proc = run(runner, base + ["--env", "mountaincar:bins=4096x1024", "--out",
+                               os.path.join(work, "big")])
+    lines = [l for l in proc.stderr.splitlines() if "memory of an agent" in l]
+    check(any("algorithm 'q'): Q-table 96.0 MiB" in l for l in lines),
+          "no memory line for q:\n" + proc.stderr)
+    if "xsq" in algorithms(runner):
+        xsq = [l for l in lines if "algorithm 'xsq'" in l]
+        check(len(xsq) == 1 and "Q-table 96.0 MiB, neighbourhoods " in xsq[0]
+              and "(stencil: " in xsq[0], "no memory line for xsq:\n" + proc.stderr)
+    proc = run(runner, base + ["--env", "mountaincar:bins=10", "--out",
+                               os.path.join(work, "small")])
+    check("memory of an agent" not in proc.stderr, "a small agent reported:\n" + proc.stderr)
+
+
 def test_formats(runner, work):
     """Old files keep loading (tests/fixtures/formats, docs/compatibility.md): a part written by
     an earlier build merges into the runs a single run of the same options wrote then (runs.csv,
@@ -1429,6 +1451,7 @@ CHECKS = {
     "env_file": test_env_file,
     "two_envs": test_two_envs,
     "control": test_control,
+    "memory": test_memory,
     "part_integrity": test_part_integrity,
     "read_limits": test_read_limits,
     "out_folder": test_out_folder,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <map>
@@ -13,6 +14,7 @@
 #include "xsq/core/algorithm_registry.hpp"
 #include "xsq/core/environment_registry.hpp"
 #include "xsq/core/error.hpp"
+#include "xsq/core/propagation.hpp"
 #include "xsq/experiment/paper.hpp"
 
 namespace xsq {
@@ -202,8 +204,35 @@ SimilarityFactory shared_similarity_factory(SimilarityFactory inner) {
   };
 }
 
+std::string agent_memory_note(const Agent& agent, size_t min_bytes) {
+  const double q = static_cast<double>(agent.q().size()) * sizeof(double);
+  double nb = 0.0;
+  std::string how;
+  const auto* p = dynamic_cast<const PropagatingAgent*>(&agent);
+  if (p != nullptr && p->propagator() != nullptr) {
+    const PairNeighbourhoods& n = p->propagator()->neighbourhoods();
+    nb = static_cast<double>(n.memory_bytes());
+    if (n.mode() == NeighbourMode::Brute)
+      how = " (brute force: features only)";
+    else if (n.stencil())
+      how = " (" + n.stencil_note() + ")";
+    else
+      how = " (lists: " + std::to_string(n.cached_pairs()) + " pairs cached, " +
+            std::to_string(n.distinct_lists()) + " distinct lists)";
+  }
+  if (q + nb < static_cast<double>(min_bytes)) return std::string();
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "Q-table %.1f MiB", q / 1048576.0);
+  std::string out = buf;
+  if (p != nullptr && p->propagator() != nullptr) {
+    std::snprintf(buf, sizeof buf, ", neighbourhoods %.1f MiB", nb / 1048576.0);
+    out += buf + how;
+  }
+  return out;
+}
+
 std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
-                               const SimilarityFactory& similarities) {
+                               const SimilarityFactory& similarities, std::string* memory) {
   const Config cfg = world_config(plan, job.config, job.environment);
   const std::unique_ptr<Environment> world =
       make_environment(plan.environments.at(job.environment).spec.name, cfg);
@@ -212,7 +241,10 @@ std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
   Config agent_cfg = cfg;
   if (!cfg.is_set("seed")) agent_cfg.set("seed", static_cast<int64_t>(plan.seeds.at(job.seed)));
   auto agent = make_agent(plan.algorithms.at(job.algorithm), *world, agent_cfg, similarities);
-  return train(*agent, *world, experiment_train_options(cfg, plan.seeds.at(job.seed)));
+  std::vector<EvalPoint> curve =
+      train(*agent, *world, experiment_train_options(cfg, plan.seeds.at(job.seed)));
+  if (memory != nullptr) *memory = agent_memory_note(*agent, kMemoryNoteBytes);
+  return curve;
 }
 
 std::vector<std::string> keys_not_read(const std::string& algorithm) {
@@ -322,7 +354,8 @@ int paper_setting(const ExperimentPlan& plan, size_t config, size_t environment)
       if (environment_of_key(spec.key)->name == env.spec.name && cfg.is_set(spec.key)) return 0;
       continue;
     }
-    if (spec.key == "seed" || spec.key == "neighbours.mode") continue;
+    if (spec.key == "seed" || spec.key == "neighbours.mode" || spec.key == "neighbours.index")
+      continue;
     if (!(cfg.get(spec.key) == spec.default_value)) return 0;
   }
   return k;

@@ -3,12 +3,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <set>
+#include <string>
 #include <thread>
 
 namespace xsq {
@@ -32,6 +35,14 @@ class RunProgress {
  public:
   RunProgress(size_t total, bool quiet)
       : total_(total), quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0), start_(Clock::now()) {}
+
+  // Lines printed between the progress updates (a terminal's bar is redrawn after them).
+  void note(const std::vector<std::string>& lines) {
+    if (quiet_ || lines.empty()) return;
+    if (tty_) std::fputs("\r\033[K", stderr);
+    for (const std::string& l : lines) std::fprintf(stderr, "%s\n", l.c_str());
+    std::fflush(stderr);
+  }
 
   void show(size_t done, bool final) {
     if (quiet_ || total_ == 0) return;
@@ -102,6 +113,8 @@ std::vector<std::vector<EvalPoint>> run_jobs(const ExperimentPlan& plan,
   std::mutex mutex;
   std::condition_variable cv;
   size_t done = 0;
+  std::set<std::array<size_t, 3>> noted;  // under `mutex`
+  std::vector<std::string> notes;         // printed by the progress loop
 
   const auto worker = [&]() {
     while (!abort.load()) {
@@ -109,7 +122,18 @@ std::vector<std::vector<EvalPoint>> run_jobs(const ExperimentPlan& plan,
       if (d >= distinct.size()) break;
       const size_t i = distinct[d];
       try {
-        results[i] = run_job(plan, jobs[i], similarities);
+        std::string memory;
+        results[i] = run_job(plan, jobs[i], similarities, quiet ? nullptr : &memory);
+        // The memory of a large agent, once per (configuration, environment, algorithm).
+        const std::lock_guard<std::mutex> lock(mutex);
+        if (!memory.empty() &&
+            noted.insert({jobs[i].config, jobs[i].environment, jobs[i].algorithm}).second) {
+          std::string what = "environment '" + plan.environments[jobs[i].environment].label +
+                             "', algorithm '" + plan.algorithms[jobs[i].algorithm] + "'";
+          if (plan.configs.size() > 1)
+            what = "configuration '" + plan.configs[jobs[i].config].label + "', " + what;
+          notes.push_back("xsq-experiment: memory of an agent (" + what + "): " + memory);
+        }
       } catch (const std::exception& e) {
         errors[i] = e.what();
         if (errors[i].empty()) errors[i] = "unknown error";
@@ -134,12 +158,16 @@ std::vector<std::vector<EvalPoint>> run_jobs(const ExperimentPlan& plan,
     while (done < distinct.size() && !abort.load()) {
       cv.wait_for(lock, std::chrono::milliseconds(200));
       const size_t now = done;
+      std::vector<std::string> lines;
+      lines.swap(notes);
       lock.unlock();
+      progress.note(lines);
       progress.show(now, false);
       lock.lock();
     }
   }
   for (auto& t : pool) t.join();
+  progress.note(notes);
   progress.show(done, true);
   for (size_t i = 0; i < jobs.size(); ++i)
     if (!errors[i].empty())

@@ -150,8 +150,18 @@ SimilarityFactory shared_similarity_factory(SimilarityFactory inner);
 // Runs one job: builds the world, makes the agent through make_agent (`similarities` resolves the
 // similarity of the algorithms that need one) and trains it with the job's seed. Deterministic:
 // the curve depends only on the plan and the job.
+// When `memory` is not null it receives agent_memory_note(agent, kMemoryNoteBytes) after the
+// training.
 std::vector<EvalPoint> run_job(const ExperimentPlan& plan, const Job& job,
-                               const SimilarityFactory& similarities);
+                               const SimilarityFactory& similarities,
+                               std::string* memory = nullptr);
+
+// Agents holding at least this many bytes are reported in the runner's progress (64 MiB).
+inline constexpr size_t kMemoryNoteBytes = size_t{64} << 20;
+// "Q-table 76.3 MiB, neighbourhoods 12.0 MiB (stencil: ...)" for an agent whose Q-table and
+// neighbourhoods (XSQ's propagation: PairNeighbourhoods::memory_bytes()) hold at least
+// `min_bytes`; empty below that.
+std::string agent_memory_note(const Agent& agent, size_t min_bytes);
 
 // The keys a job's algorithm does not read: the agent keys that other algorithms declare
 // (AlgorithmSpec::keys and shared_keys) and `algorithm` does not. Every other key (the common agent
@@ -174,9 +184,9 @@ void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similari
 
 // The paper's scenario (1, 2 or 3) whose figures apply to (configuration, environment), or 0: the
 // environment is the paper's scenario k (paper_scenario(label), paper.hpp), the configuration
-// sets none of the environment's keys and every other key at its default (agent "seed" and
-// "neighbours.mode" excepted: they do not change a curve), 20 seeds and the metric to the end of
-// the curve.
+// sets none of the environment's keys and every other key at its default (agent "seed",
+// "neighbours.mode" and "neighbours.index" excepted: they do not change a curve), 20 seeds and the
+// metric to the end of the curve.
 int paper_setting(const ExperimentPlan& plan, size_t config, size_t environment);
 
 // ---------------------------------------------------------------------------------------------
