@@ -319,6 +319,7 @@ PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matri
   check_sizes(state_features, ms_, f_.get());
   xs_ = std::make_shared<const Matrix>(state_features);
   na_ = static_cast<int32_t>(ms_.rows());
+  if (na_ > 1) na_magic_ = UINT64_MAX / static_cast<uint64_t>(na_) + 1;
   if (mode_ == NeighbourMode::Index) {
     if (f_->has_radius()) {
       const double r = f_->radius(lowest);
@@ -343,7 +344,7 @@ PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matri
 
 size_t PairNeighbourhoods::header_index(int32_t pair) const {
   if (!stencil_) return static_cast<size_t>(pair);
-  const int32_t s = pair / na_;
+  const int32_t s = state_of(pair);
   const int32_t slot = slot_[static_cast<size_t>(s)];
   if (slot < 0) return SIZE_MAX;
   return static_cast<size_t>(slot) * static_cast<size_t>(na_) + static_cast<size_t>(pair - s * na_);

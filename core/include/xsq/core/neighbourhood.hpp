@@ -173,7 +173,7 @@ class PairNeighbourhoods {
     if (mode_ == NeighbourMode::Index) {
       auto p = static_cast<size_t>(pair);
       if (stencil_) {
-        const int32_t s = pair / na_;
+        const int32_t s = state_of(pair);
         const int32_t b = pair - s * na_;
         const int32_t slot = slot_[static_cast<size_t>(s)];
         if (slot < 0) {  // interior: the template of action b
@@ -243,6 +243,13 @@ class PairNeighbourhoods {
   void evaluate_candidates(int32_t pair);
   // Builds the stencil over `lattice` at `lowest`; the reason when it is unavailable, else empty.
   std::string try_stencil(const Lattice& lattice, double lowest);
+  // pair / |A| by a multiplication (Lemire, Kaser and Kurz, "Faster remainder by direct
+  // computation", 2019: exact for every 32-bit dividend and divisor > 1).
+  int32_t state_of(int32_t pair) const {
+    if (na_ == 1) return pair;
+    return static_cast<int32_t>(
+        (static_cast<__uint128_t>(na_magic_) * static_cast<uint32_t>(pair)) >> 64);
+  }
   // The header of `pair` (its own, or its border slot's); SIZE_MAX for an interior pair.
   size_t header_index(int32_t pair) const;
   const std::vector<PairView>& all_views();
@@ -291,6 +298,7 @@ class PairNeighbourhoods {
   bool stencil_ = false;
   std::string stencil_note_;
   int32_t na_ = 1;
+  uint64_t na_magic_ = 0;             // ceil(2^64 / |A|) (|A| > 1)
   std::vector<int32_t> slot_;         // per state: -1 interior, else its border slot
   std::vector<int32_t> tmpl_offs_;    // per action b, from tmpl_begin_[b]: pair offsets
   std::vector<double> tmpl_sims_;     // and similarities (the reference state's lists)
