@@ -368,6 +368,11 @@ std::string PairNeighbourhoods::try_stencil(const Lattice& lattice, double lowes
   const int64_t ns = xs_->rows();
   const int32_t na = na_;
   if (d == 0) return "the lattice has no dimension";
+  // Without a radius bound every search scans all pairs: the verification alone would cost
+  // about 60 |A| scans.
+  if (grid_ == nullptr)
+    return "the similarity declares no finite radius bound at the lowest level (the sample "
+           "searches would scan every pair)";
   int64_t ncells = 1;
   for (const int32_t n : shape) {
     if (n < 1) return "the lattice has a dimension of " + std::to_string(n) + " cells";

@@ -295,6 +295,13 @@ TEST(NeighbourStencil, WithoutALatticeStencilIsRefusedAndAutoKeepsLists) {
       << n.stencil_note();
   const GridWorld w = fine_grid(1);
   const std::optional<Lattice> l = w.lattice();
+  // A similarity without a radius bound (every search would scan all pairs).
+  auto unbounded = std::make_shared<xsq_test::InverseDistance>(false);
+  PairNeighbourhoods scans(w.state_features(), w.action_features(), unbounded, NeighbourMode::Index,
+                           0.5, 1 << 20, NeighbourIndex::Auto, &*l);
+  EXPECT_FALSE(scans.stencil());
+  EXPECT_NE(scans.stencil_note().find("no finite radius bound"), std::string::npos)
+      << scans.stencil_note();
   auto wide = std::make_shared<Gaussian>(100.0, 1.0);
   PairNeighbourhoods none(w.state_features(), w.action_features(), wide, NeighbourMode::Index, 0.3,
                           1 << 20, NeighbourIndex::Auto, &*l);

@@ -153,7 +153,8 @@ class PairNeighbourhoods {
   // or `similarity` is null. With `index` stencil or auto (index mode) and a `lattice` (borrowed
   // during the call), builds and verifies the stencil (file comment): `stencil` throws
   // Error(InvalidArgument) naming neighbours.index and the reason when it is unavailable (no
-  // lattice, a lattice that does not match the states, no interior state, a failed verification),
+  // lattice, a lattice that does not match the states, a similarity without a finite radius
+  // bound, no interior state, a failed verification),
   // `auto` keeps lists then (stencil_note() says why).
   PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
                      std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
