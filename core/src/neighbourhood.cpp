@@ -556,8 +556,8 @@ std::string PairNeighbourhoods::try_stencil(const Lattice& lattice, double lowes
       const std::vector<int32_t>& o = offs[static_cast<size_t>(b)];
       bool same = ids.size() == o.size();
       for (size_t i = 0; same && i < ids.size(); ++i) same = ids[i] - pair == o[i];
-      same = same && std::memcmp(sims.data(), vals[static_cast<size_t>(b)].data(),
-                                 sims.size() * sizeof(double)) == 0;
+      same = same && (sims.empty() || std::memcmp(sims.data(), vals[static_cast<size_t>(b)].data(),
+                                                  sims.size() * sizeof(double)) == 0);
       if (!same) {
         std::ostringstream os;
         os << "the similarity is not translation-invariant on the lattice: the neighbourhood of "

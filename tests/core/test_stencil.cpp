@@ -116,7 +116,8 @@ void expect_same_lists(PairNeighbourhoods& stencil, PairNeighbourhoods& exact, d
     const std::vector<double> as(a.sims, a.sims + a.size);
     const NeighbourList b = stencil.get(p, level);
     ASSERT_EQ(std::vector<int32_t>(b.offsets, b.offsets + b.size), ao) << "pair " << p;
-    ASSERT_EQ(std::memcmp(b.sims, as.data(), as.size() * sizeof(double)), 0) << "pair " << p;
+    ASSERT_TRUE(as.empty() || std::memcmp(b.sims, as.data(), as.size() * sizeof(double)) == 0)
+        << "pair " << p;
   }
 }
 
