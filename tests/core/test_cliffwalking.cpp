@@ -2,6 +2,7 @@
 // step(), the optimum -13 from the exact model, features, keys, and Q-learning reaching -13.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -132,13 +133,137 @@ TEST(CliffWalking, Keys) {
   Config cfg;
   cfg.set("env.cliffwalking.max_steps", int64_t{50});
   EXPECT_EQ(make(cfg)->max_steps(), 50);
-  const std::string m =
-      error_of([&] { cfg.set("env.cliffwalking.max_steps", int64_t{0}); }, ErrorCode::OutOfRange);
-  EXPECT_NE(m.find("env.cliffwalking.max_steps"), std::string::npos) << m;
+  for (int64_t bad : {int64_t{-1}, int64_t{1000001}}) {
+    const std::string m =
+        error_of([&] { cfg.set("env.cliffwalking.max_steps", bad); }, ErrorCode::OutOfRange);
+    EXPECT_CONTAINS(m, "configuration key 'env.cliffwalking.max_steps' must be in [0, 1000000]");
+  }
   EXPECT_EQ(make(cfg)->max_steps(), 50);  // the refused value did not replace the old one
-  const auto spec = xsq::parse_environment_spec("cliffwalking:max_steps=30");
-  ASSERT_EQ(spec.values.size(), 1u);
+  const auto spec = xsq::parse_environment_spec("cliffwalking:max_steps=30,slippery=true");
+  ASSERT_EQ(spec.values.size(), 2u);
   EXPECT_EQ(spec.values[0].first, "env.cliffwalking.max_steps");
+  EXPECT_EQ(spec.values[1].first, "env.cliffwalking.slippery");
+  EXPECT_CONTAINS(error_of([] { xsq::parse_environment_spec("cliffwalking:slippery=maybe"); },
+                           ErrorCode::WrongType),
+                  "env.cliffwalking.slippery");
+}
+
+Config slippery() {
+  Config cfg;
+  cfg.set("env.cliffwalking.slippery", true);
+  return cfg;
+}
+
+// Gymnasium's CliffWalking-v1 with is_slippery=True (CliffWalkingSlippery-v1): the move taken is
+// (a - 1) mod 4, a or (a + 1) mod 4, 1/3 each, in that order (up 0, right 1, down 2, left 3).
+TEST(CliffWalking, SlipperyOutcomesByHand) {
+  const auto env = make(slippery());
+  std::vector<xsq::Outcome> out;
+  const auto expect = [&](int32_t s, int32_t a, const std::vector<xsq::Outcome>& want) {
+    env->model()->outcomes(s, a, out);
+    ASSERT_EQ(out.size(), want.size()) << s << " " << a;
+    for (size_t i = 0; i < want.size(); ++i) {
+      EXPECT_EQ(out[i].probability, 1.0 / 3.0) << s << " " << a << " " << i;
+      EXPECT_EQ(out[i].next_state, want[i].next_state) << s << " " << a << " " << i;
+      EXPECT_EQ(out[i].reward, want[i].reward) << s << " " << a << " " << i;
+      EXPECT_EQ(out[i].terminated, want[i].terminated) << s << " " << a << " " << i;
+    }
+  };
+  const double p = 1.0 / 3.0;
+  // Right from the start: up (left of right) -> (2,0); right -> the cliff, back to the start,
+  // -100; down -> the wall, stays.
+  expect(id(3, 0), kRight,
+         {{p, id(2, 0), -1, false}, {p, id(3, 0), -100, false}, {p, id(3, 0), -1, false}});
+  // Up from the start: left -> wall, stays; up -> (2,0); right -> the cliff.
+  expect(id(3, 0), kUp,
+         {{p, id(3, 0), -1, false}, {p, id(2, 0), -1, false}, {p, id(3, 0), -100, false}});
+  // Right along the cliff edge from (2,5): up -> (1,5); right -> (2,6); down -> the cliff.
+  expect(id(2, 5), kRight,
+         {{p, id(1, 5), -1, false}, {p, id(2, 6), -1, false}, {p, id(3, 0), -100, false}});
+  // Down from (2,11): right -> wall, stays; down -> the goal, terminated; left -> (2,10).
+  expect(id(2, 11), kDown,
+         {{p, id(2, 11), -1, false}, {p, id(3, 11), -1, true}, {p, id(2, 10), -1, false}});
+  // Left from (0,0): down -> (1,0); left -> wall; up -> wall.
+  expect(id(0, 0), kLeft,
+         {{p, id(1, 0), -1, false}, {p, id(0, 0), -1, false}, {p, id(0, 0), -1, false}});
+  // The start distribution and the terminal state do not change.
+  ASSERT_EQ(env->model()->start_distribution().size(), 1u);
+  for (int32_t s = 0; s < 48; ++s) EXPECT_EQ(env->model()->is_terminal(s), s == 47) << s;
+  // The action features: a third of the move (the perpendicular ones cancel).
+  EXPECT_EQ(env->action_features()(kRight, 1), 1.0 / 3.0);
+  EXPECT_EQ(env->action_features()(kUp, 0), -1.0 / 3.0);
+  EXPECT_EQ(env->action_features()(kUp, 1), 0.0);
+}
+
+// Every pair: step() draws a listed outcome; on (2,5) right, 3 x 10^5 draws split 1/3 each
+// (chi-square, 2 degrees of freedom, below 20).
+TEST(CliffWalking, SlipperyStepsFollowTheModel) {
+  const auto env = make(slippery());
+  xsq::Rng rng(21);
+  std::vector<xsq::Outcome> out;
+  for (int32_t s = 0; s < 48; ++s)
+    for (int32_t a = 0; a < 4; ++a) {
+      env->model()->outcomes(s, a, out);
+      for (int i = 0; i < 60; ++i) {
+        const xsq::StepResult r = env->step(s, a, rng);
+        bool listed = false;
+        for (const auto& o : out)
+          listed = listed || (o.next_state == r.next_state && o.reward == r.reward &&
+                              o.terminated == r.terminated);
+        EXPECT_TRUE(listed) << s << " " << a;
+      }
+    }
+  std::array<int64_t, 3> counts{};
+  constexpr int64_t kDraws = 300000;
+  for (int64_t i = 0; i < kDraws; ++i) {
+    const int32_t next = env->step(id(2, 5), kRight, rng).next_state;
+    counts[next == id(1, 5) ? 0 : (next == id(2, 6) ? 1 : 2)] += 1;
+  }
+  double chi2 = 0.0;
+  for (int64_t c : counts) chi2 += (c - kDraws / 3.0) * (c - kDraws / 3.0) / (kDraws / 3.0);
+  EXPECT_LT(chi2, 20.0) << counts[0] << " " << counts[1] << " " << counts[2];
+  // Not slippery (the default), no draw: the same stream after any number of steps.
+  const auto firm = make();
+  xsq::Rng a(4), b(4);
+  for (int i = 0; i < 100; ++i) firm->step(id(2, 5), kRight, a);
+  EXPECT_EQ(a.next_u64(), b.next_u64());
+}
+
+TEST(CliffWalking, SlipperyOptimumWalksAwayFromTheCliff) {
+  // The finite-horizon value is below the firm -13. From the start, up, right and down each slip
+  // into the cliff with 1/3 (right of up, right itself, right of down); left cannot (down and
+  // left hit the walls, up leaves): the optimal first move is left.
+  const auto env = make(slippery());
+  const double v = xsq::finite_horizon_value(*env, 200);
+  EXPECT_LT(v, -13.0);
+  EXPECT_GT(v, -200.0);
+  const xsq::Solution sol = xsq::solve(*env, 0.99);
+  EXPECT_EQ(sol.policy[36], kLeft);
+}
+
+// max_steps 0: Gymnasium's unlimited episode. Episodes are never truncated, no run counts as
+// failed, greedy evaluation (which needs a limit) refuses it, and value iteration still solves it.
+TEST(CliffWalking, UnlimitedEpisodes) {
+  Config cfg;
+  cfg.set("env.cliffwalking.max_steps", int64_t{0});
+  const auto env = make(cfg);
+  EXPECT_EQ(env->max_steps(), 0);
+  EXPECT_FALSE(env->failure_return().has_value());
+  xsq::Episode ep(*env);
+  xsq::Rng rng(2);
+  ep.reset(rng);
+  for (int i = 0; i < 1000; ++i) {
+    const auto o = ep.step(kLeft, rng);  // against the wall, forever
+    EXPECT_FALSE(o.truncated);
+    EXPECT_FALSE(o.terminated);
+  }
+  EXPECT_TRUE(ep.active());
+  EXPECT_EQ(ep.steps(), 1000);
+  EXPECT_DOUBLE_EQ(xsq::solve(*env, 1.0).optimal_return, -13.0);
+  auto agent = xsq::make_agent("q", *env, Config());
+  const std::string m =
+      error_of([&] { xsq::evaluate_greedy(*agent, *env, 1, rng); }, ErrorCode::InvalidArgument);
+  EXPECT_CONTAINS(m, "max_steps > 0");
 }
 
 // Q-learning with the library's defaults (alpha 0.1, gamma 0.99, epsilon 1 -> 0.25 over 50,000

@@ -49,6 +49,11 @@ TEST(FailureReturn, CliffWalkingIsATruncatedEpisodeOfMinusOneSteps) {
   EXPECT_EQ(make("cliffwalking")->failure_return(), -200.0);  // not 200 x -100
   EXPECT_EQ(make("cliffwalking", {{"env.cliffwalking.max_steps", int64_t{40}}})->failure_return(),
             -40.0);
+  // Slippery: the same; without a step limit (max_steps 0) no episode is truncated: none.
+  EXPECT_EQ(make("cliffwalking", {{"env.cliffwalking.slippery", true}})->failure_return(), -200.0);
+  EXPECT_FALSE(make("cliffwalking", {{"env.cliffwalking.max_steps", int64_t{0}}})
+                   ->failure_return()
+                   .has_value());
 }
 
 TEST(FailureReturn, TaxiIsATruncatedEpisodeOfMinusOneSteps) {
@@ -63,6 +68,18 @@ TEST(FailureReturn, FrozenLakeIsZero) {
                                     {"env.frozenlake.slippery", slippery}})
                     ->failure_return(),
                 0.0);
+}
+
+TEST(FailureReturn, FrozenLakeIsTheBestEpisodeWithoutTheGoal) {
+  // Frozen steps cost 0.02 and a hole 1: falling in at once (-1) beats 100 frozen steps (-2);
+  // with a hole of -5 on 8x8, 200 frozen steps (-4) beat it.
+  EXPECT_EQ(make("frozenlake", {{"env.frozenlake.reward_schedule", std::string("1/-1/-0.02")}})
+                ->failure_return(),
+            -1.0);
+  EXPECT_EQ(make("frozenlake", {{"env.frozenlake.reward_schedule", std::string("1/-5/-0.02")},
+                                {"env.frozenlake.map", std::string("8x8")}})
+                ->failure_return(),
+            200 * -0.02);
 }
 
 TEST(FailureReturn, NoneWithoutAModel) {

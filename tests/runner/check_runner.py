@@ -641,6 +641,13 @@ def test_env_file(runner, work):
         check("environment 'mdp:file=%s': max_steps is 0" % endless in proc.stderr
               and "scenario" not in proc.stderr, "max_steps 0 %r: message %r" % (shard, proc.stderr))
         check(not os.path.exists(out), "%s written for max_steps 0" % out)
+    # cliffwalking without a step limit (Gymnasium's, env.cliffwalking.max_steps=0): the same, and
+    # the message says which parameter gives one.
+    proc = run(runner, ["--env", "cliffwalking:max_steps=0", "--out", out] + common, expect=2)
+    check("environment 'cliffwalking:max_steps=0': max_steps is 0" in proc.stderr
+          and "its max_steps parameter > 0" in proc.stderr,
+          "cliffwalking max_steps 0: message %r" % proc.stderr)
+    check(not os.path.exists(out), "%s written for cliffwalking max_steps 0" % out)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -298,7 +298,8 @@ void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similari
         fail(ErrorCode::InvalidArgument,
              at + "max_steps is 0 (episodes are never truncated), but the runner evaluates "
                   "greedy policies, which may loop forever: give the environment a step limit "
-                  "(an MDP file's 'max_steps K' with K > 0, docs/mdp-format.md)");
+                  "(its max_steps parameter > 0, e.g. cliffwalking:max_steps=200, or an MDP "
+                  "file's 'max_steps K' with K > 0, docs/mdp-format.md)");
       for (const auto& algorithm : plan.algorithms) {
         try {
           make_agent(algorithm, *world, cfg, similarities);
