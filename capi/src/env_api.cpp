@@ -152,15 +152,9 @@ XSQ_API xsq_status xsq_env_layout(const xsq_env* env, int32_t state, char* buffe
                                   size_t buffer_len, size_t* out_len) {
   XSQ_TRY("xsq_env_layout") {
     XSQ_CHECK_NOT_NULL(env);
-    std::vector<std::string> rows = env->env->layout();
-    if (state != -1) {
-      const auto cell = env->env->layout_cell(state);  // checks the state id
-      if (cell && cell->first >= 0 && static_cast<size_t>(cell->first) < rows.size()) {
-        std::string& row = rows[static_cast<size_t>(cell->first)];
-        if (cell->second >= 0 && static_cast<size_t>(cell->second) < row.size())
-          row[static_cast<size_t>(cell->second)] = '@';
-      }
-    }
+    // layout_of checks the state id.
+    const std::vector<std::string> rows =
+        state == -1 ? env->env->layout() : env->env->layout_of(state);
     std::string text;
     for (const std::string& row : rows) text += row + '\n';
     xsq::capi::copy_string(text, buffer, buffer_len, out_len);

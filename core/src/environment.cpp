@@ -13,6 +13,17 @@ std::optional<std::pair<int32_t, int32_t>> Environment::layout_cell(int32_t stat
   return std::nullopt;
 }
 
+std::vector<std::string> Environment::layout_of(int32_t state) const {
+  std::vector<std::string> rows = layout();
+  const auto cell = layout_cell(state);  // checks the state id
+  if (cell && cell->first >= 0 && static_cast<size_t>(cell->first) < rows.size()) {
+    std::string& row = rows[static_cast<size_t>(cell->first)];
+    if (cell->second >= 0 && static_cast<size_t>(cell->second) < row.size())
+      row[static_cast<size_t>(cell->second)] = '@';
+  }
+  return rows;
+}
+
 std::optional<int32_t> Environment::layout_state(int32_t row, int32_t col) const {
   if (!one_state_per_cell()) return std::nullopt;
   const std::vector<std::string> rows = layout();

@@ -110,6 +110,11 @@ class Environment {
   // The (row, column) of `state` in layout() (the taxi's cell for taxi), or nothing when the
   // environment has no layout or the state has no cell. Errors: a state id out of range.
   virtual std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const;
+  // layout() drawn for `state` (a rendering): by default its rows with the cell of `state`
+  // (layout_cell) shown as '@'; taxi adds one line below the map naming the passenger's place and
+  // the destination ("passenger at Y, destination R", "passenger in the taxi, destination R",
+  // "passenger delivered at R"). Empty when there is no layout. Errors: a state id out of range.
+  virtual std::vector<std::string> layout_of(int32_t state) const;
   // Whether every state has a cell of layout() of its own (layout_cell is one-to-one and
   // layout_state its inverse): the grid world. False by default (no layout, or several states per
   // cell, as the taxi's).
