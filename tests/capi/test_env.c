@@ -1073,8 +1073,16 @@ static void test_layout(void** state) {
   free(text);
   xsq_env_destroy(e);
   CHECK_OK(xsq_env_create("taxi", NULL, &e));
-  text = layout(e, 0); /* taxi at row 0, column 0 */
+  text = layout(e, 0); /* taxi at row 0, column 0, the passenger delivered at R */
   assert_true(strncmp(text, "+---------+\n|@:", 15) == 0);
+  assert_non_null(strstr(text, "|Y| : |B: |\n+---------+\npassenger delivered at R\n"));
+  free(text);
+  text = layout(e, 328); /* taxi (3, 1), passenger at Y, destination R */
+  assert_non_null(strstr(text, "| |@: | : |\n"));
+  assert_non_null(strstr(text, "+---------+\npassenger at Y, destination R\n"));
+  free(text);
+  text = layout(e, -1); /* the bare map */
+  assert_null(strstr(text, "passenger"));
   free(text);
   xsq_env_destroy(e);
   /* No layout: the empty text. */

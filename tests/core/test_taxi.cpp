@@ -1,7 +1,10 @@
-// The environment "taxi" (docs/environments-taxi.md): Gymnasium's Taxi-v3 encoding, walls,
-// pick-up and drop-off, the exact model, the start distribution, the optimum and the keys.
+// The environment "taxi" (docs/environments-taxi.md): Gymnasium's Taxi-v4 encoding, walls,
+// pick-up and drop-off, the exact model, the start distribution, the optimum and the keys; the
+// rainy and fickle-passenger options and the rendering, by hand.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -67,8 +70,12 @@ TEST(Taxi, RegisteredWithSizesAndKeys) {
   EXPECT_NE(std::find(names.begin(), names.end(), "taxi"), names.end());
   const xsq::EnvironmentType& t = xsq::find_environment("taxi");
   EXPECT_EQ(t.key_prefix, "env.taxi.");
-  ASSERT_EQ(t.keys.size(), 1u);
+  ASSERT_EQ(t.keys.size(), 5u);
   EXPECT_EQ(t.keys[0].key, "env.taxi.max_steps");
+  EXPECT_EQ(t.keys[1].key, "env.taxi.rainy");
+  EXPECT_EQ(t.keys[2].key, "env.taxi.rainy_probability");
+  EXPECT_EQ(t.keys[3].key, "env.taxi.fickle_passenger");
+  EXPECT_EQ(t.keys[4].key, "env.taxi.fickle_probability");
   const auto env = taxi();
   EXPECT_EQ(env->num_states(), 500);
   EXPECT_EQ(env->num_actions(), 6);
@@ -419,4 +426,316 @@ TEST(Taxi, LayoutAgreesWithTheDynamics) {
     }
     EXPECT_EQ(found, 1) << letter;
   }
+}
+
+namespace {
+
+Config rainy(double p = -1.0) {
+  Config cfg;
+  cfg.set("env.taxi.rainy", true);
+  if (p >= 0.0) cfg.set("env.taxi.rainy_probability", p);
+  return cfg;
+}
+
+struct Want {
+  double probability;
+  int32_t next;
+};
+
+void expect_outcomes(const Environment& env, int32_t s, int32_t a, const std::vector<Want>& want) {
+  std::vector<xsq::Outcome> out;
+  env.model()->outcomes(s, a, out);
+  ASSERT_EQ(out.size(), want.size()) << s << " " << a;
+  for (size_t i = 0; i < want.size(); ++i) {
+    EXPECT_DOUBLE_EQ(out[i].probability, want[i].probability) << s << " " << a << " " << i;
+    EXPECT_EQ(out[i].next_state, want[i].next) << s << " " << a << " " << i;
+    EXPECT_EQ(out[i].reward, -1.0) << s << " " << a << " " << i;
+    EXPECT_FALSE(out[i].terminated) << s << " " << a << " " << i;
+  }
+}
+
+}  // namespace
+
+// Taxi-v4's is_rainy: a possible move goes the intended way with 0.8 and drifts to either side
+// with 0.1 (south: east then west; north: west, east; east: north, south; west: south, north),
+// a drift into a wall or the border staying; a blocked move stays, without drifting.
+TEST(Taxi, RainyOutcomesByHand) {
+  const auto env = taxi(rainy());
+  ASSERT_NE(env->model(), nullptr);
+  EXPECT_FALSE(env->stateful());
+  // The middle of the map, no walls around (2,2).
+  expect_outcomes(
+      *env, encode(2, 2, Y, B), South,
+      {{0.8, encode(3, 2, Y, B)}, {0.1, encode(2, 3, Y, B)}, {0.1, encode(2, 1, Y, B)}});
+  expect_outcomes(*env, encode(2, 2, InTaxi, B), North,
+                  {{0.8, encode(1, 2, InTaxi, B)},
+                   {0.1, encode(2, 1, InTaxi, B)},
+                   {0.1, encode(2, 3, InTaxi, B)}});
+  // East from (0,0): the drift north hits the border and stays; south goes to (1,0).
+  expect_outcomes(
+      *env, encode(0, 0, G, Y), East,
+      {{0.8, encode(0, 1, G, Y)}, {0.1, encode(0, 0, G, Y)}, {0.1, encode(1, 0, G, Y)}});
+  // West from (3,2) to (3,1): drifts south (4,2) and north (2,2).
+  expect_outcomes(
+      *env, encode(3, 2, R, G), West,
+      {{0.8, encode(3, 1, R, G)}, {0.1, encode(4, 2, R, G)}, {0.1, encode(2, 2, R, G)}});
+  // North from (1,1): the drift west reaches (1,0), the drift east hits the wall and stays.
+  expect_outcomes(
+      *env, encode(1, 1, B, R), North,
+      {{0.8, encode(0, 1, B, R)}, {0.1, encode(1, 0, B, R)}, {0.1, encode(1, 1, B, R)}});
+  // Blocked moves stay with probability 1 (Gymnasium lists 0.8, 0.1, 0.1 to the same state): east
+  // from (0,1) into the wall (though south would be open), west from (3,1), south from row 4.
+  for (const auto& [s, a] : {std::pair<int32_t, int32_t>{encode(0, 1, Y, R), East},
+                             {encode(3, 1, Y, R), West},
+                             {encode(4, 2, InTaxi, G), South},
+                             {encode(0, 3, G, B), North}})
+    expect_outcomes(*env, s, a, {{0.8, s}, {0.1, s}, {0.1, s}});
+  // Pick-up and drop-off stay deterministic.
+  std::vector<xsq::Outcome> out;
+  env->model()->outcomes(encode(4, 0, Y, R), Pickup, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].next_state, encode(4, 0, InTaxi, R));
+  EXPECT_EQ(out[0].reward, -1.0);
+  env->model()->outcomes(encode(0, 0, InTaxi, R), Dropoff, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].reward, 20.0);
+  EXPECT_TRUE(out[0].terminated);
+  env->model()->outcomes(encode(2, 2, Y, R), Dropoff, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].reward, -10.0);
+  // rainy_probability 0.5: 0.25 to each side; 1: only the intended move; 0: the two drifts.
+  expect_outcomes(
+      *taxi(rainy(0.5)), encode(2, 2, Y, B), South,
+      {{0.5, encode(3, 2, Y, B)}, {0.25, encode(2, 3, Y, B)}, {0.25, encode(2, 1, Y, B)}});
+  expect_outcomes(*taxi(rainy(1.0)), encode(2, 2, Y, B), South, {{1.0, encode(3, 2, Y, B)}});
+  expect_outcomes(*taxi(rainy(0.0)), encode(2, 2, Y, B), South,
+                  {{0.5, encode(2, 3, Y, B)}, {0.5, encode(2, 1, Y, B)}});
+  // rainy_probability without rainy changes nothing.
+  Config dry;
+  dry.set("env.taxi.rainy_probability", 0.5);
+  std::vector<xsq::Outcome> dry_out;
+  taxi(dry)->model()->outcomes(encode(2, 2, Y, B), South, dry_out);
+  ASSERT_EQ(dry_out.size(), 1u);
+  EXPECT_EQ(dry_out[0].next_state, encode(3, 2, Y, B));
+}
+
+// Every pair: the outcomes sum to 1 and every draw of step() is one of them; on (2,2) south,
+// 3 x 10^5 draws split 0.8 / 0.1 / 0.1 (chi-square, 2 degrees of freedom, below 20).
+TEST(Taxi, RainyStepsFollowTheModel) {
+  const auto env = taxi(rainy());
+  Rng rng(12);
+  std::vector<xsq::Outcome> out;
+  for (int32_t s = 0; s < 500; ++s)
+    for (int32_t a = 0; a < 6; ++a) {
+      env->model()->outcomes(s, a, out);
+      double total = 0.0;
+      for (const auto& o : out) total += o.probability;
+      EXPECT_NEAR(total, 1.0, 1e-12);
+      for (int i = 0; i < 20; ++i) {
+        const StepResult r = env->step(s, a, rng);
+        bool listed = false;
+        for (const auto& o : out)
+          listed = listed || (o.next_state == r.next_state && o.reward == r.reward &&
+                              o.terminated == r.terminated);
+        EXPECT_TRUE(listed) << s << " " << a;
+      }
+    }
+  constexpr int64_t kDraws = 300000;
+  std::array<int64_t, 3> counts{};
+  for (int64_t i = 0; i < kDraws; ++i) {
+    const int32_t next = env->step(encode(2, 2, Y, B), South, rng).next_state;
+    counts[next == encode(3, 2, Y, B) ? 0 : (next == encode(2, 3, Y, B) ? 1 : 2)] += 1;
+  }
+  const double expected[3] = {0.8 * kDraws, 0.1 * kDraws, 0.1 * kDraws};
+  double chi2 = 0.0;
+  for (size_t k = 0; k < 3; ++k)
+    chi2 += (counts[k] - expected[k]) * (counts[k] - expected[k]) / expected[k];
+  EXPECT_LT(chi2, 20.0) << counts[0] << " " << counts[1] << " " << counts[2];
+  // The rainy optimum is below the dry 7.93 (2379 / 300) and above a truncated failure.
+  const double v = xsq::finite_horizon_value(*env, 200);
+  EXPECT_LT(v, 2379.0 / 300.0);
+  EXPECT_GT(v, 0.0);
+}
+
+namespace {
+
+std::unique_ptr<Environment> fickle(double p = -1.0, bool rain = false) {
+  Config cfg = rain ? rainy() : Config{};
+  cfg.set("env.taxi.fickle_passenger", true);
+  if (p >= 0.0) cfg.set("env.taxi.fickle_probability", p);
+  return taxi(cfg);
+}
+
+int32_t destination_of(int32_t s) {
+  return s % 4;
+}
+
+}  // namespace
+
+// Taxi-v4's fickle_passenger: drawn at reset with fickle_probability, the passenger changes
+// destination (uniformly to one of the other three) on the first step that moves the taxi with
+// them aboard, once. The environment is then stateful and has no exact model.
+TEST(Taxi, FicklePassengerByHand) {
+  const auto env = fickle(1.0);
+  EXPECT_EQ(env->model(), nullptr);
+  EXPECT_TRUE(env->stateful());
+  EXPECT_EQ(env->failure_return(), -200.0);
+  EXPECT_TRUE(env->save_state().empty());  // before the first reset
+  Rng rng(3);
+  // Before a reset, and from another state than the episode's: Error(State).
+  EXPECT_CONTAINS(error_of([&] { env->step(0, South, rng); }, ErrorCode::State),
+                  "step before the first reset");
+  const int32_t start = env->reset(rng);
+  ASSERT_EQ(env->save_state(), std::vector<double>{1.0});  // probability 1: fickle
+  EXPECT_CONTAINS(error_of([&] { env->step(start == 0 ? 1 : 0, South, rng); }, ErrorCode::State),
+                  "but its episode is in state " + std::to_string(start));
+  // Moves with the passenger waiting, an illegal pick-up and a blocked move aboard change nothing.
+  env->load_state(encode(2, 2, Y, B), {1.0});
+  StepResult r = env->step(encode(2, 2, Y, B), North, rng);
+  EXPECT_EQ(r.next_state, encode(1, 2, Y, B));
+  EXPECT_EQ(env->save_state(), std::vector<double>{1.0});
+  env->load_state(encode(4, 1, InTaxi, B), {1.0});
+  r = env->step(encode(4, 1, InTaxi, B), West, rng);  // the wall between (4,0) and (4,1)
+  EXPECT_EQ(r.next_state, encode(4, 1, InTaxi, B));
+  r = env->step(r.next_state, South, rng);  // the border
+  EXPECT_EQ(r.next_state, encode(4, 1, InTaxi, B));
+  r = env->step(r.next_state, Pickup, rng);  // already aboard: -10
+  EXPECT_EQ(r.next_state, encode(4, 1, InTaxi, B));
+  EXPECT_EQ(r.reward, -10.0);
+  EXPECT_EQ(env->save_state(), std::vector<double>{1.0});
+  // The first move aboard: (4,1) north to (3,1), a destination other than B, -1, not terminal.
+  r = env->step(r.next_state, North, rng);
+  EXPECT_EQ(r.next_state - destination_of(r.next_state), encode(3, 1, InTaxi, R));
+  EXPECT_NE(destination_of(r.next_state), B);
+  EXPECT_EQ(r.reward, -1.0);
+  EXPECT_FALSE(r.terminated);
+  EXPECT_EQ(env->save_state(), std::vector<double>{0.0});
+  // Once only: later moves keep the new destination.
+  const int32_t dest = destination_of(r.next_state);
+  r = env->step(r.next_state, South, rng);
+  EXPECT_EQ(r.next_state, encode(4, 1, InTaxi, dest));
+  // A pick-up then a move, from the start of an episode.
+  env->load_state(encode(4, 0, Y, R), {1.0});
+  r = env->step(encode(4, 0, Y, R), Pickup, rng);
+  EXPECT_EQ(r.next_state, encode(4, 0, InTaxi, R));
+  r = env->step(r.next_state, North, rng);
+  EXPECT_EQ(r.next_state - destination_of(r.next_state), encode(3, 0, InTaxi, R));
+  EXPECT_NE(destination_of(r.next_state), R);
+  // Not fickle this episode (0): the destination stays.
+  env->load_state(encode(2, 2, InTaxi, G), {0.0});
+  EXPECT_EQ(env->step(encode(2, 2, InTaxi, G), South, rng).next_state, encode(3, 2, InTaxi, G));
+  // A clone carries the episode on independently.
+  env->load_state(encode(2, 2, InTaxi, G), {1.0});
+  const auto copy = env->clone();
+  EXPECT_EQ(copy->save_state(), std::vector<double>{1.0});
+  env->step(encode(2, 2, InTaxi, G), South, rng);
+  EXPECT_EQ(env->save_state(), std::vector<double>{0.0});
+  EXPECT_EQ(copy->save_state(), std::vector<double>{1.0});
+  // Bad saved states name what is wrong.
+  EXPECT_CONTAINS(error_of([&] { env->load_state(3, {}); }, ErrorCode::InvalidArgument),
+                  "taxi state: 0 values, expected 1");
+  EXPECT_CONTAINS(error_of([&] { env->load_state(3, {0.5}); }, ErrorCode::InvalidArgument),
+                  "expected 0 or 1");
+  error_of([&] { env->load_state(500, {1.0}); }, ErrorCode::OutOfRange);
+  // Not fickle: stateless, with a model; a saved state is refused as for any stateless one.
+  EXPECT_FALSE(taxi()->stateful());
+  EXPECT_CONTAINS(error_of([] { taxi()->load_state(3, {1.0}); }, ErrorCode::InvalidArgument),
+                  "keeps no episode state");
+  // No model: value iteration says so.
+  error_of([&] { xsq::solve(*env, 0.99); }, ErrorCode::InvalidArgument);
+}
+
+// The frequencies: of 3 x 10^4 changes from B, a third to each of R, G, Y; of 10^5 resets at
+// fickle_probability 0.3, 30 % fickle (4 standard deviations: 0.3 +- 0.0058).
+TEST(Taxi, FicklePassengerFrequencies) {
+  const auto env = fickle();
+  Rng rng(8);
+  std::array<int64_t, 4> to{};
+  constexpr int64_t kChanges = 30000;
+  for (int64_t i = 0; i < kChanges; ++i) {
+    env->load_state(encode(2, 2, InTaxi, B), {1.0});
+    to[static_cast<size_t>(
+        destination_of(env->step(encode(2, 2, InTaxi, B), East, rng).next_state))]++;
+  }
+  EXPECT_EQ(to[B], 0);
+  double chi2 = 0.0;
+  for (int32_t k : {R, G, Y})
+    chi2 += (to[static_cast<size_t>(k)] - kChanges / 3.0) *
+            (to[static_cast<size_t>(k)] - kChanges / 3.0) / (kChanges / 3.0);
+  EXPECT_LT(chi2, 20.0) << to[0] << " " << to[1] << " " << to[2];
+  int64_t pending = 0;
+  constexpr int64_t kResets = 100000;
+  for (int64_t i = 0; i < kResets; ++i) {
+    env->reset(rng);
+    pending += env->save_state()[0] == 1.0 ? 1 : 0;
+  }
+  EXPECT_NEAR(static_cast<double>(pending) / kResets, 0.3, 4 * std::sqrt(0.3 * 0.7 / kResets));
+  // Probability 0: never.
+  const auto steady = fickle(0.0);
+  for (int i = 0; i < 1000; ++i) {
+    steady->reset(rng);
+    EXPECT_EQ(steady->save_state(), std::vector<double>{0.0});
+  }
+}
+
+// Training and greedy evaluation run a fickle (and rainy) taxi on clones: the caller's episode is
+// untouched and the same seed gives the same numbers.
+TEST(Taxi, FickleTrainsDeterministically) {
+  for (bool rain : {false, true}) {
+    const auto env = fickle(0.5, rain);
+    Rng rng(1);
+    const int32_t start = env->reset(rng);
+    const std::vector<double> before = env->save_state();
+    std::vector<std::vector<xsq::EvalPoint>> curves;
+    for (int run = 0; run < 2; ++run) {
+      auto agent = xsq::make_agent("q", *env, Config{});
+      xsq::TrainOptions o;
+      o.steps = 20000;
+      o.eval_every = 5000;
+      o.eval_episodes = 5;
+      o.seed = 4;
+      curves.push_back(xsq::train(*agent, *env, o));
+    }
+    ASSERT_EQ(curves[0].size(), curves[1].size());
+    for (size_t i = 0; i < curves[0].size(); ++i)
+      EXPECT_EQ(curves[0][i].mean_return, curves[1][i].mean_return);
+    EXPECT_EQ(env->save_state(), before);
+    EXPECT_NO_THROW(env->step(start, North, rng));  // still the caller's episode
+  }
+}
+
+TEST(Taxi, OptionKeyErrors) {
+  for (const char* key : {"env.taxi.rainy_probability", "env.taxi.fickle_probability"})
+    for (double bad : {-0.1, 1.01}) {
+      Config c;
+      EXPECT_CONTAINS(error_of([&] { c.set(key, bad); }, ErrorCode::OutOfRange),
+                      std::string("configuration key '") + key + "' must be in [0, 1]");
+    }
+  EXPECT_CONTAINS(
+      error_of([] { xsq::parse_environment_spec("taxi:rainy=wet"); }, ErrorCode::WrongType),
+      "env.taxi.rainy");
+  const auto spec = xsq::parse_environment_spec(
+      "taxi:rainy=true,rainy_probability=0.9,fickle_passenger=true,fickle_probability=0.1");
+  ASSERT_EQ(spec.values.size(), 4u);
+  EXPECT_EQ(spec.values[3].first, "env.taxi.fickle_probability");
+}
+
+// layout_of(state): the map with the taxi as '@', then the passenger's place and the destination.
+TEST(Taxi, RenderShowsPassengerAndDestination) {
+  const auto env = taxi();
+  const std::vector<std::string> waiting = {
+      "+---------+", "|R: | : :G|", "| : | : : |", "| : : : : |",
+      "| |@: | : |", "|Y| : |B: |", "+---------+", "passenger at Y, destination R"};
+  EXPECT_EQ(env->layout_of(encode(3, 1, Y, R)), waiting);
+  const std::vector<std::string> aboard = env->layout_of(encode(0, 0, InTaxi, G));
+  ASSERT_EQ(aboard.size(), 8u);
+  EXPECT_EQ(aboard[1], "|@: | : :G|");
+  EXPECT_EQ(aboard[7], "passenger in the taxi, destination G");
+  const std::vector<std::string> done = env->layout_of(encode(0, 4, G, G));
+  EXPECT_EQ(done[1], "|R: | : :@|");
+  EXPECT_EQ(done[7], "passenger delivered at G");
+  EXPECT_EQ(env->layout_of(encode(4, 3, B, Y))[7], "passenger at B, destination Y");
+  // The bare layout is still the 7-line map.
+  EXPECT_EQ(env->layout().size(), 7u);
+  error_of([&] { env->layout_of(500); }, ErrorCode::OutOfRange);
 }

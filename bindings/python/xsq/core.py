@@ -758,12 +758,15 @@ class Env(_Handle):
 
     def layout(self, state: Optional[int] = None) -> str:
         """The 2-D layout as text, one line per row (grid worlds, cliffwalking, frozenlake, taxi;
-        "" for an environment without one), with `state`'s cell shown as '@'."""
+        "" for an environment without one), with `state`'s cell shown as '@' (taxi: and a last
+        line naming the passenger's place and the destination, e.g. "passenger at Y,
+        destination R")."""
         s = -1 if state is None else integer(state, "state")
         return _text(lib.xsq_env_layout, self.handle, s)
 
     def render(self) -> Optional[str]:
-        """The "ansi" rendering: the layout with the current state shown as '@' (before reset, the
+        """The "ansi" rendering: layout(state) of the current state, its cell shown as '@' (taxi:
+        the taxi, and a line naming the passenger's place and the destination; before reset, the
         bare layout); for an environment without a layout, "state <id>" on one line."""
         text = self.layout(self._state)
         if text:

@@ -62,12 +62,14 @@ XSQ_API xsq_status xsq_env_write_mdp(const xsq_env* env, char* buffer, size_t bu
 /* The environment's 2-D layout as text, one line per row, each ended by '\n', in the characters
  * of its docs (grid world: its fine map, . open, # obstacle, ~ cliff, S start, G goal;
  * cliffwalking and frozenlake: their cells; taxi: Gymnasium's map), with the cell of `state` (the
- * taxi's for taxi) shown as '@'; state = -1 marks nothing. An environment without a layout (a
- * callback or "xsq-mdp 1" environment) gives the empty text. Written with its terminating NUL into
- * the caller-allocated `buffer` of `buffer_len` bytes, its length without the NUL into *out_len
- * (if not NULL); buffer may be NULL with buffer_len 0 to query the length, and a short buffer
- * gives XSQ_ERR_BUFFER_TOO_SMALL with *out_len set. A state outside [-1, num_states) is
- * XSQ_ERR_OUT_OF_RANGE naming it. */
+ * taxi's for taxi) shown as '@'; state = -1 marks nothing. For a state, taxi adds one line below
+ * the map naming the passenger's place and the destination ("passenger at Y, destination R",
+ * "passenger in the taxi, destination R", "passenger delivered at R"). An environment without a
+ * layout (a callback or "xsq-mdp 1" environment) gives the empty text. Written with its
+ * terminating NUL into the caller-allocated `buffer` of `buffer_len` bytes, its length without the
+ * NUL into *out_len (if not NULL); buffer may be NULL with buffer_len 0 to query the length, and a
+ * short buffer gives XSQ_ERR_BUFFER_TOO_SMALL with *out_len set. A state outside
+ * [-1, num_states) is XSQ_ERR_OUT_OF_RANGE naming it. */
 XSQ_API xsq_status xsq_env_layout(const xsq_env* env, int32_t state, char* buffer,
                                   size_t buffer_len, size_t* out_len);
 
