@@ -3,11 +3,13 @@
 // The episode bookkeeping (current state, step count, truncation) lives in Episode.
 //
 // The one exception is a stateful environment (stateful() true: the classic-control tasks of
-// docs/environments-control.md), whose observed state id is a discretisation of a continuous state
-// it keeps for its current episode: reset() sets that state, step() advances it (and refuses a
-// state id that is not its episode's). Whoever runs an episode beside another one gives each its
-// own clone() (train() and evaluate_greedy() do: they never step the caller's object), and
-// save_state()/load_state() carry the continuous state across (a checkpointed training loop).
+// docs/environments-control.md, and taxi with fickle_passenger, docs/environments-taxi.md), whose
+// observed state id does not hold all of the state it keeps for its current episode (a
+// discretised continuous state; the passenger's change of destination still to come): reset() sets
+// that state, step() advances it (and refuses a state id that is not its episode's). Whoever runs
+// an episode beside another one gives each its own clone() (train() and evaluate_greedy() do: they
+// never step the caller's object), and save_state()/load_state() carry the continuous state across
+// (a checkpointed training loop).
 //
 // An environment may also expose its exact model (FiniteModel: the outcome distribution of every
 // (state, action) and the start distribution), which value iteration (value_iteration.hpp) solves.
