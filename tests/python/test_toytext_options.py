@@ -59,3 +59,6 @@ def test_cliffwalking_without_a_step_limit():
     for _ in range(500):
         _, _, term, trunc, _ = env.step(3)  # left, from the start: never the cliff, never the goal
         assert not term and not trunc
+    # Greedy evaluation needs a step limit, and says so.
+    with pytest.raises(ValueError, match=r"max_steps > 0"):
+        xsq.Agent("q", env).evaluate(env)
