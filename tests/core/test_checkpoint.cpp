@@ -195,6 +195,38 @@ TEST_P(Resume, SplitAcrossACheckpointEqualsOneRun) {
 
 INSTANTIATE_TEST_SUITE_P(EveryAlgorithm, Resume, testing::ValuesIn(cases()), case_name);
 
+// A fickle (and rainy) taxi keeps whether its passenger's change of destination is still to come
+// (docs/environments-taxi.md): a checkpoint carries it, so a run split anywhere is the one run.
+TEST(Checkpoint, FickleTaxiResumesItsPassengerAcrossACheckpoint) {
+  const auto env = make_env("taxi:fickle_passenger=true,fickle_probability=0.7,rainy=true");
+  ASSERT_TRUE(env->stateful());
+  const std::string desc = describe_environment(*env);
+  auto whole = make_agent("q", *env, Config());
+  const std::vector<EvalPoint> whole_curve = train(*whole, *env, options(24000));
+  const std::string dir = scratch("fickle");
+  int32_t pending = 0;
+  for (const int64_t cut : {int64_t{4070}, int64_t{12000}, int64_t{17568}}) {
+    auto first = make_agent("q", *env, Config());
+    TrainSession session;
+    std::vector<EvalPoint> curve = train(*first, *env, options(cut), {}, {}, &session);
+    ASSERT_EQ(session.env_state.size(), 1u);
+    pending += session.env_state[0] == 1.0 ? 1 : 0;
+    const std::string path = dir + "/taxi.xsqckpt";
+    save_checkpoint(path, *first, desc, extras_of(Config(), session));
+    LoadedCheckpoint loaded = load_checkpoint(path, *env, {});
+    ASSERT_TRUE(loaded.extras.session.has_value());
+    EXPECT_EQ(loaded.extras.session->env_state, session.env_state);
+    const auto rest = train_resume(*loaded.agent, *env, *loaded.extras.session, 24000 - cut);
+    curve.insert(curve.end(), rest.begin(), rest.end());
+    EXPECT_TRUE(same_curve(curve, whole_curve)) << cut;
+    EXPECT_TRUE(same_bits(loaded.agent->q(), whole->q())) << cut;
+  }
+  // The cuts at 4,070 and 17,568 fall while a change of destination is still to come (the saved
+  // flag 1), the one at 12,000 after it (0).
+  EXPECT_EQ(pending, 2);
+  fs::remove_all(dir);
+}
+
 // Every registered algorithm is among the cases.
 TEST(Checkpoint, CasesCoverEveryAlgorithm) {
   for (const std::string& a : agent_algorithms()) {
