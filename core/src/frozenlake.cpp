@@ -43,21 +43,24 @@ constexpr double kThird = 1.0 / 3.0;
 const char* const kDescKey = "env.frozenlake.desc";
 const char* const kScheduleKey = "env.frozenlake.reward_schedule";
 
-// The rows of a desc value: "SFFF/FHFH/FFFH/HFFG". Error(InvalidArgument) naming the key and what
-// is wrong: an empty row, rows of different lengths, a letter other than S F H G, no S, no G, too
-// many cells.
+// The rows of a desc value: "SFFF/FHFH/FFFH/HFFG" (or the rows on lines). Error(InvalidArgument)
+// naming the key and what is wrong: an empty row, rows of different lengths, a letter other than S
+// F H G, no S, no G, too many cells.
 std::vector<std::string> parse_desc(const std::string& text) {
   const auto refuse = [&](const std::string& why) {
     fail(ErrorCode::InvalidArgument, std::string("configuration key '") + kDescKey + "': " + why);
   };
+  // Rows end at '/' or a line break (a text of lines, as Python joins Gymnasium's list of rows);
+  // one line break at the very end closes the last row.
+  const std::string body =
+      !text.empty() && text.back() == '\n' ? text.substr(0, text.size() - 1) : text;
   std::vector<std::string> rows;
   size_t start = 0;
   while (true) {
-    const size_t slash = text.find('/', start);
-    rows.push_back(
-        text.substr(start, slash == std::string::npos ? std::string::npos : slash - start));
-    if (slash == std::string::npos) break;
-    start = slash + 1;
+    const size_t end = body.find_first_of("/\n", start);
+    rows.push_back(body.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
   }
   if (static_cast<int64_t>(rows.size()) * static_cast<int64_t>(rows[0].size()) > kMaxCells)
     refuse("the map has more than " + std::to_string(kMaxCells) + " cells");
@@ -80,7 +83,7 @@ std::vector<std::string> parse_desc(const std::string& text) {
                (printable ? "'" + std::string(1, ch) + "'"
                           : "character code " + std::to_string(static_cast<unsigned char>(ch))) +
                " is not a cell letter (S start, F frozen, H hole, G goal; rows separated by "
-               "'/')");
+               "'/' or line breaks)");
       }
       has_start = has_start || ch == 'S';
       has_goal = has_goal || ch == 'G';
@@ -275,8 +278,8 @@ XSQ_REGISTER_ENVIRONMENT(EnvironmentType{
          std::nullopt,
          {"4x4", "8x8"}},
         {kDescKey, VT::String, std::string(),
-         "a custom map (Gymnasium's desc): its rows separated by '/', cells S start, F frozen, "
-         "H hole, G goal, e.g. SFFF/FHFH/FFFH/HFFG; empty: the map key's"},
+         "a custom map (Gymnasium's desc): its rows separated by '/' (or line breaks), cells S "
+         "start, F frozen, H hole, G goal, e.g. SFFF/FHFH/FFFH/HFFG; empty: the map key's"},
         {"env.frozenlake.slippery", VT::Bool, true,
          "the move is the intended one with success_rate, else either perpendicular one "
          "(Gymnasium's is_slippery)"},

@@ -497,6 +497,15 @@ TEST(FrozenLake, DescErrorsNameTheKeyAndTheFault) {
   for (int r = 1; r < 1024; ++r) huge += "/" + std::string(2048, 'F');
   huge.back() = 'G';
   EXPECT_CONTAINS(refused(huge), "more than 1048576 cells");
+  // Line breaks separate rows too (Gymnasium's list of rows joined into lines), one at the end
+  // closes the last row; an empty line is an empty row.
+  EXPECT_EQ(custom("SFF\nFHF\nFFG\n", false)->layout(),
+            (std::vector<std::string>{"SFF", "FHF", "FFG"}));
+  EXPECT_EQ(custom("SFF\nFHF/FFG", false)->layout(),
+            (std::vector<std::string>{"SFF", "FHF", "FFG"}));
+  EXPECT_CONTAINS(refused("SFF\n\nFFG"), "row 2 is empty");
+  EXPECT_CONTAINS(refused("SFF\nFFG\n\n"), "row 3 is empty");
+  EXPECT_CONTAINS(refused("SFF\r\nFFG"), "row 1, column 4: character code 13");
   // The runner's parameter syntax: '/' is no separator of it.
   const auto spec = xsq::parse_environment_spec("frozenlake:desc=SFF/FHF/FFG,slippery=false");
   ASSERT_EQ(spec.values.size(), 2u);
