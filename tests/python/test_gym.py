@@ -49,8 +49,18 @@ def test_keys_as_keyword_arguments():
     assert dry.step(2)[0] == 1  # RIGHT from 0 is 1, always
     assert xgym.XsqEnv("taxi", max_steps=7).max_steps == 7
     with pytest.raises(TypeError, match=r"'frozenlake' got an unexpected keyword argument "
-                                        r"'colour' \(its keys: map, max_steps, slippery"):
+                                        r"'colour' \(its keys: desc, map, max_steps, "
+                                        r"reward_schedule, slippery, success_rate\)"):
         xgym.XsqEnv("frozenlake", colour=1)
+    # Gymnasium's toy-text options by their Gymnasium names: desc as a list of rows,
+    # success_rate; cliffwalking's is_slippery; Taxi-v4's is_rainy, fickle_passenger.
+    lake = xgym.XsqEnv("frozenlake", desc=["SFF", "FHF", "FFG"], success_rate=0.8)
+    assert lake.observation_space.n == 9
+    assert [(round(p, 12), s) for p, s, _, _ in lake.P[0][2]] == [(0.1, 3), (0.8, 1), (0.1, 0)]
+    cliff = xgym.XsqEnv("cliffwalking", is_slippery=True)
+    assert [s for _, s, _, _ in cliff.P[36][1]] == [24, 36, 36]
+    assert [p for p, _, _, _ in xgym.XsqEnv("taxi", is_rainy=True).P[328][0]][0] == 0.8
+    assert not xgym.XsqEnv("taxi", fickle_passenger=True).xsq_env.has_model
     with pytest.raises(ValueError, match="unknown xsq environment 'lake'"):
         xgym.XsqEnv("lake")
     with pytest.raises(TypeError, match="apply only when creating by name"):
