@@ -167,6 +167,8 @@ TEST(CliffWalking, SlipperyOutcomesByHand) {
       EXPECT_EQ(out[i].next_state, want[i].next_state) << s << " " << a << " " << i;
       EXPECT_EQ(out[i].reward, want[i].reward) << s << " " << a << " " << i;
       EXPECT_EQ(out[i].terminated, want[i].terminated) << s << " " << a << " " << i;
+      // A slip into the cliff is a catastrophe too (docs/algorithms.md, "Catastrophes").
+      EXPECT_EQ(out[i].catastrophe, want[i].reward == -100) << s << " " << a << " " << i;
     }
   };
   const double p = 1.0 / 3.0;

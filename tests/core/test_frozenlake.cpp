@@ -342,6 +342,10 @@ TEST(FrozenLake, RewardScheduleByHand) {
     EXPECT_EQ(r.reward, c.reward) << c.state << " " << c.action;
     EXPECT_EQ(r.terminated, c.terminated) << c.state << " " << c.action;
   }
+  // A step into a hole is a catastrophe whatever its reward; into the goal or onto ice, not.
+  EXPECT_TRUE(env->step(0, kRight, rng).catastrophe);
+  EXPECT_FALSE(env->step(4, kRight, rng).catastrophe);
+  EXPECT_FALSE(env->step(0, kDown, rng).catastrophe);
   // Acting from a terminal cell: 0, whatever the schedule (Gymnasium's table).
   std::vector<xsq::Outcome> out;
   env->model()->outcomes(1, kDown, out);
