@@ -3,11 +3,13 @@
 // The episode bookkeeping (current state, step count, truncation) lives in Episode.
 //
 // The one exception is a stateful environment (stateful() true: the classic-control tasks of
-// docs/environments-control.md), whose observed state id is a discretisation of a continuous state
-// it keeps for its current episode: reset() sets that state, step() advances it (and refuses a
-// state id that is not its episode's). Whoever runs an episode beside another one gives each its
-// own clone() (train() and evaluate_greedy() do: they never step the caller's object), and
-// save_state()/load_state() carry the continuous state across (a checkpointed training loop).
+// docs/environments-control.md, and taxi with fickle_passenger, docs/environments-taxi.md), whose
+// observed state id does not hold all of the state it keeps for its current episode (a
+// discretised continuous state; the passenger's change of destination still to come): reset() sets
+// that state, step() advances it (and refuses a state id that is not its episode's). Whoever runs
+// an episode beside another one gives each its own clone() (train() and evaluate_greedy() do: they
+// never step the caller's object), and save_state()/load_state() carry the continuous state across
+// (a checkpointed training loop).
 //
 // An environment may also expose its exact model (FiniteModel: the outcome distribution of every
 // (state, action) and the start distribution), which value iteration (value_iteration.hpp) solves.
@@ -121,6 +123,11 @@ class Environment {
   // The (row, column) of `state` in layout() (the taxi's cell for taxi), or nothing when the
   // environment has no layout or the state has no cell. Errors: a state id out of range.
   virtual std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const;
+  // layout() drawn for `state` (a rendering): by default its rows with the cell of `state`
+  // (layout_cell) shown as '@'; taxi adds one line below the map naming the passenger's place and
+  // the destination ("passenger at Y, destination R", "passenger in the taxi, destination R",
+  // "passenger delivered at R"). Empty when there is no layout. Errors: a state id out of range.
+  virtual std::vector<std::string> layout_of(int32_t state) const;
   // Whether every state has a cell of layout() of its own (layout_cell is one-to-one and
   // layout_state its inverse): the grid world. False by default (no layout, or several states per
   // cell, as the taxi's).
