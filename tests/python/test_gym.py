@@ -57,6 +57,14 @@ def test_keys_as_keyword_arguments():
     lake = xgym.XsqEnv("frozenlake", desc=["SFF", "FHF", "FFG"], success_rate=0.8)
     assert lake.observation_space.n == 9
     assert [(round(p, 12), s) for p, s, _, _ in lake.P[0][2]] == [(0.1, 3), (0.8, 1), (0.1, 0)]
+    # Gymnasium's reward_schedule as a tuple (goal, hole, frozen), as the string form does.
+    scheduled = xgym.XsqEnv("frozenlake", map_name="4x4", is_slippery=False,
+                            reward_schedule=(2, -1, -0.25))
+    assert [r for _, _, r, _ in scheduled.P[14][2]] == [2.0]  # RIGHT from 14 is the goal
+    assert [r for _, _, r, _ in scheduled.P[4][2]] == [-1.0]  # RIGHT from 4 is the hole 5
+    assert [r for _, _, r, _ in scheduled.P[4][1]] == [-0.25]  # DOWN from 4 is frozen 8
+    with pytest.raises(ValueError, match="reward_schedule"):
+        xgym.XsqEnv("frozenlake", reward_schedule=(1, 0))
     cliff = xgym.XsqEnv("cliffwalking", is_slippery=True)
     assert [s for _, s, _, _ in cliff.P[36][1]] == [24, 36, 36]
     assert [p for p, _, _, _ in xgym.XsqEnv("taxi", is_rainy=True).P[328][0]][0] == 0.8

@@ -19,6 +19,7 @@ break its users, and the per-step lookups Gymnasium's info needs would slow `Age
 The adapter adds them only for those who ask for Gymnasium's behaviour.
 """
 
+import numbers
 from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
@@ -141,7 +142,8 @@ def _config(name: str, kwargs: Mapping[str, Any]) -> Config:
     """The Config of environment `name` from keyword arguments named after its keys (env.<name>.
     <key> as <key>, or Gymnasium's names: map_name, is_slippery, ...). An unknown one is
     TypeError listing the known ones; a sequence of strings given to a text key is joined with
-    newlines (a map's rows)."""
+    newlines (a map's rows), a sequence of numbers with '/' (Gymnasium's reward_schedule=(1, 0, 0)
+    is frozenlake's reward_schedule '1/0/0')."""
     keys = _keys_of(name)
     cfg = Config()
     for arg, value in kwargs.items():
@@ -153,6 +155,9 @@ def _config(name: str, kwargs: Mapping[str, Any]) -> Config:
         if keys[key] == "str" and isinstance(value, (list, tuple)) and \
                 all(isinstance(v, (str, bytes)) for v in value):
             value = "\n".join(v.decode() if isinstance(v, bytes) else v for v in value)
+        elif keys[key] == "str" and isinstance(value, (list, tuple)) and value and \
+                all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in value):
+            value = "/".join(repr(float(v)) for v in value)
         cfg["env.%s.%s" % (name, key)] = value
     return cfg
 
