@@ -6,7 +6,8 @@
 #      gives when run again alone (bit for bit); the report has the form of a one-process run's;
 #   2. a study of 12 trials as 2 workers, one cancelled with scancel while it runs trials: the
 #      report job (afterany) still runs, completes the study to exactly 12 finished trials (a
-#      trial the SIGTERM cut is failed and its configuration run again) and writes the report.
+#      trial the SIGTERM cut is failed and its configuration run again; one cut before all its
+#      parameters were suggested had none, and is only counted) and writes the report.
 # shellcheck shell=bash
 
 [[ -n "${PYTHONPATH:-}" && -n "${XSQ_LIBRARY:-}" ]] ||
@@ -49,7 +50,14 @@ failed = [t for t in trials if t.state.name == "FAIL"]
 assert len(done) == n, "%d finished trials, not %d" % (len(done), n)
 assert sorted(t.number for t in trials) == list(range(len(trials))), "numbers repeat or skip"
 assert len(done) + len(failed) == len(trials), [t.state.name for t in trials]
-for f in failed:  # each failed trial's configuration ran again
+# Each failed trial that had its whole configuration ran it again. One the SIGTERM cut between
+# two suggestions never had a configuration (xsq.tune's _rerun_pending leaves it: a new trial
+# fills the budget); the cancel often lands there, right after a trial's line in the log.
+names = set().union(*(t.params for t in done))  # the space's parameters
+partial = [f for f in failed if set(f.params) != names]
+for f in failed:
+    if f in partial:
+        continue
     assert any(t.user_attrs.get("xsq.rerun_of") == f.number and t.params == f.params
                for t in done), "failed trial %d was not run again" % f.number
 settings = study.user_attrs["xsq.tune"]
@@ -70,8 +78,9 @@ def form(path):
 
 assert local == "-" or form(report) == form(local), "the report's form differs from the " \
     "one-process run's"
-print("  %d finished trials, numbered 0-%d, %d failed and run again; every value reproduced "
-      "alone%s" % (len(done), len(trials) - 1, len(failed),
+print("  %d finished trials, numbered 0-%d, %d failed and run again (%d more cut before all "
+      "their parameters were suggested); every value reproduced alone%s"
+      % (len(done), len(trials) - 1, len(failed) - len(partial), len(partial),
                    "; the report has the one-process form" if local != "-" else ""))
 EOF
 }

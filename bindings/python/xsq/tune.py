@@ -732,7 +732,8 @@ def _taken(study: Any, number: int) -> bool:
 def _rerun_pending(study: Any, optuna: Any, names: Sequence[str]) -> Optional[Any]:
     """The oldest failed trial whose configuration has not run again: no later trial has its
     parameters or names it in "xsq.rerun_of". A trial failed before all its parameters were
-    suggested is left (the seeded sampler gives its configuration again)."""
+    suggested is left: it never had a whole configuration, and a new trial fills its place in
+    the budget."""
     state = optuna.trial.TrialState
     trials = study.get_trials(deepcopy=False)
     for t in trials:
