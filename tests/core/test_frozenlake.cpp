@@ -258,6 +258,13 @@ std::unique_ptr<xsq::Environment> custom(const std::string& desc, bool slippery,
   return xsq::make_environment("frozenlake", cfg);
 }
 
+// The message of the InvalidArgument error a frozenlake refuses `value` of text key `key` with.
+std::string refused_text(const std::string& key, const std::string& value) {
+  Config cfg;
+  cfg.set(key, value);
+  return error_of([&] { xsq::make_environment("frozenlake", cfg); }, ErrorCode::InvalidArgument);
+}
+
 TEST(FrozenLake, CustomMapByHand) {
   const auto env = custom("SHF/FFG", false);
   EXPECT_EQ(env->num_states(), 6);
@@ -479,9 +486,7 @@ TEST(FrozenLake, SeveralStartCells) {
 
 TEST(FrozenLake, DescErrorsNameTheKeyAndTheFault) {
   const auto refused = [](const std::string& desc) {
-    Config cfg;
-    cfg.set("env.frozenlake.desc", desc);
-    return error_of([&] { xsq::make_environment("frozenlake", cfg); }, ErrorCode::InvalidArgument);
+    return refused_text("env.frozenlake.desc", desc);
   };
   std::string m = refused("FFFF/FHFH/FFFH/HFFG");
   EXPECT_CONTAINS(m, "environment 'frozenlake': configuration key 'env.frozenlake.desc'");
@@ -523,9 +528,7 @@ TEST(FrozenLake, DescErrorsNameTheKeyAndTheFault) {
 
 TEST(FrozenLake, ScheduleAndSuccessRateErrors) {
   const auto refused = [](const std::string& schedule) {
-    Config cfg;
-    cfg.set("env.frozenlake.reward_schedule", schedule);
-    return error_of([&] { xsq::make_environment("frozenlake", cfg); }, ErrorCode::InvalidArgument);
+    return refused_text("env.frozenlake.reward_schedule", schedule);
   };
   std::string m = refused("1/0");
   EXPECT_CONTAINS(m, "configuration key 'env.frozenlake.reward_schedule': '1/0' has 2 rewards");
