@@ -5,6 +5,8 @@ find_program(XSQ_DOXYGEN doxygen)
 xsq_require(XSQ_DOXYGEN "Doxygen (for the API reference; or configure with -DXSQ_BUILD_DOCS=OFF)"
             doxygen)
 set(XSQ_API_DOCS_DIR ${CMAKE_CURRENT_BINARY_DIR})
+# Doxygen's XML, for Breathe (docs/CMakeLists.txt, the site).
+set(XSQ_API_DOCS_XML_DIR ${CMAKE_CURRENT_BINARY_DIR}/xml PARENT_SCOPE)
 set(xsq_api_headers
     ${PROJECT_SOURCE_DIR}/capi/include/xsq/xsq.h
     ${PROJECT_SOURCE_DIR}/capi/include/xsq/common.h
@@ -28,7 +30,7 @@ else()
 endif()
 configure_file(Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile @ONLY)
 add_custom_command(
-  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/html/index.html
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/html/index.html ${CMAKE_CURRENT_BINARY_DIR}/xml/index.xml
   COMMAND ${XSQ_DOXYGEN} ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile
   DEPENDS ${xsq_api_headers} ${CMAKE_CURRENT_SOURCE_DIR}/mainpage.md
           ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile
