@@ -357,13 +357,14 @@ class Env(_Handle):
                     terminal: Any = None, start: Any = None, max_steps: int = 100,
                     catastrophe: Any = None) -> "Env":
         """A finite MDP from NumPy arrays: P[s, a, s'] transition probabilities, R[s, a, s'] (or
-        R[s, a]) rewards. state_features (|S| x d_s) and action_features (|A| x d_a) default to
-        one-hot rows; terminal is a boolean |S| vector (default: none; the rows of P for a
-        terminal state are ignored, a step into one terminates); start is a state id or an |S|
-        probability vector (default: state 0); max_steps truncates (0: never); catastrophe is a
-        boolean array like R (S x A x S or S x A, default: none) flagging catastrophic outcomes
-        (docs/algorithms.md, "Catastrophes"). Raises ValueError naming what is wrong. Built
-        through the "xsq-mdp 1" text ("xsq-mdp 2" when an outcome is flagged; Env.from_mdp)."""
+        R[s, a]) rewards. state_features (``|S|`` x d_s) and action_features (``|A|`` x d_a)
+        default to one-hot rows; terminal is a boolean ``|S|`` vector (default: none; the rows of
+        P for a terminal state are ignored, a step into one terminates); start is a state id or an
+        ``|S|`` probability vector (default: state 0); max_steps truncates (0: never);
+        catastrophe is a boolean array like R (S x A x S or S x A, default: none) flagging
+        catastrophic outcomes (docs/algorithms.md, "Catastrophes"). Raises ValueError naming what
+        is wrong. Built through the "xsq-mdp 1" text ("xsq-mdp 2" when an outcome is flagged;
+        Env.from_mdp)."""
         P = np.asarray(P, dtype=float)
         if P.ndim != 3 or P.shape[0] != P.shape[2] or P.shape[0] < 1 or P.shape[1] < 1:
             raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, not {P.shape}")
@@ -447,8 +448,8 @@ class Env(_Handle):
                        reset: Callable[[int], int],
                        step: Callable[[int, int, int], Tuple[int, SupportsFloat, bool]],
                        max_steps: int = 200) -> "Env":
-        """A user MDP. state_features (|S| x d_s) and action_features (|A| x d_a) are arrays or
-        nested sequences; reset(random) -> state; step(state, action, random) ->
+        """A user MDP. state_features (``|S|`` x d_s) and action_features (``|A|`` x d_a) are
+        arrays or nested sequences; reset(random) -> state; step(state, action, random) ->
         (next_state, reward, terminated) or (next_state, reward, terminated, catastrophe), the
         fourth flagging a catastrophe (docs/algorithms.md, "Catastrophes"); `random` is a 64-bit
         int from libxsq's stream. An

@@ -1,5 +1,7 @@
 """Hyperparameter search with held-out validation: an Optuna study over libxsq's configuration keys.
 
+For example::
+
     import xsq.tune
     result = xsq.tune.tune({"xsq.delta": (0.6, 0.95), "xsq.threshold": ["linear", "visits"]},
                            seeds=range(0, 20), heldout_seeds=range(100, 200), n_trials=30,
@@ -215,7 +217,7 @@ def default_level(env: Env) -> Optional[float]:
     """The default level L of an environment, the runner's --level default: with the optimum
     M* of Env.solve() (value iteration on the exact model) and the failure return F,
     L = M* - LEVEL_FRACTION x (M* - F) (the grid world's scenarios: 94 - 2.94 = 91.06, 85.12,
-    78.19); M* - LEVEL_FRACTION x |M*| without a failure return; None without a model. solve()
+    78.19); M* - LEVEL_FRACTION x ``|M*|`` without a failure return; None without a model. solve()
     gives the stationary optimum, the runner's finite-horizon one on the grid world; where the
     step limit makes them differ (frozenlake) give `level=` to tune() to match the runner."""
     try:
