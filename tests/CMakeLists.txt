@@ -24,7 +24,8 @@ endif()
 
 # Optional suites, each owning its folder: plugins (fixture plugins, install test), runner
 # (xsq-experiment end to end), python (the ctypes binding), fuzz (the parsers' fuzz targets),
-# checkpoint (kill -9 during checkpoint saves), docs (the worked examples of docs/adding-an-*.md),
+# checkpoint (kill -9 during checkpoint saves), docs (the worked examples of docs/adding-an-*.md;
+# the documentation site in headless Chromium),
 # conformance (the scenarios every binding runs, tests/conformance/README.md), abi (the ABI
 # against its baselines, with libabigail: tests/abi/CMakeLists.txt), packaging (the Rust and Go
 # bindings from copies outside the tree, against an install).

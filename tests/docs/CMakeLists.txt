@@ -40,4 +40,20 @@ target_include_directories(xsq_docs_examples PRIVATE ${PROJECT_SOURCE_DIR}/tests
 target_compile_definitions(xsq_docs_examples PRIVATE
   XSQ_TEST_FIXTURES="${PROJECT_SOURCE_DIR}/tests/fixtures")
 add_test(NAME docs.examples COMMAND xsq_docs_examples)
-set_tests_properties(docs.examples PROPERTIES LABELS "core;docs")
+set_tests_properties(docs.examples PROPERTIES LABELS "core;examples")
+
+# The documentation site in headless Chromium (test_site_browser.py): the home page, the C API,
+# the keys reference and the search for xsq.delta render, with no console message; skipped
+# (exit 77, naming the reason) where chromium is missing or the site is not built
+# (XSQ_BUILD_DOCS=OFF). Screenshots go to /tmp/site-shots.
+if(XSQ_PYTHON)
+  if(XSQ_BUILD_DOCS)
+    set(xsq_site_built ON)
+  else()
+    set(xsq_site_built OFF)
+  endif()
+  add_test(NAME docs.site_browser
+    COMMAND ${XSQ_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_site_browser.py
+            --site ${CMAKE_BINARY_DIR}/docs/site --built ${xsq_site_built})
+  set_tests_properties(docs.site_browser PROPERTIES LABELS docs SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
