@@ -59,6 +59,7 @@ add_custom_command(
           -d ${CMAKE_CURRENT_BINARY_DIR}/site-doctrees ${XSQ_SITE_STAGE} ${XSQ_SITE_DIR}
   COMMAND ${CMAKE_COMMAND} -E touch ${xsq_site_stamp}
   DEPENDS ${xsq_site_sources} ${xsq_site_python} ${XSQ_API_DOCS_XML_DIR}/index.xml
+          ${PROJECT_SOURCE_DIR}/apps/xsq-experiment/SUMMARY_SCHEMA.md
           xsq xsq-experiment
   COMMENT "Documentation site (Sphinx): ${XSQ_SITE_DIR}/index.html"
   VERBATIM)

@@ -12,7 +12,10 @@ writes the pages generated from the build into STAGE/reference/generated/:
 - registry.md: the algorithms (xsq_agent_algorithm_count / _name) and the environments
   (xsq_env_type_count / _name) of this build, with each environment's parameters as
   ``xsq-experiment --list-envs`` prints them;
-- runner-options.md: ``xsq-experiment --help``.
+- runner-options.md: ``xsq-experiment --help``;
+- the Markdown files of the repository outside docs/ that are reference pages of the site
+  (REPOSITORY_PAGES: the summary.json schema), copied; a link to such a file from a page leads
+  to its page (xsq_site.py).
 
 The package ``xsq`` is imported from PYTHONPATH with the libxsq of XSQ_LIBRARY (the docs target
 sets both to the build's). Nothing is written outside STAGE. A generated page is rewritten only
@@ -31,6 +34,10 @@ GENERATED = os.path.join("reference", "generated")
 # Doxygen's main page (docs/api, top level only), and what Python or a local build leave.
 TOP_SKIPPED_DIRS = {"api"}
 SKIPPED_DIRS = {"__pycache__", "_build"}
+# Repository files (outside docs/) that are pages of the site: path -> page in the staging copy.
+REPOSITORY_PAGES = {
+    "apps/xsq-experiment/SUMMARY_SCHEMA.md": "reference/generated/summary-schema.md",
+}
 
 
 def sync(source, stage):
@@ -112,8 +119,8 @@ def keys_page(xsq):
             except xsq.XsqError as e:  # every registered key has a default
                 raise SystemExit("stage_site.py: the default of %s: %s" % (name, e))
             out += ["```{confkey} %s" % name,
-                    "*%s*, default %s." % (kind, code(default) if default else "empty"), "",
-                    inline(doc) if doc else "(no description)",
+                    "*%s*, default %s: %s" % (kind, code(default) if default else "empty",
+                                              inline(doc) if doc else "(no description)"),
                     "```", ""]
     return "\n".join(out)
 
@@ -206,6 +213,10 @@ def main():
     write(os.path.join(generated, "keys.md"), keys_page(xsq))
     write(os.path.join(generated, "registry.md"), registry_page(xsq, args.runner))
     write(os.path.join(generated, "runner-options.md"), runner_page(args.runner))
+    repository = os.path.dirname(source)
+    for path, page in REPOSITORY_PAGES.items():
+        with open(os.path.join(repository, path), encoding="utf-8") as f:
+            write(os.path.join(stage, page), f.read())
     return 0
 
 

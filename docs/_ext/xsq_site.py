@@ -5,7 +5,7 @@
   has its own anchor.
 - Links from a page to a file of the repository outside docs/ (``[script](../tests/x.sh)``,
   written relative to the page as on GitHub) become links to a copy of that file on the site,
-  ``_repo/<path>``; a link to a file that does not exist, or to an anchor inside such a file, stays
+  ``_repo/<path>``, or to its page when the site renders it (stage_site.REPOSITORY_PAGES); a link to a file that does not exist, or to an anchor inside such a file, stays
   an unresolved reference, which the build's -W makes an error.
 - Debian's furo (2022.12.07+dfsg) ships furo.js unbundled: it begins with
   ``import Gumshoe from "./gumshoe-patched.js"``, which a classic <script> cannot run ("Uncaught
@@ -25,7 +25,10 @@ import shutil
 
 from docutils import nodes
 from sphinx.util import logging as sphinx_logging
+from sphinx.util.nodes import make_refnode
 from sphinx.util.osutil import relative_uri
+
+from stage_site import REPOSITORY_PAGES
 
 logger = sphinx_logging.getLogger(__name__)
 
@@ -55,6 +58,9 @@ def _resolve_repository_link(app, env, node, contnode):
     if rel is None:
         return None
     source = os.path.join(app.config.xsq_source_dir, rel)
+    page = REPOSITORY_PAGES.get(rel.replace(os.sep, "/"))
+    if page is not None and "#" not in target:
+        return make_refnode(app.builder, refdoc, os.path.splitext(page)[0], "", contnode)
     if "#" in target:
         logger.warning("link to a section of %s, a repository file outside docs/: the site cannot "
                        "check it; link the file itself or a page of the site", rel,
