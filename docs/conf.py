@@ -67,6 +67,9 @@ breathe_show_include = True
 # docstrings are prose (no Google or NumPy sections), so sphinx.ext.napoleon is not used: it would
 # read a property's "The step count ... (0: never)" as a type and a description.
 autodoc_member_order = "bysource"
+# The docstrings write `name` for code, as Markdown does: in reStructuredText that is the default
+# role, shown as code here (it is cited text otherwise, in italics).
+default_role = "code"
 autodoc_typehints = "signature"
 
 # xsq_site (docs/_ext/xsq_site.py): links to repository files outside docs/.

@@ -10,8 +10,9 @@ writes the pages generated from the build into STAGE/reference/generated/:
   description, with its default), each one a ``confkey`` object of the site, so the search finds
   it by name and it has its own anchor;
 - registry.md: the algorithms (xsq_agent_algorithm_count / _name) and the environments
-  (xsq_env_type_count / _name) of this build, with each environment's parameters as
-  ``xsq-experiment --list-envs`` prints them;
+  (xsq_env_type_count / _name) of this build, with each environment's parameters from
+  ``xsq-experiment --list-envs`` (a table linking each key's entry, or the text as printed where
+  a line does not parse);
 - runner-options.md: ``xsq-experiment --help``;
 - the Markdown files of the repository outside docs/ that are reference pages of the site
   (REPOSITORY_PAGES: the summary.json schema), copied; a link to such a file from a page leads
@@ -141,6 +142,33 @@ def fenced(text, lang="text"):
     return "%s%s\n%s\n%s" % (fence, lang, text.rstrip("\n"), fence)
 
 
+ENV_HEADER_RE = re.compile(r"^(\S+)  (.*)$")
+ENV_PARAM_RE = re.compile(r"^\s+(\w+) = (.*?)  \((env\.[\w.]+), an? (\w+)\) (.*)$")
+
+
+def parse_list_envs(text, environments):
+    """`xsq-experiment --list-envs` as {name: (description, [(param, default, key, kind, doc)] or
+    None where a line of its block does not parse, raw block)}."""
+    blocks, name = {}, None
+    for line in text.splitlines():
+        m = ENV_HEADER_RE.match(line)
+        if m and m.group(1) in environments:
+            name = m.group(1)
+            blocks[name] = [m.group(2), [], [line]]
+        elif name is not None and line.strip():
+            blocks[name][2].append(line)
+            p = ENV_PARAM_RE.match(line)
+            if p and blocks[name][1] is not None:
+                blocks[name][1].append(p.groups())
+            else:
+                blocks[name][1] = None
+    return {k: (v[0], v[1], "\n".join(v[2])) for k, v in blocks.items()}
+
+
+def keys_cell(keys):
+    return ", ".join("{confkey}`%s`" % k for k in keys) if keys else "none of its own"
+
+
 def registry_page(xsq, runner):
     algorithms = xsq.algorithms()
     environments = xsq.environments()
@@ -150,7 +178,11 @@ def registry_page(xsq, runner):
     if listed != algorithms:
         raise SystemExit("stage_site.py: xsq-experiment --list-algorithms (%s) is not the "
                          "library's list (%s)" % (listed, algorithms))
-    envs_text = run(runner, "--list-envs")
+    envs = parse_list_envs(run(runner, "--list-envs"), environments)
+    missing = [e for e in environments if e not in envs]
+    if missing:
+        raise SystemExit("stage_site.py: xsq-experiment --list-envs does not list %s" % missing)
+    keys = [k[0] for k in xsq.config_keys()]
     out = ["# Algorithms and environments", "",
            "The algorithms and environments registered in this build, listed from the library "
            "when the site is built (`xsq_agent_algorithm_count` / `xsq_agent_algorithm_name`, "
@@ -158,25 +190,36 @@ def registry_page(xsq, runner):
            "`xsq.environments()` in Python; `xsq-experiment --list-algorithms` and "
            "`--list-envs`), so an algorithm or an environment added to the tree appears here. "
            "What the algorithms compute is in [what the agents compute](../../algorithms.md); "
-           "their keys are in [the keys reference](keys.md).", "",
+           "every key is in [the keys reference](keys.md).", "",
+           "%d algorithms, %d environments." % (len(algorithms), len(environments)), "",
            "## Algorithms", "",
-           "| # | name (`xsq_agent_create`, `--algorithms`) | keys of its section |",
+           "| # | name (`xsq_agent_create`, `--algorithms`) | keys of its own section |",
            "|---|---|---|"]
-    keys = [k[0] for k in xsq.config_keys()]
     for i, name in enumerate(algorithms):
         own = [k for k in keys if k.startswith(name + ".")]
-        section = code(name + ".*") + " (%d)" % len(own) if own else "none of its own"
-        out.append("| %d | %s | %s |" % (i, code(name), section))
+        out.append("| %d | %s | %s |" % (i, code(name), keys_cell(own)))
     out += ["", "## Environments", "",
-            "| # | name (`xsq_env_create`, `--env NAME`) | keys of its section |",
-            "|---|---|---|"]
+            "| # | name (`xsq_env_create`, `--env NAME`) | what it is |", "|---|---|---|"]
     for i, name in enumerate(environments):
-        own = [k for k in keys if k.startswith("env." + name + ".")]
-        section = code("env." + name + ".*") + " (%d)" % len(own) if own else "none of its own"
-        out.append("| %d | %s | %s |" % (i, code(name), section))
-    out += ["", "### Their parameters", "",
-            "As `xsq-experiment --list-envs` prints them (the `P=V` of `--env NAME:P=V,...`):",
-            "", fenced(envs_text), ""]
+        out.append("| %d | [%s](env-%s) | %s |" % (i, code(name), name, inline(envs[name][0])))
+    out += ["", "Each environment's parameters, the `P=V` of `--env NAME:P=V,...` (or the key with "
+            "`--set`, `xsq.Config` or `xsq_config_set_*`), as `xsq-experiment --list-envs` "
+            "prints them:", ""]
+    for name in environments:
+        description, params, raw = envs[name]
+        out += ["(env-%s)=" % name, "", "### %s" % code(name), "", inline(description), ""]
+        if params is None:
+            out += [fenced(raw), ""]
+            continue
+        if not params:
+            out += ["No parameters.", ""]
+            continue
+        out += ["| parameter | default | key | meaning |", "|---|---|---|---|"]
+        for param, default, key, kind, doc in params:
+            out.append("| %s | %s | {confkey}`%s` (%s) | %s |"
+                       % (code(param), code(default) if default else "empty", key, kind,
+                          inline(doc)))
+        out.append("")
     return "\n".join(out)
 
 
