@@ -5,8 +5,9 @@
   has its own anchor.
 - Links from a page to a file of the repository outside docs/ (``[script](../tests/x.sh)``,
   written relative to the page as on GitHub) become links to a copy of that file on the site,
-  ``_repo/<path>``, or to its page when the site renders it (stage_site.REPOSITORY_PAGES); a link to a file that does not exist, or to an anchor inside such a file, stays
-  an unresolved reference, which the build's -W makes an error.
+  ``_repo/<path>``, or to its page when the site renders it (stage_site.REPOSITORY_PAGES); a
+  link to a file that does not exist, to a folder or to an anchor inside such a file stays an
+  unresolved reference, which the build's -W makes an error.
 - Debian's furo (2022.12.07+dfsg) ships furo.js unbundled: it begins with
   ``import Gumshoe from "./gumshoe-patched.js"``, which a classic <script> cannot run ("Uncaught
   SyntaxError: Cannot use import statement outside a module": no scroll spy, no theme toggle).
@@ -76,7 +77,8 @@ def _resolve_repository_link(app, env, node, contnode):
     copy = os.path.join(app.outdir, REPO_PREFIX, rel)
     os.makedirs(os.path.dirname(copy), exist_ok=True)
     shutil.copyfile(source, copy)
-    uri = relative_uri(app.builder.get_target_uri(refdoc), REPO_PREFIX + "/" + rel.replace(os.sep, "/"))
+    uri = relative_uri(app.builder.get_target_uri(refdoc),
+                       REPO_PREFIX + "/" + rel.replace(os.sep, "/"))
     ref = nodes.reference("", "", internal=False, refuri=uri, classes=["xsq-repository-file"])
     ref["reftitle"] = rel
     ref.append(contnode)
