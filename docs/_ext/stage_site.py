@@ -234,6 +234,24 @@ def runner_page(runner):
         fenced(run(runner, "--help")), ""])
 
 
+def check_api_pages(repository, source):
+    """Every public header has its Breathe section: each capi/include/xsq/*.h (and *.h.in) in
+    reference/api/c.md, the plugin author's headers in reference/api/plugin.md."""
+    wanted = {"c.md": [], "plugin.md": ["xsq/sys/plugin.h", "xsq/pair.h"]}
+    include = os.path.join(repository, "capi", "include", "xsq")
+    for name in sorted(os.listdir(include)):
+        if name.endswith(".h") or name.endswith(".h.in"):
+            wanted["c.md"].append("xsq/" + name[:-3] if name.endswith(".in") else "xsq/" + name)
+    for page, headers in wanted.items():
+        with open(os.path.join(source, "reference", "api", page), encoding="utf-8") as f:
+            text = f.read()
+        missing = [h for h in headers if "```{doxygenfile} %s\n" % h not in text]
+        if missing:
+            raise SystemExit("stage_site.py: docs/reference/api/%s has no section for %s: add "
+                             "one (a ```{doxygenfile} HEADER``` block under its heading)"
+                             % (page, ", ".join(missing)))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--source", required=True, help="the repository's docs/ folder")
@@ -247,6 +265,7 @@ def main():
                          % (stage, source))
     if not os.path.isfile(os.path.join(source, "conf.py")):
         raise SystemExit("stage_site.py: %s has no conf.py" % source)
+    check_api_pages(os.path.dirname(source), source)
     os.makedirs(stage, exist_ok=True)
     sync(source, stage)
 
