@@ -6,6 +6,14 @@
 # Nothing is written into the source tree.
 add_subdirectory(api)
 
+# The site imports libxsq into /usr/bin/python3 (autodoc, the generated pages): a sanitized
+# libxsq cannot load into the uninstrumented interpreter without its runtime preloaded, so a
+# sanitizer build leaves the site out (the API reference is still built).
+if(XSQ_SANITIZE OR XSQ_TSAN)
+  message(STATUS "XSQ_SANITIZE/XSQ_TSAN: the documentation site (target docs) is not built")
+  return()
+endif()
+
 set(xsq_docs_off "\nor leave the documentation out with -DXSQ_BUILD_DOCS=OFF")
 find_program(XSQ_DOCS_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 xsq_require(XSQ_DOCS_PYTHON "/usr/bin/python3 for the documentation site" python3 "${xsq_docs_off}")

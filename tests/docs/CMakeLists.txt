@@ -45,9 +45,10 @@ set_tests_properties(docs.examples PROPERTIES LABELS "core;examples")
 # The documentation site in headless Chromium (test_site_browser.py): the home page, the C API,
 # the keys reference and the search for xsq.delta render, with no console message; skipped
 # (exit 77, naming the reason) where chromium is missing or the site is not built
-# (XSQ_BUILD_DOCS=OFF). Screenshots go to /tmp/site-shots.
+# (XSQ_BUILD_DOCS=OFF, or a sanitizer build: docs/CMakeLists.txt). Screenshots go to
+# /tmp/site-shots.
 if(XSQ_PYTHON)
-  if(XSQ_BUILD_DOCS)
+  if(TARGET docs)
     set(xsq_site_built ON)
   else()
     set(xsq_site_built OFF)

@@ -13,7 +13,7 @@ check that
   console.error is a failure) and the server saw no request for a missing file.
 Screenshots of the home page, the C API page and the search results go to --shots (default
 /tmp/site-shots). Exit 77 (ctest's SKIP_RETURN_CODE) with the reason when Chromium is missing or
-the site was not built (XSQ_BUILD_DOCS=OFF).
+the site was not built (XSQ_BUILD_DOCS=OFF, a sanitizer build).
 """
 
 import argparse
@@ -136,8 +136,8 @@ def main():
     args = parser.parse_args()
 
     if args.built.upper() not in ("ON", "1", "TRUE", "YES"):
-        print("skipped: the documentation site is not built here (configure with "
-              "-DXSQ_BUILD_DOCS=ON)")
+        print("skipped: the documentation site is not built here (it is with -DXSQ_BUILD_DOCS=ON, "
+              "not in a sanitizer build)")
         return SKIP
     if not (os.path.isfile(args.chromium) and os.access(args.chromium, os.X_OK)):
         print("skipped: chromium is not installed (%s; apt-get install chromium)" % args.chromium)
