@@ -9,7 +9,8 @@ add_executable(xsq_train_xsq train_xsq.c)
 target_link_libraries(xsq_train_xsq PRIVATE xsq::xsq)
 target_compile_options(xsq_train_xsq PRIVATE ${XSQ_WARNINGS})
 
-# README.md's worked example, built (and run by ctest) so the README stays true.
+# docs/getting-started/first-c-program.md's example, built (and run by ctest) so the page stays
+# true (README.md's own examples: tests/readme).
 add_executable(xsq_readme_example readme_example.c)
 target_link_libraries(xsq_readme_example PRIVATE xsq::xsq)
 target_compile_options(xsq_readme_example PRIVATE ${XSQ_WARNINGS})

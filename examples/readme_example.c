@@ -1,4 +1,4 @@
-/* The worked example of README.md ("The C API in a page"), kept compiling. */
+/* The worked example of docs/getting-started/first-c-program.md, kept compiling. */
 #include <stdio.h>
 #include "xsq/xsq.h"
 

@@ -1,5 +1,5 @@
 """Tune XSQ-Learning on map B's three scenarios, then validate on seeds and an environment the
-search never saw (README "Tuning"; its output is committed in docs/tuning/).
+search never saw (docs/tutorials/tune.md; its output is committed in docs/tuning/).
 
     PYTHONPATH=bindings/python XSQ_LIBRARY=build/lib/libxsq.so.1 \\
         /usr/bin/python3 examples/tune_xsq.py docs/tuning

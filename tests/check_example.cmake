@@ -1,6 +1,6 @@
 # Runs an example and checks what it must show: exit status 0, a "greedy return R" line with R
 # within TOLERANCE of the documented OPTIMUM, and, when the program prints "optimal return V",
-# V equal to OPTIMUM (the value-iteration figure the README documents).
+# V equal to OPTIMUM (the value-iteration figure the docs give).
 #   cmake -DPROGRAM=... [-DARGS="a;b"] -DOPTIMUM=95 -DTOLERANCE=1 -P check_example.cmake
 execute_process(COMMAND ${PROGRAM} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out
                 ERROR_VARIABLE err)

@@ -405,7 +405,7 @@ func NewEnv(name string, config *Config) (*Env, error) {
 	}, "name", name, config)
 }
 
-// EnvFromMap is a grid world from map text (README "Map format").
+// EnvFromMap is a grid world from map text (docs/reference/map-format.md).
 func EnvFromMap(text string, config *Config) (*Env, error) {
 	return envFromText(func(t *C.char, c *C.xsq_config, out **C.xsq_env) C.xsq_status {
 		return C.xsq_env_create_map_string(t, c, out)
@@ -921,7 +921,7 @@ func (a *Agent) runTraining(env *Env, onEval func(int64, float64) bool, onProgre
 	return err
 }
 
-// Save writes a checkpoint of the agent to path (README "Checkpoints"): everything that decides
+// Save writes a checkpoint of the agent to path (docs/howto/checkpoints.md): everything that decides
 // its future numbers, with the training run of its last train call, replaced crash-safely (the
 // old checkpoint or the new one, never a mix). IO names the path and the reason.
 func (a *Agent) Save(path string) error {

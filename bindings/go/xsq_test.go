@@ -236,7 +236,7 @@ func TestEnv(t *testing.T) {
 	}
 	_, optimum, err := env.Solve(0.99)
 	must(t, err)
-	if optimum != 94 { // README: scenario 1 (map B) with 8 actions
+	if optimum != 94 { // docs/gridworld.md: scenario 1 (map B) with 8 actions
 		t.Fatal(optimum)
 	}
 	start, err := env.StartState()

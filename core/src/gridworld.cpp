@@ -1,6 +1,6 @@
 // The grid world (docs/gridworld.md): map parsing, scaling, dynamics and features.
 //
-// Choices where the paper is silent (also stated in the README):
+// Choices where the paper is silent (also stated in docs/gridworld.md):
 // - Map text: lines end in "\n" or "\r\n"; trailing empty lines (a final newline, or blank lines at
 //   the very end) are ignored; an empty line between rows is a ragged row.
 // - A step's reward and termination depend only on the state it ends in: +100 and terminated when

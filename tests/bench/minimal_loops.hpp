@@ -2,7 +2,7 @@
 // (tests/core/test_minimal_loops.cpp): a single-function Q-learning training loop and a minimal
 // XSQ kernel, with the same random generator (xsq::Rng, inline, and argmax_random_tie's draws) and
 // the same arithmetic as the library, everything inline, over plain arrays. They are what "the
-// library against a hand-written loop" is measured against (docs/performance in README); the tests
+// library against a hand-written loop" is measured against (docs/performance.md); the tests
 // check that they compute the library's Q-table bit for bit, so that the comparison is fair.
 //
 // Both entry points are kept out of line (noinline), as the library's are, so that callgrind can

@@ -334,9 +334,9 @@ static void test_set_from_string_errors(void** state) {
   assert_int_equal(b, 1);
 }
 
-/* Seeds are uint64 (README "The C API in a page"): as text, 0 .. 18446744073709551615 is accepted
- * and stored as the int64 with the same bits (what xsq_config_set_i64 takes); "-1" and 2^64 are
- * out of range, naming the key, and leave the previous value. */
+/* Seeds are uint64 (docs/reference/c-api-in-a-page.md): as text, 0 .. 18446744073709551615 is
+ * accepted and stored as the int64 with the same bits (what xsq_config_set_i64 takes); "-1" and
+ * 2^64 are out of range, naming the key, and leave the previous value. */
 static void test_set_from_string_seeds(void** state) {
   xsq_config* c = *state;
   const char* fn = "xsq_config_set_from_string";

@@ -109,8 +109,9 @@ static void test_taxi_start_distribution(void** state) {
   xsq_env_destroy(e);
 }
 
-/* The runner's optima (README): FrozenLake 4x4 0.7442 within 100 steps, 8x8 0.9132 within 200;
- * a deterministic lake reaches the goal in 6 (4x4) and 14 (8x8) steps, not fewer. */
+/* The runner's optima (docs/reference/environments.md): FrozenLake 4x4 0.7442 within 100 steps, 8x8
+ * 0.9132 within 200; a deterministic lake reaches the goal in 6 (4x4) and 14 (8x8) steps, not
+ * fewer. */
 static void test_finite_horizon_value(void** state) {
   (void)state;
   xsq_env* small = create("frozenlake", NULL, NULL);

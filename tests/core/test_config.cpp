@@ -220,9 +220,10 @@ TEST(Config, DeprecatedSpellingsStandForTheirKeys) {
   xsq::set_deprecation_handler(previous);
 }
 
-// Seeds are uint64 (README): as text, 0 .. 2^64-1 is accepted and stored as the two's-complement
-// int64 bits (what set() takes, and what the runs read back as the same uint64); a negative or
-// larger number is out of range, naming the key. Other int keys keep int64 text.
+// Seeds are uint64 (docs/reference/c-api-in-a-page.md): as text, 0 .. 2^64-1 is accepted and stored
+// as the two's-complement int64 bits (what set() takes, and what the runs read back as the same
+// uint64); a negative or larger number is out of range, naming the key. Other int keys keep int64
+// text.
 TEST(Config, SeedKeysTakeTheWholeUint64RangeAsText) {
   for (const char* key : {"seed", "train.seed"}) {
     Config c;

@@ -48,7 +48,7 @@ set_tests_properties(python.tune python.tune_workers PROPERTIES LABELS python
   ENVIRONMENT "${xsq_python_env}"
   SKIP_REGULAR_EXPRESSION "optuna is not installed")
 
-# The README's pip install on a fresh copy of the source tree (git ls-files, committed in a new
+# docs/python.md's pip install on a fresh copy of the source tree (git ls-files, committed in a new
 # repository): /usr/bin/python3 -m venv --system-site-packages, pip install --no-build-isolation
 # ./bindings/python (setup.py builds libxsq, its plugins and the probe with CMake, reusing nothing
 # of this build), then training from / with no XSQ_* variable; the copy's git status must stay

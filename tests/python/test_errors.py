@@ -15,7 +15,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 INCLUDE = os.environ.get("XSQ_INCLUDE_DIR", os.path.join(HERE, "..", "..", "capi", "include"))
 FIXTURES = os.environ.get("XSQ_TEST_FIXTURE_DIR")
 
-# The mapping as documented (README, "Python"): a changed entry is a user-visible change.
+# The mapping as documented (docs/python.md, "Errors"): a changed entry is a user-visible change.
 DOCUMENTED = {
     1: xsq.XsqValueError, 2: xsq.XsqValueError, 3: xsq.XsqIndexError, 4: xsq.XsqKeyError,
     5: xsq.XsqTypeError, 6: xsq.XsqValueError, 7: xsq.XsqOSError, 8: xsq.XsqValueError,

@@ -1,4 +1,4 @@
-"""libxsq for Python, over its C ABI (ctypes). See README.md "Python".
+"""libxsq for Python, over its C ABI (ctypes). See docs/python.md.
 
 `xsq.__version__` is the loaded library's version (`xsq.version()`); the package's own version
 (`xsq._version.VERSION`, its pip metadata) is the same release.
@@ -15,7 +15,7 @@ __version__: str = version()
 
 
 def __getattr__(name: str):  # type: ignore[no-untyped-def]
-    """xsq.tune (the Optuna tuner, README "Tuning") is imported on first use."""
+    """xsq.tune (the Optuna tuner, docs/tutorials/tune.md) is imported on first use."""
     if name == "tune":
         import importlib
         return importlib.import_module(".tune", __name__)

@@ -2,7 +2,7 @@
 
 Arrays (Q-tables, features, learning curves) are NumPy arrays; every int or float argument also
 takes NumPy scalars. Integers that do not fit the C type raise OverflowError naming the argument;
-bad values raise ValueError, bad ids IndexError (README.md "Python").
+bad values raise ValueError, bad ids IndexError (docs/python.md).
 """
 
 import ctypes
@@ -328,7 +328,7 @@ class Env(_Handle):
 
     @classmethod
     def from_map(cls, text: str, config: ConfigLike = None) -> "Env":
-        """A grid world from map text (README "Map format"); a bad map is ValueError naming the
+        """A grid world from map text (docs/reference/map-format.md); a bad map is ValueError naming the
         line and column."""
         return cls._created(lib.xsq_env_create_map_string, encode(text, "Env.from_map: text"),
                             config)
@@ -1359,7 +1359,7 @@ class Agent(_Handle):
             self.handle, env.handle, n, fn, pfn, PROGRESS_EVERY, None), on_eval)
 
     def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
-        """Writes a checkpoint of the agent to `path` (README "Checkpoints"): algorithm,
+        """Writes a checkpoint of the agent to `path` (docs/howto/checkpoints.md): algorithm,
         configuration, Q-table(s), step count, random streams, threshold state and the run of
         its last train() call, so that Agent.load(path, env) recreates it exactly and
         train_resume() goes on bit for bit. The file is replaced crash-safely (temporary file,

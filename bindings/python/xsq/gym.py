@@ -1,4 +1,4 @@
-"""libxsq's environments as Gymnasium environments (README.md "Gymnasium", docs/python.md).
+"""libxsq's environments as Gymnasium environments (docs/gymnasium.md, docs/python.md).
 
 `XsqEnv` is a `gymnasium.Env` when Gymnasium is importable (else it keeps the same behaviour over
 a small base class of this module, so code written for it runs without Gymnasium). It wraps an

@@ -11,14 +11,14 @@ xsq.threshold=linear,visits --storage sqlite:///study.db --out tuning`` (``--hel
 The search space maps configuration keys to a range, a tuple ``(lo, hi)`` or ``(lo, hi, "log")``
 (a float range for a number key, an int range for an integer key: the key's type comes from
 xsq.config_keys()), or to a list of choices. Each trial trains the algorithm once per (environment,
-seed) with the library's protocol (Agent.train: README "The protocol") and scores the runs with one
+seed) with the library's protocol (Agent.train: docs/protocol.md) and scores the runs with one
 objective (OBJECTIVES). The runs of a trial run in parallel on a thread pool: ctypes releases the
 GIL for every call into libxsq, so the training loops run concurrently, and a run's numbers depend
 on its configuration, environment and seed only, never on the thread count.
 
 By default the best configurations are re-run on held-out seeds (and environments, where given)
 that the search never saw, beside the algorithm's defaults and the comparison algorithms
-(Q-learning by default); write_report() writes tuning.md and the figures. README "Tuning" tells the
+(Q-learning by default); write_report() writes tuning.md and the figures. docs/tutorials/tune.md tells the
 whole protocol and what resuming a study guarantees.
 """
 
@@ -845,8 +845,8 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
     without worker=True afterwards (it waits for trials still running elsewhere) validates and
     reports. A running trial's "xsq.heartbeat" attribute is written every `heartbeat` seconds;
     one whose process is gone (same host: by its pid; another host: no heartbeat for 4 intervals)
-    is marked failed by the next worker or run, and its configuration runs again. README
-    "Tuning", "On a cluster"."""
+    is marked failed by the next worker or run, and its configuration runs again. docs/tutorials/tune.md,
+    "On a cluster"."""
     optuna = _import_optuna()
     say = progress or (lambda _m: None)
     if objective not in OBJECTIVES:
@@ -1455,7 +1455,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p = argparse.ArgumentParser(
         prog="python3 -m xsq.tune",
         description="Tune libxsq's configuration keys with Optuna, then validate the best "
-                    "configurations on held-out seeds (README \"Tuning\").")
+                    "configurations on held-out seeds (docs/tutorials/tune.md).")
     p.add_argument("--param", action="append", default=[], metavar="KEY=LO:HI[:log]|KEY=A,B",
                    help="a key of the search space: a range or a list of choices (repeat)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

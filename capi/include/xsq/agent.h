@@ -151,14 +151,14 @@ XSQ_API xsq_status xsq_agent_train_resume(xsq_agent* agent, xsq_env* env, int64_
  * the count: the run of a loaded agent counts from 0. */
 XSQ_API xsq_status xsq_agent_train_catastrophes(const xsq_agent* agent, int64_t* out);
 
-/* Checkpoints (README "Checkpoints"). xsq_agent_save writes everything that decides the agent's
- * future numbers to `path`: its algorithm and configuration, Q-table(s), step count, random streams
- * (xsq_agent_act's, double_q's roles), threshold state (the td averages, the visits counts), and
- * the training run of its last train call (see xsq_agent_train_resume), with a description of its
- * environment, in a versioned binary format with an FNV-1a 64 checksum. The file is replaced
- * crash-safely (a temporary file in the same folder, fsync, rename, fsync of the folder): after a
- * crash `path` holds the old checkpoint or the new one, never a mix. XSQ_ERR_IO names the path and
- * the reason. */
+/* Checkpoints (docs/howto/checkpoints.md). xsq_agent_save writes everything that decides the
+ * agent's future numbers to `path`: its algorithm and configuration, Q-table(s), step count, random
+ * streams (xsq_agent_act's, double_q's roles), threshold state (the td averages, the visits
+ * counts), and the training run of its last train call (see xsq_agent_train_resume), with a
+ * description of its environment, in a versioned binary format with an FNV-1a 64 checksum. The file
+ * is replaced crash-safely (a temporary file in the same folder, fsync, rename, fsync of the
+ * folder): after a crash `path` holds the old checkpoint or the new one, never a mix. XSQ_ERR_IO
+ * names the path and the reason. */
 XSQ_API xsq_status xsq_agent_save(const xsq_agent* agent, const char* path);
 /* Recreates the agent of the checkpoint at `path` for `env`, which must be the environment it was
  * saved for (same sizes, max_steps, features, exact model and layout: XSQ_ERR_INVALID_ARGUMENT

@@ -1,10 +1,10 @@
 /* libxsq C ABI: configurations. Included by xsq.h.
  *
  * A configuration is a set of typed key/value pairs. Every key the library knows has a type and a
- * default (see xsq_config_key_count / xsq_config_key_name and README.md); setting an unknown key
- * fails with XSQ_ERR_UNKNOWN_KEY, a value of another type with XSQ_ERR_WRONG_TYPE, both naming the
- * key. An integer may be given for a number key. A number outside the key's range fails with
- * XSQ_ERR_OUT_OF_RANGE and a string that is not one of the key's choices with
+ * default (see xsq_config_key_count / xsq_config_key_name and the keys reference); setting an
+ * unknown key fails with XSQ_ERR_UNKNOWN_KEY, a value of another type with XSQ_ERR_WRONG_TYPE, both
+ * naming the key. An integer may be given for a number key. A number outside the key's range fails
+ * with XSQ_ERR_OUT_OF_RANGE and a string that is not one of the key's choices with
  * XSQ_ERR_INVALID_ARGUMENT, both naming the key and what it accepts; a failed set leaves the
  * configuration as it was.
  *

@@ -31,8 +31,8 @@ typedef struct xsq_env xsq_env;
 XSQ_DEPRECATED("use xsq_env_create(\"grid\", config) with env.grid.scenario = 1, 2 or 3")
 XSQ_API xsq_status xsq_env_create_scenario(int32_t scenario, const xsq_config* config,
                                            xsq_env** out);
-/* A grid world from map text (README "Map format"). A bad map gives XSQ_ERR_PARSE with the line,
- * column and character where the fault has a place (a missing start or goal has none). */
+/* A grid world from map text (docs/reference/map-format.md). A bad map gives XSQ_ERR_PARSE with the
+ * line, column and character where the fault has a place (a missing start or goal has none). */
 XSQ_API xsq_status xsq_env_create_map_string(const char* map, const xsq_config* config,
                                              xsq_env** out);
 /* A grid world from a map file. XSQ_ERR_IO names the path; parse errors start with it. Deprecated

@@ -416,7 +416,7 @@ impl Env {
         Env::from_text(sys::xsq_env_create, "name", name, config)
     }
 
-    /// A grid world from map text (README "Map format").
+    /// A grid world from map text (docs/reference/map-format.md).
     pub fn from_map(map: &str, config: Option<&Config>) -> Result<Env> {
         Env::from_text(sys::xsq_env_create_map_string, "map", map, config)
     }
@@ -830,7 +830,7 @@ impl Agent {
         env.finish(status)
     }
 
-    /// Writes a checkpoint of the agent to `path` (README "Checkpoints"): everything that decides
+    /// Writes a checkpoint of the agent to `path` (docs/howto/checkpoints.md): everything that decides
     /// its future numbers, with the training run of its last train call, replaced crash-safely
     /// (the old checkpoint or the new one, never a mix). IO names the path and the reason.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {

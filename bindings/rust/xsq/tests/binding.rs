@@ -122,7 +122,7 @@ fn environments_fill_slices_and_report_bad_input() {
 
     let (q, optimum) = env.solve(0.99).unwrap();
     assert_eq!(q.len(), (states * actions) as usize);
-    assert_eq!(optimum, 94.0); // README: scenario 1 (map B) with 8 actions
+    assert_eq!(optimum, 94.0); // docs/gridworld.md: scenario 1 (map B) with 8 actions
     let start = env.start_state().unwrap();
     assert!(env.layout(Some(start)).unwrap().contains('@'));
     assert_eq!(env.state_id(-1, 0).unwrap_err().status, Status::OUT_OF_RANGE);

@@ -1,5 +1,5 @@
 // Agent checkpoints: an agent, with what it was created from and the state of its training loop,
-// in one versioned binary file that recreates it exactly (README "Checkpoints").
+// in one versioned binary file that recreates it exactly (docs/reference/checkpoint-format.md).
 //
 // File layout (every integer little-endian, doubles as their IEEE-754 bits):
 //   magic    8 bytes  "\x89XSQCKPT"

@@ -1,4 +1,4 @@
-// The similarity plugin registry (docs/similarity.md; README, "Writing a similarity plugin"):
+// The similarity plugin registry (docs/similarity.md, docs/tutorials/similarity-plugin.md):
 // finds, loads and validates libxsq_*.so plugin libraries (the ABI of xsq/plugin.h), and creates
 // xsq::Similarity instances from them by name and parameter text.
 //
