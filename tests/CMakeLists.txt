@@ -25,10 +25,11 @@ endif()
 # Optional suites, each owning its folder: plugins (fixture plugins, install test), runner
 # (xsq-experiment end to end), python (the ctypes binding), fuzz (the parsers' fuzz targets),
 # checkpoint (kill -9 during checkpoint saves), docs (the worked examples of docs/adding-an-*.md),
+# readme (README.md short, its examples run, every old section at home in docs/),
 # conformance (the scenarios every binding runs, tests/conformance/README.md), abi (the ABI
 # against its baselines, with libabigail: tests/abi/CMakeLists.txt), packaging (the Rust and Go
 # bindings from copies outside the tree, against an install).
-foreach(suite plugins runner python fuzz checkpoint docs conformance abi packaging)
+foreach(suite plugins runner python fuzz checkpoint docs readme conformance abi packaging)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()
