@@ -58,3 +58,28 @@ if(XSQ_PYTHON)
             --site ${CMAKE_BINARY_DIR}/docs/site --built ${xsq_site_built})
   set_tests_properties(docs.site_browser PROPERTIES LABELS docs SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+
+# The tutorials' Python scripts (docs/tutorials/train-builtin.md, own-environment.md), extracted
+# from their "<!-- example: ... -->" blocks at build time and run: what they print must be the
+# pages' "What it prints" blocks, and the claims the pages make in words must hold
+# (check_tutorials.py).
+if(XSQ_PYTHON)
+  set(xsq_tutorial_docs ${PROJECT_SOURCE_DIR}/docs/tutorials/train-builtin.md
+                        ${PROJECT_SOURCE_DIR}/docs/tutorials/own-environment.md)
+  set(xsq_tutorial_dir ${CMAKE_CURRENT_BINARY_DIR}/tutorials)
+  string(REPLACE ";" "|" xsq_tutorial_docs_arg "${xsq_tutorial_docs}")
+  add_custom_command(
+    OUTPUT ${xsq_tutorial_dir}/cliff.py ${xsq_tutorial_dir}/corridor.py
+    COMMAND ${CMAKE_COMMAND} -DDOCS=${xsq_tutorial_docs_arg} -DOUT=${xsq_tutorial_dir}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/extract_examples.cmake
+    DEPENDS ${xsq_tutorial_docs} ${CMAKE_CURRENT_SOURCE_DIR}/extract_examples.cmake
+    COMMENT "Extracting the tutorials' scripts"
+    VERBATIM)
+  add_custom_target(xsq_tutorial_scripts ALL DEPENDS ${xsq_tutorial_dir}/cliff.py
+                                                     ${xsq_tutorial_dir}/corridor.py)
+  add_test(NAME docs.tutorials
+    COMMAND ${XSQ_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_tutorials.py ${XSQ_PYTHON}
+            ${xsq_tutorial_dir} ${PROJECT_SOURCE_DIR}/docs)
+  set_tests_properties(docs.tutorials PROPERTIES LABELS "docs;examples;python"
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/bindings/python;XSQ_LIBRARY=$<TARGET_FILE:xsq>;${XSQ_PYTHON_SANITIZER_ENV}")
+endif()
