@@ -13,21 +13,28 @@ use std::process::Command;
 
 fn pkg_config(args: &[&str]) -> Result<String, String> {
     let program = std::env::var("PKG_CONFIG").unwrap_or_else(|_| "pkg-config".to_string());
-    let out = Command::new(&program)
-        .arg("--print-errors")
-        .args(args)
-        .arg("xsq")
-        .output()
-        .map_err(|e| format!("cannot run {} ({}; Debian: apt-get install pkg-config)", program, e))?;
+    let out = Command::new(&program).arg("--print-errors").args(args).arg("xsq").output().map_err(
+        |e| format!("cannot run {} ({}; Debian: apt-get install pkg-config)", program, e),
+    )?;
     if !out.status.success() {
         let why = String::from_utf8_lossy(&out.stderr).trim().to_string();
-        return Err(if why.is_empty() { format!("{} {} xsq failed", program, args.join(" ")) } else { why });
+        return Err(if why.is_empty() {
+            format!("{} {} xsq failed", program, args.join(" "))
+        } else {
+            why
+        });
     }
     Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
 fn main() {
-    for var in ["XSQ_LIB_DIR", "PKG_CONFIG", "PKG_CONFIG_PATH", "PKG_CONFIG_LIBDIR", "PKG_CONFIG_SYSROOT_DIR"] {
+    for var in [
+        "XSQ_LIB_DIR",
+        "PKG_CONFIG",
+        "PKG_CONFIG_PATH",
+        "PKG_CONFIG_LIBDIR",
+        "PKG_CONFIG_SYSROOT_DIR",
+    ] {
         println!("cargo:rerun-if-env-changed={}", var);
     }
     let (libdir, includes, found_by) = match std::env::var("XSQ_LIB_DIR") {

@@ -210,8 +210,12 @@ pub mod ctype {
 }
 
 macro_rules! result_type {
-    () => { () };
-    ($result:ty) => { $result };
+    () => {
+        ()
+    };
+    ($result:ty) => {
+        $result
+    };
 }
 
 /// Declares the functions in one `extern "C"` block and, from the same tokens, the table of their

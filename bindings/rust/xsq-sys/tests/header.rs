@@ -45,7 +45,11 @@ fn loaded_library() -> String {
     let maps = std::fs::read_to_string("/proc/self/maps").expect("cannot read /proc/self/maps");
     maps.lines()
         .filter_map(|line| line.find('/').map(|i| &line[i..]))
-        .find(|path| Path::new(path).file_name().map_or(false, |n| n.to_string_lossy().starts_with("libxsq.so")))
+        .find(|path| {
+            Path::new(path)
+                .file_name()
+                .map_or(false, |n| n.to_string_lossy().starts_with("libxsq.so"))
+        })
         .expect("no libxsq.so is mapped in this process")
         .to_string()
 }
@@ -54,25 +58,34 @@ fn loaded_library() -> String {
 /// library loaded (as tests/capi/check_symbols.cmake reads them; the version node XSQ_1 left out).
 fn exported_names() -> Vec<String> {
     if let Ok(path) = std::env::var("XSQ_EXPORTED_SYMBOLS") {
-        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("XSQ_EXPORTED_SYMBOLS={}: {}", path, e));
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("XSQ_EXPORTED_SYMBOLS={}: {}", path, e));
         return text.lines().map(str::trim).filter(|l| !l.is_empty()).map(String::from).collect();
     }
     let lib = loaded_library();
-    let out = Command::new("nm").args(["-D", "--defined-only"]).arg(&lib).output().unwrap_or_else(|e| {
-        panic!(
+    let out =
+        Command::new("nm").args(["-D", "--defined-only"]).arg(&lib).output().unwrap_or_else(|e| {
+            panic!(
             "cannot run nm on {} ({}): install binutils, or set XSQ_EXPORTED_SYMBOLS to the source \
              tree's tests/capi/exported_symbols.txt",
             lib, e
         )
-    });
-    assert!(out.status.success(), "nm -D --defined-only {}: {}", lib, String::from_utf8_lossy(&out.stderr));
+        });
+    assert!(
+        out.status.success(),
+        "nm -D --defined-only {}: {}",
+        lib,
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     let names: Vec<String> = text
         .lines()
         .filter_map(|line| {
             let fields: Vec<&str> = line.split_whitespace().collect();
             match fields.as_slice() {
-                [_, kind, name] if *kind != "A" => Some(name.split('@').next().unwrap().to_string()),
+                [_, kind, name] if *kind != "A" => {
+                    Some(name.split('@').next().unwrap().to_string())
+                }
                 _ => None,
             }
         })
@@ -99,7 +112,12 @@ fn c_checks(declarations: &[(&'static str, String)]) -> String {
         "_Static_assert(sizeof(xsq_status) == {}, \"xsq_status is not int-sized\");\n",
         std::mem::size_of::<xsq_sys::xsq_status>()
     );
-    let pair = xsq_sys::xsq_pair { state: std::ptr::null(), state_len: 0, action: std::ptr::null(), action_len: 0 };
+    let pair = xsq_sys::xsq_pair {
+        state: std::ptr::null(),
+        state_len: 0,
+        action: std::ptr::null(),
+        action_len: 0,
+    };
     let base = &pair as *const _ as usize;
     let offsets = [
         ("state", &pair.state as *const _ as usize - base),
@@ -174,7 +192,12 @@ fn every_exported_function_is_declared_once() {
     assert_eq!(declared.len(), declarations.len(), "a function is declared twice");
     let missing: Vec<_> = exported.difference(&declared).collect();
     let extra: Vec<_> = declared.difference(&exported).collect();
-    assert!(missing.is_empty() && extra.is_empty(), "not declared: {:?}; not exported: {:?}", missing, extra);
+    assert!(
+        missing.is_empty() && extra.is_empty(),
+        "not declared: {:?}; not exported: {:?}",
+        missing,
+        extra
+    );
 }
 
 #[test]
@@ -188,6 +211,10 @@ fn the_status_codes_are_all_the_library_knows() {
     }
     let next = xsq_sys::xsq_status(xsq_sys::STATUS_CODES.len() as i32);
     let text = unsafe { CStr::from_ptr(xsq_sys::xsq_status_string(next)) };
-    assert_eq!(text, unknown, "the library knows status {}, which xsq-sys does not declare", next.0);
+    assert_eq!(
+        text, unknown,
+        "the library knows status {}, which xsq-sys does not declare",
+        next.0
+    );
     assert_eq!(unsafe { xsq_sys::xsq_abi_version() }, xsq_sys::XSQ_ABI_VERSION);
 }

@@ -25,7 +25,10 @@ fn run(seed: u64, steps: i64) -> xsq::Result<()> {
 
     println!(
         "xsq on scenario 3: {} states, {} actions, seed {}, {} steps",
-        env.num_states()?, env.num_actions()?, seed, steps
+        env.num_states()?,
+        env.num_actions()?,
+        seed,
+        steps
     );
     agent.train_with(&mut env, Some(&options), |step, mean_return| {
         println!("eval {} {:016x} ({})", step, mean_return.to_bits(), mean_return);
@@ -43,7 +46,11 @@ fn main() {
     let seed = args.get(1).map_or(0, |s| s.parse().expect("seed: an unsigned integer"));
     let steps = args.get(2).map_or(80000, |s| s.parse().expect("steps: an integer"));
     if xsq::abi_version() != xsq::sys::XSQ_ABI_VERSION {
-        eprintln!("libxsq ABI {} loaded, the binding is for ABI {}", xsq::abi_version(), xsq::sys::XSQ_ABI_VERSION);
+        eprintln!(
+            "libxsq ABI {} loaded, the binding is for ABI {}",
+            xsq::abi_version(),
+            xsq::sys::XSQ_ABI_VERSION
+        );
         std::process::exit(1);
     }
     if let Err(e) = run(seed, steps) {

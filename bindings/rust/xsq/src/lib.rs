@@ -111,7 +111,10 @@ fn check(status: xsq_status) -> Result<()> {
 }
 
 /// The value a getter of the C ABI writes into its out-parameter.
-fn get<H, T: Default>(handle: *const H, getter: unsafe extern "C" fn(*const H, *mut T) -> xsq_status) -> Result<T> {
+fn get<H, T: Default>(
+    handle: *const H,
+    getter: unsafe extern "C" fn(*const H, *mut T) -> xsq_status,
+) -> Result<T> {
     let mut out = T::default();
     check(unsafe { getter(handle, &mut out) })?;
     Ok(out)
@@ -151,7 +154,9 @@ fn read_text(mut call: impl FnMut(*mut c_char, usize, *mut usize) -> xsq_status)
 }
 
 /// Doubles from a call that writes into a caller-allocated buffer, sized by a length query.
-fn read_doubles(mut call: impl FnMut(*mut f64, usize, *mut usize) -> xsq_status) -> Result<Vec<f64>> {
+fn read_doubles(
+    mut call: impl FnMut(*mut f64, usize, *mut usize) -> xsq_status,
+) -> Result<Vec<f64>> {
     let mut len = 0usize;
     check(call(ptr::null_mut(), 0, &mut len))?;
     let mut buffer = vec![0.0; len];
@@ -285,7 +290,9 @@ impl Config {
             .map(|i| {
                 let (mut name, mut ty, mut doc) = (ptr::null(), ptr::null(), ptr::null());
                 check(unsafe { sys::xsq_config_key_info(i, &mut name, &mut ty, &mut doc) })?;
-                Ok(unsafe { KeyInfo { name: text_of(name), type_name: text_of(ty), doc: text_of(doc) } })
+                Ok(unsafe {
+                    KeyInfo { name: text_of(name), type_name: text_of(ty), doc: text_of(doc) }
+                })
             })
             .collect()
     }
@@ -323,7 +330,12 @@ pub trait Model: Send {
     /// The first state of an episode.
     fn reset(&mut self, random: u64) -> std::result::Result<i32, String>;
     /// (next_state, reward, terminated) for taking `action` in `state`.
-    fn step(&mut self, state: i32, action: i32, random: u64) -> std::result::Result<(i32, f64, bool), String>;
+    fn step(
+        &mut self,
+        state: i32,
+        action: i32,
+        random: u64,
+    ) -> std::result::Result<(i32, f64, bool), String>;
 }
 
 /// A model behind the `user` pointer of its environment, and the panic it last raised.
@@ -333,7 +345,10 @@ struct ModelState {
 }
 
 impl ModelState {
-    fn run<T>(&mut self, f: impl FnOnce(&mut dyn Model) -> std::result::Result<T, String>) -> Option<T> {
+    fn run<T>(
+        &mut self,
+        f: impl FnOnce(&mut dyn Model) -> std::result::Result<T, String>,
+    ) -> Option<T> {
         let model = &mut *self.model;
         match panic::catch_unwind(AssertUnwindSafe(|| f(model))) {
             Ok(Ok(value)) => Some(value),
@@ -362,7 +377,13 @@ unsafe extern "C" fn model_reset(user: *mut c_void, random: u64, out_state: *mut
 }
 
 unsafe extern "C" fn model_step(
-    user: *mut c_void, s: i32, a: i32, random: u64, out_next: *mut i32, out_reward: *mut f64, out_terminated: *mut i32,
+    user: *mut c_void,
+    s: i32,
+    a: i32,
+    random: u64,
+    out_next: *mut i32,
+    out_reward: *mut f64,
+    out_terminated: *mut i32,
 ) -> c_int {
     let state = &mut *(user as *mut ModelState);
     match state.run(|m| m.step(s, a, random)) {
@@ -387,7 +408,11 @@ pub struct Env {
 // One environment is used by one thread at a time.
 unsafe impl Send for Env {}
 
-type EnvCreate = unsafe extern "C" fn(*const c_char, *const sys::xsq_config, *mut *mut sys::xsq_env) -> xsq_status;
+type EnvCreate = unsafe extern "C" fn(
+    *const c_char,
+    *const sys::xsq_config,
+    *mut *mut sys::xsq_env,
+) -> xsq_status;
 
 impl Env {
     fn made(create: impl FnOnce(*mut *mut sys::xsq_env) -> xsq_status) -> Result<Env> {
@@ -396,7 +421,12 @@ impl Env {
         Ok(Env { raw, model: None })
     }
 
-    fn from_text(create: EnvCreate, what: &str, text: &str, config: Option<&Config>) -> Result<Env> {
+    fn from_text(
+        create: EnvCreate,
+        what: &str,
+        text: &str,
+        config: Option<&Config>,
+    ) -> Result<Env> {
         let t = c_string(what, text)?;
         Env::made(|out| unsafe { create(t.as_ptr(), config_ptr(config), out) })
     }
@@ -438,7 +468,11 @@ impl Env {
     /// num_actions x action_dim action features, row-major (copied; the dims are the slices'
     /// lengths over the counts), episodes truncated after max_steps (0: never).
     pub fn from_model(
-        num_states: i32, num_actions: i32, state_features: &[f64], action_features: &[f64], max_steps: i32,
+        num_states: i32,
+        num_actions: i32,
+        state_features: &[f64],
+        action_features: &[f64],
+        max_steps: i32,
         model: impl Model + 'static,
     ) -> Result<Env> {
         let dim = |what: &str, features: &[f64], rows: i32| -> Result<i32> {
@@ -446,18 +480,36 @@ impl Env {
                 return Ok(0); // libxsq names the bad count
             }
             if features.len() % rows as usize != 0 {
-                return Err(invalid(format!("xsq: {} {} features are not {} rows", features.len(), what, rows)));
+                return Err(invalid(format!(
+                    "xsq: {} {} features are not {} rows",
+                    features.len(),
+                    what,
+                    rows
+                )));
             }
-            i32::try_from(features.len() / rows as usize).map_err(|_| invalid(format!("xsq: too many {} features", what)))
+            i32::try_from(features.len() / rows as usize)
+                .map_err(|_| invalid(format!("xsq: too many {} features", what)))
         };
-        let (sd, ad) = (dim("state", state_features, num_states)?, dim("action", action_features, num_actions)?);
+        let (sd, ad) = (
+            dim("state", state_features, num_states)?,
+            dim("action", action_features, num_actions)?,
+        );
         let mut state = Box::new(ModelState { model: Box::new(model), panic: None });
         let user = &mut *state as *mut ModelState as *mut c_void;
         let mut raw = ptr::null_mut();
         check(unsafe {
             sys::xsq_env_create_callbacks(
-                num_states, num_actions, state_features.as_ptr(), sd, action_features.as_ptr(), ad, max_steps,
-                Some(model_reset), Some(model_step), user, &mut raw,
+                num_states,
+                num_actions,
+                state_features.as_ptr(),
+                sd,
+                action_features.as_ptr(),
+                ad,
+                max_steps,
+                Some(model_reset),
+                Some(model_step),
+                user,
+                &mut raw,
             )
         })?;
         Ok(Env { raw, model: Some(state) })
@@ -516,7 +568,9 @@ impl Env {
     /// The same into `out`; returns the count written. A short slice is BUFFER_TOO_SMALL.
     pub fn state_features_into(&self, out: &mut [f64]) -> Result<usize> {
         let mut len = 0;
-        check(unsafe { sys::xsq_env_state_features(self.raw, out.as_mut_ptr(), out.len(), &mut len) })?;
+        check(unsafe {
+            sys::xsq_env_state_features(self.raw, out.as_mut_ptr(), out.len(), &mut len)
+        })?;
         Ok(len)
     }
 
@@ -551,7 +605,9 @@ impl Env {
     pub fn solve(&self, gamma: f64) -> Result<(Vec<f64>, f64)> {
         let n = self.num_states()? as usize * self.num_actions()? as usize;
         let (mut q, mut optimum) = (vec![0.0; n], 0.0);
-        check(unsafe { sys::xsq_env_solve(self.raw, gamma, q.as_mut_ptr(), q.len(), &mut optimum) })?;
+        check(unsafe {
+            sys::xsq_env_solve(self.raw, gamma, q.as_mut_ptr(), q.len(), &mut optimum)
+        })?;
         Ok((q, optimum))
     }
 
@@ -581,8 +637,16 @@ impl Env {
     /// One step of the running episode (STATE before reset or after the episode ended).
     pub fn step(&mut self, action: i32) -> Result<Step> {
         let (mut state, mut reward, mut terminated, mut truncated) = (0, 0.0, 0, 0);
-        let status =
-            unsafe { sys::xsq_env_step(self.raw, action, &mut state, &mut reward, &mut terminated, &mut truncated) };
+        let status = unsafe {
+            sys::xsq_env_step(
+                self.raw,
+                action,
+                &mut state,
+                &mut reward,
+                &mut terminated,
+                &mut truncated,
+            )
+        };
         self.finish(status)?;
         Ok(Step { state, reward, terminated: terminated != 0, truncated: truncated != 0 })
     }
@@ -605,7 +669,11 @@ struct Training<E, P> {
     panic: Option<Box<dyn Any + Send>>,
 }
 
-unsafe extern "C" fn eval_trampoline<E: FnMut(i64, f64) -> bool, P>(user: *mut c_void, step: i64, mean_return: f64) -> c_int {
+unsafe extern "C" fn eval_trampoline<E: FnMut(i64, f64) -> bool, P>(
+    user: *mut c_void,
+    step: i64,
+    mean_return: f64,
+) -> c_int {
     let t = &mut *(user as *mut Training<E, P>);
     match panic::catch_unwind(AssertUnwindSafe(|| (t.on_eval)(step, mean_return))) {
         Ok(go_on) => c_int::from(!go_on),
@@ -616,7 +684,10 @@ unsafe extern "C" fn eval_trampoline<E: FnMut(i64, f64) -> bool, P>(user: *mut c
     }
 }
 
-unsafe extern "C" fn progress_trampoline<E, P: FnMut(i64) -> bool>(user: *mut c_void, step: i64) -> c_int {
+unsafe extern "C" fn progress_trampoline<E, P: FnMut(i64) -> bool>(
+    user: *mut c_void,
+    step: i64,
+) -> c_int {
     let t = &mut *(user as *mut Training<E, P>);
     let on_progress = t.on_progress.as_mut().expect("a progress callback without its closure");
     match panic::catch_unwind(AssertUnwindSafe(|| on_progress(step))) {
@@ -647,22 +718,46 @@ impl Agent {
     /// `config`, the `similarity` key resolved through the process-wide registry.
     pub fn new(algorithm: &str, env: &Env, config: Option<&Config>) -> Result<Agent> {
         let a = c_string("algorithm", algorithm)?;
-        Agent::made(|out| unsafe { sys::xsq_agent_create(a.as_ptr(), env.raw, config_ptr(config), out) })
+        Agent::made(|out| unsafe {
+            sys::xsq_agent_create(a.as_ptr(), env.raw, config_ptr(config), out)
+        })
     }
 
     /// The same, resolving the `similarity` key through `registry`.
-    pub fn with_registry(algorithm: &str, env: &Env, config: Option<&Config>, registry: &Registry) -> Result<Agent> {
+    pub fn with_registry(
+        algorithm: &str,
+        env: &Env,
+        config: Option<&Config>,
+        registry: &Registry,
+    ) -> Result<Agent> {
         let a = c_string("algorithm", algorithm)?;
         Agent::made(|out| unsafe {
-            sys::xsq_agent_create_with_registry(a.as_ptr(), env.raw, config_ptr(config), registry.raw, out)
+            sys::xsq_agent_create_with_registry(
+                a.as_ptr(),
+                env.raw,
+                config_ptr(config),
+                registry.raw,
+                out,
+            )
         })
     }
 
     /// The same with the similarity instance `similarity`, which the agent shares.
-    pub fn with_similarity(algorithm: &str, env: &Env, config: Option<&Config>, similarity: &Similarity) -> Result<Agent> {
+    pub fn with_similarity(
+        algorithm: &str,
+        env: &Env,
+        config: Option<&Config>,
+        similarity: &Similarity,
+    ) -> Result<Agent> {
         let a = c_string("algorithm", algorithm)?;
         Agent::made(|out| unsafe {
-            sys::xsq_agent_create_with_similarity(a.as_ptr(), env.raw, config_ptr(config), similarity.raw, out)
+            sys::xsq_agent_create_with_similarity(
+                a.as_ptr(),
+                env.raw,
+                config_ptr(config),
+                similarity.raw,
+                out,
+            )
         })
     }
 
@@ -714,18 +809,42 @@ impl Agent {
     }
 
     /// One learning step on (state, action, reward, next_state, terminated).
-    pub fn update(&mut self, state: i32, action: i32, reward: f64, next_state: i32, terminated: bool) -> Result<()> {
-        check(unsafe { sys::xsq_agent_update(self.raw, state, action, reward, next_state, terminated.into()) })
+    pub fn update(
+        &mut self,
+        state: i32,
+        action: i32,
+        reward: f64,
+        next_state: i32,
+        terminated: bool,
+    ) -> Result<()> {
+        check(unsafe {
+            sys::xsq_agent_update(self.raw, state, action, reward, next_state, terminated.into())
+        })
     }
 
     /// The same with the action chosen in next_state (None: not given) and whether it was greedy.
     pub fn update_next(
-        &mut self, state: i32, action: i32, reward: f64, next_state: i32, terminated: bool,
-        next_action: Option<i32>, next_greedy: bool,
+        &mut self,
+        state: i32,
+        action: i32,
+        reward: f64,
+        next_state: i32,
+        terminated: bool,
+        next_action: Option<i32>,
+        next_greedy: bool,
     ) -> Result<()> {
         let next = next_action.unwrap_or(-1);
         check(unsafe {
-            sys::xsq_agent_update_next(self.raw, state, action, reward, next_state, terminated.into(), next, next_greedy.into())
+            sys::xsq_agent_update_next(
+                self.raw,
+                state,
+                action,
+                reward,
+                next_state,
+                terminated.into(),
+                next,
+                next_greedy.into(),
+            )
         })
     }
 
@@ -754,26 +873,42 @@ impl Agent {
 
     /// The in-library training loop (docs/protocol.md) with its options (train.steps, ...).
     pub fn train(&mut self, env: &mut Env, options: Option<&Config>) -> Result<()> {
-        let status = unsafe { sys::xsq_agent_train(self.raw, env.raw, config_ptr(options), None, ptr::null_mut()) };
+        let status = unsafe {
+            sys::xsq_agent_train(self.raw, env.raw, config_ptr(options), None, ptr::null_mut())
+        };
         env.finish(status)
     }
 
     /// The same, calling `on_eval(step, mean_return)` after each evaluation; returning false
     /// stops training early (Ok). A panic in it stops training and resumes once libxsq returns.
-    pub fn train_with<E: FnMut(i64, f64) -> bool>(&mut self, env: &mut Env, options: Option<&Config>, on_eval: E) -> Result<()> {
+    pub fn train_with<E: FnMut(i64, f64) -> bool>(
+        &mut self,
+        env: &mut Env,
+        options: Option<&Config>,
+        on_eval: E,
+    ) -> Result<()> {
         self.run(env, options, on_eval, None::<(i64, fn(i64) -> bool)>)
     }
 
     /// The same with `on_progress(steps)` every `every` learning steps; returning false cancels
     /// (CANCELLED), the agent keeping what it learned.
     pub fn train_progress<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
-        &mut self, env: &mut Env, options: Option<&Config>, on_eval: E, every: i64, on_progress: P,
+        &mut self,
+        env: &mut Env,
+        options: Option<&Config>,
+        on_eval: E,
+        every: i64,
+        on_progress: P,
     ) -> Result<()> {
         self.run(env, options, on_eval, Some((every, on_progress)))
     }
 
     fn run<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
-        &mut self, env: &mut Env, options: Option<&Config>, on_eval: E, progress: Option<(i64, P)>,
+        &mut self,
+        env: &mut Env,
+        options: Option<&Config>,
+        on_eval: E,
+        progress: Option<(i64, P)>,
     ) -> Result<()> {
         let (agent, options) = (self.raw, config_ptr(options));
         Agent::run_training(env, on_eval, progress, |env, eval, progress_fn, every, user| unsafe {
@@ -791,19 +926,33 @@ impl Agent {
     }
 
     /// The same, calling `on_eval` after each evaluation (the rest of `train(n + m)`'s curve).
-    pub fn train_resume_with<E: FnMut(i64, f64) -> bool>(&mut self, env: &mut Env, steps: i64, on_eval: E) -> Result<()> {
+    pub fn train_resume_with<E: FnMut(i64, f64) -> bool>(
+        &mut self,
+        env: &mut Env,
+        steps: i64,
+        on_eval: E,
+    ) -> Result<()> {
         self.resume(env, steps, on_eval, None::<(i64, fn(i64) -> bool)>)
     }
 
     /// The same with `on_progress`, as in [`Agent::train_progress`] (steps count the whole run).
     pub fn train_resume_progress<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
-        &mut self, env: &mut Env, steps: i64, on_eval: E, every: i64, on_progress: P,
+        &mut self,
+        env: &mut Env,
+        steps: i64,
+        on_eval: E,
+        every: i64,
+        on_progress: P,
     ) -> Result<()> {
         self.resume(env, steps, on_eval, Some((every, on_progress)))
     }
 
     fn resume<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
-        &mut self, env: &mut Env, steps: i64, on_eval: E, progress: Option<(i64, P)>,
+        &mut self,
+        env: &mut Env,
+        steps: i64,
+        on_eval: E,
+        progress: Option<(i64, P)>,
     ) -> Result<()> {
         let agent = self.raw;
         Agent::run_training(env, on_eval, progress, |env, eval, progress_fn, every, user| unsafe {
@@ -814,13 +963,22 @@ impl Agent {
     /// Runs a training call with the callbacks behind `user`; a panic of theirs or of `env`'s
     /// model resumes once libxsq has returned.
     fn run_training<E: FnMut(i64, f64) -> bool, P: FnMut(i64) -> bool>(
-        env: &mut Env, on_eval: E, progress: Option<(i64, P)>,
-        call: impl FnOnce(*mut sys::xsq_env, sys::xsq_eval_fn, sys::xsq_progress_fn, i64, *mut c_void) -> xsq_status,
+        env: &mut Env,
+        on_eval: E,
+        progress: Option<(i64, P)>,
+        call: impl FnOnce(
+            *mut sys::xsq_env,
+            sys::xsq_eval_fn,
+            sys::xsq_progress_fn,
+            i64,
+            *mut c_void,
+        ) -> xsq_status,
     ) -> Result<()> {
-        let (every, on_progress, progress_fn): (i64, Option<P>, sys::xsq_progress_fn) = match progress {
-            Some((every, p)) => (every, Some(p), Some(progress_trampoline::<E, P>)),
-            None => (1, None, None),
-        };
+        let (every, on_progress, progress_fn): (i64, Option<P>, sys::xsq_progress_fn) =
+            match progress {
+                Some((every, p)) => (every, Some(p), Some(progress_trampoline::<E, P>)),
+                None => (1, None, None),
+            };
         let mut t = Training { on_eval, on_progress, panic: None };
         let user = &mut t as *mut Training<E, P> as *mut c_void;
         let status = call(env.raw, Some(eval_trampoline::<E, P>), progress_fn, every, user);
@@ -848,16 +1006,28 @@ impl Agent {
     }
 
     /// The same, resolving the similarity through `registry`.
-    pub fn load_with_registry(path: impl AsRef<Path>, env: &Env, registry: &Registry) -> Result<Agent> {
+    pub fn load_with_registry(
+        path: impl AsRef<Path>,
+        env: &Env,
+        registry: &Registry,
+    ) -> Result<Agent> {
         let p = c_path("path", path.as_ref())?;
-        Agent::made(|out| unsafe { sys::xsq_agent_load_with_registry(p.as_ptr(), env.raw, registry.raw, out) })
+        Agent::made(|out| unsafe {
+            sys::xsq_agent_load_with_registry(p.as_ptr(), env.raw, registry.raw, out)
+        })
     }
 
     /// The same for an agent created with a similarity instance ([`Agent::with_similarity`]):
     /// `similarity` must have the saved one's name.
-    pub fn load_with_similarity(path: impl AsRef<Path>, env: &Env, similarity: &Similarity) -> Result<Agent> {
+    pub fn load_with_similarity(
+        path: impl AsRef<Path>,
+        env: &Env,
+        similarity: &Similarity,
+    ) -> Result<Agent> {
         let p = c_path("path", path.as_ref())?;
-        Agent::made(|out| unsafe { sys::xsq_agent_load_with_similarity(p.as_ptr(), env.raw, similarity.raw, out) })
+        Agent::made(|out| unsafe {
+            sys::xsq_agent_load_with_similarity(p.as_ptr(), env.raw, similarity.raw, out)
+        })
     }
 
     /// The agent's algorithm name ("q", "xsq", ...).
@@ -870,7 +1040,8 @@ impl Agent {
     /// Mean undiscounted return of `episodes` greedy episodes on `env`, from `seed`.
     pub fn evaluate(&self, env: &mut Env, episodes: i32, seed: u64) -> Result<f64> {
         let mut out = 0.0;
-        let status = unsafe { sys::xsq_agent_evaluate(self.raw, env.raw, episodes, seed, &mut out) };
+        let status =
+            unsafe { sys::xsq_agent_evaluate(self.raw, env.raw, episodes, seed, &mut out) };
         env.finish(status)?;
         Ok(out)
     }
@@ -957,10 +1128,25 @@ impl Registry {
         check(unsafe { sys::xsq_registry_num_loaded(self.raw, &mut n) })?;
         (0..n)
             .map(|i| {
-                let (mut name, mut description, mut version, mut path) = (ptr::null(), ptr::null(), ptr::null(), ptr::null());
-                check(unsafe { sys::xsq_registry_loaded(self.raw, i, &mut name, &mut description, &mut version, &mut path) })?;
+                let (mut name, mut description, mut version, mut path) =
+                    (ptr::null(), ptr::null(), ptr::null(), ptr::null());
+                check(unsafe {
+                    sys::xsq_registry_loaded(
+                        self.raw,
+                        i,
+                        &mut name,
+                        &mut description,
+                        &mut version,
+                        &mut path,
+                    )
+                })?;
                 Ok(unsafe {
-                    PluginInfo { name: text_of(name), description: text_of(description), version: text_of(version), path: text_of(path) }
+                    PluginInfo {
+                        name: text_of(name),
+                        description: text_of(description),
+                        version: text_of(version),
+                        path: text_of(path),
+                    }
                 })
             })
             .collect()
@@ -972,9 +1158,14 @@ impl Registry {
         (0..n)
             .map(|i| {
                 let (mut path, mut status, mut message) = (ptr::null(), sys::XSQ_OK, ptr::null());
-                check(unsafe { sys::xsq_registry_refused(self.raw, i, &mut path, &mut status, &mut message) })?;
+                check(unsafe {
+                    sys::xsq_registry_refused(self.raw, i, &mut path, &mut status, &mut message)
+                })?;
                 Ok(unsafe {
-                    Refusal { path: text_of(path), error: Error { status: Status(status.0), message: text_of(message) } }
+                    Refusal {
+                        path: text_of(path),
+                        error: Error { status: Status(status.0), message: text_of(message) },
+                    }
                 })
             })
             .collect()
@@ -1023,7 +1214,12 @@ unsafe fn borrowed<'a>(p: *const f64, len: usize) -> &'a [f64] {
 
 impl<'a> Pair<'a> {
     pub fn new(state: &'a [f64], action: &'a [f64]) -> Pair<'a> {
-        let raw = sys::xsq_pair { state: state.as_ptr(), state_len: state.len(), action: action.as_ptr(), action_len: action.len() };
+        let raw = sys::xsq_pair {
+            state: state.as_ptr(),
+            state_len: state.len(),
+            action: action.as_ptr(),
+            action_len: action.len(),
+        };
         Pair { raw, _features: PhantomData }
     }
 
@@ -1036,7 +1232,8 @@ impl<'a> Pair<'a> {
     }
 }
 
-type EvaluateFn = dyn Fn(&Pair, &[Pair], &mut [f64]) -> std::result::Result<(), String> + Send + Sync;
+type EvaluateFn =
+    dyn Fn(&Pair, &[Pair], &mut [f64]) -> std::result::Result<(), String> + Send + Sync;
 type RadiusFn = dyn Fn(f64) -> std::result::Result<Option<f64>, String> + Send + Sync;
 
 struct Callbacks {
@@ -1061,10 +1258,17 @@ fn panic_text(payload: &(dyn Any + Send)) -> String {
     }
 }
 
-unsafe extern "C" fn similarity_evaluate(user: *mut c_void, p: *const sys::xsq_pair, batch: *const sys::xsq_pair, n: usize, out: *mut f64) -> c_int {
+unsafe extern "C" fn similarity_evaluate(
+    user: *mut c_void,
+    p: *const sys::xsq_pair,
+    batch: *const sys::xsq_pair,
+    n: usize,
+    out: *mut f64,
+) -> c_int {
     let callbacks = &*(user as *const Callbacks);
     let p = &*(p as *const Pair);
-    let batch: &[Pair] = if n == 0 { &[] } else { std::slice::from_raw_parts(batch as *const Pair, n) };
+    let batch: &[Pair] =
+        if n == 0 { &[] } else { std::slice::from_raw_parts(batch as *const Pair, n) };
     let out: &mut [f64] = if n == 0 { &mut [] } else { std::slice::from_raw_parts_mut(out, n) };
     match panic::catch_unwind(AssertUnwindSafe(|| (callbacks.evaluate)(p, batch, out))) {
         Ok(Ok(())) => 0,
@@ -1079,7 +1283,11 @@ unsafe extern "C" fn similarity_evaluate(user: *mut c_void, p: *const sys::xsq_p
     }
 }
 
-unsafe extern "C" fn similarity_radius(user: *mut c_void, delta: f64, out_radius: *mut f64) -> c_int {
+unsafe extern "C" fn similarity_radius(
+    user: *mut c_void,
+    delta: f64,
+    out_radius: *mut f64,
+) -> c_int {
     let callbacks = &*(user as *const Callbacks);
     let radius = match &callbacks.radius {
         Some(radius) => radius,
@@ -1123,7 +1331,10 @@ impl Similarity {
     /// CALLBACK and its message. `name` ("" for "callback") appears in messages.
     pub fn from_fn<F>(name: &str, evaluate: F) -> Result<Similarity>
     where
-        F: Fn(&Pair, &[Pair], &mut [f64]) -> std::result::Result<(), String> + Send + Sync + 'static,
+        F: Fn(&Pair, &[Pair], &mut [f64]) -> std::result::Result<(), String>
+            + Send
+            + Sync
+            + 'static,
     {
         Similarity::create_callback(name, Callbacks { evaluate: Box::new(evaluate), radius: None })
     }
@@ -1132,10 +1343,16 @@ impl Similarity {
     /// ||x(s) - x(u)|| <= R, or None when there is no bound (for every delta).
     pub fn from_fn_with_radius<F, R>(name: &str, evaluate: F, radius: R) -> Result<Similarity>
     where
-        F: Fn(&Pair, &[Pair], &mut [f64]) -> std::result::Result<(), String> + Send + Sync + 'static,
+        F: Fn(&Pair, &[Pair], &mut [f64]) -> std::result::Result<(), String>
+            + Send
+            + Sync
+            + 'static,
         R: Fn(f64) -> std::result::Result<Option<f64>, String> + Send + Sync + 'static,
     {
-        Similarity::create_callback(name, Callbacks { evaluate: Box::new(evaluate), radius: Some(Box::new(radius)) })
+        Similarity::create_callback(
+            name,
+            Callbacks { evaluate: Box::new(evaluate), radius: Some(Box::new(radius)) },
+        )
     }
 
     fn create_callback(name: &str, callbacks: Callbacks) -> Result<Similarity> {
@@ -1146,7 +1363,12 @@ impl Similarity {
         // also when creation fails.
         check(unsafe {
             sys::xsq_similarity_create_callback(
-                n.as_ptr(), Some(similarity_evaluate), Some(similarity_radius), user, Some(similarity_destroy), &mut raw,
+                n.as_ptr(),
+                Some(similarity_evaluate),
+                Some(similarity_radius),
+                user,
+                Some(similarity_destroy),
+                &mut raw,
             )
         })?;
         Ok(Similarity { raw })
@@ -1161,10 +1383,20 @@ impl Similarity {
     /// out[i] = f(p, batch[i]); `out` must be as long as `batch`.
     pub fn evaluate(&self, p: &Pair, batch: &[Pair], out: &mut [f64]) -> Result<()> {
         if out.len() != batch.len() {
-            return Err(invalid(format!("xsq: out has {} values for a batch of {} pairs", out.len(), batch.len())));
+            return Err(invalid(format!(
+                "xsq: out has {} values for a batch of {} pairs",
+                out.len(),
+                batch.len()
+            )));
         }
         check(unsafe {
-            sys::xsq_similarity_evaluate(self.raw, &p.raw, batch.as_ptr() as *const sys::xsq_pair, batch.len(), out.as_mut_ptr())
+            sys::xsq_similarity_evaluate(
+                self.raw,
+                &p.raw,
+                batch.as_ptr() as *const sys::xsq_pair,
+                batch.len(),
+                out.as_mut_ptr(),
+            )
         })
     }
 
@@ -1180,13 +1412,24 @@ impl Similarity {
     /// empty slice).
     #[allow(clippy::too_many_arguments)]
     pub fn check(
-        &self, state_features: &[f64], num_states: i32, state_dim: i32, action_features: &[f64],
-        num_actions: i32, action_dim: i32, samples: i32, seed: u64,
+        &self,
+        state_features: &[f64],
+        num_states: i32,
+        state_dim: i32,
+        action_features: &[f64],
+        num_actions: i32,
+        action_dim: i32,
+        samples: i32,
+        seed: u64,
     ) -> Result<()> {
         let fits = |what: &str, features: &[f64], rows: i32, dim: i32| -> Result<*const f64> {
             if rows < 0 || dim < 0 || features.len() != rows as usize * dim as usize {
                 return Err(invalid(format!(
-                    "xsq: {} {} features are not {} rows of {}", features.len(), what, rows, dim
+                    "xsq: {} {} features are not {} rows of {}",
+                    features.len(),
+                    what,
+                    rows,
+                    dim
                 )));
             }
             Ok(if features.is_empty() { ptr::null() } else { features.as_ptr() })
@@ -1194,7 +1437,17 @@ impl Similarity {
         let s = fits("state", state_features, num_states, state_dim)?;
         let a = fits("action", action_features, num_actions, action_dim)?;
         check(unsafe {
-            sys::xsq_similarity_check(self.raw, s, num_states, state_dim, a, num_actions, action_dim, samples, seed)
+            sys::xsq_similarity_check(
+                self.raw,
+                s,
+                num_states,
+                state_dim,
+                a,
+                num_actions,
+                action_dim,
+                samples,
+                seed,
+            )
         })
     }
 

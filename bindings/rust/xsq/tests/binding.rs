@@ -17,7 +17,11 @@ fn plugin_dir() -> String {
     let lib = maps
         .lines()
         .filter_map(|line| line.find('/').map(|i| &line[i..]))
-        .find(|path| Path::new(path).file_name().map_or(false, |n| n.to_string_lossy().starts_with("libxsq.so")))
+        .find(|path| {
+            Path::new(path)
+                .file_name()
+                .map_or(false, |n| n.to_string_lossy().starts_with("libxsq.so"))
+        })
         .expect("no libxsq.so is mapped in this process")
         .to_string();
     let dir = Path::new(&lib).parent().unwrap().join("xsq").join("plugins");
@@ -67,7 +71,9 @@ fn versions_match_the_declarations() {
     // the crate's release is the loaded library's
     assert_eq!(xsq::version(), env!("CARGO_PKG_VERSION"));
     assert_eq!(Status::UNKNOWN_KEY.text(), unsafe {
-        std::ffi::CStr::from_ptr(xsq::sys::xsq_status_string(xsq::sys::XSQ_ERR_UNKNOWN_KEY)).to_str().unwrap()
+        std::ffi::CStr::from_ptr(xsq::sys::xsq_status_string(xsq::sys::XSQ_ERR_UNKNOWN_KEY))
+            .to_str()
+            .unwrap()
     });
 }
 
@@ -145,7 +151,10 @@ fn environments_fill_slices_and_report_bad_input() {
     assert!(Env::types().iter().any(|t| t == "grid"));
     let mdp = Env::create("grid", None).unwrap().write_mdp().unwrap();
     let again = Env::from_mdp(&mdp, None).unwrap();
-    assert_eq!(again.num_states().unwrap(), Env::create("grid", None).unwrap().num_states().unwrap());
+    assert_eq!(
+        again.num_states().unwrap(),
+        Env::create("grid", None).unwrap().num_states().unwrap()
+    );
 }
 
 #[test]
@@ -164,7 +173,9 @@ fn training_callbacks_stop_cancel_and_carry_panics() {
     assert_eq!(agent.steps().unwrap(), 1000);
 
     let mut agent = Agent::new("q", &env, None).unwrap();
-    let e = agent.train_progress(&mut env, Some(&options(5000)), |_, _| true, 100, |steps| steps < 700).unwrap_err();
+    let e = agent
+        .train_progress(&mut env, Some(&options(5000)), |_, _| true, 100, |steps| steps < 700)
+        .unwrap_err();
     assert_eq!(e.status, Status::CANCELLED);
     assert_eq!(agent.steps().unwrap(), 700, "the agent keeps what it learned");
     let e = agent.train_progress(&mut env, None, |_, _| true, 0, |_| true).unwrap_err();
@@ -203,11 +214,17 @@ fn q_tables_cross_as_slices() {
     assert!(e.message.contains("len"), "{}", e);
     agent.update(0, 1, 1.0, 2, false).unwrap();
     agent.update_next(0, 1, 1.0, 2, true, None, false).unwrap();
-    assert_eq!(agent.update_next(0, 1, 1.0, 2, false, Some(99), false).unwrap_err().status, Status::OUT_OF_RANGE);
+    assert_eq!(
+        agent.update_next(0, 1, 1.0, 2, false, Some(99), false).unwrap_err().status,
+        Status::OUT_OF_RANGE
+    );
     assert!(!agent.needs_next_action().unwrap());
     agent.seed(3).unwrap();
     let a = agent.act_greedy(1).unwrap();
-    assert_eq!(a, (0..8).max_by(|&x, &y| values[8 + x].partial_cmp(&values[8 + y]).unwrap()).unwrap() as i32);
+    assert_eq!(
+        a,
+        (0..8).max_by(|&x, &y| values[8 + x].partial_cmp(&values[8 + y]).unwrap()).unwrap() as i32
+    );
 }
 
 #[test]
@@ -310,14 +327,19 @@ fn closures_are_similarities_with_checked_values() {
     assert_eq!(e.status, Status::NUMERIC);
     assert!(e.message.contains("out_of_range"), "{}", e);
 
-    let failing = Similarity::from_fn("", |_: &Pair, _: &[Pair], _: &mut [f64]| Err("no features here".to_string())).unwrap();
+    let failing = Similarity::from_fn("", |_: &Pair, _: &[Pair], _: &mut [f64]| {
+        Err("no features here".to_string())
+    })
+    .unwrap();
     assert_eq!(failing.name().unwrap(), "callback");
     let e = failing.evaluate(&Pair::new(&x, &m), &[Pair::new(&y, &m)], &mut out[..1]).unwrap_err();
     assert_eq!(e.status, Status::CALLBACK);
     assert!(e.message.contains("no features here"), "{}", e);
 
-    let panicking = Similarity::from_fn("p", |_: &Pair, _: &[Pair], _: &mut [f64]| panic!("boom")).unwrap();
-    let e = panicking.evaluate(&Pair::new(&x, &m), &[Pair::new(&y, &m)], &mut out[..1]).unwrap_err();
+    let panicking =
+        Similarity::from_fn("p", |_: &Pair, _: &[Pair], _: &mut [f64]| panic!("boom")).unwrap();
+    let e =
+        panicking.evaluate(&Pair::new(&x, &m), &[Pair::new(&y, &m)], &mut out[..1]).unwrap_err();
     assert_eq!(e.status, Status::CALLBACK);
     assert!(e.message.contains("panicked: boom"), "{}", e);
 
@@ -391,9 +413,15 @@ fn corridor(haunted: Option<i32>, panics: bool, drops: Option<DropCounter>) -> x
 fn rust_models_are_environments() {
     let drops = Arc::new(AtomicUsize::new(0));
     let mut env = corridor(None, false, Some(DropCounter(drops.clone()))).unwrap();
-    assert_eq!((env.num_states().unwrap(), env.num_actions().unwrap(), env.state_dim().unwrap()), (5, 2, 1));
+    assert_eq!(
+        (env.num_states().unwrap(), env.num_actions().unwrap(), env.state_dim().unwrap()),
+        (5, 2, 1)
+    );
     assert_eq!(env.reset().unwrap(), 0);
-    assert_eq!(env.step(1).unwrap(), xsq::Step { state: 1, reward: 0.0, terminated: false, truncated: false });
+    assert_eq!(
+        env.step(1).unwrap(),
+        xsq::Step { state: 1, reward: 0.0, terminated: false, truncated: false }
+    );
     let mut agent = Agent::new("q", &env, None).unwrap();
     let mut o = options(3000);
     o.set("train.eval_every", 0).unwrap();
@@ -410,7 +438,12 @@ fn rust_models_are_environments() {
     let mut agent = Agent::new("q", &env, None).unwrap();
     let e = agent.train(&mut env, Some(&options(3000))).unwrap_err();
     assert_eq!(e.status, Status::CALLBACK);
-    assert!(e.message.contains("step callback returned 1") && e.message.ends_with(": state 3 is haunted"), "{}", e);
+    assert!(
+        e.message.contains("step callback returned 1")
+            && e.message.ends_with(": state 3 is haunted"),
+        "{}",
+        e
+    );
     env.reset().unwrap();
     env.step(1).unwrap();
     env.step(1).unwrap();
@@ -421,14 +454,34 @@ fn rust_models_are_environments() {
 
     let mut env = corridor(Some(2), true, None).unwrap();
     let mut agent = Agent::new("q", &env, None).unwrap();
-    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| agent.train(&mut env, Some(&options(3000)))));
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        agent.train(&mut env, Some(&options(3000)))
+    }));
     let payload = caught.expect_err("the model's panic reaches the caller");
     assert_eq!(payload.downcast_ref::<String>().map(String::as_str), Some("state 2 panics"));
     assert_eq!(env.reset().unwrap(), 0, "the environment stays usable");
 
-    let e = Env::from_model(5, 2, &[0.0; 7], &[0.0; 2], 20, Corridor { haunted: None, panics: false, _drops: None }).err().unwrap();
+    let e = Env::from_model(
+        5,
+        2,
+        &[0.0; 7],
+        &[0.0; 2],
+        20,
+        Corridor { haunted: None, panics: false, _drops: None },
+    )
+    .err()
+    .unwrap();
     assert!(e.message.contains("7 state features are not 5 rows"), "{}", e);
-    let e = Env::from_model(0, 2, &[], &[0.0; 2], 20, Corridor { haunted: None, panics: false, _drops: None }).err().unwrap();
+    let e = Env::from_model(
+        0,
+        2,
+        &[],
+        &[0.0; 2],
+        20,
+        Corridor { haunted: None, panics: false, _drops: None },
+    )
+    .err()
+    .unwrap();
     assert!(e.message.contains("num_states"), "{}", e);
 }
 
@@ -439,14 +492,24 @@ fn checkpoints_resume_the_run_bit_for_bit() {
     // The reference: one run of 5000 steps.
     let mut whole = Agent::new("xsq", &env, None).unwrap();
     let mut whole_curve = Vec::new();
-    whole.train_with(&mut env, Some(&options(5000)), |s, m| { whole_curve.push((s, m)); true }).unwrap();
+    whole
+        .train_with(&mut env, Some(&options(5000)), |s, m| {
+            whole_curve.push((s, m));
+            true
+        })
+        .unwrap();
     let want = whole.q_table().unwrap();
 
     // 3000 steps, a checkpoint, 2000 more of the loaded agent: the same table and the rest of the
     // curve (no evaluation at the start of the resumed part).
     let mut first = Agent::new("xsq", &env, None).unwrap();
     let mut curve = Vec::new();
-    first.train_with(&mut env, Some(&options(3000)), |s, m| { curve.push((s, m)); true }).unwrap();
+    first
+        .train_with(&mut env, Some(&options(3000)), |s, m| {
+            curve.push((s, m));
+            true
+        })
+        .unwrap();
     let dir = std::env::temp_dir().join(format!("xsq-rust-ckpt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("xsq.ckpt");
@@ -454,11 +517,30 @@ fn checkpoints_resume_the_run_bit_for_bit() {
     let mut loaded = Agent::load(&path, &env).unwrap();
     assert_eq!(loaded.algorithm().unwrap(), "xsq");
     assert_eq!(loaded.steps().unwrap(), 3000);
-    loaded.train_resume_with(&mut env, 2000, |s, m| { curve.push((s, m)); true }).unwrap();
-    assert!(loaded.q_table().unwrap() == want, "train(3000), save, load, resume(2000) != train(5000)");
+    loaded
+        .train_resume_with(&mut env, 2000, |s, m| {
+            curve.push((s, m));
+            true
+        })
+        .unwrap();
+    assert!(
+        loaded.q_table().unwrap() == want,
+        "train(3000), save, load, resume(2000) != train(5000)"
+    );
     assert_eq!(curve, whole_curve);
     let mut progress = Vec::new();
-    first.train_resume_progress(&mut env, 2000, |_, _| true, 1000, |s| { progress.push(s); true }).unwrap();
+    first
+        .train_resume_progress(
+            &mut env,
+            2000,
+            |_, _| true,
+            1000,
+            |s| {
+                progress.push(s);
+                true
+            },
+        )
+        .unwrap();
     assert_eq!(progress, vec![4000, 5000], "progress counts the whole run");
     assert!(first.q_table().unwrap() == want);
 

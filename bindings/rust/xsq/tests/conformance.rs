@@ -7,11 +7,31 @@ use std::path::PathBuf;
 use xsq::{Agent, Config, Env, Status};
 
 const STATUS_NAMES: [&str; 25] = [
-    "OK", "NULL_ARGUMENT", "INVALID_ARGUMENT", "OUT_OF_RANGE", "UNKNOWN_KEY", "WRONG_TYPE", "PARSE", "IO",
-    "BUFFER_TOO_SMALL", "CALLBACK", "NUMERIC", "UNKNOWN_NAME", "OUT_OF_MEMORY", "INTERNAL",
-    "PLUGIN_NOT_LOADABLE", "PLUGIN_NO_ENTRY", "PLUGIN_ABI_MISMATCH", "PLUGIN_STRUCT_SIZE",
-    "PLUGIN_MISSING_FUNCTION", "PLUGIN_INVALID_NAME", "PLUGIN_DUPLICATE", "PLUGIN_CREATE", "PLUGIN_CONTRACT",
-    "STATE", "CANCELLED",
+    "OK",
+    "NULL_ARGUMENT",
+    "INVALID_ARGUMENT",
+    "OUT_OF_RANGE",
+    "UNKNOWN_KEY",
+    "WRONG_TYPE",
+    "PARSE",
+    "IO",
+    "BUFFER_TOO_SMALL",
+    "CALLBACK",
+    "NUMERIC",
+    "UNKNOWN_NAME",
+    "OUT_OF_MEMORY",
+    "INTERNAL",
+    "PLUGIN_NOT_LOADABLE",
+    "PLUGIN_NO_ENTRY",
+    "PLUGIN_ABI_MISMATCH",
+    "PLUGIN_STRUCT_SIZE",
+    "PLUGIN_MISSING_FUNCTION",
+    "PLUGIN_INVALID_NAME",
+    "PLUGIN_DUPLICATE",
+    "PLUGIN_CREATE",
+    "PLUGIN_CONTRACT",
+    "STATE",
+    "CANCELLED",
 ];
 
 /// A command's failure: a libxsq status, or a mistake of the description itself.
@@ -38,11 +58,16 @@ fn is_integer(v: &str) -> bool {
 fn config(tokens: &[&str]) -> Result<Config, Failure> {
     let mut c = Config::new()?;
     for t in tokens {
-        let (k, v) = t.split_once('=').ok_or_else(|| Failure::Bad(format!("not KEY=VALUE: {}", t)))?;
+        let (k, v) =
+            t.split_once('=').ok_or_else(|| Failure::Bad(format!("not KEY=VALUE: {}", t)))?;
         if v == "true" || v == "false" {
             c.set(k, v == "true")?;
         } else if is_integer(v) {
-            let i = if v.starts_with('-') { v.parse::<i64>() } else { v.parse::<u64>().map(|u| u as i64) };
+            let i = if v.starts_with('-') {
+                v.parse::<i64>()
+            } else {
+                v.parse::<u64>().map(|u| u as i64)
+            };
             c.set(k, i.map_err(|e| Failure::Bad(e.to_string()))?)?;
         } else if let Ok(f) = v.parse::<f64>() {
             c.set(k, f)?;
@@ -129,7 +154,12 @@ impl World {
             }
             "step" => {
                 let st = self.step(int(t[0])?)?;
-                Ok(vec![st.state.to_string(), st.reward.to_string(), flag(st.terminated), flag(st.truncated)])
+                Ok(vec![
+                    st.state.to_string(),
+                    st.reward.to_string(),
+                    flag(st.terminated),
+                    flag(st.truncated),
+                ])
             }
             "walk" | "episode" => {
                 let (mut ret, mut n, mut term, mut trunc) = (0.0, 0, false, false);
@@ -146,7 +176,13 @@ impl World {
                     term = st.terminated;
                     trunc = st.truncated;
                 }
-                Ok(vec![n.to_string(), self.state.to_string(), ret.to_string(), flag(term), flag(trunc)])
+                Ok(vec![
+                    n.to_string(),
+                    self.state.to_string(),
+                    ret.to_string(),
+                    flag(term),
+                    flag(trunc),
+                ])
             }
             "agent" => {
                 self.agent = None;
@@ -197,7 +233,8 @@ impl World {
             "train" => {
                 let cfg = config(t)?;
                 let mut out = vec![];
-                let mut env = self.env.take().ok_or_else(|| Failure::Bad("no environment".into()))?;
+                let mut env =
+                    self.env.take().ok_or_else(|| Failure::Bad("no environment".into()))?;
                 let result = self.agent()?.train_with(&mut env, Some(&cfg), |step, mean| {
                     out.push(format!("{}:{}", step, mean));
                     true // go on
@@ -257,11 +294,14 @@ fn conformance_scenarios() {
         );
         return;
     }
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {}", path.display(), e));
-    let ckpt = std::env::temp_dir().join(format!("xsq_conformance_rust_{}.ckpt", std::process::id()));
+    let text =
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {}", path.display(), e));
+    let ckpt =
+        std::env::temp_dir().join(format!("xsq_conformance_rust_{}.ckpt", std::process::id()));
     let base = path.parent().map(PathBuf::from).unwrap_or_default();
     let mut world = World { ckpt: ckpt.clone(), base: base.clone(), ..World::default() };
-    let (mut scenario, mut scenarios, mut commands, mut failures) = (String::from("(none)"), 0, 0, vec![]);
+    let (mut scenario, mut scenarios, mut commands, mut failures) =
+        (String::from("(none)"), 0, 0, vec![]);
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -273,7 +313,8 @@ fn conformance_scenarios() {
             scenarios += 1;
             continue;
         }
-        let (command, expected) = line.split_once("=>").unwrap_or_else(|| panic!("line {}: no '=>'", i + 1));
+        let (command, expected) =
+            line.split_once("=>").unwrap_or_else(|| panic!("line {}: no '=>'", i + 1));
         let tokens: Vec<&str> = command.split_whitespace().collect();
         let result = match world.run(tokens[0], &tokens[1..]) {
             Ok(r) if r.is_empty() => vec!["ok".to_string()],
@@ -295,6 +336,11 @@ fn conformance_scenarios() {
             ));
         }
     }
-    println!("Rust driver: {} scenarios, {} commands, {} mismatches", scenarios, commands, failures.len());
+    println!(
+        "Rust driver: {} scenarios, {} commands, {} mismatches",
+        scenarios,
+        commands,
+        failures.len()
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
