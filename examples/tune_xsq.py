@@ -42,7 +42,7 @@ def main() -> int:
         objective="steps",                   # mean steps to the first stable maximum
         n_trials=35,                         # finished trials (pruned ones count)
         heldout_seeds=range(100, 200),       # never seen by the search
-        heldout_envs=["cliffwalking@40000"], # and an environment it never saw, its own budget
+        heldout_envs=["cliffwalking@40000"],  # and an environment it never saw, its own budget
         compare=["q"],                       # Q-learning on the same held-out runs
         top=2,                               # the two best trials are validated
         threads=2,

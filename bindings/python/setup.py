@@ -86,7 +86,8 @@ def build_library(into):
     probe = os.path.join(lib, "xsq", "xsq-plugin-probe")
     os.makedirs(os.path.join(into, "xsq", "plugins"), exist_ok=True)
     shutil.copyfile(os.path.join(lib, SONAME), os.path.join(into, SONAME))  # the file, not a link
-    shipped = sorted(f for f in os.listdir(plugins) if f.startswith("libxsq_") and f.endswith(".so"))
+    shipped = sorted(f for f in os.listdir(plugins)
+                     if f.startswith("libxsq_") and f.endswith(".so"))
     if not shipped:
         sys.exit("error: the CMake build installed no plugin into %s" % plugins)
     for name in shipped:

@@ -57,8 +57,8 @@ def main():
         proc.stderr.close()
         out = early + out
         if proc.returncode != -9:
-            failures.append("kill %d: the saver ended by itself (%s): %s" % (k, proc.returncode,
-                                                                           err.strip()))
+            failures.append("kill %d: the saver ended by itself (%s): %s"
+                            % (k, proc.returncode, err.strip()))
             continue
         saved = [int(line) for line in out.split()]
         counts["saves"] += len(saved)
@@ -82,8 +82,8 @@ def main():
         known = steps
         temporaries = [n for n in os.listdir(work) if ".tmp-" in n]
         if len(temporaries) > 1:
-            failures.append("kill %d: %d temporary files left: %r" % (k, len(temporaries),
-                                                                    temporaries))
+            failures.append("kill %d: %d temporary files left: %r"
+                            % (k, len(temporaries), temporaries))
     print("kill -9 during checkpoint saves: %d kills, %d saves completed, %d old, %d new, "
           "%d lost or unreadable" % (kills, counts["saves"], counts["old"], counts["new"],
                                      counts["lost"]))

@@ -84,6 +84,7 @@ def test_seeding_follows_gymnasium():
     want = np.random.Generator(np.random.PCG64(np.random.SeedSequence(123)))
     assert env.np_random.bit_generator.state == want.bit_generator.state
     # The same seed gives the same episode, and the one of xsq.Env.reset(seed=...).
+
     def walk(e, seed):
         out = [e.reset(seed=seed)[0]]
         for a in [1, 2, 1, 2, 1, 2, 0, 3] * 3:

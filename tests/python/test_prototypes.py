@@ -30,7 +30,8 @@ SCALARS = {
 }
 HANDLES = {"xsq_config", "xsq_env", "xsq_agent", "xsq_registry", "xsq_similarity", "xsq_env_spec"}
 CALLBACKS = {"xsq_eval_fn": _lib.EVAL_FN, "xsq_env_reset_fn": _lib.RESET_FN,
-             "xsq_env_step_fn": _lib.STEP_FN, "xsq_env_step_flags_fn": _lib.STEP_FLAGS_FN, "xsq_similarity_evaluate_fn": _lib.SIM_EVALUATE_FN,
+             "xsq_env_step_fn": _lib.STEP_FN, "xsq_env_step_flags_fn": _lib.STEP_FLAGS_FN,
+             "xsq_similarity_evaluate_fn": _lib.SIM_EVALUATE_FN,
              "xsq_similarity_radius_fn": _lib.SIM_RADIUS_FN,
              "xsq_user_destroy_fn": _lib.USER_DESTROY_FN, "xsq_progress_fn": _lib.PROGRESS_FN}
 

@@ -177,7 +177,8 @@ def test_reset_step_render_np_random():
     taxi = xsq.Env.create("taxi")
     taxi.reset(seed=1)
     assert taxi.render().count("@") == 1 and taxi.render().startswith("+---------+\n")
-    cb = xsq.Env.from_callbacks([[0.0], [1.0]], [[0.0]], lambda r: 1, lambda s, a, r: (0, 0.0, True))
+    cb = xsq.Env.from_callbacks([[0.0], [1.0]], [[0.0]], lambda r: 1,
+                                lambda s, a, r: (0, 0.0, True))
     assert cb.render() == "state -\n"
     cb.reset()
     assert cb.render() == "state 1\n"

@@ -17,7 +17,8 @@ def test_frozenlake_desc_and_schedule_from_a_dict():
     assert env.step(1)[:3] == (3, -0.5, False)  # down: frozen
     assert env.step(2)[:3] == (4, -0.5, False)  # right: frozen
     assert env.step(2)[:3] == (5, 2.0, True)    # right: the goal
-    with pytest.raises(ValueError, match=r"env\.frozenlake\.desc.*row 2 has 2 cells but row 1 has 3"):
+    with pytest.raises(ValueError,
+                       match=r"env\.frozenlake\.desc.*row 2 has 2 cells but row 1 has 3"):
         xsq.Env.create("frozenlake", {"env.frozenlake.desc": "SHF/FG"})
     with pytest.raises(ValueError, match=r"env\.frozenlake\.desc.*no goal cell 'G'"):
         xsq.Env.create("frozenlake", {"env.frozenlake.desc": "SHF/FFF"})

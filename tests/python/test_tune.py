@@ -142,7 +142,7 @@ def test_failure_returns_of_the_builtin_environments():
     assert T.env_spec("frozenlake").failure_return == 0.0
     spec = T.env_spec("cliffwalking:max_steps=50@1234")
     assert (spec.label, spec.steps, spec.failure_return) == ("cliffwalking:max_steps=50", 1234,
-                                                            -50.0)
+                                                             -50.0)
 
 
 def test_results_do_not_depend_on_the_thread_count():
@@ -280,6 +280,7 @@ def test_resumption_after_an_interruption_gives_the_uninterrupted_trials(tmp_pat
     # Interrupted inside Optuna's storage (a Ctrl-C landing in trial.report's SQLite statement
     # leaves its lock held, so telling the trial failed is refused): the interrupt is still what
     # propagates (not the storage's error), the trial stays RUNNING, and resuming completes it.
+
     def report_interrupted(self, value, step):
         raise KeyboardInterrupt
 
@@ -446,8 +447,8 @@ def test_public_names_have_docstrings_and_the_module_loads_lazily():
             missing.append(name)
         if isinstance(obj, type):
             for attr, member in vars(obj).items():
-                if not attr.startswith("_") and callable(member) and not (member.__doc__ or
-                                                                         "").strip():
+                if (not attr.startswith("_") and callable(member)
+                        and not (member.__doc__ or "").strip()):
                     missing.append("%s.%s" % (name, attr))
     assert not missing, "public names without a docstring: %s" % missing
 

@@ -442,7 +442,8 @@ def test_bad_arguments(runner, work):
     ]
     out = os.path.join(work, "out")
     for args, needle in cases:
-        proc = run(runner, ["--out", out, "--algorithms", "q", "--steps", "100", "--no-plot"] + args,
+        proc = run(runner,
+                   ["--out", out, "--algorithms", "q", "--steps", "100", "--no-plot"] + args,
                    expect=2)
         check(needle in proc.stderr, "%r: the message %r does not mention %r"
               % (args, proc.stderr, needle))
@@ -458,7 +459,8 @@ def test_bad_arguments(runner, work):
         seeds = json.load(f)["protocol"]["seeds"]
     check(seeds == [7, 3, 4, 5], "--seed-list 7,3-5 ran the seeds %r" % seeds)
     shutil.rmtree(out)
-    for args in (["merge"], ["merge", os.path.join(work, "nowhere")], ["merge", "--threads", "2", work]):
+    for args in (["merge"], ["merge", os.path.join(work, "nowhere")],
+                 ["merge", "--threads", "2", work]):
         run(runner, args + ["--out", out], expect=2)
         check(not os.path.exists(out), "%r left %s" % (args, out))
     run(runner, ["--help"])
@@ -554,8 +556,8 @@ def test_two_envs(runner, work):
           "tables.md header: %r" % tables[:2000])
     check("Environments: `grid:scenario=2,slip=0.1` (" in tables and "; `cliffwalking` ("
           in tables, "tables.md does not name the environments")
-    headlines = [l for l in tables.splitlines() if l.startswith("- `")]
-    check(all(any(l.startswith("- `%s`: " % e) for e in envs) for l in headlines),
+    headlines = [line for line in tables.splitlines() if line.startswith("- `")]
+    check(all(any(line.startswith("- `%s`: " % e) for e in envs) for line in headlines),
           "headlines not labelled by environment: %r" % headlines)
     if has_matplotlib():
         check_figures(out)
@@ -601,6 +603,7 @@ def test_env_file(runner, work):
     run(runner, ["--env-file", fixture, "--out", from_file] + common)
     run(runner, ["--env", "frozenlake:map=4x4", "--out", builtin] + common)
     # The same rows but for the environment's label.
+
     def rows_of(folder, label):
         with open(os.path.join(folder, "runs.csv"), newline="", encoding="utf-8") as f:
             rows = list(csv.reader(f))
@@ -639,7 +642,8 @@ def test_env_file(runner, work):
     for shard in [[], ["--shard", "1/1"]]:
         proc = run(runner, ["--env-file", endless, "--out", out] + common + shard, expect=2)
         check("environment 'mdp:file=%s': max_steps is 0" % endless in proc.stderr
-              and "scenario" not in proc.stderr, "max_steps 0 %r: message %r" % (shard, proc.stderr))
+              and "scenario" not in proc.stderr,
+              "max_steps 0 %r: message %r" % (shard, proc.stderr))
         check(not os.path.exists(out), "%s written for max_steps 0" % out)
     # cliffwalking without a step limit (Gymnasium's, env.cliffwalking.max_steps=0): the same, and
     # the message says which parameter gives one.
@@ -665,11 +669,11 @@ def reseal(text):
     """A part's text (bytes) with its checksums recomputed: a crafted part that passes them, so
     that the checks behind them are exercised."""
     lines = text.split(b"\n")[:-1]
-    body = [l for l in lines if not l.startswith(b"end fnv1a64 ")]
-    spec = b"".join(l[5:] + b"\n" for l in body if l.startswith(b"spec "))
-    body = [b"spec-fnv1a64 %016x" % fnv1a64(spec) if l.startswith(b"spec-fnv1a64 ") else l
-            for l in body]
-    out = b"".join(l + b"\n" for l in body)
+    body = [line for line in lines if not line.startswith(b"end fnv1a64 ")]
+    spec = b"".join(line[5:] + b"\n" for line in body if line.startswith(b"spec "))
+    body = [b"spec-fnv1a64 %016x" % fnv1a64(spec) if line.startswith(b"spec-fnv1a64 ") else line
+            for line in body]
+    out = b"".join(line + b"\n" for line in body)
     return out + b"end fnv1a64 %016x\n" % fnv1a64(out)
 
 
@@ -695,9 +699,10 @@ def read_tree(d):
 
 def test_part_integrity(runner, work):
     """merge refuses every corrupted part: 300 random single-byte changes, 200 digit changes, 50
-    deleted and 50 inserted bytes of a real part (the checksum), old versions, and crafted parts whose checksums were
-    recomputed (values outside the environment's returns, 1e308, an overflowing step, a wrong
-    step, huge shard and curve counts): exit 2 naming the file and the field, nothing written.
+    deleted and 50 inserted bytes of a real part (the checksum), old versions, and crafted parts
+    whose checksums were recomputed (values outside the environment's returns, 1e308, an
+    overflowing step, a wrong step, huge shard and curve counts): exit 2 naming the file and the
+    field, nothing written.
     A mutation is only tolerated when the merge is byte-identical to the unmutated one."""
     import random
     import time
@@ -878,8 +883,8 @@ def test_read_limits(runner, work):
 
 
 def tiny_args(out, seeds, steps=200, every=100):
-    return ["--algorithms", "q", "--env", "grid:scenario=1", "--seeds", str(seeds), "--steps", str(steps),
-            "--eval-every", str(every), "--no-plot", "--out", out]
+    return ["--algorithms", "q", "--env", "grid:scenario=1", "--seeds", str(seeds),
+            "--steps", str(steps), "--eval-every", str(every), "--no-plot", "--out", out]
 
 
 def test_out_folder(runner, work):
@@ -1046,8 +1051,8 @@ def test_io_torture(runner, work):
                 continue
             streak = 0
             failed += 1
-            check(proc.returncode == 1, "fault point %d: exit %d: %s" % (n, proc.returncode,
-                                                                        proc.stderr))
+            check(proc.returncode == 1,
+                  "fault point %d: exit %d: %s" % (n, proc.returncode, proc.stderr))
             check(("cannot " in proc.stderr and "Input/output error" in proc.stderr)
                   or "out of memory" in proc.stderr,
                   "fault point %d: unclear message %r" % (n, proc.stderr))
@@ -1066,9 +1071,11 @@ def test_io_torture(runner, work):
     run(runner, tiny_args(parts, 1, steps=200) + ["--shard", "1/1"])
     with open(part, "rb") as f:
         old_part = f.read()
+
     def restore_part():
         with open(part, "wb") as f:
             f.write(old_part)
+
     def part_is(steps):
         def test():
             with open(part, "rb") as f:
@@ -1088,9 +1095,11 @@ def test_io_torture(runner, work):
     before = read_tree(out)
     pristine = os.path.join(work, "pristine")
     shutil.copytree(out, pristine)
+
     def restore_out():
         shutil.rmtree(out)
         shutil.copytree(pristine, out)
+
     def seeds_are(k):
         def test():
             with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
@@ -1181,8 +1190,8 @@ def test_td_algorithms(runner, work):
     for name in names:
         check(name in known, "--list-algorithms does not list %s: %r" % (name, known))
     out = os.path.join(work, "out")
-    run(runner, ["--algorithms", ",".join(names), "--env", "grid:scenario=1", "--seeds", "2", "--steps",
-                 "2000", "--eval-every", "500", "--no-plot", "--out", out])
+    run(runner, ["--algorithms", ",".join(names), "--env", "grid:scenario=1", "--seeds", "2",
+                 "--steps", "2000", "--eval-every", "500", "--no-plot", "--out", out])
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         summary = json.load(f)
     check(summary["protocol"]["algorithms"] == names,
@@ -1208,8 +1217,8 @@ def status_of(runner, parts, expect):
 def rerun_commands(runner, text):
     """The xsq-experiment command lines that `status` printed (the ones that run shards), with
     the runner's path for the program's name."""
-    lines = [l.strip() for l in text.splitlines()
-             if l.strip().startswith(("xsq-experiment ", "for i in")) and "--shard" in l]
+    lines = [line.strip() for line in text.splitlines()
+             if line.strip().startswith(("xsq-experiment ", "for i in")) and "--shard" in line]
     check(len(lines) == 1, "status prints %d shard commands: %r" % (len(lines), text))
     return lines[0].replace("xsq-experiment ", shlex.quote(runner) + " ")
 
@@ -1223,8 +1232,10 @@ def test_resume_status(runner, work):
     single, parts = os.path.join(work, "single"), os.path.join(work, "parts")
     base = small_args(runner, single, ["--no-plot"])
     run(runner, base)
-    shard_args = lambda i, n=3, out=parts: (small_args(runner, out, ["--no-plot"])
-                                             + ["--shard", "%d/%d" % (i, n)])
+
+    def shard_args(i, n=3, out=parts):
+        return small_args(runner, out, ["--no-plot"]) + ["--shard", "%d/%d" % (i, n)]
+
     for i in (1, 2, 3):
         run(runner, shard_args(i))
     names = ["part-%d-of-3.xsqpart" % i for i in (1, 2, 3)]
@@ -1265,8 +1276,9 @@ def test_resume_status(runner, work):
             check(f.read() == original[name], "--resume did not rewrite the %s part" % needle)
     # A part of another experiment at the shard's name is refused, and left as it is.
     other = os.path.join(work, "other")
-    run(runner, ["--algorithms", algs, "--env", "grid:scenario=1", "--seeds", "3", "--steps", str(STEPS),
-                 "--eval-every", str(EVAL_EVERY), "--out", other, "--shard", "2/3"])
+    run(runner, ["--algorithms", algs, "--env", "grid:scenario=1", "--seeds", "3",
+                 "--steps", str(STEPS), "--eval-every", str(EVAL_EVERY), "--out", other,
+                 "--shard", "2/3"])
     with open(os.path.join(other, names[1]), "rb") as f:
         foreign = f.read()
     with open(os.path.join(parts, names[1]), "wb") as f:
@@ -1421,11 +1433,11 @@ def test_memory(runner, work):
             "--set", "similarity.params=sigma_s=0.002;sigma_a=1"]
     proc = run(runner, base + ["--env", "mountaincar:bins=4096x1024", "--out",
                                os.path.join(work, "big")])
-    lines = [l for l in proc.stderr.splitlines() if "memory of an agent" in l]
-    check(any("algorithm 'q'): Q-table 96.0 MiB" in l for l in lines),
+    lines = [line for line in proc.stderr.splitlines() if "memory of an agent" in line]
+    check(any("algorithm 'q'): Q-table 96.0 MiB" in line for line in lines),
           "no memory line for q:\n" + proc.stderr)
     if "xsq" in algorithms(runner):
-        xsq = [l for l in lines if "algorithm 'xsq'" in l]
+        xsq = [line for line in lines if "algorithm 'xsq'" in line]
         check(len(xsq) == 1 and "Q-table 96.0 MiB, neighbourhoods " in xsq[0]
               and "(stencil: " in xsq[0], "no memory line for xsq:\n" + proc.stderr)
     proc = run(runner, base + ["--env", "mountaincar:bins=10", "--out",
@@ -1495,7 +1507,7 @@ def test_characterise(runner, work):
     # 0 ~ 1 with opposite best actions.
     opposite = mdp("opposite.mdp", [0.0, 0.1], [(1, 0), (0, 1)])
     out = run(runner, ["--characterise", "--env-file", same, "--env-file", opposite]).stdout
-    rows = [l.split("|")[1:-1] for l in out.splitlines()[2:]]
+    rows = [line.split("|")[1:-1] for line in out.splitlines()[2:]]
     check(len(rows) == 2, "two rows: %r" % out)
     cells = [[c.strip() for c in r] for r in rows]
     # configuration, environment, similarity, delta, pairs, similar pairs, mean, isolated, gap,
@@ -1537,6 +1549,7 @@ CHECKS = {
     "formats": test_formats,
     "characterise": test_characterise,
 }
+
 
 def main(argv):
     if len(argv) != 4 or argv[1] not in CHECKS:

@@ -16,7 +16,8 @@ import ctypes
 import operator
 import os
 import threading
-from ctypes import POINTER, c_char_p, c_double, c_int, c_int32, c_int64, c_size_t, c_uint64, c_void_p
+from ctypes import (POINTER, c_char_p, c_double, c_int, c_int32, c_int64, c_size_t, c_uint64,
+                    c_void_p)
 from typing import Any, Iterator, NoReturn, Optional, Tuple, Type
 
 ABI_VERSION = 1
@@ -425,4 +426,3 @@ def integer(value: Any, name: str, kind: Tuple[int, int, str] = INT32) -> int:
     if not lo <= value <= hi:
         raise OverflowError("%s = %d does not fit in %s [%d, %d]" % (name, value, cname, lo, hi))
     return value
-

@@ -44,7 +44,8 @@ def abi_version() -> int:
 
 def algorithms() -> List[str]:
     """The names of the built-in algorithms ("q", ..., "xsq"), for Agent."""
-    return [lib.xsq_agent_algorithm_name(i).decode() for i in range(lib.xsq_agent_algorithm_count())]
+    return [lib.xsq_agent_algorithm_name(i).decode()
+            for i in range(lib.xsq_agent_algorithm_count())]
 
 
 def environments() -> List[str]:
@@ -376,7 +377,8 @@ class Env(_Handle):
         for name, arr in (("P", P), ("R", R)):
             bad = np.argwhere(~np.isfinite(arr))
             if len(bad):
-                raise ValueError(f"{name}[{', '.join(map(str, bad[0]))}] is {arr[tuple(bad[0])]}: not finite")
+                at = ", ".join(map(str, bad[0]))
+                raise ValueError(f"{name}[{at}] is {arr[tuple(bad[0])]}: not finite")
         if (P < 0).any():
             at = np.argwhere(P < 0)[0]
             raise ValueError(f"P[{', '.join(map(str, at))}] is {P[tuple(at)]}: negative")
@@ -385,7 +387,8 @@ class Env(_Handle):
         if cat.shape == (n, m):
             cat = np.repeat(cat[:, :, None], n, axis=2)
         if cat.shape != (n, m, n):
-            raise ValueError(f"catastrophe must have shape {(n, m, n)} or {(n, m)}, not {cat.shape}")
+            raise ValueError(
+                f"catastrophe must have shape {(n, m, n)} or {(n, m)}, not {cat.shape}")
         term = np.zeros(n, dtype=bool) if terminal is None else np.asarray(terminal, dtype=bool)
         if term.shape != (n,):
             raise ValueError(f"terminal must have shape ({n},), not {term.shape}")

@@ -30,7 +30,7 @@ def first_stable_maximum(returns: Any, eval_every: int = 0,
     data = r.ctypes.data_as(POINTER(c_double)) if r.size else (c_double * 1)()
     m, index, step = c_double(), c_size_t(), c_int64()
     check(lib.xsq_experimental_first_stable_maximum(data, r.size, every, w, byref(m),
-                                                     byref(index), byref(step)), value=True)
+                                                    byref(index), byref(step)), value=True)
     return m.value, index.value, step.value
 
 

@@ -174,8 +174,8 @@ def parse_space(space: Mapping[str, SpaceValue]) -> List[Dimension]:
             _probe(key, hi, "upper bound")
             _probe(key, (lo + hi) // 2 if kind == "int" else (lo + hi) / 2, "midpoint")
             dims.append(Dimension(key, "int" if kind == "int" else "float", lo, hi, log))
-        elif isinstance(spec, (list, np.ndarray)) or (isinstance(spec, Sequence)
-                                                       and not isinstance(spec, (str, bytes))):
+        elif isinstance(spec, (list, np.ndarray)) or (
+                isinstance(spec, Sequence) and not isinstance(spec, (str, bytes))):
             choices = tuple(spec)
             if not choices:
                 raise TuningError("search space: key '%s': the list of choices is empty" % key)
@@ -1050,11 +1050,11 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
                 say(_DROPPED % trial.number)
                 continue
             if pruned[0]:
-                say("trial %d pruned after %d seeds: %.1f" % (trial.number, len(runs) //
-                                                             len(specs), summ["mean"]))
+                say("trial %d pruned after %d seeds: %.1f"
+                    % (trial.number, len(runs) // len(specs), summ["mean"]))
             else:
-                say("trial %d: %.1f (best %.1f) %s" % (trial.number, summ["mean"],
-                                                        study.best_value, trial.params))
+                say("trial %d: %.1f (best %.1f) %s"
+                    % (trial.number, summ["mean"], study.best_value, trial.params))
         search_wall = time.monotonic() - start
         if search_wall > 0.5 and ran:  # trials ran: add their time to the study's total
             with lock:
@@ -1272,7 +1272,7 @@ def write_report(result: TuneResult, out_dir: str, command: Optional[str] = None
                   "|---|---|---|"]
         for v in result.validation:
             lines.append("| %s | %s | %s |" % (v["name"], _fmt(v["search"], objective),
-                                              _fmt(v["heldout_search_envs"], objective)))
+                                               _fmt(v["heldout_search_envs"], objective)))
         lines += ["", "## Held-out tables", "",
                   "Per environment, held-out seeds: mean %s ± se (failed runs), and the mean "
                   "first stable maximum reward M." % unit, ""]
@@ -1552,7 +1552,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("best trial %d: %s = %.4g, %s" % (best.number, a.objective, best.value, best.params))
         for v in result.validation:
             print("%s: search %s, held-out %s" % (v["name"], _fmt(v["search"], a.objective),
-                                                 _fmt(v["heldout_search_envs"], a.objective)))
+                                                  _fmt(v["heldout_search_envs"], a.objective)))
     except KeyboardInterrupt:
         return _interrupted(a.storage)
     return 0
