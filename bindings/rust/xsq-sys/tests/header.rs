@@ -17,6 +17,7 @@
 
 use std::collections::BTreeSet;
 use std::ffi::CStr;
+use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -101,17 +102,21 @@ fn c_checks(declarations: &[(&'static str, String)]) -> String {
         "#define XSQ_EXPERIMENTAL_API\n#define XSQ_NO_DEPRECATION_WARNINGS\n#include <stddef.h>\n#include \"xsq/xsq.h\"\n#include \"xsq/experimental.h\"\n\n",
     );
     for (name, ty) in declarations {
-        c += &format!(
-            "_Static_assert(__builtin_types_compatible_p(__typeof__(&{name}), {ty}),\n               \"{name}: the Rust declaration is {ty}\");\n"
-        );
+        writeln!(
+            c,
+            "_Static_assert(__builtin_types_compatible_p(__typeof__(&{name}), {ty}),\n               \"{name}: the Rust declaration is {ty}\");"
+        ).unwrap();
     }
     for (name, code) in xsq_sys::STATUS_CODES {
-        c += &format!("_Static_assert({name} == {}, \"{name} is {} in Rust\");\n", code.0, code.0);
+        writeln!(c, "_Static_assert({name} == {}, \"{name} is {} in Rust\");", code.0, code.0)
+            .unwrap();
     }
-    c += &format!(
-        "_Static_assert(sizeof(xsq_status) == {}, \"xsq_status is not int-sized\");\n",
+    writeln!(
+        c,
+        "_Static_assert(sizeof(xsq_status) == {}, \"xsq_status is not int-sized\");",
         std::mem::size_of::<xsq_sys::xsq_status>()
-    );
+    )
+    .unwrap();
     let pair = xsq_sys::xsq_pair {
         state: std::ptr::null(),
         state_len: 0,
@@ -126,16 +131,20 @@ fn c_checks(declarations: &[(&'static str, String)]) -> String {
         ("action_len", &pair.action_len as *const _ as usize - base),
     ];
     for (field, offset) in offsets {
-        c += &format!("_Static_assert(offsetof(xsq_pair, {field}) == {offset}, \"xsq_pair.{field} is at {offset} in Rust\");\n");
+        writeln!(c, "_Static_assert(offsetof(xsq_pair, {field}) == {offset}, \"xsq_pair.{field} is at {offset} in Rust\");").unwrap();
     }
-    c += &format!(
-        "_Static_assert(sizeof(xsq_pair) == {0}, \"xsq_pair is {0} bytes in Rust\");\n",
+    writeln!(
+        c,
+        "_Static_assert(sizeof(xsq_pair) == {0}, \"xsq_pair is {0} bytes in Rust\");",
         std::mem::size_of::<xsq_sys::xsq_pair>()
-    );
-    c += &format!(
-        "_Static_assert(XSQ_ABI_VERSION == {0}, \"xsq-sys is written for ABI {0}\");\n",
+    )
+    .unwrap();
+    writeln!(
+        c,
+        "_Static_assert(XSQ_ABI_VERSION == {0}, \"xsq-sys is written for ABI {0}\");",
         xsq_sys::XSQ_ABI_VERSION
-    );
+    )
+    .unwrap();
     c
 }
 

@@ -823,6 +823,8 @@ impl Agent {
     }
 
     /// The same with the action chosen in next_state (None: not given) and whether it was greedy.
+    // The arguments of xsq_agent_update_next, one for one; this signature is the 1.0 API.
+    #[allow(clippy::too_many_arguments)]
     pub fn update_next(
         &mut self,
         state: i32,

@@ -366,6 +366,9 @@ fn agents_train_on_their_own_threads_as_they_do_alone() {
         agent.q_table().unwrap()
     };
     let alone: Vec<_> = (0..2).map(run).collect();
+    // Collected so that both threads run before either is joined (clippy's needless_collect
+    // would spawn and join them one after the other).
+    #[allow(clippy::needless_collect)]
     let threads: Vec<_> = (0..2).map(|s| std::thread::spawn(move || run(s))).collect();
     let together: Vec<_> = threads.into_iter().map(|t| t.join().unwrap()).collect();
     assert_eq!(alone, together);
