@@ -8,10 +8,12 @@ set(xsq_rustflags "")
 if(XSQ_WERROR)
   set(xsq_rustflags "-D warnings")
 endif()
-set(xsq_cargo ${CMAKE_COMMAND} -E env RUSTC=${XSQ_RUSTC} RUSTDOC=${XSQ_RUSTDOC}
-    CARGO_HOME=${CMAKE_BINARY_DIR}/cargo-home CARGO_TARGET_DIR=${XSQ_RUST_TARGET_DIR}
+set(xsq_cargo_env RUSTC=${XSQ_RUSTC} RUSTDOC=${XSQ_RUSTDOC}
+    CARGO_HOME=${CMAKE_BINARY_DIR}/cargo-home
     --unset=XSQ_LIB_DIR PKG_CONFIG_PATH=${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/pkgconfig
-    "RUSTFLAGS=${xsq_rustflags}" ${XSQ_CARGO})
+    "RUSTFLAGS=${xsq_rustflags}")
+set(xsq_cargo ${CMAKE_COMMAND} -E env ${xsq_cargo_env} CARGO_TARGET_DIR=${XSQ_RUST_TARGET_DIR}
+    ${XSQ_CARGO})
 set(xsq_cargo_args --offline --locked -j 2 --manifest-path ${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml)
 
 # Builds both crates, their tests and the example (cargo decides what is stale).
@@ -46,4 +48,40 @@ if(XSQ_BUILD_TESTS)
               -P ${PROJECT_SOURCE_DIR}/tests/check_same_output.cmake)
     set_tests_properties(rust.same_as_c PROPERTIES LABELS "rust;examples")
   endif()
+endif()
+
+# The lint checks (label lint): rustfmt and clippy, Debian's (packages rustfmt and rust-clippy),
+# from XSQ_TOOLCHAIN_DIR like rustc and cargo; each is reported as skipped, naming the package,
+# where it is missing. cargo finds its fmt and clippy subcommands, and they find rustfmt and
+# clippy-driver's rustc, on PATH, so XSQ_TOOLCHAIN_DIR goes first on it (a rustup toolchain
+# earlier on PATH would otherwise be used, or mixed with Debian's).
+if(XSQ_BUILD_TESTS)
+  find_program(XSQ_CARGO_FMT cargo-fmt PATHS ${XSQ_TOOLCHAIN_DIR} NO_DEFAULT_PATH)
+  find_program(XSQ_RUSTFMT rustfmt PATHS ${XSQ_TOOLCHAIN_DIR} NO_DEFAULT_PATH)
+  find_program(XSQ_CARGO_CLIPPY cargo-clippy PATHS ${XSQ_TOOLCHAIN_DIR} NO_DEFAULT_PATH)
+  set(xsq_toolchain_first sh -c [=[PATH="$0:$PATH" exec "$@"]=] ${XSQ_TOOLCHAIN_DIR})
+  # The sources are formatted as rustfmt formats them (bindings/rust/rustfmt.toml).
+  if(XSQ_CARGO_FMT AND XSQ_RUSTFMT)
+    add_test(NAME rust.fmt
+      COMMAND ${xsq_toolchain_first} ${xsq_cargo} fmt --check
+      WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  else()
+    add_test(NAME rust.fmt COMMAND ${CMAKE_COMMAND} -E echo
+             "rust.fmt skipped: rustfmt is not installed in ${XSQ_TOOLCHAIN_DIR} (apt-get install rustfmt)")
+  endif()
+  # clippy on both crates, their tests and the example, every warning an error. Its own target
+  # folder: a check build beside rust-target would make cargo rebuild the real one.
+  if(XSQ_CARGO_CLIPPY)
+    add_test(NAME rust.clippy
+      COMMAND ${xsq_toolchain_first} ${CMAKE_COMMAND} -E env ${xsq_cargo_env}
+              CARGO_TARGET_DIR=${CMAKE_BINARY_DIR}/rust-clippy-target ${XSQ_CARGO}
+              clippy ${xsq_cargo_args} --all-targets -- -D warnings
+      WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  else()
+    add_test(NAME rust.clippy COMMAND ${CMAKE_COMMAND} -E echo
+             "rust.clippy skipped: clippy is not installed in ${XSQ_TOOLCHAIN_DIR} (apt-get install rust-clippy)")
+  endif()
+  set_tests_properties(rust.fmt rust.clippy PROPERTIES SKIP_REGULAR_EXPRESSION "rust\\.[a-z]+ skipped: ")
+  set_tests_properties(rust.fmt PROPERTIES LABELS "rust;lint;format")
+  set_tests_properties(rust.clippy PROPERTIES LABELS "rust;lint")
 endif()
