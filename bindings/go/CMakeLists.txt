@@ -30,9 +30,10 @@ if(XSQ_BUILD_TESTS)
            -test.run ^TestConformance$ WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(conformance.go PROPERTIES LABELS "conformance;go" ENVIRONMENT
     "XSQ_CONFORMANCE=${PROJECT_SOURCE_DIR}/tests/conformance/scenarios.txt")
+  # go vet beside gofmt (label lint): the binding, its tests and the example.
   add_test(NAME go.vet COMMAND ${xsq_go_env} vet ./...
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(go.vet PROPERTIES LABELS go)
+  set_tests_properties(go.vet PROPERTIES LABELS "go;lint")
   add_test(NAME go.fmt COMMAND ${CMAKE_COMMAND} -DGOFMT=${XSQ_GOFMT}
            -DDIR=${CMAKE_CURRENT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/tests/check_gofmt.cmake)
   set_tests_properties(go.fmt PROPERTIES LABELS "go;format")
