@@ -27,8 +27,9 @@ endif()
 # checkpoint (kill -9 during checkpoint saves), docs (the worked examples of docs/adding-an-*.md),
 # conformance (the scenarios every binding runs, tests/conformance/README.md), abi (the ABI
 # against its baselines, with libabigail: tests/abi/CMakeLists.txt), packaging (the Rust and Go
-# bindings from copies outside the tree, against an install).
-foreach(suite plugins runner python fuzz checkpoint docs conformance abi packaging)
+# bindings from copies outside the tree, against an install), lint (clang-tidy, flake8, commit
+# subjects: tests/lint/CMakeLists.txt).
+foreach(suite plugins runner python fuzz checkpoint docs conformance abi packaging lint)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()
