@@ -123,7 +123,7 @@ Command parse(int argc, char** argv) {
         cmd.mode = Command::Mode::Help;
         return cmd;
       }
-    if (args.size() != 2 || args[1].empty() || args[1].rfind("-", 0) == 0)
+    if (args.size() != 2 || args[1].empty() || args[1].rfind('-', 0) == 0)
       throw UsageError("status takes one folder of parts: xsq-experiment status DIR");
     cmd.mode = Command::Mode::Status;
     cmd.inputs.push_back(args[1]);
@@ -285,7 +285,7 @@ Command parse(int argc, char** argv) {
       if (slash == std::string::npos) throw UsageError("--shard takes I/N, not '" + text + "'");
       cmd.shard_count = parse_uint(text.substr(slash + 1), "--shard N", 1, xsq::kMaxShards);
       cmd.shard = parse_uint(text.substr(0, slash), "--shard I", 1, cmd.shard_count);
-    } else if (arg.rfind("-", 0) == 0 && arg.size() > 1) {
+    } else if (arg.rfind('-', 0) == 0 && arg.size() > 1) {
       throw UsageError("unknown option '" + arg + "'");
     } else if (cmd.mode == Command::Mode::Merge) {
       cmd.inputs.push_back(arg);
@@ -313,6 +313,7 @@ Command parse(int argc, char** argv) {
     deprecated("--scenario", "--env grid:scenario=K");
     const auto list = split_list(scenario_text, "--scenario");
     std::vector<uint64_t> ks;
+    ks.reserve(list.size());
     for (const auto& k : list) ks.push_back(parse_uint(k, "--scenario", 1, 3));
     reject_duplicates(ks, "--scenario");
     for (const auto k : ks) spec.environments.push_back("grid:scenario=" + std::to_string(k));

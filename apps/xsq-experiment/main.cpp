@@ -417,6 +417,7 @@ int status(const Command& cmd) {
     argv_text.insert(argv_text.end(), args.begin(), args.end());
     for (const char* a : {"--shard", "1/1", "--out", "x"}) argv_text.emplace_back(a);
     std::vector<char*> argv;
+    argv.reserve(argv_text.size());
     for (auto& a : argv_text) argv.push_back(a.data());
     bool same = false;
     try {

@@ -264,6 +264,9 @@ XSQ_API xsq_status xsq_agent_get_q_value(const xsq_agent* agent, int32_t state, 
   XSQ_CATCH
 }
 
+}  // extern "C"
+
+// The helpers of the training calls have C++ linkage: TrainCallbacks is no C type.
 namespace {
 
 // The C callbacks of a training call as the core's (on_progress NULL: no progress calls).
@@ -307,6 +310,8 @@ xsq_status train_agent(const char* name, xsq_agent* agent, xsq_env* env, const x
 }
 
 }  // namespace
+
+extern "C" {
 
 XSQ_API xsq_status xsq_agent_train(xsq_agent* agent, xsq_env* env, const xsq_config* options,
                                    xsq_eval_fn on_eval, void* user) {

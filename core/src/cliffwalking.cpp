@@ -39,8 +39,9 @@ class CliffWalking final : public Environment, public FiniteModel {
     // The grid world's "unit" features at cell size 1: the cell centre over the larger side.
     const double side = kCols;
     for (int32_t s = 0; s < kRows * kCols; ++s) {
-      xs_(s, 0) = (s / kCols + 0.5) / side;
-      xs_(s, 1) = (s % kCols + 0.5) / side;
+      const int32_t row = s / kCols, col = s % kCols;
+      xs_(s, 0) = (row + 0.5) / side;
+      xs_(s, 1) = (col + 0.5) / side;
     }
     // The expected displacement: slippery, the two perpendicular moves cancel (a third of the
     // intended move).

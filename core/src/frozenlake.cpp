@@ -153,8 +153,9 @@ class FrozenLake final : public Environment, public FiniteModel {
     // The grid world's "unit" features at cell size 1: the cell centre over the larger side.
     const double side = std::max(rows_, cols_);
     for (int32_t s = 0; s < rows_ * cols_; ++s) {
-      xs_(s, 0) = (s / cols_ + 0.5) / side;
-      xs_(s, 1) = (s % cols_ + 0.5) / side;
+      const int32_t row = s / cols_, col = s % cols_;
+      xs_(s, 0) = (row + 0.5) / side;
+      xs_(s, 1) = (col + 0.5) / side;
     }
     // The grid world's "vector" features: the expected displacement of the move, walls ignored.
     // Slippery, the two perpendicular moves (equally likely) cancel: success_rate of the move.
@@ -200,8 +201,10 @@ class FrozenLake final : public Environment, public FiniteModel {
   }
   std::vector<std::string> layout() const override {
     std::vector<std::string> rows;
+    rows.reserve(static_cast<size_t>(rows_));
     for (int32_t r = 0; r < rows_; ++r)
-      rows.push_back(cells_.substr(static_cast<size_t>(r * cols_), static_cast<size_t>(cols_)));
+      rows.push_back(cells_.substr(static_cast<size_t>(r) * static_cast<size_t>(cols_),
+                                   static_cast<size_t>(cols_)));
     return rows;
   }
   std::optional<std::pair<int32_t, int32_t>> layout_cell(int32_t state) const override {

@@ -82,10 +82,10 @@ StepResult transition(int32_t state, int32_t action) {
       if (d.row > 0) --d.row;
       break;
     case 2:  // east
-      if (kMap[static_cast<size_t>(1 + d.row)][2 * d.col + 2] == ':') ++d.col;
+      if (kMap[static_cast<size_t>(d.row) + 1][2 * d.col + 2] == ':') ++d.col;
       break;
     case 3:  // west
-      if (kMap[static_cast<size_t>(1 + d.row)][2 * d.col] == ':') --d.col;
+      if (kMap[static_cast<size_t>(d.row) + 1][2 * d.col] == ':') --d.col;
       break;
     case 4:  // pickup: only where the waiting passenger is
       if (d.passenger != kInTaxi && here == d.passenger)
@@ -138,10 +138,10 @@ std::shared_ptr<const TaxiTables> build_tables() {
     t->xs(s, 7 + d.destination) = 1.0;
     if (d.passenger != kInTaxi && d.passenger != d.destination) t->starts.push_back(s);
     for (int32_t a = 0; a < kActions; ++a)
-      t->dry[static_cast<size_t>(s * kActions + a)] = transition(s, a);
+      t->dry[static_cast<size_t>(s) * kActions + static_cast<size_t>(a)] = transition(s, a);
     for (int32_t a = 0; a < 4; ++a) {
       const int32_t intended = transition(s, a).next_state;
-      auto& next = t->rainy[static_cast<size_t>(s * 4 + a)];
+      auto& next = t->rainy[static_cast<size_t>(s) * 4 + static_cast<size_t>(a)];
       if (intended == s) {
         next = {s, s, s};
       } else {
@@ -256,13 +256,14 @@ class Taxi final : public Environment, public FiniteModel {
     return rows;
   }
   void outcomes(int32_t state, int32_t action, std::vector<Outcome>& out) const override {
-    const StepResult& r = t_->dry[static_cast<size_t>(state * kActions + action)];
+    const StepResult& r =
+        t_->dry[static_cast<size_t>(state) * kActions + static_cast<size_t>(action)];
     out.clear();
     if (!o_.rainy || action >= 4) {
       out.push_back({1.0, r.next_state, r.reward, r.terminated});
       return;
     }
-    const auto& next = t_->rainy[static_cast<size_t>(state * 4 + action)];
+    const auto& next = t_->rainy[static_cast<size_t>(state) * 4 + static_cast<size_t>(action)];
     const double p[3] = {o_.rainy_probability, drift_, drift_};
     for (int32_t k = 0; k < 3; ++k)
       if (p[k] > 0.0) out.push_back({p[k], next[static_cast<size_t>(k)], -1.0, false});
@@ -282,14 +283,16 @@ class Taxi final : public Environment, public FiniteModel {
  private:
   // A draw of the (dry or rainy) model's outcomes.
   StepResult sample(int32_t state, int32_t action, Rng& rng) const {
-    const StepResult& r = t_->dry[static_cast<size_t>(state * kActions + action)];
+    const StepResult& r =
+        t_->dry[static_cast<size_t>(state) * kActions + static_cast<size_t>(action)];
     if (!o_.rainy || action >= 4) return r;
     // Gymnasium's categorical draw over (intended, drift, drift): the first whose cumulative
     // probability exceeds u (a probability-0 outcome is never taken).
     const double u = rng.uniform();
     const int32_t k = u < o_.rainy_probability ? 0 : (u < o_.rainy_probability + drift_ ? 1 : 2);
-    return {t_->rainy[static_cast<size_t>(state * 4 + action)][static_cast<size_t>(k)], -1.0,
-            false};
+    return {t_->rainy[static_cast<size_t>(state) * 4 + static_cast<size_t>(action)]
+                     [static_cast<size_t>(k)],
+            -1.0, false};
   }
 
   TaxiOptions o_;

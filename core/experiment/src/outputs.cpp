@@ -384,6 +384,7 @@ struct Analysis {
           if (d != nullptr) family.push_back(d);
         }
       std::vector<double> p;
+      p.reserve(family.size());
       for (const auto* d : family) p.push_back(d->test.p);
       const std::vector<double> adjusted = xsq::holm_adjust(p);
       for (size_t k = 0; k < family.size(); ++k) family[k]->p_holm = adjusted[k];

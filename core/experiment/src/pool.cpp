@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <exception>
@@ -25,7 +26,7 @@ std::string duration_text(double seconds) {
   if (seconds < 60.0) {
     std::snprintf(buf, sizeof buf, "%.1fs", seconds);
   } else {
-    const long s = static_cast<long>(seconds + 0.5);
+    const long s = std::lround(seconds);
     std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
   }
   return buf;

@@ -100,7 +100,8 @@ void check_similarity(const Similarity& f, const Matrix& xs, const Matrix& ms,
                "f(" + pair_id(p) + ", " + pair_id(q) + ") = " + format_number(a[1]) + " but f(" +
                    pair_id(q) + ", " + pair_id(p) + ") = " + format_number(b[1]));
     eval("f(p, [p, q]) again", k, p, pq, 2, c);
-    if (std::memcmp(a, c, sizeof a) != 0)
+    // Bit for bit is meant: the same call must give the same bits (a NaN or a -0.0 included).
+    if (std::memcmp(a, c, sizeof a) != 0)  // NOLINT(bugprone-suspicious-memory-comparison)
       contract("determinism", k,
                "the same call f(" + pair_id(p) + ", [" + pair_id(p) + ", " + pair_id(q) +
                    "]) gave " + format_number(a[0]) + ", " + format_number(a[1]) + " and then " +

@@ -245,6 +245,7 @@ ProbeRun run_probe(const std::string& program, const std::string& path, double t
   env_strings.push_back(asan + "handle_segv=0:handle_sigbus=0:handle_abort=0:detect_leaks=0");
   env_strings.push_back(tsan + "handle_segv=0:handle_sigbus=0:handle_abort=0");
   std::vector<char*> envp;
+  envp.reserve(env_strings.size() + 1);
   for (auto& e : env_strings) envp.push_back(e.data());
   envp.push_back(nullptr);
   pid_t pid = -1;

@@ -53,7 +53,7 @@ class TableLoop {
       const double* q = agent.q().data();
       const int32_t a =
           epsilon_greedy(q + static_cast<ptrdiff_t>(st) * na, na, agent.epsilon(), explore);
-      const auto i = static_cast<size_t>(st * na + a);
+      const auto i = static_cast<size_t>(st) * static_cast<size_t>(na) + static_cast<size_t>(a);
       update(i, st, a);
       ++static_cast<Agent&>(agent).steps_;
       if (cat != nullptr) s.catastrophes += cat[i];
