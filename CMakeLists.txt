@@ -2,6 +2,11 @@ cmake_minimum_required(VERSION 3.24)
 project(xsq VERSION 1.0.0 LANGUAGES C CXX
         DESCRIPTION "Similarity-based tabular reinforcement learning (XSQ-Learning)")
 
+# compile_commands.json in the build folder, for clang-tidy (ctest's lint.clang_tidy) and editors.
+if(NOT DEFINED CMAKE_EXPORT_COMPILE_COMMANDS)
+  set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+endif()
+
 # ABI major: the SONAME is libxsq.so.${XSQ_ABI_VERSION}. Bump only on an incompatible change.
 set(XSQ_ABI_VERSION 1)
 

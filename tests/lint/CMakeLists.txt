@@ -3,6 +3,28 @@
 # (rustfmt, clippy) are in bindings/rust/CMakeLists.txt and go vet in bindings/go/CMakeLists.txt,
 # where the bindings' toolchain settings are.
 
+# clang-tidy with the repository's .clang-tidy over the C and C++ sources of the library, its
+# plugins and its tools (core/, capi/, plugins/, apps/; not the tests, examples or benchmarks),
+# compiled as this build compiles them (compile_commands.json), every warning an error.
+find_program(XSQ_CLANG_TIDY NAMES clang-tidy-14 clang-tidy)
+find_program(XSQ_RUN_CLANG_TIDY NAMES run-clang-tidy-14 run-clang-tidy)
+if(NOT CMAKE_EXPORT_COMPILE_COMMANDS)
+  add_test(NAME lint.clang_tidy COMMAND ${CMAKE_COMMAND} -E echo
+           "lint.clang_tidy skipped: configure with -DCMAKE_EXPORT_COMPILE_COMMANDS=ON")
+elseif(XSQ_CLANG_TIDY AND XSQ_RUN_CLANG_TIDY)
+  add_test(NAME lint.clang_tidy
+    COMMAND ${CMAKE_COMMAND} -DPYTHON=${XSQ_PYTHON} -DRUN_CLANG_TIDY=${XSQ_RUN_CLANG_TIDY}
+            -DCLANG_TIDY=${XSQ_CLANG_TIDY} -DBUILD=${CMAKE_BINARY_DIR} -DROOT=${PROJECT_SOURCE_DIR}
+            -DJOBS=2 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_clang_tidy.cmake)
+  # Two clang-tidy processes at a time: it takes both of CI's cores.
+  set_tests_properties(lint.clang_tidy PROPERTIES PROCESSORS 2 TIMEOUT 900)
+else()
+  add_test(NAME lint.clang_tidy COMMAND ${CMAKE_COMMAND} -E echo
+           "lint.clang_tidy skipped: clang-tidy is not installed (apt-get install clang-tidy)")
+endif()
+set_tests_properties(lint.clang_tidy PROPERTIES LABELS lint
+  SKIP_REGULAR_EXPRESSION "lint.clang_tidy skipped")
+
 # flake8 (Debian's python3-flake8, for /usr/bin/python3) with the repository's .flake8 over the
 # Python package and its setup.py, the runner's plot script, the examples and the Python tests.
 # Not docs/study or docs/tuning: those are the scripts that made the studies' figures.
