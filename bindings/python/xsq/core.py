@@ -2,7 +2,7 @@
 
 Arrays (Q-tables, features, learning curves) are NumPy arrays; every int or float argument also
 takes NumPy scalars. Integers that do not fit the C type raise OverflowError naming the argument;
-bad values raise ValueError, bad ids IndexError (README.md "Python").
+bad values raise ValueError, bad ids IndexError (docs/python.md).
 """
 
 import ctypes
@@ -329,7 +329,7 @@ class Env(_Handle):
 
     @classmethod
     def from_map(cls, text: str, config: ConfigLike = None) -> "Env":
-        """A grid world from map text (README "Map format"); a bad map is ValueError naming the
+        """A grid world from map text (docs/reference/map-format.md); a bad map is ValueError naming the
         line and column."""
         return cls._created(lib.xsq_env_create_map_string, encode(text, "Env.from_map: text"),
                             config)
@@ -358,13 +358,14 @@ class Env(_Handle):
                     terminal: Any = None, start: Any = None, max_steps: int = 100,
                     catastrophe: Any = None) -> "Env":
         """A finite MDP from NumPy arrays: P[s, a, s'] transition probabilities, R[s, a, s'] (or
-        R[s, a]) rewards. state_features (|S| x d_s) and action_features (|A| x d_a) default to
-        one-hot rows; terminal is a boolean |S| vector (default: none; the rows of P for a
-        terminal state are ignored, a step into one terminates); start is a state id or an |S|
-        probability vector (default: state 0); max_steps truncates (0: never); catastrophe is a
-        boolean array like R (S x A x S or S x A, default: none) flagging catastrophic outcomes
-        (docs/algorithms.md, "Catastrophes"). Raises ValueError naming what is wrong. Built
-        through the "xsq-mdp 1" text ("xsq-mdp 2" when an outcome is flagged; Env.from_mdp)."""
+        R[s, a]) rewards. state_features (``|S|`` x d_s) and action_features (``|A|`` x d_a)
+        default to one-hot rows; terminal is a boolean ``|S|`` vector (default: none; the rows of
+        P for a terminal state are ignored, a step into one terminates); start is a state id or an
+        ``|S|`` probability vector (default: state 0); max_steps truncates (0: never);
+        catastrophe is a boolean array like R (S x A x S or S x A, default: none) flagging
+        catastrophic outcomes (docs/algorithms.md, "Catastrophes"). Raises ValueError naming what
+        is wrong. Built through the "xsq-mdp 1" text ("xsq-mdp 2" when an outcome is flagged;
+        Env.from_mdp)."""
         P = np.asarray(P, dtype=float)
         if P.ndim != 3 or P.shape[0] != P.shape[2] or P.shape[0] < 1 or P.shape[1] < 1:
             raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, not {P.shape}")
@@ -450,8 +451,8 @@ class Env(_Handle):
                        reset: Callable[[int], int],
                        step: Callable[[int, int, int], Tuple[int, SupportsFloat, bool]],
                        max_steps: int = 200) -> "Env":
-        """A user MDP. state_features (|S| x d_s) and action_features (|A| x d_a) are arrays or
-        nested sequences; reset(random) -> state; step(state, action, random) ->
+        """A user MDP. state_features (``|S|`` x d_s) and action_features (``|A|`` x d_a) are
+        arrays or nested sequences; reset(random) -> state; step(state, action, random) ->
         (next_state, reward, terminated) or (next_state, reward, terminated, catastrophe), the
         fourth flagging a catastrophe (docs/algorithms.md, "Catastrophes"); `random` is a 64-bit
         int from libxsq's stream. An
@@ -1362,7 +1363,7 @@ class Agent(_Handle):
             self.handle, env.handle, n, fn, pfn, PROGRESS_EVERY, None), on_eval)
 
     def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
-        """Writes a checkpoint of the agent to `path` (README "Checkpoints"): algorithm,
+        """Writes a checkpoint of the agent to `path` (docs/howto/checkpoints.md): algorithm,
         configuration, Q-table(s), step count, random streams, threshold state and the run of
         its last train() call, so that Agent.load(path, env) recreates it exactly and
         train_resume() goes on bit for bit. The file is replaced crash-safely (temporary file,
