@@ -1,5 +1,5 @@
-"""Run by ctest (python.pip_install): docs/python.md's pip install, literally, on a fresh copy of the
-source tree, then training from / with no environment variable.
+"""Run by ctest (python.pip_install): docs/python.md's pip install, literally, on a fresh copy of
+the source tree, then training from / with no environment variable.
 
 1. The tracked and untracked (not ignored) files of SOURCE_DIR are copied to WORK_DIR/src and
    committed there in a new git repository: a fresh clone of the working tree.

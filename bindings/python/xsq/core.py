@@ -329,8 +329,8 @@ class Env(_Handle):
 
     @classmethod
     def from_map(cls, text: str, config: ConfigLike = None) -> "Env":
-        """A grid world from map text (docs/reference/map-format.md); a bad map is ValueError naming the
-        line and column."""
+        """A grid world from map text (docs/reference/map-format.md); a bad map is ValueError naming
+        the line and column."""
         return cls._created(lib.xsq_env_create_map_string, encode(text, "Env.from_map: text"),
                             config)
 

@@ -20,8 +20,8 @@ on its configuration, environment and seed only, never on the thread count.
 
 By default the best configurations are re-run on held-out seeds (and environments, where given)
 that the search never saw, beside the algorithm's defaults and the comparison algorithms
-(Q-learning by default); write_report() writes tuning.md and the figures. docs/tutorials/tune.md tells the
-whole protocol and what resuming a study guarantees.
+(Q-learning by default); write_report() writes tuning.md and the figures. docs/tutorials/tune.md
+tells the whole protocol and what resuming a study guarantees.
 """
 
 import argparse
@@ -847,8 +847,8 @@ def tune(space: Mapping[str, SpaceValue], envs: Sequence[EnvLike] = DEFAULT_ENVS
     without worker=True afterwards (it waits for trials still running elsewhere) validates and
     reports. A running trial's "xsq.heartbeat" attribute is written every `heartbeat` seconds;
     one whose process is gone (same host: by its pid; another host: no heartbeat for 4 intervals)
-    is marked failed by the next worker or run, and its configuration runs again. docs/tutorials/tune.md,
-    "On a cluster"."""
+    is marked failed by the next worker or run, and its configuration runs again.
+    docs/tutorials/tune.md, "On a cluster"."""
     optuna = _import_optuna()
     say = progress or (lambda _m: None)
     if objective not in OBJECTIVES:

@@ -2,9 +2,9 @@
 
 `Discretize` turns an environment with a continuous (Box) observation space, in Gymnasium's API,
 into a discrete one with state and action features, which `xsq.Agent` and `Agent.learn` accept
-(docs/python.md, "Continuous tasks"). Its conventions (bins, state ids, features) are those of libxsq's
-built-in continuous environments (mountaincar, cartpole, acrobot, pendulum), so a task discretised
-here and its built-in version give the same state ids and features.
+(docs/python.md, "Continuous tasks"). Its conventions (bins, state ids, features) are those of
+libxsq's built-in continuous environments (mountaincar, cartpole, acrobot, pendulum), so a task
+discretised here and its built-in version give the same state ids and features.
 """
 
 import numbers
