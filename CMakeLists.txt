@@ -2,8 +2,10 @@ cmake_minimum_required(VERSION 3.24)
 project(xsq VERSION 1.0.0 LANGUAGES C CXX
         DESCRIPTION "Similarity-based tabular reinforcement learning (XSQ-Learning)")
 
-# compile_commands.json in the build folder, for clang-tidy (ctest's lint.clang_tidy) and editors.
-if(NOT DEFINED CMAKE_EXPORT_COMPILE_COMMANDS)
+# compile_commands.json in the build folder, for clang-tidy (ctest's lint.clang_tidy) and editors,
+# unless -DCMAKE_EXPORT_COMPILE_COMMANDS=OFF is given. (CMake always puts the variable in the cache,
+# empty when neither the command line nor the environment set it, so "not set" is the empty value.)
+if("${CMAKE_EXPORT_COMPILE_COMMANDS}" STREQUAL "")
   set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 endif()
 

@@ -31,7 +31,7 @@ def main():
 
     out = run(python, f"{scripts}/cliff.py")
     if out != printed_block(f"{docs}/tutorials/train-builtin.md"):
-        failures.append(f"train-builtin.md: the script printed\n{out}which is not the page's block")
+        failures.append(f"train-builtin.md: the script printed\n{out}not the page's block")
     m = re.search(r"q steps to the optimum: ([\d.]+).*\nxsq steps to the optimum: ([\d.]+)", out)
     ci = re.search(r"95% CI \[(-?\d+), (-?\d+)\]", out)
     if not m or not ci:
@@ -41,7 +41,7 @@ def main():
 
     out = run(python, f"{scripts}/corridor.py")
     if out != printed_block(f"{docs}/tutorials/own-environment.md"):
-        failures.append(f"own-environment.md: the script printed\n{out}which is not the page's block")
+        failures.append(f"own-environment.md: the script printed\n{out}not the page's block")
     curves = dict(re.findall(r"^(q|xsq) \[(.*)\]$", out, re.M))
     policy = re.search(r"greedy action per cell: \[([\d ]+)\]", out)
     if set(curves) != {"q", "xsq"} or not policy:
@@ -59,7 +59,7 @@ def main():
 
     for f in failures:
         print("FAIL:", f)
-    print("both tutorials print what their pages show" if not failures else f"{len(failures)} failures")
+    print(f"{len(failures)} failures" if failures else "both tutorials print what their pages show")
     return 1 if failures else 0
 
 
