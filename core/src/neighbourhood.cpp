@@ -8,6 +8,7 @@
 #include <mutex>
 #include <numeric>
 #include <sstream>
+#include <utility>
 
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
@@ -29,7 +30,8 @@ const std::vector<std::pair<std::string, NeighbourIndex>>& neighbour_indexes() {
   static const std::vector<std::pair<std::string, NeighbourIndex>> table = {
       {"exact", NeighbourIndex::Exact},
       {"auto", NeighbourIndex::Auto},
-      {"stencil", NeighbourIndex::Stencil}};
+      {"stencil", NeighbourIndex::Stencil},
+      {"lsh", NeighbourIndex::Lsh}};
   return table;
 }
 
@@ -292,6 +294,134 @@ size_t StateGrid::index_bytes() const {
 }
 
 // ---------------------------------------------------------------------------------------------
+// StateLsh
+
+namespace {
+// An approximately standard normal draw from arithmetic only (Irwin-Hall: the sum of 12 uniforms,
+// minus 6), so that the projections are the same on every platform (no libm call).
+double normal_draw(Rng& rng) {
+  double sum = 0.0;
+  for (int i = 0; i < 12; ++i) sum += rng.uniform();
+  return sum - 6.0;
+}
+}  // namespace
+
+StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params)
+    : x_(std::move(features)), tables_(params.tables) {
+  if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateLsh: the features are null");
+  if (!(std::isfinite(radius) && radius > 0.0))
+    fail(ErrorCode::InvalidArgument, "StateLsh: the radius must be finite and > 0");
+  const double w = params.width * radius;
+  if (params.tables < 1 || params.projections < 1 || !(std::isfinite(w) && w > 0.0))
+    fail(ErrorCode::InvalidArgument, "StateLsh: tables, projections and width must be > 0");
+  const Matrix& x = *x_;
+  n_ = static_cast<size_t>(x.rows());
+  const auto d = static_cast<size_t>(x.cols());
+  if (n_ >= (size_t{1} << 32) || static_cast<double>(n_) * tables_ > 1e10)
+    fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
+  double max_abs = 0.0;
+  for (Eigen::Index i = 0; i < x.size(); ++i) max_abs = std::max(max_abs, std::abs(x.data()[i]));
+  abs_eps_ = 1e-12 * std::max(1.0, max_abs);
+  const auto k = static_cast<size_t>(params.projections);
+  Rng rng(derive_seed(params.seed, 0x4c534850524f4aULL));  // "LSHPROJ"
+  std::vector<double> a(k * d), b(k);
+  // Per table: a 32-bit key per row (bucket vectors whose keys collide share a bucket: more
+  // candidates, never fewer), rows sorted by key with a stable two-pass radix sort (16 bits a
+  // pass; rows enter in id order, so equal keys stay by id).
+  std::vector<uint32_t> keys(n_), sorted_keys(n_);
+  std::vector<int32_t> rows(n_);
+  std::vector<uint32_t> count(size_t{1} << 16);
+  order_.resize(n_ * static_cast<size_t>(tables_));
+  position_.resize(n_ * static_cast<size_t>(tables_));
+  table_begin_.assign(1, 0);
+  for (int t = 0; t < tables_; ++t) {
+    for (double& v : a) v = normal_draw(rng);
+    for (double& v : b) v = rng.uniform() * w;
+    for (size_t i = 0; i < n_; ++i) {
+      const double* row = x.row(static_cast<Eigen::Index>(i)).data();
+      uint64_t key = 0x9e3779b97f4a7c15ULL;
+      for (size_t j = 0; j < k; ++j) {
+        double dot = b[j];
+        for (size_t c = 0; c < d; ++c) dot += a[j * d + c] * row[c];
+        const double q = std::floor(dot / w);
+        // Far-out buckets share a key: a merged bucket only adds candidates.
+        const auto bucket = static_cast<int64_t>(std::max(-4e18, std::min(4e18, q)));
+        key = (key ^ static_cast<uint64_t>(bucket)) * 0xbf58476d1ce4e5b9ULL;
+        key ^= key >> 31;
+      }
+      keys[i] = static_cast<uint32_t>(key ^ (key >> 32));
+    }
+    int32_t* order = order_.data() + static_cast<size_t>(t) * n_;
+    uint32_t* position = position_.data() + static_cast<size_t>(t) * n_;
+    // Pass 1 (low 16 bits) into rows / sorted_keys, pass 2 (high 16 bits) into order.
+    std::fill(count.begin(), count.end(), 0);
+    for (size_t i = 0; i < n_; ++i) ++count[keys[i] & 0xffffu];
+    uint32_t sum = 0;
+    for (uint32_t& c : count) sum += std::exchange(c, sum);
+    for (size_t i = 0; i < n_; ++i) {
+      const uint32_t at = count[keys[i] & 0xffffu]++;
+      rows[at] = static_cast<int32_t>(i);
+      sorted_keys[at] = keys[i];
+    }
+    std::fill(count.begin(), count.end(), 0);
+    for (size_t i = 0; i < n_; ++i) ++count[sorted_keys[i] >> 16];
+    sum = 0;
+    for (uint32_t& c : count) sum += std::exchange(c, sum);
+    for (size_t i = 0; i < n_; ++i) order[count[sorted_keys[i] >> 16]++] = rows[i];
+    for (size_t i = 0; i < n_; ++i) {
+      const uint32_t key = keys[static_cast<size_t>(order[i])];
+      if (i == 0 || key != keys[static_cast<size_t>(order[i - 1])])
+        begin_.push_back(static_cast<uint32_t>(i));
+      position[static_cast<size_t>(order[i])] =
+          static_cast<uint32_t>(begin_.size() - table_begin_.back() - 1);
+    }
+    begin_.push_back(static_cast<uint32_t>(n_));
+    table_begin_.push_back(begin_.size());
+  }
+  begin_.shrink_to_fit();
+  mark_.assign(n_, 0);
+}
+
+void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out) {
+  const Matrix& x = *x_;
+  if (!std::isfinite(radius)) {
+    for (size_t u = 0; u < n_; ++u) out.push_back(static_cast<int32_t>(u));
+    return;
+  }
+  if (++epoch_ == 0) {  // wrapped: clear the marks
+    std::fill(mark_.begin(), mark_.end(), 0);
+    epoch_ = 1;
+  }
+  const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
+  const double r2 = r * r;
+  const auto d = static_cast<size_t>(x.cols());
+  const double* p = x.row(row).data();
+  for (int t = 0; t < tables_; ++t) {
+    const int32_t* order = order_.data() + static_cast<size_t>(t) * n_;
+    const uint32_t* begin = begin_.data() + table_begin_[static_cast<size_t>(t)];
+    const uint32_t bucket = position_[static_cast<size_t>(t) * n_ + static_cast<size_t>(row)];
+    for (uint32_t j = begin[bucket]; j < begin[bucket + 1]; ++j) {
+      const int32_t u = order[j];
+      if (mark_[static_cast<size_t>(u)] == epoch_) continue;
+      mark_[static_cast<size_t>(u)] = epoch_;
+      const double* q = x.row(u).data();
+      double sum = 0.0;
+      for (size_t c = 0; c < d; ++c) {
+        const double diff = p[c] - q[c];
+        sum += diff * diff;
+      }
+      if (sum <= r2) out.push_back(u);
+    }
+  }
+}
+
+size_t StateLsh::index_bytes() const {
+  return order_.capacity() * sizeof(int32_t) + position_.capacity() * sizeof(uint32_t) +
+         begin_.capacity() * sizeof(uint32_t) + table_begin_.capacity() * sizeof(size_t) +
+         mark_.capacity() * sizeof(uint32_t);
+}
+
+// ---------------------------------------------------------------------------------------------
 // PairNeighbourhoods
 
 namespace {
@@ -314,7 +444,8 @@ constexpr size_t kEntryBytes = sizeof(int32_t) + sizeof(double);
 PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
                                        std::shared_ptr<const Similarity> similarity,
                                        NeighbourMode mode, double lowest, size_t cache_bytes,
-                                       NeighbourIndex index, const Lattice* lattice)
+                                       NeighbourIndex index, const Lattice* lattice,
+                                       const LshParams& lsh)
     : ms_(action_features), f_(std::move(similarity)), mode_(mode), budget_(cache_bytes) {
   check_sizes(state_features, ms_, f_.get());
   xs_ = std::make_shared<const Matrix>(state_features);
@@ -327,7 +458,9 @@ PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matri
       // depend on the cell: a search keeps the exact ball, and lists are sorted by value and id).
       if (std::isfinite(r) && r >= 0.0) grid_ = std::make_unique<StateGrid>(xs_, r, 4.0);
     }
-    if (index != NeighbourIndex::Exact) {
+    if (index == NeighbourIndex::Lsh) {
+      build_lsh(lowest, lsh);
+    } else if (index != NeighbourIndex::Exact) {
       stencil_note_ = lattice != nullptr ? try_stencil(*lattice, lowest)
                                          : "the environment declares no lattice";
       if (!stencil_ && index == NeighbourIndex::Stencil)
@@ -340,6 +473,72 @@ PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matri
     headers_.allocate(pairs);  // 0: ~kNone, not cached
     levels_.allocate(pairs);   // 0.0 bits
   }
+}
+
+void PairNeighbourhoods::build_lsh(double lowest, const LshParams& p) {
+  const auto refuse = [](const std::string& why) {
+    fail(ErrorCode::InvalidArgument, "configuration key 'neighbours.index' = 'lsh': " + why);
+  };
+  const auto bad = [](const char* key, const std::string& why) {
+    fail(ErrorCode::InvalidArgument, std::string("configuration key '") + key + "': " + why);
+  };
+  if (p.tables < 1) bad("neighbours.lsh.tables", "must be >= 1");
+  if (p.projections < 1) bad("neighbours.lsh.projections", "must be >= 1");
+  if (!(std::isfinite(p.width) && p.width > 0.0)) bad("neighbours.lsh.width", "must be > 0");
+  if (!(p.min_recall >= 0.0 && p.min_recall <= 1.0))
+    bad("neighbours.lsh.min_recall", "must be in [0, 1]");
+  if (p.sample < 0) bad("neighbours.lsh.sample", "must be >= 0");
+  if (p.sample == 0 && p.min_recall > 0.0)
+    bad("neighbours.lsh.sample",
+        "0 measures no recall, so neighbours.lsh.min_recall must be 0 (it is " +
+            std::to_string(p.min_recall) + ")");
+  const double r = f_->has_radius() ? f_->radius(lowest) : std::numeric_limits<double>::infinity();
+  if (!f_->has_radius() || !std::isfinite(r))
+    refuse("the similarity '" + f_->name() +
+           "' declares no finite radius bound at the lowest level (random projections need one: "
+           "gaussian and inverse_distance have it; MinHash for jaccard is not provided)");
+  if (!(r > 0.0))
+    refuse("the similarity's radius bound at the lowest level is 0 (only identical states)");
+  lsh_ = std::make_unique<StateLsh>(xs_, r, p);
+  std::ostringstream os;
+  os.precision(6);
+  os << "lsh: " << p.tables << " tables of " << p.projections << " projections, width " << p.width
+     << " R, seed " << p.seed;
+  if (p.sample > 0) {
+    // The exact lists (the grid) and the hashed ones of a fixed sample of pairs.
+    Rng rng(derive_seed(p.seed, 0x4c5348524543ULL));  // "LSHREC"
+    const uint64_t pairs = static_cast<uint64_t>(num_states()) * static_cast<uint64_t>(na_);
+    std::vector<int32_t> ids;
+    std::vector<double> sims;
+    uint64_t exact = 0, found = 0;
+    for (int i = 0; i < p.sample; ++i) {
+      const auto pair = static_cast<int32_t>(rng.bounded(pairs));
+      std::unique_ptr<StateLsh> hashed = std::move(lsh_);
+      states_row_ = -1;
+      search(pair, lowest, ids, sims);
+      exact += ids.size();
+      lsh_ = std::move(hashed);
+      states_row_ = -1;
+      search(pair, lowest, ids, sims);
+      found += ids.size();
+    }
+    states_row_ = -1;
+    lsh_recall_ = exact == 0 ? 1.0 : static_cast<double>(found) / static_cast<double>(exact);
+    os << ", recall " << lsh_recall_ << " on " << p.sample << " sample pairs (" << found << " of "
+       << exact << " neighbours)";
+    if (lsh_recall_ < p.min_recall) {
+      std::ostringstream why;
+      why.precision(6);
+      why << "measured recall " << lsh_recall_ << " (" << found << " of " << exact
+          << " neighbours of " << p.sample
+          << " sample pairs) is below neighbours.lsh.min_recall = " << p.min_recall
+          << " (more neighbours.lsh.tables, a wider neighbours.lsh.width or fewer "
+             "neighbours.lsh.projections raise it; min_recall = 0 accepts any)";
+      lsh_.reset();
+      refuse(why.str());
+    }
+  }
+  lsh_note_ = os.str();
 }
 
 size_t PairNeighbourhoods::header_index(int32_t pair) const {
@@ -689,7 +888,10 @@ void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>
   if (s != states_row_ || !(r == states_radius_)) {  // the pairs of one state share the query
     states_row_ = -1;
     states_.clear();
-    grid_->query(s, r, states_);
+    if (lsh_ != nullptr)
+      lsh_->query(s, r, states_);
+    else
+      grid_->query(s, r, states_);
     states_row_ = s;
     states_radius_ = r;
   }
@@ -787,6 +989,16 @@ NeighbourList PairNeighbourhoods::get_uncached(int32_t pair, double level) {
 void PairNeighbourhoods::build_all(double level) {
   if (mode_ != NeighbourMode::Index) return;
   const int32_t n = num_states() * num_actions();
+  if (lsh_ != nullptr) {  // state by state in an order that keeps the candidates in the caches
+    const int32_t* order = lsh_->locality_order();
+    for (int32_t i = 0; i < num_states(); ++i)
+      for (int32_t b = 0; b < na_; ++b) {
+        const int32_t p = order[i] * na_ + b;
+        get(p, level);
+        if (headers_[static_cast<size_t>(p)] == ~kNone) return;  // the budget is exhausted
+      }
+    return;
+  }
   for (int32_t p = 0; p < n; ++p) {
     const size_t h = header_index(p);
     if (h == SIZE_MAX) continue;  // interior: the stencil's
@@ -801,7 +1013,7 @@ size_t PairNeighbourhoods::memory_bytes() const {
          levels_.size * sizeof(float) + slot_.capacity() * sizeof(int32_t) +
          tmpl_offs_.capacity() * sizeof(int32_t) + tmpl_sims_.capacity() * sizeof(double) +
          static_cast<size_t>(xs_->size() + ms_.size()) * sizeof(double) +
-         (grid_ ? grid_->index_bytes() : 0);
+         (grid_ ? grid_->index_bytes() : 0) + (lsh_ ? lsh_->index_bytes() : 0);
 }
 
 // ---------------------------------------------------------------------------------------------

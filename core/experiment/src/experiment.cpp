@@ -216,6 +216,8 @@ std::string agent_memory_note(const Agent& agent, size_t min_bytes) {
       how = " (brute force: features only)";
     else if (n.stencil())
       how = " (" + n.stencil_note() + ")";
+    else if (n.lsh())
+      how = " (" + n.lsh_note() + "; lists: " + std::to_string(n.cached_pairs()) + " pairs cached)";
     else
       how = " (lists: " + std::to_string(n.cached_pairs()) + " pairs cached, " +
             std::to_string(n.distinct_lists()) + " distinct lists)";
@@ -355,7 +357,9 @@ int paper_setting(const ExperimentPlan& plan, size_t config, size_t environment)
       if (environment_of_key(spec.key)->name == env.spec.name && cfg.is_set(spec.key)) return 0;
       continue;
     }
-    if (spec.key == "seed" || spec.key == "neighbours.mode" || spec.key == "neighbours.index")
+    // The index gives the same numbers, except lsh (approximate lists).
+    if (spec.key == "seed" || spec.key == "neighbours.mode" ||
+        (spec.key == "neighbours.index" && cfg.get_string(spec.key) != "lsh"))
       continue;
     if (!(cfg.get(spec.key) == spec.default_value)) return 0;
   }

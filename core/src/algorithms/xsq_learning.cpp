@@ -53,9 +53,18 @@ using VT = ValueType;
 
 // The keys of the similarity and the neighbourhoods (similarity_options.cpp) XSQ reads.
 const std::vector<std::string>& xsq_similarity_keys() {
-  static const std::vector<std::string> keys = {"similarity",       "similarity.params",
-                                                "neighbours.mode",  "neighbours.cache_mb",
-                                                "neighbours.build", "neighbours.index"};
+  static const std::vector<std::string> keys = {"similarity",
+                                                "similarity.params",
+                                                "neighbours.mode",
+                                                "neighbours.cache_mb",
+                                                "neighbours.build",
+                                                "neighbours.index",
+                                                "neighbours.lsh.tables",
+                                                "neighbours.lsh.projections",
+                                                "neighbours.lsh.width",
+                                                "neighbours.lsh.seed",
+                                                "neighbours.lsh.min_recall",
+                                                "neighbours.lsh.sample"};
   return keys;
 }
 
@@ -125,7 +134,7 @@ XsqPropagator::XsqPropagator(const Matrix& state_features, const Matrix& action_
       threshold_(params.threshold),
       neighbours_(state_features, action_features, similarity_, options.mode,
                   ThresholdPolicy(params.threshold).lowest(), options.cache_bytes, options.index,
-                  options.lattice.get()) {
+                  options.lattice.get(), options.lsh) {
   if (options.eager && threshold_.cap() != 0) neighbours_.build_all(threshold_.lowest_from(0));
   const auto pairs = static_cast<size_t>(state_features.rows() * action_features.rows());
   if (threshold_.per_pair()) visits_.assign(pairs, 0);
@@ -171,6 +180,7 @@ void XsqPropagator::append_parameters(std::vector<std::pair<std::string, Value>>
                  std::string(params_.safe_lowest ? "lowest" : "schedule"));
   xsq::append_parameters(options_, p);
   p.emplace_back("neighbours.index", std::string(choice_name(neighbour_indexes(), options_.index)));
+  append_lsh_parameters(options_.lsh, p);
 }
 
 void XsqPropagator::save_state(StateWriter& w) const {

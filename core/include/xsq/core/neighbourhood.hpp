@@ -44,6 +44,21 @@
 // state (its border slot, or interior) and 12 per template entry, instead of 12 bytes of headers
 // per pair; the verification trusts its sample (documented in docs/performance.md).
 //
+// LSH (index mode, neighbours.index = lsh; docs/performance.md): approximate neighbourhoods for
+// feature spaces where the grid hash cannot prune (it projects on three coordinates). Candidate
+// states come from L hash tables (StateLsh: E2LSH, Datar, Immorlica, Indyk and Mirrokni 2004),
+// each keyed by k bucketed random projections floor((a . x + b) / w) of the state features, with
+// w = width * R(lowest) and a, b drawn from the project's Rng seeded by neighbours.lsh.seed: a
+// state's candidates are the states sharing a bucket with it in at least one table. They then go
+// through the same inflated-radius filter, the same exact similarity (one batch call) and the same
+// sort as the exact index, so a list is the exact list minus the pairs of the states missed, with
+// the same values in the same order. At construction the lists of a fixed sample of pairs (ids
+// from the seed) are computed both ways; recall = found pairs / exact pairs with f >= lowest over
+// the sample; below neighbours.lsh.min_recall (unless 0) the construction throws
+// Error(InvalidArgument) naming the key, the recall and the limit. Memory: about 12 bytes per state
+// per table (the rows in bucket order, each row's bucket, the buckets' offsets) and 4 per state.
+// Needs a finite radius bound at the lowest level (gaussian, inverse_distance); jaccard has none.
+//
 // Cache (index mode): a neighbourhood is built on the first visit of its pair (lazily), or for all
 // pairs up front (build_all), and kept while the cache holds less than its byte budget
 // (neighbours.cache_mb). Lists are stored relative to their pair (offsets q - p) and interned:
@@ -89,12 +104,13 @@ namespace xsq {
 enum class NeighbourMode { Index, Brute };
 // neighbours.index: exact (lists per pair), stencil (a lattice's template, refused when it does
 // not verify), auto (the stencil when it verifies, else lists).
-enum class NeighbourIndex { Exact, Stencil, Auto };
+// lsh (approximate candidates from locality-sensitive hashing, recall measured at creation).
+enum class NeighbourIndex { Exact, Stencil, Auto, Lsh };
 // The values of neighbours.mode: "index", "brute".
 const std::vector<std::pair<std::string, NeighbourMode>>& neighbour_modes();
 // Parses "index" / "brute"; Error(InvalidArgument) naming `key` and the choices.
 NeighbourMode parse_neighbour_mode(const std::string& text, const std::string& key);
-// The values of neighbours.index: "exact", "auto", "stencil".
+// The values of neighbours.index: "exact", "auto", "stencil", "lsh".
 const std::vector<std::pair<std::string, NeighbourIndex>>& neighbour_indexes();
 // Parses them; Error(InvalidArgument) naming `key` and the choices.
 NeighbourIndex parse_neighbour_index(const std::string& text, const std::string& key);
@@ -136,6 +152,44 @@ class StateGrid {
   uint64_t key_of(const int64_t* c) const;
 };
 
+// The neighbours.lsh.* parameters (their defaults).
+struct LshParams {
+  int tables = 40;           // L hash tables
+  int projections = 10;      // k bucketed projections per table key
+  double width = 4.0;        // bucket width w as a multiple of R(lowest)
+  uint64_t seed = 1;         // the projections' stream
+  double min_recall = 0.99;  // refused below this measured recall (0: never)
+  int sample = 256;          // pairs whose exact and approximate lists are compared
+};
+
+// Candidate rows from L tables of E2LSH buckets (see the file comment). Holds about 12 bytes per
+// row per table and a 4-byte mark per row; shares the features.
+class StateLsh {
+ public:
+  // `radius` (finite, > 0) sets the bucket width w = width * radius.
+  StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params);
+  // Appends to `out` (not cleared) every row sharing a bucket with `row` in some table and within
+  // `radius` of it (inflated as the grid's), the row itself included, each once, in no particular
+  // order.
+  void query(int32_t row, double radius, std::vector<int32_t>& out);
+  size_t index_bytes() const;
+  // The rows in the first table's bucket order (neighbouring rows mostly close in feature space:
+  // an eager build visits them in this order, so consecutive queries share their candidates).
+  const int32_t* locality_order() const { return order_.data(); }
+
+ private:
+  std::shared_ptr<const Matrix> x_;
+  int tables_ = 0;
+  double abs_eps_ = 0.0;
+  size_t n_ = 0;
+  std::vector<int32_t> order_;       // per table (n_ each): rows sorted by bucket, then id
+  std::vector<uint32_t> position_;   // per table: the bucket index of each row
+  std::vector<uint32_t> begin_;      // per table: offsets of its buckets into its order_ slice
+  std::vector<size_t> table_begin_;  // tables_ + 1 offsets into begin_
+  std::vector<uint32_t> mark_;       // per row: the last query that saw it
+  uint32_t epoch_ = 0;
+};
+
 // A borrowed view of one neighbourhood: valid until the next call on the object that returned it.
 // Entry i is pair base + offsets[i] with similarity sims[i] (descending).
 struct NeighbourList {
@@ -159,8 +213,13 @@ class PairNeighbourhoods {
   PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
                      std::shared_ptr<const Similarity> similarity, NeighbourMode mode,
                      double lowest, size_t cache_bytes,
-                     NeighbourIndex index = NeighbourIndex::Exact,
-                     const Lattice* lattice = nullptr);
+                     NeighbourIndex index = NeighbourIndex::Exact, const Lattice* lattice = nullptr,
+                     const LshParams& lsh = LshParams());
+  // With `index` lsh: the recall measured at construction (1 when the sample holds no pair above
+  // the lowest level; -1 without lsh or without a sample) and a summary (parameters, recall).
+  double lsh_recall() const { return lsh_recall_; }
+  const std::string& lsh_note() const { return lsh_note_; }
+  bool lsh() const { return lsh_ != nullptr; }
 
   // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned). A cached
   // list is prefetched when its first similarity is >= `walk` (the caller will walk it).
@@ -208,7 +267,8 @@ class PairNeighbourhoods {
 
   // The reference: scans all pairs (one batch call); results in ids/sims, sorted.
   void scan(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
-  // Through the index (radius search when there is a bound, else a scan), not cached.
+  // Through the index (radius search when there is a bound, else a scan; with lsh the hashed
+  // candidates), not cached.
   void search(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
 
   // The cache's per-pair headers (index mode; null in brute mode): a step may prefetch those of
@@ -281,6 +341,10 @@ class PairNeighbourhoods {
   NeighbourMode mode_;
   size_t budget_;
   std::unique_ptr<StateGrid> grid_;
+  std::unique_ptr<StateLsh> lsh_;  // neighbours.index = lsh: the searches' candidates
+  double lsh_recall_ = -1.0;
+  std::string lsh_note_;
+  void build_lsh(double lowest, const LshParams& params);
   // cache: per pair one 8-byte header, stored complemented: ~(begin (40 bits) | count (24 bits)),
   // 0 (kNone once complemented) when not cached; the level each list was built at (0.0 until it
   // is) is read only when a request is below max_level_ (never, when the levels asked do not

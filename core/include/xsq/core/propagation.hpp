@@ -52,6 +52,9 @@ bool parse_neighbour_build(const std::string& text);
 // neighbours.cache_mb in bytes.
 size_t cache_mb_to_bytes(double mb);
 
+// The defaults of the neighbours.lsh.* keys.
+LshParams lsh_params_defaults();
+
 // Options shared by the agents that search neighbourhoods; the members start at the defaults of
 // the neighbours.* keys.
 struct NeighbourOptions {
@@ -63,6 +66,8 @@ struct NeighbourOptions {
   NeighbourIndex index =
       parse_neighbour_index(key_default_string("neighbours.index"), "neighbours.index");
   std::shared_ptr<const Lattice> lattice;
+  // neighbours.lsh.* (read with neighbours.index; used when it is lsh).
+  LshParams lsh = lsh_params_defaults();
 };
 
 // Reads neighbours.mode, neighbours.cache_mb and neighbours.build (Error naming the key).
@@ -72,6 +77,8 @@ NeighbourOptions neighbour_options_from_config(const Config& cfg);
 NeighbourOptions xsq_neighbour_options(const AgentContext& c);
 // Appends the neighbours.* values of `o` (Agent::parameters).
 void append_parameters(const NeighbourOptions& o, std::vector<std::pair<std::string, Value>>& out);
+// Appends the neighbours.lsh.* values of `p` (XSQ's parameters).
+void append_lsh_parameters(const LshParams& p, std::vector<std::pair<std::string, Value>>& out);
 
 // Resolves the `similarity` and `similarity.params` keys of `cfg` for `algorithm` through
 // `similarities`; errors name the key and keep their code (Error(UnknownName) naming the algorithm

@@ -185,8 +185,8 @@ void validate_plan(const ExperimentPlan& plan, const SimilarityFactory& similari
 // The paper's scenario (1, 2 or 3) whose figures apply to (configuration, environment), or 0: the
 // environment is the paper's scenario k (paper_scenario(label), paper.hpp), the configuration
 // sets none of the environment's keys and every other key at its default (agent "seed",
-// "neighbours.mode" and "neighbours.index" excepted: they do not change a curve), 20 seeds and the
-// metric to the end of the curve.
+// "neighbours.mode" and "neighbours.index" other than lsh excepted: they do not change a curve),
+// 20 seeds and the metric to the end of the curve.
 int paper_setting(const ExperimentPlan& plan, size_t config, size_t environment);
 
 // ---------------------------------------------------------------------------------------------
