@@ -1,0 +1,304 @@
+// Approximate neighbourhoods (neighbours.index = lsh, neighbourhood.hpp): every list is the exact
+// index's list minus the pairs of missed states (the same values in the same order), the recall
+// measured at construction meets its promise for the default parameters, a parameter set too weak
+// for min_recall is refused with a message naming the key, the recall and the limit, the same
+// seed gives the same lists, and with enough tables the recall is 1 and XSQ trains the exact
+// index's Q-table bit for bit.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "algorithms/xsq_learning.hpp"
+#include "test_agents_doubles.hpp"
+#include "xsq/core/agent.hpp"
+#include "xsq/core/config.hpp"
+#include "xsq/core/environment.hpp"
+#include "xsq/core/error.hpp"
+#include "xsq/core/gridworld.hpp"
+#include "xsq/core/neighbourhood.hpp"
+#include "xsq/core/propagation.hpp"
+#include "xsq/core/rng.hpp"
+#include "xsq/core/training.hpp"
+#include "xsq/experiment/experiment.hpp"
+
+using namespace xsq;
+using xsq_test::Gaussian;
+using xsq_test::InverseDistance;
+
+namespace {
+
+// n states uniform in [0, 1)^d (seed 5), two actions on a line.
+Matrix random_states(int64_t n, int64_t d) {
+  Matrix x(n, d);
+  Rng rng(5);
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < d; ++j) x(i, j) = rng.uniform();
+  return x;
+}
+
+Matrix two_actions() {
+  Matrix m(2, 1);
+  m << 0.0, 1.0;
+  return m;
+}
+
+// found / exact neighbours over every pair; each approximate list must be the exact list with
+// some entries left out (the same ids and bit-identical values, in the same order).
+double recall_over_all_pairs(PairNeighbourhoods& approx, PairNeighbourhoods& exact, double level) {
+  const int32_t n = exact.num_states() * exact.num_actions();
+  size_t found = 0, total = 0;
+  for (int32_t p = 0; p < n; ++p) {
+    const NeighbourList e = exact.get(p, level);
+    const std::vector<int32_t> eo(e.offsets, e.offsets + e.size);
+    const std::vector<double> es(e.sims, e.sims + e.size);
+    const NeighbourList a = approx.get(p, level);
+    size_t j = 0;
+    for (size_t i = 0; i < a.size; ++i) {
+      while (j < eo.size() && eo[j] != a.offsets[i]) ++j;
+      EXPECT_LT(j, eo.size()) << "pair " << p << ": entry " << i << " is not in the exact list";
+      if (j >= eo.size()) return 0.0;
+      EXPECT_EQ(std::memcmp(&a.sims[i], &es[j], sizeof(double)), 0) << "pair " << p;
+      ++j;
+    }
+    found += a.size;
+    total += eo.size();
+  }
+  return total == 0 ? 1.0 : static_cast<double>(found) / static_cast<double>(total);
+}
+
+// "gauss": the test doubles' Gaussian with sigma_s = sigma (sigma_a = 1); the other names are
+// test_factory()'s.
+SimilarityFactory factory(double sigma) {
+  return
+      [sigma](const std::string& name, const std::string& params) -> std::shared_ptr<Similarity> {
+        if (name == "gauss") return std::make_shared<Gaussian>(sigma, 1.0);
+        return xsq_test::test_factory()(name, params);
+      };
+}
+
+Config lsh_config(const std::string& similarity) {
+  Config c;
+  c.set("similarity", similarity);
+  c.set("neighbours.index", std::string("lsh"));
+  c.set("xsq.delta", 0.3);
+  c.set("xsq.threshold.steps", int64_t{15000});
+  return c;
+}
+
+PairNeighbourhoods& neighbourhoods_of(Agent& a) {
+  auto* x = dynamic_cast<XSQLearning*>(&a);
+  if (x == nullptr) fail(ErrorCode::State, "not an XSQLearning agent");
+  return x->neighbourhoods();
+}
+
+std::string error_of(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return std::string();
+}
+
+}  // namespace
+
+TEST(NeighbourLsh, IndexName) {
+  EXPECT_EQ(parse_neighbour_index("lsh", "neighbours.index"), NeighbourIndex::Lsh);
+}
+
+TEST(NeighbourLsh, DefaultParametersMeetTheirRecallPromise) {
+  for (const int64_t d : {2, 6}) {
+    const Matrix xs = random_states(3000, d);
+    const Matrix ms = two_actions();
+    auto f = std::make_shared<Gaussian>(d == 2 ? 0.02 : 0.2, 1.0);
+    const double level = 0.3;
+    PairNeighbourhoods exact(xs, ms, f, NeighbourMode::Index, level, size_t{1} << 30);
+    PairNeighbourhoods lsh(xs, ms, f, NeighbourMode::Index, level, size_t{1} << 30,
+                           NeighbourIndex::Lsh);
+    ASSERT_TRUE(lsh.lsh());
+    EXPECT_GE(lsh.lsh_recall(), 0.99) << lsh.lsh_note();
+    EXPECT_LE(lsh.lsh_recall(), 1.0);
+    EXPECT_NE(lsh.lsh_note().find("recall"), std::string::npos) << lsh.lsh_note();
+    const double all = recall_over_all_pairs(lsh, exact, level);
+    EXPECT_GE(all, 0.99) << "d = " << d << ": " << lsh.lsh_note();
+    // The lists have entries to find (the test means something).
+    EXPECT_GT(exact.get(0, level).size + exact.get(7, level).size, 0u);
+    // Lists at a higher level are prefixes too.
+    recall_over_all_pairs(lsh, exact, 0.8);
+  }
+}
+
+TEST(NeighbourLsh, AParameterSetTooWeakForMinRecallIsRefused) {
+  const Matrix xs = random_states(3000, 6);
+  const Matrix ms = two_actions();
+  auto f = std::make_shared<Gaussian>(0.2, 1.0);
+  LshParams weak;
+  weak.tables = 1;
+  weak.projections = 12;
+  weak.width = 1.0;
+  const std::string m = error_of([&] {
+    PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30, NeighbourIndex::Lsh,
+                         nullptr, weak);
+  });
+  EXPECT_NE(m.find("neighbours.index"), std::string::npos) << m;
+  EXPECT_NE(m.find("measured recall 0."), std::string::npos) << m;
+  EXPECT_NE(m.find("neighbours.lsh.min_recall = 0.99"), std::string::npos) << m;
+  // min_recall = 0: accepted, the recall reported.
+  weak.min_recall = 0.0;
+  PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30, NeighbourIndex::Lsh,
+                       nullptr, weak);
+  EXPECT_LT(n.lsh_recall(), 0.99);
+  EXPECT_GE(n.lsh_recall(), 0.0);
+  PairNeighbourhoods exact(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30);
+  EXPECT_LT(recall_over_all_pairs(n, exact, 0.3), 0.99);
+  // Through the configuration, the same refusal.
+  Config c = lsh_config("gauss");
+  c.set("neighbours.lsh.tables", int64_t{1});
+  c.set("neighbours.lsh.projections", int64_t{12});
+  c.set("neighbours.lsh.width", 1.0);
+  CallbackEnvironment env(
+      xs, ms, 10, [](Rng&) { return 0; }, [](int32_t, int32_t, Rng&) { return StepResult{}; });
+  const std::string m2 = error_of([&] { make_agent("xsq", env, c, factory(0.2)); });
+  EXPECT_NE(m2.find("neighbours.lsh.min_recall"), std::string::npos) << m2;
+}
+
+TEST(NeighbourLsh, TheSameSeedGivesTheSameLists) {
+  const Matrix xs = random_states(2000, 5);
+  const Matrix ms = two_actions();
+  auto f = std::make_shared<Gaussian>(0.2, 1.0);
+  LshParams p;
+  p.tables = 3;  // few tables: lists with misses, so that the seed matters
+  p.min_recall = 0.0;
+  PairNeighbourhoods a(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30, NeighbourIndex::Lsh,
+                       nullptr, p);
+  PairNeighbourhoods b(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30, NeighbourIndex::Lsh,
+                       nullptr, p);
+  p.seed = 2;
+  PairNeighbourhoods c(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30, NeighbourIndex::Lsh,
+                       nullptr, p);
+  EXPECT_EQ(a.lsh_recall(), b.lsh_recall());
+  EXPECT_EQ(a.lsh_note(), b.lsh_note());
+  bool differs = false;
+  for (int32_t q = 0; q < 4000; ++q) {
+    const NeighbourList x = a.get(q, 0.3);
+    const std::vector<int32_t> xo(x.offsets, x.offsets + x.size);
+    const std::vector<double> xv(x.sims, x.sims + x.size);
+    const NeighbourList y = b.get(q, 0.3);
+    ASSERT_EQ(std::vector<int32_t>(y.offsets, y.offsets + y.size), xo) << q;
+    ASSERT_EQ(std::vector<double>(y.sims, y.sims + y.size), xv) << q;
+    const NeighbourList z = c.get(q, 0.3);
+    differs = differs || std::vector<int32_t>(z.offsets, z.offsets + z.size) != xo;
+  }
+  EXPECT_TRUE(differs) << "another seed, other hash tables";
+}
+
+TEST(NeighbourLsh, WithEnoughTablesXsqTrainsTheExactQTable) {
+  GridOptions o;
+  o.features = StateFeatures::Fine;
+  GridWorld w(GridMap::parse(builtin_base_map()), o);
+  const auto run = [&](const std::string& index) {
+    Config c = lsh_config("gauss");  // integer coordinates, sigma_s 1: a ball of about 9 cells
+    c.set("neighbours.index", index);
+    c.set("neighbours.lsh.tables", int64_t{64});
+    c.set("neighbours.lsh.projections", int64_t{2});
+    c.set("neighbours.lsh.sample", int64_t{2000});
+    c.set("neighbours.lsh.min_recall", 1.0);
+    auto a = make_agent("xsq", w, c, factory(1.0));
+    TrainOptions t;
+    t.steps = 20000;
+    t.eval_every = 0;
+    t.seed = 11;
+    train(*a, w, t);
+    return a;
+  };
+  auto exact = run("exact");
+  auto lsh = run("lsh");
+  const PairNeighbourhoods& n = neighbourhoods_of(*lsh);
+  ASSERT_TRUE(n.lsh());
+  EXPECT_EQ(n.lsh_recall(), 1.0) << n.lsh_note();
+  // Neighbours in other states (not only the state's other actions).
+  bool other_state = false;
+  const int32_t mid = w.num_states() / 2;
+  const NeighbourList l = neighbourhoods_of(*exact).get(mid * w.num_actions(), 0.3);
+  for (size_t i = 0; i < l.size; ++i) other_state = other_state || l.id(i) / w.num_actions() != mid;
+  EXPECT_TRUE(other_state);
+  const QTable& q1 = exact->q();
+  const QTable& q2 = lsh->q();
+  ASSERT_EQ(q1.size(), q2.size());
+  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0)
+      << "Q-tables differ";
+  bool moved = false;
+  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
+  EXPECT_TRUE(moved);
+  // The parameters name the index and its keys; the memory note its recall.
+  bool tables = false;
+  for (const auto& [key, value] : lsh->parameters())
+    tables = tables || (key == "neighbours.lsh.tables" && value == Value(int64_t{64}));
+  EXPECT_TRUE(tables);
+  const std::string note = agent_memory_note(*lsh, 0);
+  EXPECT_NE(note.find("(lsh: 64 tables of 2 projections"), std::string::npos) << note;
+  EXPECT_NE(note.find("recall 1 on 2000 sample pairs"), std::string::npos) << note;
+}
+
+TEST(NeighbourLsh, RefusedWithoutAFiniteRadiusBoundOrWithBadParameters) {
+  const Matrix xs = random_states(50, 2);
+  const Matrix ms = two_actions();
+  const std::string m = error_of([&] {
+    PairNeighbourhoods n(xs, ms, std::make_shared<InverseDistance>(false), NeighbourMode::Index,
+                         0.5, 1 << 20, NeighbourIndex::Lsh);
+  });
+  EXPECT_NE(m.find("'neighbours.index' = 'lsh'"), std::string::npos) << m;
+  EXPECT_NE(m.find("no finite radius bound"), std::string::npos) << m;
+  auto f = std::make_shared<InverseDistance>(true);
+  LshParams p;
+  p.sample = 0;
+  const std::string s = error_of([&] {
+    PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.5, 1 << 20, NeighbourIndex::Lsh,
+                         nullptr, p);
+  });
+  EXPECT_NE(s.find("neighbours.lsh.sample"), std::string::npos) << s;
+  p.min_recall = 0.0;  // no measurement asked: accepted, no recall
+  PairNeighbourhoods none(xs, ms, f, NeighbourMode::Index, 0.5, 1 << 20, NeighbourIndex::Lsh,
+                          nullptr, p);
+  EXPECT_EQ(none.lsh_recall(), -1.0);
+  p = LshParams();
+  p.tables = 0;
+  EXPECT_NE(error_of([&] {
+              PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.5, 1 << 20,
+                                   NeighbourIndex::Lsh, nullptr, p);
+            }).find("neighbours.lsh.tables"),
+            std::string::npos);
+  // The keys' ranges, through the configuration.
+  GridWorld w = GridWorld::scenario(2);
+  for (const char* key : {"neighbours.lsh.tables", "neighbours.lsh.projections",
+                          "neighbours.lsh.sample", "neighbours.lsh.seed"}) {
+    Config c = lsh_config("test_inverse_distance");
+    try {
+      c.set(key, int64_t{-1});
+      make_agent("xsq", w, c, xsq_test::test_factory());
+      ADD_FAILURE() << key;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+  // auto never picks lsh.
+  Config c = lsh_config("test_inverse_distance");
+  c.set("neighbours.index", std::string("auto"));
+  EXPECT_FALSE(neighbourhoods_of(*make_agent("xsq", w, c, xsq_test::test_factory())).lsh());
+}
+
+TEST(NeighbourLsh, ParametersStartAtTheKeysDefaults) {
+  const LshParams p, k = lsh_params_defaults();
+  EXPECT_EQ(p.tables, k.tables);
+  EXPECT_EQ(p.projections, k.projections);
+  EXPECT_EQ(p.width, k.width);
+  EXPECT_EQ(p.seed, k.seed);
+  EXPECT_EQ(p.min_recall, k.min_recall);
+  EXPECT_EQ(p.sample, k.sample);
+}
