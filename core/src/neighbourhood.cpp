@@ -396,22 +396,36 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out) {
   const double r2 = r * r;
   const auto d = static_cast<size_t>(x.cols());
   const double* p = x.row(row).data();
+  // The buckets' rows first (sequential reads), then one pass over them that asks for the marks
+  // and features of the rows a few places ahead: the random reads overlap instead of waiting
+  // one after the other (most of the time of a query at 10^6 rows).
+  std::vector<int32_t> rows;
   for (int t = 0; t < tables_; ++t) {
     const int32_t* order = order_.data() + static_cast<size_t>(t) * n_;
     const uint32_t* begin = begin_.data() + table_begin_[static_cast<size_t>(t)];
     const uint32_t bucket = position_[static_cast<size_t>(t) * n_ + static_cast<size_t>(row)];
-    for (uint32_t j = begin[bucket]; j < begin[bucket + 1]; ++j) {
-      const int32_t u = order[j];
-      if (mark_[static_cast<size_t>(u)] == epoch_) continue;
-      mark_[static_cast<size_t>(u)] = epoch_;
-      const double* q = x.row(u).data();
-      double sum = 0.0;
-      for (size_t c = 0; c < d; ++c) {
-        const double diff = p[c] - q[c];
-        sum += diff * diff;
-      }
-      if (sum <= r2) out.push_back(u);
+    rows.insert(rows.end(), order + begin[bucket], order + begin[bucket + 1]);
+  }
+  constexpr size_t kAhead = 12;
+  const size_t m = rows.size();
+  const size_t lines = (d * sizeof(double) + 63) / 64;
+  for (size_t i = 0; i < m; ++i) {
+    if (i + kAhead < m) {
+      const auto ahead = static_cast<size_t>(rows[i + kAhead]);
+      __builtin_prefetch(mark_.data() + ahead);
+      const char* at = reinterpret_cast<const char*>(x.data() + ahead * d);
+      for (size_t l = 0; l < lines && l < 4; ++l) __builtin_prefetch(at + 64 * l);
     }
+    const int32_t u = rows[i];
+    if (mark_[static_cast<size_t>(u)] == epoch_) continue;
+    mark_[static_cast<size_t>(u)] = epoch_;
+    const double* q = x.row(u).data();
+    double sum = 0.0;
+    for (size_t c = 0; c < d; ++c) {
+      const double diff = p[c] - q[c];
+      sum += diff * diff;
+    }
+    if (sum <= r2) out.push_back(u);
   }
 }
 
