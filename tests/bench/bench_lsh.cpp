@@ -1,0 +1,168 @@
+// Neighbourhood build time and recall (docs/performance.md): the exact index (grid hash) against
+// locality-sensitive hashing (neighbours.index = lsh) on n random states in [0, 1)^d (a fixed
+// seed), d = 4, 8, 16, one action, a Gaussian similarity whose radius bound at the level 0.3 holds
+// about 30 states in its ball (R = (30 / (n V_d))^(1/d), V_d the unit ball's volume; fewer at
+// the cube's faces).
+//
+// lsh (index 1): the time to construct the neighbourhoods (hash tables and the recall sample of
+// neighbours.lsh.sample pairs) and to build every pair's list (build_all). Counters: build_s (the
+// whole build, CPU), recall (the construction's, on its sample), check_recall (found / exact
+// neighbours of 1,000 other pairs drawn from seed 7, against exact searches made outside the
+// timing), neighbours (a pair's list, mean over all pairs), index_MB (PairNeighbourhoods'
+// memory_bytes after the build).
+// exact (index 0): the full build is out of reach at 8 and 16 dimensions (the grid hash projects
+// on three coordinates, so a query visits a large part of the states), so the time is that of the
+// lists of 1,000 pairs (the check sample above), scaled to all n pairs: build_s_est. recall = 1.
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xsq/core/neighbourhood.hpp"
+#include "xsq/core/rng.hpp"
+#include "xsq/core/similarity.hpp"
+
+namespace {
+
+class Gaussian final : public xsq::Similarity {
+ public:
+  explicit Gaussian(double sigma_s) : ss_(sigma_s) {}
+  std::string name() const override { return "bench_gaussian"; }
+  void evaluate(const xsq::PairView& p, const xsq::PairView* batch, size_t n,
+                double* out) const override {
+    for (size_t i = 0; i < n; ++i) {
+      double ds = 0.0;
+      for (size_t j = 0; j < p.state_len; ++j) {
+        const double t = p.state[j] - batch[i].state[j];
+        ds += t * t;
+      }
+      out[i] = std::exp(-ds / (2 * ss_ * ss_));
+    }
+  }
+  bool has_radius() const override { return true; }
+  double radius(double delta) const override { return ss_ * std::sqrt(-2.0 * std::log(delta)); }
+
+ private:
+  double ss_;
+};
+
+constexpr double kLevel = 0.3;
+constexpr int kCheck = 1000;
+
+xsq::Matrix random_states(int64_t n, int64_t d) {
+  xsq::Matrix x(n, d);
+  xsq::Rng rng(20261224);
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < d; ++j) x(i, j) = rng.uniform();
+  return x;
+}
+
+// sigma_s such that R(0.3) holds about 30 states of n uniform ones in the unit cube.
+double sigma_for(int64_t n, int64_t d) {
+  const double pi = 3.14159265358979323846;
+  const double dd = static_cast<double>(d);
+  const double volume = std::pow(pi, dd / 2) / std::tgamma(dd / 2 + 1);
+  const double r = std::pow(30.0 / (static_cast<double>(n) * volume), 1.0 / dd);
+  return r / std::sqrt(-2.0 * std::log(kLevel));
+}
+
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Args: states, dimensions, index (0 exact, 1 lsh), tables, projections, width x 10.
+void BM_NeighbourhoodBuild(benchmark::State& state) {
+  const int64_t n = state.range(0), d = state.range(1);
+  const bool lsh = state.range(2) == 1;
+  xsq::LshParams p;
+  p.tables = static_cast<int>(state.range(3));
+  p.projections = static_cast<int>(state.range(4));
+  p.width = static_cast<double>(state.range(5)) / 10.0;
+  p.min_recall = 0.0;  // measured and reported, not enforced here
+  const xsq::Matrix xs = random_states(n, d);
+  const xsq::Matrix ms = xsq::Matrix::Zero(1, 1);
+  auto f = std::make_shared<Gaussian>(sigma_for(n, d));
+  // The check sample and its exact lists (outside the timing).
+  std::vector<int32_t> check;
+  xsq::Rng pick(7);
+  for (int i = 0; i < kCheck; ++i) check.push_back(static_cast<int32_t>(pick.bounded(n)));
+  std::vector<int32_t> ids;
+  std::vector<double> sims;
+  double exact_seconds = 0.0;
+  uint64_t exact_found = 0;
+  {
+    xsq::PairNeighbourhoods exact(xs, ms, f, xsq::NeighbourMode::Index, kLevel, 0);
+    const double t0 = cpu_seconds();
+    for (const int32_t pair : check) {
+      exact.search(pair, kLevel, ids, sims);
+      exact_found += ids.size();
+    }
+    exact_seconds = cpu_seconds() - t0;
+  }
+  double build = 0.0, recall = 1.0, found = 0.0, neighbours = 0.0, bytes = 0.0;
+  for (auto _ : state) {
+    if (!lsh) {
+      build = exact_seconds * static_cast<double>(n) / kCheck;
+      neighbours = static_cast<double>(exact_found) / kCheck;
+      found = static_cast<double>(exact_found);
+      continue;
+    }
+    const double t0 = cpu_seconds();
+    xsq::PairNeighbourhoods nb(xs, ms, f, xsq::NeighbourMode::Index, kLevel, size_t{3} << 30,
+                               xsq::NeighbourIndex::Lsh, nullptr, p);
+    nb.build_all(kLevel);
+    build = cpu_seconds() - t0;
+    recall = nb.lsh_recall();
+    bytes = static_cast<double>(nb.memory_bytes());
+    double total = 0.0;
+    for (int32_t q = 0; q < static_cast<int32_t>(n); ++q)
+      total += static_cast<double>(nb.get(q, kLevel).size);
+    neighbours = total / static_cast<double>(n);
+    found = 0.0;
+    for (const int32_t pair : check) found += static_cast<double>(nb.get(pair, kLevel).size);
+  }
+  state.SetLabel(lsh ? "lsh" : "exact (lists of 1000 pairs, scaled)");
+  state.counters[lsh ? "build_s" : "build_s_est"] = build;
+  state.counters["recall"] = recall;
+  state.counters["check_recall"] =
+      exact_found == 0 ? 1.0 : found / static_cast<double>(exact_found);
+  state.counters["neighbours"] = neighbours;
+  state.counters["index_MB"] = bytes / (1024.0 * 1024.0);
+}
+
+// 10^5 (to iterate: --benchmark_filter=n:100000/) and 10^6 states; exact then lsh (the keys'
+// defaults: 40 tables of 10 projections, width 4 R) for each dimension.
+void build_args(benchmark::internal::Benchmark* b) {
+  for (const int64_t n : {100000, 1000000})
+    for (const int64_t d : {4, 8, 16}) {
+      b->Args({n, d, 0, 40, 10, 40});
+      b->Args({n, d, 1, 40, 10, 40});
+    }
+}
+// Other parameter sets at 8 dimensions (the trade-off of docs/performance.md).
+void sweep_args(benchmark::internal::Benchmark* b) {
+  for (const auto& [tables, projections, width10] :
+       std::vector<std::array<int64_t, 3>>{{60, 12, 40}, {90, 14, 40}})
+    b->Args({1000000, 8, 1, tables, projections, width10});
+}
+BENCHMARK(BM_NeighbourhoodBuild)
+    ->Apply(sweep_args)
+    ->ArgNames({"n", "d", "lsh", "L", "k", "w10"})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
+BENCHMARK(BM_NeighbourhoodBuild)
+    ->Apply(build_args)
+    ->ArgNames({"n", "d", "lsh", "L", "k", "w10"})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
