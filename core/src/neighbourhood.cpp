@@ -299,6 +299,8 @@ size_t StateGrid::index_bytes() const {
 namespace {
 // An approximately standard normal draw from arithmetic only (Irwin-Hall: the sum of 12 uniforms,
 // minus 6), so that the projections are the same on every platform (no libm call).
+constexpr size_t kMaxPairs = size_t{1} << 30;
+
 double normal_draw(Rng& rng) {
   double sum = 0.0;
   for (int i = 0; i < 12; ++i) sum += rng.uniform();
@@ -307,7 +309,7 @@ double normal_draw(Rng& rng) {
 }  // namespace
 
 StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params)
-    : x_(std::move(features)), tables_(params.tables) {
+    : x_(std::move(features)) {
   if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateLsh: the features are null");
   if (!(std::isfinite(radius) && radius > 0.0))
     fail(ErrorCode::InvalidArgument, "StateLsh: the radius must be finite and > 0");
@@ -317,122 +319,159 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
   const Matrix& x = *x_;
   n_ = static_cast<size_t>(x.rows());
   const auto d = static_cast<size_t>(x.cols());
-  if (n_ >= (size_t{1} << 32) || static_cast<double>(n_) * tables_ > 1e10)
+  const auto L = static_cast<size_t>(params.tables);
+  if (n_ >= (size_t{1} << 31) || static_cast<double>(n_) * static_cast<double>(L) > 1e10)
     fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
   double max_abs = 0.0;
   for (Eigen::Index i = 0; i < x.size(); ++i) max_abs = std::max(max_abs, std::abs(x.data()[i]));
   abs_eps_ = 1e-12 * std::max(1.0, max_abs);
+  radius_ = radius * (1.0 + kRelativeSlack) + abs_eps_;
+  const double r2 = radius_ * radius_;
   const auto k = static_cast<size_t>(params.projections);
+  // The projections, table after table (a then b), from the seed's stream.
   Rng rng(derive_seed(params.seed, 0x4c534850524f4aULL));  // "LSHPROJ"
-  std::vector<double> a(k * d), b(k);
-  // Per table: a 32-bit key per row (bucket vectors whose keys collide share a bucket: more
-  // candidates, never fewer), rows sorted by key with a stable two-pass radix sort (16 bits a
-  // pass; rows enter in id order, so equal keys stay by id).
-  std::vector<uint32_t> keys(n_), sorted_keys(n_);
-  std::vector<int32_t> rows(n_);
-  std::vector<uint32_t> count(size_t{1} << 16);
-  order_.resize(n_ * static_cast<size_t>(tables_));
-  position_.resize(n_ * static_cast<size_t>(tables_));
-  table_begin_.assign(1, 0);
-  for (int t = 0; t < tables_; ++t) {
-    for (double& v : a) v = normal_draw(rng);
-    for (double& v : b) v = rng.uniform() * w;
-    for (size_t i = 0; i < n_; ++i) {
-      const double* row = x.row(static_cast<Eigen::Index>(i)).data();
+  std::vector<double> a(L * k * d), b(L * k);
+  for (size_t t = 0; t < L; ++t) {
+    for (size_t j = 0; j < k * d; ++j) a[t * k * d + j] = normal_draw(rng);
+    for (size_t j = 0; j < k; ++j) b[t * k + j] = rng.uniform() * w;
+  }
+  // Every row's 32-bit key in every table, row-major (keys[u * L + t]): bucket vectors whose keys
+  // collide share a bucket (more candidates, never fewer).
+  std::vector<uint32_t> keys(n_ * L);
+  for (size_t i = 0; i < n_; ++i) {
+    const double* row = x.row(static_cast<Eigen::Index>(i)).data();
+    for (size_t t = 0; t < L; ++t) {
+      const double* at = a.data() + t * k * d;
+      const double* bt = b.data() + t * k;
       uint64_t key = 0x9e3779b97f4a7c15ULL;
       for (size_t j = 0; j < k; ++j) {
-        double dot = b[j];
-        for (size_t c = 0; c < d; ++c) dot += a[j * d + c] * row[c];
+        double dot = bt[j];
+        for (size_t c = 0; c < d; ++c) dot += at[j * d + c] * row[c];
         const double q = std::floor(dot / w);
         // Far-out buckets share a key: a merged bucket only adds candidates.
         const auto bucket = static_cast<int64_t>(std::max(-4e18, std::min(4e18, q)));
         key = (key ^ static_cast<uint64_t>(bucket)) * 0xbf58476d1ce4e5b9ULL;
         key ^= key >> 31;
       }
-      keys[i] = static_cast<uint32_t>(key ^ (key >> 32));
+      keys[i * L + t] = static_cast<uint32_t>(key ^ (key >> 32));
     }
-    int32_t* order = order_.data() + static_cast<size_t>(t) * n_;
-    uint32_t* position = position_.data() + static_cast<size_t>(t) * n_;
-    // Pass 1 (low 16 bits) into rows / sorted_keys, pass 2 (high 16 bits) into order.
+  }
+  // Table by table: the rows sorted by key (a stable two-pass radix sort, 16 bits a pass; equal
+  // keys stay by id), their features copied in that order (a bucket's rows are contiguous), and
+  // every pair of a bucket within the radius kept if no earlier table put it in one bucket (so
+  // each pair once).
+  std::vector<uint32_t> tkeys(n_), sorted_keys(n_);
+  std::vector<int32_t> rows(n_), order(n_);
+  std::vector<double> xb(n_ * d);
+  std::vector<uint32_t> kb(n_ * (L - 1));
+  std::vector<uint32_t> count(size_t{1} << 16);
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  for (size_t t = 0; t < L; ++t) {
+    for (size_t i = 0; i < n_; ++i) tkeys[i] = keys[i * L + t];
     std::fill(count.begin(), count.end(), 0);
-    for (size_t i = 0; i < n_; ++i) ++count[keys[i] & 0xffffu];
+    for (size_t i = 0; i < n_; ++i) ++count[tkeys[i] & 0xffffu];
     uint32_t sum = 0;
     for (uint32_t& c : count) sum += std::exchange(c, sum);
     for (size_t i = 0; i < n_; ++i) {
-      const uint32_t at = count[keys[i] & 0xffffu]++;
+      const uint32_t at = count[tkeys[i] & 0xffffu]++;
       rows[at] = static_cast<int32_t>(i);
-      sorted_keys[at] = keys[i];
+      sorted_keys[at] = tkeys[i];
     }
     std::fill(count.begin(), count.end(), 0);
     for (size_t i = 0; i < n_; ++i) ++count[sorted_keys[i] >> 16];
     sum = 0;
     for (uint32_t& c : count) sum += std::exchange(c, sum);
-    for (size_t i = 0; i < n_; ++i) order[count[sorted_keys[i] >> 16]++] = rows[i];
     for (size_t i = 0; i < n_; ++i) {
-      const uint32_t key = keys[static_cast<size_t>(order[i])];
-      if (i == 0 || key != keys[static_cast<size_t>(order[i - 1])])
-        begin_.push_back(static_cast<uint32_t>(i));
-      position[static_cast<size_t>(order[i])] =
-          static_cast<uint32_t>(begin_.size() - table_begin_.back() - 1);
+      const uint32_t at = count[sorted_keys[i] >> 16]++;
+      order[at] = rows[i];
+      tkeys[at] = sorted_keys[i];  // now the keys in bucket order
     }
-    begin_.push_back(static_cast<uint32_t>(n_));
-    table_begin_.push_back(begin_.size());
+    if (t == 0) order_ = order;
+    // The features and the earlier tables' keys in bucket order (kb: t keys a row): the checks
+    // below then read memory a bucket holds together instead of two random rows a pair.
+    for (size_t i = 0; i < n_; ++i) {
+      const auto u = static_cast<size_t>(order[i]);
+      const double* src = x.row(static_cast<Eigen::Index>(u)).data();
+      for (size_t c = 0; c < d; ++c) xb[i * d + c] = src[c];  // short: no memmove call
+      for (size_t e = 0; e < t; ++e) kb[i * t + e] = keys[u * L + e];
+    }
+    for (size_t lo = 0; lo < n_;) {
+      size_t hi = lo + 1;
+      while (hi < n_ && tkeys[hi] == tkeys[lo]) ++hi;
+      for (size_t i = lo; i + 1 < hi; ++i) {
+        const double* p = xb.data() + i * d;
+        for (size_t j = i + 1; j < hi; ++j) {
+          const double* q = xb.data() + j * d;
+          double s = 0.0;
+          for (size_t c = 0; c < d; ++c) {
+            const double diff = p[c] - q[c];
+            s += diff * diff;
+          }
+          if (!(s <= r2)) continue;
+          const uint32_t* ku = kb.data() + i * t;
+          const uint32_t* kv = kb.data() + j * t;
+          size_t e = 0;
+          while (e < t && ku[e] != kv[e]) ++e;
+          if (e < t) continue;  // an earlier table had it
+          if (pairs.size() >= kMaxPairs)
+            fail(ErrorCode::OutOfRange,
+                 "StateLsh: more than " + std::to_string(kMaxPairs) +
+                     " state pairs within the radius (neighbourhoods too large to store)");
+          pairs.emplace_back(order[i], order[j]);
+        }
+      }
+      lo = hi;
+    }
   }
-  begin_.shrink_to_fit();
-  mark_.assign(n_, 0);
+  // Per row its candidates (both ends of every pair), the row itself first.
+  begin_.assign(n_ + 1, 0);
+  for (const auto& [u, v] : pairs) {
+    ++begin_[static_cast<size_t>(u) + 1];
+    ++begin_[static_cast<size_t>(v) + 1];
+  }
+  for (size_t i = 0; i < n_; ++i) begin_[i + 1] += begin_[i] + 1;
+  cand_.resize(begin_[n_]);
+  std::vector<size_t> fill(begin_.begin(), begin_.end() - 1);
+  for (size_t i = 0; i < n_; ++i) cand_[fill[i]++] = static_cast<int32_t>(i);
+  for (const auto& [u, v] : pairs) {
+    cand_[fill[static_cast<size_t>(u)]++] = v;
+    cand_[fill[static_cast<size_t>(v)]++] = u;
+  }
 }
 
-void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out) {
+bool StateLsh::covers(double radius) const {
+  return std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_ <= radius_;
+}
+
+void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out) const {
+  if (!covers(radius))
+    fail(ErrorCode::InvalidArgument,
+         "StateLsh: the radius exceeds the one the pairs were found at");
   const Matrix& x = *x_;
-  if (!std::isfinite(radius)) {
-    for (size_t u = 0; u < n_; ++u) out.push_back(static_cast<int32_t>(u));
+  const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
+  const int32_t* from = cand_.data() + begin_[static_cast<size_t>(row)];
+  const int32_t* to = cand_.data() + begin_[static_cast<size_t>(row) + 1];
+  if (r == radius_) {  // the pairs' own radius: no filter
+    out.insert(out.end(), from, to);
     return;
   }
-  if (++epoch_ == 0) {  // wrapped: clear the marks
-    std::fill(mark_.begin(), mark_.end(), 0);
-    epoch_ = 1;
-  }
-  const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
   const double r2 = r * r;
   const auto d = static_cast<size_t>(x.cols());
   const double* p = x.row(row).data();
-  // The buckets' rows first (sequential reads), then one pass over them that asks for the marks
-  // and features of the rows a few places ahead: the random reads overlap instead of waiting
-  // one after the other (most of the time of a query at 10^6 rows).
-  std::vector<int32_t> rows;
-  for (int t = 0; t < tables_; ++t) {
-    const int32_t* order = order_.data() + static_cast<size_t>(t) * n_;
-    const uint32_t* begin = begin_.data() + table_begin_[static_cast<size_t>(t)];
-    const uint32_t bucket = position_[static_cast<size_t>(t) * n_ + static_cast<size_t>(row)];
-    rows.insert(rows.end(), order + begin[bucket], order + begin[bucket + 1]);
-  }
-  constexpr size_t kAhead = 12;
-  const size_t m = rows.size();
-  const size_t lines = (d * sizeof(double) + 63) / 64;
-  for (size_t i = 0; i < m; ++i) {
-    if (i + kAhead < m) {
-      const auto ahead = static_cast<size_t>(rows[i + kAhead]);
-      __builtin_prefetch(mark_.data() + ahead);
-      const char* at = reinterpret_cast<const char*>(x.data() + ahead * d);
-      for (size_t l = 0; l < lines && l < 4; ++l) __builtin_prefetch(at + 64 * l);
-    }
-    const int32_t u = rows[i];
-    if (mark_[static_cast<size_t>(u)] == epoch_) continue;
-    mark_[static_cast<size_t>(u)] = epoch_;
-    const double* q = x.row(u).data();
+  for (const int32_t* it = from; it != to; ++it) {
+    const double* q = x.row(*it).data();
     double sum = 0.0;
     for (size_t c = 0; c < d; ++c) {
       const double diff = p[c] - q[c];
       sum += diff * diff;
     }
-    if (sum <= r2) out.push_back(u);
+    if (sum <= r2) out.push_back(*it);
   }
 }
 
 size_t StateLsh::index_bytes() const {
-  return order_.capacity() * sizeof(int32_t) + position_.capacity() * sizeof(uint32_t) +
-         begin_.capacity() * sizeof(uint32_t) + table_begin_.capacity() * sizeof(size_t) +
-         mark_.capacity() * sizeof(uint32_t);
+  return order_.capacity() * sizeof(int32_t) + cand_.capacity() * sizeof(int32_t) +
+         begin_.capacity() * sizeof(size_t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -902,7 +941,7 @@ void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>
   if (s != states_row_ || !(r == states_radius_)) {  // the pairs of one state share the query
     states_row_ = -1;
     states_.clear();
-    if (lsh_ != nullptr)
+    if (lsh_ != nullptr && lsh_->covers(r))
       lsh_->query(s, r, states_);
     else
       grid_->query(s, r, states_);

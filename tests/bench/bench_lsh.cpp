@@ -106,7 +106,7 @@ void BM_NeighbourhoodBuild(benchmark::State& state) {
     }
     exact_seconds = cpu_seconds() - t0;
   }
-  double build = 0.0, recall = 1.0, found = 0.0, neighbours = 0.0, bytes = 0.0;
+  double build = 0.0, construct = 0.0, recall = 1.0, found = 0.0, neighbours = 0.0, bytes = 0.0;
   for (auto _ : state) {
     if (!lsh) {
       build = exact_seconds * static_cast<double>(n) / kCheck;
@@ -117,6 +117,7 @@ void BM_NeighbourhoodBuild(benchmark::State& state) {
     const double t0 = cpu_seconds();
     xsq::PairNeighbourhoods nb(xs, ms, f, xsq::NeighbourMode::Index, kLevel, size_t{3} << 30,
                                xsq::NeighbourIndex::Lsh, nullptr, p);
+    construct = cpu_seconds() - t0;
     nb.build_all(kLevel);
     build = cpu_seconds() - t0;
     recall = nb.lsh_recall();
@@ -130,6 +131,7 @@ void BM_NeighbourhoodBuild(benchmark::State& state) {
   }
   state.SetLabel(lsh ? "lsh" : "exact (lists of 1000 pairs, scaled)");
   state.counters[lsh ? "build_s" : "build_s_est"] = build;
+  if (lsh) state.counters["construct_s"] = construct;
   state.counters["recall"] = recall;
   state.counters["check_recall"] =
       exact_found == 0 ? 1.0 : found / static_cast<double>(exact_found);

@@ -55,8 +55,10 @@
 // the same values in the same order. At construction the lists of a fixed sample of pairs (ids
 // from the seed) are computed both ways; recall = found pairs / exact pairs with f >= lowest over
 // the sample; below neighbours.lsh.min_recall (unless 0) the construction throws
-// Error(InvalidArgument) naming the key, the recall and the limit. Memory: about 12 bytes per state
-// per table (the rows in bucket order, each row's bucket, the buckets' offsets) and 4 per state.
+// Error(InvalidArgument) naming the key, the recall and the limit. The candidates within R(lowest)
+// are found for all states at once at construction (a join bucket by bucket, StateLsh); a search
+// at a lower level (a larger radius) goes to the grid (exact). Memory: 4 bytes per candidate
+// state found and 12 per state.
 // Needs a finite radius bound at the lowest level (gaussian, inverse_distance); jaccard has none.
 //
 // Cache (index mode): a neighbourhood is built on the first visit of its pair (lazily), or for all
@@ -162,16 +164,24 @@ struct LshParams {
   int sample = 256;          // pairs whose exact and approximate lists are compared
 };
 
-// Candidate rows from L tables of E2LSH buckets (see the file comment). Holds about 12 bytes per
-// row per table and a 4-byte mark per row; shares the features.
+// Candidate rows from L tables of E2LSH buckets (see the file comment), found once at
+// construction: table by table, the rows sorted by bucket with their features copied in that
+// order, every pair of rows in one bucket within the radius is kept unless an earlier table had
+// them in one bucket too (so each pair once, no marks needed), and the pairs become a list per
+// row. Holds 4 bytes per candidate (both ends of a pair), 8 per row and 4 per row (the first
+// table's order); while constructing, 4 bytes per row per table (the keys), 8 d per row and 8 per
+// pair found. Shares the features.
 class StateLsh {
  public:
-  // `radius` (finite, > 0) sets the bucket width w = width * radius.
+  // `radius` (finite, > 0) sets the bucket width w = width * radius and the radius the pairs are
+  // kept at (inflated as the grid's).
   StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params);
+  // Whether query() can serve `radius` (at most the construction's).
+  bool covers(double radius) const;
   // Appends to `out` (not cleared) every row sharing a bucket with `row` in some table and within
   // `radius` of it (inflated as the grid's), the row itself included, each once, in no particular
-  // order.
-  void query(int32_t row, double radius, std::vector<int32_t>& out);
+  // order. Error(InvalidArgument) unless covers(radius).
+  void query(int32_t row, double radius, std::vector<int32_t>& out) const;
   size_t index_bytes() const;
   // The rows in the first table's bucket order (neighbouring rows mostly close in feature space:
   // an eager build visits them in this order, so consecutive queries share their candidates).
@@ -179,15 +189,12 @@ class StateLsh {
 
  private:
   std::shared_ptr<const Matrix> x_;
-  int tables_ = 0;
-  double abs_eps_ = 0.0;
   size_t n_ = 0;
-  std::vector<int32_t> order_;       // per table (n_ each): rows sorted by bucket, then id
-  std::vector<uint32_t> position_;   // per table: the bucket index of each row
-  std::vector<uint32_t> begin_;      // per table: offsets of its buckets into its order_ slice
-  std::vector<size_t> table_begin_;  // tables_ + 1 offsets into begin_
-  std::vector<uint32_t> mark_;       // per row: the last query that saw it
-  uint32_t epoch_ = 0;
+  double abs_eps_ = 0.0;
+  double radius_ = 0.0;         // the inflated radius the pairs were kept at
+  std::vector<int32_t> order_;  // the rows sorted by the first table's bucket, then id
+  std::vector<size_t> begin_;   // n_ + 1 offsets into cand_
+  std::vector<int32_t> cand_;   // per row: itself, then its candidates
 };
 
 // A borrowed view of one neighbourhood: valid until the next call on the object that returned it.
