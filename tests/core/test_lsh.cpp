@@ -6,8 +6,10 @@
 // index's Q-table bit for bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -301,4 +303,61 @@ TEST(NeighbourLsh, ParametersStartAtTheKeysDefaults) {
   EXPECT_EQ(p.seed, k.seed);
   EXPECT_EQ(p.min_recall, k.min_recall);
   EXPECT_EQ(p.sample, k.sample);
+}
+
+TEST(NeighbourLsh, ALevelBelowTheLowestIsServedByTheExactSearch) {
+  // The hashed pairs hold R(lowest); a search at a lower level (a larger radius) goes to the grid,
+  // so its lists are the exact ones even with a single weak table that misses many pairs.
+  const Matrix xs = random_states(1500, 5);
+  const Matrix ms = two_actions();
+  auto f = std::make_shared<Gaussian>(0.2, 1.0);
+  LshParams weak;
+  weak.tables = 1;
+  weak.projections = 8;
+  weak.width = 1.0;
+  weak.min_recall = 0.0;
+  PairNeighbourhoods lsh(xs, ms, f, NeighbourMode::Index, 0.5, size_t{1} << 30, NeighbourIndex::Lsh,
+                         nullptr, weak);
+  PairNeighbourhoods exact(xs, ms, f, NeighbourMode::Index, 0.5, size_t{1} << 30);
+  ASSERT_LT(lsh.lsh_recall(), 0.9) << lsh.lsh_note();
+  EXPECT_LT(recall_over_all_pairs(lsh, exact, 0.5), 0.9);  // at the lowest level: misses
+  for (int32_t p = 0; p < 3000; p += 7) {
+    std::vector<int32_t> ai, ei;
+    std::vector<double> as, es;
+    lsh.search(p, 0.3, ai, as);
+    exact.search(p, 0.3, ei, es);
+    ASSERT_EQ(ai, ei) << "pair " << p;
+    ASSERT_EQ(as, es) << "pair " << p;
+  }
+}
+
+TEST(NeighbourLsh, TheStateIndexRefusesARadiusBeyondItsOwn) {
+  auto xs = std::make_shared<const Matrix>(random_states(200, 3));
+  LshParams p;
+  StateLsh index(xs, 0.1, p);
+  EXPECT_TRUE(index.covers(0.1));
+  EXPECT_TRUE(index.covers(0.05));
+  EXPECT_FALSE(index.covers(0.2));
+  std::vector<int32_t> out;
+  index.query(3, 0.1, out);
+  EXPECT_NE(std::find(out.begin(), out.end(), 3), out.end()) << "the row itself";
+  const size_t at_r = out.size();
+  out.clear();
+  index.query(3, 0.05, out);
+  EXPECT_LE(out.size(), at_r);
+  try {
+    index.query(3, 0.2, out);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
+  }
+  for (const double bad : {0.0, -1.0, std::numeric_limits<double>::infinity()}) {
+    try {
+      StateLsh s(xs, bad, p);
+      ADD_FAILURE() << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
+    }
+  }
 }

@@ -31,7 +31,7 @@ endif()
 foreach(check end_to_end threads shard_merge bad_arguments no_matplotlib other_env env_file
               part_integrity read_limits out_folder write_errors write_kinds io_torture kill_commit
               td_algorithms resume_status two_envs control level formats characterise
-              memory)
+              memory lsh_threads)
   add_test(NAME runner.${check}
     COMMAND ${XSQ_RUNNER_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_runner.py ${check}
             $<TARGET_FILE:xsq-experiment> ${CMAKE_CURRENT_BINARY_DIR}/work/${check})

@@ -5,7 +5,7 @@
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
 env_file, part_integrity, read_limits, out_folder, write_errors, write_kinds, io_torture,
-kill_commit, td_algorithms, resume_status, level, formats. RUNNER is the xsq-experiment executable;
+kill_commit, td_algorithms, resume_status, level, formats, lsh_threads. RUNNER is the xsq-experiment executable;
 WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
@@ -1411,6 +1411,23 @@ def test_control(runner, work):
     check("| *optimum* |" not in tables, "an optimum row without an optimum")
 
 
+def test_lsh_threads(runner, work):
+    """neighbours.index = lsh (approximate neighbourhoods, each agent building its own hash tables
+    and recall sample): bit-identical outputs on 1 and 2 threads, beside the exact index, on a
+    four-dimensional control task."""
+    if "xsq" not in algorithms(runner):
+        return
+    one, two = os.path.join(work, "t1"), os.path.join(work, "t2")
+    base = ["--env", "cartpole:bins=6", "--algorithms", "xsq", "--seeds", "3", "--steps", "3000",
+            "--grid", "neighbours.index=exact,lsh", "--no-plot"]
+    run(runner, base + ["--threads", "1", "--out", one])
+    run(runner, base + ["--threads", "2", "--out", two])
+    same_tree(one, two, TEXT_FILES)
+    with open(os.path.join(one, "runs.csv"), encoding="utf-8") as f:
+        labels = {line.split(",", 1)[0] for line in f.read().splitlines()[1:]}
+    check(labels == {"neighbours.index=exact", "neighbours.index=lsh"}, "labels %r" % labels)
+
+
 def test_memory(runner, work):
     """A large environment's agents report their memory in the progress output (stderr): the
     Q-table of every algorithm, XSQ's neighbourhoods and how they are held (a stencil here: the
@@ -1516,6 +1533,7 @@ def test_characterise(runner, work):
 CHECKS = {
     "end_to_end": test_end_to_end,
     "threads": test_threads,
+    "lsh_threads": test_lsh_threads,
     "shard_merge": test_shard_merge,
     "bad_arguments": test_bad_arguments,
     "level": test_level,
