@@ -549,7 +549,9 @@ void PairNeighbourhoods::build_lsh(double lowest, const LshParams& p) {
   if (!f_->has_radius() || !std::isfinite(r))
     refuse("the similarity '" + f_->name() +
            "' declares no finite radius bound at the lowest level (random projections need one: "
-           "gaussian and inverse_distance have it; MinHash for jaccard is not provided)");
+           "gaussian and inverse_distance have it; MinHash candidates for jaccard are not "
+           "provided, since a plugin does not declare that it is a Jaccard index; use "
+           "neighbours.index = exact)");
   if (!(r > 0.0))
     refuse("the similarity's radius bound at the lowest level is 0 (only identical states)");
   lsh_ = std::make_unique<StateLsh>(xs_, r, p);

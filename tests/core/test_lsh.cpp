@@ -257,6 +257,8 @@ TEST(NeighbourLsh, RefusedWithoutAFiniteRadiusBoundOrWithBadParameters) {
   });
   EXPECT_NE(m.find("'neighbours.index' = 'lsh'"), std::string::npos) << m;
   EXPECT_NE(m.find("no finite radius bound"), std::string::npos) << m;
+  EXPECT_NE(m.find("similarity 'test_inverse_distance'"), std::string::npos) << m;
+  EXPECT_NE(m.find("use neighbours.index = exact"), std::string::npos) << m;
   auto f = std::make_shared<InverseDistance>(true);
   LshParams p;
   p.sample = 0;

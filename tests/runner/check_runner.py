@@ -1426,6 +1426,13 @@ def test_lsh_threads(runner, work):
     with open(os.path.join(one, "runs.csv"), encoding="utf-8") as f:
         labels = {line.split(",", 1)[0] for line in f.read().splitlines()[1:]}
     check(labels == {"neighbours.index=exact", "neighbours.index=lsh"}, "labels %r" % labels)
+    # A similarity without a radius bound (the jaccard plugin) is refused, naming it.
+    proc = run(runner, ["--env", "cartpole:bins=4", "--algorithms", "xsq", "--seeds", "1",
+                        "--steps", "100", "--no-plot", "--set", "similarity=jaccard", "--set",
+                        "neighbours.index=lsh", "--out", os.path.join(work, "jaccard")], expect=None)
+    check(proc.returncode != 0 and "'neighbours.index' = 'lsh'" in proc.stderr
+          and "similarity 'jaccard'" in proc.stderr and "MinHash" in proc.stderr,
+          "jaccard with lsh: exit %d, %r" % (proc.returncode, proc.stderr))
 
 
 def test_memory(runner, work):
