@@ -148,11 +148,13 @@ void build_args(benchmark::internal::Benchmark* b) {
       b->Args({n, d, 1, 40, 10, 40});
     }
 }
-// Other parameter sets at 8 dimensions (the trade-off of docs/performance.md).
+// Other parameter sets (the trade-off of docs/performance.md).
 void sweep_args(benchmark::internal::Benchmark* b) {
   for (const auto& [tables, projections, width10] :
        std::vector<std::array<int64_t, 3>>{{60, 12, 40}, {90, 14, 40}})
     b->Args({1000000, 8, 1, tables, projections, width10});
+  // At 16 dimensions the defaults' buckets hold many far states: more, narrower keys.
+  b->Args({1000000, 16, 1, 100, 14, 40});
 }
 BENCHMARK(BM_NeighbourhoodBuild)
     ->Apply(sweep_args)
