@@ -8,6 +8,7 @@
 #include <mutex>
 #include <numeric>
 #include <sstream>
+#include <utility>
 
 #include "xsq/core/choice.hpp"
 #include "xsq/core/error.hpp"
@@ -29,7 +30,8 @@ const std::vector<std::pair<std::string, NeighbourIndex>>& neighbour_indexes() {
   static const std::vector<std::pair<std::string, NeighbourIndex>> table = {
       {"exact", NeighbourIndex::Exact},
       {"auto", NeighbourIndex::Auto},
-      {"stencil", NeighbourIndex::Stencil}};
+      {"stencil", NeighbourIndex::Stencil},
+      {"lsh", NeighbourIndex::Lsh}};
   return table;
 }
 
@@ -292,6 +294,187 @@ size_t StateGrid::index_bytes() const {
 }
 
 // ---------------------------------------------------------------------------------------------
+// StateLsh
+
+namespace {
+// An approximately standard normal draw from arithmetic only (Irwin-Hall: the sum of 12 uniforms,
+// minus 6), so that the projections are the same on every platform (no libm call).
+constexpr size_t kMaxPairs = size_t{1} << 30;
+
+double normal_draw(Rng& rng) {
+  double sum = 0.0;
+  for (int i = 0; i < 12; ++i) sum += rng.uniform();
+  return sum - 6.0;
+}
+}  // namespace
+
+StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params)
+    : x_(std::move(features)) {
+  if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateLsh: the features are null");
+  if (!(std::isfinite(radius) && radius > 0.0))
+    fail(ErrorCode::InvalidArgument, "StateLsh: the radius must be finite and > 0");
+  const double w = params.width * radius;
+  if (params.tables < 1 || params.projections < 1 || !(std::isfinite(w) && w > 0.0))
+    fail(ErrorCode::InvalidArgument, "StateLsh: tables, projections and width must be > 0");
+  const Matrix& x = *x_;
+  n_ = static_cast<size_t>(x.rows());
+  const auto d = static_cast<size_t>(x.cols());
+  const auto L = static_cast<size_t>(params.tables);
+  if (n_ >= (size_t{1} << 31) || static_cast<double>(n_) * static_cast<double>(L) > 1e10)
+    fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
+  double max_abs = 0.0;
+  for (Eigen::Index i = 0; i < x.size(); ++i) max_abs = std::max(max_abs, std::abs(x.data()[i]));
+  abs_eps_ = 1e-12 * std::max(1.0, max_abs);
+  radius_ = radius * (1.0 + kRelativeSlack) + abs_eps_;
+  const double r2 = radius_ * radius_;
+  const auto k = static_cast<size_t>(params.projections);
+  // The projections, table after table (a then b), from the seed's stream.
+  Rng rng(derive_seed(params.seed, 0x4c534850524f4aULL));  // "LSHPROJ"
+  std::vector<double> a(L * k * d), b(L * k);
+  for (size_t t = 0; t < L; ++t) {
+    for (size_t j = 0; j < k * d; ++j) a[t * k * d + j] = normal_draw(rng);
+    for (size_t j = 0; j < k; ++j) b[t * k + j] = rng.uniform() * w;
+  }
+  // Every row's 32-bit key in every table, row-major (keys[u * L + t]): bucket vectors whose keys
+  // collide share a bucket (more candidates, never fewer).
+  std::vector<uint32_t> keys(n_ * L);
+  for (size_t i = 0; i < n_; ++i) {
+    const double* row = x.row(static_cast<Eigen::Index>(i)).data();
+    for (size_t t = 0; t < L; ++t) {
+      const double* at = a.data() + t * k * d;
+      const double* bt = b.data() + t * k;
+      uint64_t key = 0x9e3779b97f4a7c15ULL;
+      for (size_t j = 0; j < k; ++j) {
+        double dot = bt[j];
+        for (size_t c = 0; c < d; ++c) dot += at[j * d + c] * row[c];
+        const double q = std::floor(dot / w);
+        // Far-out buckets share a key: a merged bucket only adds candidates.
+        const auto bucket = static_cast<int64_t>(std::max(-4e18, std::min(4e18, q)));
+        key = (key ^ static_cast<uint64_t>(bucket)) * 0xbf58476d1ce4e5b9ULL;
+        key ^= key >> 31;
+      }
+      keys[i * L + t] = static_cast<uint32_t>(key ^ (key >> 32));
+    }
+  }
+  // Table by table: the rows sorted by key (a stable two-pass radix sort, 16 bits a pass; equal
+  // keys stay by id), their features copied in that order (a bucket's rows are contiguous), and
+  // every pair of a bucket within the radius kept if no earlier table put it in one bucket (so
+  // each pair once).
+  std::vector<uint32_t> tkeys(n_), sorted_keys(n_);
+  std::vector<int32_t> rows(n_), order(n_);
+  std::vector<double> xb(n_ * d);
+  std::vector<uint32_t> kb(n_ * (L - 1));
+  std::vector<uint32_t> count(size_t{1} << 16);
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  for (size_t t = 0; t < L; ++t) {
+    for (size_t i = 0; i < n_; ++i) tkeys[i] = keys[i * L + t];
+    std::fill(count.begin(), count.end(), 0);
+    for (size_t i = 0; i < n_; ++i) ++count[tkeys[i] & 0xffffu];
+    uint32_t sum = 0;
+    for (uint32_t& c : count) sum += std::exchange(c, sum);
+    for (size_t i = 0; i < n_; ++i) {
+      const uint32_t at = count[tkeys[i] & 0xffffu]++;
+      rows[at] = static_cast<int32_t>(i);
+      sorted_keys[at] = tkeys[i];
+    }
+    std::fill(count.begin(), count.end(), 0);
+    for (size_t i = 0; i < n_; ++i) ++count[sorted_keys[i] >> 16];
+    sum = 0;
+    for (uint32_t& c : count) sum += std::exchange(c, sum);
+    for (size_t i = 0; i < n_; ++i) {
+      const uint32_t at = count[sorted_keys[i] >> 16]++;
+      order[at] = rows[i];
+      tkeys[at] = sorted_keys[i];  // now the keys in bucket order
+    }
+    if (t == 0) order_ = order;
+    // The features and the earlier tables' keys in bucket order (kb: t keys a row): the checks
+    // below then read memory a bucket holds together instead of two random rows a pair.
+    for (size_t i = 0; i < n_; ++i) {
+      const auto u = static_cast<size_t>(order[i]);
+      const double* src = x.row(static_cast<Eigen::Index>(u)).data();
+      for (size_t c = 0; c < d; ++c) xb[i * d + c] = src[c];  // short: no memmove call
+      for (size_t e = 0; e < t; ++e) kb[i * t + e] = keys[u * L + e];
+    }
+    for (size_t lo = 0; lo < n_;) {
+      size_t hi = lo + 1;
+      while (hi < n_ && tkeys[hi] == tkeys[lo]) ++hi;
+      for (size_t i = lo; i + 1 < hi; ++i) {
+        const double* p = xb.data() + i * d;
+        for (size_t j = i + 1; j < hi; ++j) {
+          const double* q = xb.data() + j * d;
+          double s = 0.0;
+          for (size_t c = 0; c < d; ++c) {
+            const double diff = p[c] - q[c];
+            s += diff * diff;
+          }
+          if (!(s <= r2)) continue;
+          const uint32_t* ku = kb.data() + i * t;
+          const uint32_t* kv = kb.data() + j * t;
+          size_t e = 0;
+          while (e < t && ku[e] != kv[e]) ++e;
+          if (e < t) continue;  // an earlier table had it
+          if (pairs.size() >= kMaxPairs)
+            fail(ErrorCode::OutOfRange,
+                 "StateLsh: more than " + std::to_string(kMaxPairs) +
+                     " state pairs within the radius (neighbourhoods too large to store)");
+          pairs.emplace_back(order[i], order[j]);
+        }
+      }
+      lo = hi;
+    }
+  }
+  // Per row its candidates (both ends of every pair), the row itself first.
+  begin_.assign(n_ + 1, 0);
+  for (const auto& [u, v] : pairs) {
+    ++begin_[static_cast<size_t>(u) + 1];
+    ++begin_[static_cast<size_t>(v) + 1];
+  }
+  for (size_t i = 0; i < n_; ++i) begin_[i + 1] += begin_[i] + 1;
+  cand_.resize(begin_[n_]);
+  std::vector<size_t> fill(begin_.begin(), begin_.end() - 1);
+  for (size_t i = 0; i < n_; ++i) cand_[fill[i]++] = static_cast<int32_t>(i);
+  for (const auto& [u, v] : pairs) {
+    cand_[fill[static_cast<size_t>(u)]++] = v;
+    cand_[fill[static_cast<size_t>(v)]++] = u;
+  }
+}
+
+bool StateLsh::covers(double radius) const {
+  return std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_ <= radius_;
+}
+
+void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out) const {
+  if (!covers(radius))
+    fail(ErrorCode::InvalidArgument,
+         "StateLsh: the radius exceeds the one the pairs were found at");
+  const Matrix& x = *x_;
+  const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
+  const int32_t* from = cand_.data() + begin_[static_cast<size_t>(row)];
+  const int32_t* to = cand_.data() + begin_[static_cast<size_t>(row) + 1];
+  if (r == radius_) {  // the pairs' own radius: no filter
+    out.insert(out.end(), from, to);
+    return;
+  }
+  const double r2 = r * r;
+  const auto d = static_cast<size_t>(x.cols());
+  const double* p = x.row(row).data();
+  for (const int32_t* it = from; it != to; ++it) {
+    const double* q = x.row(*it).data();
+    double sum = 0.0;
+    for (size_t c = 0; c < d; ++c) {
+      const double diff = p[c] - q[c];
+      sum += diff * diff;
+    }
+    if (sum <= r2) out.push_back(*it);
+  }
+}
+
+size_t StateLsh::index_bytes() const {
+  return order_.capacity() * sizeof(int32_t) + cand_.capacity() * sizeof(int32_t) +
+         begin_.capacity() * sizeof(size_t);
+}
+
+// ---------------------------------------------------------------------------------------------
 // PairNeighbourhoods
 
 namespace {
@@ -314,7 +497,8 @@ constexpr size_t kEntryBytes = sizeof(int32_t) + sizeof(double);
 PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matrix& action_features,
                                        std::shared_ptr<const Similarity> similarity,
                                        NeighbourMode mode, double lowest, size_t cache_bytes,
-                                       NeighbourIndex index, const Lattice* lattice)
+                                       NeighbourIndex index, const Lattice* lattice,
+                                       const LshParams& lsh)
     : ms_(action_features), f_(std::move(similarity)), mode_(mode), budget_(cache_bytes) {
   check_sizes(state_features, ms_, f_.get());
   xs_ = std::make_shared<const Matrix>(state_features);
@@ -327,7 +511,9 @@ PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matri
       // depend on the cell: a search keeps the exact ball, and lists are sorted by value and id).
       if (std::isfinite(r) && r >= 0.0) grid_ = std::make_unique<StateGrid>(xs_, r, 4.0);
     }
-    if (index != NeighbourIndex::Exact) {
+    if (index == NeighbourIndex::Lsh) {
+      build_lsh(lowest, lsh);
+    } else if (index != NeighbourIndex::Exact) {
       stencil_note_ = lattice != nullptr ? try_stencil(*lattice, lowest)
                                          : "the environment declares no lattice";
       if (!stencil_ && index == NeighbourIndex::Stencil)
@@ -340,6 +526,74 @@ PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matri
     headers_.allocate(pairs);  // 0: ~kNone, not cached
     levels_.allocate(pairs);   // 0.0 bits
   }
+}
+
+void PairNeighbourhoods::build_lsh(double lowest, const LshParams& p) {
+  const auto refuse = [](const std::string& why) {
+    fail(ErrorCode::InvalidArgument, "configuration key 'neighbours.index' = 'lsh': " + why);
+  };
+  const auto bad = [](const char* key, const std::string& why) {
+    fail(ErrorCode::InvalidArgument, std::string("configuration key '") + key + "': " + why);
+  };
+  if (p.tables < 1) bad("neighbours.lsh.tables", "must be >= 1");
+  if (p.projections < 1) bad("neighbours.lsh.projections", "must be >= 1");
+  if (!(std::isfinite(p.width) && p.width > 0.0)) bad("neighbours.lsh.width", "must be > 0");
+  if (!(p.min_recall >= 0.0 && p.min_recall <= 1.0))
+    bad("neighbours.lsh.min_recall", "must be in [0, 1]");
+  if (p.sample < 0) bad("neighbours.lsh.sample", "must be >= 0");
+  if (p.sample == 0 && p.min_recall > 0.0)
+    bad("neighbours.lsh.sample",
+        "0 measures no recall, so neighbours.lsh.min_recall must be 0 (it is " +
+            std::to_string(p.min_recall) + ")");
+  const double r = f_->has_radius() ? f_->radius(lowest) : std::numeric_limits<double>::infinity();
+  if (!f_->has_radius() || !std::isfinite(r))
+    refuse("the similarity '" + f_->name() +
+           "' declares no finite radius bound at the lowest level (random projections need one: "
+           "gaussian and inverse_distance have it; MinHash candidates for jaccard are not "
+           "provided, since a plugin does not declare that it is a Jaccard index; use "
+           "neighbours.index = exact)");
+  if (!(r > 0.0))
+    refuse("the similarity's radius bound at the lowest level is 0 (only identical states)");
+  lsh_ = std::make_unique<StateLsh>(xs_, r, p);
+  std::ostringstream os;
+  os.precision(6);
+  os << "lsh: " << p.tables << " tables of " << p.projections << " projections, width " << p.width
+     << " R, seed " << p.seed;
+  if (p.sample > 0) {
+    // The exact lists (the grid) and the hashed ones of a fixed sample of pairs.
+    Rng rng(derive_seed(p.seed, 0x4c5348524543ULL));  // "LSHREC"
+    const uint64_t pairs = static_cast<uint64_t>(num_states()) * static_cast<uint64_t>(na_);
+    std::vector<int32_t> ids;
+    std::vector<double> sims;
+    uint64_t exact = 0, found = 0;
+    for (int i = 0; i < p.sample; ++i) {
+      const auto pair = static_cast<int32_t>(rng.bounded(pairs));
+      std::unique_ptr<StateLsh> hashed = std::move(lsh_);
+      states_row_ = -1;
+      search(pair, lowest, ids, sims);
+      exact += ids.size();
+      lsh_ = std::move(hashed);
+      states_row_ = -1;
+      search(pair, lowest, ids, sims);
+      found += ids.size();
+    }
+    states_row_ = -1;
+    lsh_recall_ = exact == 0 ? 1.0 : static_cast<double>(found) / static_cast<double>(exact);
+    os << ", recall " << lsh_recall_ << " on " << p.sample << " sample pairs (" << found << " of "
+       << exact << " neighbours)";
+    if (lsh_recall_ < p.min_recall) {
+      std::ostringstream why;
+      why.precision(6);
+      why << "measured recall " << lsh_recall_ << " (" << found << " of " << exact
+          << " neighbours of " << p.sample
+          << " sample pairs) is below neighbours.lsh.min_recall = " << p.min_recall
+          << " (more neighbours.lsh.tables, a wider neighbours.lsh.width or fewer "
+             "neighbours.lsh.projections raise it; min_recall = 0 accepts any)";
+      lsh_.reset();
+      refuse(why.str());
+    }
+  }
+  lsh_note_ = os.str();
 }
 
 size_t PairNeighbourhoods::header_index(int32_t pair) const {
@@ -689,7 +943,10 @@ void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>
   if (s != states_row_ || !(r == states_radius_)) {  // the pairs of one state share the query
     states_row_ = -1;
     states_.clear();
-    grid_->query(s, r, states_);
+    if (lsh_ != nullptr && lsh_->covers(r))
+      lsh_->query(s, r, states_);
+    else
+      grid_->query(s, r, states_);
     states_row_ = s;
     states_radius_ = r;
   }
@@ -787,6 +1044,16 @@ NeighbourList PairNeighbourhoods::get_uncached(int32_t pair, double level) {
 void PairNeighbourhoods::build_all(double level) {
   if (mode_ != NeighbourMode::Index) return;
   const int32_t n = num_states() * num_actions();
+  if (lsh_ != nullptr) {  // state by state in an order that keeps the candidates in the caches
+    const int32_t* order = lsh_->locality_order();
+    for (int32_t i = 0; i < num_states(); ++i)
+      for (int32_t b = 0; b < na_; ++b) {
+        const int32_t p = order[i] * na_ + b;
+        get(p, level);
+        if (headers_[static_cast<size_t>(p)] == ~kNone) return;  // the budget is exhausted
+      }
+    return;
+  }
   for (int32_t p = 0; p < n; ++p) {
     const size_t h = header_index(p);
     if (h == SIZE_MAX) continue;  // interior: the stencil's
@@ -801,7 +1068,7 @@ size_t PairNeighbourhoods::memory_bytes() const {
          levels_.size * sizeof(float) + slot_.capacity() * sizeof(int32_t) +
          tmpl_offs_.capacity() * sizeof(int32_t) + tmpl_sims_.capacity() * sizeof(double) +
          static_cast<size_t>(xs_->size() + ms_.size()) * sizeof(double) +
-         (grid_ ? grid_->index_bytes() : 0);
+         (grid_ ? grid_->index_bytes() : 0) + (lsh_ ? lsh_->index_bytes() : 0);
 }
 
 // ---------------------------------------------------------------------------------------------
