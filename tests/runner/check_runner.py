@@ -5,8 +5,8 @@
 
 CHECK is one of: end_to_end, threads, shard_merge, bad_arguments, no_matplotlib, other_env,
 env_file, part_integrity, read_limits, out_folder, write_errors, write_kinds, io_torture,
-kill_commit, td_algorithms, resume_status, level, formats, lsh_threads. RUNNER is the xsq-experiment executable;
-WORK_DIR a scratch folder (emptied first).
+kill_commit, td_algorithms, resume_status, level, formats, lsh_threads. RUNNER is the
+xsq-experiment executable; WORK_DIR a scratch folder (emptied first).
 Only the standard library is used; the figures are checked only when the runner's python
 (XSQ_PYTHON or /usr/bin/python3) has matplotlib. Exit status 0 passes, anything else fails.
 """
@@ -1441,7 +1441,8 @@ def test_lsh_threads(runner, work):
     # A similarity without a radius bound (the jaccard plugin) is refused, naming it.
     proc = run(runner, ["--env", "cartpole:bins=4", "--algorithms", "xsq", "--seeds", "1",
                         "--steps", "100", "--no-plot", "--set", "similarity=jaccard", "--set",
-                        "neighbours.index=lsh", "--out", os.path.join(work, "jaccard")], expect=None)
+                        "neighbours.index=lsh", "--out", os.path.join(work, "jaccard")],
+               expect=None)
     check(proc.returncode != 0 and "'neighbours.index' = 'lsh'" in proc.stderr
           and "similarity 'jaccard'" in proc.stderr and "MinHash" in proc.stderr,
           "jaccard with lsh: exit %d, %r" % (proc.returncode, proc.stderr))
