@@ -309,7 +309,7 @@ double normal_draw(Rng& rng) {
 }  // namespace
 
 StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params)
-    : x_(std::move(features)) {
+    : x_(std::move(features)), join_(params.join) {
   if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateLsh: the features are null");
   if (!(std::isfinite(radius) && radius > 0.0))
     fail(ErrorCode::InvalidArgument, "StateLsh: the radius must be finite and > 0");
@@ -320,6 +320,7 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
   n_ = static_cast<size_t>(x.rows());
   const auto d = static_cast<size_t>(x.cols());
   const auto L = static_cast<size_t>(params.tables);
+  tables_ = L;
   if (n_ >= (size_t{1} << 31) || static_cast<double>(n_) * static_cast<double>(L) > 1e10)
     fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
   double max_abs = 0.0;
@@ -357,15 +358,20 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
     }
   }
   // Table by table: the rows sorted by key (a stable two-pass radix sort, 16 bits a pass; equal
-  // keys stay by id), their features copied in that order (a bucket's rows are contiguous), and
-  // every pair of a bucket within the radius kept if no earlier table put it in one bucket (so
-  // each pair once).
+  // keys stay by id). Queries keep the order, the buckets' offsets and each row's bucket. The join
+  // copies the features in that order (a bucket's rows are contiguous) and keeps every pair of a
+  // bucket within the radius if no earlier table put it in one bucket (so each pair once).
   std::vector<uint32_t> tkeys(n_), sorted_keys(n_);
   std::vector<int32_t> rows(n_), order(n_);
-  std::vector<double> xb(n_ * d);
-  std::vector<uint32_t> kb(n_ * (L - 1));
+  std::vector<double> xb(join_ ? n_ * d : 0);
+  std::vector<uint32_t> kb(join_ ? n_ * (L - 1) : 0);
   std::vector<uint32_t> count(size_t{1} << 16);
   std::vector<std::pair<int32_t, int32_t>> pairs;
+  if (!join_) {
+    order_.resize(n_ * L);
+    position_.resize(n_ * L);
+    table_begin_.assign(1, 0);
+  }
   for (size_t t = 0; t < L; ++t) {
     for (size_t i = 0; i < n_; ++i) tkeys[i] = keys[i * L + t];
     std::fill(count.begin(), count.end(), 0);
@@ -385,6 +391,18 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
       const uint32_t at = count[sorted_keys[i] >> 16]++;
       order[at] = rows[i];
       tkeys[at] = sorted_keys[i];  // now the keys in bucket order
+    }
+    if (!join_) {
+      std::copy(order.begin(), order.end(), order_.begin() + static_cast<std::ptrdiff_t>(t * n_));
+      uint32_t* position = position_.data() + t * n_;
+      for (size_t i = 0; i < n_; ++i) {
+        if (i == 0 || tkeys[i] != tkeys[i - 1]) buckets_.push_back(static_cast<uint32_t>(i));
+        position[static_cast<size_t>(order[i])] =
+            static_cast<uint32_t>(buckets_.size() - table_begin_.back() - 1);
+      }
+      buckets_.push_back(static_cast<uint32_t>(n_));
+      table_begin_.push_back(buckets_.size());
+      continue;
     }
     if (t == 0) order_ = order;
     // The features and the earlier tables' keys in bucket order (kb: t keys a row): the checks
@@ -423,6 +441,10 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
       lo = hi;
     }
   }
+  if (!join_) {
+    buckets_.shrink_to_fit();
+    return;
+  }
   // Per row its candidates (both ends of every pair), the row itself first.
   begin_.assign(n_ + 1, 0);
   for (const auto& [u, v] : pairs) {
@@ -444,34 +466,87 @@ bool StateLsh::covers(double radius) const {
 }
 
 void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out) const {
+  LshScratch scratch;
+  query(row, radius, out, scratch);
+}
+
+void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
+                     LshScratch& scratch) const {
   if (!covers(radius))
     fail(ErrorCode::InvalidArgument,
          "StateLsh: the radius exceeds the one the pairs were found at");
+  check_id(row, static_cast<int64_t>(n_), "row");
   const Matrix& x = *x_;
   const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
-  const int32_t* from = cand_.data() + begin_[static_cast<size_t>(row)];
-  const int32_t* to = cand_.data() + begin_[static_cast<size_t>(row) + 1];
-  if (r == radius_) {  // the pairs' own radius: no filter
-    out.insert(out.end(), from, to);
-    return;
-  }
   const double r2 = r * r;
   const auto d = static_cast<size_t>(x.cols());
   const double* p = x.row(row).data();
-  for (const int32_t* it = from; it != to; ++it) {
-    const double* q = x.row(*it).data();
+  if (join_) {
+    const int32_t* from = cand_.data() + begin_[static_cast<size_t>(row)];
+    const int32_t* to = cand_.data() + begin_[static_cast<size_t>(row) + 1];
+    if (r == radius_) {  // the pairs' own radius: no filter
+      out.insert(out.end(), from, to);
+      return;
+    }
+    for (const int32_t* it = from; it != to; ++it) {
+      const double* q = x.row(*it).data();
+      double sum = 0.0;
+      for (size_t c = 0; c < d; ++c) {
+        const double diff = p[c] - q[c];
+        sum += diff * diff;
+      }
+      if (sum <= r2) out.push_back(*it);
+    }
+    return;
+  }
+  std::vector<uint32_t>& mark = scratch.mark;
+  if (mark.size() != n_) {
+    mark.assign(n_, 0);
+    scratch.epoch = 0;
+  }
+  if (++scratch.epoch == 0) {  // wrapped: clear the marks
+    std::fill(mark.begin(), mark.end(), 0);
+    scratch.epoch = 1;
+  }
+  const uint32_t epoch = scratch.epoch;
+  // The buckets' rows first (sequential reads), then one pass over them that asks for the marks
+  // and features of the rows a few places ahead: the random reads overlap instead of waiting one
+  // after the other (most of the time of a query at 10^6 rows).
+  std::vector<int32_t>& rows = scratch.rows;
+  rows.clear();
+  for (size_t t = 0; t < tables_; ++t) {
+    const int32_t* order = order_.data() + t * n_;
+    const uint32_t* begin = buckets_.data() + table_begin_[t];
+    const uint32_t bucket = position_[t * n_ + static_cast<size_t>(row)];
+    rows.insert(rows.end(), order + begin[bucket], order + begin[bucket + 1]);
+  }
+  constexpr size_t kAhead = 12;
+  const size_t m = rows.size();
+  const size_t lines = (d * sizeof(double) + 63) / 64;
+  for (size_t i = 0; i < m; ++i) {
+    if (i + kAhead < m) {
+      const auto ahead = static_cast<size_t>(rows[i + kAhead]);
+      __builtin_prefetch(mark.data() + ahead);
+      const char* at = reinterpret_cast<const char*>(x.data() + ahead * d);
+      for (size_t l = 0; l < lines && l < 4; ++l) __builtin_prefetch(at + 64 * l);
+    }
+    const int32_t u = rows[i];
+    if (mark[static_cast<size_t>(u)] == epoch) continue;
+    mark[static_cast<size_t>(u)] = epoch;
+    const double* q = x.row(u).data();
     double sum = 0.0;
     for (size_t c = 0; c < d; ++c) {
       const double diff = p[c] - q[c];
       sum += diff * diff;
     }
-    if (sum <= r2) out.push_back(*it);
+    if (sum <= r2) out.push_back(u);
   }
 }
 
 size_t StateLsh::index_bytes() const {
-  return order_.capacity() * sizeof(int32_t) + cand_.capacity() * sizeof(int32_t) +
-         begin_.capacity() * sizeof(size_t);
+  return order_.capacity() * sizeof(int32_t) + position_.capacity() * sizeof(uint32_t) +
+         buckets_.capacity() * sizeof(uint32_t) + table_begin_.capacity() * sizeof(size_t) +
+         cand_.capacity() * sizeof(int32_t) + begin_.capacity() * sizeof(size_t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -944,7 +1019,7 @@ void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>
     states_row_ = -1;
     states_.clear();
     if (lsh_ != nullptr && lsh_->covers(r))
-      lsh_->query(s, r, states_);
+      lsh_->query(s, r, states_, lsh_scratch_);
     else
       grid_->query(s, r, states_);
     states_row_ = s;
@@ -1068,7 +1143,8 @@ size_t PairNeighbourhoods::memory_bytes() const {
          levels_.size * sizeof(float) + slot_.capacity() * sizeof(int32_t) +
          tmpl_offs_.capacity() * sizeof(int32_t) + tmpl_sims_.capacity() * sizeof(double) +
          static_cast<size_t>(xs_->size() + ms_.size()) * sizeof(double) +
-         (grid_ ? grid_->index_bytes() : 0) + (lsh_ ? lsh_->index_bytes() : 0);
+         (grid_ ? grid_->index_bytes() : 0) + (lsh_ ? lsh_->index_bytes() : 0) +
+         lsh_scratch_.bytes();
 }
 
 // ---------------------------------------------------------------------------------------------

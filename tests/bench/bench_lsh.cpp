@@ -5,7 +5,8 @@
 // the cube's faces).
 //
 // lsh (index 1): the time to construct the neighbourhoods (hash tables and the recall sample of
-// neighbours.lsh.sample pairs) and to build every pair's list (build_all). Counters: build_s (the
+// neighbours.lsh.sample pairs) and to build every pair's list (build_all), as an eager build does
+// (LshParams::join: the candidate pairs found at construction). Counters: build_s (the
 // whole build, CPU), recall (the construction's, on its sample), check_recall (found / exact
 // neighbours of 1,000 other pairs drawn from seed 7, against exact searches made outside the
 // timing), neighbours (a pair's list, mean over all pairs), index_MB (PairNeighbourhoods'
@@ -86,6 +87,7 @@ void BM_NeighbourhoodBuild(benchmark::State& state) {
   p.projections = static_cast<int>(state.range(4));
   p.width = static_cast<double>(state.range(5)) / 10.0;
   p.min_recall = 0.0;  // measured and reported, not enforced here
+  p.join = true;       // an eager build (neighbours.build = eager): the join at construction
   const xsq::Matrix xs = random_states(n, d);
   const xsq::Matrix ms = xsq::Matrix::Zero(1, 1);
   auto f = std::make_shared<Gaussian>(sigma_for(n, d));

@@ -3,7 +3,9 @@
 // measured at construction meets its promise for the default parameters, a parameter set too weak
 // for min_recall is refused with a message naming the key, the recall and the limit, the same
 // seed gives the same lists, and with enough tables the recall is 1 and XSQ trains the exact
-// index's Q-table bit for bit.
+// index's Q-table bit for bit. The per-state queries (lazy builds) and the join (eager builds)
+// find the same candidates, lists, recall and Q-tables, and a state index is read-only (queried
+// from several threads, each with its own scratch).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,6 +14,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "algorithms/xsq_learning.hpp"
@@ -362,4 +365,148 @@ TEST(NeighbourLsh, TheStateIndexRefusesARadiusBeyondItsOwn) {
       EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
     }
   }
+}
+
+namespace {
+// Every pair's list at `level` of two neighbourhoods, bit for bit.
+void expect_same_lists(PairNeighbourhoods& a, PairNeighbourhoods& b, double level,
+                       const std::string& what) {
+  const int32_t n = a.num_states() * a.num_actions();
+  ASSERT_EQ(n, b.num_states() * b.num_actions()) << what;
+  for (int32_t p = 0; p < n; ++p) {
+    const NeighbourList x = a.get(p, level);
+    const std::vector<int32_t> xo(x.offsets, x.offsets + x.size);
+    const std::vector<double> xs(x.sims, x.sims + x.size);
+    const NeighbourList y = b.get(p, level);
+    ASSERT_EQ(std::vector<int32_t>(y.offsets, y.offsets + y.size), xo) << what << ", pair " << p;
+    ASSERT_EQ(y.size, xs.size()) << what << ", pair " << p;
+    ASSERT_EQ(std::memcmp(y.sims, xs.data(), xs.size() * sizeof(double)), 0)
+        << what << ", pair " << p;
+  }
+}
+}  // namespace
+
+TEST(NeighbourLsh, QueriesAndTheJoinFindTheSameCandidatesAndLists) {
+  // Few tables, so that both ways miss pairs (the same ones): sizes and dimensions where buckets
+  // hold from a few rows to hundreds.
+  struct Case {
+    int64_t n, d;
+    double sigma;
+    int tables, projections;
+  };
+  for (const Case c : {Case{300, 2, 0.1, 2, 3}, Case{2000, 5, 0.2, 3, 4}, Case{1500, 8, 0.3, 4, 6},
+                       Case{800, 16, 0.5, 2, 2}}) {
+    const std::string what = "n " + std::to_string(c.n) + ", d " + std::to_string(c.d);
+    const Matrix xs = random_states(c.n, c.d);
+    const Matrix ms = two_actions();
+    auto f = std::make_shared<Gaussian>(c.sigma, 1.0);
+    LshParams p;
+    p.tables = c.tables;
+    p.projections = c.projections;
+    p.min_recall = 0.0;
+    p.sample = 300;
+    PairNeighbourhoods lazy(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30,
+                            NeighbourIndex::Lsh, nullptr, p);
+    p.join = true;
+    PairNeighbourhoods eager(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30,
+                             NeighbourIndex::Lsh, nullptr, p);
+    ASSERT_FALSE(lazy.lsh_join()) << what;
+    ASSERT_TRUE(eager.lsh_join()) << what;
+    EXPECT_EQ(lazy.lsh_recall(), eager.lsh_recall()) << what;
+    EXPECT_EQ(lazy.lsh_note(), eager.lsh_note()) << what;
+    EXPECT_LT(lazy.lsh_recall(), 1.0) << what << ": the tables should miss pairs";
+    EXPECT_GT(lazy.lsh_recall(), 0.0) << what;
+    eager.build_all(0.3);
+    expect_same_lists(lazy, eager, 0.3, what);
+    // A level above the lowest (a smaller radius) filters the candidates the same way.
+    for (int32_t pair = 0; pair < 2 * static_cast<int32_t>(c.n); pair += 3) {
+      std::vector<int32_t> ai, ei;
+      std::vector<double> as, es;
+      lazy.search(pair, 0.6, ai, as);
+      eager.search(pair, 0.6, ei, es);
+      ASSERT_EQ(ai, ei) << what << ", pair " << pair;
+      ASSERT_EQ(as, es) << what << ", pair " << pair;
+    }
+    // The state index itself: the same candidate set for every row, at its radius and below.
+    auto shared = std::make_shared<const Matrix>(xs);
+    const double r = f->radius(0.3);
+    LshParams q = p;
+    q.join = false;
+    const StateLsh by_query(shared, r, q);
+    q.join = true;
+    const StateLsh by_join(shared, r, q);
+    LshScratch scratch;
+    size_t others = 0;
+    for (int32_t row = 0; row < c.n; ++row)
+      for (const double radius : {r, 0.5 * r}) {
+        std::vector<int32_t> u, v;
+        by_query.query(row, radius, u, scratch);
+        by_join.query(row, radius, v);
+        std::sort(u.begin(), u.end());
+        std::sort(v.begin(), v.end());
+        ASSERT_EQ(u, v) << what << ", row " << row << ", radius " << radius;
+        ASSERT_EQ(std::adjacent_find(u.begin(), u.end()), u.end()) << "each row once";
+        others += u.size() - 1;
+      }
+    EXPECT_GT(others, 0u) << what << ": candidates besides the rows themselves";
+  }
+}
+
+TEST(NeighbourLsh, AStateIndexIsQueriedFromSeveralThreadsWithTheirOwnScratch) {
+  auto xs = std::make_shared<const Matrix>(random_states(3000, 4));
+  LshParams p;
+  p.tables = 6;
+  p.projections = 4;
+  const StateLsh index(xs, 0.15, p);
+  std::vector<std::vector<int32_t>> alone(3000);
+  LshScratch scratch;
+  for (int32_t row = 0; row < 3000; ++row) index.query(row, 0.15, alone[row], scratch);
+  std::vector<std::vector<std::vector<int32_t>>> seen(2, std::vector<std::vector<int32_t>>(3000));
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < 2; ++t)
+    threads.emplace_back([&, t] {
+      LshScratch own;
+      for (int32_t row = 0; row < 3000; ++row)
+        index.query(t == 0 ? row : 2999 - row, 0.15, seen[t][t == 0 ? row : 2999 - row], own);
+    });
+  for (auto& th : threads) th.join();
+  for (size_t t = 0; t < 2; ++t)
+    for (int32_t row = 0; row < 3000; ++row) ASSERT_EQ(seen[t][row], alone[row]) << t << " " << row;
+}
+
+TEST(NeighbourLsh, LazyAndEagerBuildsTrainTheSameQTable) {
+  GridOptions o;
+  o.features = StateFeatures::Fine;
+  GridWorld w(GridMap::parse(builtin_base_map()), o);
+  const auto run = [&](const std::string& build) {
+    Config c = lsh_config("gauss");
+    c.set("neighbours.build", build);
+    c.set("neighbours.lsh.tables", int64_t{3});  // misses: the candidate sets must agree
+    c.set("neighbours.lsh.projections", int64_t{3});
+    c.set("neighbours.lsh.width", 2.0);
+    c.set("neighbours.lsh.min_recall", 0.0);
+    auto a = make_agent("xsq", w, c, factory(1.0));
+    TrainOptions t;
+    t.steps = 20000;
+    t.eval_every = 0;
+    t.seed = 11;
+    train(*a, w, t);
+    return a;
+  };
+  auto lazy = run("lazy");
+  auto eager = run("eager");
+  const PairNeighbourhoods& nl = neighbourhoods_of(*lazy);
+  const PairNeighbourhoods& ne = neighbourhoods_of(*eager);
+  EXPECT_FALSE(nl.lsh_join());
+  EXPECT_TRUE(ne.lsh_join());
+  EXPECT_EQ(nl.lsh_recall(), ne.lsh_recall());
+  EXPECT_LT(nl.lsh_recall(), 1.0) << nl.lsh_note();
+  const QTable& q1 = lazy->q();
+  const QTable& q2 = eager->q();
+  ASSERT_EQ(q1.size(), q2.size());
+  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0)
+      << "Q-tables differ";
+  bool moved = false;
+  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
+  EXPECT_TRUE(moved);
 }

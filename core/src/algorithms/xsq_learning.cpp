@@ -125,6 +125,16 @@ const std::vector<std::string>& xsq_propagation_keys() {
 // ---------------------------------------------------------------------------------------------
 // XsqPropagator
 
+namespace {
+// The LSH parameters with the way StateLsh finds candidates: by a join at construction when every
+// neighbourhood is built up front (an eager build that builds), else by per-state queries.
+LshParams lsh_for(const NeighbourOptions& o, const XsqParams& params) {
+  LshParams p = o.lsh;
+  p.join = o.eager && ThresholdPolicy(params.threshold).cap() != 0;
+  return p;
+}
+}  // namespace
+
 XsqPropagator::XsqPropagator(const Matrix& state_features, const Matrix& action_features,
                              std::shared_ptr<const Similarity> similarity, const XsqParams& params,
                              NeighbourOptions options)
@@ -134,7 +144,7 @@ XsqPropagator::XsqPropagator(const Matrix& state_features, const Matrix& action_
       threshold_(params.threshold),
       neighbours_(state_features, action_features, similarity_, options.mode,
                   ThresholdPolicy(params.threshold).lowest(), options.cache_bytes, options.index,
-                  options.lattice.get(), options.lsh) {
+                  options.lattice.get(), lsh_for(options, params)) {
   if (options.eager && threshold_.cap() != 0) neighbours_.build_all(threshold_.lowest_from(0));
   const auto pairs = static_cast<size_t>(state_features.rows() * action_features.rows());
   if (threshold_.per_pair()) visits_.assign(pairs, 0);

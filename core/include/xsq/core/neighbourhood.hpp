@@ -55,10 +55,13 @@
 // the same values in the same order. At construction the lists of a fixed sample of pairs (ids
 // from the seed) are computed both ways; recall = found pairs / exact pairs with f >= lowest over
 // the sample; below neighbours.lsh.min_recall (unless 0) the construction throws
-// Error(InvalidArgument) naming the key, the recall and the limit. The candidates within R(lowest)
-// are found for all states at once at construction (a join bucket by bucket, StateLsh); a search
-// at a lower level (a larger radius) goes to the grid (exact). Memory: 4 bytes per candidate
-// state found and 12 per state.
+// Error(InvalidArgument) naming the key, the recall and the limit. StateLsh finds the candidates
+// within R(lowest) in one of two ways with the same result: with a lazy build (neighbours.build =
+// lazy) a state's when it is first searched (its bucket in every table, each row once: a run pays
+// only for the states it visits; memory 12 bytes per state per table at most, and 4 per state for
+// the marks), with an eager build every state's at construction (a join bucket by bucket; memory 4
+// bytes per candidate state found and 12 per state). A search at a lower level (a larger radius)
+// goes to the grid (exact).
 // Needs a finite radius bound at the lowest level (gaussian, inverse_distance); jaccard has none.
 //
 // Cache (index mode): a neighbourhood is built on the first visit of its pair (lazily), or for all
@@ -162,26 +165,47 @@ struct LshParams {
   uint64_t seed = 1;         // the projections' stream
   double min_recall = 0.99;  // refused below this measured recall (0: never)
   int sample = 256;          // pairs whose exact and approximate lists are compared
+  // Not a neighbours.lsh key: true with neighbours.build = eager (every state's candidates found
+  // at construction, StateLsh's join), false with lazy (per-state queries).
+  bool join = false;
 };
 
-// Candidate rows from L tables of E2LSH buckets (see the file comment), found once at
-// construction: table by table, the rows sorted by bucket with their features copied in that
-// order, every pair of rows in one bucket within the radius is kept unless an earlier table had
-// them in one bucket too (so each pair once, no marks needed), and the pairs become a list per
-// row. Holds 4 bytes per candidate (both ends of a pair), 8 per row and 4 per row (the first
-// table's order); while constructing, 4 bytes per row per table (the keys), 8 d per row and 8 per
-// pair found. Shares the features.
+// A StateLsh query's scratch (marks of the rows already seen): one per thread that queries, so
+// that a StateLsh itself is read-only after construction.
+struct LshScratch {
+  std::vector<uint32_t> mark;  // per row: the last query that saw it
+  uint32_t epoch = 0;
+  std::vector<int32_t> rows;  // the query's bucket rows
+  size_t bytes() const { return (mark.capacity() + rows.capacity()) * sizeof(uint32_t); }
+};
+
+// Candidate rows from L tables of E2LSH buckets (see the file comment). Two ways to find them,
+// with the same candidate set (a row sharing a bucket with the query row in some table and within
+// the radius, the same arithmetic for the distance):
+// - queries (params.join false, for lazy builds): per table the rows sorted by bucket, the buckets'
+//   offsets and each row's bucket; a query reads the row's bucket in every table and keeps each
+//   row once (marks in the caller's LshScratch). Holds at most 12 bytes per row per table.
+// - a join (params.join true, for eager builds) at construction: table by table, the rows sorted by
+//   bucket with their features copied in that order, every pair of rows in one bucket within the
+//   radius is kept unless an earlier table had them in one bucket too (so each pair once, no marks
+//   needed), and the pairs become a list per row. Holds 4 bytes per candidate (both ends of a
+//   pair), 8 per row and 4 per row (the first table's order); while constructing, 4 bytes per row
+//   per table (the keys), 8 d per row and 8 per pair found.
+// Shares the features. Read-only after construction (const queries may run on several threads,
+// each with its own LshScratch).
 class StateLsh {
  public:
-  // `radius` (finite, > 0) sets the bucket width w = width * radius and the radius the pairs are
-  // kept at (inflated as the grid's).
+  // `radius` (finite, > 0) sets the bucket width w = width * radius and the largest radius served
+  // (inflated as the grid's).
   StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params);
   // Whether query() can serve `radius` (at most the construction's).
   bool covers(double radius) const;
   // Appends to `out` (not cleared) every row sharing a bucket with `row` in some table and within
   // `radius` of it (inflated as the grid's), the row itself included, each once, in no particular
-  // order. Error(InvalidArgument) unless covers(radius).
+  // order. Error(InvalidArgument) unless covers(radius). The form without a scratch allocates one.
+  void query(int32_t row, double radius, std::vector<int32_t>& out, LshScratch& scratch) const;
   void query(int32_t row, double radius, std::vector<int32_t>& out) const;
+  bool join() const { return join_; }
   size_t index_bytes() const;
   // The rows in the first table's bucket order (neighbouring rows mostly close in feature space:
   // an eager build visits them in this order, so consecutive queries share their candidates).
@@ -190,11 +214,18 @@ class StateLsh {
  private:
   std::shared_ptr<const Matrix> x_;
   size_t n_ = 0;
+  size_t tables_ = 0;
+  bool join_ = false;
   double abs_eps_ = 0.0;
-  double radius_ = 0.0;         // the inflated radius the pairs were kept at
-  std::vector<int32_t> order_;  // the rows sorted by the first table's bucket, then id
-  std::vector<size_t> begin_;   // n_ + 1 offsets into cand_
-  std::vector<int32_t> cand_;   // per row: itself, then its candidates
+  double radius_ = 0.0;         // the inflated radius served (the join's pairs were kept at it)
+  std::vector<int32_t> order_;  // rows sorted by bucket, then id: queries per table, join table 0
+  // queries
+  std::vector<uint32_t> position_;   // per table (n_ each): the bucket index of each row
+  std::vector<uint32_t> buckets_;    // per table: offsets of its buckets into its order_ slice
+  std::vector<size_t> table_begin_;  // tables_ + 1 offsets into buckets_
+  // join
+  std::vector<size_t> begin_;  // n_ + 1 offsets into cand_
+  std::vector<int32_t> cand_;  // per row: itself, then its candidates
 };
 
 // A borrowed view of one neighbourhood: valid until the next call on the object that returned it.
@@ -227,6 +258,8 @@ class PairNeighbourhoods {
   double lsh_recall() const { return lsh_recall_; }
   const std::string& lsh_note() const { return lsh_note_; }
   bool lsh() const { return lsh_ != nullptr; }
+  // With `index` lsh: whether StateLsh joined every pair at construction (LshParams::join).
+  bool lsh_join() const { return lsh_ != nullptr && lsh_->join(); }
 
   // The neighbourhood of `pair` at `level` (index: cached or computed; brute: scanned). A cached
   // list is prefetched when its first similarity is >= `walk` (the caller will walk it).
@@ -383,6 +416,7 @@ class PairNeighbourhoods {
   std::vector<int32_t> batch_ids_;
   std::vector<double> values_;
   std::vector<int32_t> states_;  // the grid's answer for states_row_ at states_radius_
+  LshScratch lsh_scratch_;       // this object's (one thread's) StateLsh queries
   int32_t states_row_ = -1;
   double states_radius_ = 0.0;
   std::vector<std::pair<double, int32_t>> sorted_;
