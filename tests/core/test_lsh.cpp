@@ -339,24 +339,37 @@ TEST(NeighbourLsh, ALevelBelowTheLowestIsServedByTheExactSearch) {
 TEST(NeighbourLsh, TheStateIndexRefusesARadiusBeyondItsOwn) {
   auto xs = std::make_shared<const Matrix>(random_states(200, 3));
   LshParams p;
-  StateLsh index(xs, 0.1, p);
-  EXPECT_TRUE(index.covers(0.1));
-  EXPECT_TRUE(index.covers(0.05));
-  EXPECT_FALSE(index.covers(0.2));
-  std::vector<int32_t> out;
-  index.query(3, 0.1, out);
-  EXPECT_NE(std::find(out.begin(), out.end(), 3), out.end()) << "the row itself";
-  const size_t at_r = out.size();
-  out.clear();
-  index.query(3, 0.05, out);
-  EXPECT_LE(out.size(), at_r);
-  try {
-    index.query(3, 0.2, out);
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
-    EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
+  for (const bool join : {false, true}) {
+    p.join = join;
+    StateLsh index(xs, 0.1, p);
+    EXPECT_EQ(index.join(), join);
+    EXPECT_TRUE(index.covers(0.1));
+    EXPECT_TRUE(index.covers(0.05));
+    EXPECT_FALSE(index.covers(0.2));
+    std::vector<int32_t> out;
+    index.query(3, 0.1, out);
+    EXPECT_NE(std::find(out.begin(), out.end(), 3), out.end()) << "the row itself";
+    const size_t at_r = out.size();
+    out.clear();
+    index.query(3, 0.05, out);
+    EXPECT_LE(out.size(), at_r);
+    try {
+      index.query(3, 0.2, out);
+      ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+      EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
+    }
+    for (const int32_t bad : {-1, 200}) {  // a row out of range is an error naming it
+      try {
+        index.query(bad, 0.1, out);
+        ADD_FAILURE() << "no error for row " << bad;
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("row"), std::string::npos) << e.what();
+      }
+    }
   }
+  p = LshParams();
   for (const double bad : {0.0, -1.0, std::numeric_limits<double>::infinity()}) {
     try {
       StateLsh s(xs, bad, p);

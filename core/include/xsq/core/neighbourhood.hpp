@@ -202,7 +202,8 @@ class StateLsh {
   bool covers(double radius) const;
   // Appends to `out` (not cleared) every row sharing a bucket with `row` in some table and within
   // `radius` of it (inflated as the grid's), the row itself included, each once, in no particular
-  // order. Error(InvalidArgument) unless covers(radius). The form without a scratch allocates one.
+  // order. Error(InvalidArgument) unless covers(radius), Error(OutOfRange) naming a row outside
+  // [0, rows). The form without a scratch allocates one (marks for every row).
   void query(int32_t row, double radius, std::vector<int32_t>& out, LshScratch& scratch) const;
   void query(int32_t row, double radius, std::vector<int32_t>& out) const;
   bool join() const { return join_; }
