@@ -3,6 +3,7 @@
 // (checksums, limits, curves against the plan) and bounded reads of input files.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
@@ -661,7 +662,8 @@ TEST(FirstStableMaximum, FailedStepPolicies) {
 namespace {
 
 std::string temp_path(const std::string& name) {
-  return ::testing::TempDir() + "xsq_exp_" + name;
+  // The process id in the name: another build folder's suite may run the same test at once.
+  return ::testing::TempDir() + "xsq_exp_" + std::to_string(::getpid()) + "_" + name;
 }
 
 std::string slurp(const std::string& path) {

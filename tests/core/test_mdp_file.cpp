@@ -4,6 +4,7 @@
 #include "xsq/core/mdp_file.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -299,7 +300,8 @@ TEST(MdpFile, SizeCapAndIo) {
                   "m.mdp: " + std::to_string(std::string(kThree).size()) +
                       " bytes is more than the MDP file size cap of 100 bytes");
   EXPECT_EQ(xsq::kMdpMaxBytes, size_t{256} << 20);
-  const std::string path = ::testing::TempDir() + "xsq_mdp_cap.mdp";
+  const std::string path =
+      ::testing::TempDir() + "xsq_mdp_cap_" + std::to_string(::getpid()) + ".mdp";
   {
     std::ofstream out(path);
     out << kThree;

@@ -2,6 +2,7 @@
 // hand-made curves: the "faster but lower" flag of a faster algorithm that settles lower, a faster
 // one at the same level, and a run that never reaches the level (censored at the budget).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -45,7 +46,8 @@ std::string write_tables(double q_value, const std::string& name, std::string* s
       c.push_back({static_cast<int64_t>(k) * 500, k >= from ? (q ? q_value : 94.0) : -200.0});
     curves.push_back(c);
   }
-  const std::string dir = ::testing::TempDir() + "xsq_stats_" + name;
+  const std::string dir =
+      ::testing::TempDir() + "xsq_stats_" + std::to_string(::getpid()) + "_" + name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   write_outputs(dir, spec, plan, jobs, curves, PaperFigures{});
