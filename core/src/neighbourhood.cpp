@@ -71,6 +71,17 @@ constexpr int kMaxDims = 3;
 constexpr int kBitsPerDim = 20;
 constexpr int64_t kMaxCells = (int64_t{1} << kBitsPerDim) - 1;
 constexpr double kRelativeSlack = 1e-9;
+
+// The squared Euclidean distance of two rows of d features, summed left to right: every radius
+// check of the grid and of the LSH index (the same arithmetic, so the same pairs).
+inline double squared_distance(const double* p, const double* q, size_t d) {
+  double sum = 0.0;
+  for (size_t c = 0; c < d; ++c) {
+    const double diff = p[c] - q[c];
+    sum += diff * diff;
+  }
+  return sum;
+}
 }  // namespace
 
 StateGrid::StateGrid(const Matrix& features, double cell)
@@ -241,15 +252,7 @@ void StateGrid::query(int32_t row, double radius, std::vector<int32_t>& out) con
   const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
   const double r2 = r * r;
   const double* p = x.row(row).data();
-  const auto within = [&](int32_t u) {
-    const double* q = x.row(u).data();
-    double sum = 0.0;
-    for (size_t j = 0; j < d; ++j) {
-      const double t = p[j] - q[j];
-      sum += t * t;
-    }
-    return sum <= r2;
-  };
+  const auto within = [&](int32_t u) { return squared_distance(p, x.row(u).data(), d) <= r2; };
   int64_t lo[kMaxDims] = {0, 0, 0}, hi[kMaxDims] = {0, 0, 0};
   double cells = 1.0;
   for (size_t k = 0; k < dims_.size(); ++k) {
@@ -419,13 +422,7 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
       for (size_t i = lo; i + 1 < hi; ++i) {
         const double* p = xb.data() + i * d;
         for (size_t j = i + 1; j < hi; ++j) {
-          const double* q = xb.data() + j * d;
-          double s = 0.0;
-          for (size_t c = 0; c < d; ++c) {
-            const double diff = p[c] - q[c];
-            s += diff * diff;
-          }
-          if (!(s <= r2)) continue;
+          if (!(squared_distance(p, xb.data() + j * d, d) <= r2)) continue;
           const uint32_t* ku = kb.data() + i * t;
           const uint32_t* kv = kb.data() + j * t;
           size_t e = 0;
@@ -488,15 +485,8 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
       out.insert(out.end(), from, to);
       return;
     }
-    for (const int32_t* it = from; it != to; ++it) {
-      const double* q = x.row(*it).data();
-      double sum = 0.0;
-      for (size_t c = 0; c < d; ++c) {
-        const double diff = p[c] - q[c];
-        sum += diff * diff;
-      }
-      if (sum <= r2) out.push_back(*it);
-    }
+    for (const int32_t* it = from; it != to; ++it)
+      if (squared_distance(p, x.row(*it).data(), d) <= r2) out.push_back(*it);
     return;
   }
   std::vector<uint32_t>& mark = scratch.mark;
@@ -533,13 +523,7 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
     const int32_t u = rows[i];
     if (mark[static_cast<size_t>(u)] == epoch) continue;
     mark[static_cast<size_t>(u)] = epoch;
-    const double* q = x.row(u).data();
-    double sum = 0.0;
-    for (size_t c = 0; c < d; ++c) {
-      const double diff = p[c] - q[c];
-      sum += diff * diff;
-    }
-    if (sum <= r2) out.push_back(u);
+    if (squared_distance(p, x.row(u).data(), d) <= r2) out.push_back(u);
   }
 }
 
