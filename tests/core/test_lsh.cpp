@@ -100,6 +100,37 @@ PairNeighbourhoods& neighbourhoods_of(Agent& a) {
   return x->neighbourhoods();
 }
 
+// The base map with fine (integer) state features, where a Gaussian of sigma_s 1 spans a ball of
+// about 9 cells.
+GridWorld fine_grid() {
+  GridOptions o;
+  o.features = StateFeatures::Fine;
+  return GridWorld(GridMap::parse(builtin_base_map()), o);
+}
+
+// XSQ trained on `w` with `c` for 20000 steps (seed 11, no evaluation).
+std::unique_ptr<Agent> trained(GridWorld& w, const Config& c) {
+  auto a = make_agent("xsq", w, c, factory(1.0));
+  TrainOptions t;
+  t.steps = 20000;
+  t.eval_every = 0;
+  t.seed = 11;
+  train(*a, w, t);
+  return a;
+}
+
+// Two agents' Q-tables are equal bit for bit, and training moved them off zero.
+void expect_same_trained_q(const Agent& a, const Agent& b) {
+  const QTable& q1 = a.q();
+  const QTable& q2 = b.q();
+  ASSERT_EQ(q1.size(), q2.size());
+  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0)
+      << "Q-tables differ";
+  bool moved = false;
+  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
+  EXPECT_TRUE(moved);
+}
+
 std::string error_of(const std::function<void()>& fn) {
   try {
     fn();
@@ -204,23 +235,15 @@ TEST(NeighbourLsh, TheSameSeedGivesTheSameLists) {
 }
 
 TEST(NeighbourLsh, WithEnoughTablesXsqTrainsTheExactQTable) {
-  GridOptions o;
-  o.features = StateFeatures::Fine;
-  GridWorld w(GridMap::parse(builtin_base_map()), o);
+  GridWorld w = fine_grid();
   const auto run = [&](const std::string& index) {
-    Config c = lsh_config("gauss");  // integer coordinates, sigma_s 1: a ball of about 9 cells
+    Config c = lsh_config("gauss");
     c.set("neighbours.index", index);
     c.set("neighbours.lsh.tables", int64_t{64});
     c.set("neighbours.lsh.projections", int64_t{2});
     c.set("neighbours.lsh.sample", int64_t{2000});
     c.set("neighbours.lsh.min_recall", 1.0);
-    auto a = make_agent("xsq", w, c, factory(1.0));
-    TrainOptions t;
-    t.steps = 20000;
-    t.eval_every = 0;
-    t.seed = 11;
-    train(*a, w, t);
-    return a;
+    return trained(w, c);
   };
   auto exact = run("exact");
   auto lsh = run("lsh");
@@ -233,14 +256,7 @@ TEST(NeighbourLsh, WithEnoughTablesXsqTrainsTheExactQTable) {
   const NeighbourList l = neighbourhoods_of(*exact).get(mid * w.num_actions(), 0.3);
   for (size_t i = 0; i < l.size; ++i) other_state = other_state || l.id(i) / w.num_actions() != mid;
   EXPECT_TRUE(other_state);
-  const QTable& q1 = exact->q();
-  const QTable& q2 = lsh->q();
-  ASSERT_EQ(q1.size(), q2.size());
-  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0)
-      << "Q-tables differ";
-  bool moved = false;
-  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
-  EXPECT_TRUE(moved);
+  expect_same_trained_q(*exact, *lsh);
   // The parameters name the index and its keys; the memory note its recall.
   bool tables = false;
   for (const auto& [key, value] : lsh->parameters())
@@ -488,9 +504,7 @@ TEST(NeighbourLsh, AStateIndexIsQueriedFromSeveralThreadsWithTheirOwnScratch) {
 }
 
 TEST(NeighbourLsh, LazyAndEagerBuildsTrainTheSameQTable) {
-  GridOptions o;
-  o.features = StateFeatures::Fine;
-  GridWorld w(GridMap::parse(builtin_base_map()), o);
+  GridWorld w = fine_grid();
   const auto run = [&](const std::string& build) {
     Config c = lsh_config("gauss");
     c.set("neighbours.build", build);
@@ -498,13 +512,7 @@ TEST(NeighbourLsh, LazyAndEagerBuildsTrainTheSameQTable) {
     c.set("neighbours.lsh.projections", int64_t{3});
     c.set("neighbours.lsh.width", 2.0);
     c.set("neighbours.lsh.min_recall", 0.0);
-    auto a = make_agent("xsq", w, c, factory(1.0));
-    TrainOptions t;
-    t.steps = 20000;
-    t.eval_every = 0;
-    t.seed = 11;
-    train(*a, w, t);
-    return a;
+    return trained(w, c);
   };
   auto lazy = run("lazy");
   auto eager = run("eager");
@@ -514,12 +522,5 @@ TEST(NeighbourLsh, LazyAndEagerBuildsTrainTheSameQTable) {
   EXPECT_TRUE(ne.lsh_join());
   EXPECT_EQ(nl.lsh_recall(), ne.lsh_recall());
   EXPECT_LT(nl.lsh_recall(), 1.0) << nl.lsh_note();
-  const QTable& q1 = lazy->q();
-  const QTable& q2 = eager->q();
-  ASSERT_EQ(q1.size(), q2.size());
-  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0)
-      << "Q-tables differ";
-  bool moved = false;
-  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
-  EXPECT_TRUE(moved);
+  expect_same_trained_q(*lazy, *eager);
 }
