@@ -68,6 +68,13 @@ static long copy_file(const char* from, const char* to, size_t limit, mode_t mod
   return (long)total;
 }
 
+/* Loads `path` into `r`, printing the library's message when that fails. */
+static void expect_loads(xsq_registry* r, const char* path) {
+  const xsq_status status = xsq_registry_load(r, path);
+  if (status != XSQ_OK) print_message("%s: %s\n", path, xsq_last_error());
+  assert_int_equal(status, XSQ_OK);
+}
+
 /* Loads `path` into a fresh registry; it must be refused with `expected` and a message holding
  * `needle`. Returns nothing; the host must still be running afterwards (it is: we are here). */
 static void expect_refused_path(const char* path, xsq_status expected, const char* needle) {
@@ -257,7 +264,7 @@ static void test_world_writable(void** state) {
   expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, "is writable by every user");
   assert_int_equal(chmod(dir, 01777), 0);
   assert_int_equal(xsq_registry_create(&r), XSQ_OK);
-  assert_int_equal(xsq_registry_load(r, path), XSQ_OK);
+  expect_loads(r, path);
   xsq_registry_destroy(r);
   unlink(path);
   rmdir(dir);
@@ -462,7 +469,7 @@ static void test_world_writable_parent(void** state) {
   expect_refused_path(path, XSQ_ERR_PLUGIN_NOT_LOADABLE, mid);
   assert_int_equal(chmod(mid, 01777), 0); /* sticky, this user's: accepted */
   assert_int_equal(xsq_registry_create(&r), XSQ_OK);
-  assert_int_equal(xsq_registry_load(r, path), XSQ_OK);
+  expect_loads(r, path);
   xsq_registry_destroy(r);
   if (geteuid() == 0) {
     /* Sticky, but the folder below it belongs to another user, who can rename it: refused. */

@@ -19,7 +19,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iterator>
 #include <map>
 #include <mutex>
@@ -190,6 +189,31 @@ bool has_ended(pid_t pid) {
   }
 }
 
+}  // namespace
+
+std::string read_text_or_empty(int fd) {
+  std::string text;
+  char buf[1024];
+  for (;;) {
+    const ssize_t got = ::read(fd, buf, sizeof buf);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) return std::string();  // ESRCH for a /proc file whose process has ended
+    if (got == 0) return text;
+    text.append(buf, static_cast<size_t>(got));
+  }
+}
+
+namespace {
+
+// The text of a /proc/<pid>/stat file (a few hundred bytes), or "" when the process has gone.
+std::string read_proc_stat(const std::string& file) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return std::string();
+  std::string text = read_text_or_empty(fd);
+  ::close(fd);
+  return text;
+}
+
 // The processes of process group `pgid` other than `leader` that have not ended (zombies are not
 // counted), from /proc.
 size_t others_in_group(pid_t pgid, pid_t leader) {
@@ -199,8 +223,9 @@ size_t others_in_group(pid_t pgid, pid_t leader) {
     const std::string name = it->path().filename().string();
     if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
     if (std::to_string(leader) == name) continue;
-    std::ifstream in("/proc/" + name + "/stat");
-    std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // Read with read(2), not a stream: a process that ends between open and read makes read
+    // fail with ESRCH, which libstdc++'s filebuf turns into an exception. It is simply skipped.
+    const std::string stat = read_proc_stat("/proc/" + name + "/stat");
     const auto paren = stat.rfind(')');  // the command name before it may hold anything
     if (paren == std::string::npos) continue;
     char state = 0;

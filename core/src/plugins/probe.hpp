@@ -29,6 +29,12 @@ void probe_before_load(const std::string& path);
 // listing the places tried.
 std::string probe_program();
 
+// What read(2) gives from `fd` up to its end, or "" when a read fails. The probe reads the
+// /proc/<pid>/stat files of other processes with it: a process that ends between open and read
+// makes read fail with ESRCH, and that file is then skipped (a std::ifstream read through
+// istreambuf_iterator threw instead, and the load failed as an internal error).
+std::string read_text_or_empty(int fd);
+
 // Whether the pages of [p, p + n) are mapped in this process (no read happens).
 bool is_mapped(const void* p, size_t n);
 
