@@ -252,6 +252,24 @@ XSQ_API xsq_status xsq_similarity_radius(const xsq_similarity* similarity, doubl
   XSQ_CATCH
 }
 
+XSQ_API xsq_status xsq_similarity_jaccard_bound(const xsq_similarity* similarity, double delta,
+                                                int32_t* out_has_bound, double* out_bound) {
+  XSQ_TRY("xsq_similarity_jaccard_bound") {
+    XSQ_CHECK_NOT_NULL(similarity);
+    XSQ_CHECK_NOT_NULL(out_has_bound);
+    if (!(delta > 0.0 && delta <= 1.0))
+      fail(ErrorCode::OutOfRange,
+           "argument 'delta' must be in (0, 1], got " + std::to_string(delta));
+    const xsq::Similarity& f = *similarity->similarity;
+    const bool has = f.has_jaccard_bound();
+    const double j = has ? f.jaccard_bound(delta) : 0.0;
+    *out_has_bound = has ? 1 : 0;
+    if (out_bound != nullptr) *out_bound = j;
+    return xsq::capi::ok();
+  }
+  XSQ_CATCH
+}
+
 XSQ_API xsq_status xsq_similarity_check(const xsq_similarity* similarity,
                                         const double* state_features, int32_t num_states,
                                         int32_t state_dim, const double* action_features,

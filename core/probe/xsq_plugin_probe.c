@@ -8,7 +8,7 @@
  * does not finish in time. What it runs: dlopen, the entry for index 0, 1, ... until NULL (at most
  * 256), a read of every descriptor's fields and strings; for each descriptor of this ABI major with
  * the required functions: create("") and, when that gives an instance, evaluate on sample pairs,
- * radius (if any) and destroy. A plugin that refuses "" or reports an error is not at fault here:
+ * radius and jaccard_bound (if any) and destroy. A plugin that refuses "" or reports an error is not at fault here:
  * the host's own validation and contract checks decide about those.
  *
  * Exit status: 0 exercised, 1 the file could not be opened or has no entry (the host's own load
@@ -41,7 +41,10 @@ static void exercise(const xsq_similarity_plugin* d) {
   int i;
   xsq_similarity_plugin desc;
   memset(&desc, 0, sizeof desc);
-  memcpy(&desc, d, d->struct_size < sizeof desc ? d->struct_size : sizeof desc);
+  /* Whole members only, as the host copies them (core/src/plugins/loader.cpp). */
+  memcpy(&desc, d,
+         d->struct_size >= XSQ_SIMILARITY_PLUGIN_SIZE_1_1 ? XSQ_SIMILARITY_PLUGIN_SIZE_1_1
+                                                          : XSQ_SIMILARITY_PLUGIN_SIZE_1_0);
   if (desc.create == NULL || desc.destroy == NULL || desc.evaluate == NULL) return;
   instance = desc.create("");
   if (instance == NULL) return;
@@ -54,6 +57,7 @@ static void exercise(const xsq_similarity_plugin* d) {
   (void)desc.evaluate(instance, &pairs[0], pairs, 4, out);
   (void)desc.evaluate(instance, &pairs[3], pairs, 1, out);
   if (desc.radius != NULL) (void)desc.radius(instance, 0.8, &r);
+  if (desc.jaccard_bound != NULL) (void)desc.jaccard_bound(instance, 0.8, &r);
   desc.destroy(instance);
 }
 

@@ -48,6 +48,18 @@ double euclidean_distance(const double* a, const double* b, size_t n) {
   return std::sqrt(sum);
 }
 
+double nonzero_jaccard(const double* a, size_t na, const double* b, size_t nb) {
+  size_t inter = 0, uni = 0;
+  const size_t n = std::max(na, nb);
+  for (size_t i = 0; i < n; ++i) {
+    const bool in_a = i < na && a[i] != 0.0;
+    const bool in_b = i < nb && b[i] != 0.0;
+    inter += static_cast<size_t>(in_a && in_b);
+    uni += static_cast<size_t>(in_a || in_b);
+  }
+  return uni == 0 ? 1.0 : static_cast<double>(inter) / static_cast<double>(uni);
+}
+
 void check_similarity_values(const Similarity& f, int32_t pair, const int32_t* others,
                              const double* values, size_t n, int32_t num_actions) {
   for (size_t i = 0; i < n; ++i) {

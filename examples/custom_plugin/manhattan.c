@@ -125,6 +125,7 @@ static const xsq_similarity_plugin descriptor = {
     manhattan_destroy,
     manhattan_evaluate,
     manhattan_radius, /* may be NULL */
+    NULL,             /* jaccard_bound (ABI 1.1): may be NULL */
 };
 
 /* The one exported symbol. The host calls it with index 0, 1, ... until it returns NULL. */

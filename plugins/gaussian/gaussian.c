@@ -71,6 +71,7 @@ static const xsq_similarity_plugin descriptor = {
     xsqp_free,
     g_evaluate,
     g_radius,
+    NULL, /* no Jaccard bound */
 };
 
 XSQP_SINGLE_ENTRY(descriptor)

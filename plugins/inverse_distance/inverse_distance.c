@@ -54,6 +54,7 @@ static const xsq_similarity_plugin descriptor = {
     xsqp_free,
     id_evaluate,
     id_radius,
+    NULL, /* no Jaccard bound */
 };
 
 XSQP_SINGLE_ENTRY(descriptor)

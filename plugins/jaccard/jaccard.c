@@ -6,7 +6,11 @@
  * feature i and action feature i are distinct elements). Two empty sets give 1. The pairs may have
  * different numbers of features (missing ones count as zero). Parameters:
  *     parts=both|state|action   which features make up the set (default both)
- * No radius bound: the similarity does not bound the Euclidean distance of the states. */
+ * No radius bound: the similarity does not bound the Euclidean distance of the states. With
+ * parts=state it is the Jaccard index of the states' non-zero sets, so it declares the Jaccard
+ * bound J(delta) = delta (plugin ABI 1.1), with which neighbours.index = lsh finds candidates by
+ * MinHash; with both or action it declares none (the action features can make f large between
+ * states with disjoint sets). */
 #include "xsq_plugin_util.h"
 
 typedef struct jaccard {
@@ -47,17 +51,24 @@ static int j_evaluate(const void* instance, const xsq_pair* p, const xsq_pair* b
   return 0;
 }
 
+static int j_jaccard_bound(const void* instance, double delta, double* out) {
+  if (((const jaccard*)instance)->parts != XSQP_PARTS_STATE) return 0;
+  *out = delta;
+  return 1;
+}
+
 static const xsq_similarity_plugin descriptor = {
     XSQ_PLUGIN_ABI_VERSION,
     sizeof(xsq_similarity_plugin),
     "jaccard",
     "|P n Q| / |P u Q| over the sets of non-zero features (state then action); parts=both|state|"
     "action",
-    "1.0.0",
+    "1.1.0",
     j_create,
     xsqp_free,
     j_evaluate,
     NULL, /* no radius bound */
+    j_jaccard_bound,
 };
 
 XSQP_SINGLE_ENTRY(descriptor)

@@ -325,6 +325,7 @@ static const xsq_similarity_plugin descriptor = {
     m_destroy,
     m_evaluate,
     NULL, /* no radius bound */
+    NULL, /* no Jaccard bound */
 };
 
 XSQP_SINGLE_ENTRY(descriptor)

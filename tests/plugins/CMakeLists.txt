@@ -37,6 +37,9 @@ xsq_fixture(nan behave FIXTURE_NAN)
 xsq_fixture(over behave FIXTURE_OVER)
 xsq_fixture(contract behave FIXTURE_CONTRACT)
 xsq_fixture(two behave FIXTURE_TWO)
+# oldsize/: a descriptor of the ABI 1.0 size whose (unread) jaccard_bound would abort.
+file(MAKE_DIRECTORY ${XSQ_FIXTURE_ROOT}/oldsize)
+xsq_fixture(oldsize oldsize FIXTURE_OLDSIZE)
 file(WRITE ${XSQ_FIXTURE_ROOT}/behave/garbage.so "not named libxsq_*.so: a scan ignores it\n")
 file(WRITE ${XSQ_FIXTURE_ROOT}/behave/libxsq_garbage.so.1 "not ending in .so: ignored\n")
 # crash/: libraries that would crash, end or hang a host that loaded them: the out-of-process

@@ -349,6 +349,38 @@ static void test_check_reports_the_first_violation(void** state) {
   expect_violation("violate=repeat", XSQ_ERR_PLUGIN_CONTRACT, "the same call");
   expect_violation("violate=evalfail", XSQ_ERR_INVALID_ARGUMENT,
                    "the evalfail fixture always fails");
+  /* A Jaccard bound its values do not keep (J(delta) = delta, values 1 / (1 + distance)). */
+  expect_violation("violate=jaccard", XSQ_ERR_PLUGIN_CONTRACT, "(Jaccard bound) on sample");
+  expect_violation("violate=jaccard", XSQ_ERR_PLUGIN_CONTRACT, "below the declared bound");
+}
+
+/* Plugin ABI 1.1 added jaccard_bound at the end of the descriptor. A plugin whose struct_size is
+ * the 1.0 size has none, whatever lies beyond its struct_size: this fixture's would abort if the
+ * host (or the probe) read it. One whose struct_size covers it has it (the contract fixture). */
+static void test_descriptor_of_the_1_0_size(void** state) {
+  xsq_registry* r = new_registry();
+  xsq_similarity* s = NULL;
+  int32_t has = -1;
+  double bound = -1.0;
+  (void)state;
+  assert_int_equal(xsq_registry_load(r, fixture("oldsize/libxsq_oldsize.so")), XSQ_OK);
+  assert_int_equal(xsq_similarity_create(r, "oldsize_fixture", "", &s), XSQ_OK);
+  assert_int_equal(xsq_similarity_jaccard_bound(s, 0.5, &has, &bound), XSQ_OK);
+  assert_int_equal(has, 0);
+  assert_int_equal(xsq_similarity_check(s, &sx[0][0], 3, 2, &ax[0][0], 2, 2, 100, 1), XSQ_OK);
+  xsq_similarity_destroy(s);
+  xsq_registry_destroy(r);
+  r = behave_registry();
+  assert_int_equal(xsq_similarity_create(r, "contract_fixture", "violate=jaccard", &s), XSQ_OK);
+  assert_int_equal(xsq_similarity_jaccard_bound(s, 0.5, &has, &bound), XSQ_OK);
+  assert_int_equal(has, 1);
+  assert_true(bound == 0.5 - 1e-9);
+  xsq_similarity_destroy(s);
+  assert_int_equal(xsq_similarity_create(r, "contract_fixture", "", &s), XSQ_OK);
+  assert_int_equal(xsq_similarity_jaccard_bound(s, 0.5, &has, &bound), XSQ_OK);
+  assert_int_equal(has, 0);
+  xsq_similarity_destroy(s);
+  xsq_registry_destroy(r);
 }
 
 static void test_check_arguments(void** state) {
@@ -565,6 +597,7 @@ int main(void) {
       cmocka_unit_test(test_two_descriptors_in_one_library),
       cmocka_unit_test(test_instance_outlives_registry),
       cmocka_unit_test(test_library_stays_loaded_for_the_process),
+      cmocka_unit_test(test_descriptor_of_the_1_0_size),
       cmocka_unit_test(test_null_arguments),
       cmocka_unit_test(test_errors_of_two_threads_do_not_mix),
   };

@@ -77,7 +77,8 @@ static void test_listing(void** state) {
       if (strcmp(name, names[k]) != 0) continue;
       found = 1;
       assert_true(strlen(description) > 10);
-      assert_string_equal(version, "1.0.0");
+      /* jaccard 1.1.0 declares its Jaccard bound (plugin ABI 1.1). */
+      assert_string_equal(version, strcmp(names[k], "jaccard") == 0 ? "1.1.0" : "1.0.0");
       assert_contains(path, "/libxsq_");
       assert_contains(path, names[k]);
     }
@@ -289,6 +290,43 @@ static void test_no_radius_for_jaccard_and_mixed(void** state) {
   xsq_similarity_destroy(m);
 }
 
+/* Plugin ABI 1.1: jaccard with parts=state declares J(delta) = delta (lowered by 1e-9), the other
+ * parts none; the contract check holds it to that on the shipped plugin (test_contract_check). */
+static void test_jaccard_bound(void** state) {
+  xsq_similarity* js = make("jaccard", "parts=state");
+  xsq_similarity* jb = make("jaccard", "");
+  xsq_similarity* ja = make("jaccard", "parts=action");
+  xsq_similarity* g = make("gaussian", "");
+  const double deltas[] = {0.1, 0.5, 0.75, 1.0};
+  int32_t has = -1;
+  double bound = -1.0;
+  size_t k;
+  (void)state;
+  for (k = 0; k < sizeof deltas / sizeof deltas[0]; ++k) {
+    assert_int_equal(xsq_similarity_jaccard_bound(js, deltas[k], &has, &bound), XSQ_OK);
+    assert_int_equal(has, 1);
+    assert_true(bound == deltas[k] - 1e-9);
+  }
+  assert_int_equal(xsq_similarity_jaccard_bound(js, 0.5, &has, NULL), XSQ_OK); /* NULL bound */
+  assert_int_equal(xsq_similarity_jaccard_bound(jb, 0.5, &has, &bound), XSQ_OK);
+  assert_int_equal(has, 0);
+  assert_true(bound == 0.0);
+  assert_int_equal(xsq_similarity_jaccard_bound(ja, 0.5, &has, &bound), XSQ_OK);
+  assert_int_equal(has, 0);
+  assert_int_equal(xsq_similarity_jaccard_bound(g, 0.5, &has, &bound), XSQ_OK);
+  assert_int_equal(has, 0);
+  assert_int_equal(xsq_similarity_jaccard_bound(js, 0.0, &has, &bound), XSQ_ERR_OUT_OF_RANGE);
+  assert_contains(xsq_last_error(), "argument 'delta' must be in (0, 1]");
+  assert_int_equal(xsq_similarity_jaccard_bound(js, 1.5, &has, &bound), XSQ_ERR_OUT_OF_RANGE);
+  assert_int_equal(xsq_similarity_jaccard_bound(js, 0.5, NULL, &bound), XSQ_ERR_NULL_ARGUMENT);
+  assert_contains(xsq_last_error(), "out_has_bound");
+  assert_int_equal(xsq_similarity_jaccard_bound(NULL, 0.5, &has, &bound), XSQ_ERR_NULL_ARGUMENT);
+  xsq_similarity_destroy(js);
+  xsq_similarity_destroy(jb);
+  xsq_similarity_destroy(ja);
+  xsq_similarity_destroy(g);
+}
+
 static void test_contract_check(void** state) {
   static double xs[50][3], ms[6][2];
   static const struct {
@@ -299,6 +337,7 @@ static void test_contract_check(void** state) {
       {"inverse_distance", "parts=state"},
       {"gaussian", "sigma_s=0.2"},
       {"jaccard", ""},
+      {"jaccard", "parts=state"},
       {"mixed", "gaussian=0,1:sigma=0.4:w=3;match=2;jaccard=3-4:w=0.5"},
   };
   size_t i, j;
@@ -393,6 +432,7 @@ int main(void) {
       cmocka_unit_test(test_radius_inverse_distance),
       cmocka_unit_test(test_radius_gaussian),
       cmocka_unit_test(test_no_radius_for_jaccard_and_mixed),
+      cmocka_unit_test(test_jaccard_bound),
       cmocka_unit_test(test_contract_check),
       cmocka_unit_test(test_parameter_errors),
   };

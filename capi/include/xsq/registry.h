@@ -114,6 +114,13 @@ XSQ_API xsq_status xsq_similarity_evaluate(const xsq_similarity* similarity, con
  * widened against rounding to R + 1e-9 * (1 + R), when the function has one; else 0 and 0.0. */
 XSQ_API xsq_status xsq_similarity_radius(const xsq_similarity* similarity, double delta,
                                          int32_t* out_has_radius, double* out_radius);
+/* Since 1.1. The Jaccard bound J(delta), 0 < delta <= 1 (else XSQ_ERR_OUT_OF_RANGE): f(p, q) >=
+ * delta implies that the Jaccard index of the sets of non-zero state features of p and q is at
+ * least J(delta) (plugin ABI 1.1, xsq/sys/plugin.h). *out_has_bound receives 1 and *out_bound (may
+ * be NULL) the bound, lowered against rounding to max(0, J - 1e-9), when the function has one
+ * (the jaccard plugin with parts=state: J(delta) = delta); else 0 and 0.0. */
+XSQ_API xsq_status xsq_similarity_jaccard_bound(const xsq_similarity* similarity, double delta,
+                                                int32_t* out_has_bound, double* out_bound);
 /* The contract check (docs/similarity.md) on `samples` random pairs drawn (from `seed`) from the
  * features given: state_features is num_states x state_dim, action_features num_actions x
  * action_dim, row-major (a dim may be 0, its pointer then NULL). Verifies range ([0, 1], finite),

@@ -2,6 +2,7 @@
 // outside the core goes through, a plugin's or a user callback's alike.
 #include "xsq/core/plugins/checked_similarity.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -15,6 +16,8 @@ namespace {
 // Radius bounds are widened by this relative amount, so that rounding in the evaluation of f can
 // never exclude a pair with f >= delta from a radius search.
 constexpr double kRadiusSlack = 1e-9;
+// Jaccard bounds are lowered by this amount for the same reason.
+constexpr double kJaccardSlack = 1e-9;
 }  // namespace
 
 void CheckedSimilarity::evaluate(const PairView& p, const PairView* batch, size_t n,
@@ -51,6 +54,22 @@ double CheckedSimilarity::radius(double delta) const {
                                  " for delta " + format_number(delta) +
                                  " (must be finite and >= 0)");
   return r + kRadiusSlack * (1.0 + r);
+}
+
+double CheckedSimilarity::jaccard_bound(double delta) const {
+  if (!has_jaccard_) fail(ErrorCode::InvalidArgument, label() + " has no Jaccard bound");
+  if (std::isnan(delta))
+    fail(ErrorCode::OutOfRange, label() + ": Jaccard bound asked for delta NaN");
+  if (delta <= 0.0) return 0.0;
+  if (delta > 1.0) return 1.0;
+  double j = 0.0;
+  if (jaccard_raw(delta, &j) == 0)
+    fail(ErrorCode::PluginContract,
+         label() + " declared a Jaccard bound but gave none for delta " + format_number(delta));
+  if (!(j >= 0.0 && j <= 1.0))
+    fail(ErrorCode::Numeric, label() + " returned the Jaccard bound " + format_number(j) +
+                                 " for delta " + format_number(delta) + " (must be in [0, 1])");
+  return std::max(0.0, j - kJaccardSlack);
 }
 
 }  // namespace xsq::plugins

@@ -106,6 +106,17 @@ void check_similarity(const Similarity& f, const Matrix& xs, const Matrix& ms,
                "the same call f(" + pair_id(p) + ", [" + pair_id(p) + ", " + pair_id(q) +
                    "]) gave " + format_number(a[0]) + ", " + format_number(a[1]) + " and then " +
                    format_number(c[0]) + ", " + format_number(c[1]));
+    // A declared Jaccard bound must hold: f(p, q) = v > 0 implies J(Z(s), Z(u)) >= J(v).
+    if (f.has_jaccard_bound() && a[1] > 0.0) {
+      const double bound = f.jaccard_bound(a[1]);
+      const double j = nonzero_jaccard(p.view.state, p.view.state_len, q.view.state,
+                                       q.view.state_len);
+      if (!(j >= bound))
+        contract("Jaccard bound", k,
+                 "f(" + pair_id(p) + ", " + pair_id(q) + ") = " + format_number(a[1]) +
+                     " but the Jaccard index of the states' non-zero features is " +
+                     format_number(j) + ", below the declared bound " + format_number(bound));
+    }
     eval("f(p, [q, p])", k, p, qp, 2, d);
     if (std::fabs(d[0] - a[1]) > tol || std::fabs(d[1] - a[0]) > tol)
       contract("determinism", k,

@@ -38,6 +38,17 @@ PluginSimilarity::PluginSimilarity(std::shared_ptr<const Entry> entry, const std
     }
     has_radius_ = rc > 0;
   }
+  if (d.jaccard_bound != nullptr) {  // NULL too when the plugin's struct_size ends before it
+    double j = 0.0;
+    clear_plugin_error();
+    const int rc = d.jaccard_bound(instance_, 0.5, &j);
+    if (rc < 0) {
+      const std::string why = take_plugin_error();
+      d.destroy(instance_);
+      fail(ErrorCode::PluginCreate, label() + ": Jaccard bound query failed: " + why);
+    }
+    has_jaccard_ = rc > 0;
+  }
 }
 
 PluginSimilarity::~PluginSimilarity() {
@@ -56,6 +67,14 @@ int PluginSimilarity::radius_raw(double delta, double* out) const {
   clear_plugin_error();
   const int rc = entry_->desc.radius(instance_, delta, out);
   if (rc < 0) fail(ErrorCode::InvalidArgument, label() + ": radius failed: " + take_plugin_error());
+  return rc;
+}
+
+int PluginSimilarity::jaccard_raw(double delta, double* out) const {
+  clear_plugin_error();
+  const int rc = entry_->desc.jaccard_bound(instance_, delta, out);
+  if (rc < 0)
+    fail(ErrorCode::InvalidArgument, label() + ": jaccard_bound failed: " + take_plugin_error());
   return rc;
 }
 

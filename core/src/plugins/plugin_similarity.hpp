@@ -1,6 +1,6 @@
 // The plugin-backed similarity: an xsq::Similarity over one instance of a plugin's similarity
 // function, created from parameter text. It keeps the plugin library loaded while it lives; its
-// values and radius bound go through the checks of CheckedSimilarity.
+// values, radius bound and Jaccard bound go through the checks of CheckedSimilarity.
 #pragma once
 
 #include <cstddef>
@@ -15,7 +15,7 @@ namespace xsq::plugins {
 class PluginSimilarity final : public CheckedSimilarity {
  public:
   // Creates the instance (Error(PluginCreate) with the plugin's message when it fails) and asks
-  // once whether it has a radius bound.
+  // once whether it has a radius bound and a Jaccard bound (ABI 1.1).
   PluginSimilarity(std::shared_ptr<const Entry> entry, const std::string& params);
   ~PluginSimilarity() override;
   PluginSimilarity(const PluginSimilarity&) = delete;
@@ -33,6 +33,7 @@ class PluginSimilarity final : public CheckedSimilarity {
 
  protected:
   int radius_raw(double delta, double* out) const override;
+  int jaccard_raw(double delta, double* out) const override;
 
  private:
   std::shared_ptr<const Entry> entry_;

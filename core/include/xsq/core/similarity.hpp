@@ -28,7 +28,15 @@ class Similarity {
   // A radius bound R(delta): f(p, q) >= delta implies ||x(s) - x(u)|| <= R(delta).
   virtual bool has_radius() const { return false; }
   virtual double radius(double /*delta*/) const { return 0.0; }
+  // A Jaccard bound J(delta): f(p, q) >= delta implies |Z(s) n Z(u)| / |Z(s) u Z(u)| >= J(delta),
+  // Z(s) the indices of the non-zero state features (two empty sets: 1). MinHash LSH uses it.
+  virtual bool has_jaccard_bound() const { return false; }
+  virtual double jaccard_bound(double /*delta*/) const { return 0.0; }
 };
+
+// The Jaccard index of the sets of non-zero entries of a[0..na) and b[0..nb) (missing entries
+// count as zero; two empty sets give 1): the quantity Similarity::jaccard_bound bounds.
+double nonzero_jaccard(const double* a, size_t na, const double* b, size_t nb);
 
 // Creates a similarity by name and parameter text ("key=value;key=value"); throws
 // Error(UnknownName) naming an unknown function, or the function's own error.

@@ -29,15 +29,23 @@ class CheckedSimilarity : public Similarity {
   // for delta > 1 (no call to the source); Error(OutOfRange) for NaN, Error(InvalidArgument)
   // without a bound.
   double radius(double delta) const final;
+  bool has_jaccard_bound() const final { return has_jaccard_; }
+  // The source's Jaccard bound for 0 < delta <= 1, checked (in [0, 1]) and lowered to
+  // J - 1e-9 (at least 0) against rounding; 0 for delta <= 0 and 1 for delta > 1 (no call);
+  // Error(OutOfRange) for NaN, Error(InvalidArgument) without a bound.
+  double jaccard_bound(double delta) const final;
 
  protected:
   // The source's radius call: writes R(delta) and returns > 0, returns 0 for "no bound", or throws
   // the source's failure.
   virtual int radius_raw(double delta, double* out) const = 0;
+  // The source's Jaccard-bound call, the same way (default: no bound).
+  virtual int jaccard_raw(double /*delta*/, double* /*out*/) const { return 0; }
   // "(state [x, ...], action [m, ...])", as the messages of evaluate() show a pair.
   static std::string describe(const PairView& p);
   // Set by the constructor of a subclass from its source's answer (asked once, at creation).
   bool has_radius_ = false;
+  bool has_jaccard_ = false;
 };
 
 }  // namespace xsq::plugins

@@ -18,7 +18,8 @@ struct CheckOptions {
 // Samples pairs p = (x(s), m(a)), q = (x(u), m(b)) from `state_features` (|S| x d_s) and
 // `action_features` (|A| x d_a) and verifies, for each: every value finite and in [0, 1] (range),
 // f(p,p) = 1 (identity), f(p,q) = f(q,p) (symmetry), and that repeating a call gives the same bits
-// and reordering a batch the same values (determinism). Throws Error(PluginContract) on the first
+// and reordering a batch the same values (determinism), and, for a similarity that declares a
+// Jaccard bound, that f(p, q) = v > 0 implies J(Z(s), Z(u)) >= J(v) (Jaccard bound). Throws Error(PluginContract) on the first
 // violation, naming the property, the function, the pairs (by state and action id) and the values;
 // errors of the evaluation itself pass through. Throws Error(InvalidArgument) for empty features or
 // samples < 1.

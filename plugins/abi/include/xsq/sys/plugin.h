@@ -27,14 +27,15 @@
  * Threads. The host never calls the entry from two threads at once (loads are serialised across the
  * process, also between registries), and calls it once per process: a library whose entry has run
  * stays loaded until the process exits, so the services table a plugin keeps in a static is written
- * once, before any of its instances exists. The host may call evaluate() and radius() on one
+ * once, before any of its instances exists. The host may call evaluate(), radius() and
+ * jaccard_bound() on one
  * instance from several threads at once (they take a const instance and must not modify it);
  * create() and destroy() of distinct instances may also run concurrently. None of the functions may
  * throw (C++ plugins catch everything), abort or exit.
  *
  * Crashes. Before a host loads a file for the first time it probes it in a separate process
  * (xsq-plugin-probe): dlopen, the entry, every descriptor, and create(""), evaluate() on sample
- * pairs, radius() and destroy(). A file that crashes, aborts, exits or hangs there is refused.
+ * pairs, radius(), jaccard_bound() and destroy(). A file that crashes, aborts, exits or hangs there is refused.
  * After that the plugin runs inside the host: a plugin that crashes, aborts or exits in evaluate()
  * (or anywhere) on other inputs ends the host process, as any shared library would.
  *
@@ -56,7 +57,7 @@ extern "C" {
 #endif
 
 #define XSQ_PLUGIN_ABI_MAJOR 1
-#define XSQ_PLUGIN_ABI_MINOR 0
+#define XSQ_PLUGIN_ABI_MINOR 1
 #define XSQ_PLUGIN_ABI_VERSION ((uint32_t)((XSQ_PLUGIN_ABI_MAJOR << 16) | XSQ_PLUGIN_ABI_MINOR))
 #define XSQ_PLUGIN_ABI_VERSION_MAJOR(v) ((uint32_t)(v) >> 16)
 #define XSQ_PLUGIN_ABI_VERSION_MINOR(v) ((uint32_t)(v)&0xffffu)
@@ -113,11 +114,23 @@ typedef struct xsq_similarity_plugin {
    * returns 1. Returns 0 when this instance has no such bound (for every delta), or -1 after
    * host->set_error on failure. The host asks once after create() whether there is a bound. */
   int (*radius)(const void* instance, double delta, double* out_radius);
+  /* Since ABI 1.1. Optional (NULL, or a struct_size that ends before it: none). A Jaccard bound:
+   * for 0 < delta <= 1, writes J(delta) in [0, 1] such that f(p, q) >= delta implies
+   * |Z(s) n Z(u)| / |Z(s) u Z(u)| >= J(delta), where Z(s) = { i : x_i(s) != 0 } is the set of
+   * the non-zero state features of p's state (two empty sets: 1; vectors of different lengths:
+   * missing features count as zero), and returns 1. Returns 0 when this instance has no such
+   * bound (for every delta), or -1 after host->set_error on failure. The host asks once after
+   * create() whether there is a bound; with one, neighbours.index = lsh finds candidate states by
+   * MinHash (docs/performance.md). The jaccard plugin with parts=state has J(delta) = delta. */
+  int (*jaccard_bound)(const void* instance, double delta, double* out_jaccard);
 } xsq_similarity_plugin;
 
 /* The size of the version 1.0 descriptor: a smaller struct_size is refused. */
 #define XSQ_SIMILARITY_PLUGIN_SIZE_1_0 \
   (offsetof(xsq_similarity_plugin, radius) + sizeof(int (*)(const void*, double, double*)))
+/* The size of the version 1.1 descriptor (with jaccard_bound). */
+#define XSQ_SIMILARITY_PLUGIN_SIZE_1_1 \
+  (offsetof(xsq_similarity_plugin, jaccard_bound) + sizeof(int (*)(const void*, double, double*)))
 
 /* The entry, exported by every plugin library under the name XSQ_PLUGIN_ENTRY_SYMBOL. The host
  * calls it with its own XSQ_PLUGIN_ABI_VERSION, index 0, 1, 2, ... until it returns NULL (one
@@ -132,7 +145,7 @@ XSQ_PLUGIN_EXPORT const xsq_similarity_plugin* xsq_plugin_entry(uint32_t host_ab
                                                                 uint32_t index,
                                                                 const xsq_plugin_host* host);
 
-/* Offsets of the 1.0 layout, pinned (LP64 and ILP32 alike: pointers after two uint32_t). */
+/* Offsets of the 1.0 and 1.1 layouts, pinned (LP64 and ILP32: pointers after two uint32_t). */
 #if defined(__cplusplus) && __cplusplus >= 201103L
 #define XSQ_PLUGIN_STATIC_ASSERT(c, m) static_assert(c, m)
 #elif defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
@@ -159,8 +172,11 @@ XSQ_PLUGIN_STATIC_ASSERT(offsetof(xsq_similarity_plugin, evaluate) == 8 + 5 * si
                          "evaluate");
 XSQ_PLUGIN_STATIC_ASSERT(offsetof(xsq_similarity_plugin, radius) == 8 + 6 * sizeof(void*),
                          "radius");
-XSQ_PLUGIN_STATIC_ASSERT(sizeof(xsq_similarity_plugin) == XSQ_SIMILARITY_PLUGIN_SIZE_1_0,
-                         "1.0 size");
+XSQ_PLUGIN_STATIC_ASSERT(offsetof(xsq_similarity_plugin, jaccard_bound) == 8 + 7 * sizeof(void*),
+                         "jaccard_bound");
+XSQ_PLUGIN_STATIC_ASSERT(XSQ_SIMILARITY_PLUGIN_SIZE_1_0 == 8 + 7 * sizeof(void*), "1.0 size");
+XSQ_PLUGIN_STATIC_ASSERT(sizeof(xsq_similarity_plugin) == XSQ_SIMILARITY_PLUGIN_SIZE_1_1,
+                         "1.1 size");
 XSQ_PLUGIN_STATIC_ASSERT(offsetof(xsq_plugin_host, set_error) == 8, "set_error at 8");
 XSQ_PLUGIN_STATIC_ASSERT(offsetof(xsq_pair, state) == 0, "pair.state");
 XSQ_PLUGIN_STATIC_ASSERT(offsetof(xsq_pair, state_len) == sizeof(void*), "pair.state_len");
