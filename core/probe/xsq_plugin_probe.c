@@ -8,8 +8,8 @@
  * does not finish in time. What it runs: dlopen, the entry for index 0, 1, ... until NULL (at most
  * 256), a read of every descriptor's fields and strings; for each descriptor of this ABI major with
  * the required functions: create("") and, when that gives an instance, evaluate on sample pairs,
- * radius and jaccard_bound (if any) and destroy. A plugin that refuses "" or reports an error is not at fault here:
- * the host's own validation and contract checks decide about those.
+ * radius and jaccard_bound (if any) and destroy. A plugin that refuses "" or reports an error is
+ * not at fault here: the host's own validation and contract checks decide about those.
  *
  * Exit status: 0 exercised, 1 the file could not be opened or has no entry (the host's own load
  * gives the exact reason), 2 bad usage. */

@@ -311,10 +311,41 @@ size_t StateGrid::index_bytes() const {
 // ---------------------------------------------------------------------------------------------
 // StateLsh
 
+const std::vector<std::pair<std::string, LshFamily>>& lsh_families() {
+  static const std::vector<std::pair<std::string, LshFamily>> v = {
+      {"auto", LshFamily::Auto},
+      {"projection", LshFamily::Projection},
+      {"minhash", LshFamily::MinHash}};
+  return v;
+}
+
+LshFamily parse_lsh_family(const std::string& text, const std::string& key) {
+  return parse_choice(key_choice_what(key), text, lsh_families());
+}
+
+int minhash_rows(int tables, double jaccard) {
+  if (!(jaccard > 0.0 && jaccard <= 1.0) || tables < 1) return 1;
+  int rows = 1;
+  double power = jaccard;  // J^r, by multiplication (no libm call: the same on every platform)
+  for (int r = 1; r <= 16; ++r, power *= jaccard) {
+    double miss = 1.0;  // (1 - J^r)^L
+    for (int t = 0; t < tables; ++t) miss *= 1.0 - power;
+    if (1.0 - miss >= 0.995) rows = r;
+  }
+  return rows;
+}
+
 namespace {
 // An approximately standard normal draw from arithmetic only (Irwin-Hall: the sum of 12 uniforms,
 // minus 6), so that the projections are the same on every platform (no libm call).
 constexpr size_t kMaxPairs = size_t{1} << 30;
+
+// SplitMix64's output function (a bijection of 64-bit values): MinHash's hash of a column.
+inline uint64_t mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
 
 double normal_draw(Rng& rng) {
   double sum = 0.0;
@@ -372,13 +403,88 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
       keys[i * L + t] = static_cast<uint32_t>(key ^ (key >> 32));
     }
   }
+  build_tables(keys, r2);
+}
+
+StateLsh::StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double jaccard,
+                   const LshParams& params)
+    : x_(std::move(features)), join_(params.join), minhash_(true) {
+  if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateLsh: the features are null");
+  if (!(jaccard > 0.0 && jaccard <= 1.0))
+    fail(ErrorCode::InvalidArgument, "StateLsh: the Jaccard bound must be in (0, 1]");
+  if (params.tables < 1 || params.rows < 0)
+    fail(ErrorCode::InvalidArgument, "StateLsh: tables must be > 0 and rows >= 0");
+  const Matrix& x = *x_;
+  n_ = static_cast<size_t>(x.rows());
+  const auto d = static_cast<size_t>(x.cols());
+  const auto L = static_cast<size_t>(params.tables);
+  tables_ = L;
+  if (n_ >= (size_t{1} << 31) || static_cast<double>(n_) * static_cast<double>(L) > 1e10)
+    fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
+  jaccard_ = jaccard;
+  rows_ = params.rows > 0 ? params.rows : minhash_rows(params.tables, jaccard);
+  const auto r = static_cast<size_t>(rows_);
+  // One seed per hash function (table t, value j), from the seed's stream.
+  Rng rng(derive_seed(params.seed, 0x4d494e48415348ULL));  // "MINHASH"
+  std::vector<uint64_t> seeds(L * r);
+  for (uint64_t& v : seeds) v = rng.next_u64();
+  std::vector<uint32_t> keys(n_ * L);
+  words_ = std::max<size_t>(1, (d + 63) / 64);
+  bits_.assign(n_ * words_, 0);
+  std::vector<uint64_t> columns;  // the row's non-zero columns, pre-mixed
+  std::vector<uint64_t> minima(L * r);
+  for (size_t i = 0; i < n_; ++i) {
+    const double* row = x.row(static_cast<Eigen::Index>(i)).data();
+    columns.clear();
+    for (size_t c = 0; c < d; ++c)
+      if (row[c] != 0.0) {
+        columns.push_back((c + 1) * 0x9e3779b97f4a7c15ULL);
+        bits_[i * words_ + c / 64] |= uint64_t{1} << (c % 64);
+      }
+    for (size_t h = 0; h < L * r; ++h) {
+      uint64_t m = UINT64_MAX;  // an empty set: every minimum is the largest value
+      for (const uint64_t c : columns) m = std::min(m, mix64(seeds[h] ^ c));
+      minima[h] = m;
+    }
+    for (size_t t = 0; t < L; ++t) {
+      uint64_t key = 0x9e3779b97f4a7c15ULL;
+      for (size_t j = 0; j < r; ++j) {
+        key = (key ^ minima[t * r + j]) * 0xbf58476d1ce4e5b9ULL;
+        key ^= key >> 31;
+      }
+      keys[i * L + t] = static_cast<uint32_t>(key ^ (key >> 32));
+    }
+  }
+  build_tables(keys, jaccard_);
+}
+
+bool StateLsh::close(const double* p, const double* q, size_t d, double limit) const {
+  return squared_distance(p, q, d) <= limit;
+}
+
+double StateLsh::set_jaccard(int32_t u, int32_t v) const {
+  const uint64_t* a = bits_.data() + static_cast<size_t>(u) * words_;
+  const uint64_t* b = bits_.data() + static_cast<size_t>(v) * words_;
+  uint64_t inter = 0, uni = 0;
+  for (size_t w = 0; w < words_; ++w) {
+    inter += static_cast<uint64_t>(__builtin_popcountll(a[w] & b[w]));
+    uni += static_cast<uint64_t>(__builtin_popcountll(a[w] | b[w]));
+  }
+  // The same integers divided as nonzero_jaccard divides them: the same value.
+  return uni == 0 ? 1.0 : static_cast<double>(inter) / static_cast<double>(uni);
+}
+
+void StateLsh::build_tables(const std::vector<uint32_t>& keys, double limit) {
+  const Matrix& x = *x_;
+  const auto d = static_cast<size_t>(x.cols());
+  const size_t L = tables_;
   // Table by table: the rows sorted by key (a stable two-pass radix sort, 16 bits a pass; equal
   // keys stay by id). Queries keep the order, the buckets' offsets and each row's bucket. The join
   // copies the features in that order (a bucket's rows are contiguous) and keeps every pair of a
   // bucket within the radius if no earlier table put it in one bucket (so each pair once).
   std::vector<uint32_t> tkeys(n_), sorted_keys(n_);
   std::vector<int32_t> rows(n_), order(n_);
-  std::vector<double> xb(join_ ? n_ * d : 0);
+  std::vector<double> xb(join_ && !minhash_ ? n_ * d : 0);
   std::vector<uint32_t> kb(join_ ? n_ * (L - 1) : 0);
   std::vector<uint32_t> count(size_t{1} << 16);
   std::vector<std::pair<int32_t, int32_t>> pairs;
@@ -425,16 +531,19 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
     for (size_t i = 0; i < n_; ++i) {
       const auto u = static_cast<size_t>(order[i]);
       const double* src = x.row(static_cast<Eigen::Index>(u)).data();
-      for (size_t c = 0; c < d; ++c) xb[i * d + c] = src[c];  // short: no memmove call
+      if (!minhash_)
+        for (size_t c = 0; c < d; ++c) xb[i * d + c] = src[c];  // short: no memmove call
       for (size_t e = 0; e < t; ++e) kb[i * t + e] = keys[u * L + e];
     }
     for (size_t lo = 0; lo < n_;) {
       size_t hi = lo + 1;
       while (hi < n_ && tkeys[hi] == tkeys[lo]) ++hi;
       for (size_t i = lo; i + 1 < hi; ++i) {
-        const double* p = xb.data() + i * d;
+        const double* p = minhash_ ? nullptr : xb.data() + i * d;
         for (size_t j = i + 1; j < hi; ++j) {
-          if (!(squared_distance(p, xb.data() + j * d, d) <= r2)) continue;
+          if (minhash_ ? !(set_jaccard(order[i], order[j]) >= limit)
+                       : !close(p, xb.data() + j * d, d, limit))
+            continue;
           const uint32_t* ku = kb.data() + i * t;
           const uint32_t* kv = kb.data() + j * t;
           size_t e = 0;
@@ -470,8 +579,9 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
   }
 }
 
-bool StateLsh::covers(double radius) const {
-  return std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_ <= radius_;
+bool StateLsh::covers(double bound) const {
+  if (minhash_) return bound >= jaccard_;
+  return std::max(bound, 0.0) * (1.0 + kRelativeSlack) + abs_eps_ <= radius_;
 }
 
 void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out) const {
@@ -483,22 +593,25 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
                      LshScratch& scratch) const {
   if (!covers(radius))
     fail(ErrorCode::InvalidArgument,
-         "StateLsh: the radius exceeds the one the pairs were found at");
+         minhash_ ? "StateLsh: the Jaccard bound is below the one the pairs were found at"
+                  : "StateLsh: the radius exceeds the one the pairs were found at");
   check_id(row, static_cast<int64_t>(n_), "row");
   const Matrix& x = *x_;
-  const double r = std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
-  const double r2 = r * r;
+  const double r = minhash_ ? radius : std::max(radius, 0.0) * (1.0 + kRelativeSlack) + abs_eps_;
+  const double limit = minhash_ ? radius : r * r;
+  const double own = minhash_ ? jaccard_ : radius_;
   const auto d = static_cast<size_t>(x.cols());
   const double* p = x.row(row).data();
   if (join_) {
     const int32_t* from = cand_.data() + begin_[static_cast<size_t>(row)];
     const int32_t* to = cand_.data() + begin_[static_cast<size_t>(row) + 1];
-    if (r == radius_) {  // the pairs' own radius: no filter
+    if (r == own) {  // the pairs' own radius (or bound): no filter
       out.insert(out.end(), from, to);
       return;
     }
     for (const int32_t* it = from; it != to; ++it)
-      if (squared_distance(p, x.row(*it).data(), d) <= r2) out.push_back(*it);
+      if (minhash_ ? set_jaccard(row, *it) >= limit : close(p, x.row(*it).data(), d, limit))
+        out.push_back(*it);
     return;
   }
   std::vector<uint32_t>& mark = scratch.mark;
@@ -535,14 +648,16 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
     const int32_t u = rows[i];
     if (mark[static_cast<size_t>(u)] == epoch) continue;
     mark[static_cast<size_t>(u)] = epoch;
-    if (squared_distance(p, x.row(u).data(), d) <= r2) out.push_back(u);
+    if (minhash_ ? set_jaccard(row, u) >= limit : close(p, x.row(u).data(), d, limit))
+      out.push_back(u);
   }
 }
 
 size_t StateLsh::index_bytes() const {
   return order_.capacity() * sizeof(int32_t) + position_.capacity() * sizeof(uint32_t) +
          buckets_.capacity() * sizeof(uint32_t) + table_begin_.capacity() * sizeof(size_t) +
-         cand_.capacity() * sizeof(int32_t) + begin_.capacity() * sizeof(size_t);
+         cand_.capacity() * sizeof(int32_t) + begin_.capacity() * sizeof(size_t) +
+         bits_.capacity() * sizeof(uint64_t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -616,20 +731,40 @@ void PairNeighbourhoods::build_lsh(double lowest, const LshParams& p) {
     bad("neighbours.lsh.sample",
         "0 measures no recall, so neighbours.lsh.min_recall must be 0 (it is " +
             std::to_string(p.min_recall) + ")");
+  if (p.rows < 0) bad("neighbours.lsh.rows", "must be >= 0 (0: chosen from the tables)");
   const double r = f_->has_radius() ? f_->radius(lowest) : std::numeric_limits<double>::infinity();
-  if (!f_->has_radius() || !std::isfinite(r))
-    refuse("the similarity '" + f_->name() +
-           "' declares no finite radius bound at the lowest level (random projections need one: "
-           "gaussian and inverse_distance have it; MinHash candidates for jaccard are not "
-           "provided, since a plugin does not declare that it is a Jaccard index; use "
-           "neighbours.index = exact)");
-  if (!(r > 0.0))
-    refuse("the similarity's radius bound at the lowest level is 0 (only identical states)");
-  lsh_ = std::make_unique<StateLsh>(xs_, r, p);
+  const bool radius = f_->has_radius() && std::isfinite(r);
+  const bool jaccard = f_->has_jaccard_bound();
+  LshFamily family = p.family;
+  if (family == LshFamily::Auto)
+    family = radius || !jaccard ? LshFamily::Projection : LshFamily::MinHash;
   std::ostringstream os;
   os.precision(6);
-  os << "lsh: " << p.tables << " tables of " << p.projections << " projections, width " << p.width
-     << " R, seed " << p.seed;
+  if (family == LshFamily::Projection) {
+    if (!radius)
+      refuse("the similarity '" + f_->name() +
+             "' declares no finite radius bound at the lowest level (random projections need "
+             "one: gaussian and inverse_distance have it) and no Jaccard bound (MinHash needs "
+             "one: jaccard with parts=state has it); use neighbours.index = exact");
+    if (!(r > 0.0))
+      refuse("the similarity's radius bound at the lowest level is 0 (only identical states)");
+    lsh_ = std::make_unique<StateLsh>(xs_, r, p);
+    os << "lsh: " << p.tables << " tables of " << p.projections << " projections, width " << p.width
+       << " R, seed " << p.seed;
+  } else {
+    if (!jaccard)
+      refuse("neighbours.lsh.family = minhash: the similarity '" + f_->name() +
+             "' declares no Jaccard bound (jaccard with parts=state has one; plugin ABI 1.1)");
+    const double j = f_->jaccard_bound(lowest);
+    if (!(j > 0.0))
+      refuse(
+          "the similarity's Jaccard bound at the lowest level is 0 (every pair of states may "
+          "be neighbours, so no candidate can be left out)");
+    lsh_ = std::make_unique<StateLsh>(xs_, StateLsh::MinHashTag{}, j, p);
+    sets_ = lsh_.get();
+    os << "lsh: minhash, " << p.tables << " tables of " << lsh_->rows_per_key()
+       << " values (Jaccard >= " << j << "), seed " << p.seed;
+  }
   if (p.sample > 0) {
     // The exact lists (the grid) and the hashed ones of a fixed sample of pairs.
     Rng rng(derive_seed(p.seed, 0x4c5348524543ULL));  // "LSHREC"
@@ -658,8 +793,12 @@ void PairNeighbourhoods::build_lsh(double lowest, const LshParams& p) {
       why << "measured recall " << lsh_recall_ << " (" << found << " of " << exact
           << " neighbours of " << p.sample
           << " sample pairs) is below neighbours.lsh.min_recall = " << p.min_recall
-          << " (more neighbours.lsh.tables, a wider neighbours.lsh.width or fewer "
-             "neighbours.lsh.projections raise it; min_recall = 0 accepts any)";
+          << (lsh_->minhash() ? " (more neighbours.lsh.tables or fewer neighbours.lsh.rows "
+                                "raise it; min_recall = 0 accepts any)"
+                              : " (more neighbours.lsh.tables, a wider neighbours.lsh.width or "
+                                "fewer neighbours.lsh.projections raise it; min_recall = 0 "
+                                "accepts any)");
+      sets_ = nullptr;
       lsh_.reset();
       refuse(why.str());
     }
@@ -1003,23 +1142,52 @@ void PairNeighbourhoods::scan(int32_t pair, double level, std::vector<int32_t>& 
 void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>& ids,
                                 std::vector<double>& sims) {
   check_id(pair, int64_t{num_states()} * num_actions(), "pair");
+  if (f_->has_jaccard_bound() && (grid_ == nullptr || (lsh_ != nullptr && lsh_->minhash()))) {
+    // The states whose non-zero sets pass the bound (hashed candidates when MinHash covers it).
+    const double j = f_->jaccard_bound(level);
+    if (!(j > 0.0)) {
+      scan(pair, level, ids, sims);
+      return;
+    }
+    candidates(pair, j, true);
+    evaluate_candidates(pair);
+    finish(pair, level, ids, sims);
+    return;
+  }
   double r = std::numeric_limits<double>::infinity();
   if (grid_ != nullptr) r = f_->radius(level);
   if (grid_ == nullptr || !std::isfinite(r) || !(r >= 0.0)) {
     scan(pair, level, ids, sims);
     return;
   }
+  candidates(pair, r, false);
+  evaluate_candidates(pair);
+  finish(pair, level, ids, sims);
+}
+
+void PairNeighbourhoods::candidates(int32_t pair, double bound, bool jaccard) {
   const int32_t na = num_actions();
   const int32_t s = pair / na;
-  if (s != states_row_ || !(r == states_radius_)) {  // the pairs of one state share the query
+  if (s != states_row_ || !(bound == states_radius_)) {  // the pairs of one state share the query
     states_row_ = -1;
     states_.clear();
-    if (lsh_ != nullptr && lsh_->covers(r))
-      lsh_->query(s, r, states_, lsh_scratch_);
-    else
-      grid_->query(s, r, states_);
+    if (lsh_ != nullptr && lsh_->minhash() == jaccard && lsh_->covers(bound)) {
+      lsh_->query(s, bound, states_, lsh_scratch_);
+    } else if (jaccard) {
+      const auto d = static_cast<size_t>(xs_->cols());
+      const double* p = xs_->row(s).data();
+      if (sets_ != nullptr) {  // the same values from the bit sets
+        for (int32_t u = 0; u < num_states(); ++u)
+          if (sets_->set_jaccard(s, u) >= bound) states_.push_back(u);
+      } else {
+        for (int32_t u = 0; u < num_states(); ++u)
+          if (nonzero_jaccard(p, d, xs_->row(u).data(), d) >= bound) states_.push_back(u);
+      }
+    } else {
+      grid_->query(s, bound, states_);
+    }
     states_row_ = s;
-    states_radius_ = r;
+    states_radius_ = bound;
   }
   const size_t n = states_.size() * static_cast<size_t>(na);
   batch_.resize(n);
@@ -1038,8 +1206,6 @@ void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>
   }
   batch_.resize(k);
   batch_ids_.resize(k);
-  evaluate_candidates(pair);
-  finish(pair, level, ids, sims);
 }
 
 namespace {

@@ -33,9 +33,12 @@ NeighbourOptions neighbour_options_from_config(const Config& cfg) {
 }
 
 namespace {
-LshParams lsh_params_from(int64_t tables, int64_t projections, double width, int64_t seed,
-                          double min_recall, int64_t sample) {
+LshParams lsh_params_from(const std::string& family, int64_t rows, int64_t tables,
+                          int64_t projections, double width, int64_t seed, double min_recall,
+                          int64_t sample) {
   LshParams p;
+  p.family = parse_lsh_family(family, "neighbours.lsh.family");
+  p.rows = static_cast<int>(rows);
   p.tables = static_cast<int>(tables);
   p.projections = static_cast<int>(projections);
   p.width = width;
@@ -48,6 +51,7 @@ LshParams lsh_params_from(int64_t tables, int64_t projections, double width, int
 
 LshParams lsh_params_defaults() {
   return lsh_params_from(
+      key_default_string("neighbours.lsh.family"), key_default_int("neighbours.lsh.rows"),
       key_default_int("neighbours.lsh.tables"), key_default_int("neighbours.lsh.projections"),
       key_default_double("neighbours.lsh.width"), key_default_int("neighbours.lsh.seed"),
       key_default_double("neighbours.lsh.min_recall"), key_default_int("neighbours.lsh.sample"));
@@ -57,6 +61,7 @@ NeighbourOptions xsq_neighbour_options(const AgentContext& c) {
   NeighbourOptions o = neighbour_options_from_config(c.cfg);
   o.index = parse_neighbour_index(c.cfg.get_string("neighbours.index"), "neighbours.index");
   o.lsh = lsh_params_from(
+      c.cfg.get_string("neighbours.lsh.family"), c.cfg.checked_int("neighbours.lsh.rows"),
       c.cfg.checked_int("neighbours.lsh.tables"), c.cfg.checked_int("neighbours.lsh.projections"),
       c.cfg.checked_double("neighbours.lsh.width"), c.cfg.checked_int("neighbours.lsh.seed"),
       c.cfg.checked_double("neighbours.lsh.min_recall"),
@@ -81,6 +86,8 @@ void append_lsh_parameters(const LshParams& p, std::vector<std::pair<std::string
   out.emplace_back("neighbours.lsh.seed", static_cast<int64_t>(p.seed));
   out.emplace_back("neighbours.lsh.min_recall", p.min_recall);
   out.emplace_back("neighbours.lsh.sample", static_cast<int64_t>(p.sample));
+  out.emplace_back("neighbours.lsh.family", std::string(choice_name(lsh_families(), p.family)));
+  out.emplace_back("neighbours.lsh.rows", static_cast<int64_t>(p.rows));
 }
 
 std::shared_ptr<const Similarity> similarity_from_config(const std::string& algorithm,
@@ -151,6 +158,16 @@ XSQ_REGISTER_KEYS(
          "lsh: pairs whose exact and hashed neighbourhoods are compared at creation, in [0, "
          "100000] (0: no measurement; needs min_recall = 0)",
          Range::closed(0, 100000)},
+        {"neighbours.lsh.family", ValueType::String, std::string("auto"),
+         "lsh: the hash family: projection (random projections, for a similarity with a radius "
+         "bound: gaussian, inverse_distance), minhash (for one with a Jaccard bound: jaccard "
+         "with parts=state) or auto (projection when there is a finite radius bound, else "
+         "minhash)",
+         std::nullopt, choice_names(lsh_families())},
+        {"neighbours.lsh.rows", ValueType::Int, int64_t{0},
+         "lsh minhash: MinHash values r per table key, in [0, 64] (0: the largest r <= 16 with "
+         "which a pair at the lowest Jaccard bound shares a key with chance >= 0.995)",
+         Range::closed(0, 64)},
         {"neighbours.build", ValueType::String, std::string("lazy"),
          "lazy (a neighbourhood is built on its pair's first visit) or eager (all at creation)",
          std::nullopt, choice_names(build_choices())},

@@ -14,8 +14,16 @@
 // exact (index 0): the full build is out of reach at 8 and 16 dimensions (the grid hash projects
 // on three coordinates, so a query visits a large part of the states), so the time is that of the
 // lists of 1,000 pairs (the check sample above), scaled to all n pairs: build_s_est. recall = 1.
+//
+// BM_MinHashBuild: the same for MinHash (neighbours.lsh.family = minhash) and the Jaccard index of
+// the states' non-zero sets (the jaccard plugin with parts=state) at the level 0.8 (XSQ's default
+// xsq.delta): n states over 64 columns in n / 30 clusters, each cluster a random set of 8 columns,
+// each state its cluster's set with every column swapped for a random one with chance 0.05 (seed
+// 20261224), one action. The exact index there is the Jaccard prefilter (every state's set
+// compared with the query's).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -166,6 +174,120 @@ BENCHMARK(BM_NeighbourhoodBuild)
 BENCHMARK(BM_NeighbourhoodBuild)
     ->Apply(build_args)
     ->ArgNames({"n", "d", "lsh", "L", "k", "w10"})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
+
+// The jaccard plugin with parts=state: J(Z(s), Z(u)), declaring J(delta) = delta.
+class JaccardState final : public xsq::Similarity {
+ public:
+  std::string name() const override { return "bench_jaccard_state"; }
+  void evaluate(const xsq::PairView& p, const xsq::PairView* batch, size_t n,
+                double* out) const override {
+    for (size_t i = 0; i < n; ++i)
+      out[i] = xsq::nonzero_jaccard(p.state, p.state_len, batch[i].state, batch[i].state_len);
+  }
+  bool has_jaccard_bound() const override { return true; }
+  double jaccard_bound(double delta) const override { return delta; }
+};
+
+xsq::Matrix clustered_sets(int64_t n) {
+  const int64_t d = 64, size = 8, clusters = std::max<int64_t>(1, n / 30);
+  xsq::Rng rng(20261224);
+  std::vector<int64_t> sets(static_cast<size_t>(clusters * size));
+  for (int64_t c = 0; c < clusters; ++c)
+    for (int64_t k = 0; k < size;) {
+      const auto col = static_cast<int64_t>(rng.bounded(d));
+      bool seen = false;
+      for (int64_t j = 0; j < k; ++j) seen = seen || sets[static_cast<size_t>(c * size + j)] == col;
+      if (!seen) sets[static_cast<size_t>(c * size + k++)] = col;
+    }
+  xsq::Matrix x = xsq::Matrix::Zero(n, d);
+  for (int64_t i = 0; i < n; ++i) {
+    const auto c = static_cast<int64_t>(rng.bounded(static_cast<uint64_t>(clusters)));
+    for (int64_t k = 0; k < size; ++k) {
+      int64_t col = sets[static_cast<size_t>(c * size + k)];
+      if (rng.uniform() < 0.05) col = static_cast<int64_t>(rng.bounded(d));
+      x(i, col) = 1.0;
+    }
+  }
+  return x;
+}
+
+constexpr double kJaccardLevel = 0.8;
+
+// Args: states, index (0 exact, 1 lsh), tables, rows (0: automatic).
+void BM_MinHashBuild(benchmark::State& state) {
+  const int64_t n = state.range(0);
+  const bool lsh = state.range(1) == 1;
+  xsq::LshParams p;
+  p.family = xsq::LshFamily::MinHash;
+  p.tables = static_cast<int>(state.range(2));
+  p.rows = static_cast<int>(state.range(3));
+  p.min_recall = 0.0;
+  p.join = true;
+  const xsq::Matrix xs = clustered_sets(n);
+  const xsq::Matrix ms = xsq::Matrix::Zero(1, 1);
+  auto f = std::make_shared<JaccardState>();
+  std::vector<int32_t> check;
+  xsq::Rng pick(7);
+  for (int i = 0; i < kCheck; ++i) check.push_back(static_cast<int32_t>(pick.bounded(n)));
+  std::vector<int32_t> ids;
+  std::vector<double> sims;
+  double exact_seconds = 0.0;
+  uint64_t exact_found = 0;
+  {
+    xsq::PairNeighbourhoods exact(xs, ms, f, xsq::NeighbourMode::Index, kJaccardLevel, 0);
+    const double t0 = cpu_seconds();
+    for (const int32_t pair : check) {
+      exact.search(pair, kJaccardLevel, ids, sims);
+      exact_found += ids.size();
+    }
+    exact_seconds = cpu_seconds() - t0;
+  }
+  double build = 0.0, construct = 0.0, recall = 1.0, found = 0.0, neighbours = 0.0, bytes = 0.0;
+  int rows = 0;
+  for (auto _ : state) {
+    if (!lsh) {
+      build = exact_seconds * static_cast<double>(n) / kCheck;
+      neighbours = static_cast<double>(exact_found) / kCheck;
+      found = static_cast<double>(exact_found);
+      continue;
+    }
+    const double t0 = cpu_seconds();
+    xsq::PairNeighbourhoods nb(xs, ms, f, xsq::NeighbourMode::Index, kJaccardLevel, size_t{3} << 30,
+                               xsq::NeighbourIndex::Lsh, nullptr, p);
+    construct = cpu_seconds() - t0;
+    nb.build_all(kJaccardLevel);
+    build = cpu_seconds() - t0;
+    recall = nb.lsh_recall();
+    bytes = static_cast<double>(nb.memory_bytes());
+    rows = p.rows > 0 ? p.rows : xsq::minhash_rows(p.tables, kJaccardLevel);
+    double total = 0.0;
+    for (int32_t q = 0; q < static_cast<int32_t>(n); ++q)
+      total += static_cast<double>(nb.get(q, kJaccardLevel).size);
+    neighbours = total / static_cast<double>(n);
+    found = 0.0;
+    for (const int32_t pair : check) found += static_cast<double>(nb.get(pair, kJaccardLevel).size);
+  }
+  state.SetLabel(lsh ? "minhash" : "exact (Jaccard prefilter, 1000 pairs, scaled)");
+  state.counters[lsh ? "build_s" : "build_s_est"] = build;
+  if (lsh) {
+    state.counters["construct_s"] = construct;
+    state.counters["rows"] = rows;
+  }
+  state.counters["recall"] = recall;
+  state.counters["check_recall"] =
+      exact_found == 0 ? 1.0 : found / static_cast<double>(exact_found);
+  state.counters["neighbours"] = neighbours;
+  state.counters["index_MB"] = bytes / (1024.0 * 1024.0);
+}
+BENCHMARK(BM_MinHashBuild)
+    ->Args({100000, 0, 40, 0})
+    ->Args({100000, 1, 40, 0})
+    ->Args({1000000, 0, 40, 0})
+    ->Args({1000000, 1, 40, 0})
+    ->Args({1000000, 1, 20, 0})
+    ->ArgNames({"n", "lsh", "L", "r"})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 

@@ -201,6 +201,13 @@ def test_registry_similarity_and_xsq_agent():
     assert f(([0.0, 0.0], [1.0, 0.0]), [([0.0, 0.0], [1.0, 0.0]), ([3.0, 4.0], [1.0, 0.0])]) == \
         pytest.approx([1.0, 1.0 / 6.0])
     assert f.radius(0.5) == pytest.approx(1.0)
+    assert f.jaccard_bound(0.5) is None
+    js = reg.similarity("jaccard", "parts=state")
+    assert js.jaccard_bound(0.5) == 0.5 - 1e-9
+    assert js.radius(0.5) is None
+    with pytest.raises(xsq.XsqValueError) as e:
+        js.jaccard_bound(0.0)
+    assert "'delta'" in str(e.value)
     f.check(xsq.Env.scenario(1))
     with pytest.raises(xsq.XsqValueError) as e:
         reg.similarity("gaussian", "sigma=1")

@@ -271,6 +271,7 @@ _PROTOTYPES = {
     "xsq_similarity_evaluate": (c_int, [_p, POINTER(Pair), POINTER(Pair), c_size_t,
                                         POINTER(c_double)]),
     "xsq_similarity_radius": (c_int, [_p, c_double, POINTER(c_int32), POINTER(c_double)]),
+    "xsq_similarity_jaccard_bound": (c_int, [_p, c_double, POINTER(c_int32), POINTER(c_double)]),
     "xsq_similarity_check_env": (c_int, [_p, _p, c_int32, c_uint64]),
     "xsq_env_similarity_structure": (c_int, [_p, _p, c_double, c_double,
                                              POINTER(SimilarityStructure)]),

@@ -892,6 +892,15 @@ class Similarity(_Handle):
         check(lib.xsq_similarity_radius(self.handle, delta, byref(has), byref(r)), value=True)
         return r.value if has.value else None
 
+    def jaccard_bound(self, delta: float) -> Optional[float]:
+        """J(delta): f(p, q) >= delta implies that the Jaccard index of the states' sets of
+        non-zero features is at least J(delta) (lowered by 1e-9); None when the function declares
+        no such bound (jaccard with parts=state declares J(delta) = delta)."""
+        has, j = c_int32(), c_double()
+        check(lib.xsq_similarity_jaccard_bound(self.handle, delta, byref(has), byref(j)),
+              value=True)
+        return j.value if has.value else None
+
     def check(self, env: Env, samples: int = 1000, seed: int = 0) -> None:
         """The contract check on an environment's features; raises XsqValueError on a violation."""
         check(lib.xsq_similarity_check_env(self.handle, env.handle, integer(samples, "samples"),

@@ -64,7 +64,9 @@ const std::vector<std::string>& xsq_similarity_keys() {
                                                 "neighbours.lsh.width",
                                                 "neighbours.lsh.seed",
                                                 "neighbours.lsh.min_recall",
-                                                "neighbours.lsh.sample"};
+                                                "neighbours.lsh.sample",
+                                                "neighbours.lsh.family",
+                                                "neighbours.lsh.rows"};
   return keys;
 }
 

@@ -109,8 +109,8 @@ void check_similarity(const Similarity& f, const Matrix& xs, const Matrix& ms,
     // A declared Jaccard bound must hold: f(p, q) = v > 0 implies J(Z(s), Z(u)) >= J(v).
     if (f.has_jaccard_bound() && a[1] > 0.0) {
       const double bound = f.jaccard_bound(a[1]);
-      const double j = nonzero_jaccard(p.view.state, p.view.state_len, q.view.state,
-                                       q.view.state_len);
+      const double j =
+          nonzero_jaccard(p.view.state, p.view.state_len, q.view.state, q.view.state_len);
       if (!(j >= bound))
         contract("Jaccard bound", k,
                  "f(" + pair_id(p) + ", " + pair_id(q) + ") = " + format_number(a[1]) +

@@ -205,9 +205,9 @@ std::vector<std::shared_ptr<const Entry>> open_library(const std::string& path,
     std::memset(&e->desc, 0, sizeof e->desc);
     // Whole members only: those of the newest layout the plugin's struct_size covers (the rest
     // stay NULL, even when struct_size ends inside one).
-    const size_t copied =
-        d->struct_size >= XSQ_SIMILARITY_PLUGIN_SIZE_1_1 ? XSQ_SIMILARITY_PLUGIN_SIZE_1_1
-                                                         : XSQ_SIMILARITY_PLUGIN_SIZE_1_0;
+    const size_t copied = d->struct_size >= XSQ_SIMILARITY_PLUGIN_SIZE_1_1
+                              ? XSQ_SIMILARITY_PLUGIN_SIZE_1_1
+                              : XSQ_SIMILARITY_PLUGIN_SIZE_1_0;
     std::memcpy(&e->desc, d, copied);
     std::string missing;
     if (e->desc.create == nullptr) missing += missing.empty() ? "create" : ", create";

@@ -157,10 +157,20 @@ class StateGrid {
   uint64_t key_of(const int64_t* c) const;
 };
 
+// neighbours.lsh.family: which hash family finds the candidates. auto: projections when the
+// similarity has a finite radius bound at the lowest level, else MinHash when it has a Jaccard
+// bound (Similarity::jaccard_bound), else none (refused).
+enum class LshFamily { Auto, Projection, MinHash };
+// The values of neighbours.lsh.family: "auto", "projection", "minhash".
+const std::vector<std::pair<std::string, LshFamily>>& lsh_families();
+LshFamily parse_lsh_family(const std::string& text, const std::string& key);
+
 // The neighbours.lsh.* parameters (their defaults).
 struct LshParams {
+  LshFamily family = LshFamily::Auto;
   int tables = 40;           // L hash tables
-  int projections = 10;      // k bucketed projections per table key
+  int projections = 10;      // k bucketed projections per table key (family projection)
+  int rows = 0;              // r MinHash values per table key (family minhash; 0: minhash_rows)
   double width = 4.0;        // bucket width w as a multiple of R(lowest)
   uint64_t seed = 1;         // the projections' stream
   double min_recall = 0.99;  // refused below this measured recall (0: never)
@@ -169,6 +179,11 @@ struct LshParams {
   // at construction, StateLsh's join), false with lazy (per-state queries).
   bool join = false;
 };
+
+// MinHash's automatic rows per key for `tables` tables and the lowest Jaccard bound `jaccard` in
+// (0, 1]: the largest r <= 16 with 1 - (1 - J^r)^L >= 0.995 (a pair at the bound shares a key in
+// some table with that chance), at least 1.
+int minhash_rows(int tables, double jaccard);
 
 // A StateLsh query's scratch (marks of the rows already seen): one per thread that queries, so
 // that a StateLsh itself is read-only after construction.
@@ -198,12 +213,25 @@ class StateLsh {
   // `radius` (finite, > 0) sets the bucket width w = width * radius and the largest radius served
   // (inflated as the grid's).
   StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params);
-  // Whether query() can serve `radius` (at most the construction's).
-  bool covers(double radius) const;
+  // MinHash (Broder 1997; bands of r values as in Leskovec, Rajaraman and Ullman, Mining of
+  // Massive Datasets, 3.4): a row's set is Z(x) = { i : x_i != 0 }; table t's key combines the r
+  // minima over Z of r hash functions of the column index (splitmix64 of a seeded value, so the
+  // same on every platform; all empty sets share every key); a candidate shares a key in some
+  // table and has nonzero_jaccard >= `jaccard` (in (0, 1]) with the query row, which sets the
+  // lowest bound served. `rows` = params.rows, or minhash_rows(tables, jaccard) when 0.
+  struct MinHashTag {};
+  StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double jaccard,
+           const LshParams& params);
+  // Whether query() can serve `bound`: a radius at most the construction's (projections), a
+  // Jaccard bound at least the construction's (MinHash).
+  bool covers(double bound) const;
+  bool minhash() const { return minhash_; }
+  int rows_per_key() const { return rows_; }
   // Appends to `out` (not cleared) every row sharing a bucket with `row` in some table and within
-  // `radius` of it (inflated as the grid's), the row itself included, each once, in no particular
-  // order. Error(InvalidArgument) unless covers(radius), Error(OutOfRange) naming a row outside
-  // [0, rows). The form without a scratch allocates one (marks for every row).
+  // `radius` of it (inflated as the grid's; MinHash: with a Jaccard index >= `radius`, the bound),
+  // the row itself included, each once, in no particular order. Error(InvalidArgument) unless
+  // covers(radius), Error(OutOfRange) naming a row outside [0, rows). The form without a scratch
+  // allocates one (marks for every row).
   void query(int32_t row, double radius, std::vector<int32_t>& out, LshScratch& scratch) const;
   void query(int32_t row, double radius, std::vector<int32_t>& out) const;
   bool join() const { return join_; }
@@ -217,6 +245,20 @@ class StateLsh {
   size_t n_ = 0;
   size_t tables_ = 0;
   bool join_ = false;
+  bool minhash_ = false;
+  int rows_ = 0;          // MinHash values per key
+  double jaccard_ = 1.0;  // MinHash: the lowest bound served (the join's pairs were kept at it)
+  // Whether rows p and q (d features each) are within the squared radius `limit`.
+  bool close(const double* p, const double* q, size_t d, double limit) const;
+  // MinHash: the rows' non-zero sets as bits (words_ 64-bit words a row), and the Jaccard index
+  // of rows u and v from them (the same value as nonzero_jaccard of their features).
+  std::vector<uint64_t> bits_;
+  size_t words_ = 0;
+
+ public:
+  double set_jaccard(int32_t u, int32_t v) const;
+  // Sorts the rows by their keys table by table and builds the queries' buckets or the join.
+  void build_tables(const std::vector<uint32_t>& keys, double limit);
   double abs_eps_ = 0.0;
   double radius_ = 0.0;         // the inflated radius served (the join's pairs were kept at it)
   std::vector<int32_t> order_;  // rows sorted by bucket, then id: queries per table, join table 0
@@ -308,8 +350,8 @@ class PairNeighbourhoods {
 
   // The reference: scans all pairs (one batch call); results in ids/sims, sorted.
   void scan(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
-  // Through the index (radius search when there is a bound, else a scan; with lsh the hashed
-  // candidates), not cached.
+  // Through the index (radius search when there is a bound; else, with a Jaccard bound, the states
+  // whose non-zero sets pass it; else a scan; with lsh the hashed candidates), not cached.
   void search(int32_t pair, double level, std::vector<int32_t>& ids, std::vector<double>& sims);
 
   // The cache's per-pair headers (index mode; null in brute mode): a step may prefetch those of
@@ -325,6 +367,10 @@ class PairNeighbourhoods {
   NeighbourMode mode() const { return mode_; }
   // True when searches use the radius bound.
   bool uses_radius() const { return grid_ != nullptr; }
+  // True when searches use the Jaccard bound (it has one, and no radius bound or MinHash LSH).
+  bool uses_jaccard() const {
+    return f_->has_jaccard_bound() && (grid_ == nullptr || (lsh_ != nullptr && lsh_->minhash()));
+  }
   int32_t num_states() const { return static_cast<int32_t>(xs_->rows()); }
   int32_t num_actions() const { return static_cast<int32_t>(ms_.rows()); }
   size_t cached_pairs() const { return cached_pairs_; }
@@ -383,9 +429,15 @@ class PairNeighbourhoods {
   size_t budget_;
   std::unique_ptr<StateGrid> grid_;
   std::unique_ptr<StateLsh> lsh_;  // neighbours.index = lsh: the searches' candidates
+  // MinHash's index, kept for its bit sets: the exact Jaccard prefilter reads them (also while
+  // the recall sample has moved lsh_ out).
+  const StateLsh* sets_ = nullptr;
   double lsh_recall_ = -1.0;
   std::string lsh_note_;
   void build_lsh(double lowest, const LshParams& params);
+  // The candidate states of state s at `bound` (a radius, or a Jaccard bound with `jaccard`) into
+  // states_ (kept for the actions of one state), then the batch of their pairs but `pair`.
+  void candidates(int32_t pair, double bound, bool jaccard);
   // cache: per pair one 8-byte header, stored complemented: ~(begin (40 bits) | count (24 bits)),
   // 0 (kNone once complemented) when not cached; the level each list was built at (0.0 until it
   // is) is read only when a request is below max_level_ (never, when the levels asked do not

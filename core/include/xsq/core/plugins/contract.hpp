@@ -19,10 +19,10 @@ struct CheckOptions {
 // `action_features` (|A| x d_a) and verifies, for each: every value finite and in [0, 1] (range),
 // f(p,p) = 1 (identity), f(p,q) = f(q,p) (symmetry), and that repeating a call gives the same bits
 // and reordering a batch the same values (determinism), and, for a similarity that declares a
-// Jaccard bound, that f(p, q) = v > 0 implies J(Z(s), Z(u)) >= J(v) (Jaccard bound). Throws Error(PluginContract) on the first
-// violation, naming the property, the function, the pairs (by state and action id) and the values;
-// errors of the evaluation itself pass through. Throws Error(InvalidArgument) for empty features or
-// samples < 1.
+// Jaccard bound, that f(p, q) = v > 0 implies J(Z(s), Z(u)) >= J(v) (Jaccard bound). Throws
+// Error(PluginContract) on the first violation, naming the property, the function, the pairs (by
+// state and action id) and the values; errors of the evaluation itself pass through. Throws
+// Error(InvalidArgument) for empty features or samples < 1.
 void check_similarity(const Similarity& f, const Matrix& state_features,
                       const Matrix& action_features, const CheckOptions& options = {});
 

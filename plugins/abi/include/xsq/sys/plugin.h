@@ -35,9 +35,9 @@
  *
  * Crashes. Before a host loads a file for the first time it probes it in a separate process
  * (xsq-plugin-probe): dlopen, the entry, every descriptor, and create(""), evaluate() on sample
- * pairs, radius(), jaccard_bound() and destroy(). A file that crashes, aborts, exits or hangs there is refused.
- * After that the plugin runs inside the host: a plugin that crashes, aborts or exits in evaluate()
- * (or anywhere) on other inputs ends the host process, as any shared library would.
+ * pairs, radius(), jaccard_bound() and destroy(). A file that crashes, aborts, exits or hangs there
+ * is refused. After that the plugin runs inside the host: a plugin that crashes, aborts or exits in
+ * evaluate() (or anywhere) on other inputs ends the host process, as any shared library would.
  *
  * Versioning. XSQ_PLUGIN_ABI_VERSION is (major << 16) | minor. The host refuses a descriptor whose
  * major differs from its own. Within one major the descriptor only grows at the end: new members
