@@ -1211,6 +1211,17 @@ func (s *Similarity) Radius(delta float64) (float64, bool, error) {
 	return float64(r), has != 0, err
 }
 
+// JaccardBound is the bound J(delta) (f(p, q) >= delta implies a Jaccard index of the states'
+// non-zero sets of at least J(delta), lowered by 1e-9) and true, or false when the function has
+// none.
+func (s *Similarity) JaccardBound(delta float64) (float64, bool, error) {
+	defer runtime.KeepAlive(s)
+	var has C.int32_t
+	var j C.double
+	err := call(func() C.xsq_status { return C.xsq_similarity_jaccard_bound(s.raw, C.double(delta), &has, &j) })
+	return float64(j), has != 0, err
+}
+
 // Check runs the contract check on samples random pairs drawn from numStates x stateDim state
 // features and numActions x actionDim action features (row-major; a dim may be 0).
 func (s *Similarity) Check(stateFeatures []float64, numStates, stateDim int, actionFeatures []float64, numActions, actionDim int,

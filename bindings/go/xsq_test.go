@@ -431,6 +431,11 @@ func TestRegistry(t *testing.T) {
 	must(t, f.CheckEnv(env, 50, 1))
 	_, _, err = f.Radius(0)
 	wantError(t, err, OutOfRange)
+	if _, ok, err := f.JaccardBound(0.5); err != nil || ok {
+		t.Fatal("gaussian declares no Jaccard bound", ok, err)
+	}
+	_, _, err = f.JaccardBound(0)
+	wantError(t, err, OutOfRange)
 	feats := []float64{0, 0, 1, 1}
 	must(t, f.Check(feats, 2, 2, []float64{1}, 1, 1, 20, 1))
 	wantError(t, f.Check(feats, 3, 2, nil, 0, 0, 20, 1), InvalidArgument, "4 state features")
@@ -442,6 +447,12 @@ func TestRegistry(t *testing.T) {
 	defer r2.Close()
 	if _, err := r2.Scan(); err != nil {
 		t.Fatal(err)
+	}
+	js, err := r2.Similarity("jaccard", "parts=state")
+	must(t, err)
+	defer js.Close()
+	if j, ok, err := js.JaccardBound(0.5); err != nil || !ok || j != 0.5-1e-9 {
+		t.Fatal(j, ok, err)
 	}
 	d, err := DefaultRegistry()
 	must(t, err)

@@ -349,6 +349,7 @@ declare! {
     pub fn xsq_similarity_name(similarity: *const xsq_similarity, out: *mut *const c_char) -> xsq_status;
     pub fn xsq_similarity_evaluate(similarity: *const xsq_similarity, p: *const xsq_pair, batch: *const xsq_pair, n: usize, out: *mut f64) -> xsq_status;
     pub fn xsq_similarity_radius(similarity: *const xsq_similarity, delta: f64, out_has_radius: *mut i32, out_radius: *mut f64) -> xsq_status;
+    pub fn xsq_similarity_jaccard_bound(similarity: *const xsq_similarity, delta: f64, out_has_bound: *mut i32, out_bound: *mut f64) -> xsq_status;
     pub fn xsq_similarity_check(similarity: *const xsq_similarity, state_features: *const f64, num_states: i32, state_dim: i32, action_features: *const f64, num_actions: i32, action_dim: i32, samples: i32, seed: u64) -> xsq_status;
     pub fn xsq_similarity_check_env(similarity: *const xsq_similarity, env: *const xsq_env, samples: i32, seed: u64) -> xsq_status;
     pub fn xsq_env_similarity_structure(env: *const xsq_env, similarity: *const xsq_similarity, threshold: f64, gamma: f64, out: *mut xsq_similarity_structure) -> xsq_status;

@@ -1409,6 +1409,14 @@ impl Similarity {
         Ok(if has != 0 { Some(r) } else { None })
     }
 
+    /// The Jaccard bound J(delta) (f(p, q) >= delta implies a Jaccard index of the states'
+    /// non-zero sets of at least J(delta), lowered by 1e-9), None when the function has none.
+    pub fn jaccard_bound(&self, delta: f64) -> Result<Option<f64>> {
+        let (mut has, mut j) = (0, 0.0);
+        check(unsafe { sys::xsq_similarity_jaccard_bound(self.raw, delta, &mut has, &mut j) })?;
+        Ok(if has != 0 { Some(j) } else { None })
+    }
+
     /// The contract check on `samples` random pairs drawn from num_states x state_dim state
     /// features and num_actions x action_dim action features (row-major; a dim may be 0 with an
     /// empty slice).

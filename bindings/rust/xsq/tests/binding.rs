@@ -268,6 +268,10 @@ fn registries_load_plugins_and_report_refusals() {
     f.check_env(&env, 50, 1).unwrap();
     let e = f.radius(0.0).unwrap_err();
     assert_eq!(e.status, Status::OUT_OF_RANGE);
+    assert_eq!(f.jaccard_bound(0.5).unwrap(), None);
+    let js = Registry::default().unwrap().similarity("jaccard", "parts=state").unwrap();
+    assert_eq!(js.jaccard_bound(0.5).unwrap(), Some(0.5 - 1e-9));
+    assert_eq!(js.jaccard_bound(1.5).unwrap_err().status, Status::OUT_OF_RANGE);
     assert!(Registry::search_path().unwrap().contains('/'));
     let default = Registry::default().unwrap();
     drop(default); // borrowed: dropping it leaves the process-wide registry intact
