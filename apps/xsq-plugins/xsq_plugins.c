@@ -79,7 +79,7 @@ static int check(xsq_registry* registry, int argc, char** argv) {
   xsq_env* env = NULL;
   xsq_config* world = NULL;
   xsq_status st;
-  int32_t has_radius = 0;
+  int32_t has_radius = 0, has_jaccard = 0;
   for (i = 0; i < argc; ++i) {
     const char* a = argv[i];
     if (strcmp(a, "--scenario") == 0 || strcmp(a, "--samples") == 0 || strcmp(a, "--seed") == 0) {
@@ -145,16 +145,36 @@ static int check(xsq_registry* registry, int argc, char** argv) {
       printf("%s R(%.2f) = %.6g", k == 0 ? "" : ",", deltas[k], r);
     }
     printf("\n");
-  } else {
-    printf("%s: no radius bound (neighbourhoods are found by a scan of all pairs)\n", name);
   }
+  if ((st = xsq_similarity_jaccard_bound(sim, 0.8, &has_jaccard, NULL)) != XSQ_OK) {
+    rc = fail("jaccard_bound", st);
+    goto done;
+  }
+  if (has_jaccard) {
+    const double deltas[3] = {0.5, 0.8, 0.95};
+    int k;
+    printf("%s: Jaccard bound", name);
+    for (k = 0; k < 3; ++k) {
+      double j = 0.0;
+      if ((st = xsq_similarity_jaccard_bound(sim, deltas[k], &has_jaccard, &j)) != XSQ_OK) {
+        rc = fail("jaccard_bound", st);
+        goto done;
+      }
+      printf("%s J(%.2f) = %.6g", k == 0 ? "" : ",", deltas[k], j);
+    }
+    printf("%s\n", has_radius ? ""
+                              : " (neighbourhoods: the states whose non-zero sets pass it; "
+                                "neighbours.index = lsh hashes them with MinHash)");
+  }
+  if (!has_radius && !has_jaccard)
+    printf("%s: no radius bound (neighbourhoods are found by a scan of all pairs)\n", name);
   st = xsq_similarity_check_env(sim, env, (int32_t)samples, (uint64_t)seed);
   if (st != XSQ_OK) {
     rc = fail("check", st);
     goto done;
   }
-  printf("%s: ok (%ld sampled pairs of scenario %ld: range, f(p,p) = 1, symmetry, determinism)\n",
-         name, samples, scenario);
+  printf("%s: ok (%ld sampled pairs of scenario %ld: range, f(p,p) = 1, symmetry, determinism%s)\n",
+         name, samples, scenario, has_jaccard ? ", Jaccard bound" : "");
   rc = 0;
 done:
   xsq_env_destroy(env);

@@ -95,6 +95,10 @@ if(TARGET xsq-plugins)
   add_test(NAME plugins.tool_check COMMAND xsq-plugins check gaussian "sigma_s=0.5;sigma_a=2")
   set_tests_properties(plugins.tool_check PROPERTIES LABELS plugins
     ENVIRONMENT "XSQ_PLUGIN_PATH=${XSQ_PLUGIN_BUILD_DIR}" PASS_REGULAR_EXPRESSION "gaussian: ok")
+  add_test(NAME plugins.tool_check_jaccard COMMAND xsq-plugins check jaccard parts=state)
+  set_tests_properties(plugins.tool_check_jaccard PROPERTIES LABELS plugins
+    ENVIRONMENT "XSQ_PLUGIN_PATH=${XSQ_PLUGIN_BUILD_DIR}"
+    PASS_REGULAR_EXPRESSION "jaccard: Jaccard bound J\\(0.50\\) = 0.5, J\\(0.80\\) = 0.8, J\\(0.95\\) = 0.95 \\(neighbourhoods.*jaccard: ok .*determinism, Jaccard bound\\)")
   add_test(NAME plugins.tool_check_violation COMMAND xsq-plugins check over_fixture)
   set_tests_properties(plugins.tool_check_violation PROPERTIES LABELS plugins
     ENVIRONMENT "XSQ_PLUGIN_PATH=${XSQ_FIXTURE_ROOT}/behave"
