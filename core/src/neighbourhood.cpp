@@ -406,9 +406,19 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
   build_tables(keys, r2);
 }
 
+NonzeroSets::NonzeroSets(const Matrix& x) : words_(std::max<size_t>(1, (x.cols() + 63) / 64)) {
+  const auto n = static_cast<size_t>(x.rows()), d = static_cast<size_t>(x.cols());
+  bits_.assign(n * words_, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const double* row = x.row(static_cast<Eigen::Index>(i)).data();
+    for (size_t c = 0; c < d; ++c)
+      if (row[c] != 0.0) bits_[i * words_ + c / 64] |= uint64_t{1} << (c % 64);
+  }
+}
+
 StateLsh::StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double jaccard,
-                   const LshParams& params)
-    : x_(std::move(features)), join_(params.join), minhash_(true) {
+                   const LshParams& params, std::shared_ptr<const NonzeroSets> sets)
+    : x_(std::move(features)), join_(params.join), minhash_(true), sets_(std::move(sets)) {
   if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateLsh: the features are null");
   if (!(jaccard > 0.0 && jaccard <= 1.0))
     fail(ErrorCode::InvalidArgument, "StateLsh: the Jaccard bound must be in (0, 1]");
@@ -429,18 +439,14 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double ja
   std::vector<uint64_t> seeds(L * r);
   for (uint64_t& v : seeds) v = rng.next_u64();
   std::vector<uint32_t> keys(n_ * L);
-  words_ = std::max<size_t>(1, (d + 63) / 64);
-  bits_.assign(n_ * words_, 0);
+  if (sets_ == nullptr) sets_ = std::make_shared<const NonzeroSets>(x);
   std::vector<uint64_t> columns;  // the row's non-zero columns, pre-mixed
   std::vector<uint64_t> minima(L * r);
   for (size_t i = 0; i < n_; ++i) {
     const double* row = x.row(static_cast<Eigen::Index>(i)).data();
     columns.clear();
     for (size_t c = 0; c < d; ++c)
-      if (row[c] != 0.0) {
-        columns.push_back((c + 1) * 0x9e3779b97f4a7c15ULL);
-        bits_[i * words_ + c / 64] |= uint64_t{1} << (c % 64);
-      }
+      if (row[c] != 0.0) columns.push_back((c + 1) * 0x9e3779b97f4a7c15ULL);
     for (size_t h = 0; h < L * r; ++h) {
       uint64_t m = UINT64_MAX;  // an empty set: every minimum is the largest value
       for (const uint64_t c : columns) m = std::min(m, mix64(seeds[h] ^ c));
@@ -460,18 +466,6 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double ja
 
 bool StateLsh::close(const double* p, const double* q, size_t d, double limit) const {
   return squared_distance(p, q, d) <= limit;
-}
-
-double StateLsh::set_jaccard(int32_t u, int32_t v) const {
-  const uint64_t* a = bits_.data() + static_cast<size_t>(u) * words_;
-  const uint64_t* b = bits_.data() + static_cast<size_t>(v) * words_;
-  uint64_t inter = 0, uni = 0;
-  for (size_t w = 0; w < words_; ++w) {
-    inter += static_cast<uint64_t>(__builtin_popcountll(a[w] & b[w]));
-    uni += static_cast<uint64_t>(__builtin_popcountll(a[w] | b[w]));
-  }
-  // The same integers divided as nonzero_jaccard divides them: the same value.
-  return uni == 0 ? 1.0 : static_cast<double>(inter) / static_cast<double>(uni);
 }
 
 void StateLsh::build_tables(const std::vector<uint32_t>& keys, double limit) {
@@ -541,7 +535,7 @@ void StateLsh::build_tables(const std::vector<uint32_t>& keys, double limit) {
       for (size_t i = lo; i + 1 < hi; ++i) {
         const double* p = minhash_ ? nullptr : xb.data() + i * d;
         for (size_t j = i + 1; j < hi; ++j) {
-          if (minhash_ ? !(set_jaccard(order[i], order[j]) >= limit)
+          if (minhash_ ? !(sets_->jaccard(order[i], order[j]) >= limit)
                        : !close(p, xb.data() + j * d, d, limit))
             continue;
           const uint32_t* ku = kb.data() + i * t;
@@ -610,7 +604,7 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
       return;
     }
     for (const int32_t* it = from; it != to; ++it)
-      if (minhash_ ? set_jaccard(row, *it) >= limit : close(p, x.row(*it).data(), d, limit))
+      if (minhash_ ? sets_->jaccard(row, *it) >= limit : close(p, x.row(*it).data(), d, limit))
         out.push_back(*it);
     return;
   }
@@ -648,7 +642,7 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
     const int32_t u = rows[i];
     if (mark[static_cast<size_t>(u)] == epoch) continue;
     mark[static_cast<size_t>(u)] = epoch;
-    if (minhash_ ? set_jaccard(row, u) >= limit : close(p, x.row(u).data(), d, limit))
+    if (minhash_ ? sets_->jaccard(row, u) >= limit : close(p, x.row(u).data(), d, limit))
       out.push_back(u);
   }
 }
@@ -657,7 +651,7 @@ size_t StateLsh::index_bytes() const {
   return order_.capacity() * sizeof(int32_t) + position_.capacity() * sizeof(uint32_t) +
          buckets_.capacity() * sizeof(uint32_t) + table_begin_.capacity() * sizeof(size_t) +
          cand_.capacity() * sizeof(int32_t) + begin_.capacity() * sizeof(size_t) +
-         bits_.capacity() * sizeof(uint64_t);
+         (sets_ != nullptr ? sets_->bytes() : 0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -697,6 +691,8 @@ PairNeighbourhoods::PairNeighbourhoods(const Matrix& state_features, const Matri
       // depend on the cell: a search keeps the exact ball, and lists are sorted by value and id).
       if (std::isfinite(r) && r >= 0.0) grid_ = std::make_unique<StateGrid>(xs_, r, 4.0);
     }
+    if (grid_ == nullptr && f_->has_jaccard_bound())
+      sets_ = std::make_shared<const NonzeroSets>(*xs_);
     if (index == NeighbourIndex::Lsh) {
       build_lsh(lowest, lsh);
     } else if (index != NeighbourIndex::Exact) {
@@ -760,8 +756,8 @@ void PairNeighbourhoods::build_lsh(double lowest, const LshParams& p) {
       refuse(
           "the similarity's Jaccard bound at the lowest level is 0 (every pair of states may "
           "be neighbours, so no candidate can be left out)");
-    lsh_ = std::make_unique<StateLsh>(xs_, StateLsh::MinHashTag{}, j, p);
-    sets_ = lsh_.get();
+    if (sets_ == nullptr) sets_ = std::make_shared<const NonzeroSets>(*xs_);
+    lsh_ = std::make_unique<StateLsh>(xs_, StateLsh::MinHashTag{}, j, p, sets_);
     os << "lsh: minhash, " << p.tables << " tables of " << lsh_->rows_per_key()
        << " values (Jaccard >= " << j << "), seed " << p.seed;
   }
@@ -798,7 +794,6 @@ void PairNeighbourhoods::build_lsh(double lowest, const LshParams& p) {
                               : " (more neighbours.lsh.tables, a wider neighbours.lsh.width or "
                                 "fewer neighbours.lsh.projections raise it; min_recall = 0 "
                                 "accepts any)");
-      sets_ = nullptr;
       lsh_.reset();
       refuse(why.str());
     }
@@ -1142,7 +1137,7 @@ void PairNeighbourhoods::scan(int32_t pair, double level, std::vector<int32_t>& 
 void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>& ids,
                                 std::vector<double>& sims) {
   check_id(pair, int64_t{num_states()} * num_actions(), "pair");
-  if (f_->has_jaccard_bound() && (grid_ == nullptr || (lsh_ != nullptr && lsh_->minhash()))) {
+  if (sets_ != nullptr && (grid_ == nullptr || (lsh_ != nullptr && lsh_->minhash()))) {
     // The states whose non-zero sets pass the bound (hashed candidates when MinHash covers it).
     const double j = f_->jaccard_bound(level);
     if (!(j > 0.0)) {
@@ -1174,15 +1169,8 @@ void PairNeighbourhoods::candidates(int32_t pair, double bound, bool jaccard) {
     if (lsh_ != nullptr && lsh_->minhash() == jaccard && lsh_->covers(bound)) {
       lsh_->query(s, bound, states_, lsh_scratch_);
     } else if (jaccard) {
-      const auto d = static_cast<size_t>(xs_->cols());
-      const double* p = xs_->row(s).data();
-      if (sets_ != nullptr) {  // the same values from the bit sets
-        for (int32_t u = 0; u < num_states(); ++u)
-          if (sets_->set_jaccard(s, u) >= bound) states_.push_back(u);
-      } else {
-        for (int32_t u = 0; u < num_states(); ++u)
-          if (nonzero_jaccard(p, d, xs_->row(u).data(), d) >= bound) states_.push_back(u);
-      }
+      for (int32_t u = 0; u < num_states(); ++u)
+        if (sets_->jaccard(s, u) >= bound) states_.push_back(u);
     } else {
       grid_->query(s, bound, states_);
     }
@@ -1306,6 +1294,7 @@ size_t PairNeighbourhoods::memory_bytes() const {
          tmpl_offs_.capacity() * sizeof(int32_t) + tmpl_sims_.capacity() * sizeof(double) +
          static_cast<size_t>(xs_->size() + ms_.size()) * sizeof(double) +
          (grid_ ? grid_->index_bytes() : 0) + (lsh_ ? lsh_->index_bytes() : 0) +
+         (sets_ != nullptr && !(lsh_ && lsh_->minhash()) ? sets_->bytes() : 0) +  // else lsh's
          lsh_scratch_.bytes();
 }
 

@@ -153,6 +153,39 @@ TEST(NeighbourMinHash, TheExactJaccardPrefilterGivesTheBruteForceLists) {
   EXPECT_NE(std::find(empty.begin(), empty.end(), 2), empty.end());
 }
 
+TEST(NeighbourMinHash, BruteModeSearchesScan) {
+  // search() of a brute-force object has no sets to read: it scans (the same lists).
+  const Matrix xs = clustered_sets(100);
+  PairNeighbourhoods brute(xs, two_actions(), std::make_shared<JaccardState>(),
+                           NeighbourMode::Brute, 0.4, kBig);
+  EXPECT_FALSE(brute.uses_jaccard());
+  std::vector<int32_t> a, b;
+  std::vector<double> sa, sb;
+  brute.search(7, 0.4, a, sa);
+  brute.scan(7, 0.4, b, sb);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(sa, sb);
+}
+
+TEST(NeighbourMinHash, BitSetsGiveTheJaccardIndexOfTheFeatures) {
+  // 130 columns (three words a row), a few non-zero entries each, negative and tiny ones too.
+  Matrix x = Matrix::Zero(60, 130);
+  Rng rng(4);
+  for (Eigen::Index i = 2; i < x.rows(); ++i)
+    for (int k = 0; k < 12; ++k)
+      x(i, static_cast<Eigen::Index>(rng.bounded(130))) = k % 3 == 0 ? -1e-300 : rng.uniform() + 1;
+  const NonzeroSets sets(x);
+  EXPECT_EQ(sets.words(), 3u);
+  for (int32_t u = 0; u < 60; ++u)
+    for (int32_t v = 0; v < 60; ++v) {
+      const double want = nonzero_jaccard(x.row(u).data(), 130, x.row(v).data(), 130);
+      const double got = sets.jaccard(u, v);
+      ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << u << " " << v << ": " << got;
+    }
+  EXPECT_EQ(sets.jaccard(0, 1), 1.0);  // two empty sets
+  EXPECT_EQ(sets.jaccard(0, 5), 0.0);
+}
+
 TEST(NeighbourMinHash, DefaultParametersMeetTheirRecallPromise) {
   const Matrix xs = clustered_sets(3000);
   const Matrix ms = two_actions();

@@ -180,6 +180,32 @@ struct LshParams {
   bool join = false;
 };
 
+// The sets of non-zero features of a feature matrix's rows, as bits (one a column, 64 columns a
+// word: 8 bytes a row per 64 columns): Jaccard indexes by popcounts, the same values as
+// nonzero_jaccard of the rows (the same two integers divided).
+class NonzeroSets {
+ public:
+  explicit NonzeroSets(const Matrix& features);
+  double jaccard(int32_t u, int32_t v) const {
+    const uint64_t* a = bits_.data() + static_cast<size_t>(u) * words_;
+    const uint64_t* b = bits_.data() + static_cast<size_t>(v) * words_;
+    uint64_t inter = 0, uni = 0;
+    for (size_t w = 0; w < words_; ++w) {
+      inter += static_cast<uint64_t>(__builtin_popcountll(a[w] & b[w]));
+      uni += static_cast<uint64_t>(__builtin_popcountll(a[w] | b[w]));
+    }
+    return uni == 0 ? 1.0 : static_cast<double>(inter) / static_cast<double>(uni);
+  }
+  // The set bits of row u (its non-zero columns), words() words.
+  const uint64_t* row(int32_t u) const { return bits_.data() + static_cast<size_t>(u) * words_; }
+  size_t words() const { return words_; }
+  size_t bytes() const { return bits_.capacity() * sizeof(uint64_t); }
+
+ private:
+  std::vector<uint64_t> bits_;
+  size_t words_ = 1;
+};
+
 // MinHash's automatic rows per key for `tables` tables and the lowest Jaccard bound `jaccard` in
 // (0, 1]: the largest r <= 16 with 1 - (1 - J^r)^L >= 0.995 (a pair at the bound shares a key in
 // some table with that chance), at least 1.
@@ -219,9 +245,11 @@ class StateLsh {
   // same on every platform; all empty sets share every key); a candidate shares a key in some
   // table and has nonzero_jaccard >= `jaccard` (in (0, 1]) with the query row, which sets the
   // lowest bound served. `rows` = params.rows, or minhash_rows(tables, jaccard) when 0.
+  // `sets` are the features' (NonzeroSets; made here when null), shared with the caller's exact
+  // prefilter.
   struct MinHashTag {};
   StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double jaccard,
-           const LshParams& params);
+           const LshParams& params, std::shared_ptr<const NonzeroSets> sets = nullptr);
   // Whether query() can serve `bound`: a radius at most the construction's (projections), a
   // Jaccard bound at least the construction's (MinHash).
   bool covers(double bound) const;
@@ -250,13 +278,7 @@ class StateLsh {
   double jaccard_ = 1.0;  // MinHash: the lowest bound served (the join's pairs were kept at it)
   // Whether rows p and q (d features each) are within the squared radius `limit`.
   bool close(const double* p, const double* q, size_t d, double limit) const;
-  // MinHash: the rows' non-zero sets as bits (words_ 64-bit words a row), and the Jaccard index
-  // of rows u and v from them (the same value as nonzero_jaccard of their features).
-  std::vector<uint64_t> bits_;
-  size_t words_ = 0;
-
- public:
-  double set_jaccard(int32_t u, int32_t v) const;
+  std::shared_ptr<const NonzeroSets> sets_;  // MinHash: the rows' sets, for the filter
   // Sorts the rows by their keys table by table and builds the queries' buckets or the join.
   void build_tables(const std::vector<uint32_t>& keys, double limit);
   double abs_eps_ = 0.0;
@@ -369,7 +391,7 @@ class PairNeighbourhoods {
   bool uses_radius() const { return grid_ != nullptr; }
   // True when searches use the Jaccard bound (it has one, and no radius bound or MinHash LSH).
   bool uses_jaccard() const {
-    return f_->has_jaccard_bound() && (grid_ == nullptr || (lsh_ != nullptr && lsh_->minhash()));
+    return sets_ != nullptr && (grid_ == nullptr || (lsh_ != nullptr && lsh_->minhash()));
   }
   int32_t num_states() const { return static_cast<int32_t>(xs_->rows()); }
   int32_t num_actions() const { return static_cast<int32_t>(ms_.rows()); }
@@ -429,9 +451,9 @@ class PairNeighbourhoods {
   size_t budget_;
   std::unique_ptr<StateGrid> grid_;
   std::unique_ptr<StateLsh> lsh_;  // neighbours.index = lsh: the searches' candidates
-  // MinHash's index, kept for its bit sets: the exact Jaccard prefilter reads them (also while
-  // the recall sample has moved lsh_ out).
-  const StateLsh* sets_ = nullptr;
+  // With a Jaccard bound and no radius search: the states' non-zero sets, which the exact
+  // prefilter (and MinHash's filter) compares.
+  std::shared_ptr<const NonzeroSets> sets_;
   double lsh_recall_ = -1.0;
   std::string lsh_note_;
   void build_lsh(double lowest, const LshParams& params);
