@@ -35,6 +35,23 @@ def test_training_counts_the_flagged_steps():
     assert agent.train_catastrophes == 55
 
 
+def test_a_step_reports_its_catastrophe_in_info():
+    env = chain(True)
+    env.reset()
+    assert env.step(0) == (1, -1.0, False, False, {})  # 0 -> 1: not flagged
+    assert env.step(0) == (2, -1.0, True, False, {"catastrophe": True})  # 1 -> 2: flagged
+    plain = chain(False)
+    plain.reset()
+    plain.step(0)
+    assert plain.step(0)[4] == {}
+    # The Gymnasium adapter keeps Gymnasium's info (CliffWalking's cliff step: {"prob": 1.0}).
+    from xsq.gym import XsqEnv
+    g = XsqEnv(chain(True))
+    g.reset(seed=0)
+    g.step(0)
+    assert "catastrophe" not in g.step(0)[4]
+
+
 def test_callbacks_may_flag_catastrophes():
     # From 0, action 1 is a catastrophe that goes back to 0; action 0 goes to 1, then back.
     def step(s, a, _random):
@@ -43,6 +60,9 @@ def test_callbacks_may_flag_catastrophes():
         return (1 if s == 0 else 0), -1.0, False  # three values: no catastrophe
 
     env = xsq.Env.from_callbacks([[0.0], [1.0]], [[0.0], [1.0]], lambda _r: 0, step, max_steps=5)
+    env.reset()
+    assert env.step(1)[4] == {"catastrophe": True}  # through Python callbacks too
+    assert env.step(0)[4] == {}
     agent = xsq.Agent("q", env, {"epsilon.schedule": "constant", "epsilon.start": 1.0})
     agent.train(env, steps=1000, eval_every=0)
     assert 100 < agent.train_catastrophes < 500

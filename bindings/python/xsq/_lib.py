@@ -294,7 +294,7 @@ for _name, (_restype, _argtypes) in _PROTOTYPES.items():
 # ctypes pointers. (The same library, opened a second time: dlopen returns the loaded copy.)
 raw = ctypes.CDLL(lib._name)
 FAST = ("xsq_agent_act", "xsq_agent_act_greedy", "xsq_agent_update", "xsq_agent_update_next",
-        "xsq_env_reset", "xsq_env_step")
+        "xsq_env_reset", "xsq_env_step", "xsq_env_step_catastrophe")
 for _name in FAST:
     getattr(raw, _name).restype = c_int
 

@@ -27,7 +27,7 @@ __all__ = ["Agent", "Config", "CsvLogger", "Env", "Evaluation", "Model", "Regist
            "SparseModel", "abi_version", "algorithms", "config_keys", "environments", "version"]
 
 _DOUBLE_P = POINTER(c_double)
-_env_reset, _env_step = _lib.raw.xsq_env_reset, _lib.raw.xsq_env_step
+_env_reset, _env_step = _lib.raw.xsq_env_reset, _lib.raw.xsq_env_step_catastrophe
 ConfigLike = Union["Config", Mapping[str, Any], None]
 Curve = np.ndarray
 
@@ -300,6 +300,8 @@ class Env(_Handle):
         self._s, self._r, self._term, self._trunc = c_int32(), c_double(), c_int32(), c_int32()
         self._ps, self._pr = ctypes.pointer(self._s), ctypes.pointer(self._r)
         self._pterm, self._ptrunc = ctypes.pointer(self._term), ctypes.pointer(self._trunc)
+        self._cat = c_int32()
+        self._pcat = ctypes.pointer(self._cat)
 
     @classmethod
     def _created(cls, create: Callable[..., int], first: Any, config: ConfigLike) -> "Env":
@@ -731,18 +733,22 @@ class Env(_Handle):
         return self._state, {}
 
     def step(self, action: int) -> Tuple[int, float, bool, bool, Dict[str, Any]]:
-        """One step of the running episode: (state, reward, terminated, truncated, info)."""
+        """One step of the running episode: (state, reward, terminated, truncated, info). info is
+        {"catastrophe": True} when the step was a catastrophe of the environment
+        (docs/algorithms.md, "Catastrophes"), else {}."""
         if action.__class__ is not int or action >> 31:  # fast test: an int in [0, 2**31)
             action = integer(action, "action")
         if self._keepalive is None:
-            st = _env_step(self._vp, action, self._ps, self._pr, self._pterm, self._ptrunc)
+            st = _env_step(self._vp, action, self._ps, self._pr, self._pterm, self._ptrunc,
+                           self._pcat)
         else:  # Python callbacks run
             st = _interruptible(_env_step, self._vp, action, self._ps, self._pr, self._pterm,
-                                self._ptrunc)
+                                self._ptrunc, self._pcat)
         if st:
             self._raise(st)
         s = self._state = self._s.value
-        return s, self._r.value, self._term.value != 0, self._trunc.value != 0, {}
+        return (s, self._r.value, self._term.value != 0, self._trunc.value != 0,
+                {"catastrophe": True} if self._cat.value else {})
 
     def similarity_structure(self, similarity: "Similarity", threshold: float,
                              gamma: float = 0.99) -> Dict[str, Any]:
