@@ -272,8 +272,40 @@ static void test_unknown_name(void** state) {
   assert_contains(xsq_last_error(), "loaded: contract_fixture, createfail_fixture");
   assert_int_equal(xsq_similarity_create(empty, "cosine", NULL, &s), XSQ_ERR_UNKNOWN_NAME);
   assert_contains(xsq_last_error(), "no plugin is loaded");
+  assert_true(strstr(xsq_last_error(), "refused") == NULL); /* nothing was tried */
   assert_null(s);
   xsq_registry_destroy(empty);
+  xsq_registry_destroy(r);
+}
+
+/* The reported defect: with every file of the scan path refused (e.g. a copied executable that
+ * finds no plugin probe beside it), creating a similarity said only "no plugin is loaded". The
+ * message now gives the first three refusals with their reasons and counts the rest. */
+static void test_unknown_name_says_why_nothing_loaded(void** state) {
+  xsq_registry* r = new_registry();
+  xsq_similarity* s = NULL;
+  int32_t added = -1, refused = 0;
+  char more[64];
+  (void)state;
+  assert_int_equal(xsq_registry_scan_folder(r, FIXTURES "/refused", &added), XSQ_OK);
+  assert_int_equal(added, 0);
+  assert_int_equal(xsq_registry_num_refused(r, &refused), XSQ_OK);
+  assert_true(refused > 3);
+  assert_int_equal(xsq_similarity_create(r, "gaussian", NULL, &s), XSQ_ERR_UNKNOWN_NAME);
+  assert_contains(xsq_last_error(), "no plugin is loaded");
+  {
+    const char *path = NULL, *message = NULL;
+    char want[PATH_MAX + 16];
+    char error[4096];
+    snprintf(error, sizeof error, "%s", xsq_last_error());
+    assert_int_equal(xsq_registry_refused(r, 0, &path, NULL, &message), XSQ_OK);
+    snprintf(want, sizeof want, "; refused: %s: ", path);
+    assert_contains(error, want);
+    assert_contains(error, message); /* the whole reason */
+    snprintf(more, sizeof more, "; and %d more refused", (int)refused - 3);
+    assert_contains(error, more);
+  }
+  assert_null(s);
   xsq_registry_destroy(r);
 }
 
@@ -589,6 +621,7 @@ int main(void) {
       cmocka_unit_test(test_search_path),
       cmocka_unit_test(test_create_fails_with_message),
       cmocka_unit_test(test_unknown_name),
+      cmocka_unit_test(test_unknown_name_says_why_nothing_loaded),
       cmocka_unit_test(test_nan_is_an_error),
       cmocka_unit_test(test_out_of_range_is_an_error),
       cmocka_unit_test(test_check_reports_the_first_violation),

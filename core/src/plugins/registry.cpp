@@ -106,9 +106,15 @@ std::shared_ptr<Similarity> create_from(const State& state, const std::string& n
       if (state.entries.empty()) {
         std::string dirs;
         for (const auto& d : PluginRegistry::search_path()) dirs += (dirs.empty() ? "" : ":") + d;
+        // Why the files found there were not loaded, when some were: the first three reasons.
+        std::string refused;
+        const size_t shown = std::min<size_t>(state.refusals.size(), 3);
+        for (size_t i = 0; i < shown; ++i) refused += "; refused: " + state.refusals[i].message;
+        if (state.refusals.size() > shown)
+          refused += "; and " + std::to_string(state.refusals.size() - shown) + " more refused";
         fail(ErrorCode::UnknownName, "no similarity named '" + name +
                                          "': no plugin is loaded (the scan path is " + dirs +
-                                         "; set XSQ_PLUGIN_PATH to change it)");
+                                         "; set XSQ_PLUGIN_PATH to change it)" + refused);
       }
       fail(ErrorCode::UnknownName,
            "no similarity named '" + name + "' is loaded (loaded: " + loaded_names(state) + ")");
