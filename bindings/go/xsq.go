@@ -693,6 +693,49 @@ func (e *Env) Step(action int) (Step, error) {
 	return Step{int(s), float64(r), term != 0, trunc != 0}, err
 }
 
+// StepCatastrophe is Step that also reports whether the step was a catastrophe of the
+// environment (docs/algorithms.md, "Catastrophes": CliffWalking's cliff, a flagged MDP transition).
+func (e *Env) StepCatastrophe(action int) (Step, bool, error) {
+	defer runtime.KeepAlive(e)
+	defer e.rethrow()
+	var s, term, trunc, cat C.int32_t
+	var r C.double
+	err := call(func() C.xsq_status {
+		return C.xsq_env_step_catastrophe(e.raw, C.int32_t(action), &s, &r, &term, &trunc, &cat)
+	})
+	return Step{int(s), float64(r), term != 0, trunc != 0}, cat != 0, err
+}
+
+// HasModel is whether the environment has an exact model (not callbacks, not classic control).
+func (e *Env) HasModel() (bool, error) {
+	defer runtime.KeepAlive(e)
+	out, err := get(func(o *C.int32_t) C.xsq_status { return C.xsq_env_has_model(e.raw, o) })
+	return out != 0, err
+}
+
+// IsTerminal is whether state is terminal in the exact model (an error without a model).
+func (e *Env) IsTerminal(state int) (bool, error) {
+	defer runtime.KeepAlive(e)
+	if state < math.MinInt32 || state > math.MaxInt32 {
+		return false, &Error{OutOfRange, fmt.Sprintf("xsq: state %d is outside int32", state)}
+	}
+	out, err := get(func(o *C.int32_t) C.xsq_status { return C.xsq_env_is_terminal(e.raw, C.int32_t(state), o) })
+	return out != 0, err
+}
+
+// FiniteHorizonValue is the optimal expected undiscounted return within horizon steps from the
+// start distribution (finite-horizon value iteration on the exact model).
+func (e *Env) FiniteHorizonValue(horizon int) (float64, error) {
+	defer runtime.KeepAlive(e)
+	if horizon < 0 || horizon > math.MaxInt32 {
+		return 0, &Error{OutOfRange, fmt.Sprintf("xsq: horizon %d is outside [0, 2^31)", horizon)}
+	}
+	out, err := get(func(o *C.double) C.xsq_status {
+		return C.xsq_env_finite_horizon_value(e.raw, C.int32_t(horizon), o)
+	})
+	return float64(out), err
+}
+
 // Agent is a learning agent (xsq_agent).
 type Agent struct{ raw *C.xsq_agent }
 
@@ -760,6 +803,14 @@ func (a *Agent) Close() {
 func (a *Agent) Steps() (int64, error) {
 	defer runtime.KeepAlive(a)
 	out, err := get(func(o *C.int64_t) C.xsq_status { return C.xsq_agent_steps(a.raw, o) })
+	return int64(out), err
+}
+
+// TrainCatastrophes is the number of catastrophes among the learning steps of the last training
+// run (Train and the TrainResume calls since; 0 before any).
+func (a *Agent) TrainCatastrophes() (int64, error) {
+	defer runtime.KeepAlive(a)
+	out, err := get(func(o *C.int64_t) C.xsq_status { return C.xsq_agent_train_catastrophes(a.raw, o) })
 	return int64(out), err
 }
 

@@ -121,16 +121,11 @@ var unbound = map[string]string{
 	"xsq_agent_train":                "TrainProgress covers it (xsq_agent_train_progress)",
 	"xsq_agent_train_progress":       "called from the C shim xsq_go_train",
 	"xsq_similarity_create_callback": "called from the C shim xsq_go_similarity_create",
-	// The exact model and the finite-horizon optimum (1.1): not bound in Go yet.
-	"xsq_env_has_model":            "model readers added in 1.1, not bound yet",
-	"xsq_env_is_terminal":          "model readers added in 1.1, not bound yet",
-	"xsq_env_start_distribution":   "model readers added in 1.1, not bound yet",
-	"xsq_env_outcomes":             "model readers added in 1.1, not bound yet",
-	"xsq_env_finite_horizon_value": "model readers added in 1.1, not bound yet",
+	// The model's lists (1.1): not bound in Go yet.
+	"xsq_env_start_distribution": "model readers added in 1.1, not bound yet",
+	"xsq_env_outcomes":           "model readers added in 1.1, not bound yet",
 	// Issue 32's additions, bound in C, Python and Rust's sys layer; not in Go yet.
 	"xsq_env_create_callbacks_flags": "not bound in Go yet",
-	"xsq_env_step_catastrophe":       "not bound in Go yet",
-	"xsq_agent_train_catastrophes":   "not bound in Go yet",
 	"xsq_env_similarity_structure":   "not bound in Go yet",
 	// The experimental tier (xsq/experimental.h) may change in any minor release: not bound yet.
 	"xsq_experimental_first_stable_maximum": "experimental tier, not bound",
@@ -952,4 +947,59 @@ func TestEvaluateRefusesAnotherShape(t *testing.T) {
 	must(t, err)
 	_, err = agent.Evaluate(small, 3, 0)
 	wantError(t, err, InvalidArgument, "xsq_agent_evaluate", "351 x 8", "39 states and 8 actions")
+}
+
+func TestModelReadersAndCatastrophes(t *testing.T) {
+	cliff, err := NewEnv("cliffwalking", nil)
+	must(t, err)
+	defer cliff.Close()
+	if has, err := cliff.HasModel(); err != nil || !has {
+		t.Fatal(has, err)
+	}
+	if term, err := cliff.IsTerminal(47); err != nil || !term { // the goal
+		t.Fatal(term, err)
+	}
+	if term, err := cliff.IsTerminal(36); err != nil || term { // the start
+		t.Fatal(term, err)
+	}
+	_, err = cliff.IsTerminal(48)
+	wantError(t, err, OutOfRange)
+	if v, err := cliff.FiniteHorizonValue(200); err != nil || v != -13 {
+		t.Fatal(v, err)
+	}
+	// From the start, right (action 1) is the cliff: -100, back to the start, a catastrophe;
+	// up (action 0) is not.
+	if s, err := cliff.Reset(); err != nil || s != 36 {
+		t.Fatal(s, err)
+	}
+	if st, cat, err := cliff.StepCatastrophe(1); err != nil || !cat || st != (Step{State: 36, Reward: -100}) {
+		t.Fatal(st, cat, err)
+	}
+	if st, cat, err := cliff.StepCatastrophe(0); err != nil || cat || st.State != 24 || st.Reward != -1 {
+		t.Fatal(st, cat, err)
+	}
+	agent, err := NewAgent("q", cliff, nil)
+	must(t, err)
+	defer agent.Close()
+	if n, err := agent.TrainCatastrophes(); err != nil || n != 0 {
+		t.Fatal(n, err)
+	}
+	opts := steps(t, 2000)
+	defer opts.Close()
+	must(t, opts.Set("train.eval_every", int64(0)))
+	must(t, agent.Train(cliff, opts, nil))
+	if n, err := agent.TrainCatastrophes(); err != nil || n <= 0 || n >= 2000 {
+		t.Fatal(n, err)
+	}
+	// Without a model: HasModel is false and the readers say so.
+	c := &corridor{n: 5}
+	env := c.env(t)
+	defer env.Close()
+	if has, err := env.HasModel(); err != nil || has {
+		t.Fatal(has, err)
+	}
+	_, err = env.IsTerminal(0)
+	wantError(t, err, InvalidArgument)
+	_, err = env.FiniteHorizonValue(10)
+	wantError(t, err, InvalidArgument)
 }
