@@ -62,7 +62,13 @@
 // the marks), with an eager build every state's at construction (a join bucket by bucket; memory 4
 // bytes per candidate state found and 12 per state). A search at a lower level (a larger radius)
 // goes to the grid (exact).
-// Needs a finite radius bound at the lowest level (gaussian, inverse_distance); jaccard has none.
+// Random projections need a finite radius bound at the lowest level (gaussian, inverse_distance).
+// MinHash (neighbours.lsh.family minhash, or auto without a radius bound) needs a Jaccard bound
+// J(level) (Similarity::jaccard_bound; jaccard with parts=state): the tables key each state's set
+// of non-zero features (StateLsh's MinHash constructor), candidates pass J(lowest) by their bit
+// sets (NonzeroSets), and the rest is as above. Without a radius bound but with a Jaccard bound,
+// the exact index's candidates are the states whose sets pass J(level) (every state compared by
+// its bit set), not every pair.
 //
 // Cache (index mode): a neighbourhood is built on the first visit of its pair (lazily), or for all
 // pairs up front (build_all), and kept while the cache holds less than its byte budget
