@@ -86,19 +86,14 @@ double cpu_seconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-// Args: states, dimensions, index (0 exact, 1 lsh), tables, projections, width x 10.
-void BM_NeighbourhoodBuild(benchmark::State& state) {
-  const int64_t n = state.range(0), d = state.range(1);
-  const bool lsh = state.range(2) == 1;
-  xsq::LshParams p;
-  p.tables = static_cast<int>(state.range(3));
-  p.projections = static_cast<int>(state.range(4));
-  p.width = static_cast<double>(state.range(5)) / 10.0;
-  p.min_recall = 0.0;  // measured and reported, not enforced here
-  p.join = true;       // an eager build (neighbours.build = eager): the join at construction
-  const xsq::Matrix xs = random_states(n, d);
+// Measures one row: with `lsh`, the whole approximate build of `xs` under `f` at `level` with
+// `p` (construction, every list) and its recall; without, the exact lists of the check sample,
+// scaled to all states. Sets the counters both benchmarks report (see the file comment).
+void measure(benchmark::State& state, const xsq::Matrix& xs,
+             const std::shared_ptr<const xsq::Similarity>& f, double level, bool lsh,
+             const xsq::LshParams& p, const char* lsh_label, const char* exact_label) {
+  const int64_t n = xs.rows();
   const xsq::Matrix ms = xsq::Matrix::Zero(1, 1);
-  auto f = std::make_shared<Gaussian>(sigma_for(n, d));
   // The check sample and its exact lists (outside the timing).
   std::vector<int32_t> check;
   xsq::Rng pick(7);
@@ -108,10 +103,10 @@ void BM_NeighbourhoodBuild(benchmark::State& state) {
   double exact_seconds = 0.0;
   uint64_t exact_found = 0;
   {
-    xsq::PairNeighbourhoods exact(xs, ms, f, xsq::NeighbourMode::Index, kLevel, 0);
+    xsq::PairNeighbourhoods exact(xs, ms, f, xsq::NeighbourMode::Index, level, 0);
     const double t0 = cpu_seconds();
     for (const int32_t pair : check) {
-      exact.search(pair, kLevel, ids, sims);
+      exact.search(pair, level, ids, sims);
       exact_found += ids.size();
     }
     exact_seconds = cpu_seconds() - t0;
@@ -125,21 +120,21 @@ void BM_NeighbourhoodBuild(benchmark::State& state) {
       continue;
     }
     const double t0 = cpu_seconds();
-    xsq::PairNeighbourhoods nb(xs, ms, f, xsq::NeighbourMode::Index, kLevel, size_t{3} << 30,
+    xsq::PairNeighbourhoods nb(xs, ms, f, xsq::NeighbourMode::Index, level, size_t{3} << 30,
                                xsq::NeighbourIndex::Lsh, nullptr, p);
     construct = cpu_seconds() - t0;
-    nb.build_all(kLevel);
+    nb.build_all(level);
     build = cpu_seconds() - t0;
     recall = nb.lsh_recall();
     bytes = static_cast<double>(nb.memory_bytes());
     double total = 0.0;
     for (int32_t q = 0; q < static_cast<int32_t>(n); ++q)
-      total += static_cast<double>(nb.get(q, kLevel).size);
+      total += static_cast<double>(nb.get(q, level).size);
     neighbours = total / static_cast<double>(n);
     found = 0.0;
-    for (const int32_t pair : check) found += static_cast<double>(nb.get(pair, kLevel).size);
+    for (const int32_t pair : check) found += static_cast<double>(nb.get(pair, level).size);
   }
-  state.SetLabel(lsh ? "lsh" : "exact (lists of 1000 pairs, scaled)");
+  state.SetLabel(lsh ? lsh_label : exact_label);
   state.counters[lsh ? "build_s" : "build_s_est"] = build;
   if (lsh) state.counters["construct_s"] = construct;
   state.counters["recall"] = recall;
@@ -147,6 +142,19 @@ void BM_NeighbourhoodBuild(benchmark::State& state) {
       exact_found == 0 ? 1.0 : found / static_cast<double>(exact_found);
   state.counters["neighbours"] = neighbours;
   state.counters["index_MB"] = bytes / (1024.0 * 1024.0);
+}
+
+// Args: states, dimensions, index (0 exact, 1 lsh), tables, projections, width x 10.
+void BM_NeighbourhoodBuild(benchmark::State& state) {
+  const int64_t n = state.range(0), d = state.range(1);
+  xsq::LshParams p;
+  p.tables = static_cast<int>(state.range(3));
+  p.projections = static_cast<int>(state.range(4));
+  p.width = static_cast<double>(state.range(5)) / 10.0;
+  p.min_recall = 0.0;  // measured and reported, not enforced here
+  p.join = true;       // an eager build (neighbours.build = eager): the join at construction
+  measure(state, random_states(n, d), std::make_shared<Gaussian>(sigma_for(n, d)), kLevel,
+          state.range(2) == 1, p, "lsh", "exact (lists of 1000 pairs, scaled)");
 }
 
 // 10^5 (to iterate: --benchmark_filter=n:100000/) and 10^6 states; exact then lsh (the keys'
@@ -217,69 +225,17 @@ constexpr double kJaccardLevel = 0.8;
 
 // Args: states, index (0 exact, 1 lsh), tables, rows (0: automatic).
 void BM_MinHashBuild(benchmark::State& state) {
-  const int64_t n = state.range(0);
-  const bool lsh = state.range(1) == 1;
   xsq::LshParams p;
   p.family = xsq::LshFamily::MinHash;
   p.tables = static_cast<int>(state.range(2));
   p.rows = static_cast<int>(state.range(3));
   p.min_recall = 0.0;
   p.join = true;
-  const xsq::Matrix xs = clustered_sets(n);
-  const xsq::Matrix ms = xsq::Matrix::Zero(1, 1);
-  auto f = std::make_shared<JaccardState>();
-  std::vector<int32_t> check;
-  xsq::Rng pick(7);
-  for (int i = 0; i < kCheck; ++i) check.push_back(static_cast<int32_t>(pick.bounded(n)));
-  std::vector<int32_t> ids;
-  std::vector<double> sims;
-  double exact_seconds = 0.0;
-  uint64_t exact_found = 0;
-  {
-    xsq::PairNeighbourhoods exact(xs, ms, f, xsq::NeighbourMode::Index, kJaccardLevel, 0);
-    const double t0 = cpu_seconds();
-    for (const int32_t pair : check) {
-      exact.search(pair, kJaccardLevel, ids, sims);
-      exact_found += ids.size();
-    }
-    exact_seconds = cpu_seconds() - t0;
-  }
-  double build = 0.0, construct = 0.0, recall = 1.0, found = 0.0, neighbours = 0.0, bytes = 0.0;
-  int rows = 0;
-  for (auto _ : state) {
-    if (!lsh) {
-      build = exact_seconds * static_cast<double>(n) / kCheck;
-      neighbours = static_cast<double>(exact_found) / kCheck;
-      found = static_cast<double>(exact_found);
-      continue;
-    }
-    const double t0 = cpu_seconds();
-    xsq::PairNeighbourhoods nb(xs, ms, f, xsq::NeighbourMode::Index, kJaccardLevel, size_t{3} << 30,
-                               xsq::NeighbourIndex::Lsh, nullptr, p);
-    construct = cpu_seconds() - t0;
-    nb.build_all(kJaccardLevel);
-    build = cpu_seconds() - t0;
-    recall = nb.lsh_recall();
-    bytes = static_cast<double>(nb.memory_bytes());
-    rows = p.rows > 0 ? p.rows : xsq::minhash_rows(p.tables, kJaccardLevel);
-    double total = 0.0;
-    for (int32_t q = 0; q < static_cast<int32_t>(n); ++q)
-      total += static_cast<double>(nb.get(q, kJaccardLevel).size);
-    neighbours = total / static_cast<double>(n);
-    found = 0.0;
-    for (const int32_t pair : check) found += static_cast<double>(nb.get(pair, kJaccardLevel).size);
-  }
-  state.SetLabel(lsh ? "minhash" : "exact (Jaccard prefilter, 1000 pairs, scaled)");
-  state.counters[lsh ? "build_s" : "build_s_est"] = build;
-  if (lsh) {
-    state.counters["construct_s"] = construct;
-    state.counters["rows"] = rows;
-  }
-  state.counters["recall"] = recall;
-  state.counters["check_recall"] =
-      exact_found == 0 ? 1.0 : found / static_cast<double>(exact_found);
-  state.counters["neighbours"] = neighbours;
-  state.counters["index_MB"] = bytes / (1024.0 * 1024.0);
+  const bool lsh = state.range(1) == 1;
+  measure(state, clustered_sets(state.range(0)), std::make_shared<JaccardState>(), kJaccardLevel,
+          lsh, p, "minhash", "exact (Jaccard prefilter, 1000 pairs, scaled)");
+  if (lsh)
+    state.counters["rows"] = p.rows > 0 ? p.rows : xsq::minhash_rows(p.tables, kJaccardLevel);
 }
 BENCHMARK(BM_MinHashBuild)
     ->Args({100000, 0, 40, 0})

@@ -19,6 +19,7 @@
 
 #include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
+#include "test_lsh_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
@@ -33,6 +34,9 @@
 using namespace xsq;
 using xsq_test::Gaussian;
 using xsq_test::InverseDistance;
+
+using xsq::test::invalid_argument_of;
+using xsq::test::recall_over_all_pairs;
 
 namespace {
 
@@ -49,30 +53,6 @@ Matrix two_actions() {
   Matrix m(2, 1);
   m << 0.0, 1.0;
   return m;
-}
-
-// found / exact neighbours over every pair; each approximate list must be the exact list with
-// some entries left out (the same ids and bit-identical values, in the same order).
-double recall_over_all_pairs(PairNeighbourhoods& approx, PairNeighbourhoods& exact, double level) {
-  const int32_t n = exact.num_states() * exact.num_actions();
-  size_t found = 0, total = 0;
-  for (int32_t p = 0; p < n; ++p) {
-    const NeighbourList e = exact.get(p, level);
-    const std::vector<int32_t> eo(e.offsets, e.offsets + e.size);
-    const std::vector<double> es(e.sims, e.sims + e.size);
-    const NeighbourList a = approx.get(p, level);
-    size_t j = 0;
-    for (size_t i = 0; i < a.size; ++i) {
-      while (j < eo.size() && eo[j] != a.offsets[i]) ++j;
-      EXPECT_LT(j, eo.size()) << "pair " << p << ": entry " << i << " is not in the exact list";
-      if (j >= eo.size()) return 0.0;
-      EXPECT_EQ(std::memcmp(&a.sims[i], &es[j], sizeof(double)), 0) << "pair " << p;
-      ++j;
-    }
-    found += a.size;
-    total += eo.size();
-  }
-  return total == 0 ? 1.0 : static_cast<double>(found) / static_cast<double>(total);
 }
 
 // "gauss": the test doubles' Gaussian with sigma_s = sigma (sigma_a = 1); the other names are
@@ -131,17 +111,6 @@ void expect_same_trained_q(const Agent& a, const Agent& b) {
   EXPECT_TRUE(moved);
 }
 
-std::string error_of(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return std::string();
-}
-
 }  // namespace
 
 TEST(NeighbourLsh, IndexName) {
@@ -178,7 +147,7 @@ TEST(NeighbourLsh, AParameterSetTooWeakForMinRecallIsRefused) {
   weak.tables = 1;
   weak.projections = 12;
   weak.width = 1.0;
-  const std::string m = error_of([&] {
+  const std::string m = invalid_argument_of([&] {
     PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30, NeighbourIndex::Lsh,
                          nullptr, weak);
   });
@@ -200,7 +169,7 @@ TEST(NeighbourLsh, AParameterSetTooWeakForMinRecallIsRefused) {
   c.set("neighbours.lsh.width", 1.0);
   CallbackEnvironment env(
       xs, ms, 10, [](Rng&) { return 0; }, [](int32_t, int32_t, Rng&) { return StepResult{}; });
-  const std::string m2 = error_of([&] { make_agent("xsq", env, c, factory(0.2)); });
+  const std::string m2 = invalid_argument_of([&] { make_agent("xsq", env, c, factory(0.2)); });
   EXPECT_NE(m2.find("neighbours.lsh.min_recall"), std::string::npos) << m2;
 }
 
@@ -270,7 +239,7 @@ TEST(NeighbourLsh, WithEnoughTablesXsqTrainsTheExactQTable) {
 TEST(NeighbourLsh, RefusedWithoutAFiniteRadiusBoundOrWithBadParameters) {
   const Matrix xs = random_states(50, 2);
   const Matrix ms = two_actions();
-  const std::string m = error_of([&] {
+  const std::string m = invalid_argument_of([&] {
     PairNeighbourhoods n(xs, ms, std::make_shared<InverseDistance>(false), NeighbourMode::Index,
                          0.5, 1 << 20, NeighbourIndex::Lsh);
   });
@@ -281,7 +250,7 @@ TEST(NeighbourLsh, RefusedWithoutAFiniteRadiusBoundOrWithBadParameters) {
   auto f = std::make_shared<InverseDistance>(true);
   LshParams p;
   p.sample = 0;
-  const std::string s = error_of([&] {
+  const std::string s = invalid_argument_of([&] {
     PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.5, 1 << 20, NeighbourIndex::Lsh,
                          nullptr, p);
   });
@@ -292,7 +261,7 @@ TEST(NeighbourLsh, RefusedWithoutAFiniteRadiusBoundOrWithBadParameters) {
   EXPECT_EQ(none.lsh_recall(), -1.0);
   p = LshParams();
   p.tables = 0;
-  EXPECT_NE(error_of([&] {
+  EXPECT_NE(invalid_argument_of([&] {
               PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.5, 1 << 20,
                                    NeighbourIndex::Lsh, nullptr, p);
             }).find("neighbours.lsh.tables"),

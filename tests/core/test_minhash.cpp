@@ -16,6 +16,7 @@
 
 #include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
+#include "test_lsh_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/error.hpp"
@@ -25,6 +26,9 @@
 #include "xsq/core/training.hpp"
 
 using namespace xsq;
+
+using xsq::test::invalid_argument_of;
+using xsq::test::recall_over_all_pairs;
 
 namespace {
 
@@ -86,41 +90,6 @@ std::vector<std::pair<int32_t, double>> prefix(const NeighbourList& l, double le
   std::vector<std::pair<int32_t, double>> v;
   for (size_t i = 0; i < l.size && l.sims[i] >= level; ++i) v.emplace_back(l.id(i), l.sims[i]);
   return v;
-}
-
-// found / exact over every pair; each hashed list must be the exact one with entries left out
-// (the same ids, bit-identical values, the same order).
-double recall_over_all_pairs(PairNeighbourhoods& approx, PairNeighbourhoods& exact, double level) {
-  const int32_t n = exact.num_states() * exact.num_actions();
-  size_t found = 0, total = 0;
-  for (int32_t p = 0; p < n; ++p) {
-    const NeighbourList e = exact.get(p, level);
-    const std::vector<int32_t> eo(e.offsets, e.offsets + e.size);
-    const std::vector<double> es(e.sims, e.sims + e.size);
-    const NeighbourList a = approx.get(p, level);
-    size_t j = 0;
-    for (size_t i = 0; i < a.size; ++i) {
-      while (j < eo.size() && eo[j] != a.offsets[i]) ++j;
-      EXPECT_LT(j, eo.size()) << "pair " << p << ": entry " << i << " is not in the exact list";
-      if (j >= eo.size()) return 0.0;
-      EXPECT_EQ(std::memcmp(&a.sims[i], &es[j], sizeof(double)), 0) << "pair " << p;
-      ++j;
-    }
-    found += a.size;
-    total += eo.size();
-  }
-  return total == 0 ? 1.0 : static_cast<double>(found) / static_cast<double>(total);
-}
-
-std::string error_of(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return std::string();
 }
 
 constexpr size_t kBig = size_t{1} << 30;
@@ -226,7 +195,7 @@ TEST(NeighbourMinHash, AParameterSetTooWeakIsRefusedNamingTheKeys) {
   LshParams p;
   p.tables = 2;
   p.rows = 6;
-  const std::string m = error_of([&] {
+  const std::string m = invalid_argument_of([&] {
     PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.4, kBig, NeighbourIndex::Lsh, nullptr,
                          p);
   });
@@ -238,7 +207,7 @@ TEST(NeighbourMinHash, AParameterSetTooWeakIsRefusedNamingTheKeys) {
   EXPECT_LT(weak.lsh_recall(), 0.99) << weak.lsh_note();
   EXPECT_NE(weak.lsh_note().find("2 tables of 6 values"), std::string::npos) << weak.lsh_note();
   p.rows = -1;
-  EXPECT_NE(error_of([&] {
+  EXPECT_NE(invalid_argument_of([&] {
               PairNeighbourhoods n(xs, ms, f, NeighbourMode::Index, 0.4, kBig, NeighbourIndex::Lsh,
                                    nullptr, p);
             }).find("'neighbours.lsh.rows'"),
@@ -250,20 +219,20 @@ TEST(NeighbourMinHash, FamiliesAreRefusedWithoutTheirBound) {
   const Matrix ms = two_actions();
   LshParams p;
   p.family = LshFamily::MinHash;
-  const std::string m = error_of([&] {
+  const std::string m = invalid_argument_of([&] {
     PairNeighbourhoods n(xs, ms, std::make_shared<xsq_test::Gaussian>(0.5, 1.0),
                          NeighbourMode::Index, 0.5, kBig, NeighbourIndex::Lsh, nullptr, p);
   });
   EXPECT_NE(m.find("neighbours.lsh.family = minhash"), std::string::npos) << m;
   EXPECT_NE(m.find("declares no Jaccard bound"), std::string::npos) << m;
   p.family = LshFamily::Projection;
-  const std::string r = error_of([&] {
+  const std::string r = invalid_argument_of([&] {
     PairNeighbourhoods n(xs, ms, std::make_shared<JaccardState>(), NeighbourMode::Index, 0.5, kBig,
                          NeighbourIndex::Lsh, nullptr, p);
   });
   EXPECT_NE(r.find("no finite radius bound"), std::string::npos) << r;
   p.family = LshFamily::Auto;  // neither bound
-  const std::string n = error_of([&] {
+  const std::string n = invalid_argument_of([&] {
     PairNeighbourhoods x(xs, ms, std::make_shared<JaccardState>(false), NeighbourMode::Index, 0.5,
                          kBig, NeighbourIndex::Lsh, nullptr, p);
   });

@@ -1,0 +1,46 @@
+// Shared by the approximate-neighbourhood tests (test_lsh.cpp, test_minhash.cpp).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "test_util.hpp"
+#include "xsq/core/neighbourhood.hpp"
+
+namespace xsq::test {
+
+// found / exact neighbours over every pair at `level`; each approximate list must be the exact
+// list with some entries left out (the same ids and bit-identical values, in the same order).
+inline double recall_over_all_pairs(PairNeighbourhoods& approx, PairNeighbourhoods& exact,
+                                    double level) {
+  const int32_t n = exact.num_states() * exact.num_actions();
+  size_t found = 0, total = 0;
+  for (int32_t p = 0; p < n; ++p) {
+    const NeighbourList e = exact.get(p, level);
+    const std::vector<int32_t> eo(e.offsets, e.offsets + e.size);
+    const std::vector<double> es(e.sims, e.sims + e.size);
+    const NeighbourList a = approx.get(p, level);
+    size_t j = 0;
+    for (size_t i = 0; i < a.size; ++i) {
+      while (j < eo.size() && eo[j] != a.offsets[i]) ++j;
+      EXPECT_LT(j, eo.size()) << "pair " << p << ": entry " << i << " is not in the exact list";
+      if (j >= eo.size()) return 0.0;
+      EXPECT_EQ(std::memcmp(&a.sims[i], &es[j], sizeof(double)), 0) << "pair " << p;
+      ++j;
+    }
+    found += a.size;
+    total += eo.size();
+  }
+  return total == 0 ? 1.0 : static_cast<double>(found) / static_cast<double>(total);
+}
+
+// The message of the Error(InvalidArgument) that `fn` throws ("" and a failure when none).
+inline std::string invalid_argument_of(const std::function<void()>& fn) {
+  return error_of(fn, ErrorCode::InvalidArgument);
+}
+
+}  // namespace xsq::test
