@@ -35,6 +35,7 @@ using namespace xsq;
 using xsq_test::Gaussian;
 using xsq_test::InverseDistance;
 
+using xsq::test::expect_same_trained_q;
 using xsq::test::invalid_argument_of;
 using xsq::test::recall_over_all_pairs;
 
@@ -97,18 +98,6 @@ std::unique_ptr<Agent> trained(GridWorld& w, const Config& c) {
   t.seed = 11;
   train(*a, w, t);
   return a;
-}
-
-// Two agents' Q-tables are equal bit for bit, and training moved them off zero.
-void expect_same_trained_q(const Agent& a, const Agent& b) {
-  const QTable& q1 = a.q();
-  const QTable& q2 = b.q();
-  ASSERT_EQ(q1.size(), q2.size());
-  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0)
-      << "Q-tables differ";
-  bool moved = false;
-  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
-  EXPECT_TRUE(moved);
 }
 
 }  // namespace

@@ -38,6 +38,18 @@ inline double recall_over_all_pairs(PairNeighbourhoods& approx, PairNeighbourhoo
   return total == 0 ? 1.0 : static_cast<double>(found) / static_cast<double>(total);
 }
 
+// Two agents' Q-tables are equal bit for bit, and training moved them off zero.
+inline void expect_same_trained_q(const Agent& a, const Agent& b) {
+  const QTable& q1 = a.q();
+  const QTable& q2 = b.q();
+  ASSERT_EQ(q1.size(), q2.size());
+  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0)
+      << "Q-tables differ";
+  bool moved = false;
+  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
+  EXPECT_TRUE(moved);
+}
+
 // The message of the Error(InvalidArgument) that `fn` throws ("" and a failure when none).
 inline std::string invalid_argument_of(const std::function<void()>& fn) {
   return error_of(fn, ErrorCode::InvalidArgument);

@@ -27,6 +27,7 @@
 
 using namespace xsq;
 
+using xsq::test::expect_same_trained_q;
 using xsq::test::invalid_argument_of;
 using xsq::test::recall_over_all_pairs;
 
@@ -307,13 +308,7 @@ TEST(NeighbourMinHash, WithEnoughTablesXsqTrainsTheExactQTable) {
   ASSERT_NE(x, nullptr);
   ASSERT_TRUE(x->neighbourhoods().lsh());
   EXPECT_EQ(x->neighbourhoods().lsh_recall(), 1.0) << x->neighbourhoods().lsh_note();
-  const QTable& q1 = exact->q();
-  const QTable& q2 = lsh->q();
-  ASSERT_EQ(q1.size(), q2.size());
-  EXPECT_EQ(std::memcmp(q1.data(), q2.data(), static_cast<size_t>(q1.size()) * sizeof(double)), 0);
-  bool moved = false;
-  for (Eigen::Index i = 0; i < q1.size(); ++i) moved = moved || q1.data()[i] != 0.0;
-  EXPECT_TRUE(moved);
+  expect_same_trained_q(*exact, *lsh);
   bool family = false;
   for (const auto& [key, value] : lsh->parameters())
     family = family || (key == "neighbours.lsh.family" && value == Value(std::string("auto")));
