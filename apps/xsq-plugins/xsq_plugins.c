@@ -33,6 +33,26 @@ static int fail(const char* what, xsq_status status) {
   return 1;
 }
 
+/* A bound of the similarity, read by `bound` (xsq_similarity_radius or
+ * xsq_similarity_jaccard_bound, which share a signature): *out_has tells whether there is one;
+ * when there is, prints "<name>: <what> <sym>(0.50) = ..., <sym>(0.80) = ..., <sym>(0.95) = ..."
+ * without the newline. Returns the first failing call's status. */
+typedef xsq_status (*bound_fn)(const xsq_similarity*, double, int32_t*, double*);
+static xsq_status print_bound(const xsq_similarity* sim, const char* name, const char* what,
+                              const char* sym, bound_fn bound, int32_t* out_has) {
+  const double deltas[3] = {0.5, 0.8, 0.95};
+  xsq_status st = bound(sim, 0.8, out_has, NULL);
+  int k;
+  if (st != XSQ_OK || !*out_has) return st;
+  printf("%s: %s", name, what);
+  for (k = 0; k < 3; ++k) {
+    double v = 0.0;
+    if ((st = bound(sim, deltas[k], out_has, &v)) != XSQ_OK) return st;
+    printf("%s %s(%.2f) = %.6g", k == 0 ? "" : ",", sym, deltas[k], v);
+  }
+  return XSQ_OK;
+}
+
 static void list(const xsq_registry* registry) {
   char path[8192];
   size_t len = 0;
@@ -128,44 +148,21 @@ static int check(xsq_registry* registry, int argc, char** argv) {
     rc = fail("scenario", st);
     goto done;
   }
-  if ((st = xsq_similarity_radius(sim, 0.8, &has_radius, NULL)) != XSQ_OK) {
+  if ((st = print_bound(sim, name, "radius bound", "R", xsq_similarity_radius, &has_radius)) !=
+      XSQ_OK) {
     rc = fail("radius", st);
     goto done;
   }
-  if (has_radius) {
-    const double deltas[3] = {0.5, 0.8, 0.95};
-    int k;
-    printf("%s: radius bound", name);
-    for (k = 0; k < 3; ++k) {
-      double r = 0.0;
-      if ((st = xsq_similarity_radius(sim, deltas[k], &has_radius, &r)) != XSQ_OK) {
-        rc = fail("radius", st);
-        goto done;
-      }
-      printf("%s R(%.2f) = %.6g", k == 0 ? "" : ",", deltas[k], r);
-    }
-    printf("\n");
-  }
-  if ((st = xsq_similarity_jaccard_bound(sim, 0.8, &has_jaccard, NULL)) != XSQ_OK) {
+  if (has_radius) printf("\n");
+  if ((st = print_bound(sim, name, "Jaccard bound", "J", xsq_similarity_jaccard_bound,
+                        &has_jaccard)) != XSQ_OK) {
     rc = fail("jaccard_bound", st);
     goto done;
   }
-  if (has_jaccard) {
-    const double deltas[3] = {0.5, 0.8, 0.95};
-    int k;
-    printf("%s: Jaccard bound", name);
-    for (k = 0; k < 3; ++k) {
-      double j = 0.0;
-      if ((st = xsq_similarity_jaccard_bound(sim, deltas[k], &has_jaccard, &j)) != XSQ_OK) {
-        rc = fail("jaccard_bound", st);
-        goto done;
-      }
-      printf("%s J(%.2f) = %.6g", k == 0 ? "" : ",", deltas[k], j);
-    }
+  if (has_jaccard)
     printf("%s\n", has_radius ? ""
                               : " (neighbourhoods: the states whose non-zero sets pass it; "
                                 "neighbours.index = lsh hashes them with MinHash)");
-  }
   if (!has_radius && !has_jaccard)
     printf("%s: no radius bound (neighbourhoods are found by a scan of all pairs)\n", name);
   st = xsq_similarity_check_env(sim, env, (int32_t)samples, (uint64_t)seed);
