@@ -336,8 +336,6 @@ int minhash_rows(int tables, double jaccard) {
 }
 
 namespace {
-// An approximately standard normal draw from arithmetic only (Irwin-Hall: the sum of 12 uniforms,
-// minus 6), so that the projections are the same on every platform (no libm call).
 constexpr size_t kMaxPairs = size_t{1} << 30;
 
 // SplitMix64's output function (a bijection of 64-bit values): MinHash's hash of a column.
@@ -347,12 +345,21 @@ inline uint64_t mix64(uint64_t z) {
   return z ^ (z >> 31);
 }
 
+// An approximately standard normal draw from arithmetic only (Irwin-Hall: the sum of 12 uniforms,
+// minus 6), so that the projections are the same on every platform (no libm call).
 double normal_draw(Rng& rng) {
   double sum = 0.0;
   for (int i = 0; i < 12; ++i) sum += rng.uniform();
   return sum - 6.0;
 }
 }  // namespace
+
+void StateLsh::size_tables(const LshParams& params) {
+  n_ = static_cast<size_t>(x_->rows());
+  tables_ = static_cast<size_t>(params.tables);
+  if (n_ >= (size_t{1} << 31) || static_cast<double>(n_) * static_cast<double>(tables_) > 1e10)
+    fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
+}
 
 StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const LshParams& params)
     : x_(std::move(features)), join_(params.join) {
@@ -362,13 +369,10 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, double radius, const 
   const double w = params.width * radius;
   if (params.tables < 1 || params.projections < 1 || !(std::isfinite(w) && w > 0.0))
     fail(ErrorCode::InvalidArgument, "StateLsh: tables, projections and width must be > 0");
+  size_tables(params);
   const Matrix& x = *x_;
-  n_ = static_cast<size_t>(x.rows());
   const auto d = static_cast<size_t>(x.cols());
-  const auto L = static_cast<size_t>(params.tables);
-  tables_ = L;
-  if (n_ >= (size_t{1} << 31) || static_cast<double>(n_) * static_cast<double>(L) > 1e10)
-    fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
+  const size_t L = tables_;
   double max_abs = 0.0;
   for (Eigen::Index i = 0; i < x.size(); ++i) max_abs = std::max(max_abs, std::abs(x.data()[i]));
   abs_eps_ = 1e-12 * std::max(1.0, max_abs);
@@ -419,18 +423,14 @@ NonzeroSets::NonzeroSets(const Matrix& x) : words_(std::max<size_t>(1, (x.cols()
 StateLsh::StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double jaccard,
                    const LshParams& params, std::shared_ptr<const NonzeroSets> sets)
     : x_(std::move(features)), join_(params.join), minhash_(true), sets_(std::move(sets)) {
-  if (x_ == nullptr) fail(ErrorCode::InvalidArgument, "StateLsh: the features are null");
+  if (x_ == nullptr || sets_ == nullptr)
+    fail(ErrorCode::InvalidArgument, "StateLsh: the features or their sets are null");
   if (!(jaccard > 0.0 && jaccard <= 1.0))
     fail(ErrorCode::InvalidArgument, "StateLsh: the Jaccard bound must be in (0, 1]");
   if (params.tables < 1 || params.rows < 0)
     fail(ErrorCode::InvalidArgument, "StateLsh: tables must be > 0 and rows >= 0");
-  const Matrix& x = *x_;
-  n_ = static_cast<size_t>(x.rows());
-  const auto d = static_cast<size_t>(x.cols());
-  const auto L = static_cast<size_t>(params.tables);
-  tables_ = L;
-  if (n_ >= (size_t{1} << 31) || static_cast<double>(n_) * static_cast<double>(L) > 1e10)
-    fail(ErrorCode::OutOfRange, "StateLsh: too many rows for the tables");
+  size_tables(params);
+  const size_t L = tables_;
   jaccard_ = jaccard;
   rows_ = params.rows > 0 ? params.rows : minhash_rows(params.tables, jaccard);
   const auto r = static_cast<size_t>(rows_);
@@ -439,14 +439,15 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double ja
   std::vector<uint64_t> seeds(L * r);
   for (uint64_t& v : seeds) v = rng.next_u64();
   std::vector<uint32_t> keys(n_ * L);
-  if (sets_ == nullptr) sets_ = std::make_shared<const NonzeroSets>(x);
-  std::vector<uint64_t> columns;  // the row's non-zero columns, pre-mixed
+  std::vector<uint64_t> columns;  // the row's non-zero columns (from its bit set), pre-mixed
   std::vector<uint64_t> minima(L * r);
   for (size_t i = 0; i < n_; ++i) {
-    const double* row = x.row(static_cast<Eigen::Index>(i)).data();
+    const uint64_t* bits = sets_->row(static_cast<int32_t>(i));
     columns.clear();
-    for (size_t c = 0; c < d; ++c)
-      if (row[c] != 0.0) columns.push_back((c + 1) * 0x9e3779b97f4a7c15ULL);
+    for (size_t w = 0; w < sets_->words(); ++w)
+      for (uint64_t b = bits[w]; b != 0; b &= b - 1)
+        columns.push_back((w * 64 + static_cast<size_t>(__builtin_ctzll(b)) + 1) *
+                          0x9e3779b97f4a7c15ULL);
     for (size_t h = 0; h < L * r; ++h) {
       uint64_t m = UINT64_MAX;  // an empty set: every minimum is the largest value
       for (const uint64_t c : columns) m = std::min(m, mix64(seeds[h] ^ c));
@@ -462,10 +463,6 @@ StateLsh::StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double ja
     }
   }
   build_tables(keys, jaccard_);
-}
-
-bool StateLsh::close(const double* p, const double* q, size_t d, double limit) const {
-  return squared_distance(p, q, d) <= limit;
 }
 
 void StateLsh::build_tables(const std::vector<uint32_t>& keys, double limit) {
@@ -536,7 +533,7 @@ void StateLsh::build_tables(const std::vector<uint32_t>& keys, double limit) {
         const double* p = minhash_ ? nullptr : xb.data() + i * d;
         for (size_t j = i + 1; j < hi; ++j) {
           if (minhash_ ? !(sets_->jaccard(order[i], order[j]) >= limit)
-                       : !close(p, xb.data() + j * d, d, limit))
+                       : !(squared_distance(p, xb.data() + j * d, d) <= limit))
             continue;
           const uint32_t* ku = kb.data() + i * t;
           const uint32_t* kv = kb.data() + j * t;
@@ -604,7 +601,8 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
       return;
     }
     for (const int32_t* it = from; it != to; ++it)
-      if (minhash_ ? sets_->jaccard(row, *it) >= limit : close(p, x.row(*it).data(), d, limit))
+      if (minhash_ ? sets_->jaccard(row, *it) >= limit
+                   : squared_distance(p, x.row(*it).data(), d) <= limit)
         out.push_back(*it);
     return;
   }
@@ -631,18 +629,23 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
   }
   constexpr size_t kAhead = 12;
   const size_t m = rows.size();
-  const size_t lines = (d * sizeof(double) + 63) / 64;
+  // What the filter reads of a row: its features, or its bit set (MinHash).
+  const size_t lines =
+      minhash_ ? (sets_->words() * sizeof(uint64_t) + 63) / 64 : (d * sizeof(double) + 63) / 64;
   for (size_t i = 0; i < m; ++i) {
     if (i + kAhead < m) {
       const auto ahead = static_cast<size_t>(rows[i + kAhead]);
       __builtin_prefetch(mark.data() + ahead);
-      const char* at = reinterpret_cast<const char*>(x.data() + ahead * d);
+      const char* at = minhash_
+                           ? reinterpret_cast<const char*>(sets_->row(static_cast<int32_t>(ahead)))
+                           : reinterpret_cast<const char*>(x.data() + ahead * d);
       for (size_t l = 0; l < lines && l < 4; ++l) __builtin_prefetch(at + 64 * l);
     }
     const int32_t u = rows[i];
     if (mark[static_cast<size_t>(u)] == epoch) continue;
     mark[static_cast<size_t>(u)] = epoch;
-    if (minhash_ ? sets_->jaccard(row, u) >= limit : close(p, x.row(u).data(), d, limit))
+    if (minhash_ ? sets_->jaccard(row, u) >= limit
+                 : squared_distance(p, x.row(u).data(), d) <= limit)
       out.push_back(u);
   }
 }
@@ -650,8 +653,7 @@ void StateLsh::query(int32_t row, double radius, std::vector<int32_t>& out,
 size_t StateLsh::index_bytes() const {
   return order_.capacity() * sizeof(int32_t) + position_.capacity() * sizeof(uint32_t) +
          buckets_.capacity() * sizeof(uint32_t) + table_begin_.capacity() * sizeof(size_t) +
-         cand_.capacity() * sizeof(int32_t) + begin_.capacity() * sizeof(size_t) +
-         (sets_ != nullptr ? sets_->bytes() : 0);
+         cand_.capacity() * sizeof(int32_t) + begin_.capacity() * sizeof(size_t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1137,25 +1139,19 @@ void PairNeighbourhoods::scan(int32_t pair, double level, std::vector<int32_t>& 
 void PairNeighbourhoods::search(int32_t pair, double level, std::vector<int32_t>& ids,
                                 std::vector<double>& sims) {
   check_id(pair, int64_t{num_states()} * num_actions(), "pair");
-  if (sets_ != nullptr && (grid_ == nullptr || (lsh_ != nullptr && lsh_->minhash()))) {
-    // The states whose non-zero sets pass the bound (hashed candidates when MinHash covers it).
-    const double j = f_->jaccard_bound(level);
-    if (!(j > 0.0)) {
-      scan(pair, level, ids, sims);
-      return;
-    }
-    candidates(pair, j, true);
-    evaluate_candidates(pair);
-    finish(pair, level, ids, sims);
-    return;
-  }
-  double r = std::numeric_limits<double>::infinity();
-  if (grid_ != nullptr) r = f_->radius(level);
-  if (grid_ == nullptr || !std::isfinite(r) || !(r >= 0.0)) {
+  // Candidate states by the Jaccard bound (hashed ones when MinHash covers it), else by the
+  // radius bound (the grid, or the projections' candidates); without a usable bound, a scan.
+  const bool jaccard = uses_jaccard();
+  double bound = std::numeric_limits<double>::infinity();
+  if (jaccard)
+    bound = f_->jaccard_bound(level);
+  else if (grid_ != nullptr)
+    bound = f_->radius(level);
+  if (jaccard ? !(bound > 0.0) : grid_ == nullptr || !std::isfinite(bound) || !(bound >= 0.0)) {
     scan(pair, level, ids, sims);
     return;
   }
-  candidates(pair, r, false);
+  candidates(pair, bound, jaccard);
   evaluate_candidates(pair);
   finish(pair, level, ids, sims);
 }
@@ -1294,8 +1290,7 @@ size_t PairNeighbourhoods::memory_bytes() const {
          tmpl_offs_.capacity() * sizeof(int32_t) + tmpl_sims_.capacity() * sizeof(double) +
          static_cast<size_t>(xs_->size() + ms_.size()) * sizeof(double) +
          (grid_ ? grid_->index_bytes() : 0) + (lsh_ ? lsh_->index_bytes() : 0) +
-         (sets_ != nullptr && !(lsh_ && lsh_->minhash()) ? sets_->bytes() : 0) +  // else lsh's
-         lsh_scratch_.bytes();
+         (sets_ != nullptr ? sets_->bytes() : 0) + lsh_scratch_.bytes();
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -27,28 +27,23 @@ PluginSimilarity::PluginSimilarity(std::shared_ptr<const Entry> entry, const std
   if (instance_ == nullptr)
     fail(ErrorCode::PluginCreate,
          label() + ": create failed with parameters \"" + params + "\": " + take_plugin_error());
-  if (d.radius != nullptr) {
-    double r = 0.0;
+  // Whether the instance has a bound, asked once through `fn` (NULL: none; NULL too for a member
+  // the plugin's struct_size ends before); a failure destroys the instance and names `what`.
+  using BoundFn = int (*)(const void*, double, double*);
+  const auto has_bound = [&](BoundFn fn, const char* what) {
+    if (fn == nullptr) return false;
+    double v = 0.0;
     clear_plugin_error();
-    const int rc = d.radius(instance_, 0.5, &r);
+    const int rc = fn(instance_, 0.5, &v);
     if (rc < 0) {
       const std::string why = take_plugin_error();
       d.destroy(instance_);
-      fail(ErrorCode::PluginCreate, label() + ": radius query failed: " + why);
+      fail(ErrorCode::PluginCreate, label() + ": " + what + " query failed: " + why);
     }
-    has_radius_ = rc > 0;
-  }
-  if (d.jaccard_bound != nullptr) {  // NULL too when the plugin's struct_size ends before it
-    double j = 0.0;
-    clear_plugin_error();
-    const int rc = d.jaccard_bound(instance_, 0.5, &j);
-    if (rc < 0) {
-      const std::string why = take_plugin_error();
-      d.destroy(instance_);
-      fail(ErrorCode::PluginCreate, label() + ": Jaccard bound query failed: " + why);
-    }
-    has_jaccard_ = rc > 0;
-  }
+    return rc > 0;
+  };
+  has_radius_ = has_bound(d.radius, "radius");
+  has_jaccard_ = has_bound(d.jaccard_bound, "Jaccard bound");
 }
 
 PluginSimilarity::~PluginSimilarity() {

@@ -251,11 +251,11 @@ class StateLsh {
   // same on every platform; all empty sets share every key); a candidate shares a key in some
   // table and has nonzero_jaccard >= `jaccard` (in (0, 1]) with the query row, which sets the
   // lowest bound served. `rows` = params.rows, or minhash_rows(tables, jaccard) when 0.
-  // `sets` are the features' (NonzeroSets; made here when null), shared with the caller's exact
-  // prefilter.
+  // `sets` (not null) are the features' NonzeroSets, which the hashes and the filter read: shared
+  // with the caller's exact prefilter, and counted by the caller, not by index_bytes().
   struct MinHashTag {};
   StateLsh(std::shared_ptr<const Matrix> features, MinHashTag, double jaccard,
-           const LshParams& params, std::shared_ptr<const NonzeroSets> sets = nullptr);
+           const LshParams& params, std::shared_ptr<const NonzeroSets> sets);
   // Whether query() can serve `bound`: a radius at most the construction's (projections), a
   // Jaccard bound at least the construction's (MinHash).
   bool covers(double bound) const;
@@ -282,9 +282,9 @@ class StateLsh {
   bool minhash_ = false;
   int rows_ = 0;          // MinHash values per key
   double jaccard_ = 1.0;  // MinHash: the lowest bound served (the join's pairs were kept at it)
-  // Whether rows p and q (d features each) are within the squared radius `limit`.
-  bool close(const double* p, const double* q, size_t d, double limit) const;
-  std::shared_ptr<const NonzeroSets> sets_;  // MinHash: the rows' sets, for the filter
+  std::shared_ptr<const NonzeroSets> sets_;  // MinHash: the rows' sets, for the keys and filter
+  // Sets n_ and tables_ from the features and params.tables, refusing sizes the tables cannot hold.
+  void size_tables(const LshParams& params);
   // Sorts the rows by their keys table by table and builds the queries' buckets or the join.
   void build_tables(const std::vector<uint32_t>& keys, double limit);
   double abs_eps_ = 0.0;
