@@ -19,7 +19,7 @@
 
 #include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
-#include "test_lsh_util.hpp"
+#include "test_neighbourhood_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/environment.hpp"
@@ -37,7 +37,9 @@ using xsq_test::InverseDistance;
 
 using xsq::test::expect_same_trained_q;
 using xsq::test::invalid_argument_of;
+using xsq::test::neighbourhoods_of;
 using xsq::test::recall_over_all_pairs;
+using xsq::test::xsq_config;
 
 namespace {
 
@@ -64,21 +66,6 @@ SimilarityFactory factory(double sigma) {
         if (name == "gauss") return std::make_shared<Gaussian>(sigma, 1.0);
         return xsq_test::test_factory()(name, params);
       };
-}
-
-Config lsh_config(const std::string& similarity) {
-  Config c;
-  c.set("similarity", similarity);
-  c.set("neighbours.index", std::string("lsh"));
-  c.set("xsq.delta", 0.3);
-  c.set("xsq.threshold.steps", int64_t{15000});
-  return c;
-}
-
-PairNeighbourhoods& neighbourhoods_of(Agent& a) {
-  auto* x = dynamic_cast<XSQLearning*>(&a);
-  if (x == nullptr) fail(ErrorCode::State, "not an XSQLearning agent");
-  return x->neighbourhoods();
 }
 
 // The base map with fine (integer) state features, where a Gaussian of sigma_s 1 spans a ball of
@@ -152,7 +139,7 @@ TEST(NeighbourLsh, AParameterSetTooWeakForMinRecallIsRefused) {
   PairNeighbourhoods exact(xs, ms, f, NeighbourMode::Index, 0.3, size_t{1} << 30);
   EXPECT_LT(recall_over_all_pairs(n, exact, 0.3), 0.99);
   // Through the configuration, the same refusal.
-  Config c = lsh_config("gauss");
+  Config c = xsq_config("gauss", "lsh", 0.3);
   c.set("neighbours.lsh.tables", int64_t{1});
   c.set("neighbours.lsh.projections", int64_t{12});
   c.set("neighbours.lsh.width", 1.0);
@@ -195,7 +182,7 @@ TEST(NeighbourLsh, TheSameSeedGivesTheSameLists) {
 TEST(NeighbourLsh, WithEnoughTablesXsqTrainsTheExactQTable) {
   GridWorld w = fine_grid();
   const auto run = [&](const std::string& index) {
-    Config c = lsh_config("gauss");
+    Config c = xsq_config("gauss", "lsh", 0.3);
     c.set("neighbours.index", index);
     c.set("neighbours.lsh.tables", int64_t{64});
     c.set("neighbours.lsh.projections", int64_t{2});
@@ -259,7 +246,7 @@ TEST(NeighbourLsh, RefusedWithoutAFiniteRadiusBoundOrWithBadParameters) {
   GridWorld w = GridWorld::scenario(2);
   for (const char* key : {"neighbours.lsh.tables", "neighbours.lsh.projections",
                           "neighbours.lsh.sample", "neighbours.lsh.seed"}) {
-    Config c = lsh_config("test_inverse_distance");
+    Config c = xsq_config("test_inverse_distance", "lsh", 0.3);
     try {
       c.set(key, int64_t{-1});
       make_agent("xsq", w, c, xsq_test::test_factory());
@@ -269,7 +256,7 @@ TEST(NeighbourLsh, RefusedWithoutAFiniteRadiusBoundOrWithBadParameters) {
     }
   }
   // auto never picks lsh.
-  Config c = lsh_config("test_inverse_distance");
+  Config c = xsq_config("test_inverse_distance", "lsh", 0.3);
   c.set("neighbours.index", std::string("auto"));
   EXPECT_FALSE(neighbourhoods_of(*make_agent("xsq", w, c, xsq_test::test_factory())).lsh());
 }
@@ -464,7 +451,7 @@ TEST(NeighbourLsh, AStateIndexIsQueriedFromSeveralThreadsWithTheirOwnScratch) {
 TEST(NeighbourLsh, LazyAndEagerBuildsTrainTheSameQTable) {
   GridWorld w = fine_grid();
   const auto run = [&](const std::string& build) {
-    Config c = lsh_config("gauss");
+    Config c = xsq_config("gauss", "lsh", 0.3);
     c.set("neighbours.build", build);
     c.set("neighbours.lsh.tables", int64_t{3});  // misses: the candidate sets must agree
     c.set("neighbours.lsh.projections", int64_t{3});

@@ -16,7 +16,7 @@
 
 #include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
-#include "test_lsh_util.hpp"
+#include "test_neighbourhood_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/error.hpp"
@@ -29,6 +29,7 @@ using namespace xsq;
 
 using xsq::test::expect_same_trained_q;
 using xsq::test::invalid_argument_of;
+using xsq::test::neighbourhoods_of;
 using xsq::test::recall_over_all_pairs;
 
 namespace {
@@ -304,10 +305,9 @@ TEST(NeighbourMinHash, WithEnoughTablesXsqTrainsTheExactQTable) {
   };
   auto exact = run("exact");
   auto lsh = run("lsh");
-  auto* x = dynamic_cast<XSQLearning*>(lsh.get());
-  ASSERT_NE(x, nullptr);
-  ASSERT_TRUE(x->neighbourhoods().lsh());
-  EXPECT_EQ(x->neighbourhoods().lsh_recall(), 1.0) << x->neighbourhoods().lsh_note();
+  const PairNeighbourhoods& n = neighbourhoods_of(*lsh);
+  ASSERT_TRUE(n.lsh());
+  EXPECT_EQ(n.lsh_recall(), 1.0) << n.lsh_note();
   expect_same_trained_q(*exact, *lsh);
   bool family = false;
   for (const auto& [key, value] : lsh->parameters())

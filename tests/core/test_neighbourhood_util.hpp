@@ -1,4 +1,4 @@
-// Shared by the approximate-neighbourhood tests (test_lsh.cpp, test_minhash.cpp).
+// Shared by the neighbourhood index tests (test_stencil.cpp, test_lsh.cpp, test_minhash.cpp).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -8,10 +8,30 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/xsq_learning.hpp"
 #include "test_util.hpp"
+#include "xsq/core/config.hpp"
 #include "xsq/core/neighbourhood.hpp"
 
 namespace xsq::test {
+
+// XSQ's configuration with `similarity`, neighbours.index = `index`, xsq.delta = `delta` and a
+// threshold that rises over 15,000 steps.
+inline Config xsq_config(const std::string& similarity, const std::string& index, double delta) {
+  Config c;
+  c.set("similarity", similarity);
+  c.set("neighbours.index", index);
+  c.set("xsq.delta", delta);
+  c.set("xsq.threshold.steps", int64_t{15000});
+  return c;
+}
+
+// The neighbourhoods of an XSQ-Learning agent (Error(State) for another algorithm).
+inline PairNeighbourhoods& neighbourhoods_of(Agent& a) {
+  auto* x = dynamic_cast<XSQLearning*>(&a);
+  if (x == nullptr) fail(ErrorCode::State, "not an XSQLearning agent");
+  return x->neighbourhoods();
+}
 
 // found / exact neighbours over every pair at `level`; each approximate list must be the exact
 // list with some entries left out (the same ids and bit-identical values, in the same order).

@@ -14,6 +14,7 @@
 
 #include "algorithms/xsq_learning.hpp"
 #include "test_agents_doubles.hpp"
+#include "test_neighbourhood_util.hpp"
 #include "xsq/core/agent.hpp"
 #include "xsq/core/config.hpp"
 #include "xsq/core/environment_registry.hpp"
@@ -23,6 +24,8 @@
 #include "xsq/core/training.hpp"
 
 using namespace xsq;
+using xsq::test::neighbourhoods_of;
+using xsq::test::xsq_config;
 using xsq_test::Gaussian;
 
 namespace {
@@ -62,21 +65,6 @@ GridWorld fine_grid(int32_t cell_size, bool open = false) {
   for (int r = 0; r < 12; ++r)
     map += r == 0 ? "S...........\n" : r == 11 ? "...........G\n" : "............\n";
   return GridWorld(GridMap::parse(open ? map : std::string(builtin_base_map())), o);
-}
-
-Config xsq_config(const std::string& similarity, const std::string& index, double delta) {
-  Config c;
-  c.set("similarity", similarity);
-  c.set("neighbours.index", index);
-  c.set("xsq.delta", delta);
-  c.set("xsq.threshold.steps", int64_t{15000});
-  return c;
-}
-
-PairNeighbourhoods& neighbourhoods_of(Agent& a) {
-  auto* x = dynamic_cast<XSQLearning*>(&a);
-  if (x == nullptr) fail(ErrorCode::State, "not an XSQLearning agent");
-  return x->neighbourhoods();
 }
 
 // Trains xsq with neighbours.index = exact and = `index` on `env` (train() steps its own clone of
